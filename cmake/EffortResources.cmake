@@ -1,0 +1,18 @@
+# Embeds text files (skeleton and preset YAML) into a target, so that the binary never depends on
+# where it was installed. Each file becomes a resource named by its path relative to the source dir.
+function(effort_embed_resources target)
+  set(out "${CMAKE_CURRENT_BINARY_DIR}/${target}_resources.cpp")
+  set(body "#include \"framework/core/resources.h\"\nnamespace {\n")
+  set(i 0)
+  foreach(f ${ARGN})
+    get_filename_component(abs "${f}" ABSOLUTE)
+    file(RELATIVE_PATH rel "${CMAKE_SOURCE_DIR}" "${abs}")
+    file(READ "${abs}" content)
+    string(APPEND body "const bool r${i} = ::effort::resources::add(\"${rel}\", R\"effort_res(${content})effort_res\");\n")
+    set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${abs}")
+    math(EXPR i "${i}+1")
+  endforeach()
+  string(APPEND body "}  // namespace\n")
+  file(GENERATE OUTPUT "${out}" CONTENT "${body}")
+  target_sources(${target} PRIVATE "${out}")
+endfunction()

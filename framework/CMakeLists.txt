@@ -1,0 +1,11 @@
+# The engine, as one OBJECT library: its self-registering pieces (config sections) must never be
+# dropped by the linker, and it knows no concrete plugin.
+file(GLOB EFFORT_FRAMEWORK_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/motion/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/sweep/*.cpp)
+add_library(effort_framework OBJECT ${EFFORT_FRAMEWORK_SOURCES})
+target_link_libraries(effort_framework PUBLIC yaml-cpp LibArchive::LibArchive ZLIB::ZLIB Threads::Threads)
+file(GLOB EFFORT_SKELETONS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/motion/skeletons/*.yaml)
+effort_embed_resources(effort_framework ${EFFORT_SKELETONS})

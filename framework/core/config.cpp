@@ -1,0 +1,327 @@
+#include "framework/core/config.h"
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "framework/core/error.h"
+#include "framework/core/strings.h"
+
+namespace fs = std::filesystem;
+
+namespace effort {
+
+std::string Source::str() const {
+  if (line <= 0) return file;
+  return file + ":" + std::to_string(line) + ":" + std::to_string(col);
+}
+
+std::vector<std::string> split_path(const std::string& dotted) {
+  if (dotted.empty()) return {};
+  return split(dotted, '.');
+}
+
+std::string join_path(const std::string& prefix, const std::string& key) {
+  return prefix.empty() ? key : prefix + "." + key;
+}
+
+namespace {
+
+std::string mark_str(const std::string& file, const YAML::Mark& m) {
+  return file + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1);
+}
+
+YAML::Node parse_yaml(const std::string& text, const std::string& name) {
+  try {
+    YAML::Node n = YAML::Load(text);
+    return n;
+  } catch (const YAML::ParserException& e) {
+    throw Error(ErrorCode::kConfig, mark_str(name, e.mark), "malformed YAML: " + e.msg);
+  } catch (const YAML::Exception& e) {
+    throw Error(ErrorCode::kConfig, name, std::string("malformed YAML: ") + e.what());
+  }
+}
+
+std::string read_text(const std::string& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw Error(ErrorCode::kNotFound, path, "is a folder, expected a YAML file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(ErrorCode::kNotFound, path, "cannot open config file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// yaml-cpp's Node has reference semantics and operator= assigns through; these helpers keep
+// navigation explicit.
+YAML::Node child(const YAML::Node& parent, const std::string& key) {
+  if (parent.IsSequence()) {
+    char* end = nullptr;
+    long idx = std::strtol(key.c_str(), &end, 10);
+    if (*end == 0 && idx >= 0 && static_cast<size_t>(idx) < parent.size()) return parent[static_cast<size_t>(idx)];
+    return YAML::Node(YAML::NodeType::Undefined);
+  }
+  if (!parent.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
+  for (auto it = parent.begin(); it != parent.end(); ++it)
+    if (it->first.as<std::string>() == key) return it->second;
+  return YAML::Node(YAML::NodeType::Undefined);
+}
+
+Config load_recursive(const std::string& path, std::vector<std::string>& stack) {
+  std::string canon = fs::weakly_canonical(path).string();
+  for (const auto& s : stack)
+    if (s == canon)
+      throw Error(ErrorCode::kConfig, path, "circular base: include (" + join(stack, " -> ") + " -> " + canon + ")");
+  stack.push_back(canon);
+  YAML::Node tree = parse_yaml(read_text(path), path);
+  if (!tree.IsDefined() || tree.IsNull()) tree = YAML::Node(YAML::NodeType::Map);
+  if (!tree.IsMap())
+    throw Error(ErrorCode::kConfig, mark_str(path, tree.Mark()), "an experiment file must be a YAML mapping at the top level");
+  Config merged;
+  if (YAML::Node base = tree["base"]) {
+    std::string where = mark_str(path, base.Mark());
+    std::vector<std::string> bases;
+    if (base.IsScalar()) {
+      bases.push_back(base.as<std::string>());
+    } else if (base.IsSequence()) {
+      for (const auto& b : base) {
+        if (!b.IsScalar()) throw Error(ErrorCode::kConfig, where, "base: entries must be file paths");
+        bases.push_back(b.as<std::string>());
+      }
+    } else {
+      throw Error(ErrorCode::kConfig, where, "base: must be a file path or a list of file paths");
+    }
+    for (const auto& b : bases) {
+      fs::path p = fs::path(b).is_absolute() ? fs::path(b) : fs::path(path).parent_path() / b;
+      if (!fs::exists(p)) throw Error(ErrorCode::kConfig, where, "base file '" + p.string() + "' does not exist");
+      merged.merge(load_recursive(p.string(), stack));
+    }
+    tree.remove("base");
+  }
+  merged.merge(tree, path);
+  stack.pop_back();
+  return merged;
+}
+
+}  // namespace
+
+Config::Config() : root_(YAML::NodeType::Map) {}
+
+Config Config::load(const std::string& path) {
+  std::vector<std::string> stack;
+  Config c = load_recursive(path, stack);
+  c.file_ = path;
+  return c;
+}
+
+Config Config::parse(const std::string& text, const std::string& name) {
+  YAML::Node tree = parse_yaml(text, name);
+  if (!tree.IsDefined() || tree.IsNull()) tree = YAML::Node(YAML::NodeType::Map);
+  if (!tree.IsMap()) throw Error(ErrorCode::kConfig, mark_str(name, tree.Mark()), "expected a YAML mapping at the top level");
+  Config c;
+  c.merge(tree, name);
+  c.file_ = name;
+  return c;
+}
+
+void Config::record_sources(const std::string& path, const YAML::Node& node, const SourceOf& source_of) {
+  Source s = source_of(path, node);
+  if (!s.file.empty()) sources_[path] = s;
+  if (node.IsMap()) {
+    for (auto it = node.begin(); it != node.end(); ++it)
+      record_sources(join_path(path, it->first.as<std::string>()), it->second, source_of);
+  } else if (node.IsSequence()) {
+    for (size_t i = 0; i < node.size(); ++i) record_sources(join_path(path, std::to_string(i)), node[i], source_of);
+  }
+}
+
+void Config::forget_sources(const std::string& path) {
+  for (auto it = sources_.begin(); it != sources_.end();) {
+    if (path.empty() || it->first == path || starts_with(it->first, path + ".")) it = sources_.erase(it);
+    else ++it;
+  }
+}
+
+void Config::merge_at(const std::string& path, const YAML::Node& node, const SourceOf& source_of) {
+  YAML::Node existing = path.empty() ? root_ : at(path);
+  if (node.IsMap() && existing.IsDefined() && existing.IsMap()) {
+    Source s = source_of(path, node);
+    if (!path.empty() && !s.file.empty() && !sources_.count(path)) sources_[path] = s;
+    for (auto it = node.begin(); it != node.end(); ++it)
+      merge_at(join_path(path, it->first.as<std::string>()), it->second, source_of);
+    return;
+  }
+  forget_sources(path);
+  YAML::Node copy = YAML::Clone(node);
+  if (path.empty()) root_ = copy;
+  else set(path, copy, Source{});
+  record_sources(path, node, source_of);
+}
+
+void Config::merge(const YAML::Node& tree, const std::string& file, const std::string& prefix) {
+  merge_at(prefix, tree, [&file](const std::string&, const YAML::Node& n) {
+    if (file.empty()) return Source{};
+    YAML::Mark m = n.Mark();
+    return Source{file, m.line + 1, m.column + 1};
+  });
+}
+
+void Config::merge(const Config& other) {
+  merge_at("", other.root_, [&other](const std::string& path, const YAML::Node&) {
+    auto it = other.sources_.find(path);
+    return it == other.sources_.end() ? Source{} : it->second;
+  });
+}
+
+YAML::Node Config::at(const std::string& dotted) const {
+  YAML::Node cur = root_;
+  for (const auto& key : split_path(dotted)) {
+    YAML::Node next = child(cur, key);
+    if (!next.IsDefined()) return next;
+    cur.reset(next);
+  }
+  return cur;
+}
+
+bool Config::has(const std::string& dotted) const { return at(dotted).IsDefined(); }
+
+void Config::set(const std::string& dotted, const YAML::Node& value, const Source& source) {
+  auto keys = split_path(dotted);
+  if (keys.empty()) throw Error(ErrorCode::kConfig, source.str(), "empty config path");
+  YAML::Node cur = root_;
+  std::string path;
+  for (size_t i = 0; i + 1 < keys.size(); ++i) {
+    path = join_path(path, keys[i]);
+    YAML::Node next = child(cur, keys[i]);
+    if (!next.IsDefined() || next.IsNull()) {
+      if (cur.IsSequence())
+        throw Error(ErrorCode::kConfig, source.str(), "'" + path + "': index out of range");
+      cur[keys[i]] = YAML::Node(YAML::NodeType::Map);
+      next.reset(child(cur, keys[i]));
+    } else if (!next.IsMap() && !next.IsSequence()) {
+      throw Error(ErrorCode::kConfig, source.str(),
+                  "cannot set '" + dotted + "': '" + path + "' is a value, not a mapping");
+    }
+    cur.reset(next);
+  }
+  const std::string& last = keys.back();
+  if (cur.IsSequence()) {
+    char* end = nullptr;
+    long idx = std::strtol(last.c_str(), &end, 10);
+    if (*end != 0 || idx < 0 || static_cast<size_t>(idx) >= cur.size())
+      throw Error(ErrorCode::kConfig, source.str(), "'" + dotted + "': index out of range");
+    cur[static_cast<size_t>(idx)] = value;
+  } else {
+    cur[last] = value;
+  }
+  if (!source.file.empty()) {
+    forget_sources(dotted);
+    record_sources(dotted, value, [&source](const std::string&, const YAML::Node&) { return source; });
+  }
+}
+
+void Config::erase(const std::string& dotted) {
+  auto keys = split_path(dotted);
+  if (keys.empty()) return;
+  std::string parent_path = join(std::vector<std::string>(keys.begin(), keys.end() - 1), ".");
+  YAML::Node parent = parent_path.empty() ? root_ : at(parent_path);
+  if (parent.IsMap()) parent.remove(keys.back());
+  forget_sources(dotted);
+}
+
+void Config::apply_override(const std::string& assignment, const Source& source) {
+  auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw Error(ErrorCode::kConfig, source.str(), "override '" + assignment + "' must look like key.path=value");
+  std::string key = trim(assignment.substr(0, eq));
+  std::string text = assignment.substr(eq + 1);
+  YAML::Node value;
+  try {
+    value = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw Error(ErrorCode::kConfig, source.str(), "override '" + assignment + "': value is not valid YAML: " + e.msg);
+  }
+  if (!value.IsDefined()) value = YAML::Node(YAML::NodeType::Null);
+  set(key, value, source);
+}
+
+Source Config::source(const std::string& dotted) const {
+  std::string path = dotted;
+  while (true) {
+    auto it = sources_.find(path);
+    if (it != sources_.end()) return it->second;
+    if (path.empty()) return Source{file_.empty() ? "<config>" : file_};
+    auto dot = path.rfind('.');
+    path = dot == std::string::npos ? "" : path.substr(0, dot);
+  }
+}
+
+std::string Config::where(const std::string& dotted) const { return source(dotted).str(); }
+
+namespace {
+
+std::string scalar_text(const YAML::Node& n) {
+  YAML::Emitter e;
+  e << YAML::Flow << n;
+  return e.c_str();
+}
+
+void dump_node(std::ostringstream& os, const YAML::Node& node, const std::string& path, int indent,
+               const Config& cfg, bool with_sources);
+
+void dump_value_inline(std::ostringstream& os, const YAML::Node& node, const std::string& path,
+                       const Config& cfg, bool with_sources) {
+  os << scalar_text(node);
+  if (with_sources) os << "  # " << cfg.source(path).str();
+  os << "\n";
+}
+
+bool is_flat(const YAML::Node& n) {
+  if (!n.IsSequence()) return n.IsScalar() || n.IsNull();
+  for (const auto& e : n) if (!(e.IsScalar() || e.IsNull() || (e.IsSequence() && is_flat(e)))) return false;
+  return true;
+}
+
+void dump_node(std::ostringstream& os, const YAML::Node& node, const std::string& path, int indent,
+               const Config& cfg, bool with_sources) {
+  std::string pad(indent, ' ');
+  if (node.IsMap()) {
+    for (auto it = node.begin(); it != node.end(); ++it) {
+      std::string key = it->first.as<std::string>();
+      std::string p = join_path(path, key);
+      const YAML::Node& v = it->second;
+      os << pad << key << ":";
+      if ((v.IsMap() && v.size() > 0) || (v.IsSequence() && !is_flat(v))) {
+        os << "\n";
+        dump_node(os, v, p, indent + 2, cfg, with_sources);
+      } else {
+        os << " ";
+        dump_value_inline(os, v, p, cfg, with_sources);
+      }
+    }
+  } else if (node.IsSequence()) {
+    for (size_t i = 0; i < node.size(); ++i) {
+      std::string p = join_path(path, std::to_string(i));
+      const YAML::Node& v = node[i];
+      if (v.IsMap() && v.size() > 0) {
+        std::ostringstream inner;
+        dump_node(inner, v, p, indent + 2, cfg, with_sources);
+        std::string s = inner.str();
+        os << pad << "- " << s.substr(indent + 2);
+      } else {
+        os << pad << "- ";
+        dump_value_inline(os, v, p, cfg, with_sources);
+      }
+    }
+  }
+}
+
+}  // namespace
+
+std::string Config::dump(bool with_sources) const {
+  std::ostringstream os;
+  dump_node(os, root_, "", 0, *this, with_sources);
+  return os.str();
+}
+
+}  // namespace effort

@@ -1,0 +1,50 @@
+#pragma once
+// `effort data prepare`: real mocap (BVH, any frame rate) -> the HumanML3D layout at 20 fps, with
+// captions from labels, speed augmentation, splits, normalisation statistics and the baseline
+// effort table (the paper's Table I analogue).
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "framework/motion/effort_metrics.h"
+
+namespace effort {
+
+struct PrepareOptions {
+  std::string source;  // folder with the archives, an archive, or a folder of .bvh files
+  std::string out;
+  std::string preset = "bandai";
+  std::string skeleton = "smpl22";
+  std::string grouping = "smpl22_regions";
+  double fps = 20;
+  int min_frames = 40;   // feature frames; shorter clips (and windows) are skipped
+  int max_frames = 196;  // longer clips are cut into windows of at most this many
+  bool augment = true;   // speed variants: faster k = 1, 2 and slower m = 1, 2
+  uint64_t seed = 1234;
+  int threads = 2;
+};
+
+struct PrepareSummary {
+  int clips_read = 0, clips_used = 0, motions_written = 0, augmented_written = 0;
+  double minutes = 0;  // of original (non-augmented) motion written
+  double seconds = 0;  // wall time
+  std::map<std::string, int> split_counts;  // originals per split
+  std::map<std::string, int> skipped;       // reason -> count
+  std::vector<std::string> skipped_examples;
+  EffortTable baseline;  // mean over the training split's original motions
+  std::string to_text() const;
+};
+
+PrepareSummary prepare_dataset(const PrepareOptions& options);
+
+/// The content/style labels carried by a Bandai-style file name "dataset-2_walk_normal_001.bvh".
+struct ClipLabels {
+  std::string dataset, content, style, take;
+};
+ClipLabels labels_from_name(const std::string& file_name);
+
+/// Reads baseline_effort.yaml written by prepare.
+EffortTable read_baseline_effort(const std::string& path);
+
+}  // namespace effort

@@ -1,0 +1,38 @@
+#include "framework/motion/joints.h"
+
+#include "framework/core/error.h"
+
+namespace effort {
+
+Joints Joints::slice(int begin, int end) const {
+  Joints out(end - begin, joints);
+  for (int t = begin; t < end; ++t)
+    for (int j = 0; j < joints; ++j) out.at(t - begin, j) = at(t, j);
+  return out;
+}
+
+Joints joints_from_array(const NdArray& a, const std::string& what, int expect_joints) {
+  if (a.shape.size() != 3 || a.shape[2] != 3)
+    throw Error(what + ": expected joint positions of shape (frames, joints, 3), got " + a.shape_str());
+  if (expect_joints && a.shape[1] != static_cast<size_t>(expect_joints))
+    throw Error(what + ": expected " + std::to_string(expect_joints) + " joints, got shape " + a.shape_str());
+  if (a.shape[0] < 2) throw Error(what + ": need at least 2 frames, got " + std::to_string(a.shape[0]));
+  a.require_finite(what);
+  Joints j(static_cast<int>(a.shape[0]), static_cast<int>(a.shape[1]));
+  for (size_t i = 0; i < j.p.size(); ++i) j.p[i] = {a.data[3 * i], a.data[3 * i + 1], a.data[3 * i + 2]};
+  return j;
+}
+
+NdArray to_array(const Joints& j) {
+  NdArray a;
+  a.shape = {static_cast<size_t>(j.frames), static_cast<size_t>(j.joints), 3};
+  a.data.resize(j.p.size() * 3);
+  for (size_t i = 0; i < j.p.size(); ++i) {
+    a.data[3 * i] = j.p[i].x;
+    a.data[3 * i + 1] = j.p[i].y;
+    a.data[3 * i + 2] = j.p[i].z;
+  }
+  return a;
+}
+
+}  // namespace effort

@@ -1,0 +1,46 @@
+#pragma once
+// Skeleton definitions as data (framework/motion/skeletons/*.yaml, or a user's file): joint names,
+// parents, HumanML3D's kinematic chain and raw offsets, reference bone lengths and groupings.
+#include <map>
+#include <string>
+#include <vector>
+
+#include "framework/motion/vec.h"
+
+namespace effort {
+
+/// A named partition (or cover) of the joints into regions, e.g. smpl22_regions.
+struct Grouping {
+  std::string name, doc;
+  std::vector<std::string> group_names;
+  std::vector<std::vector<int>> groups;
+  int index(const std::string& group) const;  // throws with the known names
+};
+
+/// A skeleton definition loaded from YAML.
+struct SkeletonDef {
+  std::string name;
+  std::vector<std::string> joints;
+  std::vector<int> parents;
+  std::vector<std::vector<int>> chains;
+  std::vector<Vec3> raw_offsets;
+  std::vector<double> reference_lengths;
+  int face[4] = {0, 0, 0, 0};
+  std::vector<int> feet_left, feet_right;
+  int leg_joints[2] = {0, 0};
+  std::map<std::string, Grouping> groupings;
+
+  int num_joints() const { return static_cast<int>(joints.size()); }
+  int index(const std::string& joint) const;  // throws with the nearest name
+  const Grouping& grouping(const std::string& name) const;
+  std::vector<std::string> grouping_names() const;
+  /// Reference bone vectors: raw direction times reference length (HumanML3D's tgt_offsets).
+  std::vector<Vec3> reference_offsets() const;
+
+  /// "smpl22" (built in) or a path to a YAML file.
+  static const SkeletonDef& builtin(const std::string& name = "smpl22");
+  static SkeletonDef load_file(const std::string& path);
+  static SkeletonDef parse(const std::string& yaml_text, const std::string& source);
+};
+
+}  // namespace effort

@@ -1,0 +1,31 @@
+// effort effort J.npy: the paper's effort metrics (Eq. 1-4) per region.
+#include <cstdio>
+
+#include "framework/core/error.h"
+#include "framework/core/strings.h"
+#include "framework/motion/effort_metrics.h"
+#include "framework/motion/speed_augment.h"
+#include "tools/effort/command.h"
+
+namespace effort::cli {
+namespace {
+
+int run_effort(const std::vector<std::string>& argv) {
+  Args args(argv, {"grouping", "fps", "skeleton"}, {"json"}, "effort");
+  std::string path = args.positional_at(0, "a joints .npy file (T x 22 x 3)");
+  const SkeletonDef& sk = SkeletonDef::builtin(args.get("skeleton", "smpl22"));
+  const Grouping& g = sk.grouping(args.get("grouping", "smpl22_regions"));
+  Joints j = joints_from_array(read_npy(path), path, sk.num_joints());
+  double fps = args.has("fps") ? parse_double(args.get("fps"), "--fps") : 20.0;
+  if (!(fps > 0) || fps > 1000) throw Error(ErrorCode::kInvalidArgument, "effort", "--fps must be in (0, 1000]");
+  j = resample(j, fps, 20.0);
+  EffortTable t = compute_effort(j, g, 20);
+  if (args.has("json")) std::printf("%s\n", t.to_json().c_str());
+  else std::printf("%s: %d frames at 20 fps, grouping %s\n%s", path.c_str(), t.frames, g.name.c_str(), t.to_text().c_str());
+  return 0;
+}
+
+}  // namespace
+EFFORT_COMMAND("effort", "peak and collective effort per region of a joints .npy (20 fps)",
+               "effort effort J.npy [--grouping smpl22_regions|salad_effective] [--fps N] [--json]", run_effort);
+}  // namespace effort::cli

@@ -1,0 +1,96 @@
+#include "tools/effort/command.h"
+
+#include <cstdlib>
+#include <vector>
+
+#include "framework/core/error.h"
+#include "framework/core/strings.h"
+
+namespace effort::cli {
+
+Args::Args(const std::vector<std::string>& argv, const std::set<std::string>& value_flags,
+           const std::set<std::string>& switches, const std::string& command)
+    : command_(command) {
+  std::vector<std::string> known(value_flags.begin(), value_flags.end());
+  known.insert(known.end(), switches.begin(), switches.end());
+  for (size_t i = 0; i < argv.size(); ++i) {
+    const std::string& a = argv[i];
+    if (a.size() > 2 && a.compare(0, 2, "--") == 0) {
+      std::string flag = a.substr(2), value;
+      bool inline_value = false;
+      auto eq = flag.find('=');
+      if (eq != std::string::npos) {
+        value = flag.substr(eq + 1);
+        flag = flag.substr(0, eq);
+        inline_value = true;
+      }
+      if (value_flags.count(flag)) {
+        if (!inline_value) {
+          if (i + 1 >= argv.size()) throw Error(ErrorCode::kInvalidArgument, command_, "--" + flag + " needs a value");
+          value = argv[++i];
+        }
+        values_.insert({flag, value});
+      } else if (switches.count(flag)) {
+        if (inline_value) throw Error(ErrorCode::kInvalidArgument, command_, "--" + flag + " takes no value");
+        switches_.insert(flag);
+      } else {
+        std::string hint = did_you_mean(flag, known);
+        throw Error(ErrorCode::kInvalidArgument, command_,
+                    "unknown option --" + flag + (hint.empty() ? "" : hint) +
+                        (known.empty() ? "" : " (options: --" + join(known, ", --") + ")"));
+      }
+    } else {
+      positional_.push_back(a);
+    }
+  }
+}
+
+bool Args::has(const std::string& flag) const { return switches_.count(flag) || values_.count(flag); }
+
+std::string Args::get(const std::string& flag, const std::string& fallback) const {
+  auto it = values_.find(flag);
+  return it == values_.end() ? fallback : it->second;
+}
+
+std::vector<std::string> Args::all(const std::string& flag) const {
+  std::vector<std::string> out;
+  auto range = values_.equal_range(flag);
+  for (auto it = range.first; it != range.second; ++it) out.push_back(it->second);
+  return out;
+}
+
+std::string Args::require(const std::string& flag) const {
+  auto it = values_.find(flag);
+  if (it == values_.end()) throw Error(ErrorCode::kInvalidArgument, command_, "--" + flag + " is required");
+  return it->second;
+}
+
+const std::string& Args::positional_at(size_t i, const std::string& what) const {
+  if (i >= positional_.size()) throw Error(ErrorCode::kInvalidArgument, command_, "missing " + what);
+  return positional_[i];
+}
+
+namespace {
+std::map<std::string, Command>& table() {
+  static std::map<std::string, Command> t;
+  return t;
+}
+}  // namespace
+
+bool add_command(Command c) {
+  table()[c.name] = std::move(c);
+  return true;
+}
+
+const std::map<std::string, Command>& commands() { return table(); }
+
+std::string shared_dir() {
+  if (const char* env = std::getenv("EFFORT_SHARED")) return env;
+#ifdef EFFORT_SHARED_DIR
+  return EFFORT_SHARED_DIR;
+#else
+  return "../shared";
+#endif
+}
+
+}  // namespace effort::cli

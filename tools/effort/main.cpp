@@ -1,0 +1,65 @@
+// effort: effort-guided human motion diffusion. One binary, one verb per task.
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "framework/core/error.h"
+#include "framework/core/log.h"
+#include "framework/core/strings.h"
+#include "tools/effort/command.h"
+
+namespace {
+
+void usage() {
+  std::printf("usage: effort <command> [args]\n\ncommands:\n");
+  for (const auto& [name, c] : effort::cli::commands()) std::printf("  %-16s %s\n", name.c_str(), c.summary.c_str());
+  std::printf("\n`effort help <command>` shows a command's usage.\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  const auto& cmds = effort::cli::commands();
+  if (args.empty() || args[0] == "help" || args[0] == "--help" || args[0] == "-h") {
+    if (args.size() >= 2) {
+      std::string name = args[1] + (args.size() >= 3 ? " " + args[2] : "");
+      auto it = cmds.find(name);
+      if (it == cmds.end()) it = cmds.find(args[1]);
+      if (it != cmds.end()) {
+        std::printf("usage: %s\n\n%s\n", it->second.usage.c_str(), it->second.summary.c_str());
+        return 0;
+      }
+    }
+    usage();
+    return args.empty() ? 2 : 0;
+  }
+  // Two-word verbs ("motion fk", "data prepare") first, then one-word verbs.
+  const effort::cli::Command* cmd = nullptr;
+  size_t consumed = 0;
+  if (args.size() >= 2) {
+    auto it = cmds.find(args[0] + " " + args[1]);
+    if (it != cmds.end()) { cmd = &it->second; consumed = 2; }
+  }
+  if (!cmd) {
+    auto it = cmds.find(args[0]);
+    if (it != cmds.end()) { cmd = &it->second; consumed = 1; }
+  }
+  if (!cmd) {
+    std::vector<std::string> names;
+    for (const auto& kv : cmds) names.push_back(kv.first);
+    std::string guess = args[0] + (args.size() >= 2 ? " " + args[1] : "");
+    std::fprintf(stderr, "effort: unknown command '%s'%s\n\n", guess.c_str(), effort::did_you_mean(guess, names).c_str());
+    usage();
+    return 2;
+  }
+  try {
+    return cmd->run(std::vector<std::string>(args.begin() + static_cast<long>(consumed), args.end()));
+  } catch (const effort::Error& e) {
+    effort::log::error(e.what());
+    return e.exit_code();
+  } catch (const std::exception& e) {
+    effort::log::error("internal error: ", e.what());
+    return 1;
+  }
+}
