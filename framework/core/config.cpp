@@ -107,6 +107,18 @@ Config load_recursive(const std::string& path, std::vector<std::string>& stack) 
 
 Config::Config() : root_(YAML::NodeType::Map) {}
 
+Config::Config(const Config& o) : root_(YAML::Clone(o.root_)), sources_(o.sources_), file_(o.file_) {}
+
+Config& Config::operator=(const Config& o) {
+  if (this != &o) {
+    root_ = YAML::Node();  // detach from the old tree before taking the clone
+    root_.reset(YAML::Clone(o.root_));
+    sources_ = o.sources_;
+    file_ = o.file_;
+  }
+  return *this;
+}
+
 Config Config::load(const std::string& path) {
   std::vector<std::string> stack;
   Config c = load_recursive(path, stack);
@@ -128,8 +140,12 @@ void Config::record_sources(const std::string& path, const YAML::Node& node, con
   Source s = source_of(path, node);
   if (!s.file.empty()) sources_[path] = s;
   if (node.IsMap()) {
-    for (auto it = node.begin(); it != node.end(); ++it)
-      record_sources(join_path(path, it->first.as<std::string>()), it->second, source_of);
+    for (auto it = node.begin(); it != node.end(); ++it) {
+      std::string child = join_path(path, it->first.as<std::string>());
+      Source ks = source_of(child + "@key", it->first);
+      if (!ks.file.empty()) sources_[child + "@key"] = ks;
+      record_sources(child, it->second, source_of);
+    }
   } else if (node.IsSequence()) {
     for (size_t i = 0; i < node.size(); ++i) record_sources(join_path(path, std::to_string(i)), node[i], source_of);
   }
@@ -137,7 +153,8 @@ void Config::record_sources(const std::string& path, const YAML::Node& node, con
 
 void Config::forget_sources(const std::string& path) {
   for (auto it = sources_.begin(); it != sources_.end();) {
-    if (path.empty() || it->first == path || starts_with(it->first, path + ".")) it = sources_.erase(it);
+    if (path.empty() || it->first == path || it->first == path + "@key" || starts_with(it->first, path + "."))
+      it = sources_.erase(it);
     else ++it;
   }
 }
@@ -147,8 +164,12 @@ void Config::merge_at(const std::string& path, const YAML::Node& node, const Sou
   if (node.IsMap() && existing.IsDefined() && existing.IsMap()) {
     Source s = source_of(path, node);
     if (!path.empty() && !s.file.empty() && !sources_.count(path)) sources_[path] = s;
-    for (auto it = node.begin(); it != node.end(); ++it)
-      merge_at(join_path(path, it->first.as<std::string>()), it->second, source_of);
+    for (auto it = node.begin(); it != node.end(); ++it) {
+      std::string child = join_path(path, it->first.as<std::string>());
+      merge_at(child, it->second, source_of);
+      Source ks = source_of(child + "@key", it->first);
+      if (!ks.file.empty()) sources_[child + "@key"] = ks;
+    }
     return;
   }
   forget_sources(path);
@@ -257,6 +278,11 @@ Source Config::source(const std::string& dotted) const {
 }
 
 std::string Config::where(const std::string& dotted) const { return source(dotted).str(); }
+
+Source Config::key_source(const std::string& dotted) const {
+  auto it = sources_.find(dotted + "@key");
+  return it != sources_.end() ? it->second : source(dotted);
+}
 
 namespace {
 

@@ -21,6 +21,11 @@ struct Source {
 class Config {
  public:
   Config();
+  // Copies are deep: yaml-cpp nodes share their tree, and a sweep run must never edit its base.
+  Config(const Config& other);
+  Config& operator=(const Config& other);
+  Config(Config&&) = default;
+  Config& operator=(Config&&) = default;
   /// Loads `path`, resolving `base:` (a path or a list, relative to the including file) first.
   static Config load(const std::string& path);
   static Config parse(const std::string& yaml_text, const std::string& name = "<string>");
@@ -43,6 +48,8 @@ class Config {
   Source source(const std::string& dotted) const;
   /// "file:line:col: path: message" (location left out when unknown).
   std::string where(const std::string& dotted) const;
+  /// The source of the key (not the value) at `dotted`, for "unknown key" messages.
+  Source key_source(const std::string& dotted) const;
   const std::string& file() const { return file_; }
 
   /// The resolved YAML, each value followed by "# source" when `with_sources`.

@@ -54,7 +54,10 @@ void Progress::draw(bool final_line) {
   double el = elapsed_seconds();
   double rate = el > 0 ? done_ / el : 0;
   char buf[512];
-  if (final_line) {
+  if (final_line && unit_ == "%") {
+    std::snprintf(buf, sizeof buf, "%s done in %s%s%s", label_.c_str(), format_duration(el).c_str(),
+                  extra_.empty() ? "" : " | ", extra_.c_str());
+  } else if (final_line) {
     std::snprintf(buf, sizeof buf, "%s %ld/%ld %s in %s (%.1f %s/s)%s%s", label_.c_str(), done_,
                   total_, unit_.c_str(), format_duration(el).c_str(), rate, unit_.c_str(),
                   extra_.empty() ? "" : " | ", extra_.c_str());

@@ -277,7 +277,7 @@ void validate(Config& cfg, const std::string& path, const Schema& schema, std::v
       std::string key = it->first.as<std::string>();
       if (!schema.find(key)) {
         std::string p = join_path(path, key);
-        issues.push_back({cfg.where(p), p, "unknown key '" + key + "'" + did_you_mean(key, known) +
+        issues.push_back({cfg.key_source(p).str(), p, "unknown key '" + key + "'" + did_you_mean(key, known) +
                                                (known.empty() ? "" : " (known: " + join(known, ", ") + ")")});
       }
     }

@@ -21,7 +21,7 @@ struct Field {
   std::string name;
   FieldType type = FieldType::kAny;
   std::string doc;
-  YAML::Node default_value;  // undefined: no default
+  YAML::Node default_value{YAML::NodeType::Undefined};  // undefined: no default
   bool required = false;
   std::optional<double> min, max;       // numbers; list lengths use min_items/max_items
   std::vector<std::string> choices;     // strings, or the elements of a list of strings

@@ -162,8 +162,9 @@ std::vector<Caption> captions_for_labels(const std::string& content, const std::
   std::vector<Caption> out;
   out.push_back(make(tagged("a person") + verb + rest + adv));
   if (!man.adjective.empty()) {
-    out.push_back(make(tagged("a") + adj + tagged("person") + verb + rest));
-    out.push_back(make(tagged("someone") + verb + rest + tagged("in a") + adj + tagged("way")));
+    const char* article = std::string("aeiou").find(man.adjective[0]) != std::string::npos ? "an" : "a";
+    out.push_back(make(tagged(article) + adj + tagged("person") + verb + rest));
+    out.push_back(make(tagged("someone") + verb + rest + tagged(std::string("in ") + article) + adj + tagged("way")));
   } else {
     out.push_back(make(tagged("someone") + verb + rest));
     out.push_back(make(tagged("the person") + verb + rest));

@@ -1,0 +1,39 @@
+#pragma once
+// Helpers shared by the tests: paths of the shared data, temporary folders, running the CLI.
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+namespace effort::test {
+
+inline std::string shared() {
+  const char* env = std::getenv("EFFORT_SHARED");
+  return env ? env : EFFORT_SHARED_DIR;
+}
+inline std::string samples() { return shared() + "/data/bandai-namco/samples"; }
+inline std::string hml_sample() { return shared() + "/data/humanml3d-sample"; }
+
+/// A fresh temporary folder removed at the end of the test.
+class TempDir {
+ public:
+  TempDir() {
+    std::string tmpl = (std::filesystem::temp_directory_path() / "effort_test_XXXXXX").string();
+    path_ = mkdtemp(tmpl.data());
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  const std::string& path() const { return path_; }
+  std::string operator/(const std::string& name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
+
+/// Runs the effort CLI; returns its exit code, with stdout+stderr in `output`.
+int run_cli(const std::string& args, std::string* output = nullptr);
+
+void write_text(const std::string& path, const std::string& text);
+
+}  // namespace effort::test

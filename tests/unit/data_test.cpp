@@ -1,0 +1,198 @@
+// Captions, splits, `effort data prepare` on the real sample clips, and the dataset plugin.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+#include "framework/core/config.h"
+#include "framework/core/error.h"
+#include "framework/core/registry.h"
+#include "framework/core/schema.h"
+#include "framework/core/strings.h"
+#include "framework/data/captions.h"
+#include "framework/data/dataset.h"
+#include "framework/data/prepare.h"
+#include "framework/data/splits.h"
+#include "framework/motion/humanml3d.h"
+#include "tests/test_support.h"
+
+namespace fs = std::filesystem;
+
+namespace effort {
+namespace {
+
+TEST(Captions, HumanML3DLineFormatWithTokens) {
+  auto c = captions_for_labels("wave-left-hand", "active");
+  ASSERT_EQ(c.size(), 3u);
+  EXPECT_EQ(c[0].line(), "a person waves their left hand energetically.#a/DET person/NOUN wave/VERB their/DET left/ADJ hand/NOUN energetically/ADV#0.0#0.0");
+  EXPECT_EQ(c[1].text, "an energetic person waves their left hand.");
+  auto n = captions_for_labels("walk", "normal");
+  EXPECT_EQ(n[0].text, "a person walks forward.");
+  Caption p = parse_caption_line(c[0].line(), "t.txt:1");
+  EXPECT_EQ(p.text, c[0].text);
+  EXPECT_EQ(p.tokens.size(), 7u);
+  EXPECT_THROW(parse_caption_line("no separators", "t.txt:1"), Error);
+  EXPECT_THROW(parse_caption_line("#a/DET#0#0", "t.txt:1"), Error);
+}
+
+TEST(Splits, StratifiedDeterministicAndEveryStratumInEverySplit) {
+  std::map<std::string, std::string> strata;
+  for (int i = 0; i < 40; ++i) strata["walk_" + std::to_string(i)] = "walk";
+  for (int i = 0; i < 5; ++i) strata["bow_" + std::to_string(i)] = "bow";
+  auto a = stratified_split(strata, {}, 7), b = stratified_split(strata, {}, 7), c = stratified_split(strata, {}, 8);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+  std::map<std::string, std::map<std::string, int>> count;
+  for (const auto& [k, s] : a) count[strata[k]][s]++;
+  EXPECT_EQ(count["walk"]["test"], 2);
+  EXPECT_EQ(count["walk"]["val"], 6);
+  EXPECT_EQ(count["walk"]["train"], 32);
+  for (const char* s : {"train", "val", "test"}) EXPECT_GE(count["bow"][s], 1) << s;
+}
+
+TEST(Prepare, LabelsComeFromBandaiFileNames) {
+  ClipLabels l = labels_from_name("dataset-2_wave-left-hand_active_001.bvh");
+  EXPECT_EQ(l.dataset, "dataset-2");
+  EXPECT_EQ(l.content, "wave-left-hand");
+  EXPECT_EQ(l.style, "active");
+  EXPECT_EQ(l.take, "001");
+}
+
+class PreparedSamples : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir();
+    PrepareOptions o;
+    o.source = test::samples();
+    o.out = dir_->path();
+    summary_ = new PrepareSummary(prepare_dataset(o));
+  }
+  static void TearDownTestSuite() {
+    delete summary_;
+    delete dir_;
+  }
+  static double effort_of(const std::string& id, const std::string& column) {
+    std::ifstream in(dir_->path() + "/index.csv");
+    std::string header, line;
+    std::getline(in, header);
+    auto cols = split(header, ',');
+    size_t c = std::find(cols.begin(), cols.end(), column) - cols.begin();
+    while (std::getline(in, line)) {
+      auto v = split(line, ',');
+      if (v[0] == id) return std::stod(v.at(c));
+    }
+    ADD_FAILURE() << "no row " << id;
+    return 0;
+  }
+  static test::TempDir* dir_;
+  static PrepareSummary* summary_;
+};
+test::TempDir* PreparedSamples::dir_ = nullptr;
+PrepareSummary* PreparedSamples::summary_ = nullptr;
+
+TEST_F(PreparedSamples, WritesTheHumanML3DLayout) {
+  const std::string& d = dir_->path();
+  for (const char* f : {"Mean.npy", "Std.npy", "train.txt", "val.txt", "test.txt", "all.txt", "index.csv", "baseline_effort.yaml", "README.md"})
+    EXPECT_TRUE(fs::exists(d + "/" + f)) << f;
+  EXPECT_TRUE(fs::exists(d + "/new_joint_vecs/dataset-2_walk_normal_001.npy"));
+  EXPECT_TRUE(fs::exists(d + "/new_joints/F1_dataset-2_walk_normal_001.npy"));
+  EXPECT_TRUE(fs::exists(d + "/texts/S2_dataset-2_walk_normal_001_w1.txt"));  // slowed x3: cut into windows
+  EXPECT_EQ(summary_->clips_read, 12);
+  // dash_normal_001 has 20 frames at 30 fps: 13 at 20 fps, too short.
+  EXPECT_EQ(summary_->clips_used, 11);
+  EXPECT_EQ(summary_->skipped.at("shorter than 40 frames at 20 fps"), 1);
+  NdArray f = read_npy(d + "/new_joint_vecs/dataset-2_walk_normal_001.npy");
+  EXPECT_EQ(f.shape[1], 263u);
+  EXPECT_LE(f.shape[0], 196u);
+  EXPECT_GE(f.shape[0], 40u);
+  NdArray s = read_npy(d + "/Std.npy");
+  for (double v : s.data) EXPECT_GT(v, 0);
+}
+
+TEST_F(PreparedSamples, EffortTableIsPlausible) {
+  // Walking: legs and arms move more than the root at their peak.
+  for (const char* id : {"dataset-2_walk_normal_001", "dataset-1_walk_tired_001", "dataset-2_walk_active_001"}) {
+    double root = effort_of(id, "root_peak");
+    for (const char* r : {"left_lower_peak", "right_lower_peak", "left_upper_peak", "right_upper_peak"})
+      EXPECT_GT(effort_of(id, r), root) << id << " " << r;
+    EXPECT_GT(effort_of(id, "left_lower_collective"), 0.98 * effort_of(id, "root_collective")) << id;
+  }
+  // One-hand waves: the waving arm far above the still one.
+  EXPECT_GT(effort_of("dataset-2_wave-left-hand_active_001", "left_upper_peak"),
+            3 * effort_of("dataset-2_wave-left-hand_active_001", "right_upper_peak"));
+  EXPECT_GT(effort_of("dataset-2_wave-right-hand_exhausted_001", "right_upper_collective"),
+            3 * effort_of("dataset-2_wave-right-hand_exhausted_001", "left_upper_collective"));
+  // Faster copies have higher peaks.
+  EXPECT_GT(effort_of("F2_dataset-2_walk_normal_001", "root_peak"), 2 * effort_of("dataset-2_walk_normal_001", "root_peak"));
+  EffortTable t = read_baseline_effort(dir_->path() + "/baseline_effort.yaml");
+  EXPECT_EQ(t.regions.size(), 7u);
+  EXPECT_NEAR(t.region("root").peak, summary_->baseline.region("root").peak, 1e-6);
+}
+
+TEST_F(PreparedSamples, DatasetPluginReadsIt) {
+  Config c = Config::parse("data: {type: humanml3d, root: '" + dir_->path() + "', split: all, augmented: false}\n");
+  validate_experiment(c);
+  auto ds = Registry<Dataset>::instance().create(ConfigNode(c, "data"));
+  EXPECT_EQ(ds->size(), static_cast<size_t>(summary_->motions_written));
+  EXPECT_EQ(ds->item(0).captions.size(), 3u);
+  EXPECT_EQ(ds->mean().shape[0], 263u);
+  NdArray j = ds->joints(0);
+  EXPECT_EQ(j.shape[0], static_cast<size_t>(ds->item(0).frames()));
+}
+
+TEST(HumanML3DDataset, ReadsTheRealReleaseLayout) {
+  test::TempDir d;
+  for (const char* sub : {"new_joint_vecs", "new_joints", "texts"}) fs::create_directories(d / sub);
+  fs::copy_file(test::hml_sample() + "/new_joint_vecs/012314.npy", d / "new_joint_vecs/012314.npy");
+  fs::copy_file(test::hml_sample() + "/new_joints/012314.npy", d / "new_joints/012314.npy");
+  fs::copy_file(test::hml_sample() + "/Mean.npy", d / "Mean.npy");
+  fs::copy_file(test::hml_sample() + "/Std.npy", d / "Std.npy");
+  test::write_text(d / "texts/012314.txt", "a man walks in a circle.#a/DET man/NOUN walk/VERB in/ADP a/DET circle/NOUN#0.0#0.0\n"
+                                           "someone walks around.#someone/PRON walk/VERB around/ADV#nan#nan\n");
+  test::write_text(d / "test.txt", "012314\nmissing_id\n");
+  Config c = Config::parse("data: {type: humanml3d, root: '" + d.path() + "', split: test}\n");
+  validate_experiment(c);
+  auto ds = Registry<Dataset>::instance().create(ConfigNode(c, "data"));
+  ASSERT_EQ(ds->size(), 1u);
+  EXPECT_EQ(ds->item(0).frames(), 170);
+  EXPECT_EQ(ds->item(0).captions[1].text, "someone walks around.");
+}
+
+TEST(HumanML3DDataset, MissingOrBrokenLayoutsAreClearErrors) {
+  test::TempDir d;
+  Config c = Config::parse("data: {type: humanml3d, root: '" + d.path() + "/nope'}\n");
+  validate_experiment(c);
+  EXPECT_THROW(Registry<Dataset>::instance().create(ConfigNode(c, "data")), Error);
+  // Empty folder: no Mean.npy.
+  Config e = Config::parse("data: {type: humanml3d, root: '" + d.path() + "'}\n");
+  validate_experiment(e);
+  EXPECT_THROW(Registry<Dataset>::instance().create(ConfigNode(e, "data")), Error);
+  // Empty split list.
+  fs::copy_file(test::hml_sample() + "/Mean.npy", d / "Mean.npy");
+  fs::copy_file(test::hml_sample() + "/Std.npy", d / "Std.npy");
+  test::write_text(d / "train.txt", "");
+  EXPECT_THROW(Registry<Dataset>::instance().create(ConfigNode(e, "data")), Error);
+}
+
+TEST(Prepare, EmptyOrMissingSourcesAreClearErrors) {
+  test::TempDir d, out;
+  PrepareOptions o;
+  o.source = d.path();
+  o.out = out.path();
+  EXPECT_THROW(prepare_dataset(o), Error);
+  o.source = d / "nope";
+  EXPECT_THROW(prepare_dataset(o), Error);
+  // A folder whose only clip is malformed: skipped with its reason, then "no usable clips".
+  test::write_text(d / "dataset-1_walk_normal_001.bvh", "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0");
+  o.source = d.path();
+  try {
+    prepare_dataset(o);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no usable clips"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace effort

@@ -1,0 +1,70 @@
+#include <gtest/gtest.h>
+
+#include "framework/core/error.h"
+#include "framework/core/registry.h"
+#include "framework/data/dataset.h"
+#include "framework/motion/retarget.h"
+
+namespace effort {
+namespace {
+
+struct Widget {
+  static constexpr const char* kKind = "test_widget";
+  virtual ~Widget() = default;
+  virtual int value() const = 0;
+};
+struct Seven : Widget {
+  explicit Seven(const ConfigNode& n) : v(static_cast<int>(n.get_int("v"))) {}
+  static Schema schema() { return Schema().integer("v", 7, 0, 100, "value"); }
+  int value() const override { return v; }
+  int v;
+};
+EFFORT_REGISTER(Widget, "seven", Seven, "a test widget");
+
+TEST(Registry, CreatesRegisteredPluginFromConfig) {
+  auto n = ConfigNode::standalone("type: seven\nv: 9\n");
+  auto w = Registry<Widget>::instance().create(n);
+  EXPECT_EQ(w->value(), 9);
+  ASSERT_NE(registries::find("test_widget"), nullptr);
+}
+
+TEST(Registry, UnknownNameListsKnownAndNearest) {
+  auto n = ConfigNode::standalone("type: sevn\n");
+  try {
+    Registry<Widget>::instance().create(n);
+    FAIL();
+  } catch (const Error& e) {
+    std::string m = e.what();
+    EXPECT_NE(m.find("unknown test_widget plugin 'sevn', did you mean 'seven'?"), std::string::npos) << m;
+    EXPECT_NE(m.find("known: seven"), std::string::npos) << m;
+    EXPECT_NE(m.find("<inline>:1:7"), std::string::npos) << m;
+  }
+}
+
+TEST(Registry, DuplicateRegistrationNamesBothLocations) {
+  try {
+    Registry<Widget>::instance().add("seven", "again", Schema(), nullptr, "other.cpp", 12);
+    FAIL();
+  } catch (const Error& e) {
+    std::string m = e.what();
+    EXPECT_NE(m.find("duplicate test_widget plugin 'seven'"), std::string::npos) << m;
+    EXPECT_NE(m.find("registry_test.cpp"), std::string::npos) << m;
+    EXPECT_NE(m.find("other.cpp:12"), std::string::npos) << m;
+  }
+}
+
+// Fails if the linker dropped a plugin's static registrar from the binary.
+TEST(Registry, ExpectedPluginsArePresent) {
+  const std::map<std::string, std::vector<std::string>> expected = {
+      {"dataset", {"humanml3d"}},
+      {"bvh_preset", {"bandai", "cmu"}},
+  };
+  for (const auto& [kind, names] : expected) {
+    RegistryBase* r = registries::find(kind);
+    ASSERT_NE(r, nullptr) << kind;
+    for (const auto& n : names) EXPECT_NE(r->find(n), nullptr) << kind << "/" << n;
+  }
+}
+
+}  // namespace
+}  // namespace effort

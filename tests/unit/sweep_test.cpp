@@ -1,0 +1,56 @@
+#include <gtest/gtest.h>
+
+#include "framework/core/error.h"
+#include "framework/sweep/sweep.h"
+
+namespace effort {
+namespace {
+
+TEST(Sweep, GridIsTheCartesianProductMinusExclusions) {
+  Config c = Config::parse(
+      "name: abl\ndata: {type: humanml3d}\nsweep:\n  mode: grid\n  params:\n    data.split: [train, val]\n"
+      "    data.min_frames: [40, 60, 80]\n  exclude:\n    - {data.split: val, data.min_frames: 80}\n");
+  auto runs = expand_sweep(c);
+  ASSERT_EQ(runs.size(), 5u);
+  EXPECT_EQ(runs[0].overrides_text(), "data.split=train data.min_frames=40");
+  EXPECT_EQ(runs[4].overrides_text(), "data.split=val data.min_frames=60");
+  EXPECT_EQ(runs[4].config.at("data.min_frames").as<int>(), 60);
+  EXPECT_FALSE(runs[0].config.has("sweep"));
+  EXPECT_EQ(runs[0].name, "abl-0_split=train_min_frames=40");
+}
+
+TEST(Sweep, ZipPairsValuesAndListNamesRuns) {
+  Config z = Config::parse("data: {type: humanml3d}\nsweep: {mode: zip, params: {data.split: [train, val], data.min_frames: [40, 50]}}\n");
+  auto runs = expand_sweep(z);
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_EQ(runs[1].overrides_text(), "data.split=val data.min_frames=50");
+  Config l = Config::parse("data: {type: humanml3d}\nsweep:\n  mode: list\n  runs:\n    - {name: a, set: {data.split: val}}\n    - {name: b, set: {data.limit: 3}}\n");
+  auto lr = expand_sweep(l);
+  ASSERT_EQ(lr.size(), 2u);
+  EXPECT_EQ(lr[0].name, "a");
+  EXPECT_EQ(lr[1].config.at("data.limit").as<int>(), 3);
+}
+
+TEST(Sweep, EveryPointIsValidatedBeforeAnyRun) {
+  Config c = Config::parse("data: {type: humanml3d}\nsweep: {mode: grid, params: {data.split: [train, bogus, worse]}}\n", "s.yaml");
+  try {
+    expand_sweep(c);
+    FAIL();
+  } catch (const Error& e) {
+    std::string m = e.what();
+    EXPECT_NE(m.find("2 errors"), std::string::npos) << m;
+    EXPECT_NE(m.find("'bogus' is not one of"), std::string::npos) << m;
+    EXPECT_NE(m.find("'worse' is not one of"), std::string::npos) << m;
+  }
+}
+
+TEST(Sweep, MalformedBlocksAreReported) {
+  EXPECT_THROW(expand_sweep(Config::parse("sweep: {mode: grd, params: {a: [1]}}")), Error);
+  EXPECT_THROW(expand_sweep(Config::parse("sweep: {mode: zip, params: {a: [1, 2], b: [1]}}")), Error);
+  EXPECT_THROW(expand_sweep(Config::parse("sweep: {mode: grid, params: {a: 3}}")), Error);
+  EXPECT_THROW(expand_sweep(Config::parse("sweep: {mode: list}")), Error);
+  EXPECT_EQ(expand_sweep(Config::parse("name: one")).size(), 1u);
+}
+
+}  // namespace
+}  // namespace effort
