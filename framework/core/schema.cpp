@@ -256,6 +256,7 @@ void validate_field(Config& cfg, const std::string& path, const Field& f, std::v
       else if (f.sub) validate(cfg, path, *f.sub, issues);
       break;
     case FieldType::kPlugin:
+      if (n.IsMap() && !n["type"] && f.default_value.IsDefined()) cfg.set(join_path(path, "type"), YAML::Clone(f.default_value), Source{"default"});
       validate_plugin(cfg, path, f.plugin_kind, issues);
       break;
     case FieldType::kAny:

@@ -1,0 +1,130 @@
+// The effort binary end to end: every bad input gives a clear message and a non-zero exit.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <limits>
+
+#include "framework/motion/npy.h"
+#include "tests/test_support.h"
+
+namespace effort {
+namespace {
+
+using test::run_cli;
+
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+TEST(Cli, PluginsListsEveryKindWithDocs) {
+  std::string out;
+  ASSERT_EQ(run_cli("plugins", &out), 0) << out;
+  EXPECT_TRUE(contains(out, "dataset:")) << out;
+  EXPECT_TRUE(contains(out, "humanml3d")) << out;
+  EXPECT_TRUE(contains(out, "bandai")) << out;
+  ASSERT_EQ(run_cli("plugins bvh_preset", &out), 0);
+  EXPECT_FALSE(contains(out, "humanml3d"));
+  EXPECT_EQ(run_cli("plugins datset", &out), 1);
+  EXPECT_TRUE(contains(out, "did you mean 'dataset'?")) << out;
+}
+
+TEST(Cli, ConfigPrintsResolvedYamlWithSources) {
+  std::string out;
+  std::string exp = std::string(EFFORT_SOURCE_DIR) + "/experiments/quickstart.yaml";
+  ASSERT_EQ(run_cli(exp + " data.split=val", nullptr), 2);  // not a command
+  ASSERT_EQ(run_cli("config " + exp + " data.split=val", &out), 0) << out;
+  EXPECT_TRUE(contains(out, "split: val  # command line")) << out;
+  EXPECT_TRUE(contains(out, "experiments/data.yaml:4:9")) << out;
+  EXPECT_TRUE(contains(out, "limit: 0  # default")) << out;
+}
+
+TEST(Cli, ConfigErrorsExitTwoAndListEveryProblem) {
+  test::TempDir d;
+  test::write_text(d / "bad.yaml", "name: x\ndata:\n  type: humanml3d\n  split: trian\n  min_frames: -3\nseeed: 4\n");
+  std::string out;
+  EXPECT_EQ(run_cli("config " + (d / "bad.yaml"), &out), 2);
+  EXPECT_TRUE(contains(out, "3 errors")) << out;
+  EXPECT_TRUE(contains(out, "bad.yaml:4:10: data.split: 'trian' is not one of: train, val, test, all, did you mean 'train'?")) << out;
+  EXPECT_TRUE(contains(out, "bad.yaml:6:1: seeed: unknown key 'seeed', did you mean 'seed'?")) << out;
+  EXPECT_TRUE(contains(out, "data.min_frames: value -3 out of range")) << out;
+  test::write_text(d / "broken.yaml", "name: [x\n");
+  EXPECT_EQ(run_cli("config " + (d / "broken.yaml"), &out), 2);
+  EXPECT_TRUE(contains(out, "malformed YAML")) << out;
+  EXPECT_EQ(run_cli("config " + (d / "missing.yaml"), &out), 1);
+  EXPECT_EQ(run_cli("config " + (d / "bad.yaml") + " noequals", &out), 2);
+}
+
+TEST(Cli, SweepDryRunPrintsValidatedRuns) {
+  std::string out;
+  ASSERT_EQ(run_cli("sweep " + std::string(EFFORT_SOURCE_DIR) + "/experiments/ablations.yaml --dry-run", &out), 0) << out;
+  EXPECT_TRUE(contains(out, "2 runs (all validated)")) << out;
+  EXPECT_TRUE(contains(out, "no_augmentation")) << out;
+  EXPECT_TRUE(contains(out, "data.augmented=false")) << out;
+}
+
+TEST(Cli, MotionCommandsRoundTripARealClip) {
+  test::TempDir d;
+  std::string out;
+  ASSERT_EQ(run_cli("motion fk " + test::samples() + "/dataset-2_wave-left-hand_active_001.bvh --preset bandai --out " + (d / "j30.npy"), &out), 0) << out;
+  NdArray j30 = read_npy(d / "j30.npy");
+  EXPECT_EQ(j30.shape, (std::vector<size_t>{181, 22, 3}));
+  ASSERT_EQ(run_cli("effort " + (d / "j30.npy") + " --fps 30 --json", &out), 0) << out;
+  EXPECT_TRUE(contains(out, "{\"fps\":20,\"frames\":121,\"groups\":{\"root\":{\"peak\":")) << out;
+  ASSERT_EQ(run_cli("motion features " + (d / "j30.npy") + " --out " + (d / "f.npy"), &out), 0) << out;
+  ASSERT_EQ(run_cli("motion joints " + (d / "f.npy") + " --out " + (d / "j.npy"), &out), 0) << out;
+  EXPECT_EQ(read_npy(d / "j.npy").shape, (std::vector<size_t>{180, 22, 3}));
+  ASSERT_EQ(run_cli("effort " + (d / "j.npy") + " --grouping salad_effective", &out), 0) << out;
+  EXPECT_TRUE(contains(out, "left_upper")) << out;
+}
+
+TEST(Cli, BadInputsFailWithClearMessages) {
+  test::TempDir d;
+  std::string out;
+  std::string bvh = read_file(test::samples() + "/dataset-2_walk_normal_001.bvh");
+  test::write_text(d / "cut.bvh", bvh.substr(0, bvh.size() / 2));
+  EXPECT_EQ(run_cli("motion fk " + (d / "cut.bvh") + " --out " + (d / "x.npy"), &out), 1);
+  EXPECT_TRUE(contains(out, "cut.bvh:") && contains(out, "truncated motion data")) << out;
+  EXPECT_FALSE(std::filesystem::exists(d / "x.npy"));
+  EXPECT_EQ(run_cli("motion fk " + test::samples() + "/dataset-2_walk_normal_001.bvh --preset cmu --out " + (d / "x.npy"), &out), 1);
+  EXPECT_TRUE(contains(out, "which the file does not have")) << out;
+  EXPECT_EQ(run_cli("motion fk " + test::samples() + "/dataset-2_walk_normal_001.bvh --preset nope --out " + (d / "x.npy"), &out), 1);
+  EXPECT_TRUE(contains(out, "unknown BVH preset 'nope'")) << out;
+  test::write_text(d / "text.npy", "not numpy");
+  EXPECT_EQ(run_cli("effort " + (d / "text.npy"), &out), 1);
+  EXPECT_TRUE(contains(out, "not a .npy file")) << out;
+  NdArray wrong;
+  wrong.shape = {10, 21, 3};
+  wrong.data.assign(630, 0);
+  write_npy(d / "wrong.npy", wrong);
+  EXPECT_EQ(run_cli("effort " + (d / "wrong.npy"), &out), 1);
+  EXPECT_TRUE(contains(out, "expected 22 joints")) << out;
+  NdArray nan;
+  nan.shape = {10, 22, 3};
+  nan.data.assign(660, 0);
+  nan.data[5] = std::numeric_limits<double>::quiet_NaN();
+  write_npy(d / "nan.npy", nan);
+  EXPECT_EQ(run_cli("motion features " + (d / "nan.npy") + " --out " + (d / "f.npy"), &out), 1);
+  EXPECT_TRUE(contains(out, "NaN")) << out;
+  EXPECT_EQ(run_cli("motion joints " + (d / "wrong.npy") + " --out " + (d / "f.npy"), &out), 1);
+  EXPECT_TRUE(contains(out, "expected HumanML3D features of shape (frames, 263)")) << out;
+  EXPECT_EQ(run_cli("effort " + (d / "missing.npy"), &out), 1);
+  EXPECT_TRUE(contains(out, "does not exist")) << out;
+  EXPECT_EQ(run_cli("effort " + (d / "wrong.npy") + " --grouping nope", &out), 1);
+  EXPECT_EQ(run_cli("effort --jsn x", &out), 1);
+  EXPECT_TRUE(contains(out, "unknown option --jsn, did you mean 'json'?")) << out;
+  EXPECT_EQ(run_cli("frobnicate", &out), 2);
+  EXPECT_EQ(run_cli("data prepare --source " + (d / "empty") + " --out " + (d / "o"), &out), 1);
+  EXPECT_TRUE(contains(out, "does not exist")) << out;
+}
+
+TEST(Cli, DataPrepareAndInfoOnRealClips) {
+  test::TempDir d;
+  std::string out;
+  ASSERT_EQ(run_cli("data prepare --source " + test::samples() + " --out " + (d / "bn") + " --no-augment", &out), 0) << out;
+  EXPECT_TRUE(contains(out, "clips read 12, used 11; motions written 12 (+0 augmented)")) << out;
+  EXPECT_TRUE(contains(out, "1 x shorter than 40 frames at 20 fps")) << out;
+  EXPECT_TRUE(contains(out, "left_upper")) << out;
+  ASSERT_EQ(run_cli("data info --root " + (d / "bn") + " --split all", &out), 0) << out;
+  EXPECT_TRUE(contains(out, "12 motions")) << out;
+}
+
+}  // namespace
+}  // namespace effort
