@@ -9,3 +9,10 @@ add_library(effort_framework OBJECT ${EFFORT_FRAMEWORK_SOURCES})
 target_link_libraries(effort_framework PUBLIC yaml-cpp LibArchive::LibArchive ZLIB::ZLIB Threads::Threads)
 file(GLOB EFFORT_SKELETONS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/motion/skeletons/*.yaml)
 effort_embed_resources(effort_framework ${EFFORT_SKELETONS})
+
+# Torch-heavy parts of the engine (diffusion now; models and training later), behind one
+# precompiled header.
+file(GLOB EFFORT_TORCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/diffusion/*.cpp)
+add_library(effort_torch OBJECT ${EFFORT_TORCH_SOURCES})
+target_link_libraries(effort_torch PUBLIC effort_framework)
+effort_use_torch(effort_torch)
