@@ -37,3 +37,23 @@ int run_cli(const std::string& args, std::string* output = nullptr);
 void write_text(const std::string& path, const std::string& text);
 
 }  // namespace effort::test
+
+#include <gtest/gtest.h>
+
+#include "framework/core/error.h"
+
+namespace effort::test {
+
+/// The message of the effort::Error that `f` throws; a test failure if it throws none.
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const effort::Error& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "expected an effort::Error";
+  return "";
+}
+
+}  // namespace effort::test

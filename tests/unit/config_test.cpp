@@ -100,26 +100,16 @@ TEST(Schema, FillsDefaultsWithDefaultSource) {
 
 TEST(Schema, ExperimentValidatesPluginSections) {
   Config c = Config::parse("data:\n  type: humanml3dd\n", "exp.yaml");
-  try {
-    validate_experiment(c);
-    FAIL();
-  } catch (const Error& e) {
-    std::string m = e.what();
-    EXPECT_NE(m.find("exp.yaml:2:9: data.type: unknown dataset plugin 'humanml3dd', did you mean 'humanml3d'?"), std::string::npos) << m;
-  }
+  std::string m = test::error_of([&] { validate_experiment(c); });
+  EXPECT_NE(m.find("exp.yaml:2:9: data.type: unknown dataset plugin 'humanml3dd', did you mean 'humanml3d'?"), std::string::npos) << m;
   Config ok = Config::parse("data:\n  type: humanml3d\n  split: test\n");
   validate_experiment(ok);
   EXPECT_EQ(ok.at("data.min_frames").as<int>(), 40);
   Config bad = Config::parse("data:\n  type: humanml3d\n  split: tset\n  min_frames: 0\n");
-  try {
-    validate_experiment(bad);
-    FAIL();
-  } catch (const Error& e) {
-    std::string m = e.what();
-    EXPECT_NE(m.find("2 errors"), std::string::npos) << m;
-    EXPECT_NE(m.find("data.split"), std::string::npos) << m;
-    EXPECT_NE(m.find("data.min_frames"), std::string::npos) << m;
-  }
+  std::string mb = test::error_of([&] { validate_experiment(bad); });
+  EXPECT_NE(mb.find("2 errors"), std::string::npos) << mb;
+  EXPECT_NE(mb.find("data.split"), std::string::npos) << mb;
+  EXPECT_NE(mb.find("data.min_frames"), std::string::npos) << mb;
 }
 
 }  // namespace

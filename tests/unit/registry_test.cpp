@@ -4,6 +4,7 @@
 #include "framework/core/registry.h"
 #include "framework/data/dataset.h"
 #include "framework/motion/retarget.h"
+#include "tests/test_support.h"
 
 namespace effort {
 namespace {
@@ -30,27 +31,17 @@ TEST(Registry, CreatesRegisteredPluginFromConfig) {
 
 TEST(Registry, UnknownNameListsKnownAndNearest) {
   auto n = ConfigNode::standalone("type: sevn\n");
-  try {
-    Registry<Widget>::instance().create(n);
-    FAIL();
-  } catch (const Error& e) {
-    std::string m = e.what();
-    EXPECT_NE(m.find("unknown test_widget plugin 'sevn', did you mean 'seven'?"), std::string::npos) << m;
-    EXPECT_NE(m.find("known: seven"), std::string::npos) << m;
-    EXPECT_NE(m.find("<inline>:1:7"), std::string::npos) << m;
-  }
+  std::string m = test::error_of([&] { Registry<Widget>::instance().create(n); });
+  EXPECT_NE(m.find("unknown test_widget plugin 'sevn', did you mean 'seven'?"), std::string::npos) << m;
+  EXPECT_NE(m.find("known: seven"), std::string::npos) << m;
+  EXPECT_NE(m.find("<inline>:1:7"), std::string::npos) << m;
 }
 
 TEST(Registry, DuplicateRegistrationNamesBothLocations) {
-  try {
-    Registry<Widget>::instance().add("seven", "again", Schema(), nullptr, "other.cpp", 12);
-    FAIL();
-  } catch (const Error& e) {
-    std::string m = e.what();
-    EXPECT_NE(m.find("duplicate test_widget plugin 'seven'"), std::string::npos) << m;
-    EXPECT_NE(m.find("registry_test.cpp"), std::string::npos) << m;
-    EXPECT_NE(m.find("other.cpp:12"), std::string::npos) << m;
-  }
+  std::string m = test::error_of([] { Registry<Widget>::instance().add("seven", "again", Schema(), nullptr, "other.cpp", 12); });
+  EXPECT_NE(m.find("duplicate test_widget plugin 'seven'"), std::string::npos) << m;
+  EXPECT_NE(m.find("registry_test.cpp"), std::string::npos) << m;
+  EXPECT_NE(m.find("other.cpp:12"), std::string::npos) << m;
 }
 
 // Fails if the linker dropped a plugin's static registrar from the binary.

@@ -35,15 +35,10 @@ TEST(Retarget, BandaiClipMapsToSmpl22InMetresYUp) {
 TEST(Retarget, UnknownJointInPresetNamesTheJointAndTheFile) {
   Bvh b = read_bvh(test::samples() + "/dataset-2_walk_normal_001.bvh");
   std::string yaml = resources_preset_with("UpperLeg_L", "UpperLegg_L");
-  try {
-    RetargetMap::resolve(yaml, "my.yaml", sk(), b);
-    FAIL();
-  } catch (const Error& e) {
-    std::string m = e.what();
-    EXPECT_NE(m.find("my.yaml:"), std::string::npos) << m;
-    EXPECT_NE(m.find("'UpperLegg_L'"), std::string::npos) << m;
-    EXPECT_NE(m.find("did you mean 'UpperLeg_L'?"), std::string::npos) << m;
-  }
+  std::string m = test::error_of([&] { RetargetMap::resolve(yaml, "my.yaml", sk(), b); });
+  EXPECT_NE(m.find("my.yaml:"), std::string::npos) << m;
+  EXPECT_NE(m.find("'UpperLegg_L'"), std::string::npos) << m;
+  EXPECT_NE(m.find("did you mean 'UpperLeg_L'?"), std::string::npos) << m;
   EXPECT_THROW(RetargetMap::resolve("name: x\njoints: {pelvis: Hips}\n", "partial.yaml", sk(), b), Error);
   EXPECT_THROW(RetargetMap::resolve("joints: {pelviss: Hips}\n", "typo.yaml", sk(), b), Error);
   EXPECT_THROW(preset_yaml("bandia"), Error);

@@ -2,6 +2,7 @@
 
 #include "framework/core/error.h"
 #include "framework/sweep/sweep.h"
+#include "tests/test_support.h"
 
 namespace effort {
 namespace {
@@ -33,15 +34,10 @@ TEST(Sweep, ZipPairsValuesAndListNamesRuns) {
 
 TEST(Sweep, EveryPointIsValidatedBeforeAnyRun) {
   Config c = Config::parse("data: {type: humanml3d}\nsweep: {mode: grid, params: {data.split: [train, bogus, worse]}}\n", "s.yaml");
-  try {
-    expand_sweep(c);
-    FAIL();
-  } catch (const Error& e) {
-    std::string m = e.what();
-    EXPECT_NE(m.find("2 errors"), std::string::npos) << m;
-    EXPECT_NE(m.find("'bogus' is not one of"), std::string::npos) << m;
-    EXPECT_NE(m.find("'worse' is not one of"), std::string::npos) << m;
-  }
+  std::string m = test::error_of([&] { expand_sweep(c); });
+  EXPECT_NE(m.find("2 errors"), std::string::npos) << m;
+  EXPECT_NE(m.find("'bogus' is not one of"), std::string::npos) << m;
+  EXPECT_NE(m.find("'worse' is not one of"), std::string::npos) << m;
 }
 
 TEST(Sweep, MalformedBlocksAreReported) {
