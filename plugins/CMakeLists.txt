@@ -1,7 +1,15 @@
-# Everything an experiment names by `type:`. OBJECT library so that every static registrar is
-# linked into each binary (tests/unit/plugins_present_test.cpp checks the expected names).
-file(GLOB_RECURSE EFFORT_PLUGIN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# Everything an experiment names by `type:`. OBJECT libraries so that every static registrar is
+# linked into each binary (tests check the expected names). Data plugins are torch-free; model
+# plugins share the LibTorch precompiled header.
+file(GLOB_RECURSE EFFORT_PLUGIN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/datasets/*.cpp)
 add_library(effort_plugins OBJECT ${EFFORT_PLUGIN_SOURCES})
 target_link_libraries(effort_plugins PUBLIC effort_framework)
 file(GLOB_RECURSE EFFORT_PRESETS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.yaml)
 effort_embed_resources(effort_plugins ${EFFORT_PRESETS})
+
+file(GLOB_RECURSE EFFORT_TORCH_PLUGIN_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/conditioning/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/denoiser/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/text/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/vae/*.cpp)
+add_library(effort_torch_plugins OBJECT ${EFFORT_TORCH_PLUGIN_SOURCES})
+target_link_libraries(effort_torch_plugins PUBLIC effort_torch)
+effort_use_torch(effort_torch_plugins)

@@ -14,7 +14,7 @@ gtest_discover_tests(effort_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 # Tests of the LibTorch layers, behind the shared precompiled header.
 file(GLOB EFFORT_TORCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/torch/*.cpp)
 add_executable(effort_torch_tests ${EFFORT_TORCH_TEST_SOURCES})
-target_link_libraries(effort_torch_tests PRIVATE effort_framework effort_torch effort_plugins GTest::gtest GTest::gtest_main)
+target_link_libraries(effort_torch_tests PRIVATE effort_framework effort_torch effort_plugins effort_torch_plugins GTest::gtest GTest::gtest_main)
 target_compile_definitions(effort_torch_tests PRIVATE EFFORT_SHARED_DIR="${EFFORT_SHARED_DIR}")
 effort_use_torch(effort_torch_tests)
 gtest_discover_tests(effort_torch_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600)

@@ -1,5 +1,5 @@
 file(GLOB EFFORT_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/effort/*.cpp)
 add_executable(effort ${EFFORT_CLI_SOURCES})
-target_link_libraries(effort PRIVATE effort_framework effort_torch effort_plugins)
+target_link_libraries(effort PRIVATE effort_framework effort_torch effort_plugins effort_torch_plugins)
 target_compile_definitions(effort PRIVATE EFFORT_SHARED_DIR="${EFFORT_SHARED_DIR}")
 set_target_properties(effort PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -133,6 +133,21 @@ SkeletonDef SkeletonDef::parse(const std::string& text, const std::string& src) 
       s.groupings[g.name] = g;
     }
   }
+  if (YAML::Node vp = root["vae_pooling"]) {
+    s.pool_level1 = vp["level1"].as<std::vector<std::vector<int>>>();
+    s.pool_level2 = vp["level2"].as<std::vector<std::vector<int>>>();
+    std::vector<int> covered(n, 0);
+    for (const auto& node : s.pool_level1) {
+      if (node.empty()) bad("vae_pooling.level1 has an empty node");
+      for (int j : node) { check_index(j, "vae_pooling.level1"); covered[j] = 1; }
+    }
+    for (size_t j = 0; j < n; ++j) if (!covered[j]) bad("vae_pooling.level1 leaves joint " + std::to_string(j) + " out");
+    for (const auto& grp : s.pool_level2) {
+      if (grp.empty()) bad("vae_pooling.level2 has an empty group");
+      for (int k : grp)
+        if (k < 0 || static_cast<size_t>(k) >= s.pool_level1.size()) bad("vae_pooling.level2: node " + std::to_string(k) + " out of range");
+    }
+  }
   return s;
 }
 

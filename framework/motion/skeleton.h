@@ -29,6 +29,8 @@ struct SkeletonDef {
   std::vector<int> feet_left, feet_right;
   int leg_joints[2] = {0, 0};
   std::map<std::string, Grouping> groupings;
+  /// VAE pooling: level-1 nodes as joint sets, level-2 groups as sets of level-1 nodes (may be empty).
+  std::vector<std::vector<int>> pool_level1, pool_level2;
 
   int num_joints() const { return static_cast<int>(joints.size()); }
   int index(const std::string& joint) const;  // throws with the nearest name

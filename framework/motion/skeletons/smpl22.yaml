@@ -42,3 +42,9 @@ groupings:
       left_upper: [6, 9, 12, 13, 14, 16, 18, 20]
       right_upper: [6, 9, 12, 13, 14, 17, 19, 21]
       head: [6, 9, 12, 13, 14, 15]
+# Skeleton-aware VAE pooling (SALAD-style, 22 -> 12 -> 7): level1 lists joints per node, level2
+# lists level-1 nodes per latent group; the 7 groups follow smpl22_regions' order, so latent
+# group g and effort region g cover the same body part.
+vae_pooling:
+  level1: [[0], [1, 4], [7, 10], [2, 5], [8, 11], [3, 6], [9], [12, 15], [13, 16], [18, 20], [14, 17], [19, 21]]
+  level2: [[0], [1, 2], [3, 4], [5, 6], [8, 9], [10, 11], [7]]

@@ -1,0 +1,239 @@
+// SALAD-style skeleton-aware VAE (kind "vae"): per-joint embedding of the HumanML3D features,
+// skeleto-temporal residual blocks (graph mixing over the joint adjacency + temporal conv,
+// kernel 3), pooling 22 -> 12 -> 7 joints and T -> T/4 frames, a Gaussian latent per group, and a
+// mirrored decoder.
+#include "framework/core/error.h"
+#include "framework/core/registry.h"
+#include "framework/model/conditions.h"
+#include "framework/motion/humanml3d.h"
+#include "framework/motion/skeleton.h"
+
+namespace effort {
+namespace {
+
+/// Row-normalised adjacency with self loops, [J, J].
+torch::Tensor normalised_adjacency(const std::vector<std::vector<int>>& neighbours) {
+  const int64_t j = static_cast<int64_t>(neighbours.size());
+  auto a = torch::eye(j);
+  for (int64_t i = 0; i < j; ++i)
+    for (int k : neighbours[i]) a[i][k] = 1;
+  return a / a.sum(1, true);
+}
+
+/// Mean pooling matrix [out, in] from member lists.
+torch::Tensor pooling_matrix(const std::vector<std::vector<int>>& members, int64_t in) {
+  auto p = torch::zeros({static_cast<int64_t>(members.size()), in});
+  for (size_t o = 0; o < members.size(); ++o)
+    for (int i : members[o]) p[o][i] = 1.0 / members[o].size();
+  return p;
+}
+
+/// Nodes adjacent after pooling: any member of one touches (or is) a member of the other.
+std::vector<std::vector<int>> pooled_neighbours(const std::vector<std::vector<int>>& members,
+                                                const std::vector<std::vector<int>>& lower) {
+  std::vector<std::vector<int>> out(members.size());
+  for (size_t a = 0; a < members.size(); ++a)
+    for (size_t b = 0; b < members.size(); ++b) {
+      if (a == b) continue;
+      bool touch = false;
+      for (int x : members[a])
+        for (int y : members[b]) {
+          if (x == y) touch = true;
+          for (int z : lower[x]) touch = touch || z == y;
+        }
+      if (touch) out[a].push_back(static_cast<int>(b));
+    }
+  return out;
+}
+
+/// Graph mixing + temporal convolution with a residual connection, on [B, T, J, C].
+class SkeletoTemporalBlockImpl : public torch::nn::Module {
+ public:
+  SkeletoTemporalBlockImpl(int64_t channels, torch::Tensor adjacency) {
+    adj_ = register_buffer("adjacency", adjacency);
+    mix_ = register_module("mix", torch::nn::Linear(2 * channels, channels));
+    conv_ = register_module("conv", torch::nn::Conv1d(torch::nn::Conv1dOptions(channels, channels, 3).padding(1)));
+  }
+  torch::Tensor forward(const torch::Tensor& x) {
+    const int64_t b = x.size(0), t = x.size(1), j = x.size(2), c = x.size(3);
+    auto neighbours = torch::einsum("kj,btjc->btkc", {adj_, x});
+    auto h = torch::leaky_relu(mix_(torch::cat({x, neighbours}, -1)), 0.2);
+    auto seq = h.permute({0, 2, 3, 1}).reshape({b * j, c, t});
+    h = conv_(seq).view({b, j, c, t}).permute({0, 3, 1, 2});
+    return x + torch::leaky_relu(h, 0.2);
+  }
+
+ private:
+  torch::Tensor adj_;
+  torch::nn::Linear mix_{nullptr};
+  torch::nn::Conv1d conv_{nullptr};
+};
+TORCH_MODULE(SkeletoTemporalBlock);
+
+class SkeletonVae : public MotionVae {
+ public:
+  static Schema schema() {
+    return Schema()
+        .integer("channels", 32, 4, 1024, "hidden channels per joint")
+        .integer("latent", 32, 1, 1024, "latent channels per group")
+        .number("kl_weight", 0.02, 0, 10, "weight of the KL term")
+        .number("aux_weight", 0.5, 0, 10, "weight of the extra position and velocity terms")
+        .string("skeleton", "smpl22", "skeleton definition (vae_pooling levels)");
+  }
+
+  explicit SkeletonVae(const ConfigNode& n)
+      : c_(n.get_int("channels")), latent_(n.get_int("latent")), kl_(n.get_double("kl_weight")), aux_(n.get_double("aux_weight")) {
+    const SkeletonDef& sk = SkeletonDef::builtin(n.get_string("skeleton"));
+    if (sk.pool_level1.empty() || sk.pool_level2.empty())
+      throw Error(ErrorCode::kConfig, n.where("skeleton"), "skeleton '" + sk.name + "' has no vae_pooling levels");
+    joints_ = sk.num_joints();
+    build_feature_index(sk);
+    std::vector<std::vector<int>> adj0(joints_);
+    for (int j = 1; j < joints_; ++j) {
+      adj0[j].push_back(sk.parents[j]);
+      adj0[sk.parents[j]].push_back(j);
+    }
+    auto adj1 = pooled_neighbours(sk.pool_level1, adj0);
+    auto adj2 = pooled_neighbours(sk.pool_level2, adj1);
+    n1_ = static_cast<int64_t>(sk.pool_level1.size());
+    groups_ = static_cast<int64_t>(sk.pool_level2.size());
+    p1_ = register_buffer("pool1", pooling_matrix(sk.pool_level1, joints_));
+    p2_ = register_buffer("pool2", pooling_matrix(sk.pool_level2, n1_));
+    // Unpooling copies a node's value back to its members (averaged where members are shared).
+    auto u1 = (p1_ > 0).to(torch::kFloat32).t();
+    u1_ = register_buffer("unpool1", u1 / u1.sum(1, true).clamp_min(1));
+    auto u2 = (p2_ > 0).to(torch::kFloat32).t();
+    u2_ = register_buffer("unpool2", u2 / u2.sum(1, true).clamp_min(1));
+
+    in_w_ = register_parameter("in_weight", torch::randn({joints_, kJointIn, c_}) / std::sqrt(static_cast<double>(kJointIn)));
+    in_b_ = register_parameter("in_bias", torch::zeros({joints_, c_}));
+    enc0_ = register_module("enc0", SkeletoTemporalBlock(c_, normalised_adjacency(adj0)));
+    enc1_ = register_module("enc1", SkeletoTemporalBlock(c_, normalised_adjacency(adj1)));
+    enc2_ = register_module("enc2", SkeletoTemporalBlock(c_, normalised_adjacency(adj2)));
+    to_latent_ = register_module("to_latent", torch::nn::Linear(c_, 2 * latent_));
+    from_latent_ = register_module("from_latent", torch::nn::Linear(latent_, c_));
+    dec2_ = register_module("dec2", SkeletoTemporalBlock(c_, normalised_adjacency(adj2)));
+    dec1_ = register_module("dec1", SkeletoTemporalBlock(c_, normalised_adjacency(adj1)));
+    dec0_ = register_module("dec0", SkeletoTemporalBlock(c_, normalised_adjacency(adj0)));
+    out_w_ = register_parameter("out_weight", torch::randn({joints_, c_, kJointIn}) / std::sqrt(static_cast<double>(c_)));
+    out_b_ = register_parameter("out_bias", torch::zeros({joints_, kJointIn}));
+  }
+
+  Encoded encode(const torch::Tensor& f) override {
+    check(f);
+    auto x = gather_joints(f);                                               // [B, T, 22, 13]
+    auto h = torch::einsum("btji,jic->btjc", {x, in_w_}) + in_b_;           // [B, T, 22, C]
+    h = enc0_(h);
+    h = pool_time(torch::einsum("kj,btjc->btkc", {p1_, h}));               // [B, T/2, 12, C]
+    h = enc1_(h);
+    h = pool_time(torch::einsum("kj,btjc->btkc", {p2_, h}));               // [B, T/4, 7, C]
+    h = enc2_(h);
+    auto ml = to_latent_(h);
+    return {ml.narrow(-1, 0, latent_), ml.narrow(-1, latent_, latent_)};
+  }
+
+  torch::Tensor decode(const torch::Tensor& z) override {
+    auto h = dec2_(from_latent_(z));                                        // [B, T/4, 7, C]
+    h = torch::einsum("kj,btjc->btkc", {u2_, h}).repeat_interleave(2, 1);  // [B, T/2, 12, C]
+    h = dec1_(h);
+    h = torch::einsum("kj,btjc->btkc", {u1_, h}).repeat_interleave(2, 1);  // [B, T, 22, C]
+    h = dec0_(h);
+    auto y = torch::einsum("btjc,jci->btji", {h, out_w_}) + out_b_;        // [B, T, 22, 13]
+    return scatter_features(y);
+  }
+
+  torch::Tensor loss(const torch::Tensor& f, const torch::Tensor& mask, std::map<std::string, double>* parts) override {
+    auto enc = encode(f);
+    auto z = enc.mean + torch::exp(0.5 * enc.logvar) * torch::randn_like(enc.mean);
+    auto rec = decode(z);
+    auto m = mask.unsqueeze(-1).to(f.dtype());
+    auto denom = (m.sum() * f.size(-1)).clamp_min(1);
+    auto l1 = torch::smooth_l1_loss(rec, f, torch::Reduction::None);
+    auto recon = (l1 * m).sum() / denom;
+    hml::Layout L{joints_};
+    auto slice_loss = [&](int64_t a, int64_t b) {
+      auto s = l1.narrow(-1, a, b - a);
+      return (s * m).sum() / (m.sum() * (b - a)).clamp_min(1);
+    };
+    auto aux = slice_loss(L.ric(), L.rot()) + slice_loss(L.vel(), L.feet());
+    auto kl = -0.5 * torch::mean(1 + enc.logvar - enc.mean.pow(2) - enc.logvar.exp());
+    if (parts) {
+      (*parts)["recon"] = recon.item<double>();
+      (*parts)["aux"] = aux.item<double>();
+      (*parts)["kl"] = kl.item<double>();
+    }
+    return recon + aux_ * aux + kl_ * kl;
+  }
+
+  int64_t latent_channels() const override { return latent_; }
+  int64_t latent_groups() const override { return groups_; }
+  int64_t downsample() const override { return 4; }
+
+ private:
+  static constexpr int64_t kJointIn = 13;  // 3 positions + 6 rotation + 3 velocity + 1 contact
+
+  void check(const torch::Tensor& f) const {
+    hml::Layout L{joints_};
+    if (f.dim() != 3 || f.size(2) != L.dim()) throw Error("skeleton_vae: expected features [B, T, " + std::to_string(L.dim()) + "]");
+    if (f.size(1) % 4) throw Error("skeleton_vae: the frame count must be a multiple of 4, got " + std::to_string(f.size(1)));
+  }
+
+  // Which feature goes to which (joint, slot); -1 slots stay zero. The root gets its 4 root values
+  // and its velocity; joints 1..21 their position, 6D rotation and velocity; feet their contact.
+  void build_feature_index(const SkeletonDef& sk) {
+    hml::Layout L{joints_};
+    std::vector<int64_t> idx(static_cast<size_t>(joints_ * kJointIn), L.dim());  // L.dim() = the zero column
+    auto set = [&](int j, int slot, int feature) { idx[static_cast<size_t>(j * kJointIn + slot)] = feature; };
+    for (int k = 0; k < 4; ++k) set(0, k, k);
+    for (int k = 0; k < 3; ++k) set(0, 4 + k, L.vel() + k);
+    for (int j = 1; j < joints_; ++j) {
+      for (int k = 0; k < 3; ++k) set(j, k, L.ric() + 3 * (j - 1) + k);
+      for (int k = 0; k < 6; ++k) set(j, 3 + k, L.rot() + 6 * (j - 1) + k);
+      for (int k = 0; k < 3; ++k) set(j, 9 + k, L.vel() + 3 * j + k);
+    }
+    std::vector<int> feet = sk.feet_left;
+    feet.insert(feet.end(), sk.feet_right.begin(), sk.feet_right.end());
+    for (size_t k = 0; k < feet.size() && k < 4; ++k) set(feet[k], 12, L.feet() + static_cast<int>(k));
+    gather_ = register_buffer("gather_index", torch::tensor(idx, torch::kLong));
+  }
+
+  torch::Tensor gather_joints(const torch::Tensor& f) const {
+    auto padded = torch::cat({f, torch::zeros({f.size(0), f.size(1), 1}, f.options())}, -1);
+    return padded.index_select(2, gather_).view({f.size(0), f.size(1), joints_, kJointIn});
+  }
+
+  torch::Tensor scatter_features(const torch::Tensor& y) const {
+    hml::Layout L{joints_};
+    auto flat = y.reshape({y.size(0), y.size(1), joints_ * kJointIn});
+    auto out = torch::zeros({y.size(0), y.size(1), L.dim() + 1}, y.options());
+    out = out.index_add(2, gather_, flat);
+    return out.narrow(2, 0, L.dim());
+  }
+
+  static torch::Tensor pool_time(const torch::Tensor& h) {
+    const int64_t b = h.size(0), t = h.size(1), j = h.size(2), c = h.size(3);
+    return h.view({b, t / 2, 2, j, c}).mean(2);
+  }
+
+  int64_t c_, latent_;
+  double kl_, aux_;
+  int joints_ = 22;
+  int64_t n1_ = 12, groups_ = 7;
+  torch::Tensor p1_, p2_, u1_, u2_, gather_, in_w_, in_b_, out_w_, out_b_;
+  SkeletoTemporalBlock enc0_{nullptr}, enc1_{nullptr}, enc2_{nullptr}, dec2_{nullptr}, dec1_{nullptr}, dec0_{nullptr};
+  torch::nn::Linear to_latent_{nullptr}, from_latent_{nullptr};
+};
+
+Field vae_section() {
+  Field f{"vae", FieldType::kPlugin, "the motion autoencoder (a `vae` plugin), stage 1"};
+  f.plugin_kind = "vae";
+  f.default_value = YAML::Node("skeleton_vae");
+  return f;
+}
+
+}  // namespace
+
+EFFORT_REGISTER(MotionVae, "skeleton_vae", SkeletonVae, "SALAD-style skeleton-aware VAE: 22->12->7 joints, T->T/4, latent 32 per group");
+EFFORT_EXPERIMENT_SECTION(vae_section());
+
+}  // namespace effort

@@ -1,0 +1,187 @@
+// Model plugins: shapes, masking and gradients on small sizes.
+#include <gtest/gtest.h>
+
+#include "framework/core/config.h"
+#include "framework/core/error.h"
+#include "framework/core/registry.h"
+#include "framework/core/schema.h"
+#include "framework/model/effort_model.h"
+
+namespace effort {
+namespace {
+
+Config small_config(const std::string& conditioning = "ema", const std::string& metrics = "[peak, collective]") {
+  Config c = Config::parse(
+      "denoiser: {dim: 32, heads: 4, layers: 3, dropout: 0.0}\n"
+      "text: {type: learned, dim: 16, layers: 1, heads: 2, vocab_size: 64}\n"
+      "vae: {type: skeleton_vae, channels: 16, latent: 8}\n"
+      "conditioning: {type: " + conditioning + (conditioning == "ema" || conditioning == "global_embedding" ? ", metrics: " + metrics : "") + "}\n");
+  validate_experiment(c);
+  return c;
+}
+
+TEST(ModelPlugins, AllExpectedPluginsAreRegistered) {
+  const std::map<std::string, std::vector<std::string>> expected = {
+      {"conditioning", {"ema", "global_embedding", "none", "adverb_text"}},
+      {"denoiser", {"temporal_attention", "skeletal_attention", "metric_attention", "text_cross_attention", "feed_forward"}},
+      {"vae", {"skeleton_vae"}},
+      {"text", {"learned"}},
+  };
+  for (const auto& [kind, names] : expected) {
+    RegistryBase* r = registries::find(kind);
+    ASSERT_NE(r, nullptr) << kind;
+    for (const auto& n : names) EXPECT_NE(r->find(n), nullptr) << kind << "/" << n;
+  }
+}
+
+TEST(SkeletonVae, ShapesLossAndGradients) {
+  Config c = small_config();
+  auto vae = build_vae(c);
+  torch::manual_seed(0);
+  auto f = torch::randn({2, 16, 263});
+  auto enc = vae->encode(f);
+  EXPECT_EQ(enc.mean.sizes(), (std::vector<int64_t>{2, 4, 7, 8}));
+  EXPECT_EQ(vae->decode(enc.mean).sizes(), (std::vector<int64_t>{2, 16, 263}));
+  auto mask = torch::ones({2, 16}, torch::kBool);
+  mask[1].narrow(0, 8, 8).fill_(false);
+  std::map<std::string, double> parts;
+  auto loss = vae->loss(f, mask, &parts);
+  loss.backward();
+  EXPECT_TRUE(std::isfinite(loss.item<double>()));
+  EXPECT_GT(parts["recon"], 0);
+  for (const auto& p : vae->named_parameters()) {
+    ASSERT_TRUE(p.value().grad().defined()) << p.key();
+    EXPECT_TRUE(torch::isfinite(p.value().grad()).all().item<bool>()) << p.key();
+  }
+  EXPECT_GT(vae->named_parameters()["in_weight"].grad().abs().sum().item<double>(), 0);
+  EXPECT_THROW(vae->encode(torch::randn({1, 18, 263})), Error);
+  EXPECT_THROW(vae->encode(torch::randn({1, 16, 262})), Error);
+}
+
+TEST(SkeletonVae, ParameterCountIsSmall) {
+  Config c = Config::parse("vae: {type: skeleton_vae}\n");
+  validate_experiment(c);
+  auto vae = build_vae(c);
+  int64_t n = 0;
+  for (const auto& p : vae->parameters()) n += p.numel();
+  EXPECT_LT(n, 400000);
+  EXPECT_GT(n, 20000);
+}
+
+struct Fixture {
+  Config cfg;
+  std::shared_ptr<MotionVae> vae;
+  EffortModel model{nullptr};
+  explicit Fixture(const std::string& cond = "ema", const std::string& metrics = "[peak, collective]")
+      : cfg(small_config(cond, metrics)) {
+    vae = build_vae(cfg);
+    model = EffortModel(cfg, *vae);
+    model->text().fit({"a person walks forward", "a person waves their left hand"});
+    model->eval();
+  }
+};
+
+TEST(EffortModel, DenoiserShapesAndGradientsReachEma) {
+  Fixture fx;
+  fx.model->train();
+  torch::manual_seed(1);
+  auto z = torch::randn({2, 5, 7, 8});
+  auto v = fx.model->forward(z, torch::tensor({3, 900}), {"a person walks forward", ""}, torch::rand({2, 7, 2}), torch::zeros({2, 5}, torch::kBool));
+  EXPECT_EQ(v.sizes(), z.sizes());
+  v.pow(2).mean().backward();
+  bool ema_grad = false, text_grad = false;
+  for (const auto& p : fx.model->named_parameters()) {
+    if (p.key().find("region_identity") != std::string::npos && p.value().grad().defined())
+      ema_grad = ema_grad || p.value().grad().abs().sum().item<double>() > 0;
+    if (p.key().find("text.embed") != std::string::npos && p.value().grad().defined())
+      text_grad = text_grad || p.value().grad().abs().sum().item<double>() > 0;
+  }
+  EXPECT_TRUE(ema_grad);
+  EXPECT_TRUE(text_grad);
+}
+
+TEST(EffortModel, PaddedFramesDoNotLeakIntoValidOnes) {
+  Fixture fx;
+  torch::NoGradGuard g;
+  auto z = torch::randn({1, 6, 7, 8});
+  auto pad = torch::zeros({1, 6}, torch::kBool);
+  pad[0].narrow(0, 4, 2).fill_(true);
+  auto e = torch::rand({1, 7, 2});
+  auto a = fx.model->forward(z, torch::tensor({500}), {"a person walks forward"}, e, pad);
+  auto z2 = z.clone();
+  z2[0].narrow(0, 4, 2).normal_();
+  auto b = fx.model->forward(z2, torch::tensor({500}), {"a person walks forward"}, e, pad);
+  EXPECT_LT((a.narrow(1, 0, 4) - b.narrow(1, 0, 4)).abs().max().item<double>(), 1e-5);
+  EXPECT_GT((a.narrow(1, 4, 2) - b.narrow(1, 4, 2)).abs().max().item<double>(), 1e-4);
+}
+
+TEST(EffortModel, TextPaddingDoesNotChangeAShortCaption) {
+  Fixture fx;
+  torch::NoGradGuard g;
+  auto alone = fx.model->text().encode({"a person walks"});
+  auto batched = fx.model->text().encode({"a person walks", "a person waves their left hand forward"});
+  EXPECT_LT((alone.states[0] - batched.states[0].narrow(0, 0, alone.states.size(1))).abs().max().item<double>(), 1e-5);
+  EXPECT_TRUE(batched.pad[0][4].item<bool>());
+  EXPECT_FALSE(batched.pad[1][4].item<bool>());
+}
+
+double effort_sensitivity(Fixture& fx, int column) {
+  torch::NoGradGuard g;
+  torch::manual_seed(3);
+  auto z = torch::randn({1, 4, 7, 8});
+  auto e = torch::ones({1, 7, 2});
+  auto a = fx.model->forward(z, torch::tensor({100}), {"a person walks forward"}, e, torch::zeros({1, 4}, torch::kBool));
+  auto e2 = e.clone();
+  e2.select(2, column).fill_(2.0);
+  auto b = fx.model->forward(z, torch::tensor({100}), {"a person walks forward"}, e2, torch::zeros({1, 4}, torch::kBool));
+  return (a - b).abs().max().item<double>();
+}
+
+TEST(Conditioning, EffortReachesTheOutputOnlyWhereConfigured) {
+  Fixture ema;
+  // Give the FiLM layers (zero at init) some weight so the metric layer's output shows.
+  for (auto& p : ema.model->named_parameters())
+    if (p.key().find("film") != std::string::npos) p.value().data().normal_(0, 0.1);
+  EXPECT_GT(effort_sensitivity(ema, 0), 1e-6);
+  EXPECT_GT(effort_sensitivity(ema, 1), 1e-6);
+  Fixture peak("ema", "[peak]");
+  for (auto& p : peak.model->named_parameters())
+    if (p.key().find("film") != std::string::npos) p.value().data().normal_(0, 0.1);
+  EXPECT_GT(effort_sensitivity(peak, 0), 1e-6);
+  EXPECT_EQ(effort_sensitivity(peak, 1), 0.0);
+  Fixture global("global_embedding");
+  for (auto& p : global.model->named_parameters())
+    if (p.key().find("film") != std::string::npos) p.value().data().normal_(0, 0.1);
+  EXPECT_GT(effort_sensitivity(global, 1), 1e-6);
+  Fixture none("none");
+  EXPECT_EQ(effort_sensitivity(none, 0), 0.0);
+  for (const auto& p : none.model->named_parameters()) EXPECT_EQ(p.key().find("metric_attention"), std::string::npos) << p.key();
+}
+
+TEST(Conditioning, AdverbBaselineWritesSpeedAdverbs) {
+  Fixture fx("adverb_text");
+  const Conditioning& c = fx.model->conditioning();
+  EXPECT_FALSE(c.uses_effort());
+  EXPECT_EQ(c.caption("a person runs forward.", 0.7), "a person runs forward extremely slowly.");
+  EXPECT_EQ(c.caption("a person runs forward.", 0.9), "a person runs forward slowly.");
+  EXPECT_EQ(c.caption("a person runs forward.", 1.0), "a person runs forward.");
+  EXPECT_EQ(c.caption("a person runs forward.", 1.2), "a person runs forward very fast.");
+  EXPECT_EQ(c.caption("a person runs forward.", 3.0), "a person runs forward extremely fast.");
+}
+
+TEST(EffortModel, ConfigErrorsNameTheField) {
+  Config c = Config::parse("denoiser: {dim: 30, heads: 4}\nconditioning: {type: emaa}\n", "m.yaml");
+  try {
+    validate_experiment(c);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("did you mean 'ema'?"), std::string::npos) << e.what();
+  }
+  Config bad = small_config();
+  bad.set("denoiser.dim", YAML::Node(30), Source{"test"});
+  auto vae = build_vae(bad);
+  EXPECT_THROW(EffortModel(bad, *vae), Error);  // 30 is not a multiple of 4 heads
+}
+
+}  // namespace
+}  // namespace effort
