@@ -1,5 +1,14 @@
-# Quick start: a few minutes on 2 cores. Until the model issue lands, the quick start prepares the
-# dataset and prints its effort table; this file names the data every later stage reads.
+# Quick start: a tiny model that trains in a few minutes on 2 cores, to see the whole pipeline
+# (prepare -> VAE -> denoiser -> sample) work. Its motions are rough; see small.yaml for a model
+# worth sampling from.
 base: data.yaml
 name: quickstart
 seed: 1
+vae: {type: skeleton_vae, channels: 32, latent: 32}
+text: {type: learned, dim: 64, layers: 1, heads: 2}
+conditioning: {type: ema, metrics: [peak, collective]}
+denoiser: {dim: 64, heads: 4, layers: 3, dropout: 0.1}
+train:
+  vae: {steps: 300, batch_size: 16, lr: 2.0e-3, warmup: 20, checkpoint_every: 150, val_every: 150, log_every: 25}
+  denoiser: {steps: 400, batch_size: 16, lr: 1.0e-3, warmup: 20, checkpoint_every: 200, val_every: 200, log_every: 25}
+sampling: {steps: 20, guidance: 2.5}

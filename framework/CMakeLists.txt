@@ -13,7 +13,8 @@ effort_embed_resources(effort_framework ${EFFORT_SKELETONS})
 # Torch-heavy parts of the engine (diffusion now; models and training later), behind one
 # precompiled header.
 file(GLOB EFFORT_TORCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/diffusion/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/model/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/model/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/train/*.cpp)
 add_library(effort_torch OBJECT ${EFFORT_TORCH_SOURCES})
 target_link_libraries(effort_torch PUBLIC effort_framework)
 effort_use_torch(effort_torch)

@@ -86,7 +86,7 @@ DenoiserImpl::DenoiserImpl(const Config& config) {
   groups_ = n.get_int("latent_groups");
   const int64_t layers = n.get_int("layers");
   const double dropout = n.get_double("dropout");
-  in_ = register_module("in", torch::nn::Sequential(torch::nn::Linear(channels_, dim_), torch::nn::ReLU(), torch::nn::Linear(dim_, dim_)));
+  in_ = register_module("input", torch::nn::Sequential(torch::nn::Linear(channels_, dim_), torch::nn::ReLU(), torch::nn::Linear(dim_, dim_)));
   time_mlp_ = register_module("time", torch::nn::Sequential(torch::nn::Linear(dim_, dim_), torch::nn::SiLU(), torch::nn::Linear(dim_, dim_)));
   group_embedding_ = register_parameter("group_embedding", torch::randn({groups_, dim_}) * 0.02);
   for (int64_t i = 0; i < layers / 2; ++i) in_blocks_.push_back(register_module("in" + std::to_string(i), DenoiserBlock(config, dim_, dropout, false)));

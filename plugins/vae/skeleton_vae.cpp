@@ -144,7 +144,8 @@ class SkeletonVae : public MotionVae {
 
   torch::Tensor loss(const torch::Tensor& f, const torch::Tensor& mask, std::map<std::string, double>* parts) override {
     auto enc = encode(f);
-    auto z = enc.mean + torch::exp(0.5 * enc.logvar) * torch::randn_like(enc.mean);
+    // Sampled latents while training; the mean in eval mode, so validation losses are repeatable.
+    auto z = is_training() ? enc.mean + torch::exp(0.5 * enc.logvar) * torch::randn_like(enc.mean) : enc.mean;
     auto rec = decode(z);
     auto m = mask.unsqueeze(-1).to(f.dtype());
     auto denom = (m.sum() * f.size(-1)).clamp_min(1);

@@ -1,0 +1,42 @@
+// The `train:`, `diffusion:` and `sampling:` sections of an experiment.
+#include "framework/core/schema.h"
+#include "framework/train/trainer.h"
+
+namespace effort {
+namespace {
+
+Field train_section() {
+  Schema s;
+  s.map("vae", train_stage_schema(2000, 1e-3), "stage 1: the VAE");
+  s.map("denoiser", train_stage_schema(4000, 5e-4), "stage 2: the text encoder and denoiser");
+  s.number("caption_dropout", 0.1, 0, 1, "fraction of captions dropped to \"\" (classifier-free guidance)");
+  s.integer("threads", 0, 0, 256, "intra-op threads (0 = all cores)");
+  Field f{"train", FieldType::kMap, "training of both stages"};
+  f.sub = std::make_shared<Schema>(s);
+  return f;
+}
+
+Field diffusion_section() {
+  Schema s;
+  s.integer("steps", 1000, 2, 100000, "diffusion steps")
+      .number("beta_start", 0.00085, 1e-8, 0.5, "first beta")
+      .number("beta_end", 0.012, 1e-8, 0.999, "last beta")
+      .string("schedule", "scaled_linear", "beta schedule", {"scaled_linear", "linear"});
+  Field f{"diffusion", FieldType::kMap, "the noise schedule (v-prediction)"};
+  f.sub = std::make_shared<Schema>(s);
+  return f;
+}
+
+Field sampling_section() {
+  Schema s;
+  s.integer("steps", 50, 1, 1000, "DDIM steps").number("guidance", 7.5, 0, 100, "classifier-free guidance weight w");
+  Field f{"sampling", FieldType::kMap, "defaults of `effort sample`"};
+  f.sub = std::make_shared<Schema>(s);
+  return f;
+}
+
+}  // namespace
+EFFORT_EXPERIMENT_SECTION(train_section());
+EFFORT_EXPERIMENT_SECTION(diffusion_section());
+EFFORT_EXPERIMENT_SECTION(sampling_section());
+}  // namespace effort

@@ -1,0 +1,148 @@
+#include "framework/train/motion_batcher.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <sstream>
+
+#include "framework/core/error.h"
+#include "framework/motion/humanml3d.h"
+
+namespace effort {
+
+std::vector<float> EffortNormaliser::relative(const EffortTable& t) const {
+  std::vector<float> out;
+  const double steps = std::max(1, t.frames - 1);
+  for (size_t g = 0; g < regions.size(); ++g) {
+    out.push_back(static_cast<float>(t.regions[g].peak / peak[g]));
+    out.push_back(static_cast<float>(t.regions[g].collective / (collective_per_frame[g] * steps)));
+  }
+  return out;
+}
+
+EffortTable EffortNormaliser::absolute(const std::vector<float>& rel, int frames) const {
+  EffortTable t;
+  t.frames = frames;
+  for (size_t g = 0; g < regions.size(); ++g)
+    t.regions.push_back({regions[g], rel[2 * g] * peak[g], rel[2 * g + 1] * collective_per_frame[g] * std::max(1, frames - 1)});
+  return t;
+}
+
+std::string EffortNormaliser::to_yaml() const {
+  std::ostringstream os;
+  os.precision(9);
+  os << "# Typical effort of the training motions, used to normalise the model's effort input.\n";
+  for (size_t g = 0; g < regions.size(); ++g)
+    os << regions[g] << ": {peak: " << peak[g] << ", collective_per_frame: " << collective_per_frame[g] << "}\n";
+  return os.str();
+}
+
+EffortNormaliser EffortNormaliser::from_yaml(const std::string& text, const std::string& source) {
+  EffortNormaliser n;
+  try {
+    YAML::Node root = YAML::Load(text);
+    for (auto it = root.begin(); it != root.end(); ++it) {
+      n.regions.push_back(it->first.as<std::string>());
+      n.peak.push_back(it->second["peak"].as<double>());
+      n.collective_per_frame.push_back(it->second["collective_per_frame"].as<double>());
+    }
+  } catch (const YAML::Exception& e) {
+    throw Error(ErrorCode::kInvalidArgument, source, std::string("malformed effort normalisation: ") + e.what());
+  }
+  if (n.regions.empty()) throw Error(ErrorCode::kInvalidArgument, source, "effort normalisation lists no regions");
+  for (size_t g = 0; g < n.regions.size(); ++g)
+    if (!(n.peak[g] > 0) || !(n.collective_per_frame[g] > 0)) throw Error(ErrorCode::kInvalidArgument, source, "typical effort must be positive");
+  return n;
+}
+
+EffortNormaliser EffortNormaliser::measure(const Dataset& d, const Grouping& g) {
+  EffortNormaliser n;
+  n.regions = g.group_names;
+  n.peak.assign(g.groups.size(), 0);
+  n.collective_per_frame.assign(g.groups.size(), 0);
+  for (size_t i = 0; i < d.size(); ++i) {
+    EffortTable t = compute_effort(hml::recover_from_ric(d.item(i).features), g);
+    for (size_t k = 0; k < g.groups.size(); ++k) {
+      n.peak[k] += t.regions[k].peak;
+      n.collective_per_frame[k] += t.regions[k].collective / std::max(1, t.frames - 1);
+    }
+  }
+  for (size_t k = 0; k < g.groups.size(); ++k) {
+    n.peak[k] = std::max(n.peak[k] / d.size(), 1e-6);
+    n.collective_per_frame[k] = std::max(n.collective_per_frame[k] / d.size(), 1e-6);
+  }
+  return n;
+}
+
+MotionBatcher::MotionBatcher(const Dataset& data, const Grouping& grouping, const EffortNormaliser& norm, int multiple,
+                             int max_frames, uint64_t seed)
+    : data_(data), grouping_(grouping), norm_(norm), multiple_(multiple), max_frames_(max_frames), rng_(seed) {
+  if (data.size() == 0) throw Error("batcher: the dataset is empty");
+}
+
+Batch MotionBatcher::next(int batch_size) {
+  std::vector<size_t> items(batch_size);
+  for (auto& i : items) i = rng_() % data_.size();
+  return make(items, rng_);
+}
+
+Batch MotionBatcher::fixed(int batch_size, uint64_t seed) const {
+  std::mt19937_64 rng(seed);
+  std::vector<size_t> items(batch_size);
+  for (int i = 0; i < batch_size; ++i) items[i] = static_cast<size_t>(i) * data_.size() / batch_size;
+  return make(items, rng);
+}
+
+Batch MotionBatcher::make(const std::vector<size_t>& items, std::mt19937_64& rng) const {
+  const int64_t dim = hml::kFeatureDim;
+  const NdArray& mean = data_.mean();
+  const NdArray& stdv = data_.std();
+  Batch b;
+  std::vector<std::pair<int, int>> windows;
+  int longest = 0;
+  for (size_t i : items) {
+    const MotionItem& m = data_.item(i);
+    int len = std::min(m.frames(), max_frames_) / multiple_ * multiple_;
+    if (len < multiple_) throw Error("batcher: motion '" + m.id + "' is shorter than " + std::to_string(multiple_) + " frames");
+    int start = m.frames() > len ? static_cast<int>(rng() % static_cast<uint64_t>(m.frames() - len + 1)) : 0;
+    windows.push_back({start, len});
+    longest = std::max(longest, len);
+  }
+  const int64_t n = static_cast<int64_t>(items.size());
+  b.features = torch::zeros({n, longest, dim});
+  b.mask = torch::zeros({n, longest}, torch::kBool);
+  b.effort = torch::zeros({n, static_cast<int64_t>(grouping_.groups.size()), 2});
+  auto fa = b.features.accessor<float, 3>();
+  auto ea = b.effort.accessor<float, 3>();
+  for (int64_t k = 0; k < n; ++k) {
+    const MotionItem& m = data_.item(items[k]);
+    auto [start, len] = windows[k];
+    NdArray w;
+    w.shape = {static_cast<size_t>(len), static_cast<size_t>(dim)};
+    w.data.assign(m.features.data.begin() + static_cast<long>(start) * dim, m.features.data.begin() + static_cast<long>(start + len) * dim);
+    for (int t = 0; t < len; ++t)
+      for (int64_t d = 0; d < dim; ++d) fa[k][t][d] = static_cast<float>((w.data[t * dim + d] - mean.data[d]) / stdv.data[d]);
+    b.mask[k].narrow(0, 0, len).fill_(true);
+    auto rel = norm_.relative(compute_effort(hml::recover_from_ric(w), grouping_));
+    for (size_t g = 0; g < grouping_.groups.size(); ++g) {
+      ea[k][static_cast<int64_t>(g)][0] = rel[2 * g];
+      ea[k][static_cast<int64_t>(g)][1] = rel[2 * g + 1];
+    }
+    b.captions.push_back(m.captions[rng() % m.captions.size()].text);
+    b.lengths.push_back(len);
+  }
+  return b;
+}
+
+std::string MotionBatcher::rng_state() const {
+  std::ostringstream os;
+  os << rng_;
+  return os.str();
+}
+
+void MotionBatcher::set_rng_state(const std::string& s) {
+  std::istringstream is(s);
+  is >> rng_;
+  if (!is) throw Error("batcher: malformed RNG state in checkpoint");
+}
+
+}  // namespace effort

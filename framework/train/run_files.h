@@ -1,0 +1,13 @@
+#pragma once
+// The files beside the weights in a run directory, written by `effort train` and read by
+// `effort sample`: resolved config, normalisation statistics, skeleton and baseline effort.
+#include <string>
+
+#include "framework/core/config.h"
+#include "framework/data/dataset.h"
+
+namespace effort {
+
+void write_run_files(const Config& config, const std::string& run_dir, const Dataset& train);
+
+}  // namespace effort

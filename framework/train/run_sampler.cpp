@@ -1,0 +1,82 @@
+#include "framework/train/run_sampler.h"
+
+#include <filesystem>
+
+#include <yaml-cpp/yaml.h>
+
+#include "framework/core/error.h"
+#include "framework/core/schema.h"
+#include "framework/diffusion/ddim_sampler.h"
+#include "framework/motion/humanml3d.h"
+#include "framework/motion/skeleton.h"
+#include "framework/train/trainer.h"
+
+namespace fs = std::filesystem;
+
+namespace effort {
+
+RunSampler::RunSampler(const std::string& dir) : dir_(dir) {
+  for (const char* f : {"config.yaml", "Mean.npy", "Std.npy", "effort_normalisation.yaml", "latent.yaml"})
+    if (!fs::exists(dir + "/" + f)) throw Error(ErrorCode::kNotFound, dir + "/" + f, "not a trained run folder (missing file)");
+  cfg_ = Config::load(dir + "/config.yaml");
+  validate_experiment(cfg_);
+  vae_ = build_vae(cfg_);
+  Trainer::load_weights(dir + "/vae", *vae_);
+  vae_->eval();
+  model_ = EffortModel(cfg_, *vae_);
+  model_->text().load_extra(dir);
+  Trainer::load_weights(dir + "/denoiser", *model_);
+  model_->eval();
+  norm_ = EffortNormaliser::from_yaml(read_file(dir + "/effort_normalisation.yaml"), dir + "/effort_normalisation.yaml");
+  mean_ = read_npy(dir + "/Mean.npy");
+  std_ = read_npy(dir + "/Std.npy");
+  latent_scale_ = YAML::Load(read_file(dir + "/latent.yaml"))["scale"].as<double>();
+}
+
+SampleResult RunSampler::generate(const SampleRequest& r) {
+  const int64_t ds = vae_->downsample(), g = vae_->latent_groups(), c = vae_->latent_channels();
+  if (r.frames < 8 || r.frames > 1000) throw Error(ErrorCode::kInvalidArgument, "sample", "frames must be in [8, 1000], got " + std::to_string(r.frames));
+  if (r.effort.size() != static_cast<size_t>(2 * g))
+    throw Error(ErrorCode::kInvalidArgument, "sample", "expected " + std::to_string(2 * g) + " effort values");
+  for (float v : r.effort)
+    if (!std::isfinite(v) || v < 0 || v > 100) throw Error(ErrorCode::kInvalidArgument, "sample", "effort values must be finite and in [0, 100] times typical");
+  const int64_t frames = (r.frames + ds - 1) / ds * ds, tp = frames / ds;
+  torch::NoGradGuard ng;
+  auto gen = at::detail::createCPUGenerator(r.seed);
+  auto z = torch::randn({1, tp, g, c}, gen, torch::kFloat32);
+  auto effort = torch::tensor(r.effort).view({1, g, 2});
+  std::string caption = model_->conditioning().caption(r.prompt, r.effort.empty() ? 1.0 : r.effort[0]);
+  if (!model_->conditioning().uses_effort()) {
+    double s = 0;
+    for (int64_t k = 0; k < g; ++k) s += r.effort[2 * k];
+    caption = model_->conditioning().caption(r.prompt, s / g);
+  }
+  auto pad = torch::zeros({1, tp}, torch::kBool);
+  VelocityModel vm = [&](const torch::Tensor& zz, const torch::Tensor& t, const torch::Tensor& drop) {
+    std::vector<std::string> caps;
+    for (int64_t i = 0; i < zz.size(0); ++i) caps.push_back(drop[i].item<bool>() ? "" : caption);
+    const int64_t n = zz.size(0);
+    return model_(zz, t, caps, effort.expand({n, g, 2}), pad.expand({n, tp}));
+  };
+  NoiseSchedule sched(static_cast<int>(cfg_.at("diffusion.steps").as<long>()), cfg_.at("diffusion.beta_start").as<double>(),
+                      cfg_.at("diffusion.beta_end").as<double>(), cfg_.at("diffusion.schedule").as<std::string>());
+  DdimOptions opt;
+  opt.steps = r.steps;
+  opt.guidance = r.guidance;
+  auto z0 = ddim_sample(sched, vm, z, opt) / latent_scale_;
+  auto f = vae_->decode(z0)[0];  // [T, 263], normalised
+  SampleResult out;
+  out.features.shape = {static_cast<size_t>(frames), static_cast<size_t>(hml::kFeatureDim)};
+  out.features.data.resize(out.features.size());
+  auto fa = f.accessor<float, 2>();
+  for (int64_t t = 0; t < frames; ++t)
+    for (int64_t d = 0; d < hml::kFeatureDim; ++d)
+      out.features.data[t * hml::kFeatureDim + d] = fa[t][d] * std_.data[d] + mean_.data[d];
+  out.joints = hml::recover_from_ric(out.features);
+  const Grouping& grouping = SkeletonDef::builtin().grouping("smpl22_regions");
+  out.measured = compute_effort(out.joints, grouping);
+  out.requested = norm_.absolute(r.effort, static_cast<int>(frames));
+  return out;
+}
+
+}  // namespace effort
