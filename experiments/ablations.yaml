@@ -1,9 +1,13 @@
-# Data ablations that exist today; the model ablations of the paper (peak-only, coll-only, global
-# embedding, adverb baseline) join this sweep when their plugins land.
-base: data.yaml
+# The paper's ablations (Table III, S2) as one sweep over small.yaml: EMA with peak+collective,
+# peak only, collective only, the global embedding, no speed augmentation, and the adverb baseline.
+base: small.yaml
 name: ablations
 sweep:
   mode: list
   runs:
-    - {name: augmented, set: {data.augmented: true}}
+    - {name: ema_peak_coll, set: {conditioning.type: ema, conditioning.metrics: [peak, collective]}}
+    - {name: ema_peak_only, set: {conditioning.type: ema, conditioning.metrics: [peak]}}
+    - {name: ema_coll_only, set: {conditioning.type: ema, conditioning.metrics: [collective]}}
+    - {name: global_embedding, set: {conditioning.type: global_embedding}}
     - {name: no_augmentation, set: {data.augmented: false}}
+    - {name: adverb_baseline, set: {conditioning: {type: adverb_text}}}

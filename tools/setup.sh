@@ -12,7 +12,7 @@ PACKAGES=(
   libyaml-cpp-dev
   libgtest-dev libgmock-dev
   libarchive-dev zlib1g-dev
-  python3-torch python3-numpy
+  python3-torch python3-numpy python3-pil
 )
 
 missing=()

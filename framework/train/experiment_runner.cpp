@@ -74,7 +74,9 @@ RunData load_data(const Config& cfg, const std::string& run_dir) {
   return d;
 }
 
-int max_frames(const Config& cfg) { return static_cast<int>(cfg.at("data.max_frames").as<long>()); }
+int max_frames(const Config& cfg) {
+  return static_cast<int>(std::min(cfg.at("data.max_frames").as<long>(), cfg.at("train.crop_frames").as<long>()));
+}
 
 void train_vae(Config& cfg, const std::string& run_dir, RunData& d, bool resume) {
   auto vae = build_vae(cfg);

@@ -11,6 +11,7 @@ Field train_section() {
   s.map("denoiser", train_stage_schema(4000, 5e-4), "stage 2: the text encoder and denoiser");
   s.number("caption_dropout", 0.1, 0, 1, "fraction of captions dropped to \"\" (classifier-free guidance)");
   s.integer("threads", 0, 0, 256, "intra-op threads (0 = all cores)");
+  s.integer("crop_frames", 196, 8, 10000, "training windows are random crops of at most this many frames");
   Field f{"train", FieldType::kMap, "training of both stages"};
   f.sub = std::make_shared<Schema>(s);
   return f;

@@ -4,6 +4,8 @@
 #include "framework/core/error.h"
 #include "framework/core/log.h"
 #include "framework/core/strings.h"
+#include "framework/motion/bvh_export.h"
+#include "framework/motion/gif_render.h"
 #include "framework/motion/npy.h"
 #include "framework/train/run_sampler.h"
 #include "tools/effort/command.h"
@@ -43,7 +45,7 @@ void apply_region(const std::string& spec, const EffortNormaliser& norm, int fra
 }
 
 int run_sample(const std::vector<std::string>& argv) {
-  Args args(argv, {"run", "prompt", "frames", "seed", "scale", "region", "steps", "guidance", "out", "features", "threads"}, {"json"},
+  Args args(argv, {"run", "prompt", "frames", "seed", "scale", "region", "steps", "guidance", "out", "features", "threads", "bvh", "gif"}, {"json"},
             "sample");
   set_torch_threads(static_cast<int>(parse_long(args.get("threads", "0"), "--threads")));
   RunSampler sampler(args.require("run"));
@@ -64,6 +66,8 @@ int run_sample(const std::vector<std::string>& argv) {
   std::string out = args.require("out");
   write_npy(out, to_array(s.joints));
   if (args.has("features")) write_npy(args.get("features"), s.features);
+  if (args.has("bvh")) write_bvh(args.get("bvh"), s.joints, SkeletonDef::builtin());
+  if (args.has("gif")) write_gif(args.get("gif"), s.joints, SkeletonDef::builtin());
   std::printf("%-14s %12s %12s %12s %12s\n", "region", "peak req", "peak got", "coll req", "coll got");
   for (size_t g = 0; g < s.measured.regions.size(); ++g)
     std::printf("%-14s %12.5f %12.5f %12.4f %12.4f\n", s.measured.regions[g].name.c_str(), s.requested.regions[g].peak,
@@ -77,6 +81,6 @@ int run_sample(const std::vector<std::string>& argv) {
 EFFORT_COMMAND("sample", "generate a motion from a trained run with per-region effort control",
                "effort sample --run DIR --prompt TEXT [--frames 120] [--seed 0] [--scale 1.0] "
                "[--region left_upper=peak:0.03,collective:2.5] [--region right_upper=0] [--steps 50] [--guidance 7.5] "
-               "--out J.npy [--features F.npy] [--json]",
+               "--out J.npy [--features F.npy] [--bvh M.bvh] [--gif M.gif] [--json]",
                run_sample);
 }  // namespace effort::cli

@@ -1,0 +1,4 @@
+# Benchmarks: built with the project, run by hand (never by CTest).
+add_executable(train_step_bench train_step_bench.cpp)
+target_link_libraries(train_step_bench PRIVATE effort_framework effort_torch effort_plugins effort_torch_plugins)
+effort_use_torch(train_step_bench)
