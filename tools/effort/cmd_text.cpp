@@ -1,0 +1,32 @@
+// effort text tokenize --encoder clip --vocab FILE "TEXT": CLIP token ids as a JSON list.
+#include <cstdio>
+
+#include "framework/core/error.h"
+#include "framework/core/strings.h"
+#include "plugins/text/clip/clip_tokenizer.h"
+#include "tools/effort/command.h"
+
+namespace effort::cli {
+namespace {
+
+int run_tokenize(const std::vector<std::string>& argv) {
+  Args args(argv, {"encoder", "vocab", "context"}, {"pad"}, "text tokenize");
+  std::string enc = args.get("encoder", "clip");
+  if (enc != "clip") throw Error(ErrorCode::kInvalidArgument, "text tokenize", "--encoder must be clip, got '" + enc + "'");
+  ClipTokenizer tok(args.get("vocab", shared_dir() + "/data/clip/bpe_simple_vocab_16e6.txt.gz"));
+  std::string text = join(args.positional(), " ");
+  int context = static_cast<int>(parse_long(args.get("context", "77"), "--context"));
+  if (context < 2 || context > 100000) throw Error(ErrorCode::kInvalidArgument, "text tokenize", "--context must be in [2, 100000]");
+  std::vector<int64_t> ids = tok.tokenize(text, context);
+  if (!args.has("pad"))
+    while (!ids.empty() && ids.back() == 0) ids.pop_back();
+  std::string out = "[";
+  for (size_t i = 0; i < ids.size(); ++i) out += (i ? ", " : "") + std::to_string(ids[i]);
+  std::printf("%s]\n", out.c_str());
+  return 0;
+}
+
+}  // namespace
+EFFORT_COMMAND("text tokenize", "CLIP token ids of a text (start and end tokens included) as JSON",
+               "effort text tokenize --encoder clip [--vocab bpe_simple_vocab_16e6.txt.gz] [--pad] \"TEXT\"", run_tokenize);
+}  // namespace effort::cli
