@@ -1,6 +1,7 @@
 #include "tools/effort/command.h"
 
 #include <cstdlib>
+#include <iterator>
 #include <vector>
 
 #include "framework/core/error.h"
@@ -48,8 +49,10 @@ Args::Args(const std::vector<std::string>& argv, const std::set<std::string>& va
 bool Args::has(const std::string& flag) const { return switches_.count(flag) || values_.count(flag); }
 
 std::string Args::get(const std::string& flag, const std::string& fallback) const {
-  auto it = values_.find(flag);
-  return it == values_.end() ? fallback : it->second;
+  // A flag given twice takes its last value, as most command lines do.
+  auto range = values_.equal_range(flag);
+  if (range.first == range.second) return fallback;
+  return std::prev(range.second)->second;
 }
 
 std::vector<std::string> Args::all(const std::string& flag) const {
@@ -60,9 +63,8 @@ std::vector<std::string> Args::all(const std::string& flag) const {
 }
 
 std::string Args::require(const std::string& flag) const {
-  auto it = values_.find(flag);
-  if (it == values_.end()) throw Error(ErrorCode::kInvalidArgument, command_, "--" + flag + " is required");
-  return it->second;
+  if (!values_.count(flag)) throw Error(ErrorCode::kInvalidArgument, command_, "--" + flag + " is required");
+  return get(flag);
 }
 
 const std::string& Args::positional_at(size_t i, const std::string& what) const {

@@ -1,0 +1,69 @@
+// effort train and effort sample end to end on the real sample clips, with a tiny model.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "framework/motion/npy.h"
+#include "tests/test_support.h"
+
+namespace effort {
+namespace {
+
+using test::run_cli;
+
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
+  test::TempDir d;
+  std::string out;
+  ASSERT_EQ(run_cli("data prepare --source " + test::samples() + " --out " + (d / "data"), &out), 0) << out;
+  std::string exp = std::string(EFFORT_SOURCE_DIR) + "/experiments/quickstart.yaml";
+  std::string tiny = " data.root=" + (d / "data") +
+                     " denoiser.dim=32 text.dim=16 train.vae.steps=6 train.denoiser.steps=6 train.vae.checkpoint_every=3"
+                     " train.denoiser.checkpoint_every=3 train.vae.batch_size=4 train.denoiser.batch_size=4 train.crop_frames=48";
+  ASSERT_EQ(run_cli("train " + exp + tiny + " --run-dir " + (d / "run"), &out), 0) << out;
+  for (const char* f : {"config.yaml", "Mean.npy", "Std.npy", "vocab.txt", "latent.yaml", "effort_normalisation.yaml",
+                        "baseline_effort.yaml", "skeleton.yaml", "vae/best/model.pt", "vae/ckpt-00000006/optimizer.pt",
+                        "denoiser/best/model.pt", "denoiser/metrics.jsonl"})
+    EXPECT_TRUE(std::filesystem::exists(d / "run/" + f)) << f;
+  EXPECT_TRUE(contains(read_file(d / "run/config.yaml"), "text_dim: 16  # derived from the text encoder"));
+  // Resuming a finished run trains nothing more.
+  ASSERT_EQ(run_cli("train " + exp + tiny + " train.denoiser.steps=8 --stage denoiser --run-dir " + (d / "run"), &out), 0) << out;
+  EXPECT_TRUE(contains(out, "resumed from")) << out;
+  EXPECT_TRUE(std::filesystem::exists(d / "run/denoiser/ckpt-00000008"));
+
+  std::string sample = "sample --run " + (d / "run") + " --prompt \"a person waves both hands\" --frames 30 --steps 4 --seed 3";
+  ASSERT_EQ(run_cli(sample + " --scale 1.2 --region left_upper=peak:0.05,collective:1.5 --region right_upper=0 --out " + (d / "m.npy") +
+                        " --features " + (d / "f.npy") + " --bvh " + (d / "m.bvh") + " --gif " + (d / "m.gif") + " --json",
+                    &out),
+            0)
+      << out;
+  EXPECT_EQ(read_npy(d / "m.npy").shape, (std::vector<size_t>{32, 22, 3}));  // rounded up to a multiple of 4
+  EXPECT_EQ(read_npy(d / "f.npy").shape, (std::vector<size_t>{32, 263}));
+  EXPECT_TRUE(std::filesystem::exists(d / "m.bvh"));
+  EXPECT_TRUE(std::filesystem::exists(d / "m.gif"));
+  EXPECT_TRUE(contains(out, "left_upper          0.05000")) << out;   // requested peak, as given
+  EXPECT_TRUE(contains(out, "right_upper         0.00000")) << out;   // stilled region
+  EXPECT_TRUE(contains(out, "{\"fps\":20,\"frames\":32")) << out;
+  // The same seed gives the same motion.
+  ASSERT_EQ(run_cli(sample + " --scale 1.2 --region left_upper=peak:0.05,collective:1.5 --region right_upper=0 --out " + (d / "m2.npy"), &out), 0);
+  EXPECT_EQ(read_npy(d / "m.npy").data, read_npy(d / "m2.npy").data);
+
+  // Bad requests fail clearly.
+  EXPECT_EQ(run_cli(sample + " --region left_uper=0 --out " + (d / "x.npy"), &out), 1);
+  EXPECT_TRUE(contains(out, "did you mean 'left_upper'?")) << out;
+  EXPECT_EQ(run_cli(sample + " --scale -1 --out " + (d / "x.npy"), &out), 1);
+  EXPECT_EQ(run_cli(sample + " --region left_upper=speed:3 --out " + (d / "x.npy"), &out), 1);
+  EXPECT_TRUE(contains(out, "unknown metric 'speed'")) << out;
+  EXPECT_EQ(run_cli(sample + " --frames 100000 --out " + (d / "x.npy"), &out), 1);
+  EXPECT_EQ(run_cli(sample + " --guidance nan --out " + (d / "x.npy"), &out), 1);
+  EXPECT_EQ(run_cli("sample --run " + (d / "nope") + " --prompt x --out " + (d / "x.npy"), &out), 1);
+  EXPECT_TRUE(contains(out, "not a trained run folder")) << out;
+  EXPECT_EQ(run_cli("train " + exp + tiny + " --stage vea --run-dir " + (d / "run2"), &out), 1);
+  // dim 64 is not a multiple of 3 heads: refused before any training.
+  EXPECT_EQ(run_cli("train " + exp + tiny + " denoiser.dim=64 denoiser.heads=3 --run-dir " + (d / "run3"), &out), 1);
+  EXPECT_TRUE(contains(out, "multiple of heads")) << out;
+}
+
+}  // namespace
+}  // namespace effort
