@@ -2,3 +2,4 @@
 add_executable(train_step_bench train_step_bench.cpp)
 target_link_libraries(train_step_bench PRIVATE effort_framework effort_torch effort_plugins effort_torch_plugins)
 effort_use_torch(train_step_bench)
+target_compile_definitions(train_step_bench PRIVATE EFFORT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

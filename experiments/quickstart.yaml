@@ -9,6 +9,7 @@ text: {type: learned, dim: 64, layers: 1, heads: 2}
 conditioning: {type: ema, metrics: [peak, collective]}
 denoiser: {dim: 64, heads: 4, layers: 3, dropout: 0.1}
 train:
+  crop_frames: 120
   vae: {steps: 300, batch_size: 16, lr: 2.0e-3, warmup: 20, checkpoint_every: 150, val_every: 150, log_every: 25}
   denoiser: {steps: 400, batch_size: 16, lr: 1.0e-3, warmup: 20, checkpoint_every: 200, val_every: 200, log_every: 25}
 sampling: {steps: 20, guidance: 2.5}
