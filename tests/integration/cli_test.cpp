@@ -55,9 +55,14 @@ TEST(Cli, ConfigErrorsExitTwoAndListEveryProblem) {
 TEST(Cli, SweepDryRunPrintsValidatedRuns) {
   std::string out;
   ASSERT_EQ(run_cli("sweep " + std::string(EFFORT_SOURCE_DIR) + "/experiments/ablations.yaml --dry-run", &out), 0) << out;
-  EXPECT_TRUE(contains(out, "2 runs (all validated)")) << out;
+  EXPECT_TRUE(contains(out, "6 runs (all validated)")) << out;
+  EXPECT_TRUE(contains(out, "ema_peak_only")) << out;
+  EXPECT_TRUE(contains(out, "conditioning.metrics=[peak]")) << out;
   EXPECT_TRUE(contains(out, "no_augmentation")) << out;
   EXPECT_TRUE(contains(out, "data.augmented=false")) << out;
+  // A point that names an unknown plugin is refused before anything runs.
+  EXPECT_EQ(run_cli("sweep " + std::string(EFFORT_SOURCE_DIR) + "/experiments/ablations.yaml 'sweep.runs.0.set={conditioning.type: emma}' --dry-run", &out), 2);
+  EXPECT_TRUE(contains(out, "did you mean 'ema'?")) << out;
 }
 
 TEST(Cli, MotionCommandsRoundTripARealClip) {
