@@ -32,6 +32,11 @@ double Progress::elapsed_seconds() const {
 
 void Progress::advance(long n, const std::string& extra) { set(done_ + n, extra); }
 
+void Progress::rebase(long done) {
+  done_ = base_ = done;
+  start_ = last_draw_ = std::chrono::steady_clock::now();
+}
+
 void Progress::set(long done, const std::string& extra) {
   done_ = done;
   extra_ = extra;
@@ -52,7 +57,7 @@ void Progress::finish(const std::string& extra) {
 
 void Progress::draw(bool final_line) {
   double el = elapsed_seconds();
-  double rate = el > 0 ? done_ / el : 0;
+  double rate = el > 0 ? (done_ - base_) / el : 0;
   char buf[512];
   if (final_line && unit_ == "%") {
     std::snprintf(buf, sizeof buf, "%s done in %s%s%s", label_.c_str(), format_duration(el).c_str(),

@@ -13,6 +13,8 @@ class Progress {
   ~Progress();
   void advance(long n = 1, const std::string& extra = "");
   void set(long done, const std::string& extra = "");
+  /// Starts counting from `done` (a resumed job), so rates and ETA cover only this run's work.
+  void rebase(long done);
   /// Prints the final line (total, elapsed time); called by the destructor if not called before.
   void finish(const std::string& extra = "");
   double elapsed_seconds() const;
@@ -20,7 +22,7 @@ class Progress {
  private:
   void draw(bool final_line);
   std::string label_, unit_, extra_;
-  long total_, done_ = 0;
+  long total_, done_ = 0, base_ = 0;
   bool tty_, finished_ = false;
   std::chrono::steady_clock::time_point start_, last_draw_;
 };

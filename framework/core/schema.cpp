@@ -90,12 +90,16 @@ Schema& Schema::map(const std::string& name, Schema sub, const std::string& doc)
   return add(std::move(f));
 }
 
-Schema& Schema::plugin(const std::string& name, const std::string& kind, const std::string& default_type,
-                       const std::string& doc) {
+Field plugin_field(const std::string& name, const std::string& kind, const std::string& default_type, const std::string& doc) {
   Field f{name, FieldType::kPlugin, doc};
   f.plugin_kind = kind;
   if (!default_type.empty()) f.default_value = YAML::Node(default_type);
-  return add(std::move(f));
+  return f;
+}
+
+Schema& Schema::plugin(const std::string& name, const std::string& kind, const std::string& default_type,
+                       const std::string& doc) {
+  return add(plugin_field(name, kind, default_type, doc));
 }
 
 Schema& Schema::plugin_list(const std::string& name, const std::string& kind, const std::string& doc) {

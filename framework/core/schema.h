@@ -78,6 +78,9 @@ void validate(Config& config, const std::string& path, const Schema& schema, std
 /// Throws one effort::Error (kConfig) listing every issue, or returns if there are none.
 void throw_if_issues(const std::vector<ConfigIssue>& issues, const std::string& what);
 
+/// A field holding one plugin of `kind` (a mapping with `type:`), defaulting to `default_type`.
+Field plugin_field(const std::string& name, const std::string& kind, const std::string& default_type, const std::string& doc);
+
 /// The top-level schema of an experiment file; framework modules add their sections to it.
 Schema& experiment_schema();
 bool add_experiment_section(Field field);

@@ -2,13 +2,5 @@
 #include "framework/core/schema.h"
 
 namespace effort {
-namespace {
-Field data_section() {
-  Field f{"data", FieldType::kPlugin, "the motion dataset (a `dataset` plugin)"};
-  f.plugin_kind = "dataset";
-  f.default_value = YAML::Node("humanml3d");
-  return f;
-}
-}  // namespace
-EFFORT_EXPERIMENT_SECTION(data_section());
+EFFORT_EXPERIMENT_SECTION(plugin_field("data", "dataset", "humanml3d", "the motion dataset (a `dataset` plugin)"));
 }  // namespace effort

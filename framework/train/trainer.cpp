@@ -198,7 +198,7 @@ void Trainer::run(const StepFn& step_fn, const ValFn& validate, bool resume) {
   std::ofstream metrics(dir_ + "/metrics.jsonl", std::ios::app);
   module_.train();
   Progress progress(label_, s_.steps, "steps");
-  progress.set(step_);
+  progress.rebase(step_);
   double loss_acc = 0;
   long loss_n = 0, samples = 0;
   auto t_log = std::chrono::steady_clock::now();

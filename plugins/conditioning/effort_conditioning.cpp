@@ -121,14 +121,6 @@ EFFORT_REGISTER(Conditioning, "global_embedding", GlobalEffortEmbedding, "all me
 EFFORT_REGISTER(Conditioning, "none", NoConditioning, "text only: no effort input");
 EFFORT_REGISTER(Conditioning, "adverb_text", AdverbText, "SALAD-style baseline: effort as speed adverbs in the caption");
 
-namespace {
-Field conditioning_section() {
-  Field f{"conditioning", FieldType::kPlugin, "how effort metrics reach the denoiser (a `conditioning` plugin)"};
-  f.plugin_kind = "conditioning";
-  f.default_value = YAML::Node("ema");
-  return f;
-}
-}  // namespace
-EFFORT_EXPERIMENT_SECTION(conditioning_section());
+EFFORT_EXPERIMENT_SECTION(plugin_field("conditioning", "conditioning", "ema", "how effort metrics reach the denoiser (a `conditioning` plugin)"));
 
 }  // namespace effort

@@ -137,16 +137,10 @@ class LearnedTextEncoder : public TextEncoder {
   std::map<std::string, int64_t> ids_;
 };
 
-Field text_section() {
-  Field f{"text", FieldType::kPlugin, "the text encoder (a `text` plugin)"};
-  f.plugin_kind = "text";
-  f.default_value = YAML::Node("learned");
-  return f;
-}
 
 }  // namespace
 
 EFFORT_REGISTER(TextEncoder, "learned", LearnedTextEncoder, "word vocabulary + small transformer, trained with the denoiser (default)");
-EFFORT_EXPERIMENT_SECTION(text_section());
+EFFORT_EXPERIMENT_SECTION(plugin_field("text", "text", "learned", "the text encoder (a `text` plugin)"));
 
 }  // namespace effort

@@ -225,16 +225,10 @@ class SkeletonVae : public MotionVae {
   torch::nn::Linear to_latent_{nullptr}, from_latent_{nullptr};
 };
 
-Field vae_section() {
-  Field f{"vae", FieldType::kPlugin, "the motion autoencoder (a `vae` plugin), stage 1"};
-  f.plugin_kind = "vae";
-  f.default_value = YAML::Node("skeleton_vae");
-  return f;
-}
 
 }  // namespace
 
 EFFORT_REGISTER(MotionVae, "skeleton_vae", SkeletonVae, "SALAD-style skeleton-aware VAE: 22->12->7 joints, T->T/4, latent 32 per group");
-EFFORT_EXPERIMENT_SECTION(vae_section());
+EFFORT_EXPERIMENT_SECTION(plugin_field("vae", "vae", "skeleton_vae", "the motion autoencoder (a `vae` plugin), stage 1"));
 
 }  // namespace effort
