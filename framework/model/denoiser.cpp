@@ -99,7 +99,7 @@ DenoiserImpl::DenoiserImpl(const Config& config) {
 torch::Tensor DenoiserImpl::forward(const torch::Tensor& z, const torch::Tensor& t, Conditions c) {
   if (z.dim() != 4 || z.size(2) != groups_ || z.size(3) != channels_)
     throw Error("denoiser: expected latents [B, T', " + std::to_string(groups_) + ", " + std::to_string(channels_) + "]");
-  const int64_t b = z.size(0), tp = z.size(1);
+  const int64_t tp = z.size(1);
   c.time = time_mlp_->forward(sinusoidal_embedding(t, dim_));
   auto pos = sinusoidal_embedding(torch::arange(tp), dim_).view({1, tp, 1, dim_});
   auto x = in_->forward(z) + pos + group_embedding_.view({1, 1, groups_, dim_});
@@ -113,7 +113,6 @@ torch::Tensor DenoiserImpl::forward(const torch::Tensor& z, const torch::Tensor&
     x = blk(x, c, skips.back());
     skips.pop_back();
   }
-  (void)b;
   return out_->forward(out_norm_(x));
 }
 

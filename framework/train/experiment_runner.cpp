@@ -102,11 +102,12 @@ void train_denoiser(Config& cfg, const std::string& run_dir, RunData& d, bool re
   vae->eval();
   for (auto& p : vae->parameters()) p.set_requires_grad(false);
   EffortModel model(cfg, *vae);
-  std::vector<std::string> captions;
-  for (size_t i = 0; i < d.train->size(); ++i)
-    for (const auto& c : d.train->item(i).captions) captions.push_back(model->conditioning().caption(c.text, 1.0));
-  if (fs::exists(run_dir + "/vocab.txt")) model->text().load_extra(run_dir);
-  else {
+  if (fs::exists(run_dir + "/vocab.txt")) {
+    model->text().load_extra(run_dir);
+  } else {
+    std::vector<std::string> captions;
+    for (size_t i = 0; i < d.train->size(); ++i)
+      for (const auto& c : d.train->item(i).captions) captions.push_back(model->conditioning().caption(c.text, 1.0));
     model->text().fit(captions);
     model->text().save_extra(run_dir);
   }
@@ -151,9 +152,10 @@ void train_denoiser(Config& cfg, const std::string& run_dir, RunData& d, bool re
     auto zt = sched.add_noise(z0, eps, t);
     auto target = sched.v_target(z0, eps, t);
     std::vector<std::string> caps;
+    auto speeds = b.effort.select(2, 0).mean(1);
+    auto speed = speeds.accessor<float, 1>();
     for (size_t i = 0; i < b.captions.size(); ++i) {
-      double speed = b.effort[static_cast<int64_t>(i)].select(1, 0).mean().item<double>();
-      std::string c = model->conditioning().caption(b.captions[i], speed);
+      std::string c = model->conditioning().caption(b.captions[i], speed[static_cast<int64_t>(i)]);
       if (dropout && std::uniform_real_distribution<double>(0, 1)(drop_rng) < drop) c = "";
       caps.push_back(c);
     }

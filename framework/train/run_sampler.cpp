@@ -45,12 +45,10 @@ SampleResult RunSampler::generate(const SampleRequest& r) {
   auto gen = at::detail::createCPUGenerator(r.seed);
   auto z = torch::randn({1, tp, g, c}, gen, torch::kFloat32);
   auto effort = torch::tensor(r.effort).view({1, g, 2});
-  std::string caption = model_->conditioning().caption(r.prompt, r.effort.empty() ? 1.0 : r.effort[0]);
-  if (!model_->conditioning().uses_effort()) {
-    double s = 0;
-    for (int64_t k = 0; k < g; ++k) s += r.effort[2 * k];
-    caption = model_->conditioning().caption(r.prompt, s / g);
-  }
+  // The speed the adverb baseline phrases is the mean relative peak, as in training.
+  double speed = 0;
+  for (int64_t k = 0; k < g; ++k) speed += r.effort[2 * k];
+  std::string caption = model_->conditioning().caption(r.prompt, speed / g);
   auto pad = torch::zeros({1, tp}, torch::kBool);
   VelocityModel vm = [&](const torch::Tensor& zz, const torch::Tensor& t, const torch::Tensor& drop) {
     std::vector<std::string> caps;

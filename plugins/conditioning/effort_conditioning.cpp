@@ -35,6 +35,7 @@ class EffortMetricAttention : public Conditioning {
   static Schema schema() { return metric_schema(); }
   explicit EffortMetricAttention(const ConfigNode& n) : cols_(columns(n)) {
     const int64_t d = dim_of(n), g = groups_of(n);
+    col_index_ = register_buffer("metric_columns", torch::tensor(cols_, torch::kLong));
     embed_ = register_module("embed", torch::nn::Linear(static_cast<int64_t>(cols_.size()), d));
     region_ = register_parameter("region_identity", torch::randn({1, g, d}) * 0.02);
     norm_ = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d})));
@@ -42,7 +43,7 @@ class EffortMetricAttention : public Conditioning {
   }
   torch::Tensor forward(const torch::Tensor& x, const Conditions& c) override {
     const int64_t b = x.size(0), t = x.size(1), g = x.size(2), d = x.size(3);
-    auto metrics = c.effort.index_select(2, torch::tensor(cols_, torch::kLong));  // [B, Ng, Np]
+    auto metrics = c.effort.index_select(2, col_index_);  // [B, Ng, Np]
     auto kv = norm_(embed_(metrics) + region_);
     return attn_(x.reshape({b, t * g, d}), kv).view({b, t, g, d});
   }
@@ -50,6 +51,7 @@ class EffortMetricAttention : public Conditioning {
 
  private:
   std::vector<int64_t> cols_;
+  torch::Tensor col_index_;
   torch::nn::Linear embed_{nullptr};
   torch::Tensor region_;
   torch::nn::LayerNorm norm_{nullptr};
@@ -62,13 +64,14 @@ class GlobalEffortEmbedding : public Conditioning {
   static Schema schema() { return metric_schema(); }
   explicit GlobalEffortEmbedding(const ConfigNode& n) : cols_(columns(n)) {
     const int64_t d = dim_of(n), g = groups_of(n);
+    col_index_ = register_buffer("metric_columns", torch::tensor(cols_, torch::kLong));
     embed_ = register_module("embed", torch::nn::Linear(g * static_cast<int64_t>(cols_.size()), d));
     norm_ = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d})));
     attn_ = register_module("attn", MultiHeadAttention(d, heads_of(n), d, n.get_double("attn_dropout")));
   }
   torch::Tensor forward(const torch::Tensor& x, const Conditions& c) override {
     const int64_t b = x.size(0), t = x.size(1), g = x.size(2), d = x.size(3);
-    auto metrics = c.effort.index_select(2, torch::tensor(cols_, torch::kLong)).reshape({b, -1});
+    auto metrics = c.effort.index_select(2, col_index_).reshape({b, -1});
     auto kv = norm_(embed_(metrics)).unsqueeze(1);  // [B, 1, D]
     return attn_(x.reshape({b, t * g, d}), kv).view({b, t, g, d});
   }
@@ -76,6 +79,7 @@ class GlobalEffortEmbedding : public Conditioning {
 
  private:
   std::vector<int64_t> cols_;
+  torch::Tensor col_index_;
   torch::nn::Linear embed_{nullptr};
   torch::nn::LayerNorm norm_{nullptr};
   MultiHeadAttention attn_{nullptr};

@@ -1,6 +1,7 @@
 // effort motion export J.npy [--bvh M.bvh] [--gif M.gif]: files a person can open.
 #include "framework/core/error.h"
 #include "framework/core/log.h"
+#include "framework/core/strings.h"
 #include "framework/motion/bvh_export.h"
 #include "framework/motion/gif_render.h"
 #include "tools/effort/command.h"
@@ -14,7 +15,7 @@ int run_export(const std::vector<std::string>& argv) {
   const SkeletonDef& sk = SkeletonDef::builtin();
   Joints j = joints_from_array(read_npy(path), path, sk.num_joints());
   if (!args.has("bvh") && !args.has("gif")) throw Error(ErrorCode::kInvalidArgument, "motion export", "give --bvh and/or --gif");
-  double fps = std::stod(args.get("fps", "20"));
+  double fps = parse_double(args.get("fps", "20"), "--fps");
   if (!(fps > 0) || fps > 1000) throw Error(ErrorCode::kInvalidArgument, "motion export", "--fps must be in (0, 1000]");
   if (args.has("bvh")) {
     write_bvh(args.get("bvh"), j, sk, fps);
