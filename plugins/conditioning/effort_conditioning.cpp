@@ -35,7 +35,8 @@ class EffortMetricAttention : public Conditioning {
   static Schema schema() { return metric_schema(); }
   explicit EffortMetricAttention(const ConfigNode& n) : cols_(columns(n)) {
     const int64_t d = dim_of(n), g = groups_of(n);
-    col_index_ = register_buffer("metric_columns", torch::tensor(cols_, torch::kLong));
+    // Not a buffer: it is derived from the config, so checkpoints need not carry it.
+    col_index_ = torch::tensor(cols_, torch::kLong);
     embed_ = register_module("embed", torch::nn::Linear(static_cast<int64_t>(cols_.size()), d));
     region_ = register_parameter("region_identity", torch::randn({1, g, d}) * 0.02);
     norm_ = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d})));
@@ -64,7 +65,8 @@ class GlobalEffortEmbedding : public Conditioning {
   static Schema schema() { return metric_schema(); }
   explicit GlobalEffortEmbedding(const ConfigNode& n) : cols_(columns(n)) {
     const int64_t d = dim_of(n), g = groups_of(n);
-    col_index_ = register_buffer("metric_columns", torch::tensor(cols_, torch::kLong));
+    // Not a buffer: it is derived from the config, so checkpoints need not carry it.
+    col_index_ = torch::tensor(cols_, torch::kLong);
     embed_ = register_module("embed", torch::nn::Linear(g * static_cast<int64_t>(cols_.size()), d));
     norm_ = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d})));
     attn_ = register_module("attn", MultiHeadAttention(d, heads_of(n), d, n.get_double("attn_dropout")));
