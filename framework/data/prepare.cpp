@@ -8,6 +8,7 @@
 #include <atomic>
 #include <mutex>
 #include <sstream>
+#include <random>
 #include <thread>
 
 #include <yaml-cpp/yaml.h>
@@ -21,6 +22,7 @@
 #include "framework/data/splits.h"
 #include "framework/motion/bvh.h"
 #include "framework/motion/humanml3d.h"
+#include "framework/motion/region_hold.h"
 #include "framework/motion/retarget.h"
 #include "framework/motion/speed_augment.h"
 
@@ -40,11 +42,17 @@ ClipLabels labels_from_name(const std::string& file_name) {
   return l;
 }
 
+bool is_speed_variant_id(const std::string& id) {
+  return starts_with(id, "F1_") || starts_with(id, "F2_") || starts_with(id, "S1_") || starts_with(id, "S2_");
+}
+
+bool is_still_copy_id(const std::string& id) { return starts_with(id, "Z1_") || starts_with(id, "Z2_"); }
+
 namespace {
 
 /// One written motion (a window of a clip or of one of its speed variants).
 struct Motion {
-  std::string id, variant;
+  std::string id, variant, augment;  // augment: "none", "F1".."S2" or "still:REGION+REGION"
   int window = 0, start = 0, frames = 0;
   EffortTable effort;
 };
@@ -60,10 +68,19 @@ struct ClipResult {
   std::map<std::string, int> variant_skips;
 };
 
+/// One copy of a clip to write: the original, a speed variant or a held-still copy.
+struct Source {
+  std::string prefix, augment;
+  Joints joints;
+};
+
 struct Variant {
   const char* prefix;
   int fast, slow;
 };
+/// A held-still copy is kept only if each held region moves at most this fraction of the original.
+constexpr double kStillerThan = 0.8;
+
 const Variant kVariants[] = {{"", 0, 0}, {"F1_", 1, 0}, {"F2_", 2, 0}, {"S1_", 0, 1}, {"S2_", 0, 2}};
 
 class Preparer {
@@ -71,50 +88,84 @@ class Preparer {
   explicit Preparer(const PrepareOptions& o)
       : opt_(o), sk_(SkeletonDef::builtin(o.skeleton)), grouping_(sk_.grouping(o.grouping)) {
     preset_yaml_ = preset_yaml(o.preset, &preset_source_);
+    for (const auto& name : o.still_regions) {
+      auto it = std::find(grouping_.group_names.begin(), grouping_.group_names.end(), name);
+      if (it == grouping_.group_names.end())
+        throw Error(ErrorCode::kInvalidArgument, "data prepare", "--still-regions: no region '" + name + "' in grouping '" +
+                                                                     grouping_.name + "'" + did_you_mean(name, grouping_.group_names));
+      still_.push_back(static_cast<int>(it - grouping_.group_names.begin()));
+    }
   }
 
   ClipResult process(const ClipFile& file) const {
     ClipResult r;
     r.clip = fs::path(file.name).stem().string();
     r.labels = labels_from_name(file.name);
-    Joints joints;
+    std::vector<Source> sources;
     try {
       Bvh bvh = parse_bvh(file.text, file.origin + ":" + file.name);
-      joints = RetargetMap::resolve(preset_yaml_, preset_source_, sk_, bvh).apply(bvh.forward_kinematics());
-      joints = resample(joints, bvh.fps(), opt_.fps);
+      RetargetMap map = RetargetMap::resolve(preset_yaml_, preset_source_, sk_, bvh);
+      auto to_joints = [&](const Bvh& b) { return resample(map.apply(b.forward_kinematics()), bvh.fps(), opt_.fps); };
+      Joints joints = to_joints(bvh);
+      if (joints.frames - 1 < opt_.min_frames) {
+        r.skip_reason = "shorter than " + std::to_string(opt_.min_frames) + " frames at " + fmt_fps() + " fps";
+        r.skip_detail = file.name + ": " + std::to_string(joints.frames - 1) + " frames";
+        return r;
+      }
+      for (const auto& v : kVariants) {
+        if (!opt_.augment && (v.fast || v.slow)) continue;
+        Joints src = v.fast ? speed_up(joints, v.fast) : v.slow ? slow_down(joints, v.slow) : joints;
+        std::string prefix = v.prefix;
+        sources.push_back({prefix, prefix.empty() ? "none" : prefix.substr(0, 2), std::move(src)});
+      }
+      if (opt_.augment) {
+        auto owners = bvh_region_owners(bvh, map, grouping_);
+        auto sets = still_sets(r.clip);
+        EffortTable moving = compute_effort(joints, grouping_);
+        for (size_t k = 0; k < sets.size(); ++k) {
+          Joints held = to_joints(hold_regions_still(bvh, owners, sets[k]));
+          // An arm held while the body walks or bows still rides along: where that leaves as much
+          // displacement as the real arm had, the copy would pair "less effort" with no less motion.
+          EffortTable e = compute_effort(held, grouping_);
+          bool stiller = true;
+          for (int g : sets[k]) stiller = stiller && e.regions[g].collective <= kStillerThan * moving.regions[g].collective;
+          if (!stiller) {
+            r.variant_skips["held-still copy with more than " + std::to_string(static_cast<int>(kStillerThan * 100)) +
+                            "% of the original's displacement"]++;
+            continue;
+          }
+          std::string what;
+          for (int g : sets[k]) what += (what.empty() ? "" : "+") + grouping_.group_names[g];
+          sources.push_back({"Z" + std::to_string(k + 1) + "_", "still:" + what, std::move(held)});
+        }
+      }
     } catch (const Error& e) {
       bool mapping = std::string(e.what()).find("preset") != std::string::npos;
       r.skip_reason = mapping ? "BVH skeleton does not match the preset" : "malformed BVH";
       r.skip_detail = e.what();
       return r;
     }
-    if (joints.frames - 1 < opt_.min_frames) {
-      r.skip_reason = "shorter than " + std::to_string(opt_.min_frames) + " frames at " + fmt_fps() + " fps";
-      r.skip_detail = file.name + ": " + std::to_string(joints.frames - 1) + " frames";
-      return r;
-    }
     r.sum.assign(hml::kFeatureDim, 0.0);
     r.sumsq.assign(hml::kFeatureDim, 0.0);
     auto captions = captions_for_labels(r.labels.content, r.labels.style);
-    for (const auto& v : kVariants) {
-      if (!opt_.augment && (v.fast || v.slow)) continue;
-      Joints src = v.fast ? speed_up(joints, v.fast) : v.slow ? slow_down(joints, v.slow) : joints;
-      int n_feat = src.frames - 1;
+    for (const auto& src : sources) {
+      int n_feat = src.joints.frames - 1;
       if (n_feat < opt_.min_frames) {
         r.variant_skips["augmented variant shorter than " + std::to_string(opt_.min_frames) + " frames"]++;
         continue;
       }
       std::vector<int> starts;
-      for (int s = 0; s + opt_.min_frames + 1 <= src.frames; s += opt_.max_frames) starts.push_back(s);
+      for (int s = 0; s + opt_.min_frames + 1 <= src.joints.frames; s += opt_.max_frames) starts.push_back(s);
       for (size_t w = 0; w < starts.size(); ++w) {
         int s = starts[w];
-        int e = std::min(s + opt_.max_frames + 1, src.frames);
+        int e = std::min(s + opt_.max_frames + 1, src.joints.frames);
         Motion m;
-        m.variant = v.prefix;
+        m.variant = src.prefix;
+        m.augment = src.augment;
         m.window = static_cast<int>(w);
         m.start = s;
-        m.id = std::string(v.prefix) + r.clip + (starts.size() > 1 ? "_w" + std::to_string(w) : "");
-        hml::Features f = hml::extract_features(src.slice(s, e), sk_);
+        m.id = src.prefix + r.clip + (starts.size() > 1 ? "_w" + std::to_string(w) : "");
+        hml::Features f = hml::extract_features(src.joints.slice(s, e), sk_);
         Joints rec = hml::recover_from_ric(f.features, sk_.num_joints());
         m.frames = rec.frames;
         m.effort = compute_effort(rec, grouping_, static_cast<int>(opt_.fps));
@@ -135,6 +186,21 @@ class Preparer {
     return r;
   }
 
+  /// The region sets held still in a clip's copies: the first copy holds one region drawn from the
+  /// clip's name and the seed (so every run and thread order writes the same data), the second all
+  /// of them, so the model sees both "this arm still" and "everything but the body still".
+  std::vector<std::vector<int>> still_sets(const std::string& clip) const {
+    std::vector<std::vector<int>> sets;
+    const int n = static_cast<int>(still_.size());
+    if (n == 0 || opt_.still_copies == 0) return sets;
+    std::seed_seq seq(clip.begin(), clip.end());
+    std::mt19937_64 rng(seq);
+    rng.discard(opt_.seed % 1024);
+    sets.push_back({still_[rng() % n]});
+    if (opt_.still_copies >= 2 && n >= 2) sets.push_back(still_);
+    return sets;
+  }
+
   std::string fmt_fps() const {
     char b[32];
     std::snprintf(b, sizeof b, "%g", opt_.fps);
@@ -148,6 +214,7 @@ class Preparer {
   const SkeletonDef& sk_;
   const Grouping& grouping_;
   std::string preset_yaml_, preset_source_;
+  std::vector<int> still_;  // regions that held-still copies draw from
 };
 
 std::string baseline_yaml(const EffortTable& t, int clips) {
@@ -188,8 +255,9 @@ EffortTable read_baseline_effort(const std::string& path) {
 std::string PrepareSummary::to_text() const {
   std::ostringstream os;
   char buf[256];
-  std::snprintf(buf, sizeof buf, "clips read %d, used %d; motions written %d (+%d augmented), %.1f minutes of original motion; %.1f s\n",
-                clips_read, clips_used, motions_written, augmented_written, minutes, seconds);
+  std::snprintf(buf, sizeof buf,
+                "clips read %d, used %d; motions written %d (+%d augmented, +%d held still), %.1f minutes of original motion; %.1f s\n",
+                clips_read, clips_used, motions_written, augmented_written, still_written, minutes, seconds);
   os << buf << "splits (original motions):";
   for (const auto& kv : split_counts) os << " " << kv.first << " " << kv.second;
   os << "\n";
@@ -206,6 +274,8 @@ PrepareSummary prepare_dataset(const PrepareOptions& opt) {
   if (opt.out.empty()) throw Error("data prepare: --out is required");
   if (opt.min_frames < 2 || opt.max_frames < opt.min_frames)
     throw Error("data prepare: need 2 <= min_frames <= max_frames, got " + std::to_string(opt.min_frames) + ", " + std::to_string(opt.max_frames));
+  if (opt.still_copies < 0 || opt.still_copies > 2)
+    throw Error(ErrorCode::kInvalidArgument, "data prepare", "--still-copies must be 0, 1 or 2, got " + std::to_string(opt.still_copies));
   Preparer prep(opt);
   for (const char* d : {"new_joints", "new_joint_vecs", "texts"}) {
     std::error_code ec;
@@ -303,12 +373,14 @@ PrepareSummary prepare_dataset(const PrepareOptions& opt) {
             base.regions[k].collective += m.effort.regions[k].collective;
           }
         }
+      } else if (m.variant[0] == 'Z') {
+        ++s.still_written;
       } else {
         ++s.augmented_written;
       }
       char buf[64];
       index << m.id << "," << r.clip << "," << r.labels.dataset << "," << r.labels.content << "," << r.labels.style << ","
-            << r.labels.take << "," << (original ? "none" : m.variant.substr(0, 2)) << "," << m.window << "," << m.start << ","
+            << r.labels.take << "," << m.augment << "," << m.window << "," << m.start << ","
             << m.frames << "," << sp;
       for (const auto& reg : m.effort.regions) {
         std::snprintf(buf, sizeof buf, ",%.6f,%.6f", reg.peak, reg.collective);

@@ -20,13 +20,18 @@ struct PrepareOptions {
   double fps = 20;
   int min_frames = 40;   // feature frames; shorter clips (and windows) are skipped
   int max_frames = 196;  // longer clips are cut into windows of at most this many
-  bool augment = true;   // speed variants: faster k = 1, 2 and slower m = 1, 2
+  bool augment = true;   // speed variants (faster k = 1, 2, slower m = 1, 2) and held-still copies
+  int still_copies = 2;  // held-still copies per clip (0..2), ids Z1_ (one region) and Z2_ (all of them)
+  // Regions those copies hold still. Only the arms by default: held legs slide over the floor while
+  // the body walks, and a held head or spine rides the body's sway with a longer lever than the
+  // real one (measured: more displacement, not less), so neither teaches stillness.
+  std::vector<std::string> still_regions = {"left_upper", "right_upper"};
   uint64_t seed = 1234;
   int threads = 2;
 };
 
 struct PrepareSummary {
-  int clips_read = 0, clips_used = 0, motions_written = 0, augmented_written = 0;
+  int clips_read = 0, clips_used = 0, motions_written = 0, augmented_written = 0, still_written = 0;
   double minutes = 0;  // of original (non-augmented) motion written
   double seconds = 0;  // wall time
   std::map<std::string, int> split_counts;  // originals per split
@@ -43,6 +48,11 @@ struct ClipLabels {
   std::string dataset, content, style, take;
 };
 ClipLabels labels_from_name(const std::string& file_name);
+
+/// Whether a motion id names one of prepare's augmented copies: a speed variant (F1_, F2_, S1_,
+/// S2_) or a held-still copy (Z1_, Z2_). Readers use these to filter copies out.
+bool is_speed_variant_id(const std::string& id);
+bool is_still_copy_id(const std::string& id);
 
 /// Reads baseline_effort.yaml written by prepare.
 EffortTable read_baseline_effort(const std::string& path);

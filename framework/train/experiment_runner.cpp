@@ -10,6 +10,7 @@
 #include "framework/core/resources.h"
 #include "framework/core/strings.h"
 #include "framework/data/dataset.h"
+#include "framework/data/prepare.h"
 #include "framework/diffusion/noise_schedule.h"
 #include "framework/model/effort_model.h"
 #include "framework/motion/skeleton.h"
@@ -22,10 +23,6 @@ namespace fs = std::filesystem;
 namespace effort {
 
 namespace {
-
-bool is_augmented(const std::string& id) {
-  return starts_with(id, "F1_") || starts_with(id, "F2_") || starts_with(id, "S1_") || starts_with(id, "S2_");
-}
 
 /// Datasets and the effort normaliser of a run.
 struct RunData {
@@ -57,7 +54,7 @@ RunData load_data(const Config& cfg, const std::string& run_dir) {
       std::vector<size_t> idx;
       explicit Originals(const Dataset& b) : base(b) {
         for (size_t i = 0; i < b.size(); ++i)
-          if (!is_augmented(b.item(i).id)) idx.push_back(i);
+          if (!is_speed_variant_id(b.item(i).id) && !is_still_copy_id(b.item(i).id)) idx.push_back(i);
         if (idx.empty())
           for (size_t i = 0; i < b.size(); ++i) idx.push_back(i);
       }

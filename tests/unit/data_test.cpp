@@ -130,6 +130,58 @@ TEST_F(PreparedSamples, EffortTableIsPlausible) {
   EXPECT_NEAR(t.region("root").peak, summary_->baseline.region("root").peak, 1e-6);
 }
 
+TEST_F(PreparedSamples, HeldStillCopiesLowerTheHeldRegionsEffort) {
+  std::ifstream in(dir_->path() + "/index.csv");
+  std::string header, line;
+  std::getline(in, header);
+  auto cols = split(header, ',');
+  size_t aug = std::find(cols.begin(), cols.end(), "augment") - cols.begin();
+  ASSERT_LT(aug, cols.size());
+  int copies = 0;
+  std::map<std::string, int> held_count;
+  while (std::getline(in, line)) {
+    auto v = split(line, ',');
+    if (!starts_with(v[0], "Z")) continue;
+    ++copies;
+    ASSERT_TRUE(starts_with(v.at(aug), "still:")) << line;
+    std::string original = v[0].substr(3);
+    for (const auto& region : split(v[aug].substr(6), '+')) {
+      held_count[region]++;
+      ASSERT_TRUE(region == "left_upper" || region == "right_upper") << line;
+      // Copies whose held arm still moved as much (it rides a walking or bowing body) are dropped.
+      EXPECT_LT(effort_of(v[0], region + "_collective"), 0.85 * effort_of(original, region + "_collective")) << v[0] << " " << region;
+    }
+  }
+  EXPECT_EQ(copies, summary_->still_written);
+  EXPECT_GE(copies, 5);
+  EXPECT_EQ(held_count.size(), 2u);
+  EXPECT_GE(summary_->skipped.at("held-still copy with more than 80% of the original's displacement"), 5);
+  // Waving in place: holding both arms leaves a tenth of their displacement.
+  for (const char* r : {"left_upper_collective", "right_upper_collective"})
+    EXPECT_LT(effort_of("Z2_dataset-2_wave-both-hands_normal_001", r), 0.15 * effort_of("dataset-2_wave-both-hands_normal_001", r)) << r;
+  EXPECT_TRUE(fs::exists(dir_->path() + "/texts/Z1_dataset-2_wave-both-hands_normal_001.txt"));
+  // The dataset reader can leave the held-still copies out while keeping the speed variants.
+  Config c = Config::parse("data: {type: humanml3d, root: '" + dir_->path() + "', split: all, still: false}\n");
+  validate_experiment(c);
+  auto ds = Registry<Dataset>::instance().create(ConfigNode(c, "data"));
+  EXPECT_EQ(ds->size(), static_cast<size_t>(summary_->motions_written + summary_->augmented_written));
+}
+
+TEST(Prepare, BadHeldStillOptionsNameTheOptionAndTheChoices) {
+  test::TempDir d;
+  PrepareOptions o;
+  o.source = test::samples();
+  o.out = d.path();
+  o.still_regions = {"left_uper"};
+  std::string m = test::error_of([&] { prepare_dataset(o); });
+  EXPECT_NE(m.find("--still-regions: no region 'left_uper'"), std::string::npos) << m;
+  EXPECT_NE(m.find("left_upper"), std::string::npos) << m;
+  o.still_regions = {"head"};
+  o.still_copies = 3;
+  m = test::error_of([&] { prepare_dataset(o); });
+  EXPECT_NE(m.find("--still-copies must be 0, 1 or 2, got 3"), std::string::npos) << m;
+}
+
 TEST_F(PreparedSamples, DatasetPluginReadsIt) {
   Config c = Config::parse("data: {type: humanml3d, root: '" + dir_->path() + "', split: all, augmented: false}\n");
   validate_experiment(c);

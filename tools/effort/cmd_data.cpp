@@ -14,7 +14,7 @@ namespace effort::cli {
 namespace {
 
 int run_prepare(const std::vector<std::string>& argv) {
-  Args args(argv, {"source", "out", "preset", "seed", "threads", "grouping", "min-frames", "max-frames"},
+  Args args(argv, {"source", "out", "preset", "seed", "threads", "grouping", "min-frames", "max-frames", "still-copies", "still-regions"},
             {"no-augment"}, "data prepare");
   PrepareOptions o;
   o.source = args.get("source", shared_dir() + "/data/bandai-namco");
@@ -27,8 +27,10 @@ int run_prepare(const std::vector<std::string>& argv) {
   o.max_frames = static_cast<int>(parse_long(args.get("max-frames", "196"), "--max-frames"));
   if (o.threads < 1 || o.threads > 64) throw Error(ErrorCode::kInvalidArgument, "data prepare", "--threads must be in [1, 64]");
   o.augment = !args.has("no-augment");
+  o.still_copies = static_cast<int>(parse_long(args.get("still-copies", "2"), "--still-copies"));
+  if (args.has("still-regions")) o.still_regions = split(args.get("still-regions"), ',');
   log::info("preparing ", o.source, " -> ", o.out, " (preset ", o.preset, ", ", o.augment ? "with" : "without",
-            " speed augmentation)");
+            " speed augmentation and held-still copies)");
   PrepareSummary s = prepare_dataset(o);
   std::printf("%s", s.to_text().c_str());
   for (const auto& ex : s.skipped_examples) log::debug("skipped: ", ex);
@@ -54,7 +56,7 @@ int run_info(const std::vector<std::string>& argv) {
 }  // namespace
 EFFORT_COMMAND("data prepare", "mocap (BVH archives or folder) -> HumanML3D layout at 20 fps with captions, splits, stats",
                "effort data prepare --source ../shared/data/bandai-namco --out data/bandai [--preset bandai] "
-               "[--no-augment] [--threads 2] [--seed 1234]",
+               "[--no-augment] [--still-copies 2] [--still-regions left_upper,right_upper] [--threads 2] [--seed 1234]",
                run_prepare);
 EFFORT_COMMAND("data info", "load a dataset through its plugin and summarise it",
                "effort data info [EXP.yaml] [--root DIR] [--split train|val|test|all]", run_info);
