@@ -3,7 +3,7 @@ feed-forward sub-layers, each x += FiLM_t(Dropout(Sub(LN(x))))) in PyTorch eager
 training step against the C++ implementation with the same sizes, batch and threads.
 
 Usage: /usr/bin/python3 bench/denoiser_step.py DIM HEADS LAYERS BATCH FRAMES THREADS STEPS
-Prints: "python denoiser: S s/step"
+Prints: "python denoiser: S s/step, forward+backward F s"
 """
 import math
 import sys
@@ -115,8 +115,21 @@ def step():
     opt.step()
 
 
-step()
-t0 = time.perf_counter()
-for _ in range(steps):
-    step()
-print(f"python denoiser: {(time.perf_counter() - t0) / steps:.4f} s/step")
+def forward_backward():
+    opt.zero_grad()
+    model(z, t, cond).pow(2).mean().backward()
+
+
+def per_call(fn):
+    """Median wall time of `steps` calls after one warm-up, as the C++ side measures it."""
+    fn()
+    times = []
+    for _ in range(steps):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return sorted(times)[len(times) // 2]
+
+
+full, fb = per_call(step), per_call(forward_backward)
+print(f"python denoiser: {full:.4f} s/step, forward+backward {fb:.4f} s")

@@ -3,14 +3,18 @@
 //     PyTorch eager (bench/denoiser_step.py, Debian's python3-torch), same sizes, batch, threads;
 //  2. sampling latency of one motion with 50 DDIM steps and guidance, and the achieved GFLOP/s
 //     against this machine's measured float32 matmul peak.
-// Usage: train_step_bench EXP.yaml [batch] [frames] [threads] [steps]
+// Usage: train_step_bench EXP.yaml [batch] [frames] [threads] [steps] [rounds]
+// EFFORT_PROFILE=trace.json also writes a chrome://tracing profile of three C++ steps.
+#include <torch/csrc/autograd/profiler_legacy.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <string>
 
 #include "framework/core/config.h"
+#include "framework/core/malloc_tuning.h"
 #include "framework/core/schema.h"
 #include "framework/diffusion/ddim_sampler.h"
 #include "framework/model/denoiser.h"
@@ -24,6 +28,19 @@ double seconds_per_call(int reps, const std::function<void()>& fn) {
   auto t0 = std::chrono::steady_clock::now();
   for (int i = 0; i < reps; ++i) fn();
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps;
+}
+
+/// Median wall time of `reps` calls, after one warm-up call.
+double median_seconds(int reps, const std::function<void()>& fn) {
+  fn();
+  std::vector<double> v;
+  for (int i = 0; i < reps; ++i) {
+    auto t0 = std::chrono::steady_clock::now();
+    fn();
+    v.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
 }
 
 /// Analytic multiply-add count (x2 = FLOPs) of one denoiser forward pass.
@@ -43,14 +60,20 @@ double denoiser_flops(int64_t b, int64_t tp, int64_t g, int64_t d, int64_t layer
 }  // namespace
 
 int main(int argc, char** argv) {
+  keep_tensor_memory_in_process();
   if (argc < 2) {
-    std::fprintf(stderr, "usage: train_step_bench EXP.yaml [batch] [frames] [threads] [steps]\n");
+    std::fprintf(stderr, "usage: train_step_bench EXP.yaml [batch] [frames] [threads] [steps] [rounds]\n");
     return 2;
   }
   Config cfg = Config::load(argv[1]);
   validate_experiment(cfg);
   const int batch = argc > 2 ? std::atoi(argv[2]) : 16, frames = argc > 3 ? std::atoi(argv[3]) : 120;
   const int threads = argc > 4 ? std::atoi(argv[4]) : 2, steps = argc > 5 ? std::atoi(argv[5]) : 5;
+  const int rounds = argc > 6 ? std::atoi(argv[6]) : 3;
+  if (batch < 1 || frames < 8 || threads < 1 || steps < 1 || rounds < 1) {
+    std::fprintf(stderr, "train_step_bench: batch, threads, steps and rounds must be >= 1 and frames >= 8\n");
+    return 2;
+  }
   torch::set_num_threads(threads);
   const int64_t text_len = 8, text_dim = 128, g = 7, c = 32;
   cfg.set("denoiser.text_dim", YAML::Node(text_dim), Source{"bench"});
@@ -67,24 +90,62 @@ int main(int argc, char** argv) {
   cond.text_pad = torch::zeros({batch, text_len}, torch::kBool);
   auto t = torch::randint(0, 1000, {batch}, torch::kLong);
   model->train();
-  double cpp = seconds_per_call(steps, [&] {
+  auto train_step = [&] {
     opt.zero_grad();
     model(z, t, cond).pow(2).mean().backward();
     opt.step();
-  });
+  };
+  auto forward_backward = [&] {
+    opt.zero_grad();
+    model(z, t, cond).pow(2).mean().backward();
+  };
+  if (const char* trace = std::getenv("EFFORT_PROFILE")) {
+    // A chrome://tracing file of a few C++ steps, to see which ops the time goes to.
+    torch::autograd::profiler::RecordProfile rp(trace);
+    for (int i = 0; i < 3; ++i) train_step();
+  }
   char cmd[512];
   std::snprintf(cmd, sizeof cmd, "/usr/bin/python3 %s/bench/denoiser_step.py %ld %ld %ld %d %d %d %d", EFFORT_SOURCE_DIR,
                 static_cast<long>(d), static_cast<long>(heads), static_cast<long>(layers), batch, frames, threads, steps);
-  double py = -1;
-  if (FILE* p = popen(cmd, "r")) {
-    char line[256];
-    while (fgets(line, sizeof line, p))
-      if (std::sscanf(line, "python denoiser: %lf", &py) == 1) break;
-    pclose(p);
+  // The machine is shared: C++ and Python alternate for `rounds` rounds, each side reports the
+  // median step of a round, and the fastest round of each side is compared.
+  std::printf("denoiser train step (D=%ld, L=%ld, heads %ld, batch %d, %d frames, %d threads), median of %d steps per round:\n",
+              static_cast<long>(d), static_cast<long>(layers), static_cast<long>(heads), batch, frames, threads, steps);
+  // PyTorch runs twice per round: as installed, and with glibc told (by environment) to keep freed
+  // memory the way keep_tensor_memory_in_process() tells it in the C++ binary, so the ratio that
+  // is left is the code's, not the allocator's.
+  const std::string tuned = "MALLOC_MMAP_THRESHOLD_=33554432 MALLOC_TRIM_THRESHOLD_=1073741824 MALLOC_TOP_PAD_=268435456 ";
+  auto python = [&](const std::string& env, double* full, double* fb) {
+    *full = *fb = -1;
+    if (std::getenv("EFFORT_BENCH_SKIP_PYTHON")) return;  // times the C++ side alone (profiling runs)
+    if (FILE* f = popen((env + cmd).c_str(), "r")) {
+      char line[256];
+      while (fgets(line, sizeof line, f))
+        if (std::sscanf(line, "python denoiser: %lf s/step, forward+backward %lf", full, fb) == 2) break;
+      pclose(f);
+    }
+  };
+  double cpp = 1e30, cpp_fb = 1e30, py = 1e30, py_fb = 1e30, pyt = 1e30, pyt_fb = 1e30;
+  for (int r = 0; r < rounds; ++r) {
+    double c = median_seconds(steps, train_step), cf = median_seconds(steps, forward_backward), p, pf, pt, ptf;
+    python("", &p, &pf);
+    python(tuned, &pt, &ptf);
+    std::printf("  round %d: C++ %.4f s (fwd+bwd %.4f), PyTorch %.4f s (fwd+bwd %.4f), PyTorch with the same malloc settings %.4f s (fwd+bwd %.4f)\n",
+                r + 1, c, cf, p, pf, pt, ptf);
+    std::fflush(stdout);
+    cpp = std::min(cpp, c), cpp_fb = std::min(cpp_fb, cf);
+    if (p > 0) py = std::min(py, p), py_fb = std::min(py_fb, pf);
+    if (pt > 0) pyt = std::min(pyt, pt), pyt_fb = std::min(pyt_fb, ptf);
   }
-  std::printf("denoiser train step (D=%ld, L=%ld, heads %ld, batch %d, %d frames, %d threads):\n", static_cast<long>(d),
-              static_cast<long>(layers), static_cast<long>(heads), batch, frames, threads);
-  std::printf("  C++      %.4f s/step\n  PyTorch  %.4f s/step\n  ratio C++/PyTorch = %.2f (target <= 0.80)\n", cpp, py, py > 0 ? cpp / py : -1.0);
+  const bool have_py = py < 1e29 && pyt < 1e29;
+  std::printf("  fastest round of each:\n");
+  std::printf("  C++                  %.4f s/step (forward+backward %.4f s, AdamW %.4f s)\n", cpp, cpp_fb, cpp - cpp_fb);
+  if (have_py) {
+    std::printf("  PyTorch              %.4f s/step (forward+backward %.4f s, AdamW %.4f s)\n", py, py_fb, py - py_fb);
+    std::printf("  PyTorch, same malloc %.4f s/step (forward+backward %.4f s, AdamW %.4f s)\n", pyt, pyt_fb, pyt - pyt_fb);
+  }
+  std::printf("  ratio C++/PyTorch = %.2f, C++/PyTorch with the same malloc settings = %.2f (target <= 0.80)\n",
+              have_py ? cpp / py : -1.0, have_py ? cpp / pyt : -1.0);
 
   // Sampling: 196 frames, 50 DDIM steps, guidance (batch 2 per step).
   model->eval();

@@ -1,5 +1,7 @@
 #include "tests/test_support.h"
 
+#include "framework/core/malloc_tuning.h"
+
 #include <sys/wait.h>
 
 #include <array>
@@ -7,6 +9,12 @@
 #include <fstream>
 
 namespace effort::test {
+
+namespace {
+// The test binaries train small models too: same malloc settings as the effort binary.
+[[maybe_unused]] const bool kMallocTuned = (keep_tensor_memory_in_process(), true);
+}  // namespace
+
 
 int run_cli(const std::string& args, std::string* output) {
   std::string cmd = std::string(EFFORT_BINARY) + " " + args + " 2>&1";

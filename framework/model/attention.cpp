@@ -19,18 +19,47 @@ MultiHeadAttentionImpl::MultiHeadAttentionImpl(int64_t dim, int64_t heads, int64
 
 torch::Tensor MultiHeadAttentionImpl::forward(const torch::Tensor& q_in, const torch::Tensor& kv, const torch::Tensor& key_pad) {
   const int64_t n = q_in.size(0), lq = q_in.size(1), lk = kv.size(1), dh = dim_ / heads_;
-  auto q = wq_(q_in).view({n, lq, heads_, dh}).transpose(1, 2);
-  auto k = wk_(kv).view({n, lk, heads_, dh}).transpose(1, 2);
-  auto v = wv_(kv).view({n, lk, heads_, dh}).transpose(1, 2);
-  auto scores = torch::matmul(q, k.transpose(-2, -1)) / std::sqrt(static_cast<double>(dh));
-  if (key_pad.defined()) {
-    // A large negative instead of -inf keeps fully padded rows finite (they are masked later).
-    scores = scores.masked_fill(key_pad.view({n, 1, 1, lk}), -1e9);
+  // The 1/sqrt(dh) of the scores is folded into the query projection (D x D values instead of
+  // every score), and the projections that read the same input run as one matmul over the
+  // concatenated weights; the parameters stay separate so checkpoints keep their layout.
+  const double scale = 1.0 / std::sqrt(static_cast<double>(dh));
+  torch::Tensor q, k, v;
+  if (q_in.is_same(kv)) {
+    auto w = torch::cat({wq_->weight * scale, wk_->weight, wv_->weight});
+    auto b = torch::cat({wq_->bias * scale, wk_->bias, wv_->bias});
+    // unbind, not indexing: its backward stacks the three gradients instead of zero-filling a
+    // full-size buffer for each.
+    auto qkv = torch::linear(q_in, w, b).view({n, lq, 3, heads_, dh}).permute({2, 0, 3, 1, 4}).unbind(0);
+    q = qkv[0], k = qkv[1], v = qkv[2];
+  } else {
+    q = torch::linear(q_in, wq_->weight * scale, wq_->bias * scale).view({n, lq, heads_, dh}).transpose(1, 2);
+    auto kvp = torch::linear(kv, torch::cat({wk_->weight, wv_->weight}), torch::cat({wk_->bias, wv_->bias}))
+                   .view({n, lk, 2, heads_, dh})
+                   .permute({2, 0, 3, 1, 4})
+                   .unbind(0);
+    k = kvp[0], v = kvp[1];
   }
+  auto scores = torch::matmul(q, k.transpose(-2, -1));
+  // In place: the matmul's backward needs q and k, not its output. A large negative instead of
+  // -inf keeps fully padded rows finite (they are masked later).
+  if (key_pad.defined()) scores.masked_fill_(key_pad.view({n, 1, 1, lk}), -1e9);
   auto w = torch::softmax(scores, -1);
-  if (attn_dropout_ > 0) w = torch::dropout(w, attn_dropout_, is_training());
+  w = masked_dropout(w, attn_dropout_, is_training());
   auto out = torch::matmul(w, v).transpose(1, 2).reshape({n, lq, dim_});
   return wo_(out);
+}
+
+torch::Tensor masked_dropout(const torch::Tensor& x, double p, bool training) {
+  if (!training || p <= 0) return x;
+  if (p >= 1) return torch::zeros_like(x);
+  // A uniform draw and a compare make the mask in about half the time of bernoulli_ here (no MKL
+  // generator in Debian's build), and the kept values are scaled in the same pass.
+  torch::Tensor keep;
+  {
+    torch::NoGradGuard ng;
+    keep = (torch::rand_like(x) >= p).to(x.dtype()).mul_(1.0 / (1.0 - p));
+  }
+  return x * keep;
 }
 
 torch::Tensor sinusoidal_embedding(const torch::Tensor& positions, int64_t dim) {

@@ -19,6 +19,9 @@ class MultiHeadAttentionImpl : public torch::nn::Module {
 };
 TORCH_MODULE(MultiHeadAttention);
 
+/// Inverted dropout (kept values scaled by 1/(1-p)); the identity when not training.
+torch::Tensor masked_dropout(const torch::Tensor& x, double p, bool training);
+
 /// Sinusoidal embedding of integer positions or timesteps: [N] -> [N, dim].
 torch::Tensor sinusoidal_embedding(const torch::Tensor& positions, int64_t dim);
 

@@ -71,10 +71,23 @@ DenoiserBlockImpl::DenoiserBlockImpl(const Config& config, int64_t dim, double d
 
 torch::Tensor DenoiserBlockImpl::forward(torch::Tensor x, const Conditions& c, const torch::Tensor& skip) {
   if (skip_proj_) x = skip_proj_(torch::cat({x, skip}, -1));
+  // Every sub-layer's FiLM reads the same timestep embedding: one matmul for all of them.
+  std::vector<torch::Tensor> ws, bs;
+  for (const auto& f : films_) {
+    ws.push_back(f->proj()->weight);
+    bs.push_back(f->proj()->bias);
+  }
+  const int64_t d = x.size(-1);
+  auto ss = torch::linear(torch::silu(c.time), torch::cat(ws), torch::cat(bs));  // [B, 2D * subs]
+  std::vector<int64_t> shape(x.dim(), 1);
+  shape[0] = x.size(0);
+  shape.back() = d;
   for (size_t i = 0; i < subs_.size(); ++i) {
     auto h = subs_[i]->forward(norms_[i](x), c);
-    h = torch::dropout(h, dropout_, is_training());
-    x = x + films_[i](h, c.time);
+    h = masked_dropout(h, dropout_, is_training());
+    auto scale = ss.narrow(1, static_cast<int64_t>(2 * i) * d, d).view(shape);
+    auto shift = ss.narrow(1, static_cast<int64_t>(2 * i + 1) * d, d).view(shape);
+    x = torch::addcmul(x + shift, h, 1 + scale);
   }
   return x;
 }

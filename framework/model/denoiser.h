@@ -18,6 +18,7 @@ class FilmImpl : public torch::nn::Module {
  public:
   explicit FilmImpl(int64_t dim);
   torch::Tensor forward(const torch::Tensor& h, const torch::Tensor& time);  // h [B, ..., D], time [B, D]
+  const torch::nn::Linear& proj() const { return proj_; }
 
  private:
   torch::nn::Linear proj_{nullptr};

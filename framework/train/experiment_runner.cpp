@@ -9,6 +9,7 @@
 #include "framework/core/registry.h"
 #include "framework/core/resources.h"
 #include "framework/core/strings.h"
+#include "framework/data/content_speed.h"
 #include "framework/data/dataset.h"
 #include "framework/data/prepare.h"
 #include "framework/diffusion/noise_schedule.h"
@@ -28,6 +29,25 @@ namespace {
 struct RunData {
   std::unique_ptr<Dataset> train, val;
   EffortNormaliser norm;
+  ContentSpeed speed;  // what the adverb baseline's captions are relative to
+};
+
+/// The original (not augmented) motions of a dataset, or all of them if it has no originals.
+struct Originals : Dataset {
+  const Dataset& base;
+  std::vector<size_t> idx;
+  explicit Originals(const Dataset& b) : base(b) {
+    for (size_t i = 0; i < b.size(); ++i)
+      if (!is_speed_variant_id(b.item(i).id) && !is_still_copy_id(b.item(i).id)) idx.push_back(i);
+    if (idx.empty())
+      for (size_t i = 0; i < b.size(); ++i) idx.push_back(i);
+  }
+  size_t size() const override { return idx.size(); }
+  const MotionItem& item(size_t i) const override { return base.item(idx[i]); }
+  const NdArray& mean() const override { return base.mean(); }
+  const NdArray& std() const override { return base.std(); }
+  NdArray joints(size_t i) const override { return base.joints(idx[i]); }
+  std::string describe() const override { return base.describe(); }
 };
 
 RunData load_data(const Config& cfg, const std::string& run_dir) {
@@ -44,29 +64,20 @@ RunData load_data(const Config& cfg, const std::string& run_dir) {
     d.val = Registry<Dataset>::instance().create(ConfigNode(cfg, "data"));
   }
   const Grouping& g = SkeletonDef::builtin().grouping("smpl22_regions");
+  Originals originals(*d.train);
   std::string np = run_dir + "/effort_normalisation.yaml";
   if (fs::exists(np)) {
     d.norm = EffortNormaliser::from_yaml(read_file(np), np);
   } else {
-    // Typical effort of the original (non-augmented) training motions.
-    struct Originals : Dataset {
-      const Dataset& base;
-      std::vector<size_t> idx;
-      explicit Originals(const Dataset& b) : base(b) {
-        for (size_t i = 0; i < b.size(); ++i)
-          if (!is_speed_variant_id(b.item(i).id) && !is_still_copy_id(b.item(i).id)) idx.push_back(i);
-        if (idx.empty())
-          for (size_t i = 0; i < b.size(); ++i) idx.push_back(i);
-      }
-      size_t size() const override { return idx.size(); }
-      const MotionItem& item(size_t i) const override { return base.item(idx[i]); }
-      const NdArray& mean() const override { return base.mean(); }
-      const NdArray& std() const override { return base.std(); }
-      NdArray joints(size_t i) const override { return base.joints(idx[i]); }
-      std::string describe() const override { return base.describe(); }
-    } originals(*d.train);
     d.norm = EffortNormaliser::measure(originals, g);
     write_file_atomic(np, d.norm.to_yaml());
+  }
+  std::string sp = run_dir + "/content_speed.yaml";
+  if (fs::exists(sp)) {
+    d.speed = ContentSpeed::from_yaml(read_file(sp), sp);
+  } else {
+    d.speed = ContentSpeed::measure(originals, g, d.norm.peak);
+    write_file_atomic(sp, d.speed.to_yaml());
   }
   return d;
 }
@@ -105,6 +116,8 @@ void train_denoiser(Config& cfg, const std::string& run_dir, RunData& d, bool re
     std::vector<std::string> captions;
     for (size_t i = 0; i < d.train->size(); ++i)
       for (const auto& c : d.train->item(i).captions) captions.push_back(model->conditioning().caption(c.text, 1.0));
+    // Whatever words the conditioning adds at other speeds (the adverb baseline's) must be known too.
+    for (double speed : {0.7, 0.8, 0.9, 1.1, 1.2, 1.3}) captions.push_back(model->conditioning().caption("", speed));
     model->text().fit(captions);
     model->text().save_extra(run_dir);
   }
@@ -152,7 +165,7 @@ void train_denoiser(Config& cfg, const std::string& run_dir, RunData& d, bool re
     auto speeds = b.effort.select(2, 0).mean(1);
     auto speed = speeds.accessor<float, 1>();
     for (size_t i = 0; i < b.captions.size(); ++i) {
-      std::string c = model->conditioning().caption(b.captions[i], speed[static_cast<int64_t>(i)]);
+      std::string c = model->conditioning().caption(b.captions[i], d.speed.speed(b.ids[i], speed[static_cast<int64_t>(i)]));
       if (dropout && std::uniform_real_distribution<double>(0, 1)(drop_rng) < drop) c = "";
       caps.push_back(c);
     }

@@ -128,6 +128,7 @@ Batch MotionBatcher::make(const std::vector<size_t>& items, std::mt19937_64& rng
       ea[k][static_cast<int64_t>(g)][1] = rel[2 * g + 1];
     }
     b.captions.push_back(m.captions[rng() % m.captions.size()].text);
+    b.ids.push_back(m.id);
     b.lengths.push_back(len);
   }
   return b;

@@ -33,6 +33,7 @@ struct Batch {
   torch::Tensor mask;      // [B, T] bool, true = valid frame
   torch::Tensor effort;    // [B, G, 2] relative
   std::vector<std::string> captions;
+  std::vector<std::string> ids;  // the dataset's motion ids
   std::vector<int> lengths;
 };
 

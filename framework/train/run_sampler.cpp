@@ -1,5 +1,7 @@
 #include "framework/train/run_sampler.h"
 
+#include <map>
+
 #include <filesystem>
 
 #include <yaml-cpp/yaml.h>
@@ -50,11 +52,19 @@ SampleResult RunSampler::generate(const SampleRequest& r) {
   for (int64_t k = 0; k < g; ++k) speed += r.effort[2 * k];
   std::string caption = model_->conditioning().caption(r.prompt, speed / g);
   auto pad = torch::zeros({1, tp}, torch::kBool);
+  // The captions are the same at every step: encode each pattern of dropped rows once.
+  std::map<std::string, TextStates> encoded;
   VelocityModel vm = [&](const torch::Tensor& zz, const torch::Tensor& t, const torch::Tensor& drop) {
     std::vector<std::string> caps;
-    for (int64_t i = 0; i < zz.size(0); ++i) caps.push_back(drop[i].item<bool>() ? "" : caption);
+    std::string key;
+    for (int64_t i = 0; i < zz.size(0); ++i) {
+      caps.push_back(drop[i].item<bool>() ? "" : caption);
+      key += caps.back().empty() ? '0' : '1';
+    }
+    auto it = encoded.find(key);
+    if (it == encoded.end()) it = encoded.emplace(key, model_->text().encode(caps)).first;
     const int64_t n = zz.size(0);
-    return model_(zz, t, caps, effort.expand({n, g, 2}), pad.expand({n, tp}));
+    return model_->forward_encoded(zz, t, it->second, effort.expand({n, g, 2}), pad.expand({n, tp}));
   };
   NoiseSchedule sched(static_cast<int>(cfg_.at("diffusion.steps").as<long>()), cfg_.at("diffusion.beta_start").as<double>(),
                       cfg_.at("diffusion.beta_end").as<double>(), cfg_.at("diffusion.schedule").as<std::string>());

@@ -22,7 +22,7 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
                      " denoiser.dim=32 text.dim=16 train.vae.steps=6 train.denoiser.steps=6 train.vae.checkpoint_every=3"
                      " train.denoiser.checkpoint_every=3 train.vae.batch_size=4 train.denoiser.batch_size=4 train.crop_frames=48";
   ASSERT_EQ(run_cli("train " + exp + tiny + " --run-dir " + (d / "run"), &out), 0) << out;
-  for (const char* f : {"config.yaml", "Mean.npy", "Std.npy", "vocab.txt", "latent.yaml", "effort_normalisation.yaml",
+  for (const char* f : {"config.yaml", "Mean.npy", "Std.npy", "vocab.txt", "latent.yaml", "effort_normalisation.yaml", "content_speed.yaml",
                         "baseline_effort.yaml", "skeleton.yaml", "vae/best/model.pt", "vae/ckpt-00000006/optimizer.pt",
                         "denoiser/best/model.pt", "denoiser/metrics.jsonl"})
     EXPECT_TRUE(std::filesystem::exists(d / "run/" + f)) << f;
@@ -63,6 +63,24 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
   // dim 64 is not a multiple of 3 heads: refused before any training.
   EXPECT_EQ(run_cli("train " + exp + tiny + " denoiser.dim=64 denoiser.heads=3 --run-dir " + (d / "run3"), &out), 1);
   EXPECT_TRUE(contains(out, "multiple of heads")) << out;
+}
+
+TEST(TrainSampleCli, AdverbBaselineKnowsItsAdverbsAndWritesItsYardstick) {
+  test::TempDir d;
+  std::string out;
+  ASSERT_EQ(run_cli("data prepare --source " + test::samples() + " --out " + (d / "data"), &out), 0) << out;
+  std::string exp = std::string(EFFORT_SOURCE_DIR) + "/experiments/quickstart.yaml";
+  // A whole map as the value replaces the section, dropping the EMA's `metrics:`.
+  std::string tiny = " data.root=" + (d / "data") + " 'conditioning={type: adverb_text}' denoiser.dim=32 text.dim=16 train.vae.steps=2"
+                     " train.denoiser.steps=2 train.vae.batch_size=4 train.denoiser.batch_size=4 train.crop_frames=48";
+  ASSERT_EQ(run_cli("train " + exp + tiny + " --run-dir " + (d / "run"), &out), 0) << out;
+  // The sampler phrases 0.7 .. 1.3 as adverbs; the vocabulary must hold them although the
+  // captions fitted at speed 1.0 carry none.
+  std::string vocab = read_file(d / "run/vocab.txt");
+  for (const char* w : {"\nextremely\n", "\nslowly\n", "\nfast\n", "\nvery\n"}) EXPECT_TRUE(contains(vocab, w)) << w;
+  // The yardstick is written beside the weights (the sample clips' training split has no content
+  // with 3 clips, so only the overall median; tests/unit/data_test.cpp covers the per-content ones).
+  EXPECT_TRUE(contains(read_file(d / "run/content_speed.yaml"), "overall: ")) << read_file(d / "run/content_speed.yaml");
 }
 
 }  // namespace

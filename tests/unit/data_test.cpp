@@ -11,10 +11,13 @@
 #include "framework/core/schema.h"
 #include "framework/core/strings.h"
 #include "framework/data/captions.h"
+#include "framework/data/content_speed.h"
 #include "framework/data/dataset.h"
 #include "framework/data/prepare.h"
 #include "framework/data/splits.h"
+#include "framework/motion/effort_metrics.h"
 #include "framework/motion/humanml3d.h"
+#include "framework/motion/skeleton.h"
 #include "tests/test_support.h"
 
 namespace fs = std::filesystem;
@@ -165,6 +168,49 @@ TEST_F(PreparedSamples, HeldStillCopiesLowerTheHeldRegionsEffort) {
   validate_experiment(c);
   auto ds = Registry<Dataset>::instance().create(ConfigNode(c, "data"));
   EXPECT_EQ(ds->size(), static_cast<size_t>(summary_->motions_written + summary_->augmented_written));
+}
+
+TEST(ContentSpeed, ContentComesFromTheIdWithoutCopyPrefixOrWindow) {
+  EXPECT_EQ(content_of_motion_id("dataset-2_walk_normal_001"), "walk");
+  EXPECT_EQ(content_of_motion_id("F1_dataset-2_walk_normal_001_w2"), "walk");
+  EXPECT_EQ(content_of_motion_id("Z2_dataset-2_wave-both-hands_normal_001"), "wave-both-hands");
+  EXPECT_EQ(content_of_motion_id("012314"), "012314");  // real HumanML3D ids carry no label
+}
+
+TEST_F(PreparedSamples, AdverbSpeedIsRelativeToTheContentsMedian) {
+  Config c = Config::parse("data: {type: humanml3d, root: '" + dir_->path() + "', split: all, augmented: false}\n");
+  validate_experiment(c);
+  auto ds = Registry<Dataset>::instance().create(ConfigNode(c, "data"));
+  const Grouping& g = SkeletonDef::builtin().grouping("smpl22_regions");
+  std::vector<double> typical(g.groups.size(), 0.05);
+  ContentSpeed cs = ContentSpeed::measure(*ds, g, typical);
+  // Four walks (normal, active, exhausted, tired) make a median; the single bow does not.
+  ASSERT_EQ(cs.median.count("walk"), 1u);
+  EXPECT_EQ(cs.median.count("bow"), 0u);
+  auto rel = [&](const std::string& id) {
+    EffortTable t = compute_effort(hml::recover_from_ric(read_npy(dir_->path() + "/new_joint_vecs/" + id + ".npy")), g);
+    double r = 0;
+    for (size_t k = 0; k < g.groups.size(); ++k) r += t.regions[k].peak / typical[k];
+    return r / g.groups.size();
+  };
+  // The median of an even count is the mean of the middle two, so two walks are above it, two below.
+  int above = 0;
+  for (const char* id : {"dataset-2_walk_normal_001", "dataset-2_walk_active_001", "dataset-2_walk_exhausted_001", "dataset-1_walk_tired_001"})
+    above += cs.speed(id, rel(id)) > 1.0;
+  EXPECT_EQ(above, 2);
+  EXPECT_GT(cs.speed("dataset-2_walk_active_001", rel("dataset-2_walk_active_001")),
+            cs.speed("dataset-2_walk_exhausted_001", rel("dataset-2_walk_exhausted_001")));
+  // A copy played three times as fast is fast for a walk; the bow is measured against everything.
+  EXPECT_GT(cs.speed("F2_dataset-2_walk_normal_001", rel("F2_dataset-2_walk_normal_001")), 1.3);
+  EXPECT_NEAR(cs.speed("dataset-1_bow_old_001", 2 * cs.overall), 2.0, 1e-12);
+  // Round trip through the run file, and bad files are errors naming the file.
+  ContentSpeed back = ContentSpeed::from_yaml(cs.to_yaml(), "content_speed.yaml");
+  EXPECT_NEAR(back.overall, cs.overall, 1e-9);
+  EXPECT_NEAR(back.median.at("walk"), cs.median.at("walk"), 1e-9);
+  std::string m = test::error_of([] { ContentSpeed::from_yaml("overall: -1\n", "cs.yaml"); });
+  EXPECT_NE(m.find("cs.yaml"), std::string::npos) << m;
+  m = test::error_of([] { ContentSpeed::from_yaml("overall: [1\n", "cs.yaml"); });
+  EXPECT_NE(m.find("malformed"), std::string::npos) << m;
 }
 
 TEST(Prepare, BadHeldStillOptionsNameTheOptionAndTheChoices) {

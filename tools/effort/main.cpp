@@ -5,6 +5,7 @@
 
 #include "framework/core/error.h"
 #include "framework/core/log.h"
+#include "framework/core/malloc_tuning.h"
 #include "framework/core/strings.h"
 #include "tools/effort/command.h"
 
@@ -19,6 +20,7 @@ void usage() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  effort::keep_tensor_memory_in_process();
   std::vector<std::string> args(argv + 1, argv + argc);
   const auto& cmds = effort::cli::commands();
   if (args.empty() || args[0] == "help" || args[0] == "--help" || args[0] == "-h") {
