@@ -58,6 +58,20 @@ TEST(Attention, FusedCrossAttentionMatchesSeparateProjections) {
   expect_same_values_and_grads(a, x, text, pad);
 }
 
+TEST(Attention, DropoutKeepsTheExpectationAndDropsTheRightShare) {
+  torch::manual_seed(6);
+  auto x = torch::ones({200000}, torch::requires_grad());
+  auto y = masked_dropout(x, 0.25, true);
+  const double dropped = (y == 0).to(torch::kFloat64).mean().item<double>();
+  EXPECT_NEAR(dropped, 0.25, 0.005);
+  EXPECT_NEAR(y.mean().item<double>(), 1.0, 0.01);                          // kept values are 1 / 0.75
+  EXPECT_NEAR(y.max().item<double>(), 1.0 / 0.75, 1e-6);
+  y.sum().backward();
+  EXPECT_TRUE(torch::equal(x.grad(), y.detach()));                          // gradient through the same mask
+  EXPECT_TRUE(masked_dropout(x, 0.25, false).is_same(x));                   // identity when evaluating
+  EXPECT_EQ(masked_dropout(x, 1.0, true).abs().sum().item<double>(), 0.0);
+}
+
 TEST(Attention, BlockWithAllFilmsInOneMatmulMatchesOneFilmPerSubLayer) {
   Config cfg = Config::parse(
       "denoiser: {dim: 32, heads: 4, layers: 1, dropout: 0.0, text_dim: 16}\n"
