@@ -90,10 +90,13 @@ int main(int argc, char** argv) {
   cond.text_pad = torch::zeros({batch, text_len}, torch::kBool);
   auto t = torch::randint(0, 1000, {batch}, torch::kLong);
   model->train();
+  std::vector<double> adamw;  // the optimiser's own share, timed inside each full step
   auto train_step = [&] {
     opt.zero_grad();
     model(z, t, cond).pow(2).mean().backward();
+    auto t0 = std::chrono::steady_clock::now();
     opt.step();
+    adamw.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   };
   auto forward_backward = [&] {
     opt.zero_grad();
@@ -139,7 +142,9 @@ int main(int argc, char** argv) {
   }
   const bool have_py = py < 1e29 && pyt < 1e29;
   std::printf("  fastest round of each:\n");
-  std::printf("  C++                  %.4f s/step (forward+backward %.4f s, AdamW %.4f s)\n", cpp, cpp_fb, cpp - cpp_fb);
+  std::sort(adamw.begin(), adamw.end());
+  std::printf("  C++                  %.4f s/step (forward+backward %.4f s, AdamW %.4f s; timed inside the step: median %.4f s)\n", cpp,
+              cpp_fb, cpp - cpp_fb, adamw[adamw.size() / 2]);
   if (have_py) {
     std::printf("  PyTorch              %.4f s/step (forward+backward %.4f s, AdamW %.4f s)\n", py, py_fb, py - py_fb);
     std::printf("  PyTorch, same malloc %.4f s/step (forward+backward %.4f s, AdamW %.4f s)\n", pyt, pyt_fb, pyt - pyt_fb);
