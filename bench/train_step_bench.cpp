@@ -23,13 +23,6 @@ using namespace effort;
 
 namespace {
 
-double seconds_per_call(int reps, const std::function<void()>& fn) {
-  fn();
-  auto t0 = std::chrono::steady_clock::now();
-  for (int i = 0; i < reps; ++i) fn();
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / reps;
-}
-
 /// Median wall time of `reps` calls, after one warm-up call.
 double median_seconds(int reps, const std::function<void()>& fn) {
   fn();
@@ -166,10 +159,10 @@ int main(int argc, char** argv) {
   DdimOptions o;
   o.steps = 50;
   o.guidance = 7.5;
-  double sample_s = seconds_per_call(1, [&] { ddim_sample(sched, vm, torch::randn({1, stp, g, c}), o); });
+  double sample_s = median_seconds(1, [&] { ddim_sample(sched, vm, torch::randn({1, stp, g, c}), o); });
   double flops = 50 * denoiser_flops(2, stp, g, d, layers, ff, text_len, text_dim, c);
   auto a = torch::randn({1024, 1024}), bm = torch::randn({1024, 1024});
-  double mm = seconds_per_call(20, [&] { torch::matmul(a, bm); });
+  double mm = median_seconds(20, [&] { torch::matmul(a, bm); });
   double peak = 2.0 * 1024 * 1024 * 1024 / mm / 1e9;
   std::printf("sampling 196 frames, 50 DDIM steps with guidance: %.3f s, %.1f GFLOP/s = %.0f%% of matmul peak %.1f GFLOP/s\n",
               sample_s, flops / sample_s / 1e9, 100 * flops / sample_s / 1e9 / peak, peak);

@@ -8,8 +8,6 @@
 
 #include "framework/core/error.h"
 #include "framework/data/prepare.h"
-#include "framework/motion/effort_metrics.h"
-#include "framework/motion/humanml3d.h"
 
 namespace effort {
 
@@ -39,17 +37,11 @@ double ContentSpeed::speed(const std::string& motion_id, double mean_relative_pe
   return mean_relative_peak / (it == median.end() ? overall : it->second);
 }
 
-ContentSpeed ContentSpeed::measure(const Dataset& originals, const Grouping& g, const std::vector<double>& typical_peak) {
-  if (typical_peak.size() != g.groups.size())
-    throw Error("content speed: " + std::to_string(typical_peak.size()) + " typical peaks for " + std::to_string(g.groups.size()) + " regions");
+ContentSpeed ContentSpeed::measure(const std::vector<std::pair<std::string, double>>& id_and_mean_relative_peak) {
   std::map<std::string, std::vector<double>> by_content;
   std::vector<double> all;
-  for (size_t i = 0; i < originals.size(); ++i) {
-    EffortTable t = compute_effort(hml::recover_from_ric(originals.item(i).features), g);
-    double rel = 0;
-    for (size_t k = 0; k < g.groups.size(); ++k) rel += t.regions[k].peak / typical_peak[k];
-    rel /= static_cast<double>(g.groups.size());
-    by_content[content_of_motion_id(originals.item(i).id)].push_back(rel);
+  for (const auto& [id, rel] : id_and_mean_relative_peak) {
+    by_content[content_of_motion_id(id)].push_back(rel);
     all.push_back(rel);
   }
   ContentSpeed s;

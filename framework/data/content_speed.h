@@ -3,10 +3,8 @@
 // what it shows. A walk is slow or fast against other walks, not against kicks.
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
-
-#include "framework/data/dataset.h"
-#include "framework/motion/skeleton.h"
 
 namespace effort {
 
@@ -22,8 +20,8 @@ struct ContentSpeed {
   double speed(const std::string& motion_id, double mean_relative_peak) const;
   std::string to_yaml() const;
   static ContentSpeed from_yaml(const std::string& text, const std::string& source);
-  /// `typical_peak` per region of `g`, as the effort normaliser has it.
-  static ContentSpeed measure(const Dataset& originals, const Grouping& g, const std::vector<double>& typical_peak);
+  /// From each training original's id and mean relative peak effort.
+  static ContentSpeed measure(const std::vector<std::pair<std::string, double>>& id_and_mean_relative_peak);
 };
 
 /// The content label a motion id carries: "F1_dataset-2_walk_normal_001_w2" -> "walk"; an id

@@ -373,7 +373,7 @@ PrepareSummary prepare_dataset(const PrepareOptions& opt) {
             base.regions[k].collective += m.effort.regions[k].collective;
           }
         }
-      } else if (m.variant[0] == 'Z') {
+      } else if (is_still_copy_id(m.id)) {
         ++s.still_written;
       } else {
         ++s.augmented_written;

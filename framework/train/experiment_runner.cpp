@@ -14,6 +14,8 @@
 #include "framework/data/prepare.h"
 #include "framework/diffusion/noise_schedule.h"
 #include "framework/model/effort_model.h"
+#include "framework/motion/effort_metrics.h"
+#include "framework/motion/humanml3d.h"
 #include "framework/motion/skeleton.h"
 #include "framework/train/motion_batcher.h"
 #include "framework/train/run_files.h"
@@ -65,18 +67,27 @@ RunData load_data(const Config& cfg, const std::string& run_dir) {
   }
   const Grouping& g = SkeletonDef::builtin().grouping("smpl22_regions");
   Originals originals(*d.train);
+  // Both run files are measured on the originals' full-length effort: one pass for the two.
+  std::vector<EffortTable> tables;
+  auto effort_tables = [&]() -> const std::vector<EffortTable>& {
+    if (tables.empty())
+      for (size_t i = 0; i < originals.size(); ++i) tables.push_back(compute_effort(hml::recover_from_ric(originals.item(i).features), g));
+    return tables;
+  };
   std::string np = run_dir + "/effort_normalisation.yaml";
   if (fs::exists(np)) {
     d.norm = EffortNormaliser::from_yaml(read_file(np), np);
   } else {
-    d.norm = EffortNormaliser::measure(originals, g);
+    d.norm = EffortNormaliser::measure(effort_tables(), g);
     write_file_atomic(np, d.norm.to_yaml());
   }
   std::string sp = run_dir + "/content_speed.yaml";
   if (fs::exists(sp)) {
     d.speed = ContentSpeed::from_yaml(read_file(sp), sp);
   } else {
-    d.speed = ContentSpeed::measure(originals, g, d.norm.peak);
+    std::vector<std::pair<std::string, double>> rel;
+    for (size_t i = 0; i < originals.size(); ++i) rel.push_back({originals.item(i).id, d.norm.mean_relative_peak(effort_tables()[i])});
+    d.speed = ContentSpeed::measure(rel);
     write_file_atomic(sp, d.speed.to_yaml());
   }
   return d;

@@ -54,21 +54,27 @@ EffortNormaliser EffortNormaliser::from_yaml(const std::string& text, const std:
   return n;
 }
 
-EffortNormaliser EffortNormaliser::measure(const Dataset& d, const Grouping& g) {
+double EffortNormaliser::mean_relative_peak(const EffortTable& t) const {
+  double sum = 0;
+  for (size_t g = 0; g < regions.size(); ++g) sum += t.regions[g].peak / peak[g];
+  return regions.empty() ? 0 : sum / static_cast<double>(regions.size());
+}
+
+EffortNormaliser EffortNormaliser::measure(const std::vector<EffortTable>& tables, const Grouping& g) {
   EffortNormaliser n;
   n.regions = g.group_names;
   n.peak.assign(g.groups.size(), 0);
   n.collective_per_frame.assign(g.groups.size(), 0);
-  for (size_t i = 0; i < d.size(); ++i) {
-    EffortTable t = compute_effort(hml::recover_from_ric(d.item(i).features), g);
+  for (const EffortTable& t : tables) {
     for (size_t k = 0; k < g.groups.size(); ++k) {
       n.peak[k] += t.regions[k].peak;
       n.collective_per_frame[k] += t.regions[k].collective / std::max(1, t.frames - 1);
     }
   }
+  const double count = static_cast<double>(std::max<size_t>(1, tables.size()));
   for (size_t k = 0; k < g.groups.size(); ++k) {
-    n.peak[k] = std::max(n.peak[k] / d.size(), 1e-6);
-    n.collective_per_frame[k] = std::max(n.collective_per_frame[k] / d.size(), 1e-6);
+    n.peak[k] = std::max(n.peak[k] / count, 1e-6);
+    n.collective_per_frame[k] = std::max(n.collective_per_frame[k] / count, 1e-6);
   }
   return n;
 }

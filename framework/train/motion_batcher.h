@@ -24,8 +24,10 @@ struct EffortNormaliser {
   EffortTable absolute(const std::vector<float>& rel, int frames) const;
   std::string to_yaml() const;
   static EffortNormaliser from_yaml(const std::string& text, const std::string& source);
-  /// Means over a dataset's motions (their full lengths).
-  static EffortNormaliser measure(const Dataset& d, const Grouping& g);
+  /// Mean over regions of peak / typical peak: the one number the adverb baseline phrases.
+  double mean_relative_peak(const EffortTable& t) const;
+  /// Means over the effort tables of a dataset's motions (their full lengths).
+  static EffortNormaliser measure(const std::vector<EffortTable>& tables, const Grouping& g);
 };
 
 struct Batch {

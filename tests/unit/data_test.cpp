@@ -183,16 +183,18 @@ TEST_F(PreparedSamples, AdverbSpeedIsRelativeToTheContentsMedian) {
   auto ds = Registry<Dataset>::instance().create(ConfigNode(c, "data"));
   const Grouping& g = SkeletonDef::builtin().grouping("smpl22_regions");
   std::vector<double> typical(g.groups.size(), 0.05);
-  ContentSpeed cs = ContentSpeed::measure(*ds, g, typical);
-  // Four walks (normal, active, exhausted, tired) make a median; the single bow does not.
-  ASSERT_EQ(cs.median.count("walk"), 1u);
-  EXPECT_EQ(cs.median.count("bow"), 0u);
   auto rel = [&](const std::string& id) {
     EffortTable t = compute_effort(hml::recover_from_ric(read_npy(dir_->path() + "/new_joint_vecs/" + id + ".npy")), g);
     double r = 0;
     for (size_t k = 0; k < g.groups.size(); ++k) r += t.regions[k].peak / typical[k];
     return r / g.groups.size();
   };
+  std::vector<std::pair<std::string, double>> measured;
+  for (size_t i = 0; i < ds->size(); ++i) measured.push_back({ds->item(i).id, rel(ds->item(i).id)});
+  ContentSpeed cs = ContentSpeed::measure(measured);
+  // Four walks (normal, active, exhausted, tired) make a median; the single bow does not.
+  ASSERT_EQ(cs.median.count("walk"), 1u);
+  EXPECT_EQ(cs.median.count("bow"), 0u);
   // The median of an even count is the mean of the middle two, so two walks are above it, two below.
   int above = 0;
   for (const char* id : {"dataset-2_walk_normal_001", "dataset-2_walk_active_001", "dataset-2_walk_exhausted_001", "dataset-1_walk_tired_001"})
