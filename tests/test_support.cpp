@@ -16,8 +16,10 @@ namespace {
 }  // namespace
 
 
-int run_cli(const std::string& args, std::string* output) {
-  std::string cmd = std::string(EFFORT_BINARY) + " " + args + " 2>&1";
+int run_cli(const std::string& args, std::string* output) { return run_command(std::string(EFFORT_BINARY) + " " + args, output); }
+
+int run_command(const std::string& command, std::string* output) {
+  std::string cmd = command + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return -1;
   std::string out;

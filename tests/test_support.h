@@ -34,6 +34,9 @@ class TempDir {
 /// Runs the effort CLI; returns its exit code, with stdout+stderr in `output`.
 int run_cli(const std::string& args, std::string* output = nullptr);
 
+/// Runs a shell command line; returns its exit code, with stdout+stderr in `output`.
+int run_command(const std::string& command, std::string* output = nullptr);
+
 void write_text(const std::string& path, const std::string& text);
 
 }  // namespace effort::test

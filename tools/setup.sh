@@ -1,8 +1,18 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package the project needs, then configures and builds it.
-# Usage: tools/setup.sh [--no-build]
+# Usage: tools/setup.sh [--test] [--no-build]
+#   --test also installs what only the test suite uses (Blender, to import the BVH we export).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+
+WITH_TESTS=0; BUILD=1
+for a in "$@"; do
+  case "$a" in
+    --test) WITH_TESTS=1 ;;
+    --no-build) BUILD=0 ;;
+    *) echo "tools/setup.sh: unknown option '$a' (allowed: --test, --no-build)" >&2; exit 2 ;;
+  esac
+done
 
 PACKAGES=(
   build-essential cmake ninja-build pkg-config ccache git xz-utils
@@ -14,6 +24,7 @@ PACKAGES=(
   libarchive-dev zlib1g-dev
   python3-torch python3-numpy python3-pil
 )
+[ "$WITH_TESTS" = 1 ] && PACKAGES+=(blender)
 
 missing=()
 for p in "${PACKAGES[@]}"; do
@@ -26,7 +37,7 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-[ "${1:-}" = "--no-build" ] && exit 0
+[ "$BUILD" = 1 ] || exit 0
 
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=ON
 cmake --build build -j "${EFFORT_JOBS:-2}"
