@@ -18,6 +18,7 @@
 #include "framework/core/schema.h"
 #include "framework/diffusion/ddim_sampler.h"
 #include "framework/model/denoiser.h"
+#include "framework/train/tensor_block_cache.h"
 
 using namespace effort;
 
@@ -54,6 +55,7 @@ double denoiser_flops(int64_t b, int64_t tp, int64_t g, int64_t d, int64_t layer
 
 int main(int argc, char** argv) {
   keep_tensor_memory_in_process();
+  install_tensor_block_cache();
   if (argc < 2) {
     std::fprintf(stderr, "usage: train_step_bench EXP.yaml [batch] [frames] [threads] [steps] [rounds]\n");
     return 2;
@@ -121,15 +123,19 @@ int main(int argc, char** argv) {
       pclose(f);
     }
   };
-  double cpp = 1e30, cpp_fb = 1e30, py = 1e30, py_fb = 1e30, pyt = 1e30, pyt_fb = 1e30;
+  double cpp = 1e30, cpp_fb = 1e30, cpp_nc = 1e30, py = 1e30, py_fb = 1e30, pyt = 1e30, pyt_fb = 1e30;
   for (int r = 0; r < rounds; ++r) {
+    // The C++ step also runs once per round with the tensor block cache off (malloc only).
+    set_tensor_block_cache_enabled(false);
+    double cn = median_seconds(steps, train_step);
+    set_tensor_block_cache_enabled(true);
     double c = median_seconds(steps, train_step), cf = median_seconds(steps, forward_backward), p, pf, pt, ptf;
     python("", &p, &pf);
     python(tuned, &pt, &ptf);
-    std::printf("  round %d: C++ %.4f s (fwd+bwd %.4f), PyTorch %.4f s (fwd+bwd %.4f), PyTorch with the same malloc settings %.4f s (fwd+bwd %.4f)\n",
-                r + 1, c, cf, p, pf, pt, ptf);
+    std::printf("  round %d: C++ %.4f s (fwd+bwd %.4f; %.4f s without the block cache), PyTorch %.4f s (fwd+bwd %.4f), PyTorch with the same malloc settings %.4f s (fwd+bwd %.4f)\n",
+                r + 1, c, cf, cn, p, pf, pt, ptf);
     std::fflush(stdout);
-    cpp = std::min(cpp, c), cpp_fb = std::min(cpp_fb, cf);
+    cpp = std::min(cpp, c), cpp_fb = std::min(cpp_fb, cf), cpp_nc = std::min(cpp_nc, cn);
     if (p > 0) py = std::min(py, p), py_fb = std::min(py_fb, pf);
     if (pt > 0) pyt = std::min(pyt, pt), pyt_fb = std::min(pyt_fb, ptf);
   }
@@ -138,6 +144,9 @@ int main(int argc, char** argv) {
   std::sort(adamw.begin(), adamw.end());
   std::printf("  C++                  %.4f s/step (forward+backward %.4f s, AdamW %.4f s; timed inside the step: median %.4f s)\n", cpp,
               cpp_fb, cpp - cpp_fb, adamw[adamw.size() / 2]);
+  const TensorBlockCacheStats cs = tensor_block_cache_stats();
+  std::printf("  C++ without the block cache %.4f s/step (cache: %ld hits, %ld misses, %.0f MB held)\n", cpp_nc,
+              static_cast<long>(cs.hits), static_cast<long>(cs.misses), (cs.cached_bytes + cs.live_bytes) / 1e6);
   if (have_py) {
     std::printf("  PyTorch              %.4f s/step (forward+backward %.4f s, AdamW %.4f s)\n", py, py_fb, py - py_fb);
     std::printf("  PyTorch, same malloc %.4f s/step (forward+backward %.4f s, AdamW %.4f s)\n", pyt, pyt_fb, pyt - pyt_fb);

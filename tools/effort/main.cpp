@@ -7,6 +7,7 @@
 #include "framework/core/log.h"
 #include "framework/core/malloc_tuning.h"
 #include "framework/core/strings.h"
+#include "framework/train/tensor_block_cache.h"
 #include "tools/effort/command.h"
 
 namespace {
@@ -21,6 +22,7 @@ void usage() {
 
 int main(int argc, char** argv) {
   effort::keep_tensor_memory_in_process();
+  effort::install_tensor_block_cache();
   std::vector<std::string> args(argv + 1, argv + argc);
   const auto& cmds = effort::cli::commands();
   if (args.empty() || args[0] == "help" || args[0] == "--help" || args[0] == "-h") {
