@@ -128,8 +128,14 @@ int main(int argc, char** argv) {
     // The C++ step also runs once per round with the tensor block cache off (malloc only).
     set_tensor_block_cache_enabled(false);
     double cn = median_seconds(steps, train_step);
+    release_free_heap_memory();  // or the heap keeps the blocks the cache is about to hold again
     set_tensor_block_cache_enabled(true);
-    double c = median_seconds(steps, train_step), cf = median_seconds(steps, forward_backward), p, pf, pt, ptf;
+    const TensorBlockCacheStats s0 = tensor_block_cache_stats();
+    double c = median_seconds(steps, train_step);
+    const TensorBlockCacheStats s1 = tensor_block_cache_stats();
+    double cf = median_seconds(steps, forward_backward), p, pf, pt, ptf;
+    std::printf("  round %d: block cache %ld hits, %ld misses over %d full steps\n", r + 1, static_cast<long>(s1.hits - s0.hits),
+                static_cast<long>(s1.misses - s0.misses), steps + 1);
     python("", &p, &pf);
     python(tuned, &pt, &ptf);
     std::printf("  round %d: C++ %.4f s (fwd+bwd %.4f; %.4f s without the block cache), PyTorch %.4f s (fwd+bwd %.4f), PyTorch with the same malloc settings %.4f s (fwd+bwd %.4f)\n",
@@ -164,7 +170,7 @@ int main(int argc, char** argv) {
   sc.text = torch::randn({2, text_len, text_dim});
   sc.text_pad = torch::zeros({2, text_len}, torch::kBool);
   NoiseSchedule sched;
-  VelocityModel vm = [&](const torch::Tensor& zz, const torch::Tensor& tt, const torch::Tensor&) { return model(zz, tt, sc); };
+  VelocityModel vm = [&](const torch::Tensor& zz, const torch::Tensor& tt, const std::vector<Branch>&) { return model(zz, tt, sc); };
   DdimOptions o;
   o.steps = 50;
   o.guidance = 7.5;

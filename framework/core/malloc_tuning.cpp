@@ -17,4 +17,10 @@ void keep_tensor_memory_in_process() {
 #endif
 }
 
+void release_free_heap_memory() {
+#if defined(__GLIBC__)
+  malloc_trim(0);
+#endif
+}
+
 }  // namespace effort

@@ -12,4 +12,8 @@ namespace effort {
 /// keeps LibTorch's. Call once, first thing in main().
 void keep_tensor_memory_in_process();
 
+/// Hands the free memory glibc keeps back to the kernel (malloc_trim), for a benchmark that
+/// measures one allocator after another in the same process.
+void release_free_heap_memory();
+
 }  // namespace effort

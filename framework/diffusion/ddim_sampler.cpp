@@ -13,14 +13,30 @@ std::vector<int> ddim_timesteps(int train_steps, int sample_steps) {
   return ts;
 }
 
-torch::Tensor guided_velocity(const VelocityModel& model, const torch::Tensor& z, const torch::Tensor& t, double w) {
+torch::Tensor guided_velocity(const VelocityModel& model, const torch::Tensor& z, const torch::Tensor& t, double w, double w_e) {
   const int64_t b = z.size(0);
-  if (w == 1.0) return model(z, t, torch::zeros({b}, torch::kBool));
-  auto drop = torch::cat({torch::zeros({b}, torch::kBool), torch::ones({b}, torch::kBool)});
-  auto v = model(torch::cat({z, z}), torch::cat({t, t}), drop);
-  if (v.size(0) != 2 * b) throw Error(ErrorCode::kInternal, "", "guided_velocity: model returned the wrong batch size");
-  auto v_c = v.narrow(0, 0, b), v_u = v.narrow(0, b, b);
-  return v_u + w * (v_c - v_u);
+  std::vector<Branch> branches{Branch::kConditional};
+  if (w != 1.0) branches.push_back(Branch::kNoText);
+  if (w_e != 0.0) branches.push_back(Branch::kReferenceEffort);
+  const int64_t k = static_cast<int64_t>(branches.size());
+  std::vector<Branch> rows;
+  for (Branch br : branches) rows.insert(rows.end(), static_cast<size_t>(b), br);
+  std::vector<int64_t> reps(static_cast<size_t>(z.dim()), 1);
+  reps[0] = k;
+  auto v = model(k == 1 ? z : z.repeat(reps), k == 1 ? t : t.repeat({k}), rows);
+  if (v.size(0) != k * b) throw Error(ErrorCode::kInternal, "", "guided_velocity: model returned the wrong batch size");
+  auto branch = [&](Branch br) {
+    for (int64_t i = 0; i < k; ++i)
+      if (branches[static_cast<size_t>(i)] == br) return v.narrow(0, i * b, b);
+    return torch::Tensor();
+  };
+  auto v_c = branch(Branch::kConditional), out = v_c;
+  if (w != 1.0) {
+    auto v_u = branch(Branch::kNoText);
+    out = v_u + w * (v_c - v_u);
+  }
+  if (w_e != 0.0) out = out + w_e * (v_c - branch(Branch::kReferenceEffort));
+  return out;
 }
 
 torch::Tensor ddim_sample(const NoiseSchedule& schedule, const VelocityModel& model, torch::Tensor z, const DdimOptions& opt) {
@@ -29,7 +45,7 @@ torch::Tensor ddim_sample(const NoiseSchedule& schedule, const VelocityModel& mo
   const int64_t b = z.size(0);
   for (size_t i = 0; i < ts.size(); ++i) {
     auto t = torch::full({b}, ts[i], torch::kLong);
-    auto v = guided_velocity(model, z, t, opt.guidance);
+    auto v = guided_velocity(model, z, t, opt.guidance, opt.effort_guidance);
     auto x0 = schedule.x0_from_v(z, v, t);
     auto eps = schedule.eps_from_v(z, v, t);
     if (i + 1 < ts.size()) {

@@ -1,7 +1,8 @@
 #pragma once
 // DDIM sampling (Song et al. 2021) with eta = 0 over any number of steps, and classifier-free
 // guidance where the unconditional branch drops the text but keeps the effort metrics (paper
-// Eq. 12). Both branches go through the model in one batched forward pass.
+// Eq. 12). Optional effort guidance (ours, off by default) adds a third branch with the
+// reference (typical) effort. All branches go through the model in one batched forward pass.
 #include <torch/torch.h>
 
 #include <functional>
@@ -11,13 +12,21 @@
 
 namespace effort {
 
-/// The model as the sampler sees it: v = f(z_t [N, ...], t [N], drop_text [N] bool). The caller
-/// binds the text and effort conditions (repeated twice for guidance) into the function.
-using VelocityModel = std::function<torch::Tensor(const torch::Tensor& z, const torch::Tensor& t, const torch::Tensor& drop_text)>;
+/// The conditions one row of a batched forward pass gets.
+enum class Branch {
+  kConditional,      // the caption and the requested effort
+  kNoText,           // no caption, the requested effort (the paper's unconditional branch)
+  kReferenceEffort,  // the caption and the typical effort (all 1): the effort guidance's reference
+};
+
+/// The model as the sampler sees it: v = f(z_t [N, ...], t [N], branch of each row). The caller
+/// binds the text and effort conditions of each branch into the function.
+using VelocityModel = std::function<torch::Tensor(const torch::Tensor& z, const torch::Tensor& t, const std::vector<Branch>& rows)>;
 
 struct DdimOptions {
   int steps = 50;
-  double guidance = 7.5;  // w; 1 disables the unconditional branch
+  double guidance = 7.5;         // w; 1 disables the unconditional branch
+  double effort_guidance = 0.0;  // w_e; 0 (the paper) disables the reference-effort branch
   /// Called after every step with (step index, steps); return false to stop early (cancellation).
   std::function<bool(int, int)> on_step;
 };
@@ -25,8 +34,12 @@ struct DdimOptions {
 /// The timesteps DDIM visits, from noisiest to cleanest ("leading" spacing: 0, k, 2k, ... reversed).
 std::vector<int> ddim_timesteps(int train_steps, int sample_steps);
 
-/// v_u + w (v_c - v_u) from one forward pass over [z; z] with drop_text = [false...; true...].
-torch::Tensor guided_velocity(const VelocityModel& model, const torch::Tensor& z, const torch::Tensor& t, double w);
+/// v_u + w (v_c - v_u) + w_e (v_c - v_r) from one forward pass over [z; z; z], the rows of
+/// each branch together (conditional, no text, reference effort), a branch left out when its
+/// weight makes it vanish (w = 1, w_e = 0). The effort term pushes the motion further from what
+/// the same caption gives at typical effort, in the direction the requested effort points: it
+/// is zero when the request is typical, and it sharpens stilling (`--region X=0`) and scaling.
+torch::Tensor guided_velocity(const VelocityModel& model, const torch::Tensor& z, const torch::Tensor& t, double w, double w_e = 0.0);
 
 /// Runs DDIM from the noise `z_T`; returns the clean latents. Throws effort::Error if on_step
 /// asks to stop.

@@ -50,27 +50,34 @@ SampleResult RunSampler::generate(const SampleRequest& r) {
   // The speed the adverb baseline phrases is the mean relative peak, as in training.
   double speed = 0;
   for (int64_t k = 0; k < g; ++k) speed += r.effort[2 * k];
-  std::string caption = model_->conditioning().caption(r.prompt, speed / g);
+  const std::string caption = model_->conditioning().caption(r.prompt, speed / g);
+  // The effort guidance's reference: the same request at typical effort (for the adverb
+  // baseline, the caption without an adverb).
+  const std::string reference_caption = model_->conditioning().caption(r.prompt, 1.0);
+  auto reference = torch::ones_like(effort);
   auto pad = torch::zeros({1, tp}, torch::kBool);
-  // The captions are the same at every step: encode each pattern of dropped rows once.
+  // The captions are the same at every step: encode each pattern of branches once.
   std::map<std::string, TextStates> encoded;
-  VelocityModel vm = [&](const torch::Tensor& zz, const torch::Tensor& t, const torch::Tensor& drop) {
+  VelocityModel vm = [&](const torch::Tensor& zz, const torch::Tensor& t, const std::vector<Branch>& rows) {
     std::vector<std::string> caps;
+    std::vector<torch::Tensor> efforts;
     std::string key;
-    for (int64_t i = 0; i < zz.size(0); ++i) {
-      caps.push_back(drop[i].item<bool>() ? "" : caption);
-      key += caps.back().empty() ? '0' : '1';
+    for (Branch br : rows) {
+      caps.push_back(br == Branch::kNoText ? "" : br == Branch::kReferenceEffort ? reference_caption : caption);
+      efforts.push_back(br == Branch::kReferenceEffort ? reference : effort);
+      key += static_cast<char>('0' + static_cast<int>(br));
     }
     auto it = encoded.find(key);
     if (it == encoded.end()) it = encoded.emplace(key, model_->text().encode(caps)).first;
     const int64_t n = zz.size(0);
-    return model_->forward_encoded(zz, t, it->second, effort.expand({n, g, 2}), pad.expand({n, tp}));
+    return model_->forward_encoded(zz, t, it->second, torch::cat(efforts), pad.expand({n, tp}));
   };
   NoiseSchedule sched(static_cast<int>(cfg_.at("diffusion.steps").as<long>()), cfg_.at("diffusion.beta_start").as<double>(),
                       cfg_.at("diffusion.beta_end").as<double>(), cfg_.at("diffusion.schedule").as<std::string>());
   DdimOptions opt;
   opt.steps = r.steps;
   opt.guidance = r.guidance;
+  opt.effort_guidance = r.effort_guidance;
   auto z0 = ddim_sample(sched, vm, z, opt) / latent_scale_;
   auto f = vae_->decode(z0)[0];  // [T, 263], normalised
   SampleResult out;

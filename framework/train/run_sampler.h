@@ -22,6 +22,7 @@ struct SampleRequest {
   std::vector<float> effort;  // [G * 2] relative to typical (1 = typical), (peak, collective) per region
   int steps = 50;
   double guidance = 7.5;
+  double effort_guidance = 0;  // w_e of guided_velocity (framework/diffusion/ddim_sampler.h)
 };
 
 struct SampleResult {

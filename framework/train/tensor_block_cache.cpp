@@ -3,6 +3,7 @@
 #include <c10/core/CPUAllocator.h>
 #include <sys/mman.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdint>
 #include <mutex>
@@ -14,6 +15,7 @@ namespace effort {
 namespace {
 
 constexpr size_t kHugePage = size_t{2} << 20;
+constexpr int64_t kSlackBytes = int64_t{64} << 20;
 
 size_t round_up(size_t n, size_t to) { return (n + to - 1) / to * to; }
 
@@ -68,10 +70,11 @@ class TensorBlockCache final : public c10::Allocator {
       stats_.cached_bytes -= static_cast<int64_t>(b.size);
       return hand_out(b.ptr, b.size, &stats_.hits);
     }
-    // Sizes the process no longer asks for make way, so the cache never grows the footprint
-    // past the live peak.
-    size_t freed = 0;
-    while (freed < want && !free_.empty()) freed += evict_oldest();
+    // Sizes the process no longer asks for make way once what is mapped would pass the live
+    // peak by more than the slack, so the footprint follows the live peak.
+    const int64_t peak = std::max(stats_.peak_live_bytes, stats_.live_bytes + static_cast<int64_t>(want));
+    const int64_t budget = peak + std::max<int64_t>(peak / 4, kSlackBytes);
+    while (!free_.empty() && stats_.live_bytes + stats_.cached_bytes + static_cast<int64_t>(want) > budget) evict_oldest();
     void* p = map_block(want);
     while (!p && !free_.empty()) {
       evict_oldest();
@@ -84,6 +87,7 @@ class TensorBlockCache final : public c10::Allocator {
   void* hand_out(void* p, size_t size, int64_t* counter) {
     live_[p] = size;
     stats_.live_bytes += static_cast<int64_t>(size);
+    stats_.peak_live_bytes = std::max(stats_.peak_live_bytes, stats_.live_bytes);
     ++*counter;
     return p;
   }

@@ -10,8 +10,9 @@ namespace effort {
 /// block above 32 MiB afresh (its ceiling for the mmap threshold, see malloc_tuning.h), so a
 /// paper-size step page-faulted and zeroed its feed-forward activations and attention scores
 /// (90 MB and 34 MB at batch 64) on every use; LibTorch's own CPU allocator caches nothing.
-/// The cache never holds more than the process had live at its peak: a request it cannot serve
-/// first unmaps cached blocks of at least that size. Smaller tensors stay with malloc. Call once,
+/// What it maps, live and cached, stays within a quarter (at least 64 MiB) above the most the
+/// process ever had live: a request it cannot serve first unmaps the blocks freed longest ago
+/// until the new block fits. Smaller tensors stay with malloc. Call once,
 /// first thing in main(); later calls do nothing.
 void install_tensor_block_cache();
 
@@ -25,6 +26,7 @@ struct TensorBlockCacheStats {
   int64_t misses = 0;        // requests that mapped a new block
   int64_t cached_bytes = 0;  // held now, free for reuse
   int64_t live_bytes = 0;    // handed out now
+  int64_t peak_live_bytes = 0;
 };
 TensorBlockCacheStats tensor_block_cache_stats();
 

@@ -52,7 +52,7 @@ TEST(Ddim, OracleModelLandsExactlyOnTheData) {
   NoiseSchedule s;
   torch::manual_seed(1);
   auto x0 = torch::randn({2, 5, 7, 4}, torch::kFloat64);
-  VelocityModel oracle = [&](const torch::Tensor& z, const torch::Tensor& t, const torch::Tensor&) {
+  VelocityModel oracle = [&](const torch::Tensor& z, const torch::Tensor& t, const std::vector<Branch>&) {
     auto x = x0.repeat({z.size(0) / x0.size(0), 1, 1, 1});
     auto alpha = torch::empty({z.size(0), 1, 1, 1}, torch::kFloat64), sigma = torch::empty_like(alpha);
     for (int64_t i = 0; i < z.size(0); ++i) {
@@ -70,25 +70,59 @@ TEST(Ddim, OracleModelLandsExactlyOnTheData) {
   }
 }
 
+// A model whose velocity says which branch each row is: conditional 2, no text 0.5, reference
+// effort -1; rows also carry z so that a mix-up of the repeated batch shows.
+torch::Tensor branch_velocity(const torch::Tensor& z, const std::vector<Branch>& rows) {
+  std::vector<double> per_row;
+  for (Branch b : rows) per_row.push_back(b == Branch::kConditional ? 2.0 : b == Branch::kNoText ? 0.5 : -1.0);
+  return torch::tensor(per_row, torch::kFloat64).view({-1, 1}) + z;
+}
+
 TEST(Ddim, GuidanceUsesOneBatchedPassAndDropsOnlyTheText) {
   int calls = 0;
-  VelocityModel m = [&](const torch::Tensor& z, const torch::Tensor&, const torch::Tensor& drop) {
+  VelocityModel m = [&](const torch::Tensor& z, const torch::Tensor& t, const std::vector<Branch>& rows) {
     ++calls;
     EXPECT_EQ(z.size(0), 6);
-    EXPECT_EQ(drop.sum().item<int64_t>(), 3);
-    EXPECT_FALSE(drop[0].item<bool>());
-    EXPECT_TRUE(drop[5].item<bool>());
-    // Conditional branch predicts 2, unconditional 0.5.
-    return torch::where(drop.view({-1, 1}), torch::full_like(z, 0.5), torch::full_like(z, 2.0));
+    EXPECT_EQ(t.size(0), 6);
+    EXPECT_EQ(rows, (std::vector<Branch>{Branch::kConditional, Branch::kConditional, Branch::kConditional, Branch::kNoText,
+                                         Branch::kNoText, Branch::kNoText}));
+    return branch_velocity(z, rows);
   };
-  auto v = guided_velocity(m, torch::zeros({3, 4}), torch::zeros({3}, torch::kLong), 7.5);
+  auto z = torch::tensor({0.1, 0.2, 0.3}, torch::kFloat64).view({3, 1});
+  auto v = guided_velocity(m, z, torch::zeros({3}, torch::kLong), 7.5);
   EXPECT_EQ(calls, 1);
-  EXPECT_NEAR(v[0][0].item<double>(), 0.5 + 7.5 * (2.0 - 0.5), 1e-6);
+  for (int64_t i = 0; i < 3; ++i) {
+    const double zi = z[i][0].item<double>();
+    EXPECT_NEAR(v[i][0].item<double>(), (0.5 + zi) + 7.5 * ((2.0 + zi) - (0.5 + zi)), 1e-12) << i;
+  }
+}
+
+TEST(Ddim, EffortGuidanceAddsAReferenceEffortBranchToTheSamePass) {
+  std::vector<Branch> seen;
+  VelocityModel m = [&](const torch::Tensor& z, const torch::Tensor&, const std::vector<Branch>& rows) {
+    seen = rows;
+    return branch_velocity(z, rows);
+  };
+  auto z = torch::tensor({0.1, 0.2}, torch::kFloat64).view({2, 1});
+  auto t = torch::zeros({2}, torch::kLong);
+  auto v = guided_velocity(m, z, t, 2.5, 3.0);
+  ASSERT_EQ(seen.size(), 6u);
+  EXPECT_EQ(seen[4], Branch::kReferenceEffort);
+  // v_u + w (v_c - v_u) + w_e (v_c - v_r): 0.5 + 2.5 * 1.5 + 3 * 3 (+ z, which cancels in the differences)
+  EXPECT_NEAR(v[1][0].item<double>(), 0.5 + 0.2 + 2.5 * 1.5 + 3.0 * 3.0, 1e-12);
+  // Without text guidance (w = 1) only the conditional and reference rows are evaluated.
+  v = guided_velocity(m, z, t, 1.0, 3.0);
+  EXPECT_EQ(seen, (std::vector<Branch>{Branch::kConditional, Branch::kConditional, Branch::kReferenceEffort, Branch::kReferenceEffort}));
+  EXPECT_NEAR(v[0][0].item<double>(), 2.0 + 0.1 + 3.0 * 3.0, 1e-12);
+  // And with neither, one row per sample.
+  v = guided_velocity(m, z, t, 1.0, 0.0);
+  EXPECT_EQ(seen.size(), 2u);
+  EXPECT_NEAR(v[0][0].item<double>(), 2.1, 1e-12);
 }
 
 TEST(Ddim, StepCallbackCanCancel) {
   NoiseSchedule s;
-  VelocityModel zero = [](const torch::Tensor& z, const torch::Tensor&, const torch::Tensor&) { return torch::zeros_like(z); };
+  VelocityModel zero = [](const torch::Tensor& z, const torch::Tensor&, const std::vector<Branch>&) { return torch::zeros_like(z); };
   DdimOptions o;
   o.steps = 10;
   int seen = 0;

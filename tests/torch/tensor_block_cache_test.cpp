@@ -49,15 +49,26 @@ TEST(TensorBlockCache, NeverServesASmallRequestFromAMuchBiggerBlock) {
   EXPECT_NE(small.data_ptr(), big_ptr);
 }
 
-TEST(TensorBlockCache, HoldsNoMoreThanTheLivePeak) {
-  { auto a = floats_of(20 * kMiB); }  // cached now
+TEST(TensorBlockCache, WhatItMapsFollowsTheLivePeak) {
+  // 40 sizes one after another, each freed before the next: without eviction 1 GiB would stay
+  // mapped for a live peak of 46 MiB.
+  for (int64_t mib = 6; mib < 46; ++mib) floats_of(mib * kMiB);
+  const auto s = tensor_block_cache_stats();
+  EXPECT_LE(s.cached_bytes + s.live_bytes, s.peak_live_bytes + std::max(s.peak_live_bytes / 4, 64 * kMiB));
+}
+
+TEST(TensorBlockCache, ARepeatedStepIsServedFromTheCache) {
+  auto step = [] {
+    auto a = floats_of(8 * kMiB), b = floats_of(6 * kMiB);
+    a = torch::Tensor();
+    auto c = floats_of(10 * kMiB), d = floats_of(8 * kMiB);
+  };
+  step();
   const auto before = tensor_block_cache_stats();
-  const int64_t mapped = before.cached_bytes + before.live_bytes;
-  auto b = floats_of(30 * kMiB);  // no 30 MiB block: cached ones of at least 30 MiB go first
+  for (int i = 0; i < 5; ++i) step();
   const auto after = tensor_block_cache_stats();
-  EXPECT_EQ(after.misses, before.misses + 1);
-  EXPECT_EQ(after.live_bytes, before.live_bytes + 30 * kMiB);
-  EXPECT_LE(after.cached_bytes + after.live_bytes, std::max(mapped, before.live_bytes + 30 * kMiB));
+  EXPECT_EQ(after.misses, before.misses);
+  EXPECT_EQ(after.hits, before.hits + 20);
 }
 
 TEST(TensorBlockCache, SwitchedOffItCachesNothingAndReleasesWhatItHeld) {

@@ -49,7 +49,23 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
   ASSERT_EQ(run_cli(sample + " --scale 1.2 --region left_upper=peak:0.05,collective:1.5 --region right_upper=0 --out " + (d / "m2.npy"), &out), 0);
   EXPECT_EQ(read_npy(d / "m.npy").data, read_npy(d / "m2.npy").data);
 
+  // Effort guidance pushes away from the typical request, so it changes this one and leaves a
+  // typical one (scale 1, no region) as it was.
+  ASSERT_EQ(run_cli(sample + " --scale 1.2 --region left_upper=peak:0.05,collective:1.5 --region right_upper=0 --effort-guidance 2 --out " +
+                        (d / "m3.npy"), &out),
+            0)
+      << out;
+  EXPECT_NE(read_npy(d / "m.npy").data, read_npy(d / "m3.npy").data);
+  ASSERT_EQ(run_cli(sample + " --out " + (d / "t0.npy"), &out), 0) << out;
+  ASSERT_EQ(run_cli(sample + " --effort-guidance 2 --out " + (d / "t2.npy"), &out), 0) << out;
+  const auto t0 = read_npy(d / "t0.npy").data, t2 = read_npy(d / "t2.npy").data;
+  ASSERT_EQ(t0.size(), t2.size());
+  for (size_t i = 0; i < t0.size(); ++i) ASSERT_NEAR(t0[i], t2[i], 1e-4) << i;
+
   // Bad requests fail clearly.
+  EXPECT_EQ(run_cli(sample + " --effort-guidance -1 --out " + (d / "x.npy"), &out), 1);
+  EXPECT_TRUE(contains(out, "--effort-guidance must be in [0, 20]")) << out;
+  EXPECT_EQ(run_cli(sample + " --effort-guidance nan --out " + (d / "x.npy"), &out), 1);
   EXPECT_EQ(run_cli(sample + " --region left_uper=0 --out " + (d / "x.npy"), &out), 1);
   EXPECT_TRUE(contains(out, "did you mean 'left_upper'?")) << out;
   EXPECT_EQ(run_cli(sample + " --scale -1 --out " + (d / "x.npy"), &out), 1);

@@ -45,7 +45,7 @@ void apply_region(const std::string& spec, const EffortNormaliser& norm, int fra
 }
 
 int run_sample(const std::vector<std::string>& argv) {
-  Args args(argv, {"run", "prompt", "frames", "seed", "scale", "region", "steps", "guidance", "out", "features", "threads", "bvh", "gif"}, {"json"},
+  Args args(argv, {"run", "prompt", "frames", "seed", "scale", "region", "steps", "guidance", "effort-guidance", "out", "features", "threads", "bvh", "gif"}, {"json"},
             "sample");
   set_torch_threads(static_cast<int>(parse_long(args.get("threads", "0"), "--threads")));
   RunSampler sampler(args.require("run"));
@@ -56,7 +56,11 @@ int run_sample(const std::vector<std::string>& argv) {
   r.seed = static_cast<uint64_t>(parse_long(args.get("seed", "0"), "--seed"));
   r.steps = static_cast<int>(parse_long(args.get("steps", std::to_string(sampler.config().at("sampling.steps").as<long>())), "--steps"));
   r.guidance = parse_double(args.get("guidance", std::to_string(sampler.config().at("sampling.guidance").as<double>())), "--guidance");
-  if (r.guidance < 0 || r.guidance > 100) throw Error(ErrorCode::kInvalidArgument, "sample", "--guidance must be in [0, 100]");
+  if (!(r.guidance >= 0 && r.guidance <= 100)) throw Error(ErrorCode::kInvalidArgument, "sample", "--guidance must be in [0, 100]");
+  r.effort_guidance = parse_double(
+      args.get("effort-guidance", std::to_string(sampler.config().at("sampling.effort_guidance").as<double>())), "--effort-guidance");
+  if (!(r.effort_guidance >= 0 && r.effort_guidance <= 20))
+    throw Error(ErrorCode::kInvalidArgument, "sample", "--effort-guidance must be in [0, 20]");
   double scale = parse_double(args.get("scale", "1"), "--scale");
   if (scale < 0 || scale > 100) throw Error(ErrorCode::kInvalidArgument, "sample", "--scale must be in [0, 100]");
   const auto& norm = sampler.normaliser();
@@ -80,7 +84,7 @@ int run_sample(const std::vector<std::string>& argv) {
 }  // namespace
 EFFORT_COMMAND("sample", "generate a motion from a trained run with per-region effort control",
                "effort sample --run DIR --prompt TEXT [--frames 120] [--seed 0] [--scale 1.0] "
-               "[--region left_upper=peak:0.03,collective:2.5] [--region right_upper=0] [--steps 50] [--guidance 7.5] "
+               "[--region left_upper=peak:0.03,collective:2.5] [--region right_upper=0] [--steps 50] [--guidance 7.5] [--effort-guidance 0] "
                "--out J.npy [--features F.npy] [--bvh M.bvh] [--gif M.gif] [--json]",
                run_sample);
 }  // namespace effort::cli
