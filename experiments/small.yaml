@@ -10,5 +10,5 @@ denoiser: {dim: 128, heads: 4, layers: 3, dropout: 0.1}
 train:
   crop_frames: 120
   vae: {steps: 1500, batch_size: 16, lr: 2.0e-3, warmup: 100, decay_at: [1200], checkpoint_every: 500, val_every: 250, log_every: 50}
-  denoiser: {steps: 3500, batch_size: 16, lr: 1.0e-3, warmup: 100, decay_at: [3000], checkpoint_every: 250, val_every: 250, log_every: 50}
+  denoiser: {steps: 3000, batch_size: 16, lr: 1.0e-3, warmup: 100, decay_at: [2600], checkpoint_every: 250, val_every: 250, log_every: 50}
 sampling: {steps: 50, guidance: 2.5}

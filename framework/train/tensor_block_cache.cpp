@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdint>
+#include <cstdlib>
+#include <string>
 #include <mutex>
 #include <unordered_map>
 #include <vector>
@@ -158,6 +160,8 @@ void TensorBlockCache::release(void* p) {
 
 void install_tensor_block_cache() {
   std::call_once(g_install, [] {
+    // An escape hatch for comparing against LibTorch's own allocator from outside the process.
+    if (const char* env = std::getenv("EFFORT_TENSOR_CACHE"); env && std::string(env) == "0") return;
     g_cache = new TensorBlockCache(c10::GetDefaultCPUAllocator());
     c10::SetCPUAllocator(g_cache, /*priority=*/1);
   });

@@ -13,7 +13,8 @@ namespace effort {
 /// What it maps, live and cached, stays within a quarter (at least 64 MiB) above the most the
 /// process ever had live: a request it cannot serve first unmaps the blocks freed longest ago
 /// until the new block fits. Smaller tensors stay with malloc. Call once,
-/// first thing in main(); later calls do nothing.
+/// first thing in main(); later calls do nothing, and EFFORT_TENSOR_CACHE=0 in the environment
+/// leaves LibTorch's allocator in place.
 void install_tensor_block_cache();
 
 /// Turns caching on (the default once installed) or off: off, new tensors come from LibTorch's
