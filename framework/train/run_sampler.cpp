@@ -56,21 +56,24 @@ SampleResult RunSampler::generate(const SampleRequest& r) {
   const std::string reference_caption = model_->conditioning().caption(r.prompt, 1.0);
   auto reference = torch::ones_like(effort);
   auto pad = torch::zeros({1, tp}, torch::kBool);
-  // The captions are the same at every step: encode each pattern of branches once.
-  std::map<std::string, TextStates> encoded;
+  // The conditions are the same at every step: build each pattern of branches once.
+  struct Rows {
+    TextStates text;
+    torch::Tensor effort;
+  };
+  std::map<std::vector<Branch>, Rows> built;
   VelocityModel vm = [&](const torch::Tensor& zz, const torch::Tensor& t, const std::vector<Branch>& rows) {
-    std::vector<std::string> caps;
-    std::vector<torch::Tensor> efforts;
-    std::string key;
-    for (Branch br : rows) {
-      caps.push_back(br == Branch::kNoText ? "" : br == Branch::kReferenceEffort ? reference_caption : caption);
-      efforts.push_back(br == Branch::kReferenceEffort ? reference : effort);
-      key += static_cast<char>('0' + static_cast<int>(br));
+    auto it = built.find(rows);
+    if (it == built.end()) {
+      std::vector<std::string> caps;
+      std::vector<torch::Tensor> efforts;
+      for (Branch br : rows) {
+        caps.push_back(br == Branch::kNoText ? "" : br == Branch::kReferenceEffort ? reference_caption : caption);
+        efforts.push_back(br == Branch::kReferenceEffort ? reference : effort);
+      }
+      it = built.emplace(rows, Rows{model_->text().encode(caps), torch::cat(efforts)}).first;
     }
-    auto it = encoded.find(key);
-    if (it == encoded.end()) it = encoded.emplace(key, model_->text().encode(caps)).first;
-    const int64_t n = zz.size(0);
-    return model_->forward_encoded(zz, t, it->second, torch::cat(efforts), pad.expand({n, tp}));
+    return model_->forward_encoded(zz, t, it->second.text, it->second.effort, pad.expand({zz.size(0), tp}));
   };
   NoiseSchedule sched(static_cast<int>(cfg_.at("diffusion.steps").as<long>()), cfg_.at("diffusion.beta_start").as<double>(),
                       cfg_.at("diffusion.beta_end").as<double>(), cfg_.at("diffusion.schedule").as<std::string>());

@@ -44,6 +44,14 @@ void apply_region(const std::string& spec, const EffortNormaliser& norm, int fra
   }
 }
 
+// --NAME as a number in [lo, hi] (NaN refused), `fallback` when not given.
+double number_option(const Args& args, const std::string& name, double fallback, int lo, int hi) {
+  const double v = args.has(name) ? parse_double(args.get(name), "--" + name) : fallback;
+  if (!(v >= lo && v <= hi))
+    throw Error(ErrorCode::kInvalidArgument, "sample", "--" + name + " must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return v;
+}
+
 int run_sample(const std::vector<std::string>& argv) {
   Args args(argv, {"run", "prompt", "frames", "seed", "scale", "region", "steps", "guidance", "effort-guidance", "out", "features", "threads", "bvh", "gif"}, {"json"},
             "sample");
@@ -55,14 +63,10 @@ int run_sample(const std::vector<std::string>& argv) {
   r.frames = static_cast<int>(parse_long(args.get("frames", "120"), "--frames"));
   r.seed = static_cast<uint64_t>(parse_long(args.get("seed", "0"), "--seed"));
   r.steps = static_cast<int>(parse_long(args.get("steps", std::to_string(sampler.config().at("sampling.steps").as<long>())), "--steps"));
-  r.guidance = parse_double(args.get("guidance", std::to_string(sampler.config().at("sampling.guidance").as<double>())), "--guidance");
-  if (!(r.guidance >= 0 && r.guidance <= 100)) throw Error(ErrorCode::kInvalidArgument, "sample", "--guidance must be in [0, 100]");
-  r.effort_guidance = parse_double(
-      args.get("effort-guidance", std::to_string(sampler.config().at("sampling.effort_guidance").as<double>())), "--effort-guidance");
-  if (!(r.effort_guidance >= 0 && r.effort_guidance <= 20))
-    throw Error(ErrorCode::kInvalidArgument, "sample", "--effort-guidance must be in [0, 20]");
-  double scale = parse_double(args.get("scale", "1"), "--scale");
-  if (scale < 0 || scale > 100) throw Error(ErrorCode::kInvalidArgument, "sample", "--scale must be in [0, 100]");
+  const Config& cfg = sampler.config();
+  r.guidance = number_option(args, "guidance", cfg.at("sampling.guidance").as<double>(), 0, 100);
+  r.effort_guidance = number_option(args, "effort-guidance", cfg.at("sampling.effort_guidance").as<double>(), 0, 20);
+  const double scale = number_option(args, "scale", 1, 0, 100);
   const auto& norm = sampler.normaliser();
   r.effort.assign(2 * norm.regions.size(), static_cast<float>(scale));
   for (const auto& spec : args.all("region")) apply_region(spec, norm, r.frames, r.effort);
