@@ -14,7 +14,8 @@ effort_embed_resources(effort_framework ${EFFORT_SKELETONS})
 # precompiled header.
 file(GLOB EFFORT_TORCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/diffusion/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/model/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/train/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/train/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/dist/*.cpp)
 add_library(effort_torch OBJECT ${EFFORT_TORCH_SOURCES})
 target_link_libraries(effort_torch PUBLIC effort_framework)
 effort_use_torch(effort_torch)

@@ -15,7 +15,7 @@ for a in "$@"; do
 done
 
 PACKAGES=(
-  build-essential cmake ninja-build pkg-config ccache git xz-utils
+  build-essential cmake ninja-build pkg-config ccache git xz-utils procps
   libtorch-dev libopenblas0-openmp
   libgloo-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler

@@ -60,6 +60,13 @@ class TextEncoder : public torch::nn::Module {
   virtual void load_extra(const std::string& dir) {}
 };
 
+/// The whole batch that a shard of rows belongs to. A loss divides by these totals, so that a
+/// rank's loss is its share of the whole batch's loss and the shares sum to it exactly; zero
+/// fields mean the rows are the whole batch.
+struct BatchTotals {
+  int64_t rows = 0, frames = 0;
+};
+
 /// A motion autoencoder (kind "vae"): normalised features [B, T, 263] <-> latents [B, T/4, G, C].
 class MotionVae : public torch::nn::Module {
  public:
@@ -74,7 +81,7 @@ class MotionVae : public torch::nn::Module {
   virtual int64_t downsample() const = 0;
   /// Training loss of one batch: reconstruction terms + KL, masked by `frame_mask` [B, T] (true = valid).
   virtual torch::Tensor loss(const torch::Tensor& features, const torch::Tensor& frame_mask,
-                             std::map<std::string, double>* parts = nullptr) = 0;
+                             std::map<std::string, double>* parts = nullptr, BatchTotals totals = {}) = 0;
 };
 
 }  // namespace effort

@@ -1,6 +1,11 @@
 #include "framework/train/experiment_runner.h"
 
+#include <unistd.h>
+
+#include <chrono>
 #include <filesystem>
+#include <random>
+#include <tuple>
 
 #include <yaml-cpp/yaml.h>
 
@@ -8,6 +13,7 @@
 #include "framework/core/log.h"
 #include "framework/core/registry.h"
 #include "framework/core/resources.h"
+#include "framework/core/seeding.h"
 #include "framework/core/strings.h"
 #include "framework/data/content_speed.h"
 #include "framework/data/dataset.h"
@@ -52,10 +58,10 @@ struct Originals : Dataset {
   std::string describe() const override { return base.describe(); }
 };
 
-RunData load_data(const Config& cfg, const std::string& run_dir) {
+RunData load_data(const Config& cfg, const std::string& run_dir, TrainSync& sync) {
   RunData d;
   d.train = Registry<Dataset>::instance().create(ConfigNode(cfg, "data"));
-  log::info("train data: ", d.train->describe());
+  if (sync.writer()) log::info("train data: ", d.train->describe());
   Config vc = cfg;
   vc.set("data.split", YAML::Node("val"), Source{"validation"});
   vc.set("data.augmented", YAML::Node(false), Source{"validation"});
@@ -66,6 +72,13 @@ RunData load_data(const Config& cfg, const std::string& run_dir) {
     d.val = Registry<Dataset>::instance().create(ConfigNode(cfg, "data"));
   }
   const Grouping& g = SkeletonDef::builtin().grouping("smpl22_regions");
+  std::string np = run_dir + "/effort_normalisation.yaml", sp = run_dir + "/content_speed.yaml";
+  if (!sync.writer()) {
+    sync.barrier();  // rank 0 writes both files
+    d.norm = EffortNormaliser::from_yaml(read_file(np), np);
+    d.speed = ContentSpeed::from_yaml(read_file(sp), sp);
+    return d;
+  }
   Originals originals(*d.train);
   // Both run files are measured on the originals' full-length effort: one pass for the two.
   std::vector<EffortTable> tables;
@@ -74,14 +87,12 @@ RunData load_data(const Config& cfg, const std::string& run_dir) {
       for (size_t i = 0; i < originals.size(); ++i) tables.push_back(compute_effort(hml::recover_from_ric(originals.item(i).features), g));
     return tables;
   };
-  std::string np = run_dir + "/effort_normalisation.yaml";
   if (fs::exists(np)) {
     d.norm = EffortNormaliser::from_yaml(read_file(np), np);
   } else {
     d.norm = EffortNormaliser::measure(effort_tables(), g);
     write_file_atomic(np, d.norm.to_yaml());
   }
-  std::string sp = run_dir + "/content_speed.yaml";
   if (fs::exists(sp)) {
     d.speed = ContentSpeed::from_yaml(read_file(sp), sp);
   } else {
@@ -90,38 +101,70 @@ RunData load_data(const Config& cfg, const std::string& run_dir) {
     d.speed = ContentSpeed::measure(rel);
     write_file_atomic(sp, d.speed.to_yaml());
   }
+  sync.barrier();
   return d;
+}
+
+/// A global batch's plan and this rank's rows of it.
+struct Shard {
+  BatchPlan plan;
+  size_t begin = 0, end = 0;
+  Batch batch;
+};
+
+Shard shard_of(const MotionBatcher& batcher, BatchPlan plan, const TrainSync& sync) {
+  Shard s;
+  s.plan = std::move(plan);
+  std::tie(s.begin, s.end) = s.plan.shard(sync.rank(), sync.world());
+  s.batch = batcher.make(s.plan, s.begin, s.end);
+  return s;
+}
+
+BatchTotals totals_of(const Batch& b) { return {b.total_rows, b.total_frames}; }
+
+/// A batch size that every rank can take a share of.
+void check_batch(const TrainSettings& s, const TrainSync& sync, const std::string& section) {
+  if (s.batch_size < sync.world())
+    throw Error(ErrorCode::kConfig, section + ".batch_size",
+                std::to_string(s.batch_size) + " is the global batch and must be at least the number of ranks (" + std::to_string(sync.world()) + ")");
 }
 
 int max_frames(const Config& cfg) {
   return static_cast<int>(std::min(cfg.at("data.max_frames").as<long>(), cfg.at("train.crop_frames").as<long>()));
 }
 
-void train_vae(Config& cfg, const std::string& run_dir, RunData& d, bool resume) {
+void train_vae(Config& cfg, const std::string& run_dir, RunData& d, bool resume, TrainSync& sync) {
   auto vae = build_vae(cfg);
   const Grouping& g = SkeletonDef::builtin().grouping("smpl22_regions");
   uint64_t seed = static_cast<uint64_t>(cfg.at("seed").as<long>());
   MotionBatcher batcher(*d.train, g, d.norm, static_cast<int>(vae->downsample()), max_frames(cfg), seed);
   MotionBatcher val_batcher(*d.val, g, d.norm, static_cast<int>(vae->downsample()), max_frames(cfg), seed + 1);
   TrainSettings s = TrainSettings::from(ConfigNode(cfg, "train.vae"));
-  Batch val = val_batcher.fixed(std::min<int>(64, static_cast<int>(d.val->size())), seed);
-  Trainer trainer(run_dir + "/vae", "vae", s, *vae);
-  trainer.set_extra_state([&] { return batcher.rng_state(); }, [&](const std::string& st) { batcher.set_rng_state(st); });
+  s.seed = seed;
+  check_batch(s, sync, "train.vae");
+  Shard val = shard_of(val_batcher, val_batcher.fixed_plan(std::min<int>(64, static_cast<int>(d.val->size())), seed), sync);
+  Trainer trainer(run_dir + "/vae", "vae", s, *vae, sync);
   trainer.run(
-      [&](long, std::map<std::string, double>& parts) {
-        Batch b = batcher.next(s.batch_size);
-        return vae->loss(b.features, b.mask, &parts);
+      [&](long step, std::map<std::string, double>& parts) {
+        Batch b = shard_of(batcher, batcher.plan(s.batch_size, step), sync).batch;
+        return vae->loss(b.features, b.mask, &parts, totals_of(b));
       },
-      [&] { return vae->loss(val.features, val.mask).item<double>(); }, resume);
+      [&] {
+        // A small validation set can leave a rank without rows: its share is then zero.
+        if (val.end == val.begin) return 0.0;
+        return vae->loss(val.batch.features, val.batch.mask, nullptr, totals_of(val.batch)).item<double>();
+      },
+      resume);
 }
 
-void train_denoiser(Config& cfg, const std::string& run_dir, RunData& d, bool resume) {
+void train_denoiser(Config& cfg, const std::string& run_dir, RunData& d, bool resume, TrainSync& sync) {
   auto vae = build_vae(cfg);
   Trainer::load_weights(run_dir + "/vae", *vae);
   vae->eval();
   for (auto& p : vae->parameters()) p.set_requires_grad(false);
   EffortModel model(cfg, *vae);
-  if (fs::exists(run_dir + "/vocab.txt")) {
+  if (!sync.writer()) sync.barrier();  // rank 0 fits and saves the vocabulary and the latent scale
+  if (fs::exists(run_dir + "/vocab.txt") || !sync.writer()) {
     model->text().load_extra(run_dir);
   } else {
     std::vector<std::string> captions;
@@ -138,19 +181,21 @@ void train_denoiser(Config& cfg, const std::string& run_dir, RunData& d, bool re
   MotionBatcher batcher(*d.train, g, d.norm, ds, max_frames(cfg), seed + 7);
   MotionBatcher val_batcher(*d.val, g, d.norm, ds, max_frames(cfg), seed + 8);
   TrainSettings s = TrainSettings::from(ConfigNode(cfg, "train.denoiser"));
-  Batch val = val_batcher.fixed(std::min<int>(64, static_cast<int>(d.val->size())), seed);
+  s.seed = seed + 7;
+  check_batch(s, sync, "train.denoiser");
+  Shard val = shard_of(val_batcher, val_batcher.fixed_plan(std::min<int>(64, static_cast<int>(d.val->size())), seed), sync);
 
   // Latents are scaled to unit variance, measured once on training batches.
   double scale = 0;
   std::string lp = run_dir + "/latent.yaml";
-  if (fs::exists(lp)) {
+  if (fs::exists(lp) || !sync.writer()) {
     scale = YAML::Load(read_file(lp))["scale"].as<double>();
   } else {
     torch::NoGradGuard ng;
     MotionBatcher probe(*d.train, g, d.norm, ds, max_frames(cfg), seed + 9);
     std::vector<torch::Tensor> zs;
     for (int i = 0; i < 8; ++i) {
-      Batch b = probe.next(32);
+      Batch b = probe.next(32, i);
       auto z = vae->encode(b.features).mean;
       auto m = b.mask.index({torch::indexing::Slice(), torch::indexing::Slice(0, torch::indexing::None, ds)});
       zs.push_back(z.index({m}));
@@ -158,12 +203,14 @@ void train_denoiser(Config& cfg, const std::string& run_dir, RunData& d, bool re
     scale = 1.0 / torch::cat(zs).std().item<double>();
     write_file_atomic(lp, "# Latents are multiplied by this before diffusion.\nscale: " + std::to_string(scale) + "\n");
   }
+  if (sync.writer()) sync.barrier();
   NoiseSchedule sched(static_cast<int>(cfg.at("diffusion.steps").as<long>()), cfg.at("diffusion.beta_start").as<double>(),
                       cfg.at("diffusion.beta_end").as<double>(), cfg.at("diffusion.schedule").as<std::string>());
   const double drop = cfg.at("train.caption_dropout").as<double>();
-  std::mt19937_64 drop_rng(seed + 11);
+  const int64_t groups = vae->latent_groups(), channels = vae->latent_channels();
 
-  auto loss_of = [&](const Batch& b, const torch::Tensor& t, const torch::Tensor& eps, bool dropout) {
+  // This rank's share of the loss over the whole batch: summed over ranks, the whole batch's loss.
+  auto loss_of = [&](const Batch& b, const torch::Tensor& t, const torch::Tensor& eps, const std::vector<bool>& dropped) {
     torch::Tensor z0;
     {
       torch::NoGradGuard ng;
@@ -175,47 +222,96 @@ void train_denoiser(Config& cfg, const std::string& run_dir, RunData& d, bool re
     std::vector<std::string> caps;
     auto speeds = b.effort.select(2, 0).mean(1);
     auto speed = speeds.accessor<float, 1>();
-    for (size_t i = 0; i < b.captions.size(); ++i) {
-      std::string c = model->conditioning().caption(b.captions[i], d.speed.speed(b.ids[i], speed[static_cast<int64_t>(i)]));
-      if (dropout && std::uniform_real_distribution<double>(0, 1)(drop_rng) < drop) c = "";
-      caps.push_back(c);
-    }
+    for (size_t i = 0; i < b.captions.size(); ++i)
+      caps.push_back(dropped[i] ? std::string() : model->conditioning().caption(b.captions[i], d.speed.speed(b.ids[i], speed[static_cast<int64_t>(i)])));
     auto v = model(zt, t, caps, b.effort, lmask.logical_not());
     auto m = lmask.unsqueeze(-1).unsqueeze(-1).to(v.dtype());
-    return ((v - target).pow(2) * m).sum() / (m.sum() * v.size(2) * v.size(3)).clamp_min(1);
+    const double latent_frames = static_cast<double>(b.total_frames / ds);
+    return ((v - target).pow(2) * m).sum() / std::max(1.0, latent_frames * static_cast<double>(groups * channels));
+  };
+  // Timesteps, noise and dropped captions are drawn for the whole batch, then sliced to the rows.
+  auto draws = [&](const Shard& sh, at::Generator gen, double drop_p, uint64_t drop_seed) {
+    const int64_t n = static_cast<int64_t>(sh.plan.size()), b0 = static_cast<int64_t>(sh.begin), b1 = static_cast<int64_t>(sh.end);
+    auto t = torch::randint(0, sched.steps(), {n}, gen, torch::kLong).slice(0, b0, b1);
+    auto eps = torch::randn({n, sh.plan.longest / ds, groups, channels}, gen, torch::kFloat32).slice(0, b0, b1);
+    std::mt19937_64 rng(drop_seed);
+    std::vector<bool> dropped;
+    for (int64_t i = 0; i < n; ++i) {
+      bool dr = std::uniform_real_distribution<double>(0, 1)(rng) < drop_p;
+      if (i >= b0 && i < b1) dropped.push_back(dr);
+    }
+    return std::make_tuple(t, eps, dropped);
   };
 
-  auto gen = at::detail::createCPUGenerator(seed + 12);
-  auto val_t = torch::randint(0, sched.steps(), {val.features.size(0)}, gen, torch::kLong);
-  auto val_eps = torch::randn({val.features.size(0), val.features.size(1) / ds, vae->latent_groups(), vae->latent_channels()}, gen, torch::kFloat32);
-  Trainer trainer(run_dir + "/denoiser", "denoiser", s, *model);
-  trainer.set_extra_state([&] { return batcher.rng_state(); }, [&](const std::string& st) { batcher.set_rng_state(st); });
+  torch::Tensor val_t, val_eps;
+  std::vector<bool> val_kept;
+  std::tie(val_t, val_eps, val_kept) = draws(val, at::detail::createCPUGenerator(seed + 12), 0.0, 0);
+  Trainer trainer(run_dir + "/denoiser", "denoiser", s, *model, sync);
   trainer.run(
-      [&](long, std::map<std::string, double>&) {
-        Batch b = batcher.next(s.batch_size);
-        auto t = torch::randint(0, sched.steps(), {b.features.size(0)}, torch::kLong);
-        auto eps = torch::randn({b.features.size(0), b.features.size(1) / ds, vae->latent_groups(), vae->latent_channels()});
-        return loss_of(b, t, eps, true);
+      [&](long step, std::map<std::string, double>&) {
+        Shard sh = shard_of(batcher, batcher.plan(s.batch_size, step), sync);
+        auto [t, eps, dropped] = draws(sh, at::detail::createCPUGenerator(mix_seed(seed + 12, static_cast<uint64_t>(step))), drop,
+                                       mix_seed(seed + 11, static_cast<uint64_t>(step)));
+        return loss_of(sh.batch, t, eps, dropped);
       },
-      [&] { return loss_of(val, val_t, val_eps, false).item<double>(); }, resume);
+      [&] { return val.end == val.begin ? 0.0 : loss_of(val.batch, val_t, val_eps, val_kept).item<double>(); }, resume);
+}
+
+/// Every motion's id and length, in order: equal on two ranks only if they read the same data.
+std::string dataset_fingerprint(const Dataset& data) {
+  std::string f;
+  for (size_t i = 0; i < data.size(); ++i) f += data.item(i).id + ":" + std::to_string(data.item(i).frames()) + "\n";
+  return f;
+}
+
+/// Rank 0 prepares the run folder and the others read it, so they must see the same folder.
+void check_shared_run_folder(const std::string& run_dir, TrainSync& sync) {
+  if (sync.world() == 1) return;
+  std::string token = sync.share(sync.writer() ? std::to_string(::getpid()) + "-" +
+                                                     std::to_string(std::chrono::steady_clock::now().time_since_epoch().count())
+                                               : "");
+  std::string path = run_dir + "/.ranks-see-this-folder";
+  if (sync.writer()) write_file_atomic(path, token);
+  sync.barrier();
+  std::error_code ec;
+  bool same = fs::exists(path, ec) && read_file(path) == token;
+  std::vector<double> missing{same ? 0.0 : 1.0};
+  sync.sum(missing);
+  sync.barrier();
+  if (sync.writer()) fs::remove(path, ec);
+  if (!same)
+    throw Error(ErrorCode::kInvalidArgument, run_dir,
+                "this rank does not see rank 0's run folder; with several machines the run folder must be on a shared filesystem at the same path");
+  if (missing[0] > 0) throw Error(ErrorCode::kInvalidArgument, run_dir, std::to_string(static_cast<int>(missing[0])) + " rank(s) do not see rank 0's run folder (it must be on a shared filesystem)");
 }
 
 }  // namespace
 
-void train_experiment(Config cfg, const std::string& run_dir, const std::string& stage, bool resume) {
+void train_experiment(Config cfg, const std::string& run_dir, const std::string& stage, bool resume, TrainSync& sync) {
   if (stage != "all" && stage != "vae" && stage != "denoiser")
     throw Error(ErrorCode::kInvalidArgument, "train", "--stage must be all, vae or denoiser, got '" + stage + "'");
   torch::manual_seed(static_cast<uint64_t>(cfg.at("seed").as<long>()));
   std::error_code ec;
-  fs::create_directories(run_dir, ec);
+  if (sync.writer()) fs::create_directories(run_dir, ec);
   if (ec) throw Error(ErrorCode::kIo, run_dir, "cannot create run folder: " + ec.message());
-  RunData d = load_data(cfg, run_dir);
-  write_run_files(cfg, run_dir, *d.train);
-  if (stage == "all" || stage == "vae") train_vae(cfg, run_dir, d, resume);
-  if (stage == "all" || stage == "denoiser") train_denoiser(cfg, run_dir, d, resume);
+  {
+    // What may differ between ranks (threads, rendezvous) is left out of the comparison.
+    Config same = cfg;
+    same.erase("distributed");
+    same.erase("train.threads");
+    sync.check_same("the resolved experiment config", same.dump(false));
+  }
+  check_shared_run_folder(run_dir, sync);
+  RunData d = load_data(cfg, run_dir, sync);
+  sync.check_same("the training data (ids and lengths)", dataset_fingerprint(*d.train) + dataset_fingerprint(*d.val));
+  if (sync.writer()) write_run_files(cfg, run_dir, *d.train);
+  if (stage == "all" || stage == "vae") train_vae(cfg, run_dir, d, resume, sync);
+  if (stage == "all" || stage == "denoiser") train_denoiser(cfg, run_dir, d, resume, sync);
   // The resolved config, now with the sizes derived from the VAE and text encoder.
-  write_file_atomic(run_dir + "/config.yaml", cfg.dump(true));
-  log::info("run written to ", run_dir);
+  if (sync.writer()) {
+    write_file_atomic(run_dir + "/config.yaml", cfg.dump(true));
+    log::info("run written to ", run_dir);
+  }
 }
 
 }  // namespace effort

@@ -4,10 +4,14 @@
 #include <string>
 
 #include "framework/core/config.h"
+#include "framework/train/train_sync.h"
 
 namespace effort {
 
-/// Trains `stage` ("all", "vae" or "denoiser") of a validated experiment into `run_dir`.
-void train_experiment(Config config, const std::string& run_dir, const std::string& stage, bool resume);
+/// Trains `stage` ("all", "vae" or "denoiser") of a validated experiment into `run_dir`. With
+/// several ranks each builds its shard of every global batch; rank 0 alone prepares and writes
+/// the run folder (which every rank must see at the same path) while the others wait.
+void train_experiment(Config config, const std::string& run_dir, const std::string& stage, bool resume,
+                      TrainSync& sync = single_process());
 
 }  // namespace effort

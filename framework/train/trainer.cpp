@@ -8,13 +8,16 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 
 #include <yaml-cpp/yaml.h>
 
 #include "framework/core/error.h"
 #include "framework/core/log.h"
 #include "framework/core/progress.h"
+#include "framework/core/seeding.h"
 #include "framework/motion/npy.h"
+#include "framework/train/checkpoint_files.h"
 
 namespace fs = std::filesystem;
 
@@ -86,11 +89,18 @@ std::string ckpt_name(long step) {
 
 }  // namespace
 
-Trainer::Trainer(std::string dir, std::string label, TrainSettings s, torch::nn::Module& module)
-    : dir_(std::move(dir)), label_(std::move(label)), s_(std::move(s)), module_(module) {
-  std::error_code ec;
-  fs::create_directories(dir_, ec);
-  if (ec) throw Error(ErrorCode::kIo, dir_, "cannot create run folder: " + ec.message());
+TrainSync& single_process() {
+  static TrainSync one;
+  return one;
+}
+
+Trainer::Trainer(std::string dir, std::string label, TrainSettings s, torch::nn::Module& module, TrainSync& sync)
+    : dir_(std::move(dir)), label_(std::move(label)), s_(std::move(s)), module_(module), sync_(sync) {
+  if (sync_.writer()) {
+    std::error_code ec;
+    fs::create_directories(dir_, ec);
+    if (ec) throw Error(ErrorCode::kIo, dir_, "cannot create run folder: " + ec.message());
+  }
   torch::optim::AdamWOptions o(s_.lr);
   o.betas({s_.beta1, s_.beta2});
   o.weight_decay(s_.weight_decay);
@@ -99,6 +109,7 @@ Trainer::Trainer(std::string dir, std::string label, TrainSettings s, torch::nn:
     if (p.requires_grad()) params.push_back(p);
   if (params.empty()) throw Error(ErrorCode::kInternal, "", label_ + ": nothing to train");
   opt_ = std::make_unique<torch::optim::AdamW>(params, o);
+  grad_sync_ = sync_.attach(params);
 }
 
 void Trainer::set_extra_state(std::function<std::string()> get, std::function<void(const std::string&)> set) {
@@ -106,27 +117,67 @@ void Trainer::set_extra_state(std::function<std::string()> get, std::function<vo
   set_extra_ = std::move(set);
 }
 
-std::string Trainer::latest_checkpoint(const std::string& dir) {
-  std::string best;
+namespace {
+
+const char* const kCheckpointFiles[] = {"model.pt", "optimizer.pt"};
+
+std::vector<std::string> checkpoints_newest_first(const std::string& dir) {
+  std::vector<std::string> all;
   std::error_code ec;
-  if (!fs::is_directory(dir, ec)) return "";
+  if (!fs::is_directory(dir, ec)) return all;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
     std::string n = e.path().filename().string();
-    if (n.rfind("ckpt-", 0) == 0 && n.find(".tmp") == std::string::npos && n > best) best = n;
+    if (n.rfind("ckpt-", 0) == 0 && n.find(".tmp") == std::string::npos) all.push_back(n);
   }
-  return best.empty() ? "" : dir + "/" + best;
+  std::sort(all.rbegin(), all.rend());
+  for (auto& n : all) n = dir + "/" + n;
+  return all;
+}
+
+}  // namespace
+
+std::string Trainer::latest_checkpoint(const std::string& dir) {
+  auto all = checkpoints_newest_first(dir);
+  return all.empty() ? "" : all.front();
+}
+
+std::string Trainer::check_checkpoint(const std::string& ckpt) {
+  YAML::Node st;
+  try {
+    st = YAML::Load(read_file(ckpt + "/state.yaml"));
+  } catch (const std::exception& e) {
+    return ckpt + "/state.yaml: " + e.what();
+  }
+  if (!st["step"]) return ckpt + "/state.yaml: no step recorded";
+  for (const char* f : kCheckpointFiles) {
+    std::string path = ckpt + "/" + f;
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) return path + ": missing";
+    YAML::Node rec = st["files"] ? st["files"][f] : YAML::Node();
+    if (!rec) continue;  // written before digests were recorded: LibTorch's own checks only
+    uintmax_t size = fs::file_size(path, ec);
+    if (size != rec["bytes"].as<uintmax_t>())
+      return path + ": " + std::to_string(size) + " bytes, " + rec["bytes"].as<std::string>() + " were written (truncated or replaced)";
+    if (digest_hex(read_file(path)) != rec["fnv1a64"].as<std::string>()) return path + ": contents differ from what was written (corrupted)";
+  }
+  return "";
+}
+
+std::string Trainer::newest_complete_checkpoint(const std::string& dir) {
+  for (const std::string& ck : checkpoints_newest_first(dir)) {
+    std::string why = check_checkpoint(ck);
+    if (why.empty()) return ck;
+    log::warn("checkpoint ", ck, " is unusable (", why, "); falling back to the next older one");
+  }
+  return "";
 }
 
 void Trainer::load_weights(const std::string& dir, torch::nn::Module& module) {
   std::string src = fs::exists(dir + "/best/model.pt") ? dir + "/best" : latest_checkpoint(dir);
   if (src.empty()) throw Error(ErrorCode::kNotFound, dir, "no checkpoint to load (train this stage first)");
-  torch::serialize::InputArchive in;
-  try {
-    in.load_from(src + "/model.pt");
-    module.load(in);
-  } catch (const c10::Error& e) {
-    throw Error(ErrorCode::kInvalidArgument, src + "/model.pt", std::string("cannot load weights: ") + e.what_without_backtrace());
-  }
+  std::string why = check_checkpoint(src);
+  if (!why.empty()) throw Error(ErrorCode::kInvalidArgument, why, "cannot load weights");
+  load_module_checked(module, read_file(src + "/model.pt"), src + "/model.pt");
 }
 
 void Trainer::save_checkpoint(double val) {
@@ -142,14 +193,19 @@ void Trainer::save_checkpoint(double val) {
       torch::serialize::OutputArchive o;
       opt_->save(o);
       o.save_to(tmp + "/optimizer.pt");
-      torch::save(at::detail::getDefaultCPUGenerator().get_state(), tmp + "/torch_rng.pt");
     }
     YAML::Emitter e;
     e << YAML::BeginMap << YAML::Key << "step" << YAML::Value << step_ << YAML::Key << "val_loss" << YAML::Value << val
       << YAML::Key << "best_val_loss" << YAML::Value << best_val_ << YAML::Key << "extra" << YAML::Value
-      << (get_extra_ ? get_extra_() : std::string()) << YAML::EndMap;
+      << (get_extra_ ? get_extra_() : std::string()) << YAML::Key << "files" << YAML::Value << YAML::BeginMap;
+    for (const char* f : kCheckpointFiles) {
+      std::string bytes = read_file(tmp + "/" + f);
+      e << YAML::Key << f << YAML::Value << YAML::BeginMap << YAML::Key << "bytes" << YAML::Value << bytes.size() << YAML::Key
+        << "fnv1a64" << YAML::Value << digest_hex(bytes) << YAML::EndMap;
+    }
+    e << YAML::EndMap << YAML::EndMap;
     write_file_atomic(tmp + "/state.yaml", std::string(e.c_str()) + "\n");
-    for (const char* f : {"model.pt", "optimizer.pt", "torch_rng.pt"}) fsync_path(tmp + "/" + f);
+    for (const char* f : kCheckpointFiles) fsync_path(tmp + "/" + f);
     fs::remove_all(target, ec);
     fs::rename(tmp, target);
     fsync_path(dir_);
@@ -159,64 +215,76 @@ void Trainer::save_checkpoint(double val) {
     write(dir_ + "/best");
   }
   write(dir_ + "/" + ckpt_name(step_));
-  std::vector<std::string> all;
-  for (const auto& e : fs::directory_iterator(dir_)) {
-    std::string n = e.path().filename().string();
-    if (n.rfind("ckpt-", 0) == 0 && n.find(".tmp") == std::string::npos) all.push_back(n);
-  }
-  std::sort(all.begin(), all.end());
-  for (size_t i = 0; i + s_.keep_last < all.size(); ++i) fs::remove_all(dir_ + "/" + all[i]);
+  auto all = checkpoints_newest_first(dir_);
+  for (size_t i = static_cast<size_t>(s_.keep_last); i < all.size(); ++i) fs::remove_all(all[i]);
 }
 
 void Trainer::restore(const std::string& ckpt) {
+  // Rank 0 reads the files and every rank loads the same bytes: the run folder need not be
+  // shared between machines.
+  std::string model = sync_.share(sync_.writer() ? read_file(ckpt + "/model.pt") : "");
+  std::string optim = sync_.share(sync_.writer() ? read_file(ckpt + "/optimizer.pt") : "");
+  std::string state = sync_.share(sync_.writer() ? read_file(ckpt + "/state.yaml") : "");
+  load_module_checked(module_, model, ckpt + "/model.pt");
   try {
-    torch::serialize::InputArchive m;
-    m.load_from(ckpt + "/model.pt");
-    module_.load(m);
     torch::serialize::InputArchive o;
-    o.load_from(ckpt + "/optimizer.pt");
+    o.load_from(optim.data(), optim.size());
     opt_->load(o);
-    torch::Tensor rng;
-    torch::load(rng, ckpt + "/torch_rng.pt");
-    at::Generator gen = at::detail::getDefaultCPUGenerator();
-    gen.set_state(rng);
   } catch (const c10::Error& e) {
-    throw Error(ErrorCode::kInvalidArgument, ckpt, std::string("cannot resume from checkpoint: ") + e.what_without_backtrace());
+    throw Error(ErrorCode::kInvalidArgument, ckpt + "/optimizer.pt", std::string("cannot resume from it: ") + e.what_without_backtrace());
   }
-  YAML::Node st = YAML::Load(read_file(ckpt + "/state.yaml"));
+  YAML::Node st = YAML::Load(state);
   step_ = st["step"].as<long>();
   best_val_ = st["best_val_loss"].as<double>();
   if (set_extra_ && st["extra"]) set_extra_(st["extra"].as<std::string>());
-  log::info(label_, ": resumed from ", ckpt, " at step ", step_);
+  if (sync_.writer()) log::info(label_, ": resumed from ", ckpt, " at step ", step_);
 }
 
 void Trainer::run(const StepFn& step_fn, const ValFn& validate, bool resume) {
   if (resume) {
-    std::string ck = latest_checkpoint(dir_);
+    std::string ck = sync_.share(sync_.writer() ? newest_complete_checkpoint(dir_) : "");
     if (!ck.empty()) restore(ck);
   }
-  std::ofstream metrics(dir_ + "/metrics.jsonl", std::ios::app);
+  sync_.broadcast(module_);
+  std::ofstream metrics;
+  if (sync_.writer()) metrics.open(dir_ + "/metrics.jsonl", std::ios::app);
   module_.train();
-  Progress progress(label_, s_.steps, "steps");
-  progress.rebase(step_);
-  double loss_acc = 0;
+  std::unique_ptr<Progress> progress;
+  if (sync_.writer()) {
+    progress = std::make_unique<Progress>(label_, s_.steps, "steps");
+    progress->rebase(step_);
+  }
+  double loss_acc = 0, wait_acc = 0;
   long loss_n = 0, samples = 0;
   auto t_log = std::chrono::steady_clock::now();
+  at::Generator gen = at::detail::getDefaultCPUGenerator();
   while (step_ < s_.steps) {
     double lr = s_.lr_at(step_);
     for (auto& g : opt_->param_groups()) static_cast<torch::optim::AdamWOptions&>(g.options()).lr(lr);
+    {
+      // Dropout and other draws of this step depend on (seed, step, rank) only.
+      std::lock_guard<std::mutex> lock(gen.mutex());
+      gen.set_current_seed(mix_seed(s_.seed, static_cast<uint64_t>(step_), static_cast<uint64_t>(sync_.rank())));
+    }
     std::map<std::string, double> parts;
     opt_->zero_grad();
     torch::Tensor loss = step_fn(step_, parts);
-    double lv = loss.item<double>();
-    if (!std::isfinite(lv)) throw Error(ErrorCode::kInternal, "", label_ + ": loss became " + std::to_string(lv) + " at step " + std::to_string(step_));
     loss.backward();
+    if (grad_sync_) grad_sync_->finish();
+    std::vector<double> reduced{loss.item<double>()};
+    for (const auto& kv : parts) reduced.push_back(kv.second);
+    sync_.sum(reduced);
+    double lv = reduced[0];
+    size_t k = 1;
+    for (auto& kv : parts) kv.second = reduced[k++];
+    if (!std::isfinite(lv)) throw Error(ErrorCode::kInternal, "", label_ + ": loss became " + std::to_string(lv) + " at step " + std::to_string(step_));
     if (s_.grad_clip > 0) torch::nn::utils::clip_grad_norm_(module_.parameters(), s_.grad_clip);
     opt_->step();
     ++step_;
     loss_acc += lv;
     ++loss_n;
     samples += s_.batch_size;
+    wait_acc += sync_.take_wait_seconds();
     bool do_val = step_ % s_.val_every == 0 || step_ == s_.steps;
     bool do_ckpt = step_ % s_.checkpoint_every == 0 || step_ == s_.steps;
     double val = std::nan("");
@@ -224,31 +292,42 @@ void Trainer::run(const StepFn& step_fn, const ValFn& validate, bool resume) {
       module_.eval();
       {
         torch::NoGradGuard g;
-        val = validate();
+        std::vector<double> v{validate()};
+        sync_.sum(v);
+        val = v[0];
       }
       module_.train();
     }
-    if (step_ % s_.log_every == 0 || do_val || step_ == s_.steps) {
+    if (sync_.writer() && (step_ % s_.log_every == 0 || do_val || step_ == s_.steps)) {
       auto now = std::chrono::steady_clock::now();
       double dt = std::chrono::duration<double>(now - t_log).count();
-      char buf[256];
-      std::snprintf(buf, sizeof buf, "loss %.4f | %.1f samples/s | lr %.2e%s", loss_acc / loss_n, dt > 0 ? samples / dt : 0.0, lr,
-                    std::isnan(val) ? "" : (" | val " + std::to_string(val)).c_str());
-      progress.set(step_, buf);
+      char buf[320];
+      std::string sync_note = sync_.world() > 1 ? " | all-reduce wait " + std::to_string(static_cast<int>(100 * wait_acc / std::max(dt, 1e-9) + 0.5)) + "%" : "";
+      std::snprintf(buf, sizeof buf, "loss %.4f | %.1f samples/s | lr %.2e%s%s", loss_acc / loss_n, dt > 0 ? samples / dt : 0.0, lr,
+                    sync_note.c_str(), std::isnan(val) ? "" : (" | val " + std::to_string(val)).c_str());
+      progress->set(step_, buf);
       metrics << "{\"step\":" << step_ << ",\"loss\":" << loss_acc / loss_n << ",\"lr\":" << lr
-              << ",\"samples_per_s\":" << (dt > 0 ? samples / dt : 0.0);
+              << ",\"samples_per_s\":" << (dt > 0 ? samples / dt : 0.0) << ",\"ranks\":" << sync_.world();
+      if (sync_.world() > 1) metrics << ",\"allreduce_wait_share\":" << wait_acc / std::max(dt, 1e-9);
       for (const auto& [k, v] : parts) metrics << ",\"" << k << "\":" << v;
       if (!std::isnan(val)) metrics << ",\"val_loss\":" << val;
       metrics << "}\n";
       metrics.flush();
+    }
+    if (step_ % s_.log_every == 0 || do_val || step_ == s_.steps) {
       loss_acc = 0;
       loss_n = 0;
       samples = 0;
-      t_log = now;
+      wait_acc = 0;
+      t_log = std::chrono::steady_clock::now();
     }
-    if (do_ckpt) save_checkpoint(val);
+    if (do_ckpt) {
+      if (sync_.writer()) save_checkpoint(val);
+      else if (val < best_val_) best_val_ = val;
+      sync_.barrier();
+    }
   }
-  progress.finish("best val " + std::to_string(best_val_));
+  if (progress) progress->finish("best val " + std::to_string(best_val_));
 }
 
 }  // namespace effort

@@ -11,6 +11,7 @@
 
 #include "framework/core/config_node.h"
 #include "framework/core/schema.h"
+#include "framework/train/train_sync.h"
 
 namespace effort {
 
@@ -25,6 +26,7 @@ struct TrainSettings {
   double grad_clip = 1.0;
   long checkpoint_every = 500, val_every = 250, log_every = 50;
   int keep_last = 2;
+  uint64_t seed = 0;  // with the step and the rank, seeds torch's generator at every step
   static TrainSettings from(const ConfigNode& node);
   double lr_at(long step) const;
 };
@@ -38,10 +40,14 @@ class Trainer {
   using StepFn = std::function<torch::Tensor(long step, std::map<std::string, double>& parts)>;
   using ValFn = std::function<double()>;
 
-  Trainer(std::string dir, std::string label, TrainSettings settings, torch::nn::Module& module);
-  /// Extra state saved with every checkpoint (e.g. the batcher's RNG).
+  /// With several ranks, `step` returns this rank's share of the global batch's loss and
+  /// `validate` its share of the validation loss: the trainer sums both over ranks.
+  Trainer(std::string dir, std::string label, TrainSettings settings, torch::nn::Module& module,
+          TrainSync& sync = single_process());
+  /// Extra state saved with every checkpoint.
   void set_extra_state(std::function<std::string()> get, std::function<void(const std::string&)> set);
-  /// Runs to `settings.steps`; with `resume`, continues from the latest checkpoint in `dir`.
+  /// Runs to `settings.steps`; with `resume`, continues from the newest complete checkpoint in
+  /// `dir` (an unreadable one is reported and the next older one taken).
   void run(const StepFn& step, const ValFn& validate, bool resume);
   double best_val() const { return best_val_; }
   long step() const { return step_; }
@@ -50,6 +56,11 @@ class Trainer {
   static void load_weights(const std::string& dir, torch::nn::Module& module);
   /// The latest checkpoint folder in `dir`, or "".
   static std::string latest_checkpoint(const std::string& dir);
+  /// The newest checkpoint of `dir` whose files match their recorded digests, or ""; each
+  /// newer one that does not is reported with the file at fault.
+  static std::string newest_complete_checkpoint(const std::string& dir);
+  /// Why `ckpt` cannot be trusted ("" if it can): a missing, truncated or altered file, named.
+  static std::string check_checkpoint(const std::string& ckpt);
 
  private:
   void save_checkpoint(double val);
@@ -57,6 +68,8 @@ class Trainer {
   std::string dir_, label_;
   TrainSettings s_;
   torch::nn::Module& module_;
+  TrainSync& sync_;
+  std::unique_ptr<GradientSync> grad_sync_;
   std::unique_ptr<torch::optim::AdamW> opt_;
   std::function<std::string()> get_extra_;
   std::function<void(const std::string&)> set_extra_;

@@ -142,22 +142,26 @@ class SkeletonVae : public MotionVae {
     return scatter_features(y);
   }
 
-  torch::Tensor loss(const torch::Tensor& f, const torch::Tensor& mask, std::map<std::string, double>* parts) override {
+  torch::Tensor loss(const torch::Tensor& f, const torch::Tensor& mask, std::map<std::string, double>* parts,
+                     BatchTotals totals) override {
     auto enc = encode(f);
     // Sampled latents while training; the mean in eval mode, so validation losses are repeatable.
     auto z = is_training() ? enc.mean + torch::exp(0.5 * enc.logvar) * torch::randn_like(enc.mean) : enc.mean;
     auto rec = decode(z);
     auto m = mask.unsqueeze(-1).to(f.dtype());
-    auto denom = (m.sum() * f.size(-1)).clamp_min(1);
+    const double frames = totals.frames > 0 ? static_cast<double>(totals.frames) : m.sum().item<double>();
+    const double rows = totals.rows > 0 ? static_cast<double>(totals.rows) : static_cast<double>(f.size(0));
     auto l1 = torch::smooth_l1_loss(rec, f, torch::Reduction::None);
-    auto recon = (l1 * m).sum() / denom;
+    auto recon = (l1 * m).sum() / std::max(1.0, frames * static_cast<double>(f.size(-1)));
     hml::Layout L{joints_};
     auto slice_loss = [&](int64_t a, int64_t b) {
       auto s = l1.narrow(-1, a, b - a);
-      return (s * m).sum() / (m.sum() * (b - a)).clamp_min(1);
+      return (s * m).sum() / std::max(1.0, frames * static_cast<double>(b - a));
     };
     auto aux = slice_loss(L.ric(), L.rot()) + slice_loss(L.vel(), L.feet());
-    auto kl = -0.5 * torch::mean(1 + enc.logvar - enc.mean.pow(2) - enc.logvar.exp());
+    // The mean over every latent of the whole batch (padding included, as before sharding).
+    const double per_row = static_cast<double>(enc.mean.numel()) / static_cast<double>(std::max<int64_t>(1, f.size(0)));
+    auto kl = -0.5 * (1 + enc.logvar - enc.mean.pow(2) - enc.logvar.exp()).sum() / std::max(1.0, rows * per_row);
     if (parts) {
       (*parts)["recon"] = recon.item<double>();
       (*parts)["aux"] = aux.item<double>();

@@ -1,0 +1,44 @@
+#pragma once
+// Where a rank finds its peers. torchrun's conventions (RANK, WORLD_SIZE, LOCAL_RANK,
+// LOCAL_WORLD_SIZE, MASTER_ADDR, MASTER_PORT), so that a process started by any launcher that
+// sets them joins; an experiment's `distributed:` block and command-line flags choose the rest.
+// Precedence: the block < the environment < flags.
+#include <map>
+#include <string>
+
+#include "framework/core/config.h"
+
+namespace effort {
+
+/// One rank's view of the job it belongs to.
+struct DistSettings {
+  int rank = 0, world_size = 1, local_rank = 0, local_world_size = 1;
+  std::string master_addr = "127.0.0.1";
+  int master_port = 0;          // 0: not given
+  std::string store = "tcp";    // tcp (TCPStore hosted by rank 0) | file (FileStore, one machine)
+  std::string store_file;       // the FileStore's path
+  double timeout_s = 60;        // a peer silent this long is an error, never a hang
+  double bucket_mb = 25;        // gradient all-reduce bucket size
+  int nproc = 1, nnodes = 1, node_rank = 0;  // what a launcher starts
+  bool rank_process = false;    // RANK is set: this process is a rank, never a launcher
+
+  bool distributed() const { return world_size > 1; }
+  bool launcher() const { return !rank_process && (nproc > 1 || nnodes > 1); }
+  std::string master() const { return master_addr + ":" + std::to_string(master_port); }
+  /// Checks ranges and combinations; an Error naming the variable or flag otherwise.
+  void validate() const;
+};
+
+/// Reads the `distributed:` block of a validated experiment, then `env` (torchrun's variables;
+/// RANK present means "this process is a rank"), then `flags` (nproc, nnodes, node-rank,
+/// master, store, store-file, dist-timeout).
+DistSettings resolve_dist_settings(const Config& config, const std::map<std::string, std::string>& env,
+                                   const std::map<std::string, std::string>& flags);
+
+/// The process environment as a map.
+std::map<std::string, std::string> environment();
+
+/// "host:port" -> (host, port), with an Error naming `what` on a malformed value.
+std::pair<std::string, int> parse_host_port(const std::string& text, const std::string& what);
+
+}  // namespace effort

@@ -1,0 +1,245 @@
+#include "framework/dist/launcher.h"
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+
+#include "framework/core/error.h"
+#include "framework/core/log.h"
+
+namespace effort {
+namespace {
+
+volatile sig_atomic_t g_stop_signal = 0;
+void on_stop_signal(int sig) { g_stop_signal = sig; }
+
+struct Child {
+  int rank = 0;
+  pid_t pid = -1;
+  int out = -1, err = -1;
+  std::string out_buf, err_buf;
+  bool running = true;
+  int status = 0;
+};
+
+void emit(int fd, int rank, std::string& buf, bool flush_all) {
+  size_t start = 0;
+  while (true) {
+    size_t nl = buf.find('\n', start);
+    if (nl == std::string::npos) break;
+    std::string line = "[rank " + std::to_string(rank) + "] " + buf.substr(start, nl - start + 1);
+    (void)!::write(fd, line.data(), line.size());
+    start = nl + 1;
+  }
+  buf.erase(0, start);
+  if (flush_all && !buf.empty()) {
+    std::string line = "[rank " + std::to_string(rank) + "] " + buf + "\n";
+    (void)!::write(fd, line.data(), line.size());
+    buf.clear();
+  }
+}
+
+std::string describe_status(int status) {
+  if (WIFSIGNALED(status)) return "was killed by signal " + std::to_string(WTERMSIG(status)) + " (" + strsignal(WTERMSIG(status)) + ")";
+  return "exited with status " + std::to_string(WEXITSTATUS(status));
+}
+
+int exit_code_of(int status) { return WIFSIGNALED(status) ? 128 + WTERMSIG(status) : WEXITSTATUS(status); }
+
+}  // namespace
+
+int free_local_port() {
+  int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) throw Error(ErrorCode::kIo, "launcher", std::string("socket: ") + std::strerror(errno));
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  a.sin_port = 0;
+  socklen_t len = sizeof a;
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
+    ::close(fd);
+    throw Error(ErrorCode::kIo, "launcher", std::string("cannot find a free port: ") + std::strerror(errno));
+  }
+  int port = ntohs(a.sin_port);
+  ::close(fd);
+  return port;
+}
+
+int launch_ranks(LaunchPlan plan) {
+  DistSettings& s = plan.settings;
+  if (s.master_port == 0) {
+    s.master_addr = "127.0.0.1";
+    s.master_port = free_local_port();
+  }
+  std::string store_dir;
+  if (s.store == "file" && s.store_file.empty()) {
+    char tmpl[] = "/tmp/effort-store-XXXXXX";
+    if (!::mkdtemp(tmpl)) throw Error(ErrorCode::kIo, "/tmp", "cannot create the FileStore folder");
+    store_dir = tmpl;
+    s.store_file = store_dir + "/store";
+  }
+  if (s.store == "file" && s.node_rank == 0) {
+    std::error_code ec;
+    std::filesystem::remove(s.store_file, ec);  // a FileStore must start empty
+  }
+  const int world = s.nproc * s.nnodes;
+  log::info("launching ", s.nproc, " rank(s) of ", world, " on this machine (ranks ", s.node_rank * s.nproc, "..",
+            s.node_rank * s.nproc + s.nproc - 1, "), ", plan.threads_per_rank, " torch thread(s) each, rendezvous ",
+            s.store == "tcp" ? "TCPStore " + s.master() : "FileStore " + s.store_file);
+
+  struct sigaction sa{};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  struct sigaction old_int{}, old_term{};
+  sigaction(SIGINT, &sa, &old_int);
+  sigaction(SIGTERM, &sa, &old_term);
+
+  std::vector<Child> kids(static_cast<size_t>(s.nproc));
+  for (int i = 0; i < s.nproc; ++i) {
+    Child& c = kids[static_cast<size_t>(i)];
+    c.rank = s.node_rank * s.nproc + i;
+    int out[2], err[2];
+    if (::pipe(out) != 0 || ::pipe(err) != 0) throw Error(ErrorCode::kIo, "launcher", std::string("pipe: ") + std::strerror(errno));
+    std::map<std::string, std::string> env = plan.env;
+    env["RANK"] = std::to_string(c.rank);
+    env["WORLD_SIZE"] = std::to_string(world);
+    env["LOCAL_RANK"] = std::to_string(i);
+    env["LOCAL_WORLD_SIZE"] = std::to_string(s.nproc);
+    env["MASTER_ADDR"] = s.master_addr;
+    env["MASTER_PORT"] = std::to_string(s.master_port);
+    env["EFFORT_STORE"] = s.store;
+    if (s.store == "file") env["EFFORT_STORE_FILE"] = s.store_file;
+    env["EFFORT_LAUNCHER"] = "1";
+    env["EFFORT_TORCH_THREADS"] = std::to_string(plan.threads_per_rank);
+    env["OMP_NUM_THREADS"] = std::to_string(plan.threads_per_rank);
+    pid_t pid = ::fork();
+    if (pid < 0) throw Error(ErrorCode::kIo, "launcher", std::string("fork: ") + std::strerror(errno));
+    if (pid == 0) {
+      ::dup2(out[1], STDOUT_FILENO);
+      ::dup2(err[1], STDERR_FILENO);
+      ::close(out[0]);
+      ::close(out[1]);
+      ::close(err[0]);
+      ::close(err[1]);
+      signal(SIGINT, SIG_DFL);
+      signal(SIGTERM, SIG_DFL);
+      for (const auto& [k, v] : env) ::setenv(k.c_str(), v.c_str(), 1);
+      std::vector<char*> args;
+      for (auto& a : plan.argv) args.push_back(const_cast<char*>(a.c_str()));
+      args.push_back(nullptr);
+      ::execv(args[0], args.data());
+      std::fprintf(stderr, "cannot start %s: %s\n", args[0], std::strerror(errno));
+      ::_exit(127);
+    }
+    ::close(out[1]);
+    ::close(err[1]);
+    c.pid = pid;
+    c.out = out[0];
+    c.err = err[0];
+  }
+
+  using Clock = std::chrono::steady_clock;
+  int first_failure = -1;
+  Clock::time_point failed_at, termed_at;
+  bool termed = false, killed = false;
+  std::vector<std::string> notes;
+  auto alive = [&] {
+    for (auto& c : kids)
+      if (c.running || c.out >= 0 || c.err >= 0) return true;
+    return false;
+  };
+  while (alive()) {
+    std::vector<pollfd> fds;
+    std::vector<std::pair<Child*, bool>> owner;
+    for (auto& c : kids) {
+      if (c.out >= 0) { fds.push_back({c.out, POLLIN, 0}); owner.push_back({&c, false}); }
+      if (c.err >= 0) { fds.push_back({c.err, POLLIN, 0}); owner.push_back({&c, true}); }
+    }
+    if (!fds.empty()) ::poll(fds.data(), fds.size(), 100);
+    else ::usleep(100 * 1000);
+    for (size_t k = 0; k < fds.size(); ++k) {
+      if (!(fds[k].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+      Child& c = *owner[k].first;
+      bool is_err = owner[k].second;
+      char buf[65536];
+      ssize_t n = ::read(fds[k].fd, buf, sizeof buf);
+      std::string& b = is_err ? c.err_buf : c.out_buf;
+      int target = is_err ? STDERR_FILENO : STDOUT_FILENO;
+      if (n > 0) {
+        b.append(buf, static_cast<size_t>(n));
+        emit(target, c.rank, b, false);
+      } else {
+        emit(target, c.rank, b, true);
+        ::close(fds[k].fd);
+        (is_err ? c.err : c.out) = -1;
+      }
+    }
+    for (auto& c : kids) {
+      if (!c.running) continue;
+      int st = 0;
+      if (::waitpid(c.pid, &st, WNOHANG) == c.pid) {
+        c.running = false;
+        c.status = st;
+        if (st != 0 && first_failure < 0 && !termed) {
+          first_failure = c.rank;
+          failed_at = Clock::now();
+          notes.push_back("rank " + std::to_string(c.rank) + " " + describe_status(st));
+        }
+      }
+    }
+    auto now = Clock::now();
+    bool any_running = false;
+    for (auto& c : kids) any_running |= c.running;
+    if (!any_running) continue;
+    if (!termed && (g_stop_signal || (first_failure >= 0 && now - failed_at > std::chrono::duration<double>(plan.grace_s)))) {
+      std::vector<int> stopped;
+      for (auto& c : kids)
+        if (c.running) {
+          ::kill(c.pid, SIGTERM);
+          stopped.push_back(c.rank);
+        }
+      std::string list;
+      for (int r : stopped) list += (list.empty() ? "" : ", ") + std::to_string(r);
+      if (g_stop_signal) log::warn("launcher: ", strsignal(g_stop_signal), "; stopping ranks ", list);
+      else log::warn("launcher: rank ", first_failure, " failed; stopping ranks ", list, " still running after ", plan.grace_s, " s");
+      termed = true;
+      termed_at = now;
+    } else if (termed && !killed && now - termed_at > std::chrono::seconds(5)) {
+      for (auto& c : kids)
+        if (c.running) ::kill(c.pid, SIGKILL);
+      killed = true;
+    }
+  }
+  sigaction(SIGINT, &old_int, nullptr);
+  sigaction(SIGTERM, &old_term, nullptr);
+  if (!store_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::remove_all(store_dir, ec);
+  }
+  int code = 0;
+  for (auto& c : kids)
+    if (c.rank == first_failure) code = exit_code_of(c.status);
+  if (first_failure < 0 && g_stop_signal) code = 128 + g_stop_signal;
+  if (first_failure < 0)
+    for (auto& c : kids)
+      if (c.status != 0 && code == 0) code = exit_code_of(c.status);
+  for (auto& c : kids)
+    if (c.status != 0 && c.rank != first_failure) notes.push_back("rank " + std::to_string(c.rank) + " " + describe_status(c.status));
+  if (code != 0) log::error("launcher: ", notes.empty() ? std::string("stopped") : notes.front(), notes.size() > 1 ? " (then: " : "",
+                            [&] { std::string r; for (size_t i = 1; i < notes.size(); ++i) r += (i > 1 ? "; " : "") + notes[i]; return r; }(),
+                            notes.size() > 1 ? ")" : "");
+  g_stop_signal = 0;
+  return code == 0 ? 0 : (code > 255 ? 1 : code);
+}
+
+}  // namespace effort

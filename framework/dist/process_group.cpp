@@ -1,0 +1,324 @@
+#include "framework/dist/process_group.h"
+
+#include <torch/csrc/distributed/c10d/FileStore.hpp>
+#include <torch/csrc/distributed/c10d/PrefixStore.hpp>
+#include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
+#include <torch/csrc/distributed/c10d/TCPStore.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdlib>
+#include <mutex>
+#include <thread>
+
+#include "framework/core/error.h"
+#include "framework/core/log.h"
+#include "framework/dist/gradient_buckets.h"
+#include "framework/train/checkpoint_files.h"
+
+namespace effort {
+
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+std::vector<uint8_t> bytes_of(const std::string& s) { return std::vector<uint8_t>(s.begin(), s.end()); }
+std::string string_of(const std::vector<uint8_t>& v) { return std::string(v.begin(), v.end()); }
+
+std::string first_line(const std::string& s) {
+  auto nl = s.find('\n');
+  return nl == std::string::npos ? s : s.substr(0, nl);
+}
+
+bool is_loopback(const std::string& host) { return host == "localhost" || host.rfind("127.", 0) == 0 || host == "::1"; }
+
+std::string join_ranks(const std::vector<int>& r) {
+  std::string s;
+  for (size_t i = 0; i < r.size(); ++i) s += (i ? (i + 1 == r.size() ? " and " : ", ") : "") + std::to_string(r[i]);
+  return (r.size() > 1 ? "ranks " : "rank ") + s;
+}
+
+}  // namespace
+
+struct DistGroup::Impl {
+  DistSettings s;
+  c10::intrusive_ptr<c10d::Store> store;
+  c10::intrusive_ptr<c10d::ProcessGroupGloo> pg;
+  std::thread beat;
+  std::atomic<bool> stop{false};
+  std::mutex beat_mu;
+  std::condition_variable beat_cv;
+  long seq = 0;
+  double wait_s = 0;
+  bool closed = false;
+
+  std::chrono::milliseconds timeout() const { return std::chrono::milliseconds(static_cast<long>(s.timeout_s * 1000)); }
+  std::string beat_key(int r) const { return "effort/beat/" + std::to_string(r); }
+
+  explicit Impl(const DistSettings& settings) : s(settings) {
+    open_store();
+    if (store->add("effort/rank/" + std::to_string(s.rank), 1) > 1)
+      throw Error(ErrorCode::kInvalidArgument, "RANK", "another process has already joined this job as rank " + std::to_string(s.rank));
+    store->set("effort/world/" + std::to_string(s.rank), bytes_of(std::to_string(s.world_size)));
+    beat = std::thread([this] { heartbeat(); });
+    try {
+      std::vector<std::string> keys;
+      for (int r = 0; r < s.world_size; ++r) keys.push_back("effort/world/" + std::to_string(r));
+      wait_keys(keys, "the rendezvous", true);
+      for (int r = 0; r < s.world_size; ++r) {
+        std::string w = string_of(store->get(keys[r]));
+        if (w != std::to_string(s.world_size))
+          throw Error(ErrorCode::kInvalidArgument, "WORLD_SIZE",
+                      "rank " + std::to_string(r) + " was started with WORLD_SIZE=" + w + ", this rank (" + std::to_string(s.rank) +
+                          ") with " + std::to_string(s.world_size) + ": start every rank with the same --nproc and --nnodes");
+      }
+      auto opts = c10d::ProcessGroupGloo::Options::create(timeout());
+      const char* iface = std::getenv("GLOO_SOCKET_IFNAME");
+      if (s.store == "file" || is_loopback(s.master_addr)) opts->devices.push_back(c10d::ProcessGroupGloo::createDeviceForHostname("127.0.0.1"));
+      else if (iface && *iface) opts->devices.push_back(c10d::ProcessGroupGloo::createDeviceForInterface(iface));
+      else opts->devices.push_back(c10d::ProcessGroupGloo::createDefaultDevice());
+      try {
+        pg = c10::make_intrusive<c10d::ProcessGroupGloo>(c10::make_intrusive<c10d::PrefixStore>("gloo", store), s.rank, s.world_size, opts);
+      } catch (const std::exception& e) {
+        fail("connecting to the other ranks", e.what());
+      }
+    } catch (...) {
+      stop_heartbeat();
+      throw;
+    }
+    if (s.rank == 0) log::info("distributed: ", s.world_size, " ranks over Gloo, rendezvous ", s.store == "tcp" ? "TCPStore " + s.master() : "FileStore " + s.store_file);
+  }
+
+  ~Impl() {
+    stop_heartbeat();
+    pg.reset();
+    store.reset();
+  }
+
+  void stop_heartbeat() {
+    {
+      std::lock_guard<std::mutex> l(beat_mu);
+      stop = true;
+    }
+    beat_cv.notify_all();
+    if (beat.joinable()) beat.join();
+  }
+
+  void open_store() {
+    if (s.store == "file") {
+      try {
+        store = c10::make_intrusive<c10d::FileStore>(s.store_file, s.world_size);
+        store->setTimeout(timeout());
+      } catch (const std::exception& e) {
+        throw Error(ErrorCode::kIo, s.store_file, std::string("cannot open the FileStore: ") + first_line(e.what()));
+      }
+      return;
+    }
+    c10d::TCPStoreOptions o;
+    o.port = static_cast<uint16_t>(s.master_port);
+    o.isServer = s.rank == 0;
+    o.numWorkers = s.world_size;
+    o.waitWorkers = false;  // the join below waits, and says who is missing
+    o.timeout = timeout();
+    try {
+      store = c10::make_intrusive<c10d::TCPStore>(s.master_addr, o);
+    } catch (const std::exception& e) {
+      if (s.rank == 0)
+        throw Error(ErrorCode::kIo, "--master " + s.master(),
+                    "rank 0 cannot host the rendezvous there (" + first_line(e.what()) +
+                        "); is the port in use by another job? choose another with --master HOST:PORT");
+      throw Error(ErrorCode::kIo, "--master " + s.master(),
+                  "cannot reach the rendezvous within " + std::to_string(static_cast<int>(s.timeout_s)) + " s (" + first_line(e.what()) +
+                      "); is rank 0 running, and is MASTER_ADDR/--master its address?");
+    }
+  }
+
+  void heartbeat() {
+    // A separate counter per rank; a rank whose counter stops has died or hangs.
+    while (true) {
+      try {
+        store->add(beat_key(s.rank), 1);
+      } catch (const std::exception&) {
+        // The store's host has gone; the main thread finds out and reports it.
+      }
+      std::unique_lock<std::mutex> l(beat_mu);
+      if (beat_cv.wait_for(l, std::chrono::seconds(1), [this] { return stop.load(); })) return;
+    }
+  }
+
+  /// Ranks whose heartbeat did not move for `window`.
+  std::vector<int> silent_ranks(std::chrono::milliseconds window) {
+    std::vector<int64_t> before(s.world_size);
+    for (int r = 0; r < s.world_size; ++r) before[r] = store->add(beat_key(r), 0);
+    std::this_thread::sleep_for(window);
+    std::vector<int> silent;
+    for (int r = 0; r < s.world_size; ++r)
+      if (r != s.rank && store->add(beat_key(r), 0) == before[r]) silent.push_back(r);
+    return silent;
+  }
+
+  [[noreturn]] void fail(const std::string& op, const std::string& detail) {
+    std::string who;
+    try {
+      store->setTimeout(std::chrono::seconds(3));
+      auto silent = silent_ranks(std::chrono::milliseconds(2500));
+      if (!silent.empty()) who = join_ranks(silent) + " stopped (no heartbeat for 2.5 s)";
+    } catch (const std::exception&) {
+      if (s.store == "tcp" && s.rank != 0) who = "rank 0 stopped (the rendezvous store it hosts at " + s.master() + " does not answer)";
+    }
+    if (who.empty()) who = "a peer rank failed or timed out";
+    throw Error(ErrorCode::kIo, "rank " + std::to_string(s.rank), op + " failed: " + who + " [" + first_line(detail) + "]");
+  }
+
+  /// Waits until every key exists, for as long as every rank's heartbeat moves.
+  void wait_keys(const std::vector<std::string>& keys, const std::string& what, bool joining = false) {
+    std::vector<int64_t> last(s.world_size, -1);
+    std::vector<Clock::time_point> moved(s.world_size, Clock::now());
+    auto next_check = Clock::now();
+    auto poll = std::chrono::milliseconds(2);
+    try {
+      while (!store->check(keys)) {
+        std::this_thread::sleep_for(poll);
+        poll = std::min(poll * 2, std::chrono::milliseconds(50));
+        if (Clock::now() < next_check) continue;
+        next_check = Clock::now() + std::chrono::seconds(1);
+        std::vector<int> silent;
+        for (int r = 0; r < s.world_size; ++r) {
+          int64_t b = store->add(beat_key(r), 0);
+          if (b != last[r]) {
+            last[r] = b;
+            moved[r] = Clock::now();
+          } else if (Clock::now() - moved[r] > timeout()) {
+            silent.push_back(r);
+          }
+        }
+        if (silent.empty()) continue;
+        if (joining) {
+          int present = 0;
+          for (const auto& k : keys) present += store->check({k}) ? 1 : 0;
+          throw Error(ErrorCode::kIo, "rendezvous",
+                      "only " + std::to_string(present) + " of WORLD_SIZE=" + std::to_string(s.world_size) + " ranks joined within " +
+                          std::to_string(static_cast<int>(s.timeout_s)) + " s (missing: " + join_ranks(silent) +
+                          "); check WORLD_SIZE, --nproc and --nnodes on every machine");
+        }
+        throw Error(ErrorCode::kIo, "rank " + std::to_string(s.rank),
+                    what + " failed: " + join_ranks(silent) + " stopped (no heartbeat for " + std::to_string(static_cast<int>(s.timeout_s)) + " s)");
+      }
+    } catch (const Error&) {
+      throw;
+    } catch (const std::exception& e) {
+      if (s.store == "tcp" && s.rank != 0)
+        throw Error(ErrorCode::kIo, "rank " + std::to_string(s.rank),
+                    what + " failed: rank 0 stopped (the rendezvous store it hosts at " + s.master() + " does not answer) [" + first_line(e.what()) + "]");
+      throw Error(ErrorCode::kIo, "rank " + std::to_string(s.rank), what + " failed: " + first_line(e.what()));
+    }
+  }
+
+  void store_barrier(const std::string& what) {
+    std::string gen = "effort/barrier/" + std::to_string(seq++) + "/";
+    store->set(gen + std::to_string(s.rank), bytes_of("1"));
+    std::vector<std::string> keys;
+    for (int r = 0; r < s.world_size; ++r) keys.push_back(gen + std::to_string(r));
+    wait_keys(keys, what);
+  }
+
+  void run(const std::string& op, const std::function<c10::intrusive_ptr<c10d::Work>()>& start) {
+    try {
+      start()->wait();
+    } catch (const Error&) {
+      throw;
+    } catch (const std::exception& e) {
+      fail(op, e.what());
+    }
+  }
+};
+
+DistGroup::DistGroup(const DistSettings& settings) : impl_(std::make_unique<Impl>(settings)) {}
+DistGroup::~DistGroup() = default;
+int DistGroup::rank() const { return impl_->s.rank; }
+int DistGroup::world() const { return impl_->s.world_size; }
+
+void DistGroup::broadcast(torch::nn::Module& module) {
+  impl_->store_barrier("broadcast of the parameters");
+  std::map<c10::ScalarType, std::vector<torch::Tensor>> by_type;
+  for (auto& p : module.named_parameters(true)) by_type[p.value().scalar_type()].push_back(p.value());
+  for (auto& b : module.named_buffers(true)) by_type[b.value().scalar_type()].push_back(b.value());
+  torch::NoGradGuard ng;
+  for (auto& [type, tensors] : by_type) {
+    std::vector<torch::Tensor> flat_parts;
+    for (auto& t : tensors) flat_parts.push_back(t.reshape(-1));
+    std::vector<torch::Tensor> flat{torch::cat(flat_parts)};
+    impl_->run("broadcast of the parameters", [&] { return impl_->pg->broadcast(flat); });
+    int64_t off = 0;
+    for (auto& t : tensors) {
+      t.copy_(flat[0].narrow(0, off, t.numel()).view(t.sizes()));
+      off += t.numel();
+    }
+  }
+}
+
+std::unique_ptr<GradientSync> DistGroup::attach(const std::vector<torch::Tensor>& params) {
+  auto on_error = [this](const std::string& op, const std::string& detail) { impl_->fail(op, detail); };
+  return std::make_unique<GradientBuckets>(*impl_->pg, params, static_cast<size_t>(impl_->s.bucket_mb * 1024 * 1024), on_error,
+                                           impl_->wait_s);
+}
+
+void DistGroup::sum(std::vector<double>& values) {
+  if (values.empty()) return;
+  std::vector<torch::Tensor> t{torch::tensor(values, torch::kFloat64)};
+  impl_->run("sum of the losses", [&] { return impl_->pg->allreduce(t); });
+  auto a = t[0].accessor<double, 1>();
+  for (size_t i = 0; i < values.size(); ++i) values[i] = a[static_cast<int64_t>(i)];
+}
+
+void DistGroup::barrier() { impl_->store_barrier("waiting for the other ranks"); }
+
+void DistGroup::check_same(const std::string& what, const std::string& value) {
+  std::string gen = "effort/same/" + std::to_string(impl_->seq++) + "/";
+  impl_->store->set(gen + std::to_string(rank()), bytes_of(digest_hex(value)));
+  std::vector<std::string> keys;
+  for (int r = 0; r < world(); ++r) keys.push_back(gen + std::to_string(r));
+  impl_->wait_keys(keys, "comparing " + what);
+  std::string ref = string_of(impl_->store->get(keys[0]));
+  std::vector<int> differ;
+  for (int r = 1; r < world(); ++r)
+    if (string_of(impl_->store->get(keys[r])) != ref) differ.push_back(r);
+  if (!differ.empty())
+    throw Error(ErrorCode::kConfig, "rank " + std::to_string(rank()),
+                what + " differs between ranks: " + join_ranks(differ) + " disagree with rank 0; start every rank with the same experiment file, overrides and data");
+}
+
+std::string DistGroup::share(const std::string& bytes) {
+  impl_->store_barrier("sharing rank 0's files");
+  std::vector<torch::Tensor> len{torch::tensor({static_cast<int64_t>(rank() == 0 ? bytes.size() : 0)}, torch::kInt64)};
+  impl_->run("sharing rank 0's files", [&] { return impl_->pg->broadcast(len); });
+  const int64_t n = len[0].item<int64_t>();
+  if (n == 0) return "";
+  std::vector<torch::Tensor> data{rank() == 0 ? torch::from_blob(const_cast<char*>(bytes.data()), {n}, torch::kUInt8).clone()
+                                              : torch::empty({n}, torch::kUInt8)};
+  impl_->run("sharing rank 0's files", [&] { return impl_->pg->broadcast(data); });
+  return std::string(reinterpret_cast<const char*>(data[0].data_ptr<uint8_t>()), static_cast<size_t>(n));
+}
+
+double DistGroup::take_wait_seconds() {
+  double w = impl_->wait_s;
+  impl_->wait_s = 0;
+  return w;
+}
+
+void DistGroup::close() {
+  if (impl_->closed) return;
+  impl_->closed = true;
+  impl_->store_barrier("the end of training");
+  // Rank 0 hosts the TCPStore: it leaves only once every other rank has stopped using it.
+  if (rank() != 0) {
+    impl_->store->set("effort/left/" + std::to_string(rank()), bytes_of("1"));
+  } else {
+    std::vector<std::string> keys;
+    for (int r = 1; r < world(); ++r) keys.push_back("effort/left/" + std::to_string(r));
+    impl_->wait_keys(keys, "the end of training");
+  }
+}
+
+}  // namespace effort

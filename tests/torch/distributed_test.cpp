@@ -1,0 +1,258 @@
+// Data-parallel training over Gloo, end to end through `effort train` on the real sample clips:
+// 2 ranks equal 1 process, every way of starting ranks, refused mismatches, faults that end the
+// job with the rank named, and checkpoints that resume anywhere.
+#include <gtest/gtest.h>
+
+#include <signal.h>
+#include <sys/socket.h>
+#include <netinet/in.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <thread>
+
+#include <torch/torch.h>
+
+#include "framework/core/config.h"
+#include "framework/core/error.h"
+#include "framework/core/schema.h"
+#include "framework/dist/dist_settings.h"
+#include "framework/dist/launcher.h"
+#include "framework/motion/npy.h"
+#include "framework/train/trainer.h"
+#include "tests/test_support.h"
+
+namespace fs = std::filesystem;
+
+namespace effort {
+namespace {
+
+using test::run_cli;
+using test::run_command;
+
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+/// Every tensor of a saved module, by dotted name.
+void flatten(torch::serialize::InputArchive& in, const std::string& prefix, std::map<std::string, torch::Tensor>& out) {
+  for (const auto& k : in.keys()) {
+    torch::Tensor t;
+    if (in.try_read(k, t) || in.try_read(k, t, true)) {
+      out[prefix + k] = t;
+      continue;
+    }
+    torch::serialize::InputArchive sub;
+    if (in.try_read(k, sub)) flatten(sub, prefix + k + ".", out);
+  }
+}
+
+std::map<std::string, torch::Tensor> weights(const std::string& path) {
+  torch::serialize::InputArchive in;
+  in.load_from(path);
+  std::map<std::string, torch::Tensor> out;
+  flatten(in, "", out);
+  return out;
+}
+
+/// The largest ||a - b|| / ||b|| over the parameters, and the same over all of them at once.
+/// Attention key biases are left out of the first: softmax over the keys is unchanged by adding
+/// q.b to every logit, so their gradient is zero in exact arithmetic and they move only by
+/// rounding noise, which Adam's normalisation scales up to the learning rate.
+std::pair<double, double> relative_differences(const std::string& a, const std::string& b) {
+  auto wa = weights(a), wb = weights(b);
+  EXPECT_EQ(wa.size(), wb.size());
+  double worst = 0, num = 0, den = 0;
+  for (auto& [k, t] : wa) {
+    if (!wb.count(k)) {
+      ADD_FAILURE() << "missing " << k;
+      continue;
+    }
+    double d = (t - wb[k]).norm().item<double>(), n = wb[k].norm().item<double>();
+    num += d * d;
+    den += n * n;
+    if (k.size() < 8 || k.compare(k.size() - 8, 8, ".wk.bias") != 0) worst = std::max(worst, d / std::max(n, 1e-12));
+  }
+  return {worst, std::sqrt(num / std::max(den, 1e-30))};
+}
+
+bool identical(const std::string& a, const std::string& b) {
+  auto wa = weights(a), wb = weights(b);
+  if (wa.size() != wb.size()) return false;
+  for (auto& [k, t] : wa)
+    if (!wb.count(k) || !torch::equal(t, wb[k])) return false;
+  return true;
+}
+
+int free_port() { return free_local_port(); }
+
+/// Prepared sample data shared by the tests of this file (prepared once).
+const std::string& data_dir() {
+  static test::TempDir* dir = nullptr;
+  if (!dir) {
+    dir = new test::TempDir();
+    std::string out;
+    if (run_cli("data prepare --source " + test::samples() + " --out " + (*dir / "data"), &out) != 0) ADD_FAILURE() << out;
+  }
+  static std::string path = *dir / "data";
+  return path;
+}
+
+std::string exp() { return std::string(EFFORT_SOURCE_DIR) + "/experiments/quickstart.yaml"; }
+
+/// A tiny model; dropout off so that only the order of floating-point sums differs between
+/// 1 and 2 ranks.
+std::string tiny(long vae_steps, long denoiser_steps) {
+  return " data.root=" + data_dir() + " denoiser.dim=32 text.dim=16 train.crop_frames=48 train.vae.steps=" + std::to_string(vae_steps) +
+         " train.denoiser.steps=" + std::to_string(denoiser_steps) +
+         " train.vae.batch_size=4 train.denoiser.batch_size=6 train.vae.checkpoint_every=5 train.denoiser.checkpoint_every=5"
+         " train.vae.log_every=5 train.denoiser.log_every=5 denoiser.dropout=0 conditioning.attn_dropout=0 train.threads=1";
+}
+
+TEST(Distributed, TwoRanksGiveTheParametersOfOneProcess) {
+  test::TempDir d;
+  std::string out;
+  ASSERT_EQ(run_cli("train " + exp() + tiny(5, 20) + " --stage vae --run-dir " + (d / "base"), &out), 0) << out;
+  fs::copy(d / "base", d / "one", fs::copy_options::recursive);
+  fs::copy(d / "base", d / "two", fs::copy_options::recursive);
+  ASSERT_EQ(run_cli("train " + exp() + tiny(5, 20) + " --stage denoiser --run-dir " + (d / "one"), &out), 0) << out;
+  // Small buckets: many all-reduces overlapped with backward, launched in the same order on both ranks.
+  ASSERT_EQ(run_cli("train " + exp() + tiny(5, 20) + " distributed.bucket_mb=0.02 --stage denoiser --nproc 2 --run-dir " + (d / "two"), &out), 0)
+      << out;
+  EXPECT_TRUE(contains(out, "[rank 0]")) << out;
+  EXPECT_TRUE(contains(out, "[rank 1]")) << out;
+  EXPECT_FALSE(contains(out, "[rank 1] [effort info] denoiser")) << "only rank 0 draws the progress line\n" << out;
+  auto [per_tensor, overall] = relative_differences(d / "one/denoiser/ckpt-00000020/model.pt", d / "two/denoiser/ckpt-00000020/model.pt");
+  EXPECT_LT(per_tensor, 1e-5);
+  EXPECT_LT(overall, 1e-6);
+  EXPECT_GT(overall, 0.0) << "suspicious: two ranks reproduced every bit (was the second run distributed?)";
+  // And the parameters moved, by far more than that, over the last 5 steps.
+  EXPECT_GT(relative_differences(d / "one/denoiser/ckpt-00000020/model.pt", d / "one/denoiser/ckpt-00000015/model.pt").second, 1e-4);
+  // The logged losses are the global batch's.
+  std::string m1 = read_file(d / "one/denoiser/metrics.jsonl"), m2 = read_file(d / "two/denoiser/metrics.jsonl");
+  EXPECT_TRUE(contains(m2, "\"ranks\":2")) << m2;
+  auto val_of = [](const std::string& m) { return std::stod(m.substr(m.rfind("\"val_loss\":") + 11)); };
+  EXPECT_NEAR(val_of(m1), val_of(m2), 1e-4 * val_of(m1));
+
+  // A checkpoint written by 2 ranks resumes on 1 process and on 3.
+  ASSERT_EQ(run_cli("train " + exp() + tiny(5, 25) + " --stage denoiser --run-dir " + (d / "two"), &out), 0) << out;
+  EXPECT_TRUE(contains(out, "resumed from")) << out;
+  EXPECT_TRUE(fs::exists(d / "two/denoiser/ckpt-00000025/model.pt"));
+  ASSERT_EQ(run_cli("train " + exp() + tiny(5, 30) + " --stage denoiser --nproc 3 --run-dir " + (d / "two"), &out), 0) << out;
+  EXPECT_TRUE(contains(out, "resumed from")) << out;
+  EXPECT_TRUE(fs::exists(d / "two/denoiser/ckpt-00000030/model.pt"));
+}
+
+TEST(Distributed, FileStoreAndTwoNodeLaunchersOnLoopback) {
+  test::TempDir d;
+  std::string out;
+  ASSERT_EQ(run_cli("train " + exp() + tiny(5, 5) + " --nproc 2 --store file --run-dir " + (d / "file"), &out), 0) << out;
+  EXPECT_TRUE(contains(out, "FileStore")) << out;
+  EXPECT_TRUE(fs::exists(d / "file/denoiser/ckpt-00000005/model.pt"));
+
+  // Two "machines" of one rank each: the same command twice, node ranks 0 and 1.
+  std::string node = std::string(EFFORT_BINARY) + " train " + exp() + tiny(5, 5) + " --nproc 1 --nnodes 2 --master 127.0.0.1:" +
+                     std::to_string(free_port()) + " --run-dir " + (d / "nodes") + " --node-rank ";
+  std::string cmd = "(" + node + "1 > " + (d / "n1.log") + " 2>&1 & p=$!; " + node + "0 > " + (d / "n0.log") +
+                    " 2>&1; a=$?; wait $p; b=$?; echo codes $a $b)";
+  ASSERT_EQ(run_command(cmd, &out), 0) << out;
+  EXPECT_TRUE(contains(out, "codes 0 0")) << out << read_file(d / "n0.log") << read_file(d / "n1.log");
+  EXPECT_TRUE(contains(read_file(d / "n1.log"), "[rank 1]"));
+  EXPECT_TRUE(fs::exists(d / "nodes/denoiser/ckpt-00000005/model.pt"));
+}
+
+/// Two ranks started by hand, as torchrun would: RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT.
+std::string by_hand(const test::TempDir& d, const std::string& args0, const std::string& args1, int port, int world = 2) {
+  auto rank = [&](int r, const std::string& args) {
+    return "RANK=" + std::to_string(r) + " WORLD_SIZE=" + std::to_string(world) + " LOCAL_RANK=" + std::to_string(r) +
+           " LOCAL_WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port) + " " + EFFORT_BINARY + " train " + args + " > " +
+           (d / ("r" + std::to_string(r) + ".log")) + " 2>&1";
+  };
+  std::string out;
+  run_command("(" + rank(1, args1) + " & p=$!; " + rank(0, args0) + "; a=$?; wait $p; b=$?; echo codes $a $b)", &out);
+  return out + read_file(d / "r0.log") + read_file(d / "r1.log");
+}
+
+TEST(Distributed, RanksStartedByHandWithTorchrunVariables) {
+  test::TempDir d;
+  std::string args = exp() + tiny(5, 5) + " --run-dir " + (d / "run");
+  std::string out = by_hand(d, args, args, free_port());
+  EXPECT_TRUE(contains(out, "codes 0 0")) << out;
+  EXPECT_TRUE(contains(out, "[effort info rank 0] denoiser")) << "a rank not started by effort's launcher names itself\n" << out;
+  EXPECT_TRUE(fs::exists(d / "run/denoiser/ckpt-00000005/model.pt"));
+}
+
+TEST(Distributed, ADifferentConfigOnOneRankIsRefused) {
+  test::TempDir d;
+  std::string args = exp() + tiny(5, 5) + " --run-dir " + (d / "run");
+  std::string out = by_hand(d, args, args + " train.vae.lr=0.005", free_port());
+  EXPECT_TRUE(contains(out, "codes 2 2")) << out;
+  EXPECT_TRUE(contains(out, "the resolved experiment config differs between ranks: rank 1 disagree")) << out;
+}
+
+TEST(Distributed, RendezvousErrorsAreClear) {
+  test::TempDir d;
+  std::string args = exp() + tiny(5, 5) + " --dist-timeout 3 --run-dir " + (d / "run");
+  std::string out;
+  // A port already in use.
+  int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  ::listen(fd, 1);
+  socklen_t len = sizeof a;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+  int busy = ntohs(a.sin_port);
+  EXPECT_EQ(run_command("RANK=0 WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(busy) + " " + EFFORT_BINARY + " train " + args, &out), 1);
+  EXPECT_TRUE(contains(out, "cannot host the rendezvous")) << out;
+  ::close(fd);
+  // A master nobody answers at.
+  EXPECT_EQ(run_command("RANK=1 WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(free_port()) + " " + EFFORT_BINARY + " train " + args, &out), 1);
+  EXPECT_TRUE(contains(out, "cannot reach the rendezvous")) << out;
+  // A world size that does not match the ranks started.
+  out = by_hand(d, args, args, free_port(), 3);
+  EXPECT_TRUE(contains(out, "only 2 of WORLD_SIZE=3 ranks joined")) << out;
+  EXPECT_TRUE(contains(out, "missing: rank 2")) << out;
+  // A rank outside the world, and flags out of range.
+  EXPECT_EQ(run_command("RANK=2 WORLD_SIZE=2 MASTER_PORT=1234 " + std::string(EFFORT_BINARY) + " train " + args, &out), 1);
+  EXPECT_TRUE(contains(out, "RANK: 2 is outside [0, WORLD_SIZE=2)")) << out;
+  EXPECT_EQ(run_cli("train " + args + " --nproc 0", &out), 1);
+  EXPECT_TRUE(contains(out, "--nproc: '0' is not an integer in [1, 1024]")) << out;
+  EXPECT_EQ(run_cli("train " + args + " --nnodes 2", &out), 1);
+  EXPECT_TRUE(contains(out, "needs --master HOST:PORT")) << out;
+  EXPECT_EQ(run_cli("train " + args + " --nproc 2 --master nocolon", &out), 1);
+  EXPECT_TRUE(contains(out, "'nocolon' is not HOST:PORT")) << out;
+  // A global batch smaller than the number of ranks.
+  EXPECT_EQ(run_cli("train " + args + " train.vae.batch_size=1 --nproc 2", &out), 2);
+  EXPECT_TRUE(contains(out, "must be at least the number of ranks (2)")) << out;
+}
+
+TEST(Distributed, AKilledRankEndsTheJobAndTheLastCheckpointResumesOnOneProcess) {
+  test::TempDir d;
+  std::string args = exp() + tiny(5, 100000) + " train.denoiser.checkpoint_every=20 --dist-timeout 20 --nproc 2 --run-dir " + (d / "run");
+  std::string log = d / "job.log";
+  // The launcher in the background; rank 1 (its second child) is killed once checkpoints exist.
+  std::string out;
+  auto t0 = std::chrono::steady_clock::now();
+  std::string cmd = "(" + std::string(EFFORT_BINARY) + " train " + args + " > " + log + " 2>&1 & L=$!; " +
+                    "for i in $(seq 600); do [ -d " + (d / "run/denoiser/ckpt-00000040") + " ] && break; sleep 0.1; done; " +
+                    "K=$(pgrep -P $L | sort -n | tail -1); kill -9 $K; wait $L; echo launcher $?)";
+  ASSERT_EQ(run_command(cmd, &out), 0) << out;
+  double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::string job = read_file(log);
+  EXPECT_TRUE(contains(out, "launcher 137")) << out << job;
+  EXPECT_TRUE(contains(job, "launcher: rank 1 was killed by signal 9")) << job;
+  EXPECT_TRUE(contains(job, "rank 1 stopped")) << "rank 0 names the rank that died\n" << job;
+  EXPECT_LT(took, 120.0) << job;
+  // The newest complete checkpoint resumes on one process.
+  std::string last = Trainer::latest_checkpoint(d / "run/denoiser");
+  ASSERT_FALSE(last.empty());
+  long step = std::stol(fs::path(last).filename().string().substr(5));
+  ASSERT_EQ(run_cli("train " + exp() + tiny(5, step + 5) + " train.denoiser.checkpoint_every=20 --run-dir " + (d / "run"), &out), 0) << out;
+  EXPECT_TRUE(contains(out, "resumed from " + last)) << out;
+}
+
+}  // namespace
+}  // namespace effort
