@@ -27,7 +27,10 @@ std::string shape_of(const torch::Tensor& t) {
   return os.str();
 }
 
-void load_level(torch::nn::Module& m, torch::serialize::InputArchive& in, const std::string& prefix, const std::string& source) {
+using Copies = std::vector<std::pair<torch::Tensor, torch::Tensor>>;  // (target, from the file)
+
+void load_level(torch::nn::Module& m, torch::serialize::InputArchive& in, const std::string& prefix, const std::string& source,
+                Copies& copies) {
   std::set<std::string> expected;
   auto take = [&](const std::string& name, torch::Tensor& target, bool buffer) {
     expected.insert(name);
@@ -39,8 +42,7 @@ void load_level(torch::nn::Module& m, torch::serialize::InputArchive& in, const 
       throw Error(ErrorCode::kInvalidArgument, source,
                   "parameter '" + prefix + name + "' has shape " + shape_of(t) + " in the file but " + shape_of(target) +
                       " in this model: the weights are of another architecture");
-    torch::NoGradGuard ng;
-    target.copy_(t);
+    copies.push_back({target, t});
   };
   for (auto& p : m.named_parameters(false)) take(p.key(), p.value(), false);
   for (auto& b : m.named_buffers(false)) take(b.key(), b.value(), true);
@@ -49,7 +51,7 @@ void load_level(torch::nn::Module& m, torch::serialize::InputArchive& in, const 
     torch::serialize::InputArchive sub;
     if (!in.try_read(c.key(), sub))
       throw Error(ErrorCode::kInvalidArgument, source, "module '" + prefix + c.key() + "' is missing: the weights are of another architecture");
-    load_level(*c.value(), sub, prefix + c.key() + ".", source);
+    load_level(*c.value(), sub, prefix + c.key() + ".", source, copies);
   }
   for (const std::string& k : in.keys())
     if (!expected.count(k))
@@ -66,7 +68,11 @@ void load_module_checked(torch::nn::Module& module, const std::string& bytes, co
     throw Error(ErrorCode::kInvalidArgument, source, std::string("not a readable weights file: ") + e.what_without_backtrace());
   }
   try {
-    load_level(module, in, "", source);
+    // Everything is checked before anything is copied: a refused file leaves the module as it was.
+    Copies copies;
+    load_level(module, in, "", source, copies);
+    torch::NoGradGuard ng;
+    for (auto& [target, t] : copies) target.copy_(t);
   } catch (const c10::Error& e) {
     throw Error(ErrorCode::kInvalidArgument, source, std::string("cannot load weights: ") + e.what_without_backtrace());
   }

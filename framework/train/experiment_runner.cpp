@@ -90,16 +90,17 @@ RunData load_data(const Config& cfg, const std::string& run_dir, TrainSync& sync
   if (fs::exists(np)) {
     d.norm = EffortNormaliser::from_yaml(read_file(np), np);
   } else {
-    d.norm = EffortNormaliser::measure(effort_tables(), g);
-    write_file_atomic(np, d.norm.to_yaml());
+    // The run goes on with what the file says, as a resumed run will.
+    write_file_atomic(np, EffortNormaliser::measure(effort_tables(), g).to_yaml());
+    d.norm = EffortNormaliser::from_yaml(read_file(np), np);
   }
   if (fs::exists(sp)) {
     d.speed = ContentSpeed::from_yaml(read_file(sp), sp);
   } else {
     std::vector<std::pair<std::string, double>> rel;
     for (size_t i = 0; i < originals.size(); ++i) rel.push_back({originals.item(i).id, d.norm.mean_relative_peak(effort_tables()[i])});
-    d.speed = ContentSpeed::measure(rel);
-    write_file_atomic(sp, d.speed.to_yaml());
+    write_file_atomic(sp, ContentSpeed::measure(rel).to_yaml());
+    d.speed = ContentSpeed::from_yaml(read_file(sp), sp);
   }
   sync.barrier();
   return d;
@@ -201,7 +202,9 @@ void train_denoiser(Config& cfg, const std::string& run_dir, RunData& d, bool re
       zs.push_back(z.index({m}));
     }
     scale = 1.0 / torch::cat(zs).std().item<double>();
-    write_file_atomic(lp, "# Latents are multiplied by this before diffusion.\nscale: " + std::to_string(scale) + "\n");
+    char text[96];
+    std::snprintf(text, sizeof text, "# Latents are multiplied by this before diffusion.\nscale: %.17g\n", scale);
+    write_file_atomic(lp, text);
   }
   if (sync.writer()) sync.barrier();
   NoiseSchedule sched(static_cast<int>(cfg.at("diffusion.steps").as<long>()), cfg.at("diffusion.beta_start").as<double>(),

@@ -254,5 +254,59 @@ TEST(Distributed, AKilledRankEndsTheJobAndTheLastCheckpointResumesOnOneProcess) 
   EXPECT_TRUE(contains(out, "resumed from " + last)) << out;
 }
 
+TEST(Distributed, AHungRankEndsTheJobWithinTheTimeoutNamingIt) {
+  test::TempDir d;
+  std::string args = exp() + tiny(5, 100000) + " train.denoiser.checkpoint_every=20 --dist-timeout 4 --nproc 2 --run-dir " + (d / "run");
+  std::string log = d / "job.log", out;
+  auto t0 = std::chrono::steady_clock::now();
+  // SIGSTOP: the rank neither exits nor answers, its heartbeat included.
+  std::string cmd = "(" + std::string(EFFORT_BINARY) + " train " + args + " > " + log + " 2>&1 & L=$!; " +
+                    "for i in $(seq 600); do [ -d " + (d / "run/denoiser/ckpt-00000020") + " ] && break; sleep 0.1; done; " +
+                    "K=$(pgrep -P $L | sort -n | tail -1); kill -STOP $K; wait $L; echo launcher $?)";
+  ASSERT_EQ(run_command(cmd, &out), 0) << out;
+  double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::string job = read_file(log);
+  EXPECT_TRUE(contains(out, "launcher 1")) << out << job;
+  EXPECT_TRUE(contains(job, "rank 1 stopped (no heartbeat")) << job;
+  EXPECT_TRUE(contains(job, "stopping ranks 1 still running")) << job;
+  EXPECT_LT(took, 90.0) << job;
+}
+
+TEST(DistSettings, EnvironmentAndFlagsOverTheExperimentBlock) {
+  Config c = Config::load(exp());
+  c.apply_override("distributed.nproc=3");
+  c.apply_override("distributed.master=10.0.0.5:29400");
+  c.apply_override("distributed.timeout_s=30");
+  validate_experiment(c);
+  DistSettings s = resolve_dist_settings(c, {}, {});
+  EXPECT_EQ(s.nproc, 3);
+  EXPECT_EQ(s.master(), "10.0.0.5:29400");
+  EXPECT_TRUE(s.launcher());
+  EXPECT_FALSE(s.distributed());
+  // torchrun's variables make the process a rank, and beat the block.
+  s = resolve_dist_settings(c, {{"RANK", "1"}, {"WORLD_SIZE", "4"}, {"LOCAL_RANK", "1"}, {"LOCAL_WORLD_SIZE", "2"}, {"MASTER_ADDR", "h"}, {"MASTER_PORT", "123"}}, {});
+  EXPECT_EQ(s.rank, 1);
+  EXPECT_EQ(s.world_size, 4);
+  EXPECT_EQ(s.local_world_size, 2);
+  EXPECT_EQ(s.master(), "h:123");
+  EXPECT_FALSE(s.launcher());
+  EXPECT_TRUE(s.distributed());
+  // Flags beat both.
+  s = resolve_dist_settings(c, {{"MASTER_PORT", "123"}}, {{"master", "[::1]:7"}, {"nproc", "2"}, {"dist-timeout", "5"}, {"store", "file"}});
+  EXPECT_EQ(s.master_addr, "::1");
+  EXPECT_EQ(s.master_port, 7);
+  EXPECT_EQ(s.nproc, 2);
+  EXPECT_DOUBLE_EQ(s.timeout_s, 5);
+  EXPECT_EQ(s.store, "file");
+  // Bad values name the variable or flag.
+  EXPECT_EQ(test::error_of([&] { resolve_dist_settings(c, {{"RANK", "x"}, {"WORLD_SIZE", "2"}}, {}); }), "RANK: 'x' is not an integer in [0, 1048575]");
+  EXPECT_EQ(test::error_of([&] { resolve_dist_settings(c, {{"RANK", "0"}}, {}); }), "WORLD_SIZE: RANK is set but WORLD_SIZE is not");
+  EXPECT_EQ(test::error_of([&] { resolve_dist_settings(c, {}, {{"dist-timeout", "0"}}); }), "--dist-timeout: '0' is not a number of seconds in [1, 86400]");
+  EXPECT_EQ(test::error_of([&] { resolve_dist_settings(c, {}, {{"node-rank", "3"}, {"nnodes", "2"}}); }), "--node-rank: 3 must be below --nnodes 2");
+  Config bad = Config::load(exp());
+  bad.apply_override("distributed.store=udp");
+  EXPECT_THROW(validate_experiment(bad), Error);
+}
+
 }  // namespace
 }  // namespace effort
