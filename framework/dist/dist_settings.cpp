@@ -27,11 +27,9 @@ Field distributed_section() {
 }
 
 int parse_count(const std::string& text, const std::string& what, int min, int max) {
-  char* end = nullptr;
-  errno = 0;
-  long v = std::strtol(text.c_str(), &end, 10);
-  if (text.empty() || *end || errno || v < min || v > max)
-    throw Error(ErrorCode::kInvalidArgument, what, "'" + text + "' is not an integer in [" + std::to_string(min) + ", " + std::to_string(max) + "]");
+  long v = parse_long(text, what);
+  if (v < min || v > max)
+    throw Error(ErrorCode::kInvalidArgument, what, std::to_string(v) + " is outside the allowed range [" + std::to_string(min) + ", " + std::to_string(max) + "]");
   return static_cast<int>(v);
 }
 
@@ -65,7 +63,7 @@ void DistSettings::validate() const {
     throw Error(ErrorCode::kInvalidArgument, "LOCAL_RANK", std::to_string(local_rank) + " is outside [0, LOCAL_WORLD_SIZE=" + std::to_string(local_world_size) + ")");
   if (node_rank >= nnodes)
     throw Error(ErrorCode::kInvalidArgument, "--node-rank", std::to_string(node_rank) + " must be below --nnodes " + std::to_string(nnodes));
-  if (store == "file" && store_file.empty() && !launcher())
+  if (store == "file" && store_file.empty() && distributed())
     throw Error(ErrorCode::kInvalidArgument, "--store-file", "store 'file' needs a path (distributed.store_file or --store-file)");
   if (store != "tcp" && store != "file") throw Error(ErrorCode::kInvalidArgument, "--store", "'" + store + "' is not tcp or file");
   if (nnodes > 1 && master_port == 0)
@@ -111,10 +109,9 @@ DistSettings resolve_dist_settings(const Config& cfg, const std::map<std::string
   if (has(flags, "store")) d.store = flags.at("store");
   if (has(flags, "store-file")) d.store_file = flags.at("store-file");
   if (has(flags, "dist-timeout")) {
-    char* end = nullptr;
-    d.timeout_s = std::strtod(flags.at("dist-timeout").c_str(), &end);
-    if (*end || !(d.timeout_s >= 1 && d.timeout_s <= 86400))
-      throw Error(ErrorCode::kInvalidArgument, "--dist-timeout", "'" + flags.at("dist-timeout") + "' is not a number of seconds in [1, 86400]");
+    d.timeout_s = parse_double(flags.at("dist-timeout"), "--dist-timeout");
+    if (!(d.timeout_s >= 1 && d.timeout_s <= 86400))
+      throw Error(ErrorCode::kInvalidArgument, "--dist-timeout", flags.at("dist-timeout") + " s is outside the allowed range [1, 86400]");
   }
   d.validate();
   return d;

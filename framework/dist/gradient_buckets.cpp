@@ -37,13 +37,14 @@ GradientBuckets::~GradientBuckets() {
 }
 
 void GradientBuckets::on_grad(size_t k, const torch::Tensor& grad) {
+  // Autograd sums every use of a leaf before its hook runs, so a second call means a second
+  // backward before finish(): its bucket may already be on the wire.
+  if (got_[k]) throw std::logic_error("gradient all-reduce: a parameter got two gradients in one step (one backward per step)");
   auto [bi, slot] = where_[k];
   Bucket& b = buckets_[bi];
   b.flat.narrow(0, b.offsets[slot], params_[k].numel()).copy_(grad.reshape(-1));
-  if (!got_[k]) {
-    got_[k] = true;
-    ++b.ready;
-  }
+  got_[k] = true;
+  ++b.ready;
   launch_in_order();
 }
 
@@ -56,7 +57,14 @@ void GradientBuckets::launch_in_order() {
 }
 
 void GradientBuckets::finish() {
-  // Parameters that took no part in this step's loss contribute zeros.
+  // Which parameters took part in the loss on any rank: one without a gradient anywhere keeps
+  // none, so that AdamW skips it as it would in a single process.
+  std::vector<torch::Tensor> used{torch::zeros({static_cast<int64_t>(params_.size())})};
+  {
+    auto u = used[0].accessor<float, 1>();
+    for (size_t k = 0; k < params_.size(); ++k) u[static_cast<int64_t>(k)] = got_[k] ? 1.f : 0.f;
+  }
+  // Parameters that took no part in this rank's loss contribute zeros.
   for (size_t k = 0; k < params_.size(); ++k) {
     if (got_[k]) continue;
     auto [bi, slot] = where_[k];
@@ -65,19 +73,25 @@ void GradientBuckets::finish() {
     ++buckets_[bi].ready;
   }
   launch_in_order();
+  // After every bucket: collectives must start in the same order on every rank.
+  auto used_work = pg_.allreduce(used);
   auto t0 = std::chrono::steady_clock::now();
-  for (auto& b : buckets_) {
-    try {
-      b.work->wait();
-    } catch (const std::exception& e) {
-      on_error_("all-reduce of the gradients", e.what());
-    }
+  try {
+    used_work->wait();
+    for (auto& b : buckets_) b.work->wait();
+  } catch (const std::exception& e) {
+    on_error_("all-reduce of the gradients", e.what());
   }
   wait_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   torch::NoGradGuard ng;
+  auto anywhere = used[0].accessor<float, 1>();
   for (auto& b : buckets_) {
     for (size_t slot = 0; slot < b.params.size(); ++slot) {
       auto& p = params_[b.params[slot]];
+      if (anywhere[static_cast<int64_t>(b.params[slot])] == 0) {
+        p.mutable_grad() = torch::Tensor();
+        continue;
+      }
       auto summed = b.flat.narrow(0, b.offsets[slot], p.numel()).view(p.sizes());
       if (p.grad().defined()) p.mutable_grad().copy_(summed);
       else p.mutable_grad() = summed.clone();

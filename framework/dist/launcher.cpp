@@ -5,6 +5,7 @@
 #include <netinet/in.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -12,6 +13,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <algorithm>
 #include <filesystem>
 
 #include "framework/core/error.h"
@@ -75,8 +77,17 @@ int free_local_port() {
   return port;
 }
 
+std::string current_executable() {
+  std::error_code ec;
+  auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) throw Error(ErrorCode::kIo, "/proc/self/exe", "cannot find the running program: " + ec.message());
+  return p.string();
+}
+
 int launch_ranks(LaunchPlan plan) {
   DistSettings& s = plan.settings;
+  // Survivors of a dead rank find out within the distributed timeout and report it themselves.
+  plan.grace_s = std::max(plan.grace_s, s.timeout_s + 10);
   if (s.master_port == 0) {
     s.master_addr = "127.0.0.1";
     s.master_port = free_local_port();
@@ -88,9 +99,11 @@ int launch_ranks(LaunchPlan plan) {
     store_dir = tmpl;
     s.store_file = store_dir + "/store";
   }
-  if (s.store == "file" && s.node_rank == 0) {
+  if (s.store == "file" && s.nnodes == 1) {
+    // A FileStore must start empty; across machines the other nodes may already have written to
+    // it, so there the path must be fresh.
     std::error_code ec;
-    std::filesystem::remove(s.store_file, ec);  // a FileStore must start empty
+    std::filesystem::remove(s.store_file, ec);
   }
   const int world = s.nproc * s.nnodes;
   log::info("launching ", s.nproc, " rank(s) of ", world, " on this machine (ranks ", s.node_rank * s.nproc, "..",
@@ -100,17 +113,27 @@ int launch_ranks(LaunchPlan plan) {
   struct sigaction sa{};
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
-  struct sigaction old_int{}, old_term{};
+  struct sigaction old_int{}, old_term{}, old_hup{};
   sigaction(SIGINT, &sa, &old_int);
   sigaction(SIGTERM, &sa, &old_term);
+  sigaction(SIGHUP, &sa, &old_hup);
 
   std::vector<Child> kids(static_cast<size_t>(s.nproc));
+  auto stop_started = [&] {
+    for (auto& c : kids)
+      if (c.pid > 0) {
+        ::kill(c.pid, SIGKILL);
+        ::waitpid(c.pid, nullptr, 0);
+      }
+    sigaction(SIGINT, &old_int, nullptr);
+    sigaction(SIGTERM, &old_term, nullptr);
+    sigaction(SIGHUP, &old_hup, nullptr);
+  };
   for (int i = 0; i < s.nproc; ++i) {
     Child& c = kids[static_cast<size_t>(i)];
     c.rank = s.node_rank * s.nproc + i;
-    int out[2], err[2];
-    if (::pipe(out) != 0 || ::pipe(err) != 0) throw Error(ErrorCode::kIo, "launcher", std::string("pipe: ") + std::strerror(errno));
-    std::map<std::string, std::string> env = plan.env;
+    std::map<std::string, std::string> env = environment();
+    for (const auto& [k, v] : plan.env) env[k] = v;
     env["RANK"] = std::to_string(c.rank);
     env["WORLD_SIZE"] = std::to_string(world);
     env["LOCAL_RANK"] = std::to_string(i);
@@ -122,23 +145,38 @@ int launch_ranks(LaunchPlan plan) {
     env["EFFORT_LAUNCHER"] = "1";
     env["EFFORT_TORCH_THREADS"] = std::to_string(plan.threads_per_rank);
     env["OMP_NUM_THREADS"] = std::to_string(plan.threads_per_rank);
+    // Everything the child needs is built before fork: between fork and exec it only calls
+    // async-signal-safe functions.
+    std::vector<std::string> env_strings;
+    for (const auto& [k, v] : env) env_strings.push_back(k + "=" + v);
+    std::vector<char*> envp, args;
+    for (auto& e : env_strings) envp.push_back(e.data());
+    envp.push_back(nullptr);
+    for (auto& a : plan.argv) args.push_back(a.data());
+    args.push_back(nullptr);
+    int out[2], err[2];
+    if (::pipe2(out, O_CLOEXEC) != 0 || ::pipe2(err, O_CLOEXEC) != 0) {
+      stop_started();
+      throw Error(ErrorCode::kIo, "launcher", std::string("pipe: ") + std::strerror(errno));
+    }
+    const pid_t parent = ::getpid();
     pid_t pid = ::fork();
-    if (pid < 0) throw Error(ErrorCode::kIo, "launcher", std::string("fork: ") + std::strerror(errno));
+    if (pid < 0) {
+      stop_started();
+      throw Error(ErrorCode::kIo, "launcher", std::string("fork: ") + std::strerror(errno));
+    }
     if (pid == 0) {
+      // A rank outlives no launcher: if the launcher dies, the rank gets SIGTERM.
+      ::prctl(PR_SET_PDEATHSIG, SIGTERM);
+      if (::getppid() != parent) ::_exit(1);
       ::dup2(out[1], STDOUT_FILENO);
       ::dup2(err[1], STDERR_FILENO);
-      ::close(out[0]);
-      ::close(out[1]);
-      ::close(err[0]);
-      ::close(err[1]);
-      signal(SIGINT, SIG_DFL);
-      signal(SIGTERM, SIG_DFL);
-      for (const auto& [k, v] : env) ::setenv(k.c_str(), v.c_str(), 1);
-      std::vector<char*> args;
-      for (auto& a : plan.argv) args.push_back(const_cast<char*>(a.c_str()));
-      args.push_back(nullptr);
-      ::execv(args[0], args.data());
-      std::fprintf(stderr, "cannot start %s: %s\n", args[0], std::strerror(errno));
+      ::signal(SIGINT, SIG_DFL);
+      ::signal(SIGTERM, SIG_DFL);
+      ::signal(SIGHUP, SIG_DFL);
+      ::execve(args[0], args.data(), envp.data());
+      const char msg[] = "launcher: cannot execute the rank's program\n";
+      (void)!::write(STDERR_FILENO, msg, sizeof msg - 1);
       ::_exit(127);
     }
     ::close(out[1]);
@@ -222,6 +260,7 @@ int launch_ranks(LaunchPlan plan) {
   }
   sigaction(SIGINT, &old_int, nullptr);
   sigaction(SIGTERM, &old_term, nullptr);
+  sigaction(SIGHUP, &old_hup, nullptr);
   if (!store_dir.empty()) {
     std::error_code ec;
     std::filesystem::remove_all(store_dir, ec);

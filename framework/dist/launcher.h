@@ -18,6 +18,7 @@ struct LaunchPlan {
   int threads_per_rank = 1;
   std::map<std::string, std::string> env;    // extra variables for every rank
   double grace_s = 10;                       // after a rank fails, the others get this long
+                                             // (at least the distributed timeout plus 10 s)
 };
 
 /// Starts the ranks and waits for all of them; returns 0 if every rank exits 0, else the first
@@ -26,5 +27,8 @@ int launch_ranks(LaunchPlan plan);
 
 /// A TCP port that was free on 127.0.0.1 a moment ago.
 int free_local_port();
+
+/// The path of the running program (/proc/self/exe).
+std::string current_executable();
 
 }  // namespace effort

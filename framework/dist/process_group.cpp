@@ -75,7 +75,9 @@ struct DistGroup::Impl {
       }
       auto opts = c10d::ProcessGroupGloo::Options::create(timeout());
       const char* iface = std::getenv("GLOO_SOCKET_IFNAME");
-      if (s.store == "file" || is_loopback(s.master_addr)) opts->devices.push_back(c10d::ProcessGroupGloo::createDeviceForHostname("127.0.0.1"));
+      // One machine (every rank local, or a loopback master): Gloo over loopback.
+    if (s.world_size == s.local_world_size || (s.store == "tcp" && is_loopback(s.master_addr)))
+      opts->devices.push_back(c10d::ProcessGroupGloo::createDeviceForHostname("127.0.0.1"));
       else if (iface && *iface) opts->devices.push_back(c10d::ProcessGroupGloo::createDeviceForInterface(iface));
       else opts->devices.push_back(c10d::ProcessGroupGloo::createDefaultDevice());
       try {
@@ -91,6 +93,16 @@ struct DistGroup::Impl {
   }
 
   ~Impl() {
+    if (!closed && store) {
+      // Leaving without close() means this rank failed: tell the others, who may be waiting on
+      // the store, so that they stop at once and name it; rank 0 hosts the store and gives them
+      // a moment to read it.
+      try {
+        store->set("effort/failed", bytes_of(std::to_string(s.rank)));
+        if (s.rank == 0 && s.store == "tcp") std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+      } catch (const std::exception&) {
+      }
+    }
     stop_heartbeat();
     pg.reset();
     store.reset();
@@ -176,6 +188,9 @@ struct DistGroup::Impl {
     std::vector<int64_t> last(s.world_size, -1);
     std::vector<Clock::time_point> moved(s.world_size, Clock::now());
     auto next_check = Clock::now();
+    // A rank whose heartbeat goes on but which never arrives (a main thread stuck in I/O) is
+    // waited for this long at most; rank 0's own preparation of the run folder fits well within.
+    const auto deadline = Clock::now() + std::max(timeout(), std::chrono::milliseconds(1800 * 1000));
     auto poll = std::chrono::milliseconds(2);
     try {
       while (!store->check(keys)) {
@@ -183,6 +198,19 @@ struct DistGroup::Impl {
         poll = std::min(poll * 2, std::chrono::milliseconds(50));
         if (Clock::now() < next_check) continue;
         next_check = Clock::now() + std::chrono::seconds(1);
+        // A rank that failed after arriving does not fail this wait.
+        if (store->check({"effort/failed"}) && !store->check(keys))
+          throw Error(ErrorCode::kIo, "rank " + std::to_string(s.rank),
+                      what + " failed: rank " + string_of(store->get("effort/failed")) + " failed (its own error says why)");
+        if (Clock::now() > deadline) {
+          std::vector<int> missing;
+          for (const auto& k : keys)
+            if (!store->check({k})) missing.push_back(std::stoi(k.substr(k.rfind('/') + 1)));
+          throw Error(ErrorCode::kIo, "rank " + std::to_string(s.rank),
+                      what + " failed: " + join_ranks(missing) + " did not arrive within " +
+                          std::to_string(std::chrono::duration_cast<std::chrono::seconds>(std::max(timeout(), std::chrono::milliseconds(1800 * 1000))).count()) +
+                          " s although still running");
+        }
         std::vector<int> silent;
         for (int r = 0; r < s.world_size; ++r) {
           int64_t b = store->add(beat_key(r), 0);
@@ -284,6 +312,8 @@ void DistGroup::check_same(const std::string& what, const std::string& value) {
   std::vector<int> differ;
   for (int r = 1; r < world(); ++r)
     if (string_of(impl_->store->get(keys[r])) != ref) differ.push_back(r);
+  // Every rank has read every digest before any of them fails (rank 0 takes the store with it).
+  impl_->store_barrier("comparing " + what);
   if (!differ.empty())
     throw Error(ErrorCode::kConfig, "rank " + std::to_string(rank()),
                 what + " differs between ranks: " + join_ranks(differ) + " disagree with rank 0; start every rank with the same experiment file, overrides and data");

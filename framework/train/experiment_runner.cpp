@@ -302,7 +302,8 @@ void train_experiment(Config cfg, const std::string& run_dir, const std::string&
     Config same = cfg;
     same.erase("distributed");
     same.erase("train.threads");
-    sync.check_same("the resolved experiment config", same.dump(false));
+    sync.check_same("the resolved experiment config (with --stage and --resume)",
+                    same.dump(false) + "\nstage: " + stage + "\nresume: " + (resume ? "auto" : "no"));
   }
   check_shared_run_folder(run_dir, sync);
   RunData d = load_data(cfg, run_dir, sync);

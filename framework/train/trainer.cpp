@@ -258,6 +258,7 @@ void Trainer::run(const StepFn& step_fn, const ValFn& validate, bool resume) {
   long loss_n = 0, samples = 0;
   auto t_log = std::chrono::steady_clock::now();
   at::Generator gen = at::detail::getDefaultCPUGenerator();
+  bool first_step = true;
   while (step_ < s_.steps) {
     double lr = s_.lr_at(step_);
     for (auto& g : opt_->param_groups()) static_cast<torch::optim::AdamWOptions&>(g.options()).lr(lr);
@@ -272,7 +273,14 @@ void Trainer::run(const StepFn& step_fn, const ValFn& validate, bool resume) {
     loss.backward();
     if (grad_sync_) grad_sync_->finish();
     std::vector<double> reduced{loss.item<double>()};
-    for (const auto& kv : parts) reduced.push_back(kv.second);
+    std::string part_names;
+    for (const auto& kv : parts) {
+      reduced.push_back(kv.second);
+      part_names += kv.first + " ";
+    }
+    // The parts are summed by position: every rank must name the same ones.
+    if (first_step) sync_.check_same(label_ + "'s loss parts", part_names);
+    first_step = false;
     sync_.sum(reduced);
     double lv = reduced[0];
     size_t k = 1;

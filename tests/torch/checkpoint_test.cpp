@@ -15,6 +15,7 @@
 #include "framework/train/checkpoint_files.h"
 #include "framework/train/trainer.h"
 #include "tests/test_support.h"
+#include "tests/torch/saved_weights.h"
 
 namespace fs = std::filesystem;
 
@@ -25,31 +26,6 @@ using test::run_cli;
 
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
-void flatten(torch::serialize::InputArchive& in, const std::string& prefix, std::map<std::string, torch::Tensor>& out) {
-  for (const auto& k : in.keys()) {
-    torch::Tensor t;
-    if (in.try_read(k, t) || in.try_read(k, t, true)) {
-      out[prefix + k] = t;
-      continue;
-    }
-    torch::serialize::InputArchive sub;
-    if (in.try_read(k, sub)) flatten(sub, prefix + k + ".", out);
-  }
-}
-
-/// Every tensor of both files equal to the bit.
-bool identical(const std::string& a, const std::string& b) {
-  std::map<std::string, torch::Tensor> wa, wb;
-  torch::serialize::InputArchive ia, ib;
-  ia.load_from(a);
-  ib.load_from(b);
-  flatten(ia, "", wa);
-  flatten(ib, "", wb);
-  if (wa.size() != wb.size() || wa.empty()) return false;
-  for (auto& [k, t] : wa)
-    if (!wb.count(k) || !torch::equal(t, wb[k])) return false;
-  return true;
-}
 
 const std::string& data_dir() {
   static test::TempDir* dir = nullptr;
@@ -81,8 +57,8 @@ void expect_resume_is_bit_identical(const std::string& ranks) {
   EXPECT_TRUE(contains(out, "vae: resumed from")) << out;
   ASSERT_EQ(run_cli(train_args(d / "resumed", 10, 10) + ranks, &out), 0) << out;
   EXPECT_TRUE(contains(out, "denoiser: resumed from")) << out;
-  EXPECT_TRUE(identical(d / "straight/vae/ckpt-00000010/model.pt", d / "resumed/vae/ckpt-00000010/model.pt"));
-  EXPECT_TRUE(identical(d / "straight/denoiser/ckpt-00000010/model.pt", d / "resumed/denoiser/ckpt-00000010/model.pt"));
+  EXPECT_TRUE(test::identical_weights(d / "straight/vae/ckpt-00000010/model.pt", d / "resumed/vae/ckpt-00000010/model.pt"));
+  EXPECT_TRUE(test::identical_weights(d / "straight/denoiser/ckpt-00000010/model.pt", d / "resumed/denoiser/ckpt-00000010/model.pt"));
   EXPECT_EQ(read_file(d / "straight/latent.yaml"), read_file(d / "resumed/latent.yaml"));
 }
 
@@ -150,6 +126,7 @@ TEST(Checkpoints, WeightsOfAnotherArchitectureAreRefusedNamingTheParameter) {
   };
   A a(2, false), wider(3, false), extra(2, true);
   std::string saved = bytes_of(a);
+  const torch::Tensor wider_before = wider.lin->weight.clone(), extra_before = extra.lin->weight.clone();
   EXPECT_EQ(test::error_of([&] { load_module_checked(wider, saved, "a.pt"); }),
             "a.pt: parameter 'lin.weight' has shape [2, 4] in the file but [3, 4] in this model: the weights are of another architecture");
   EXPECT_EQ(test::error_of([&] { load_module_checked(extra, saved, "a.pt"); }),
@@ -157,10 +134,10 @@ TEST(Checkpoints, WeightsOfAnotherArchitectureAreRefusedNamingTheParameter) {
   EXPECT_EQ(test::error_of([&] { load_module_checked(a, bytes_of(extra), "b.pt"); }),
             "b.pt: the file has 'gain', which this model lacks: the weights are of another architecture");
   EXPECT_TRUE(contains(test::error_of([&] { load_module_checked(a, "not a zip", "c.pt"); }), "c.pt: not a readable weights file"));
-  // A refused file leaves the module as it was; an accepted one is copied in whole.
-  A before(2, false);
-  before.lin->weight.data().copy_(a.lin->weight);
-  EXPECT_TRUE(torch::equal(a.lin->weight, before.lin->weight));
+  // A refused file leaves the module as it was (extra's lin would have fitted); an accepted one
+  // is copied in whole.
+  EXPECT_TRUE(torch::equal(wider.lin->weight, wider_before));
+  EXPECT_TRUE(torch::equal(extra.lin->weight, extra_before));
   A copy(2, false);
   load_module_checked(copy, saved, "a.pt");
   EXPECT_TRUE(torch::equal(copy.lin->weight, a.lin->weight));

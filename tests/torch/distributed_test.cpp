@@ -24,6 +24,7 @@
 #include "framework/motion/npy.h"
 #include "framework/train/trainer.h"
 #include "tests/test_support.h"
+#include "tests/torch/saved_weights.h"
 
 namespace fs = std::filesystem;
 
@@ -35,33 +36,12 @@ using test::run_command;
 
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
-/// Every tensor of a saved module, by dotted name.
-void flatten(torch::serialize::InputArchive& in, const std::string& prefix, std::map<std::string, torch::Tensor>& out) {
-  for (const auto& k : in.keys()) {
-    torch::Tensor t;
-    if (in.try_read(k, t) || in.try_read(k, t, true)) {
-      out[prefix + k] = t;
-      continue;
-    }
-    torch::serialize::InputArchive sub;
-    if (in.try_read(k, sub)) flatten(sub, prefix + k + ".", out);
-  }
-}
-
-std::map<std::string, torch::Tensor> weights(const std::string& path) {
-  torch::serialize::InputArchive in;
-  in.load_from(path);
-  std::map<std::string, torch::Tensor> out;
-  flatten(in, "", out);
-  return out;
-}
-
 /// The largest ||a - b|| / ||b|| over the parameters, and the same over all of them at once.
 /// Attention key biases are left out of the first: softmax over the keys is unchanged by adding
 /// q.b to every logit, so their gradient is zero in exact arithmetic and they move only by
 /// rounding noise, which Adam's normalisation scales up to the learning rate.
 std::pair<double, double> relative_differences(const std::string& a, const std::string& b) {
-  auto wa = weights(a), wb = weights(b);
+  auto wa = test::saved_weights(a), wb = test::saved_weights(b);
   EXPECT_EQ(wa.size(), wb.size());
   double worst = 0, num = 0, den = 0;
   for (auto& [k, t] : wa) {
@@ -75,14 +55,6 @@ std::pair<double, double> relative_differences(const std::string& a, const std::
     if (k.size() < 8 || k.compare(k.size() - 8, 8, ".wk.bias") != 0) worst = std::max(worst, d / std::max(n, 1e-12));
   }
   return {worst, std::sqrt(num / std::max(den, 1e-30))};
-}
-
-bool identical(const std::string& a, const std::string& b) {
-  auto wa = weights(a), wb = weights(b);
-  if (wa.size() != wb.size()) return false;
-  for (auto& [k, t] : wa)
-    if (!wb.count(k) || !torch::equal(t, wb[k])) return false;
-  return true;
 }
 
 int free_port() { return free_local_port(); }
@@ -165,7 +137,8 @@ TEST(Distributed, FileStoreAndTwoNodeLaunchersOnLoopback) {
 /// Two ranks started by hand, as torchrun would: RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT.
 std::string by_hand(const test::TempDir& d, const std::string& args0, const std::string& args1, int port, int world = 2) {
   auto rank = [&](int r, const std::string& args) {
-    return "RANK=" + std::to_string(r) + " WORLD_SIZE=" + std::to_string(world) + " LOCAL_RANK=" + std::to_string(r) +
+    // EFFORT_BLAS=keep: no kernel measurement before the rendezvous, whose timeouts are short here.
+    return "EFFORT_BLAS=keep RANK=" + std::to_string(r) + " WORLD_SIZE=" + std::to_string(world) + " LOCAL_RANK=" + std::to_string(r) +
            " LOCAL_WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port) + " " + EFFORT_BINARY + " train " + args + " > " +
            (d / ("r" + std::to_string(r) + ".log")) + " 2>&1";
   };
@@ -188,12 +161,12 @@ TEST(Distributed, ADifferentConfigOnOneRankIsRefused) {
   std::string args = exp() + tiny(5, 5) + " --run-dir " + (d / "run");
   std::string out = by_hand(d, args, args + " train.vae.lr=0.005", free_port());
   EXPECT_TRUE(contains(out, "codes 2 2")) << out;
-  EXPECT_TRUE(contains(out, "the resolved experiment config differs between ranks: rank 1 disagree")) << out;
+  EXPECT_TRUE(contains(out, "the resolved experiment config (with --stage and --resume) differs between ranks: rank 1 disagree")) << out;
 }
 
 TEST(Distributed, RendezvousErrorsAreClear) {
   test::TempDir d;
-  std::string args = exp() + tiny(5, 5) + " --dist-timeout 3 --run-dir " + (d / "run");
+  std::string args = exp() + tiny(5, 5) + " --dist-timeout 5 --run-dir " + (d / "run");
   std::string out;
   // A port already in use.
   int fd = ::socket(AF_INET, SOCK_STREAM, 0);
@@ -205,11 +178,11 @@ TEST(Distributed, RendezvousErrorsAreClear) {
   socklen_t len = sizeof a;
   ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
   int busy = ntohs(a.sin_port);
-  EXPECT_EQ(run_command("RANK=0 WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(busy) + " " + EFFORT_BINARY + " train " + args, &out), 1);
+  EXPECT_EQ(run_command("EFFORT_BLAS=keep RANK=0 WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(busy) + " " + EFFORT_BINARY + " train " + args, &out), 1);
   EXPECT_TRUE(contains(out, "cannot host the rendezvous")) << out;
   ::close(fd);
   // A master nobody answers at.
-  EXPECT_EQ(run_command("RANK=1 WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(free_port()) + " " + EFFORT_BINARY + " train " + args, &out), 1);
+  EXPECT_EQ(run_command("EFFORT_BLAS=keep RANK=1 WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(free_port()) + " " + EFFORT_BINARY + " train " + args, &out), 1);
   EXPECT_TRUE(contains(out, "cannot reach the rendezvous")) << out;
   // A world size that does not match the ranks started.
   out = by_hand(d, args, args, free_port(), 3);
@@ -219,7 +192,7 @@ TEST(Distributed, RendezvousErrorsAreClear) {
   EXPECT_EQ(run_command("RANK=2 WORLD_SIZE=2 MASTER_PORT=1234 " + std::string(EFFORT_BINARY) + " train " + args, &out), 1);
   EXPECT_TRUE(contains(out, "RANK: 2 is outside [0, WORLD_SIZE=2)")) << out;
   EXPECT_EQ(run_cli("train " + args + " --nproc 0", &out), 1);
-  EXPECT_TRUE(contains(out, "--nproc: '0' is not an integer in [1, 1024]")) << out;
+  EXPECT_TRUE(contains(out, "--nproc: 0 is outside the allowed range [1, 1024]")) << out;
   EXPECT_EQ(run_cli("train " + args + " --nnodes 2", &out), 1);
   EXPECT_TRUE(contains(out, "needs --master HOST:PORT")) << out;
   EXPECT_EQ(run_cli("train " + args + " --nproc 2 --master nocolon", &out), 1);
@@ -227,6 +200,11 @@ TEST(Distributed, RendezvousErrorsAreClear) {
   // A global batch smaller than the number of ranks.
   EXPECT_EQ(run_cli("train " + args + " train.vae.batch_size=1 --nproc 2", &out), 2);
   EXPECT_TRUE(contains(out, "must be at least the number of ranks (2)")) << out;
+}
+
+/// Shell that sets K to the pid of the launcher $L's child with RANK=1 in its environment.
+std::string rank1_of_launcher() {
+  return "K=; for c in $(pgrep -P $L); do tr '\\0' '\\n' < /proc/$c/environ | grep -qx RANK=1 && K=$c; done; [ -n \"$K\" ] || echo no-rank-1;";
 }
 
 TEST(Distributed, AKilledRankEndsTheJobAndTheLastCheckpointResumesOnOneProcess) {
@@ -238,7 +216,7 @@ TEST(Distributed, AKilledRankEndsTheJobAndTheLastCheckpointResumesOnOneProcess) 
   auto t0 = std::chrono::steady_clock::now();
   std::string cmd = "(" + std::string(EFFORT_BINARY) + " train " + args + " > " + log + " 2>&1 & L=$!; " +
                     "for i in $(seq 600); do [ -d " + (d / "run/denoiser/ckpt-00000040") + " ] && break; sleep 0.1; done; " +
-                    "K=$(pgrep -P $L | sort -n | tail -1); kill -9 $K; wait $L; echo launcher $?)";
+                    rank1_of_launcher() + " kill -9 $K; wait $L; echo launcher $?)";
   ASSERT_EQ(run_command(cmd, &out), 0) << out;
   double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::string job = read_file(log);
@@ -262,14 +240,34 @@ TEST(Distributed, AHungRankEndsTheJobWithinTheTimeoutNamingIt) {
   // SIGSTOP: the rank neither exits nor answers, its heartbeat included.
   std::string cmd = "(" + std::string(EFFORT_BINARY) + " train " + args + " > " + log + " 2>&1 & L=$!; " +
                     "for i in $(seq 600); do [ -d " + (d / "run/denoiser/ckpt-00000020") + " ] && break; sleep 0.1; done; " +
-                    "K=$(pgrep -P $L | sort -n | tail -1); kill -STOP $K; wait $L; echo launcher $?)";
+                    rank1_of_launcher() + " kill -STOP $K; wait $L; echo launcher $?)";
   ASSERT_EQ(run_command(cmd, &out), 0) << out;
   double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::string job = read_file(log);
-  EXPECT_TRUE(contains(out, "launcher 1")) << out << job;
+  EXPECT_TRUE(contains(out, "launcher 1\n")) << out << job;
   EXPECT_TRUE(contains(job, "rank 1 stopped (no heartbeat")) << job;
   EXPECT_TRUE(contains(job, "stopping ranks 1 still running")) << job;
   EXPECT_LT(took, 90.0) << job;
+}
+
+TEST(Doctor, ReportsTheKernelAndMeasuresEveryCandidateInAChild) {
+  std::string out;
+  test::TempDir cache;
+  const std::string env = "XDG_CACHE_HOME=" + cache.path() + " ";
+  ASSERT_EQ(run_cli("doctor --probe-matmul", &out), 0) << out;
+  double gflops = 0;
+  ASSERT_EQ(std::sscanf(out.c_str(), "gflops %lf core", &gflops), 1) << out;
+  EXPECT_GT(gflops, 0.1);
+  ASSERT_EQ(run_command(env + EFFORT_BINARY + " doctor", &out), 0) << out;
+  for (const char* part : {"cores:", "torch threads:", "BLAS kernel:", "matmul here:", "(unset: automatic)", "GFLOP/s"})
+    EXPECT_TRUE(contains(out, part)) << part << "\n" << out;
+  EXPECT_TRUE(contains(out, "set: export OPENBLAS_CORETYPE=") || contains(out, "nothing to set")) << out;
+  // Training says which kernel it runs under, in one line.
+  test::TempDir d;
+  ASSERT_EQ(run_command(env + EFFORT_BINARY + " train " + exp() + tiny(5, 5) + " --stage vae --run-dir " + (d / "run"), &out), 0) << out;
+  EXPECT_TRUE(contains(out, "[effort info] BLAS: ")) << out;
+  // The doctor's measurement is what training starts from, unless the user has set the variable.
+  if (!std::getenv("OPENBLAS_CORETYPE")) EXPECT_TRUE(contains(out, "cached in " + cache.path())) << out;
 }
 
 TEST(DistSettings, EnvironmentAndFlagsOverTheExperimentBlock) {
@@ -299,9 +297,9 @@ TEST(DistSettings, EnvironmentAndFlagsOverTheExperimentBlock) {
   EXPECT_DOUBLE_EQ(s.timeout_s, 5);
   EXPECT_EQ(s.store, "file");
   // Bad values name the variable or flag.
-  EXPECT_EQ(test::error_of([&] { resolve_dist_settings(c, {{"RANK", "x"}, {"WORLD_SIZE", "2"}}, {}); }), "RANK: 'x' is not an integer in [0, 1048575]");
+  EXPECT_EQ(test::error_of([&] { resolve_dist_settings(c, {{"RANK", "x"}, {"WORLD_SIZE", "2"}}, {}); }), "RANK: expected an integer, got 'x'");
   EXPECT_EQ(test::error_of([&] { resolve_dist_settings(c, {{"RANK", "0"}}, {}); }), "WORLD_SIZE: RANK is set but WORLD_SIZE is not");
-  EXPECT_EQ(test::error_of([&] { resolve_dist_settings(c, {}, {{"dist-timeout", "0"}}); }), "--dist-timeout: '0' is not a number of seconds in [1, 86400]");
+  EXPECT_EQ(test::error_of([&] { resolve_dist_settings(c, {}, {{"dist-timeout", "0"}}); }), "--dist-timeout: 0 s is outside the allowed range [1, 86400]");
   EXPECT_EQ(test::error_of([&] { resolve_dist_settings(c, {}, {{"node-rank", "3"}, {"nnodes", "2"}}); }), "--node-rank: 3 must be below --nnodes 2");
   Config bad = Config::load(exp());
   bad.apply_override("distributed.store=udp");

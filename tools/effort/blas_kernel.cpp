@@ -18,6 +18,7 @@
 
 #include "framework/core/error.h"
 #include "framework/core/log.h"
+#include "framework/dist/launcher.h"
 #include "framework/motion/npy.h"
 #include "framework/train/checkpoint_files.h"
 
@@ -37,13 +38,6 @@ std::string cpu_field(const std::string& name) {
   return "";
 }
 
-std::string self_exe() {
-  std::error_code ec;
-  auto p = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) throw Error(ErrorCode::kIo, "/proc/self/exe", "cannot find this program: " + ec.message());
-  return p.string();
-}
-
 KernelTiming probe(const std::string& coretype) {
   KernelTiming t;
   t.coretype = coretype;
@@ -52,8 +46,14 @@ KernelTiming probe(const std::string& coretype) {
     t.error = "pipe failed";
     return t;
   }
-  std::string exe = self_exe();
+  std::string exe = current_executable();
   pid_t pid = ::fork();
+  if (pid < 0) {
+    ::close(fds[0]);
+    ::close(fds[1]);
+    t.error = "fork failed";
+    return t;
+  }
   if (pid == 0) {
     ::dup2(fds[1], STDOUT_FILENO);
     ::close(fds[0]);
@@ -206,7 +206,7 @@ std::string apply_fastest_blas(bool for_children) {
   if (choice.empty() || for_children) return choice;
   ::setenv("OPENBLAS_CORETYPE", choice.c_str(), 1);
   ::setenv("EFFORT_BLAS_REEXEC", "1", 1);
-  std::string exe = self_exe();
+  std::string exe = current_executable();
   std::ifstream in("/proc/self/cmdline", std::ios::binary);
   std::vector<std::string> args;
   std::string a;

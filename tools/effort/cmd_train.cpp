@@ -11,6 +11,7 @@
 #include "framework/core/error.h"
 #include "framework/core/log.h"
 #include "framework/core/schema.h"
+#include "framework/core/strings.h"
 #include "framework/dist/dist_settings.h"
 #include "framework/dist/launcher.h"
 #include "framework/dist/process_group.h"
@@ -25,9 +26,8 @@ namespace {
 const char* const kDistFlags[] = {"nproc", "nnodes", "node-rank", "master", "store", "store-file", "dist-timeout"};
 
 int parse_threads(const std::string& text, const std::string& what) {
-  char* end = nullptr;
-  long v = std::strtol(text.c_str(), &end, 10);
-  if (text.empty() || *end || v < 1 || v > 1024) throw Error(ErrorCode::kInvalidArgument, what, "'" + text + "' is not a thread count in [1, 1024]");
+  long v = parse_long(text, what);
+  if (v < 1 || v > 1024) throw Error(ErrorCode::kInvalidArgument, what, std::to_string(v) + " is outside the allowed range [1, 1024] of thread counts");
   return static_cast<int>(v);
 }
 
@@ -53,8 +53,7 @@ int run_train(const std::vector<std::string>& argv) {
 
   if (ds.launcher()) {
     LaunchPlan plan;
-    std::error_code ec;
-    plan.argv.push_back(std::filesystem::read_symlink("/proc/self/exe", ec).string());
+    plan.argv.push_back(current_executable());
     plan.argv.push_back("train");
     plan.argv.insert(plan.argv.end(), argv.begin(), argv.end());
     plan.settings = ds;
