@@ -10,25 +10,9 @@
 
 #include "framework/data/dataset.h"
 #include "framework/motion/effort_metrics.h"
+#include "framework/motion/effort_normaliser.h"
 
 namespace effort {
-
-/// Typical effort used to normalise the model's effort input: peak per region and collective
-/// per frame per region (so a window of any length can be compared with "typical").
-struct EffortNormaliser {
-  std::vector<std::string> regions;
-  std::vector<double> peak, collective_per_frame;
-  /// [G, 2] relative metrics of one motion: (peak / typical, collective / (typical per frame * steps)).
-  std::vector<float> relative(const EffortTable& t) const;
-  /// The absolute table a relative request means for a motion of `frames` frames.
-  EffortTable absolute(const std::vector<float>& rel, int frames) const;
-  std::string to_yaml() const;
-  static EffortNormaliser from_yaml(const std::string& text, const std::string& source);
-  /// Mean over regions of peak / typical peak: the one number the adverb baseline phrases.
-  double mean_relative_peak(const EffortTable& t) const;
-  /// Means over the effort tables of a dataset's motions (their full lengths).
-  static EffortNormaliser measure(const std::vector<EffortTable>& tables, const Grouping& g);
-};
 
 /// Which windows and captions make up one batch, drawn before any tensor is made, so that each
 /// rank can build just its rows of the same global batch.

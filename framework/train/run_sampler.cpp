@@ -35,14 +35,21 @@ RunSampler::RunSampler(const std::string& dir) : dir_(dir) {
   latent_scale_ = YAML::Load(read_file(dir + "/latent.yaml"))["scale"].as<double>();
 }
 
-SampleResult RunSampler::generate(const SampleRequest& r) {
+RequestLimits RunSampler::limits() const {
+  RequestLimits l;
+  l.frame_multiple = static_cast<int>(vae_->downsample());
+  l.default_steps = static_cast<int>(cfg_.at("sampling.steps").as<long>());
+  l.default_guidance = cfg_.at("sampling.guidance").as<double>();
+  l.default_effort_guidance = cfg_.at("sampling.effort_guidance").as<double>();
+  return l;
+}
+
+SampleResult RunSampler::generate(const SampleRequest& r, const std::function<bool(int, int)>& on_step) {
   const int64_t ds = vae_->downsample(), g = vae_->latent_groups(), c = vae_->latent_channels();
-  if (r.frames < 8 || r.frames > 1000) throw Error(ErrorCode::kInvalidArgument, "sample", "frames must be in [8, 1000], got " + std::to_string(r.frames));
-  if (r.effort.size() != static_cast<size_t>(2 * g))
-    throw Error(ErrorCode::kInvalidArgument, "sample", "expected " + std::to_string(2 * g) + " effort values");
-  for (float v : r.effort)
-    if (!std::isfinite(v) || v < 0 || v > 100) throw Error(ErrorCode::kInvalidArgument, "sample", "effort values must be finite and in [0, 100] times typical");
-  const int64_t frames = (r.frames + ds - 1) / ds * ds, tp = frames / ds;
+  // resolve_request has checked the user's values; these are the sampler's own invariants.
+  if (r.effort.size() != static_cast<size_t>(2 * g) || r.frames % ds != 0 || r.frames < ds)
+    throw Error(ErrorCode::kInternal, "sample", "request not resolved against this run's limits");
+  const int64_t frames = r.frames, tp = frames / ds;
   torch::NoGradGuard ng;
   auto gen = at::detail::createCPUGenerator(r.seed);
   auto z = torch::randn({1, tp, g, c}, gen, torch::kFloat32);
@@ -81,6 +88,7 @@ SampleResult RunSampler::generate(const SampleRequest& r) {
   opt.steps = r.steps;
   opt.guidance = r.guidance;
   opt.effort_guidance = r.effort_guidance;
+  opt.on_step = on_step;
   auto z0 = ddim_sample(sched, vm, z, opt) / latent_scale_;
   auto f = vae_->decode(z0)[0];  // [T, 263], normalised
   SampleResult out;

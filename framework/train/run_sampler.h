@@ -2,6 +2,7 @@
 // Loads a trained run directory and generates motions with per-region effort control.
 #include <torch/torch.h>
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -9,21 +10,11 @@
 #include "framework/core/config.h"
 #include "framework/model/effort_model.h"
 #include "framework/motion/effort_metrics.h"
+#include "framework/motion/effort_request.h"
 #include "framework/motion/joints.h"
 #include "framework/train/motion_batcher.h"
 
 namespace effort {
-
-/// One generation request.
-struct SampleRequest {
-  std::string prompt;
-  int frames = 120;  // rounded up to a multiple of the VAE's downsampling
-  uint64_t seed = 0;
-  std::vector<float> effort;  // [G * 2] relative to typical (1 = typical), (peak, collective) per region
-  int steps = 50;
-  double guidance = 7.5;
-  double effort_guidance = 0;  // w_e of guided_velocity (framework/diffusion/ddim_sampler.h)
-};
 
 struct SampleResult {
   NdArray features;  // (T, 263), unnormalised
@@ -34,7 +25,10 @@ struct SampleResult {
 class RunSampler {
  public:
   explicit RunSampler(const std::string& run_dir);
-  SampleResult generate(const SampleRequest& r);
+  /// `r` comes from resolve_request against limits(); `opt.on_step` may report progress or stop.
+  SampleResult generate(const SampleRequest& r, const std::function<bool(int, int)>& on_step = {});
+  /// What requests to this run are checked against (the run's sampling defaults included).
+  RequestLimits limits() const;
   const EffortNormaliser& normaliser() const { return norm_; }
   const Config& config() const { return cfg_; }
 

@@ -220,8 +220,8 @@ void Trainer::save_checkpoint(double val) {
 }
 
 void Trainer::restore(const std::string& ckpt) {
-  // Rank 0 reads the files and every rank loads the same bytes: the run folder need not be
-  // shared between machines.
+  // Rank 0 alone reads (and checked) the files; every rank loads those same bytes, so no rank
+  // can pick up a checkpoint that rank 0 is rewriting.
   std::string model = sync_.share(sync_.writer() ? read_file(ckpt + "/model.pt") : "");
   std::string optim = sync_.share(sync_.writer() ? read_file(ckpt + "/optimizer.pt") : "");
   std::string state = sync_.share(sync_.writer() ? read_file(ckpt + "/state.yaml") : "");

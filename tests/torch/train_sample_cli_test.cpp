@@ -64,7 +64,12 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
 
   // Bad requests fail clearly.
   EXPECT_EQ(run_cli(sample + " --effort-guidance -1 --out " + (d / "x.npy"), &out), 1);
-  EXPECT_TRUE(contains(out, "--effort-guidance must be in [0, 20]")) << out;
+  EXPECT_TRUE(contains(out, "effort_guidance: -1 is outside the allowed range [0, 20]")) << out;
+  // Absolute targets hold for the length generated: 121 frames are rounded up to 124 first.
+  ASSERT_EQ(run_cli(sample + " --frames 121 --region left_upper=peak:0.03,collective:2.5 --out " + (d / "r.npy"), &out), 0) << out;
+  EXPECT_TRUE(contains(out, "left_upper          0.03000")) << out;
+  EXPECT_TRUE(contains(out, "2.5000")) << out;
+  EXPECT_EQ(read_npy(d / "r.npy").shape[0], 124u);
   EXPECT_EQ(run_cli(sample + " --effort-guidance nan --out " + (d / "x.npy"), &out), 1);
   EXPECT_EQ(run_cli(sample + " --region left_uper=0 --out " + (d / "x.npy"), &out), 1);
   EXPECT_TRUE(contains(out, "did you mean 'left_upper'?")) << out;

@@ -7,6 +7,7 @@
 #include <torch/torch.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -79,8 +80,9 @@ KernelTiming probe(const std::string& coretype) {
     if (word == "gflops") is >> t.gflops;
     else if (word == "core") is >> t.core;
   }
-  if (!WIFEXITED(st) || WEXITSTATUS(st) != 0 || !(t.gflops > 0))
-    t.error = WIFSIGNALED(st) ? std::string("crashed (") + strsignal(WTERMSIG(st)) + "): not supported on this CPU" : "failed";
+  if (WIFSIGNALED(st)) t.error = std::string("crashed (") + strsignal(WTERMSIG(st)) + "): not supported on this CPU";
+  else if (t.gflops < 0) t.error = "wrong results: not usable";
+  else if (!WIFEXITED(st) || WEXITSTATUS(st) != 0 || !(t.gflops > 0)) t.error = "failed";
   return t;
 }
 
@@ -108,6 +110,13 @@ double measure_matmul_gflops() {
   torch::set_num_threads(1);
   auto a = torch::randn({1024, 1024}), b = torch::randn({1024, 1024});
   auto c = torch::mm(a, b);  // warm-up
+  // Some OpenBLAS builds compute wrong results with some kernels: a kernel must be right first.
+  auto ad = a.to(torch::kFloat64), bd = b.to(torch::kFloat64);
+  for (int64_t k = 0; k < 64; ++k) {
+    int64_t i = (k * 131) % 1024, j = (k * 197 + 7) % 1024;
+    double want = (ad[i] * bd.select(1, j)).sum().item<double>(), got = c[i][j].item<double>();
+    if (std::abs(got - want) > 1e-3 * (1 + std::abs(want))) return -1;
+  }
   double best = 0;
   for (int round = 0; round < 3; ++round) {
     auto t0 = std::chrono::steady_clock::now();

@@ -11,7 +11,7 @@ namespace effort::cli {
 /// The kernel OpenBLAS runs in this process ("" if it is not OpenBLAS).
 std::string blas_core_name();
 
-/// 1-thread 1024x1024 float matmul GFLOP/s in this process.
+/// 1-thread 1024x1024 float matmul GFLOP/s in this process; -1 if its results are wrong.
 double measure_matmul_gflops();
 
 /// One candidate's measurement in a child process.

@@ -24,7 +24,9 @@ int run_doctor(const std::vector<std::string>& argv) {
               torch::get_num_threads());
   std::printf("BLAS kernel:      %s (OPENBLAS_CORETYPE %s)\n", blas_core_name().empty() ? "not OpenBLAS" : blas_core_name().c_str(),
               set && *set ? set : "unset: OpenBLAS's own choice");
-  std::printf("matmul here:      %.1f GFLOP/s (1 thread, 1024x1024 float)\n\n", measure_matmul_gflops());
+  const double here = measure_matmul_gflops();
+  if (here < 0) std::printf("matmul here:      WRONG RESULTS with this kernel: set another OPENBLAS_CORETYPE (see below)\n\n");
+  else std::printf("matmul here:      %.1f GFLOP/s (1 thread, 1024x1024 float)\n\n", here);
   if (blas_core_name().empty()) return 0;
   std::printf("%-28s %-14s %s\n", "OPENBLAS_CORETYPE", "kernel", "GFLOP/s (1 thread, each in a child process)");
   auto timings = measure_blas_kernels();

@@ -1,5 +1,6 @@
 // effort sample --run DIR --prompt TEXT --frames N [--scale S] [--region R=...] --out J.npy
 #include <cstdio>
+#include <optional>
 
 #include "framework/core/error.h"
 #include "framework/core/log.h"
@@ -14,42 +15,32 @@
 namespace effort::cli {
 namespace {
 
-/// Applies "--region NAME=0", "NAME=1.3" (a scale) or "NAME=peak:0.03,collective:2.5" (absolute).
-void apply_region(const std::string& spec, const EffortNormaliser& norm, int frames, std::vector<float>& rel) {
+/// "--region NAME=0", "NAME=1.3" (a scale) or "NAME=peak:0.03,collective:2.5" (absolute): the
+/// CLI's spelling of a RegionTarget; what the values may be is resolve_request's business.
+std::pair<std::string, RegionTarget> parse_region(const std::string& spec) {
   auto eq = spec.find('=');
   if (eq == std::string::npos) throw Error(ErrorCode::kInvalidArgument, "--region", "expected NAME=VALUE, got '" + spec + "'");
   std::string name = trim(spec.substr(0, eq)), value = trim(spec.substr(eq + 1));
-  size_t g = norm.regions.size();
-  for (size_t k = 0; k < norm.regions.size(); ++k)
-    if (norm.regions[k] == name) g = k;
-  if (g == norm.regions.size())
-    throw Error(ErrorCode::kInvalidArgument, "--region", "unknown region '" + name + "'" + did_you_mean(name, norm.regions) +
-                                                             " (regions: " + join(norm.regions, ", ") + ")");
+  RegionTarget t;
   if (value.find(':') == std::string::npos) {
-    double s = parse_double(value, "--region " + name);
-    if (s < 0 || s > 100) throw Error(ErrorCode::kInvalidArgument, "--region", name + ": scale must be in [0, 100]");
-    rel[2 * g] = static_cast<float>(s);
-    rel[2 * g + 1] = static_cast<float>(s);
-    return;
+    t.scale = parse_double(value, "--region " + name);
+    return {name, t};
   }
   for (const auto& part : split(value, ',')) {
     auto colon = part.find(':');
     if (colon == std::string::npos) throw Error(ErrorCode::kInvalidArgument, "--region", "expected peak:V,collective:V in '" + spec + "'");
     std::string key = trim(part.substr(0, colon));
     double v = parse_double(part.substr(colon + 1), "--region " + name + " " + key);
-    if (v < 0) throw Error(ErrorCode::kInvalidArgument, "--region", name + ": " + key + " must be >= 0");
-    if (key == "peak") rel[2 * g] = static_cast<float>(v / norm.peak[g]);
-    else if (key == "collective") rel[2 * g + 1] = static_cast<float>(v / (norm.collective_per_frame[g] * std::max(1, frames - 1)));
+    if (key == "peak") t.peak = v;
+    else if (key == "collective") t.collective = v;
     else throw Error(ErrorCode::kInvalidArgument, "--region", "unknown metric '" + key + "' (peak, collective)");
   }
+  return {name, t};
 }
 
-// --NAME as a number in [lo, hi] (NaN refused), `fallback` when not given.
-double number_option(const Args& args, const std::string& name, double fallback, int lo, int hi) {
-  const double v = args.has(name) ? parse_double(args.get(name), "--" + name) : fallback;
-  if (!(v >= lo && v <= hi))
-    throw Error(ErrorCode::kInvalidArgument, "sample", "--" + name + " must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  return v;
+std::optional<double> optional_number(const Args& args, const std::string& name) {
+  if (!args.has(name)) return std::nullopt;
+  return parse_double(args.get(name), "--" + name);
 }
 
 int run_sample(const std::vector<std::string>& argv) {
@@ -57,19 +48,16 @@ int run_sample(const std::vector<std::string>& argv) {
             "sample");
   set_torch_threads(static_cast<int>(parse_long(args.get("threads", "0"), "--threads")));
   RunSampler sampler(args.require("run"));
-  SampleRequest r;
-  r.prompt = args.require("prompt");
-  if (r.prompt.size() > 1000) throw Error(ErrorCode::kInvalidArgument, "sample", "--prompt is longer than 1000 characters");
-  r.frames = static_cast<int>(parse_long(args.get("frames", "120"), "--frames"));
-  r.seed = static_cast<uint64_t>(parse_long(args.get("seed", "0"), "--seed"));
-  r.steps = static_cast<int>(parse_long(args.get("steps", std::to_string(sampler.config().at("sampling.steps").as<long>())), "--steps"));
-  const Config& cfg = sampler.config();
-  r.guidance = number_option(args, "guidance", cfg.at("sampling.guidance").as<double>(), 0, 100);
-  r.effort_guidance = number_option(args, "effort-guidance", cfg.at("sampling.effort_guidance").as<double>(), 0, 20);
-  const double scale = number_option(args, "scale", 1, 0, 100);
-  const auto& norm = sampler.normaliser();
-  r.effort.assign(2 * norm.regions.size(), static_cast<float>(scale));
-  for (const auto& spec : args.all("region")) apply_region(spec, norm, r.frames, r.effort);
+  EffortRequest q;
+  q.prompt = args.require("prompt");
+  q.frames = static_cast<int>(parse_long(args.get("frames", "120"), "--frames"));
+  q.seed = static_cast<uint64_t>(parse_long(args.get("seed", "0"), "--seed"));
+  q.steps = static_cast<int>(parse_long(args.get("steps", "0"), "--steps"));
+  q.guidance = optional_number(args, "guidance");
+  q.effort_guidance = optional_number(args, "effort-guidance");
+  q.scale = optional_number(args, "scale");
+  for (const auto& spec : args.all("region")) q.regions.push_back(parse_region(spec));
+  SampleRequest r = resolve_request(q, sampler.limits(), sampler.normaliser());
   SampleResult s = sampler.generate(r);
   std::string out = args.require("out");
   write_npy(out, to_array(s.joints));

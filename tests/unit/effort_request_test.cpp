@@ -1,0 +1,118 @@
+// The effort normaliser and the one request path every front end fills: validation with the
+// field and range named, defaults, frame rounding before absolute targets are converted.
+#include <gtest/gtest.h>
+
+#include "framework/core/error.h"
+#include "framework/motion/effort_request.h"
+#include "tests/test_support.h"
+
+namespace effort {
+namespace {
+
+EffortNormaliser two_regions() {
+  return EffortNormaliser::from_yaml("root: {peak: 0.01, collective_per_frame: 0.02}\nleft_upper: {peak: 0.04, collective_per_frame: 0.005}\n", "n.yaml");
+}
+
+TEST(EffortNormaliser, RelativeAndAbsoluteAreInverse) {
+  EffortNormaliser n = two_regions();
+  EffortTable t;
+  t.frames = 11;  // 10 steps
+  t.regions = {{"root", 0.02, 0.4}, {"left_upper", 0.01, 0.1}};
+  auto rel = n.relative(t);
+  ASSERT_EQ(rel.size(), 4u);
+  EXPECT_FLOAT_EQ(rel[0], 2.0f);   // 0.02 / 0.01
+  EXPECT_FLOAT_EQ(rel[1], 2.0f);   // 0.4 / (0.02 * 10)
+  EXPECT_FLOAT_EQ(rel[2], 0.25f);  // 0.01 / 0.04
+  EXPECT_FLOAT_EQ(rel[3], 2.0f);   // 0.1 / (0.005 * 10)
+  EffortTable back = n.absolute(rel, 11);
+  EXPECT_NEAR(back.regions[0].collective, 0.4, 1e-7);
+  EXPECT_NEAR(back.regions[1].peak, 0.01, 1e-9);
+  EXPECT_NEAR(n.mean_relative_peak(t), (2.0 + 0.25) / 2, 1e-12);
+  EffortNormaliser again = EffortNormaliser::from_yaml(n.to_yaml(), "again");
+  EXPECT_EQ(again.regions, n.regions);
+  EXPECT_DOUBLE_EQ(again.collective_per_frame[1], 0.005);
+}
+
+TEST(EffortNormaliser, MalformedFilesAreNamed) {
+  EXPECT_EQ(test::error_of([] { EffortNormaliser::from_yaml("", "n.yaml"); }), "n.yaml: effort normalisation lists no regions");
+  EXPECT_EQ(test::error_of([] { EffortNormaliser::from_yaml("root: {peak: 0, collective_per_frame: 1}", "n.yaml"); }),
+            "n.yaml: typical effort must be positive");
+  EXPECT_TRUE(test::error_of([] { EffortNormaliser::from_yaml("root: [1", "n.yaml"); }).rfind("n.yaml: malformed effort normalisation", 0) == 0);
+}
+
+TEST(EffortRequest, DefaultsScalesAndAbsoluteTargetsAfterRounding) {
+  EffortNormaliser n = two_regions();
+  RequestLimits lim;
+  lim.default_steps = 20;
+  lim.default_guidance = 2.5;
+  EffortRequest q;
+  q.prompt = "a person waves";
+  SampleRequest r = resolve_request(q, lim, n);
+  EXPECT_EQ(r.frames, 120);
+  EXPECT_EQ(r.steps, 20);
+  EXPECT_DOUBLE_EQ(r.guidance, 2.5);
+  EXPECT_EQ(r.effort, (std::vector<float>{1, 1, 1, 1}));
+  q.scale = 1.3;
+  q.frames = 121;  // rounded up to 124: 123 steps of collective
+  q.regions = {{"root", RegionTarget{0.0, {}, {}}}, {"left_upper", RegionTarget{{}, 0.03, 2.5}}};
+  r = resolve_request(q, lim, n);
+  EXPECT_EQ(r.frames, 124);
+  EXPECT_FLOAT_EQ(r.effort[0], 0.0f);
+  EXPECT_FLOAT_EQ(r.effort[1], 0.0f);
+  EXPECT_FLOAT_EQ(r.effort[2], 0.75f);                               // 0.03 / 0.04
+  EXPECT_FLOAT_EQ(r.effort[3], static_cast<float>(2.5 / (0.005 * 123)));
+  // What the request means for the motion generated is what was asked.
+  EffortTable asked = n.absolute(r.effort, r.frames);
+  EXPECT_NEAR(asked.regions[1].collective, 2.5, 1e-5);
+  // Entries apply in order, each to the metrics it names: one metric given leaves the other as
+  // it was (the overall scale, or an earlier entry's).
+  q.regions = {{"left_upper", RegionTarget{{}, 0.06, {}}}};
+  r = resolve_request(q, lim, n);
+  EXPECT_FLOAT_EQ(r.effort[2], 1.5f);
+  EXPECT_FLOAT_EQ(r.effort[3], 1.3f);
+  q.regions = {{"left_upper", RegionTarget{2.0, {}, {}}}, {"left_upper", RegionTarget{{}, 0.06, {}}}};
+  r = resolve_request(q, lim, n);
+  EXPECT_FLOAT_EQ(r.effort[2], 1.5f);
+  EXPECT_FLOAT_EQ(r.effort[3], 2.0f);
+}
+
+TEST(EffortRequest, EveryBadFieldIsNamedWithItsRange) {
+  EffortNormaliser n = two_regions();
+  RequestLimits lim;
+  auto err = [&](auto edit) {
+    EffortRequest q;
+    q.prompt = "x";
+    edit(q);
+    return test::error_of([&] { resolve_request(q, lim, n); });
+  };
+  EXPECT_EQ(err([](EffortRequest& q) { q.frames = 5000; }),
+            "frames: 5000 is outside the allowed range [8, 1000] (0 = 120; rounded up to a multiple of 4)");
+  EXPECT_EQ(err([](EffortRequest& q) { q.frames = -4; }).substr(0, 26), "frames: -4 is outside the ");
+  EXPECT_EQ(err([](EffortRequest& q) { q.steps = 1001; }), "steps: 1001 is outside the allowed range [1, 1000] (0 = 50)");
+  EXPECT_EQ(err([](EffortRequest& q) { q.guidance = std::nan(""); }), "guidance: nan is outside the allowed range [0, 100]");
+  EXPECT_EQ(err([](EffortRequest& q) { q.effort_guidance = 21; }), "effort_guidance: 21 is outside the allowed range [0, 20]");
+  EXPECT_EQ(err([](EffortRequest& q) { q.scale = -0.5; }), "scale: -0.5 is outside the allowed range [0, 100]");
+  EXPECT_EQ(err([](EffortRequest& q) { q.prompt = std::string(1001, 'a'); }), "prompt: 1001 bytes is over the limit of 1000");
+  EXPECT_EQ(err([](EffortRequest& q) { q.prompt = "caf\xC3"; }), "prompt: is not valid UTF-8");
+  EXPECT_EQ(err([](EffortRequest& q) { q.regions = {{"left_uper", RegionTarget{1.0, {}, {}}}}; }),
+            "regions: unknown region 'left_uper', did you mean 'left_upper'? (regions: root, left_upper)");
+  EXPECT_EQ(err([](EffortRequest& q) { q.regions = {{"root", RegionTarget{1.0, 0.01, {}}}}; }),
+            "regions[root]: give a scale or absolute values, not both");
+  EXPECT_EQ(err([](EffortRequest& q) { q.regions = {{"root", RegionTarget{}}}; }), "regions[root]: no target given (a scale, or peak and/or collective)");
+  EXPECT_EQ(err([](EffortRequest& q) { q.regions = {{"root", RegionTarget{{}, -0.01, {}}}}; }),
+            "regions[root].peak: -0.01 is outside the allowed range [0, 1]");
+  EXPECT_EQ(err([](EffortRequest& q) { q.regions = {{"root", RegionTarget{{}, {}, std::numeric_limits<double>::infinity()}}}; }).substr(0, 38),
+            "regions[root].collective: inf is outsi");
+}
+
+TEST(EffortRequest, Utf8) {
+  EXPECT_TRUE(valid_utf8("a person waves \xE2\x9C\x8B"));
+  EXPECT_TRUE(valid_utf8(""));
+  EXPECT_FALSE(valid_utf8("\xC0\xAF"));          // overlong '/'
+  EXPECT_FALSE(valid_utf8("\xED\xA0\x80"));      // a surrogate
+  EXPECT_FALSE(valid_utf8("\xF4\x90\x80\x80"));  // past U+10FFFF
+  EXPECT_FALSE(valid_utf8("\x80"));
+}
+
+}  // namespace
+}  // namespace effort
