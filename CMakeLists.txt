@@ -30,8 +30,19 @@ set(EFFORT_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Folder with th
 
 include_directories(${CMAKE_SOURCE_DIR})
 
+# The gRPC service (services/, proto/); the framework and the CLI build without it.
+option(EFFORT_WITH_GRPC "Build the gRPC motion service and client" ON)
+if(EFFORT_WITH_GRPC)
+  find_package(Protobuf REQUIRED)
+  find_package(gRPC CONFIG REQUIRED)
+endif()
+
 add_subdirectory(framework)
 add_subdirectory(plugins)
+if(EFFORT_WITH_GRPC)
+  add_subdirectory(proto)
+  add_subdirectory(services)
+endif()
 add_subdirectory(tools)
 
 include(CTest)

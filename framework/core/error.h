@@ -13,6 +13,11 @@ enum class ErrorCode {
   kNotFound,         // a missing file, folder, plugin or key
   kIo,               // a read/write failure of the operating system
   kInternal,         // a bug: an invariant that should never break
+  kCancelled,        // the client gave up
+  kDeadlineExceeded, // the request's deadline passed before it was done
+  kResourceExhausted,// over a limit of concurrent work: retry later
+  kUnauthenticated,  // a missing or wrong credential
+  kUnavailable,      // the service is starting or shutting down
 };
 
 /// The project's error: a message, optionally prefixed by a location ("file:line:col" or a path).

@@ -42,9 +42,8 @@ torch::Tensor guided_velocity(const VelocityModel& model, const torch::Tensor& z
 torch::Tensor ddim_sample(const NoiseSchedule& schedule, const VelocityModel& model, torch::Tensor z, const DdimOptions& opt) {
   torch::NoGradGuard no_grad;
   auto ts = ddim_timesteps(schedule.steps(), opt.steps);
-  const int64_t b = z.size(0);
   for (size_t i = 0; i < ts.size(); ++i) {
-    auto t = torch::full({b}, ts[i], torch::kLong);
+    auto t = torch::full({z.size(0)}, ts[i], torch::kLong);
     auto v = guided_velocity(model, z, t, opt.guidance, opt.effort_guidance);
     auto x0 = schedule.x0_from_v(z, v, t);
     auto eps = schedule.eps_from_v(z, v, t);
@@ -56,6 +55,15 @@ torch::Tensor ddim_sample(const NoiseSchedule& schedule, const VelocityModel& mo
     }
     if (opt.on_step && !opt.on_step(static_cast<int>(i) + 1, static_cast<int>(ts.size())))
       throw Error("DDIM sampling cancelled after step " + std::to_string(i + 1));
+    if (opt.keep_rows && i + 1 < ts.size()) {
+      std::vector<bool> keep = opt.keep_rows(static_cast<int>(i) + 1, static_cast<int>(ts.size()));
+      if (keep.size() != static_cast<size_t>(z.size(0))) throw Error(ErrorCode::kInternal, "", "ddim_sample: keep_rows returned the wrong size");
+      std::vector<int64_t> rows;
+      for (size_t r = 0; r < keep.size(); ++r)
+        if (keep[r]) rows.push_back(static_cast<int64_t>(r));
+      if (rows.size() != keep.size()) z = z.index_select(0, torch::tensor(rows, torch::kLong));
+      if (rows.empty()) return z;
+    }
   }
   return z;
 }

@@ -29,6 +29,9 @@ struct DdimOptions {
   double effort_guidance = 0.0;  // w_e; 0 (the paper) disables the reference-effort branch
   /// Called after every step with (step index, steps); return false to stop early (cancellation).
   std::function<bool(int, int)> on_step;
+  /// Called after every step but the last with (step index, steps): the rows to go on with (a
+  /// batch of requests drops the cancelled ones); the model then gets only those rows.
+  std::function<std::vector<bool>(int, int)> keep_rows;
 };
 
 /// The timesteps DDIM visits, from noisiest to cleanest ("leading" spacing: 0, k, 2k, ... reversed).
@@ -41,8 +44,8 @@ std::vector<int> ddim_timesteps(int train_steps, int sample_steps);
 /// is zero when the request is typical, and it sharpens stilling (`--region X=0`) and scaling.
 torch::Tensor guided_velocity(const VelocityModel& model, const torch::Tensor& z, const torch::Tensor& t, double w, double w_e = 0.0);
 
-/// Runs DDIM from the noise `z_T`; returns the clean latents. Throws effort::Error if on_step
-/// asks to stop.
+/// Runs DDIM from the noise `z_T`; returns the clean latents of the rows kept (all of them unless
+/// keep_rows drops some; possibly none). Throws effort::Error if on_step asks to stop.
 torch::Tensor ddim_sample(const NoiseSchedule& schedule, const VelocityModel& model, torch::Tensor z_T, const DdimOptions& opt);
 
 }  // namespace effort

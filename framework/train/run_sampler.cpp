@@ -1,5 +1,6 @@
 #include "framework/train/run_sampler.h"
 
+#include <algorithm>
 #include <map>
 
 #include <filesystem>
@@ -45,63 +46,121 @@ RequestLimits RunSampler::limits() const {
 }
 
 SampleResult RunSampler::generate(const SampleRequest& r, const std::function<bool(int, int)>& on_step) {
+  auto out = generate_batch({r}, [&](int step, int steps, const std::vector<size_t>& active) {
+    return std::vector<bool>(active.size(), !on_step || on_step(step, steps));
+  });
+  if (!out[0]) throw Error(ErrorCode::kCancelled, "sample", "stopped before the last DDIM step");
+  return std::move(*out[0]);
+}
+
+std::vector<std::optional<SampleResult>> RunSampler::generate_batch(const std::vector<SampleRequest>& rs, const BatchProgress& progress) {
   const int64_t ds = vae_->downsample(), g = vae_->latent_groups(), c = vae_->latent_channels();
-  // resolve_request has checked the user's values; these are the sampler's own invariants.
-  if (r.effort.size() != static_cast<size_t>(2 * g) || r.frames % ds != 0 || r.frames < ds)
-    throw Error(ErrorCode::kInternal, "sample", "request not resolved against this run's limits");
-  const int64_t frames = r.frames, tp = frames / ds;
+  const int64_t n = static_cast<int64_t>(rs.size());
+  if (rs.empty()) return {};
+  std::vector<int64_t> tps;
+  for (const auto& r : rs) {
+    // resolve_request has checked the user's values; these are the sampler's own invariants.
+    if (r.effort.size() != static_cast<size_t>(2 * g) || r.frames % ds != 0 || r.frames < ds)
+      throw Error(ErrorCode::kInternal, "sample", "request not resolved against this run's limits");
+    if (r.steps != rs[0].steps || r.guidance != rs[0].guidance || r.effort_guidance != rs[0].effort_guidance)
+      throw Error(ErrorCode::kInternal, "sample", "a batch must share steps and guidance weights");
+    tps.push_back(r.frames / ds);
+  }
+  const int64_t tmax = *std::max_element(tps.begin(), tps.end());
   torch::NoGradGuard ng;
-  auto gen = at::detail::createCPUGenerator(r.seed);
-  auto z = torch::randn({1, tp, g, c}, gen, torch::kFloat32);
-  auto effort = torch::tensor(r.effort).view({1, g, 2});
-  // The speed the adverb baseline phrases is the mean relative peak, as in training.
-  double speed = 0;
-  for (int64_t k = 0; k < g; ++k) speed += r.effort[2 * k];
-  const std::string caption = model_->conditioning().caption(r.prompt, speed / g);
-  // The effort guidance's reference: the same request at typical effort (for the adverb
-  // baseline, the caption without an adverb).
-  const std::string reference_caption = model_->conditioning().caption(r.prompt, 1.0);
-  auto reference = torch::ones_like(effort);
-  auto pad = torch::zeros({1, tp}, torch::kBool);
-  // The conditions are the same at every step: build each pattern of branches once.
+  // Each request's noise comes from its own seed, so batching does not change it; shorter
+  // requests are padded (masked as keys in temporal attention, cut off before decoding).
+  auto z = torch::zeros({n, tmax, g, c});
+  auto pad = torch::zeros({n, tmax}, torch::kBool);
+  std::vector<torch::Tensor> efforts;
+  std::vector<std::string> captions, reference_captions;
+  for (int64_t i = 0; i < n; ++i) {
+    const SampleRequest& r = rs[static_cast<size_t>(i)];
+    auto gen = at::detail::createCPUGenerator(r.seed);
+    z[i].narrow(0, 0, tps[i]).copy_(torch::randn({1, tps[i], g, c}, gen, torch::kFloat32)[0]);
+    pad[i].narrow(0, tps[i], tmax - tps[i]).fill_(true);
+    efforts.push_back(torch::tensor(r.effort).view({1, g, 2}));
+    // The speed the adverb baseline phrases is the mean relative peak, as in training.
+    double speed = 0;
+    for (int64_t k = 0; k < g; ++k) speed += r.effort[2 * k];
+    captions.push_back(model_->conditioning().caption(r.prompt, speed / g));
+    // The effort guidance's reference: the same request at typical effort (for the adverb
+    // baseline, the caption without an adverb).
+    reference_captions.push_back(model_->conditioning().caption(r.prompt, 1.0));
+  }
+  auto reference = torch::ones({1, g, 2});
+  std::vector<size_t> active(rs.size());
+  for (size_t i = 0; i < active.size(); ++i) active[i] = i;
+  // The conditions are the same at every step: build each pattern of branches once per set of
+  // requests still sampled.
   struct Rows {
     TextStates text;
-    torch::Tensor effort;
+    torch::Tensor effort, pad;
   };
-  std::map<std::vector<Branch>, Rows> built;
+  std::map<std::pair<std::vector<Branch>, std::vector<size_t>>, Rows> built;
   VelocityModel vm = [&](const torch::Tensor& zz, const torch::Tensor& t, const std::vector<Branch>& rows) {
-    auto it = built.find(rows);
+    auto key = std::make_pair(rows, active);
+    auto it = built.find(key);
     if (it == built.end()) {
       std::vector<std::string> caps;
-      std::vector<torch::Tensor> efforts;
-      for (Branch br : rows) {
-        caps.push_back(br == Branch::kNoText ? "" : br == Branch::kReferenceEffort ? reference_caption : caption);
-        efforts.push_back(br == Branch::kReferenceEffort ? reference : effort);
+      std::vector<torch::Tensor> eff;
+      std::vector<int64_t> which;
+      for (size_t j = 0; j < rows.size(); ++j) {
+        const size_t i = active[j % active.size()];
+        caps.push_back(rows[j] == Branch::kNoText ? "" : rows[j] == Branch::kReferenceEffort ? reference_captions[i] : captions[i]);
+        eff.push_back(rows[j] == Branch::kReferenceEffort ? reference : efforts[i]);
+        which.push_back(static_cast<int64_t>(i));
       }
-      it = built.emplace(rows, Rows{model_->text().encode(caps), torch::cat(efforts)}).first;
+      it = built.emplace(key, Rows{model_->text().encode(caps), torch::cat(eff), pad.index_select(0, torch::tensor(which, torch::kLong))}).first;
     }
-    return model_->forward_encoded(zz, t, it->second.text, it->second.effort, pad.expand({zz.size(0), tp}));
+    return model_->forward_encoded(zz, t, it->second.text, it->second.effort, it->second.pad);
+  };
+  auto report = [&](int step, int steps) {
+    std::vector<bool> keep = progress ? progress(step, steps, active) : std::vector<bool>(active.size(), true);
+    if (keep.size() != active.size()) throw Error(ErrorCode::kInternal, "sample", "batch progress returned the wrong size");
+    std::vector<size_t> still;
+    for (size_t j = 0; j < active.size(); ++j)
+      if (keep[j]) still.push_back(active[j]);
+    active = still;
+    return keep;
   };
   NoiseSchedule sched(static_cast<int>(cfg_.at("diffusion.steps").as<long>()), cfg_.at("diffusion.beta_start").as<double>(),
                       cfg_.at("diffusion.beta_end").as<double>(), cfg_.at("diffusion.schedule").as<std::string>());
   DdimOptions opt;
-  opt.steps = r.steps;
-  opt.guidance = r.guidance;
-  opt.effort_guidance = r.effort_guidance;
-  opt.on_step = on_step;
+  opt.steps = rs[0].steps;
+  opt.guidance = rs[0].guidance;
+  opt.effort_guidance = rs[0].effort_guidance;
+  opt.keep_rows = report;
+  // The rows sampled to the end are those still active before the last report, which can still
+  // drop a request (after its last step) so that it gets no result.
+  std::vector<size_t> sampled;
+  opt.on_step = [&](int step, int steps) {
+    if (step == steps) {
+      sampled = active;
+      report(step, steps);
+    }
+    return true;
+  };
   auto z0 = ddim_sample(sched, vm, z, opt) / latent_scale_;
-  auto f = vae_->decode(z0)[0];  // [T, 263], normalised
-  SampleResult out;
-  out.features.shape = {static_cast<size_t>(frames), static_cast<size_t>(hml::kFeatureDim)};
-  out.features.data.resize(out.features.size());
-  auto fa = f.accessor<float, 2>();
-  for (int64_t t = 0; t < frames; ++t)
-    for (int64_t d = 0; d < hml::kFeatureDim; ++d)
-      out.features.data[t * hml::kFeatureDim + d] = fa[t][d] * std_.data[d] + mean_.data[d];
-  out.joints = hml::recover_from_ric(out.features);
+  std::vector<std::optional<SampleResult>> out(rs.size());
   const Grouping& grouping = SkeletonDef::builtin().grouping("smpl22_regions");
-  out.measured = compute_effort(out.joints, grouping);
-  out.requested = norm_.absolute(r.effort, static_cast<int>(frames));
+  for (size_t j = 0; j < sampled.size(); ++j) {
+    const size_t i = sampled[j];
+    if (std::find(active.begin(), active.end(), i) == active.end()) continue;  // dropped at the last step
+    const int64_t frames = rs[i].frames;
+    auto f = vae_->decode(z0.narrow(0, static_cast<int64_t>(j), 1).narrow(1, 0, tps[i]))[0];  // [T, 263], normalised
+    SampleResult r;
+    r.features.shape = {static_cast<size_t>(frames), static_cast<size_t>(hml::kFeatureDim)};
+    r.features.data.resize(r.features.size());
+    auto fa = f.accessor<float, 2>();
+    for (int64_t t = 0; t < frames; ++t)
+      for (int64_t d = 0; d < hml::kFeatureDim; ++d)
+        r.features.data[t * hml::kFeatureDim + d] = fa[t][d] * std_.data[d] + mean_.data[d];
+    r.joints = hml::recover_from_ric(r.features);
+    r.measured = compute_effort(r.joints, grouping);
+    r.requested = norm_.absolute(rs[i].effort, static_cast<int>(frames));
+    out[i] = std::move(r);
+  }
   return out;
 }
 

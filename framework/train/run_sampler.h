@@ -4,6 +4,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,8 +26,15 @@ struct SampleResult {
 class RunSampler {
  public:
   explicit RunSampler(const std::string& run_dir);
-  /// `r` comes from resolve_request against limits(); `opt.on_step` may report progress or stop.
+  /// `r` comes from resolve_request against limits(); `on_step(step, steps)` may report
+  /// progress, or return false to stop (an Error then).
   SampleResult generate(const SampleRequest& r, const std::function<bool(int, int)>& on_step = {});
+  /// After each DDIM step of a batch: which of the requests still sampled (`active`, indices
+  /// into the batch) go on; a request dropped here gets no result.
+  using BatchProgress = std::function<std::vector<bool>(int step, int steps, const std::vector<size_t>& active)>;
+  /// Requests of any prompts, efforts and lengths that share steps and guidance weights, in
+  /// one batched pass; each result is the one the request gets alone (same seed, same noise).
+  std::vector<std::optional<SampleResult>> generate_batch(const std::vector<SampleRequest>& requests, const BatchProgress& progress = {});
   /// What requests to this run are checked against (the run's sampling defaults included).
   RequestLimits limits() const;
   const EffortNormaliser& normaliser() const { return norm_; }

@@ -10,33 +10,11 @@
 #include "framework/motion/npy.h"
 #include "framework/train/run_sampler.h"
 #include "tools/effort/command.h"
+#include "tools/effort/region_flags.h"
 #include "tools/effort/torch_threads.h"
 
 namespace effort::cli {
 namespace {
-
-/// "--region NAME=0", "NAME=1.3" (a scale) or "NAME=peak:0.03,collective:2.5" (absolute): the
-/// CLI's spelling of a RegionTarget; what the values may be is resolve_request's business.
-std::pair<std::string, RegionTarget> parse_region(const std::string& spec) {
-  auto eq = spec.find('=');
-  if (eq == std::string::npos) throw Error(ErrorCode::kInvalidArgument, "--region", "expected NAME=VALUE, got '" + spec + "'");
-  std::string name = trim(spec.substr(0, eq)), value = trim(spec.substr(eq + 1));
-  RegionTarget t;
-  if (value.find(':') == std::string::npos) {
-    t.scale = parse_double(value, "--region " + name);
-    return {name, t};
-  }
-  for (const auto& part : split(value, ',')) {
-    auto colon = part.find(':');
-    if (colon == std::string::npos) throw Error(ErrorCode::kInvalidArgument, "--region", "expected peak:V,collective:V in '" + spec + "'");
-    std::string key = trim(part.substr(0, colon));
-    double v = parse_double(part.substr(colon + 1), "--region " + name + " " + key);
-    if (key == "peak") t.peak = v;
-    else if (key == "collective") t.collective = v;
-    else throw Error(ErrorCode::kInvalidArgument, "--region", "unknown metric '" + key + "' (peak, collective)");
-  }
-  return {name, t};
-}
 
 std::optional<double> optional_number(const Args& args, const std::string& name) {
   if (!args.has(name)) return std::nullopt;
@@ -64,10 +42,7 @@ int run_sample(const std::vector<std::string>& argv) {
   if (args.has("features")) write_npy(args.get("features"), s.features);
   if (args.has("bvh")) write_bvh(args.get("bvh"), s.joints, SkeletonDef::builtin());
   if (args.has("gif")) write_gif(args.get("gif"), s.joints, SkeletonDef::builtin());
-  std::printf("%-14s %12s %12s %12s %12s\n", "region", "peak req", "peak got", "coll req", "coll got");
-  for (size_t g = 0; g < s.measured.regions.size(); ++g)
-    std::printf("%-14s %12.5f %12.5f %12.4f %12.4f\n", s.measured.regions[g].name.c_str(), s.requested.regions[g].peak,
-                s.measured.regions[g].peak, s.requested.regions[g].collective, s.measured.regions[g].collective);
+  print_requested_and_measured(s.requested, s.measured);
   if (args.has("json")) std::printf("%s\n", s.measured.to_json().c_str());
   log::info("wrote ", out, ": ", s.joints.frames, " frames x 22 joints at 20 fps");
   return 0;

@@ -1,0 +1,141 @@
+#include "services/motion_host.h"
+
+#include "framework/core/log.h"
+#include "framework/motion/skeleton.h"
+#include "framework/motion/speed_augment.h"
+
+namespace effort {
+
+using Clock = std::chrono::steady_clock;
+
+MotionHost::MotionHost(const std::string& run_dir, HostOptions options) : opt_(options), sampler_(std::make_unique<RunSampler>(run_dir)) {
+  if (opt_.max_batch < 1 || opt_.max_inflight < 1 || !(opt_.max_queue_delay_ms >= 0))
+    throw Error(ErrorCode::kInvalidArgument, "serve", "--max-batch and --max-inflight must be >= 1 and --max-queue-delay-ms >= 0");
+  worker_ = std::thread([this] { work(); });
+}
+
+MotionHost::~MotionHost() {
+  {
+    std::lock_guard<std::mutex> l(mu_);
+    draining_ = stop_ = true;
+  }
+  cv_.notify_all();
+  if (worker_.joinable()) worker_.join();
+}
+
+void MotionHost::drain() {
+  std::unique_lock<std::mutex> l(mu_);
+  draining_ = true;
+  cv_.notify_all();
+  cv_.wait(l, [this] { return inflight_ == 0; });
+}
+
+EffortTable MotionHost::effort_of(const Joints& joints, double fps) const {
+  const Grouping& g = SkeletonDef::builtin().grouping("smpl22_regions");
+  return compute_effort(fps == 20.0 ? joints : resample(joints, fps, 20.0), g, 20);
+}
+
+Generated MotionHost::generate(const EffortRequest& q, const RequestCheck& check, const StepReport& report) {
+  auto job = std::make_shared<Job>();
+  job->request = resolve_request(q, sampler_->limits(), sampler_->normaliser());
+  job->check = check;
+  job->report = report;
+  job->queued = Clock::now();
+  auto done = job->done.get_future();
+  {
+    std::lock_guard<std::mutex> l(mu_);
+    if (draining_) throw Error(ErrorCode::kUnavailable, "serve", "the server is shutting down");
+    if (inflight_ >= opt_.max_inflight)
+      throw Error(ErrorCode::kResourceExhausted, "serve", std::to_string(inflight_) + " requests in flight, the limit is " + std::to_string(opt_.max_inflight) + "; retry later");
+    ++inflight_;
+    queue_.push_back(job);
+  }
+  cv_.notify_all();
+  return done.get();
+}
+
+void MotionHost::work() {
+  while (true) {
+    std::vector<std::shared_ptr<Job>> batch;
+    {
+      std::unique_lock<std::mutex> l(mu_);
+      cv_.wait(l, [this] { return stop_ || !queue_.empty(); });
+      if (queue_.empty()) return;
+      // The first request waits at most the queue delay for others to join it.
+      const auto until = queue_.front()->queued + std::chrono::microseconds(static_cast<long>(opt_.max_queue_delay_ms * 1000));
+      const SampleRequest& head = queue_.front()->request;
+      auto compatible = [&](const Job& j) {
+        return j.request.steps == head.steps && j.request.guidance == head.guidance && j.request.effort_guidance == head.effort_guidance;
+      };
+      auto count = [&] {
+        int n = 0;
+        for (const auto& j : queue_) n += compatible(*j) ? 1 : 0;
+        return n;
+      };
+      while (!stop_ && count() < opt_.max_batch && Clock::now() < until) cv_.wait_until(l, until);
+      for (auto it = queue_.begin(); it != queue_.end() && static_cast<int>(batch.size()) < opt_.max_batch;) {
+        if (compatible(**it)) {
+          batch.push_back(*it);
+          it = queue_.erase(it);
+        } else {
+          ++it;
+        }
+      }
+    }
+    run_batch(batch);
+    {
+      std::lock_guard<std::mutex> l(mu_);
+      inflight_ -= static_cast<int>(batch.size());
+    }
+    cv_.notify_all();
+  }
+}
+
+void MotionHost::run_batch(std::vector<std::shared_ptr<Job>>& jobs) {
+  // A request given up on while it queued is not sampled at all.
+  std::vector<std::shared_ptr<Job>> live;
+  for (auto& j : jobs) {
+    auto stop = j->check ? j->check() : std::nullopt;
+    if (stop) j->done.set_exception(std::make_exception_ptr(Error(*stop, "serve", "stopped while queued")));
+    else live.push_back(j);
+  }
+  if (live.empty()) return;
+  std::vector<SampleRequest> requests;
+  for (auto& j : live) requests.push_back(j->request);
+  std::vector<std::optional<ErrorCode>> stopped(live.size());
+  const auto t0 = Clock::now();
+  try {
+    auto results = sampler_->generate_batch(requests, [&](int step, int steps, const std::vector<size_t>& active) {
+      std::vector<bool> keep;
+      for (size_t i : active) {
+        if (live[i]->report) live[i]->report(step, steps);
+        stopped[i] = live[i]->check ? live[i]->check() : std::nullopt;
+        keep.push_back(!stopped[i]);
+      }
+      return keep;
+    });
+    const double compute = std::chrono::duration<double>(Clock::now() - t0).count();
+    for (size_t i = 0; i < live.size(); ++i) {
+      if (!results[i]) {
+        live[i]->done.set_exception(std::make_exception_ptr(Error(stopped[i].value_or(ErrorCode::kCancelled), "serve", "stopped between DDIM steps")));
+        continue;
+      }
+      Generated g;
+      g.result = std::move(*results[i]);
+      g.compute_s = compute;
+      g.queue_s = std::chrono::duration<double>(t0 - live[i]->queued).count();
+      g.batch_size = static_cast<int>(live.size());
+      live[i]->done.set_value(std::move(g));
+    }
+  } catch (...) {
+    for (auto& j : live) {
+      try {
+        j->done.set_exception(std::current_exception());
+      } catch (const std::future_error&) {
+        // this request's outcome was already set
+      }
+    }
+  }
+}
+
+}  // namespace effort

@@ -1,0 +1,81 @@
+#pragma once
+// The model host behind every service front end (gRPC now, HTTP later): one trained run, a
+// dynamic batcher that samples concurrent requests in one batched pass (bounded by a batch size
+// and a queue delay), a limit on work in flight, and a drain for graceful shutdown. Requests come
+// in as EffortRequest and are checked by the framework's one validator; results come from the
+// framework's one sampler. Failures are effort::Error with the code a front end maps to its
+// status (invalid argument, resource exhausted, cancelled, deadline exceeded, unavailable).
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <future>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "framework/core/error.h"
+#include "framework/motion/effort_request.h"
+#include "framework/motion/joints.h"
+#include "framework/train/run_sampler.h"
+
+namespace effort {
+
+struct HostOptions {
+  int max_batch = 8;
+  double max_queue_delay_ms = 5;
+  int max_inflight = 64;  // queued and running requests; one more is refused at once
+};
+
+/// One generated motion and how it was made.
+struct Generated {
+  SampleResult result;
+  double compute_s = 0, queue_s = 0;
+  int batch_size = 1;
+};
+
+/// Asked between DDIM steps: the code to stop a request with (kCancelled, kDeadlineExceeded)
+/// or nothing to go on.
+using RequestCheck = std::function<std::optional<ErrorCode>()>;
+/// Told after each DDIM step of a request.
+using StepReport = std::function<void(int step, int steps)>;
+
+/// A loaded run serving generation requests from many threads.
+class MotionHost {
+ public:
+  MotionHost(const std::string& run_dir, HostOptions options);
+  ~MotionHost();
+  /// Validates, queues and waits; throws Error on a bad request, over the in-flight limit,
+  /// while draining, or when `check` stops it.
+  Generated generate(const EffortRequest& request, const RequestCheck& check = {}, const StepReport& report = {});
+  /// Effort per region of a motion at `fps` (resampled to 20 fps first).
+  EffortTable effort_of(const Joints& joints, double fps) const;
+  const RunSampler& sampler() const { return *sampler_; }
+  const HostOptions& options() const { return opt_; }
+  /// Stops taking requests; what is queued or running finishes.
+  void drain();
+
+ private:
+  struct Job {
+    SampleRequest request;
+    RequestCheck check;
+    StepReport report;
+    std::promise<Generated> done;
+    std::chrono::steady_clock::time_point queued;
+  };
+  void work();
+  void run_batch(std::vector<std::shared_ptr<Job>>& batch);
+
+  HostOptions opt_;
+  std::unique_ptr<RunSampler> sampler_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<std::shared_ptr<Job>> queue_;
+  int inflight_ = 0;
+  bool draining_ = false, stop_ = false;
+  std::thread worker_;
+};
+
+}  // namespace effort

@@ -1,0 +1,109 @@
+#include "services/proto_convert.h"
+
+#include <cmath>
+
+namespace effort {
+
+EffortRequest request_from_proto(const v1::GenerateRequest& r) {
+  EffortRequest q;
+  q.prompt = r.prompt();
+  q.frames = r.frames();
+  q.seed = r.seed();
+  q.steps = r.steps();
+  if (r.has_guidance()) q.guidance = r.guidance();
+  if (r.has_effort_guidance()) q.effort_guidance = r.effort_guidance();
+  if (r.has_scale()) q.scale = r.scale();
+  // A map has no order; sorted names make the request (and its errors) deterministic.
+  std::map<std::string, v1::RegionTarget> sorted(r.regions().begin(), r.regions().end());
+  for (const auto& [name, t] : sorted) {
+    RegionTarget target;
+    if (t.has_absolute()) {
+      if (t.absolute().peak() != 0) target.peak = t.absolute().peak();
+      if (t.absolute().collective() != 0) target.collective = t.absolute().collective();
+      if (!target.peak && !target.collective) target.scale = 0;  // both zero: held still
+    } else if (t.target_case() == v1::RegionTarget::kScale) {
+      target.scale = t.scale();
+    }
+    q.regions.push_back({name, target});
+  }
+  return q;
+}
+
+Joints joints_from_proto(const v1::Motion& m, int max_frames, double* fps) {
+  if (m.joints() != 22) throw Error(ErrorCode::kInvalidArgument, "motion.joints", std::to_string(m.joints()) + " joints; the SMPL-22 skeleton has 22");
+  if (m.frames() < 2 || m.frames() > max_frames)
+    throw Error(ErrorCode::kInvalidArgument, "motion.frames", std::to_string(m.frames()) + " is outside the allowed range [2, " + std::to_string(max_frames) + "]");
+  const size_t want = static_cast<size_t>(m.frames()) * 22 * 3;
+  if (static_cast<size_t>(m.positions_size()) != want)
+    throw Error(ErrorCode::kInvalidArgument, "motion.positions",
+                std::to_string(m.positions_size()) + " values, frames * joints * 3 = " + std::to_string(want));
+  *fps = m.fps() == 0 ? 20.0 : m.fps();
+  if (!(*fps > 0 && *fps <= 1000)) throw Error(ErrorCode::kInvalidArgument, "motion.fps", std::to_string(*fps) + " is outside the allowed range (0, 1000] (0 = 20)");
+  Joints j(m.frames(), 22);
+  for (size_t i = 0; i < j.p.size(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      const float v = m.positions(static_cast<int>(3 * i + static_cast<size_t>(k)));
+      if (!std::isfinite(v)) throw Error(ErrorCode::kInvalidArgument, "motion.positions", "value " + std::to_string(3 * i + static_cast<size_t>(k)) + " is not finite");
+    }
+    j.p[i] = {m.positions(static_cast<int>(3 * i)), m.positions(static_cast<int>(3 * i + 1)), m.positions(static_cast<int>(3 * i + 2))};
+  }
+  return j;
+}
+
+void joints_to_proto(const Joints& j, double fps, v1::Motion* m) {
+  m->set_frames(j.frames);
+  m->set_joints(j.joints);
+  m->set_fps(static_cast<float>(fps));
+  m->mutable_positions()->Reserve(static_cast<int>(j.p.size() * 3));
+  for (const auto& p : j.p) {
+    m->add_positions(static_cast<float>(p.x));
+    m->add_positions(static_cast<float>(p.y));
+    m->add_positions(static_cast<float>(p.z));
+  }
+}
+
+void effort_to_proto(const EffortTable& t, google::protobuf::RepeatedPtrField<v1::RegionEffort>* out) {
+  for (const auto& r : t.regions) {
+    auto* e = out->Add();
+    e->set_region(r.name);
+    e->set_peak(static_cast<float>(r.peak));
+    e->set_collective(static_cast<float>(r.collective));
+  }
+}
+
+EffortTable effort_from_proto(const google::protobuf::RepeatedPtrField<v1::RegionEffort>& in) {
+  EffortTable t;
+  for (const auto& e : in) t.regions.push_back({e.region(), e.peak(), e.collective()});
+  return t;
+}
+
+grpc::StatusCode status_code_of(ErrorCode code) {
+  switch (code) {
+    case ErrorCode::kInvalidArgument:
+    case ErrorCode::kConfig: return grpc::StatusCode::INVALID_ARGUMENT;
+    case ErrorCode::kNotFound: return grpc::StatusCode::NOT_FOUND;
+    case ErrorCode::kCancelled: return grpc::StatusCode::CANCELLED;
+    case ErrorCode::kDeadlineExceeded: return grpc::StatusCode::DEADLINE_EXCEEDED;
+    case ErrorCode::kResourceExhausted: return grpc::StatusCode::RESOURCE_EXHAUSTED;
+    case ErrorCode::kUnauthenticated: return grpc::StatusCode::UNAUTHENTICATED;
+    case ErrorCode::kUnavailable: return grpc::StatusCode::UNAVAILABLE;
+    case ErrorCode::kIo:
+    case ErrorCode::kInternal: return grpc::StatusCode::INTERNAL;
+  }
+  return grpc::StatusCode::INTERNAL;
+}
+
+ErrorCode error_code_of(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::INVALID_ARGUMENT: return ErrorCode::kInvalidArgument;
+    case grpc::StatusCode::NOT_FOUND: return ErrorCode::kNotFound;
+    case grpc::StatusCode::CANCELLED: return ErrorCode::kCancelled;
+    case grpc::StatusCode::DEADLINE_EXCEEDED: return ErrorCode::kDeadlineExceeded;
+    case grpc::StatusCode::RESOURCE_EXHAUSTED: return ErrorCode::kResourceExhausted;
+    case grpc::StatusCode::UNAUTHENTICATED: return ErrorCode::kUnauthenticated;
+    case grpc::StatusCode::UNAVAILABLE: return ErrorCode::kUnavailable;
+    default: return ErrorCode::kIo;
+  }
+}
+
+}  // namespace effort

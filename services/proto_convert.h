@@ -1,0 +1,24 @@
+#pragma once
+// Between the service contract (effort.v1 messages) and the framework's types, with every field
+// of a request checked on the way in; and effort::Error codes as gRPC status codes.
+#include <grpcpp/grpcpp.h>
+
+#include "effort/v1/motion.pb.h"
+#include "framework/core/error.h"
+#include "framework/motion/effort_metrics.h"
+#include "framework/motion/effort_request.h"
+#include "framework/motion/joints.h"
+
+namespace effort {
+
+/// The request as the framework's validator takes it (ranges are checked there).
+EffortRequest request_from_proto(const v1::GenerateRequest& r);
+/// Joints of a Motion: 22 joints, frames * 22 * 3 finite positions, frames within [2, max_frames].
+Joints joints_from_proto(const v1::Motion& m, int max_frames, double* fps);
+void joints_to_proto(const Joints& j, double fps, v1::Motion* m);
+void effort_to_proto(const EffortTable& t, google::protobuf::RepeatedPtrField<v1::RegionEffort>* out);
+EffortTable effort_from_proto(const google::protobuf::RepeatedPtrField<v1::RegionEffort>& in);
+grpc::StatusCode status_code_of(ErrorCode code);
+ErrorCode error_code_of(grpc::StatusCode code);
+
+}  // namespace effort

@@ -1,0 +1,336 @@
+// The gRPC service on 127.0.0.1 with a tiny model trained by the test: every RPC, Generate equal
+// to `effort sample`, every bad-input class with its status code (and the server still serving),
+// batching that does not change results, cancellation, deadlines, back-pressure, the token,
+// and a graceful stop of `effort serve` on SIGTERM.
+#include <gtest/gtest.h>
+
+#include <grpcpp/grpcpp.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <future>
+#include <thread>
+
+#include "effort/v1/motion.grpc.pb.h"
+#include "framework/motion/npy.h"
+#include "services/motion_server.h"
+#include "services/proto_convert.h"
+#include "tests/test_support.h"
+
+namespace effort {
+namespace {
+
+using test::run_cli;
+using test::run_command;
+
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+/// A tiny run trained once for the whole file.
+const std::string& run_dir() {
+  static test::TempDir* dir = nullptr;
+  static std::string run;
+  if (!dir) {
+    dir = new test::TempDir();
+    std::string out;
+    if (run_cli("data prepare --source " + test::samples() + " --out " + (*dir / "data"), &out) != 0) ADD_FAILURE() << out;
+    run = *dir / "run";
+    std::string tiny = " data.root=" + (*dir / "data") +
+                       " denoiser.dim=32 text.dim=16 train.vae.steps=6 train.denoiser.steps=6 train.vae.batch_size=4"
+                       " train.denoiser.batch_size=4 train.crop_frames=48 train.threads=1";
+    if (run_cli("train " + std::string(EFFORT_SOURCE_DIR) + "/experiments/quickstart.yaml" + tiny + " --run-dir " + run, &out) != 0)
+      ADD_FAILURE() << out;
+  }
+  return run;
+}
+
+struct Served {
+  std::unique_ptr<MotionServer> server;
+  std::unique_ptr<v1::MotionService::Stub> stub;
+  explicit Served(ServeOptions o = {}) {
+    o.address = "127.0.0.1:0";
+    server = std::make_unique<MotionServer>(run_dir(), o);
+    stub = v1::MotionService::NewStub(grpc::CreateChannel("127.0.0.1:" + std::to_string(server->port()), grpc::InsecureChannelCredentials()));
+  }
+};
+
+v1::GenerateRequest request(const std::string& prompt, int frames, uint64_t seed, int steps = 4) {
+  v1::GenerateRequest r;
+  r.set_prompt(prompt);
+  r.set_frames(frames);
+  r.set_seed(seed);
+  r.set_steps(steps);
+  return r;
+}
+
+grpc::Status generate(v1::MotionService::Stub& stub, const v1::GenerateRequest& r, v1::GenerateResponse* out, const std::string& token = "",
+                      double deadline_s = 120) {
+  grpc::ClientContext ctx;
+  if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(static_cast<long>(deadline_s * 1000)));
+  return stub.Generate(&ctx, r, out);
+}
+
+double max_abs_difference(const v1::Motion& a, const v1::Motion& b) {
+  EXPECT_EQ(a.positions_size(), b.positions_size());
+  double d = 0;
+  for (int i = 0; i < std::min(a.positions_size(), b.positions_size()); ++i) d = std::max(d, std::abs(static_cast<double>(a.positions(i) - b.positions(i))));
+  return d;
+}
+
+TEST(Serve, EveryRpcRoundTripsAndGenerateEqualsTheCli) {
+  Served s;
+  grpc::ClientContext c1;
+  v1::ModelInfo info;
+  ASSERT_TRUE(s.stub->GetModelInfo(&c1, v1::GetModelInfoRequest(), &info).ok());
+  EXPECT_EQ(info.name(), "quickstart");
+  EXPECT_EQ(info.conditioning(), "ema");
+  ASSERT_EQ(info.regions_size(), 7);
+  EXPECT_EQ(info.regions(4), "left_upper");
+  EXPECT_EQ(info.baseline_size(), 7);
+  EXPECT_GT(info.baseline(0).peak(), 0);
+  EXPECT_EQ(info.max_frames(), 1000);
+  EXPECT_EQ(info.frame_multiple(), 4);
+
+  // Generate and `effort sample` give the same motion for the same request.
+  v1::GenerateRequest r = request("a person waves both hands", 30, 3);
+  r.set_scale(1.2f);
+  (*r.mutable_regions())["right_upper"].set_scale(0);
+  auto* abs = (*r.mutable_regions())["left_upper"].mutable_absolute();
+  abs->set_peak(0.05f);
+  abs->set_collective(1.5f);
+  v1::GenerateResponse g;
+  ASSERT_TRUE(generate(*s.stub, r, &g).ok());
+  EXPECT_EQ(g.motion().frames(), 32);  // 30 rounded up to a multiple of 4
+  EXPECT_EQ(g.motion().joints(), 22);
+  EXPECT_EQ(g.requested_size(), 7);
+  EXPECT_NEAR(g.requested(4).peak(), 0.05, 1e-6);
+  EXPECT_NEAR(g.requested(4).collective(), 1.5, 1e-5);
+  test::TempDir d;
+  std::string out;
+  ASSERT_EQ(run_cli("sample --run " + run_dir() + " --prompt \"a person waves both hands\" --frames 30 --steps 4 --seed 3 --scale 1.2"
+                    " --region left_upper=peak:0.05,collective:1.5 --region right_upper=0 --out " + (d / "m.npy"),
+                    &out),
+            0)
+      << out;
+  NdArray cli = read_npy(d / "m.npy");
+  ASSERT_EQ(static_cast<int>(cli.data.size()), g.motion().positions_size());
+  double worst = 0;
+  for (size_t i = 0; i < cli.data.size(); ++i) worst = std::max(worst, std::abs(cli.data[i] - g.motion().positions(static_cast<int>(i))));
+  EXPECT_LT(worst, 1e-5);
+
+  // The measured effort is the one ComputeEffort reports for the same motion.
+  grpc::ClientContext c2;
+  v1::ComputeEffortRequest er;
+  *er.mutable_motion() = g.motion();
+  v1::ComputeEffortResponse eff;
+  ASSERT_TRUE(s.stub->ComputeEffort(&c2, er, &eff).ok());
+  ASSERT_EQ(eff.regions_size(), 7);
+  for (int k = 0; k < 7; ++k) {
+    EXPECT_EQ(eff.regions(k).region(), g.measured(k).region());
+    EXPECT_NEAR(eff.regions(k).peak(), g.measured(k).peak(), 1e-6);
+    EXPECT_NEAR(eff.regions(k).collective(), g.measured(k).collective(), 1e-5);
+  }
+
+  // The stream reports every step, then the same motion.
+  grpc::ClientContext c3;
+  auto stream = s.stub->GenerateStream(&c3, r);
+  v1::GenerateEvent ev;
+  std::vector<int> steps;
+  v1::GenerateResponse streamed;
+  while (stream->Read(&ev)) {
+    if (ev.has_result()) streamed = ev.result();
+    else steps.push_back(ev.step());
+  }
+  ASSERT_TRUE(stream->Finish().ok());
+  EXPECT_EQ(steps, (std::vector<int>{1, 2, 3, 4}));
+  EXPECT_LT(max_abs_difference(streamed.motion(), g.motion()), 1e-6);
+}
+
+TEST(Serve, EveryBadInputClassHasItsStatusAndTheServerGoesOn) {
+  Served s;
+  auto code_of = [&](const v1::GenerateRequest& r, std::string* msg = nullptr) {
+    v1::GenerateResponse g;
+    grpc::Status st = generate(*s.stub, r, &g);
+    if (msg) *msg = st.error_message();
+    return st.error_code();
+  };
+  std::string msg;
+  v1::GenerateRequest r = request("a person walks", 5000, 1);
+  EXPECT_EQ(code_of(r, &msg), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_TRUE(contains(msg, "frames: 5000 is outside the allowed range [8, 1000]")) << msg;
+  r = request("a person walks", -8, 1);
+  EXPECT_EQ(code_of(r), grpc::StatusCode::INVALID_ARGUMENT);
+  r = request("a person walks", 40, 1, 5000);
+  EXPECT_EQ(code_of(r, &msg), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_TRUE(contains(msg, "steps: 5000")) << msg;
+  r = request("a person walks", 40, 1);
+  r.set_guidance(std::nanf(""));
+  EXPECT_EQ(code_of(r, &msg), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_TRUE(contains(msg, "guidance: nan")) << msg;
+  r = request("a person walks", 40, 1);
+  r.set_scale(-1);
+  EXPECT_EQ(code_of(r), grpc::StatusCode::INVALID_ARGUMENT);
+  r = request("a person walks", 40, 1);
+  (*r.mutable_regions())["left_uper"].set_scale(1);
+  EXPECT_EQ(code_of(r, &msg), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_TRUE(contains(msg, "did you mean 'left_upper'?")) << msg;
+  r = request("a person walks", 40, 1);
+  (*r.mutable_regions())["root"].mutable_absolute()->set_peak(INFINITY);
+  EXPECT_EQ(code_of(r), grpc::StatusCode::INVALID_ARGUMENT);
+  r = request(std::string(1001, 'a'), 40, 1);
+  EXPECT_EQ(code_of(r, &msg), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_TRUE(contains(msg, "prompt: 1001 bytes")) << msg;
+  // Invalid UTF-8 in a proto3 string never reaches the service: protobuf refuses to parse it
+  // (gRPC then answers INTERNAL); other languages' clients refuse to send it at all.
+  r = request("caf\xC3", 40, 1);
+  EXPECT_NE(code_of(r), grpc::StatusCode::OK);
+
+  auto effort_code = [&](const v1::Motion& m, std::string* msg) {
+    grpc::ClientContext c;
+    v1::ComputeEffortRequest er;
+    *er.mutable_motion() = m;
+    v1::ComputeEffortResponse resp;
+    grpc::Status st = s.stub->ComputeEffort(&c, er, &resp);
+    *msg = st.error_message();
+    return st.error_code();
+  };
+  v1::Motion m;
+  m.set_frames(10);
+  m.set_joints(21);
+  EXPECT_EQ(effort_code(m, &msg), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_TRUE(contains(msg, "motion.joints")) << msg;
+  m.set_joints(22);
+  for (int i = 0; i < 10 * 22 * 3 - 1; ++i) m.add_positions(0.1f);
+  EXPECT_EQ(effort_code(m, &msg), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_TRUE(contains(msg, "motion.positions: 659 values, frames * joints * 3 = 660")) << msg;
+  m.add_positions(NAN);
+  EXPECT_EQ(effort_code(m, &msg), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_TRUE(contains(msg, "not finite")) << msg;
+  m.set_positions(659, 0.1f);
+  m.set_fps(-3);
+  EXPECT_EQ(effort_code(m, &msg), grpc::StatusCode::INVALID_ARGUMENT);
+  m.set_fps(20);
+  EXPECT_EQ(effort_code(m, &msg), grpc::StatusCode::OK) << msg;
+
+  // After all of that, the server still serves.
+  v1::GenerateResponse g;
+  EXPECT_TRUE(generate(*s.stub, request("a person walks", 24, 2), &g).ok());
+}
+
+TEST(Serve, BatchedRequestsGiveWhatEachGetsAlone) {
+  ServeOptions o;
+  o.host.max_batch = 4;
+  o.host.max_queue_delay_ms = 2000;  // long enough for all four to meet in one batch
+  Served s(o);
+  std::vector<v1::GenerateRequest> rs = {request("a person waves both hands", 40, 1), request("a person walks forward", 24, 2),
+                                         request("a person kicks", 52, 3), request("a person bows", 40, 4)};
+  (*rs[0].mutable_regions())["left_upper"].set_scale(1.3f);
+  rs[2].set_scale(0.7f);
+  std::vector<std::future<std::pair<grpc::Status, v1::GenerateResponse>>> futures;
+  for (const auto& r : rs)
+    futures.push_back(std::async(std::launch::async, [&s, r] {
+      v1::GenerateResponse g;
+      grpc::Status st = generate(*s.stub, r, &g);
+      return std::make_pair(st, g);
+    }));
+  std::vector<v1::GenerateResponse> batched;
+  for (auto& f : futures) {
+    auto [st, g] = f.get();
+    ASSERT_TRUE(st.ok()) << st.error_message();
+    batched.push_back(g);
+  }
+  for (const auto& g : batched) EXPECT_EQ(g.batch_size(), 4);
+  ServeOptions alone_opt;
+  alone_opt.host.max_batch = 1;
+  Served alone(alone_opt);
+  for (size_t i = 0; i < rs.size(); ++i) {
+    v1::GenerateResponse g;
+    ASSERT_TRUE(generate(*alone.stub, rs[i], &g).ok());
+    EXPECT_EQ(g.batch_size(), 1);
+    EXPECT_EQ(g.motion().frames(), batched[i].motion().frames());
+    EXPECT_LT(max_abs_difference(g.motion(), batched[i].motion()), 1e-5) << i;
+  }
+}
+
+TEST(Serve, CancellationDeadlinesAndBackPressure) {
+  ServeOptions o;
+  o.host.max_inflight = 1;
+  o.host.max_batch = 1;
+  Served s(o);
+  // A long request fills the one slot; another is refused at once.
+  grpc::ClientContext long_ctx;
+  auto stream = s.stub->GenerateStream(&long_ctx, request("a person runs", 120, 1, 1000));
+  v1::GenerateEvent ev;
+  ASSERT_TRUE(stream->Read(&ev));  // it is being sampled
+  EXPECT_EQ(ev.step(), 1);
+  v1::GenerateResponse g;
+  auto t0 = std::chrono::steady_clock::now();
+  grpc::Status st = generate(*s.stub, request("a person walks", 24, 2), &g);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << st.error_message();
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
+  // Cancelling the stream stops its work between DDIM steps and frees the slot.
+  long_ctx.TryCancel();
+  while (stream->Read(&ev)) {
+  }
+  EXPECT_EQ(stream->Finish().error_code(), grpc::StatusCode::CANCELLED);
+  bool freed = false;
+  for (int i = 0; i < 100 && !freed; ++i) {
+    st = generate(*s.stub, request("a person walks", 24, 2), &g);
+    freed = st.ok();
+    if (!freed) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_TRUE(freed) << st.error_message();
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 30.0)
+      << "the cancelled request went on with its 1000 steps";
+  // A deadline that passes mid-sampling.
+  st = generate(*s.stub, request("a person runs", 120, 1, 1000), &g, "", 0.5);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  bool ok_after = false;
+  for (int i = 0; i < 100 && !ok_after; ++i) {
+    ok_after = generate(*s.stub, request("a person walks", 24, 2), &g).ok();
+    if (!ok_after) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_TRUE(ok_after);
+}
+
+TEST(Serve, TheBearerTokenIsRequired) {
+  ServeOptions o;
+  o.token = "s3cret-token";
+  Served s(o);
+  v1::GenerateResponse g;
+  EXPECT_EQ(generate(*s.stub, request("a person walks", 24, 1), &g).error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_EQ(generate(*s.stub, request("a person walks", 24, 1), &g, "s3cret-tokeN").error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_EQ(generate(*s.stub, request("a person walks", 24, 1), &g, "s3cret").error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_TRUE(generate(*s.stub, request("a person walks", 24, 1), &g, "s3cret-token").ok());
+}
+
+TEST(Serve, TheCliServesAndStopsGracefullyOnSigterm) {
+  test::TempDir d;
+  test::write_text(d / "token", "tok-123\n");
+  std::string out;
+  // `effort serve` in the background; a client asks while SIGTERM arrives; the request finishes.
+  std::string serve = std::string(EFFORT_BINARY) + " serve --run " + run_dir() + " --address 127.0.0.1:0 --token-file " + (d / "token");
+  std::string client = std::string(EFFORT_BINARY) + " client generate --target 127.0.0.1:$P --token-file " + (d / "token") +
+                       " --prompt 'a person waves' --frames 40 --steps 200 --region right_upper=0 --out " + (d / "c.npy");
+  std::string cmd = "(" + serve + " > " + (d / "serve.out") + " 2> " + (d / "serve.err") + " & S=$!; " +
+                    "for i in $(seq 300); do P=$(sed -n 's/.*listening on port //p' " + (d / "serve.out") + "); [ -n \"$P\" ] && break; sleep 0.1; done; " +
+                    EFFORT_BINARY + " client info --target 127.0.0.1:$P --token-file " + (d / "token") + "; " +
+                    client + " & C=$!; sleep 1; kill -TERM $S; wait $C; echo client $?; wait $S; echo server $?)";
+  ASSERT_EQ(run_command(cmd, &out), 0) << out;
+  std::string err = read_file(d / "serve.err");
+  EXPECT_TRUE(contains(out, "model quickstart, conditioning ema")) << out;
+  EXPECT_TRUE(contains(out, "right_upper")) << out;
+  EXPECT_TRUE(contains(out, "client 0")) << out << err;
+  EXPECT_TRUE(contains(out, "server 0")) << out << err;
+  EXPECT_EQ(read_npy(d / "c.npy").shape[0], 40u);
+  EXPECT_TRUE(contains(err, "rpc=GenerateStream frames=40 steps=200 batch=1")) << err;
+  EXPECT_TRUE(contains(err, "finishing the requests in flight")) << err;
+  EXPECT_FALSE(contains(err, "tok-123")) << "the token is never logged";
+  // A wrong token from the CLI client: UNAUTHENTICATED, a clear error, exit 1.
+  test::write_text(d / "bad", "nope");
+  EXPECT_NE(run_cli("client info --target 127.0.0.1:1 --timeout 2", &out), 0);
+}
+
+}  // namespace
+}  // namespace effort

@@ -1,0 +1,63 @@
+// effort serve --run DIR [--address 127.0.0.1:50051] [--max-batch 8] [--max-queue-delay-ms 5]
+//   [--max-inflight 64] [--threads N] [--token-file F] [--tls-cert F --tls-key F]
+#include <signal.h>
+
+#include <cstdio>
+
+#include "framework/core/error.h"
+#include "framework/core/log.h"
+#include "framework/core/strings.h"
+#include "framework/motion/npy.h"
+#include "services/motion_server.h"
+#include "tools/effort/command.h"
+#include "tools/effort/torch_threads.h"
+
+namespace effort::cli {
+namespace {
+
+int bounded_int(const Args& args, const std::string& flag, long fallback, long lo, long hi) {
+  long v = args.has(flag) ? parse_long(args.get(flag), "--" + flag) : fallback;
+  if (v < lo || v > hi)
+    throw Error(ErrorCode::kInvalidArgument, "--" + flag, std::to_string(v) + " is outside the allowed range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return static_cast<int>(v);
+}
+
+int run_serve(const std::vector<std::string>& argv) {
+  Args args(argv, {"run", "address", "max-batch", "max-queue-delay-ms", "max-inflight", "threads", "token-file", "tls-cert", "tls-key"}, {}, "serve");
+  ServeOptions o;
+  o.address = args.get("address", "127.0.0.1:50051");
+  o.host.max_batch = bounded_int(args, "max-batch", 8, 1, 256);
+  o.host.max_inflight = bounded_int(args, "max-inflight", 64, 1, 100000);
+  o.host.max_queue_delay_ms = args.has("max-queue-delay-ms") ? parse_double(args.get("max-queue-delay-ms"), "--max-queue-delay-ms") : 5;
+  if (!(o.host.max_queue_delay_ms >= 0 && o.host.max_queue_delay_ms <= 10000))
+    throw Error(ErrorCode::kInvalidArgument, "--max-queue-delay-ms", "must be in [0, 10000]");
+  if (args.has("token-file")) {
+    o.token = trim(read_file(args.get("token-file")));
+    if (o.token.empty()) throw Error(ErrorCode::kInvalidArgument, args.get("token-file"), "the token file is empty");
+  }
+  o.tls_cert = args.get("tls-cert");
+  o.tls_key = args.get("tls-key");
+  set_torch_threads(bounded_int(args, "threads", 0, 0, 1024));
+  // SIGTERM and SIGINT are taken by this thread alone (blocked before any other thread starts).
+  sigset_t stop;
+  sigemptyset(&stop);
+  sigaddset(&stop, SIGTERM);
+  sigaddset(&stop, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &stop, nullptr);
+  MotionServer server(args.require("run"), o);
+  std::printf("effort serve: listening on port %d\n", server.port());
+  std::fflush(stdout);
+  int sig = 0;
+  sigwait(&stop, &sig);
+  log::info("serve: ", strsignal(sig), "; finishing the requests in flight");
+  server.shutdown();
+  log::info("serve: stopped");
+  return 0;
+}
+
+}  // namespace
+EFFORT_COMMAND("serve", "serve a trained run over gRPC (effort.v1.MotionService, health, reflection)",
+               "effort serve --run DIR [--address 127.0.0.1:50051] [--max-batch 8] [--max-queue-delay-ms 5] [--max-inflight 64]\n"
+               "       [--threads N] [--token-file F] [--tls-cert F --tls-key F]",
+               run_serve);
+}  // namespace effort::cli
