@@ -1,6 +1,8 @@
 // The effort binary end to end: every bad input gives a clear message and a non-zero exit.
 #include <gtest/gtest.h>
 
+#include <sstream>
+
 #include <filesystem>
 #include <limits>
 
@@ -78,6 +80,34 @@ TEST(Cli, MotionCommandsRoundTripARealClip) {
   EXPECT_EQ(read_npy(d / "j.npy").shape, (std::vector<size_t>{180, 22, 3}));
   ASSERT_EQ(run_cli("effort " + (d / "j.npy") + " --grouping salad_effective", &out), 0) << out;
   EXPECT_TRUE(contains(out, "left_upper")) << out;
+}
+
+TEST(Cli, EveryCommandPrintsItsUsageOnHelp) {
+  std::string list;
+  ASSERT_EQ(run_cli("--help", &list), 0) << list;
+  std::vector<std::string> names;
+  std::istringstream in(list);
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("  ", 0) != 0) continue;
+    auto end = line.find("  ", 2);
+    names.push_back(line.substr(2, end - 2));
+  }
+  ASSERT_GE(names.size(), 15u) << list;
+  // Every command on --help; -h on a few (each start of the binary costs about a second here).
+  for (const auto& n : names) {
+    for (const char* flag : {"--help", "-h"}) {
+      if (std::string(flag) == "-h" && n != "train" && n != "data prepare" && n != "serve") continue;
+      std::string out;
+      EXPECT_EQ(run_cli(n + " " + flag, &out), 0) << n << " " << flag << "\n" << out;
+      EXPECT_EQ(out.rfind("usage: effort " + n, 0), 0u) << n << " " << flag << "\n" << out;
+    }
+  }
+  std::string out;
+  EXPECT_EQ(run_cli("help data prepare", &out), 0);
+  EXPECT_EQ(run_cli("help data", &out), 0);
+  EXPECT_TRUE(out.find("usage: effort data prepare") != std::string::npos) << out;
+  EXPECT_EQ(run_cli("help smaple", &out), 2);
+  EXPECT_TRUE(out.find("unknown command 'smaple', did you mean 'sample'?") != std::string::npos) << out;
 }
 
 TEST(Cli, BadInputsFailWithClearMessages) {

@@ -34,6 +34,18 @@ int main(int argc, char** argv) {
         std::printf("usage: %s\n\n%s\n", it->second.usage.c_str(), it->second.summary.c_str());
         return 0;
       }
+      // A group's first word ("effort help data") shows the usage of each command in it.
+      bool group = false;
+      for (const auto& [n, c] : cmds)
+        if (n.rfind(args[1] + " ", 0) == 0) {
+          std::printf("usage: %s\n  %s\n\n", c.usage.c_str(), c.summary.c_str());
+          group = true;
+        }
+      if (group) return 0;
+      std::vector<std::string> names;
+      for (const auto& kv : cmds) names.push_back(kv.first);
+      std::fprintf(stderr, "effort help: unknown command '%s'%s\n", name.c_str(), effort::did_you_mean(name, names).c_str());
+      return 2;
     }
     usage();
     return args.empty() ? 2 : 0;
@@ -57,8 +69,14 @@ int main(int argc, char** argv) {
     usage();
     return 2;
   }
+  std::vector<std::string> rest(args.begin() + static_cast<long>(consumed), args.end());
+  for (const auto& a : rest)
+    if (a == "--help" || a == "-h") {
+      std::printf("usage: %s\n\n%s\n", cmd->usage.c_str(), cmd->summary.c_str());
+      return 0;
+    }
   try {
-    return cmd->run(std::vector<std::string>(args.begin() + static_cast<long>(consumed), args.end()));
+    return cmd->run(rest);
   } catch (const effort::Error& e) {
     effort::log::error(e.what());
     return e.exit_code();
