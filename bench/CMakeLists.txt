@@ -7,3 +7,9 @@ target_compile_definitions(train_step_bench PRIVATE EFFORT_SOURCE_DIR="${CMAKE_S
 add_executable(dist_step_bench dist_step_bench.cpp)
 target_link_libraries(dist_step_bench PRIVATE effort_framework effort_torch effort_plugins effort_torch_plugins)
 effort_use_torch(dist_step_bench)
+
+if(EFFORT_WITH_GRPC)
+  add_executable(serve_bench serve_bench.cpp)
+  target_link_libraries(serve_bench PRIVATE effort_framework effort_torch effort_plugins effort_torch_plugins effort_services)
+  effort_use_torch(serve_bench)
+endif()

@@ -63,18 +63,15 @@ void MotionHost::work() {
       if (queue_.empty()) return;
       // The first request waits at most the queue delay for others to join it.
       const auto until = queue_.front()->queued + std::chrono::microseconds(static_cast<long>(opt_.max_queue_delay_ms * 1000));
-      const SampleRequest& head = queue_.front()->request;
-      auto compatible = [&](const Job& j) {
-        return j.request.steps == head.steps && j.request.guidance == head.guidance && j.request.effort_guidance == head.effort_guidance;
-      };
+      const SampleRequest head = queue_.front()->request;
       auto count = [&] {
         int n = 0;
-        for (const auto& j : queue_) n += compatible(*j) ? 1 : 0;
+        for (const auto& j : queue_) n += RunSampler::same_batch(j->request, head) ? 1 : 0;
         return n;
       };
       while (!stop_ && count() < opt_.max_batch && Clock::now() < until) cv_.wait_until(l, until);
       for (auto it = queue_.begin(); it != queue_.end() && static_cast<int>(batch.size()) < opt_.max_batch;) {
-        if (compatible(**it)) {
+        if (RunSampler::same_batch((*it)->request, head)) {
           batch.push_back(*it);
           it = queue_.erase(it);
         } else {
@@ -83,58 +80,77 @@ void MotionHost::work() {
       }
     }
     run_batch(batch);
-    {
-      std::lock_guard<std::mutex> l(mu_);
-      inflight_ -= static_cast<int>(batch.size());
-    }
-    cv_.notify_all();
   }
 }
 
-void MotionHost::run_batch(std::vector<std::shared_ptr<Job>>& jobs) {
-  // A request given up on while it queued is not sampled at all.
-  std::vector<std::shared_ptr<Job>> live;
-  for (auto& j : jobs) {
-    auto stop = j->check ? j->check() : std::nullopt;
-    if (stop) j->done.set_exception(std::make_exception_ptr(Error(*stop, "serve", "stopped while queued")));
-    else live.push_back(j);
+void MotionHost::finish(Job& job, std::exception_ptr error, Generated* result) {
+  if (job.finished) return;
+  job.finished = true;
+  if (error) job.done.set_exception(error);
+  else job.done.set_value(std::move(*result));
+  {
+    std::lock_guard<std::mutex> l(mu_);
+    --inflight_;
   }
-  if (live.empty()) return;
-  std::vector<SampleRequest> requests;
-  for (auto& j : live) requests.push_back(j->request);
-  std::vector<std::optional<ErrorCode>> stopped(live.size());
-  const auto t0 = Clock::now();
+  cv_.notify_all();
+}
+
+void MotionHost::sweep_queue() {
+  // Requests given up on while they wait behind a running batch leave the queue (and free
+  // their slot) at once, not when the batch ends.
+  std::vector<std::pair<std::shared_ptr<Job>, ErrorCode>> gone;
+  {
+    std::lock_guard<std::mutex> l(mu_);
+    for (auto it = queue_.begin(); it != queue_.end();) {
+      auto stop = (*it)->check ? (*it)->check() : std::nullopt;
+      if (stop) {
+        gone.push_back({*it, *stop});
+        it = queue_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+  }
+  for (auto& [job, code] : gone) finish(*job, std::make_exception_ptr(Error(code, "serve", "stopped while queued")), nullptr);
+}
+
+void MotionHost::run_batch(std::vector<std::shared_ptr<Job>>& jobs) {
+  std::vector<std::shared_ptr<Job>> live;
   try {
+    // A request given up on while it queued is not sampled at all.
+    for (auto& j : jobs) {
+      auto stop = j->check ? j->check() : std::nullopt;
+      if (stop) finish(*j, std::make_exception_ptr(Error(*stop, "serve", "stopped while queued")), nullptr);
+      else live.push_back(j);
+    }
+    if (live.empty()) return;
+    std::vector<SampleRequest> requests;
+    for (auto& j : live) requests.push_back(j->request);
+    const auto t0 = Clock::now();
     auto results = sampler_->generate_batch(requests, [&](int step, int steps, const std::vector<size_t>& active) {
       std::vector<bool> keep;
       for (size_t i : active) {
         if (live[i]->report) live[i]->report(step, steps);
-        stopped[i] = live[i]->check ? live[i]->check() : std::nullopt;
-        keep.push_back(!stopped[i]);
+        auto stop = live[i]->check ? live[i]->check() : std::nullopt;
+        // A stopped request is answered now and its slot freed; the batch goes on without it.
+        if (stop) finish(*live[i], std::make_exception_ptr(Error(*stop, "serve", "stopped after DDIM step " + std::to_string(step))), nullptr);
+        keep.push_back(!stop);
       }
+      sweep_queue();
       return keep;
     });
     const double compute = std::chrono::duration<double>(Clock::now() - t0).count();
     for (size_t i = 0; i < live.size(); ++i) {
-      if (!results[i]) {
-        live[i]->done.set_exception(std::make_exception_ptr(Error(stopped[i].value_or(ErrorCode::kCancelled), "serve", "stopped between DDIM steps")));
-        continue;
-      }
+      if (!results[i]) continue;  // answered when it stopped
       Generated g;
       g.result = std::move(*results[i]);
       g.compute_s = compute;
       g.queue_s = std::chrono::duration<double>(t0 - live[i]->queued).count();
       g.batch_size = static_cast<int>(live.size());
-      live[i]->done.set_value(std::move(g));
+      finish(*live[i], nullptr, &g);
     }
   } catch (...) {
-    for (auto& j : live) {
-      try {
-        j->done.set_exception(std::current_exception());
-      } catch (const std::future_error&) {
-        // this request's outcome was already set
-      }
-    }
+    for (auto& j : jobs) finish(*j, std::current_exception(), nullptr);
   }
 }
 

@@ -64,9 +64,13 @@ class MotionHost {
     StepReport report;
     std::promise<Generated> done;
     std::chrono::steady_clock::time_point queued;
+    bool finished = false;  // its outcome is set and its slot freed (by the worker thread only)
   };
   void work();
   void run_batch(std::vector<std::shared_ptr<Job>>& batch);
+  /// Sets a job's outcome (an error, or the result) once, and frees its in-flight slot.
+  void finish(Job& job, std::exception_ptr error, Generated* result);
+  void sweep_queue();
 
   HostOptions opt_;
   std::unique_ptr<RunSampler> sampler_;

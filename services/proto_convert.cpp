@@ -18,9 +18,13 @@ EffortRequest request_from_proto(const v1::GenerateRequest& r) {
   for (const auto& [name, t] : sorted) {
     RegionTarget target;
     if (t.has_absolute()) {
+      // proto3 cannot tell an absolute 0 from an unset one: 0 means unset, and a region is held
+      // still with scale 0.
       if (t.absolute().peak() != 0) target.peak = t.absolute().peak();
       if (t.absolute().collective() != 0) target.collective = t.absolute().collective();
-      if (!target.peak && !target.collective) target.scale = 0;  // both zero: held still
+      if (!target.peak && !target.collective)
+        throw Error(ErrorCode::kInvalidArgument, "regions[" + name + "].absolute",
+                    "gives neither peak nor collective (0 means unset; hold a region still with scale 0)");
     } else if (t.target_case() == v1::RegionTarget::kScale) {
       target.scale = t.scale();
     }
@@ -38,7 +42,13 @@ Joints joints_from_proto(const v1::Motion& m, int max_frames, double* fps) {
     throw Error(ErrorCode::kInvalidArgument, "motion.positions",
                 std::to_string(m.positions_size()) + " values, frames * joints * 3 = " + std::to_string(want));
   *fps = m.fps() == 0 ? 20.0 : m.fps();
-  if (!(*fps > 0 && *fps <= 1000)) throw Error(ErrorCode::kInvalidArgument, "motion.fps", std::to_string(*fps) + " is outside the allowed range (0, 1000] (0 = 20)");
+  if (!(*fps >= 1 && *fps <= 1000)) throw Error(ErrorCode::kInvalidArgument, "motion.fps", std::to_string(*fps) + " is outside the allowed range [1, 1000] (0 = 20)");
+  // The metrics are taken at 20 fps: the resampled motion must have two frames and stay bounded.
+  const double at20 = (m.frames() - 1) / *fps * 20.0 + 1;
+  if (at20 < 2 || at20 > max_frames)
+    throw Error(ErrorCode::kInvalidArgument, "motion.frames",
+                std::to_string(m.frames()) + " frames at " + std::to_string(*fps) + " fps are " + std::to_string(static_cast<long>(at20)) +
+                    " at 20 fps, outside the allowed range [2, " + std::to_string(max_frames) + "]");
   Joints j(m.frames(), 22);
   for (size_t i = 0; i < j.p.size(); ++i) {
     for (int k = 0; k < 3; ++k) {

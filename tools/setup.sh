@@ -23,7 +23,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev
   libarchive-dev zlib1g-dev
   python3-torch python3-numpy python3-pil
-  python3-grpcio python3-protobuf
+  python3-grpcio python3-protobuf openssl
 )
 [ "$WITH_TESTS" = 1 ] && PACKAGES+=(blender)
 

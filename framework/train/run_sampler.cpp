@@ -34,15 +34,16 @@ RunSampler::RunSampler(const std::string& dir) : dir_(dir) {
   mean_ = read_npy(dir + "/Mean.npy");
   std_ = read_npy(dir + "/Std.npy");
   latent_scale_ = YAML::Load(read_file(dir + "/latent.yaml"))["scale"].as<double>();
+  // Read once: requests are checked against these from many threads.
+  limits_.frame_multiple = static_cast<int>(vae_->downsample());
+  limits_.max_steps = static_cast<int>(std::min<long>(limits_.max_steps, cfg_.at("diffusion.steps").as<long>()));
+  limits_.default_steps = static_cast<int>(std::min<long>(limits_.max_steps, cfg_.at("sampling.steps").as<long>()));
+  limits_.default_guidance = cfg_.at("sampling.guidance").as<double>();
+  limits_.default_effort_guidance = cfg_.at("sampling.effort_guidance").as<double>();
 }
 
-RequestLimits RunSampler::limits() const {
-  RequestLimits l;
-  l.frame_multiple = static_cast<int>(vae_->downsample());
-  l.default_steps = static_cast<int>(cfg_.at("sampling.steps").as<long>());
-  l.default_guidance = cfg_.at("sampling.guidance").as<double>();
-  l.default_effort_guidance = cfg_.at("sampling.effort_guidance").as<double>();
-  return l;
+bool RunSampler::same_batch(const SampleRequest& a, const SampleRequest& b) {
+  return a.steps == b.steps && a.guidance == b.guidance && a.effort_guidance == b.effort_guidance;
 }
 
 SampleResult RunSampler::generate(const SampleRequest& r, const std::function<bool(int, int)>& on_step) {
@@ -62,7 +63,7 @@ std::vector<std::optional<SampleResult>> RunSampler::generate_batch(const std::v
     // resolve_request has checked the user's values; these are the sampler's own invariants.
     if (r.effort.size() != static_cast<size_t>(2 * g) || r.frames % ds != 0 || r.frames < ds)
       throw Error(ErrorCode::kInternal, "sample", "request not resolved against this run's limits");
-    if (r.steps != rs[0].steps || r.guidance != rs[0].guidance || r.effort_guidance != rs[0].effort_guidance)
+    if (!same_batch(r, rs[0]))
       throw Error(ErrorCode::kInternal, "sample", "a batch must share steps and guidance weights");
     tps.push_back(r.frames / ds);
   }

@@ -36,7 +36,9 @@ class RunSampler {
   /// one batched pass; each result is the one the request gets alone (same seed, same noise).
   std::vector<std::optional<SampleResult>> generate_batch(const std::vector<SampleRequest>& requests, const BatchProgress& progress = {});
   /// What requests to this run are checked against (the run's sampling defaults included).
-  RequestLimits limits() const;
+  const RequestLimits& limits() const { return limits_; }
+  /// Whether two requests can share one batched pass (the same steps and guidance weights).
+  static bool same_batch(const SampleRequest& a, const SampleRequest& b);
   const EffortNormaliser& normaliser() const { return norm_; }
   const Config& config() const { return cfg_; }
 
@@ -48,6 +50,7 @@ class RunSampler {
   EffortNormaliser norm_;
   NdArray mean_, std_;
   double latent_scale_ = 1;
+  RequestLimits limits_;
 };
 
 }  // namespace effort

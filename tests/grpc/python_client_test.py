@@ -100,7 +100,7 @@ try:
     code = server.wait(timeout=90)
     err = server.stderr.read()
     check("SIGTERM stops the server with exit 0", code == 0, err[-2000:])
-    check("one log line per request", err.count("request id=") >= 6, err[-2000:])
+    check("one log line per request", err.count("request id=") == 6, err[-2000:])
     check("the token is never logged", "py-token" not in err)
     server = None
 finally:

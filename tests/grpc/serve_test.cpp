@@ -178,6 +178,10 @@ TEST(Serve, EveryBadInputClassHasItsStatusAndTheServerGoesOn) {
   r = request("a person walks", 40, 1);
   (*r.mutable_regions())["root"].mutable_absolute()->set_peak(INFINITY);
   EXPECT_EQ(code_of(r), grpc::StatusCode::INVALID_ARGUMENT);
+  r = request("a person walks", 40, 1);
+  (*r.mutable_regions())["root"].mutable_absolute();  // neither metric: 0 reads as unset
+  EXPECT_EQ(code_of(r, &msg), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_TRUE(contains(msg, "regions[root].absolute: gives neither peak nor collective")) << msg;
   r = request(std::string(1001, 'a'), 40, 1);
   EXPECT_EQ(code_of(r, &msg), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_TRUE(contains(msg, "prompt: 1001 bytes")) << msg;
@@ -210,6 +214,9 @@ TEST(Serve, EveryBadInputClassHasItsStatusAndTheServerGoesOn) {
   m.set_positions(659, 0.1f);
   m.set_fps(-3);
   EXPECT_EQ(effort_code(m, &msg), grpc::StatusCode::INVALID_ARGUMENT);
+  m.set_fps(1000);  // 10 frames at 1000 fps are 1 frame at 20 fps: no displacement to measure
+  EXPECT_EQ(effort_code(m, &msg), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_TRUE(contains(msg, "motion.frames: 10 frames at 1000")) << msg;
   m.set_fps(20);
   EXPECT_EQ(effort_code(m, &msg), grpc::StatusCode::OK) << msg;
 
@@ -294,6 +301,52 @@ TEST(Serve, CancellationDeadlinesAndBackPressure) {
   EXPECT_TRUE(ok_after);
 }
 
+TEST(Serve, AStoppedRequestLeavesItsBatchAtOnceAndTheOthersAreUnchanged) {
+  HostOptions o;
+  o.max_batch = 2;
+  o.max_queue_delay_ms = 5000;  // both meet in one batch
+  o.max_inflight = 2;
+  MotionHost host(run_dir(), o);
+  EffortRequest a;
+  a.prompt = "a person waves";
+  a.frames = 40;
+  a.steps = 40;
+  a.seed = 1;
+  EffortRequest b = a;
+  b.prompt = "a person kicks";
+  b.seed = 2;
+  std::atomic<int> a_steps{0}, b_steps{0};
+  auto fa = std::async(std::launch::async, [&] {
+    return host.generate(
+        a, [&]() -> std::optional<ErrorCode> { return a_steps >= 3 ? std::optional<ErrorCode>(ErrorCode::kCancelled) : std::nullopt; },
+        [&](int s, int) { a_steps = s; });
+  });
+  auto fb = std::async(std::launch::async, [&] { return host.generate(b, {}, [&](int s, int) { b_steps = s; }); });
+  ErrorCode code = ErrorCode::kInternal;
+  try {
+    fa.get();
+  } catch (const Error& e) {
+    code = e.code();
+  }
+  EXPECT_EQ(code, ErrorCode::kCancelled);
+  EXPECT_EQ(a_steps.load(), 3) << "the stopped request was sampled on";
+  EXPECT_LT(b_steps.load(), 40) << "the stopped request was answered only when its batch ended";
+  // Its slot is free while b is still being sampled: a third request is taken, not refused.
+  auto fc = std::async(std::launch::async, [&] { return host.generate(a); });
+  Generated gb = fb.get();
+  EXPECT_EQ(gb.batch_size, 2);
+  EXPECT_NO_THROW(fc.get());
+  // b is what it is alone.
+  Generated alone = host.generate(b);
+  EXPECT_EQ(alone.batch_size, 1);
+  ASSERT_EQ(alone.result.joints.p.size(), gb.result.joints.p.size());
+  double worst = 0;
+  for (size_t i = 0; i < alone.result.joints.p.size(); ++i)
+    worst = std::max({worst, std::abs(alone.result.joints.p[i].x - gb.result.joints.p[i].x), std::abs(alone.result.joints.p[i].y - gb.result.joints.p[i].y),
+                      std::abs(alone.result.joints.p[i].z - gb.result.joints.p[i].z)});
+  EXPECT_LT(worst, 1e-5);
+}
+
 TEST(Serve, TheBearerTokenIsRequired) {
   ServeOptions o;
   o.token = "s3cret-token";
@@ -305,6 +358,31 @@ TEST(Serve, TheBearerTokenIsRequired) {
   EXPECT_TRUE(generate(*s.stub, request("a person walks", 24, 1), &g, "s3cret-token").ok());
 }
 
+TEST(Serve, TlsWithACertificateTheClientTrusts) {
+  test::TempDir d;
+  std::string out;
+  ASSERT_EQ(run_command("openssl req -x509 -newkey rsa:2048 -nodes -keyout " + (d / "key.pem") + " -out " + (d / "cert.pem") +
+                            " -days 1 -subj /CN=localhost -addext subjectAltName=DNS:localhost,IP:127.0.0.1",
+                        &out),
+            0)
+      << out;
+  ServeOptions o;
+  o.address = "127.0.0.1:0";
+  o.tls_cert = d / "cert.pem";
+  o.tls_key = d / "key.pem";
+  MotionServer server(run_dir(), o);
+  grpc::SslCredentialsOptions ssl;
+  ssl.pem_root_certs = read_file(d / "cert.pem");
+  auto secure = v1::MotionService::NewStub(grpc::CreateChannel("localhost:" + std::to_string(server.port()), grpc::SslCredentials(ssl)));
+  v1::GenerateResponse g;
+  EXPECT_TRUE(generate(*secure, request("a person walks", 24, 1), &g).ok());
+  // A plaintext client cannot talk to it.
+  auto plain = v1::MotionService::NewStub(grpc::CreateChannel("127.0.0.1:" + std::to_string(server.port()), grpc::InsecureChannelCredentials()));
+  EXPECT_FALSE(generate(*plain, request("a person walks", 24, 1), &g, "", 5).ok());
+  // The CLI client with --tls-ca.
+  EXPECT_EQ(run_cli("client info --target localhost:" + std::to_string(server.port()) + " --tls-ca " + (d / "cert.pem"), &out), 0) << out;
+}
+
 TEST(Serve, TheCliServesAndStopsGracefullyOnSigterm) {
   test::TempDir d;
   test::write_text(d / "token", "tok-123\n");
@@ -312,24 +390,28 @@ TEST(Serve, TheCliServesAndStopsGracefullyOnSigterm) {
   // `effort serve` in the background; a client asks while SIGTERM arrives; the request finishes.
   std::string serve = std::string(EFFORT_BINARY) + " serve --run " + run_dir() + " --address 127.0.0.1:0 --token-file " + (d / "token");
   std::string client = std::string(EFFORT_BINARY) + " client generate --target 127.0.0.1:$P --token-file " + (d / "token") +
-                       " --prompt 'a person waves' --frames 40 --steps 200 --region right_upper=0 --out " + (d / "c.npy");
+                       " --prompt 'a person waves' --frames 200 --steps 1000 --region right_upper=0 --out " + (d / "c.npy");
   std::string cmd = "(" + serve + " > " + (d / "serve.out") + " 2> " + (d / "serve.err") + " & S=$!; " +
                     "for i in $(seq 300); do P=$(sed -n 's/.*listening on port //p' " + (d / "serve.out") + "); [ -n \"$P\" ] && break; sleep 0.1; done; " +
                     EFFORT_BINARY + " client info --target 127.0.0.1:$P --token-file " + (d / "token") + "; " +
-                    client + " & C=$!; sleep 1; kill -TERM $S; wait $C; echo client $?; wait $S; echo server $?)";
+                    client + " & C=$!; sleep 2; kill -TERM $S; wait $C; echo client $?; wait $S; echo server $?)";
   ASSERT_EQ(run_command(cmd, &out), 0) << out;
   std::string err = read_file(d / "serve.err");
   EXPECT_TRUE(contains(out, "model quickstart, conditioning ema")) << out;
   EXPECT_TRUE(contains(out, "right_upper")) << out;
   EXPECT_TRUE(contains(out, "client 0")) << out << err;
   EXPECT_TRUE(contains(out, "server 0")) << out << err;
-  EXPECT_EQ(read_npy(d / "c.npy").shape[0], 40u);
-  EXPECT_TRUE(contains(err, "rpc=GenerateStream frames=40 steps=200 batch=1")) << err;
-  EXPECT_TRUE(contains(err, "finishing the requests in flight")) << err;
+  EXPECT_EQ(read_npy(d / "c.npy").shape[0], 200u);
+  // The request was in flight when SIGTERM came, and it was finished before the server stopped.
+  const size_t term = err.find("finishing the requests in flight"), done = err.find("rpc=GenerateStream frames=200 steps=1000 batch=1");
+  ASSERT_NE(term, std::string::npos) << err;
+  ASSERT_NE(done, std::string::npos) << err;
+  EXPECT_LT(term, done) << err;
+  EXPECT_TRUE(contains(err.substr(done, 200), "status=OK")) << err;
   EXPECT_FALSE(contains(err, "tok-123")) << "the token is never logged";
-  // A wrong token from the CLI client: UNAUTHENTICATED, a clear error, exit 1.
-  test::write_text(d / "bad", "nope");
-  EXPECT_NE(run_cli("client info --target 127.0.0.1:1 --timeout 2", &out), 0);
+  // No server there: the client says so and exits 1.
+  EXPECT_EQ(run_cli("client info --target 127.0.0.1:1 --timeout 2", &out), 1);
+  EXPECT_TRUE(contains(out, "127.0.0.1:1: ")) << out;
 }
 
 }  // namespace

@@ -70,8 +70,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   std::vector<std::string> rest(args.begin() + static_cast<long>(consumed), args.end());
-  for (const auto& a : rest)
-    if (a == "--help" || a == "-h") {
+  for (size_t i = 0; i < rest.size(); ++i)
+    // Not when it is the value of a flag (`--prompt -h`).
+    if ((rest[i] == "--help" || rest[i] == "-h") && (i == 0 || rest[i - 1].rfind("--", 0) != 0 || rest[i - 1].find('=') != std::string::npos)) {
       std::printf("usage: %s\n\n%s\n", cmd->usage.c_str(), cmd->summary.c_str());
       return 0;
     }

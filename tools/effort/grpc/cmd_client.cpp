@@ -67,6 +67,9 @@ int run_generate(const std::vector<std::string>& argv) {
     if (t.scale) {
       target.set_scale(static_cast<float>(*t.scale));
     } else {
+      if ((t.peak && *t.peak == 0) || (t.collective && *t.collective == 0))
+        throw Error(ErrorCode::kInvalidArgument, "--region " + name,
+                    "an absolute 0 reads as unset over gRPC; hold the region still with " + name + "=0");
       target.mutable_absolute()->set_region(name);
       if (t.peak) target.mutable_absolute()->set_peak(static_cast<float>(*t.peak));
       if (t.collective) target.mutable_absolute()->set_collective(static_cast<float>(*t.collective));

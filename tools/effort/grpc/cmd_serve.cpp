@@ -37,13 +37,14 @@ int run_serve(const std::vector<std::string>& argv) {
   }
   o.tls_cert = args.get("tls-cert");
   o.tls_key = args.get("tls-key");
-  set_torch_threads(bounded_int(args, "threads", 0, 0, 1024));
-  // SIGTERM and SIGINT are taken by this thread alone (blocked before any other thread starts).
+  // SIGTERM and SIGINT are taken by this thread alone: blocked before torch or gRPC start any
+  // thread of their own (threads inherit the mask).
   sigset_t stop;
   sigemptyset(&stop);
   sigaddset(&stop, SIGTERM);
   sigaddset(&stop, SIGINT);
   pthread_sigmask(SIG_BLOCK, &stop, nullptr);
+  set_torch_threads(bounded_int(args, "threads", 0, 0, 1024));
   MotionServer server(args.require("run"), o);
   std::printf("effort serve: listening on port %d\n", server.port());
   std::fflush(stdout);
