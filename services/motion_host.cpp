@@ -86,13 +86,14 @@ void MotionHost::work() {
 void MotionHost::finish(Job& job, std::exception_ptr error, Generated* result) {
   if (job.finished) return;
   job.finished = true;
-  if (error) job.done.set_exception(error);
-  else job.done.set_value(std::move(*result));
+  // The slot is free before the caller hears back, so that its next request finds it free.
   {
     std::lock_guard<std::mutex> l(mu_);
     --inflight_;
   }
   cv_.notify_all();
+  if (error) job.done.set_exception(error);
+  else job.done.set_value(std::move(*result));
 }
 
 void MotionHost::sweep_queue() {

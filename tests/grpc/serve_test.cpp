@@ -304,7 +304,7 @@ TEST(Serve, CancellationDeadlinesAndBackPressure) {
 TEST(Serve, AStoppedRequestLeavesItsBatchAtOnceAndTheOthersAreUnchanged) {
   HostOptions o;
   o.max_batch = 2;
-  o.max_queue_delay_ms = 5000;  // both meet in one batch
+  o.max_queue_delay_ms = 1500;  // both meet in one batch
   o.max_inflight = 2;
   MotionHost host(run_dir(), o);
   EffortRequest a;
