@@ -204,7 +204,8 @@ std::string apply_fastest_blas(bool for_children) {
   const char* set = std::getenv("OPENBLAS_CORETYPE");
   const char* mode = std::getenv("EFFORT_BLAS");
   if (set && *set) {
-    if (!std::getenv("EFFORT_BLAS_REEXEC")) log::info("BLAS: OPENBLAS_CORETYPE=", set, " as set by the user (kernel ", blas_core_name(), ")");
+    if (std::getenv("EFFORT_BLAS_REEXEC")) log::info("BLAS: now running kernel ", blas_core_name(), " (OPENBLAS_CORETYPE=", set, ")");
+    else log::info("BLAS: OPENBLAS_CORETYPE=", set, " as set by the user (kernel ", blas_core_name(), ")");
     return "";
   }
   if (mode && std::string(mode) == "keep") return "";
