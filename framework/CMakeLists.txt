@@ -4,7 +4,8 @@ file(GLOB EFFORT_FRAMEWORK_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/motion/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/data/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/sweep/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/sweep/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cpp)
 add_library(effort_framework OBJECT ${EFFORT_FRAMEWORK_SOURCES})
 target_link_libraries(effort_framework PUBLIC yaml-cpp LibArchive::LibArchive ZLIB::ZLIB Threads::Threads)
 file(GLOB EFFORT_SKELETONS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/motion/skeletons/*.yaml)

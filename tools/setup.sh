@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package the project needs, then configures and builds it.
 # Usage: tools/setup.sh [--test] [--no-build]
-#   --test also installs what only the test suite uses (Blender, to import the BVH we export).
+#   --test also installs what only the test suite uses (Blender, to import the BVH we export;
+#   python3-scipy, the reference statistics).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -25,7 +26,7 @@ PACKAGES=(
   python3-torch python3-numpy python3-pil
   python3-grpcio python3-protobuf openssl
 )
-[ "$WITH_TESTS" = 1 ] && PACKAGES+=(blender)
+[ "$WITH_TESTS" = 1 ] && PACKAGES+=(blender python3-scipy)
 
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -1,0 +1,123 @@
+#include "framework/eval/spearman.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "framework/core/error.h"
+
+namespace effort {
+namespace {
+
+double pearson(const std::vector<double>& a, const std::vector<double>& b) {
+  const double n = static_cast<double>(a.size());
+  const double ma = std::accumulate(a.begin(), a.end(), 0.0) / n, mb = std::accumulate(b.begin(), b.end(), 0.0) / n;
+  double sab = 0, saa = 0, sbb = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    sab += (a[i] - ma) * (b[i] - mb);
+    saa += (a[i] - ma) * (a[i] - ma);
+    sbb += (b[i] - mb) * (b[i] - mb);
+  }
+  return sab / std::sqrt(saa * sbb);
+}
+
+// Lentz's continued fraction for the incomplete beta (converges for x < (a + 1) / (a + b + 2)).
+double beta_fraction(double a, double b, double x) {
+  const double tiny = 1e-300;
+  double c = 1, d = 1 - (a + b) * x / (a + 1);
+  if (std::abs(d) < tiny) d = tiny;
+  d = 1 / d;
+  double f = d;
+  for (int m = 1; m <= 500; ++m) {
+    const double m2 = 2.0 * m;
+    double num = m * (b - m) * x / ((a + m2 - 1) * (a + m2));
+    d = 1 + num * d;
+    d = std::abs(d) < tiny ? 1 / tiny : 1 / d;
+    c = 1 + num / c;
+    if (std::abs(c) < tiny) c = tiny;
+    f *= d * c;
+    num = -(a + m) * (a + b + m) * x / ((a + m2) * (a + m2 + 1));
+    d = 1 + num * d;
+    d = std::abs(d) < tiny ? 1 / tiny : 1 / d;
+    c = 1 + num / c;
+    if (std::abs(c) < tiny) c = tiny;
+    const double delta = d * c;
+    f *= delta;
+    if (std::abs(delta - 1) < 1e-15) break;
+  }
+  return f;
+}
+
+}  // namespace
+
+std::vector<double> average_ranks(const std::vector<double>& v) {
+  std::vector<size_t> order(v.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return v[a] < v[b]; });
+  std::vector<double> r(v.size());
+  for (size_t i = 0; i < order.size();) {
+    size_t j = i;
+    while (j + 1 < order.size() && v[order[j + 1]] == v[order[i]]) ++j;
+    const double mean_rank = (static_cast<double>(i) + static_cast<double>(j)) / 2 + 1;
+    for (size_t k = i; k <= j; ++k) r[order[k]] = mean_rank;
+    i = j + 1;
+  }
+  return r;
+}
+
+double incomplete_beta(double a, double b, double x) {
+  if (x <= 0) return 0;
+  if (x >= 1) return 1;
+  const double log_front = std::lgamma(a + b) - std::lgamma(a) - std::lgamma(b) + a * std::log(x) + b * std::log1p(-x);
+  if (x < (a + 1) / (a + b + 2)) return std::exp(log_front) * beta_fraction(a, b, x) / a;
+  return 1 - std::exp(log_front) * beta_fraction(b, a, 1 - x) / b;
+}
+
+double student_t_two_sided(double t, double dof) {
+  if (!std::isfinite(t)) return 0;
+  return incomplete_beta(dof / 2, 0.5, dof / (dof + t * t));
+}
+
+Spearman spearman(const std::vector<double>& x, const std::vector<double>& y) {
+  if (x.size() != y.size()) throw Error(ErrorCode::kInvalidArgument, "spearman", "x and y differ in length");
+  for (size_t i = 0; i < x.size(); ++i)
+    if (!std::isfinite(x[i]) || !std::isfinite(y[i])) throw Error(ErrorCode::kInvalidArgument, "spearman", "a value is not finite");
+  Spearman s;
+  s.n = static_cast<int>(x.size());
+  if (s.n < 3) {
+    s.defined = false;
+    return s;
+  }
+  const auto rx = average_ranks(x), ry = average_ranks(y);
+  if (std::all_of(rx.begin(), rx.end(), [&](double r) { return r == rx[0]; }) ||
+      std::all_of(ry.begin(), ry.end(), [&](double r) { return r == ry[0]; })) {
+    s.defined = false;
+    return s;
+  }
+  s.rho = std::clamp(pearson(rx, ry), -1.0, 1.0);
+  if (s.n <= kSpearmanExactMax) {
+    // Every pairing of y's ranks with x's, counted by the side of the observed rho it falls on
+    // (with a relative tolerance, as scipy does, so that equal statistics compare equal).
+    std::vector<double> perm = ry;
+    std::sort(perm.begin(), perm.end());
+    long total = 0, ge = 0, le = 0;
+    const double tol = 1e-12 * std::max(1.0, std::abs(s.rho));
+    do {
+      const double r = pearson(rx, perm);
+      ++total;
+      ge += r >= s.rho - tol ? 1 : 0;
+      le += r <= s.rho + tol ? 1 : 0;
+    } while (std::next_permutation(perm.begin(), perm.end()));
+    // Repeated ranks make next_permutation visit each distinct arrangement once, and each stands
+    // for the same number of pairings, so the fractions are those over all n! pairings.
+    s.p = std::min(1.0, 2.0 * std::min(static_cast<double>(ge), static_cast<double>(le)) / static_cast<double>(total));
+    s.exact = true;
+    return s;
+  }
+  const double dof = s.n - 2;
+  const double denom = (1 - s.rho) * (1 + s.rho);
+  s.p = denom <= 0 ? 0 : student_t_two_sided(s.rho * std::sqrt(dof / denom), dof);
+  return s;
+}
+
+}  // namespace effort
