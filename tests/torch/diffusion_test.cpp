@@ -1,10 +1,14 @@
 #include <gtest/gtest.h>
 
+#include <yaml-cpp/yaml.h>
+
 #include <cmath>
+#include <sstream>
 
 #include "framework/core/error.h"
 #include "framework/diffusion/ddim_sampler.h"
 #include "framework/diffusion/noise_schedule.h"
+#include "tests/test_support.h"
 
 namespace effort {
 namespace {
@@ -68,6 +72,39 @@ TEST(Ddim, OracleModelLandsExactlyOnTheData) {
     auto out = ddim_sample(s, oracle, torch::randn({2, 5, 7, 4}, torch::kFloat64), o);
     EXPECT_LT((out - x0).abs().max().item<double>(), 1e-9) << steps;
   }
+}
+
+// One DDIM step and whole 10-step trajectories, with and without guidance, against an
+// independent implementation (tests/torch/ddim_reference.py on python3-torch, run here) with an
+// analytic velocity model that is nonlinear in z and t: unlike the oracle above, a wrong
+// intermediate update would change the result.
+TEST(Ddim, TrajectoriesMatchAnIndependentPythonImplementation) {
+  std::string out;
+  ASSERT_EQ(test::run_command("/usr/bin/python3 " + std::string(EFFORT_SOURCE_DIR) + "/tests/torch/ddim_reference.py", &out), 0) << out;
+  NoiseSchedule s;  // 1000 steps, scaled linear 0.00085 -> 0.012
+  VelocityModel analytic = [](const torch::Tensor& z, const torch::Tensor& t, const std::vector<Branch>& rows) {
+    auto tt = (t.to(torch::kFloat64) / 1000.0).view({-1, 1, 1});
+    auto cond = torch::tanh(z) * (0.5 + tt) + 0.1 * torch::sin(3 * z) - 0.2 * tt * z;
+    auto uncond = 0.3 * z - 0.05 * torch::cos(z) * tt;
+    std::vector<double> is_cond;
+    for (Branch b : rows) is_cond.push_back(b == Branch::kConditional ? 1.0 : 0.0);
+    auto m = torch::tensor(is_cond, torch::kFloat64).view({-1, 1, 1});
+    return m * cond + (1 - m) * uncond;
+  };
+  auto z_T = torch::sin(torch::arange(24, torch::kFloat64) * 0.7).view({2, 3, 4}) * 1.5;
+  std::istringstream in(out);
+  int cases = 0;
+  for (std::string line; std::getline(in, line);) {
+    YAML::Node n = YAML::Load(line);
+    DdimOptions o;
+    o.steps = n["steps"].as<int>();
+    o.guidance = n["guidance"].as<double>();
+    auto got = ddim_sample(s, analytic, z_T.clone(), o).flatten();
+    auto want = torch::tensor(n["z"].as<std::vector<double>>(), torch::kFloat64);
+    EXPECT_LT((got - want).abs().max().item<double>(), 1e-12) << line.substr(0, 60);
+    ++cases;
+  }
+  EXPECT_EQ(cases, 4);
 }
 
 // A model whose velocity says which branch each row is: conditional 2, no text 0.5, reference
