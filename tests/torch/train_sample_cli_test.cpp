@@ -62,6 +62,24 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
   ASSERT_EQ(t0.size(), t2.size());
   for (size_t i = 0; i < t0.size(); ++i) ASSERT_NEAR(t0[i], t2[i], 1e-4) << i;
 
+  // The consistency protocol on this run, reduced: 2 prompts, 1 seed, 2 DDIM steps.
+  test::write_text(d / "prompts.yaml", "upper_body: [a person waves both hands]\nlower_body: [a person walks forward]\n");
+  ASSERT_EQ(run_cli("eval consistency --run " + (d / "run") + " --out " + (d / "eval") + " --prompts " + (d / "prompts.yaml") +
+                        " --seeds 1 --steps 2 --frames 24",
+                    &out),
+            0)
+      << out;
+  EXPECT_TRUE(contains(out, "structural monotonicity")) << out;
+  {
+    std::string json = read_file(d / "eval/consistency.json");
+    for (const char* key : {"\"structural\"", "\"peak_pct\"", "\"collective_pct_all\"", "\"laban\"", "\"flow_pct\"", "\"per_prompt\""})
+      EXPECT_TRUE(contains(json, key)) << key;
+    EXPECT_TRUE(contains(json, "\"prompt\":\"a person walks forward\"")) << json.substr(0, 300);
+  }
+  EXPECT_EQ(run_cli("eval consistency --run " + (d / "run") + " --out " + (d / "eval") + " --prompts " + (d / "nope.yaml"), &out), 1);
+  EXPECT_EQ(run_cli("eval consistency --run " + (d / "run") + " --out " + (d / "eval") + " --prompts " + (d / "prompts.yaml") + " --seeds 0", &out), 1);
+  EXPECT_TRUE(contains(out, "--seeds: 0 is outside the allowed range [1, 100]")) << out;
+
   // Bad requests fail clearly.
   EXPECT_EQ(run_cli(sample + " --effort-guidance -1 --out " + (d / "x.npy"), &out), 1);
   EXPECT_TRUE(contains(out, "effort_guidance: -1 is outside the allowed range [0, 20]")) << out;
