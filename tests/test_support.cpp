@@ -1,5 +1,7 @@
 #include "tests/test_support.h"
 
+#include <gtest/gtest.h>
+
 #include "framework/core/malloc_tuning.h"
 
 #include <sys/wait.h>
@@ -33,6 +35,18 @@ int run_command(const std::string& command, std::string* output) {
 
 void write_text(const std::string& path, const std::string& text) {
   std::ofstream(path, std::ios::binary) << text;
+}
+
+const std::string& prepared_sample_data() {
+  static TempDir* dir = nullptr;
+  static std::string path;
+  if (!dir) {
+    dir = new TempDir();  // kept to the end of the process, like the data it holds
+    path = *dir / "data";
+    std::string out;
+    if (run_cli("data prepare --source " + samples() + " --out " + path, &out) != 0) ADD_FAILURE() << out;
+  }
+  return path;
 }
 
 }  // namespace effort::test

@@ -39,6 +39,10 @@ int run_command(const std::string& command, std::string* output = nullptr);
 
 void write_text(const std::string& path, const std::string& text);
 
+/// The sample clips prepared by `effort data prepare` once per test binary (a folder that lives
+/// until the binary exits); a test failure if preparing fails.
+const std::string& prepared_sample_data();
+
 }  // namespace effort::test
 
 #include <gtest/gtest.h>

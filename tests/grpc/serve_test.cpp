@@ -33,9 +33,8 @@ const std::string& run_dir() {
   if (!dir) {
     dir = new test::TempDir();
     std::string out;
-    if (run_cli("data prepare --source " + test::samples() + " --out " + (*dir / "data"), &out) != 0) ADD_FAILURE() << out;
     run = *dir / "run";
-    std::string tiny = " data.root=" + (*dir / "data") +
+    std::string tiny = " data.root=" + test::prepared_sample_data() +
                        " denoiser.dim=32 text.dim=16 train.vae.steps=6 train.denoiser.steps=6 train.vae.batch_size=4"
                        " train.denoiser.batch_size=4 train.crop_frames=48 train.threads=1";
     if (run_cli("train " + std::string(EFFORT_SOURCE_DIR) + "/experiments/quickstart.yaml" + tiny + " --run-dir " + run, &out) != 0)

@@ -27,16 +27,7 @@ using test::run_cli;
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 
-const std::string& data_dir() {
-  static test::TempDir* dir = nullptr;
-  if (!dir) {
-    dir = new test::TempDir();
-    std::string out;
-    if (run_cli("data prepare --source " + test::samples() + " --out " + (*dir / "data"), &out) != 0) ADD_FAILURE() << out;
-  }
-  static std::string path = *dir / "data";
-  return path;
-}
+const std::string& data_dir() { return test::prepared_sample_data(); }
 
 /// The quickstart model made tiny; dropout stays on, so resuming must restore the random draws too.
 std::string train_args(const std::string& run, long vae_steps, long denoiser_steps, const std::string& extra = "") {

@@ -59,17 +59,7 @@ std::pair<double, double> relative_differences(const std::string& a, const std::
 
 int free_port() { return free_local_port(); }
 
-/// Prepared sample data shared by the tests of this file (prepared once).
-const std::string& data_dir() {
-  static test::TempDir* dir = nullptr;
-  if (!dir) {
-    dir = new test::TempDir();
-    std::string out;
-    if (run_cli("data prepare --source " + test::samples() + " --out " + (*dir / "data"), &out) != 0) ADD_FAILURE() << out;
-  }
-  static std::string path = *dir / "data";
-  return path;
-}
+const std::string& data_dir() { return test::prepared_sample_data(); }
 
 std::string exp() { return std::string(EFFORT_SOURCE_DIR) + "/experiments/quickstart.yaml"; }
 

@@ -13,25 +13,19 @@
 namespace effort::cli {
 namespace {
 
-int count_flag(const Args& args, const std::string& flag, long fallback, long lo, long hi) {
-  long v = args.has(flag) ? parse_long(args.get(flag), "--" + flag) : fallback;
-  if (v < lo || v > hi)
-    throw Error(ErrorCode::kInvalidArgument, "--" + flag, std::to_string(v) + " is outside the allowed range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  return static_cast<int>(v);
-}
 
 int run_consistency_cmd(const std::vector<std::string>& argv) {
   Args args(argv, {"run", "out", "seeds", "steps", "prompts", "batch", "threads", "frames"}, {"json"}, "eval consistency");
-  set_torch_threads(count_flag(args, "threads", 0, 0, 1024));
+  set_torch_threads(args.integer("threads", 0, 0, 1024));
   const std::string out = args.require("out");
   const std::string prompts_file = args.get("prompts", "experiments/eval/prompts.yaml");
   auto prompts = load_eval_prompts(prompts_file);
   RunSampler sampler(args.require("run"));
   ProtocolOptions o;
-  o.seeds = count_flag(args, "seeds", 3, 1, 100);
-  o.steps = count_flag(args, "steps", 50, 1, sampler.limits().max_steps);
-  o.frames = count_flag(args, "frames", 120, sampler.limits().min_frames, sampler.limits().max_frames);
-  o.batch = count_flag(args, "batch", 8, 1, 256);
+  o.seeds = args.integer("seeds", 3, 1, 100);
+  o.steps = args.integer("steps", 50, 1, sampler.limits().max_steps);
+  o.frames = args.integer("frames", 120, sampler.limits().min_frames, sampler.limits().max_frames);
+  o.batch = args.integer("batch", 8, 1, 256);
   log::info("consistency: ", prompts.size(), " prompts x ", o.scales.size(), " scales x ", o.seeds, " seeds, ", o.frames, " frames, DDIM ", o.steps,
             ", guidance ", sampler.limits().default_guidance);
   Consistency c = run_consistency(sampler, prompts, o);

@@ -62,6 +62,13 @@ std::vector<std::string> Args::all(const std::string& flag) const {
   return out;
 }
 
+int Args::integer(const std::string& flag, long fallback, long lo, long hi) const {
+  long v = has(flag) ? parse_long(get(flag), "--" + flag) : fallback;
+  if (v < lo || v > hi)
+    throw Error(ErrorCode::kInvalidArgument, "--" + flag, std::to_string(v) + " is outside the allowed range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return static_cast<int>(v);
+}
+
 std::string Args::require(const std::string& flag) const {
   if (!values_.count(flag)) throw Error(ErrorCode::kInvalidArgument, command_, "--" + flag + " is required");
   return get(flag);

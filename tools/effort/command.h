@@ -20,6 +20,8 @@ class Args {
   /// Every value given for a repeatable flag (e.g. --region a --region b).
   std::vector<std::string> all(const std::string& flag) const;
   std::string require(const std::string& flag) const;
+  /// --flag as an integer in [lo, hi] (`fallback` when not given); an Error names the range.
+  int integer(const std::string& flag, long fallback, long lo, long hi) const;
   const std::string& positional_at(size_t i, const std::string& what) const;
 
  private:

@@ -15,19 +15,13 @@
 namespace effort::cli {
 namespace {
 
-int bounded_int(const Args& args, const std::string& flag, long fallback, long lo, long hi) {
-  long v = args.has(flag) ? parse_long(args.get(flag), "--" + flag) : fallback;
-  if (v < lo || v > hi)
-    throw Error(ErrorCode::kInvalidArgument, "--" + flag, std::to_string(v) + " is outside the allowed range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  return static_cast<int>(v);
-}
 
 int run_serve(const std::vector<std::string>& argv) {
   Args args(argv, {"run", "address", "max-batch", "max-queue-delay-ms", "max-inflight", "threads", "token-file", "tls-cert", "tls-key"}, {}, "serve");
   ServeOptions o;
   o.address = args.get("address", "127.0.0.1:50051");
-  o.host.max_batch = bounded_int(args, "max-batch", 8, 1, 256);
-  o.host.max_inflight = bounded_int(args, "max-inflight", 64, 1, 100000);
+  o.host.max_batch = args.integer("max-batch", 8, 1, 256);
+  o.host.max_inflight = args.integer("max-inflight", 64, 1, 100000);
   o.host.max_queue_delay_ms = args.has("max-queue-delay-ms") ? parse_double(args.get("max-queue-delay-ms"), "--max-queue-delay-ms") : 5;
   if (!(o.host.max_queue_delay_ms >= 0 && o.host.max_queue_delay_ms <= 10000))
     throw Error(ErrorCode::kInvalidArgument, "--max-queue-delay-ms", "must be in [0, 10000]");
@@ -44,7 +38,7 @@ int run_serve(const std::vector<std::string>& argv) {
   sigaddset(&stop, SIGTERM);
   sigaddset(&stop, SIGINT);
   pthread_sigmask(SIG_BLOCK, &stop, nullptr);
-  set_torch_threads(bounded_int(args, "threads", 0, 0, 1024));
+  set_torch_threads(args.integer("threads", 0, 0, 1024));
   MotionServer server(args.require("run"), o);
   std::printf("effort serve: listening on port %d\n", server.port());
   std::fflush(stdout);
