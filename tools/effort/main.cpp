@@ -1,4 +1,5 @@
 // effort: effort-guided human motion diffusion. One binary, one verb per task.
+#include <algorithm>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -14,7 +15,10 @@ namespace {
 
 void usage() {
   std::printf("usage: effort <command> [args]\n\ncommands:\n");
-  for (const auto& [name, c] : effort::cli::commands()) std::printf("  %-16s %s\n", name.c_str(), c.summary.c_str());
+  size_t width = 0;
+  for (const auto& kv : effort::cli::commands()) width = std::max(width, kv.first.size());
+  for (const auto& [name, c] : effort::cli::commands())
+    std::printf("  %-*s  %s\n", static_cast<int>(width), name.c_str(), c.summary.c_str());
   std::printf("\n`effort help <command>` shows a command's usage.\n");
 }
 
