@@ -1,42 +1,37 @@
 include(GoogleTest)
 
+# A test binary: its sources, test_support, the paths the tests read, and the effort binary built
+# first (tests run it). Extra arguments are the libraries it links; TORCH puts it behind the PCH.
+function(effort_test_binary name timeout)
+  cmake_parse_arguments(T "TORCH" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/test_support.cpp)
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    EFFORT_SHARED_DIR="${EFFORT_SHARED_DIR}"
+    EFFORT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    EFFORT_BINARY="$<TARGET_FILE:effort>")
+  add_dependencies(${name} effort)
+  if(T_TORCH)
+    effort_use_torch(${name})
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT ${timeout} PROPERTIES TIMEOUT 600)
+endfunction()
+
 # Tests of the torch-free layers: quick to build, no LibTorch in the process.
 file(GLOB EFFORT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/integration/*.cpp)
-add_executable(effort_tests ${EFFORT_TEST_SOURCES} test_support.cpp)
-target_link_libraries(effort_tests PRIVATE effort_framework effort_plugins GTest::gtest GTest::gtest_main)
-target_compile_definitions(effort_tests PRIVATE
-  EFFORT_SHARED_DIR="${EFFORT_SHARED_DIR}"
-  EFFORT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-  EFFORT_BINARY="$<TARGET_FILE:effort>")
-add_dependencies(effort_tests effort)
-gtest_discover_tests(effort_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+effort_test_binary(effort_tests 60 SOURCES ${EFFORT_TEST_SOURCES} LIBS effort_framework effort_plugins)
 
 # Tests of the LibTorch layers, behind the shared precompiled header.
 file(GLOB EFFORT_TORCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/torch/*.cpp)
-add_executable(effort_torch_tests ${EFFORT_TORCH_TEST_SOURCES} test_support.cpp)
-target_link_libraries(effort_torch_tests PRIVATE effort_framework effort_torch effort_plugins effort_torch_plugins GTest::gtest GTest::gtest_main)
-target_compile_definitions(effort_torch_tests PRIVATE
-  EFFORT_SHARED_DIR="${EFFORT_SHARED_DIR}"
-  EFFORT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-  EFFORT_BINARY="$<TARGET_FILE:effort>")
-add_dependencies(effort_torch_tests effort)
-effort_use_torch(effort_torch_tests)
-gtest_discover_tests(effort_torch_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600)
+effort_test_binary(effort_torch_tests 120 TORCH SOURCES ${EFFORT_TORCH_TEST_SOURCES}
+                   LIBS effort_framework effort_torch effort_plugins effort_torch_plugins)
 
 # The gRPC service: a real server on 127.0.0.1 (C++), and a client in a second language (Python,
 # Debian's python3-grpcio, stubs generated from the project's proto at build time).
 if(EFFORT_WITH_GRPC)
   file(GLOB EFFORT_GRPC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/grpc/*.cpp)
-  add_executable(effort_grpc_tests ${EFFORT_GRPC_TEST_SOURCES} test_support.cpp)
-  target_link_libraries(effort_grpc_tests PRIVATE effort_framework effort_torch effort_plugins effort_torch_plugins effort_services
-                        GTest::gtest GTest::gtest_main)
-  target_compile_definitions(effort_grpc_tests PRIVATE
-    EFFORT_SHARED_DIR="${EFFORT_SHARED_DIR}"
-    EFFORT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-    EFFORT_BINARY="$<TARGET_FILE:effort>")
-  add_dependencies(effort_grpc_tests effort)
-  effort_use_torch(effort_grpc_tests)
-  gtest_discover_tests(effort_grpc_tests DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600)
+  effort_test_binary(effort_grpc_tests 120 TORCH SOURCES ${EFFORT_GRPC_TEST_SOURCES}
+                     LIBS effort_framework effort_torch effort_plugins effort_torch_plugins effort_services)
   if(TARGET effort_python_stubs)
     add_test(NAME PythonClient.AgainstARealServer
              COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/grpc/python_client_test.py

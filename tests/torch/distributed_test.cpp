@@ -197,20 +197,28 @@ std::string rank1_of_launcher() {
   return "K=; for c in $(pgrep -P $L); do tr '\\0' '\\n' < /proc/$c/environ | grep -qx RANK=1 && K=$c; done; [ -n \"$K\" ] || echo no-rank-1;";
 }
 
-TEST(Distributed, AKilledRankEndsTheJobAndTheLastCheckpointResumesOnOneProcess) {
-  test::TempDir d;
-  std::string args = exp() + tiny(5, 100000) + " train.denoiser.checkpoint_every=20 --dist-timeout 20 --nproc 2 --run-dir " + (d / "run");
-  std::string log = d / "job.log";
-  // The launcher in the background; rank 1 (its second child) is killed once checkpoints exist.
+/// Starts `effort train ARGS` (a launcher) in the background, waits for `checkpoint` to appear,
+/// sends `signal` to rank 1 and waits for the launcher; returns the shell's output ("launcher
+/// STATUS") and the seconds it took, with the job's log in `log`.
+std::pair<std::string, double> signal_rank1(const std::string& args, const std::string& checkpoint, const std::string& signal,
+                                            const std::string& log) {
   std::string out;
   auto t0 = std::chrono::steady_clock::now();
   std::string cmd = "(" + std::string(EFFORT_BINARY) + " train " + args + " > " + log + " 2>&1 & L=$!; " +
-                    "for i in $(seq 600); do [ -d " + (d / "run/denoiser/ckpt-00000040") + " ] && break; sleep 0.1; done; " +
-                    rank1_of_launcher() + " kill -9 $K; wait $L; echo launcher $?)";
-  ASSERT_EQ(run_command(cmd, &out), 0) << out;
-  double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+                    "for i in $(seq 600); do [ -d " + checkpoint + " ] && break; sleep 0.1; done; " + rank1_of_launcher() + " kill -" +
+                    signal + " $K; wait $L; echo launcher $?)";
+  EXPECT_EQ(run_command(cmd, &out), 0) << out;
+  return {out, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()};
+}
+
+TEST(Distributed, AKilledRankEndsTheJobAndTheLastCheckpointResumesOnOneProcess) {
+  test::TempDir d;
+  std::string args = exp() + tiny(5, 100000) + " train.denoiser.checkpoint_every=20 --dist-timeout 20 --nproc 2 --run-dir " + (d / "run");
+  std::string log = d / "job.log", out;
+  // The launcher in the background; rank 1 is killed once checkpoints exist.
+  auto [shell, took] = signal_rank1(args, d / "run/denoiser/ckpt-00000040", "9", log);
   std::string job = read_file(log);
-  EXPECT_TRUE(contains(out, "launcher 137")) << out << job;
+  EXPECT_TRUE(contains(shell, "launcher 137")) << shell << job;
   EXPECT_TRUE(contains(job, "launcher: rank 1 was killed by signal 9")) << job;
   EXPECT_TRUE(contains(job, "rank 1 stopped")) << "rank 0 names the rank that died\n" << job;
   EXPECT_LT(took, 120.0) << job;
@@ -225,16 +233,11 @@ TEST(Distributed, AKilledRankEndsTheJobAndTheLastCheckpointResumesOnOneProcess) 
 TEST(Distributed, AHungRankEndsTheJobWithinTheTimeoutNamingIt) {
   test::TempDir d;
   std::string args = exp() + tiny(5, 100000) + " train.denoiser.checkpoint_every=20 --dist-timeout 4 --nproc 2 --run-dir " + (d / "run");
-  std::string log = d / "job.log", out;
-  auto t0 = std::chrono::steady_clock::now();
+  std::string log = d / "job.log";
   // SIGSTOP: the rank neither exits nor answers, its heartbeat included.
-  std::string cmd = "(" + std::string(EFFORT_BINARY) + " train " + args + " > " + log + " 2>&1 & L=$!; " +
-                    "for i in $(seq 600); do [ -d " + (d / "run/denoiser/ckpt-00000020") + " ] && break; sleep 0.1; done; " +
-                    rank1_of_launcher() + " kill -STOP $K; wait $L; echo launcher $?)";
-  ASSERT_EQ(run_command(cmd, &out), 0) << out;
-  double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  auto [shell, took] = signal_rank1(args, d / "run/denoiser/ckpt-00000020", "STOP", log);
   std::string job = read_file(log);
-  EXPECT_TRUE(contains(out, "launcher 1\n")) << out << job;
+  EXPECT_TRUE(contains(shell, "launcher 1\n")) << shell << job;
   EXPECT_TRUE(contains(job, "rank 1 stopped (no heartbeat")) << job;
   EXPECT_TRUE(contains(job, "stopping ranks 1 still running")) << job;
   EXPECT_LT(took, 90.0) << job;
