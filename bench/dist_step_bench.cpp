@@ -22,6 +22,7 @@
 #include "framework/core/malloc_tuning.h"
 #include "framework/core/schema.h"
 #include "framework/core/seeding.h"
+#include "framework/core/subprocess.h"
 #include "framework/dist/dist_settings.h"
 #include "framework/dist/launcher.h"
 #include "framework/dist/process_group.h"

@@ -1,5 +1,6 @@
 #include "framework/core/strings.h"
 
+#include <cstdio>
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -88,6 +89,12 @@ long parse_long(const std::string& s, const std::string& what) {
   if (t.empty() || end != t.c_str() + t.size() || errno == ERANGE)
     throw Error(what + ": expected an integer, got '" + s + "'");
   return v;
+}
+
+std::string fixed(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
 }
 
 }  // namespace effort

@@ -6,7 +6,6 @@
 #include "framework/core/schema.h"
 #include "framework/core/strings.h"
 
-extern char** environ;
 
 namespace effort {
 namespace {
@@ -44,16 +43,6 @@ std::pair<std::string, int> parse_host_port(const std::string& text, const std::
   std::string host = text.substr(0, colon);
   if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
   return {host, parse_count(text.substr(colon + 1), what + " (port)", 1, 65535)};
-}
-
-std::map<std::string, std::string> environment() {
-  std::map<std::string, std::string> env;
-  for (char** e = environ; e && *e; ++e) {
-    std::string kv(*e);
-    auto eq = kv.find('=');
-    if (eq != std::string::npos) env[kv.substr(0, eq)] = kv.substr(eq + 1);
-  }
-  return env;
 }
 
 void DistSettings::validate() const {

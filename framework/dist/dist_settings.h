@@ -35,8 +35,6 @@ struct DistSettings {
 DistSettings resolve_dist_settings(const Config& config, const std::map<std::string, std::string>& env,
                                    const std::map<std::string, std::string>& flags);
 
-/// The process environment as a map.
-std::map<std::string, std::string> environment();
 
 /// "host:port" -> (host, port), with an Error naming `what` on a malformed value.
 std::pair<std::string, int> parse_host_port(const std::string& text, const std::string& what);

@@ -5,7 +5,6 @@
 #include <netinet/in.h>
 #include <poll.h>
 #include <signal.h>
-#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -18,6 +17,7 @@
 
 #include "framework/core/error.h"
 #include "framework/core/log.h"
+#include "framework/core/subprocess.h"
 
 namespace effort {
 namespace {
@@ -51,13 +51,6 @@ void emit(int fd, int rank, std::string& buf, bool flush_all) {
   }
 }
 
-std::string describe_status(int status) {
-  if (WIFSIGNALED(status)) return "was killed by signal " + std::to_string(WTERMSIG(status)) + " (" + strsignal(WTERMSIG(status)) + ")";
-  return "exited with status " + std::to_string(WEXITSTATUS(status));
-}
-
-int exit_code_of(int status) { return WIFSIGNALED(status) ? 128 + WTERMSIG(status) : WEXITSTATUS(status); }
-
 }  // namespace
 
 int free_local_port() {
@@ -75,13 +68,6 @@ int free_local_port() {
   int port = ntohs(a.sin_port);
   ::close(fd);
   return port;
-}
-
-std::string current_executable() {
-  std::error_code ec;
-  auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (ec) throw Error(ErrorCode::kIo, "/proc/self/exe", "cannot find the running program: " + ec.message());
-  return p.string();
 }
 
 int launch_ranks(LaunchPlan plan) {
@@ -145,39 +131,17 @@ int launch_ranks(LaunchPlan plan) {
     env["EFFORT_LAUNCHER"] = "1";
     env["EFFORT_TORCH_THREADS"] = std::to_string(plan.threads_per_rank);
     env["OMP_NUM_THREADS"] = std::to_string(plan.threads_per_rank);
-    // Everything the child needs is built before fork: between fork and exec it only calls
-    // async-signal-safe functions.
-    std::vector<std::string> env_strings;
-    for (const auto& [k, v] : env) env_strings.push_back(k + "=" + v);
-    std::vector<char*> envp, args;
-    for (auto& e : env_strings) envp.push_back(e.data());
-    envp.push_back(nullptr);
-    for (auto& a : plan.argv) args.push_back(a.data());
-    args.push_back(nullptr);
     int out[2], err[2];
     if (::pipe2(out, O_CLOEXEC) != 0 || ::pipe2(err, O_CLOEXEC) != 0) {
       stop_started();
       throw Error(ErrorCode::kIo, "launcher", std::string("pipe: ") + std::strerror(errno));
     }
-    const pid_t parent = ::getpid();
-    pid_t pid = ::fork();
-    if (pid < 0) {
+    pid_t pid = -1;
+    try {
+      pid = spawn_child({plan.argv, env, out[1], err[1]});
+    } catch (...) {
       stop_started();
-      throw Error(ErrorCode::kIo, "launcher", std::string("fork: ") + std::strerror(errno));
-    }
-    if (pid == 0) {
-      // A rank outlives no launcher: if the launcher dies, the rank gets SIGTERM.
-      ::prctl(PR_SET_PDEATHSIG, SIGTERM);
-      if (::getppid() != parent) ::_exit(1);
-      ::dup2(out[1], STDOUT_FILENO);
-      ::dup2(err[1], STDERR_FILENO);
-      ::signal(SIGINT, SIG_DFL);
-      ::signal(SIGTERM, SIG_DFL);
-      ::signal(SIGHUP, SIG_DFL);
-      ::execve(args[0], args.data(), envp.data());
-      const char msg[] = "launcher: cannot execute the rank's program\n";
-      (void)!::write(STDERR_FILENO, msg, sizeof msg - 1);
-      ::_exit(127);
+      throw;
     }
     ::close(out[1]);
     ::close(err[1]);
@@ -231,7 +195,7 @@ int launch_ranks(LaunchPlan plan) {
         if (st != 0 && first_failure < 0 && !termed) {
           first_failure = c.rank;
           failed_at = Clock::now();
-          notes.push_back("rank " + std::to_string(c.rank) + " " + describe_status(st));
+          notes.push_back("rank " + std::to_string(c.rank) + " " + describe_exit(st));
         }
       }
     }
@@ -273,7 +237,7 @@ int launch_ranks(LaunchPlan plan) {
     for (auto& c : kids)
       if (c.status != 0 && code == 0) code = exit_code_of(c.status);
   for (auto& c : kids)
-    if (c.status != 0 && c.rank != first_failure) notes.push_back("rank " + std::to_string(c.rank) + " " + describe_status(c.status));
+    if (c.status != 0 && c.rank != first_failure) notes.push_back("rank " + std::to_string(c.rank) + " " + describe_exit(c.status));
   if (code != 0) log::error("launcher: ", notes.empty() ? std::string("stopped") : notes.front(), notes.size() > 1 ? " (then: " : "",
                             [&] { std::string r; for (size_t i = 1; i < notes.size(); ++i) r += (i > 1 ? "; " : "") + notes[i]; return r; }(),
                             notes.size() > 1 ? ")" : "");

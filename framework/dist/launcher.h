@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "framework/core/subprocess.h"
 #include "framework/dist/dist_settings.h"
 
 namespace effort {
@@ -28,7 +29,5 @@ int launch_ranks(LaunchPlan plan);
 /// A TCP port that was free on 127.0.0.1 a moment ago.
 int free_local_port();
 
-/// The path of the running program (/proc/self/exe).
-std::string current_executable();
 
 }  // namespace effort

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <filesystem>
 #include <random>
+#include <sstream>
 #include <tuple>
 
 #include <yaml-cpp/yaml.h>
@@ -158,7 +159,8 @@ void train_vae(Config& cfg, const std::string& run_dir, RunData& d, bool resume,
       resume);
 }
 
-void train_denoiser(Config& cfg, const std::string& run_dir, RunData& d, bool resume, TrainSync& sync) {
+/// Returns the denoiser trainer, finished.
+std::pair<long, double> train_denoiser(Config& cfg, const std::string& run_dir, RunData& d, bool resume, TrainSync& sync) {
   auto vae = build_vae(cfg);
   Trainer::load_weights(run_dir + "/vae", *vae);
   vae->eval();
@@ -258,6 +260,7 @@ void train_denoiser(Config& cfg, const std::string& run_dir, RunData& d, bool re
         return loss_of(sh.batch, t, eps, dropped);
       },
       [&] { return val.end == val.begin ? 0.0 : loss_of(val.batch, val_t, val_eps, val_kept).item<double>(); }, resume);
+  return {trainer.step(), trainer.best_val()};
 }
 
 /// Every motion's id and length, in order: equal on two ranks only if they read the same data.
@@ -310,10 +313,18 @@ void train_experiment(Config cfg, const std::string& run_dir, const std::string&
   sync.check_same("the training data (ids and lengths)", dataset_fingerprint(*d.train) + dataset_fingerprint(*d.val));
   if (sync.writer()) write_run_files(cfg, run_dir, *d.train);
   if (stage == "all" || stage == "vae") train_vae(cfg, run_dir, d, resume, sync);
-  if (stage == "all" || stage == "denoiser") train_denoiser(cfg, run_dir, d, resume, sync);
+  std::pair<long, double> denoiser{-1, 0};
+  if (stage == "all" || stage == "denoiser") denoiser = train_denoiser(cfg, run_dir, d, resume, sync);
   // The resolved config, now with the sizes derived from the VAE and text encoder.
   if (sync.writer()) {
     write_file_atomic(run_dir + "/config.yaml", cfg.dump(true));
+    // Written last: a sweep takes a run with this file as finished and does not train it again.
+    if (denoiser.first >= 0) {
+      std::ostringstream os;
+      os.precision(10);
+      os << "{\"denoiser_steps\":" << denoiser.first << ",\"best_val\":" << denoiser.second << "}\n";
+      write_file_atomic(run_dir + "/finished.json", os.str());
+    }
     log::info("run written to ", run_dir);
   }
 }

@@ -3,7 +3,11 @@
 
 #include "framework/core/config.h"
 #include "framework/core/schema.h"
+#include "framework/core/error.h"
+#include "framework/core/strings.h"
+#include "framework/core/subprocess.h"
 #include "framework/sweep/sweep.h"
+#include "framework/sweep/sweep_runner.h"
 #include "tools/effort/command.h"
 
 namespace effort::cli {
@@ -24,20 +28,59 @@ int run_config(const std::vector<std::string>& argv) {
 }
 
 int run_sweep(const std::vector<std::string>& argv) {
-  Args args(argv, {}, {"dry-run"}, "sweep");
+  Args args(argv, {"run-dir", "jobs", "only", "nproc", "eval", "eval-seeds", "eval-steps", "eval-prompts", "status-every"}, {"dry-run"}, "sweep");
   Config c = load_with_overrides(args);
   auto runs = expand_sweep(c);
-  std::printf("%zu runs (all validated)\n", runs.size());
-  for (const auto& r : runs) std::printf("  %-48s %s\n", r.name.c_str(), r.overrides_text().c_str());
-  if (!args.has("dry-run")) {
-    std::fprintf(stderr, "effort sweep: only --dry-run is available until `effort train` exists\n");
-    return 2;
+  const std::string name = c.has("name") ? c.at("name").as<std::string>() : "sweep";
+  if (args.has("dry-run") || !args.has("run-dir")) {
+    std::printf("%zu runs (all validated)\n", runs.size());
+    for (const auto& r : runs) std::printf("  %-48s %s\n", r.name.c_str(), r.overrides_text().c_str());
+    if (args.has("dry-run")) return 0;
+    throw Error(ErrorCode::kInvalidArgument, "sweep", "give --run-dir DIR to train these runs (or --dry-run to only expand them)");
   }
-  return 0;
+  SweepOptions o;
+  o.run_dir = args.get("run-dir");
+  o.program = current_executable();
+  o.jobs = args.integer("jobs", 1, 1, 64);
+  o.nproc = args.integer("nproc", 1, 1, 64);
+  o.status_every_s = args.integer("status-every", 60, 1, 86400);
+  for (const auto& list : args.all("only"))
+    for (const auto& n : split(list, ','))
+      if (!trim(n).empty()) o.only.push_back(trim(n));
+  for (const auto& list : args.all("eval"))
+    for (const auto& n : split(list, ',')) {
+      std::string proto = trim(n);
+      if (proto.empty()) continue;
+      if (proto == "report" || !commands().count("eval " + proto)) {
+        std::vector<std::string> known;
+        for (const auto& [k, cmd] : commands())
+          if (starts_with(k, "eval ") && k != "eval report") known.push_back(k.substr(5));
+        throw Error(ErrorCode::kInvalidArgument, "--eval", "'" + proto + "' is not an evaluation protocol" + did_you_mean(proto, known) +
+                                                                " (protocols: " + join(known, ", ") + ")");
+      }
+      o.evals.push_back(proto);
+    }
+  if (args.has("eval-seeds")) o.eval_args.insert(o.eval_args.end(), {"--seeds", std::to_string(args.integer("eval-seeds", 3, 1, 100))});
+  if (args.has("eval-steps")) o.eval_args.insert(o.eval_args.end(), {"--steps", std::to_string(args.integer("eval-steps", 50, 1, 1000))});
+  if (args.has("eval-prompts")) o.eval_args.insert(o.eval_args.end(), {"--prompts", args.get("eval-prompts")});
+  SweepSummary s = run_sweep(name, runs, o);
+  std::printf("%s", s.table().c_str());
+  std::printf("recorded in %s/sweep.json\n", o.run_dir.c_str());
+  if (s.interrupted) return 130;
+  return s.failures() > 0 ? 1 : 0;
 }
 
 }  // namespace
 EFFORT_COMMAND("config", "print an experiment's resolved config with the source of each value, or its errors",
                "effort config EXP.yaml [key.path=value ...] [--no-sources]", run_config);
-EFFORT_COMMAND("sweep", "expand and validate an experiment's sweep: block", "effort sweep EXP.yaml [key=value ...] --dry-run", run_sweep);
+EFFORT_COMMAND("sweep", "train (and evaluate) every point of an experiment's sweep: block, or only expand and validate it",
+               "effort sweep EXP.yaml [key=value ...] --dry-run\n"
+               "       effort sweep EXP.yaml [key=value ...] --run-dir DIR [--jobs N] [--only NAME,...] [--nproc N]\n"
+               "                    [--eval PROTOCOL,...] [--eval-seeds N] [--eval-steps N] [--eval-prompts FILE] [--status-every S]\n\n"
+               "  Trains every point into DIR/NAME/ (its resolved config in point.yaml, its output in train.log), up to --jobs at once\n"
+               "  with the cores shared between them. A finished point is skipped and an interrupted one resumed, so the same\n"
+               "  command continues a sweep; a failed point is reported and the others go on. --eval runs those protocols\n"
+               "  (`effort eval NAME`) on every finished point into DIR/NAME/eval/. DIR/sweep.json records every point;\n"
+               "  `effort eval report --sweep DIR` tabulates the evaluations. Exit status 1 if a point or an evaluation failed.",
+               run_sweep);
 }  // namespace effort::cli

@@ -12,6 +12,7 @@
 #include "framework/core/log.h"
 #include "framework/core/schema.h"
 #include "framework/core/strings.h"
+#include "framework/core/subprocess.h"
 #include "framework/dist/dist_settings.h"
 #include "framework/dist/launcher.h"
 #include "framework/dist/process_group.h"

@@ -1,0 +1,426 @@
+#include "framework/sweep/sweep_runner.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <deque>
+#include <filesystem>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include <yaml-cpp/yaml.h>
+
+#include "framework/core/error.h"
+#include "framework/core/log.h"
+#include "framework/core/progress.h"
+#include "framework/core/strings.h"
+#include "framework/core/subprocess.h"
+#include "framework/motion/npy.h"
+
+namespace fs = std::filesystem;
+
+namespace effort {
+namespace {
+
+volatile sig_atomic_t g_stop = 0;
+void on_stop(int sig) { g_stop = sig; }
+
+/// The last logged step and the best validation loss of one stage's metrics.jsonl.
+struct StageLog {
+  long step = -1;
+  double best_val = -1;
+};
+
+StageLog read_stage_log(const std::string& path) {
+  StageLog s;
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return s;
+  std::istringstream in(read_file(path));
+  std::string line;
+  auto number_after = [](const std::string& l, const std::string& key, double& out) {
+    size_t k = l.find("\"" + key + "\":");
+    if (k == std::string::npos) return false;
+    char* end = nullptr;
+    const char* start = l.c_str() + k + key.size() + 3;
+    double v = std::strtod(start, &end);
+    if (end == start) return false;
+    out = v;
+    return true;
+  };
+  while (std::getline(in, line)) {
+    double v = 0;
+    if (number_after(line, "step", v)) s.step = static_cast<long>(v);
+    if (number_after(line, "val_loss", v) && std::isfinite(v) && (s.best_val < 0 || v < s.best_val)) s.best_val = v;
+  }
+  return s;
+}
+
+/// Fills stage, steps and best_val from the point's logs.
+void read_progress(const std::string& dir, PointOutcome& p) {
+  StageLog vae = read_stage_log(dir + "/vae/metrics.jsonl"), den = read_stage_log(dir + "/denoiser/metrics.jsonl");
+  if (den.step >= 0) {
+    p.stage = "denoiser";
+    p.steps = den.step;
+    p.best_val = den.best_val;
+  } else if (vae.step >= 0) {
+    p.stage = "vae";
+    p.steps = vae.step;
+  }
+}
+
+std::string last_line(const std::string& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return "";
+  std::string text = read_file(path);
+  // Progress redraws use \r: the last complete statement is what matters.
+  for (char& c : text)
+    if (c == '\r') c = '\n';
+  std::istringstream in(text);
+  std::string line, last;
+  while (std::getline(in, line))
+    if (line.find_first_not_of(" \t") != std::string::npos && line.rfind("===", 0) != 0) last = line;
+  return trim(last);
+}
+
+std::string json_quoted(const std::string& s) {
+  std::string q = "\"";
+  for (unsigned char c : s) {
+    if (c == '"' || c == '\\') q += '\\', q += static_cast<char>(c);
+    else if (c == '\n') q += "\\n";
+    else if (c < 0x20) q += ' ';
+    else q += static_cast<char>(c);
+  }
+  return q + "\"";
+}
+
+std::string now_text() {
+  std::time_t t = std::time(nullptr);
+  char buf[64];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M:%S UTC", std::gmtime(&t));
+  return buf;
+}
+
+/// A job of the sweep: training a point, or one protocol on a finished point.
+struct Task {
+  size_t point;
+  std::string protocol;  // empty: training
+};
+
+struct Running {
+  Task task;
+  pid_t pid;
+  std::chrono::steady_clock::time_point start;
+  std::string log;
+};
+
+int open_log(const std::string& path, const std::string& header) {
+  int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (fd < 0) throw Error(ErrorCode::kIo, path, std::string("cannot open the log: ") + std::strerror(errno));
+  std::string h = "=== " + header + " (" + now_text() + ") ===\n";
+  (void)!::write(fd, h.data(), h.size());
+  return fd;
+}
+
+}  // namespace
+
+std::string eval_output(const std::string& point_dir, const std::string& protocol) { return point_dir + "/eval/" + protocol + ".json"; }
+
+int SweepSummary::failures() const {
+  int n = 0;
+  for (const auto& p : points) {
+    n += p.status == "failed";
+    for (const auto& [k, v] : p.evals) n += v.rfind("failed", 0) == 0;
+  }
+  return n;
+}
+
+std::string SweepSummary::table() const {
+  std::ostringstream os;
+  size_t w = 5;
+  for (const auto& p : points) w = std::max(w, p.name.size());
+  char line[512];
+  std::snprintf(line, sizeof line, "%-*s  %-16s  %-15s  %9s  %9s  %s\n", static_cast<int>(w), "point", "status", "steps", "best val", "wall", "evaluations");
+  os << line;
+  for (const auto& p : points) {
+    std::string steps = p.stage.empty() ? "-" : p.stage + " " + std::to_string(p.steps);
+    std::string best = p.best_val >= 0 ? fixed(p.best_val, 4) : "-";
+    std::string evals;
+    for (const auto& [k, v] : p.evals) evals += (evals.empty() ? "" : ", ") + k + " " + (v.rfind("failed", 0) == 0 ? "failed" : v);
+    std::snprintf(line, sizeof line, "%-*s  %-16s  %-15s  %9s  %9s  %s\n", static_cast<int>(w), p.name.c_str(), p.status.c_str(), steps.c_str(), best.c_str(),
+                  p.wall_s > 0 ? format_duration(p.wall_s).c_str() : "-", evals.empty() ? "-" : evals.c_str());
+    os << line;
+    if (!p.error.empty()) os << "    " << p.error << "\n";
+    for (const auto& [k, v] : p.evals)
+      if (v.rfind("failed", 0) == 0) os << "    " << k << ": " << v << "\n";
+  }
+  return os.str();
+}
+
+std::string SweepSummary::to_json(const std::string& sweep_name) const {
+  std::ostringstream os;
+  os.precision(10);
+  os << "{\"sweep\":" << json_quoted(sweep_name) << ",\"updated\":" << json_quoted(now_text()) << ",\"interrupted\":" << (interrupted ? "true" : "false")
+     << ",\"points\":[";
+  for (size_t i = 0; i < points.size(); ++i) {
+    const auto& p = points[i];
+    os << (i ? ",\n" : "\n") << "{\"name\":" << json_quoted(p.name) << ",\"overrides\":" << json_quoted(p.overrides) << ",\"status\":" << json_quoted(p.status)
+       << ",\"stage\":" << json_quoted(p.stage) << ",\"steps\":" << p.steps << ",\"best_val\":" << p.best_val << ",\"wall_s\":" << p.wall_s
+       << ",\"error\":" << json_quoted(p.error) << ",\"evals\":{";
+    size_t k = 0;
+    for (const auto& [proto, v] : p.evals) os << (k++ ? "," : "") << json_quoted(proto) << ":" << json_quoted(v);
+    os << "}}";
+  }
+  os << "\n]}\n";
+  return os.str();
+}
+
+SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun>& all_runs, const SweepOptions& o) {
+  if (o.run_dir.empty()) throw Error(ErrorCode::kInvalidArgument, "--run-dir", "a sweep needs a run folder");
+  if (o.jobs < 1) throw Error(ErrorCode::kInvalidArgument, "--jobs", "must be at least 1");
+  std::vector<const SweepRun*> runs;
+  {
+    std::set<std::string> names;
+    for (const auto& r : all_runs) names.insert(r.name);
+    for (const auto& n : o.only)
+      if (!names.count(n)) {
+        std::vector<std::string> list(names.begin(), names.end());
+        throw Error(ErrorCode::kInvalidArgument, "--only", "'" + n + "' is not a point of this sweep" + did_you_mean(n, list) + " (points: " + join(list, ", ") + ")");
+      }
+    for (const auto& r : all_runs)
+      if (o.only.empty() || std::find(o.only.begin(), o.only.end(), r.name) != o.only.end()) runs.push_back(&r);
+  }
+  std::error_code ec;
+  fs::create_directories(o.run_dir, ec);
+  if (ec) throw Error(ErrorCode::kIo, o.run_dir, "cannot create the sweep folder: " + ec.message());
+  const std::string record = o.run_dir + "/sweep.json";
+
+  // Training time already spent on each point by earlier invocations.
+  std::map<std::string, double> earlier_wall;
+  if (fs::exists(record, ec)) {
+    try {
+      YAML::Node j = YAML::LoadFile(record);
+      for (const auto& p : j["points"]) earlier_wall[p["name"].as<std::string>()] = p["wall_s"].as<double>();
+    } catch (const std::exception& e) {
+      log::warn(record, ": unreadable (", e.what(), "); earlier wall times are not carried over");
+    }
+  }
+
+  SweepSummary summary;
+  std::deque<Task> queue;
+  auto point_dir = [&](size_t i) { return o.run_dir + "/" + summary.points[i].name; };
+  auto queue_evals = [&](size_t i) {
+    for (const auto& proto : o.evals) {
+      if (fs::exists(eval_output(point_dir(i), proto), ec)) {
+        summary.points[i].evals[proto] = "done";
+      } else {
+        summary.points[i].evals[proto] = "not run";
+        queue.push_back({i, proto});
+      }
+    }
+  };
+  for (size_t i = 0; i < runs.size(); ++i) {
+    PointOutcome p;
+    p.name = runs[i]->name;
+    p.overrides = runs[i]->overrides_text();
+    p.wall_s = earlier_wall.count(p.name) ? earlier_wall[p.name] : 0;
+    summary.points.push_back(p);
+  }
+  for (size_t i = 0; i < runs.size(); ++i) {
+    PointOutcome& p = summary.points[i];
+    const std::string dir = point_dir(i);
+    fs::create_directories(dir, ec);
+    if (ec) {
+      p.status = "failed";
+      p.error = dir + ": cannot create the point's folder: " + ec.message();
+      continue;
+    }
+    const std::string point_file = dir + "/point.yaml";
+    std::string text = "# point " + p.name + " of sweep " + sweep_name + (p.overrides.empty() ? "" : ": " + p.overrides) + "\n" + runs[i]->config.dump(false);
+    if (fs::exists(point_file, ec) && read_file(point_file) != text) {
+      p.status = "failed";
+      p.error = point_file + " holds a different config (the sweep file changed since this point was trained); "
+                "remove " + dir + " to train it again, or give another --run-dir";
+      continue;
+    }
+    write_file_atomic(point_file, text);
+    read_progress(dir, p);
+    if (fs::exists(dir + "/finished.json", ec)) {
+      p.status = "already finished";
+      try {
+        p.best_val = YAML::LoadFile(dir + "/finished.json")["best_val"].as<double>();
+      } catch (const std::exception&) {
+      }
+      queue_evals(i);
+    } else {
+      queue.push_front({i, ""});
+    }
+  }
+  // Training first, in the sweep's order; evaluations of already finished points after.
+  std::stable_sort(queue.begin(), queue.end(), [](const Task& a, const Task& b) { return a.protocol.empty() && !b.protocol.empty(); });
+  std::stable_sort(queue.begin(), queue.end(), [](const Task& a, const Task& b) { return a.protocol.empty() && b.protocol.empty() && a.point < b.point; });
+
+  const int cores = o.cores > 0 ? o.cores : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int slots = std::max(1, std::min<int>(o.jobs, static_cast<int>(queue.size())));
+  const int threads = std::max(1, cores / (slots * std::max(1, o.nproc)));
+  auto save = [&] { write_file_atomic(record, summary.to_json(sweep_name)); };
+  save();
+  long trainings = 0;
+  for (const auto& t : queue) trainings += t.protocol.empty();
+  log::info("sweep ", sweep_name, ": ", summary.points.size(), " point(s), ", trainings, " to train, ", queue.size() - static_cast<size_t>(trainings),
+            " evaluation(s); up to ", slots, " job(s) at once, ", threads, " torch thread(s) per ", o.nproc > 1 ? "rank" : "job", "; logs in ", o.run_dir,
+            "/NAME/");
+
+  struct sigaction sa{}, old_int{}, old_term{}, old_hup{};
+  sa.sa_handler = on_stop;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, &old_int);
+  sigaction(SIGTERM, &sa, &old_term);
+  sigaction(SIGHUP, &sa, &old_hup);
+  g_stop = 0;
+
+  std::vector<Running> running;
+  auto start = [&](const Task& t) {
+    PointOutcome& p = summary.points[t.point];
+    const std::string dir = point_dir(t.point);
+    ChildSpec spec;
+    spec.env = environment();
+    spec.env["OMP_NUM_THREADS"] = std::to_string(threads);
+    std::string log_path;
+    if (t.protocol.empty()) {
+      const bool resuming = fs::exists(dir + "/vae", ec) || fs::exists(dir + "/denoiser", ec);
+      spec.argv = {o.program, "train", dir + "/point.yaml", "--run-dir", dir, "--resume", "auto", "--threads", std::to_string(threads)};
+      if (o.nproc > 1) spec.argv.insert(spec.argv.end(), {"--nproc", std::to_string(o.nproc)});
+      log_path = dir + "/train.log";
+      log::info("sweep: ", resuming ? "resuming " : "training ", p.name, resuming && !p.stage.empty() ? " from " + p.stage + " step " + std::to_string(p.steps) : "",
+                " (log ", log_path, ")");
+    } else {
+      fs::create_directories(dir + "/eval", ec);
+      spec.argv = {o.program, "eval", t.protocol, "--run", dir, "--out", dir + "/eval", "--threads", std::to_string(threads)};
+      spec.argv.insert(spec.argv.end(), o.eval_args.begin(), o.eval_args.end());
+      log_path = dir + "/eval/" + t.protocol + ".log";
+      log::info("sweep: evaluating ", p.name, " with ", t.protocol, " (log ", log_path, ")");
+    }
+    int fd = open_log(log_path, join(spec.argv, " "));
+    spec.stdout_fd = fd;
+    spec.stderr_fd = fd;
+    pid_t pid = -1;
+    try {
+      pid = spawn_child(spec);
+    } catch (...) {
+      ::close(fd);
+      throw;
+    }
+    ::close(fd);
+    running.push_back({t, pid, std::chrono::steady_clock::now(), log_path});
+  };
+  auto finish = [&](const Running& r, int status) {
+    PointOutcome& p = summary.points[r.task.point];
+    const std::string dir = point_dir(r.task.point);
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - r.start).count();
+    std::string why = describe_exit(status);
+    std::string tail = last_line(r.log);
+    if (r.task.protocol.empty()) {
+      p.wall_s += wall;
+      read_progress(dir, p);
+      if (status == 0 && fs::exists(dir + "/finished.json", ec)) {
+        p.status = "finished";
+        p.error.clear();
+        try {
+          p.best_val = YAML::LoadFile(dir + "/finished.json")["best_val"].as<double>();
+        } catch (const std::exception&) {
+        }
+        log::info("sweep: ", p.name, " finished in ", format_duration(wall), ", best val ", fixed(p.best_val, 4));
+        if (!g_stop) queue_evals(r.task.point);
+      } else if (g_stop) {
+        p.status = "interrupted";
+        log::warn("sweep: ", p.name, " interrupted at ", p.stage, " step ", p.steps, "; the next `effort sweep` resumes it");
+      } else {
+        p.status = "failed";
+        p.error = "training " + why + (status == 0 ? " without finishing" : "") + (tail.empty() ? "" : ": " + tail) + " (log " + r.log + ")";
+        log::error("sweep: ", p.name, " failed: ", p.error);
+      }
+    } else {
+      const bool ok = status == 0 && fs::exists(eval_output(dir, r.task.protocol), ec);
+      if (ok) {
+        p.evals[r.task.protocol] = "done";
+        log::info("sweep: ", p.name, " ", r.task.protocol, " done in ", format_duration(wall));
+      } else {
+        p.evals[r.task.protocol] = g_stop ? "interrupted" : "failed: " + why + (tail.empty() ? "" : ": " + tail) + " (log " + r.log + ")";
+        if (!g_stop) log::error("sweep: ", p.name, " ", r.task.protocol, " ", p.evals[r.task.protocol]);
+      }
+    }
+    save();
+  };
+
+  auto last_status = std::chrono::steady_clock::now();
+  bool stopping = false;
+  std::chrono::steady_clock::time_point stop_at;
+  while (!queue.empty() || !running.empty()) {
+    if (g_stop && !stopping) {
+      stopping = true;
+      stop_at = std::chrono::steady_clock::now();
+      summary.interrupted = true;
+      log::warn("sweep: ", strsignal(g_stop), "; stopping ", running.size(), " job(s); run the same command again to resume");
+      for (const auto& r : running) ::kill(r.pid, SIGTERM);
+      queue.clear();
+    }
+    if (stopping && std::chrono::steady_clock::now() - stop_at > std::chrono::seconds(30))
+      for (const auto& r : running) ::kill(r.pid, SIGKILL);
+    while (!stopping && !queue.empty() && static_cast<int>(running.size()) < slots) {
+      Task t = queue.front();
+      queue.pop_front();
+      try {
+        start(t);
+      } catch (const Error& e) {
+        PointOutcome& p = summary.points[t.point];
+        if (t.protocol.empty()) p.status = "failed", p.error = e.what();
+        else p.evals[t.protocol] = std::string("failed: ") + e.what();
+        save();
+      }
+    }
+    for (size_t k = 0; k < running.size();) {
+      int st = 0;
+      if (::waitpid(running[k].pid, &st, WNOHANG) == running[k].pid) {
+        Running r = running[k];
+        running.erase(running.begin() + static_cast<long>(k));
+        finish(r, st);
+      } else {
+        ++k;
+      }
+    }
+    auto now = std::chrono::steady_clock::now();
+    if (!running.empty() && std::chrono::duration<double>(now - last_status).count() >= o.status_every_s) {
+      last_status = now;
+      std::vector<std::string> parts;
+      for (const auto& r : running) {
+        PointOutcome& p = summary.points[r.task.point];
+        if (r.task.protocol.empty()) {
+          read_progress(point_dir(r.task.point), p);
+          parts.push_back(p.name + (p.stage.empty() ? " preparing" : " " + p.stage + " step " + std::to_string(p.steps)));
+        } else {
+          parts.push_back(p.name + " " + r.task.protocol);
+        }
+      }
+      log::info("sweep: running ", join(parts, "; "), "; ", queue.size(), " queued");
+    }
+    if (!running.empty()) ::usleep(200 * 1000);
+  }
+  sigaction(SIGINT, &old_int, nullptr);
+  sigaction(SIGTERM, &old_term, nullptr);
+  sigaction(SIGHUP, &old_hup, nullptr);
+  for (auto& p : summary.points)
+    if (p.status == "not run" && summary.interrupted) p.status = "interrupted";
+  save();
+  g_stop = 0;
+  return summary;
+}
+
+}  // namespace effort
