@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "framework/core/error.h"
+#include "framework/core/strings.h"
 #include "framework/motion/npy.h"
 
 namespace effort {
@@ -94,22 +95,16 @@ Consistency summarise(std::vector<PromptConsistency> prompts) {
   return c;
 }
 
-namespace {
-
-void put(std::ostringstream& os, const Spearman& s) {
+std::string spearman_json(const Spearman& s) {
+  std::ostringstream os;
+  os.precision(10);
   os << "{\"rho\":" << s.rho << ",\"p\":" << s.p << ",\"n\":" << s.n << ",\"exact\":" << (s.exact ? "true" : "false")
      << ",\"controlled\":" << (controlled(s) ? "true" : "false") << "}";
+  return os.str();
 }
 
-std::string quoted(const std::string& s) {
-  std::string q = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') q += '\\';
-    q += c;
-  }
-  return q + "\"";
-}
-
+namespace {
+void put(std::ostringstream& os, const Spearman& s) { os << spearman_json(s); }
 }  // namespace
 
 std::string Consistency::to_json() const {
@@ -120,9 +115,9 @@ std::string Consistency::to_json() const {
      << ",\"flow_pct\":" << flow_pct << "},\"per_prompt\":[";
   for (size_t i = 0; i < prompts.size(); ++i) {
     const auto& p = prompts[i];
-    os << (i ? "," : "") << "{\"prompt\":" << quoted(p.prompt.text) << ",\"category\":" << quoted(p.prompt.category) << ",\"regions\":{";
+    os << (i ? "," : "") << "{\"prompt\":" << json_string(p.prompt.text) << ",\"category\":" << json_string(p.prompt.category) << ",\"regions\":{";
     for (size_t g = 0; g < p.regions.size(); ++g) {
-      os << (g ? "," : "") << quoted(p.regions[g]) << ":{\"peak\":";
+      os << (g ? "," : "") << json_string(p.regions[g]) << ":{\"peak\":";
       put(os, p.peak[g]);
       os << ",\"collective\":";
       put(os, p.collective[g]);

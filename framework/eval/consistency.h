@@ -47,6 +47,8 @@ struct Consistency {
 
 /// p < 0.05 and rho > 0.5.
 bool controlled(const Spearman& s);
+/// {"rho":..,"p":..,"n":..,"exact":..,"controlled":..}
+std::string spearman_json(const Spearman& s);
 
 /// The statistics of one prompt's samples (any number of scales and seeds).
 PromptConsistency prompt_consistency(const EvalPrompt& prompt, const std::vector<EvalSample>& samples);

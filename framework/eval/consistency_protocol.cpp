@@ -1,6 +1,6 @@
 #include "framework/eval/consistency_protocol.h"
 
-#include "framework/core/progress.h"
+#include "framework/eval/sampling_protocol.h"
 
 namespace effort {
 
@@ -24,18 +24,12 @@ Consistency run_consistency(RunSampler& sampler, const std::vector<EvalPrompt>& 
         jobs.push_back({p, scale, seed, resolve_request(q, sampler.limits(), sampler.normaliser())});
       }
   std::vector<std::vector<EvalSample>> samples(prompts.size());
-  Progress progress("consistency", static_cast<long>(jobs.size()), "motions");
-  for (size_t b = 0; b < jobs.size(); b += static_cast<size_t>(o.batch)) {
-    std::vector<SampleRequest> batch;
-    for (size_t k = b; k < std::min(jobs.size(), b + static_cast<size_t>(o.batch)); ++k) batch.push_back(jobs[k].request);
-    auto results = sampler.generate_batch(batch);
-    for (size_t k = 0; k < results.size(); ++k) {
-      const Job& j = jobs[b + k];
-      samples[j.prompt].push_back({j.scale, j.seed, results[k]->measured, laban_effort(results[k]->joints, 20.0)});
-    }
-    progress.advance(static_cast<long>(results.size()));
-  }
-  progress.finish();
+  std::vector<SampleRequest> requests;
+  for (const auto& j : jobs) requests.push_back(j.request);
+  sample_all(sampler, requests, o.batch, "consistency", [&](size_t i, const SampleResult& r) {
+    const Job& j = jobs[i];
+    samples[j.prompt].push_back({j.scale, j.seed, r.measured, laban_effort(r.joints, 20.0)});
+  });
   std::vector<PromptConsistency> per_prompt;
   for (size_t p = 0; p < prompts.size(); ++p) per_prompt.push_back(prompt_consistency(prompts[p], samples[p]));
   return summarise(std::move(per_prompt));

@@ -90,17 +90,6 @@ std::string last_line(const std::string& path) {
   return trim(last);
 }
 
-std::string json_quoted(const std::string& s) {
-  std::string q = "\"";
-  for (unsigned char c : s) {
-    if (c == '"' || c == '\\') q += '\\', q += static_cast<char>(c);
-    else if (c == '\n') q += "\\n";
-    else if (c < 0x20) q += ' ';
-    else q += static_cast<char>(c);
-  }
-  return q + "\"";
-}
-
 std::string now_text() {
   std::time_t t = std::time(nullptr);
   char buf[64];
@@ -167,15 +156,15 @@ std::string SweepSummary::table() const {
 std::string SweepSummary::to_json(const std::string& sweep_name) const {
   std::ostringstream os;
   os.precision(10);
-  os << "{\"sweep\":" << json_quoted(sweep_name) << ",\"updated\":" << json_quoted(now_text()) << ",\"interrupted\":" << (interrupted ? "true" : "false")
+  os << "{\"sweep\":" << json_string(sweep_name) << ",\"updated\":" << json_string(now_text()) << ",\"interrupted\":" << (interrupted ? "true" : "false")
      << ",\"points\":[";
   for (size_t i = 0; i < points.size(); ++i) {
     const auto& p = points[i];
-    os << (i ? ",\n" : "\n") << "{\"name\":" << json_quoted(p.name) << ",\"overrides\":" << json_quoted(p.overrides) << ",\"status\":" << json_quoted(p.status)
-       << ",\"stage\":" << json_quoted(p.stage) << ",\"steps\":" << p.steps << ",\"best_val\":" << p.best_val << ",\"wall_s\":" << p.wall_s
-       << ",\"error\":" << json_quoted(p.error) << ",\"evals\":{";
+    os << (i ? ",\n" : "\n") << "{\"name\":" << json_string(p.name) << ",\"overrides\":" << json_string(p.overrides) << ",\"status\":" << json_string(p.status)
+       << ",\"stage\":" << json_string(p.stage) << ",\"steps\":" << p.steps << ",\"best_val\":" << p.best_val << ",\"wall_s\":" << p.wall_s
+       << ",\"error\":" << json_string(p.error) << ",\"evals\":{";
     size_t k = 0;
-    for (const auto& [proto, v] : p.evals) os << (k++ ? "," : "") << json_quoted(proto) << ":" << json_quoted(v);
+    for (const auto& [proto, v] : p.evals) os << (k++ ? "," : "") << json_string(proto) << ":" << json_string(v);
     os << "}}";
   }
   os << "\n]}\n";
@@ -304,7 +293,7 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
     } else {
       fs::create_directories(dir + "/eval", ec);
       spec.argv = {o.program, "eval", t.protocol, "--run", dir, "--out", dir + "/eval", "--threads", std::to_string(threads)};
-      spec.argv.insert(spec.argv.end(), o.eval_args.begin(), o.eval_args.end());
+      if (auto it = o.eval_args.find(t.protocol); it != o.eval_args.end()) spec.argv.insert(spec.argv.end(), it->second.begin(), it->second.end());
       log_path = dir + "/eval/" + t.protocol + ".log";
       log::info("sweep: evaluating ", p.name, " with ", t.protocol, " (log ", log_path, ")");
     }

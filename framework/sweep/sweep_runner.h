@@ -20,7 +20,7 @@ struct SweepOptions {
   int cores = 0;                       // shared between the jobs; 0: this machine's
   std::vector<std::string> only;       // point names; empty: all
   std::vector<std::string> evals;      // protocols run on every finished point
-  std::vector<std::string> eval_args;  // passed to every `effort eval` (e.g. --seeds 1)
+  std::map<std::string, std::vector<std::string>> eval_args;  // per protocol, extra flags (e.g. --seeds 1)
   double status_every_s = 60;          // a line on the running jobs this often
 };
 

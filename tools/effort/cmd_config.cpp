@@ -60,9 +60,17 @@ int run_sweep(const std::vector<std::string>& argv) {
       }
       o.evals.push_back(proto);
     }
-  if (args.has("eval-seeds")) o.eval_args.insert(o.eval_args.end(), {"--seeds", std::to_string(args.integer("eval-seeds", 3, 1, 100))});
-  if (args.has("eval-steps")) o.eval_args.insert(o.eval_args.end(), {"--steps", std::to_string(args.integer("eval-steps", 50, 1, 1000))});
-  if (args.has("eval-prompts")) o.eval_args.insert(o.eval_args.end(), {"--prompts", args.get("eval-prompts")});
+  std::vector<std::string> common;
+  if (args.has("eval-seeds")) common.insert(common.end(), {"--seeds", std::to_string(args.integer("eval-seeds", 3, 1, 100))});
+  if (args.has("eval-steps")) common.insert(common.end(), {"--steps", std::to_string(args.integer("eval-steps", 50, 1, 1000))});
+  for (const auto& proto : o.evals) {
+    std::vector<std::string> a = common;
+    // Only the protocols whose usage names --prompts take a prompts file (modulation and
+    // effort-mae bring their own prompts).
+    if (args.has("eval-prompts") && commands().at("eval " + proto).usage.find("--prompts") != std::string::npos)
+      a.insert(a.end(), {"--prompts", args.get("eval-prompts")});
+    o.eval_args[proto] = a;
+  }
   SweepSummary s = run_sweep(name, runs, o);
   std::printf("%s", s.table().c_str());
   std::printf("recorded in %s/sweep.json\n", o.run_dir.c_str());

@@ -1,4 +1,5 @@
-// effort eval consistency --run DIR --out OUT [--seeds 3] [--steps 50] [--prompts FILE] [--batch 8]
+// effort eval consistency | selectivity | effort-mae | modulation --run DIR --out OUT [...]
+// effort eval report --sweep DIR [--json]
 #include <cstdio>
 #include <filesystem>
 
@@ -6,6 +7,11 @@
 #include "framework/core/log.h"
 #include "framework/core/strings.h"
 #include "framework/eval/consistency_protocol.h"
+#include "framework/eval/effort_mae_protocol.h"
+#include "framework/eval/modulation_protocol.h"
+#include "framework/eval/report.h"
+#include "framework/eval/selectivity_protocol.h"
+#include "framework/eval/trend_plot.h"
 #include "framework/motion/npy.h"
 #include "tools/effort/command.h"
 #include "tools/effort/torch_threads.h"
@@ -13,30 +19,45 @@
 namespace effort::cli {
 namespace {
 
+const std::set<std::string> kProtocolFlags = {"run", "out", "seeds", "steps", "prompts", "batch", "threads", "frames"};
 
-int run_consistency_cmd(const std::vector<std::string>& argv) {
-  Args args(argv, {"run", "out", "seeds", "steps", "prompts", "batch", "threads", "frames"}, {"json"}, "eval consistency");
-  set_torch_threads(args.integer("threads", 0, 0, 1024));
-  const std::string out = args.require("out");
-  const std::string prompts_file = args.get("prompts", "experiments/eval/prompts.yaml");
-  auto prompts = load_eval_prompts(prompts_file);
-  RunSampler sampler(args.require("run"));
+/// The flags every sampling protocol shares, checked against the run's limits.
+ProtocolOptions protocol_options(const Args& args, RunSampler& sampler, int default_seeds) {
   ProtocolOptions o;
-  o.seeds = args.integer("seeds", 3, 1, 100);
+  o.seeds = args.integer("seeds", default_seeds, 1, 100);
   o.steps = args.integer("steps", 50, 1, sampler.limits().max_steps);
   o.frames = args.integer("frames", 120, sampler.limits().min_frames, sampler.limits().max_frames);
   o.batch = args.integer("batch", 8, 1, 256);
-  log::info("consistency: ", prompts.size(), " prompts x ", o.scales.size(), " scales x ", o.seeds, " seeds, ", o.frames, " frames, DDIM ", o.steps,
-            ", guidance ", sampler.limits().default_guidance);
-  Consistency c = run_consistency(sampler, prompts, o);
+  return o;
+}
+
+/// Writes OUT/NAME.json (creating OUT) and prints it with --json.
+void write_result(const Args& args, const std::string& name, const std::string& json) {
+  const std::string out = args.require("out");
   std::error_code ec;
   std::filesystem::create_directories(out, ec);
   if (ec) throw Error(ErrorCode::kIo, out, "cannot create the output folder: " + ec.message());
-  write_file_atomic(out + "/consistency.json", c.to_json() + "\n");
-  if (args.has("json")) {
-    std::printf("%s\n", c.to_json().c_str());
-    return 0;
+  write_file_atomic(out + "/" + name + ".json", json + "\n");
+  if (args.has("json")) std::printf("%s\n", json.c_str());
+  log::info("wrote ", out, "/", name, ".json");
+}
+
+int run_consistency_cmd(const std::vector<std::string>& argv) {
+  Args args(argv, kProtocolFlags, {"json", "no-plots"}, "eval consistency");
+  set_torch_threads(args.integer("threads", 0, 0, 1024));
+  args.require("out");
+  auto prompts = load_eval_prompts(args.get("prompts", "experiments/eval/prompts.yaml"));
+  RunSampler sampler(args.require("run"));
+  ProtocolOptions o = protocol_options(args, sampler, 3);
+  log::info("consistency: ", prompts.size(), " prompts x ", o.scales.size(), " scales x ", o.seeds, " seeds, ", o.frames, " frames, DDIM ", o.steps,
+            ", guidance ", sampler.limits().default_guidance);
+  Consistency c = run_consistency(sampler, prompts, o);
+  write_result(args, "consistency", c.to_json());
+  if (!args.has("no-plots")) {
+    auto files = write_trend_plots(c, args.require("out") + "/trends");
+    log::info("wrote ", files.size(), " trend plot(s) to ", args.require("out"), "/trends/");
   }
+  if (args.has("json")) return 0;
   std::printf("structural monotonicity (p < 0.05, rho > 0.5), %zu prompts x 7 regions:\n", c.prompts.size());
   std::printf("  seed-averaged points: peak %.1f %%, collective %.1f %%\n", c.peak_pct, c.collective_pct);
   std::printf("  all %d samples:       peak %.1f %%, collective %.1f %%\n", static_cast<int>(o.scales.size()) * o.seeds, c.peak_pct_all, c.collective_pct_all);
@@ -47,13 +68,98 @@ int run_consistency_cmd(const std::vector<std::string>& argv) {
     for (const auto& s : p.peak) std::printf(" %6.2f%s", s.rho, controlled(s) ? "*" : " ");
     std::printf("\n");
   }
-  log::info("wrote ", out, "/consistency.json");
   return 0;
 }
 
+int run_selectivity_cmd(const std::vector<std::string>& argv) {
+  Args args(argv, kProtocolFlags, {"json"}, "eval selectivity");
+  set_torch_threads(args.integer("threads", 0, 0, 1024));
+  args.require("out");
+  auto prompts = load_eval_prompts(args.get("prompts", "experiments/eval/prompts.yaml"));
+  RunSampler sampler(args.require("run"));
+  ProtocolOptions o = protocol_options(args, sampler, 1);
+  log::info("selectivity: ", prompts.size(), " prompts x ", sampler.normaliser().regions.size(), " target regions x ", o.scales.size(), " scales x ",
+            o.seeds, " seeds, ", o.frames, " frames, DDIM ", o.steps);
+  Selectivity s = run_selectivity(sampler, prompts, o);
+  write_result(args, "selectivity", s.to_json());
+  if (args.has("json")) return 0;
+  std::printf("one region scaled 0.7 .. 1.3, the others at 1 (%zu prompt x region targets):\n", s.targets.size());
+  std::printf("  target rho: peak %.3f, collective %.3f; controlled (p < 0.05, rho > 0.5): peak %.1f %%, collective %.1f %%\n", s.target_peak_rho,
+              s.target_collective_rho, s.controlled_peak_pct, s.controlled_collective_pct);
+  std::printf("  leakage (mean |rho| of the other regions): peak %.3f, collective %.3f\n", s.leak_peak, s.leak_collective);
+  return 0;
+}
+
+int run_effort_mae_cmd(const std::vector<std::string>& argv) {
+  Args args(argv, {"run", "out", "split", "data", "limit", "seeds", "steps", "batch", "threads"}, {"json", "no-augmented"}, "eval effort-mae");
+  set_torch_threads(args.integer("threads", 0, 0, 1024));
+  args.require("out");
+  RunSampler sampler(args.require("run"));
+  EffortMaeOptions o;
+  o.split = args.get("split", "test");
+  if (o.split != "train" && o.split != "val" && o.split != "test" && o.split != "all")
+    throw Error(ErrorCode::kInvalidArgument, "--split", "'" + o.split + "' is not one of: train, val, test, all");
+  o.augmented = !args.has("no-augmented");
+  o.data_root = args.get("data", "");
+  o.limit = args.integer("limit", 0, 0, 1000000);
+  o.seeds = args.integer("seeds", 1, 1, 100);
+  o.steps = args.integer("steps", 50, 1, sampler.limits().max_steps);
+  o.batch = args.integer("batch", 8, 1, 256);
+  EffortMae m = run_effort_mae(sampler, o);
+  write_result(args, "effort-mae", m.to_json());
+  if (args.has("json")) return 0;
+  std::printf("effort MAE over %d clip(s) of %s (peak m/frame at 20 fps, collective m):\n", m.clips, m.split.c_str());
+  std::printf("  %-22s %10s %10s\n", "", "peak", "collective");
+  std::printf("  %-22s %10.4f %10.3f\n", "its own effort", m.requested.peak_mean, m.requested.collective_mean);
+  std::printf("  %-22s %10.4f %10.3f\n", "typical effort (ref.)", m.typical.peak_mean, m.typical.collective_mean);
+  for (size_t g = 0; g < m.regions.size(); ++g)
+    std::printf("  %-22s %10.4f %10.3f   (typical %.4f %.3f)\n", m.regions[g].c_str(), m.requested.peak[g], m.requested.collective[g], m.typical.peak[g],
+                m.typical.collective[g]);
+  return 0;
+}
+
+int run_modulation_cmd(const std::vector<std::string>& argv) {
+  Args args(argv, {"run", "out", "seeds", "steps", "frames", "batch", "threads"}, {"json"}, "eval modulation");
+  set_torch_threads(args.integer("threads", 0, 0, 1024));
+  args.require("out");
+  RunSampler sampler(args.require("run"));
+  ProtocolOptions o = protocol_options(args, sampler, 3);
+  Modulation m = run_modulation(sampler, o);
+  write_result(args, "modulation", m.to_json());
+  if (!args.has("json")) std::printf("%s", m.to_text().c_str());
+  return 0;
+}
+
+int run_report_cmd(const std::vector<std::string>& argv) {
+  Args args(argv, {"sweep"}, {"json"}, "eval report");
+  const std::string dir = args.require("sweep");
+  std::printf("%s", (args.has("json") ? sweep_report_json(dir) : sweep_report_markdown(dir)).c_str());
+  return 0;
+}
+
+const char* const kCommon = "  --seeds N --steps N --frames N: a reduced version of the same protocol (defaults: the paper's); --batch N: requests sampled together\n"
+                            "  (results do not depend on it); --threads N; --json prints the result file.";
+
 }  // namespace
-EFFORT_COMMAND("eval consistency", "metric-to-motion consistency (paper IV-B): Spearman of every region's effort against the scale, and Laban monotonicity",
-               "effort eval consistency --run DIR --out OUT [--seeds 3] [--steps 50] [--frames 120] [--prompts experiments/eval/prompts.yaml] "
-               "[--batch 8] [--threads N] [--json]",
+EFFORT_COMMAND("eval consistency",
+               "metric-to-motion consistency (paper IV-B): Spearman of every region's effort against the scale, and Laban monotonicity",
+               std::string("effort eval consistency --run DIR --out OUT [--seeds 3] [--steps 50] [--frames 120] [--prompts experiments/eval/prompts.yaml]\n"
+                           "       [--batch 8] [--threads N] [--json] [--no-plots]\n\n"
+                           "  Writes OUT/consistency.json and a trend plot per prompt, OUT/trends/NAME.png (paper Fig. 3).\n") + kCommon,
                run_consistency_cmd);
+EFFORT_COMMAND("eval selectivity", "one region's effort scaled, the others at 1: its Spearman rho and the leakage into the other regions",
+               std::string("effort eval selectivity --run DIR --out OUT [--seeds 1] [--steps 50] [--frames 120] [--prompts experiments/eval/prompts.yaml]\n"
+                           "       [--batch 8] [--threads N] [--json]\n\n  Writes OUT/selectivity.json.\n") + kCommon,
+               run_selectivity_cmd);
+EFFORT_COMMAND("eval effort-mae", "effort metric MAE (paper S2-B1): test clips generated from their own caption, length and effort",
+               std::string("effort eval effort-mae --run DIR --out OUT [--split test] [--limit N] [--no-augmented] [--data DIR] [--seeds 1] [--steps 50]\n"
+                           "       [--batch 8] [--threads N] [--json]\n\n"
+                           "  The split is read from the run's data.root (or --data), augmented as in the paper unless --no-augmented; --limit N takes\n"
+                           "  N clips evenly spaced over it. Writes OUT/effort-mae.json, with the same errors for requests at the typical effort.\n") + kCommon,
+               run_effort_mae_cmd);
+EFFORT_COMMAND("eval modulation", "body-part modulation (paper IV-C): scenarios S0, S1, S2, S3A, S3B, S30 with stated pass criteria",
+               std::string("effort eval modulation --run DIR --out OUT [--seeds 3] [--steps 50] [--frames 120] [--batch 8] [--threads N] [--json]\n\n"
+                           "  Writes OUT/modulation.json.\n") + kCommon,
+               run_modulation_cmd);
+EFFORT_COMMAND("eval report", "a sweep's evaluations side by side (Markdown tables, or --json)", "effort eval report --sweep DIR [--json]", run_report_cmd);
 }  // namespace effort::cli

@@ -1,0 +1,66 @@
+#include "framework/eval/effort_mae.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "framework/core/error.h"
+#include "framework/core/strings.h"
+
+namespace effort {
+
+MaeRow mae_row(const std::vector<EffortTable>& truth, const std::vector<EffortTable>& generated) {
+  if (truth.size() != generated.size())
+    throw Error(ErrorCode::kInvalidArgument, "effort-mae", std::to_string(generated.size()) + " generated motions for " + std::to_string(truth.size()) + " clips");
+  MaeRow row;
+  if (truth.empty()) return row;
+  const size_t g = truth[0].regions.size();
+  row.peak.assign(g, 0);
+  row.collective.assign(g, 0);
+  for (size_t i = 0; i < truth.size(); ++i) {
+    if (truth[i].regions.size() != g || generated[i].regions.size() != g)
+      throw Error(ErrorCode::kInvalidArgument, "effort-mae", "motion " + std::to_string(i) + " has another number of regions");
+    for (size_t r = 0; r < g; ++r) {
+      if (truth[i].regions[r].name != generated[i].regions[r].name)
+        throw Error(ErrorCode::kInvalidArgument, "effort-mae", "region " + truth[i].regions[r].name + " paired with " + generated[i].regions[r].name);
+      row.peak[r] += std::fabs(generated[i].regions[r].peak - truth[i].regions[r].peak);
+      row.collective[r] += std::fabs(generated[i].regions[r].collective - truth[i].regions[r].collective);
+    }
+  }
+  const double n = static_cast<double>(truth.size());
+  for (size_t r = 0; r < g; ++r) {
+    row.peak[r] /= n;
+    row.collective[r] /= n;
+    row.peak_mean += row.peak[r] / static_cast<double>(g);
+    row.collective_mean += row.collective[r] / static_cast<double>(g);
+  }
+  return row;
+}
+
+EffortMae effort_mae(const std::vector<EffortTable>& truth, const std::vector<EffortTable>& requested, const std::vector<EffortTable>& typical) {
+  EffortMae m;
+  m.clips = static_cast<int>(truth.size());
+  if (!truth.empty())
+    for (const auto& r : truth[0].regions) m.regions.push_back(r.name);
+  m.requested = mae_row(truth, requested);
+  m.typical = mae_row(truth, typical);
+  return m;
+}
+
+std::string EffortMae::to_json() const {
+  std::ostringstream os;
+  os.precision(10);
+  auto row = [&](const MaeRow& r) {
+    os << "{\"peak\":" << r.peak_mean << ",\"collective\":" << r.collective_mean << ",\"per_region\":{";
+    for (size_t g = 0; g < regions.size() && g < r.peak.size(); ++g)
+      os << (g ? "," : "") << json_string(regions[g]) << ":{\"peak\":" << r.peak[g] << ",\"collective\":" << r.collective[g] << "}";
+    os << "}}";
+  };
+  os << "{\"split\":" << json_string(split) << ",\"clips\":" << clips << ",\"units\":\"peak m/frame at 20 fps, collective m\",\"requested\":";
+  row(requested);
+  os << ",\"typical\":";
+  row(typical);
+  os << "}";
+  return os.str();
+}
+
+}  // namespace effort

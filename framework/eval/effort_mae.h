@@ -1,0 +1,32 @@
+#pragma once
+// Effort metric MAE (paper S2-B1): each test clip generated from its caption, its length and
+// its own measured effort; the mean absolute error of the generated motion's peak and
+// collective per region against the clip's, over all clips. The same for requests at the
+// typical effort (every scale 1) is the reference row: control earns a lower error than it.
+#include <string>
+#include <vector>
+
+#include "framework/motion/effort_metrics.h"
+
+namespace effort {
+
+/// Mean absolute errors of one way of asking.
+struct MaeRow {
+  std::vector<double> peak, collective;  // per region
+  double peak_mean = 0, collective_mean = 0;  // over regions
+};
+
+struct EffortMae {
+  std::vector<std::string> regions;
+  std::string split;
+  int clips = 0;
+  MaeRow requested, typical;
+  std::string to_json() const;
+};
+
+/// MAE of `generated` against `truth` (paired, same regions); an Error if they do not pair.
+MaeRow mae_row(const std::vector<EffortTable>& truth, const std::vector<EffortTable>& generated);
+
+EffortMae effort_mae(const std::vector<EffortTable>& truth, const std::vector<EffortTable>& requested, const std::vector<EffortTable>& typical);
+
+}  // namespace effort

@@ -1,0 +1,76 @@
+#include "framework/eval/effort_mae_protocol.h"
+
+#include <algorithm>
+
+#include "framework/core/error.h"
+#include "framework/core/log.h"
+#include "framework/core/registry.h"
+#include "framework/data/dataset.h"
+#include "framework/eval/sampling_protocol.h"
+#include "framework/motion/humanml3d.h"
+#include "framework/motion/skeleton.h"
+
+namespace effort {
+
+EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
+  Config cfg = sampler.config();
+  cfg.set("data.split", YAML::Node(o.split), Source{"effort-mae"});
+  cfg.set("data.augmented", YAML::Node(o.augmented), Source{"effort-mae"});
+  if (!o.data_root.empty()) cfg.set("data.root", YAML::Node(o.data_root), Source{"effort-mae"});
+  auto data = Registry<Dataset>::instance().create(ConfigNode(cfg, "data"));
+  const RequestLimits& lim = sampler.limits();
+  const Grouping& grouping = SkeletonDef::builtin().grouping("smpl22_regions");
+  // Which clips: every usable one, or `limit` of them evenly spaced (the same ones every time).
+  std::vector<size_t> usable;
+  for (size_t i = 0; i < data->size(); ++i) {
+    const MotionItem& it = data->item(i);
+    if (it.captions.empty() || it.captions[0].text.empty()) continue;
+    if (it.frames() / lim.frame_multiple * lim.frame_multiple < lim.min_frames) continue;
+    usable.push_back(i);
+  }
+  if (usable.empty()) throw Error(ErrorCode::kNotFound, data->describe(), "no clip with a caption and at least " + std::to_string(lim.min_frames) + " frames");
+  std::vector<size_t> picked;
+  if (o.limit > 0 && static_cast<size_t>(o.limit) < usable.size()) {
+    for (int k = 0; k < o.limit; ++k) picked.push_back(usable[static_cast<size_t>(k) * usable.size() / static_cast<size_t>(o.limit)]);
+  } else {
+    picked = usable;
+  }
+  log::info("effort-mae: ", picked.size(), " clip(s) of ", data->describe(), ", ", o.seeds, " seed(s), DDIM ", o.steps);
+  std::vector<EffortTable> truth;
+  std::vector<SampleRequest> requests;  // per clip and seed: its own effort, then the typical effort
+  for (size_t i : picked) {
+    const MotionItem& it = data->item(i);
+    // The generated length is a multiple of the VAE's downsampling: the clip is measured over
+    // the same frames.
+    int frames = std::min(lim.max_frames, it.frames() / lim.frame_multiple * lim.frame_multiple);
+    NdArray f = it.features;
+    f.shape[0] = static_cast<size_t>(frames);
+    f.data.resize(static_cast<size_t>(frames) * f.shape[1]);
+    EffortTable t = compute_effort(hml::recover_from_ric(f), grouping);
+    for (int seed = 0; seed < o.seeds; ++seed) {
+      truth.push_back(t);
+      EffortRequest q;
+      q.prompt = it.captions[0].text;
+      q.frames = frames;
+      q.steps = o.steps;
+      q.seed = static_cast<uint64_t>(seed);
+      EffortRequest typical = q;
+      for (const auto& r : t.regions) {
+        RegionTarget target;
+        target.peak = r.peak;
+        target.collective = r.collective;
+        q.regions.push_back({r.name, target});
+      }
+      requests.push_back(resolve_request(q, lim, sampler.normaliser()));
+      requests.push_back(resolve_request(typical, lim, sampler.normaliser()));
+    }
+  }
+  std::vector<EffortTable> asked(truth.size()), plain(truth.size());
+  sample_all(sampler, requests, o.batch, "effort-mae", [&](size_t i, const SampleResult& r) { (i % 2 == 0 ? asked : plain)[i / 2] = r.measured; });
+  EffortMae m = effort_mae(truth, asked, plain);
+  m.split = data->describe();
+  m.clips = static_cast<int>(picked.size());
+  return m;
+}
+
+}  // namespace effort

@@ -1,0 +1,33 @@
+#include "framework/eval/modulation_protocol.h"
+
+#include "framework/eval/sampling_protocol.h"
+
+namespace effort {
+
+Modulation run_modulation(RunSampler& sampler, const ProtocolOptions& o) {
+  const EffortNormaliser& norm = sampler.normaliser();
+  auto scenarios = modulation_scenarios(norm.regions);
+  std::vector<SampleRequest> requests;
+  std::vector<size_t> owner;
+  for (size_t k = 0; k < scenarios.size(); ++k)
+    for (int seed = 0; seed < o.seeds; ++seed) {
+      EffortRequest q;
+      q.prompt = scenarios[k].prompt;
+      q.frames = o.frames;
+      q.steps = o.steps;
+      q.seed = static_cast<uint64_t>(seed);
+      SampleRequest r = resolve_request(q, sampler.limits(), norm);
+      // The scenario's relative (peak, collective) per region is the model's effort input itself.
+      for (size_t g = 0; g < scenarios[k].relative.size(); ++g) {
+        r.effort[2 * g] = static_cast<float>(scenarios[k].relative[g].first);
+        r.effort[2 * g + 1] = static_cast<float>(scenarios[k].relative[g].second);
+      }
+      requests.push_back(r);
+      owner.push_back(k);
+    }
+  std::vector<std::vector<EffortTable>> samples(scenarios.size());
+  sample_all(sampler, requests, o.batch, "modulation", [&](size_t i, const SampleResult& r) { samples[owner[i]].push_back(r.measured); });
+  return judge_modulation(scenarios, samples, norm.peak);
+}
+
+}  // namespace effort

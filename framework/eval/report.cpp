@@ -1,0 +1,139 @@
+#include "framework/eval/report.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <filesystem>
+#include <initializer_list>
+#include <map>
+#include <sstream>
+#include <vector>
+
+#include "framework/core/error.h"
+#include "framework/core/strings.h"
+#include "framework/motion/npy.h"
+
+namespace fs = std::filesystem;
+
+namespace effort {
+namespace {
+
+struct PointEvals {
+  std::string name, overrides, status;
+  double best_val = -1;
+  YAML::Node consistency, selectivity, mae, modulation;
+  std::map<std::string, std::string> raw;  // protocol -> the file's text, for --json
+};
+
+YAML::Node load_json(const std::string& path, std::string* raw) {
+  std::string text = read_file(path);
+  if (raw) *raw = text;
+  try {
+    return YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw Error(ErrorCode::kInvalidArgument, path, std::string("malformed evaluation file: ") + e.what());
+  }
+}
+
+std::vector<PointEvals> read_sweep(const std::string& dir) {
+  const std::string record = dir + "/sweep.json";
+  if (!fs::exists(record)) throw Error(ErrorCode::kNotFound, record, "no sweep record here (run `effort sweep EXP.yaml --run-dir " + dir + "` first)");
+  YAML::Node j = load_json(record, nullptr);
+  if (!j["points"] || !j["points"].IsSequence()) throw Error(ErrorCode::kInvalidArgument, record, "has no points list");
+  std::vector<PointEvals> out;
+  for (const auto& p : j["points"]) {
+    PointEvals e;
+    try {
+      e.name = p["name"].as<std::string>();
+      e.overrides = p["overrides"].as<std::string>("");
+      e.status = p["status"].as<std::string>("");
+      e.best_val = p["best_val"].as<double>(-1);
+    } catch (const YAML::Exception& ex) {
+      throw Error(ErrorCode::kInvalidArgument, record, std::string("malformed point: ") + ex.what());
+    }
+    for (const char* proto : {"consistency", "selectivity", "effort-mae", "modulation"}) {
+      std::string path = dir + "/" + e.name + "/eval/" + proto + ".json";
+      if (!fs::exists(path)) continue;
+      YAML::Node n = load_json(path, &e.raw[proto]);
+      if (std::string(proto) == "consistency") e.consistency = n;
+      else if (std::string(proto) == "selectivity") e.selectivity = n;
+      else if (std::string(proto) == "effort-mae") e.mae = n;
+      else e.modulation = n;
+    }
+    out.push_back(e);
+  }
+  return out;
+}
+
+/// The number at a path of keys, formatted, or "-" where the file (or the key) is absent.
+std::string num(const YAML::Node& root, std::initializer_list<const char*> path, int digits) {
+  YAML::Node n;
+  n.reset(root);  // assignment would overwrite the node's content: yaml-cpp nodes are references
+  for (const char* key : path) {
+    if (!n.IsMap() || !n[key]) return "-";
+    n.reset(n[key]);
+  }
+  if (!n.IsScalar()) return "-";
+  try {
+    return fixed(n.as<double>(), digits);
+  } catch (const YAML::Exception&) {
+    return "-";
+  }
+}
+
+}  // namespace
+
+std::string sweep_report_markdown(const std::string& dir) {
+  auto points = read_sweep(dir);
+  std::ostringstream os;
+  os << "Effort control (paper Table S2 analogue). MAE: peak in m/frame at 20 fps, collective in m; "
+        "each test clip generated from its own effort (in brackets: from the typical effort). "
+        "Monotonicity: share of (prompt, region) pairs, or of prompts for Laban, with p < 0.05 and rho > 0.5 "
+        "over the seed-averaged scales 0.7 .. 1.3.\n\n";
+  os << "| point | best val | MAE peak | MAE coll. | struct. peak % | struct. coll. % | Weight % | Flow % | Time % |\n";
+  os << "| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  for (const auto& p : points) {
+    const YAML::Node& c = p.consistency;
+    auto mae = [&](const char* metric, int digits) {
+      std::string asked = num(p.mae, {"requested", metric}, digits);
+      return asked == "-" ? asked : asked + " (" + num(p.mae, {"typical", metric}, digits) + ")";
+    };
+    os << "| " << p.name << " | " << (p.best_val >= 0 ? fixed(p.best_val, 4) : "-") << " | " << mae("peak", 4) << " | " << mae("collective", 3) << " | "
+       << num(c, {"structural", "peak_pct"}, 1) << " | " << num(c, {"structural", "collective_pct"}, 1) << " | " << num(c, {"laban", "weight_pct"}, 1)
+       << " | " << num(c, {"laban", "flow_pct"}, 1) << " | " << num(c, {"laban", "time_pct"}, 1) << " |\n";
+  }
+  os << "\nStructural monotonicity over every sample (not seed-averaged), and selectivity: one region scaled, the others at 1; "
+        "target rho (mean Spearman of the scaled region) and leakage (mean |rho| of the other regions).\n\n";
+  os << "| point | all-sample peak % | all-sample coll. % | target rho peak | leakage peak | target rho coll. | leakage coll. | selective peak % | modulation |\n";
+  os << "| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  for (const auto& p : points) {
+    const YAML::Node& c = p.consistency;
+    const YAML::Node& s = p.selectivity;
+    std::string mod = "-";
+    if (p.modulation.IsMap() && p.modulation["passed"] && p.modulation["judged"])
+      mod = p.modulation["passed"].as<std::string>() + " of " + p.modulation["judged"].as<std::string>() + " pass";
+    os << "| " << p.name << " | " << num(c, {"structural", "peak_pct_all"}, 1) << " | " << num(c, {"structural", "collective_pct_all"}, 1) << " | "
+       << num(s, {"summary", "target_peak_rho"}, 3) << " | " << num(s, {"summary", "leakage_peak"}, 3) << " | " << num(s, {"summary", "target_collective_rho"}, 3)
+       << " | " << num(s, {"summary", "leakage_collective"}, 3) << " | " << num(s, {"summary", "controlled_peak_pct"}, 1) << " | " << mod << " |\n";
+  }
+  os << "\nText-motion metrics (FID, R-precision, diversity, multimodality; paper Table S3): not measured yet, they come with a later issue.\n";
+  return os.str();
+}
+
+std::string sweep_report_json(const std::string& dir) {
+  auto points = read_sweep(dir);
+  std::ostringstream os;
+  os.precision(10);
+  os << "{\"sweep_dir\":" << json_string(dir) << ",\"points\":[";
+  for (size_t i = 0; i < points.size(); ++i) {
+    const auto& p = points[i];
+    os << (i ? ",\n" : "\n") << "{\"name\":" << json_string(p.name) << ",\"overrides\":" << json_string(p.overrides) << ",\"status\":" << json_string(p.status)
+       << ",\"best_val\":" << p.best_val << ",\"evals\":{";
+    size_t k = 0;
+    for (const auto& [proto, text] : p.raw) os << (k++ ? "," : "") << json_string(proto) << ":" << trim(text);
+    os << "},\"text_motion\":null}";
+  }
+  os << "\n]}\n";
+  return os.str();
+}
+
+}  // namespace effort

@@ -1,0 +1,30 @@
+#include "framework/eval/sampling_protocol.h"
+
+#include <algorithm>
+
+#include "framework/core/error.h"
+#include "framework/core/progress.h"
+
+namespace effort {
+
+void sample_all(RunSampler& sampler, const std::vector<SampleRequest>& requests, int batch, const std::string& label,
+                const std::function<void(size_t, const SampleResult&)>& on_result) {
+  const size_t step = static_cast<size_t>(std::max(1, batch));
+  Progress progress(label, static_cast<long>(requests.size()), "motions");
+  for (size_t b = 0; b < requests.size();) {
+    // One pass shares steps and guidance: a batch is cut where they change.
+    size_t e = b + 1;
+    while (e < requests.size() && e < b + step && RunSampler::same_batch(requests[b], requests[e])) ++e;
+    std::vector<SampleRequest> chunk(requests.begin() + static_cast<long>(b), requests.begin() + static_cast<long>(e));
+    auto results = sampler.generate_batch(chunk);
+    for (size_t k = 0; k < results.size(); ++k) {
+      if (!results[k]) throw Error(ErrorCode::kInternal, label, "the sampler returned no result for request " + std::to_string(b + k));
+      on_result(b + k, *results[k]);
+    }
+    progress.advance(static_cast<long>(results.size()));
+    b = e;
+  }
+  progress.finish();
+}
+
+}  // namespace effort

@@ -1,0 +1,80 @@
+#include "framework/eval/selectivity.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "framework/core/error.h"
+#include "framework/core/strings.h"
+
+namespace effort {
+
+SelectivityTarget selectivity_target(const EvalPrompt& prompt, size_t target_index, const std::vector<EvalSample>& samples) {
+  SelectivityTarget t;
+  t.prompt = prompt;
+  t.target_index = target_index;
+  t.by_region = prompt_consistency(prompt, samples);
+  const auto& regions = t.by_region.regions;
+  if (target_index >= regions.size())
+    throw Error(ErrorCode::kInvalidArgument, "selectivity", "target region " + std::to_string(target_index) + " of " + std::to_string(regions.size()));
+  t.target = regions[target_index];
+  double lp = 0, lc = 0;
+  int others = 0;
+  for (size_t g = 0; g < regions.size(); ++g) {
+    if (g == target_index) continue;
+    // A region whose effort did not change at all (undefined rho, reported 0) leaked nothing.
+    lp += std::fabs(t.by_region.peak[g].rho);
+    lc += std::fabs(t.by_region.collective[g].rho);
+    ++others;
+  }
+  t.leak_peak = others ? lp / others : 0;
+  t.leak_collective = others ? lc / others : 0;
+  return t;
+}
+
+Selectivity summarise_selectivity(std::vector<SelectivityTarget> targets) {
+  Selectivity s;
+  s.targets = std::move(targets);
+  if (s.targets.empty()) return s;
+  double cp = 0, cc = 0;
+  for (const auto& t : s.targets) {
+    s.target_peak_rho += t.by_region.peak[t.target_index].rho;
+    s.target_collective_rho += t.by_region.collective[t.target_index].rho;
+    s.leak_peak += t.leak_peak;
+    s.leak_collective += t.leak_collective;
+    cp += controlled(t.by_region.peak[t.target_index]);
+    cc += controlled(t.by_region.collective[t.target_index]);
+  }
+  const double n = static_cast<double>(s.targets.size());
+  s.target_peak_rho /= n;
+  s.target_collective_rho /= n;
+  s.leak_peak /= n;
+  s.leak_collective /= n;
+  s.controlled_peak_pct = 100 * cp / n;
+  s.controlled_collective_pct = 100 * cc / n;
+  return s;
+}
+
+std::string Selectivity::to_json() const {
+  std::ostringstream os;
+  os.precision(10);
+  os << "{\"summary\":{\"target_peak_rho\":" << target_peak_rho << ",\"target_collective_rho\":" << target_collective_rho
+     << ",\"leakage_peak\":" << leak_peak << ",\"leakage_collective\":" << leak_collective << ",\"controlled_peak_pct\":" << controlled_peak_pct
+     << ",\"controlled_collective_pct\":" << controlled_collective_pct << ",\"targets\":" << targets.size() << "},\"per_target\":[";
+  for (size_t i = 0; i < targets.size(); ++i) {
+    const auto& t = targets[i];
+    os << (i ? ",\n" : "\n") << "{\"prompt\":" << json_string(t.prompt.text) << ",\"category\":" << json_string(t.prompt.category)
+       << ",\"target\":" << json_string(t.target) << ",\"peak\":" << spearman_json(t.by_region.peak[t.target_index])
+       << ",\"collective\":" << spearman_json(t.by_region.collective[t.target_index]) << ",\"leakage_peak\":" << t.leak_peak
+       << ",\"leakage_collective\":" << t.leak_collective << ",\"peak_rho_by_region\":{";
+    for (size_t g = 0; g < t.by_region.regions.size(); ++g)
+      os << (g ? "," : "") << json_string(t.by_region.regions[g]) << ":" << t.by_region.peak[g].rho;
+    os << "},\"collective_rho_by_region\":{";
+    for (size_t g = 0; g < t.by_region.regions.size(); ++g)
+      os << (g ? "," : "") << json_string(t.by_region.regions[g]) << ":" << t.by_region.collective[g].rho;
+    os << "}}";
+  }
+  os << "\n]}";
+  return os.str();
+}
+
+}  // namespace effort

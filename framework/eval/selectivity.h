@@ -1,0 +1,37 @@
+#pragma once
+// Selectivity (beyond the paper): the consistency protocol scales every region at once, so a
+// model that only speeds the whole body up passes it. Here one region is scaled 0.7 .. 1.3
+// while every other stays at 1; per (prompt, target region), Spearman of the target's measured
+// peak and collective against its scale, and the leakage: the mean |rho| of the other regions.
+// Region-aware control means a high target rho and a low leakage.
+#include <string>
+#include <vector>
+
+#include "framework/eval/consistency.h"
+
+namespace effort {
+
+/// One (prompt, target region) of the protocol.
+struct SelectivityTarget {
+  EvalPrompt prompt;
+  std::string target;
+  size_t target_index = 0;
+  PromptConsistency by_region;  // every region's Spearman against the target's scale
+  double leak_peak = 0, leak_collective = 0;
+};
+
+struct Selectivity {
+  std::vector<SelectivityTarget> targets;
+  double target_peak_rho = 0, target_collective_rho = 0;  // means over targets
+  double leak_peak = 0, leak_collective = 0;              // means over targets
+  double controlled_peak_pct = 0, controlled_collective_pct = 0;  // targets with p < 0.05, rho > 0.5
+  std::string to_json() const;
+};
+
+/// The statistics of one target's samples (scale = the target's scale).
+SelectivityTarget selectivity_target(const EvalPrompt& prompt, size_t target_index, const std::vector<EvalSample>& samples);
+
+/// Means and shares over every target.
+Selectivity summarise_selectivity(std::vector<SelectivityTarget> targets);
+
+}  // namespace effort
