@@ -252,9 +252,12 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
       queue.push_front({i, ""});
     }
   }
-  // Training first, in the sweep's order; evaluations of already finished points after.
-  std::stable_sort(queue.begin(), queue.end(), [](const Task& a, const Task& b) { return a.protocol.empty() && !b.protocol.empty(); });
-  std::stable_sort(queue.begin(), queue.end(), [](const Task& a, const Task& b) { return a.protocol.empty() && b.protocol.empty() && a.point < b.point; });
+  // Evaluations of points already finished first (they are short and give results early),
+  // then training in the sweep's order.
+  std::stable_sort(queue.begin(), queue.end(), [](const Task& a, const Task& b) {
+    if (a.protocol.empty() != b.protocol.empty()) return !a.protocol.empty();
+    return a.point < b.point;
+  });
 
   const int cores = o.cores > 0 ? o.cores : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const int slots = std::max(1, std::min<int>(o.jobs, static_cast<int>(queue.size())));

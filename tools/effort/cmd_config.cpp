@@ -28,7 +28,7 @@ int run_config(const std::vector<std::string>& argv) {
 }
 
 int run_sweep(const std::vector<std::string>& argv) {
-  Args args(argv, {"run-dir", "jobs", "only", "nproc", "eval", "eval-seeds", "eval-steps", "eval-prompts", "status-every"}, {"dry-run"}, "sweep");
+  Args args(argv, {"run-dir", "jobs", "only", "nproc", "eval", "eval-seeds", "eval-steps", "eval-prompts", "eval-limit", "status-every"}, {"dry-run"}, "sweep");
   Config c = load_with_overrides(args);
   auto runs = expand_sweep(c);
   const std::string name = c.has("name") ? c.at("name").as<std::string>() : "sweep";
@@ -66,9 +66,11 @@ int run_sweep(const std::vector<std::string>& argv) {
   for (const auto& proto : o.evals) {
     std::vector<std::string> a = common;
     // Only the protocols whose usage names --prompts take a prompts file (modulation and
-    // effort-mae bring their own prompts).
-    if (args.has("eval-prompts") && commands().at("eval " + proto).usage.find("--prompts") != std::string::npos)
-      a.insert(a.end(), {"--prompts", args.get("eval-prompts")});
+    // effort-mae bring their own prompts), and only effort-mae takes --limit.
+    const std::string& usage = commands().at("eval " + proto).usage;
+    if (args.has("eval-prompts") && usage.find("--prompts") != std::string::npos) a.insert(a.end(), {"--prompts", args.get("eval-prompts")});
+    if (args.has("eval-limit") && usage.find("--limit") != std::string::npos)
+      a.insert(a.end(), {"--limit", std::to_string(args.integer("eval-limit", 0, 0, 1000000))});
     o.eval_args[proto] = a;
   }
   SweepSummary s = run_sweep(name, runs, o);
@@ -84,7 +86,8 @@ EFFORT_COMMAND("config", "print an experiment's resolved config with the source 
 EFFORT_COMMAND("sweep", "train (and evaluate) every point of an experiment's sweep: block, or only expand and validate it",
                "effort sweep EXP.yaml [key=value ...] --dry-run\n"
                "       effort sweep EXP.yaml [key=value ...] --run-dir DIR [--jobs N] [--only NAME,...] [--nproc N]\n"
-               "                    [--eval PROTOCOL,...] [--eval-seeds N] [--eval-steps N] [--eval-prompts FILE] [--status-every S]\n\n"
+               "                    [--eval PROTOCOL,...] [--eval-seeds N] [--eval-steps N] [--eval-prompts FILE] [--eval-limit N]\n"
+               "                    [--status-every S]\n\n"
                "  Trains every point into DIR/NAME/ (its resolved config in point.yaml, its output in train.log), up to --jobs at once\n"
                "  with the cores shared between them. A finished point is skipped and an interrupted one resumed, so the same\n"
                "  command continues a sweep; a failed point is reported and the others go on. --eval runs those protocols\n"
