@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <random>
@@ -24,6 +25,7 @@
 #include "framework/motion/effort_metrics.h"
 #include "framework/motion/humanml3d.h"
 #include "framework/motion/skeleton.h"
+#include "framework/train/caption_dropout.h"
 #include "framework/train/motion_batcher.h"
 #include "framework/train/run_files.h"
 #include "framework/train/trainer.h"
@@ -239,12 +241,8 @@ std::pair<long, double> train_denoiser(Config& cfg, const std::string& run_dir, 
     const int64_t n = static_cast<int64_t>(sh.plan.size()), b0 = static_cast<int64_t>(sh.begin), b1 = static_cast<int64_t>(sh.end);
     auto t = torch::randint(0, sched.steps(), {n}, gen, torch::kLong).slice(0, b0, b1);
     auto eps = torch::randn({n, sh.plan.longest / ds, groups, channels}, gen, torch::kFloat32).slice(0, b0, b1);
-    std::mt19937_64 rng(drop_seed);
-    std::vector<bool> dropped;
-    for (int64_t i = 0; i < n; ++i) {
-      bool dr = std::uniform_real_distribution<double>(0, 1)(rng) < drop_p;
-      if (i >= b0 && i < b1) dropped.push_back(dr);
-    }
+    std::vector<bool> all = caption_drops(n, drop_p, drop_seed);
+    std::vector<bool> dropped(all.begin() + b0, all.begin() + b1);
     return std::make_tuple(t, eps, dropped);
   };
 
@@ -253,10 +251,12 @@ std::pair<long, double> train_denoiser(Config& cfg, const std::string& run_dir, 
   std::tie(val_t, val_eps, val_kept) = draws(val, at::detail::createCPUGenerator(seed + 12), 0.0, 0);
   Trainer trainer(run_dir + "/denoiser", "denoiser", s, *model, sync);
   trainer.run(
-      [&](long step, std::map<std::string, double>&) {
+      [&](long step, std::map<std::string, double>& parts) {
         Shard sh = shard_of(batcher, batcher.plan(s.batch_size, step), sync);
         auto [t, eps, dropped] = draws(sh, at::detail::createCPUGenerator(mix_seed(seed + 12, static_cast<uint64_t>(step))), drop,
                                        mix_seed(seed + 11, static_cast<uint64_t>(step)));
+        // This rank's share of the batch's dropped fraction: summed over ranks, the whole batch's.
+        parts["captions_dropped"] = static_cast<double>(std::count(dropped.begin(), dropped.end(), true)) / static_cast<double>(sh.plan.size());
         return loss_of(sh.batch, t, eps, dropped);
       },
       [&] { return val.end == val.begin ? 0.0 : loss_of(val.batch, val_t, val_eps, val_kept).item<double>(); }, resume);

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <sstream>
 
 #include "framework/motion/npy.h"
 #include "tests/test_support.h"
@@ -120,6 +121,35 @@ TEST(TrainSampleCli, AdverbBaselineKnowsItsAdverbsAndWritesItsYardstick) {
   // The yardstick is written beside the weights (the sample clips' training split has no content
   // with 3 clips, so only the overall median; tests/unit/data_test.cpp covers the per-content ones).
   EXPECT_TRUE(contains(read_file(d / "run/content_speed.yaml"), "overall: ")) << read_file(d / "run/content_speed.yaml");
+}
+
+TEST(TrainSampleCli, CaptionDropoutDropsTheConfiguredShareOfRows) {
+  const std::string& data = test::prepared_sample_data();
+  std::string exp = std::string(EFFORT_SOURCE_DIR) + "/experiments/quickstart.yaml";
+  std::string tiny = " data.root=" + data + " denoiser.dim=32 text.dim=16 train.vae.steps=2 train.vae.batch_size=4 train.crop_frames=48"
+                     " train.denoiser.steps=40 train.denoiser.batch_size=8 train.denoiser.log_every=1 train.denoiser.val_every=1000"
+                     " train.denoiser.checkpoint_every=1000";
+  auto dropped_share = [&](const std::string& rate, const std::string& dir) {
+    std::string out;
+    EXPECT_EQ(run_cli("train " + exp + tiny + " train.caption_dropout=" + rate + " --run-dir " + dir, &out), 0) << out;
+    std::istringstream in(read_file(dir + "/denoiser/metrics.jsonl"));
+    std::string line;
+    double sum = 0;
+    int steps = 0;
+    while (std::getline(in, line)) {
+      auto k = line.find("\"captions_dropped\":");
+      if (k == std::string::npos) continue;
+      sum += std::stod(line.substr(k + 19));
+      ++steps;
+    }
+    EXPECT_EQ(steps, 40) << dir;
+    return sum / std::max(1, steps);
+  };
+  test::TempDir d;
+  EXPECT_EQ(dropped_share("0", d / "none"), 0.0);
+  EXPECT_EQ(dropped_share("1", d / "all"), 1.0);
+  // 320 rows at p = 0.5: four binomial standard deviations are 0.11.
+  EXPECT_NEAR(dropped_share("0.5", d / "half"), 0.5, 0.11);
 }
 
 }  // namespace
