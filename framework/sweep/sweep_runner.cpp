@@ -125,6 +125,7 @@ std::string eval_output(const std::string& point_dir, const std::string& protoco
 int SweepSummary::failures() const {
   int n = 0;
   for (const auto& p : points) {
+    if (!p.selected) continue;
     n += p.status == "failed";
     for (const auto& [k, v] : p.evals) n += v.rfind("failed", 0) == 0;
   }
@@ -174,29 +175,47 @@ std::string SweepSummary::to_json(const std::string& sweep_name) const {
 SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun>& all_runs, const SweepOptions& o) {
   if (o.run_dir.empty()) throw Error(ErrorCode::kInvalidArgument, "--run-dir", "a sweep needs a run folder");
   if (o.jobs < 1) throw Error(ErrorCode::kInvalidArgument, "--jobs", "must be at least 1");
-  std::vector<const SweepRun*> runs;
+  // Every point stays in the record; --only picks the ones this invocation works on.
+  const std::vector<const SweepRun*> runs = [&] {
+    std::vector<const SweepRun*> r;
+    for (const auto& run : all_runs) r.push_back(&run);
+    return r;
+  }();
+  std::vector<bool> selected(runs.size(), o.only.empty());
   {
-    std::set<std::string> names;
-    for (const auto& r : all_runs) names.insert(r.name);
-    for (const auto& n : o.only)
-      if (!names.count(n)) {
-        std::vector<std::string> list(names.begin(), names.end());
-        throw Error(ErrorCode::kInvalidArgument, "--only", "'" + n + "' is not a point of this sweep" + did_you_mean(n, list) + " (points: " + join(list, ", ") + ")");
-      }
-    for (const auto& r : all_runs)
-      if (o.only.empty() || std::find(o.only.begin(), o.only.end(), r.name) != o.only.end()) runs.push_back(&r);
+    std::vector<std::string> names;
+    for (const auto& r : all_runs) names.push_back(r.name);
+    for (const auto& n : o.only) {
+      auto it = std::find(names.begin(), names.end(), n);
+      if (it == names.end())
+        throw Error(ErrorCode::kInvalidArgument, "--only", "'" + n + "' is not a point of this sweep" + did_you_mean(n, names) + " (points: " + join(names, ", ") + ")");
+      selected[static_cast<size_t>(it - names.begin())] = true;
+    }
   }
   std::error_code ec;
   fs::create_directories(o.run_dir, ec);
   if (ec) throw Error(ErrorCode::kIo, o.run_dir, "cannot create the sweep folder: " + ec.message());
   const std::string record = o.run_dir + "/sweep.json";
 
-  // Training time already spent on each point by earlier invocations.
-  std::map<std::string, double> earlier_wall;
+  // What earlier invocations recorded: their training time, and the points left out now.
+  std::map<std::string, PointOutcome> earlier;
   if (fs::exists(record, ec)) {
     try {
       YAML::Node j = YAML::LoadFile(record);
-      for (const auto& p : j["points"]) earlier_wall[p["name"].as<std::string>()] = p["wall_s"].as<double>();
+      for (const auto& p : j["points"]) {
+        PointOutcome e;
+        e.name = p["name"].as<std::string>();
+        e.overrides = p["overrides"].as<std::string>("");
+        e.status = p["status"].as<std::string>("not run");
+        e.stage = p["stage"].as<std::string>("");
+        e.steps = p["steps"].as<long>(0);
+        e.best_val = p["best_val"].as<double>(-1);
+        e.wall_s = p["wall_s"].as<double>(0);
+        e.error = p["error"].as<std::string>("");
+        if (p["evals"] && p["evals"].IsMap())
+          for (auto it = p["evals"].begin(); it != p["evals"].end(); ++it) e.evals[it->first.as<std::string>()] = it->second.as<std::string>();
+        earlier[e.name] = e;
+      }
     } catch (const std::exception& e) {
       log::warn(record, ": unreadable (", e.what(), "); earlier wall times are not carried over");
     }
@@ -219,10 +238,14 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
     PointOutcome p;
     p.name = runs[i]->name;
     p.overrides = runs[i]->overrides_text();
-    p.wall_s = earlier_wall.count(p.name) ? earlier_wall[p.name] : 0;
+    auto e = earlier.find(p.name);
+    if (!selected[i] && e != earlier.end()) p = e->second;  // left as it was
+    p.selected = selected[i];
+    if (e != earlier.end()) p.wall_s = e->second.wall_s;
     summary.points.push_back(p);
   }
   for (size_t i = 0; i < runs.size(); ++i) {
+    if (!selected[i]) continue;
     PointOutcome& p = summary.points[i];
     const std::string dir = point_dir(i);
     fs::create_directories(dir, ec);
@@ -266,7 +289,7 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
   save();
   long trainings = 0;
   for (const auto& t : queue) trainings += t.protocol.empty();
-  log::info("sweep ", sweep_name, ": ", summary.points.size(), " point(s), ", trainings, " to train, ", queue.size() - static_cast<size_t>(trainings),
+  log::info("sweep ", sweep_name, ": ", std::count(selected.begin(), selected.end(), true), " of ", summary.points.size(), " point(s), ", trainings, " to train, ", queue.size() - static_cast<size_t>(trainings),
             " evaluation(s); up to ", slots, " job(s) at once, ", threads, " torch thread(s) per ", o.nproc > 1 ? "rank" : "job", "; logs in ", o.run_dir,
             "/NAME/");
 
@@ -409,7 +432,7 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
   sigaction(SIGTERM, &old_term, nullptr);
   sigaction(SIGHUP, &old_hup, nullptr);
   for (auto& p : summary.points)
-    if (p.status == "not run" && summary.interrupted) p.status = "interrupted";
+    if (p.selected && p.status == "not run" && summary.interrupted) p.status = "interrupted";
   save();
   g_stop = 0;
   return summary;

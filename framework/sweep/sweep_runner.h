@@ -34,12 +34,13 @@ struct PointOutcome {
   double wall_s = 0;               // training time over every sweep invocation
   std::string error;               // why it failed
   std::map<std::string, std::string> evals;  // protocol -> done | failed: why | not run
+  bool selected = true;            // false: left out by --only, kept as recorded
 };
 
 struct SweepSummary {
   std::vector<PointOutcome> points;
   bool interrupted = false;
-  int failures() const;
+  int failures() const;  // of the selected points
   /// point, status, steps, best validation loss, wall time, evaluations.
   std::string table() const;
   std::string to_json(const std::string& sweep_name) const;

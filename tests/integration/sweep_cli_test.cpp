@@ -62,6 +62,7 @@ TEST(SweepCli, RunsSkipsReportsFailuresAndEvaluates) {
   EXPECT_EQ(run_cli(sweep + " --only ema,adverb", &out), 0) << out;
   EXPECT_TRUE(contains(out, "already finished")) << out;
   EXPECT_EQ(read_file(d / "runs/ema/train.log"), log_before);
+  EXPECT_EQ(status_of(d / "runs/sweep.json", "missing_data"), "failed");  // left out by --only, kept as recorded
   EXPECT_NE(run_cli(sweep + " --only emma", &out), 0) << out;
   EXPECT_TRUE(contains(out, "did you mean 'ema'")) << out;
   EXPECT_NE(run_cli(sweep + " --eval fid", &out), 0) << out;
