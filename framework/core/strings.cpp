@@ -116,4 +116,11 @@ std::string json_string(const std::string& s) {
   return q + "\"";
 }
 
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
 }  // namespace effort

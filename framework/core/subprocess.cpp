@@ -38,6 +38,11 @@ pid_t spawn_child(const ChildSpec& spec) {
     ::signal(SIGINT, SIG_DFL);
     ::signal(SIGTERM, SIG_DFL);
     ::signal(SIGHUP, SIG_DFL);
+    ::signal(SIGCHLD, SIG_DFL);
+    // The mask survives exec: a job must be stoppable whatever its parent blocked.
+    sigset_t none;
+    sigemptyset(&none);
+    ::sigprocmask(SIG_SETMASK, &none, nullptr);
     ::execve(args[0], args.data(), envp.data());
     const char msg[] = "cannot execute the child's program\n";
     (void)!::write(STDERR_FILENO, msg, sizeof msg - 1);

@@ -140,6 +140,7 @@ int launch_ranks(LaunchPlan plan) {
     try {
       pid = spawn_child({plan.argv, env, out[1], err[1]});
     } catch (...) {
+      for (int fd : {out[0], out[1], err[0], err[1]}) ::close(fd);
       stop_started();
       throw;
     }

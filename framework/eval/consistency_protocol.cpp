@@ -15,11 +15,7 @@ Consistency run_consistency(RunSampler& sampler, const std::vector<EvalPrompt>& 
   for (size_t p = 0; p < prompts.size(); ++p)
     for (double scale : o.scales)
       for (int seed = 0; seed < o.seeds; ++seed) {
-        EffortRequest q;
-        q.prompt = prompts[p].text;
-        q.frames = o.frames;
-        q.steps = o.steps;
-        q.seed = static_cast<uint64_t>(seed);
+        EffortRequest q = protocol_request(prompts[p].text, o, seed);
         q.scale = scale;
         jobs.push_back({p, scale, seed, resolve_request(q, sampler.limits(), sampler.normaliser())});
       }

@@ -22,6 +22,9 @@ MaeRow mae_row(const std::vector<EffortTable>& truth, const std::vector<EffortTa
     for (size_t r = 0; r < g; ++r) {
       if (truth[i].regions[r].name != generated[i].regions[r].name)
         throw Error(ErrorCode::kInvalidArgument, "effort-mae", "region " + truth[i].regions[r].name + " paired with " + generated[i].regions[r].name);
+      for (double v : {generated[i].regions[r].peak, generated[i].regions[r].collective, truth[i].regions[r].peak, truth[i].regions[r].collective})
+        if (!std::isfinite(v))
+          throw Error(ErrorCode::kInvalidArgument, "effort-mae", "motion " + std::to_string(i) + ", region " + truth[i].regions[r].name + ": effort is not finite");
       row.peak[r] += std::fabs(generated[i].regions[r].peak - truth[i].regions[r].peak);
       row.collective[r] += std::fabs(generated[i].regions[r].collective - truth[i].regions[r].collective);
     }
@@ -50,12 +53,12 @@ std::string EffortMae::to_json() const {
   std::ostringstream os;
   os.precision(10);
   auto row = [&](const MaeRow& r) {
-    os << "{\"peak\":" << r.peak_mean << ",\"collective\":" << r.collective_mean << ",\"per_region\":{";
+    os << "{\"peak\":" << json_number(r.peak_mean) << ",\"collective\":" << json_number(r.collective_mean) << ",\"per_region\":{";
     for (size_t g = 0; g < regions.size() && g < r.peak.size(); ++g)
-      os << (g ? "," : "") << json_string(regions[g]) << ":{\"peak\":" << r.peak[g] << ",\"collective\":" << r.collective[g] << "}";
+      os << (g ? "," : "") << json_string(regions[g]) << ":{\"peak\":" << json_number(r.peak[g]) << ",\"collective\":" << json_number(r.collective[g]) << "}";
     os << "}}";
   };
-  os << "{\"split\":" << json_string(split) << ",\"clips\":" << clips << ",\"units\":\"peak m/frame at 20 fps, collective m\",\"requested\":";
+  os << "{\"split\":" << json_string(split) << ",\"clips\":" << clips << ",\"skipped\":" << skipped << ",\"units\":\"peak m/frame at 20 fps, collective m\",\"requested\":";
   row(requested);
   os << ",\"typical\":";
   row(typical);

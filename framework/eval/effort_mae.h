@@ -20,6 +20,7 @@ struct EffortMae {
   std::vector<std::string> regions;
   std::string split;
   int clips = 0;
+  int skipped = 0;  // clips whose effort is beyond the run's request limits
   MaeRow requested, typical;
   std::string to_json() const;
 };

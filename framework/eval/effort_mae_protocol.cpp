@@ -37,6 +37,7 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
   }
   log::info("effort-mae: ", picked.size(), " clip(s) of ", data->describe(), ", ", o.seeds, " seed(s), DDIM ", o.steps);
   std::vector<EffortTable> truth;
+  int skipped = 0;
   std::vector<SampleRequest> requests;  // per clip and seed: its own effort, then the typical effort
   for (size_t i : picked) {
     const MotionItem& it = data->item(i);
@@ -48,7 +49,6 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
     f.data.resize(static_cast<size_t>(frames) * f.shape[1]);
     EffortTable t = compute_effort(hml::recover_from_ric(f), grouping);
     for (int seed = 0; seed < o.seeds; ++seed) {
-      truth.push_back(t);
       EffortRequest q;
       q.prompt = it.captions[0].text;
       q.frames = frames;
@@ -61,15 +61,26 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
         target.collective = r.collective;
         q.regions.push_back({r.name, target});
       }
-      requests.push_back(resolve_request(q, lim, sampler.normaliser()));
-      requests.push_back(resolve_request(typical, lim, sampler.normaliser()));
+      try {
+        SampleRequest asked = resolve_request(q, lim, sampler.normaliser()), plain = resolve_request(typical, lim, sampler.normaliser());
+        truth.push_back(t);
+        requests.push_back(asked);
+        requests.push_back(plain);
+      } catch (const Error& e) {
+        // A clip whose effort the run cannot be asked for (beyond its limits) is left out, and counted.
+        ++skipped;
+        log::warn("effort-mae: ", it.id, " left out: ", e.what());
+        break;
+      }
     }
   }
+  if (truth.empty()) throw Error(ErrorCode::kInvalidArgument, data->describe(), "no clip's effort is within the run's request limits");
   std::vector<EffortTable> asked(truth.size()), plain(truth.size());
   sample_all(sampler, requests, o.batch, "effort-mae", [&](size_t i, const SampleResult& r) { (i % 2 == 0 ? asked : plain)[i / 2] = r.measured; });
   EffortMae m = effort_mae(truth, asked, plain);
   m.split = data->describe();
-  m.clips = static_cast<int>(picked.size());
+  m.clips = static_cast<int>(picked.size()) - skipped;
+  m.skipped = skipped;
   return m;
 }
 

@@ -37,9 +37,9 @@ std::vector<Scenario> modulation_scenarios(const std::vector<std::string>& regio
        "suppression-amplification: every other region's peak below a quarter of its S0 value, left upper peak above its S1 value"},
       {"S0'", kEither, "", typical, "reference for S3A, S3B and S30 (the prompt leaves the arm open): no criterion"},
       {"S3A", kEither, "S0'", only({right}, {1, 1}),
-       "right arm only: right upper peak at least twice the left upper one; the regions other than the arms below a quarter of S0'"},
+       "right arm only: right upper peak at least twice the left upper one and at least half its typical value; the regions other than the arms below a quarter of S0'"},
       {"S3B", kEither, "S0'", only({left}, {1, 1}),
-       "left arm only: left upper peak at least twice the right upper one; the regions other than the arms below a quarter of S0'"},
+       "left arm only: left upper peak at least twice the right upper one and at least half its typical value; the regions other than the arms below a quarter of S0'"},
       {"S30", kEither, "S0'", only({left, right}, {1, 1}),
        "both arms: the smaller upper peak at least half the larger, each at least half its typical value; other regions below a quarter of S0'"},
   };
@@ -94,9 +94,10 @@ Modulation judge_modulation(const std::vector<Scenario>& scenarios, const std::v
       std::string worst_region;
       for (size_t i = 0; i < m.regions.size(); ++i) {
         if (std::find(kept.begin(), kept.end(), i) != kept.end()) continue;
-        double ratio = ref.peak[i] > 0 ? r.peak[i] / ref.peak[i] : 0;
-        if (ratio > worst) worst = ratio, worst_region = m.regions[i];
-        ok = ok && ratio < 0.25;
+        // Compared without dividing: a region still in the reference must stay still here.
+        ok = ok && r.peak[i] < 0.25 * ref.peak[i];
+        double ratio = ref.peak[i] > 0 ? r.peak[i] / ref.peak[i] : (r.peak[i] > 0 ? 1e9 : 0);
+        if (ratio >= worst) worst = ratio, worst_region = m.regions[i];
       }
       d << "largest other-region peak " << fixed(worst, 3) << "x " << r.scenario.reference << " (" << worst_region << "); ";
       return ok;
@@ -119,9 +120,12 @@ Modulation judge_modulation(const std::vector<Scenario>& scenarios, const std::v
     } else if (name == "S3A" || name == "S3B") {
       bool still = still_except({left, right});
       size_t mover = name == "S3A" ? right : left, other = name == "S3A" ? left : right;
-      double ratio = r.peak[other] > 0 ? r.peak[mover] / r.peak[other] : 1e9;
-      d << m.regions[mover] << " / " << m.regions[other] << " peak " << fixed(ratio, 3);
-      r.passed = still && ratio >= 2;
+      // The asked-for arm must move, not only outpace a frozen one.
+      double moved = r.peak[mover] / typical_peak.at(mover);
+      bool ratio_ok = r.peak[mover] >= 2 * r.peak[other];
+      d << m.regions[mover] << " / " << m.regions[other] << " peak " << (r.peak[other] > 0 ? fixed(r.peak[mover] / r.peak[other], 3) : "inf") << ", "
+        << m.regions[mover] << " " << fixed(moved, 3) << "x typical";
+      r.passed = still && ratio_ok && moved >= 0.5;
     } else if (name == "S30") {
       bool still = still_except({left, right});
       double lo = std::min(r.peak[left], r.peak[right]), hi = std::max(r.peak[left], r.peak[right]);
@@ -151,9 +155,9 @@ std::string Modulation::to_json() const {
     for (size_t g = 0; g < s.scenario.relative.size(); ++g)
       os << (g ? "," : "") << "[" << s.scenario.relative[g].first << "," << s.scenario.relative[g].second << "]";
     os << "],\"peak\":[";
-    for (size_t g = 0; g < s.peak.size(); ++g) os << (g ? "," : "") << s.peak[g];
+    for (size_t g = 0; g < s.peak.size(); ++g) os << (g ? "," : "") << json_number(s.peak[g]);
     os << "],\"collective\":[";
-    for (size_t g = 0; g < s.collective.size(); ++g) os << (g ? "," : "") << s.collective[g];
+    for (size_t g = 0; g < s.collective.size(); ++g) os << (g ? "," : "") << json_number(s.collective[g]);
     os << "],\"seeds\":" << s.samples.size() << "}";
   }
   os << "\n]}";

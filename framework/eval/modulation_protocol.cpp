@@ -11,12 +11,7 @@ Modulation run_modulation(RunSampler& sampler, const ProtocolOptions& o) {
   std::vector<size_t> owner;
   for (size_t k = 0; k < scenarios.size(); ++k)
     for (int seed = 0; seed < o.seeds; ++seed) {
-      EffortRequest q;
-      q.prompt = scenarios[k].prompt;
-      q.frames = o.frames;
-      q.steps = o.steps;
-      q.seed = static_cast<uint64_t>(seed);
-      SampleRequest r = resolve_request(q, sampler.limits(), norm);
+      SampleRequest r = resolve_request(protocol_request(scenarios[k].prompt, o, seed), sampler.limits(), norm);
       // The scenario's relative (peak, collective) per region is the model's effort input itself.
       for (size_t g = 0; g < scenarios[k].relative.size(); ++g) {
         r.effort[2 * g] = static_cast<float>(scenarios[k].relative[g].first);

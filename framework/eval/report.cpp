@@ -66,11 +66,14 @@ std::vector<PointEvals> read_sweep(const std::string& dir) {
 
 /// The number at a path of keys, formatted, or "-" where the file (or the key) is absent.
 std::string num(const YAML::Node& root, std::initializer_list<const char*> path, int digits) {
+  // Looked up through const nodes: a non-const operator[] would add the key to the tree, and
+  // assignment would overwrite the node's content (yaml-cpp nodes are references).
   YAML::Node n;
-  n.reset(root);  // assignment would overwrite the node's content: yaml-cpp nodes are references
+  n.reset(root);
   for (const char* key : path) {
-    if (!n.IsMap() || !n[key]) return "-";
-    n.reset(n[key]);
+    const YAML::Node& cur = n;
+    if (!cur.IsMap() || !cur[key]) return "-";
+    n.reset(cur[key]);
   }
   if (!n.IsScalar()) return "-";
   try {

@@ -7,6 +7,15 @@
 
 namespace effort {
 
+EffortRequest protocol_request(const std::string& prompt, const ProtocolOptions& o, int seed) {
+  EffortRequest q;
+  q.prompt = prompt;
+  q.frames = o.frames;
+  q.steps = o.steps;
+  q.seed = static_cast<uint64_t>(seed);
+  return q;
+}
+
 void sample_all(RunSampler& sampler, const std::vector<SampleRequest>& requests, int batch, const std::string& label,
                 const std::function<void(size_t, const SampleResult&)>& on_result) {
   const size_t step = static_cast<size_t>(std::max(1, batch));
@@ -17,6 +26,8 @@ void sample_all(RunSampler& sampler, const std::vector<SampleRequest>& requests,
     while (e < requests.size() && e < b + step && RunSampler::same_batch(requests[b], requests[e])) ++e;
     std::vector<SampleRequest> chunk(requests.begin() + static_cast<long>(b), requests.begin() + static_cast<long>(e));
     auto results = sampler.generate_batch(chunk);
+    if (results.size() != chunk.size())
+      throw Error(ErrorCode::kInternal, label, "the sampler returned " + std::to_string(results.size()) + " results for " + std::to_string(chunk.size()) + " requests");
     for (size_t k = 0; k < results.size(); ++k) {
       if (!results[k]) throw Error(ErrorCode::kInternal, label, "the sampler returned no result for request " + std::to_string(b + k));
       on_result(b + k, *results[k]);

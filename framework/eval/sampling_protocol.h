@@ -9,6 +9,18 @@
 
 namespace effort {
 
+/// What the sampling protocols share: seeds per point, DDIM steps, length, scales.
+struct ProtocolOptions {
+  int seeds = 3;
+  int steps = 50;  // DDIM steps (the paper's 50)
+  int frames = 120;
+  int batch = 8;   // requests sampled together (results do not depend on it)
+  std::vector<double> scales = {0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3};
+};
+
+/// A request of `prompt` at the protocol's length and steps with `seed`; effort left typical.
+EffortRequest protocol_request(const std::string& prompt, const ProtocolOptions& options, int seed);
+
 /// Calls `on_result(i, result)` for every request i, in order.
 void sample_all(RunSampler& sampler, const std::vector<SampleRequest>& requests, int batch, const std::string& label,
                 const std::function<void(size_t, const SampleResult&)>& on_result);

@@ -19,11 +19,7 @@ Selectivity run_selectivity(RunSampler& sampler, const std::vector<EvalPrompt>& 
       groups.push_back({p, g});
       for (double scale : o.scales)
         for (int seed = 0; seed < o.seeds; ++seed) {
-          EffortRequest q;
-          q.prompt = prompts[p].text;
-          q.frames = o.frames;
-          q.steps = o.steps;
-          q.seed = static_cast<uint64_t>(seed);
+          EffortRequest q = protocol_request(prompts[p].text, o, seed);
           RegionTarget t;
           t.scale = scale;
           q.regions.push_back({regions[g], t});

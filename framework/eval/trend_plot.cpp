@@ -29,7 +29,10 @@ std::vector<std::pair<double, double>> series(const PromptConsistency& p, size_t
   for (const auto& [x, y] : out)
     if (std::fabs(x - 1) < best) best = std::fabs(x - 1), ref = y;
   for (auto& pt : out) pt.second = ref > 0 ? pt.second / ref : 0;
-  return out;
+  std::vector<std::pair<double, double>> finite;
+  for (const auto& pt : out)
+    if (std::isfinite(pt.second) && std::fabs(pt.second) < 1e6) finite.push_back(pt);
+  return finite;
 }
 
 void panel(Canvas& c, int x0, int y0, int w, int h, const PromptConsistency& p, bool peak) {
@@ -52,10 +55,16 @@ void panel(Canvas& c, int x0, int y0, int w, int h, const PromptConsistency& p, 
   auto py = [&](double y) { return bottom - (y - ymin) / (ymax - ymin) * (bottom - top); };
   c.text(left, y0 + 4, peak ? "peak (relative to scale 1)" : "collective (relative to scale 1)", kInk);
   // Grid and tick labels every 0.1 of the scale, and on the value axis every 0.1 or 0.2.
-  const double ystep = ymax - ymin > 1.2 ? 0.2 : 0.1;
+  // A tick step of 1, 2 or 5 times a power of ten that gives at most about 10 ticks.
+  double ystep = std::pow(10.0, std::floor(std::log10((ymax - ymin) / 10)));
+  for (double m : {1.0, 2.0, 5.0, 10.0})
+    if ((ymax - ymin) / (ystep * m) <= 10) {
+      ystep *= m;
+      break;
+    }
   for (double y = std::ceil(ymin / ystep) * ystep; y <= ymax; y += ystep) {
     c.line(left, py(y), right, py(y), kGrid);
-    std::string label = fixed(y, 1);
+    std::string label = fixed(y, ystep < 0.1 ? 2 : 1);
     c.text(left - 4 - Canvas::text_width(label), static_cast<int>(py(y)) - 3, label, kInk);
   }
   for (double x = std::ceil(xmin * 10 - 1e-6) / 10; x <= xmax + 1e-9; x += 0.1) {
@@ -63,7 +72,7 @@ void panel(Canvas& c, int x0, int y0, int w, int h, const PromptConsistency& p, 
     std::string label = fixed(x, 1);
     c.text(static_cast<int>(px(x)) - Canvas::text_width(label) / 2, bottom + 6, label, kInk);
   }
-  c.line(px(xmin), py(ymin), px(xmax), py(ymax), {180, 180, 180});  // the ideal: measured = requested
+  c.line(px(xmin), py(xmin), px(xmax), py(xmax), {180, 180, 180});  // the ideal: measured = requested
   c.line(left, bottom, right, bottom, kInk);
   c.line(left, top, left, bottom, kInk);
   c.text((left + right) / 2 - Canvas::text_width("requested scale") / 2, bottom + 18, "requested scale", kInk);

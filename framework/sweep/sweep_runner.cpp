@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -73,6 +74,15 @@ void read_progress(const std::string& dir, PointOutcome& p) {
   } else if (vae.step >= 0) {
     p.stage = "vae";
     p.steps = vae.step;
+  }
+}
+
+/// The denoiser's best validation loss that `effort train` wrote on finishing, or `fallback`.
+double finished_best_val(const std::string& dir, double fallback) {
+  try {
+    return YAML::LoadFile(dir + "/finished.json")["best_val"].as<double>();
+  } catch (const std::exception&) {
+    return fallback;
   }
 }
 
@@ -240,6 +250,7 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
     p.overrides = runs[i]->overrides_text();
     auto e = earlier.find(p.name);
     if (!selected[i] && e != earlier.end()) p = e->second;  // left as it was
+    if (e != earlier.end()) p.evals = e->second.evals;       // protocols not asked for now stay recorded
     p.selected = selected[i];
     if (e != earlier.end()) p.wall_s = e->second.wall_s;
     summary.points.push_back(p);
@@ -266,10 +277,7 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
     read_progress(dir, p);
     if (fs::exists(dir + "/finished.json", ec)) {
       p.status = "already finished";
-      try {
-        p.best_val = YAML::LoadFile(dir + "/finished.json")["best_val"].as<double>();
-      } catch (const std::exception&) {
-      }
+      p.best_val = finished_best_val(dir, p.best_val);
       queue_evals(i);
     } else {
       queue.push_front({i, ""});
@@ -283,7 +291,9 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
   });
 
   const int cores = o.cores > 0 ? o.cores : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const int slots = std::max(1, std::min<int>(o.jobs, static_cast<int>(queue.size())));
+  size_t tasks = queue.size();
+  for (const auto& t : queue) tasks += t.protocol.empty() ? o.evals.size() : 0;  // evaluations after training
+  const int slots = std::max(1, std::min<int>(o.jobs, static_cast<int>(tasks)));
   const int threads = std::max(1, cores / (slots * std::max(1, o.nproc)));
   auto save = [&] { write_file_atomic(record, summary.to_json(sweep_name)); };
   save();
@@ -293,13 +303,24 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
             " evaluation(s); up to ", slots, " job(s) at once, ", threads, " torch thread(s) per ", o.nproc > 1 ? "rank" : "job", "; logs in ", o.run_dir,
             "/NAME/");
 
-  struct sigaction sa{}, old_int{}, old_term{}, old_hup{};
+  g_stop = 0;
+  struct sigaction sa{}, old_int{}, old_term{}, old_hup{}, dfl{}, old_chld{};
   sa.sa_handler = on_stop;
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, &old_int);
   sigaction(SIGTERM, &sa, &old_term);
   sigaction(SIGHUP, &sa, &old_hup);
-  g_stop = 0;
+  // An ignored SIGCHLD (inherited across exec) would make the kernel reap the jobs itself and
+  // waitpid never report them.
+  dfl.sa_handler = SIG_DFL;
+  sigemptyset(&dfl.sa_mask);
+  sigaction(SIGCHLD, &dfl, &old_chld);
+  auto restore_signals = [&] {
+    sigaction(SIGINT, &old_int, nullptr);
+    sigaction(SIGTERM, &old_term, nullptr);
+    sigaction(SIGHUP, &old_hup, nullptr);
+    sigaction(SIGCHLD, &old_chld, nullptr);
+  };
 
   std::vector<Running> running;
   auto start = [&](const Task& t) {
@@ -348,10 +369,7 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
       if (status == 0 && fs::exists(dir + "/finished.json", ec)) {
         p.status = "finished";
         p.error.clear();
-        try {
-          p.best_val = YAML::LoadFile(dir + "/finished.json")["best_val"].as<double>();
-        } catch (const std::exception&) {
-        }
+        p.best_val = finished_best_val(dir, p.best_val);
         log::info("sweep: ", p.name, " finished in ", format_duration(wall), ", best val ", fixed(p.best_val, 4));
         if (!g_stop) queue_evals(r.task.point);
       } else if (g_stop) {
@@ -375,9 +393,22 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
     save();
   };
 
+  // On an unexpected error no job outlives the sweep: they are stopped and reaped first.
+  auto stop_all = [&] {
+    for (const auto& r : running) ::kill(r.pid, SIGTERM);
+    auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    for (const auto& r : running) {
+      while (::waitpid(r.pid, nullptr, WNOHANG) == 0 && std::chrono::steady_clock::now() < until) ::usleep(100 * 1000);
+      ::kill(r.pid, SIGKILL);
+      ::waitpid(r.pid, nullptr, WNOHANG);
+    }
+    running.clear();
+  };
+
   auto last_status = std::chrono::steady_clock::now();
   bool stopping = false;
   std::chrono::steady_clock::time_point stop_at;
+  try {
   while (!queue.empty() || !running.empty()) {
     if (g_stop && !stopping) {
       stopping = true;
@@ -389,7 +420,7 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
     }
     if (stopping && std::chrono::steady_clock::now() - stop_at > std::chrono::seconds(30))
       for (const auto& r : running) ::kill(r.pid, SIGKILL);
-    while (!stopping && !queue.empty() && static_cast<int>(running.size()) < slots) {
+    while (!stopping && !g_stop && !queue.empty() && static_cast<int>(running.size()) < slots) {
       Task t = queue.front();
       queue.pop_front();
       try {
@@ -403,7 +434,10 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
     }
     for (size_t k = 0; k < running.size();) {
       int st = 0;
-      if (::waitpid(running[k].pid, &st, WNOHANG) == running[k].pid) {
+      pid_t got = ::waitpid(running[k].pid, &st, WNOHANG);
+      if (got == running[k].pid || (got < 0 && errno != EINTR)) {
+        // A job that cannot be waited for (it vanished) counts as failed, never as running.
+        if (got < 0) st = 1 << 8;
         Running r = running[k];
         running.erase(running.begin() + static_cast<long>(k));
         finish(r, st);
@@ -428,9 +462,13 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
     }
     if (!running.empty()) ::usleep(200 * 1000);
   }
-  sigaction(SIGINT, &old_int, nullptr);
-  sigaction(SIGTERM, &old_term, nullptr);
-  sigaction(SIGHUP, &old_hup, nullptr);
+  } catch (...) {
+    stop_all();
+    restore_signals();
+    g_stop = 0;
+    throw;
+  }
+  restore_signals();
   for (auto& p : summary.points)
     if (p.selected && p.status == "not run" && summary.interrupted) p.status = "interrupted";
   save();

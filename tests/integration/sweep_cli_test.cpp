@@ -86,6 +86,11 @@ TEST(SweepCli, RunsSkipsReportsFailuresAndEvaluates) {
   EXPECT_TRUE(contains(out, "| ema | ")) << out;
   EXPECT_TRUE(contains(out, "of 6 pass")) << out;
 
+  // --nproc reaches `effort train`: the point trains on two ranks.
+  EXPECT_EQ(run_cli("sweep " + (d / "sweep.yaml") + " --run-dir " + (d / "np2") + " --only ema --nproc 2", &out), 0) << out;
+  EXPECT_TRUE(contains(read_file(d / "np2/ema/train.log"), "launching 2 rank(s)")) << read_file(d / "np2/ema/train.log");
+  EXPECT_TRUE(fs::exists(d / "np2/ema/finished.json"));
+
   // A point whose folder holds another config is refused, not silently mixed.
   test::write_text(d / "runs/adverb/point.yaml", "something else\n");
   EXPECT_EQ(run_cli(sweep + " --only adverb", &out), 1) << out;
@@ -107,7 +112,10 @@ TEST(SweepCli, AnInterruptedSweepResumesWhereItStopped) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   ASSERT_TRUE(fs::exists(d / "runs/long/vae/ckpt-00000010/model.pt")) << read_file(d / "first.log");
   ::kill(pid, SIGTERM);
-  while (::kill(pid, 0) == 0 && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  // The sweep stops its job and writes its record before it exits (the job has 30 s to stop).
+  auto stop_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (::kill(pid, 0) == 0 && std::chrono::steady_clock::now() < stop_deadline) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ASSERT_NE(::kill(pid, 0), 0) << "the sweep did not stop within 60 s of SIGTERM";
   std::string first = read_file(d / "first.log");
   EXPECT_TRUE(contains(first, "interrupted")) << first;
   EXPECT_EQ(status_of(d / "runs/sweep.json", "long"), "interrupted");
@@ -117,7 +125,7 @@ TEST(SweepCli, AnInterruptedSweepResumesWhereItStopped) {
   EXPECT_TRUE(contains(out, "resuming long")) << out;
   EXPECT_EQ(status_of(d / "runs/sweep.json", "long"), "finished");
   // The training log shows the resumed run picking up a checkpoint, not starting over.
-  EXPECT_TRUE(contains(read_file(d / "runs/long/train.log"), "resum")) << read_file(d / "runs/long/train.log");
+  EXPECT_TRUE(contains(read_file(d / "runs/long/train.log"), "vae: resumed from")) << read_file(d / "runs/long/train.log");
 }
 
 }  // namespace

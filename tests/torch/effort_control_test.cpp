@@ -48,6 +48,7 @@ TEST(EffortControl, ATrainedModelFollowsTheRequestedEffort) {
   ASSERT_EQ(run_cli("train " + (d / "tiny.yaml") + " --run-dir " + (d / "run"), &out), 0) << out;
   const std::string run = d / "run", npy = d / "m.npy";
   auto slow = mean_peaks(run, "--scale 0.7", npy), fast = mean_peaks(run, "--scale 1.3", npy);
+  ASSERT_EQ(slow.size(), 7u);
   for (const auto& [region, peak] : slow) EXPECT_GT(fast[region], peak) << region << ": --scale 1.3 must move it more than 0.7";
   // One region asked for more: that region's measured peak rises.
   auto less = mean_peaks(run, "--region left_lower=0.7", npy), more = mean_peaks(run, "--region left_lower=1.3", npy);

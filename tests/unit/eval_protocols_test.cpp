@@ -103,6 +103,18 @@ TEST(Modulation, VerdictsFollowTheStatedCriteria) {
   EXPECT_FALSE(b.scenarios[4].passed);
   EXPECT_FALSE(b.scenarios[6].passed);
   EXPECT_TRUE(b.scenarios[5].passed);
+  // S0 fails when an arm hardly moves; a region still in the reference must stay still (no
+  // division by its zero); an arm that "outpaces" a frozen one must still move itself.
+  auto edge = good;
+  edge[0] = peaks({0.1, 0.1, 0.1, 0.1, 0.04, 0.1, 0.1});
+  edge[3] = peaks({0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.0});  // S0': head still
+  edge[4] = peaks({0.01, 0.01, 0.01, 0.01, 0.001, 0.02, 0.0});  // S3A: right arm at 0.2x typical
+  edge[5] = peaks({0.01, 0.01, 0.01, 0.01, 0.1, 0.04, 0.01});   // S3B: head moves where S0' had it still
+  Modulation e = judge_modulation(scenarios, edge, typical);
+  EXPECT_FALSE(e.scenarios[0].passed);
+  EXPECT_TRUE(e.scenarios[1].passed);
+  EXPECT_FALSE(e.scenarios[4].passed);
+  EXPECT_FALSE(e.scenarios[5].passed);
   YAML::Node j = YAML::Load(b.to_json());
   EXPECT_EQ(j["scenarios"].size(), 7u);
   EXPECT_FALSE(j["scenarios"][3]["judged"].as<bool>());
