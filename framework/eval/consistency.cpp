@@ -27,6 +27,18 @@ std::vector<EvalPrompt> load_eval_prompts(const std::string& path) {
 
 bool controlled(const Spearman& s) { return s.defined && s.p < 0.05 && s.rho > 0.5; }
 
+std::vector<std::pair<double, double>> seed_means(const std::vector<EvalSample>& samples, const std::function<double(const EvalSample&)>& value) {
+  std::map<double, std::pair<double, int>> by_scale;
+  for (const auto& s : samples) {
+    auto& e = by_scale[s.scale];
+    e.first += value(s);
+    e.second += 1;
+  }
+  std::vector<std::pair<double, double>> out;
+  for (const auto& [scale, e] : by_scale) out.push_back({scale, e.first / e.second});
+  return out;
+}
+
 PromptConsistency prompt_consistency(const EvalPrompt& prompt, const std::vector<EvalSample>& samples) {
   PromptConsistency pc;
   pc.prompt = prompt;
@@ -34,18 +46,12 @@ PromptConsistency prompt_consistency(const EvalPrompt& prompt, const std::vector
   if (samples.empty()) return pc;
   for (const auto& r : samples[0].effort.regions) pc.regions.push_back(r.name);
   // Seed-averaged points, one per scale (the paper's trend plots).
-  std::map<double, std::vector<const EvalSample*>> by_scale;
-  for (const auto& s : samples) by_scale[s.scale].push_back(&s);
   std::vector<double> scales, all_scales;
-  for (const auto& [scale, group] : by_scale) scales.push_back(scale);
+  for (const auto& [scale, mean] : seed_means(samples, [](const EvalSample&) { return 0.0; })) scales.push_back(scale);
   for (const auto& s : samples) all_scales.push_back(s.scale);
-  auto mean_of = [&](auto get) {
+  auto mean_of = [&](const std::function<double(const EvalSample&)>& get) {
     std::vector<double> out;
-    for (const auto& [scale, group] : by_scale) {
-      double sum = 0;
-      for (const EvalSample* s : group) sum += get(*s);
-      out.push_back(sum / static_cast<double>(group.size()));
-    }
+    for (const auto& [scale, mean] : seed_means(samples, get)) out.push_back(mean);
     return out;
   };
   auto every = [&](auto get) {

@@ -3,7 +3,9 @@
 // by 0.7 .. 1.3, several seeds per scale; per (prompt, region), Spearman of the scale against
 // the measured peak and collective; per prompt, Spearman of the scale against the Laban
 // descriptors. A pair counts as controlled when p < 0.05 and rho > 0.5.
+#include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "framework/eval/laban.h"
@@ -49,6 +51,9 @@ struct Consistency {
 bool controlled(const Spearman& s);
 /// {"rho":..,"p":..,"n":..,"exact":..,"controlled":..}
 std::string spearman_json(const Spearman& s);
+
+/// Per distinct scale (ascending): the scale and the mean of `value` over that scale's samples.
+std::vector<std::pair<double, double>> seed_means(const std::vector<EvalSample>& samples, const std::function<double(const EvalSample&)>& value);
 
 /// The statistics of one prompt's samples (any number of scales and seeds).
 PromptConsistency prompt_consistency(const EvalPrompt& prompt, const std::vector<EvalSample>& samples);

@@ -49,11 +49,10 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
     f.data.resize(static_cast<size_t>(frames) * f.shape[1]);
     EffortTable t = compute_effort(hml::recover_from_ric(f), grouping);
     for (int seed = 0; seed < o.seeds; ++seed) {
-      EffortRequest q;
-      q.prompt = it.captions[0].text;
-      q.frames = frames;
-      q.steps = o.steps;
-      q.seed = static_cast<uint64_t>(seed);
+      ProtocolOptions length;
+      length.frames = frames;
+      length.steps = o.steps;
+      EffortRequest q = protocol_request(it.captions[0].text, length, seed);
       EffortRequest typical = q;
       for (const auto& r : t.regions) {
         RegionTarget target;

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <map>
 
 #include "framework/core/error.h"
 #include "framework/core/strings.h"
@@ -17,14 +16,7 @@ const Rgb kInk{30, 30, 30}, kGrid{225, 225, 225};
 
 /// Seed means per scale of region g's metric, relative to the mean at the scale nearest 1.
 std::vector<std::pair<double, double>> series(const PromptConsistency& p, size_t g, bool peak) {
-  std::map<double, std::pair<double, int>> by_scale;
-  for (const auto& s : p.samples) {
-    auto& e = by_scale[s.scale];
-    e.first += peak ? s.effort.regions.at(g).peak : s.effort.regions.at(g).collective;
-    e.second += 1;
-  }
-  std::vector<std::pair<double, double>> out;
-  for (const auto& [scale, e] : by_scale) out.push_back({scale, e.first / e.second});
+  auto out = seed_means(p.samples, [&](const EvalSample& s) { return peak ? s.effort.regions.at(g).peak : s.effort.regions.at(g).collective; });
   double ref = 0, best = 1e9;
   for (const auto& [x, y] : out)
     if (std::fabs(x - 1) < best) best = std::fabs(x - 1), ref = y;

@@ -102,9 +102,10 @@ int run_effort_mae_cmd(const std::vector<std::string>& argv) {
   o.augmented = !args.has("no-augmented");
   o.data_root = args.get("data", "");
   o.limit = args.integer("limit", 0, 0, 1000000);
-  o.seeds = args.integer("seeds", 1, 1, 100);
-  o.steps = args.integer("steps", 50, 1, sampler.limits().max_steps);
-  o.batch = args.integer("batch", 8, 1, 256);
+  ProtocolOptions shared = protocol_options(args, sampler, 1);
+  o.seeds = shared.seeds;
+  o.steps = shared.steps;
+  o.batch = shared.batch;
   EffortMae m = run_effort_mae(sampler, o);
   write_result(args, "effort-mae", m.to_json());
   if (args.has("json")) return 0;
