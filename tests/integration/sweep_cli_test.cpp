@@ -86,6 +86,14 @@ TEST(SweepCli, RunsSkipsReportsFailuresAndEvaluates) {
   EXPECT_TRUE(contains(out, "| ema | ")) << out;
   EXPECT_TRUE(contains(out, "of 6 pass")) << out;
 
+  // Bad evaluation input is named, not guessed at.
+  EXPECT_NE(run_cli("eval effort-mae --run " + (d / "runs/ema") + " --out " + (d / "ev") + " --split tset", &out), 0);
+  EXPECT_TRUE(contains(out, "'tset' is not one of: train, val, test, all")) << out;
+  EXPECT_NE(run_cli("eval report --sweep " + (d / "nowhere"), &out), 0);
+  EXPECT_TRUE(contains(out, "no sweep record here")) << out;
+  EXPECT_NE(run_cli("eval consistency --run " + (d / "runs/ema") + " --out " + (d / "ev") + " --prompts " + (d / "sweep.yaml"), &out), 0);
+  EXPECT_TRUE(contains(out, "sweep.yaml")) << out;
+
   // --nproc reaches `effort train`: the point trains on two ranks.
   EXPECT_EQ(run_cli("sweep " + (d / "sweep.yaml") + " --run-dir " + (d / "np2") + " --only ema --nproc 2", &out), 0) << out;
   EXPECT_TRUE(contains(read_file(d / "np2/ema/train.log"), "launching 2 rank(s)")) << read_file(d / "np2/ema/train.log");
