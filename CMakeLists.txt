@@ -35,6 +35,9 @@ option(EFFORT_WITH_GRPC "Build the gRPC motion service and client" ON)
 if(EFFORT_WITH_GRPC)
   find_package(Protobuf REQUIRED)
   find_package(gRPC CONFIG REQUIRED)
+  # The HTTP front end (the web studio and its JSON API): Debian's cpp-httplib.
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 endif()
 
 add_subdirectory(framework)

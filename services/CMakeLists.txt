@@ -1,5 +1,7 @@
-# The motion service: a model host with dynamic batching (transport-free) and its gRPC front end.
+# The motion service: a model host with dynamic batching (transport-free), the operations over it
+# (motion_api), and its gRPC and HTTP front ends; web/ is the studio page the HTTP one serves.
 file(GLOB EFFORT_SERVICE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(effort_services STATIC ${EFFORT_SERVICE_SOURCES})
-target_link_libraries(effort_services PUBLIC effort_framework effort_torch effort_proto gRPC::grpc++ gRPC::grpc++_reflection)
+target_link_libraries(effort_services PUBLIC effort_framework effort_torch effort_proto gRPC::grpc++ gRPC::grpc++_reflection PkgConfig::HTTPLIB)
 effort_use_torch(effort_services)
+add_subdirectory(web)

@@ -20,6 +20,7 @@
 #include "framework/motion/effort_request.h"
 #include "framework/motion/joints.h"
 #include "framework/train/run_sampler.h"
+#include "services/request_hooks.h"
 
 namespace effort {
 
@@ -36,12 +37,6 @@ struct Generated {
   int batch_size = 1;
 };
 
-/// Asked between DDIM steps: the code to stop a request with (kCancelled, kDeadlineExceeded)
-/// or nothing to go on.
-using RequestCheck = std::function<std::optional<ErrorCode>()>;
-/// Told after each DDIM step of a request.
-using StepReport = std::function<void(int step, int steps)>;
-
 /// A loaded run serving generation requests from many threads.
 class MotionHost {
  public:
@@ -54,7 +49,9 @@ class MotionHost {
   EffortTable effort_of(const Joints& joints, double fps) const;
   const RunSampler& sampler() const { return *sampler_; }
   const HostOptions& options() const { return opt_; }
-  /// Stops taking requests; what is queued or running finishes.
+  /// Stops taking requests at once (they get kUnavailable); what is queued or running goes on.
+  void stop_accepting();
+  /// stop_accepting(), then waits until what is queued or running has finished.
   void drain();
 
  private:

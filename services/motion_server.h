@@ -1,8 +1,10 @@
 #pragma once
-// The gRPC front end of a MotionHost: effort.v1.MotionService, the standard grpc.health.v1
-// Health (SERVING once the model is loaded, NOT_SERVING while shutting down) and server
-// reflection; an optional bearer token (compared in constant time; health stays open) and TLS;
-// one structured log line per request.
+// The network front ends of a MotionHost, sharing one loaded model and one MotionApi:
+// - gRPC: effort.v1.MotionService, the standard grpc.health.v1 Health (SERVING once the model is
+//   loaded, NOT_SERVING while shutting down) and server reflection; optional TLS;
+// - HTTP: the web studio's page and its JSON API (services/http_front.h).
+// An optional bearer token guards both (compared in constant time; health stays open); one
+// structured log line per request.
 #include <memory>
 #include <string>
 
@@ -11,20 +13,23 @@
 namespace effort {
 
 struct ServeOptions {
-  std::string address = "127.0.0.1:50051";  // port 0 picks a free one (see port())
+  std::string address = "127.0.0.1:50051";  // gRPC; "" for none; port 0 picks a free one (see port())
+  std::string http_address;                 // HTTP; "" for none; port 0 picks a free one (see http_port())
+  std::string web_dir;                      // the built web studio the HTTP front end serves
   std::string token;                        // empty: no authentication
-  std::string tls_cert, tls_key;            // PEM files; both or neither
+  std::string tls_cert, tls_key;            // PEM files for gRPC; both or neither
   size_t max_message_bytes = 16 << 20;
   HostOptions host;
 };
 
-/// A listening server; construction binds the address, then loads the run.
+/// Listening servers; construction binds the addresses, then loads the run.
 class MotionServer {
  public:
   MotionServer(const std::string& run_dir, const ServeOptions& options);
   ~MotionServer();
-  int port() const;
-  /// NOT_SERVING, no new requests, in-flight ones finish, then the server stops.
+  int port() const;       // gRPC (0 if none)
+  int http_port() const;  // HTTP (0 if none)
+  /// NOT_SERVING, no new requests, in-flight ones finish, then the servers stop.
   void shutdown();
   /// Blocks until shutdown() has finished.
   void wait();

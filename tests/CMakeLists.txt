@@ -39,4 +39,19 @@ if(EFFORT_WITH_GRPC)
                      --samples ${EFFORT_SHARED_DIR}/data/bandai-namco/samples --experiment ${CMAKE_SOURCE_DIR}/experiments/quickstart.yaml)
     set_tests_properties(PythonClient.AgainstARealServer PROPERTIES TIMEOUT 600)
   endif()
+  # The web studio in Debian's headless Chromium, driven by playwright-core (npm, pinned in
+  # services/web/package-lock.json) against a real `effort serve --http`; screenshots under
+  # the build folder's test-artifacts/studio.
+  find_program(EFFORT_CHROMIUM chromium)
+  if(EFFORT_WEB_BUILT AND EFFORT_CHROMIUM AND EXISTS ${CMAKE_SOURCE_DIR}/services/web/node_modules/playwright-core/package.json)
+    add_test(NAME Studio.BrowserTest
+             COMMAND ${EFFORT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/studio_test.mjs
+                     --effort $<TARGET_FILE:effort> --samples ${EFFORT_SHARED_DIR}/data/bandai-namco/samples
+                     --experiment ${CMAKE_SOURCE_DIR}/experiments/quickstart.yaml --web ${EFFORT_WEB_DIR}
+                     --modules ${CMAKE_SOURCE_DIR}/services/web --artifacts ${CMAKE_BINARY_DIR}/test-artifacts/studio
+                     --chromium ${EFFORT_CHROMIUM})
+    set_tests_properties(Studio.BrowserTest PROPERTIES TIMEOUT 600)
+  else()
+    message(STATUS "Studio.BrowserTest: not registered (needs the built studio, chromium and playwright-core; tools/setup.sh --test installs them)")
+  endif()
 endif()

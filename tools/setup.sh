@@ -2,7 +2,9 @@
 # Installs every Debian 12 package the project needs, then configures and builds it.
 # Usage: tools/setup.sh [--test] [--no-build]
 #   --test also installs what only the test suite uses (Blender, to import the BVH we export;
-#   python3-scipy, the reference statistics).
+#   python3-scipy, the reference statistics; Chromium, for the web studio's browser test).
+# The web studio's packages (three.js, esbuild, playwright-core) come from the npm registry at the
+# versions pinned in services/web/package-lock.json; without node and npm the rest still builds.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -23,10 +25,14 @@ PACKAGES=(
   libyaml-cpp-dev
   libgtest-dev libgmock-dev
   libarchive-dev zlib1g-dev
+  libcpp-httplib-dev
   python3-torch python3-numpy python3-pil
   python3-grpcio python3-protobuf openssl
 )
-[ "$WITH_TESTS" = 1 ] && PACKAGES+=(blender python3-scipy)
+[ "$WITH_TESTS" = 1 ] && PACKAGES+=(blender python3-scipy chromium)
+# A machine's own Node.js (with its npm) is used where it has one; Debian's otherwise.
+command -v node >/dev/null 2>&1 || PACKAGES+=(nodejs)
+command -v npm >/dev/null 2>&1 || PACKAGES+=(npm)
 
 missing=()
 for p in "${PACKAGES[@]}"; do
@@ -37,6 +43,17 @@ if [ ${#missing[@]} -gt 0 ]; then
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+# The studio's npm packages, exactly as locked. Skipped when node_modules already matches the lock,
+# so a second run needs no network; a failure leaves the studio unbuilt, not the project.
+WEB=services/web
+if command -v npm >/dev/null 2>&1; then
+  if [ ! -f "$WEB/node_modules/.package-lock.json" ] || [ "$WEB/package-lock.json" -nt "$WEB/node_modules/.package-lock.json" ]; then
+    echo "[setup] npm ci in $WEB"
+    (cd "$WEB" && npm ci --prefer-offline --no-audit --no-fund --loglevel=error) ||
+      echo "[setup] warning: npm ci failed in $WEB; the web studio will not be built" >&2
+  fi
 fi
 
 [ "$BUILD" = 1 ] || exit 0

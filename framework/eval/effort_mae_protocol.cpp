@@ -52,6 +52,7 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
       ProtocolOptions length;
       length.frames = frames;
       length.steps = o.steps;
+      length.effort_guidance = o.effort_guidance;
       EffortRequest q = protocol_request(it.captions[0].text, length, seed);
       EffortRequest typical = q;
       for (const auto& r : t.regions) {

@@ -1,5 +1,6 @@
 #pragma once
 // Runs the effort-MAE protocol on a trained run over a split of its dataset.
+#include <optional>
 #include <string>
 
 #include "framework/eval/effort_mae.h"
@@ -15,6 +16,7 @@ struct EffortMaeOptions {
   int seeds = 1;          // generated motions per clip and way of asking
   int steps = 50;
   int batch = 8;
+  std::optional<double> effort_guidance;  // unset: the run's
 };
 
 EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& options);

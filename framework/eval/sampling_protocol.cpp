@@ -13,6 +13,7 @@ EffortRequest protocol_request(const std::string& prompt, const ProtocolOptions&
   q.frames = o.frames;
   q.steps = o.steps;
   q.seed = static_cast<uint64_t>(seed);
+  q.effort_guidance = o.effort_guidance;
   return q;
 }
 

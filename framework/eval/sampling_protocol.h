@@ -2,6 +2,7 @@
 // The one generation loop of every evaluation protocol: requests sampled through the run's
 // sampler a batch at a time (results do not depend on the batch size), with a progress line.
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,7 @@ struct ProtocolOptions {
   int steps = 50;  // DDIM steps (the paper's 50)
   int frames = 120;
   int batch = 8;   // requests sampled together (results do not depend on it)
+  std::optional<double> effort_guidance;  // w_e of every request; unset: the run's sampling.effort_guidance
   std::vector<double> scales = {0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3};
 };
 

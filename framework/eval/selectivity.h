@@ -18,6 +18,9 @@ struct SelectivityTarget {
   size_t target_index = 0;
   PromptConsistency by_region;  // every region's Spearman against the target's scale
   double leak_peak = 0, leak_collective = 0;
+  // The target's seed-mean effort at the largest scale over that at the smallest (0 if that is 0),
+  // beside what was asked (largest / smallest scale: 1.3 / 0.7 = 1.86).
+  double gain_peak = 0, gain_collective = 0, requested_gain = 0;
 };
 
 struct Selectivity {
@@ -25,6 +28,7 @@ struct Selectivity {
   double target_peak_rho = 0, target_collective_rho = 0;  // means over targets
   double leak_peak = 0, leak_collective = 0;              // means over targets
   double controlled_peak_pct = 0, controlled_collective_pct = 0;  // targets with p < 0.05, rho > 0.5
+  double gain_peak = 0, gain_collective = 0, requested_gain = 0;  // means over targets
   std::string to_json() const;
 };
 

@@ -29,11 +29,17 @@ int64_t dim_of(const ConfigNode& n) { return ConfigNode(n.config(), "denoiser").
 int64_t heads_of(const ConfigNode& n) { return ConfigNode(n.config(), "denoiser").get_int("heads"); }
 
 /// Effort Metric Attention: per-region metric tokens (Linear(Np->D) + region identity, LN) are
-/// the keys and values; every latent token queries them; softmax over the regions.
+/// the keys and values; every latent token queries them; softmax over the regions. With
+/// scope own_region, latent group g (the same body part as effort region g) reads only region
+/// g's token, so one region's request reaches the other groups only through the denoiser's own
+/// skeletal attention (an option of the anatomical-control work, issue 12).
 class EffortMetricAttention : public Conditioning {
  public:
-  static Schema schema() { return metric_schema(); }
-  explicit EffortMetricAttention(const ConfigNode& n) : cols_(columns(n)) {
+  static Schema schema() {
+    return metric_schema().string("scope", "all", "which region tokens a latent group reads: all (the paper) or only its own region's",
+                                  {"all", "own_region"});
+  }
+  explicit EffortMetricAttention(const ConfigNode& n) : cols_(columns(n)), own_region_(n.get_string("scope") == "own_region") {
     const int64_t d = dim_of(n), g = groups_of(n);
     // Not a buffer: it is derived from the config, so checkpoints need not carry it.
     col_index_ = torch::tensor(cols_, torch::kLong);
@@ -46,12 +52,19 @@ class EffortMetricAttention : public Conditioning {
     const int64_t b = x.size(0), t = x.size(1), g = x.size(2), d = x.size(3);
     auto metrics = c.effort.index_select(2, col_index_);  // [B, Ng, Np]
     auto kv = norm_(embed_(metrics) + region_);
-    return attn_(x.reshape({b, t * g, d}), kv).view({b, t, g, d});
+    if (!own_region_) return attn_(x.reshape({b, t * g, d}), kv).view({b, t, g, d});
+    if (kv.size(1) != g)
+      throw Error(ErrorCode::kConfig, "conditioning.scope", "own_region needs one effort region per latent group: " + std::to_string(kv.size(1)) +
+                                                                " regions, " + std::to_string(g) + " groups");
+    // Each (sample, group) is its own attention problem over the single token of its region.
+    auto q = x.permute({0, 2, 1, 3}).reshape({b * g, t, d});
+    return attn_(q, kv.reshape({b * g, 1, d})).view({b, g, t, d}).permute({0, 2, 1, 3}).contiguous();
   }
   std::vector<int64_t> metric_columns() const override { return cols_; }
 
  private:
   std::vector<int64_t> cols_;
+  bool own_region_ = false;
   torch::Tensor col_index_;
   torch::nn::Linear embed_{nullptr};
   torch::Tensor region_;

@@ -16,6 +16,7 @@
 #include "framework/motion/npy.h"
 #include "services/motion_server.h"
 #include "services/proto_convert.h"
+#include "tests/grpc/tiny_run.h"
 #include "tests/test_support.h"
 
 namespace effort {
@@ -26,22 +27,7 @@ using test::run_command;
 
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
-/// A tiny run trained once for the whole file.
-const std::string& run_dir() {
-  static test::TempDir* dir = nullptr;
-  static std::string run;
-  if (!dir) {
-    dir = new test::TempDir();
-    std::string out;
-    run = *dir / "run";
-    std::string tiny = " data.root=" + test::prepared_sample_data() +
-                       " denoiser.dim=32 text.dim=16 train.vae.steps=6 train.denoiser.steps=6 train.vae.batch_size=4"
-                       " train.denoiser.batch_size=4 train.crop_frames=48 train.threads=1";
-    if (run_cli("train " + std::string(EFFORT_SOURCE_DIR) + "/experiments/quickstart.yaml" + tiny + " --run-dir " + run, &out) != 0)
-      ADD_FAILURE() << out;
-  }
-  return run;
-}
+const std::string& run_dir() { return test::tiny_served_run(); }
 
 struct Served {
   std::unique_ptr<MotionServer> server;

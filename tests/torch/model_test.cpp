@@ -5,6 +5,7 @@
 #include "framework/core/error.h"
 #include "framework/core/registry.h"
 #include "framework/core/schema.h"
+#include "framework/model/conditions.h"
 #include "framework/model/effort_model.h"
 
 namespace effort {
@@ -156,6 +157,45 @@ TEST(Conditioning, EffortReachesTheOutputOnlyWhereConfigured) {
   Fixture none("none");
   EXPECT_EQ(effort_sensitivity(none, 0), 0.0);
   for (const auto& p : none.model->named_parameters()) EXPECT_EQ(p.key().find("metric_attention"), std::string::npos) << p.key();
+}
+
+TEST(Conditioning, OwnRegionScopeKeepsARegionsRequestInItsLatentGroup) {
+  // Region 3's effort is changed: with scope own_region only latent group 3's update moves
+  // (exactly), with the paper's scope every group's does.
+  auto update_change = [](const std::string& scope) {
+    Config c = Config::parse(
+        "denoiser: {dim: 32, heads: 4, layers: 3, dropout: 0.0}\n"
+        "text: {type: learned, dim: 16, layers: 1, heads: 2, vocab_size: 64}\n"
+        "vae: {type: skeleton_vae, channels: 16, latent: 8}\n"
+        "conditioning: {type: ema, scope: " + scope + ", attn_dropout: 0.0}\n", "own.yaml");
+    validate_experiment(c);
+    torch::manual_seed(3);
+    auto cond = Registry<Conditioning>::instance().create(ConfigNode(c, "conditioning"));
+    cond->eval();
+    Conditions a;
+    a.effort = torch::ones({2, 7, 2});
+    auto x = torch::randn({2, 5, 7, 32});
+    auto base = cond->forward(x, a);
+    EXPECT_EQ(base.sizes(), x.sizes());
+    Conditions b = a;
+    b.effort = a.effort.clone();
+    b.effort.index_put_({torch::indexing::Slice(), 3}, 1.8);
+    return (cond->forward(x, b) - base).abs().amax({0, 1, 3});  // [7]: the largest change per group
+  };
+  auto own = update_change("own_region");
+  for (int g = 0; g < 7; ++g) {
+    if (g == 3) EXPECT_GT(own[g].item<double>(), 1e-4);
+    else EXPECT_EQ(own[g].item<double>(), 0.0) << "group " << g;
+  }
+  auto all = update_change("all");
+  for (int g = 0; g < 7; ++g) EXPECT_GT(all[g].item<double>(), 1e-6) << "group " << g;
+  Config bad = Config::parse("denoiser: {dim: 32, heads: 4}\nconditioning: {type: ema, scope: nearby}\n", "bad.yaml");
+  try {
+    validate_experiment(bad);
+    ADD_FAILURE() << "scope: nearby was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("scope"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Conditioning, AdverbBaselineWritesSpeedAdverbs) {

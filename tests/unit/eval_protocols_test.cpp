@@ -48,6 +48,30 @@ TEST(Selectivity, TargetRhoAndLeakage) {
   EXPECT_THROW(selectivity_target({"x", "y"}, 9, samples), Error);
 }
 
+TEST(Selectivity, GainIsTheSeedMeanAtTheLargestScaleOverTheSmallest) {
+  // Two seeds per scale; the target (region 1) has peak 0.02 / 0.04 at 0.7 (mean 0.03) and
+  // 0.05 / 0.07 at 1.3 (mean 0.06): gain 2.0 against the asked 1.3 / 0.7. Collective: 1 and 1.5.
+  std::vector<EvalSample> samples;
+  for (int seed = 0; seed < 2; ++seed) {
+    samples.push_back({0.7, seed, table({1, seed ? 0.04 : 0.02, 1}, {1, 1, 1}), {}});
+    samples.push_back({1.0, seed, table({1, 0.9, 1}, {1, 9, 1}), {}});
+    samples.push_back({1.3, seed, table({1, seed ? 0.07 : 0.05, 1}, {1, 1.5, 1}), {}});
+  }
+  SelectivityTarget t = selectivity_target({"a person kicks", "lower"}, 1, samples);
+  EXPECT_NEAR(t.gain_peak, 2.0, 1e-12);
+  EXPECT_NEAR(t.gain_collective, 1.5, 1e-12);
+  EXPECT_NEAR(t.requested_gain, 1.3 / 0.7, 1e-12);
+  // A target that never moved at the smallest scale has no gain (0), and the mean counts it.
+  SelectivityTarget still = selectivity_target({"a person kicks", "lower"}, 1, {{0.7, 0, table({1, 0, 1}, {1, 0, 1}), {}}, {1.3, 0, table({1, 0.1, 1}, {1, 1, 1}), {}}});
+  EXPECT_EQ(still.gain_peak, 0);
+  Selectivity s = summarise_selectivity({t, still});
+  EXPECT_NEAR(s.gain_peak, 1.0, 1e-12);
+  EXPECT_NEAR(s.requested_gain, 1.3 / 0.7, 1e-12);
+  YAML::Node j = YAML::Load(s.to_json());
+  EXPECT_NEAR(j["summary"]["gain_peak"].as<double>(), 1.0, 1e-9);
+  EXPECT_NEAR(j["per_target"][0]["gain_collective"].as<double>(), 1.5, 1e-9);
+}
+
 TEST(EffortMae, HandComputedErrors) {
   std::vector<EffortTable> truth = {table({0.1, 0.2}, {1, 2}), table({0.3, 0.1}, {3, 1})};
   std::vector<EffortTable> asked = {table({0.12, 0.2}, {1.5, 2}), table({0.3, 0.05}, {2, 1})};

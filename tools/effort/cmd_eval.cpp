@@ -19,7 +19,7 @@
 namespace effort::cli {
 namespace {
 
-const std::set<std::string> kProtocolFlags = {"run", "out", "seeds", "steps", "prompts", "batch", "threads", "frames"};
+const std::set<std::string> kProtocolFlags = {"run", "out", "seeds", "steps", "prompts", "batch", "threads", "frames", "effort-guidance"};
 
 /// The flags every sampling protocol shares, checked against the run's limits.
 ProtocolOptions protocol_options(const Args& args, RunSampler& sampler, int default_seeds) {
@@ -28,6 +28,8 @@ ProtocolOptions protocol_options(const Args& args, RunSampler& sampler, int defa
   o.steps = args.integer("steps", 50, 1, sampler.limits().max_steps);
   o.frames = args.integer("frames", 120, sampler.limits().min_frames, sampler.limits().max_frames);
   o.batch = args.integer("batch", 8, 1, 256);
+  // Checked against the run's limit by the request validator, like every other request field.
+  if (args.has("effort-guidance")) o.effort_guidance = parse_double(args.get("effort-guidance"), "--effort-guidance");
   return o;
 }
 
@@ -79,7 +81,7 @@ int run_selectivity_cmd(const std::vector<std::string>& argv) {
   RunSampler sampler(args.require("run"));
   ProtocolOptions o = protocol_options(args, sampler, 1);
   log::info("selectivity: ", prompts.size(), " prompts x ", sampler.normaliser().regions.size(), " target regions x ", o.scales.size(), " scales x ",
-            o.seeds, " seeds, ", o.frames, " frames, DDIM ", o.steps);
+            o.seeds, " seeds, ", o.frames, " frames, DDIM ", o.steps, o.effort_guidance ? ", effort guidance " + fixed(*o.effort_guidance, 2) : "");
   Selectivity s = run_selectivity(sampler, prompts, o);
   write_result(args, "selectivity", s.to_json());
   if (args.has("json")) return 0;
@@ -87,11 +89,13 @@ int run_selectivity_cmd(const std::vector<std::string>& argv) {
   std::printf("  target rho: peak %.3f, collective %.3f; controlled (p < 0.05, rho > 0.5): peak %.1f %%, collective %.1f %%\n", s.target_peak_rho,
               s.target_collective_rho, s.controlled_peak_pct, s.controlled_collective_pct);
   std::printf("  leakage (mean |rho| of the other regions): peak %.3f, collective %.3f\n", s.leak_peak, s.leak_collective);
+  std::printf("  gain of the target, largest over smallest scale: peak x%.2f, collective x%.2f (asked x%.2f)\n", s.gain_peak, s.gain_collective,
+              s.requested_gain);
   return 0;
 }
 
 int run_effort_mae_cmd(const std::vector<std::string>& argv) {
-  Args args(argv, {"run", "out", "split", "data", "limit", "seeds", "steps", "batch", "threads"}, {"json", "no-augmented"}, "eval effort-mae");
+  Args args(argv, {"run", "out", "split", "data", "limit", "seeds", "steps", "batch", "threads", "effort-guidance"}, {"json", "no-augmented"}, "eval effort-mae");
   set_torch_threads(args.integer("threads", 0, 0, 1024));
   args.require("out");
   RunSampler sampler(args.require("run"));
@@ -106,6 +110,7 @@ int run_effort_mae_cmd(const std::vector<std::string>& argv) {
   o.seeds = shared.seeds;
   o.steps = shared.steps;
   o.batch = shared.batch;
+  o.effort_guidance = shared.effort_guidance;
   EffortMae m = run_effort_mae(sampler, o);
   write_result(args, "effort-mae", m.to_json());
   if (args.has("json")) return 0;
@@ -120,7 +125,7 @@ int run_effort_mae_cmd(const std::vector<std::string>& argv) {
 }
 
 int run_modulation_cmd(const std::vector<std::string>& argv) {
-  Args args(argv, {"run", "out", "seeds", "steps", "frames", "batch", "threads"}, {"json"}, "eval modulation");
+  Args args(argv, {"run", "out", "seeds", "steps", "frames", "batch", "threads", "effort-guidance"}, {"json"}, "eval modulation");
   set_torch_threads(args.integer("threads", 0, 0, 1024));
   args.require("out");
   RunSampler sampler(args.require("run"));
@@ -139,7 +144,8 @@ int run_report_cmd(const std::vector<std::string>& argv) {
 }
 
 const char* const kCommon = "  --seeds N --steps N --frames N: a reduced version of the same protocol (defaults: the paper's); --batch N: requests sampled together\n"
-                            "  (results do not depend on it); --threads N; --json prints the result file.";
+                            "  (results do not depend on it); --effort-guidance W: w_e of every request (default: the run's); --threads N;\n"
+                            "  --json prints the result file.";
 
 }  // namespace
 EFFORT_COMMAND("eval consistency",

@@ -1,5 +1,6 @@
-// effort serve --run DIR [--address 127.0.0.1:50051] [--max-batch 8] [--max-queue-delay-ms 5]
-//   [--max-inflight 64] [--threads N] [--token-file F] [--tls-cert F --tls-key F]
+// effort serve --run DIR [--address 127.0.0.1:50051|none] [--http 127.0.0.1:8080] [--web-dir D]
+//   [--max-batch 8] [--max-queue-delay-ms 5] [--max-inflight 64] [--threads N] [--token-file F]
+//   [--tls-cert F --tls-key F]
 #include <signal.h>
 
 #include <cstdio>
@@ -17,9 +18,14 @@ namespace {
 
 
 int run_serve(const std::vector<std::string>& argv) {
-  Args args(argv, {"run", "address", "max-batch", "max-queue-delay-ms", "max-inflight", "threads", "token-file", "tls-cert", "tls-key"}, {}, "serve");
+  Args args(argv, {"run", "address", "http", "web-dir", "max-batch", "max-queue-delay-ms", "max-inflight", "threads", "token-file", "tls-cert", "tls-key"}, {}, "serve");
   ServeOptions o;
   o.address = args.get("address", "127.0.0.1:50051");
+  if (o.address == "none") o.address.clear();
+  o.http_address = args.get("http");
+  // The studio's page is built into the build folder (services/web/); --web-dir serves another.
+  o.web_dir = args.get("web-dir", EFFORT_WEB_DIR);
+  if (o.address.empty() && o.http_address.empty()) throw Error(ErrorCode::kInvalidArgument, "serve", "--address none needs --http HOST:PORT");
   o.host.max_batch = args.integer("max-batch", 8, 1, 256);
   o.host.max_inflight = args.integer("max-inflight", 64, 1, 100000);
   o.host.max_queue_delay_ms = args.has("max-queue-delay-ms") ? parse_double(args.get("max-queue-delay-ms"), "--max-queue-delay-ms") : 5;
@@ -40,7 +46,9 @@ int run_serve(const std::vector<std::string>& argv) {
   pthread_sigmask(SIG_BLOCK, &stop, nullptr);
   set_torch_threads(args.integer("threads", 0, 0, 1024));
   MotionServer server(args.require("run"), o);
-  std::printf("effort serve: listening on port %d\n", server.port());
+  if (server.port()) std::printf("effort serve: listening on port %d\n", server.port());
+  if (server.http_port()) std::printf("effort serve: http on port %d (open http://%s:%d/)\n", server.http_port(),
+                                      o.http_address.substr(0, o.http_address.rfind(':')).c_str(), server.http_port());
   std::fflush(stdout);
   int sig = 0;
   sigwait(&stop, &sig);
@@ -51,8 +59,8 @@ int run_serve(const std::vector<std::string>& argv) {
 }
 
 }  // namespace
-EFFORT_COMMAND("serve", "serve a trained run over gRPC (effort.v1.MotionService, health, reflection)",
-               "effort serve --run DIR [--address 127.0.0.1:50051] [--max-batch 8] [--max-queue-delay-ms 5] [--max-inflight 64]\n"
+EFFORT_COMMAND("serve", "serve a trained run over gRPC (effort.v1.MotionService, health, reflection) and/or HTTP (the web studio and its JSON API)",
+               "effort serve --run DIR [--address 127.0.0.1:50051|none] [--http 127.0.0.1:8080] [--web-dir DIR] [--max-batch 8] [--max-queue-delay-ms 5] [--max-inflight 64]\n"
                "       [--threads N] [--token-file F] [--tls-cert F --tls-key F]",
                run_serve);
 }  // namespace effort::cli

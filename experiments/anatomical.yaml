@@ -1,0 +1,15 @@
+# Anatomical control (issue 12): candidates for "one region's effort moves that region, and only
+# that region", each a point of one sweep over small.yaml, judged by `effort eval selectivity`
+# (target rho, leakage, gain) beside consistency, effort-mae and the validation loss.
+#   reference       small.yaml as it is (EMA over every region token)
+#   own_region      latent group g reads only effort region g's token (conditioning.scope)
+#   longer          the same model trained twice as long: the "just train more" control
+# Sampling-time candidates need no point: `effort eval selectivity --effort-guidance W` on any run.
+base: small.yaml
+name: anatomical
+sweep:
+  mode: list
+  runs:
+    - {name: reference, set: {}}
+    - {name: own_region, set: {conditioning.scope: own_region}}
+    - {name: longer, set: {train.denoiser.steps: 6000, train.denoiser.decay_at: [5200]}}

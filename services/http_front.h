@@ -1,0 +1,45 @@
+#pragma once
+// The HTTP/JSON front end of the motion service, beside or instead of gRPC: the web studio's
+// files (a folder built from services/web/) and a small JSON API over the same MotionApi as the
+// gRPC server, so validation, limits, batching, the token and the error codes are the same.
+//   GET  /api/info                      ModelInfo
+//   POST /api/generate                  GenerateRequest -> GenerateResponse
+//   POST /api/effort                    ComputeEffortRequest -> ComputeEffortResponse
+//   POST /api/export?format=npy|bvh|gif ComputeEffortRequest (its motion) -> the file
+// Messages are effort.v1's in the proto3 JSON mapping (field names as in the .proto). Errors are
+// {"error": {"code": "INVALID_ARGUMENT", "message": "..."}} with the HTTP status of the code.
+#include <memory>
+#include <string>
+
+#include "framework/core/error.h"
+
+namespace effort {
+
+class MotionApi;
+
+struct HttpOptions {
+  std::string address = "127.0.0.1:8080";  // port 0 picks a free one (see port())
+  std::string web_dir;                     // the built studio; empty or missing: API only
+  size_t max_body_bytes = 16 << 20;
+};
+
+/// HTTP status of an error code: 400, 401, 404, 429, 499 (cancelled), 503, 504 or 500.
+int http_status_of(ErrorCode code);
+
+/// A listening HTTP server on its own threads; construction binds the address.
+class HttpFront {
+ public:
+  HttpFront(MotionApi& api, const HttpOptions& options);
+  ~HttpFront();
+  int port() const;
+  /// Whether the studio's page is served (its folder has an index.html).
+  bool has_page() const;
+  void stop();
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace effort

@@ -1,0 +1,150 @@
+#include "services/motion_api.h"
+
+#include <chrono>
+
+#include "framework/core/log.h"
+#include "framework/motion/bvh_export.h"
+#include "framework/motion/gif_render.h"
+#include "framework/motion/npy.h"
+#include "framework/motion/skeleton.h"
+#include "services/motion_host.h"
+#include "services/proto_convert.h"
+
+namespace effort {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+bool same_secret(const std::string& a, const std::string& b) {
+  // Constant time in the contents: every byte is compared whatever the first difference.
+  unsigned char diff = a.size() == b.size() ? 0 : 1;
+  for (size_t i = 0; i < a.size(); ++i) diff |= static_cast<unsigned char>(a[i] ^ b[i % std::max<size_t>(1, b.size())]);
+  return diff == 0;
+}
+
+long ms(double s) { return static_cast<long>(s * 1000); }
+
+}  // namespace
+
+MotionApi::MotionApi(std::string token) : token_(std::move(token)) {}
+
+MotionHost& MotionApi::admit(const Call& call) const {
+  if (!token_.empty() && !same_secret(call.authorization, "Bearer " + token_))
+    throw Error(ErrorCode::kUnauthenticated, "", "a valid 'authorization: Bearer <token>' is required");
+  MotionHost* h = host_.load();
+  if (!h) throw Error(ErrorCode::kUnavailable, "", "the model is still loading");
+  return *h;
+}
+
+template <class F>
+auto MotionApi::logged(const char* rpc, const Call& call, F&& body) -> decltype(body()) {
+  const long id = ++ids_;
+  try {
+    auto out = body();
+    log::info("request id=", id, " transport=", call.transport, " rpc=", rpc, " status=OK");
+    return out;
+  } catch (const Error& e) {
+    log::info("request id=", id, " transport=", call.transport, " rpc=", rpc, " status=", error_code_name(e.code()));
+    throw;
+  } catch (const std::exception& e) {
+    log::info("request id=", id, " transport=", call.transport, " rpc=", rpc, " status=INTERNAL");
+    throw Error(ErrorCode::kInternal, rpc, e.what());
+  }
+}
+
+v1::GenerateResponse MotionApi::generate(const char* rpc, const v1::GenerateRequest& req, const Call& call) {
+  // Its own log line: the batching and timing of a generation are what operators look at.
+  const long id = ++ids_;
+  const auto t0 = Clock::now();
+  Generated g;
+  const char* status = "OK";
+  std::exception_ptr failure;
+  v1::GenerateResponse resp;
+  try {
+    MotionHost& h = admit(call);
+    g = h.generate(request_from_proto(req), call.check, call.report);
+    joints_to_proto(g.result.joints, 20.0, resp.mutable_motion());
+    effort_to_proto(g.result.requested, resp.mutable_requested());
+    effort_to_proto(g.result.measured, resp.mutable_measured());
+    resp.set_seconds(g.compute_s);
+    resp.set_batch_size(g.batch_size);
+  } catch (const Error& e) {
+    status = error_code_name(e.code());
+    failure = std::current_exception();
+  } catch (const std::exception& e) {
+    status = "INTERNAL";
+    failure = std::make_exception_ptr(Error(ErrorCode::kInternal, rpc, e.what()));
+  }
+  log::info("request id=", id, " transport=", call.transport, " rpc=", rpc, " frames=", g.result.joints.frames ? g.result.joints.frames : req.frames(),
+            " steps=", req.steps(), " batch=", g.batch_size, " queue_ms=", ms(g.queue_s), " compute_ms=", ms(g.compute_s),
+            " total_ms=", ms(std::chrono::duration<double>(Clock::now() - t0).count()), " status=", status);
+  if (failure) std::rethrow_exception(failure);
+  return resp;
+}
+
+v1::ComputeEffortResponse MotionApi::compute_effort(const v1::ComputeEffortRequest& req, const Call& call) {
+  return logged("ComputeEffort", call, [&] {
+    MotionHost& h = admit(call);
+    double fps = 20;
+    Joints j = joints_from_proto(req.motion(), 100000, &fps);
+    v1::ComputeEffortResponse resp;
+    effort_to_proto(h.effort_of(j, fps), resp.mutable_regions());
+    return resp;
+  });
+}
+
+v1::ModelInfo MotionApi::model_info(const Call& call) {
+  return logged("GetModelInfo", call, [&] {
+    MotionHost& h = admit(call);
+    const Config& cfg = h.sampler().config();
+    const RequestLimits lim = h.sampler().limits();
+    const EffortNormaliser& norm = h.sampler().normaliser();
+    v1::ModelInfo info;
+    info.set_name(cfg.at("name").as<std::string>());
+    info.set_conditioning(cfg.at("conditioning.type").as<std::string>());
+    for (const auto& r : norm.regions) info.add_regions(r);
+    effort_to_proto(norm.absolute(std::vector<float>(2 * norm.regions.size(), 1.f), lim.default_frames), info.mutable_baseline());
+    info.set_max_frames(lim.max_frames);
+    info.set_min_frames(lim.min_frames);
+    info.set_frame_multiple(lim.frame_multiple);
+    info.set_max_steps(lim.max_steps);
+    info.set_default_steps(lim.default_steps);
+    info.set_default_guidance(static_cast<float>(lim.default_guidance));
+    info.set_max_batch(h.options().max_batch);
+    const SkeletonDef& sk = SkeletonDef::builtin();
+    const Grouping& regions = sk.grouping("smpl22_regions");
+    auto* skel = info.mutable_skeleton();
+    std::vector<int> region_of(sk.num_joints(), -1);
+    for (size_t g = 0; g < regions.groups.size(); ++g)
+      for (int j : regions.groups[g]) {
+        // Index into info.regions by name: the normaliser's order is the one clients see.
+        for (size_t r = 0; r < norm.regions.size(); ++r)
+          if (norm.regions[r] == regions.group_names[g]) region_of[j] = static_cast<int>(r);
+      }
+    for (int j = 0; j < sk.num_joints(); ++j) {
+      skel->add_joints(sk.joints[j]);
+      skel->add_parents(sk.parents[j]);
+      skel->add_joint_regions(region_of[j]);
+    }
+    return info;
+  });
+}
+
+std::string MotionApi::export_motion(const v1::Motion& motion, const std::string& format, const Call& call) {
+  return logged("ExportMotion", call, [&] {
+    MotionHost& h = admit(call);
+    if (format != "npy" && format != "bvh" && format != "gif")
+      throw Error(ErrorCode::kInvalidArgument, "format", "'" + format + "' is not one of npy, bvh, gif");
+    double fps = 20;
+    // A file is rendered in full in memory: bounded by what the model could have generated.
+    Joints j = joints_from_proto(motion, std::max(1000, h.sampler().limits().max_frames), &fps);
+    const SkeletonDef& sk = SkeletonDef::builtin();
+    if (format == "npy") return serialize_npy(to_array(j));
+    if (format == "bvh") return bvh_from_joints(j, sk, fps);
+    GifOptions o;
+    o.fps = fps;
+    return render_gif(j, sk, o);
+  });
+}
+
+}  // namespace effort

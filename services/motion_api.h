@@ -1,0 +1,47 @@
+#pragma once
+// The motion service's operations, free of any transport: the gRPC and the HTTP/JSON front ends
+// both call these, so the token check, the "still loading" refusal, the request checks and the
+// one log line per request are a single code path. Failures are effort::Error; a front end maps
+// the code to its own status (gRPC codes, HTTP 400/401/429/503...).
+#include <atomic>
+#include <string>
+
+#include "effort/v1/motion.pb.h"
+#include "services/request_hooks.h"
+
+namespace effort {
+
+class MotionHost;
+
+/// What a front end knows about one call.
+struct Call {
+  const char* transport = "grpc";
+  std::string authorization;  // the Authorization header / metadata as given ("" if none)
+  RequestCheck check;         // cancellation and deadline, asked between DDIM steps
+  StepReport report;          // progress, told after each DDIM step
+};
+
+/// The service operations over one MotionHost (attached once the model has loaded).
+class MotionApi {
+ public:
+  explicit MotionApi(std::string token);
+  void attach(MotionHost* host) { host_ = host; }
+
+  v1::GenerateResponse generate(const char* rpc, const v1::GenerateRequest& request, const Call& call);
+  v1::ComputeEffortResponse compute_effort(const v1::ComputeEffortRequest& request, const Call& call);
+  v1::ModelInfo model_info(const Call& call);
+  /// A motion as a file a person can open: "npy" (T x 22 x 3 float32), "bvh" or "gif".
+  std::string export_motion(const v1::Motion& motion, const std::string& format, const Call& call);
+
+ private:
+  /// The host, or Error kUnauthenticated (bad token) / kUnavailable (still loading).
+  MotionHost& admit(const Call& call) const;
+  template <class F>
+  auto logged(const char* rpc, const Call& call, F&& body) -> decltype(body());
+
+  std::string token_;
+  std::atomic<MotionHost*> host_{nullptr};
+  std::atomic<long> ids_{0};
+};
+
+}  // namespace effort

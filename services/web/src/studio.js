@@ -1,0 +1,201 @@
+// effort studio: a prompt, a length, a seed and one effort control per body region in; a motion
+// in 3D out, with the requested and measured effort of each region side by side. Two motions
+// (A and B) play in step so that two effort levels can be compared.
+import * as api from './api.js';
+import { parseNpy } from './npy.js';
+import { Viewer, REGION_COLOURS } from './viewer.js';
+
+const $ = (id) => document.getElementById(id);
+const state = { info: null, slots: {} };  // slot -> { motion, requested, measured, label }
+
+function setStatus(text, error = false) {
+  const s = $('status');
+  s.textContent = text;
+  s.classList.toggle('error', error);
+}
+
+const viewer = new Viewer($('viewport'), (frame, total) => {
+  $('frame').textContent = String(frame);
+  $('frames-total').textContent = String(total);
+  const scrub = $('scrub');
+  scrub.max = String(Math.max(0, total - 1));
+  if (document.activeElement !== scrub) scrub.value = String(frame);
+});
+
+function regionRow(name, index) {
+  const tr = document.createElement('tr');
+  tr.innerHTML = `
+    <td><span class="swatch" style="background:${REGION_COLOURS[index % REGION_COLOURS.length]}"></span>${name}</td>
+    <td><input type="range" min="0" max="2" step="0.05" value="1" data-testid="effort-${name}" id="effort-${name}" aria-label="${name} effort scale"></td>
+    <td><output id="value-${name}">1.00</output></td>
+    <td><label title="hold this region still"><input type="checkbox" data-testid="still-${name}" id="still-${name}"> still</label></td>
+    <td><input type="number" step="0.001" min="0" placeholder="peak" data-testid="peak-${name}" id="peak-${name}" aria-label="${name} absolute peak"></td>
+    <td><input type="number" step="0.1" min="0" placeholder="coll." data-testid="collective-${name}" id="collective-${name}" aria-label="${name} absolute collective"></td>`;
+  const slider = tr.querySelector('input[type=range]');
+  slider.addEventListener('input', () => { $('value-' + name).textContent = Number(slider.value).toFixed(2); });
+  return tr;
+}
+
+function setAllScales(v) {
+  for (const r of state.info.regions) {
+    $('effort-' + r).value = String(v);
+    $('value-' + r).textContent = Number(v).toFixed(2);
+    $('still-' + r).checked = false;
+    $('peak-' + r).value = '';
+    $('collective-' + r).value = '';
+  }
+}
+
+/// The GenerateRequest the controls describe.
+function request() {
+  const q = { prompt: $('prompt').value, frames: Number($('frames').value), seed: Number($('seed').value) };
+  if ($('steps').value !== '') q.steps = Number($('steps').value);
+  if ($('scale').value !== '' && Number($('scale').value) !== 1) q.scale = Number($('scale').value);
+  q.regions = {};
+  for (const r of state.info.regions) {
+    const peak = $('peak-' + r).value, coll = $('collective-' + r).value;
+    if ($('still-' + r).checked) q.regions[r] = { scale: 0 };
+    else if (peak !== '' || coll !== '') q.regions[r] = { absolute: { peak: Number(peak || 0), collective: Number(coll || 0) } };
+    else if (Number($('effort-' + r).value) !== 1) q.regions[r] = { scale: Number($('effort-' + r).value) };
+  }
+  return q;
+}
+
+function describe(q) {
+  const parts = Object.entries(q.regions).map(([r, t]) => ('scale' in t ? `${r} x${t.scale}` : `${r} abs`));
+  return `"${q.prompt}", ${q.frames} frames, seed ${q.seed}${q.scale ? `, x${q.scale}` : ''}${parts.length ? ', ' + parts.join(', ') : ''}`;
+}
+
+function peakRatios(measured) {
+  const base = Object.fromEntries(state.info.baseline.map((b) => [b.region, b.peak]));
+  return state.info.regions.map((r) => {
+    const m = measured.find((e) => e.region === r);
+    return m && base[r] > 0 ? m.peak / base[r] : 1;
+  });
+}
+
+function show(slot, entry) {
+  state.slots[slot] = entry;
+  viewer.show(slot, entry.motion, peakRatios(entry.measured));
+  $('caption-' + slot).textContent = `${slot}: ${entry.label}`;
+  fillTable();
+  updateDownloads();
+}
+
+function fillTable() {
+  const body = $('measured').querySelector('tbody');
+  body.innerHTML = '';
+  const cell = (list, region, key, digits) => {
+    const e = list && list.find((x) => x.region === region);
+    return `<td>${e ? Number(e[key]).toFixed(digits) : '-'}</td>`;
+  };
+  for (const r of state.info.regions) {
+    const tr = document.createElement('tr');
+    tr.dataset.region = r;
+    let html = `<td>${r}</td>`;
+    for (const slot of ['A', 'B']) {
+      const s = state.slots[slot];
+      html += cell(s && s.requested, r, 'peak', 4) + cell(s && s.requested, r, 'collective', 2);
+      html += cell(s && s.measured, r, 'peak', 4) + cell(s && s.measured, r, 'collective', 2);
+    }
+    tr.innerHTML = html;
+    body.appendChild(tr);
+  }
+}
+
+function updateDownloads() {
+  const has = !!state.slots[$('slot').value];
+  for (const f of ['npy', 'bvh', 'gif']) $('download-' + f).disabled = !has;
+}
+
+async function generateInto(slot, q) {
+  setStatus(`generating ${slot}: ${describe(q)} ...`);
+  const t0 = performance.now();
+  const r = await api.generate(q);
+  show(slot, { motion: r.motion, requested: r.requested, measured: r.measured, label: describe(q) });
+  setStatus(`${slot}: ${r.motion.frames} frames in ${((performance.now() - t0) / 1000).toFixed(1)} s (compute ${Number(r.seconds).toFixed(1)} s, batch ${r.batch_size})`);
+}
+
+async function guarded(button, body) {
+  const buttons = [$('generate'), $('compare')];
+  buttons.forEach((b) => (b.disabled = true));
+  try {
+    await body();
+  } catch (e) {
+    setStatus(e.message, true);
+  } finally {
+    buttons.forEach((b) => (b.disabled = false));
+  }
+}
+
+async function download(format) {
+  const slot = $('slot').value, s = state.slots[slot];
+  if (!s) return;
+  try {
+    const blob = await api.exportFile(s.motion, format);
+    const a = document.createElement('a');
+    a.href = URL.createObjectURL(blob);
+    a.download = `motion_${slot}.${format}`;
+    document.body.appendChild(a);
+    a.click();
+    a.remove();
+    setTimeout(() => URL.revokeObjectURL(a.href), 10000);
+  } catch (e) {
+    setStatus(e.message, true);
+  }
+}
+
+async function openNpy(file) {
+  const slot = $('slot').value;
+  try {
+    const motion = parseNpy(await file.arrayBuffer(), file.name);
+    const measured = (await api.effort(motion)).regions;
+    show(slot, { motion, requested: null, measured, label: file.name });
+    setStatus(`${slot}: ${file.name}, ${motion.frames} frames`);
+  } catch (e) {
+    setStatus(e.message, true);
+  }
+}
+
+function wire() {
+  $('generate').addEventListener('click', () => guarded($('generate'), () => generateInto($('slot').value, request())));
+  $('compare').addEventListener('click', () =>
+    guarded($('compare'), async () => {
+      setAllScales(0.7);
+      await generateInto('A', request());
+      setAllScales(1.3);
+      await generateInto('B', request());
+    }));
+  $('reset').addEventListener('click', () => setAllScales(1));
+  $('slot').addEventListener('change', updateDownloads);
+  for (const f of ['npy', 'bvh', 'gif']) $('download-' + f).addEventListener('click', () => download(f));
+  $('load-npy').addEventListener('change', (e) => e.target.files[0] && openNpy(e.target.files[0]));
+  $('token').addEventListener('change', (e) => { api.setToken(e.target.value); start(); });
+  $('play').addEventListener('click', () => {
+    viewer.playing = !viewer.playing;
+    $('play').textContent = viewer.playing ? 'Pause' : 'Play';
+  });
+  $('scrub').addEventListener('input', (e) => viewer.setFrame(Number(e.target.value)));
+  $('speed').addEventListener('change', (e) => { viewer.speed = Number(e.target.value); });
+  $('follow').addEventListener('change', (e) => { viewer.follow = e.target.checked; });
+}
+
+async function start() {
+  try {
+    const info = await api.info();
+    state.info = info;
+    $('model').textContent = `${info.name} (${info.conditioning}), frames ${info.min_frames}..${info.max_frames} in steps of ${info.frame_multiple}, DDIM ${info.default_steps} steps`;
+    const body = $('regions').querySelector('tbody');
+    body.innerHTML = '';
+    info.regions.forEach((r, i) => body.appendChild(regionRow(r, i)));
+    viewer.setSkeleton(info.skeleton, info.regions.length);
+    fillTable();
+    setStatus('ready');
+  } catch (e) {
+    $('model').textContent = 'no model';
+    setStatus(e.message, true);
+  }
+}
+
+wire();
+start();

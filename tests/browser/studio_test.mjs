@@ -1,0 +1,176 @@
+// The web studio in headless Chromium (Debian's) driven by playwright-core, against a real
+// `effort serve --http` on 127.0.0.1 with a tiny model trained here: the page loads the model's
+// regions, generates a motion, draws it (the canvas is not blank and changes between frames),
+// plays it (the frame counter advances), fills the measured-effort table, shows the server's
+// message for a bad value (frames 5000), downloads a valid .npy, opens it again, and compares
+// two effort levels side by side. Screenshots are kept under --artifacts.
+// Usage: node studio_test.mjs --effort BIN --samples DIR --experiment YAML --web DIR
+//          --modules DIR (where playwright-core is installed) --artifacts DIR [--chromium PATH]
+import { spawn, spawnSync } from 'node:child_process';
+import { mkdirSync, mkdtempSync, readFileSync, rmSync } from 'node:fs';
+import { createRequire } from 'node:module';
+import { tmpdir } from 'node:os';
+import { join, resolve } from 'node:path';
+
+const arg = (name, fallback) => {
+  const i = process.argv.indexOf('--' + name);
+  if (i >= 0 && process.argv[i + 1]) return process.argv[i + 1];
+  if (fallback !== undefined) return fallback;
+  console.error(`studio_test: --${name} is required`);
+  process.exit(2);
+};
+const effort = arg('effort'), artifacts = arg('artifacts'), chromiumPath = arg('chromium', '/usr/bin/chromium');
+const { chromium } = createRequire(join(resolve(arg('modules')), 'package.json'))('playwright-core');
+mkdirSync(artifacts, { recursive: true });
+
+let passed = 0, failed = 0;
+function check(name, cond, detail = '') {
+  if (cond) passed++;
+  else {
+    failed++;
+    console.log(`FAILED: ${name} ${detail}`);
+  }
+}
+
+function run(...args) {
+  const p = spawnSync(effort, args, { encoding: 'utf8' });
+  if (p.status !== 0) throw new Error(`effort ${args.join(' ')} failed:\n${p.stdout}\n${p.stderr}`);
+}
+
+const tmp = mkdtempSync(join(tmpdir(), 'effort_studio_'));
+let server, browser;
+try {
+  run('data', 'prepare', '--source', arg('samples'), '--out', `${tmp}/data`);
+  run('train', arg('experiment'), `data.root=${tmp}/data`, 'denoiser.dim=32', 'text.dim=16', 'train.vae.steps=4', 'train.denoiser.steps=4',
+      'train.vae.batch_size=4', 'train.denoiser.batch_size=4', 'train.crop_frames=48', 'train.threads=1', '--run-dir', `${tmp}/run`);
+  server = spawn(effort, ['serve', '--run', `${tmp}/run`, '--address', 'none', '--http', '127.0.0.1:0', '--web-dir', arg('web')],
+                 { stdio: ['ignore', 'pipe', 'inherit'] });
+  const port = await new Promise((resolve, reject) => {
+    let out = '';
+    server.stdout.on('data', (d) => {
+      out += d;
+      const m = /http on port (\d+)/.exec(out);
+      if (m) resolve(Number(m[1]));
+    });
+    server.on('exit', (code) => reject(new Error(`effort serve exited with ${code}: ${out}`)));
+    setTimeout(() => reject(new Error('effort serve did not report its port in 60 s')), 60000);
+  });
+
+  browser = await chromium.launch({
+    executablePath: chromiumPath,
+    headless: true,
+    // WebGL on the CPU (SwiftShader); no calls out of this closed machine.
+    args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--disable-background-networking',
+           '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-quic'],
+  });
+  const page = await browser.newPage({ viewport: { width: 1400, height: 900 }, acceptDownloads: true });
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(e.message));
+  await page.goto(`http://127.0.0.1:${port}/`);
+  const status = page.getByTestId('status');
+  await page.waitForFunction(() => document.querySelector('[data-testid=status]').textContent === 'ready', null, { timeout: 30000 });
+  const sliders = await page.locator('[data-testid^=effort-]').count();
+  check('one effort slider per region of the model', sliders === 7, `${sliders}`);
+
+  // Pixels of the 3D view: how many differ from the background, and a hash of the whole image.
+  const pixels = () => page.evaluate(() => {
+    const c = document.querySelector('[data-testid=viewport]');
+    const off = document.createElement('canvas');
+    off.width = c.width;
+    off.height = c.height;
+    const g = off.getContext('2d');
+    g.drawImage(c, 0, 0);
+    const d = g.getImageData(0, 0, off.width, off.height).data;
+    let lit = 0, hash = 2166136261;
+    for (let i = 0; i < d.length; i += 4) {
+      if (Math.abs(d[i] - 27) + Math.abs(d[i + 1] - 30) + Math.abs(d[i + 2] - 36) > 40) lit++;
+      hash = Math.imul(hash ^ (d[i] | (d[i + 1] << 8) | (d[i + 2] << 16)), 16777619) >>> 0;
+    }
+    return { lit, hash, total: d.length / 4 };
+  });
+  const empty = await pixels();
+  // Range inputs take a value and an input event, as a drag would give them.
+  const setRange = (testid, v) => page.getByTestId(testid).evaluate((el, value) => {
+    el.value = value;
+    el.dispatchEvent(new Event('input', { bubbles: true }));
+  }, String(v));
+
+  await page.getByTestId('prompt').fill('a person waves both hands');
+  await page.getByTestId('frames').fill('40');
+  await page.getByTestId('seed').fill('7');
+  await page.getByTestId('steps').fill('4');
+  await setRange('effort-left_upper', 1.3);
+  await page.getByTestId('generate').click();
+  await page.waitForFunction(() => /^A: 40 frames/.test(document.querySelector('[data-testid=status]').textContent), null, { timeout: 60000 });
+  check('generation reports its frames', /^A: 40 frames/.test(await status.textContent()));
+
+  const rows = page.getByTestId('measured').locator('tbody tr');
+  check('the measured table has one row per region', (await rows.count()) === 7, `${await rows.count()}`);
+  const lu = await page.locator('[data-testid=measured] tbody tr[data-region=left_upper] td').allTextContents();
+  check('the table holds requested and measured numbers for A', lu.length === 9 && lu.slice(1, 5).every((t) => Number.isFinite(Number(t))), lu.join('|'));
+
+  // Frames advance while playing; paused, two frames differ and neither is blank.
+  const f0 = Number(await page.getByTestId('frame').textContent());
+  await page.waitForTimeout(700);
+  const f1 = Number(await page.getByTestId('frame').textContent());
+  check('the frame counter advances while playing', f1 !== f0, `${f0} -> ${f1}`);
+  await page.getByTestId('play').click();
+  const scrubTo = async (f) => {
+    await setRange('scrub', f);
+    await page.waitForFunction((want) => document.querySelector('[data-testid=frame]').textContent === String(want), f);
+  };
+  await scrubTo(0);
+  const a = await pixels();
+  await scrubTo(30);
+  const b = await pixels();
+  check('the viewport is not blank', a.lit > empty.lit + 200 && a.lit > 0.002 * a.total, `lit ${a.lit} vs ${empty.lit} before`);
+  check('the picture changes between two frames', a.hash !== b.hash, `${a.hash}`);
+  await page.screenshot({ path: join(artifacts, 'studio-generated.png') });
+
+  // The server's own message for a value out of range.
+  await page.getByTestId('frames').fill('5000');
+  await page.getByTestId('generate').click();
+  await page.waitForFunction(() => document.querySelector('[data-testid=status]').classList.contains('error'), null, { timeout: 30000 });
+  const message = await status.textContent();
+  check('frames 5000 shows the server\'s message', /INVALID_ARGUMENT \(HTTP 400\)/.test(message) && /5000 is outside the allowed range/.test(message), message);
+  await page.screenshot({ path: join(artifacts, 'studio-error.png') });
+
+  // The download is a valid .npy of the motion's shape.
+  const [download] = await Promise.all([page.waitForEvent('download'), page.getByTestId('download-npy').click()]);
+  const saved = join(artifacts, 'motion_A.npy');
+  await download.saveAs(saved);
+  const npy = readFileSync(saved);
+  const header = npy.subarray(10, 10 + npy.readUInt16LE(8)).toString('latin1');
+  check('the download is a .npy', npy.subarray(0, 6).equals(Buffer.from([0x93, 0x4e, 0x55, 0x4d, 0x50, 0x59])), npy.subarray(0, 8).toString('hex'));
+  check('the .npy holds 40 x 22 x 3 float32', /'descr': '<f4'/.test(header) && /'shape': \(40, 22, 3\)/.test(header) && npy.length === 10 + header.length + 40 * 66 * 4, header);
+
+  // Two effort levels side by side: the same prompt and seed at 0.7 (A) and 1.3 (B).
+  await page.getByTestId('frames').fill('40');
+  await page.getByTestId('compare').click();
+  await page.waitForFunction(() => /^B: 40 frames/.test(document.querySelector('[data-testid=status]').textContent), null, { timeout: 120000 });
+  const both = await page.locator('[data-testid=measured] tbody tr[data-region=root] td').allTextContents();
+  check('A and B are both in the table', both.slice(1).every((t) => Number.isFinite(Number(t))), both.join('|'));
+  const reqA = Number(both[1]), reqB = Number(both[5]);
+  check('B asked for more peak than A (1.3 vs 0.7)', reqB > reqA * 1.5, `${reqA} ${reqB}`);
+  await scrubTo(20);
+  await page.screenshot({ path: join(artifacts, 'studio-compare.png') });
+
+  // A local .npy opens in the chosen slot, with its measured effort.
+  await page.getByTestId('slot').selectOption('B');
+  await page.getByTestId('load-npy').setInputFiles(saved);
+  await page.waitForFunction(() => /^B: motion_A\.npy, 40 frames/.test(document.querySelector('[data-testid=status]').textContent), null, { timeout: 30000 });
+  check('a local .npy opens', true);
+  await page.getByTestId('load-npy').setInputFiles({ name: 'bad.npy', mimeType: 'application/octet-stream', buffer: Buffer.from('not numpy') });
+  await page.waitForFunction(() => document.querySelector('[data-testid=status]').classList.contains('error'), null, { timeout: 10000 });
+  check('a bad .npy is named in the status', /bad\.npy: not a \.npy file/.test(await status.textContent()), await status.textContent());
+  check('no script errors on the page', errors.length === 0, errors.join('; '));
+} catch (e) {
+  failed++;
+  console.log(`FAILED: ${e.stack || e}`);
+} finally {
+  if (browser) await browser.close();
+  if (server) server.kill('SIGTERM');
+  rmSync(tmp, { recursive: true, force: true });
+}
+console.log(`${passed} passed, ${failed} failed (screenshots in ${artifacts})`);
+process.exit(failed ? 1 : 0);

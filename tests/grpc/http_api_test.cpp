@@ -1,0 +1,302 @@
+// The HTTP/JSON front end on 127.0.0.1 with a tiny model: every route's happy path (Generate
+// equal to the gRPC answer for the same request, effort of a motion equal to what generation
+// measured, every export format), each bad-input class with its HTTP status and the server's
+// message, the token, back-pressure (429), a draining server (503), and the page or its absence.
+#include <gtest/gtest.h>
+
+#include <google/protobuf/util/json_util.h>
+#include <grpcpp/grpcpp.h>
+#include <httplib.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <future>
+#include <thread>
+
+#include "effort/v1/motion.grpc.pb.h"
+#include "framework/motion/npy.h"
+#include "services/http_front.h"
+#include "services/motion_server.h"
+#include "tests/grpc/tiny_run.h"
+#include "tests/test_support.h"
+
+namespace effort {
+namespace {
+
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+struct HttpServed {
+  std::unique_ptr<MotionServer> server;
+  std::unique_ptr<httplib::Client> http;
+  std::unique_ptr<v1::MotionService::Stub> stub;
+  explicit HttpServed(ServeOptions o = {}) {
+    o.address = "127.0.0.1:0";
+    o.http_address = "127.0.0.1:0";
+    server = std::make_unique<MotionServer>(test::tiny_served_run(), o);
+    http = std::make_unique<httplib::Client>("127.0.0.1", server->http_port());
+    http->set_read_timeout(120, 0);
+    stub = v1::MotionService::NewStub(grpc::CreateChannel("127.0.0.1:" + std::to_string(server->port()), grpc::InsecureChannelCredentials()));
+  }
+  httplib::Result post(const std::string& path, const std::string& body, const httplib::Headers& h = {}) {
+    return http->Post(path.c_str(), h, body, "application/json");
+  }
+};
+
+template <class M>
+M from_json(const std::string& json) {
+  M m;
+  auto st = google::protobuf::util::JsonStringToMessage(json, &m);
+  EXPECT_TRUE(st.ok()) << st.message() << "\n" << json.substr(0, 300);
+  return m;
+}
+
+std::string motion_json(const v1::Motion& m) {
+  v1::ComputeEffortRequest r;
+  *r.mutable_motion() = m;
+  std::string out;
+  google::protobuf::util::MessageToJsonString(r, &out);
+  return out;
+}
+
+const char* const kWave = R"({"prompt": "a person waves both hands", "frames": 30, "seed": 3, "steps": 4,
+  "regions": {"right_upper": {"scale": 0}, "left_upper": {"absolute": {"peak": 0.05}}}})";
+
+/// Expects an error answer: the status, the JSON error code and a part of the message.
+void expect_error(const httplib::Result& r, int status, const std::string& code, const std::string& part) {
+  ASSERT_TRUE(r) << "no answer";
+  EXPECT_EQ(r->status, status) << r->body;
+  EXPECT_TRUE(contains(r->body, "\"code\": \"" + code + "\"")) << r->body;
+  EXPECT_TRUE(contains(r->body, part)) << r->body;
+}
+
+TEST(HttpApi, EveryRouteAnswersAndGenerateEqualsGrpc) {
+  HttpServed s;
+  auto info = s.http->Get("/api/info");
+  ASSERT_TRUE(info);
+  ASSERT_EQ(info->status, 200) << info->body;
+  auto mi = from_json<v1::ModelInfo>(info->body);
+  ASSERT_EQ(mi.regions_size(), 7);
+  EXPECT_EQ(mi.regions(0), "root");
+  ASSERT_EQ(mi.skeleton().joints_size(), 22);
+  EXPECT_EQ(mi.skeleton().parents(0), -1);
+  EXPECT_EQ(mi.skeleton().parents(20), 18);  // l_wrist hangs from l_elbow
+  EXPECT_EQ(mi.regions(mi.skeleton().joint_regions(20)), "left_upper");
+  EXPECT_EQ(mi.regions(mi.skeleton().joint_regions(15)), "head");
+  EXPECT_GT(mi.max_frames(), 0);
+
+  auto gen = s.post("/api/generate", kWave);
+  ASSERT_TRUE(gen);
+  ASSERT_EQ(gen->status, 200) << gen->body;
+  auto g = from_json<v1::GenerateResponse>(gen->body);
+  ASSERT_EQ(g.motion().frames(), 32);
+  ASSERT_EQ(g.motion().positions_size(), 32 * 22 * 3);
+  ASSERT_EQ(g.measured_size(), 7);
+  for (const auto& r : g.requested()) {
+    if (r.region() == "left_upper") EXPECT_NEAR(r.peak(), 0.05, 1e-6);
+  }
+
+  // The same request over gRPC: the same sampler, so the same motion.
+  v1::GenerateRequest q = from_json<v1::GenerateRequest>(kWave);
+  grpc::ClientContext ctx;
+  v1::GenerateResponse viagrpc;
+  ASSERT_TRUE(s.stub->Generate(&ctx, q, &viagrpc).ok());
+  ASSERT_EQ(viagrpc.motion().positions_size(), g.motion().positions_size());
+  for (int i = 0; i < g.motion().positions_size(); ++i) ASSERT_FLOAT_EQ(viagrpc.motion().positions(i), g.motion().positions(i)) << i;
+
+  // Effort of the generated motion is what generation measured.
+  auto eff = s.post("/api/effort", motion_json(g.motion()));
+  ASSERT_TRUE(eff);
+  ASSERT_EQ(eff->status, 200) << eff->body;
+  auto e = from_json<v1::ComputeEffortResponse>(eff->body);
+  ASSERT_EQ(e.regions_size(), 7);
+  for (int r = 0; r < 7; ++r) {
+    EXPECT_EQ(e.regions(r).region(), g.measured(r).region());
+    EXPECT_NEAR(e.regions(r).peak(), g.measured(r).peak(), 1e-5);
+    EXPECT_NEAR(e.regions(r).collective(), g.measured(r).collective(), 1e-3);
+  }
+
+  // Exports: a .npy of exactly the positions, a BVH and a GIF.
+  auto npy = s.post("/api/export?format=npy", motion_json(g.motion()));
+  ASSERT_TRUE(npy);
+  ASSERT_EQ(npy->status, 200) << npy->body;
+  EXPECT_TRUE(contains(npy->get_header_value("Content-Disposition"), "motion.npy"));
+  NdArray a = parse_npy(npy->body, "export");
+  ASSERT_EQ(a.shape, (std::vector<size_t>{32, 22, 3}));
+  for (int i = 0; i < 32 * 66; ++i) ASSERT_FLOAT_EQ(static_cast<float>(a.data[i]), g.motion().positions(i));
+  auto bvh = s.post("/api/export?format=bvh", motion_json(g.motion()));
+  ASSERT_TRUE(bvh);
+  EXPECT_EQ(bvh->status, 200);
+  EXPECT_EQ(bvh->body.rfind("HIERARCHY", 0), 0u) << bvh->body.substr(0, 40);
+  EXPECT_TRUE(contains(bvh->body, "Frames: 32"));
+  auto gif = s.post("/api/export?format=gif", motion_json(g.motion()));
+  ASSERT_TRUE(gif);
+  EXPECT_EQ(gif->status, 200);
+  EXPECT_EQ(gif->body.rfind("GIF89a", 0), 0u);
+  EXPECT_EQ(gif->get_header_value("Content-Type"), "image/gif");
+}
+
+TEST(HttpApi, EveryBadInputClassHasItsStatusAndTheServerGoesOn) {
+  HttpServed s;
+  expect_error(s.post("/api/generate", "{\"prompt\": \"a person walks\""), 400, "INVALID_ARGUMENT", "not a valid JSON GenerateRequest");
+  expect_error(s.post("/api/generate", ""), 400, "INVALID_ARGUMENT", "the request body is empty");
+  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "frame": 40})"), 400, "INVALID_ARGUMENT", "frame");
+  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "frames": "many"})"), 400, "INVALID_ARGUMENT", "frames");
+  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "frames": 5000})"), 400, "INVALID_ARGUMENT",
+               "frames: 5000 is outside the allowed range");
+  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "frames": 40, "scale": "NaN"})"), 400, "INVALID_ARGUMENT", "scale");
+  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "frames": 40, "regions": {"left_arm": {"scale": 1.2}}})"), 400,
+               "INVALID_ARGUMENT", "left_arm");
+  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "frames": 40, "regions": {"head": {"scale": -1}}})"), 400,
+               "INVALID_ARGUMENT", "head");
+  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "frames": 40, "regions": {"head": {"absolute": {}}}})"), 400,
+               "INVALID_ARGUMENT", "gives neither peak nor collective");
+  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "steps": 100000})"), 400, "INVALID_ARGUMENT", "steps");
+  expect_error(s.post("/api/generate", "[1, 2, 3]"), 400, "INVALID_ARGUMENT", "not a valid JSON");
+
+  v1::Motion bad;
+  bad.set_frames(3);
+  bad.set_joints(21);
+  for (int i = 0; i < 3 * 21 * 3; ++i) bad.add_positions(0);
+  expect_error(s.post("/api/effort", motion_json(bad)), 400, "INVALID_ARGUMENT", "the SMPL-22 skeleton has 22");
+  bad.set_joints(22);
+  expect_error(s.post("/api/effort", motion_json(bad)), 400, "INVALID_ARGUMENT", "motion");
+  v1::Motion nan;
+  nan.set_frames(2);
+  nan.set_joints(22);
+  for (int i = 0; i < 2 * 66; ++i) nan.add_positions(i == 5 ? std::nanf("") : 0.f);
+  expect_error(s.post("/api/effort", motion_json(nan)), 400, "INVALID_ARGUMENT", "motion");
+  expect_error(s.post("/api/export?format=fbx", motion_json(nan)), 400, "INVALID_ARGUMENT", "'fbx' is not one of npy, bvh, gif");
+  expect_error(s.post("/api/export", motion_json(nan)), 400, "INVALID_ARGUMENT", "give ?format=npy, bvh or gif");
+  v1::Motion huge;
+  huge.set_frames(50000);
+  huge.set_joints(22);
+  expect_error(s.post("/api/export?format=gif", motion_json(huge)), 400, "INVALID_ARGUMENT", "motion.frames");
+
+  expect_error(s.http->Get("/api/nothing"), 404, "NOT_FOUND", "/api/nothing is not a route");
+  auto wrong_method = s.http->Get("/api/generate");
+  ASSERT_TRUE(wrong_method);
+  EXPECT_EQ(wrong_method->status, 404);
+
+  // A body over the limit is refused before it is parsed.
+  ServeOptions small;
+  small.max_message_bytes = 1000;
+  HttpServed t(small);
+  auto big = t.post("/api/generate", "{\"prompt\": \"" + std::string(5000, 'a') + "\"}");
+  ASSERT_TRUE(big);
+  EXPECT_EQ(big->status, 413);
+
+  // ... and the first server still serves.
+  auto ok = s.post("/api/generate", R"({"prompt": "a person walks", "frames": 24, "steps": 2})");
+  ASSERT_TRUE(ok);
+  EXPECT_EQ(ok->status, 200) << ok->body;
+}
+
+TEST(HttpApi, TheBearerTokenIsRequiredOnEveryRoute) {
+  ServeOptions o;
+  o.token = "s3cret";
+  HttpServed s(o);
+  expect_error(s.http->Get("/api/info"), 401, "UNAUTHENTICATED", "Bearer");
+  expect_error(s.post("/api/generate", kWave), 401, "UNAUTHENTICATED", "Bearer");
+  expect_error(s.post("/api/generate", kWave, {{"Authorization", "Bearer wrong"}}), 401, "UNAUTHENTICATED", "Bearer");
+  auto ok = s.http->Get("/api/info", {{"Authorization", "Bearer s3cret"}});
+  ASSERT_TRUE(ok);
+  EXPECT_EQ(ok->status, 200) << ok->body;
+}
+
+TEST(HttpApi, BackPressureIs429AndADrainingServerIs503) {
+  ServeOptions o;
+  o.host.max_inflight = 1;
+  o.host.max_batch = 1;
+  HttpServed s(o);
+  // A long request over gRPC fills the one slot (its stream tells when it is being sampled).
+  grpc::ClientContext long_ctx;
+  v1::GenerateRequest slow = from_json<v1::GenerateRequest>(R"({"prompt": "a person runs", "frames": 200, "steps": 1000})");
+  auto stream = s.stub->GenerateStream(&long_ctx, slow);
+  v1::GenerateEvent ev;
+  ASSERT_TRUE(stream->Read(&ev));
+  expect_error(s.post("/api/generate", kWave), 429, "RESOURCE_EXHAUSTED", "requests in flight");
+  // While the server drains, new work is refused with 503 and the request in flight goes on.
+  auto stopping = std::async(std::launch::async, [&] { s.server->shutdown(); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ASSERT_EQ(stopping.wait_for(std::chrono::seconds(0)), std::future_status::timeout) << "the drain ended with a request in flight";
+  expect_error(s.post("/api/generate", kWave), 503, "UNAVAILABLE", "shutting down");
+  long_ctx.TryCancel();
+  while (stream->Read(&ev)) {
+  }
+  stopping.get();
+}
+
+TEST(HttpApi, ServesThePageOrSaysItIsMissing) {
+  test::TempDir web;
+  {
+    std::ofstream(web / "index.html") << "<!doctype html><title>effort studio</title>";
+  }
+  ServeOptions with;
+  with.web_dir = web.path();
+  HttpServed s(with);
+  auto page = s.http->Get("/");
+  ASSERT_TRUE(page);
+  EXPECT_EQ(page->status, 200);
+  EXPECT_TRUE(contains(page->body, "effort studio"));
+
+  ServeOptions without;
+  without.web_dir = web / "nowhere";
+  HttpServed t(without);
+  auto none = t.http->Get("/");
+  ASSERT_TRUE(none);
+  EXPECT_EQ(none->status, 404);
+  EXPECT_TRUE(contains(none->body, "The web studio is not available")) << none->body;
+  EXPECT_TRUE(contains(none->body, "built without node and npm")) << none->body;
+  auto api = t.http->Get("/api/info");
+  ASSERT_TRUE(api);
+  EXPECT_EQ(api->status, 200);
+}
+
+TEST(HttpApi, StatusCodesOfEveryErrorCode) {
+  EXPECT_EQ(http_status_of(ErrorCode::kInvalidArgument), 400);
+  EXPECT_EQ(http_status_of(ErrorCode::kConfig), 400);
+  EXPECT_EQ(http_status_of(ErrorCode::kUnauthenticated), 401);
+  EXPECT_EQ(http_status_of(ErrorCode::kNotFound), 404);
+  EXPECT_EQ(http_status_of(ErrorCode::kResourceExhausted), 429);
+  EXPECT_EQ(http_status_of(ErrorCode::kCancelled), 499);
+  EXPECT_EQ(http_status_of(ErrorCode::kUnavailable), 503);
+  EXPECT_EQ(http_status_of(ErrorCode::kDeadlineExceeded), 504);
+  EXPECT_EQ(http_status_of(ErrorCode::kInternal), 500);
+  EXPECT_EQ(http_status_of(ErrorCode::kIo), 500);
+}
+
+TEST(HttpApi, BadAddressesAreRefusedWithTheFlag) {
+  ServeOptions o;
+  o.address = "";
+  o.http_address = "127.0.0.1";
+  EXPECT_THROW(
+      {
+        try {
+          MotionServer m(test::tiny_served_run(), o);
+        } catch (const Error& e) {
+          EXPECT_TRUE(contains(e.what(), "--http")) << e.what();
+          throw;
+        }
+      },
+      Error);
+  o.http_address = "127.0.0.1:99999";
+  EXPECT_THROW(MotionServer(test::tiny_served_run(), o), Error);
+}
+
+}  // namespace
+}  // namespace effort
+
+namespace effort {
+namespace {
+
+TEST(HttpApi, TheCliRefusesServingNothing) {
+  std::string out;
+  EXPECT_NE(test::run_cli("serve --run " + test::tiny_served_run() + " --address none", &out), 0);
+  EXPECT_TRUE(contains(out, "--address none needs --http HOST:PORT")) << out;
+  EXPECT_NE(test::run_cli("serve --run " + test::tiny_served_run() + " --address none --http localhost:http", &out), 0);
+  EXPECT_TRUE(contains(out, "port 'http' is not in [0, 65535]")) << out;
+}
+
+}  // namespace
+}  // namespace effort
