@@ -3,6 +3,8 @@
 #include <google/protobuf/util/json_util.h>
 #include <httplib.h>
 
+#include <atomic>
+#include <chrono>
 #include <filesystem>
 #include <thread>
 
@@ -14,6 +16,7 @@ namespace effort {
 namespace {
 
 namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
 
 std::string error_json(ErrorCode code, const std::string& message) {
   return std::string("{\"error\": {\"code\": ") + json_string(error_code_name(code)) + ", \"message\": " + json_string(message) + "}}";
@@ -86,23 +89,43 @@ struct HttpFront::Impl {
   std::thread thread;
   int port = 0;
   bool page = false;
+  double request_timeout_s = 600;
+  std::atomic<bool> stopping{false};
+  std::atomic<long long> stop_deadline_ns{0};  // steady-clock time after which work in flight ends
 
-  Call call_of(const httplib::Request& req) const {
+  static long long now_ns() { return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count(); }
+
+  Call call_of(const httplib::Request& req) {
     Call c;
     c.transport = "http";
     c.authorization = req.get_header_value("Authorization");
+    // HTTP/1.1 gives a handler no word of a client that went away: each request has a deadline
+    // instead, and a stopping server ends what is still running at its grace deadline.
+    const long long deadline = now_ns() + static_cast<long long>(request_timeout_s * 1e9);
+    c.check = [this, deadline]() -> std::optional<ErrorCode> {
+      const long long now = now_ns();
+      if (stopping && now > stop_deadline_ns) return ErrorCode::kUnavailable;
+      if (now > deadline) return ErrorCode::kDeadlineExceeded;
+      return std::nullopt;
+    };
     return c;
   }
 
-  /// Runs one API route: its errors become the JSON error body with their HTTP status.
+  /// Runs one API route: its errors become the JSON error body with their HTTP status. A request
+  /// refused before it reached the API (unreadable, or the server stopping) is logged here.
   template <class F>
-  void route(const httplib::Request& req, httplib::Response& res, F&& body) {
+  void route(const char* rpc, const httplib::Request& req, httplib::Response& res, F&& body) {
+    bool reached = false;
+    Call call = call_of(req);
     try {
-      body(call_of(req));
+      if (stopping) throw Error(ErrorCode::kUnavailable, "serve", "the server is shutting down");
+      body(call, reached);
     } catch (const Error& e) {
       send_error(res, e.code(), e.what());
+      if (!reached) api->log_refused(rpc, call, e.code());
     } catch (const std::exception& e) {
       send_error(res, ErrorCode::kInternal, e.what());
+      if (!reached) api->log_refused(rpc, call, ErrorCode::kInternal);
     }
   }
 };
@@ -110,29 +133,60 @@ struct HttpFront::Impl {
 HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.api = &api;
+  m.request_timeout_s = o.request_timeout_s;
   auto [host, port] = split_address(o.address);
   httplib::Server& s = m.server;
+  // One worker per request the host may hold, and a few for the page and quick routes: a full
+  // host then answers 429 instead of queueing connections unseen.
+  const size_t threads = o.threads;
+  s.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+  s.set_keep_alive_timeout(2);
+  s.set_read_timeout(10, 0);
   s.set_payload_max_length(o.max_body_bytes);
+  // httplib bounds a body by its Content-Length only: chunked, length-less and compressed
+  // bodies (which it would inflate without a bound) are refused before they are read.
+  s.set_pre_routing_handler([&m](const httplib::Request& req, httplib::Response& res) {
+    if (req.method != "POST" && req.method != "PUT") return httplib::Server::HandlerResponse::Unhandled;
+    std::string why;
+    int status = 0;
+    const std::string encoding = req.get_header_value("Content-Encoding");
+    if (req.has_header("Transfer-Encoding")) status = 411, why = "chunked bodies are not accepted; send a Content-Length";
+    else if (!req.has_header("Content-Length")) status = 411, why = "a POST needs a Content-Length";
+    else if (!encoding.empty() && encoding != "identity") status = 415, why = "Content-Encoding '" + encoding + "' is not accepted; send the JSON as it is";
+    if (!status) return httplib::Server::HandlerResponse::Unhandled;
+    res.status = status;
+    res.set_content(error_json(ErrorCode::kInvalidArgument, why), "application/json");
+    Call c;
+    c.transport = "http";
+    m.api->log_refused(req.path.c_str(), c, ErrorCode::kInvalidArgument);
+    return httplib::Server::HandlerResponse::Handled;
+  });
   s.Get("/api/info", [&m](const httplib::Request& req, httplib::Response& res) {
-    m.route(req, res, [&](const Call& c) { res.set_content(to_json(m.api->model_info(c)), "application/json"); });
+    m.route("GetModelInfo", req, res, [&](const Call& c, bool& reached) {
+      reached = true;
+      res.set_content(to_json(m.api->model_info(c)), "application/json");
+    });
   });
   s.Post("/api/generate", [&m](const httplib::Request& req, httplib::Response& res) {
-    m.route(req, res, [&](const Call& c) {
+    m.route("Generate", req, res, [&](const Call& c, bool& reached) {
       auto q = parse_body<v1::GenerateRequest>(req, "GenerateRequest");
+      reached = true;
       res.set_content(to_json(m.api->generate("Generate", q, c)), "application/json");
     });
   });
   s.Post("/api/effort", [&m](const httplib::Request& req, httplib::Response& res) {
-    m.route(req, res, [&](const Call& c) {
+    m.route("ComputeEffort", req, res, [&](const Call& c, bool& reached) {
       auto q = parse_body<v1::ComputeEffortRequest>(req, "ComputeEffortRequest");
+      reached = true;
       res.set_content(to_json(m.api->compute_effort(q, c)), "application/json");
     });
   });
   s.Post("/api/export", [&m](const httplib::Request& req, httplib::Response& res) {
-    m.route(req, res, [&](const Call& c) {
+    m.route("ExportMotion", req, res, [&](const Call& c, bool& reached) {
       const std::string format = req.has_param("format") ? req.get_param_value("format") : "";
       if (format.empty()) throw Error(ErrorCode::kInvalidArgument, "format", "give ?format=npy, bvh or gif");
       auto q = parse_body<v1::ComputeEffortRequest>(req, "ComputeEffortRequest");
+      reached = true;
       std::string file = m.api->export_motion(q.motion(), format, c);
       const char* type = format == "gif" ? "image/gif" : format == "bvh" ? "text/plain" : "application/octet-stream";
       res.set_header("Content-Disposition", "attachment; filename=\"motion." + format + "\"");
@@ -151,11 +205,19 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
                       "text/plain");
     });
   }
-  // Errors httplib raises itself (an unknown route, a body over the limit) get the same JSON body.
-  s.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
+  // Errors httplib raises itself (an unknown route, a body over the limit, an unreadable
+  // request) get the same JSON body, so every client sees a message.
+  s.set_error_handler([&m](const httplib::Request& req, httplib::Response& res) {
     if (!res.body.empty()) return;
-    if (res.status == 413) res.set_content(error_json(ErrorCode::kInvalidArgument, "the request body is over the limit"), "application/json");
-    else if (res.status == 404) res.set_content(error_json(ErrorCode::kNotFound, req.path + " is not a route or file of this server"), "application/json");
+    ErrorCode code = ErrorCode::kInvalidArgument;
+    std::string message = "the request could not be read (HTTP " + std::to_string(res.status) + ")";
+    if (res.status == 413) code = ErrorCode::kResourceExhausted, message = "the request body is over the limit";
+    else if (res.status == 404) code = ErrorCode::kNotFound, message = req.path + " is not a route or file of this server";
+    else if (res.status >= 500) code = ErrorCode::kInternal;
+    res.set_content(error_json(code, message), "application/json");
+    Call c;
+    c.transport = "http";
+    m.api->log_refused(req.path.empty() ? "-" : req.path.c_str(), c, code);
   });
   if (port == 0) {
     m.port = s.bind_to_any_port(host);
@@ -164,9 +226,16 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
     m.port = port;
   }
   if (m.port <= 0) throw Error(ErrorCode::kIo, o.address, "cannot listen there (in use, or not an address of this machine)");
-  m.thread = std::thread([&m] { m.server.listen_after_bind(); });
+  m.thread = std::thread([&m] {
+    if (!m.server.listen_after_bind() && !m.stopping) log::error("http: the server stopped listening on port ", m.port);
+  });
   // stop() only reaches a server that is running: wait for it, so a quick stop cannot hang.
   for (int i = 0; i < 5000 && !m.server.is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  if (!m.server.is_running()) {
+    m.server.stop();
+    m.thread.detach();
+    throw Error(ErrorCode::kIo, o.address, "the HTTP server did not start");
+  }
   log::info("http on port ", m.port, " (", o.address, m.page ? ", web studio from " + o.web_dir : ", API only: no web studio page", ")");
 }
 
@@ -175,7 +244,13 @@ HttpFront::~HttpFront() { stop(); }
 int HttpFront::port() const { return impl_->port; }
 bool HttpFront::has_page() const { return impl_->page; }
 
+void HttpFront::begin_stop(double grace_s) {
+  impl_->stop_deadline_ns = Impl::now_ns() + static_cast<long long>(grace_s * 1e9);
+  impl_->stopping = true;
+}
+
 void HttpFront::stop() {
+  impl_->stopping = true;
   impl_->server.stop();
   if (impl_->thread.joinable()) impl_->thread.join();
 }

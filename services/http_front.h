@@ -8,6 +8,7 @@
 //   POST /api/export?format=npy|bvh|gif ComputeEffortRequest (its motion) -> the file
 // Messages are effort.v1's in the proto3 JSON mapping (field names as in the .proto). Errors are
 // {"error": {"code": "INVALID_ARGUMENT", "message": "..."}} with the HTTP status of the code.
+// Bodies need a Content-Length within the limit (no chunked or compressed bodies).
 #include <memory>
 #include <string>
 
@@ -21,6 +22,8 @@ struct HttpOptions {
   std::string address = "127.0.0.1:8080";  // port 0 picks a free one (see port())
   std::string web_dir;                     // the built studio; empty or missing: API only
   size_t max_body_bytes = 16 << 20;
+  size_t threads = 72;              // connections served at once (the host's in-flight limit and a few)
+  double request_timeout_s = 600;   // a generation still running after this ends with 504
 };
 
 /// HTTP status of an error code: 400, 401, 404, 429, 499 (cancelled), 503, 504 or 500.
@@ -34,6 +37,8 @@ class HttpFront {
   int port() const;
   /// Whether the studio's page is served (its folder has an index.html).
   bool has_page() const;
+  /// New API calls get 503 from now on; work still running after `grace_s` ends with 503.
+  void begin_stop(double grace_s);
   void stop();
 
   struct Impl;

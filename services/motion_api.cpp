@@ -52,6 +52,10 @@ auto MotionApi::logged(const char* rpc, const Call& call, F&& body) -> decltype(
   }
 }
 
+void MotionApi::log_refused(const char* rpc, const Call& call, ErrorCode code) {
+  log::info("request id=", ++ids_, " transport=", call.transport, " rpc=", rpc, " status=", error_code_name(code));
+}
+
 v1::GenerateResponse MotionApi::generate(const char* rpc, const v1::GenerateRequest& req, const Call& call) {
   // Its own log line: the batching and timing of a generation are what operators look at.
   const long id = ++ids_;
@@ -137,7 +141,7 @@ std::string MotionApi::export_motion(const v1::Motion& motion, const std::string
       throw Error(ErrorCode::kInvalidArgument, "format", "'" + format + "' is not one of npy, bvh, gif");
     double fps = 20;
     // A file is rendered in full in memory: bounded by what the model could have generated.
-    Joints j = joints_from_proto(motion, std::max(1000, h.sampler().limits().max_frames), &fps);
+    Joints j = joints_from_proto(motion, h.sampler().limits().max_frames, &fps);
     const SkeletonDef& sk = SkeletonDef::builtin();
     if (format == "npy") return serialize_npy(to_array(j));
     if (format == "bvh") return bvh_from_joints(j, sk, fps);

@@ -32,6 +32,8 @@ class MotionApi {
   v1::ModelInfo model_info(const Call& call);
   /// A motion as a file a person can open: "npy" (T x 22 x 3 float32), "bvh" or "gif".
   std::string export_motion(const v1::Motion& motion, const std::string& format, const Call& call);
+  /// The log line of a request a front end refused before it reached these operations.
+  void log_refused(const char* rpc, const Call& call, ErrorCode code);
 
  private:
   /// The host, or Error kUnauthenticated (bad token) / kUnavailable (still loading).

@@ -23,11 +23,6 @@ MotionHost::~MotionHost() {
   if (worker_.joinable()) worker_.join();
 }
 
-void MotionHost::stop_accepting() {
-  std::lock_guard<std::mutex> l(mu_);
-  draining_ = true;
-}
-
 void MotionHost::drain() {
   std::unique_lock<std::mutex> l(mu_);
   draining_ = true;

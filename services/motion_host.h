@@ -49,9 +49,7 @@ class MotionHost {
   EffortTable effort_of(const Joints& joints, double fps) const;
   const RunSampler& sampler() const { return *sampler_; }
   const HostOptions& options() const { return opt_; }
-  /// Stops taking requests at once (they get kUnavailable); what is queued or running goes on.
-  void stop_accepting();
-  /// stop_accepting(), then waits until what is queued or running has finished.
+  /// Stops taking requests; what is queued or running finishes.
   void drain();
 
  private:

@@ -144,7 +144,9 @@ MotionServer::MotionServer(const std::string& run_dir, const ServeOptions& o) : 
     HttpOptions h;
     h.address = o.http_address;
     h.web_dir = o.web_dir;
+    h.request_timeout_s = o.http_request_timeout_s;
     h.max_body_bytes = o.max_message_bytes;
+    h.threads = static_cast<size_t>(std::min(o.host.max_inflight + 8, 512));
     impl_->http = std::make_unique<HttpFront>(*impl_->api, h);
   }
   impl_->host = std::make_unique<MotionHost>(run_dir, o.host);
@@ -162,8 +164,8 @@ int MotionServer::http_port() const { return impl_->http ? impl_->http->port() :
 void MotionServer::shutdown() {
   if (impl_->stopped.exchange(true)) return;
   impl_->set_health(false);
-  // Every front end refuses new work from now on (UNAVAILABLE / 503), while gRPC waits below.
-  if (impl_->host) impl_->host->stop_accepting();
+  // New HTTP calls get 503 from now on, while gRPC waits below for the calls it has taken.
+  if (impl_->http) impl_->http->begin_stop(60);
   // New calls are refused; calls in flight run to their end (a minute at most).
   if (impl_->server) impl_->server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(60));
   if (impl_->host) impl_->host->drain();

@@ -16,6 +16,7 @@ struct ServeOptions {
   std::string address = "127.0.0.1:50051";  // gRPC; "" for none; port 0 picks a free one (see port())
   std::string http_address;                 // HTTP; "" for none; port 0 picks a free one (see http_port())
   std::string web_dir;                      // the built web studio the HTTP front end serves
+  double http_request_timeout_s = 600;      // an HTTP generation still running after this gets 504
   std::string token;                        // empty: no authentication
   std::string tls_cert, tls_key;            // PEM files for gRPC; both or neither
   size_t max_message_bytes = 16 << 20;

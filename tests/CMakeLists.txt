@@ -43,7 +43,14 @@ if(EFFORT_WITH_GRPC)
   # services/web/package-lock.json) against a real `effort serve --http`; screenshots under
   # the build folder's test-artifacts/studio.
   find_program(EFFORT_CHROMIUM chromium)
-  if(EFFORT_WEB_BUILT AND EFFORT_CHROMIUM AND EXISTS ${CMAKE_SOURCE_DIR}/services/web/node_modules/playwright-core/package.json)
+  set(EFFORT_NODE_VERSION "")
+  if(EFFORT_NODE)
+    execute_process(COMMAND ${EFFORT_NODE} --version OUTPUT_VARIABLE EFFORT_NODE_VERSION OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    string(REGEX REPLACE "^v" "" EFFORT_NODE_VERSION "${EFFORT_NODE_VERSION}")
+  endif()
+  # playwright-core 1.64 needs Node.js 20 or later (Debian 12's own nodejs is 18).
+  if(EFFORT_WEB_BUILT AND EFFORT_CHROMIUM AND EFFORT_NODE_VERSION VERSION_GREATER_EQUAL 20
+     AND EXISTS ${CMAKE_SOURCE_DIR}/services/web/node_modules/playwright-core/package.json)
     add_test(NAME Studio.BrowserTest
              COMMAND ${EFFORT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/studio_test.mjs
                      --effort $<TARGET_FILE:effort> --samples ${EFFORT_SHARED_DIR}/data/bandai-namco/samples
@@ -52,6 +59,6 @@ if(EFFORT_WITH_GRPC)
                      --chromium ${EFFORT_CHROMIUM})
     set_tests_properties(Studio.BrowserTest PROPERTIES TIMEOUT 600)
   else()
-    message(STATUS "Studio.BrowserTest: not registered (needs the built studio, chromium and playwright-core; tools/setup.sh --test installs them)")
+    message(STATUS "Studio.BrowserTest: not registered (needs the built studio, chromium, Node.js >= 20 (found '${EFFORT_NODE_VERSION}') and playwright-core; tools/setup.sh --test installs them)")
   endif()
 endif()

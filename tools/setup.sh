@@ -51,8 +51,11 @@ WEB=services/web
 if command -v npm >/dev/null 2>&1; then
   if [ ! -f "$WEB/node_modules/.package-lock.json" ] || [ "$WEB/package-lock.json" -nt "$WEB/node_modules/.package-lock.json" ]; then
     echo "[setup] npm ci in $WEB"
-    (cd "$WEB" && npm ci --prefer-offline --no-audit --no-fund --loglevel=error) ||
+    if ! (cd "$WEB" && npm ci --prefer-offline --no-audit --no-fund --loglevel=error); then
+      # A half-installed node_modules would make CMake try (and fail) to bundle the page.
+      rm -rf "$WEB/node_modules"
       echo "[setup] warning: npm ci failed in $WEB; the web studio will not be built" >&2
+    fi
   fi
 fi
 

@@ -182,9 +182,27 @@ TEST(HttpApi, EveryBadInputClassHasItsStatusAndTheServerGoesOn) {
   ServeOptions small;
   small.max_message_bytes = 1000;
   HttpServed t(small);
-  auto big = t.post("/api/generate", "{\"prompt\": \"" + std::string(5000, 'a') + "\"}");
-  ASSERT_TRUE(big);
-  EXPECT_EQ(big->status, 413);
+  expect_error(t.post("/api/generate", "{\"prompt\": \"" + std::string(5000, 'a') + "\"}"), 413, "RESOURCE_EXHAUSTED", "over the limit");
+  // Bodies that would dodge the limit: chunked (no Content-Length) and compressed ones.
+  auto chunked = t.http->Post("/api/generate", [](size_t, httplib::DataSink& sink) {
+    sink.write("{\"prompt\": \"a\"}", 15);
+    sink.done();
+    return true;
+  }, "application/json");
+  expect_error(chunked, 411, "INVALID_ARGUMENT", "chunked bodies are not accepted");
+  httplib::Client gz("127.0.0.1", t.server->http_port());
+  gz.set_compress(true);
+  expect_error(gz.Post("/api/generate", std::string(R"({"prompt": "a person walks", "frames": 24, "steps": 2})"), "application/json"), 415, "INVALID_ARGUMENT",
+               "Content-Encoding 'gzip' is not accepted");
+
+  // More classes: signs, nesting, infinities, bytes that are not UTF-8, a oneof given twice.
+  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "seed": -3})"), 400, "INVALID_ARGUMENT", "seed");
+  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "frames": -40})"), 400, "INVALID_ARGUMENT", "frames");
+  expect_error(s.post("/api/generate", std::string(200, '[') + std::string(200, ']')), 400, "INVALID_ARGUMENT", "not a valid JSON");
+  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "guidance": "Infinity"})"), 400, "INVALID_ARGUMENT", "guidance");
+  expect_error(s.post("/api/generate", "{\"prompt\": \"a person \xff\xfe walks\"}"), 400, "INVALID_ARGUMENT", "");
+  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "regions": {"head": {"scale": 1, "absolute": {"peak": 0.1}}}})"), 400,
+               "INVALID_ARGUMENT", "");
 
   // ... and the first server still serves.
   auto ok = s.post("/api/generate", R"({"prompt": "a person walks", "frames": 24, "steps": 2})");
@@ -221,10 +239,23 @@ TEST(HttpApi, BackPressureIs429AndADrainingServerIs503) {
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   ASSERT_EQ(stopping.wait_for(std::chrono::seconds(0)), std::future_status::timeout) << "the drain ended with a request in flight";
   expect_error(s.post("/api/generate", kWave), 503, "UNAVAILABLE", "shutting down");
+  expect_error(s.http->Get("/api/info"), 503, "UNAVAILABLE", "shutting down");
   long_ctx.TryCancel();
   while (stream->Read(&ev)) {
   }
   stopping.get();
+}
+
+TEST(HttpApi, AGenerationPastItsDeadlineIs504) {
+  ServeOptions o;
+  o.http_request_timeout_s = 0.5;
+  HttpServed s(o);
+  auto t0 = std::chrono::steady_clock::now();
+  expect_error(s.post("/api/generate", R"({"prompt": "a person runs", "frames": 200, "steps": 1000})"), 504, "DEADLINE_EXCEEDED", "");
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 30.0);
+  auto ok = s.post("/api/generate", R"({"prompt": "a person walks", "frames": 24, "steps": 2})");
+  ASSERT_TRUE(ok);
+  EXPECT_EQ(ok->status, 200) << ok->body;
 }
 
 TEST(HttpApi, ServesThePageOrSaysItIsMissing) {

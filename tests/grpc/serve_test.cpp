@@ -374,12 +374,17 @@ TEST(Serve, TheCliServesAndStopsGracefullyOnSigterm) {
   std::string out;
   // `effort serve` in the background; a client asks while SIGTERM arrives; the request finishes.
   std::string serve = std::string(EFFORT_BINARY) + " serve --run " + run_dir() + " --address 127.0.0.1:0 --token-file " + (d / "token");
+  // 300 steps: in flight when SIGTERM comes, and done well inside the 60 s grace on a loaded machine.
   std::string client = std::string(EFFORT_BINARY) + " client generate --target 127.0.0.1:$P --token-file " + (d / "token") +
-                       " --prompt 'a person waves' --frames 200 --steps 1000 --region right_upper=0 --out " + (d / "c.npy");
+                       " --prompt 'a person waves' --frames 200 --steps 300 --region right_upper=0 --out " + (d / "c.npy");
   std::string cmd = "(" + serve + " > " + (d / "serve.out") + " 2> " + (d / "serve.err") + " & S=$!; " +
                     "for i in $(seq 300); do P=$(sed -n 's/.*listening on port //p' " + (d / "serve.out") + "); [ -n \"$P\" ] && break; sleep 0.1; done; " +
                     EFFORT_BINARY + " client info --target 127.0.0.1:$P --token-file " + (d / "token") + "; " +
-                    client + " & C=$!; sleep 2; kill -TERM $S; wait $C; echo client $?; wait $S; echo server $?)";
+                    // SIGTERM once the client holds a connection to the server (a loaded machine can
+                    // take seconds to start it), and a moment later, when its request is running.
+                    client + " & C=$!; H=$(printf '%04X' $P); " +
+                    "for i in $(seq 600); do awk -v h=\":$H\" '$3 ~ h\"$\" && $4 == \"01\" {f=1} END {exit !f}' /proc/net/tcp /proc/net/tcp6 && break; sleep 0.1; done; " +
+                    "sleep 1.5; kill -TERM $S; wait $C; echo client $?; wait $S; echo server $?)";
   ASSERT_EQ(run_command(cmd, &out), 0) << out;
   std::string err = read_file(d / "serve.err");
   EXPECT_TRUE(contains(out, "model quickstart, conditioning ema")) << out;
@@ -388,7 +393,7 @@ TEST(Serve, TheCliServesAndStopsGracefullyOnSigterm) {
   EXPECT_TRUE(contains(out, "server 0")) << out << err;
   EXPECT_EQ(read_npy(d / "c.npy").shape[0], 200u);
   // The request was in flight when SIGTERM came, and it was finished before the server stopped.
-  const size_t term = err.find("finishing the requests in flight"), done = err.find("rpc=GenerateStream frames=200 steps=1000 batch=1");
+  const size_t term = err.find("finishing the requests in flight"), done = err.find("rpc=GenerateStream frames=200 steps=300 batch=1");
   ASSERT_NE(term, std::string::npos) << err;
   ASSERT_NE(done, std::string::npos) << err;
   EXPECT_LT(term, done) << err;

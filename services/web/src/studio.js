@@ -33,6 +33,8 @@ function regionRow(name, index) {
     <td><input type="number" step="0.1" min="0" placeholder="coll." data-testid="collective-${name}" id="collective-${name}" aria-label="${name} absolute collective"></td>`;
   const slider = tr.querySelector('input[type=range]');
   slider.addEventListener('input', () => { $('value-' + name).textContent = Number(slider.value).toFixed(2); });
+  const still = tr.querySelector('input[type=checkbox]');
+  still.addEventListener('change', () => { slider.disabled = still.checked; });
   return tr;
 }
 
@@ -41,6 +43,7 @@ function setAllScales(v) {
     $('effort-' + r).value = String(v);
     $('value-' + r).textContent = Number(v).toFixed(2);
     $('still-' + r).checked = false;
+    $('effort-' + r).disabled = false;
     $('peak-' + r).value = '';
     $('collective-' + r).value = '';
   }
@@ -48,7 +51,10 @@ function setAllScales(v) {
 
 /// The GenerateRequest the controls describe.
 function request() {
-  const q = { prompt: $('prompt').value, frames: Number($('frames').value), seed: Number($('seed').value) };
+  if (!state.info) throw new Error('the model has not answered yet (see the line above); wait, or reload the page');
+  // The seed goes as a string: proto3 JSON reads a uint64 from one exactly, past 2^53 too, and
+  // the server names it if it is not a number.
+  const q = { prompt: $('prompt').value, frames: Number($('frames').value), seed: $('seed').value.trim() || '0' };
   if ($('steps').value !== '') q.steps = Number($('steps').value);
   if ($('scale').value !== '' && Number($('scale').value) !== 1) q.scale = Number($('scale').value);
   q.regions = {};
@@ -158,7 +164,7 @@ async function openNpy(file) {
 }
 
 function wire() {
-  $('generate').addEventListener('click', () => guarded($('generate'), () => generateInto($('slot').value, request())));
+  $('generate').addEventListener('click', () => guarded($('generate'), async () => generateInto($('slot').value, request())));
   $('compare').addEventListener('click', () =>
     guarded($('compare'), async () => {
       setAllScales(0.7);
@@ -169,7 +175,11 @@ function wire() {
   $('reset').addEventListener('click', () => setAllScales(1));
   $('slot').addEventListener('change', updateDownloads);
   for (const f of ['npy', 'bvh', 'gif']) $('download-' + f).addEventListener('click', () => download(f));
-  $('load-npy').addEventListener('change', (e) => e.target.files[0] && openNpy(e.target.files[0]));
+  $('load-npy').addEventListener('change', async (e) => {
+    const file = e.target.files[0];
+    if (file) await openNpy(file);
+    e.target.value = '';  // the same file can be opened again
+  });
   $('token').addEventListener('change', (e) => { api.setToken(e.target.value); start(); });
   $('play').addEventListener('click', () => {
     viewer.playing = !viewer.playing;
@@ -180,7 +190,9 @@ function wire() {
   $('follow').addEventListener('change', (e) => { viewer.follow = e.target.checked; });
 }
 
+let retry = null;
 async function start() {
+  clearTimeout(retry);
   try {
     const info = await api.info();
     state.info = info;
@@ -193,7 +205,10 @@ async function start() {
     setStatus('ready');
   } catch (e) {
     $('model').textContent = 'no model';
-    setStatus(e.message, true);
+    // A server still loading its model (503) or not reachable yet is asked again.
+    const again = /HTTP 503|cannot reach/.test(e.message);
+    setStatus(e.message + (again ? '\nasking again in 2 s ...' : ''), true);
+    if (again) retry = setTimeout(start, 2000);
   }
 }
 

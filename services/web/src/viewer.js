@@ -27,6 +27,10 @@ export class Viewer {
     this.scene.add(sun);
     const grid = new THREE.GridHelper(12, 24, '#556070', '#303640');
     this.scene.add(grid);
+    // One geometry for every bone and one for every joint, shared by both slots (never disposed).
+    this.boneGeo = new THREE.CylinderGeometry(0.022, 0.022, 1, 8);
+    this.boneGeo.translate(0, 0.5, 0);
+    this.jointGeo = new THREE.SphereGeometry(0.032, 12, 8);
     this.slots = {};
     this.frame = 0;
     this.playing = true;
@@ -70,9 +74,7 @@ export class Viewer {
     const { parents, joint_regions: regions } = this.skeleton;
     const joints = parents.length;
     const bones = [], spheres = [];
-    const boneGeo = new THREE.CylinderGeometry(0.022, 0.022, 1, 8);
-    boneGeo.translate(0, 0.5, 0);
-    const jointGeo = new THREE.SphereGeometry(0.032, 12, 8);
+    const boneGeo = this.boneGeo, jointGeo = this.jointGeo;
     for (let j = 0; j < joints; ++j) {
       const r = regions[j] >= 0 ? regions[j] : REGION_COLOURS.length - 1;
       const base = new THREE.Color(REGION_COLOURS[r % REGION_COLOURS.length]);

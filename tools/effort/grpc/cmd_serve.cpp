@@ -1,4 +1,4 @@
-// effort serve --run DIR [--address 127.0.0.1:50051|none] [--http 127.0.0.1:8080] [--web-dir D]
+// effort serve --run DIR [--address 127.0.0.1:50051|none] [--http 127.0.0.1:8080] [--web-dir D] [--http-timeout S]
 //   [--max-batch 8] [--max-queue-delay-ms 5] [--max-inflight 64] [--threads N] [--token-file F]
 //   [--tls-cert F --tls-key F]
 #include <signal.h>
@@ -18,13 +18,17 @@ namespace {
 
 
 int run_serve(const std::vector<std::string>& argv) {
-  Args args(argv, {"run", "address", "http", "web-dir", "max-batch", "max-queue-delay-ms", "max-inflight", "threads", "token-file", "tls-cert", "tls-key"}, {}, "serve");
+  Args args(argv, {"run", "address", "http", "web-dir", "http-timeout", "max-batch", "max-queue-delay-ms", "max-inflight", "threads", "token-file", "tls-cert", "tls-key"}, {}, "serve");
   ServeOptions o;
   o.address = args.get("address", "127.0.0.1:50051");
   if (o.address == "none") o.address.clear();
   o.http_address = args.get("http");
   // The studio's page is built into the build folder (services/web/); --web-dir serves another.
   o.web_dir = args.get("web-dir", EFFORT_WEB_DIR);
+  if (args.has("http-timeout")) {
+    o.http_request_timeout_s = parse_double(args.get("http-timeout"), "--http-timeout");
+    if (!(o.http_request_timeout_s > 0 && o.http_request_timeout_s <= 86400)) throw Error(ErrorCode::kInvalidArgument, "--http-timeout", "must be in (0, 86400] seconds");
+  }
   if (o.address.empty() && o.http_address.empty()) throw Error(ErrorCode::kInvalidArgument, "serve", "--address none needs --http HOST:PORT");
   o.host.max_batch = args.integer("max-batch", 8, 1, 256);
   o.host.max_inflight = args.integer("max-inflight", 64, 1, 100000);
@@ -60,7 +64,7 @@ int run_serve(const std::vector<std::string>& argv) {
 
 }  // namespace
 EFFORT_COMMAND("serve", "serve a trained run over gRPC (effort.v1.MotionService, health, reflection) and/or HTTP (the web studio and its JSON API)",
-               "effort serve --run DIR [--address 127.0.0.1:50051|none] [--http 127.0.0.1:8080] [--web-dir DIR] [--max-batch 8] [--max-queue-delay-ms 5] [--max-inflight 64]\n"
+               "effort serve --run DIR [--address 127.0.0.1:50051|none] [--http 127.0.0.1:8080] [--web-dir DIR] [--http-timeout 600] [--max-batch 8] [--max-queue-delay-ms 5] [--max-inflight 64]\n"
                "       [--threads N] [--token-file F] [--tls-cert F --tls-key F]",
                run_serve);
 }  // namespace effort::cli
