@@ -9,7 +9,8 @@ bash tools/setup.sh
 SHARED="${EFFORT_SHARED:-$(cd .. && pwd)/shared}"
 RUN="${EFFORT_STUDIO_RUN:-runs/quickstart}"
 ADDRESS="${EFFORT_STUDIO_ADDRESS:-127.0.0.1:8080}"
-if [ ! -f "$RUN/finished.json" ]; then
+# A run given by the user is served as it is; the default one is trained (or finished) first.
+if [ -z "${EFFORT_STUDIO_RUN:-}" ] && [ ! -f "$RUN/finished.json" ]; then
   [ -f data/bandai/baseline_effort.yaml ] || ./build/effort data prepare --source "$SHARED/data/bandai-namco" --out data/bandai
   ./build/effort train experiments/quickstart.yaml --run-dir "$RUN" --resume auto
 fi
