@@ -8,6 +8,11 @@
 #include <grpcpp/grpcpp.h>
 #include <httplib.h>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -56,6 +61,28 @@ std::string motion_json(const v1::Motion& m) {
   *r.mutable_motion() = m;
   std::string out;
   google::protobuf::util::MessageToJsonString(r, &out);
+  return out;
+}
+
+/// Sends `request` as it is over a new connection and returns everything the server answers.
+std::string raw_http(int port, const std::string& request) {
+  int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<uint16_t>(port));
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  timeval tv{10, 0};
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  std::string out;
+  if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 && send(fd, request.data(), request.size(), 0) == static_cast<ssize_t>(request.size())) {
+    char buf[4096];
+    // Until the server closes, or its answer (headers and the JSON body) is complete.
+    for (ssize_t n; (n = recv(fd, buf, sizeof buf, 0)) > 0;) {
+      out.append(buf, static_cast<size_t>(n));
+      if (out.find("}}") != std::string::npos) break;
+    }
+  }
+  close(fd);
   return out;
 }
 
@@ -183,17 +210,17 @@ TEST(HttpApi, EveryBadInputClassHasItsStatusAndTheServerGoesOn) {
   small.max_message_bytes = 1000;
   HttpServed t(small);
   expect_error(t.post("/api/generate", "{\"prompt\": \"" + std::string(5000, 'a') + "\"}"), 413, "RESOURCE_EXHAUSTED", "over the limit");
-  // Bodies that would dodge the limit: chunked (no Content-Length) and compressed ones.
-  auto chunked = t.http->Post("/api/generate", [](size_t, httplib::DataSink& sink) {
-    sink.write("{\"prompt\": \"a\"}", 15);
-    sink.done();
-    return true;
-  }, "application/json");
-  expect_error(chunked, 411, "INVALID_ARGUMENT", "chunked bodies are not accepted");
-  httplib::Client gz("127.0.0.1", t.server->http_port());
-  gz.set_compress(true);
-  expect_error(gz.Post("/api/generate", std::string(R"({"prompt": "a person walks", "frames": 24, "steps": 2})"), "application/json"), 415, "INVALID_ARGUMENT",
-               "Content-Encoding 'gzip' is not accepted");
+  // Bodies that would dodge the limit: chunked, length-less and compressed ones are refused on
+  // their headers (sent alone here, so that the answer cannot race an unread body).
+  const std::string chunked = raw_http(t.server->http_port(), "POST /api/generate HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: chunked\r\n\r\n");
+  EXPECT_EQ(chunked.rfind("HTTP/1.1 411", 0), 0u) << chunked;
+  EXPECT_TRUE(contains(chunked, "chunked bodies are not accepted")) << chunked;
+  const std::string lengthless = raw_http(t.server->http_port(), "POST /api/generate HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+  EXPECT_EQ(lengthless.rfind("HTTP/1.1 411", 0), 0u) << lengthless;
+  EXPECT_TRUE(contains(lengthless, "a POST needs a Content-Length")) << lengthless;
+  const std::string gzip = raw_http(t.server->http_port(), "POST /api/generate HTTP/1.1\r\nHost: x\r\nContent-Length: 20\r\nContent-Encoding: gzip\r\n\r\n");
+  EXPECT_EQ(gzip.rfind("HTTP/1.1 415", 0), 0u) << gzip;
+  EXPECT_TRUE(contains(gzip, "Content-Encoding 'gzip' is not accepted")) << gzip;
 
   // More classes: signs, nesting, infinities, bytes that are not UTF-8, a oneof given twice.
   expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "seed": -3})"), 400, "INVALID_ARGUMENT", "seed");
