@@ -120,7 +120,9 @@ TEST(HttpApi, EveryRouteAnswersAndGenerateEqualsGrpc) {
   ASSERT_EQ(g.motion().positions_size(), 32 * 22 * 3);
   ASSERT_EQ(g.measured_size(), 7);
   for (const auto& r : g.requested()) {
-    if (r.region() == "left_upper") EXPECT_NEAR(r.peak(), 0.05, 1e-6);
+    if (r.region() == "left_upper") {
+      EXPECT_NEAR(r.peak(), 0.05, 1e-6);
+    }
   }
 
   // The same request over gRPC: the same sampler, so the same motion.
