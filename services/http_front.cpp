@@ -93,6 +93,13 @@ struct HttpFront::Impl {
   std::atomic<bool> stopping{false};
   std::atomic<long long> stop_deadline_ns{0};  // steady-clock time after which work in flight ends
 
+  /// The log line of a request httplib or the pre-routing check refused (no Call was made).
+  void log_refused(const std::string& what, ErrorCode code) {
+    Call c;
+    c.transport = "http";
+    api->log_refused(what.empty() ? "-" : what.c_str(), c, code);
+  }
+
   static long long now_ns() { return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count(); }
 
   Call call_of(const httplib::Request& req) {
@@ -156,9 +163,7 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
     if (!status) return httplib::Server::HandlerResponse::Unhandled;
     res.status = status;
     res.set_content(error_json(ErrorCode::kInvalidArgument, why), "application/json");
-    Call c;
-    c.transport = "http";
-    m.api->log_refused(req.path.c_str(), c, ErrorCode::kInvalidArgument);
+    m.log_refused(req.path, ErrorCode::kInvalidArgument);
     return httplib::Server::HandlerResponse::Handled;
   });
   s.Get("/api/info", [&m](const httplib::Request& req, httplib::Response& res) {
@@ -215,9 +220,7 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
     else if (res.status == 404) code = ErrorCode::kNotFound, message = req.path + " is not a route or file of this server";
     else if (res.status >= 500) code = ErrorCode::kInternal;
     res.set_content(error_json(code, message), "application/json");
-    Call c;
-    c.transport = "http";
-    m.api->log_refused(req.path.empty() ? "-" : req.path.c_str(), c, code);
+    m.log_refused(req.path, code);
   });
   if (port == 0) {
     m.port = s.bind_to_any_port(host);
