@@ -1,9 +1,13 @@
 # Anatomical control (issue 12): candidates for "one region's effort moves that region, and only
 # that region", each a point of one sweep over small.yaml, judged by `effort eval selectivity`
 # (target rho, leakage, gain) beside consistency, effort-mae and the validation loss.
-#   reference       small.yaml as it is (EMA over every region token)
-#   own_region      latent group g reads only effort region g's token (conditioning.scope)
-#   longer          the same model trained twice as long: the "just train more" control
+#   reference        small.yaml as it is (EMA over every region token)
+#   own_region       latent group g reads only effort region g's token (conditioning.scope)
+#   longer           the same model trained twice as long: the "just train more" control
+#   warp             data whose regions vary independently: region-warped copies (W1_/W2_), one
+#                    region replaying its own motion x1.3..x2 faster or slower than the rest, from
+#                    `effort data prepare --out data/bandai-warp --warp-copies 2`
+#   warp_own_region  both
 # Sampling-time candidates need no point: `effort eval selectivity --effort-guidance W` on any run.
 base: small.yaml
 name: anatomical
@@ -13,3 +17,5 @@ sweep:
     - {name: reference, set: {}}
     - {name: own_region, set: {conditioning.scope: own_region}}
     - {name: longer, set: {train.denoiser.steps: 6000, train.denoiser.decay_at: [5200]}}
+    - {name: warp, set: {data.root: data/bandai-warp}}
+    - {name: warp_own_region, set: {data.root: data/bandai-warp, conditioning.scope: own_region}}

@@ -23,7 +23,7 @@ double median_of(std::vector<double> v) {
 
 std::string content_of_motion_id(const std::string& id) {
   std::string s = id;
-  if (is_speed_variant_id(s) || is_still_copy_id(s)) s = s.substr(3);
+  if (is_augmented_copy_id(s)) s = s.substr(3);
   // Windows of a long clip: "_w" and digits at the end.
   size_t w = s.rfind("_w");
   if (w != std::string::npos && w + 2 < s.size() &&

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -22,7 +23,9 @@
 #include "framework/data/splits.h"
 #include "framework/motion/bvh.h"
 #include "framework/motion/humanml3d.h"
+#include "framework/motion/plausibility.h"
 #include "framework/motion/region_hold.h"
+#include "framework/motion/region_warp.h"
 #include "framework/motion/retarget.h"
 #include "framework/motion/speed_augment.h"
 
@@ -48,11 +51,15 @@ bool is_speed_variant_id(const std::string& id) {
 
 bool is_still_copy_id(const std::string& id) { return starts_with(id, "Z1_") || starts_with(id, "Z2_"); }
 
+bool is_region_warp_id(const std::string& id) { return starts_with(id, "W1_") || starts_with(id, "W2_"); }
+
+bool is_augmented_copy_id(const std::string& id) { return is_speed_variant_id(id) || is_still_copy_id(id) || is_region_warp_id(id); }
+
 namespace {
 
 /// One written motion (a window of a clip or of one of its speed variants).
 struct Motion {
-  std::string id, variant, augment;  // augment: "none", "F1".."S2" or "still:REGION+REGION"
+  std::string id, variant, augment;  // augment: "none", "F1".."S2", "still:REGION+REGION" or "warp:REGION*1.6+REGION*0.6"
   int window = 0, start = 0, frames = 0;
   EffortTable effort;
 };
@@ -80,6 +87,12 @@ struct Variant {
 };
 /// A held-still copy is kept only if each held region moves at most this fraction of the original.
 constexpr double kStillerThan = 0.8;
+/// A region-warped copy is kept only if its feet slide at most this much more than the original's
+/// over the same frames (relative, plus metres per frame), and no bone leaves its length range by
+/// more than kBoneSlack metres.
+constexpr double kSkateRatio = 1.25, kSkateSlack = 0.001, kBoneSlack = 0.005;
+/// The pace of a warped region: a factor in [kMinWarp, kMaxWarp], faster or slower at random.
+constexpr double kMinWarp = 1.3, kMaxWarp = 2.0;
 
 const Variant kVariants[] = {{"", 0, 0}, {"F1_", 1, 0}, {"F2_", 2, 0}, {"S1_", 0, 1}, {"S2_", 0, 2}};
 
@@ -94,6 +107,13 @@ class Preparer {
         throw Error(ErrorCode::kInvalidArgument, "data prepare", "--still-regions: no region '" + name + "' in grouping '" +
                                                                      grouping_.name + "'" + did_you_mean(name, grouping_.group_names));
       still_.push_back(static_cast<int>(it - grouping_.group_names.begin()));
+    }
+    for (const auto& name : o.warp_regions) {
+      auto it = std::find(grouping_.group_names.begin(), grouping_.group_names.end(), name);
+      if (it == grouping_.group_names.end())
+        throw Error(ErrorCode::kInvalidArgument, "data prepare", "--warp-regions: no region '" + name + "' in grouping '" +
+                                                                     grouping_.name + "'" + did_you_mean(name, grouping_.group_names));
+      warp_.push_back(static_cast<int>(it - grouping_.group_names.begin()));
     }
   }
 
@@ -137,6 +157,30 @@ class Preparer {
           std::string what;
           for (int g : sets[k]) what += (what.empty() ? "" : "+") + grouping_.group_names[g];
           sources.push_back({"Z" + std::to_string(k + 1) + "_", "still:" + what, std::move(held)});
+        }
+        auto warps = warp_sets(r.clip);
+        for (size_t k = 0; k < warps.size(); ++k) {
+          Joints warped = to_joints(warp_regions(bvh, owners, warps[k]));
+          Joints same = joints.slice(0, std::min(joints.frames, warped.frames));
+          const double skate = foot_skate(warped, sk_), skate0 = foot_skate(same, sk_), bones = bone_length_excess(warped, joints, sk_);
+          log::debug("region-warped copy ", k + 1, " of ", r.clip, ": foot skate ", skate, " m/frame (original ", skate0,
+                     "), bone length excess ", bones, " m");
+          if (skate > kSkateRatio * skate0 + kSkateSlack) {
+            r.variant_skips["region-warped copy whose feet slide more than the original's"]++;
+            continue;
+          }
+          if (bones > kBoneSlack) {
+            r.variant_skips["region-warped copy whose bones change length"]++;
+            continue;
+          }
+          std::string what;
+          char buf[48];
+          for (size_t g = 0; g < warps[k].size(); ++g)
+            if (warps[k][g] != 1) {
+              std::snprintf(buf, sizeof buf, "*%.2f", warps[k][g]);
+              what += (what.empty() ? "" : "+") + grouping_.group_names[g] + buf;
+            }
+          sources.push_back({"W" + std::to_string(k + 1) + "_", "warp:" + what, std::move(warped)});
         }
       }
     } catch (const Error& e) {
@@ -201,6 +245,35 @@ class Preparer {
     return sets;
   }
 
+  /// The per-region paces of a clip's warped copies (1 = unchanged), drawn like `still_sets`: the
+  /// first copy changes one region's pace, the second speeds one region up and slows another down,
+  /// so the model sees regions move apart in both directions.
+  std::vector<std::vector<double>> warp_sets(const std::string& clip) const {
+    std::vector<std::vector<double>> sets;
+    const int n = static_cast<int>(warp_.size());
+    if (n == 0 || opt_.warp_copies == 0) return sets;
+    std::string key = "warp:" + clip;
+    std::seed_seq seq(key.begin(), key.end());
+    std::mt19937_64 rng(seq);
+    rng.discard(opt_.seed % 1024);
+    std::uniform_real_distribution<double> log_pace(std::log(kMinWarp), std::log(kMaxWarp));
+    auto pace = [&](bool faster) { double s = std::exp(log_pace(rng)); return faster ? s : 1 / s; };
+    const size_t regions = grouping_.group_names.size();
+    std::vector<double> one(regions, 1.0);
+    const int g = warp_[rng() % n];
+    one[g] = pace(rng() % 2 == 0);
+    sets.push_back(one);
+    if (opt_.warp_copies >= 2 && n >= 2) {
+      std::vector<double> two(regions, 1.0);
+      const int a = static_cast<int>(rng() % n);
+      const int b = (a + 1 + static_cast<int>(rng() % (n - 1))) % n;
+      two[warp_[a]] = pace(true);
+      two[warp_[b]] = pace(false);
+      sets.push_back(two);
+    }
+    return sets;
+  }
+
   std::string fmt_fps() const {
     char b[32];
     std::snprintf(b, sizeof b, "%g", opt_.fps);
@@ -215,6 +288,7 @@ class Preparer {
   const Grouping& grouping_;
   std::string preset_yaml_, preset_source_;
   std::vector<int> still_;  // regions that held-still copies draw from
+  std::vector<int> warp_;   // regions that region-warped copies draw from
 };
 
 std::string baseline_yaml(const EffortTable& t, int clips) {
@@ -256,8 +330,8 @@ std::string PrepareSummary::to_text() const {
   std::ostringstream os;
   char buf[256];
   std::snprintf(buf, sizeof buf,
-                "clips read %d, used %d; motions written %d (+%d augmented, +%d held still), %.1f minutes of original motion; %.1f s\n",
-                clips_read, clips_used, motions_written, augmented_written, still_written, minutes, seconds);
+                "clips read %d, used %d; motions written %d (+%d augmented, +%d held still, +%d region-warped), %.1f minutes of original motion; %.1f s\n",
+                clips_read, clips_used, motions_written, augmented_written, still_written, warped_written, minutes, seconds);
   os << buf << "splits (original motions):";
   for (const auto& kv : split_counts) os << " " << kv.first << " " << kv.second;
   os << "\n";
@@ -276,6 +350,8 @@ PrepareSummary prepare_dataset(const PrepareOptions& opt) {
     throw Error("data prepare: need 2 <= min_frames <= max_frames, got " + std::to_string(opt.min_frames) + ", " + std::to_string(opt.max_frames));
   if (opt.still_copies < 0 || opt.still_copies > 2)
     throw Error(ErrorCode::kInvalidArgument, "data prepare", "--still-copies must be 0, 1 or 2, got " + std::to_string(opt.still_copies));
+  if (opt.warp_copies < 0 || opt.warp_copies > 2)
+    throw Error(ErrorCode::kInvalidArgument, "data prepare", "--warp-copies must be 0, 1 or 2, got " + std::to_string(opt.warp_copies));
   Preparer prep(opt);
   for (const char* d : {"new_joints", "new_joint_vecs", "texts"}) {
     std::error_code ec;
@@ -375,6 +451,8 @@ PrepareSummary prepare_dataset(const PrepareOptions& opt) {
         }
       } else if (is_still_copy_id(m.id)) {
         ++s.still_written;
+      } else if (is_region_warp_id(m.id)) {
+        ++s.warped_written;
       } else {
         ++s.augmented_written;
       }

@@ -26,12 +26,17 @@ struct PrepareOptions {
   // the body walks, and a held head or spine rides the body's sway with a longer lever than the
   // real one (measured: more displacement, not less), so neither teaches stillness.
   std::vector<std::string> still_regions = {"left_upper", "right_upper"};
+  // Region-warped copies per clip (0..2), ids W1_ (one region at its own pace) and W2_ (one region
+  // faster and another slower than the rest), drawn from these regions; a copy whose feet slide
+  // more than the original's, or whose bones leave their lengths, is dropped.
+  int warp_copies = 0;
+  std::vector<std::string> warp_regions = {"root", "left_lower", "right_lower", "spine", "left_upper", "right_upper", "head"};
   uint64_t seed = 1234;
   int threads = 2;
 };
 
 struct PrepareSummary {
-  int clips_read = 0, clips_used = 0, motions_written = 0, augmented_written = 0, still_written = 0;
+  int clips_read = 0, clips_used = 0, motions_written = 0, augmented_written = 0, still_written = 0, warped_written = 0;
   double minutes = 0;  // of original (non-augmented) motion written
   double seconds = 0;  // wall time
   std::map<std::string, int> split_counts;  // originals per split
@@ -50,9 +55,14 @@ struct ClipLabels {
 ClipLabels labels_from_name(const std::string& file_name);
 
 /// Whether a motion id names one of prepare's augmented copies: a speed variant (F1_, F2_, S1_,
-/// S2_) or a held-still copy (Z1_, Z2_). Readers use these to filter copies out.
+/// S2_) or a held-still copy (Z1_, Z2_). Readers use these to filter copies out. Every copy's id
+/// is its kind's three-character prefix and the original's id.
 bool is_speed_variant_id(const std::string& id);
 bool is_still_copy_id(const std::string& id);
+/// A region-warped copy (W1_, W2_).
+bool is_region_warp_id(const std::string& id);
+/// Any of prepare's augmented copies: a speed variant, a held-still or a region-warped copy.
+bool is_augmented_copy_id(const std::string& id);
 
 /// Reads baseline_effort.yaml written by prepare.
 EffortTable read_baseline_effort(const std::string& path);

@@ -49,7 +49,7 @@ struct Originals : Dataset {
   std::vector<size_t> idx;
   explicit Originals(const Dataset& b) : base(b) {
     for (size_t i = 0; i < b.size(); ++i)
-      if (!is_speed_variant_id(b.item(i).id) && !is_still_copy_id(b.item(i).id)) idx.push_back(i);
+      if (!is_augmented_copy_id(b.item(i).id)) idx.push_back(i);
     if (idx.empty())
       for (size_t i = 0; i < b.size(); ++i) idx.push_back(i);
   }

@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 
 #include "framework/core/config.h"
@@ -69,6 +70,7 @@ class PreparedSamples : public ::testing::Test {
     PrepareOptions o;
     o.source = test::samples();
     o.out = dir_->path();
+    o.warp_copies = 2;
     summary_ = new PrepareSummary(prepare_dataset(o));
   }
   static void TearDownTestSuite() {
@@ -167,13 +169,72 @@ TEST_F(PreparedSamples, HeldStillCopiesLowerTheHeldRegionsEffort) {
   Config c = Config::parse("data: {type: humanml3d, root: '" + dir_->path() + "', split: all, still: false}\n");
   validate_experiment(c);
   auto ds = Registry<Dataset>::instance().create(ConfigNode(c, "data"));
-  EXPECT_EQ(ds->size(), static_cast<size_t>(summary_->motions_written + summary_->augmented_written));
+  EXPECT_EQ(ds->size(), static_cast<size_t>(summary_->motions_written + summary_->augmented_written + summary_->warped_written));
+}
+
+/// The rows of index.csv by id, as column -> text.
+std::map<std::string, std::map<std::string, std::string>> index_rows(const std::string& dir) {
+  std::ifstream in(dir + "/index.csv");
+  std::string header, line;
+  std::getline(in, header);
+  auto cols = split(header, ',');
+  std::map<std::string, std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    auto v = split(line, ',');
+    for (size_t i = 0; i < cols.size() && i < v.size(); ++i) rows[v[0]][cols[i]] = v[i];
+  }
+  return rows;
+}
+
+TEST_F(PreparedSamples, RegionWarpedCopiesMoveTheirRegionsApart) {
+  auto rows = index_rows(dir_->path());
+  int copies = 0, one = 0, two = 0;
+  std::set<std::string> warped_regions;
+  for (const auto& [id, row] : rows) {
+    if (!starts_with(id, "W")) continue;
+    ++copies;
+    const std::string& aug = row.at("augment");
+    ASSERT_TRUE(starts_with(aug, "warp:")) << id << " " << aug;
+    auto parts = split(aug.substr(5), '+');
+    int faster = 0, slower = 0;
+    for (const auto& part : parts) {
+      auto rp = split(part, '*');
+      ASSERT_EQ(rp.size(), 2u) << aug;
+      double pace = std::stod(rp[1]);
+      warped_regions.insert(rp[0]);
+      // Paces between x1.3 and x2, either way (printed to 2 decimals).
+      EXPECT_TRUE((pace >= 1.295 && pace <= 2.005) || (pace >= 0.495 && pace <= 1 / 1.3 + 0.005)) << aug;
+      (pace > 1 ? faster : slower)++;
+    }
+    if (starts_with(id, "W1_")) {
+      ++one;
+      EXPECT_EQ(parts.size(), 1u) << aug;
+    } else {
+      ++two;
+      EXPECT_EQ(faster, 1) << aug;  // one region sped up and another slowed down
+      EXPECT_EQ(slower, 1) << aug;
+    }
+    EXPECT_TRUE(fs::exists(dir_->path() + "/texts/" + id + ".txt")) << id;
+    EXPECT_TRUE(fs::exists(dir_->path() + "/new_joint_vecs/" + id + ".npy")) << id;
+  }
+  EXPECT_EQ(copies, summary_->warped_written);
+  EXPECT_GE(one, 3);
+  EXPECT_GE(two, 3);
+  EXPECT_GE(warped_regions.size(), 4u);
+  // Walking with a leg or the pelvis on another pace slides the feet: such copies are dropped.
+  EXPECT_GE(summary_->skipped.at("region-warped copy whose feet slide more than the original's"), 1);
+  // The reader can leave them out, and nothing else.
+  Config c = Config::parse("data: {type: humanml3d, root: '" + dir_->path() + "', split: all, warped: false}\n");
+  validate_experiment(c);
+  auto ds = Registry<Dataset>::instance().create(ConfigNode(c, "data"));
+  EXPECT_EQ(ds->size(), static_cast<size_t>(summary_->motions_written + summary_->augmented_written + summary_->still_written));
 }
 
 TEST(ContentSpeed, ContentComesFromTheIdWithoutCopyPrefixOrWindow) {
   EXPECT_EQ(content_of_motion_id("dataset-2_walk_normal_001"), "walk");
   EXPECT_EQ(content_of_motion_id("F1_dataset-2_walk_normal_001_w2"), "walk");
   EXPECT_EQ(content_of_motion_id("Z2_dataset-2_wave-both-hands_normal_001"), "wave-both-hands");
+  EXPECT_EQ(content_of_motion_id("W2_dataset-2_wave-both-hands_normal_001_w1"), "wave-both-hands");
   EXPECT_EQ(content_of_motion_id("012314"), "012314");  // real HumanML3D ids carry no label
 }
 
@@ -228,6 +289,14 @@ TEST(Prepare, BadHeldStillOptionsNameTheOptionAndTheChoices) {
   o.still_copies = 3;
   m = test::error_of([&] { prepare_dataset(o); });
   EXPECT_NE(m.find("--still-copies must be 0, 1 or 2, got 3"), std::string::npos) << m;
+  o.still_copies = 2;
+  o.warp_copies = -1;
+  m = test::error_of([&] { prepare_dataset(o); });
+  EXPECT_NE(m.find("--warp-copies must be 0, 1 or 2, got -1"), std::string::npos) << m;
+  o.warp_copies = 1;
+  o.warp_regions = {"left_arm"};
+  m = test::error_of([&] { prepare_dataset(o); });
+  EXPECT_NE(m.find("--warp-regions: no region 'left_arm'"), std::string::npos) << m;
 }
 
 TEST_F(PreparedSamples, DatasetPluginReadsIt) {

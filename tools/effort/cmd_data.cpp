@@ -14,7 +14,8 @@ namespace effort::cli {
 namespace {
 
 int run_prepare(const std::vector<std::string>& argv) {
-  Args args(argv, {"source", "out", "preset", "seed", "threads", "grouping", "min-frames", "max-frames", "still-copies", "still-regions"},
+  Args args(argv, {"source", "out", "preset", "seed", "threads", "grouping", "min-frames", "max-frames", "still-copies", "still-regions",
+                         "warp-copies", "warp-regions"},
             {"no-augment"}, "data prepare");
   PrepareOptions o;
   o.source = args.get("source", shared_dir() + "/data/bandai-namco");
@@ -29,8 +30,10 @@ int run_prepare(const std::vector<std::string>& argv) {
   o.augment = !args.has("no-augment");
   o.still_copies = static_cast<int>(parse_long(args.get("still-copies", "2"), "--still-copies"));
   if (args.has("still-regions")) o.still_regions = split(args.get("still-regions"), ',');
+  o.warp_copies = static_cast<int>(parse_long(args.get("warp-copies", std::to_string(o.warp_copies)), "--warp-copies"));
+  if (args.has("warp-regions")) o.warp_regions = split(args.get("warp-regions"), ',');
   log::info("preparing ", o.source, " -> ", o.out, " (preset ", o.preset, ", ", o.augment ? "with" : "without",
-            " speed augmentation and held-still copies)");
+            " speed augmentation and held-still copies", o.augment && o.warp_copies ? ", " + std::to_string(o.warp_copies) + " region-warped copies a clip" : std::string(), ")");
   PrepareSummary s = prepare_dataset(o);
   std::printf("%s", s.to_text().c_str());
   for (const auto& ex : s.skipped_examples) log::debug("skipped: ", ex);
@@ -56,7 +59,8 @@ int run_info(const std::vector<std::string>& argv) {
 }  // namespace
 EFFORT_COMMAND("data prepare", "mocap (BVH archives or folder) -> HumanML3D layout at 20 fps with captions, splits, stats",
                "effort data prepare --source ../shared/data/bandai-namco --out data/bandai [--preset bandai] "
-               "[--no-augment] [--still-copies 2] [--still-regions left_upper,right_upper] [--threads 2] [--seed 1234]",
+               "[--no-augment] [--still-copies 2] [--still-regions left_upper,right_upper] [--warp-copies 0..2] "
+               "[--warp-regions root,left_lower,...] [--threads 2] [--seed 1234]",
                run_prepare);
 EFFORT_COMMAND("data info", "load a dataset through its plugin and summarise it",
                "effort data info [EXP.yaml] [--root DIR] [--split train|val|test|all]", run_info);

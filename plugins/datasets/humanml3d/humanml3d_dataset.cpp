@@ -27,8 +27,9 @@ class HumanML3DDataset : public Dataset {
         .string("split", "train", "which split file to read", {"train", "val", "test", "all"})
         .integer("min_frames", 40, 1, 10000, "skip motions shorter than this (feature frames)")
         .integer("max_frames", 196, 1, 10000, "skip motions longer than this")
-        .boolean("augmented", true, "include augmented copies: speed variants (F1_/F2_/S1_/S2_) and held-still copies (Z1_/Z2_)")
+        .boolean("augmented", true, "include augmented copies: speed variants (F1_/F2_/S1_/S2_), held-still (Z1_/Z2_) and region-warped copies (W1_/W2_)")
         .boolean("still", true, "include the held-still copies (Z1_/Z2_) when augmented copies are included")
+        .boolean("warped", true, "include the region-warped copies (W1_/W2_) when augmented copies are included")
         .integer("limit", 0, 0, 100000000, "read at most this many motions (0 = all)");
   }
 
@@ -39,7 +40,7 @@ class HumanML3DDataset : public Dataset {
       throw Error(ErrorCode::kNotFound, where, "dataset folder '" + root_ + "' does not exist (run `effort data prepare`?)");
     split_ = cfg.get_string("split");
     int min_frames = static_cast<int>(cfg.get_int("min_frames")), max_frames = static_cast<int>(cfg.get_int("max_frames"));
-    bool augmented = cfg.get_bool("augmented"), still = augmented && cfg.get_bool("still");
+    bool augmented = cfg.get_bool("augmented"), still = augmented && cfg.get_bool("still"), warped = augmented && cfg.get_bool("warped");
     long limit = cfg.get_int("limit");
     mean_ = read_npy(root_ + "/Mean.npy");
     std_ = read_npy(root_ + "/Std.npy");
@@ -57,7 +58,7 @@ class HumanML3DDataset : public Dataset {
     for (std::string line; std::getline(in, line);) {
       line = trim(line);
       if (line.empty()) continue;
-      if ((!augmented && is_speed_variant_id(line)) || (!still && is_still_copy_id(line))) continue;
+      if ((!augmented && is_speed_variant_id(line)) || (!still && is_still_copy_id(line)) || (!warped && is_region_warp_id(line))) continue;
       ids.push_back(line);
     }
     Progress progress("load " + split_, static_cast<long>(ids.size()), "motions");
