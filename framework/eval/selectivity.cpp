@@ -8,7 +8,8 @@
 
 namespace effort {
 
-SelectivityTarget selectivity_target(const EvalPrompt& prompt, size_t target_index, const std::vector<EvalSample>& samples) {
+SelectivityTarget selectivity_target(const EvalPrompt& prompt, size_t target_index, const std::vector<EvalSample>& samples,
+                                     const std::vector<bool>& carried) {
   SelectivityTarget t;
   t.prompt = prompt;
   t.target_index = target_index;
@@ -25,9 +26,14 @@ SelectivityTarget selectivity_target(const EvalPrompt& prompt, size_t target_ind
     lp += std::fabs(t.by_region.peak[g].rho);
     lc += std::fabs(t.by_region.collective[g].rho);
     ++others;
+    if (g < carried.size() && carried[g]) continue;
+    t.uncarried_peak += std::fabs(t.by_region.peak[g].rho);
+    t.uncarried_collective += std::fabs(t.by_region.collective[g].rho);
+    ++t.free_regions;
   }
   t.leak_peak = others ? lp / others : 0;
   t.leak_collective = others ? lc / others : 0;
+  if (t.free_regions) t.uncarried_peak /= t.free_regions, t.uncarried_collective /= t.free_regions;
   if (!samples.empty()) {
     double lo = samples[0].scale, hi = samples[0].scale;
     for (const auto& s : samples) lo = std::min(lo, s.scale), hi = std::max(hi, s.scale);
@@ -54,7 +60,13 @@ Selectivity summarise_selectivity(std::vector<SelectivityTarget> targets) {
   s.targets = std::move(targets);
   if (s.targets.empty()) return s;
   double cp = 0, cc = 0;
+  int with_free = 0;
   for (const auto& t : s.targets) {
+    if (t.free_regions) {
+      s.uncarried_peak += t.uncarried_peak;
+      s.uncarried_collective += t.uncarried_collective;
+      ++with_free;
+    }
     s.target_peak_rho += t.by_region.peak[t.target_index].rho;
     s.target_collective_rho += t.by_region.collective[t.target_index].rho;
     s.leak_peak += t.leak_peak;
@@ -70,6 +82,7 @@ Selectivity summarise_selectivity(std::vector<SelectivityTarget> targets) {
   s.target_collective_rho /= n;
   s.leak_peak /= n;
   s.leak_collective /= n;
+  if (with_free) s.uncarried_peak /= with_free, s.uncarried_collective /= with_free;
   s.controlled_peak_pct = 100 * cp / n;
   s.controlled_collective_pct = 100 * cc / n;
   s.gain_peak /= n;
@@ -82,7 +95,8 @@ std::string Selectivity::to_json() const {
   std::ostringstream os;
   os.precision(10);
   os << "{\"summary\":{\"target_peak_rho\":" << target_peak_rho << ",\"target_collective_rho\":" << target_collective_rho
-     << ",\"leakage_peak\":" << leak_peak << ",\"leakage_collective\":" << leak_collective << ",\"controlled_peak_pct\":" << controlled_peak_pct
+     << ",\"leakage_peak\":" << leak_peak << ",\"leakage_collective\":" << leak_collective << ",\"leakage_uncarried_peak\":" << uncarried_peak
+     << ",\"leakage_uncarried_collective\":" << uncarried_collective << ",\"controlled_peak_pct\":" << controlled_peak_pct
      << ",\"controlled_collective_pct\":" << controlled_collective_pct << ",\"gain_peak\":" << gain_peak << ",\"gain_collective\":" << gain_collective
      << ",\"requested_gain\":" << requested_gain << ",\"targets\":" << targets.size() << "},\"per_target\":[";
   for (size_t i = 0; i < targets.size(); ++i) {
@@ -90,7 +104,8 @@ std::string Selectivity::to_json() const {
     os << (i ? ",\n" : "\n") << "{\"prompt\":" << json_string(t.prompt.text) << ",\"category\":" << json_string(t.prompt.category)
        << ",\"target\":" << json_string(t.target) << ",\"peak\":" << spearman_json(t.by_region.peak[t.target_index])
        << ",\"collective\":" << spearman_json(t.by_region.collective[t.target_index]) << ",\"leakage_peak\":" << t.leak_peak
-       << ",\"leakage_collective\":" << t.leak_collective << ",\"gain_peak\":" << t.gain_peak << ",\"gain_collective\":" << t.gain_collective
+       << ",\"leakage_collective\":" << t.leak_collective << ",\"leakage_uncarried_peak\":" << t.uncarried_peak
+       << ",\"leakage_uncarried_collective\":" << t.uncarried_collective << ",\"free_regions\":" << t.free_regions << ",\"gain_peak\":" << t.gain_peak << ",\"gain_collective\":" << t.gain_collective
        << ",\"requested_gain\":" << t.requested_gain << ",\"peak_rho_by_region\":{";
     for (size_t g = 0; g < t.by_region.regions.size(); ++g)
       os << (g ? "," : "") << json_string(t.by_region.regions[g]) << ":" << t.by_region.peak[g].rho;

@@ -18,6 +18,10 @@ struct SelectivityTarget {
   size_t target_index = 0;
   PromptConsistency by_region;  // every region's Spearman against the target's scale
   double leak_peak = 0, leak_collective = 0;
+  // The same over the regions that do not ride on the target (see region_tree.h): what a purely
+  // local change of the target would leave at 0. free_regions counts them (none for the root).
+  double uncarried_peak = 0, uncarried_collective = 0;
+  int free_regions = 0;
   // The target's seed-mean effort at the largest scale over that at the smallest (0 if that is 0),
   // beside what was asked (largest / smallest scale: 1.3 / 0.7 = 1.86).
   double gain_peak = 0, gain_collective = 0, requested_gain = 0;
@@ -27,13 +31,16 @@ struct Selectivity {
   std::vector<SelectivityTarget> targets;
   double target_peak_rho = 0, target_collective_rho = 0;  // means over targets
   double leak_peak = 0, leak_collective = 0;              // means over targets
+  double uncarried_peak = 0, uncarried_collective = 0;    // means over targets with free regions
   double controlled_peak_pct = 0, controlled_collective_pct = 0;  // targets with p < 0.05, rho > 0.5
   double gain_peak = 0, gain_collective = 0, requested_gain = 0;  // means over targets
   std::string to_json() const;
 };
 
-/// The statistics of one target's samples (scale = the target's scale).
-SelectivityTarget selectivity_target(const EvalPrompt& prompt, size_t target_index, const std::vector<EvalSample>& samples);
+/// The statistics of one target's samples (scale = the target's scale). `carried[g]`: region g
+/// rides on the target (empty: none does).
+SelectivityTarget selectivity_target(const EvalPrompt& prompt, size_t target_index, const std::vector<EvalSample>& samples,
+                                     const std::vector<bool>& carried = {});
 
 /// Means and shares over every target.
 Selectivity summarise_selectivity(std::vector<SelectivityTarget> targets);

@@ -1,6 +1,7 @@
 #include "framework/eval/selectivity_protocol.h"
 
 #include "framework/eval/sampling_protocol.h"
+#include "framework/motion/region_tree.h"
 
 namespace effort {
 
@@ -31,8 +32,14 @@ Selectivity run_selectivity(RunSampler& sampler, const std::vector<EvalPrompt>& 
   sample_all(sampler, requests, o.batch, "selectivity", [&](size_t i, const SampleResult& r) {
     samples[jobs[i].target].push_back({jobs[i].scale, jobs[i].seed, r.measured, {}});
   });
+  const SkeletonDef& sk = SkeletonDef::builtin();
+  const Grouping& grouping = sk.grouping("smpl22_regions");
+  // Regions named otherwise than the built-in grouping's: nothing is known to ride on anything.
+  const auto carried = regions == grouping.group_names ? carried_regions(sk, grouping) : std::vector<std::vector<bool>>{};
   std::vector<SelectivityTarget> targets;
-  for (size_t k = 0; k < groups.size(); ++k) targets.push_back(selectivity_target(prompts[groups[k].first], groups[k].second, samples[k]));
+  for (size_t k = 0; k < groups.size(); ++k)
+    targets.push_back(selectivity_target(prompts[groups[k].first], groups[k].second, samples[k],
+                                         groups[k].second < carried.size() ? carried[groups[k].second] : std::vector<bool>{}));
   return summarise_selectivity(std::move(targets));
 }
 

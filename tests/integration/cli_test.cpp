@@ -148,6 +148,23 @@ TEST(Cli, BadInputsFailWithClearMessages) {
   EXPECT_EQ(run_cli("frobnicate", &out), 2);
   EXPECT_EQ(run_cli("data prepare --source " + (d / "empty") + " --out " + (d / "o"), &out), 1);
   EXPECT_TRUE(contains(out, "does not exist")) << out;
+  EXPECT_EQ(run_cli("eval selectivity-reference --source " + test::samples() + " --contents walk,moonwalk --out " + (d / "r"), &out), 1);
+  EXPECT_TRUE(contains(out, "no clip with content 'moonwalk'")) << out;
+  EXPECT_EQ(run_cli("eval selectivity-reference --source " + test::samples() + " --frames 9000 --contents walk --out " + (d / "r"), &out), 1);
+  EXPECT_TRUE(contains(out, "too short for --frames 9000")) << out;
+}
+
+TEST(Cli, SelectivityReferenceOnRealClips) {
+  test::TempDir d;
+  std::string out;
+  ASSERT_EQ(run_cli("eval selectivity-reference --source " + test::samples() + " --contents wave-both-hands,walk --per-content 1 --frames 60 --out " +
+                        (d / "r"),
+                    &out),
+            0)
+      << out;
+  EXPECT_TRUE(contains(out, "(14 clip x region targets)")) << out;
+  EXPECT_TRUE(contains(out, "leakage into regions not riding on the target: peak 0.000, collective 0.000")) << out;
+  EXPECT_TRUE(std::filesystem::exists((d / "r") + "/selectivity-reference.json"));
 }
 
 TEST(Cli, DataPrepareAndInfoOnRealClips) {

@@ -48,6 +48,26 @@ TEST(Selectivity, TargetRhoAndLeakage) {
   EXPECT_THROW(selectivity_target({"x", "y"}, 9, samples), Error);
 }
 
+TEST(Selectivity, UncarriedLeakageLeavesOutTheRegionsRidingOnTheTarget) {
+  // As above: region 0 rises with the target (|rho| 1), region 2 falls (1), region 3 is constant
+  // (0). With region 0 riding on the target, only regions 2 and 3 count: (1 + 0) / 2.
+  std::vector<EvalSample> samples;
+  for (double s : {0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3}) samples.push_back({s, 0, table({0.5 * s, s, 1 / s, 0.2}, {s, s, 1, 0.2}), {}});
+  SelectivityTarget t = selectivity_target({"a person kicks", "lower"}, 1, samples, {true, false, false, false});
+  EXPECT_EQ(t.free_regions, 2);
+  EXPECT_NEAR(t.uncarried_peak, 0.5, 1e-12);
+  EXPECT_NEAR(t.uncarried_collective, 0.0, 1e-12);
+  EXPECT_NEAR(t.leak_peak, 2.0 / 3, 1e-12);  // the plain leakage still counts every other region
+  // A target everything rides on has no free region and is left out of the summary's mean.
+  SelectivityTarget all = selectivity_target({"a person kicks", "lower"}, 1, samples, {true, false, true, true});
+  EXPECT_EQ(all.free_regions, 0);
+  Selectivity s = summarise_selectivity({t, all});
+  EXPECT_NEAR(s.uncarried_peak, 0.5, 1e-12);
+  YAML::Node j = YAML::Load(s.to_json());
+  EXPECT_NEAR(j["summary"]["leakage_uncarried_peak"].as<double>(), 0.5, 1e-9);
+  EXPECT_EQ(j["per_target"][1]["free_regions"].as<int>(), 0);
+}
+
 TEST(Selectivity, GainIsTheSeedMeanAtTheLargestScaleOverTheSmallest) {
   // Two seeds per scale; the target (region 1) has peak 0.02 / 0.04 at 0.7 (mean 0.03) and
   // 0.05 / 0.07 at 1.3 (mean 0.06): gain 2.0 against the asked 1.3 / 0.7. Collective: 1 and 1.5.

@@ -1,6 +1,8 @@
 // effort eval consistency | selectivity | effort-mae | modulation --run DIR --out OUT [...]
 // effort eval report --sweep DIR [--json]
+#include <algorithm>
 #include <cstdio>
+#include <map>
 #include <filesystem>
 
 #include "framework/core/error.h"
@@ -11,6 +13,9 @@
 #include "framework/eval/modulation_protocol.h"
 #include "framework/eval/report.h"
 #include "framework/eval/selectivity_protocol.h"
+#include "framework/eval/selectivity_reference.h"
+#include "framework/data/clip_source.h"
+#include "framework/data/prepare.h"
 #include "framework/eval/trend_plot.h"
 #include "framework/motion/npy.h"
 #include "tools/effort/command.h"
@@ -73,6 +78,26 @@ int run_consistency_cmd(const std::vector<std::string>& argv) {
   return 0;
 }
 
+/// The summary lines of a selectivity result (a model's or real motion's); `unit`: what a target pairs with a region.
+void print_selectivity(const Selectivity& s, const char* unit) {
+  std::printf("one region scaled 0.7 .. 1.3, the others at 1 (%zu %s x region targets):\n", s.targets.size(), unit);
+  std::printf("  target rho: peak %.3f, collective %.3f; controlled (p < 0.05, rho > 0.5): peak %.1f %%, collective %.1f %%\n", s.target_peak_rho,
+              s.target_collective_rho, s.controlled_peak_pct, s.controlled_collective_pct);
+  std::printf("  leakage (mean |rho| of the other regions): peak %.3f, collective %.3f\n", s.leak_peak, s.leak_collective);
+  std::printf("  leakage into regions not riding on the target: peak %.3f, collective %.3f\n", s.uncarried_peak, s.uncarried_collective);
+  std::printf("  gain of the target, largest over smallest scale: peak x%.2f, collective x%.2f (asked x%.2f)\n", s.gain_peak, s.gain_collective,
+              s.requested_gain);
+  std::printf("  %-14s %12s %12s %12s\n", "target", "rho peak", "leak peak", "gain peak");
+  const size_t n = s.targets.empty() ? 0 : s.targets[0].by_region.regions.size();
+  for (size_t g = 0; g < n; ++g) {
+    double rho = 0, leak = 0, gain = 0;
+    int k = 0;
+    for (const auto& t : s.targets)
+      if (t.target_index == g) rho += t.by_region.peak[g].rho, leak += t.leak_peak, gain += t.gain_peak, ++k;
+    if (k) std::printf("  %-14s %12.3f %12.3f %12.2f\n", s.targets[0].by_region.regions[g].c_str(), rho / k, leak / k, gain / k);
+  }
+}
+
 int run_selectivity_cmd(const std::vector<std::string>& argv) {
   Args args(argv, kProtocolFlags, {"json"}, "eval selectivity");
   set_torch_threads(args.integer("threads", 0, 0, 1024));
@@ -85,12 +110,36 @@ int run_selectivity_cmd(const std::vector<std::string>& argv) {
   Selectivity s = run_selectivity(sampler, prompts, o);
   write_result(args, "selectivity", s.to_json());
   if (args.has("json")) return 0;
-  std::printf("one region scaled 0.7 .. 1.3, the others at 1 (%zu prompt x region targets):\n", s.targets.size());
-  std::printf("  target rho: peak %.3f, collective %.3f; controlled (p < 0.05, rho > 0.5): peak %.1f %%, collective %.1f %%\n", s.target_peak_rho,
-              s.target_collective_rho, s.controlled_peak_pct, s.controlled_collective_pct);
-  std::printf("  leakage (mean |rho| of the other regions): peak %.3f, collective %.3f\n", s.leak_peak, s.leak_collective);
-  std::printf("  gain of the target, largest over smallest scale: peak x%.2f, collective x%.2f (asked x%.2f)\n", s.gain_peak, s.gain_collective,
-              s.requested_gain);
+  print_selectivity(s, "prompt");
+  return 0;
+}
+
+int run_selectivity_reference_cmd(const std::vector<std::string>& argv) {
+  Args args(argv, {"source", "contents", "per-content", "frames", "preset", "out"}, {"json"}, "eval selectivity-reference");
+  args.require("out");
+  const std::string source = args.get("source", shared_dir() + "/data/bandai-namco");
+  const auto contents = split(args.get("contents", "walk,wave-both-hands,punch"), ',');
+  const int per_content = args.integer("per-content", 3, 1, 1000);
+  SelectivityReferenceOptions o;
+  o.frames = args.integer("frames", 120, 2, 10000);
+  o.preset = args.get("preset", o.preset);
+  std::map<std::string, int> taken;
+  std::vector<ClipFile> clips;
+  for_each_clip(source, [&](ClipFile&& f) {
+    const std::string content = labels_from_name(f.name).content;
+    if (std::find(contents.begin(), contents.end(), content) == contents.end() || taken[content] >= per_content) return;
+    ++taken[content];
+    clips.push_back(std::move(f));
+  });
+  for (const auto& c : contents)
+    if (!taken[c]) throw Error(ErrorCode::kNotFound, source, "no clip with content '" + c + "' (--contents)");
+  log::info("selectivity reference: ", clips.size(), " real clips x 7 target regions x ", o.scales.size(), " paces, first ", o.frames, " frames");
+  int skipped = 0;
+  Selectivity s = real_motion_selectivity(clips, o, &skipped);
+  if (skipped) log::warn(skipped, " clip(s) shorter than ", o.frames, " frames at the largest pace were left out");
+  if (s.targets.empty()) throw Error(ErrorCode::kInvalidArgument, source, "every chosen clip is too short for --frames " + std::to_string(o.frames));
+  write_result(args, "selectivity-reference", s.to_json());
+  if (!args.has("json")) print_selectivity(s, "clip");
   return 0;
 }
 
@@ -158,6 +207,13 @@ EFFORT_COMMAND("eval selectivity", "one region's effort scaled, the others at 1:
                std::string("effort eval selectivity --run DIR --out OUT [--seeds 1] [--steps 50] [--frames 120] [--prompts experiments/eval/prompts.yaml]\n"
                            "       [--batch 8] [--threads N] [--json]\n\n  Writes OUT/selectivity.json.\n") + kCommon,
                run_selectivity_cmd);
+EFFORT_COMMAND("eval selectivity-reference",
+               "selectivity of real mocap under purely local control: each clip's target region replays its own motion at the scales",
+               "effort eval selectivity-reference --out OUT [--source ../shared/data/bandai-namco] [--contents walk,wave-both-hands,punch]\n"
+               "       [--per-content 3] [--frames 120] [--preset bandai] [--json]\n\n"
+               "  The leakage that world-space effort implies when nothing but the target's own joints change (regions riding on it\n"
+               "  follow): the floor for `eval selectivity`. Writes OUT/selectivity-reference.json.",
+               run_selectivity_reference_cmd);
 EFFORT_COMMAND("eval effort-mae", "effort metric MAE (paper S2-B1): test clips generated from their own caption, length and effort",
                std::string("effort eval effort-mae --run DIR --out OUT [--split test] [--limit N] [--no-augmented] [--data DIR] [--seeds 1] [--steps 50]\n"
                            "       [--batch 8] [--threads N] [--json]\n\n"

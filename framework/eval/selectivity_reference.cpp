@@ -1,0 +1,57 @@
+#include "framework/eval/selectivity_reference.h"
+
+#include <algorithm>
+
+#include "framework/core/error.h"
+#include "framework/data/prepare.h"
+#include "framework/motion/bvh.h"
+#include "framework/motion/effort_metrics.h"
+#include "framework/motion/region_hold.h"
+#include "framework/motion/region_tree.h"
+#include "framework/motion/region_warp.h"
+#include "framework/motion/retarget.h"
+#include "framework/motion/speed_augment.h"
+
+namespace effort {
+
+Selectivity real_motion_selectivity(const std::vector<ClipFile>& clips, const SelectivityReferenceOptions& o, int* skipped) {
+  if (o.scales.size() < 2) throw Error(ErrorCode::kInvalidArgument, "selectivity reference", "needs at least two scales");
+  for (double s : o.scales)
+    if (!(s >= 0.25 && s <= 4)) throw Error(ErrorCode::kInvalidArgument, "selectivity reference", "scales must be in [0.25, 4], got " + std::to_string(s));
+  if (o.frames < 2) throw Error(ErrorCode::kInvalidArgument, "selectivity reference", "--frames must be at least 2");
+  const SkeletonDef& sk = SkeletonDef::builtin();
+  const Grouping& g = sk.grouping("smpl22_regions");
+  const auto carried = carried_regions(sk, g);
+  const std::string preset = preset_yaml(o.preset);
+  std::vector<SelectivityTarget> targets;
+  int short_clips = 0;
+  for (const auto& clip : clips) {
+    Bvh bvh = parse_bvh(clip.text, clip.origin + ":" + clip.name);
+    RetargetMap map = RetargetMap::resolve(preset, o.preset, sk, bvh);
+    auto owners = bvh_region_owners(bvh, map, g);
+    const EvalPrompt prompt{clip.name, labels_from_name(clip.name).content};
+    std::vector<std::vector<EvalSample>> by_target(g.groups.size());
+    bool too_short = false;
+    for (size_t target = 0; target < g.groups.size() && !too_short; ++target)
+      for (double s : o.scales) {
+        std::vector<double> pace(g.groups.size(), 1.0);
+        pace[target] = s;
+        Joints j = resample(map.apply(warp_regions(bvh, owners, pace).forward_kinematics()), bvh.fps(), 20);
+        if (j.frames < o.frames + 1) {
+          too_short = true;
+          break;
+        }
+        by_target[target].push_back({s, 0, compute_effort(j.slice(0, o.frames + 1), g), {}});
+      }
+    if (too_short) {
+      ++short_clips;
+      continue;
+    }
+    for (size_t target = 0; target < g.groups.size(); ++target)
+      targets.push_back(selectivity_target(prompt, target, by_target[target], carried[target]));
+  }
+  if (skipped) *skipped = short_clips;
+  return summarise_selectivity(std::move(targets));
+}
+
+}  // namespace effort

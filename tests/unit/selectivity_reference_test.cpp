@@ -1,0 +1,81 @@
+// Which regions ride on which, and selectivity measured on real mocap under purely local control.
+#include <gtest/gtest.h>
+
+#include <yaml-cpp/yaml.h>
+
+#include "framework/core/error.h"
+#include "framework/core/strings.h"
+#include "framework/eval/selectivity_reference.h"
+#include "framework/motion/region_tree.h"
+#include "tests/test_support.h"
+
+namespace effort {
+namespace {
+
+const SkeletonDef& sk() { return SkeletonDef::builtin(); }
+const Grouping& regions() { return sk().grouping("smpl22_regions"); }
+size_t region(const std::string& name) { return static_cast<size_t>(regions().index(name)); }
+
+TEST(RegionTree, ArmsAndHeadRideOnTheSpineAndEverythingOnThePelvis) {
+  auto c = carried_regions(sk(), regions());
+  ASSERT_EQ(c.size(), 7u);
+  for (size_t b = 0; b < 7; ++b) EXPECT_EQ(c[region("root")][b], b != region("root")) << b;
+  for (const char* r : {"left_upper", "right_upper", "head"}) EXPECT_TRUE(c[region("spine")][region(r)]) << r;
+  for (const char* r : {"root", "left_lower", "right_lower"}) EXPECT_FALSE(c[region("spine")][region(r)]) << r;
+  // Limbs and the head are leaves: nothing rides on them, and nothing rides on itself.
+  for (const char* a : {"left_lower", "right_lower", "left_upper", "right_upper", "head"})
+    for (size_t b = 0; b < 7; ++b) EXPECT_FALSE(c[region(a)][b]) << a << " " << b;
+}
+
+ClipFile sample(const std::string& name) { return {name, test::samples(), read_file(test::samples() + "/" + name)}; }
+
+TEST(SelectivityReference, ALocalChangeLeavesEveryRegionNotRidingOnTheTargetExactlyAsItWas) {
+  SelectivityReferenceOptions o;
+  o.frames = 60;
+  int skipped = -1;
+  Selectivity s = real_motion_selectivity({sample("dataset-2_wave-both-hands_normal_001.bvh"), sample("dataset-2_walk_normal_001.bvh")}, o, &skipped);
+  EXPECT_EQ(skipped, 0);
+  ASSERT_EQ(s.targets.size(), 14u);
+  EXPECT_EQ(s.uncarried_peak, 0);  // constant effort: undefined rho, reported 0
+  EXPECT_EQ(s.uncarried_collective, 0);
+  for (const auto& t : s.targets) {
+    EXPECT_EQ(t.free_regions, t.target == "root" ? 0 : t.target == "spine" ? 3 : 6) << t.target;
+    EXPECT_NEAR(t.requested_gain, 1.3 / 0.7, 1e-12);
+  }
+  // Waving in place: the waving arms follow their own pace exactly in rank, and gain about what
+  // the pace asks; the pelvis carries the whole body with it.
+  for (const auto& t : s.targets) {
+    if (!starts_with(t.prompt.text, "dataset-2_wave")) continue;
+    if (t.target == "left_upper" || t.target == "right_upper") {
+      EXPECT_GT(t.by_region.peak[t.target_index].rho, 0.9) << t.target;
+      EXPECT_GT(t.gain_peak, 1.4) << t.target;
+      EXPECT_EQ(t.leak_peak, 0) << t.target;
+    }
+    if (t.target == "root") EXPECT_GT(t.leak_peak, 0.5);
+  }
+  YAML::Node j = YAML::Load(s.to_json());
+  EXPECT_EQ(j["summary"]["leakage_uncarried_peak"].as<double>(), 0);
+  EXPECT_EQ(j["per_target"][0]["free_regions"].as<int>(), 0);
+}
+
+TEST(SelectivityReference, ShortClipsAreSkippedAndBadOptionsRejected) {
+  SelectivityReferenceOptions o;
+  o.frames = 5000;
+  int skipped = 0;
+  Selectivity s = real_motion_selectivity({sample("dataset-2_walk_normal_001.bvh")}, o, &skipped);
+  EXPECT_EQ(skipped, 1);
+  EXPECT_TRUE(s.targets.empty());
+  o.frames = 60;
+  o.scales = {1.0};
+  EXPECT_NE(test::error_of([&] { real_motion_selectivity({}, o); }).find("at least two scales"), std::string::npos);
+  o.scales = {0.7, 9.0};
+  EXPECT_NE(test::error_of([&] { real_motion_selectivity({}, o); }).find("scales must be in [0.25, 4]"), std::string::npos);
+  o.scales = {0.7, 1.3};
+  ClipFile broken = sample("dataset-2_walk_normal_001.bvh");
+  broken.text = broken.text.substr(0, broken.text.size() / 2);
+  std::string m = test::error_of([&] { real_motion_selectivity({broken}, o); });
+  EXPECT_NE(m.find("dataset-2_walk_normal_001.bvh"), std::string::npos) << m;
+}
+
+}  // namespace
+}  // namespace effort
