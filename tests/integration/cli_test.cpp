@@ -171,7 +171,7 @@ TEST(Cli, DataPrepareAndInfoOnRealClips) {
   test::TempDir d;
   std::string out;
   ASSERT_EQ(run_cli("data prepare --source " + test::samples() + " --out " + (d / "bn") + " --no-augment", &out), 0) << out;
-  EXPECT_TRUE(contains(out, "clips read 12, used 11; motions written 12 (+0 augmented, +0 held still)")) << out;
+  EXPECT_TRUE(contains(out, "clips read 12, used 11; motions written 12 (+0 augmented, +0 held still, +0 region-warped)")) << out;
   EXPECT_TRUE(contains(out, "1 x shorter than 40 frames at 20 fps")) << out;
   EXPECT_TRUE(contains(out, "left_upper")) << out;
   ASSERT_EQ(run_cli("data info --root " + (d / "bn") + " --split all", &out), 0) << out;
