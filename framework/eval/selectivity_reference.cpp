@@ -18,7 +18,9 @@ Selectivity real_motion_selectivity(const std::vector<ClipFile>& clips, const Se
   if (o.scales.size() < 2) throw Error(ErrorCode::kInvalidArgument, "selectivity reference", "needs at least two scales");
   for (double s : o.scales)
     if (!(s >= 0.25 && s <= 4)) throw Error(ErrorCode::kInvalidArgument, "selectivity reference", "scales must be in [0.25, 4], got " + std::to_string(s));
-  if (o.frames < 2) throw Error(ErrorCode::kInvalidArgument, "selectivity reference", "--frames must be at least 2");
+  if (o.min_frames < 2 || o.frames < o.min_frames)
+    throw Error(ErrorCode::kInvalidArgument, "selectivity reference", "need 2 <= min frames <= --frames, got " + std::to_string(o.min_frames) + ", " +
+                                                                          std::to_string(o.frames));
   const SkeletonDef& sk = SkeletonDef::builtin();
   const Grouping& g = sk.grouping("smpl22_regions");
   const auto carried = carried_regions(sk, g);
@@ -30,23 +32,26 @@ Selectivity real_motion_selectivity(const std::vector<ClipFile>& clips, const Se
     RetargetMap map = RetargetMap::resolve(preset, o.preset, sk, bvh);
     auto owners = bvh_region_owners(bvh, map, g);
     const EvalPrompt prompt{clip.name, labels_from_name(clip.name).content};
-    std::vector<std::vector<EvalSample>> by_target(g.groups.size());
-    bool too_short = false;
-    for (size_t target = 0; target < g.groups.size() && !too_short; ++target)
+    // Every pace of every target, then one window for all: the first `frames` frames, or fewer
+    // where the clip at its fastest pace is shorter (the generated motions' length is a choice,
+    // and most real clips are shorter than 120 frames at x1.3).
+    std::vector<std::vector<Joints>> warped(g.groups.size());
+    int shortest = o.frames + 1;
+    for (size_t target = 0; target < g.groups.size(); ++target)
       for (double s : o.scales) {
         std::vector<double> pace(g.groups.size(), 1.0);
         pace[target] = s;
-        Joints j = resample(map.apply(warp_regions(bvh, owners, pace).forward_kinematics()), bvh.fps(), 20);
-        if (j.frames < o.frames + 1) {
-          too_short = true;
-          break;
-        }
-        by_target[target].push_back({s, 0, compute_effort(j.slice(0, o.frames + 1), g), {}});
+        warped[target].push_back(resample(map.apply(warp_regions(bvh, owners, pace).forward_kinematics()), bvh.fps(), 20));
+        shortest = std::min(shortest, warped[target].back().frames);
       }
-    if (too_short) {
+    if (shortest - 1 < o.min_frames) {
       ++short_clips;
       continue;
     }
+    std::vector<std::vector<EvalSample>> by_target(g.groups.size());
+    for (size_t target = 0; target < g.groups.size(); ++target)
+      for (size_t k = 0; k < o.scales.size(); ++k)
+        by_target[target].push_back({o.scales[k], 0, compute_effort(warped[target][k].slice(0, shortest), g), {}});
     for (size_t target = 0; target < g.groups.size(); ++target)
       targets.push_back(selectivity_target(prompt, target, by_target[target], carried[target]));
   }

@@ -150,8 +150,8 @@ TEST(Cli, BadInputsFailWithClearMessages) {
   EXPECT_TRUE(contains(out, "does not exist")) << out;
   EXPECT_EQ(run_cli("eval selectivity-reference --source " + test::samples() + " --contents walk,moonwalk --out " + (d / "r"), &out), 1);
   EXPECT_TRUE(contains(out, "no clip with content 'moonwalk'")) << out;
-  EXPECT_EQ(run_cli("eval selectivity-reference --source " + test::samples() + " --frames 9000 --contents walk --out " + (d / "r"), &out), 1);
-  EXPECT_TRUE(contains(out, "too short for --frames 9000")) << out;
+  EXPECT_EQ(run_cli("eval selectivity-reference --source " + test::samples() + " --contents dash --out " + (d / "r"), &out), 1);
+  EXPECT_TRUE(contains(out, "every chosen clip is shorter than 40 frames at the largest pace")) << out;
 }
 
 TEST(Cli, SelectivityReferenceOnRealClips) {

@@ -60,11 +60,13 @@ TEST(SelectivityReference, ALocalChangeLeavesEveryRegionNotRidingOnTheTargetExac
 
 TEST(SelectivityReference, ShortClipsAreSkippedAndBadOptionsRejected) {
   SelectivityReferenceOptions o;
-  o.frames = 5000;
   int skipped = 0;
-  Selectivity s = real_motion_selectivity({sample("dataset-2_walk_normal_001.bvh")}, o, &skipped);
+  // 13 frames at 20 fps: under the 40 frames a motion needs.
+  Selectivity s = real_motion_selectivity({sample("dataset-1_dash_normal_001.bvh")}, o, &skipped);
   EXPECT_EQ(skipped, 1);
   EXPECT_TRUE(s.targets.empty());
+  o.frames = 20;
+  EXPECT_NE(test::error_of([&] { real_motion_selectivity({}, o); }).find("need 2 <= min frames <= --frames"), std::string::npos);
   o.frames = 60;
   o.scales = {1.0};
   EXPECT_NE(test::error_of([&] { real_motion_selectivity({}, o); }).find("at least two scales"), std::string::npos);

@@ -121,7 +121,7 @@ int run_selectivity_reference_cmd(const std::vector<std::string>& argv) {
   const auto contents = split(args.get("contents", "walk,wave-both-hands,punch"), ',');
   const int per_content = args.integer("per-content", 3, 1, 1000);
   SelectivityReferenceOptions o;
-  o.frames = args.integer("frames", 120, 2, 10000);
+  o.frames = args.integer("frames", 120, o.min_frames, 10000);
   o.preset = args.get("preset", o.preset);
   std::map<std::string, int> taken;
   std::vector<ClipFile> clips;
@@ -133,11 +133,12 @@ int run_selectivity_reference_cmd(const std::vector<std::string>& argv) {
   });
   for (const auto& c : contents)
     if (!taken[c]) throw Error(ErrorCode::kNotFound, source, "no clip with content '" + c + "' (--contents)");
-  log::info("selectivity reference: ", clips.size(), " real clips x 7 target regions x ", o.scales.size(), " paces, first ", o.frames, " frames");
+  log::info("selectivity reference: ", clips.size(), " real clips x 7 target regions x ", o.scales.size(), " paces, first ", o.frames,
+            " frames (fewer where a clip is shorter at x", fixed(o.scales.back(), 1), ")");
   int skipped = 0;
   Selectivity s = real_motion_selectivity(clips, o, &skipped);
-  if (skipped) log::warn(skipped, " clip(s) shorter than ", o.frames, " frames at the largest pace were left out");
-  if (s.targets.empty()) throw Error(ErrorCode::kInvalidArgument, source, "every chosen clip is too short for --frames " + std::to_string(o.frames));
+  if (skipped) log::warn(skipped, " clip(s) shorter than ", o.min_frames, " frames at the largest pace were left out");
+  if (s.targets.empty()) throw Error(ErrorCode::kInvalidArgument, source, "every chosen clip is shorter than " + std::to_string(o.min_frames) + " frames at the largest pace");
   write_result(args, "selectivity-reference", s.to_json());
   if (!args.has("json")) print_selectivity(s, "clip");
   return 0;
@@ -211,6 +212,7 @@ EFFORT_COMMAND("eval selectivity-reference",
                "selectivity of real mocap under purely local control: each clip's target region replays its own motion at the scales",
                "effort eval selectivity-reference --out OUT [--source ../shared/data/bandai-namco] [--contents walk,wave-both-hands,punch]\n"
                "       [--per-content 3] [--frames 120] [--preset bandai] [--json]\n\n"
+               "  Each clip is measured over its first --frames frames, or fewer where it is shorter at the largest scale.\n"
                "  The leakage that world-space effort implies when nothing but the target's own joints change (regions riding on it\n"
                "  follow): the floor for `eval selectivity`. Writes OUT/selectivity-reference.json.",
                run_selectivity_reference_cmd);
