@@ -101,20 +101,8 @@ class Preparer {
   explicit Preparer(const PrepareOptions& o)
       : opt_(o), sk_(SkeletonDef::builtin(o.skeleton)), grouping_(sk_.grouping(o.grouping)) {
     preset_yaml_ = preset_yaml(o.preset, &preset_source_);
-    for (const auto& name : o.still_regions) {
-      auto it = std::find(grouping_.group_names.begin(), grouping_.group_names.end(), name);
-      if (it == grouping_.group_names.end())
-        throw Error(ErrorCode::kInvalidArgument, "data prepare", "--still-regions: no region '" + name + "' in grouping '" +
-                                                                     grouping_.name + "'" + did_you_mean(name, grouping_.group_names));
-      still_.push_back(static_cast<int>(it - grouping_.group_names.begin()));
-    }
-    for (const auto& name : o.warp_regions) {
-      auto it = std::find(grouping_.group_names.begin(), grouping_.group_names.end(), name);
-      if (it == grouping_.group_names.end())
-        throw Error(ErrorCode::kInvalidArgument, "data prepare", "--warp-regions: no region '" + name + "' in grouping '" +
-                                                                     grouping_.name + "'" + did_you_mean(name, grouping_.group_names));
-      warp_.push_back(static_cast<int>(it - grouping_.group_names.begin()));
-    }
+    still_ = region_indices(o.still_regions, "--still-regions");
+    if (o.augment && o.warp_copies > 0) warp_ = region_indices(o.warp_regions, "--warp-regions");
   }
 
   ClipResult process(const ClipFile& file) const {
@@ -165,11 +153,11 @@ class Preparer {
           const double skate = foot_skate(warped, sk_), skate0 = foot_skate(same, sk_), bones = bone_length_excess(warped, joints, sk_);
           log::debug("region-warped copy ", k + 1, " of ", r.clip, ": foot skate ", skate, " m/frame (original ", skate0,
                      "), bone length excess ", bones, " m");
-          if (skate > kSkateRatio * skate0 + kSkateSlack) {
+          if (!(skate <= kSkateRatio * skate0 + kSkateSlack)) {
             r.variant_skips["region-warped copy whose feet slide more than the original's"]++;
             continue;
           }
-          if (bones > kBoneSlack) {
+          if (!(bones <= kBoneSlack)) {
             r.variant_skips["region-warped copy whose bones change length"]++;
             continue;
           }
@@ -256,6 +244,7 @@ class Preparer {
     std::seed_seq seq(key.begin(), key.end());
     std::mt19937_64 rng(seq);
     rng.discard(opt_.seed % 1024);
+    // libstdc++'s distribution (the one of Debian's toolchain): the data in the README's runs came from it.
     std::uniform_real_distribution<double> log_pace(std::log(kMinWarp), std::log(kMaxWarp));
     auto pace = [&](bool faster) { double s = std::exp(log_pace(rng)); return faster ? s : 1 / s; };
     const size_t regions = grouping_.group_names.size();
@@ -272,6 +261,20 @@ class Preparer {
       sets.push_back(two);
     }
     return sets;
+  }
+
+  /// Region names -> indices into the grouping, each once, in the order given.
+  std::vector<int> region_indices(const std::vector<std::string>& names, const std::string& flag) const {
+    std::vector<int> out;
+    for (const auto& name : names) {
+      auto it = std::find(grouping_.group_names.begin(), grouping_.group_names.end(), name);
+      if (it == grouping_.group_names.end())
+        throw Error(ErrorCode::kInvalidArgument, "data prepare", flag + ": no region '" + name + "' in grouping '" + grouping_.name + "'" +
+                                                                     did_you_mean(name, grouping_.group_names));
+      const int k = static_cast<int>(it - grouping_.group_names.begin());
+      if (std::find(out.begin(), out.end(), k) == out.end()) out.push_back(k);
+    }
+    return out;
   }
 
   std::string fmt_fps() const {

@@ -16,6 +16,9 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
   Config cfg = sampler.config();
   cfg.set("data.split", YAML::Node(o.split), Source{"effort-mae"});
   cfg.set("data.augmented", YAML::Node(o.augmented), Source{"effort-mae"});
+  // The paper's test split is augmented by speed variants; region-warped copies exist only in data
+  // prepared for issue 12, and scoring them would make runs on that data incomparable with the rest.
+  cfg.set("data.warped", YAML::Node(false), Source{"effort-mae"});
   if (!o.data_root.empty()) cfg.set("data.root", YAML::Node(o.data_root), Source{"effort-mae"});
   auto data = Registry<Dataset>::instance().create(ConfigNode(cfg, "data"));
   const RequestLimits& lim = sampler.limits();

@@ -105,9 +105,11 @@ std::string sweep_report_markdown(const std::string& dir) {
        << " | " << num(c, {"laban", "flow_pct"}, 1) << " | " << num(c, {"laban", "time_pct"}, 1) << " |\n";
   }
   os << "\nStructural monotonicity over every sample (not seed-averaged), and selectivity: one region scaled, the others at 1; "
-        "target rho (mean Spearman of the scaled region) and leakage (mean |rho| of the other regions).\n\n";
-  os << "| point | all-sample peak % | all-sample coll. % | target rho peak | leakage peak | target rho coll. | leakage coll. | selective peak % | modulation |\n";
-  os << "| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+        "target rho (mean Spearman of the scaled region), leakage (mean |rho| of the other regions), the same over the regions not "
+        "riding on the target, and the target's gain from the smallest scale to the largest.\n\n";
+  os << "| point | all-sample peak % | all-sample coll. % | target rho peak | leakage peak | target rho coll. | leakage coll. | uncarried leak. peak | gain peak "
+        "| selective peak % | modulation |\n";
+  os << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
   for (const auto& p : points) {
     const YAML::Node& c = p.consistency;
     const YAML::Node& s = p.selectivity;
@@ -116,7 +118,8 @@ std::string sweep_report_markdown(const std::string& dir) {
       mod = p.modulation["passed"].as<std::string>() + " of " + p.modulation["judged"].as<std::string>() + " pass";
     os << "| " << p.name << " | " << num(c, {"structural", "peak_pct_all"}, 1) << " | " << num(c, {"structural", "collective_pct_all"}, 1) << " | "
        << num(s, {"summary", "target_peak_rho"}, 3) << " | " << num(s, {"summary", "leakage_peak"}, 3) << " | " << num(s, {"summary", "target_collective_rho"}, 3)
-       << " | " << num(s, {"summary", "leakage_collective"}, 3) << " | " << num(s, {"summary", "controlled_peak_pct"}, 1) << " | " << mod << " |\n";
+       << " | " << num(s, {"summary", "leakage_collective"}, 3) << " | " << num(s, {"summary", "leakage_uncarried_peak"}, 3) << " | "
+       << num(s, {"summary", "gain_peak"}, 2) << " | " << num(s, {"summary", "controlled_peak_pct"}, 1) << " | " << mod << " |\n";
   }
   os << "\nText-motion metrics (FID, R-precision, diversity, multimodality; paper Table S3): not measured yet, they come with a later issue.\n";
   return os.str();

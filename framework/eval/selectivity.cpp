@@ -37,19 +37,34 @@ SelectivityTarget selectivity_target(const EvalPrompt& prompt, size_t target_ind
   if (!samples.empty()) {
     double lo = samples[0].scale, hi = samples[0].scale;
     for (const auto& s : samples) lo = std::min(lo, s.scale), hi = std::max(hi, s.scale);
-    double peak[2] = {0, 0}, coll[2] = {0, 0};
-    int n[2] = {0, 0};
+    const size_t n = regions.size();
+    std::vector<double> peak[2] = {std::vector<double>(n, 0), std::vector<double>(n, 0)}, coll[2] = {peak[0], peak[0]};
+    int count[2] = {0, 0};
     for (const auto& s : samples) {
       const int k = s.scale == lo ? 0 : s.scale == hi ? 1 : -1;
-      if (k < 0 || target_index >= s.effort.regions.size()) continue;
-      peak[k] += s.effort.regions[target_index].peak;
-      coll[k] += s.effort.regions[target_index].collective;
-      ++n[k];
+      if (k < 0 || s.effort.regions.size() < n) continue;
+      for (size_t g = 0; g < n; ++g) peak[k][g] += s.effort.regions[g].peak, coll[k][g] += s.effort.regions[g].collective;
+      ++count[k];
     }
-    if (lo > 0 && hi > lo && n[0] && n[1]) {
+    if (lo > 0 && hi > lo && count[0] && count[1]) {
       t.requested_gain = hi / lo;
-      t.gain_peak = peak[0] > 0 ? (peak[1] / n[1]) / (peak[0] / n[0]) : 0;
-      t.gain_collective = coll[0] > 0 ? (coll[1] / n[1]) / (coll[0] / n[0]) : 0;
+      // Seed means cancel in the ratio: the sums at each end have the same count of seeds.
+      auto ratio = [&](const std::vector<double>* v, size_t g) { return v[0][g] > 0 ? (v[1][g] / count[1]) / (v[0][g] / count[0]) : 0.0; };
+      for (size_t g = 0; g < n; ++g) t.region_gain_peak.push_back(ratio(peak, g)), t.region_gain_collective.push_back(ratio(coll, g));
+      t.gain_peak = t.region_gain_peak[target_index];
+      t.gain_collective = t.region_gain_collective[target_index];
+      int others = 0, free = 0;
+      for (size_t g = 0; g < n; ++g) {
+        if (g == target_index) continue;
+        // A region that never moved at the smallest scale has no gain; it is counted as unchanged.
+        const double dp = t.region_gain_peak[g] > 0 ? std::fabs(t.region_gain_peak[g] - 1) : 0;
+        const double dc = t.region_gain_collective[g] > 0 ? std::fabs(t.region_gain_collective[g] - 1) : 0;
+        t.others_change_peak += dp, t.others_change_collective += dc, ++others;
+        if (g < carried.size() && carried[g]) continue;
+        t.uncarried_change_peak += dp, t.uncarried_change_collective += dc, ++free;
+      }
+      if (others) t.others_change_peak /= others, t.others_change_collective /= others;
+      if (free) t.uncarried_change_peak /= free, t.uncarried_change_collective /= free;
     }
   }
   return t;
@@ -65,8 +80,12 @@ Selectivity summarise_selectivity(std::vector<SelectivityTarget> targets) {
     if (t.free_regions) {
       s.uncarried_peak += t.uncarried_peak;
       s.uncarried_collective += t.uncarried_collective;
+      s.uncarried_change_peak += t.uncarried_change_peak;
+      s.uncarried_change_collective += t.uncarried_change_collective;
       ++with_free;
     }
+    s.others_change_peak += t.others_change_peak;
+    s.others_change_collective += t.others_change_collective;
     s.target_peak_rho += t.by_region.peak[t.target_index].rho;
     s.target_collective_rho += t.by_region.collective[t.target_index].rho;
     s.leak_peak += t.leak_peak;
@@ -82,10 +101,15 @@ Selectivity summarise_selectivity(std::vector<SelectivityTarget> targets) {
   s.target_collective_rho /= n;
   s.leak_peak /= n;
   s.leak_collective /= n;
-  if (with_free) s.uncarried_peak /= with_free, s.uncarried_collective /= with_free;
+  if (with_free) {
+    s.uncarried_peak /= with_free, s.uncarried_collective /= with_free;
+    s.uncarried_change_peak /= with_free, s.uncarried_change_collective /= with_free;
+  }
   s.controlled_peak_pct = 100 * cp / n;
   s.controlled_collective_pct = 100 * cc / n;
   s.gain_peak /= n;
+  s.others_change_peak /= n;
+  s.others_change_collective /= n;
   s.gain_collective /= n;
   s.requested_gain /= n;
   return s;
@@ -96,7 +120,9 @@ std::string Selectivity::to_json() const {
   os.precision(10);
   os << "{\"summary\":{\"target_peak_rho\":" << target_peak_rho << ",\"target_collective_rho\":" << target_collective_rho
      << ",\"leakage_peak\":" << leak_peak << ",\"leakage_collective\":" << leak_collective << ",\"leakage_uncarried_peak\":" << uncarried_peak
-     << ",\"leakage_uncarried_collective\":" << uncarried_collective << ",\"controlled_peak_pct\":" << controlled_peak_pct
+     << ",\"leakage_uncarried_collective\":" << uncarried_collective << ",\"others_change_peak\":" << others_change_peak
+     << ",\"others_change_collective\":" << others_change_collective << ",\"uncarried_change_peak\":" << uncarried_change_peak
+     << ",\"uncarried_change_collective\":" << uncarried_change_collective << ",\"controlled_peak_pct\":" << controlled_peak_pct
      << ",\"controlled_collective_pct\":" << controlled_collective_pct << ",\"gain_peak\":" << gain_peak << ",\"gain_collective\":" << gain_collective
      << ",\"requested_gain\":" << requested_gain << ",\"targets\":" << targets.size() << "},\"per_target\":[";
   for (size_t i = 0; i < targets.size(); ++i) {
@@ -105,13 +131,20 @@ std::string Selectivity::to_json() const {
        << ",\"target\":" << json_string(t.target) << ",\"peak\":" << spearman_json(t.by_region.peak[t.target_index])
        << ",\"collective\":" << spearman_json(t.by_region.collective[t.target_index]) << ",\"leakage_peak\":" << t.leak_peak
        << ",\"leakage_collective\":" << t.leak_collective << ",\"leakage_uncarried_peak\":" << t.uncarried_peak
-       << ",\"leakage_uncarried_collective\":" << t.uncarried_collective << ",\"free_regions\":" << t.free_regions << ",\"gain_peak\":" << t.gain_peak << ",\"gain_collective\":" << t.gain_collective
+       << ",\"leakage_uncarried_collective\":" << t.uncarried_collective << ",\"free_regions\":" << t.free_regions << ",\"others_change_peak\":" << t.others_change_peak
+       << ",\"others_change_collective\":" << t.others_change_collective << ",\"uncarried_change_peak\":" << t.uncarried_change_peak
+       << ",\"gain_peak\":" << t.gain_peak << ",\"gain_collective\":" << t.gain_collective
        << ",\"requested_gain\":" << t.requested_gain << ",\"peak_rho_by_region\":{";
     for (size_t g = 0; g < t.by_region.regions.size(); ++g)
       os << (g ? "," : "") << json_string(t.by_region.regions[g]) << ":" << t.by_region.peak[g].rho;
     os << "},\"collective_rho_by_region\":{";
     for (size_t g = 0; g < t.by_region.regions.size(); ++g)
       os << (g ? "," : "") << json_string(t.by_region.regions[g]) << ":" << t.by_region.collective[g].rho;
+    os << "},\"peak_gain_by_region\":{";
+    for (size_t g = 0; g < t.region_gain_peak.size(); ++g) os << (g ? "," : "") << json_string(t.by_region.regions[g]) << ":" << t.region_gain_peak[g];
+    os << "},\"collective_gain_by_region\":{";
+    for (size_t g = 0; g < t.region_gain_collective.size(); ++g)
+      os << (g ? "," : "") << json_string(t.by_region.regions[g]) << ":" << t.region_gain_collective[g];
     os << "}}";
   }
   os << "\n]}";

@@ -19,12 +19,18 @@ struct SelectivityTarget {
   PromptConsistency by_region;  // every region's Spearman against the target's scale
   double leak_peak = 0, leak_collective = 0;
   // The same over the regions that do not ride on the target (see region_tree.h): what a purely
-  // local change of the target would leave at 0. free_regions counts them (none for the root).
+  // local change of the target would leave at 0 but for the representation's own coupling.
+  // free_regions counts them (none for the root).
   double uncarried_peak = 0, uncarried_collective = 0;
   int free_regions = 0;
   // The target's seed-mean effort at the largest scale over that at the smallest (0 if that is 0),
   // beside what was asked (largest / smallest scale: 1.3 / 0.7 = 1.86).
   double gain_peak = 0, gain_collective = 0, requested_gain = 0;
+  // How much the other regions moved in size rather than rank (a near-constant region's ranks are
+  // noise, so its |rho| is not small): the mean |gain - 1| of the other regions, and of those not
+  // riding on the target, beside the target's own gain - 1. Gains per region (0 where undefined).
+  std::vector<double> region_gain_peak, region_gain_collective;
+  double others_change_peak = 0, others_change_collective = 0, uncarried_change_peak = 0, uncarried_change_collective = 0;
 };
 
 struct Selectivity {
@@ -34,6 +40,8 @@ struct Selectivity {
   double uncarried_peak = 0, uncarried_collective = 0;    // means over targets with free regions
   double controlled_peak_pct = 0, controlled_collective_pct = 0;  // targets with p < 0.05, rho > 0.5
   double gain_peak = 0, gain_collective = 0, requested_gain = 0;  // means over targets
+  double others_change_peak = 0, others_change_collective = 0;       // means over targets
+  double uncarried_change_peak = 0, uncarried_change_collective = 0;  // means over targets with free regions
   std::string to_json() const;
 };
 

@@ -6,6 +6,7 @@
 #include "framework/data/prepare.h"
 #include "framework/motion/bvh.h"
 #include "framework/motion/effort_metrics.h"
+#include "framework/motion/humanml3d.h"
 #include "framework/motion/region_hold.h"
 #include "framework/motion/region_tree.h"
 #include "framework/motion/region_warp.h"
@@ -48,10 +49,14 @@ Selectivity real_motion_selectivity(const std::vector<ClipFile>& clips, const Se
       ++short_clips;
       continue;
     }
+    // Measured as prepare and the sampler measure: n + 1 positions -> n feature frames ->
+    // recover_from_ric's n frames (on the reference skeleton).
     std::vector<std::vector<EvalSample>> by_target(g.groups.size());
     for (size_t target = 0; target < g.groups.size(); ++target)
-      for (size_t k = 0; k < o.scales.size(); ++k)
-        by_target[target].push_back({o.scales[k], 0, compute_effort(warped[target][k].slice(0, shortest), g), {}});
+      for (size_t k = 0; k < o.scales.size(); ++k) {
+        hml::Features f = hml::extract_features(warped[target][k].slice(0, shortest), sk);
+        by_target[target].push_back({o.scales[k], 0, compute_effort(hml::recover_from_ric(f.features, sk.num_joints()), g), {}});
+      }
     for (size_t target = 0; target < g.groups.size(); ++target)
       targets.push_back(selectivity_target(prompt, target, by_target[target], carried[target]));
   }

@@ -39,11 +39,14 @@ double bone_length_excess(const Joints& copy, const Joints& original, const Skel
   for (int t = 0; t < original.frames; ++t)
     for (int q = 0; q < n; ++q)
       if (sk.parents[q] >= 0) lo[q] = std::min(lo[q], length(original, t, q)), hi[q] = std::max(hi[q], length(original, t, q));
+  if (original.frames == 0) throw Error("bone_length_excess: the original has no frames");
   double worst = 0;
   for (int t = 0; t < copy.frames; ++t)
     for (int q = 0; q < n; ++q) {
-      if (sk.parents[q] < 0 || original.frames == 0) continue;
+      if (sk.parents[q] < 0) continue;
       const double l = length(copy, t, q);
+      // NaN positions must not pass as "within range".
+      if (!std::isfinite(l)) return std::numeric_limits<double>::infinity();
       worst = std::max({worst, lo[q] - l, l - hi[q]});
     }
   return worst;

@@ -9,6 +9,7 @@
 namespace effort {
 
 /// carried[a][b]: some joint of region b descends (strictly) from a joint of region a, and b != a.
+/// The grouping's regions must be disjoint (an Error otherwise).
 std::vector<std::vector<bool>> carried_regions(const SkeletonDef& sk, const Grouping& g);
 
 }  // namespace effort

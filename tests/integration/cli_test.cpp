@@ -163,7 +163,8 @@ TEST(Cli, SelectivityReferenceOnRealClips) {
             0)
       << out;
   EXPECT_TRUE(contains(out, "(14 clip x region targets)")) << out;
-  EXPECT_TRUE(contains(out, "leakage into regions not riding on the target: peak 0.000, collective 0.000")) << out;
+  EXPECT_TRUE(contains(out, "leakage into regions not riding on the target: peak ")) << out;
+  EXPECT_TRUE(contains(out, "change of the other regions, mean |gain - 1|: peak ")) << out;
   EXPECT_TRUE(std::filesystem::exists((d / "r") + "/selectivity-reference.json"));
 }
 

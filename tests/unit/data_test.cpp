@@ -191,7 +191,7 @@ TEST_F(PreparedSamples, RegionWarpedCopiesMoveTheirRegionsApart) {
   int copies = 0, one = 0, two = 0;
   std::set<std::string> warped_regions;
   for (const auto& [id, row] : rows) {
-    if (!starts_with(id, "W")) continue;
+    if (!is_region_warp_id(id)) continue;
     ++copies;
     const std::string& aug = row.at("augment");
     ASSERT_TRUE(starts_with(aug, "warp:")) << id << " " << aug;

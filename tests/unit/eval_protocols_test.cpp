@@ -58,6 +58,9 @@ TEST(Selectivity, UncarriedLeakageLeavesOutTheRegionsRidingOnTheTarget) {
   EXPECT_NEAR(t.uncarried_peak, 0.5, 1e-12);
   EXPECT_NEAR(t.uncarried_collective, 0.0, 1e-12);
   EXPECT_NEAR(t.leak_peak, 2.0 / 3, 1e-12);  // the plain leakage still counts every other region
+  // In size, at 1.3 against 0.7: region 0 x1.857 (|g - 1| 0.857), region 2 x0.538 (0.462), region 3 x1 (0).
+  EXPECT_NEAR(t.others_change_peak, (1.3 / 0.7 - 1 + 1 - 0.7 / 1.3 + 0) / 3, 1e-12);
+  EXPECT_NEAR(t.uncarried_change_peak, (1 - 0.7 / 1.3 + 0) / 2, 1e-12);
   // A target everything rides on has no free region and is left out of the summary's mean.
   SelectivityTarget all = selectivity_target({"a person kicks", "lower"}, 1, samples, {true, false, true, true});
   EXPECT_EQ(all.free_regions, 0);
@@ -81,6 +84,10 @@ TEST(Selectivity, GainIsTheSeedMeanAtTheLargestScaleOverTheSmallest) {
   EXPECT_NEAR(t.gain_peak, 2.0, 1e-12);
   EXPECT_NEAR(t.gain_collective, 1.5, 1e-12);
   EXPECT_NEAR(t.requested_gain, 1.3 / 0.7, 1e-12);
+  // The other regions: region 0 unchanged (gain 1), region 2 collective 1 -> 1 but peak steady.
+  ASSERT_EQ(t.region_gain_peak.size(), 3u);
+  EXPECT_NEAR(t.region_gain_peak[0], 1.0, 1e-12);
+  EXPECT_NEAR(t.others_change_peak, 0.0, 1e-12);
   // A target that never moved at the smallest scale has no gain (0), and the mean counts it.
   SelectivityTarget still = selectivity_target({"a person kicks", "lower"}, 1, {{0.7, 0, table({1, 0, 1}, {1, 0, 1}), {}}, {1.3, 0, table({1, 0.1, 1}, {1, 1, 1}), {}}});
   EXPECT_EQ(still.gain_peak, 0);

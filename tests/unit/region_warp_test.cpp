@@ -114,6 +114,34 @@ Frame Time: 0.05
   EXPECT_NEAR(std::remainder(w.values[6 + 3] - 180.0, 360.0), 0, 1e-9);  // 179 -> -179 passes 180, not 0
 }
 
+TEST(RegionWarp, AStepBetweenEquivalentEulerTriplesDoesNotSwingThroughAnotherPose) {
+  // Rz(180) Rx(180) = Ry(180), so (z, x, y) = (180, 180, -10) is the pose (0, 0, 170): the joint
+  // never moves, but the channel-wise halfway triple (90, 90, 80) is a different pose.
+  const char* text = R"(HIERARCHY
+ROOT Root
+{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  End Site
+  {
+    OFFSET 0 0 10
+  }
+}
+MOTION
+Frames: 3
+Frame Time: 0.05
+0 0 0 0 0 170
+0 0 0 180 180 -10
+0 0 0 180 180 -10
+)";
+  Bvh b = parse_bvh(text, "flip.bvh");
+  Joints before = b.forward_kinematics();
+  ASSERT_LT(norm(before.at(1, 1) - before.at(0, 1)), 1e-9);
+  Joints after = warp_regions(b, {0, 0}, {0.5}).forward_kinematics();
+  ASSERT_EQ(after.frames, 3);
+  for (int t = 0; t < 3; ++t) EXPECT_LT(norm(after.at(t, 1) - before.at(0, 1)), 1e-9) << "frame " << t;
+}
+
 TEST(RegionWarp, PacesOfOneChangeNothingAndBadPacesAreRejected) {
   Clip c("dataset-2_walk_normal_001.bvh");
   EXPECT_EQ(warp_regions(c.bvh, c.owners, std::vector<double>(7, 1.0)).values, c.bvh.values);

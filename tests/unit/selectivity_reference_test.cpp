@@ -29,15 +29,18 @@ TEST(RegionTree, ArmsAndHeadRideOnTheSpineAndEverythingOnThePelvis) {
 
 ClipFile sample(const std::string& name) { return {name, test::samples(), read_file(test::samples() + "/" + name)}; }
 
-TEST(SelectivityReference, ALocalChangeLeavesEveryRegionNotRidingOnTheTargetExactlyAsItWas) {
+TEST(SelectivityReference, ALocalChangeBarelyMovesTheRegionsNotRidingOnTheTarget) {
   SelectivityReferenceOptions o;
   o.frames = 60;
   int skipped = -1;
   Selectivity s = real_motion_selectivity({sample("dataset-2_wave-both-hands_normal_001.bvh"), sample("dataset-2_walk_normal_001.bvh")}, o, &skipped);
   EXPECT_EQ(skipped, 0);
   ASSERT_EQ(s.targets.size(), 14u);
-  EXPECT_EQ(s.uncarried_peak, 0);  // constant effort: undefined rho, reported 0
-  EXPECT_EQ(s.uncarried_collective, 0);
+  // Through the HumanML3D round trip (the facing direction reads the shoulders, the root's turn
+  // is integrated) a region not riding on the target still moves a little: in rank, noise; in
+  // size, well under a percent.
+  EXPECT_LT(s.uncarried_change_peak, 0.01);
+  EXPECT_LT(s.uncarried_change_collective, 0.01);
   for (const auto& t : s.targets) {
     EXPECT_EQ(t.free_regions, t.target == "root" ? 0 : t.target == "spine" ? 3 : 6) << t.target;
     EXPECT_NEAR(t.requested_gain, 1.3 / 0.7, 1e-12);
@@ -49,12 +52,12 @@ TEST(SelectivityReference, ALocalChangeLeavesEveryRegionNotRidingOnTheTargetExac
     if (t.target == "left_upper" || t.target == "right_upper") {
       EXPECT_GT(t.by_region.peak[t.target_index].rho, 0.9) << t.target;
       EXPECT_GT(t.gain_peak, 1.4) << t.target;
-      EXPECT_EQ(t.leak_peak, 0) << t.target;
+      EXPECT_LT(t.others_change_peak, 0.01) << t.target;
     }
     if (t.target == "root") EXPECT_GT(t.leak_peak, 0.5);
   }
   YAML::Node j = YAML::Load(s.to_json());
-  EXPECT_EQ(j["summary"]["leakage_uncarried_peak"].as<double>(), 0);
+  EXPECT_NEAR(j["summary"]["uncarried_change_peak"].as<double>(), s.uncarried_change_peak, 1e-9);
   EXPECT_EQ(j["per_target"][0]["free_regions"].as<int>(), 0);
 }
 

@@ -30,7 +30,7 @@ int run_prepare(const std::vector<std::string>& argv) {
   o.augment = !args.has("no-augment");
   o.still_copies = static_cast<int>(parse_long(args.get("still-copies", "2"), "--still-copies"));
   if (args.has("still-regions")) o.still_regions = split(args.get("still-regions"), ',');
-  o.warp_copies = static_cast<int>(parse_long(args.get("warp-copies", std::to_string(o.warp_copies)), "--warp-copies"));
+  o.warp_copies = args.integer("warp-copies", o.warp_copies, 0, 2);
   if (args.has("warp-regions")) o.warp_regions = split(args.get("warp-regions"), ',');
   log::info("preparing ", o.source, " -> ", o.out, " (preset ", o.preset, ", ", o.augment ? "with" : "without",
             " speed augmentation and held-still copies", o.augment && o.warp_copies ? ", " + std::to_string(o.warp_copies) + " region-warped copies a clip" : std::string(), ")");

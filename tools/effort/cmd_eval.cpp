@@ -85,16 +85,18 @@ void print_selectivity(const Selectivity& s, const char* unit) {
               s.target_collective_rho, s.controlled_peak_pct, s.controlled_collective_pct);
   std::printf("  leakage (mean |rho| of the other regions): peak %.3f, collective %.3f\n", s.leak_peak, s.leak_collective);
   std::printf("  leakage into regions not riding on the target: peak %.3f, collective %.3f\n", s.uncarried_peak, s.uncarried_collective);
+  std::printf("  change of the other regions, mean |gain - 1|: peak %.3f, collective %.3f (not riding on the target: %.3f, %.3f)\n",
+              s.others_change_peak, s.others_change_collective, s.uncarried_change_peak, s.uncarried_change_collective);
   std::printf("  gain of the target, largest over smallest scale: peak x%.2f, collective x%.2f (asked x%.2f)\n", s.gain_peak, s.gain_collective,
               s.requested_gain);
-  std::printf("  %-14s %12s %12s %12s\n", "target", "rho peak", "leak peak", "gain peak");
+  std::printf("  %-14s %12s %12s %12s %14s\n", "target", "rho peak", "leak peak", "gain peak", "others |g-1|");
   const size_t n = s.targets.empty() ? 0 : s.targets[0].by_region.regions.size();
   for (size_t g = 0; g < n; ++g) {
-    double rho = 0, leak = 0, gain = 0;
+    double rho = 0, leak = 0, gain = 0, change = 0;
     int k = 0;
     for (const auto& t : s.targets)
-      if (t.target_index == g) rho += t.by_region.peak[g].rho, leak += t.leak_peak, gain += t.gain_peak, ++k;
-    if (k) std::printf("  %-14s %12.3f %12.3f %12.2f\n", s.targets[0].by_region.regions[g].c_str(), rho / k, leak / k, gain / k);
+      if (t.target_index == g) rho += t.by_region.peak[g].rho, leak += t.leak_peak, gain += t.gain_peak, change += t.others_change_peak, ++k;
+    if (k) std::printf("  %-14s %12.3f %12.3f %12.2f %14.3f\n", s.targets[0].by_region.regions[g].c_str(), rho / k, leak / k, gain / k, change / k);
   }
 }
 
