@@ -7,7 +7,9 @@
 #   warp             data whose regions vary independently: region-warped copies (W1_/W2_), one
 #                    region replaying its own motion x1.3..x2 faster or slower than the rest, from
 #                    `effort data prepare --out data/bandai-warp --warp-copies 2`
-#   warp_own_region  both
+#   warp_own_region  both, sampled with effort guidance w_e = 3 (the best of issue 12's runs: target
+#                    rho 0.85, gain x1.81 of the asked x1.86, the regions not riding on the target
+#                    changing by 6 %; see the README)
 # Sampling-time candidates need no point: `effort eval selectivity --effort-guidance W` on any run.
 base: small.yaml
 name: anatomical
@@ -18,4 +20,4 @@ sweep:
     - {name: own_region, set: {conditioning.scope: own_region}}
     - {name: longer, set: {train.denoiser.steps: 6000, train.denoiser.decay_at: [5200]}}
     - {name: warp, set: {data.root: data/bandai-warp}}
-    - {name: warp_own_region, set: {data.root: data/bandai-warp, conditioning.scope: own_region}}
+    - {name: warp_own_region, set: {data.root: data/bandai-warp, conditioning.scope: own_region, sampling.effort_guidance: 3}}
