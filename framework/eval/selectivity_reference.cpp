@@ -42,7 +42,7 @@ Selectivity real_motion_selectivity(const std::vector<ClipFile>& clips, const Se
       for (double s : o.scales) {
         std::vector<double> pace(g.groups.size(), 1.0);
         pace[target] = s;
-        warped[target].push_back(resample(map.apply(warp_regions(bvh, owners, pace).forward_kinematics()), bvh.fps(), 20));
+        warped[target].push_back(resample(map.apply(warp_regions(bvh, owners, pace).forward_kinematics()), bvh.fps(), PrepareOptions{}.fps));
         shortest = std::min(shortest, warped[target].back().frames);
       }
     if (shortest - 1 < o.min_frames) {

@@ -9,14 +9,15 @@
 #include <vector>
 
 #include "framework/data/clip_source.h"
+#include "framework/data/prepare.h"
 #include "framework/eval/selectivity.h"
 
 namespace effort {
 
 struct SelectivityReferenceOptions {
   std::vector<double> scales = {0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3};
-  int frames = 120;     // measured frames at 20 fps (at most; as the protocol's generated motions)
-  int min_frames = 40;  // a clip with fewer at its fastest pace is left out (prepare's minimum)
+  int frames = 120;  // measured frames at prepare's frame rate (at most; as the protocol's generated motions)
+  int min_frames = PrepareOptions{}.min_frames;  // a clip with fewer at its fastest pace is left out
   std::string preset = "bandai";
 };
 

@@ -148,6 +148,8 @@ TEST(Cli, BadInputsFailWithClearMessages) {
   EXPECT_EQ(run_cli("frobnicate", &out), 2);
   EXPECT_EQ(run_cli("data prepare --source " + (d / "empty") + " --out " + (d / "o"), &out), 1);
   EXPECT_TRUE(contains(out, "does not exist")) << out;
+  EXPECT_EQ(run_cli("data prepare --source " + test::samples() + " --out " + (d / "w") + " --warp-copies 3", &out), 1);
+  EXPECT_TRUE(contains(out, "--warp-copies")) << out;
   EXPECT_EQ(run_cli("eval selectivity-reference --source " + test::samples() + " --contents walk,moonwalk --out " + (d / "r"), &out), 1);
   EXPECT_TRUE(contains(out, "no clip with content 'moonwalk'")) << out;
   EXPECT_EQ(run_cli("eval selectivity-reference --source " + test::samples() + " --contents dash --out " + (d / "r"), &out), 1);

@@ -63,6 +63,20 @@ TEST(Prepare, LabelsComeFromBandaiFileNames) {
   EXPECT_EQ(l.take, "001");
 }
 
+/// The rows of index.csv by id, as column -> text.
+std::map<std::string, std::map<std::string, std::string>> index_rows(const std::string& dir) {
+  std::ifstream in(dir + "/index.csv");
+  std::string header, line;
+  std::getline(in, header);
+  auto cols = split(header, ',');
+  std::map<std::string, std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    auto v = split(line, ',');
+    for (size_t i = 0; i < cols.size() && i < v.size(); ++i) rows[v[0]][cols[i]] = v[i];
+  }
+  return rows;
+}
+
 class PreparedSamples : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -77,24 +91,22 @@ class PreparedSamples : public ::testing::Test {
     delete summary_;
     delete dir_;
   }
-  static double effort_of(const std::string& id, const std::string& column) {
-    std::ifstream in(dir_->path() + "/index.csv");
-    std::string header, line;
-    std::getline(in, header);
-    auto cols = split(header, ',');
-    size_t c = std::find(cols.begin(), cols.end(), column) - cols.begin();
-    while (std::getline(in, line)) {
-      auto v = split(line, ',');
-      if (v[0] == id) return std::stod(v.at(c));
-    }
-    ADD_FAILURE() << "no row " << id;
-    return 0;
-  }
+  static double effort_of(const std::string& id, const std::string& column);
   static test::TempDir* dir_;
   static PrepareSummary* summary_;
 };
 test::TempDir* PreparedSamples::dir_ = nullptr;
 PrepareSummary* PreparedSamples::summary_ = nullptr;
+
+double PreparedSamples::effort_of(const std::string& id, const std::string& column) {
+  auto rows = index_rows(dir_->path());
+  auto it = rows.find(id);
+  if (it == rows.end()) {
+    ADD_FAILURE() << "no row " << id;
+    return 0;
+  }
+  return std::stod(it->second.at(column));
+}
 
 TEST_F(PreparedSamples, WritesTheHumanML3DLayout) {
   const std::string& d = dir_->path();
@@ -170,20 +182,6 @@ TEST_F(PreparedSamples, HeldStillCopiesLowerTheHeldRegionsEffort) {
   validate_experiment(c);
   auto ds = Registry<Dataset>::instance().create(ConfigNode(c, "data"));
   EXPECT_EQ(ds->size(), static_cast<size_t>(summary_->motions_written + summary_->augmented_written + summary_->warped_written));
-}
-
-/// The rows of index.csv by id, as column -> text.
-std::map<std::string, std::map<std::string, std::string>> index_rows(const std::string& dir) {
-  std::ifstream in(dir + "/index.csv");
-  std::string header, line;
-  std::getline(in, header);
-  auto cols = split(header, ',');
-  std::map<std::string, std::map<std::string, std::string>> rows;
-  while (std::getline(in, line)) {
-    auto v = split(line, ',');
-    for (size_t i = 0; i < cols.size() && i < v.size(); ++i) rows[v[0]][cols[i]] = v[i];
-  }
-  return rows;
 }
 
 TEST_F(PreparedSamples, RegionWarpedCopiesMoveTheirRegionsApart) {

@@ -6,27 +6,14 @@
 #include "framework/motion/region_hold.h"
 #include "framework/motion/retarget.h"
 #include "tests/test_support.h"
+#include "tests/unit/region_clip.h"
 
 namespace effort {
 namespace {
 
-const SkeletonDef& sk() { return SkeletonDef::builtin(); }
-const Grouping& regions() { return sk().grouping("smpl22_regions"); }
-int region(const std::string& name) {
-  const auto& n = regions().group_names;
-  return static_cast<int>(std::find(n.begin(), n.end(), name) - n.begin());
-}
-
-struct Clip {
-  Bvh bvh;
-  RetargetMap map;
-  std::vector<int> owners;
-  explicit Clip(const std::string& file)
-      : bvh(read_bvh(test::samples() + "/" + file)),
-        map(RetargetMap::resolve(preset_yaml("bandai"), "bandai", sk(), bvh)),
-        owners(bvh_region_owners(bvh, map, regions())) {}
-  Joints joints(const Bvh& b) const { return map.apply(b.forward_kinematics()); }
-};
+const Grouping& regions() { return test::smpl22_regions(); }
+int region(const std::string& name) { return test::region_index(name); }
+using Clip = test::RegionClip;
 
 TEST(RegionHold, EveryBvhJointBelongsToTheRegionOfItsNearestMappedAncestor) {
   Clip c("dataset-2_wave-left-hand_active_001.bvh");

@@ -11,29 +11,15 @@
 #include "framework/motion/region_warp.h"
 #include "framework/motion/retarget.h"
 #include "tests/test_support.h"
+#include "tests/unit/region_clip.h"
 
 namespace effort {
 namespace {
 
-const SkeletonDef& sk() { return SkeletonDef::builtin(); }
-const Grouping& regions() { return sk().grouping("smpl22_regions"); }
-int region(const std::string& name) { return regions().index(name); }
-
-struct Clip {
-  Bvh bvh;
-  RetargetMap map;
-  std::vector<int> owners;
-  explicit Clip(const std::string& file)
-      : bvh(read_bvh(test::samples() + "/" + file)),
-        map(RetargetMap::resolve(preset_yaml("bandai"), "bandai", sk(), bvh)),
-        owners(bvh_region_owners(bvh, map, regions())) {}
-  Joints joints(const Bvh& b) const { return map.apply(b.forward_kinematics()); }
-  std::vector<double> pace(const std::string& r, double s) const {
-    std::vector<double> v(regions().groups.size(), 1.0);
-    v[static_cast<size_t>(region(r))] = s;
-    return v;
-  }
-};
+const SkeletonDef& sk() { return test::smpl22(); }
+const Grouping& regions() { return test::smpl22_regions(); }
+int region(const std::string& name) { return test::region_index(name); }
+using Clip = test::RegionClip;
 
 bool in_region(const std::string& r, int joint) {
   const auto& g = regions().groups[static_cast<size_t>(region(r))];
