@@ -10,7 +10,11 @@
 #   warp_own_region  both, sampled with effort guidance w_e = 3 (the best of issue 12's runs: target
 #                    rho 0.85, gain x1.81 of the asked x1.86, the regions not riding on the target
 #                    changing by 6 %; see the README)
-# Sampling-time candidates need no point: `effort eval selectivity --effort-guidance W` on any run.
+#   warp_own_region_dropout  the same with region-token dropout: each region's metric token is
+#                    replaced by a learned "unspecified" token with chance 0.1 in training
+#   token_dropout    region-token dropout alone, on small.yaml
+# Sampling-time candidates need no point: `effort eval selectivity --effort-guidance W` or
+# `--effort-term W` (the differentiable effort term) on any run.
 base: small.yaml
 name: anatomical
 sweep:
@@ -21,3 +25,5 @@ sweep:
     - {name: longer, set: {train.denoiser.steps: 6000, train.denoiser.decay_at: [5200]}}
     - {name: warp, set: {data.root: data/bandai-warp}}
     - {name: warp_own_region, set: {data.root: data/bandai-warp, conditioning.scope: own_region, sampling.effort_guidance: 3}}
+    - {name: warp_own_region_dropout, set: {data.root: data/bandai-warp, conditioning.scope: own_region, conditioning.token_dropout: 0.1, sampling.effort_guidance: 3}}
+    - {name: token_dropout, set: {conditioning.token_dropout: 0.1}}

@@ -12,6 +12,7 @@ EffortRequest request_from_proto(const v1::GenerateRequest& r) {
   q.steps = r.steps();
   if (r.has_guidance()) q.guidance = r.guidance();
   if (r.has_effort_guidance()) q.effort_guidance = r.effort_guidance();
+  if (r.has_effort_term()) q.effort_term = r.effort_term();
   if (r.has_scale()) q.scale = r.scale();
   // A map has no order; sorted names make the request (and its errors) deterministic.
   std::map<std::string, v1::RegionTarget> sorted(r.regions().begin(), r.regions().end());

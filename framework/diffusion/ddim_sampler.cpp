@@ -47,6 +47,8 @@ torch::Tensor ddim_sample(const NoiseSchedule& schedule, const VelocityModel& mo
     auto v = guided_velocity(model, z, t, opt.guidance, opt.effort_guidance);
     auto x0 = schedule.x0_from_v(z, v, t);
     auto eps = schedule.eps_from_v(z, v, t);
+    // The model's noise estimate stays: only the clean part of the next latent is steered.
+    if (opt.refine_x0) x0 = opt.refine_x0(x0, static_cast<int>(i) + 1, static_cast<int>(ts.size()));
     if (i + 1 < ts.size()) {
       int prev = ts[i + 1];
       z = schedule.alpha(prev) * x0 + schedule.sigma(prev) * eps;

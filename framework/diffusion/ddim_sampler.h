@@ -32,6 +32,9 @@ struct DdimOptions {
   /// Called after every step but the last with (step index, steps): the rows to go on with (a
   /// batch of requests drops the cancelled ones); the model then gets only those rows.
   std::function<std::vector<bool>(int, int)> keep_rows;
+  /// Called on every step's predicted clean latents (the rows still sampled) with (step index,
+  /// steps): the clean latents DDIM goes on with (the differentiable effort term steers them).
+  std::function<torch::Tensor(const torch::Tensor&, int, int)> refine_x0;
 };
 
 /// The timesteps DDIM visits, from noisiest to cleanest ("leading" spacing: 0, k, 2k, ... reversed).

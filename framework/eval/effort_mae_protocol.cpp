@@ -56,6 +56,7 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
       length.frames = frames;
       length.steps = o.steps;
       length.effort_guidance = o.effort_guidance;
+      length.effort_term = o.effort_term;
       EffortRequest q = protocol_request(it.captions[0].text, length, seed);
       EffortRequest typical = q;
       for (const auto& r : t.regions) {

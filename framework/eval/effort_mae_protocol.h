@@ -16,7 +16,7 @@ struct EffortMaeOptions {
   int seeds = 1;          // generated motions per clip and way of asking
   int steps = 50;
   int batch = 8;
-  std::optional<double> effort_guidance;  // unset: the run's
+  std::optional<double> effort_guidance, effort_term;  // unset: the run's
 };
 
 EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& options);

@@ -14,6 +14,7 @@ EffortRequest protocol_request(const std::string& prompt, const ProtocolOptions&
   q.steps = o.steps;
   q.seed = static_cast<uint64_t>(seed);
   q.effort_guidance = o.effort_guidance;
+  q.effort_term = o.effort_term;
   return q;
 }
 

@@ -28,7 +28,7 @@ struct EffortRequest {
   int frames = 0;  // 0: the default length
   uint64_t seed = 0;
   int steps = 0;   // 0: the run's sampling.steps
-  std::optional<double> guidance, effort_guidance, scale;
+  std::optional<double> guidance, effort_guidance, effort_term, scale;
   std::vector<std::pair<std::string, RegionTarget>> regions;  // a later entry for a region wins
 };
 
@@ -38,6 +38,7 @@ struct RequestLimits {
   int max_steps = 1000, default_steps = 50;
   double max_guidance = 100, default_guidance = 7.5;
   double max_effort_guidance = 20, default_effort_guidance = 0;
+  double max_effort_term = 1, default_effort_term = 0;
   double max_scale = 100;
   size_t max_prompt_bytes = 1000;
 };
@@ -51,6 +52,7 @@ struct SampleRequest {
   int steps = 50;
   double guidance = 7.5;
   double effort_guidance = 0;  // w_e of guided_velocity (framework/diffusion/ddim_sampler.h)
+  double effort_term = 0;      // weight of the differentiable effort term (framework/train/effort_term.h)
 };
 
 /// Checks every field (an Error names the field and its allowed range, or the nearest region

@@ -12,6 +12,7 @@
 #include "framework/diffusion/ddim_sampler.h"
 #include "framework/motion/humanml3d.h"
 #include "framework/motion/skeleton.h"
+#include "framework/train/effort_term.h"
 #include "framework/train/trainer.h"
 
 namespace fs = std::filesystem;
@@ -40,10 +41,11 @@ RunSampler::RunSampler(const std::string& dir) : dir_(dir) {
   limits_.default_steps = static_cast<int>(std::min<long>(limits_.max_steps, cfg_.at("sampling.steps").as<long>()));
   limits_.default_guidance = cfg_.at("sampling.guidance").as<double>();
   limits_.default_effort_guidance = cfg_.at("sampling.effort_guidance").as<double>();
+  limits_.default_effort_term = cfg_.at("sampling.effort_term").as<double>();
 }
 
 bool RunSampler::same_batch(const SampleRequest& a, const SampleRequest& b) {
-  return a.steps == b.steps && a.guidance == b.guidance && a.effort_guidance == b.effort_guidance;
+  return a.steps == b.steps && a.guidance == b.guidance && a.effort_guidance == b.effort_guidance && a.effort_term == b.effort_term;
 }
 
 SampleResult RunSampler::generate(const SampleRequest& r, const std::function<bool(int, int)>& on_step) {
@@ -134,6 +136,24 @@ std::vector<std::optional<SampleResult>> RunSampler::generate_batch(const std::v
   opt.keep_rows = report;
   // The rows sampled to the end are those still active before the last report, which can still
   // drop a request (after its last step) so that it gets no result.
+  const Grouping& grouping = SkeletonDef::builtin().grouping("smpl22_regions");
+  // The effort term steers each request toward its own absolute targets at its own length.
+  std::vector<EffortTerm::Row> term_rows(rs.size());
+  std::optional<EffortTerm> term;
+  if (rs[0].effort_term > 0) {
+    const std::vector<float> typical(static_cast<size_t>(2 * g), 1.0f);
+    for (size_t i = 0; i < rs.size(); ++i) {
+      term_rows[i].target = norm_.absolute(rs[i].effort, rs[i].frames);
+      term_rows[i].typical = norm_.absolute(typical, rs[i].frames);
+      term_rows[i].latent_frames = tps[i];
+    }
+    term.emplace(*vae_, mean_, std_, latent_scale_, grouping, rs[0].effort_term);
+    opt.refine_x0 = [&](const torch::Tensor& x0, int, int) {
+      std::vector<const EffortTerm::Row*> rows;
+      for (size_t i : active) rows.push_back(&term_rows[i]);
+      return term->refine(x0, rows);
+    };
+  }
   std::vector<size_t> sampled;
   opt.on_step = [&](int step, int steps) {
     if (step == steps) {
@@ -144,7 +164,6 @@ std::vector<std::optional<SampleResult>> RunSampler::generate_batch(const std::v
   };
   auto z0 = ddim_sample(sched, vm, z, opt) / latent_scale_;
   std::vector<std::optional<SampleResult>> out(rs.size());
-  const Grouping& grouping = SkeletonDef::builtin().grouping("smpl22_regions");
   for (size_t j = 0; j < sampled.size(); ++j) {
     const size_t i = sampled[j];
     if (std::find(active.begin(), active.end(), i) == active.end()) continue;  // dropped at the last step

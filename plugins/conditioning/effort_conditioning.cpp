@@ -36,22 +36,35 @@ int64_t heads_of(const ConfigNode& n) { return ConfigNode(n.config(), "denoiser"
 class EffortMetricAttention : public Conditioning {
  public:
   static Schema schema() {
-    return metric_schema().string("scope", "all", "which region tokens a latent group reads: all (the paper) or only its own region's",
-                                  {"all", "own_region"});
+    return metric_schema()
+        .string("scope", "all", "which region tokens a latent group reads: all (the paper) or only its own region's",
+                {"all", "own_region"})
+        .number("token_dropout", 0, 0, 0.9,
+                "training only: the chance that one region's metric token is replaced by a learned 'unspecified' token");
   }
-  explicit EffortMetricAttention(const ConfigNode& n) : cols_(columns(n)), own_region_(n.get_string("scope") == "own_region") {
+  explicit EffortMetricAttention(const ConfigNode& n)
+      : cols_(columns(n)), own_region_(n.get_string("scope") == "own_region"), token_dropout_(n.get_double("token_dropout")) {
     const int64_t d = dim_of(n), g = groups_of(n);
     // Not a buffer: it is derived from the config, so checkpoints need not carry it.
     col_index_ = torch::tensor(cols_, torch::kLong);
     embed_ = register_module("embed", torch::nn::Linear(static_cast<int64_t>(cols_.size()), d));
     region_ = register_parameter("region_identity", torch::randn({1, g, d}) * 0.02);
+    // Registered only when used, so that runs trained without it keep loading.
+    if (token_dropout_ > 0) unspecified_ = register_parameter("unspecified", torch::randn({1, 1, d}) * 0.02);
     norm_ = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d})));
     attn_ = register_module("attn", MultiHeadAttention(d, heads_of(n), d, n.get_double("attn_dropout")));
   }
   torch::Tensor forward(const torch::Tensor& x, const Conditions& c) override {
     const int64_t b = x.size(0), t = x.size(1), g = x.size(2), d = x.size(3);
     auto metrics = c.effort.index_select(2, col_index_);  // [B, Ng, Np]
-    auto kv = norm_(embed_(metrics) + region_);
+    auto tokens = embed_(metrics);
+    if (token_dropout_ > 0 && is_training()) {
+      // A region whose token is gone can only be read from the text and the other regions, so
+      // the model cannot lean on the regions' usual agreement to read any one of them.
+      auto gone = torch::rand({tokens.size(0), tokens.size(1), 1}) < token_dropout_;
+      tokens = torch::where(gone, unspecified_.expand_as(tokens), tokens);
+    }
+    auto kv = norm_(tokens + region_);
     if (!own_region_) return attn_(x.reshape({b, t * g, d}), kv).view({b, t, g, d});
     if (kv.size(1) != g)
       throw Error(ErrorCode::kConfig, "conditioning.scope", "own_region needs one effort region per latent group: " + std::to_string(kv.size(1)) +
@@ -65,7 +78,8 @@ class EffortMetricAttention : public Conditioning {
  private:
   std::vector<int64_t> cols_;
   bool own_region_ = false;
-  torch::Tensor col_index_;
+  double token_dropout_ = 0;
+  torch::Tensor col_index_, unspecified_;
   torch::nn::Linear embed_{nullptr};
   torch::Tensor region_;
   torch::nn::LayerNorm norm_{nullptr};

@@ -198,6 +198,52 @@ TEST(Conditioning, OwnRegionScopeKeepsARegionsRequestInItsLatentGroup) {
   }
 }
 
+TEST(Conditioning, TokenDropoutHidesSingleRegionsOnlyInTraining) {
+  // With scope own_region a row's latent group 3 reads only region 3's token: changing region
+  // 3's effort moves that row's group 3 unless its token was dropped. The same draws (one seed)
+  // serve both forward passes, so a row's token is dropped in both or in neither.
+  Config c = Config::parse(
+      "denoiser: {dim: 32, heads: 4, layers: 3, dropout: 0.0}\n"
+      "text: {type: learned, dim: 16, layers: 1, heads: 2, vocab_size: 64}\n"
+      "vae: {type: skeleton_vae, channels: 16, latent: 8}\n"
+      "conditioning: {type: ema, scope: own_region, attn_dropout: 0.0, token_dropout: 0.75}\n", "drop.yaml");
+  validate_experiment(c);
+  torch::manual_seed(5);
+  auto cond = Registry<Conditioning>::instance().create(ConfigNode(c, "conditioning"));
+  EXPECT_TRUE(cond->named_parameters().contains("unspecified"));
+  const int64_t rows = 200;
+  auto x = torch::randn({rows, 3, 7, 32});
+  Conditions a, b;
+  a.effort = torch::ones({rows, 7, 2});
+  b.effort = a.effort.clone();
+  b.effort.index_put_({torch::indexing::Slice(), 3}, 1.8);
+  auto moved_rows = [&] {
+    torch::manual_seed(11);
+    auto ya = cond->forward(x, a);
+    torch::manual_seed(11);
+    auto yb = cond->forward(x, b);
+    return ((yb - ya).select(2, 3).abs().amax({1, 2}) > 1e-6).sum().item<int64_t>();
+  };
+  cond->train();
+  const int64_t moved = moved_rows();
+  // Binomial(200, 0.25): mean 50, sd 6.1; the bounds are 4 sd either side.
+  EXPECT_GT(moved, 25);
+  EXPECT_LT(moved, 75);
+  cond->eval();
+  EXPECT_EQ(moved_rows(), rows);
+  // Without dropout the module has no such parameter, so runs trained before it keep loading.
+  Config plain = Config::parse("denoiser: {dim: 32, heads: 4}\nvae: {type: skeleton_vae, channels: 16, latent: 8}\nconditioning: {type: ema}\n");
+  validate_experiment(plain);
+  EXPECT_FALSE(Registry<Conditioning>::instance().create(ConfigNode(plain, "conditioning"))->named_parameters().contains("unspecified"));
+  Config bad = Config::parse("denoiser: {dim: 32, heads: 4}\nconditioning: {type: ema, token_dropout: 1.5}\n", "bad.yaml");
+  try {
+    validate_experiment(bad);
+    ADD_FAILURE() << "token_dropout: 1.5 was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("token_dropout"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Conditioning, AdverbBaselineWritesSpeedAdverbs) {
   Fixture fx("adverb_text");
   const Conditioning& c = fx.model->conditioning();

@@ -1,6 +1,7 @@
 // effort train and effort sample end to end on the real sample clips, with a tiny model.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <sstream>
 
@@ -62,6 +63,30 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
   const auto t0 = read_npy(d / "t0.npy").data, t2 = read_npy(d / "t2.npy").data;
   ASSERT_EQ(t0.size(), t2.size());
   for (size_t i = 0; i < t0.size(); ++i) ASSERT_NEAR(t0[i], t2[i], 1e-4) << i;
+
+  // The effort term steers toward the request: over every region and both metrics the motion
+  // ends nearer what was asked than without it (the same seed and noise).
+  auto request_error = [&](const std::string& flags) {
+    std::string text;
+    EXPECT_EQ(run_cli(sample + " --region left_upper=peak:0.05 --region right_lower=1.3 " + flags + " --out " + (d / "e.npy"), &text), 0) << text;
+    std::istringstream in(text);
+    std::string name;
+    double peak_req, peak_got, coll_req, coll_got, sum = 0;
+    int n = 0;
+    for (std::string line; std::getline(in, line);) {
+      std::istringstream row(line);
+      if (row >> name >> peak_req >> peak_got >> coll_req >> coll_got) {
+        sum += std::pow(std::log(peak_got / peak_req), 2) + std::pow(std::log(coll_got / coll_req), 2);
+        n += 2;
+      }
+    }
+    EXPECT_EQ(n, 14) << text;
+    return sum / std::max(1, n);
+  };
+  const double free_error = request_error(""), steered_error = request_error("--effort-term 0.5");
+  EXPECT_LT(steered_error, 0.5 * free_error) << free_error << " -> " << steered_error;
+  EXPECT_EQ(run_cli(sample + " --effort-term 2 --out " + (d / "x.npy"), &out), 1);
+  EXPECT_TRUE(contains(out, "effort_term: 2 is outside the allowed range [0, 1]")) << out;
 
   // The consistency protocol on this run, reduced: 2 prompts, 1 seed, 2 DDIM steps.
   test::write_text(d / "prompts.yaml", "upper_body: [a person waves both hands]\nlower_body: [a person walks forward]\n");

@@ -91,6 +91,7 @@ TEST(EffortRequest, EveryBadFieldIsNamedWithItsRange) {
   EXPECT_EQ(err([](EffortRequest& q) { q.steps = 1001; }), "steps: 1001 is outside the allowed range [1, 1000] (0 = 50)");
   EXPECT_EQ(err([](EffortRequest& q) { q.guidance = std::nan(""); }), "guidance: nan is outside the allowed range [0, 100]");
   EXPECT_EQ(err([](EffortRequest& q) { q.effort_guidance = 21; }), "effort_guidance: 21 is outside the allowed range [0, 20]");
+  EXPECT_EQ(err([](EffortRequest& q) { q.effort_term = 1.5; }), "effort_term: 1.5 is outside the allowed range [0, 1]");
   EXPECT_EQ(err([](EffortRequest& q) { q.scale = -0.5; }), "scale: -0.5 is outside the allowed range [0, 100]");
   EXPECT_EQ(err([](EffortRequest& q) { q.prompt = std::string(1001, 'a'); }), "prompt: 1001 bytes is over the limit of 1000");
   EXPECT_EQ(err([](EffortRequest& q) { q.prompt = "caf\xC3"; }), "prompt: is not valid UTF-8");

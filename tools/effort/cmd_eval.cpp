@@ -24,7 +24,7 @@
 namespace effort::cli {
 namespace {
 
-const std::set<std::string> kProtocolFlags = {"run", "out", "seeds", "steps", "prompts", "batch", "threads", "frames", "effort-guidance"};
+const std::set<std::string> kProtocolFlags = {"run", "out", "seeds", "steps", "prompts", "batch", "threads", "frames", "effort-guidance", "effort-term"};
 
 /// The flags every sampling protocol shares, checked against the run's limits.
 ProtocolOptions protocol_options(const Args& args, RunSampler& sampler, int default_seeds) {
@@ -35,6 +35,7 @@ ProtocolOptions protocol_options(const Args& args, RunSampler& sampler, int defa
   o.batch = args.integer("batch", 8, 1, 256);
   // Checked against the run's limit by the request validator, like every other request field.
   if (args.has("effort-guidance")) o.effort_guidance = parse_double(args.get("effort-guidance"), "--effort-guidance");
+  if (args.has("effort-term")) o.effort_term = parse_double(args.get("effort-term"), "--effort-term");
   return o;
 }
 
@@ -147,7 +148,7 @@ int run_selectivity_reference_cmd(const std::vector<std::string>& argv) {
 }
 
 int run_effort_mae_cmd(const std::vector<std::string>& argv) {
-  Args args(argv, {"run", "out", "split", "data", "limit", "seeds", "steps", "batch", "threads", "effort-guidance"}, {"json", "no-augmented"}, "eval effort-mae");
+  Args args(argv, {"run", "out", "split", "data", "limit", "seeds", "steps", "batch", "threads", "effort-guidance", "effort-term"}, {"json", "no-augmented"}, "eval effort-mae");
   set_torch_threads(args.integer("threads", 0, 0, 1024));
   args.require("out");
   RunSampler sampler(args.require("run"));
@@ -163,6 +164,7 @@ int run_effort_mae_cmd(const std::vector<std::string>& argv) {
   o.steps = shared.steps;
   o.batch = shared.batch;
   o.effort_guidance = shared.effort_guidance;
+  o.effort_term = shared.effort_term;
   EffortMae m = run_effort_mae(sampler, o);
   write_result(args, "effort-mae", m.to_json());
   if (args.has("json")) return 0;
@@ -177,7 +179,7 @@ int run_effort_mae_cmd(const std::vector<std::string>& argv) {
 }
 
 int run_modulation_cmd(const std::vector<std::string>& argv) {
-  Args args(argv, {"run", "out", "seeds", "steps", "frames", "batch", "threads", "effort-guidance"}, {"json"}, "eval modulation");
+  Args args(argv, {"run", "out", "seeds", "steps", "frames", "batch", "threads", "effort-guidance", "effort-term"}, {"json"}, "eval modulation");
   set_torch_threads(args.integer("threads", 0, 0, 1024));
   args.require("out");
   RunSampler sampler(args.require("run"));
@@ -196,7 +198,8 @@ int run_report_cmd(const std::vector<std::string>& argv) {
 }
 
 const char* const kCommon = "  --seeds N --steps N --frames N: a reduced version of the same protocol (defaults: the paper's); --batch N: requests sampled together\n"
-                            "  (results do not depend on it); --effort-guidance W: w_e of every request (default: the run's); --threads N;\n"
+                            "  (results do not depend on it); --effort-guidance W: w_e of every request (default: the run's);\n"
+                            "  --effort-term W: the differentiable effort term's weight, 0..1 (default: the run's); --threads N;\n"
                             "  --json prints the result file.";
 
 }  // namespace

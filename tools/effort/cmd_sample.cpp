@@ -22,7 +22,7 @@ std::optional<double> optional_number(const Args& args, const std::string& name)
 }
 
 int run_sample(const std::vector<std::string>& argv) {
-  Args args(argv, {"run", "prompt", "frames", "seed", "scale", "region", "steps", "guidance", "effort-guidance", "out", "features", "threads", "bvh", "gif"}, {"json"},
+  Args args(argv, {"run", "prompt", "frames", "seed", "scale", "region", "steps", "guidance", "effort-guidance", "effort-term", "out", "features", "threads", "bvh", "gif"}, {"json"},
             "sample");
   set_torch_threads(static_cast<int>(parse_long(args.get("threads", "0"), "--threads")));
   RunSampler sampler(args.require("run"));
@@ -33,6 +33,7 @@ int run_sample(const std::vector<std::string>& argv) {
   q.steps = static_cast<int>(parse_long(args.get("steps", "0"), "--steps"));
   q.guidance = optional_number(args, "guidance");
   q.effort_guidance = optional_number(args, "effort-guidance");
+  q.effort_term = optional_number(args, "effort-term");
   q.scale = optional_number(args, "scale");
   for (const auto& spec : args.all("region")) q.regions.push_back(parse_region(spec));
   SampleRequest r = resolve_request(q, sampler.limits(), sampler.normaliser());
@@ -51,7 +52,7 @@ int run_sample(const std::vector<std::string>& argv) {
 }  // namespace
 EFFORT_COMMAND("sample", "generate a motion from a trained run with per-region effort control",
                "effort sample --run DIR --prompt TEXT [--frames 120] [--seed 0] [--scale 1.0] "
-               "[--region left_upper=peak:0.03,collective:2.5] [--region right_upper=0] [--steps 50] [--guidance 7.5] [--effort-guidance 0] "
+               "[--region left_upper=peak:0.03,collective:2.5] [--region right_upper=0] [--steps 50] [--guidance 7.5] [--effort-guidance 0] [--effort-term 0] "
                "--out J.npy [--features F.npy] [--bvh M.bvh] [--gif M.gif] [--json]",
                run_sample);
 }  // namespace effort::cli

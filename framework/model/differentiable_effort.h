@@ -1,0 +1,21 @@
+#pragma once
+// The effort metrics (paper Eq. 1-4) as differentiable tensor functions of HumanML3D features,
+// so that sampling can steer a predicted motion toward requested per-region efforts (the effort
+// term of framework/train/effort_term.h). The double-precision reference implementations are
+// hml::recover_from_ric and compute_effort; these agree with them to float precision.
+#include <torch/torch.h>
+
+#include "framework/motion/skeleton.h"
+
+namespace effort {
+
+/// Joint positions [T, J, 3] from unnormalised features [T, 263] (HumanML3D's recover_from_ric).
+torch::Tensor joints_from_features(const torch::Tensor& features, int joints = 22);
+
+/// Per-region peak and collective [G] of joints [T, J, 3] sampled at 20 fps.
+struct RegionEffortTensors {
+  torch::Tensor peak, collective;
+};
+RegionEffortTensors region_effort(const torch::Tensor& joints, const Grouping& grouping);
+
+}  // namespace effort

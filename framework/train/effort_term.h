@@ -1,0 +1,46 @@
+#pragma once
+// The differentiable effort term (issue 12): at each DDIM step, the predicted clean latents are
+// decoded, their joints recovered and their per-region peak and collective measured, all in
+// autograd, and the latents are moved toward the requested absolute efforts before DDIM goes on.
+// The step is a Polyak step on the squared log-ratio error: weight 1 would remove the whole
+// error to first order, so the weight is the fraction of it removed per DDIM step.
+#include <torch/torch.h>
+
+#include <vector>
+
+#include "framework/model/conditions.h"
+#include "framework/motion/effort_metrics.h"
+#include "framework/motion/npy.h"
+#include "framework/motion/skeleton.h"
+
+namespace effort {
+
+/// Steers one batch of a sampler's predicted clean latents toward each row's requested effort.
+class EffortTerm {
+ public:
+  /// One row's request: its absolute targets, the typical table of its length (errors are
+  /// measured with a floor of 5 % of typical, so a region held still has a finite target), and
+  /// its length in latent frames.
+  struct Row {
+    EffortTable target, typical;
+    int64_t latent_frames = 0;
+  };
+  /// `mean`/`std` unnormalise the VAE's features; `latent_scale` is the run's latent.yaml scale.
+  EffortTerm(MotionVae& vae, const NdArray& mean, const NdArray& std, double latent_scale, const Grouping& grouping, double weight);
+  /// The latents [N, T', G, C] (scaled, as diffusion sees them) after one step toward `rows[i]`
+  /// for each row i; frames past a row's length are left as they are.
+  torch::Tensor refine(const torch::Tensor& x0, const std::vector<const Row*>& rows) const;
+  /// Each row's error: the mean over regions and both metrics of log((m + f) / (m* + f))^2.
+  std::vector<double> errors(const torch::Tensor& x0, const std::vector<const Row*>& rows) const;
+
+ private:
+  // The error of rows [begin, end) sharing one length, and the latents it was measured on.
+  torch::Tensor row_errors(const torch::Tensor& latents, const std::vector<const Row*>& rows) const;
+  MotionVae& vae_;
+  torch::Tensor mean_, std_;
+  double scale_;
+  const Grouping& grouping_;
+  double weight_;
+};
+
+}  // namespace effort

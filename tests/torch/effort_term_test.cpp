@@ -1,0 +1,96 @@
+// The differentiable effort metrics against their double-precision reference on the real
+// HumanML3D sample, and the effort term's step toward a requested effort.
+#include <gtest/gtest.h>
+
+#include "framework/core/config.h"
+#include "framework/model/differentiable_effort.h"
+#include "framework/model/effort_model.h"
+#include "framework/motion/effort_metrics.h"
+#include "framework/motion/humanml3d.h"
+#include "framework/train/effort_term.h"
+#include "tests/test_support.h"
+
+namespace effort {
+namespace {
+
+const Grouping& regions() { return SkeletonDef::builtin().grouping("smpl22_regions"); }
+
+torch::Tensor tensor_of(const NdArray& a) {
+  std::vector<int64_t> shape(a.shape.begin(), a.shape.end());
+  return torch::tensor(std::vector<float>(a.data.begin(), a.data.end())).view(shape);
+}
+
+TEST(DifferentiableEffort, JointsAndMetricsMatchTheReferenceOnRealFeatures) {
+  NdArray f = read_npy(test::hml_sample() + "/new_joint_vecs/012314.npy");
+  Joints expected = hml::recover_from_ric(f);
+  auto got = joints_from_features(tensor_of(f));
+  ASSERT_EQ(got.sizes(), (std::vector<int64_t>{expected.frames, 22, 3}));
+  double worst = 0;
+  auto a = got.accessor<float, 3>();
+  for (int t = 0; t < expected.frames; ++t)
+    for (int j = 0; j < 22; ++j) {
+      const Vec3& e = expected.at(t, j);
+      worst = std::max({worst, std::abs(a[t][j][0] - e.x), std::abs(a[t][j][1] - e.y), std::abs(a[t][j][2] - e.z)});
+    }
+  EXPECT_LT(worst, 1e-4);
+  EffortTable ref = compute_effort(expected, regions());
+  auto e = region_effort(got, regions());
+  for (size_t k = 0; k < ref.regions.size(); ++k) {
+    EXPECT_NEAR(e.peak[static_cast<int64_t>(k)].item<double>(), ref.regions[k].peak, 1e-4 * ref.regions[k].peak) << ref.regions[k].name;
+    EXPECT_NEAR(e.collective[static_cast<int64_t>(k)].item<double>(), ref.regions[k].collective, 1e-4 * ref.regions[k].collective) << ref.regions[k].name;
+  }
+}
+
+TEST(DifferentiableEffort, GradientsStayFiniteWhereJointsStandStill) {
+  auto j = torch::zeros({10, 22, 3}).requires_grad_(true);
+  auto e = region_effort(j, regions());
+  (e.peak.sum() + e.collective.sum()).backward();
+  EXPECT_TRUE(torch::isfinite(j.grad()).all().item<bool>());
+}
+
+EffortTable table_of(const torch::Tensor& peak, const torch::Tensor& collective) {
+  EffortTable t;
+  for (size_t k = 0; k < regions().groups.size(); ++k)
+    t.regions.push_back({regions().group_names[k], peak[static_cast<int64_t>(k)].item<double>(), collective[static_cast<int64_t>(k)].item<double>()});
+  return t;
+}
+
+TEST(EffortTerm, AStepMovesEachRowTowardItsOwnTargetAndLeavesPaddingAlone) {
+  Config c = Config::parse("vae: {type: skeleton_vae, channels: 16, latent: 8}\n");
+  validate_experiment(c);
+  torch::manual_seed(2);
+  auto vae = build_vae(c);
+  vae->eval();
+  const NdArray mean = read_npy(test::hml_sample() + "/Mean.npy"), std = read_npy(test::hml_sample() + "/Std.npy");
+  auto x0 = torch::randn({2, 8, 7, 8});
+  // Row 0 (8 latent frames) asks for its left arm twice as fast; row 1 (6 frames) for its whole
+  // body at half its collective.
+  std::vector<EffortTerm::Row> rows(2);
+  std::vector<const EffortTerm::Row*> ptrs;
+  for (int i = 0; i < 2; ++i) {
+    rows[i].latent_frames = i == 0 ? 8 : 6;
+    torch::NoGradGuard ng;
+    auto f = vae->decode(x0.narrow(0, i, 1).narrow(1, 0, rows[i].latent_frames))[0] * tensor_of(std) + tensor_of(mean);
+    auto e = region_effort(joints_from_features(f), regions());
+    rows[i].typical = table_of(e.peak, e.collective);
+    auto peak = e.peak.clone(), collective = e.collective.clone();
+    if (i == 0) peak[regions().index("left_upper")] *= 2;
+    else collective *= 0.5;
+    rows[i].target = table_of(peak, collective);
+    ptrs.push_back(&rows[i]);
+  }
+  EffortTerm term(*vae, mean, std, 1.0, regions(), 0.3);
+  auto before = term.errors(x0, ptrs);
+  auto x1 = term.refine(x0, ptrs);
+  auto after = term.errors(x1, ptrs);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_GT(before[i], 1e-3) << "row " << i;
+    EXPECT_LT(after[i], 0.9 * before[i]) << "row " << i;
+  }
+  EXPECT_TRUE(torch::equal(x1[1].narrow(0, 6, 2), x0[1].narrow(0, 6, 2)));
+  EXPECT_FALSE(torch::equal(x1[1].narrow(0, 0, 6), x0[1].narrow(0, 0, 6)));
+  EXPECT_TRUE(torch::equal(EffortTerm(*vae, mean, std, 1.0, regions(), 0.0).refine(x0, ptrs), x0));
+}
+
+}  // namespace
+}  // namespace effort
