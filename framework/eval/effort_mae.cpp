@@ -62,7 +62,8 @@ std::string EffortMae::to_json() const {
   row(requested);
   os << ",\"typical\":";
   row(typical);
-  os << "}";
+  os << ",\"foot_skate\":{\"clips\":" << json_number(skate_clips) << ",\"requested\":" << json_number(skate_requested)
+     << ",\"typical\":" << json_number(skate_typical) << "}}";
   return os.str();
 }
 

@@ -22,6 +22,9 @@ struct EffortMae {
   int clips = 0;
   int skipped = 0;  // clips whose effort is beyond the run's request limits
   MaeRow requested, typical;
+  /// Mean foot skating (framework/motion/plausibility.h, m/frame) of the clips and of the
+  /// motions generated each way: what steering toward an effort costs in plausibility.
+  double skate_clips = 0, skate_requested = 0, skate_typical = 0;
   std::string to_json() const;
 };
 

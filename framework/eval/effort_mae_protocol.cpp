@@ -8,6 +8,7 @@
 #include "framework/data/dataset.h"
 #include "framework/eval/sampling_protocol.h"
 #include "framework/motion/humanml3d.h"
+#include "framework/motion/plausibility.h"
 #include "framework/motion/skeleton.h"
 
 namespace effort {
@@ -39,7 +40,18 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
     picked = usable;
   }
   log::info("effort-mae: ", picked.size(), " clip(s) of ", data->describe(), ", ", o.seeds, " seed(s), DDIM ", o.steps);
+  {
+    // The shared options are checked once here: below, a request that fails is one clip's effort
+    // beyond the limits, and a bad option would otherwise leave out every clip.
+    ProtocolOptions shared;
+    shared.frames = lim.default_frames;
+    shared.steps = o.steps;
+    shared.effort_guidance = o.effort_guidance;
+    shared.effort_term = o.effort_term;
+    resolve_request(protocol_request("options", shared, 0), lim, sampler.normaliser());
+  }
   std::vector<EffortTable> truth;
+  double skate_clips = 0;
   int skipped = 0;
   std::vector<SampleRequest> requests;  // per clip and seed: its own effort, then the typical effort
   for (size_t i : picked) {
@@ -68,6 +80,7 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
       try {
         SampleRequest asked = resolve_request(q, lim, sampler.normaliser()), plain = resolve_request(typical, lim, sampler.normaliser());
         truth.push_back(t);
+        skate_clips += foot_skate(hml::recover_from_ric(f), SkeletonDef::builtin());
         requests.push_back(asked);
         requests.push_back(plain);
       } catch (const Error& e) {
@@ -80,8 +93,16 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
   }
   if (truth.empty()) throw Error(ErrorCode::kInvalidArgument, data->describe(), "no clip's effort is within the run's request limits");
   std::vector<EffortTable> asked(truth.size()), plain(truth.size());
-  sample_all(sampler, requests, o.batch, "effort-mae", [&](size_t i, const SampleResult& r) { (i % 2 == 0 ? asked : plain)[i / 2] = r.measured; });
+  double skate_asked = 0, skate_plain = 0;
+  sample_all(sampler, requests, o.batch, "effort-mae", [&](size_t i, const SampleResult& r) {
+    (i % 2 == 0 ? asked : plain)[i / 2] = r.measured;
+    (i % 2 == 0 ? skate_asked : skate_plain) += foot_skate(r.joints, SkeletonDef::builtin());
+  });
   EffortMae m = effort_mae(truth, asked, plain);
+  const double n = static_cast<double>(truth.size());
+  m.skate_clips = skate_clips / n;
+  m.skate_requested = skate_asked / n;
+  m.skate_typical = skate_plain / n;
   m.split = data->describe();
   m.clips = static_cast<int>(picked.size()) - skipped;
   m.skipped = skipped;

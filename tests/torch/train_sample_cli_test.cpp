@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <sstream>
 
+#include <yaml-cpp/yaml.h>
+
 #include "framework/motion/npy.h"
 #include "tests/test_support.h"
 
@@ -102,6 +104,17 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
       EXPECT_TRUE(contains(json, key)) << key;
     EXPECT_TRUE(contains(json, "\"prompt\":\"a person walks forward\"")) << json.substr(0, 300);
   }
+  // Effort MAE, reduced, with the effort term: real clips' feet slide, so their skating is positive.
+  ASSERT_EQ(run_cli("eval effort-mae --run " + (d / "run") + " --out " + (d / "eval") + " --split all --limit 2 --steps 2 --effort-term 0.5", &out), 0) << out;
+  EXPECT_TRUE(contains(out, "foot skating (m/frame): clips ")) << out;
+  {
+    YAML::Node j = YAML::Load(read_file(d / "eval/effort-mae.json"));
+    EXPECT_EQ(j["clips"].as<int>(), 2);
+    EXPECT_GT(j["foot_skate"]["clips"].as<double>(), 0.0);
+    EXPECT_GT(j["foot_skate"]["requested"].as<double>(), 0.0);
+  }
+  EXPECT_EQ(run_cli("eval effort-mae --run " + (d / "run") + " --out " + (d / "eval") + " --effort-term -0.5", &out), 1);
+  EXPECT_TRUE(contains(out, "effort_term: -0.5 is outside the allowed range [0, 1]")) << out;
   EXPECT_EQ(run_cli("eval consistency --run " + (d / "run") + " --out " + (d / "eval") + " --prompts " + (d / "nope.yaml"), &out), 1);
   EXPECT_EQ(run_cli("eval consistency --run " + (d / "run") + " --out " + (d / "eval") + " --prompts " + (d / "prompts.yaml") + " --seeds 0", &out), 1);
   EXPECT_TRUE(contains(out, "--seeds: 0 is outside the allowed range [1, 100]")) << out;

@@ -175,6 +175,7 @@ int run_effort_mae_cmd(const std::vector<std::string>& argv) {
   for (size_t g = 0; g < m.regions.size(); ++g)
     std::printf("  %-22s %10.4f %10.3f   (typical %.4f %.3f)\n", m.regions[g].c_str(), m.requested.peak[g], m.requested.collective[g], m.typical.peak[g],
                 m.typical.collective[g]);
+  std::printf("  foot skating (m/frame): clips %.4f, its own effort %.4f, typical effort %.4f\n", m.skate_clips, m.skate_requested, m.skate_typical);
   return 0;
 }
 
