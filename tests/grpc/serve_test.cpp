@@ -154,6 +154,10 @@ TEST(Serve, EveryBadInputClassHasItsStatusAndTheServerGoesOn) {
   EXPECT_EQ(code_of(r, &msg), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_TRUE(contains(msg, "guidance: nan")) << msg;
   r = request("a person walks", 40, 1);
+  r.set_effort_term(1.5f);
+  EXPECT_EQ(code_of(r, &msg), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_TRUE(contains(msg, "effort_term: 1.5 is outside the allowed range [0, 1]")) << msg;
+  r = request("a person walks", 40, 1);
   r.set_scale(-1);
   EXPECT_EQ(code_of(r), grpc::StatusCode::INVALID_ARGUMENT);
   r = request("a person walks", 40, 1);
