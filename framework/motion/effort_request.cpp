@@ -74,6 +74,7 @@ SampleRequest resolve_request(const EffortRequest& q, const RequestLimits& lim, 
   r.effort_term = bounded(q.effort_term, lim.default_effort_term, 0, lim.max_effort_term, "effort_term");
   const double scale = bounded(q.scale, 1, 0, lim.max_scale, "scale");
   r.effort.assign(2 * norm.regions.size(), static_cast<float>(scale));
+  r.steered.assign(2 * norm.regions.size(), false);
   for (const auto& [name, target] : q.regions) {
     size_t g = norm.regions.size();
     for (size_t k = 0; k < norm.regions.size(); ++k)
@@ -89,6 +90,7 @@ SampleRequest resolve_request(const EffortRequest& q, const RequestLimits& lim, 
     if (target.scale) {
       const double s = bounded(target.scale, 1, 0, lim.max_scale, field + ".scale");
       r.effort[2 * g] = r.effort[2 * g + 1] = static_cast<float>(s);
+      r.steered[2 * g] = r.steered[2 * g + 1] = true;
       continue;
     }
     // Absolute values mean "this much over the motion that is generated": its rounded length.
@@ -96,10 +98,12 @@ SampleRequest resolve_request(const EffortRequest& q, const RequestLimits& lim, 
     if (target.peak) {
       const double hi = lim.max_scale * norm.peak[g];
       r.effort[2 * g] = static_cast<float>(bounded(target.peak, 0, 0, hi, field + ".peak") / norm.peak[g]);
+      r.steered[2 * g] = true;
     }
     if (target.collective) {
       const double hi = lim.max_scale * norm.collective_per_frame[g] * steps;
       r.effort[2 * g + 1] = static_cast<float>(bounded(target.collective, 0, 0, hi, field + ".collective") / (norm.collective_per_frame[g] * steps));
+      r.steered[2 * g + 1] = true;
     }
   }
   return r;

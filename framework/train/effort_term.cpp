@@ -22,6 +22,12 @@ torch::Tensor metric(const EffortTable& t, bool peak) {
 
 }  // namespace
 
+bool EffortTerm::Row::steers_any() const {
+  for (bool s : steered)
+    if (s) return true;
+  return false;
+}
+
 EffortTerm::EffortTerm(MotionVae& vae, const NdArray& mean, const NdArray& std, double latent_scale, const Grouping& grouping, double weight)
     : vae_(vae), mean_(row_of(mean, "Mean.npy")), std_(row_of(std, "Std.npy")), scale_(latent_scale), grouping_(grouping), weight_(weight) {}
 
@@ -30,14 +36,18 @@ torch::Tensor EffortTerm::row_errors(const torch::Tensor& latents, const std::ve
   std::vector<torch::Tensor> out;
   for (size_t i = 0; i < rows.size(); ++i) {
     const Row& r = *rows[i];
-    if (r.target.regions.size() != grouping_.groups.size() || r.typical.regions.size() != grouping_.groups.size())
+    const size_t groups = grouping_.groups.size();
+    if (r.target.regions.size() != groups || r.typical.regions.size() != groups || r.steered.size() != 2 * groups)
       throw Error(ErrorCode::kInternal, "effort term", "target tables do not match the grouping");
     auto e = region_effort(joints_from_features(features[static_cast<int64_t>(i)]), grouping_);
+    std::vector<float> mask(2 * groups);
+    for (size_t k = 0; k < mask.size(); ++k) mask[k] = r.steered[k] ? 1.0f : 0.0f;
+    auto steered = torch::tensor(mask).view({static_cast<int64_t>(groups), 2});
     auto err = [&](const torch::Tensor& m, bool peak) {
       auto floor = 0.05 * metric(r.typical, peak);
-      return torch::log((m + floor) / (metric(r.target, peak) + floor)).pow(2).mean();
+      return torch::log((m + floor) / (metric(r.target, peak) + floor)).pow(2) * steered.select(1, peak ? 0 : 1);
     };
-    out.push_back(0.5 * (err(e.peak, true) + err(e.collective, false)));
+    out.push_back((err(e.peak, true).sum() + err(e.collective, false).sum()) / std::max(1.0f, steered.sum().item<float>()));
   }
   return torch::stack(out);
 }
@@ -46,7 +56,7 @@ std::vector<double> EffortTerm::errors(const torch::Tensor& x0, const std::vecto
   torch::NoGradGuard ng;
   std::vector<double> out;
   for (size_t i = 0; i < rows.size(); ++i)
-    out.push_back(row_errors(x0.narrow(0, static_cast<int64_t>(i), 1).narrow(1, 0, rows[i]->latent_frames), {rows[i]}).item<double>());
+    out.push_back(!rows[i]->steers_any() ? 0.0 : row_errors(x0.narrow(0, static_cast<int64_t>(i), 1).narrow(1, 0, rows[i]->latent_frames), {rows[i]}).item<double>());
   return out;
 }
 
@@ -57,7 +67,8 @@ torch::Tensor EffortTerm::refine(const torch::Tensor& x0, const std::vector<cons
   auto out = x0.clone();
   // Rows of one length are decoded together; a row is never decoded with another row's padding.
   std::map<int64_t, std::vector<int64_t>> by_length;
-  for (size_t i = 0; i < rows.size(); ++i) by_length[rows[i]->latent_frames].push_back(static_cast<int64_t>(i));
+  for (size_t i = 0; i < rows.size(); ++i)
+    if (rows[i]->steers_any()) by_length[rows[i]->latent_frames].push_back(static_cast<int64_t>(i));
   for (const auto& [frames, idx] : by_length) {
     auto index = torch::tensor(idx, torch::kLong);
     auto z = x0.index_select(0, index).narrow(1, 0, frames).detach().requires_grad_(true);

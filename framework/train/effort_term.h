@@ -19,22 +19,26 @@ namespace effort {
 class EffortTerm {
  public:
   /// One row's request: its absolute targets, the typical table of its length (errors are
-  /// measured with a floor of 5 % of typical, so a region held still has a finite target), and
-  /// its length in latent frames.
+  /// measured with a floor of 5 % of typical, so a region held still has a finite target), the
+  /// metrics it steers ([G * 2], (peak, collective) per region; the others are left to the
+  /// model) and its length in latent frames.
   struct Row {
     EffortTable target, typical;
+    std::vector<bool> steered;
     int64_t latent_frames = 0;
+    bool steers_any() const;
   };
   /// `mean`/`std` unnormalise the VAE's features; `latent_scale` is the run's latent.yaml scale.
   EffortTerm(MotionVae& vae, const NdArray& mean, const NdArray& std, double latent_scale, const Grouping& grouping, double weight);
   /// The latents [N, T', G, C] (scaled, as diffusion sees them) after one step toward `rows[i]`
   /// for each row i; frames past a row's length are left as they are.
   torch::Tensor refine(const torch::Tensor& x0, const std::vector<const Row*>& rows) const;
-  /// Each row's error: the mean over regions and both metrics of log((m + f) / (m* + f))^2.
+  /// Each row's error: the mean over its steered metrics of log((m + f) / (m* + f))^2 (0 when it
+  /// steers none).
   std::vector<double> errors(const torch::Tensor& x0, const std::vector<const Row*>& rows) const;
 
  private:
-  // The error of rows [begin, end) sharing one length, and the latents it was measured on.
+  // The errors [n] of rows sharing one length, measured on their latents [n, T', G, C].
   torch::Tensor row_errors(const torch::Tensor& latents, const std::vector<const Row*>& rows) const;
   MotionVae& vae_;
   torch::Tensor mean_, std_;

@@ -140,11 +140,16 @@ std::vector<std::optional<SampleResult>> RunSampler::generate_batch(const std::v
   // The effort term steers each request toward its own absolute targets at its own length.
   std::vector<EffortTerm::Row> term_rows(rs.size());
   std::optional<EffortTerm> term;
-  if (rs[0].effort_term > 0) {
+  bool steers = false;
+  for (const auto& r : rs)
+    for (bool s : r.steered) steers = steers || s;
+  if (rs[0].effort_term > 0 && steers) {
     const std::vector<float> typical(static_cast<size_t>(2 * g), 1.0f);
     for (size_t i = 0; i < rs.size(); ++i) {
       term_rows[i].target = norm_.absolute(rs[i].effort, rs[i].frames);
       term_rows[i].typical = norm_.absolute(typical, rs[i].frames);
+      term_rows[i].steered = rs[i].steered;
+      term_rows[i].steered.resize(static_cast<size_t>(2 * g), false);
       term_rows[i].latent_frames = tps[i];
     }
     term.emplace(*vae_, mean_, std_, latent_scale_, grouping, rs[0].effort_term);

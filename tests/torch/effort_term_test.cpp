@@ -62,19 +62,24 @@ TEST(EffortTerm, AStepMovesEachRowTowardItsOwnTargetAndLeavesPaddingAlone) {
   auto vae = build_vae(c);
   vae->eval();
   const NdArray mean = read_npy(test::hml_sample() + "/Mean.npy"), std = read_npy(test::hml_sample() + "/Std.npy");
-  auto x0 = torch::randn({2, 8, 7, 8});
-  // Row 0 (8 latent frames) asks for its left arm twice as fast; row 1 (6 frames) for its whole
-  // body at half its collective.
-  std::vector<EffortTerm::Row> rows(2);
+  auto x0 = torch::randn({3, 8, 7, 8});
+  // Row 0 (8 latent frames) asks for its left arm's peak twice as high; row 1 (6 frames) for
+  // every region's collective halved; row 2 names no metric, so it is not steered.
+  std::vector<EffortTerm::Row> rows(3);
   std::vector<const EffortTerm::Row*> ptrs;
-  for (int i = 0; i < 2; ++i) {
-    rows[i].latent_frames = i == 0 ? 8 : 6;
+  const int left_upper = regions().index("left_upper");
+  for (int i = 0; i < 3; ++i) {
+    rows[i].latent_frames = i == 1 ? 6 : 8;
+    rows[i].steered.assign(14, false);
+    if (i == 0) rows[i].steered[2 * left_upper] = true;
+    if (i == 1)
+      for (int k = 0; k < 7; ++k) rows[i].steered[2 * k + 1] = true;
     torch::NoGradGuard ng;
     auto f = vae->decode(x0.narrow(0, i, 1).narrow(1, 0, rows[i].latent_frames))[0] * tensor_of(std) + tensor_of(mean);
     auto e = region_effort(joints_from_features(f), regions());
     rows[i].typical = table_of(e.peak, e.collective);
     auto peak = e.peak.clone(), collective = e.collective.clone();
-    if (i == 0) peak[regions().index("left_upper")] *= 2;
+    if (i == 0) peak[left_upper] *= 2;
     else collective *= 0.5;
     rows[i].target = table_of(peak, collective);
     ptrs.push_back(&rows[i]);
@@ -87,6 +92,8 @@ TEST(EffortTerm, AStepMovesEachRowTowardItsOwnTargetAndLeavesPaddingAlone) {
     EXPECT_GT(before[i], 1e-3) << "row " << i;
     EXPECT_LT(after[i], 0.9 * before[i]) << "row " << i;
   }
+  EXPECT_EQ(before[2], 0.0);
+  EXPECT_TRUE(torch::equal(x1[2], x0[2]));
   EXPECT_TRUE(torch::equal(x1[1].narrow(0, 6, 2), x0[1].narrow(0, 6, 2)));
   EXPECT_FALSE(torch::equal(x1[1].narrow(0, 0, 6), x0[1].narrow(0, 0, 6)));
   EXPECT_TRUE(torch::equal(EffortTerm(*vae, mean, std, 1.0, regions(), 0.0).refine(x0, ptrs), x0));

@@ -66,8 +66,9 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
   ASSERT_EQ(t0.size(), t2.size());
   for (size_t i = 0; i < t0.size(); ++i) ASSERT_NEAR(t0[i], t2[i], 1e-4) << i;
 
-  // The effort term steers toward the request: over every region and both metrics the motion
-  // ends nearer what was asked than without it (the same seed and noise).
+  // The effort term steers what the request names (the left arm's peak, both metrics of the
+  // right leg) toward it: the motion ends nearer what was asked than without it (the same seed
+  // and noise).
   auto request_error = [&](const std::string& flags) {
     std::string text;
     EXPECT_EQ(run_cli(sample + " --region left_upper=peak:0.05 --region right_lower=1.3 " + flags + " --out " + (d / "e.npy"), &text), 0) << text;
@@ -77,12 +78,17 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
     int n = 0;
     for (std::string line; std::getline(in, line);) {
       std::istringstream row(line);
-      if (row >> name >> peak_req >> peak_got >> coll_req >> coll_got) {
-        sum += std::pow(std::log(peak_got / peak_req), 2) + std::pow(std::log(coll_got / coll_req), 2);
-        n += 2;
+      if (!(row >> name >> peak_req >> peak_got >> coll_req >> coll_got)) continue;
+      if (name == "left_upper" || name == "right_lower") {
+        sum += std::pow(std::log(peak_got / peak_req), 2);
+        ++n;
+      }
+      if (name == "right_lower") {
+        sum += std::pow(std::log(coll_got / coll_req), 2);
+        ++n;
       }
     }
-    EXPECT_EQ(n, 14) << text;
+    EXPECT_EQ(n, 3) << text;
     return sum / std::max(1, n);
   };
   const double free_error = request_error(""), steered_error = request_error("--effort-term 0.5");

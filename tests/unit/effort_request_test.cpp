@@ -52,6 +52,7 @@ TEST(EffortRequest, DefaultsScalesAndAbsoluteTargetsAfterRounding) {
   EXPECT_EQ(r.steps, 20);
   EXPECT_DOUBLE_EQ(r.guidance, 2.5);
   EXPECT_EQ(r.effort, (std::vector<float>{1, 1, 1, 1}));
+  EXPECT_EQ(r.steered, (std::vector<bool>{false, false, false, false}));
   q.scale = 1.3;
   q.frames = 121;  // rounded up to 124: 123 steps of collective
   q.regions = {{"root", RegionTarget{0.0, {}, {}}}, {"left_upper", RegionTarget{{}, 0.03, 2.5}}};
@@ -61,6 +62,7 @@ TEST(EffortRequest, DefaultsScalesAndAbsoluteTargetsAfterRounding) {
   EXPECT_FLOAT_EQ(r.effort[1], 0.0f);
   EXPECT_FLOAT_EQ(r.effort[2], 0.75f);                               // 0.03 / 0.04
   EXPECT_FLOAT_EQ(r.effort[3], static_cast<float>(2.5 / (0.005 * 123)));
+  EXPECT_EQ(r.steered, (std::vector<bool>{true, true, true, true}));
   // What the request means for the motion generated is what was asked.
   EffortTable asked = n.absolute(r.effort, r.frames);
   EXPECT_NEAR(asked.regions[1].collective, 2.5, 1e-5);
@@ -70,6 +72,8 @@ TEST(EffortRequest, DefaultsScalesAndAbsoluteTargetsAfterRounding) {
   r = resolve_request(q, lim, n);
   EXPECT_FLOAT_EQ(r.effort[2], 1.5f);
   EXPECT_FLOAT_EQ(r.effort[3], 1.3f);
+  // The effort term steers what was named: the peak, not the collective the global scale set.
+  EXPECT_EQ(r.steered, (std::vector<bool>{false, false, true, false}));
   q.regions = {{"left_upper", RegionTarget{2.0, {}, {}}}, {"left_upper", RegionTarget{{}, 0.06, {}}}};
   r = resolve_request(q, lim, n);
   EXPECT_FLOAT_EQ(r.effort[2], 1.5f);
