@@ -31,23 +31,21 @@ bool EffortTerm::Row::steers_any() const {
 EffortTerm::EffortTerm(MotionVae& vae, const NdArray& mean, const NdArray& std, double latent_scale, const Grouping& grouping, double weight)
     : vae_(vae), mean_(row_of(mean, "Mean.npy")), std_(row_of(std, "Std.npy")), scale_(latent_scale), grouping_(grouping), weight_(weight) {}
 
-torch::Tensor EffortTerm::row_errors(const torch::Tensor& latents, const std::vector<const Row*>& rows) const {
+torch::Tensor EffortTerm::residuals(const torch::Tensor& latents, const std::vector<const Row*>& rows) const {
   auto features = vae_.decode(latents / scale_) * std_ + mean_;  // [n, T, 263]
+  const size_t groups = grouping_.groups.size();
   std::vector<torch::Tensor> out;
   for (size_t i = 0; i < rows.size(); ++i) {
     const Row& r = *rows[i];
-    const size_t groups = grouping_.groups.size();
     if (r.target.regions.size() != groups || r.typical.regions.size() != groups || r.steered.size() != 2 * groups)
       throw Error(ErrorCode::kInternal, "effort term", "target tables do not match the grouping");
     auto e = region_effort(joints_from_features(features[static_cast<int64_t>(i)]), grouping_);
     std::vector<float> mask(2 * groups);
     for (size_t k = 0; k < mask.size(); ++k) mask[k] = r.steered[k] ? 1.0f : 0.0f;
-    auto steered = torch::tensor(mask).view({static_cast<int64_t>(groups), 2});
-    auto err = [&](const torch::Tensor& m, bool peak) {
-      auto floor = 0.05 * metric(r.typical, peak);
-      return torch::log((m + floor) / (metric(r.target, peak) + floor)).pow(2) * steered.select(1, peak ? 0 : 1);
-    };
-    out.push_back((err(e.peak, true).sum() + err(e.collective, false).sum()) / std::max(1.0f, steered.sum().item<float>()));
+    auto floor = 0.05 * torch::stack({metric(r.typical, true), metric(r.typical, false)}, 1);  // [G, 2]
+    auto target = torch::stack({metric(r.target, true), metric(r.target, false)}, 1);
+    auto measured = torch::stack({e.peak, e.collective}, 1);
+    out.push_back((torch::log((measured + floor) / (target + floor)) * torch::tensor(mask).view({static_cast<int64_t>(groups), 2})).flatten());
   }
   return torch::stack(out);
 }
@@ -55,8 +53,16 @@ torch::Tensor EffortTerm::row_errors(const torch::Tensor& latents, const std::ve
 std::vector<double> EffortTerm::errors(const torch::Tensor& x0, const std::vector<const Row*>& rows) const {
   torch::NoGradGuard ng;
   std::vector<double> out;
-  for (size_t i = 0; i < rows.size(); ++i)
-    out.push_back(!rows[i]->steers_any() ? 0.0 : row_errors(x0.narrow(0, static_cast<int64_t>(i), 1).narrow(1, 0, rows[i]->latent_frames), {rows[i]}).item<double>());
+  for (size_t i = 0; i < rows.size(); ++i) {
+    double named = 0;
+    for (bool s : rows[i]->steered) named += s ? 1 : 0;
+    if (named == 0) {
+      out.push_back(0);
+      continue;
+    }
+    auto r = residuals(x0.narrow(0, static_cast<int64_t>(i), 1).narrow(1, 0, rows[i]->latent_frames), {rows[i]});
+    out.push_back(r.pow(2).sum().item<double>() / named);
+  }
   return out;
 }
 
@@ -69,19 +75,38 @@ torch::Tensor EffortTerm::refine(const torch::Tensor& x0, const std::vector<cons
   std::map<int64_t, std::vector<int64_t>> by_length;
   for (size_t i = 0; i < rows.size(); ++i)
     if (rows[i]->steers_any()) by_length[rows[i]->latent_frames].push_back(static_cast<int64_t>(i));
+  const int64_t metrics = 2 * static_cast<int64_t>(grouping_.groups.size());
   for (const auto& [frames, idx] : by_length) {
+    const int64_t n = static_cast<int64_t>(idx.size());
     auto index = torch::tensor(idx, torch::kLong);
     auto z = x0.index_select(0, index).narrow(1, 0, frames).detach().requires_grad_(true);
     std::vector<const Row*> group;
     for (int64_t i : idx) group.push_back(rows[static_cast<size_t>(i)]);
-    auto err = row_errors(z, group);
-    // Rows are independent, so the gradient of the sum is each row's own gradient.
-    auto g = torch::autograd::grad({err.sum()}, {z})[0];
-    auto norm2 = g.pow(2).flatten(1).sum(1).clamp_min(1e-20);
-    auto step = (weight_ * err.detach() / norm2).view({-1, 1, 1, 1}) * g;
+    auto r = residuals(z, group);  // [n, 2G], 0 where a row does not steer
+    // One Jacobian row per metric that any row steers: rows are independent, so the gradient of
+    // a sum over rows is each row's own gradient.
+    std::vector<torch::Tensor> jac, res;
+    for (int64_t k = 0; k < metrics; ++k) {
+      bool any = false;
+      for (const Row* row : group) any = any || row->steered[static_cast<size_t>(k)];
+      if (!any) continue;
+      jac.push_back(torch::autograd::grad({r.select(1, k).sum()}, {z}, /*grad_outputs=*/{}, /*retain_graph=*/true)[0].flatten(1));
+      res.push_back(r.select(1, k).detach());
+    }
+    auto j = torch::stack(jac, 1);                                        // [n, K, D]
+    auto gram = torch::matmul(j, j.transpose(1, 2));                      // [n, K, K]
+    auto ridge = 1e-4 * gram.diagonal(0, 1, 2).amax(1).clamp_min(1e-30);  // near-dependent and unsteered rows stay solvable
+    gram = gram + ridge.view({n, 1, 1}) * torch::eye(gram.size(1)).unsqueeze(0);
+    // The least-norm Gauss-Newton step that zeroes every steered residual to first order.
+    auto coef = torch::linalg_solve(gram, torch::stack(res, 1).unsqueeze(2));
+    auto step = weight_ * torch::matmul(j.transpose(1, 2), coef).squeeze(2);  // [n, D]
+    // A trust region: no step moves the latents by more than kMaxStepRms (rms over the row),
+    // where the metrics hardly respond and the linear model would ask for a leap.
+    auto rms = step.pow(2).mean(1).sqrt();
+    step = step * (kMaxStepRms / rms.clamp_min(kMaxStepRms)).unsqueeze(1);
     torch::NoGradGuard ng;
-    for (size_t k = 0; k < idx.size(); ++k)
-      out[idx[k]].narrow(0, 0, frames).sub_(step[static_cast<int64_t>(k)]);
+    step = step.view(z.sizes());
+    for (int64_t k = 0; k < n; ++k) out[idx[static_cast<size_t>(k)]].narrow(0, 0, frames).sub_(step[k]);
   }
   return out;
 }

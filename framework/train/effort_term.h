@@ -2,8 +2,9 @@
 // The differentiable effort term (issue 12): at each DDIM step, the predicted clean latents are
 // decoded, their joints recovered and their per-region peak and collective measured, all in
 // autograd, and the latents are moved toward the requested absolute efforts before DDIM goes on.
-// The step is a Polyak step on the squared log-ratio error: weight 1 would remove the whole
-// error to first order, so the weight is the fraction of it removed per DDIM step.
+// The step is a Gauss-Newton step on the log ratios of measured to requested effort, one
+// residual per steered metric: weight 1 would zero every residual to first order, so the weight
+// is the fraction of the error removed per DDIM step.
 #include <torch/torch.h>
 
 #include <vector>
@@ -38,8 +39,11 @@ class EffortTerm {
   std::vector<double> errors(const torch::Tensor& x0, const std::vector<const Row*>& rows) const;
 
  private:
-  // The errors [n] of rows sharing one length, measured on their latents [n, T', G, C].
-  torch::Tensor row_errors(const torch::Tensor& latents, const std::vector<const Row*>& rows) const;
+  /// The largest step, as the rms of its change to a row's (unit-variance) latents.
+  static constexpr double kMaxStepRms = 0.5;
+  // log((m + f) / (m* + f)) of rows sharing one length [n, 2G], (peak, collective) per region,
+  // 0 where a row does not steer; measured on their latents [n, T', G, C].
+  torch::Tensor residuals(const torch::Tensor& latents, const std::vector<const Row*>& rows) const;
   MotionVae& vae_;
   torch::Tensor mean_, std_;
   double scale_;

@@ -1,6 +1,7 @@
 #include "framework/train/run_sampler.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <map>
 
 #include <filesystem>
@@ -57,6 +58,82 @@ SampleResult RunSampler::generate(const SampleRequest& r, const std::function<bo
 }
 
 std::vector<std::optional<SampleResult>> RunSampler::generate_batch(const std::vector<SampleRequest>& rs, const BatchProgress& progress) {
+  // Under the effort term, a request that names some metrics holds the others at what its
+  // motion has without the named targets: the same seed, noise, length and global scale,
+  // sampled first (once for requests that share it). So one region's request leaves the other
+  // regions as they were, rather than as the model's habit of moving the body together makes them.
+  std::vector<SampleRequest> references;
+  std::vector<size_t> reference_of(rs.size(), SIZE_MAX);
+  for (size_t i = 0; i < rs.size(); ++i) {
+    const SampleRequest& r = rs[i];
+    size_t named = 0, first_unnamed = r.steered.size();
+    for (size_t k = 0; k < r.steered.size(); ++k) {
+      if (r.steered[k]) ++named;
+      else if (first_unnamed == r.steered.size()) first_unnamed = k;
+    }
+    if (r.effort_term <= 0 || named == 0 || first_unnamed == r.steered.size()) continue;
+    SampleRequest q = r;
+    q.effort_term = 0;
+    for (size_t k = 0; k < q.steered.size(); ++k)
+      if (q.steered[k]) q.effort[k] = r.effort[first_unnamed];  // the global scale
+    q.steered.assign(q.steered.size(), false);
+    for (size_t j = 0; j < references.size() && reference_of[i] == SIZE_MAX; ++j) {
+      const SampleRequest& o = references[j];
+      if (o.prompt == q.prompt && o.seed == q.seed && o.frames == q.frames && o.effort == q.effort) reference_of[i] = j;
+    }
+    if (reference_of[i] == SIZE_MAX) {
+      reference_of[i] = references.size();
+      references.push_back(q);
+    }
+  }
+  if (references.empty()) return sample_pass(rs, progress, {});
+  // Progress runs over both passes: the references' steps first, then the requests'.
+  const int ref_steps = rs[0].steps;
+  std::vector<std::vector<size_t>> users(references.size());
+  for (size_t i = 0; i < rs.size(); ++i)
+    if (reference_of[i] != SIZE_MAX) users[reference_of[i]].push_back(i);
+  std::vector<bool> dropped(rs.size(), false);
+  auto held = sample_pass(references, [&](int step, int steps, const std::vector<size_t>& active) {
+    std::vector<bool> keep(active.size(), true);
+    if (!progress) return keep;
+    // A reference goes on while any request that needs it does; the others are asked at once.
+    std::vector<size_t> asked;
+    for (size_t j : active) asked.insert(asked.end(), users[j].begin(), users[j].end());
+    for (size_t i = 0; i < rs.size(); ++i)
+      if (reference_of[i] == SIZE_MAX && !dropped[i]) asked.push_back(i);
+    std::sort(asked.begin(), asked.end());
+    std::vector<bool> go = progress(step, ref_steps + steps, asked);
+    for (size_t a = 0; a < asked.size() && a < go.size(); ++a)
+      if (!go[a]) dropped[asked[a]] = true;
+    for (size_t j = 0; j < active.size(); ++j) {
+      bool needed = false;
+      for (size_t i : users[active[j]]) needed = needed || !dropped[i];
+      keep[j] = needed;
+    }
+    return keep;
+  }, {});
+  std::vector<std::optional<EffortTable>> hold(rs.size());
+  for (size_t i = 0; i < rs.size(); ++i) {
+    if (reference_of[i] == SIZE_MAX) continue;
+    if (held[reference_of[i]]) hold[i] = held[reference_of[i]]->measured;
+    else dropped[i] = true;
+  }
+  return sample_pass(rs, [&](int step, int steps, const std::vector<size_t>& active) {
+    // A request dropped during the references is not asked again.
+    std::vector<size_t> asked;
+    for (size_t i : active)
+      if (!dropped[i]) asked.push_back(i);
+    std::vector<bool> go = progress ? progress(ref_steps + step, ref_steps + steps, asked) : std::vector<bool>(asked.size(), true);
+    if (go.size() != asked.size()) throw Error(ErrorCode::kInternal, "sample", "batch progress returned the wrong size");
+    std::vector<bool> keep(active.size(), false);
+    for (size_t j = 0, a = 0; j < active.size(); ++j)
+      if (!dropped[active[j]]) keep[j] = go[a++];
+    return keep;
+  }, hold);
+}
+
+std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vector<SampleRequest>& rs, const BatchProgress& progress,
+                                                                 const std::vector<std::optional<EffortTable>>& hold) {
   const int64_t ds = vae_->downsample(), g = vae_->latent_groups(), c = vae_->latent_channels();
   const int64_t n = static_cast<int64_t>(rs.size());
   if (rs.empty()) return {};
@@ -150,6 +227,16 @@ std::vector<std::optional<SampleResult>> RunSampler::generate_batch(const std::v
       term_rows[i].typical = norm_.absolute(typical, rs[i].frames);
       term_rows[i].steered = rs[i].steered;
       term_rows[i].steered.resize(static_cast<size_t>(2 * g), false);
+      if (i < hold.size() && hold[i]) {
+        // The metrics not named are steered too, toward the reference motion's own values.
+        for (int64_t k = 0; k < g; ++k) {
+          RegionEffort& t = term_rows[i].target.regions[static_cast<size_t>(k)];
+          const RegionEffort& h = hold[i]->regions[static_cast<size_t>(k)];
+          if (!term_rows[i].steered[static_cast<size_t>(2 * k)]) t.peak = h.peak;
+          if (!term_rows[i].steered[static_cast<size_t>(2 * k + 1)]) t.collective = h.collective;
+        }
+        term_rows[i].steered.assign(static_cast<size_t>(2 * g), true);
+      }
       term_rows[i].latent_frames = tps[i];
     }
     term.emplace(*vae_, mean_, std_, latent_scale_, grouping, rs[0].effort_term);

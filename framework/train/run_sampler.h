@@ -43,6 +43,10 @@ class RunSampler {
   const Config& config() const { return cfg_; }
 
  private:
+  // One batched DDIM pass; `hold[i]`, where set, is the effort request i's unnamed metrics are
+  // steered toward (framework/train/effort_term.h).
+  std::vector<std::optional<SampleResult>> sample_pass(const std::vector<SampleRequest>& requests, const BatchProgress& progress,
+                                                       const std::vector<std::optional<EffortTable>>& hold);
   std::string dir_;
   Config cfg_;
   std::shared_ptr<MotionVae> vae_;

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <sstream>
 
 #include <yaml-cpp/yaml.h>
@@ -93,6 +94,33 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
   };
   const double free_error = request_error(""), steered_error = request_error("--effort-term 0.5");
   EXPECT_LT(steered_error, 0.5 * free_error) << free_error << " -> " << steered_error;
+  // The regions a request does not name are held at what the same request without its named
+  // targets gives (same seed): asking the left arm for 1.5x leaves the other regions' peaks
+  // near that motion's (the reference pass runs first, in the same call).
+  auto peaks = [&](const std::string& flags) {
+    std::string text;
+    EXPECT_EQ(run_cli(sample + " " + flags + " --out " + (d / "h.npy"), &text), 0) << text;
+    std::map<std::string, double> got;
+    std::istringstream in(text);
+    std::string name;
+    double peak_req, peak_got, coll_req, coll_got;
+    for (std::string line; std::getline(in, line);) {
+      std::istringstream row(line);
+      if (row >> name >> peak_req >> peak_got >> coll_req >> coll_got) got[name] = peak_got;
+    }
+    EXPECT_EQ(got.size(), 7u) << text;
+    return got;
+  };
+  const auto plain = peaks(""), held = peaks("--region left_upper=1.5 --effort-term 1");
+  double moved = 0;
+  for (const auto& [region, p] : plain)
+    if (region != "left_upper") moved = std::max(moved, std::abs(std::log(held.at(region) / p)));
+  // Measured 0.21 at 4 DDIM steps on this tiny model (the first-order steps leave some of it).
+  EXPECT_LT(moved, 0.3) << "the largest change of a held region's peak (log ratio)";
+  // A request that names no region is not steered: the same motion as without the term.
+  ASSERT_EQ(run_cli(sample + " --scale 1.2 --effort-term 1 --out " + (d / "s1.npy"), &out), 0) << out;
+  ASSERT_EQ(run_cli(sample + " --scale 1.2 --out " + (d / "s0.npy"), &out), 0) << out;
+  EXPECT_EQ(read_npy(d / "s1.npy").data, read_npy(d / "s0.npy").data);
   EXPECT_EQ(run_cli(sample + " --effort-term 2 --out " + (d / "x.npy"), &out), 1);
   EXPECT_TRUE(contains(out, "effort_term: 2 is outside the allowed range [0, 1]")) << out;
 
