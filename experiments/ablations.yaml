@@ -2,6 +2,9 @@
 # peak only, collective only, the global embedding, no speed augmentation, and the adverb baseline.
 base: small.yaml
 name: ablations
+# The paper's sampler for its ablations: the differentiable effort term (small.yaml's default)
+# would steer every conditioning module toward the requested effort alike.
+sampling: {effort_term: 0}
 sweep:
   mode: list
   runs:

@@ -1,7 +1,11 @@
 # Anatomical control (issue 12): candidates for "one region's effort moves that region, and only
 # that region", each a point of one sweep over small.yaml, judged by `effort eval selectivity`
 # (target rho, leakage, gain) beside consistency, effort-mae and the validation loss.
-#   reference        small.yaml as it is (EMA over every region token)
+#   reference        small.yaml's model (EMA over every region token) with the model's own
+#                    sampler: every point but effort_term samples with sampling.effort_term 0
+#   effort_term      the reference with small.yaml's default sampler, the differentiable effort
+#                    term (the metrics a request names steered to their targets, the others
+#                    held at the same request without them): the one that met the goals
 #   own_region       latent group g reads only effort region g's token (conditioning.scope)
 #   longer           the same model trained twice as long: the "just train more" control
 #   warp             data whose regions vary independently: region-warped copies (W1_/W2_), one
@@ -17,10 +21,12 @@
 # `--effort-term W` (the differentiable effort term) on any run.
 base: small.yaml
 name: anatomical
+sampling: {effort_term: 0}
 sweep:
   mode: list
   runs:
     - {name: reference, set: {}}
+    - {name: effort_term, set: {sampling.effort_term: 1}}
     - {name: own_region, set: {conditioning.scope: own_region}}
     - {name: longer, set: {train.denoiser.steps: 6000, train.denoiser.decay_at: [5200]}}
     - {name: warp, set: {data.root: data/bandai-warp}}

@@ -14,4 +14,6 @@ train:
   vae: {steps: 50000, batch_size: 64, lr: 2.0e-4, warmup: 2000, checkpoint_every: 2000, val_every: 1000}
   denoiser: {steps: 83000, batch_size: 64, lr: 5.0e-4, beta1: 0.9, beta2: 0.99, weight_decay: 1.0e-6, warmup: 2000,
              decay_at: [50000], decay_factor: 0.1, checkpoint_every: 2000, val_every: 1000}
-sampling: {steps: 50, guidance: 7.5}
+# effort_term (ours, issue 12): the differentiable effort term steers the regions a request names
+# to their targets and holds the others; 0 gives the paper's sampler exactly.
+sampling: {steps: 50, guidance: 7.5, effort_term: 1}

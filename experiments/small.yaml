@@ -11,4 +11,5 @@ train:
   crop_frames: 120
   vae: {steps: 1500, batch_size: 16, lr: 2.0e-3, warmup: 100, decay_at: [1200], checkpoint_every: 500, val_every: 250, log_every: 50}
   denoiser: {steps: 3000, batch_size: 16, lr: 1.0e-3, warmup: 100, decay_at: [2600], checkpoint_every: 250, val_every: 250, log_every: 50}
-sampling: {steps: 50, guidance: 2.5}
+# effort_term: the differentiable effort term (issue 12), on for requests that name regions.
+sampling: {steps: 50, guidance: 2.5, effort_term: 1}
