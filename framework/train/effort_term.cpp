@@ -102,8 +102,10 @@ torch::Tensor EffortTerm::refine(const torch::Tensor& x0, const std::vector<cons
     auto step = weight_ * torch::matmul(j.transpose(1, 2), coef).squeeze(2);  // [n, D]
     // A trust region: no step moves the latents by more than kMaxStepRms (rms over the row),
     // where the metrics hardly respond and the linear model would ask for a leap.
-    auto rms = step.pow(2).mean(1).sqrt();
-    step = step * (kMaxStepRms / rms.clamp_min(kMaxStepRms)).unsqueeze(1);
+    // In double: a near-singular solve can ask for a step whose square overflows a float.
+    auto rms = step.to(torch::kDouble).pow(2).mean(1).sqrt();
+    auto finite = torch::isfinite(step).all(1);
+    step = torch::where(finite.unsqueeze(1), step * (kMaxStepRms / rms.clamp_min(kMaxStepRms)).to(step.dtype()).unsqueeze(1), torch::zeros_like(step));
     torch::NoGradGuard ng;
     step = step.view(z.sizes());
     for (int64_t k = 0; k < n; ++k) out[idx[static_cast<size_t>(k)]].narrow(0, 0, frames).sub_(step[k]);

@@ -10,6 +10,7 @@
 
 #include "framework/core/error.h"
 #include "framework/core/schema.h"
+#include "framework/core/strings.h"
 #include "framework/diffusion/ddim_sampler.h"
 #include "framework/motion/humanml3d.h"
 #include "framework/motion/skeleton.h"
@@ -36,6 +37,11 @@ RunSampler::RunSampler(const std::string& dir) : dir_(dir) {
   mean_ = read_npy(dir + "/Mean.npy");
   std_ = read_npy(dir + "/Std.npy");
   latent_scale_ = YAML::Load(read_file(dir + "/latent.yaml"))["scale"].as<double>();
+  // Targets are read in the normaliser's region order and measured in the grouping's.
+  if (norm_.regions != SkeletonDef::builtin().grouping("smpl22_regions").group_names)
+    throw Error(ErrorCode::kInvalidArgument, dir + "/effort_normalisation.yaml",
+                "regions (" + join(norm_.regions, ", ") + ") are not the smpl22_regions grouping's (" +
+                    join(SkeletonDef::builtin().grouping("smpl22_regions").group_names, ", ") + ")");
   // Read once: requests are checked against these from many threads.
   limits_.frame_multiple = static_cast<int>(vae_->downsample());
   limits_.max_steps = static_cast<int>(std::min<long>(limits_.max_steps, cfg_.at("diffusion.steps").as<long>()));
@@ -87,49 +93,62 @@ std::vector<std::optional<SampleResult>> RunSampler::generate_batch(const std::v
     }
   }
   if (references.empty()) return sample_pass(rs, progress, {});
-  // Progress runs over both passes: the references' steps first, then the requests'.
-  const int ref_steps = rs[0].steps;
+  // Progress covers both passes, scaled to the requests' own steps: a step of either pass is
+  // half a step of the request.
+  const int steps_total = rs[0].steps;
+  auto scaled = [&](int done) { return (done + 1) / 2; };
   std::vector<std::vector<size_t>> users(references.size());
   for (size_t i = 0; i < rs.size(); ++i)
     if (reference_of[i] != SIZE_MAX) users[reference_of[i]].push_back(i);
   std::vector<bool> dropped(rs.size(), false);
-  auto held = sample_pass(references, [&](int step, int steps, const std::vector<size_t>& active) {
-    std::vector<bool> keep(active.size(), true);
-    if (!progress) return keep;
-    // A reference goes on while any request that needs it does; the others are asked at once.
+  // Asks `progress` about the requests in `asked` (not dropped), and marks those it drops.
+  auto ask = [&](int done, const std::vector<size_t>& asked) {
+    if (!progress || asked.empty()) return;
+    std::vector<bool> go = progress(scaled(done), steps_total, asked);
+    if (go.size() != asked.size()) throw Error(ErrorCode::kInternal, "sample", "batch progress returned the wrong size");
+    for (size_t a = 0; a < asked.size(); ++a)
+      if (!go[a]) dropped[asked[a]] = true;
+  };
+  auto held = sample_pass(references, [&](int step, int, const std::vector<size_t>& active) {
+    // A reference goes on while any request that needs it does; the requests without one are
+    // asked too, so that they can be stopped while they wait.
     std::vector<size_t> asked;
-    for (size_t j : active) asked.insert(asked.end(), users[j].begin(), users[j].end());
+    for (size_t j : active)
+      for (size_t i : users[j])
+        if (!dropped[i]) asked.push_back(i);
     for (size_t i = 0; i < rs.size(); ++i)
       if (reference_of[i] == SIZE_MAX && !dropped[i]) asked.push_back(i);
     std::sort(asked.begin(), asked.end());
-    std::vector<bool> go = progress(step, ref_steps + steps, asked);
-    for (size_t a = 0; a < asked.size() && a < go.size(); ++a)
-      if (!go[a]) dropped[asked[a]] = true;
-    for (size_t j = 0; j < active.size(); ++j) {
-      bool needed = false;
-      for (size_t i : users[active[j]]) needed = needed || !dropped[i];
-      keep[j] = needed;
-    }
+    ask(step, asked);
+    std::vector<bool> keep(active.size(), false);
+    for (size_t j = 0; j < active.size(); ++j)
+      for (size_t i : users[active[j]]) keep[j] = keep[j] || !dropped[i];
     return keep;
   }, {});
-  std::vector<std::optional<EffortTable>> hold(rs.size());
+  // The main pass samples only the requests still wanted, each with its reference's effort.
+  std::vector<size_t> still;
   for (size_t i = 0; i < rs.size(); ++i) {
-    if (reference_of[i] == SIZE_MAX) continue;
-    if (held[reference_of[i]]) hold[i] = held[reference_of[i]]->measured;
-    else dropped[i] = true;
+    if (reference_of[i] != SIZE_MAX && !held[reference_of[i]]) dropped[i] = true;
+    if (!dropped[i]) still.push_back(i);
   }
-  return sample_pass(rs, [&](int step, int steps, const std::vector<size_t>& active) {
-    // A request dropped during the references is not asked again.
+  std::vector<std::optional<SampleResult>> out(rs.size());
+  if (still.empty()) return out;
+  std::vector<SampleRequest> main;
+  std::vector<std::optional<EffortTable>> hold;
+  for (size_t i : still) {
+    main.push_back(rs[i]);
+    hold.push_back(reference_of[i] == SIZE_MAX ? std::nullopt : std::optional<EffortTable>(held[reference_of[i]]->measured));
+  }
+  auto results = sample_pass(main, [&](int step, int, const std::vector<size_t>& active) {
     std::vector<size_t> asked;
-    for (size_t i : active)
-      if (!dropped[i]) asked.push_back(i);
-    std::vector<bool> go = progress ? progress(ref_steps + step, ref_steps + steps, asked) : std::vector<bool>(asked.size(), true);
-    if (go.size() != asked.size()) throw Error(ErrorCode::kInternal, "sample", "batch progress returned the wrong size");
-    std::vector<bool> keep(active.size(), false);
-    for (size_t j = 0, a = 0; j < active.size(); ++j)
-      if (!dropped[active[j]]) keep[j] = go[a++];
+    for (size_t j : active) asked.push_back(still[j]);
+    ask(steps_total + step, asked);
+    std::vector<bool> keep(active.size());
+    for (size_t j = 0; j < active.size(); ++j) keep[j] = !dropped[still[active[j]]];
     return keep;
   }, hold);
+  for (size_t j = 0; j < still.size(); ++j) out[still[j]] = std::move(results[j]);
+  return out;
 }
 
 std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vector<SampleRequest>& rs, const BatchProgress& progress,
