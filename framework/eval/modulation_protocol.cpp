@@ -16,10 +16,11 @@ Modulation run_modulation(RunSampler& sampler, const ProtocolOptions& o) {
       for (size_t g = 0; g < scenarios[k].relative.size(); ++g) {
         r.effort[2 * g] = static_cast<float>(scenarios[k].relative[g].first);
         r.effort[2 * g + 1] = static_cast<float>(scenarios[k].relative[g].second);
-        // Under the effort term a scenario names what it moves off typical (a region held at 0);
-        // the rest is held at what the caption gives.
-        r.steered[2 * g] = scenarios[k].relative[g].first != 1.0;
-        r.steered[2 * g + 1] = scenarios[k].relative[g].second != 1.0;
+        // Under the effort term a scenario names what it moves off typical, except a region held
+        // at 0, which the term leaves to the model (framework/motion/effort_request.h); the rest
+        // is held at what the caption gives.
+        r.steered[2 * g] = scenarios[k].relative[g].first != 1.0 && scenarios[k].relative[g].first > 0;
+        r.steered[2 * g + 1] = scenarios[k].relative[g].second != 1.0 && scenarios[k].relative[g].second > 0;
       }
       requests.push_back(r);
       owner.push_back(k);

@@ -90,7 +90,7 @@ SampleRequest resolve_request(const EffortRequest& q, const RequestLimits& lim, 
     if (target.scale) {
       const double s = bounded(target.scale, 1, 0, lim.max_scale, field + ".scale");
       r.effort[2 * g] = r.effort[2 * g + 1] = static_cast<float>(s);
-      r.steered[2 * g] = r.steered[2 * g + 1] = true;
+      r.steered[2 * g] = r.steered[2 * g + 1] = s > 0;
       continue;
     }
     // Absolute values mean "this much over the motion that is generated": its rounded length.
@@ -98,12 +98,12 @@ SampleRequest resolve_request(const EffortRequest& q, const RequestLimits& lim, 
     if (target.peak) {
       const double hi = lim.max_scale * norm.peak[g];
       r.effort[2 * g] = static_cast<float>(bounded(target.peak, 0, 0, hi, field + ".peak") / norm.peak[g]);
-      r.steered[2 * g] = true;
+      r.steered[2 * g] = r.effort[2 * g] > 0;
     }
     if (target.collective) {
       const double hi = lim.max_scale * norm.collective_per_frame[g] * steps;
       r.effort[2 * g + 1] = static_cast<float>(bounded(target.collective, 0, 0, hi, field + ".collective") / (norm.collective_per_frame[g] * steps));
-      r.steered[2 * g + 1] = true;
+      r.steered[2 * g + 1] = r.effort[2 * g + 1] > 0;
     }
   }
   return r;

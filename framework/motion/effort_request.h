@@ -55,7 +55,9 @@ struct SampleRequest {
   double effort_term = 0;      // weight of the differentiable effort term (framework/train/effort_term.h)
   /// [G * 2] the metrics the request names (a region's scale sets both, an absolute value its
   /// own): the effort term steers only these. The global scale names none, because "typical" is
-  /// the training data's typical, which a caption's own motion need not be (a wave's legs).
+  /// the training data's typical, which a caption's own motion need not be (a wave's legs). A
+  /// target of 0 is left to the model too: steering a metric toward 0 only adds jitter (the
+  /// modulation protocol's S1: a stilled arm's peak x3.6 with it).
   std::vector<bool> steered;
 };
 

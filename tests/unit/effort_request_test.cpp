@@ -62,7 +62,8 @@ TEST(EffortRequest, DefaultsScalesAndAbsoluteTargetsAfterRounding) {
   EXPECT_FLOAT_EQ(r.effort[1], 0.0f);
   EXPECT_FLOAT_EQ(r.effort[2], 0.75f);                               // 0.03 / 0.04
   EXPECT_FLOAT_EQ(r.effort[3], static_cast<float>(2.5 / (0.005 * 123)));
-  EXPECT_EQ(r.steered, (std::vector<bool>{true, true, true, true}));
+  // Held still (0) is left to the model; the absolute targets are steered.
+  EXPECT_EQ(r.steered, (std::vector<bool>{false, false, true, true}));
   // What the request means for the motion generated is what was asked.
   EffortTable asked = n.absolute(r.effort, r.frames);
   EXPECT_NEAR(asked.regions[1].collective, 2.5, 1e-5);
