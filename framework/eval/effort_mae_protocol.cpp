@@ -62,7 +62,8 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
     NdArray f = it.features;
     f.shape[0] = static_cast<size_t>(frames);
     f.data.resize(static_cast<size_t>(frames) * f.shape[1]);
-    EffortTable t = compute_effort(hml::recover_from_ric(f), grouping);
+    const Joints clip = hml::recover_from_ric(f);
+    EffortTable t = compute_effort(clip, grouping);
     for (int seed = 0; seed < o.seeds; ++seed) {
       ProtocolOptions length;
       length.frames = frames;
@@ -80,7 +81,7 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
       try {
         SampleRequest asked = resolve_request(q, lim, sampler.normaliser()), plain = resolve_request(typical, lim, sampler.normaliser());
         truth.push_back(t);
-        skate_clips += foot_skate(hml::recover_from_ric(f), SkeletonDef::builtin());
+        skate_clips += foot_skate(clip, SkeletonDef::builtin());
         requests.push_back(asked);
         requests.push_back(plain);
       } catch (const Error& e) {

@@ -1,5 +1,7 @@
 #include "framework/model/differentiable_effort.h"
 
+#include <vector>
+
 #include "framework/core/error.h"
 #include "framework/motion/humanml3d.h"
 
@@ -38,20 +40,21 @@ RegionEffortTensors region_effort(const torch::Tensor& j, const Grouping& g) {
   if (j.dim() != 3 || j.size(0) < 2 || j.size(2) != 3)
     throw Error(ErrorCode::kInternal, "region_effort", "expected joints [T >= 2, J, 3]");
   const int64_t J = j.size(1), G = static_cast<int64_t>(g.groups.size());
-  // Each region's mean over its joints, as one [J, G] averaging matrix.
-  auto average = torch::zeros({J, G}, j.options());
+  // Each region's mean over its joints, as one [J, G] averaging matrix (filled on the host:
+  // this runs at every DDIM step).
+  std::vector<float> average(static_cast<size_t>(J * G), 0.0f);
   for (int64_t k = 0; k < G; ++k) {
     const auto& joints = g.groups[static_cast<size_t>(k)];
     for (int n : joints) {
       if (n >= J) throw Error("grouping '" + g.name + "' uses joint " + std::to_string(n) + " but the motion has " + std::to_string(J) + " joints");
-      average[n][k] = 1.0 / static_cast<double>(joints.size());
+      average[static_cast<size_t>(n * G + k)] = 1.0f / static_cast<float>(joints.size());
     }
   }
   using torch::indexing::Slice;
   auto step = j.index({Slice(1, torch::indexing::None)}) - j.index({Slice(0, -1)});
   // The small constant keeps the gradient finite where a joint stands still.
   auto displacement = torch::sqrt(step.pow(2).sum(-1) + 1e-12);  // [T-1, J]
-  auto per_region = torch::matmul(displacement, average);         // [T-1, G]
+  auto per_region = torch::matmul(displacement, torch::tensor(average, j.options()).view({J, G}));  // [T-1, G]
   return {std::get<0>(per_region.max(0)), per_region.sum(0)};
 }
 

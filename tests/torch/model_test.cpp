@@ -159,6 +159,17 @@ TEST(Conditioning, EffortReachesTheOutputOnlyWhereConfigured) {
   for (const auto& p : none.model->named_parameters()) EXPECT_EQ(p.key().find("metric_attention"), std::string::npos) << p.key();
 }
 
+/// An EMA conditioning with `field_value` fails validation with an error naming `field`.
+void expect_conditioning_refused(const std::string& field_value, const std::string& field) {
+  Config bad = Config::parse("denoiser: {dim: 32, heads: 4}\nconditioning: {type: ema, " + field_value + "}\n", "bad.yaml");
+  try {
+    validate_experiment(bad);
+    ADD_FAILURE() << field_value << " was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+  }
+}
+
 TEST(Conditioning, OwnRegionScopeKeepsARegionsRequestInItsLatentGroup) {
   // Region 3's effort is changed: with scope own_region only latent group 3's update moves
   // (exactly), with the paper's scope every group's does.
@@ -189,13 +200,7 @@ TEST(Conditioning, OwnRegionScopeKeepsARegionsRequestInItsLatentGroup) {
   }
   auto all = update_change("all");
   for (int g = 0; g < 7; ++g) EXPECT_GT(all[g].item<double>(), 1e-6) << "group " << g;
-  Config bad = Config::parse("denoiser: {dim: 32, heads: 4}\nconditioning: {type: ema, scope: nearby}\n", "bad.yaml");
-  try {
-    validate_experiment(bad);
-    ADD_FAILURE() << "scope: nearby was accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("scope"), std::string::npos) << e.what();
-  }
+  expect_conditioning_refused("scope: nearby", "scope");
 }
 
 TEST(Conditioning, TokenDropoutHidesSingleRegionsOnlyInTraining) {
@@ -235,13 +240,7 @@ TEST(Conditioning, TokenDropoutHidesSingleRegionsOnlyInTraining) {
   Config plain = Config::parse("denoiser: {dim: 32, heads: 4}\nvae: {type: skeleton_vae, channels: 16, latent: 8}\nconditioning: {type: ema}\n");
   validate_experiment(plain);
   EXPECT_FALSE(Registry<Conditioning>::instance().create(ConfigNode(plain, "conditioning"))->named_parameters().contains("unspecified"));
-  Config bad = Config::parse("denoiser: {dim: 32, heads: 4}\nconditioning: {type: ema, token_dropout: 1.5}\n", "bad.yaml");
-  try {
-    validate_experiment(bad);
-    ADD_FAILURE() << "token_dropout: 1.5 was accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("token_dropout"), std::string::npos) << e.what();
-  }
+  expect_conditioning_refused("token_dropout: 1.5", "token_dropout");
 }
 
 TEST(Conditioning, AdverbBaselineWritesSpeedAdverbs) {
