@@ -66,9 +66,15 @@ std::vector<double> EffortTerm::errors(const torch::Tensor& x0, const std::vecto
   return out;
 }
 
-torch::Tensor EffortTerm::refine(const torch::Tensor& x0, const std::vector<const Row*>& rows) const {
+torch::Tensor EffortTerm::refine(const torch::Tensor& x0, const std::vector<const Row*>& rows, int iterations) const {
   if (static_cast<size_t>(x0.size(0)) != rows.size()) throw Error(ErrorCode::kInternal, "effort term", "one target per row");
   if (weight_ <= 0) return x0;
+  auto out = x0;
+  for (int k = 0; k < iterations; ++k) out = step_once(out, rows);
+  return out;
+}
+
+torch::Tensor EffortTerm::step_once(const torch::Tensor& x0, const std::vector<const Row*>& rows) const {
   torch::AutoGradMode grad(true);
   auto out = x0.clone();
   // Rows of one length are decoded together; a row is never decoded with another row's padding.

@@ -31,9 +31,13 @@ class EffortTerm {
   };
   /// `mean`/`std` unnormalise the VAE's features; `latent_scale` is the run's latent.yaml scale.
   EffortTerm(MotionVae& vae, const NdArray& mean, const NdArray& std, double latent_scale, const Grouping& grouping, double weight);
-  /// The latents [N, T', G, C] (scaled, as diffusion sees them) after one step toward `rows[i]`
-  /// for each row i; frames past a row's length are left as they are.
-  torch::Tensor refine(const torch::Tensor& x0, const std::vector<const Row*>& rows) const;
+  /// Gauss-Newton iterations on the last DDIM step's latents: nothing after it corrects what one
+  /// linearised step leaves, and that leftover moves with the request (held regions' peaks rank
+  /// with the target's scale), while the extra decodes cost about what one more DDIM step does.
+  static constexpr int kFinalIterations = 3;
+  /// The latents [N, T', G, C] (scaled, as diffusion sees them) after `iterations` steps toward
+  /// `rows[i]` for each row i; frames past a row's length are left as they are.
+  torch::Tensor refine(const torch::Tensor& x0, const std::vector<const Row*>& rows, int iterations = 1) const;
   /// Each row's error: the mean over its steered metrics of log((m + f) / (m* + f))^2 (0 when it
   /// steers none).
   std::vector<double> errors(const torch::Tensor& x0, const std::vector<const Row*>& rows) const;
@@ -44,6 +48,7 @@ class EffortTerm {
   // log((m + f) / (m* + f)) of rows sharing one length [n, 2G], (peak, collective) per region,
   // 0 where a row does not steer; measured on their latents [n, T', G, C].
   torch::Tensor residuals(const torch::Tensor& latents, const std::vector<const Row*>& rows) const;
+  torch::Tensor step_once(const torch::Tensor& x0, const std::vector<const Row*>& rows) const;
   MotionVae& vae_;
   torch::Tensor mean_, std_;
   double scale_;

@@ -259,10 +259,10 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
       term_rows[i].latent_frames = tps[i];
     }
     term.emplace(*vae_, mean_, std_, latent_scale_, grouping, rs[0].effort_term);
-    opt.refine_x0 = [&](const torch::Tensor& x0, int, int) {
+    opt.refine_x0 = [&](const torch::Tensor& x0, int step, int steps) {
       std::vector<const EffortTerm::Row*> rows;
       for (size_t i : active) rows.push_back(&term_rows[i]);
-      return term->refine(x0, rows);
+      return term->refine(x0, rows, step == steps ? EffortTerm::kFinalIterations : 1);
     };
   }
   std::vector<size_t> sampled;

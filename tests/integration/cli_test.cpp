@@ -1,10 +1,9 @@
 // The effort binary end to end: every bad input gives a clear message and a non-zero exit.
 #include <gtest/gtest.h>
 
-#include <sstream>
-
 #include <filesystem>
 #include <limits>
+#include <sstream>
 
 #include "framework/motion/npy.h"
 #include "tests/test_support.h"
@@ -52,6 +51,19 @@ TEST(Cli, ConfigErrorsExitTwoAndListEveryProblem) {
   EXPECT_TRUE(contains(out, "malformed YAML")) << out;
   EXPECT_EQ(run_cli("config " + (d / "missing.yaml"), &out), 1);
   EXPECT_EQ(run_cli("config " + (d / "bad.yaml") + " noequals", &out), 2);
+}
+
+// A shipped experiment file that does not validate would fail only when someone trains it.
+TEST(Cli, EveryShippedExperimentFileValidates) {
+  int files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(std::string(EFFORT_SOURCE_DIR) + "/experiments")) {
+    if (e.path().extension() != ".yaml") continue;
+    ++files;
+    std::string out;
+    EXPECT_EQ(run_cli("config " + e.path().string(), &out), 0) << e.path() << "\n" << out;
+    if (contains(out, "sweep:")) EXPECT_EQ(run_cli("sweep " + e.path().string() + " --dry-run", &out), 0) << e.path() << "\n" << out;
+  }
+  EXPECT_GE(files, 7);
 }
 
 TEST(Cli, SweepDryRunPrintsValidatedRuns) {

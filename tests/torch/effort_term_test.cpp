@@ -97,6 +97,12 @@ TEST(EffortTerm, AStepMovesEachRowTowardItsOwnTargetAndLeavesPaddingAlone) {
   EXPECT_TRUE(torch::equal(x1[1].narrow(0, 6, 2), x0[1].narrow(0, 6, 2)));
   EXPECT_FALSE(torch::equal(x1[1].narrow(0, 0, 6), x0[1].narrow(0, 0, 6)));
   EXPECT_TRUE(torch::equal(EffortTerm(*vae, mean, std, 1.0, regions(), 0.0).refine(x0, ptrs), x0));
+  // The last DDIM step's iterations go on where one step stops: each removes more of the error.
+  auto x3 = term.refine(x0, ptrs, 3);
+  auto after3 = term.errors(x3, ptrs);
+  for (int i = 0; i < 2; ++i) EXPECT_LT(after3[i], 0.9 * after[i]) << "row " << i;
+  EXPECT_TRUE(torch::equal(x3[2], x0[2]));
+  EXPECT_TRUE(torch::allclose(term.refine(x1, ptrs, 2), x3));
 }
 
 }  // namespace
