@@ -31,6 +31,7 @@ SelectivityTarget selectivity_target(const EvalPrompt& prompt, size_t target_ind
     t.uncarried_collective += std::fabs(t.by_region.collective[g].rho);
     ++t.free_regions;
   }
+  t.leak_noise_floor = mean_abs_rho_independent(t.by_region.peak[target_index].n);
   t.leak_peak = others ? lp / others : 0;
   t.leak_collective = others ? lc / others : 0;
   if (t.free_regions) t.uncarried_peak /= t.free_regions, t.uncarried_collective /= t.free_regions;
@@ -90,6 +91,7 @@ Selectivity summarise_selectivity(std::vector<SelectivityTarget> targets) {
     s.target_collective_rho += t.by_region.collective[t.target_index].rho;
     s.leak_peak += t.leak_peak;
     s.leak_collective += t.leak_collective;
+    s.leak_noise_floor += t.leak_noise_floor;
     cp += controlled(t.by_region.peak[t.target_index]);
     cc += controlled(t.by_region.collective[t.target_index]);
     s.gain_peak += t.gain_peak;
@@ -101,6 +103,7 @@ Selectivity summarise_selectivity(std::vector<SelectivityTarget> targets) {
   s.target_collective_rho /= n;
   s.leak_peak /= n;
   s.leak_collective /= n;
+  s.leak_noise_floor /= n;
   if (with_free) {
     s.uncarried_peak /= with_free, s.uncarried_collective /= with_free;
     s.uncarried_change_peak /= with_free, s.uncarried_change_collective /= with_free;
@@ -119,7 +122,7 @@ std::string Selectivity::to_json() const {
   std::ostringstream os;
   os.precision(10);
   os << "{\"summary\":{\"target_peak_rho\":" << target_peak_rho << ",\"target_collective_rho\":" << target_collective_rho
-     << ",\"leakage_peak\":" << leak_peak << ",\"leakage_collective\":" << leak_collective << ",\"leakage_uncarried_peak\":" << uncarried_peak
+     << ",\"leakage_peak\":" << leak_peak << ",\"leakage_collective\":" << leak_collective << ",\"leakage_noise_floor\":" << leak_noise_floor << ",\"leakage_uncarried_peak\":" << uncarried_peak
      << ",\"leakage_uncarried_collective\":" << uncarried_collective << ",\"others_change_peak\":" << others_change_peak
      << ",\"others_change_collective\":" << others_change_collective << ",\"uncarried_change_peak\":" << uncarried_change_peak
      << ",\"uncarried_change_collective\":" << uncarried_change_collective << ",\"controlled_peak_pct\":" << controlled_peak_pct
@@ -130,7 +133,7 @@ std::string Selectivity::to_json() const {
     os << (i ? ",\n" : "\n") << "{\"prompt\":" << json_string(t.prompt.text) << ",\"category\":" << json_string(t.prompt.category)
        << ",\"target\":" << json_string(t.target) << ",\"peak\":" << spearman_json(t.by_region.peak[t.target_index])
        << ",\"collective\":" << spearman_json(t.by_region.collective[t.target_index]) << ",\"leakage_peak\":" << t.leak_peak
-       << ",\"leakage_collective\":" << t.leak_collective << ",\"leakage_uncarried_peak\":" << t.uncarried_peak
+       << ",\"leakage_collective\":" << t.leak_collective << ",\"leakage_noise_floor\":" << t.leak_noise_floor << ",\"leakage_uncarried_peak\":" << t.uncarried_peak
        << ",\"leakage_uncarried_collective\":" << t.uncarried_collective << ",\"free_regions\":" << t.free_regions << ",\"others_change_peak\":" << t.others_change_peak
        << ",\"others_change_collective\":" << t.others_change_collective << ",\"uncarried_change_peak\":" << t.uncarried_change_peak
        << ",\"gain_peak\":" << t.gain_peak << ",\"gain_collective\":" << t.gain_collective

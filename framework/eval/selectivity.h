@@ -18,6 +18,9 @@ struct SelectivityTarget {
   size_t target_index = 0;
   PromptConsistency by_region;  // every region's Spearman against the target's scale
   double leak_peak = 0, leak_collective = 0;
+  // The leakage of regions whose effort ignores the scale: mean |rho| of independent orders over
+  // as many points as the target's rho had (0.336 for 7 scales). Below it, rank leakage is noise.
+  double leak_noise_floor = 0;
   // The same over the regions that do not ride on the target (see region_tree.h): what a purely
   // local change of the target would leave at 0 but for the representation's own coupling.
   // free_regions counts them (none for the root).
@@ -37,6 +40,7 @@ struct Selectivity {
   std::vector<SelectivityTarget> targets;
   double target_peak_rho = 0, target_collective_rho = 0;  // means over targets
   double leak_peak = 0, leak_collective = 0;              // means over targets
+  double leak_noise_floor = 0;                            // mean over targets
   double uncarried_peak = 0, uncarried_collective = 0;    // means over targets with free regions
   double controlled_peak_pct = 0, controlled_collective_pct = 0;  // targets with p < 0.05, rho > 0.5
   double gain_peak = 0, gain_collective = 0, requested_gain = 0;  // means over targets

@@ -120,4 +120,21 @@ Spearman spearman(const std::vector<double>& x, const std::vector<double>& y) {
   return s;
 }
 
+double mean_abs_rho_independent(int n) {
+  if (n < 2) return 0;
+  if (n > kSpearmanExactMax) return std::sqrt(2.0 / (M_PI * (n - 1)));
+  std::vector<int> perm(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) perm[static_cast<size_t>(i)] = i;
+  const double scale = 6.0 / (static_cast<double>(n) * (static_cast<double>(n) * n - 1));
+  double sum = 0;
+  long total = 0;
+  do {
+    long d2 = 0;
+    for (int i = 0; i < n; ++i) d2 += static_cast<long>(perm[static_cast<size_t>(i)] - i) * (perm[static_cast<size_t>(i)] - i);
+    sum += std::fabs(1 - scale * static_cast<double>(d2));
+    ++total;
+  } while (std::next_permutation(perm.begin(), perm.end()));
+  return sum / static_cast<double>(total);
+}
+
 }  // namespace effort

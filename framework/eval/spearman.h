@@ -26,6 +26,11 @@ std::vector<double> average_ranks(const std::vector<double>& v);
 /// t = rho sqrt((n - 2) / (1 - rho^2)), as scipy.stats.spearmanr does.
 Spearman spearman(const std::vector<double>& x, const std::vector<double>& y);
 
+/// The mean |rho| of n pairs whose orders are independent: the leakage a region scores when its
+/// effort ignores the scale entirely. Exact over all n! orderings for n <= kSpearmanExactMax (2/3
+/// for 3, 0.336 for 7), else sqrt(2 / (pi (n - 1))), rho's normal limit; 0 below 2 pairs.
+double mean_abs_rho_independent(int n);
+
 /// Two-sided p-value of Student's t with `dof` degrees of freedom.
 double student_t_two_sided(double t, double dof);
 

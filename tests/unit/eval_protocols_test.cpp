@@ -44,6 +44,8 @@ TEST(Selectivity, TargetRhoAndLeakage) {
   YAML::Node j = YAML::Load(s.to_json());
   EXPECT_EQ(j["per_target"].size(), 2u);
   EXPECT_NEAR(j["summary"]["leakage_peak"].as<double>(), s.leak_peak, 1e-9);
+  // 7 scales: what a region that ignores the scale scores on average (see spearman_test).
+  EXPECT_NEAR(j["summary"]["leakage_noise_floor"].as<double>(), 1694.0 / 5040, 1e-9);
   EXPECT_EQ(j["per_target"][0]["target"].as<std::string>(), "left_lower");
   EXPECT_THROW(selectivity_target({"x", "y"}, 9, samples), Error);
 }

@@ -4,6 +4,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <sstream>
 
 #include "framework/eval/spearman.h"
@@ -33,6 +34,18 @@ TEST(Spearman, HandComputedCases) {
   EXPECT_DOUBLE_EQ(s.p, 1.0);
   EXPECT_THROW(spearman({1, 2}, {1}), Error);
   EXPECT_THROW(spearman({1, 2, 3}, {1, std::nan(""), 3}), Error);
+}
+
+TEST(Spearman, MeanAbsRhoOfIndependentOrders) {
+  // 3 points: the 6 orderings have rho 1, 0.5, 0.5, -0.5, -0.5, -1, so the mean |rho| is 2/3.
+  EXPECT_NEAR(mean_abs_rho_independent(3), 2.0 / 3, 1e-12);
+  // 7 points: 1694 / 5040 = 0.33611, as scipy.stats.spearmanr over itertools.permutations(range(7)) gives.
+  EXPECT_NEAR(mean_abs_rho_independent(7), 1694.0 / 5040, 1e-12);
+  // Past the exact range, rho's normal limit: within 3 % of the exact value at the boundary.
+  EXPECT_NEAR(mean_abs_rho_independent(10), std::sqrt(2.0 / (M_PI * 9)), 1e-12);
+  EXPECT_NEAR(std::sqrt(2.0 / (M_PI * 8)) / mean_abs_rho_independent(9), 1.0, 0.03);
+  EXPECT_GT(mean_abs_rho_independent(9), mean_abs_rho_independent(10));
+  EXPECT_EQ(mean_abs_rho_independent(1), 0.0);
 }
 
 TEST(Spearman, MatchesScipy) {

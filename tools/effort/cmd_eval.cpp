@@ -84,7 +84,8 @@ void print_selectivity(const Selectivity& s, const char* unit) {
   std::printf("one region scaled 0.7 .. 1.3, the others at 1 (%zu %s x region targets):\n", s.targets.size(), unit);
   std::printf("  target rho: peak %.3f, collective %.3f; controlled (p < 0.05, rho > 0.5): peak %.1f %%, collective %.1f %%\n", s.target_peak_rho,
               s.target_collective_rho, s.controlled_peak_pct, s.controlled_collective_pct);
-  std::printf("  leakage (mean |rho| of the other regions): peak %.3f, collective %.3f\n", s.leak_peak, s.leak_collective);
+  std::printf("  leakage (mean |rho| of the other regions): peak %.3f, collective %.3f (regions that ignore the scale score %.3f)\n", s.leak_peak,
+              s.leak_collective, s.leak_noise_floor);
   std::printf("  leakage into regions not riding on the target: peak %.3f, collective %.3f\n", s.uncarried_peak, s.uncarried_collective);
   std::printf("  change of the other regions, mean |gain - 1|: peak %.3f, collective %.3f (not riding on the target: %.3f, %.3f)\n",
               s.others_change_peak, s.others_change_collective, s.uncarried_change_peak, s.uncarried_change_collective);
