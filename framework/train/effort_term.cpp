@@ -69,8 +69,17 @@ std::vector<double> EffortTerm::errors(const torch::Tensor& x0, const std::vecto
 torch::Tensor EffortTerm::refine(const torch::Tensor& x0, const std::vector<const Row*>& rows, int iterations) const {
   if (static_cast<size_t>(x0.size(0)) != rows.size()) throw Error(ErrorCode::kInternal, "effort term", "one target per row");
   if (weight_ <= 0) return x0;
-  auto out = x0;
-  for (int k = 0; k < iterations; ++k) out = step_once(out, rows);
+  auto out = step_once(x0, rows);
+  if (iterations <= 1) return out;
+  // Past the first, an iteration is kept for a row only where it lowers that row's error: with
+  // no DDIM step after it, an overshooting linearisation would otherwise be the final motion.
+  auto best = errors(out, rows);
+  for (int k = 1; k < iterations; ++k) {
+    auto next = step_once(out, rows);
+    auto e = errors(next, rows);
+    for (size_t i = 0; i < rows.size(); ++i)
+      if (e[i] < best[i]) out[static_cast<int64_t>(i)] = next[static_cast<int64_t>(i)], best[i] = e[i];
+  }
   return out;
 }
 

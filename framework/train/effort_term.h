@@ -36,7 +36,8 @@ class EffortTerm {
   /// with the target's scale), while the extra decodes cost about what one more DDIM step does.
   static constexpr int kFinalIterations = 3;
   /// The latents [N, T', G, C] (scaled, as diffusion sees them) after `iterations` steps toward
-  /// `rows[i]` for each row i; frames past a row's length are left as they are.
+  /// `rows[i]` for each row i, each after the first kept only where it lowers that row's error;
+  /// frames past a row's length are left as they are.
   torch::Tensor refine(const torch::Tensor& x0, const std::vector<const Row*>& rows, int iterations = 1) const;
   /// Each row's error: the mean over its steered metrics of log((m + f) / (m* + f))^2 (0 when it
   /// steers none).

@@ -102,7 +102,6 @@ TEST(EffortTerm, AStepMovesEachRowTowardItsOwnTargetAndLeavesPaddingAlone) {
   auto after3 = term.errors(x3, ptrs);
   for (int i = 0; i < 2; ++i) EXPECT_LT(after3[i], 0.9 * after[i]) << "row " << i;
   EXPECT_TRUE(torch::equal(x3[2], x0[2]));
-  EXPECT_TRUE(torch::allclose(term.refine(x1, ptrs, 2), x3));
 }
 
 }  // namespace
