@@ -6,8 +6,9 @@ file(GLOB EFFORT_FRAMEWORK_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/data/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/sweep/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cpp)
-# Evaluation protocols sample through the run's model: they belong with the LibTorch parts.
-list(FILTER EFFORT_FRAMEWORK_SOURCES EXCLUDE REGEX "_protocol\\.cpp$")
+# Evaluation protocols sample through the run's model and the evaluator is a model: they belong
+# with the LibTorch parts.
+list(FILTER EFFORT_FRAMEWORK_SOURCES EXCLUDE REGEX "(_protocol|/evaluator_[a-z_]+)\\.cpp$")
 add_library(effort_framework OBJECT ${EFFORT_FRAMEWORK_SOURCES})
 target_link_libraries(effort_framework PUBLIC yaml-cpp LibArchive::LibArchive ZLIB::ZLIB Threads::Threads)
 file(GLOB EFFORT_SKELETONS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/motion/skeletons/*.yaml)
@@ -19,7 +20,8 @@ file(GLOB EFFORT_TORCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dif
   ${CMAKE_CURRENT_SOURCE_DIR}/model/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/train/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/dist/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/eval/*_protocol.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/eval/*_protocol.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/eval/evaluator_*.cpp)
 add_library(effort_torch OBJECT ${EFFORT_TORCH_SOURCES})
 target_link_libraries(effort_torch PUBLIC effort_framework)
 effort_use_torch(effort_torch)

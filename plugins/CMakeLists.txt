@@ -9,7 +9,7 @@ effort_embed_resources(effort_plugins ${EFFORT_PRESETS})
 
 file(GLOB_RECURSE EFFORT_TORCH_PLUGIN_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/conditioning/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/denoiser/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/text/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/vae/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/text/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/vae/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/evaluator/*.cpp)
 add_library(effort_torch_plugins OBJECT ${EFFORT_TORCH_PLUGIN_SOURCES})
 target_link_libraries(effort_torch_plugins PUBLIC effort_torch)
 effort_use_torch(effort_torch_plugins)

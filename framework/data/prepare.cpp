@@ -45,6 +45,31 @@ ClipLabels labels_from_name(const std::string& file_name) {
   return l;
 }
 
+std::map<std::string, ClipLabels> read_index_labels(const std::string& root) {
+  std::map<std::string, ClipLabels> out;
+  const std::string path = root + "/index.csv";
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return out;
+  std::istringstream in(read_file(path));
+  std::string line;
+  std::getline(in, line);
+  const auto head = split(trim(line), ',');
+  auto column = [&](const std::string& name) {
+    auto it = std::find(head.begin(), head.end(), name);
+    if (it == head.end()) throw Error(ErrorCode::kInvalidArgument, path + ":1", "index.csv has no '" + name + "' column");
+    return static_cast<size_t>(it - head.begin());
+  };
+  const size_t id = column("id"), dataset = column("dataset"), content = column("content"), style = column("style"), take = column("take");
+  const size_t need = std::max({id, dataset, content, style, take}) + 1;
+  for (int n = 2; std::getline(in, line); ++n) {
+    if (trim(line).empty()) continue;
+    const auto f = split(trim(line), ',');
+    if (f.size() < need) throw Error(ErrorCode::kInvalidArgument, path + ":" + std::to_string(n), "expected " + std::to_string(head.size()) + " columns, got " + std::to_string(f.size()));
+    out[f[id]] = {f[dataset], f[content], f[style], f[take]};
+  }
+  return out;
+}
+
 bool is_speed_variant_id(const std::string& id) {
   return starts_with(id, "F1_") || starts_with(id, "F2_") || starts_with(id, "S1_") || starts_with(id, "S2_");
 }

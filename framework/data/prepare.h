@@ -54,6 +54,10 @@ struct ClipLabels {
 };
 ClipLabels labels_from_name(const std::string& file_name);
 
+/// The labels of every motion listed in a prepared folder's index.csv, by motion id; empty when
+/// the folder has no index.csv (the real HumanML3D has none). An Error names a malformed file.
+std::map<std::string, ClipLabels> read_index_labels(const std::string& root);
+
 /// Whether a motion id names one of prepare's augmented copies: a speed variant (F1_, F2_, S1_,
 /// S2_) or a held-still copy (Z1_, Z2_). Readers use these to filter copies out. Every copy's id
 /// is its kind's three-character prefix and the original's id.

@@ -62,8 +62,9 @@ std::string EffortMae::to_json() const {
   row(requested);
   os << ",\"typical\":";
   row(typical);
-  os << ",\"foot_skate\":{\"clips\":" << json_number(skate_clips) << ",\"requested\":" << json_number(skate_requested)
-     << ",\"typical\":" << json_number(skate_typical) << "}}";
+  os << ",\"foot_skate\":{\"clips\":" << json_number(clips_plausibility.foot_skate) << ",\"requested\":" << json_number(requested_plausibility.foot_skate)
+     << ",\"typical\":" << json_number(typical_plausibility.foot_skate) << "},\"plausibility\":{\"clips\":" << clips_plausibility.to_json()
+     << ",\"requested\":" << requested_plausibility.to_json() << ",\"typical\":" << typical_plausibility.to_json() << "}}";
   return os.str();
 }
 

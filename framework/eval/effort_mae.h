@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "framework/motion/effort_metrics.h"
+#include "framework/motion/plausibility.h"
 
 namespace effort {
 
@@ -22,9 +23,10 @@ struct EffortMae {
   int clips = 0;
   int skipped = 0;  // clips whose effort is beyond the run's request limits
   MaeRow requested, typical;
-  /// Mean foot skating (framework/motion/plausibility.h, m/frame) of the clips and of the
-  /// motions generated each way: what steering toward an effort costs in plausibility.
-  double skate_clips = 0, skate_requested = 0, skate_typical = 0;
+  /// Mean plausibility (framework/motion/plausibility.h: foot skating, floor penetration and
+  /// floating, jerk, bone-length deviation) of the clips and of the motions generated each way:
+  /// what steering toward an effort costs.
+  Plausibility clips_plausibility, requested_plausibility, typical_plausibility;
   std::string to_json() const;
 };
 

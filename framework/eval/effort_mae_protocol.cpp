@@ -51,7 +51,7 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
     resolve_request(protocol_request("options", shared, 0), lim, sampler.normaliser());
   }
   std::vector<EffortTable> truth;
-  double skate_clips = 0;
+  std::vector<Plausibility> clip_plausibility;
   int skipped = 0;
   std::vector<SampleRequest> requests;  // per clip and seed: its own effort, then the typical effort
   for (size_t i : picked) {
@@ -81,7 +81,7 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
       try {
         SampleRequest asked = resolve_request(q, lim, sampler.normaliser()), plain = resolve_request(typical, lim, sampler.normaliser());
         truth.push_back(t);
-        skate_clips += foot_skate(clip, SkeletonDef::builtin());
+        clip_plausibility.push_back(measure_plausibility(clip, SkeletonDef::builtin()));
         requests.push_back(asked);
         requests.push_back(plain);
       } catch (const Error& e) {
@@ -94,16 +94,15 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
   }
   if (truth.empty()) throw Error(ErrorCode::kInvalidArgument, data->describe(), "no clip's effort is within the run's request limits");
   std::vector<EffortTable> asked(truth.size()), plain(truth.size());
-  double skate_asked = 0, skate_plain = 0;
+  std::vector<Plausibility> asked_plausibility(truth.size()), plain_plausibility(truth.size());
   sample_all(sampler, requests, o.batch, "effort-mae", [&](size_t i, const SampleResult& r) {
     (i % 2 == 0 ? asked : plain)[i / 2] = r.measured;
-    (i % 2 == 0 ? skate_asked : skate_plain) += foot_skate(r.joints, SkeletonDef::builtin());
+    (i % 2 == 0 ? asked_plausibility : plain_plausibility)[i / 2] = measure_plausibility(r.joints, SkeletonDef::builtin());
   });
   EffortMae m = effort_mae(truth, asked, plain);
-  const double n = static_cast<double>(truth.size());
-  m.skate_clips = skate_clips / n;
-  m.skate_requested = skate_asked / n;
-  m.skate_typical = skate_plain / n;
+  m.clips_plausibility = mean_plausibility(clip_plausibility);
+  m.requested_plausibility = mean_plausibility(asked_plausibility);
+  m.typical_plausibility = mean_plausibility(plain_plausibility);
   m.split = data->describe();
   m.clips = static_cast<int>(picked.size()) - skipped;
   m.skipped = skipped;

@@ -71,10 +71,13 @@ SelectivityTarget selectivity_target(const EvalPrompt& prompt, size_t target_ind
   return t;
 }
 
-Selectivity summarise_selectivity(std::vector<SelectivityTarget> targets) {
+Selectivity summarise_selectivity(std::vector<SelectivityTarget> targets, int bootstrap) {
   Selectivity s;
   s.targets = std::move(targets);
   if (s.targets.empty()) return s;
+  std::vector<ElasticityInput> inputs;
+  for (const auto& t : s.targets) inputs.push_back({t.prompt.text, t.target_index, &t.by_region.samples});
+  s.elasticity = summarise_elasticity(inputs, &s.slopes, bootstrap);
   double cp = 0, cc = 0;
   int with_free = 0;
   for (const auto& t : s.targets) {
@@ -127,7 +130,8 @@ std::string Selectivity::to_json() const {
      << ",\"others_change_collective\":" << others_change_collective << ",\"uncarried_change_peak\":" << uncarried_change_peak
      << ",\"uncarried_change_collective\":" << uncarried_change_collective << ",\"controlled_peak_pct\":" << controlled_peak_pct
      << ",\"controlled_collective_pct\":" << controlled_collective_pct << ",\"gain_peak\":" << gain_peak << ",\"gain_collective\":" << gain_collective
-     << ",\"requested_gain\":" << requested_gain << ",\"targets\":" << targets.size() << "},\"per_target\":[";
+     << ",\"requested_gain\":" << requested_gain << ",\"targets\":" << targets.size() << ",\"elasticity\":" << elasticity.to_json()
+     << ",\"plausibility\":" << (has_plausibility ? plausibility.to_json() : "null") << "},\"per_target\":[";
   for (size_t i = 0; i < targets.size(); ++i) {
     const auto& t = targets[i];
     os << (i ? ",\n" : "\n") << "{\"prompt\":" << json_string(t.prompt.text) << ",\"category\":" << json_string(t.prompt.category)
@@ -148,7 +152,18 @@ std::string Selectivity::to_json() const {
     os << "},\"collective_gain_by_region\":{";
     for (size_t g = 0; g < t.region_gain_collective.size(); ++g)
       os << (g ? "," : "") << json_string(t.by_region.regions[g]) << ":" << t.region_gain_collective[g];
-    os << "}}";
+    os << "}";
+    if (i < slopes.size()) {
+      const auto& e = slopes[i];
+      const std::pair<const char*, const std::vector<double>*> fields[] = {
+          {"peak_slope_by_region", &e.peak}, {"collective_slope_by_region", &e.collective}, {"peak_slope_p_by_region", &e.peak_p}, {"collective_slope_p_by_region", &e.collective_p}};
+      for (const auto& [name, values] : fields) {
+        os << ",\"" << name << "\":{";
+        for (size_t g = 0; g < values->size() && g < t.by_region.regions.size(); ++g) os << (g ? "," : "") << json_string(t.by_region.regions[g]) << ":" << json_number((*values)[g]);
+        os << "}";
+      }
+    }
+    os << "}";
   }
   os << "\n]}";
   return os.str();

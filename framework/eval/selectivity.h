@@ -8,6 +8,8 @@
 #include <vector>
 
 #include "framework/eval/consistency.h"
+#include "framework/eval/elasticity.h"
+#include "framework/motion/plausibility.h"
 
 namespace effort {
 
@@ -46,6 +48,13 @@ struct Selectivity {
   double gain_peak = 0, gain_collective = 0, requested_gain = 0;  // means over targets
   double others_change_peak = 0, others_change_collective = 0;       // means over targets
   double uncarried_change_peak = 0, uncarried_change_collective = 0;  // means over targets with free regions
+  // The headline: slopes of log(effort) on log(scale) with seed fixed effects, leakage as the
+  // others' mean |slope| over the target's, with bootstrap intervals over prompts and seeds.
+  ElasticitySummary elasticity;
+  std::vector<TargetElasticity> slopes;  // per target, in `targets` order
+  // The mean plausibility of every motion the protocol measured (what its control costs).
+  Plausibility plausibility;
+  bool has_plausibility = false;
   std::string to_json() const;
 };
 
@@ -54,7 +63,7 @@ struct Selectivity {
 SelectivityTarget selectivity_target(const EvalPrompt& prompt, size_t target_index, const std::vector<EvalSample>& samples,
                                      const std::vector<bool>& carried = {});
 
-/// Means and shares over every target.
-Selectivity summarise_selectivity(std::vector<SelectivityTarget> targets);
+/// Means and shares over every target, and the elasticity (`bootstrap` resamples).
+Selectivity summarise_selectivity(std::vector<SelectivityTarget> targets, int bootstrap = 1000);
 
 }  // namespace effort

@@ -1,6 +1,7 @@
 #include "framework/eval/selectivity_protocol.h"
 
 #include "framework/eval/sampling_protocol.h"
+#include "framework/motion/plausibility.h"
 #include "framework/motion/region_tree.h"
 
 namespace effort {
@@ -29,8 +30,10 @@ Selectivity run_selectivity(RunSampler& sampler, const std::vector<EvalPrompt>& 
         }
     }
   std::vector<std::vector<EvalSample>> samples(groups.size());
+  std::vector<Plausibility> plausibility;
   sample_all(sampler, requests, o.batch, "selectivity", [&](size_t i, const SampleResult& r) {
     samples[jobs[i].target].push_back({jobs[i].scale, jobs[i].seed, r.measured, {}});
+    plausibility.push_back(measure_plausibility(r.joints, SkeletonDef::builtin()));
   });
   const SkeletonDef& sk = SkeletonDef::builtin();
   const Grouping& grouping = sk.grouping("smpl22_regions");
@@ -40,7 +43,10 @@ Selectivity run_selectivity(RunSampler& sampler, const std::vector<EvalPrompt>& 
   for (size_t k = 0; k < groups.size(); ++k)
     targets.push_back(selectivity_target(prompts[groups[k].first], groups[k].second, samples[k],
                                          groups[k].second < carried.size() ? carried[groups[k].second] : std::vector<bool>{}));
-  return summarise_selectivity(std::move(targets));
+  Selectivity s = summarise_selectivity(std::move(targets));
+  s.plausibility = mean_plausibility(plausibility);
+  s.has_plausibility = true;
+  return s;
 }
 
 }  // namespace effort

@@ -7,6 +7,7 @@
 #include "framework/motion/bvh.h"
 #include "framework/motion/effort_metrics.h"
 #include "framework/motion/humanml3d.h"
+#include "framework/motion/plausibility.h"
 #include "framework/motion/region_hold.h"
 #include "framework/motion/region_tree.h"
 #include "framework/motion/region_warp.h"
@@ -27,6 +28,7 @@ Selectivity real_motion_selectivity(const std::vector<ClipFile>& clips, const Se
   const auto carried = carried_regions(sk, g);
   const std::string preset = preset_yaml(o.preset);
   std::vector<SelectivityTarget> targets;
+  std::vector<Plausibility> plausibility;
   int short_clips = 0;
   for (const auto& clip : clips) {
     Bvh bvh = parse_bvh(clip.text, clip.origin + ":" + clip.name);
@@ -55,13 +57,18 @@ Selectivity real_motion_selectivity(const std::vector<ClipFile>& clips, const Se
     for (size_t target = 0; target < g.groups.size(); ++target)
       for (size_t k = 0; k < o.scales.size(); ++k) {
         hml::Features f = hml::extract_features(warped[target][k].slice(0, shortest), sk);
-        by_target[target].push_back({o.scales[k], 0, compute_effort(hml::recover_from_ric(f.features, sk.num_joints()), g), {}});
+        const Joints j = hml::recover_from_ric(f.features, sk.num_joints());
+        by_target[target].push_back({o.scales[k], 0, compute_effort(j, g), {}});
+        plausibility.push_back(measure_plausibility(j, sk));
       }
     for (size_t target = 0; target < g.groups.size(); ++target)
       targets.push_back(selectivity_target(prompt, target, by_target[target], carried[target]));
   }
   if (skipped) *skipped = short_clips;
-  return summarise_selectivity(std::move(targets));
+  Selectivity s = summarise_selectivity(std::move(targets));
+  s.plausibility = mean_plausibility(plausibility);
+  s.has_plausibility = !plausibility.empty();
+  return s;
 }
 
 }  // namespace effort

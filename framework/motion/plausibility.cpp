@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "framework/core/error.h"
+#include "framework/core/strings.h"
 
 namespace effort {
 
@@ -50,6 +51,73 @@ double bone_length_excess(const Joints& copy, const Joints& original, const Skel
       worst = std::max({worst, lo[q] - l, l - hi[q]});
     }
   return worst;
+}
+
+Plausibility measure_plausibility(const Joints& j, const SkeletonDef& sk, double fps) {
+  if (j.joints != sk.num_joints())
+    throw Error("plausibility: a " + std::to_string(j.joints) + "-joint motion for a " + std::to_string(sk.num_joints()) + "-joint skeleton");
+  Plausibility p;
+  p.foot_skate = foot_skate(j, sk);
+  std::vector<int> feet = sk.feet_left;
+  feet.insert(feet.end(), sk.feet_right.begin(), sk.feet_right.end());
+  constexpr double kContactHeight = 0.05;  // as foot_skate's contact weight
+  if (j.frames > 0 && !feet.empty()) {
+    for (int t = 0; t < j.frames; ++t) {
+      double low = std::numeric_limits<double>::infinity();
+      for (int f : feet) low = std::min(low, j.at(t, f).y);
+      p.penetration += std::max(0.0, -low);
+      p.floating += std::max(0.0, low - kContactHeight);
+    }
+    p.penetration /= j.frames;
+    p.floating /= j.frames;
+  }
+  if (j.frames >= 4) {
+    double s = 0;
+    for (int t = 0; t + 3 < j.frames; ++t)
+      for (int q = 0; q < j.joints; ++q) {
+        const Vec3 d = j.at(t + 3, q) - j.at(t + 2, q) * 3.0 + j.at(t + 1, q) * 3.0 - j.at(t, q);
+        s += norm(d);
+      }
+    p.jerk = s / (static_cast<double>(j.frames - 3) * j.joints) * fps * fps * fps;
+  }
+  if (j.frames >= 2) {
+    double s = 0;
+    int bones = 0;
+    for (int q = 0; q < j.joints; ++q) {
+      if (sk.parents[q] < 0) continue;
+      std::vector<double> len(static_cast<size_t>(j.frames));
+      double mean = 0;
+      for (int t = 0; t < j.frames; ++t) mean += len[t] = norm(j.at(t, q) - j.at(t, sk.parents[q]));
+      mean /= j.frames;
+      double var = 0;
+      for (double l : len) var += (l - mean) * (l - mean);
+      s += std::sqrt(var / j.frames);
+      ++bones;
+    }
+    p.bone_deviation = bones ? s / bones : 0;
+  }
+  return p;
+}
+
+std::string Plausibility::to_json() const {
+  return "{\"foot_skate\":" + json_number(foot_skate) + ",\"penetration\":" + json_number(penetration) + ",\"floating\":" + json_number(floating) +
+         ",\"jerk\":" + json_number(jerk) + ",\"bone_deviation\":" + json_number(bone_deviation) + "}";
+}
+
+Plausibility mean_plausibility(const std::vector<Plausibility>& all) {
+  Plausibility m;
+  for (const auto& p : all) {
+    m.foot_skate += p.foot_skate;
+    m.penetration += p.penetration;
+    m.floating += p.floating;
+    m.jerk += p.jerk;
+    m.bone_deviation += p.bone_deviation;
+  }
+  if (!all.empty()) {
+    const double n = static_cast<double>(all.size());
+    m.foot_skate /= n, m.penetration /= n, m.floating /= n, m.jerk /= n, m.bone_deviation /= n;
+  }
+  return m;
 }
 
 }  // namespace effort

@@ -75,14 +75,15 @@ Batch MotionBatcher::make(const BatchPlan& p, size_t begin, size_t end) const {
     for (int t = 0; t < len; ++t)
       for (int64_t d = 0; d < dim; ++d) fa[k][t][d] = static_cast<float>((w.data[t * dim + d] - mean.data[d]) / stdv.data[d]);
     b.mask[k].narrow(0, 0, len).fill_(true);
+    b.captions.push_back(m.captions[p.captions[row]].text);
+    b.ids.push_back(m.id);
+    b.lengths.push_back(len);
+    if (grouping_.groups.empty()) continue;  // a batcher without effort (the evaluator's) recovers no joints
     auto rel = norm_.relative(compute_effort(hml::recover_from_ric(w), grouping_));
     for (size_t g = 0; g < grouping_.groups.size(); ++g) {
       ea[k][static_cast<int64_t>(g)][0] = rel[2 * g];
       ea[k][static_cast<int64_t>(g)][1] = rel[2 * g + 1];
     }
-    b.captions.push_back(m.captions[p.captions[row]].text);
-    b.ids.push_back(m.id);
-    b.lengths.push_back(len);
   }
   return b;
 }

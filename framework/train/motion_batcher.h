@@ -38,6 +38,7 @@ struct Batch {
   int64_t total_rows = 0, total_frames = 0;
 };
 
+/// Batches of one dataset; with a grouping of no groups, batches carry no effort ([B, 0, 2]).
 class MotionBatcher {
  public:
   MotionBatcher(const Dataset& data, const Grouping& grouping, const EffortNormaliser& norm, int multiple, int max_frames,

@@ -278,21 +278,41 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
   for (size_t j = 0; j < sampled.size(); ++j) {
     const size_t i = sampled[j];
     if (std::find(active.begin(), active.end(), i) == active.end()) continue;  // dropped at the last step
-    const int64_t frames = rs[i].frames;
-    auto f = vae_->decode(z0.narrow(0, static_cast<int64_t>(j), 1).narrow(1, 0, tps[i]))[0];  // [T, 263], normalised
-    SampleResult r;
-    r.features.shape = {static_cast<size_t>(frames), static_cast<size_t>(hml::kFeatureDim)};
-    r.features.data.resize(r.features.size());
-    auto fa = f.accessor<float, 2>();
-    for (int64_t t = 0; t < frames; ++t)
-      for (int64_t d = 0; d < hml::kFeatureDim; ++d)
-        r.features.data[t * hml::kFeatureDim + d] = fa[t][d] * std_.data[d] + mean_.data[d];
-    r.joints = hml::recover_from_ric(r.features);
-    r.measured = compute_effort(r.joints, grouping);
-    r.requested = norm_.absolute(rs[i].effort, static_cast<int>(frames));
+    SampleResult r = decoded(z0.narrow(0, static_cast<int64_t>(j), 1).narrow(1, 0, tps[i]));
+    r.requested = norm_.absolute(rs[i].effort, rs[i].frames);
     out[i] = std::move(r);
   }
   return out;
+}
+
+SampleResult RunSampler::decoded(const torch::Tensor& latents) {
+  auto f = vae_->decode(latents)[0];  // [T, 263], normalised
+  const int64_t frames = f.size(0);
+  SampleResult r;
+  r.features.shape = {static_cast<size_t>(frames), static_cast<size_t>(hml::kFeatureDim)};
+  r.features.data.resize(r.features.size());
+  auto fa = f.accessor<float, 2>();
+  for (int64_t t = 0; t < frames; ++t)
+    for (int64_t d = 0; d < hml::kFeatureDim; ++d) r.features.data[t * hml::kFeatureDim + d] = fa[t][d] * std_.data[d] + mean_.data[d];
+  r.joints = hml::recover_from_ric(r.features);
+  r.measured = compute_effort(r.joints, SkeletonDef::builtin().grouping("smpl22_regions"));
+  return r;
+}
+
+SampleResult RunSampler::reconstruct(const NdArray& features) {
+  hml::check_features(features, "reconstruct");
+  const int64_t frames = static_cast<int64_t>(features.shape[0]), ds = vae_->downsample();
+  if (frames < ds || frames % ds)
+    throw Error(ErrorCode::kInvalidArgument, "reconstruct", std::to_string(frames) + " frames: the VAE takes a positive multiple of " + std::to_string(ds));
+  torch::NoGradGuard ng;
+  auto x = torch::empty({1, frames, hml::kFeatureDim});
+  auto xa = x.accessor<float, 3>();
+  for (int64_t t = 0; t < frames; ++t)
+    for (int64_t d = 0; d < hml::kFeatureDim; ++d)
+      xa[0][t][d] = static_cast<float>((features.data[t * hml::kFeatureDim + d] - mean_.data[d]) / std_.data[d]);
+  SampleResult r = decoded(vae_->encode(x).mean);
+  r.requested = r.measured;
+  return r;
 }
 
 }  // namespace effort

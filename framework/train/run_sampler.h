@@ -35,18 +35,25 @@ class RunSampler {
   /// Requests of any prompts, efforts and lengths that share steps and guidance weights, in
   /// one batched pass; each result is the one the request gets alone (same seed, same noise).
   std::vector<std::optional<SampleResult>> generate_batch(const std::vector<SampleRequest>& requests, const BatchProgress& progress = {});
+  /// The run's VAE reconstruction of unnormalised features (T, 263), T a multiple of its
+  /// downsampling: the ceiling of what any latent model of this VAE can generate. `requested`
+  /// is the measured effort.
+  SampleResult reconstruct(const NdArray& features);
   /// What requests to this run are checked against (the run's sampling defaults included).
   const RequestLimits& limits() const { return limits_; }
   /// Whether two requests can share one batched pass (the same steps and guidance weights).
   static bool same_batch(const SampleRequest& a, const SampleRequest& b);
   const EffortNormaliser& normaliser() const { return norm_; }
   const Config& config() const { return cfg_; }
+  const std::string& dir() const { return dir_; }
 
  private:
   // One batched DDIM pass; `hold[i]`, where set, is the effort request i's unnamed metrics are
   // steered toward (framework/train/effort_term.h).
   std::vector<std::optional<SampleResult>> sample_pass(const std::vector<SampleRequest>& requests, const BatchProgress& progress,
                                                        const std::vector<std::optional<EffortTable>>& hold);
+  // Decoded latents [1, T', G, C] (unscaled) as features, joints and measured effort.
+  SampleResult decoded(const torch::Tensor& latents);
   std::string dir_;
   Config cfg_;
   std::shared_ptr<MotionVae> vae_;

@@ -27,6 +27,7 @@ TEST(ModelPlugins, AllExpectedPluginsAreRegistered) {
       {"denoiser", {"temporal_attention", "skeletal_attention", "metric_attention", "text_cross_attention", "feed_forward"}},
       {"vae", {"skeleton_vae"}},
       {"text", {"learned"}},
+      {"evaluator", {"contrastive_gru"}},
   };
   for (const auto& [kind, names] : expected) {
     RegistryBase* r = registries::find(kind);

@@ -117,12 +117,14 @@ TEST(EffortMae, HandComputedErrors) {
   YAML::Node j = YAML::Load(m.to_json());
   EXPECT_NEAR(j["requested"]["peak"].as<double>(), 0.0175, 1e-9);
   EXPECT_NEAR(j["typical"]["per_region"]["root"]["peak"].as<double>(), 0.1, 1e-9);
-  m.skate_clips = 0.002;
-  m.skate_requested = 0.004;
+  m.clips_plausibility.foot_skate = 0.002;
+  m.requested_plausibility.foot_skate = 0.004;
   j = YAML::Load(m.to_json());
   EXPECT_NEAR(j["foot_skate"]["clips"].as<double>(), 0.002, 1e-12);
   EXPECT_NEAR(j["foot_skate"]["requested"].as<double>(), 0.004, 1e-12);
   EXPECT_EQ(j["foot_skate"]["typical"].as<double>(), 0.0);
+  EXPECT_NEAR(j["plausibility"]["requested"]["foot_skate"].as<double>(), 0.004, 1e-12);
+  EXPECT_EQ(j["plausibility"]["clips"]["jerk"].as<double>(), 0.0);
   // Unpaired or mislabelled tables are an error, not a silent answer.
   EXPECT_THROW(effort_mae(truth, {asked[0]}, typical), Error);
   std::vector<EffortTable> renamed = asked;

@@ -4,6 +4,9 @@
 #include <cstdio>
 #include <map>
 #include <filesystem>
+#include <optional>
+
+#include <yaml-cpp/yaml.h>
 
 #include "framework/core/error.h"
 #include "framework/core/log.h"
@@ -14,6 +17,7 @@
 #include "framework/eval/report.h"
 #include "framework/eval/selectivity_protocol.h"
 #include "framework/eval/selectivity_reference.h"
+#include "framework/eval/standard_protocol.h"
 #include "framework/data/clip_source.h"
 #include "framework/data/prepare.h"
 #include "framework/eval/trend_plot.h"
@@ -91,6 +95,17 @@ void print_selectivity(const Selectivity& s, const char* unit) {
               s.others_change_peak, s.others_change_collective, s.uncarried_change_peak, s.uncarried_change_collective);
   std::printf("  gain of the target, largest over smallest scale: peak x%.2f, collective x%.2f (asked x%.2f)\n", s.gain_peak, s.gain_collective,
               s.requested_gain);
+  const ElasticitySummary& e = s.elasticity;
+  std::printf("elasticity (slope of log effort on log scale, seed fixed effects; 95 %% bootstrap over prompts and seeds, %d resamples):\n", e.bootstrap);
+  std::printf("  target: peak %.3f [%.3f, %.3f], collective %.3f [%.3f, %.3f] (asked 1); slope != 0 (permutation p < 0.05): %.1f %% / %.1f %%\n",
+              e.target_peak.value, e.target_peak.lo, e.target_peak.hi, e.target_collective.value, e.target_collective.lo, e.target_collective.hi,
+              e.target_significant_peak_pct, e.target_significant_collective_pct);
+  std::printf("  leakage (others' mean |slope| / target's): peak %.3f [%.3f, %.3f], collective %.3f [%.3f, %.3f]; others' slopes != 0: %.1f %% / %.1f %%\n",
+              e.leak_peak.value, e.leak_peak.lo, e.leak_peak.hi, e.leak_collective.value, e.leak_collective.lo, e.leak_collective.hi,
+              e.others_significant_peak_pct, e.others_significant_collective_pct);
+  if (s.has_plausibility)
+    std::printf("  plausibility of the motions: foot skating %.4f m/frame, penetration %.4f m, floating %.4f m, jerk %.1f m/s^3, bone deviation %.4f m\n",
+                s.plausibility.foot_skate, s.plausibility.penetration, s.plausibility.floating, s.plausibility.jerk, s.plausibility.bone_deviation);
   std::printf("  %-14s %12s %12s %12s %14s\n", "target", "rho peak", "leak peak", "gain peak", "others |g-1|");
   const size_t n = s.targets.empty() ? 0 : s.targets[0].by_region.regions.size();
   for (size_t g = 0; g < n; ++g) {
@@ -103,7 +118,9 @@ void print_selectivity(const Selectivity& s, const char* unit) {
 }
 
 int run_selectivity_cmd(const std::vector<std::string>& argv) {
-  Args args(argv, kProtocolFlags, {"json"}, "eval selectivity");
+  std::set<std::string> flags = kProtocolFlags;
+  flags.insert("reference");
+  Args args(argv, flags, {"json"}, "eval selectivity");
   set_torch_threads(args.integer("threads", 0, 0, 1024));
   args.require("out");
   auto prompts = load_eval_prompts(args.get("prompts", "experiments/eval/prompts.yaml"));
@@ -111,10 +128,30 @@ int run_selectivity_cmd(const std::vector<std::string>& argv) {
   ProtocolOptions o = protocol_options(args, sampler, 1);
   log::info("selectivity: ", prompts.size(), " prompts x ", sampler.normaliser().regions.size(), " target regions x ", o.scales.size(), " scales x ",
             o.seeds, " seeds, ", o.frames, " frames, DDIM ", o.steps, o.effort_guidance ? ", effort guidance " + fixed(*o.effort_guidance, 2) : "");
+  // Real mocap under purely local control (`eval selectivity-reference`), read before sampling so
+  // that a bad file fails at once.
+  std::optional<YAML::Node> reference;
+  if (args.has("reference")) {
+    const std::string path = args.get("reference");
+    try {
+      reference = YAML::Load(read_file(path))["summary"]["elasticity"];
+      (*reference)["leakage_peak"]["value"].as<double>();
+      (*reference)["leakage_collective"]["value"].as<double>();
+    } catch (const YAML::Exception& ex) {
+      throw Error(ErrorCode::kInvalidArgument, path, std::string("not a selectivity-reference.json with an elasticity summary: ") + ex.what());
+    }
+  }
   Selectivity s = run_selectivity(sampler, prompts, o);
   write_result(args, "selectivity", s.to_json());
   if (args.has("json")) return 0;
   print_selectivity(s, "prompt");
+  if (reference) {
+    const YAML::Node& r = *reference;
+    std::printf("  real mocap under local control (%s): leakage peak %.3f [%.3f, %.3f], collective %.3f [%.3f, %.3f]; target %.3f / %.3f\n",
+                args.get("reference").c_str(), r["leakage_peak"]["value"].as<double>(), r["leakage_peak"]["lo"].as<double>(),
+                r["leakage_peak"]["hi"].as<double>(), r["leakage_collective"]["value"].as<double>(), r["leakage_collective"]["lo"].as<double>(),
+                r["leakage_collective"]["hi"].as<double>(), r["target_peak"]["value"].as<double>(), r["target_collective"]["value"].as<double>());
+  }
   return 0;
 }
 
@@ -176,7 +213,11 @@ int run_effort_mae_cmd(const std::vector<std::string>& argv) {
   for (size_t g = 0; g < m.regions.size(); ++g)
     std::printf("  %-22s %10.4f %10.3f   (typical %.4f %.3f)\n", m.regions[g].c_str(), m.requested.peak[g], m.requested.collective[g], m.typical.peak[g],
                 m.typical.collective[g]);
-  std::printf("  foot skating (m/frame): clips %.4f, its own effort %.4f, typical effort %.4f\n", m.skate_clips, m.skate_requested, m.skate_typical);
+  std::printf("  %-22s %12s %12s %12s %12s %12s\n", "plausibility", "skate m/fr.", "penetr. m", "floating m", "jerk m/s^3", "bone dev. m");
+  const std::pair<const char*, const Plausibility*> rows[] = {
+      {"the clips", &m.clips_plausibility}, {"its own effort", &m.requested_plausibility}, {"typical effort", &m.typical_plausibility}};
+  for (const auto& [name, p] : rows)
+    std::printf("  %-22s %12.4f %12.4f %12.4f %12.1f %12.4f\n", name, p->foot_skate, p->penetration, p->floating, p->jerk, p->bone_deviation);
   return 0;
 }
 
@@ -189,6 +230,40 @@ int run_modulation_cmd(const std::vector<std::string>& argv) {
   Modulation m = run_modulation(sampler, o);
   write_result(args, "modulation", m.to_json());
   if (!args.has("json")) std::printf("%s", m.to_text().c_str());
+  return 0;
+}
+
+int run_standard_cmd(const std::vector<std::string>& argv) {
+  Args args(argv, {"run", "evaluator", "out", "split", "data", "limit", "repeats", "seeds", "steps", "batch", "threads", "requests", "effort-term",
+                   "effort-guidance", "mm-captions", "mm-samples"},
+            {"json", "augmented"}, "eval standard");
+  set_torch_threads(args.integer("threads", 0, 0, 1024));
+  args.require("out");
+  RunSampler sampler(args.require("run"));
+  EvaluatorRun evaluator(args.require("evaluator"));
+  if (!EvaluatorRun::finished(evaluator.dir()))
+    log::warn(evaluator.dir(), ": the evaluator has not finished training (no evaluator.json); scoring with its newest weights");
+  StandardOptions o;
+  o.split = args.get("split", "test");
+  if (o.split != "train" && o.split != "val" && o.split != "test" && o.split != "all")
+    throw Error(ErrorCode::kInvalidArgument, "--split", "'" + o.split + "' is not one of: train, val, test, all");
+  o.augmented = args.has("augmented");
+  o.data_root = args.get("data", "");
+  o.limit = args.integer("limit", 0, 0, 1000000);
+  o.repeats = args.integer("repeats", 20, 1, 1000);
+  o.seeds = args.integer("seeds", o.repeats, 1, 1000);
+  o.steps = args.integer("steps", 50, 1, sampler.limits().max_steps);
+  o.batch = args.integer("batch", 8, 1, 256);
+  o.requests = args.get("requests", "own-effort");
+  o.mm_captions = args.integer("mm-captions", 100, 0, 100000);
+  o.mm_samples = args.integer("mm-samples", 10, 0, 1000);
+  // Checked against the run's limits by the request validator, like every other request field.
+  if (args.has("effort-guidance")) o.effort_guidance = parse_double(args.get("effort-guidance"), "--effort-guidance");
+  if (args.has("effort-term"))
+    for (const auto& w : split(args.get("effort-term"), ',')) o.effort_terms.push_back(parse_double(trim(w), "--effort-term"));
+  StandardEval e = run_standard(sampler, evaluator, o);
+  write_result(args, "standard", e.to_json());
+  if (!args.has("json")) std::printf("%s", e.to_text().c_str());
   return 0;
 }
 
@@ -213,7 +288,11 @@ EFFORT_COMMAND("eval consistency",
                run_consistency_cmd);
 EFFORT_COMMAND("eval selectivity", "one region's effort scaled, the others at 1: its Spearman rho and the leakage into the other regions",
                std::string("effort eval selectivity --run DIR --out OUT [--seeds 1] [--steps 50] [--frames 120] [--prompts experiments/eval/prompts.yaml]\n"
-                           "       [--batch 8] [--threads N] [--json]\n\n  Writes OUT/selectivity.json.\n") + kCommon,
+                           "       [--reference OUT/selectivity-reference.json] [--batch 8] [--threads N] [--json]\n\n"
+                           "  Reports the elasticity (the slope of log effort on log scale with seed fixed effects; leakage = the other\n"
+                           "  regions' mean |slope| over the target's, with bootstrap intervals and permutation tests) beside the rank\n"
+                           "  statistics, the plausibility of the motions, and with --reference the same for real mocap under local control.\n"
+                           "  Writes OUT/selectivity.json.\n") + kCommon,
                run_selectivity_cmd);
 EFFORT_COMMAND("eval selectivity-reference",
                "selectivity of real mocap under purely local control: each clip's target region replays its own motion at the scales",
@@ -233,5 +312,19 @@ EFFORT_COMMAND("eval modulation", "body-part modulation (paper IV-C): scenarios 
                std::string("effort eval modulation --run DIR --out OUT [--seeds 3] [--steps 50] [--frames 120] [--batch 8] [--threads N] [--json]\n\n"
                            "  Writes OUT/modulation.json.\n") + kCommon,
                run_modulation_cmd);
+EFFORT_COMMAND("eval standard",
+               "text-to-motion quality (paper Table S3): FID, R-precision, MM-Dist, Diversity, MultiModality and plausibility beside the effort error",
+               "effort eval standard --run DIR --evaluator DIR --out OUT [--repeats 20] [--seeds N] [--split test] [--data DIR] [--limit N] [--augmented]\n"
+               "       [--requests own-effort|one-region|caption] [--effort-term W[,W...]] [--effort-guidance W] [--mm-captions 100] [--mm-samples 10]\n"
+               "       [--steps 50] [--batch 8] [--threads N] [--json]\n\n"
+               "  Generates a motion for every real clip of the split (its caption and length; its own measured effort with\n"
+               "  own-effort, one region at x0.7 or x1.3 with one-region) for each of --seeds sampling seeds (default: --repeats)\n"
+               "  and scores them with the evaluator (`effort train-evaluator`) beside the real clips and the run's VAE\n"
+               "  reconstructions of them. Repeat r scores seed r mod --seeds with its own R-precision batches (32 clips of\n"
+               "  distinct captions) and Diversity pairs (300); intervals are T2M's 1.96 sigma / sqrt(repeats). One generated row\n"
+               "  per --effort-term value (default 0,1 where the requests name regions). Foot skating, floor penetration and\n"
+               "  floating, jerk and bone-length deviation of the joints, and the effort MAE of the named metrics, stand beside\n"
+               "  each row. Writes OUT/standard.json.",
+               run_standard_cmd);
 EFFORT_COMMAND("eval report", "a sweep's evaluations side by side (Markdown tables, or --json)", "effort eval report --sweep DIR [--json]", run_report_cmd);
 }  // namespace effort::cli

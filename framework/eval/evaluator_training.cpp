@@ -1,0 +1,136 @@
+#include "framework/eval/evaluator_training.h"
+
+#include <filesystem>
+
+#include "framework/core/error.h"
+#include "framework/core/log.h"
+#include "framework/core/registry.h"
+#include "framework/core/strings.h"
+#include "framework/data/dataset.h"
+#include "framework/data/prepare.h"
+#include "framework/eval/evaluator_scoring.h"
+#include "framework/model/text_motion_evaluator.h"
+#include "framework/motion/npy.h"
+#include "framework/motion/skeleton.h"
+#include "framework/train/motion_batcher.h"
+#include "framework/train/trainer.h"
+
+namespace fs = std::filesystem;
+
+namespace effort {
+
+namespace {
+
+std::unique_ptr<Dataset> split_of(const Config& cfg, const std::string& split) {
+  Config c = cfg;
+  c.set("data.split", YAML::Node(split), Source{"train-evaluator"});
+  return Registry<Dataset>::instance().create(ConfigNode(c, "data"));
+}
+
+std::string caption_key(const MotionItem& m) {
+  std::vector<std::string> caps;
+  for (const auto& c : m.captions) caps.push_back(c.text);
+  return join(caps, "|");
+}
+
+}  // namespace
+
+void train_evaluator(Config cfg, const std::string& run_dir, bool resume) {
+  const uint64_t seed = static_cast<uint64_t>(cfg.at("seed").as<long>());
+  torch::manual_seed(seed);
+  std::error_code ec;
+  fs::create_directories(run_dir, ec);
+  if (ec) throw Error(ErrorCode::kIo, run_dir, "cannot create run folder: " + ec.message());
+  if (cfg.at("data.augmented").as<bool>()) log::info("train-evaluator: real clips only (data.augmented is set to false)");
+  cfg.set("data.augmented", YAML::Node(false), Source{"train-evaluator"});
+  auto train = split_of(cfg, "train");
+  log::info("evaluator train data: ", train->describe());
+  std::unique_ptr<Dataset> val;
+  try {
+    val = split_of(cfg, "val");
+  } catch (const Error& e) {
+    log::warn("no validation split (", e.what(), "); validating on the training data");
+    val = split_of(cfg, "train");
+  }
+  auto model = Registry<TextMotionEvaluator>::instance().create(ConfigNode(cfg, "evaluator"));
+  if (fs::exists(run_dir + "/evaluator_vocab.txt")) {
+    model->load_extra(run_dir);
+  } else {
+    std::vector<std::string> captions;
+    for (size_t i = 0; i < train->size(); ++i)
+      for (const auto& c : train->item(i).captions) captions.push_back(c.text);
+    model->fit(captions);
+    model->save_extra(run_dir);
+  }
+  write_npy(run_dir + "/Mean.npy", train->mean());
+  write_npy(run_dir + "/Std.npy", train->std());
+  write_file_atomic(run_dir + "/config.yaml", cfg.dump(true));
+
+  // No effort is needed: a batcher over no regions recovers no joints.
+  static const Grouping no_regions;
+  static const EffortNormaliser no_norm;
+  const int max_frames = static_cast<int>(cfg.at("data.max_frames").as<long>());
+  MotionBatcher batcher(*train, no_regions, no_norm, model->frame_multiple(), max_frames, seed + 21);
+  MotionBatcher val_batcher(*val, no_regions, no_norm, model->frame_multiple(), max_frames, seed + 22);
+  TrainSettings s = TrainSettings::from(ConfigNode(cfg, "train.evaluator"));
+  s.seed = seed + 21;
+  if (s.batch_size < 2) throw Error(ErrorCode::kConfig, "train.evaluator.batch_size", "a contrastive batch needs at least 2 motions");
+  const BatchPlan val_plan = val_batcher.fixed_plan(std::min<int>(64, static_cast<int>(val->size())), seed);
+  const Batch val_batch = val_batcher.make(val_plan, 0, val_plan.size());
+  // Rows whose motions share their captions are neither positives nor negatives of each other.
+  auto loss_of = [&](const Dataset& data, const BatchPlan& plan, const Batch& b) {
+    const int64_t n = static_cast<int64_t>(plan.size());
+    auto same = torch::zeros({n, n}, torch::kBool);
+    std::vector<std::string> keys;
+    for (size_t i : plan.items) keys.push_back(caption_key(data.item(i)));
+    for (int64_t i = 0; i < n; ++i)
+      for (int64_t j = 0; j < n; ++j) same[i][j] = keys[static_cast<size_t>(i)] == keys[static_cast<size_t>(j)];
+    return model->loss(model->embed_motion(b.features, b.lengths), model->embed_text(b.captions), same);
+  };
+  Trainer trainer(run_dir + "/evaluator", "evaluator", s, *model);
+  trainer.run(
+      [&](long step, std::map<std::string, double>&) {
+        BatchPlan plan = batcher.plan(s.batch_size, step);
+        return loss_of(*train, plan, batcher.make(plan, 0, plan.size()));
+      },
+      [&] { return loss_of(*val, val_plan, val_batch).item<double>(); }, resume);
+
+  // The report on real test clips, from the weights a user of the run gets.
+  EvaluatorRun run(run_dir);
+  const auto labels = read_index_labels(cfg.at("data.root").as<std::string>());
+  const int min_frames = static_cast<int>(cfg.at("data.min_frames").as<long>());
+  std::unique_ptr<Dataset> test;
+  std::vector<ScoringClip> clips;
+  try {
+    test = split_of(cfg, "test");
+    clips = scoring_clips(*test, labels, run.frame_multiple(), min_frames, max_frames);
+  } catch (const Error& e) {
+    log::warn("no test split (", e.what(), ")");
+  }
+  std::string split = "test";
+  if (clips.size() < 2) {
+    log::warn("fewer than 2 usable test clips: the report is on the training clips, which the evaluator has seen");
+    test = split_of(cfg, split = "train");
+    clips = scoring_clips(*test, labels, run.frame_multiple(), min_frames, max_frames);
+  }
+  QualityOptions qo;
+  qo.seed = seed;
+  qo.batch = r_precision_batch(clips);
+  RealScoring real = score_real_clips(run, std::move(clips), 20, qo);
+  std::string json = "{\"split\":" + json_string(test->describe()) + ",\"r_precision_batch\":" + std::to_string(qo.batch) + ",\"steps\":" + std::to_string(trainer.step()) +
+                     ",\"best_val\":" + json_number(trainer.best_val()) + ",\"clips\":" + std::to_string(real.clips.size()) +
+                     ",\"retrieval\":{\"labelled\":" + (real.retrieval.labelled ? "true" : "false") +
+                     ",\"content_pct\":" + json_number(real.retrieval.content_pct) + ",\"style_pct\":" + json_number(real.retrieval.style_pct) +
+                     ",\"both_pct\":" + json_number(real.retrieval.both_pct) + ",\"candidates\":" + std::to_string(real.retrieval.candidates) +
+                     "},\"real\":" + real.row.to_json() + "}\n";
+  // Written last: its presence says the evaluator finished.
+  write_file_atomic(run_dir + "/evaluator.json", json);
+  log::info("evaluator on ", real.clips.size(), " real ", split, " clips: R-precision top-1 ", fixed(real.row.top1.mean, 3), ", top-3 ",
+            fixed(real.row.top3.mean, 3), " (chance ", fixed(3.0 / qo.batch, 3), "), FID of resamples ", fixed(real.row.fid.mean, 4));
+  if (real.retrieval.labelled)
+    log::info("nearest of ", real.retrieval.candidates, " captions: content ", fixed(real.retrieval.content_pct, 1), " %, style ",
+              fixed(real.retrieval.style_pct, 1), " %, both ", fixed(real.retrieval.both_pct, 1), " %");
+  log::info("evaluator written to ", run_dir);
+}
+
+}  // namespace effort

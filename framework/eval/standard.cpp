@@ -1,0 +1,197 @@
+#include "framework/eval/standard.h"
+
+#include <cstdio>
+#include <random>
+#include <set>
+#include <sstream>
+
+#include "framework/core/error.h"
+#include "framework/core/strings.h"
+
+namespace effort {
+
+std::vector<ScoringClip> scoring_clips(const Dataset& data, const std::map<std::string, ClipLabels>& labels, int multiple, int min_frames,
+                                       int max_frames) {
+  if (multiple < 1) throw Error(ErrorCode::kInternal, "standard", "frame multiple below 1");
+  std::vector<ScoringClip> out;
+  for (size_t i = 0; i < data.size(); ++i) {
+    const MotionItem& it = data.item(i);
+    if (it.captions.empty()) continue;
+    const int frames = std::min(it.frames(), max_frames) / multiple * multiple;
+    if (frames < min_frames || frames < multiple) continue;
+    ScoringClip c;
+    c.id = it.id;
+    c.features = it.features;
+    c.features.shape[0] = static_cast<size_t>(frames);
+    c.features.data.resize(static_cast<size_t>(frames) * c.features.shape[1]);
+    for (const auto& cap : it.captions) c.captions.push_back(cap.text);
+    c.key = join(c.captions, "|");
+    if (auto l = labels.find(it.id); l != labels.end()) c.content = l->second.content, c.style = l->second.style;
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
+std::vector<std::pair<size_t, std::string>> distinct_captions(const std::vector<ScoringClip>& clips) {
+  std::vector<std::pair<size_t, std::string>> out;
+  std::set<std::string> seen;
+  for (size_t i = 0; i < clips.size(); ++i)
+    for (const auto& c : clips[i].captions)
+      if (seen.insert(c).second) out.push_back({i, c});
+  return out;
+}
+
+LabelRetrieval label_retrieval(const Embeddings& motions, const std::vector<ScoringClip>& clips,
+                               const std::vector<std::pair<size_t, std::string>>& candidates, const Embeddings& caption_embeddings) {
+  LabelRetrieval r;
+  r.motions = static_cast<int>(motions.size());
+  r.candidates = static_cast<int>(candidates.size());
+  if (motions.size() != clips.size() || candidates.size() != caption_embeddings.size())
+    throw Error(ErrorCode::kInternal, "label retrieval", "embeddings do not pair with their clips or captions");
+  r.labelled = !clips.empty() && !candidates.empty();
+  for (const auto& c : clips) r.labelled = r.labelled && !c.content.empty();
+  if (!r.labelled) return r;
+  int content = 0, style = 0, both = 0;
+  for (size_t i = 0; i < motions.size(); ++i) {
+    size_t best = 0;
+    double best_d = 1e300;
+    for (size_t k = 0; k < candidates.size(); ++k) {
+      const double d = embedding_distance(motions[i], caption_embeddings[k]);
+      if (d < best_d) best_d = d, best = k;
+    }
+    const ScoringClip& hit = clips[candidates[best].first];
+    const bool c = hit.content == clips[i].content, s = hit.style == clips[i].style;
+    content += c, style += s, both += c && s;
+  }
+  const double n = static_cast<double>(motions.size());
+  r.content_pct = 100.0 * content / n;
+  r.style_pct = 100.0 * style / n;
+  r.both_pct = 100.0 * both / n;
+  return r;
+}
+
+int r_precision_batch(const std::vector<ScoringClip>& clips, int wanted) {
+  std::set<std::string> keys;
+  for (const auto& c : clips) keys.insert(c.key);
+  return std::max(1, std::min(wanted, static_cast<int>(keys.size())));
+}
+
+QualityRow score_quality(const QualitySet& set, const Gaussian& real, const std::vector<std::string>& keys, const QualityOptions& o) {
+  QualityRow row;
+  row.name = set.name;
+  row.effort_term = set.effort_term;
+  row.repeats = static_cast<int>(set.motions.size());
+  if (set.texts.size() != set.motions.size() || set.plausibility.size() != set.motions.size())
+    throw Error(ErrorCode::kInternal, "standard", set.name + ": repeats of motions, texts and plausibility differ");
+  std::vector<double> fid, top[3], mm, div, multi, pl[5];
+  for (size_t r = 0; r < set.motions.size(); ++r) {
+    const Embeddings& m = set.motions[r];
+    if (m.size() != keys.size() || set.texts[r].size() != keys.size())
+      throw Error(ErrorCode::kInternal, "standard", set.name + ": " + std::to_string(m.size()) + " motions for " + std::to_string(keys.size()) + " clips");
+    row.motions = static_cast<int>(m.size());
+    const uint64_t seed = o.seed * 7919u + r;
+    if (set.resample_fid) {
+      std::mt19937_64 rng(seed);
+      Embeddings drawn;
+      for (size_t i = 0; i < m.size(); ++i) drawn.push_back(m[rng() % m.size()]);
+      fid.push_back(frechet_distance(fit_gaussian(drawn), real));
+    } else {
+      fid.push_back(frechet_distance(fit_gaussian(m), real));
+    }
+    auto rp = r_precision(set.texts[r], m, distinct_key_batches(keys, o.batch, seed), 3);
+    for (int k = 0; k < 3; ++k) top[k].push_back(rp[static_cast<size_t>(k)]);
+    std::vector<size_t> all(m.size());
+    for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+    mm.push_back(mm_distance(set.texts[r], m, all));
+    div.push_back(diversity(m, random_pairs(m.size(), o.diversity_pairs, seed + 1)));
+    if (!set.multimodal.empty()) multi.push_back(multimodality(set.multimodal, o.mm_pairs, seed + 2));
+    Plausibility p = mean_plausibility(set.plausibility[r]);
+    const double v[5] = {p.foot_skate, p.penetration, p.floating, p.jerk, p.bone_deviation};
+    for (int k = 0; k < 5; ++k) pl[k].push_back(v[k]);
+  }
+  row.fid = interval95(fid);
+  row.top1 = interval95(top[0]);
+  row.top2 = interval95(top[1]);
+  row.top3 = interval95(top[2]);
+  row.mm_dist = interval95(mm);
+  row.diversity = interval95(div);
+  row.has_multimodality = !multi.empty();
+  row.multimodality = interval95(multi);
+  row.skate = interval95(pl[0]);
+  row.penetration = interval95(pl[1]);
+  row.floating = interval95(pl[2]);
+  row.jerk = interval95(pl[3]);
+  row.bone_deviation = interval95(pl[4]);
+  row.has_mae = !set.mae_peak.empty();
+  row.mae_peak = interval95(set.mae_peak);
+  row.mae_collective = interval95(set.mae_collective);
+  return row;
+}
+
+namespace {
+
+std::string interval_json(const Interval& i) { return "{\"mean\":" + json_number(i.mean) + ",\"half\":" + json_number(i.half) + "}"; }
+
+std::string pm(const Interval& i, int digits) { return fixed(i.mean, digits) + " +- " + fixed(i.half, digits); }
+
+}  // namespace
+
+std::string QualityRow::to_json() const {
+  std::ostringstream os;
+  os << "{\"name\":" << json_string(name) << ",\"effort_term\":" << json_string(effort_term) << ",\"motions\":" << motions << ",\"repeats\":" << repeats
+     << ",\"fid\":" << interval_json(fid) << ",\"top1\":" << interval_json(top1) << ",\"top2\":" << interval_json(top2)
+     << ",\"top3\":" << interval_json(top3) << ",\"mm_dist\":" << interval_json(mm_dist) << ",\"diversity\":" << interval_json(diversity)
+     << ",\"multimodality\":" << (has_multimodality ? interval_json(multimodality) : "null") << ",\"plausibility\":{\"foot_skate\":" << interval_json(skate)
+     << ",\"penetration\":" << interval_json(penetration) << ",\"floating\":" << interval_json(floating) << ",\"jerk\":" << interval_json(jerk)
+     << ",\"bone_deviation\":" << interval_json(bone_deviation) << "},\"effort_mae\":";
+  if (has_mae) os << "{\"peak\":" << interval_json(mae_peak) << ",\"collective\":" << interval_json(mae_collective) << "}";
+  else os << "null";
+  os << "}";
+  return os.str();
+}
+
+std::string StandardEval::to_json() const {
+  std::ostringstream os;
+  os << "{\"run\":" << json_string(run) << ",\"evaluator\":" << json_string(evaluator) << ",\"split\":" << json_string(split)
+     << ",\"requests\":" << json_string(requests) << ",\"clips\":" << clips << ",\"skipped\":" << skipped << ",\"repeats\":" << repeats
+     << ",\"seeds\":" << seeds << ",\"steps\":" << steps << ",\"mm_captions\":" << mm_captions << ",\"mm_samples\":" << mm_samples
+     << ",\"r_precision_batch\":" << r_precision_batch << ",\"r_precision_batches\":" << r_precision_batches << ",\"retrieval\":{\"labelled\":" << (retrieval.labelled ? "true" : "false")
+     << ",\"content_pct\":" << json_number(retrieval.content_pct) << ",\"style_pct\":" << json_number(retrieval.style_pct)
+     << ",\"both_pct\":" << json_number(retrieval.both_pct) << ",\"candidates\":" << retrieval.candidates << "},\"rows\":[";
+  for (size_t i = 0; i < rows.size(); ++i) os << (i ? ",\n" : "\n") << rows[i].to_json();
+  os << "\n]}";
+  return os.str();
+}
+
+std::string StandardEval::to_text() const {
+  std::ostringstream os;
+  os << "standard evaluation of " << run << " (evaluator " << evaluator << ") on " << clips << " clip(s) of " << split << ", " << repeats << " repeat(s), "
+     << seeds << " sampling seed(s), requests: " << requests << "; R-precision in " << r_precision_batches << " batch(es) of " << r_precision_batch
+     << " distinct captions (chance top-1 " << fixed(1.0 / std::max(1, r_precision_batch), 3) << ")\n";
+  if (retrieval.labelled)
+    os << "evaluator on the real clips: nearest of " << retrieval.candidates << " captions has the motion's content " << fixed(retrieval.content_pct, 1)
+       << " %, style " << fixed(retrieval.style_pct, 1) << " %, both " << fixed(retrieval.both_pct, 1) << " %\n";
+  char line[512];
+  std::snprintf(line, sizeof line, "%-34s %-16s %-16s %-16s %-16s %-16s %-16s\n", "motions", "FID", "R-prec. top-1", "top-3", "MM-Dist", "Diversity",
+                "MultiModality");
+  os << line;
+  for (const auto& r : rows) {
+    std::snprintf(line, sizeof line, "%-34s %-16s %-16s %-16s %-16s %-16s %-16s\n", r.name.c_str(), pm(r.fid, 3).c_str(), pm(r.top1, 3).c_str(),
+                  pm(r.top3, 3).c_str(), pm(r.mm_dist, 3).c_str(), pm(r.diversity, 3).c_str(),
+                  r.has_multimodality ? pm(r.multimodality, 3).c_str() : "-");
+    os << line;
+  }
+  std::snprintf(line, sizeof line, "%-34s %-14s %-14s %-14s %-14s %-14s %-22s\n", "motions", "skate m/frame", "penetr. m", "floating m", "jerk m/s^3",
+                "bone dev. m", "effort MAE peak / coll.");
+  os << line;
+  for (const auto& r : rows) {
+    std::string mae = r.has_mae ? fixed(r.mae_peak.mean, 4) + " / " + fixed(r.mae_collective.mean, 3) : "-";
+    std::snprintf(line, sizeof line, "%-34s %-14s %-14s %-14s %-14s %-14s %-22s\n", r.name.c_str(), fixed(r.skate.mean, 4).c_str(),
+                  fixed(r.penetration.mean, 4).c_str(), fixed(r.floating.mean, 4).c_str(), fixed(r.jerk.mean, 1).c_str(),
+                  fixed(r.bone_deviation.mean, 4).c_str(), mae.c_str());
+    os << line;
+  }
+  return os.str();
+}
+
+}  // namespace effort

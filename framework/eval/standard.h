@@ -1,0 +1,99 @@
+#pragma once
+// The standard text-to-motion evaluation (the EMA paper's Table S3, T2M's protocol) on embeddings
+// from the project's evaluator: per set of motions (the real test clips, the VAE's reconstructions
+// of them, generated ones), FID, R-precision, MM-Dist, Diversity, MultiModality and the
+// plausibility of the joints, each with T2M's 95 % interval over repeats, and the effort error of
+// the same motions beside them. Torch-free: the protocol (standard_protocol.h) embeds.
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "framework/data/dataset.h"
+#include "framework/data/prepare.h"
+#include "framework/eval/frechet.h"
+#include "framework/eval/text_motion_metrics.h"
+#include "framework/motion/plausibility.h"
+
+namespace effort {
+
+/// A real clip as the protocol scores it: its first `frames` frames.
+struct ScoringClip {
+  std::string id;
+  NdArray features;  // (frames, 263), unnormalised
+  std::vector<std::string> captions;
+  std::string key;             // its captions joined: clips whose captions are the same share it
+  std::string content, style;  // "" where the data has no labels
+  int frames() const { return features.shape.empty() ? 0 : static_cast<int>(features.shape[0]); }
+};
+
+/// The clips of `data` with a caption and at least `min_frames` frames once cut to `max_frames`
+/// and rounded down to a multiple of `multiple`; labels from `labels` (read_index_labels).
+std::vector<ScoringClip> scoring_clips(const Dataset& data, const std::map<std::string, ClipLabels>& labels, int multiple, int min_frames,
+                                       int max_frames);
+
+/// Content and style retrieval: each motion's nearest caption among every distinct caption of the
+/// clips, and whether that caption's clip has the motion's content (style) label.
+struct LabelRetrieval {
+  double content_pct = 0, style_pct = 0, both_pct = 0;
+  int motions = 0, candidates = 0;
+  bool labelled = false;  // false where the clips have no labels
+};
+/// `caption_embeddings[k]` embeds `candidates[k].second` of clip `candidates[k].first`.
+LabelRetrieval label_retrieval(const Embeddings& motions, const std::vector<ScoringClip>& clips,
+                               const std::vector<std::pair<size_t, std::string>>& candidates, const Embeddings& caption_embeddings);
+/// One (clip, caption) per distinct caption of the clips, in order of first appearance.
+std::vector<std::pair<size_t, std::string>> distinct_captions(const std::vector<ScoringClip>& clips);
+
+/// One set of motions to score, row i of each repeat standing for clip i.
+struct QualitySet {
+  std::string name;
+  std::vector<Embeddings> motions;                      // [repeat][clip]
+  std::vector<Embeddings> texts;                        // [repeat][clip]: the caption each motion was made from
+  std::vector<std::vector<Plausibility>> plausibility;  // [repeat][clip]
+  std::vector<Embeddings> multimodal;                   // [caption][sample]; empty: not measured
+  // Each repeat's FID on a bootstrap resample of the motions (the real row: FID of the real set
+  // against itself is 0, its resample shows the statistic's own noise at this size).
+  bool resample_fid = false;
+  // The effort error of the named metrics against the request, per repeat (empty: none named).
+  std::vector<double> mae_peak, mae_collective;
+  std::string effort_term;  // how the motions were sampled ("" for real and reconstructed rows)
+};
+
+struct QualityOptions {
+  int batch = 32;           // R-precision: one true caption against 31 others (r_precision_batch)
+  int diversity_pairs = 300;
+  int mm_pairs = 10;        // pairs per caption for MultiModality
+  uint64_t seed = 1;
+};
+
+/// One row of the quality table.
+struct QualityRow {
+  std::string name, effort_term;
+  int motions = 0, repeats = 0;
+  Interval fid, top1, top2, top3, mm_dist, diversity, multimodality;
+  bool has_multimodality = false, has_mae = false;
+  Interval skate, penetration, floating, jerk, bone_deviation, mae_peak, mae_collective;
+  std::string to_json() const;
+};
+
+/// T2M's R-precision batch of 32, or as many clips as have distinct captions where that is fewer
+/// (a small test set); chance is then top-k / batch.
+int r_precision_batch(const std::vector<ScoringClip>& clips, int wanted = 32);
+
+/// Scores `set` against the real clips' Gaussian; `keys[i]` is clip i's caption key.
+QualityRow score_quality(const QualitySet& set, const Gaussian& real, const std::vector<std::string>& keys, const QualityOptions& options);
+
+/// Everything `effort eval standard` reports.
+struct StandardEval {
+  std::string run, evaluator, split, requests;
+  int clips = 0, skipped = 0, repeats = 0, seeds = 0, mm_captions = 0, mm_samples = 0, steps = 0;
+  int r_precision_batch = 0, r_precision_batches = 0;  // batch size, and full batches per repeat
+  LabelRetrieval retrieval;  // the evaluator on the real clips
+  std::vector<QualityRow> rows;
+  std::string to_json() const;
+  std::string to_text() const;
+};
+
+}  // namespace effort

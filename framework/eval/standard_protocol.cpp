@@ -1,0 +1,209 @@
+#include "framework/eval/standard_protocol.h"
+
+#include <cmath>
+#include <numeric>
+
+#include "framework/core/error.h"
+#include "framework/core/log.h"
+#include "framework/core/registry.h"
+#include "framework/core/strings.h"
+#include "framework/data/dataset.h"
+#include "framework/eval/evaluator_scoring.h"
+#include "framework/eval/sampling_protocol.h"
+#include "framework/motion/humanml3d.h"
+#include "framework/motion/skeleton.h"
+
+namespace effort {
+
+namespace {
+
+/// The mean |measured - requested| of the named metrics of one motion, per metric (peak,
+/// collective); nullopt where the request names neither.
+struct NamedError {
+  double peak = 0, collective = 0;
+  int peaks = 0, collectives = 0;
+};
+
+NamedError named_error(const SampleRequest& q, const SampleResult& r) {
+  NamedError e;
+  for (size_t g = 0; g < r.measured.regions.size() && 2 * g + 1 < q.steered.size(); ++g) {
+    if (q.steered[2 * g]) e.peak += std::fabs(r.measured.regions[g].peak - r.requested.regions[g].peak), ++e.peaks;
+    if (q.steered[2 * g + 1]) e.collective += std::fabs(r.measured.regions[g].collective - r.requested.regions[g].collective), ++e.collectives;
+  }
+  return e;
+}
+
+}  // namespace
+
+StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const StandardOptions& o) {
+  if (o.requests != "own-effort" && o.requests != "one-region" && o.requests != "caption")
+    throw Error(ErrorCode::kInvalidArgument, "--requests", "'" + o.requests + "' is not one of: own-effort, one-region, caption");
+  const int seeds = o.seeds > 0 ? o.seeds : o.repeats;
+  if (o.repeats < 1 || seeds > o.repeats)
+    throw Error(ErrorCode::kInvalidArgument, "--seeds", std::to_string(seeds) + " sampling seeds for " + std::to_string(o.repeats) +
+                                                           " repeats: each repeat scores one seed's motions, so at most as many seeds as repeats");
+  Config cfg = sampler.config();
+  cfg.set("data.split", YAML::Node(o.split), Source{"eval standard"});
+  cfg.set("data.augmented", YAML::Node(o.augmented), Source{"eval standard"});
+  cfg.set("data.warped", YAML::Node(false), Source{"eval standard"});
+  if (!o.data_root.empty()) cfg.set("data.root", YAML::Node(o.data_root), Source{"eval standard"});
+  auto data = Registry<Dataset>::instance().create(ConfigNode(cfg, "data"));
+  const RequestLimits& lim = sampler.limits();
+  const int multiple = std::lcm(lim.frame_multiple, evaluator.frame_multiple());
+  std::vector<ScoringClip> all = scoring_clips(*data, read_index_labels(cfg.at("data.root").as<std::string>()), multiple, lim.min_frames, lim.max_frames);
+  std::vector<ScoringClip> picked;
+  if (o.limit > 0 && static_cast<size_t>(o.limit) < all.size()) {
+    for (int k = 0; k < o.limit; ++k) picked.push_back(all[static_cast<size_t>(k) * all.size() / static_cast<size_t>(o.limit)]);
+  } else {
+    picked = std::move(all);
+  }
+  std::vector<double> terms = o.effort_terms;
+  if (terms.empty()) terms = o.requests == "caption" ? std::vector<double>{lim.default_effort_term} : std::vector<double>{0.0, 1.0};
+
+  const auto& regions = sampler.normaliser().regions;
+  const Grouping& grouping = SkeletonDef::builtin().grouping("smpl22_regions");
+  auto request = [&](const ScoringClip& clip, const EffortTable& own, size_t i, int seed, double term) {
+    ProtocolOptions p;
+    p.frames = clip.frames();
+    p.steps = o.steps;
+    p.effort_guidance = o.effort_guidance;
+    p.effort_term = term;
+    EffortRequest q = protocol_request(caption_for(clip, seed), p, seed);
+    if (o.requests == "own-effort") {
+      for (const auto& r : own.regions) {
+        RegionTarget t;
+        t.peak = r.peak;
+        t.collective = r.collective;
+        q.regions.push_back({r.name, t});
+      }
+    } else if (o.requests == "one-region") {
+      RegionTarget t;
+      t.scale = (i / regions.size()) % 2 == 0 ? 1.3 : 0.7;
+      q.regions.push_back({regions[i % regions.size()], t});
+    }
+    return resolve_request(q, lim, sampler.normaliser());
+  };
+  // The shared options are checked once, so that a bad one is an error rather than every clip
+  // left out below.
+  for (double w : terms) {
+    ProtocolOptions p;
+    p.steps = o.steps;
+    p.frames = lim.default_frames;
+    p.effort_guidance = o.effort_guidance;
+    p.effort_term = w;
+    resolve_request(protocol_request("options", p, 0), lim, sampler.normaliser());
+  }
+  std::vector<ScoringClip> clips;
+  std::vector<EffortTable> own;
+  StandardEval out;
+  for (auto& c : picked) {
+    EffortTable e = compute_effort(hml::recover_from_ric(c.features), grouping);
+    try {
+      request(c, e, clips.size(), 0, 0.0);
+    } catch (const Error& err) {
+      // A clip whose effort the run cannot be asked for (beyond its limits) is left out, and counted.
+      ++out.skipped;
+      log::warn("eval standard: ", c.id, " left out: ", err.what());
+      continue;
+    }
+    clips.push_back(std::move(c));
+    own.push_back(std::move(e));
+  }
+  if (clips.size() < 2) throw Error(ErrorCode::kInvalidArgument, data->describe(), "fewer than 2 usable clips to score");
+  const int mm_n = o.mm_samples >= 2 ? std::min<int>(o.mm_captions, static_cast<int>(clips.size())) : 0;
+  const int mm_k = mm_n > 0 ? o.mm_samples : 0;
+  log::info("eval standard: ", clips.size(), " clip(s) of ", data->describe(), ", ", o.repeats, " repeat(s), ", seeds, " seed(s), requests ",
+            o.requests, ", DDIM ", o.steps, "; MultiModality ", mm_k, " motions x ", mm_n, " captions");
+
+  QualityOptions qo;
+  qo.seed = o.seed;
+  qo.batch = r_precision_batch(clips);
+  RealScoring real = score_real_clips(evaluator, clips, o.repeats, qo);
+  out.run = sampler.dir();
+  out.evaluator = evaluator.dir();
+  out.split = data->describe();
+  out.requests = o.requests;
+  out.clips = static_cast<int>(clips.size());
+  out.repeats = o.repeats;
+  out.seeds = seeds;
+  out.steps = o.steps;
+  out.mm_captions = mm_n;
+  out.mm_samples = mm_k;
+  out.r_precision_batch = qo.batch;
+  out.r_precision_batches = static_cast<int>(distinct_key_batches(real.keys, qo.batch, qo.seed).size());
+  out.retrieval = real.retrieval;
+  out.rows.push_back(real.row);
+  std::vector<int> all_repeats(static_cast<size_t>(o.repeats));
+  std::iota(all_repeats.begin(), all_repeats.end(), 0);
+  {
+    QualitySet recon;
+    recon.name = "VAE reconstruction";
+    std::vector<const NdArray*> features;
+    std::vector<SampleResult> results;
+    std::vector<Plausibility> plausibility;
+    for (const auto& c : clips) results.push_back(sampler.reconstruct(c.features));
+    for (const auto& r : results) {
+      features.push_back(&r.features);
+      plausibility.push_back(measure_plausibility(r.joints, SkeletonDef::builtin()));
+    }
+    recon.motions.assign(static_cast<size_t>(o.repeats), evaluator.embed_motions(features));
+    recon.texts = texts_by_repeat(evaluator, clips, all_repeats);
+    recon.plausibility.assign(static_cast<size_t>(o.repeats), plausibility);
+    out.rows.push_back(score_quality(recon, real.gaussian, real.keys, qo));
+  }
+  std::vector<int> seed_of_repeat;
+  for (int r = 0; r < o.repeats; ++r) seed_of_repeat.push_back(r % seeds);
+  const std::vector<Embeddings> texts = texts_by_repeat(evaluator, clips, seed_of_repeat);
+  for (double w : terms) {
+    struct Job {
+      size_t clip;
+      int seed;
+    };
+    std::vector<Job> jobs;
+    std::vector<SampleRequest> requests;
+    for (int s = 0; s < std::max(seeds, mm_k); ++s)
+      for (size_t i = 0; i < clips.size(); ++i) {
+        if (s >= seeds && static_cast<int>(i) >= mm_n) continue;
+        jobs.push_back({i, s});
+        requests.push_back(request(clips[i], own[i], i, s, w));
+      }
+    const size_t n = clips.size();
+    std::vector<std::vector<std::vector<float>>> emb(static_cast<size_t>(std::max(seeds, mm_k)), Embeddings(n));
+    std::vector<std::vector<Plausibility>> pl(static_cast<size_t>(seeds), std::vector<Plausibility>(n));
+    std::vector<NamedError> err(static_cast<size_t>(seeds) * n);
+    sample_all(sampler, requests, o.batch, "eval standard (effort term " + fixed(w, 2) + ")", [&](size_t k, const SampleResult& r) {
+      const Job& j = jobs[k];
+      emb[static_cast<size_t>(j.seed)][j.clip] = evaluator.embed_motions({&r.features})[0];
+      if (j.seed < seeds) {
+        pl[static_cast<size_t>(j.seed)][j.clip] = measure_plausibility(r.joints, SkeletonDef::builtin());
+        err[static_cast<size_t>(j.seed) * n + j.clip] = named_error(requests[k], r);
+      }
+    });
+    QualitySet set;
+    set.name = "generated, effort term " + fixed(w, 2);
+    set.effort_term = fixed(w, 2);
+    set.texts = texts;
+    for (int r = 0; r < o.repeats; ++r) {
+      const size_t s = static_cast<size_t>(seed_of_repeat[static_cast<size_t>(r)]);
+      set.motions.push_back(emb[s]);
+      set.plausibility.push_back(pl[s]);
+      double peak = 0, coll = 0;
+      int np = 0, nc = 0;
+      for (size_t i = 0; i < n; ++i) {
+        const NamedError& e = err[s * n + i];
+        if (e.peaks) peak += e.peak / e.peaks, ++np;
+        if (e.collectives) coll += e.collective / e.collectives, ++nc;
+      }
+      if (np || nc) set.mae_peak.push_back(np ? peak / np : 0.0), set.mae_collective.push_back(nc ? coll / nc : 0.0);
+    }
+    for (int c = 0; c < mm_n; ++c) {
+      Embeddings g;
+      for (int s = 0; s < mm_k; ++s) g.push_back(emb[static_cast<size_t>(s)][static_cast<size_t>(c)]);
+      set.multimodal.push_back(std::move(g));
+    }
+    out.rows.push_back(score_quality(set, real.gaussian, real.keys, qo));
+  }
+  return out;
+}
+
+}  // namespace effort
