@@ -161,7 +161,13 @@ void Config::forget_sources(const std::string& path) {
 
 void Config::merge_at(const std::string& path, const YAML::Node& node, const SourceOf& source_of) {
   YAML::Node existing = path.empty() ? root_ : at(path);
-  if (node.IsMap() && existing.IsDefined() && existing.IsMap()) {
+  // A plugin section that names another `type:` replaces the one it overrides: the old plugin's
+  // fields mean nothing to the new one (as a Hydra config group swaps its whole option).
+  // Read through a const node: a non-const operator[] would add the key to the tree.
+  const YAML::Node& old = existing;
+  const bool other_plugin = node.IsMap() && node["type"] && old.IsDefined() && old.IsMap() && old["type"] && node["type"].IsScalar() &&
+                            old["type"].IsScalar() && node["type"].Scalar() != old["type"].Scalar();
+  if (node.IsMap() && existing.IsDefined() && existing.IsMap() && !other_plugin) {
     Source s = source_of(path, node);
     if (!path.empty() && !s.file.empty() && !sources_.count(path)) sources_[path] = s;
     for (auto it = node.begin(); it != node.end(); ++it) {

@@ -20,7 +20,7 @@ namespace {
 struct PointEvals {
   std::string name, overrides, status;
   double best_val = -1;
-  YAML::Node consistency, selectivity, mae, modulation;
+  YAML::Node consistency, selectivity, mae, modulation, standard;
   std::map<std::string, std::string> raw;  // protocol -> the file's text, for --json
 };
 
@@ -50,14 +50,15 @@ std::vector<PointEvals> read_sweep(const std::string& dir) {
     } catch (const YAML::Exception& ex) {
       throw Error(ErrorCode::kInvalidArgument, record, std::string("malformed point: ") + ex.what());
     }
-    for (const char* proto : {"consistency", "selectivity", "effort-mae", "modulation"}) {
+    for (const char* proto : {"consistency", "selectivity", "effort-mae", "modulation", "standard"}) {
       std::string path = dir + "/" + e.name + "/eval/" + proto + ".json";
       if (!fs::exists(path)) continue;
       YAML::Node n = load_json(path, &e.raw[proto]);
       if (std::string(proto) == "consistency") e.consistency = n;
       else if (std::string(proto) == "selectivity") e.selectivity = n;
       else if (std::string(proto) == "effort-mae") e.mae = n;
-      else e.modulation = n;
+      else if (std::string(proto) == "modulation") e.modulation = n;
+      else e.standard = n;
     }
     out.push_back(e);
   }
@@ -121,7 +122,38 @@ std::string sweep_report_markdown(const std::string& dir) {
        << " | " << num(s, {"summary", "leakage_collective"}, 3) << " | " << num(s, {"summary", "leakage_uncarried_peak"}, 3) << " | "
        << num(s, {"summary", "gain_peak"}, 2) << " | " << num(s, {"summary", "controlled_peak_pct"}, 1) << " | " << mod << " |\n";
   }
-  os << "\nText-motion metrics (FID, R-precision, diversity, multimodality; paper Table S3): not measured yet, they come with a later issue.\n";
+  os << "\nSelectivity by elasticity: the slope of log(effort) on log(scale) with seed fixed effects; leakage = the other regions' mean "
+        "|slope| over the target's (95 % bootstrap interval over prompts and seeds).\n\n";
+  os << "| point | target slope peak | target slope coll. | leakage peak | leakage coll. |\n| --- | --- | --- | --- | --- |\n";
+  for (const auto& p : points) {
+    auto est = [&](const char* key, int digits) {
+      std::string v = num(p.selectivity, {"summary", "elasticity", key, "value"}, digits);
+      return v == "-" ? v : v + " [" + num(p.selectivity, {"summary", "elasticity", key, "lo"}, digits) + ", " +
+                              num(p.selectivity, {"summary", "elasticity", key, "hi"}, digits) + "]";
+    };
+    os << "| " << p.name << " | " << est("target_peak", 3) << " | " << est("target_collective", 3) << " | " << est("leakage_peak", 3) << " | "
+       << est("leakage_collective", 3) << " |\n";
+  }
+  os << "\nText-motion quality (paper Table S3; `effort eval standard`): FID, R-precision top-3 and MM-Dist on the evaluator's "
+        "embeddings, Diversity, MultiModality, foot skating (m/frame), jerk (m/s^3) and the effort MAE of the same motions "
+        "(peak m/frame, collective m), each the mean over repeats (+- T2M's 95 % interval for FID).\n\n";
+  os << "| point | motions | FID | top-3 | MM-Dist | Diversity | MultiModality | skating | jerk | MAE peak | MAE coll. |\n";
+  os << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  for (const auto& p : points) {
+    const YAML::Node& st = p.standard;
+    if (!st.IsMap() || !st["rows"] || !st["rows"].IsSequence()) {
+      os << "| " << p.name << " | - | - | - | - | - | - | - | - | - | - |\n";
+      continue;
+    }
+    for (const auto& row : st["rows"]) {
+      const std::string fid = num(row, {"fid", "mean"}, 3);
+      os << "| " << p.name << " | " << row["name"].as<std::string>("") << " | " << (fid == "-" ? fid : fid + " +- " + num(row, {"fid", "half"}, 3))
+         << " | " << num(row, {"top3", "mean"}, 3) << " | " << num(row, {"mm_dist", "mean"}, 3) << " | " << num(row, {"diversity", "mean"}, 3) << " | "
+         << num(row, {"multimodality", "mean"}, 3) << " | " << num(row, {"plausibility", "foot_skate", "mean"}, 4) << " | "
+         << num(row, {"plausibility", "jerk", "mean"}, 1) << " | " << num(row, {"effort_mae", "peak", "mean"}, 4) << " | "
+         << num(row, {"effort_mae", "collective", "mean"}, 3) << " |\n";
+    }
+  }
   return os.str();
 }
 
@@ -136,7 +168,7 @@ std::string sweep_report_json(const std::string& dir) {
        << ",\"best_val\":" << p.best_val << ",\"evals\":{";
     size_t k = 0;
     for (const auto& [proto, text] : p.raw) os << (k++ ? "," : "") << json_string(proto) << ":" << trim(text);
-    os << "},\"text_motion\":null}";
+    os << "}}";
   }
   os << "\n]}\n";
   return os.str();

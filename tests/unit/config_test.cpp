@@ -25,6 +25,19 @@ TEST(Config, BaseIncludesMergeAndRecordSources) {
   EXPECT_EQ(c.source("data.split").str(), d / "base.yaml" + ":6:10");
 }
 
+TEST(Config, APluginOfAnotherTypeReplacesTheBasesSection) {
+  TempDir d;
+  write_text(d / "base.yaml", "text: {type: clip, weights: w.pt}\nvae: {type: skeleton_vae, channels: 16}\n");
+  write_text(d / "exp.yaml", "base: base.yaml\ntext: {type: learned, dim: 64}\nvae: {type: skeleton_vae, latent: 8}\n");
+  Config c = Config::load(d / "exp.yaml");
+  EXPECT_EQ(c.at("text.type").as<std::string>(), "learned");
+  EXPECT_FALSE(c.has("text.weights"));  // clip's field means nothing to the learned encoder
+  EXPECT_EQ(c.at("text.dim").as<int>(), 64);
+  // The same type merges field by field, as every other mapping.
+  EXPECT_EQ(c.at("vae.channels").as<int>(), 16);
+  EXPECT_EQ(c.at("vae.latent").as<int>(), 8);
+}
+
 TEST(Config, CommandLineOverridesWinAndParseYaml) {
   Config c = Config::parse("a:\n  b: 1\n");
   c.apply_override("a.b=2.5");

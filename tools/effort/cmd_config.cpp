@@ -28,7 +28,7 @@ int run_config(const std::vector<std::string>& argv) {
 }
 
 int run_sweep(const std::vector<std::string>& argv) {
-  Args args(argv, {"run-dir", "jobs", "only", "nproc", "eval", "eval-seeds", "eval-steps", "eval-prompts", "eval-limit", "status-every"}, {"dry-run"}, "sweep");
+  Args args(argv, {"run-dir", "jobs", "only", "nproc", "eval", "eval-seeds", "eval-steps", "eval-prompts", "eval-limit", "eval-evaluator", "status-every"}, {"dry-run"}, "sweep");
   Config c = load_with_overrides(args);
   auto runs = expand_sweep(c);
   const std::string name = c.has("name") ? c.at("name").as<std::string>() : "sweep";
@@ -71,6 +71,13 @@ int run_sweep(const std::vector<std::string>& argv) {
     if (args.has("eval-prompts") && usage.find("--prompts") != std::string::npos) a.insert(a.end(), {"--prompts", args.get("eval-prompts")});
     if (args.has("eval-limit") && usage.find("--limit") != std::string::npos)
       a.insert(a.end(), {"--limit", std::to_string(args.integer("eval-limit", 0, 0, 1000000))});
+    // A protocol that scores with the text-motion evaluator is refused here without one, not
+    // after every point has trained.
+    if (usage.find("--evaluator") != std::string::npos) {
+      if (!args.has("eval-evaluator"))
+        throw Error(ErrorCode::kInvalidArgument, "--eval", "'" + proto + "' needs a trained evaluator: add --eval-evaluator DIR (`effort train-evaluator`)");
+      a.insert(a.end(), {"--evaluator", args.get("eval-evaluator")});
+    }
     o.eval_args[proto] = a;
   }
   SweepSummary s = run_sweep(name, runs, o);
@@ -87,11 +94,12 @@ EFFORT_COMMAND("sweep", "train (and evaluate) every point of an experiment's swe
                "effort sweep EXP.yaml [key=value ...] --dry-run\n"
                "       effort sweep EXP.yaml [key=value ...] --run-dir DIR [--jobs N] [--only NAME,...] [--nproc N]\n"
                "                    [--eval PROTOCOL,...] [--eval-seeds N] [--eval-steps N] [--eval-prompts FILE] [--eval-limit N]\n"
-               "                    [--status-every S]\n\n"
+               "                    [--eval-evaluator DIR] [--status-every S]\n\n"
                "  Trains every point into DIR/NAME/ (its resolved config in point.yaml, its output in train.log), up to --jobs at once\n"
                "  with the cores shared between them. A finished point is skipped and an interrupted one resumed, so the same\n"
                "  command continues a sweep; a failed point is reported and the others go on. --eval runs those protocols\n"
-               "  (`effort eval NAME`) on every finished point into DIR/NAME/eval/. DIR/sweep.json records every point;\n"
+               "  (`effort eval NAME`) on every finished point into DIR/NAME/eval/ (`standard` scores with --eval-evaluator's\n"
+               "  evaluator). DIR/sweep.json records every point;\n"
                "  `effort eval report --sweep DIR` tabulates the evaluations. Exit status 1 if a point or an evaluation failed.",
                run_sweep);
 }  // namespace effort::cli

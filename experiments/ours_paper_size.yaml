@@ -1,0 +1,12 @@
+# The project's own recipe at the paper's size: paper.yaml's architecture, data and schedule with
+# the two departures this project recommends (README, "Departures"):
+# - a text encoder learned with the denoiser instead of the frozen CLIP tower (no CLIP weights
+#   ship here, and Bandai's captions are a small closed vocabulary);
+# - the differentiable effort term at sampling time (sampling.effort_term: 1), which steers the
+#   regions a request names and holds the others. It is a sampling-time optimiser: its control
+#   is the optimiser's, and the README's quality table shows what it costs.
+# small.yaml is the same recipe at a size that trains in under 30 minutes on 2 cores.
+base: paper.yaml
+name: ours_paper_size
+text: {type: learned, dim: 512, layers: 4, heads: 8}
+sampling: {effort_term: 1}
