@@ -5,8 +5,10 @@
 # - the differentiable effort term at sampling time (sampling.effort_term: 1), which steers the
 #   regions a request names and holds the others. It is a sampling-time optimiser: its control
 #   is the optimiser's, and the README's quality table shows what it costs.
+# - the held-still copies of the prepared data (data.still), as small.yaml trains with.
 # small.yaml is the same recipe at a size that trains in under 30 minutes on 2 cores.
 base: paper.yaml
 name: ours_paper_size
+data: {still: true}
 text: {type: learned, dim: 512, layers: 4, heads: 8}
 sampling: {effort_term: 1}

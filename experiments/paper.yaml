@@ -10,6 +10,9 @@
 base: data.yaml
 name: paper
 seed: 1
+# The paper's augmentation is speed variants alone: the held-still and region-warped copies that
+# `effort data prepare` can add are this project's (README, "Departures from the paper").
+data: {still: false, warped: false}
 vae: {type: skeleton_vae, channels: 32, latent: 32, kl_weight: 0.02}
 text: {type: clip, weights: models/clip_text.pt}
 conditioning: {type: ema, metrics: [peak, collective], attn_dropout: 0.1}

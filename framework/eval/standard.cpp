@@ -83,20 +83,19 @@ QualityRow score_quality(const QualitySet& set, const Gaussian& real, const std:
   row.repeats = static_cast<int>(set.motions.size());
   if (set.texts.size() != set.motions.size() || set.plausibility.size() != set.motions.size())
     throw Error(ErrorCode::kInternal, "standard", set.name + ": repeats of motions, texts and plausibility differ");
-  std::vector<double> fid, top[3], mm, div, multi, pl[5];
+  std::vector<double> fid, resampled, top[3], mm, div, multi, pl[5];
   for (size_t r = 0; r < set.motions.size(); ++r) {
     const Embeddings& m = set.motions[r];
     if (m.size() != keys.size() || set.texts[r].size() != keys.size())
       throw Error(ErrorCode::kInternal, "standard", set.name + ": " + std::to_string(m.size()) + " motions for " + std::to_string(keys.size()) + " clips");
     row.motions = static_cast<int>(m.size());
     const uint64_t seed = o.seed * 7919u + r;
+    fid.push_back(frechet_distance(fit_gaussian(m), real));
     if (set.resample_fid) {
       std::mt19937_64 rng(seed);
       Embeddings drawn;
       for (size_t i = 0; i < m.size(); ++i) drawn.push_back(m[rng() % m.size()]);
-      fid.push_back(frechet_distance(fit_gaussian(drawn), real));
-    } else {
-      fid.push_back(frechet_distance(fit_gaussian(m), real));
+      resampled.push_back(frechet_distance(fit_gaussian(drawn), real));
     }
     auto rp = r_precision(set.texts[r], m, distinct_key_batches(keys, o.batch, seed), 3);
     for (int k = 0; k < 3; ++k) top[k].push_back(rp[static_cast<size_t>(k)]);
@@ -110,6 +109,8 @@ QualityRow score_quality(const QualitySet& set, const Gaussian& real, const std:
     for (int k = 0; k < 5; ++k) pl[k].push_back(v[k]);
   }
   row.fid = interval95(fid);
+  row.has_fid_resampled = !resampled.empty();
+  row.fid_resampled = interval95(resampled);
   row.top1 = interval95(top[0]);
   row.top2 = interval95(top[1]);
   row.top3 = interval95(top[2]);
@@ -139,7 +140,7 @@ std::string pm(const Interval& i, int digits) { return fixed(i.mean, digits) + "
 std::string QualityRow::to_json() const {
   std::ostringstream os;
   os << "{\"name\":" << json_string(name) << ",\"effort_term\":" << json_string(effort_term) << ",\"motions\":" << motions << ",\"repeats\":" << repeats
-     << ",\"fid\":" << interval_json(fid) << ",\"top1\":" << interval_json(top1) << ",\"top2\":" << interval_json(top2)
+     << ",\"fid\":" << interval_json(fid) << ",\"fid_resampled\":" << (has_fid_resampled ? interval_json(fid_resampled) : "null") << ",\"top1\":" << interval_json(top1) << ",\"top2\":" << interval_json(top2)
      << ",\"top3\":" << interval_json(top3) << ",\"mm_dist\":" << interval_json(mm_dist) << ",\"diversity\":" << interval_json(diversity)
      << ",\"multimodality\":" << (has_multimodality ? interval_json(multimodality) : "null") << ",\"plausibility\":{\"foot_skate\":" << interval_json(skate)
      << ",\"penetration\":" << interval_json(penetration) << ",\"floating\":" << interval_json(floating) << ",\"jerk\":" << interval_json(jerk)
@@ -171,6 +172,10 @@ std::string StandardEval::to_text() const {
   if (retrieval.labelled)
     os << "evaluator on the real clips: nearest of " << retrieval.candidates << " captions has the motion's content " << fixed(retrieval.content_pct, 1)
        << " %, style " << fixed(retrieval.style_pct, 1) << " %, both " << fixed(retrieval.both_pct, 1) << " %\n";
+  for (const auto& r : rows)
+    if (r.has_fid_resampled)
+      os << "FID of a bootstrap resample of the " << r.name << " set against it: " << pm(r.fid_resampled, 3)
+         << " (resampling noise alone at this size; generated sets are not resampled)\n";
   char line[512];
   std::snprintf(line, sizeof line, "%-34s %-16s %-16s %-16s %-16s %-16s %-16s\n", "motions", "FID", "R-prec. top-1", "top-3", "MM-Dist", "Diversity",
                 "MultiModality");

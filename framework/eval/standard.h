@@ -53,8 +53,8 @@ struct QualitySet {
   std::vector<Embeddings> texts;                        // [repeat][clip]: the caption each motion was made from
   std::vector<std::vector<Plausibility>> plausibility;  // [repeat][clip]
   std::vector<Embeddings> multimodal;                   // [caption][sample]; empty: not measured
-  // Each repeat's FID on a bootstrap resample of the motions (the real row: FID of the real set
-  // against itself is 0, its resample shows the statistic's own noise at this size).
+  // Also each repeat's FID on a bootstrap resample of the motions (the real row: FID of the real
+  // set against itself is 0; a resample shows how far resampling noise alone moves it at this size).
   bool resample_fid = false;
   // The effort error of the named metrics against the request, per repeat (empty: none named).
   std::vector<double> mae_peak, mae_collective;
@@ -72,8 +72,8 @@ struct QualityOptions {
 struct QualityRow {
   std::string name, effort_term;
   int motions = 0, repeats = 0;
-  Interval fid, top1, top2, top3, mm_dist, diversity, multimodality;
-  bool has_multimodality = false, has_mae = false;
+  Interval fid, top1, top2, top3, mm_dist, diversity, multimodality, fid_resampled;
+  bool has_multimodality = false, has_mae = false, has_fid_resampled = false;
   Interval skate, penetration, floating, jerk, bone_deviation, mae_peak, mae_collective;
   std::string to_json() const;
 };

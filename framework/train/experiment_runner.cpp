@@ -309,6 +309,9 @@ void train_experiment(Config cfg, const std::string& run_dir, const std::string&
                     same.dump(false) + "\nstage: " + stage + "\nresume: " + (resume ? "auto" : "no"));
   }
   check_shared_run_folder(run_dir, sync);
+  // Built once up front, so that a text encoder that cannot load (CLIP without its weights) fails
+  // before the VAE trains, not after.
+  if (stage != "vae") Registry<TextEncoder>::instance().create(ConfigNode(cfg, "text"));
   RunData d = load_data(cfg, run_dir, sync);
   sync.check_same("the training data (ids and lengths)", dataset_fingerprint(*d.train) + dataset_fingerprint(*d.val));
   if (sync.writer()) write_run_files(cfg, run_dir, *d.train);

@@ -66,6 +66,25 @@ TEST(Cli, EveryShippedExperimentFileValidates) {
   EXPECT_GE(files, 7);
 }
 
+// paper.yaml is the paper as written: the frozen CLIP tower and the paper's sampler. Without CLIP's
+// weights it stops before the VAE trains, saying what is missing.
+TEST(Cli, PaperYamlIsThePaperAndNeedsClipWeightsUpFront) {
+  std::string out;
+  const std::string exp = std::string(EFFORT_SOURCE_DIR) + "/experiments/paper.yaml";
+  ASSERT_EQ(run_cli("config " + exp + " --no-sources", &out), 0) << out;
+  EXPECT_TRUE(contains(out, "type: clip")) << out;
+  EXPECT_TRUE(contains(out, "effort_term: 0")) << out;
+  EXPECT_TRUE(contains(out, "still: false")) << out;
+  ASSERT_EQ(run_cli("config " + std::string(EFFORT_SOURCE_DIR) + "/experiments/ours_paper_size.yaml --no-sources", &out), 0) << out;
+  EXPECT_TRUE(contains(out, "type: learned")) << out;
+  EXPECT_FALSE(contains(out, "weights:")) << out;
+  EXPECT_TRUE(contains(out, "effort_term: 1")) << out;
+  test::TempDir d;
+  EXPECT_EQ(run_cli("train " + exp + " data.root=" + test::prepared_sample_data() + " text.weights=" + (d / "clip_text.pt") + " --run-dir " + (d / "run"), &out), 1);
+  EXPECT_TRUE(contains(out, "clip_text.pt") && contains(out, "cannot open CLIP weights")) << out;
+  EXPECT_FALSE(std::filesystem::exists(d / "run/vae")) << "the VAE trained before the text encoder was checked";
+}
+
 TEST(Cli, SweepDryRunPrintsValidatedRuns) {
   std::string out;
   ASSERT_EQ(run_cli("sweep " + std::string(EFFORT_SOURCE_DIR) + "/experiments/ablations.yaml --dry-run", &out), 0) << out;

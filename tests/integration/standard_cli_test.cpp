@@ -58,6 +58,9 @@ TEST(StandardEvalCli, TrainsAnEvaluatorAndScoresATinyRunWithAndWithoutTheTerm) {
   EXPECT_GE(clips, 10);
   ASSERT_EQ(j["rows"].size(), 4u);  // real, VAE reconstruction, term 0, term 1
   EXPECT_EQ(j["rows"][0]["name"].as<std::string>(), "real test vs real test");
+  EXPECT_NEAR(j["rows"][0]["fid"]["mean"].as<double>(), 0.0, 1e-6);  // a set against itself
+  EXPECT_GT(j["rows"][0]["fid_resampled"]["mean"].as<double>(), 0.0);
+  EXPECT_TRUE(j["rows"][2]["fid_resampled"].IsNull());
   EXPECT_EQ(j["rows"][1]["name"].as<std::string>(), "VAE reconstruction");
   EXPECT_EQ(j["rows"][2]["effort_term"].as<std::string>(), "0.00");
   EXPECT_EQ(j["rows"][3]["effort_term"].as<std::string>(), "1.00");
