@@ -269,6 +269,18 @@ void Config::apply_override(const std::string& assignment, const Source& source)
     throw Error(ErrorCode::kConfig, source.str(), "override '" + assignment + "': value is not valid YAML: " + e.msg);
   }
   if (!value.IsDefined()) value = YAML::Node(YAML::NodeType::Null);
+  // `section.type=other` swaps the plugin, as a base file's section of another type does (merge_at):
+  // the old plugin's fields are dropped with it.
+  const auto dot = key.rfind('.');
+  if (dot != std::string::npos && key.substr(dot + 1) == "type" && has(key) && value.IsScalar()) {
+    const YAML::Node current = at(key);
+    if (current.IsScalar() && current.Scalar() != value.Scalar()) {
+      YAML::Node plugin(YAML::NodeType::Map);
+      plugin["type"] = value;
+      set(key.substr(0, dot), plugin, source);
+      return;
+    }
+  }
   set(key, value, source);
 }
 

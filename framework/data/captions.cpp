@@ -172,6 +172,26 @@ std::vector<Caption> captions_for_labels(const std::string& content, const std::
   return out;
 }
 
+std::vector<size_t> shared_caption_groups(const std::vector<std::vector<std::string>>& captions) {
+  std::vector<size_t> parent(captions.size());
+  for (size_t i = 0; i < parent.size(); ++i) parent[i] = i;
+  auto root = [&](size_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  std::map<std::string, size_t> first;  // caption text -> a motion that has it
+  for (size_t i = 0; i < captions.size(); ++i)
+    for (const auto& c : captions[i]) {
+      auto [it, fresh] = first.emplace(c, i);
+      if (fresh) continue;
+      const size_t a = root(i), b = root(it->second);
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+  std::vector<size_t> group(captions.size());
+  for (size_t i = 0; i < group.size(); ++i) group[i] = root(i);
+  return group;
+}
+
 Caption parse_caption_line(const std::string& line, const std::string& where) {
   auto parts = split(line, '#');
   if (parts.size() < 2) throw Error(ErrorCode::kInvalidArgument, where, "caption line must look like text#tokens#start#end");

@@ -18,6 +18,11 @@ struct Caption {
 /// Unknown labels are phrased from the label text itself.
 std::vector<Caption> captions_for_labels(const std::string& content, const std::string& style);
 
+/// Groups motions that share a caption (transitively): motion i's group is the smallest index of
+/// a motion it is connected to. Two motions of one group are not negatives of each other for a
+/// text-motion evaluator, and one R-precision batch holds at most one motion of a group.
+std::vector<size_t> shared_caption_groups(const std::vector<std::vector<std::string>>& captions);
+
 /// Parses one line "text#tokens#start#end"; throws naming `where` when malformed.
 Caption parse_caption_line(const std::string& line, const std::string& where);
 

@@ -15,18 +15,13 @@ struct RealScoring {
   std::vector<ScoringClip> clips;
   std::vector<std::string> keys;  // per clip
   Embeddings motions;             // per clip
+  Embeddings texts;               // per clip: its `caption`
   Gaussian gaussian;              // of `motions`
   LabelRetrieval retrieval;
   QualityRow row;                 // real against real: FID on resamples, R-precision, ...
 };
 
-/// Which of clip `clip`'s captions repeat (or sampling seed) `k` uses.
-const std::string& caption_for(const ScoringClip& clip, int k);
-
 /// Embeds the clips and scores them against themselves over `repeats`; an Error if fewer than 2.
 RealScoring score_real_clips(EvaluatorRun& evaluator, std::vector<ScoringClip> clips, int repeats, const QualityOptions& options);
-
-/// One text embedding per clip for each repeat k (caption_for(clip, k)).
-std::vector<Embeddings> texts_by_repeat(EvaluatorRun& evaluator, const std::vector<ScoringClip>& clips, const std::vector<int>& ks);
 
 }  // namespace effort

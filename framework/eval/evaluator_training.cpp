@@ -1,11 +1,13 @@
 #include "framework/eval/evaluator_training.h"
 
 #include <filesystem>
+#include <set>
 
 #include "framework/core/error.h"
 #include "framework/core/log.h"
 #include "framework/core/registry.h"
 #include "framework/core/strings.h"
+#include "framework/data/captions.h"
 #include "framework/data/dataset.h"
 #include "framework/data/prepare.h"
 #include "framework/eval/evaluator_scoring.h"
@@ -27,10 +29,18 @@ std::unique_ptr<Dataset> split_of(const Config& cfg, const std::string& split) {
   return Registry<Dataset>::instance().create(ConfigNode(c, "data"));
 }
 
-std::string caption_key(const MotionItem& m) {
-  std::vector<std::string> caps;
-  for (const auto& c : m.captions) caps.push_back(c.text);
-  return join(caps, "|");
+/// Each motion's shared-caption group (shared_caption_groups).
+std::vector<size_t> caption_groups(const Dataset& data) {
+  std::vector<std::vector<std::string>> captions(data.size());
+  for (size_t i = 0; i < data.size(); ++i)
+    for (const auto& c : data.item(i).captions) captions[i].push_back(c.text);
+  return shared_caption_groups(captions);
+}
+
+size_t distinct_groups(const BatchPlan& plan, const std::vector<size_t>& groups) {
+  std::set<size_t> seen;
+  for (size_t i : plan.items) seen.insert(groups[i]);
+  return seen.size();
 }
 
 }  // namespace
@@ -71,29 +81,39 @@ void train_evaluator(Config cfg, const std::string& run_dir, bool resume) {
   static const EffortNormaliser no_norm;
   const int max_frames = static_cast<int>(cfg.at("data.max_frames").as<long>());
   MotionBatcher batcher(*train, no_regions, no_norm, model->frame_multiple(), max_frames, seed + 21);
-  MotionBatcher val_batcher(*val, no_regions, no_norm, model->frame_multiple(), max_frames, seed + 22);
+  auto val_batcher = std::make_unique<MotionBatcher>(*val, no_regions, no_norm, model->frame_multiple(), max_frames, seed + 22);
   TrainSettings s = TrainSettings::from(ConfigNode(cfg, "train.evaluator"));
   s.seed = seed + 21;
   if (s.batch_size < 2) throw Error(ErrorCode::kConfig, "train.evaluator.batch_size", "a contrastive batch needs at least 2 motions");
-  const BatchPlan val_plan = val_batcher.fixed_plan(std::min<int>(64, static_cast<int>(val->size())), seed);
-  const Batch val_batch = val_batcher.make(val_plan, 0, val_plan.size());
-  // Rows whose motions share their captions are neither positives nor negatives of each other.
-  auto loss_of = [&](const Dataset& data, const BatchPlan& plan, const Batch& b) {
+  const std::vector<size_t> train_groups = caption_groups(*train);
+  std::vector<size_t> val_groups = caption_groups(*val);
+  BatchPlan val_plan = val_batcher->fixed_plan(std::min<int>(64, static_cast<int>(val->size())), seed);
+  // A validation batch whose motions all share one caption scores 0 whatever the weights, and the
+  // best checkpoint would be the first.
+  if (distinct_groups(val_plan, val_groups) < 2) {
+    log::warn("the validation split has fewer than 2 distinct captions; validating on a fixed batch of the training data");
+    val = split_of(cfg, "train");
+    val_groups = caption_groups(*val);
+    val_batcher = std::make_unique<MotionBatcher>(*val, no_regions, no_norm, model->frame_multiple(), max_frames, seed + 22);
+    val_plan = val_batcher->fixed_plan(std::min<int>(64, static_cast<int>(val->size())), seed);
+  }
+  const Batch val_batch = val_batcher->make(val_plan, 0, val_plan.size());
+  // Rows whose motions share a caption are neither positives nor negatives of each other.
+  auto loss_of = [&](const std::vector<size_t>& groups, const BatchPlan& plan, const Batch& b) {
     const int64_t n = static_cast<int64_t>(plan.size());
     auto same = torch::zeros({n, n}, torch::kBool);
-    std::vector<std::string> keys;
-    for (size_t i : plan.items) keys.push_back(caption_key(data.item(i)));
+    auto sa = same.accessor<bool, 2>();
     for (int64_t i = 0; i < n; ++i)
-      for (int64_t j = 0; j < n; ++j) same[i][j] = keys[static_cast<size_t>(i)] == keys[static_cast<size_t>(j)];
+      for (int64_t j = 0; j < n; ++j) sa[i][j] = groups[plan.items[static_cast<size_t>(i)]] == groups[plan.items[static_cast<size_t>(j)]];
     return model->loss(model->embed_motion(b.features, b.lengths), model->embed_text(b.captions), same);
   };
   Trainer trainer(run_dir + "/evaluator", "evaluator", s, *model);
   trainer.run(
       [&](long step, std::map<std::string, double>&) {
         BatchPlan plan = batcher.plan(s.batch_size, step);
-        return loss_of(*train, plan, batcher.make(plan, 0, plan.size()));
+        return loss_of(train_groups, plan, batcher.make(plan, 0, plan.size()));
       },
-      [&] { return loss_of(*val, val_plan, val_batch).item<double>(); }, resume);
+      [&] { return loss_of(val_groups, val_plan, val_batch).item<double>(); }, resume);
 
   // The report on real test clips, from the weights a user of the run gets.
   EvaluatorRun run(run_dir);
@@ -126,7 +146,8 @@ void train_evaluator(Config cfg, const std::string& run_dir, bool resume) {
   // Written last: its presence says the evaluator finished.
   write_file_atomic(run_dir + "/evaluator.json", json);
   log::info("evaluator on ", real.clips.size(), " real ", split, " clips: R-precision top-1 ", fixed(real.row.top1.mean, 3), ", top-3 ",
-            fixed(real.row.top3.mean, 3), " (chance ", fixed(3.0 / qo.batch, 3), "), FID of resamples ", fixed(real.row.fid.mean, 4));
+            fixed(real.row.top3.mean, 3), " (chance ", fixed(1.0 / qo.batch, 3), " and ", fixed(3.0 / qo.batch, 3), "), FID of bootstrap resamples ",
+            fixed(real.row.fid_resampled.mean, 4));
   if (real.retrieval.labelled)
     log::info("nearest of ", real.retrieval.candidates, " captions: content ", fixed(real.retrieval.content_pct, 1), " %, style ",
               fixed(real.retrieval.style_pct, 1), " %, both ", fixed(real.retrieval.both_pct, 1), " %");

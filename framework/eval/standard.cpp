@@ -1,12 +1,14 @@
 #include "framework/eval/standard.h"
 
 #include <cstdio>
+#include <map>
 #include <random>
 #include <set>
 #include <sstream>
 
 #include "framework/core/error.h"
 #include "framework/core/strings.h"
+#include "framework/data/captions.h"
 
 namespace effort {
 
@@ -25,10 +27,14 @@ std::vector<ScoringClip> scoring_clips(const Dataset& data, const std::map<std::
     c.features.shape[0] = static_cast<size_t>(frames);
     c.features.data.resize(static_cast<size_t>(frames) * c.features.shape[1]);
     for (const auto& cap : it.captions) c.captions.push_back(cap.text);
-    c.key = join(c.captions, "|");
+    c.caption = c.captions[out.size() % c.captions.size()];
     if (auto l = labels.find(it.id); l != labels.end()) c.content = l->second.content, c.style = l->second.style;
     out.push_back(std::move(c));
   }
+  std::vector<std::vector<std::string>> captions;
+  for (const auto& c : out) captions.push_back(c.captions);
+  const auto groups = shared_caption_groups(captions);
+  for (size_t i = 0; i < out.size(); ++i) out[i].key = out[groups[i]].id;
   return out;
 }
 
@@ -49,7 +55,7 @@ LabelRetrieval label_retrieval(const Embeddings& motions, const std::vector<Scor
   if (motions.size() != clips.size() || candidates.size() != caption_embeddings.size())
     throw Error(ErrorCode::kInternal, "label retrieval", "embeddings do not pair with their clips or captions");
   r.labelled = !clips.empty() && !candidates.empty();
-  for (const auto& c : clips) r.labelled = r.labelled && !c.content.empty();
+  for (const auto& c : clips) r.labelled = r.labelled && !c.content.empty() && !c.style.empty();
   if (!r.labelled) return r;
   int content = 0, style = 0, both = 0;
   for (size_t i = 0; i < motions.size(); ++i) {
@@ -97,7 +103,9 @@ QualityRow score_quality(const QualitySet& set, const Gaussian& real, const std:
       for (size_t i = 0; i < m.size(); ++i) drawn.push_back(m[rng() % m.size()]);
       resampled.push_back(frechet_distance(fit_gaussian(drawn), real));
     }
-    auto rp = r_precision(set.texts[r], m, distinct_key_batches(keys, o.batch, seed), 3);
+    const auto batches = distinct_key_batches(keys, o.batch, seed);
+    if (r == 0) row.r_precision_batches = static_cast<int>(batches.size());
+    auto rp = r_precision(set.texts[r], m, batches, 3);
     for (int k = 0; k < 3; ++k) top[k].push_back(rp[static_cast<size_t>(k)]);
     std::vector<size_t> all(m.size());
     for (size_t i = 0; i < all.size(); ++i) all[i] = i;
@@ -108,24 +116,34 @@ QualityRow score_quality(const QualitySet& set, const Gaussian& real, const std:
     const double v[5] = {p.foot_skate, p.penetration, p.floating, p.jerk, p.bone_deviation};
     for (int k = 0; k < 5; ++k) pl[k].push_back(v[k]);
   }
-  row.fid = interval95(fid);
+  // Over seeds: repeats of one seed are averaged first (they share their motions).
+  auto over_seeds = [&](const std::vector<double>& v) {
+    if (set.seed_of_repeat.empty() || v.empty()) return interval95(v);
+    if (set.seed_of_repeat.size() != v.size()) throw Error(ErrorCode::kInternal, "standard", set.name + ": a seed per repeat is needed");
+    std::map<int, std::pair<double, int>> by_seed;
+    for (size_t r = 0; r < v.size(); ++r) by_seed[set.seed_of_repeat[r]].first += v[r], ++by_seed[set.seed_of_repeat[r]].second;
+    std::vector<double> means;
+    for (const auto& [seed, sum] : by_seed) means.push_back(sum.first / sum.second);
+    return interval95(means);
+  };
+  row.fid = over_seeds(fid);
   row.has_fid_resampled = !resampled.empty();
-  row.fid_resampled = interval95(resampled);
-  row.top1 = interval95(top[0]);
-  row.top2 = interval95(top[1]);
-  row.top3 = interval95(top[2]);
-  row.mm_dist = interval95(mm);
-  row.diversity = interval95(div);
+  row.fid_resampled = over_seeds(resampled);
+  row.top1 = over_seeds(top[0]);
+  row.top2 = over_seeds(top[1]);
+  row.top3 = over_seeds(top[2]);
+  row.mm_dist = over_seeds(mm);
+  row.diversity = over_seeds(div);
   row.has_multimodality = !multi.empty();
-  row.multimodality = interval95(multi);
-  row.skate = interval95(pl[0]);
-  row.penetration = interval95(pl[1]);
-  row.floating = interval95(pl[2]);
-  row.jerk = interval95(pl[3]);
-  row.bone_deviation = interval95(pl[4]);
+  row.multimodality = over_seeds(multi);
+  row.skate = over_seeds(pl[0]);
+  row.penetration = over_seeds(pl[1]);
+  row.floating = over_seeds(pl[2]);
+  row.jerk = over_seeds(pl[3]);
+  row.bone_deviation = over_seeds(pl[4]);
   row.has_mae = !set.mae_peak.empty();
-  row.mae_peak = interval95(set.mae_peak);
-  row.mae_collective = interval95(set.mae_collective);
+  row.mae_peak = over_seeds(set.mae_peak);
+  row.mae_collective = over_seeds(set.mae_collective);
   return row;
 }
 

@@ -23,13 +23,15 @@ struct ScoringClip {
   std::string id;
   NdArray features;  // (frames, 263), unnormalised
   std::vector<std::string> captions;
-  std::string key;             // its captions joined: clips whose captions are the same share it
+  std::string caption;         // the one its motions are generated from and scored against
+  std::string key;             // its shared-caption group (shared_caption_groups): at most one per R-precision batch
   std::string content, style;  // "" where the data has no labels
   int frames() const { return features.shape.empty() ? 0 : static_cast<int>(features.shape[0]); }
 };
 
 /// The clips of `data` with a caption and at least `min_frames` frames once cut to `max_frames`
-/// and rounded down to a multiple of `multiple`; labels from `labels` (read_index_labels).
+/// and rounded down to a multiple of `multiple`; labels from `labels` (read_index_labels). Clip k
+/// (in order) uses its caption k mod its caption count, so the paraphrases are spread over clips.
 std::vector<ScoringClip> scoring_clips(const Dataset& data, const std::map<std::string, ClipLabels>& labels, int multiple, int min_frames,
                                        int max_frames);
 
@@ -53,6 +55,10 @@ struct QualitySet {
   std::vector<Embeddings> texts;                        // [repeat][clip]: the caption each motion was made from
   std::vector<std::vector<Plausibility>> plausibility;  // [repeat][clip]
   std::vector<Embeddings> multimodal;                   // [caption][sample]; empty: not measured
+  // The sampling seed of each repeat (empty: each repeat is its own). Repeats that share a seed
+  // score the same motions with other batches and pairs: they are averaged before the interval,
+  // which is then over seeds.
+  std::vector<int> seed_of_repeat;
   // Also each repeat's FID on a bootstrap resample of the motions (the real row: FID of the real
   // set against itself is 0; a resample shows how far resampling noise alone moves it at this size).
   bool resample_fid = false;
@@ -71,7 +77,7 @@ struct QualityOptions {
 /// One row of the quality table.
 struct QualityRow {
   std::string name, effort_term;
-  int motions = 0, repeats = 0;
+  int motions = 0, repeats = 0, r_precision_batches = 0;  // full R-precision batches per repeat
   Interval fid, top1, top2, top3, mm_dist, diversity, multimodality, fid_resampled;
   bool has_multimodality = false, has_mae = false, has_fid_resampled = false;
   Interval skate, penetration, floating, jerk, bone_deviation, mae_peak, mae_collective;

@@ -17,8 +17,8 @@ namespace effort {
 
 namespace {
 
-/// The mean |measured - requested| of the named metrics of one motion, per metric (peak,
-/// collective); nullopt where the request names neither.
+/// The summed |measured - requested| of the named metrics of one motion, per metric (peak,
+/// collective), and how many of each it names.
 struct NamedError {
   double peak = 0, collective = 0;
   int peaks = 0, collectives = 0;
@@ -68,7 +68,7 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
     p.steps = o.steps;
     p.effort_guidance = o.effort_guidance;
     p.effort_term = term;
-    EffortRequest q = protocol_request(caption_for(clip, seed), p, seed);
+    EffortRequest q = protocol_request(clip.caption, p, seed);
     if (o.requests == "own-effort") {
       for (const auto& r : own.regions) {
         RegionTarget t;
@@ -112,6 +112,9 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
   if (clips.size() < 2) throw Error(ErrorCode::kInvalidArgument, data->describe(), "fewer than 2 usable clips to score");
   const int mm_n = o.mm_samples >= 2 ? std::min<int>(o.mm_captions, static_cast<int>(clips.size())) : 0;
   const int mm_k = mm_n > 0 ? o.mm_samples : 0;
+  // MultiModality's captions: clips evenly spaced over the split, each with its own caption.
+  std::vector<int> mm_slot(clips.size(), -1);
+  for (int c = 0; c < mm_n; ++c) mm_slot[static_cast<size_t>(c) * clips.size() / static_cast<size_t>(mm_n)] = c;
   log::info("eval standard: ", clips.size(), " clip(s) of ", data->describe(), ", ", o.repeats, " repeat(s), ", seeds, " seed(s), requests ",
             o.requests, ", DDIM ", o.steps, "; MultiModality ", mm_k, " motions x ", mm_n, " captions");
 
@@ -130,11 +133,10 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
   out.mm_captions = mm_n;
   out.mm_samples = mm_k;
   out.r_precision_batch = qo.batch;
-  out.r_precision_batches = static_cast<int>(distinct_key_batches(real.keys, qo.batch, qo.seed).size());
+  out.r_precision_batches = real.row.r_precision_batches;
   out.retrieval = real.retrieval;
   out.rows.push_back(real.row);
-  std::vector<int> all_repeats(static_cast<size_t>(o.repeats));
-  std::iota(all_repeats.begin(), all_repeats.end(), 0);
+  const std::vector<Embeddings> texts(static_cast<size_t>(o.repeats), real.texts);
   {
     QualitySet recon;
     recon.name = "VAE reconstruction";
@@ -147,13 +149,12 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
       plausibility.push_back(measure_plausibility(r.joints, SkeletonDef::builtin()));
     }
     recon.motions.assign(static_cast<size_t>(o.repeats), evaluator.embed_motions(features));
-    recon.texts = texts_by_repeat(evaluator, clips, all_repeats);
+    recon.texts = texts;
     recon.plausibility.assign(static_cast<size_t>(o.repeats), plausibility);
     out.rows.push_back(score_quality(recon, real.gaussian, real.keys, qo));
   }
   std::vector<int> seed_of_repeat;
   for (int r = 0; r < o.repeats; ++r) seed_of_repeat.push_back(r % seeds);
-  const std::vector<Embeddings> texts = texts_by_repeat(evaluator, clips, seed_of_repeat);
   for (double w : terms) {
     struct Job {
       size_t clip;
@@ -163,7 +164,7 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
     std::vector<SampleRequest> requests;
     for (int s = 0; s < std::max(seeds, mm_k); ++s)
       for (size_t i = 0; i < clips.size(); ++i) {
-        if (s >= seeds && static_cast<int>(i) >= mm_n) continue;
+        if (s >= seeds && mm_slot[i] < 0) continue;
         jobs.push_back({i, s});
         requests.push_back(request(clips[i], own[i], i, s, w));
       }
@@ -183,6 +184,7 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
     set.name = "generated, effort term " + fixed(w, 2);
     set.effort_term = fixed(w, 2);
     set.texts = texts;
+    set.seed_of_repeat = seed_of_repeat;
     for (int r = 0; r < o.repeats; ++r) {
       const size_t s = static_cast<size_t>(seed_of_repeat[static_cast<size_t>(r)]);
       set.motions.push_back(emb[s]);
@@ -196,9 +198,11 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
       }
       if (np || nc) set.mae_peak.push_back(np ? peak / np : 0.0), set.mae_collective.push_back(nc ? coll / nc : 0.0);
     }
-    for (int c = 0; c < mm_n; ++c) {
+    // Every motion of a group comes from the same caption (the clip's own), with another seed.
+    for (size_t i = 0; i < n; ++i) {
+      if (mm_slot[i] < 0) continue;
       Embeddings g;
-      for (int s = 0; s < mm_k; ++s) g.push_back(emb[static_cast<size_t>(s)][static_cast<size_t>(c)]);
+      for (int s = 0; s < mm_k; ++s) g.push_back(emb[static_cast<size_t>(s)][i]);
       set.multimodal.push_back(std::move(g));
     }
     out.rows.push_back(score_quality(set, real.gaussian, real.keys, qo));

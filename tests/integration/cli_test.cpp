@@ -73,12 +73,12 @@ TEST(Cli, PaperYamlIsThePaperAndNeedsClipWeightsUpFront) {
   const std::string exp = std::string(EFFORT_SOURCE_DIR) + "/experiments/paper.yaml";
   ASSERT_EQ(run_cli("config " + exp + " --no-sources", &out), 0) << out;
   EXPECT_TRUE(contains(out, "type: clip")) << out;
-  EXPECT_TRUE(contains(out, "effort_term: 0")) << out;
+  EXPECT_TRUE(contains(out, "effort_term: 0\n")) << out;
   EXPECT_TRUE(contains(out, "still: false")) << out;
   ASSERT_EQ(run_cli("config " + std::string(EFFORT_SOURCE_DIR) + "/experiments/ours_paper_size.yaml --no-sources", &out), 0) << out;
   EXPECT_TRUE(contains(out, "type: learned")) << out;
   EXPECT_FALSE(contains(out, "weights:")) << out;
-  EXPECT_TRUE(contains(out, "effort_term: 1")) << out;
+  EXPECT_TRUE(contains(out, "effort_term: 1\n")) << out;
   test::TempDir d;
   EXPECT_EQ(run_cli("train " + exp + " data.root=" + test::prepared_sample_data() + " text.weights=" + (d / "clip_text.pt") + " --run-dir " + (d / "run"), &out), 1);
   EXPECT_TRUE(contains(out, "clip_text.pt") && contains(out, "cannot open CLIP weights")) << out;

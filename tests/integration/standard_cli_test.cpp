@@ -19,7 +19,7 @@ bool contains(const std::string& s, const std::string& what) { return s.find(wha
 
 const std::string kTinyEvaluator =
     " evaluator.hidden=16 evaluator.word_dim=8 evaluator.embed=4 train.evaluator.batch_size=8 train.evaluator.checkpoint_every=2"
-    " train.evaluator.val_every=2 train.evaluator.log_every=1 --threads 1";
+    " train.evaluator.val_every=2 train.evaluator.log_every=1 train.evaluator.warmup=5 train.evaluator.lr=3e-3 --threads 1";
 
 TEST(StandardEvalCli, TrainsAnEvaluatorAndScoresATinyRunWithAndWithoutTheTerm) {
   test::TempDir d;
@@ -32,7 +32,7 @@ TEST(StandardEvalCli, TrainsAnEvaluatorAndScoresATinyRunWithAndWithoutTheTerm) {
             0)
       << out;
   const std::string ev = d / "ev", exp = src + "/experiments/evaluator.yaml data.root=" + data;
-  ASSERT_EQ(run_cli("train-evaluator " + exp + " data.augmented=true train.evaluator.steps=4" + kTinyEvaluator + " --run-dir " + ev, &out), 0) << out;
+  ASSERT_EQ(run_cli("train-evaluator " + exp + " data.augmented=true train.evaluator.steps=60" + kTinyEvaluator + " --run-dir " + ev, &out), 0) << out;
   // The sample clips' test split has one clip: the report says it falls back, and on what.
   EXPECT_TRUE(contains(out, "fewer than 2 usable test clips")) << out;
   EXPECT_TRUE(contains(out, "real clips only")) << out;  // data.augmented=true is overridden
@@ -40,14 +40,14 @@ TEST(StandardEvalCli, TrainsAnEvaluatorAndScoresATinyRunWithAndWithoutTheTerm) {
   for (const char* f : {"/evaluator.json", "/config.yaml", "/Mean.npy", "/Std.npy", "/evaluator_vocab.txt", "/evaluator/metrics.jsonl", "/evaluator/best/model.pt"})
     EXPECT_TRUE(std::filesystem::exists(ev + f)) << f;
   YAML::Node report = YAML::LoadFile(ev + "/evaluator.json");
-  EXPECT_EQ(report["steps"].as<int>(), 4);
+  EXPECT_EQ(report["steps"].as<int>(), 60);
   const double top3 = report["real"]["top3"]["mean"].as<double>();
   EXPECT_TRUE(top3 >= 0 && top3 <= 1) << top3;
   EXPECT_TRUE(report["retrieval"]["labelled"].as<bool>());
   // Resuming continues from the last checkpoint, not from scratch.
-  ASSERT_EQ(run_cli("train-evaluator " + exp + " train.evaluator.steps=6" + kTinyEvaluator + " --run-dir " + ev, &out), 0) << out;
+  ASSERT_EQ(run_cli("train-evaluator " + exp + " train.evaluator.steps=62" + kTinyEvaluator + " --run-dir " + ev, &out), 0) << out;
   EXPECT_TRUE(contains(out, "resumed from")) << out;
-  EXPECT_EQ(YAML::LoadFile(ev + "/evaluator.json")["steps"].as<int>(), 6);
+  EXPECT_EQ(YAML::LoadFile(ev + "/evaluator.json")["steps"].as<int>(), 62);
 
   const std::string standard = "eval standard --run " + (d / "run") + " --evaluator " + ev + " --split all --repeats 2 --mm-captions 2 --mm-samples 3 --steps 2 --threads 1";
   ASSERT_EQ(run_cli(standard + " --out " + (d / "out"), &out), 0) << out;
@@ -57,7 +57,10 @@ TEST(StandardEvalCli, TrainsAnEvaluatorAndScoresATinyRunWithAndWithoutTheTerm) {
   const int clips = j["clips"].as<int>();
   EXPECT_GE(clips, 10);
   ASSERT_EQ(j["rows"].size(), 4u);  // real, VAE reconstruction, term 0, term 1
-  EXPECT_EQ(j["rows"][0]["name"].as<std::string>(), "real test vs real test");
+  EXPECT_EQ(j["rows"][0]["name"].as<std::string>(), "real clips vs themselves");
+  // The evaluator has learned the real clips' captions: a text finds its own motion well above
+  // chance (a mispairing of texts and motions would not).
+  EXPECT_GT(j["rows"][0]["top1"]["mean"].as<double>(), 2.0 / j["r_precision_batch"].as<double>());
   EXPECT_NEAR(j["rows"][0]["fid"]["mean"].as<double>(), 0.0, 1e-6);  // a set against itself
   EXPECT_GT(j["rows"][0]["fid_resampled"]["mean"].as<double>(), 0.0);
   EXPECT_TRUE(j["rows"][2]["fid_resampled"].IsNull());

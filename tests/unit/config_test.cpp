@@ -36,6 +36,12 @@ TEST(Config, APluginOfAnotherTypeReplacesTheBasesSection) {
   // The same type merges field by field, as every other mapping.
   EXPECT_EQ(c.at("vae.channels").as<int>(), 16);
   EXPECT_EQ(c.at("vae.latent").as<int>(), 8);
+  // On the command line too: `text.type=clip` drops the learned encoder's dim.
+  c.apply_override("text.type=clip");
+  EXPECT_EQ(c.at("text.type").as<std::string>(), "clip");
+  EXPECT_FALSE(c.has("text.dim"));
+  c.apply_override("vae.type=skeleton_vae");  // the same type keeps its fields
+  EXPECT_EQ(c.at("vae.channels").as<int>(), 16);
 }
 
 TEST(Config, CommandLineOverridesWinAndParseYaml) {

@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 
+#include "framework/data/captions.h"
 #include "framework/eval/frechet.h"
 #include "framework/eval/text_motion_metrics.h"
 #include "tests/test_support.h"
@@ -100,6 +101,20 @@ TEST(TextMotionMetrics, RPrecisionMmDistDiversityByHand) {
   // Two captions of two motions each, 3 and 5 apart: every pair of a caption is its one pair.
   EXPECT_NEAR(multimodality({{{0}, {3}}, {{1}, {6}}}, 10, 1), 4.0, 1e-6);
   EXPECT_THROW(multimodality({{{0}}}, 10, 1), Error);
+}
+
+TEST(TextMotionMetrics, TiesCountAgainstTheTrueMatch) {
+  // Text 0 (at 0) is as far from motion 1 (at -1) as from its own (at 1): rank 2, not 1. Text 1
+  // (at -2) finds its own first.
+  auto rp = r_precision({{0}, {-2}}, {{1}, {-1}}, {{0, 1}}, 2);
+  EXPECT_NEAR(rp[0], 0.5, 1e-12);
+  EXPECT_NEAR(rp[1], 1.0, 1e-12);
+}
+
+TEST(TextMotionMetrics, SharedCaptionGroupsAreTransitive) {
+  // 0 and 2 share "b", 2 and 3 share "c": one group; 1 and 4 stand alone.
+  auto g = shared_caption_groups({{"a", "b"}, {"x"}, {"b", "c"}, {"c"}, {}});
+  EXPECT_EQ(g, (std::vector<size_t>{0, 1, 0, 0, 4}));
 }
 
 TEST(TextMotionMetrics, BatchesHaveDistinctKeysAndFullSize) {

@@ -128,15 +128,16 @@ int run_selectivity_cmd(const std::vector<std::string>& argv) {
   ProtocolOptions o = protocol_options(args, sampler, 1);
   log::info("selectivity: ", prompts.size(), " prompts x ", sampler.normaliser().regions.size(), " target regions x ", o.scales.size(), " scales x ",
             o.seeds, " seeds, ", o.frames, " frames, DDIM ", o.steps, o.effort_guidance ? ", effort guidance " + fixed(*o.effort_guidance, 2) : "");
-  // Real mocap under purely local control (`eval selectivity-reference`), read before sampling so
-  // that a bad file fails at once.
-  std::optional<YAML::Node> reference;
+  // Real mocap under purely local control (`eval selectivity-reference`), read whole before
+  // sampling so that a bad file fails at once.
+  std::optional<std::map<std::string, double>> reference;
   if (args.has("reference")) {
     const std::string path = args.get("reference");
     try {
-      reference = YAML::Load(read_file(path))["summary"]["elasticity"];
-      (*reference)["leakage_peak"]["value"].as<double>();
-      (*reference)["leakage_collective"]["value"].as<double>();
+      const YAML::Node e = YAML::Load(read_file(path))["summary"]["elasticity"];
+      reference.emplace();
+      for (const char* key : {"leakage_peak", "leakage_collective", "target_peak", "target_collective"})
+        for (const char* part : {"value", "lo", "hi"}) (*reference)[std::string(key) + "." + part] = e[key][part].as<double>();
     } catch (const YAML::Exception& ex) {
       throw Error(ErrorCode::kInvalidArgument, path, std::string("not a selectivity-reference.json with an elasticity summary: ") + ex.what());
     }
@@ -146,11 +147,10 @@ int run_selectivity_cmd(const std::vector<std::string>& argv) {
   if (args.has("json")) return 0;
   print_selectivity(s, "prompt");
   if (reference) {
-    const YAML::Node& r = *reference;
+    auto& r = *reference;
     std::printf("  real mocap under local control (%s): leakage peak %.3f [%.3f, %.3f], collective %.3f [%.3f, %.3f]; target %.3f / %.3f\n",
-                args.get("reference").c_str(), r["leakage_peak"]["value"].as<double>(), r["leakage_peak"]["lo"].as<double>(),
-                r["leakage_peak"]["hi"].as<double>(), r["leakage_collective"]["value"].as<double>(), r["leakage_collective"]["lo"].as<double>(),
-                r["leakage_collective"]["hi"].as<double>(), r["target_peak"]["value"].as<double>(), r["target_collective"]["value"].as<double>());
+                args.get("reference").c_str(), r["leakage_peak.value"], r["leakage_peak.lo"], r["leakage_peak.hi"], r["leakage_collective.value"],
+                r["leakage_collective.lo"], r["leakage_collective.hi"], r["target_peak.value"], r["target_collective.value"]);
   }
   return 0;
 }
