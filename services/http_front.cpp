@@ -222,13 +222,20 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
     res.set_content(error_json(code, message), "application/json");
     m.log_refused(req.path, code);
   });
+  // httplib sets SO_REUSEPORT by default, so a second server on a port in use would start and
+  // share it: SO_REUSEADDR alone still allows a restart while old connections linger.
+  s.set_socket_options([](socket_t sock) {
+    int yes = 1;
+    ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+  });
   if (port == 0) {
     m.port = s.bind_to_any_port(host);
     if (m.port < 0) m.port = 0;
   } else if (s.bind_to_port(host, port)) {
     m.port = port;
   }
-  if (m.port <= 0) throw Error(ErrorCode::kIo, o.address, "cannot listen there (in use, or not an address of this machine)");
+  if (m.port <= 0)
+    throw Error(ErrorCode::kIo, o.address, "cannot listen there: the port is in use (another server?) or this is not an address of this machine");
   m.thread = std::thread([&m] {
     if (!m.server.listen_after_bind() && !m.stopping) log::error("http: the server stopped listening on port ", m.port);
   });

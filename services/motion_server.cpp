@@ -131,11 +131,15 @@ MotionServer::MotionServer(const std::string& run_dir, const ServeOptions& o) : 
       creds = grpc::SslServerCredentials(ssl);
     }
     b.AddListeningPort(o.address, creds, &impl_->port);
+    // gRPC sets SO_REUSEPORT by default, so a second server on a port in use starts and the
+    // kernel splits the clients between the two: refuse it instead.
+    b.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
     b.SetMaxReceiveMessageSize(static_cast<int>(o.max_message_bytes));
     b.SetMaxSendMessageSize(static_cast<int>(o.max_message_bytes));
     b.RegisterService(impl_->service.get());
     impl_->server = b.BuildAndStart();
-    if (!impl_->server || impl_->port == 0) throw Error(ErrorCode::kIo, o.address, "cannot listen there (in use, or not an address of this machine)");
+    if (!impl_->server || impl_->port == 0)
+      throw Error(ErrorCode::kIo, o.address, "cannot listen there: the port is in use (another server?) or this is not an address of this machine");
     impl_->set_health(false);
     log::info("listening on port ", impl_->port, " (", o.address, o.tls_cert.empty() ? ", plaintext" : ", TLS", o.token.empty() ? "" : ", bearer token",
               "); loading ", run_dir);

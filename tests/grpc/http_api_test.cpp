@@ -326,6 +326,31 @@ TEST(HttpApi, StatusCodesOfEveryErrorCode) {
   EXPECT_EQ(http_status_of(ErrorCode::kIo), 500);
 }
 
+// A port in use is an error naming the address, for gRPC and for HTTP: the libraries' default
+// SO_REUSEPORT would let a second server start and take half the clients.
+TEST(HttpApi, APortInUseIsRefusedForGrpcAndHttp) {
+  ServeOptions o;
+  o.address = "127.0.0.1:0";
+  o.http_address = "127.0.0.1:0";
+  MotionServer first(test::tiny_served_run(), o);
+  ASSERT_GT(first.port(), 0);
+  ASSERT_GT(first.http_port(), 0);
+  ServeOptions grpc_again;
+  grpc_again.address = "127.0.0.1:" + std::to_string(first.port());
+  std::string m = test::error_of([&] { MotionServer second(test::tiny_served_run(), grpc_again); });
+  EXPECT_TRUE(contains(m, grpc_again.address) && contains(m, "in use")) << m;
+  ServeOptions http_again;
+  http_again.address = "";
+  http_again.http_address = "127.0.0.1:" + std::to_string(first.http_port());
+  m = test::error_of([&] { MotionServer second(test::tiny_served_run(), http_again); });
+  EXPECT_TRUE(contains(m, http_again.http_address) && contains(m, "in use")) << m;
+  // The first server still answers.
+  httplib::Client c("127.0.0.1", first.http_port());
+  auto info = c.Get("/api/info");
+  ASSERT_TRUE(info);
+  EXPECT_NE(info->status, 0);
+}
+
 TEST(HttpApi, BadAddressesAreRefusedWithTheFlag) {
   ServeOptions o;
   o.address = "";
