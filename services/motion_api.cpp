@@ -1,6 +1,7 @@
 #include "services/motion_api.h"
 
 #include <chrono>
+#include <optional>
 
 #include "framework/core/log.h"
 #include "framework/motion/bvh_export.h"
@@ -64,9 +65,13 @@ v1::GenerateResponse MotionApi::generate(const char* rpc, const v1::GenerateRequ
   const char* status = "OK";
   std::exception_ptr failure;
   v1::GenerateResponse resp;
+  // The log line shows what the request resolved to (its defaults filled in), once it is valid.
+  std::optional<SampleRequest> resolved;
   try {
     MotionHost& h = admit(call);
-    g = h.generate(request_from_proto(req), call.check, call.report);
+    const EffortRequest q = request_from_proto(req);
+    resolved = resolve_request(q, h.sampler().limits(), h.sampler().normaliser());
+    g = h.generate(q, call.check, call.report);
     joints_to_proto(g.result.joints, 20.0, resp.mutable_motion());
     effort_to_proto(g.result.requested, resp.mutable_requested());
     effort_to_proto(g.result.measured, resp.mutable_measured());
@@ -79,8 +84,8 @@ v1::GenerateResponse MotionApi::generate(const char* rpc, const v1::GenerateRequ
     status = "INTERNAL";
     failure = std::make_exception_ptr(Error(ErrorCode::kInternal, rpc, e.what()));
   }
-  log::info("request id=", id, " transport=", call.transport, " rpc=", rpc, " frames=", g.result.joints.frames ? g.result.joints.frames : req.frames(),
-            " steps=", req.steps(), " batch=", g.batch_size, " queue_ms=", ms(g.queue_s), " compute_ms=", ms(g.compute_s),
+  log::info("request id=", id, " transport=", call.transport, " rpc=", rpc, " frames=", resolved ? resolved->frames : req.frames(),
+            " steps=", resolved ? resolved->steps : req.steps(), " batch=", g.batch_size, " queue_ms=", ms(g.queue_s), " compute_ms=", ms(g.compute_s),
             " total_ms=", ms(std::chrono::duration<double>(Clock::now() - t0).count()), " status=", status);
   if (failure) std::rethrow_exception(failure);
   return resp;

@@ -37,15 +37,16 @@ class MotionServiceImpl final : public v1::MotionService::Service {
     return guarded([&] {
       // The host's worker only records the step; this thread writes, so a slow client never
       // holds up the batch it is sampled in.
-      std::atomic<int> step{0};
+      std::atomic<int> step{0}, steps{0};
       Call call = call_of(ctx);
-      call.report = [&](int s, int) { step = s; };
+      call.report = [&](int s, int n) { steps = n, step = s; };
       auto result = std::async(std::launch::async, [&] { return api_.generate("GenerateStream", *req, call); });
       int sent = 0;
       auto send_steps = [&] {
         for (int s = step; sent < s;) {
           v1::GenerateEvent ev;
           ev.set_step(++sent);
+          ev.set_steps(steps);
           writer->Write(ev);
         }
       };

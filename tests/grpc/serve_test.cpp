@@ -372,6 +372,35 @@ TEST(Serve, TlsWithACertificateTheClientTrusts) {
   EXPECT_EQ(run_cli("client info --target localhost:" + std::to_string(server.port()) + " --tls-ca " + (d / "cert.pem"), &out), 0) << out;
 }
 
+// A request that leaves steps and frames to the run: the client's progress, the stream's events and
+// the server's log line all show the resolved values (the quickstart run's 20 steps, 120 frames),
+// not the 0 that was sent.
+TEST(Serve, ProgressAndLogsShowTheResolvedRequest) {
+  Served s;
+  grpc::ClientContext ctx;
+  v1::GenerateRequest r;
+  r.set_prompt("a person waves");
+  auto stream = s.stub->GenerateStream(&ctx, r);
+  v1::GenerateEvent ev;
+  int events = 0;
+  while (stream->Read(&ev))
+    if (!ev.has_result()) EXPECT_EQ(ev.steps(), 20) << "event " << ++events;
+  ASSERT_TRUE(stream->Finish().ok());
+  test::TempDir d;
+  std::string out;
+  const std::string serve = std::string(EFFORT_BINARY) + " serve --run " + run_dir() + " --address 127.0.0.1:0";
+  const std::string cmd = "(" + serve + " > " + (d / "serve.out") + " 2> " + (d / "serve.err") + " & S=$!; " +
+                          "for i in $(seq 600); do P=$(sed -n 's/.*listening on port //p' " + (d / "serve.out") + "); [ -n \"$P\" ] && break; sleep 0.1; done; " +
+                          EFFORT_BINARY + " client generate --target 127.0.0.1:$P --prompt 'a person waves' --out " + (d / "c.npy") +
+                          "; echo client $?; kill -TERM $S; wait $S)";
+  ASSERT_EQ(run_command(cmd, &out), 0) << out;
+  EXPECT_TRUE(contains(out, "client 0")) << out;
+  EXPECT_TRUE(contains(out, "generate 20/20")) << out;
+  EXPECT_FALSE(contains(out, "/0 steps")) << out;
+  const std::string err = read_file(d / "serve.err");
+  EXPECT_TRUE(contains(err, "rpc=GenerateStream frames=120 steps=20 ")) << err;
+}
+
 TEST(Serve, TheCliServesAndStopsGracefullyOnSigterm) {
   test::TempDir d;
   test::write_text(d / "token", "tok-123\n");

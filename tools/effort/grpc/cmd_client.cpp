@@ -90,7 +90,8 @@ int run_generate(const std::vector<std::string>& argv) {
       result = ev.result();
       got = true;
     } else {
-      if (!progress) progress = std::make_unique<Progress>("generate", req.steps() > 0 ? req.steps() : 0, "steps");
+      // The server says how many steps the request resolved to (its default where --steps was not given).
+      if (!progress) progress = std::make_unique<Progress>("generate", ev.steps() > 0 ? ev.steps() : req.steps(), "steps");
       progress->set(ev.step());
     }
   }
