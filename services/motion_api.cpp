@@ -73,7 +73,7 @@ v1::GenerateResponse MotionApi::generate(const char* rpc, const v1::GenerateRequ
     resolved = resolve_request(q, h.sampler().limits(), h.sampler().normaliser());
     g = h.generate(q, call.check, call.report);
     joints_to_proto(g.result.joints, 20.0, resp.mutable_motion());
-    effort_to_proto(g.result.requested, resp.mutable_requested());
+    effort_to_proto(g.result.requested, resp.mutable_requested(), g.result.asked);
     effort_to_proto(g.result.measured, resp.mutable_measured());
     resp.set_seconds(g.compute_s);
     resp.set_batch_size(g.batch_size);

@@ -73,18 +73,52 @@ void joints_to_proto(const Joints& j, double fps, v1::Motion* m) {
   }
 }
 
-void effort_to_proto(const EffortTable& t, google::protobuf::RepeatedPtrField<v1::RegionEffort>* out) {
-  for (const auto& r : t.regions) {
+namespace {
+
+v1::Asked asked_to_proto(Asked a) {
+  switch (a) {
+    case Asked::kOverall: return v1::ASKED_OVERALL;
+    case Asked::kScale: return v1::ASKED_SCALE;
+    case Asked::kAbsolute: return v1::ASKED_ABSOLUTE;
+    case Asked::kStill: return v1::ASKED_STILL;
+    case Asked::kHeld: return v1::ASKED_HELD;
+  }
+  return v1::ASKED_UNSPECIFIED;
+}
+
+Asked asked_from_proto(v1::Asked a) {
+  switch (a) {
+    case v1::ASKED_SCALE: return Asked::kScale;
+    case v1::ASKED_ABSOLUTE: return Asked::kAbsolute;
+    case v1::ASKED_STILL: return Asked::kStill;
+    case v1::ASKED_HELD: return Asked::kHeld;
+    default: return Asked::kOverall;
+  }
+}
+
+}  // namespace
+
+void effort_to_proto(const EffortTable& t, google::protobuf::RepeatedPtrField<v1::RegionEffort>* out, const std::vector<Asked>& asked) {
+  for (size_t g = 0; g < t.regions.size(); ++g) {
+    const auto& r = t.regions[g];
     auto* e = out->Add();
     e->set_region(r.name);
     e->set_peak(static_cast<float>(r.peak));
     e->set_collective(static_cast<float>(r.collective));
+    if (2 * g + 1 < asked.size()) {
+      e->set_peak_asked(asked_to_proto(asked[2 * g]));
+      e->set_collective_asked(asked_to_proto(asked[2 * g + 1]));
+    }
   }
 }
 
-EffortTable effort_from_proto(const google::protobuf::RepeatedPtrField<v1::RegionEffort>& in) {
+EffortTable effort_from_proto(const google::protobuf::RepeatedPtrField<v1::RegionEffort>& in, std::vector<Asked>* asked) {
   EffortTable t;
-  for (const auto& e : in) t.regions.push_back({e.region(), e.peak(), e.collective()});
+  if (asked) asked->clear();
+  for (const auto& e : in) {
+    t.regions.push_back({e.region(), e.peak(), e.collective()});
+    if (asked) asked->push_back(asked_from_proto(e.peak_asked())), asked->push_back(asked_from_proto(e.collective_asked()));
+  }
   return t;
 }
 

@@ -16,8 +16,10 @@ EffortRequest request_from_proto(const v1::GenerateRequest& r);
 /// Joints of a Motion: 22 joints, frames * 22 * 3 finite positions, frames within [2, max_frames].
 Joints joints_from_proto(const v1::Motion& m, int max_frames, double* fps);
 void joints_to_proto(const Joints& j, double fps, v1::Motion* m);
-void effort_to_proto(const EffortTable& t, google::protobuf::RepeatedPtrField<v1::RegionEffort>* out);
-EffortTable effort_from_proto(const google::protobuf::RepeatedPtrField<v1::RegionEffort>& in);
+/// `asked` ([G * 2], optional) says how each requested metric was asked for.
+void effort_to_proto(const EffortTable& t, google::protobuf::RepeatedPtrField<v1::RegionEffort>* out, const std::vector<Asked>& asked = {});
+/// With `asked`, how each metric was asked for (kOverall where the message does not say).
+EffortTable effort_from_proto(const google::protobuf::RepeatedPtrField<v1::RegionEffort>& in, std::vector<Asked>* asked = nullptr);
 grpc::StatusCode status_code_of(ErrorCode code);
 ErrorCode error_code_of(grpc::StatusCode code);
 

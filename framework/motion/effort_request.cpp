@@ -52,6 +52,17 @@ bool valid_utf8(const std::string& s) {
   return true;
 }
 
+const char* asked_name(Asked a) {
+  switch (a) {
+    case Asked::kOverall: return "overall";
+    case Asked::kScale: return "scale";
+    case Asked::kAbsolute: return "absolute";
+    case Asked::kStill: return "still";
+    case Asked::kHeld: return "held";
+  }
+  return "overall";
+}
+
 SampleRequest resolve_request(const EffortRequest& q, const RequestLimits& lim, const EffortNormaliser& norm) {
   SampleRequest r;
   if (q.prompt.size() > lim.max_prompt_bytes)
@@ -75,6 +86,7 @@ SampleRequest resolve_request(const EffortRequest& q, const RequestLimits& lim, 
   const double scale = bounded(q.scale, 1, 0, lim.max_scale, "scale");
   r.effort.assign(2 * norm.regions.size(), static_cast<float>(scale));
   r.steered.assign(2 * norm.regions.size(), false);
+  r.asked.assign(2 * norm.regions.size(), Asked::kOverall);
   for (const auto& [name, target] : q.regions) {
     size_t g = norm.regions.size();
     for (size_t k = 0; k < norm.regions.size(); ++k)
@@ -91,6 +103,7 @@ SampleRequest resolve_request(const EffortRequest& q, const RequestLimits& lim, 
       const double s = bounded(target.scale, 1, 0, lim.max_scale, field + ".scale");
       r.effort[2 * g] = r.effort[2 * g + 1] = static_cast<float>(s);
       r.steered[2 * g] = r.steered[2 * g + 1] = s > 0;
+      r.asked[2 * g] = r.asked[2 * g + 1] = s > 0 ? Asked::kScale : Asked::kStill;
       continue;
     }
     // Absolute values mean "this much over the motion that is generated": its rounded length.
@@ -99,11 +112,13 @@ SampleRequest resolve_request(const EffortRequest& q, const RequestLimits& lim, 
       const double hi = lim.max_scale * norm.peak[g];
       r.effort[2 * g] = static_cast<float>(bounded(target.peak, 0, 0, hi, field + ".peak") / norm.peak[g]);
       r.steered[2 * g] = r.effort[2 * g] > 0;
+      r.asked[2 * g] = r.steered[2 * g] ? Asked::kAbsolute : Asked::kStill;
     }
     if (target.collective) {
       const double hi = lim.max_scale * norm.collective_per_frame[g] * steps;
       r.effort[2 * g + 1] = static_cast<float>(bounded(target.collective, 0, 0, hi, field + ".collective") / (norm.collective_per_frame[g] * steps));
       r.steered[2 * g + 1] = r.effort[2 * g + 1] > 0;
+      r.asked[2 * g + 1] = r.steered[2 * g + 1] ? Asked::kAbsolute : Asked::kStill;
     }
   }
   return r;

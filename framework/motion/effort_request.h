@@ -43,6 +43,17 @@ struct RequestLimits {
   size_t max_prompt_bytes = 1000;
 };
 
+/// How one metric of a request was asked for: what its "requested" value means.
+enum class Asked : uint8_t {
+  kOverall,   // not named: the request's overall scale of the typical effort, as the model is conditioned
+  kScale,     // named by the region's scale
+  kAbsolute,  // named by an absolute value
+  kStill,     // named 0: left to the model (not steered)
+  kHeld,      // not named, under the effort term: held at the reference motion's value (the sampler sets it)
+};
+/// "overall", "scale", "absolute", "still", "held".
+const char* asked_name(Asked a);
+
 /// A request resolved into what the sampler takes.
 struct SampleRequest {
   std::string prompt;
@@ -59,6 +70,7 @@ struct SampleRequest {
   /// target of 0 is left to the model too: steering a metric toward 0 only adds jitter (the
   /// modulation protocol's S1: a stilled arm's peak x3.6 with it).
   std::vector<bool> steered;
+  std::vector<Asked> asked;  // [G * 2], how each metric was asked for
 };
 
 /// Checks every field (an Error names the field and its allowed range, or the nearest region

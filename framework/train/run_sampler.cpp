@@ -280,6 +280,21 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
     if (std::find(active.begin(), active.end(), i) == active.end()) continue;  // dropped at the last step
     SampleResult r = decoded(z0.narrow(0, static_cast<int64_t>(j), 1).narrow(1, 0, tps[i]));
     r.requested = norm_.absolute(rs[i].effort, rs[i].frames);
+    r.asked = rs[i].asked;
+    r.asked.resize(static_cast<size_t>(2 * g), Asked::kOverall);
+    if (term && i < hold.size() && hold[i]) {
+      // The metrics it did not name were steered toward the reference: that is what was asked.
+      for (int64_t k = 0; k < g; ++k)
+        for (int m = 0; m < 2; ++m) {
+          const size_t at = static_cast<size_t>(2 * k + m);
+          if (at < rs[i].steered.size() && rs[i].steered[at]) continue;
+          // A region asked to be still is held too, at the reference's value: the model's own
+          // stillness (the reference is sampled with that region at 0).
+          if (r.asked[at] != Asked::kStill) r.asked[at] = Asked::kHeld;
+          RegionEffort& t = r.requested.regions[static_cast<size_t>(k)];
+          (m == 0 ? t.peak : t.collective) = m == 0 ? hold[i]->regions[static_cast<size_t>(k)].peak : hold[i]->regions[static_cast<size_t>(k)].collective;
+        }
+    }
     out[i] = std::move(r);
   }
   return out;

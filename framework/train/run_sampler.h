@@ -20,7 +20,10 @@ namespace effort {
 struct SampleResult {
   NdArray features;  // (T, 263), unnormalised
   Joints joints;     // (T, 22, 3)
+  // What each metric was asked for (`asked`, [G * 2]) and its value: under the effort term a held
+  // metric's (and a still one's) is the reference motion's, the others' what the request resolved to.
   EffortTable requested, measured;
+  std::vector<Asked> asked;
 };
 
 class RunSampler {

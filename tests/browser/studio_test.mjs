@@ -108,6 +108,11 @@ try {
   check('the measured table has one row per region', (await rows.count()) === 7, `${await rows.count()}`);
   const lu = await page.locator('[data-testid=measured] tbody tr[data-region=left_upper] td').allTextContents();
   check('the table holds requested and measured numbers for A', lu.length === 9 && lu.slice(1, 5).every((t) => Number.isFinite(Number(t))), lu.join('|'));
+  // Each requested value says how it was asked: the slider moved is a scale, the others are
+  // the overall scale (or held at the reference under the effort term).
+  const asked = await page.locator('[data-testid=measured] tbody tr td[data-asked]').evaluateAll((tds) => tds.map((td) => td.dataset.asked));
+  check('requested cells say how they were asked', asked.length === 14 && asked.filter((a) => a === 'scale').length === 2 &&
+        asked.every((a) => ['scale', 'overall', 'held'].includes(a)), asked.join(','));
 
   // Frames advance while playing; paused, two frames differ and neither is blank.
   const f0 = Number(await page.getByTestId('frame').textContent());

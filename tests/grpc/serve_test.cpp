@@ -91,6 +91,11 @@ TEST(Serve, EveryRpcRoundTripsAndGenerateEqualsTheCli) {
   EXPECT_EQ(g.requested_size(), 7);
   EXPECT_NEAR(g.requested(4).peak(), 0.05, 1e-6);
   EXPECT_NEAR(g.requested(4).collective(), 1.5, 1e-5);
+  // How each was asked: left arm absolute, right arm still, the rest the overall scale.
+  EXPECT_EQ(g.requested(4).peak_asked(), v1::ASKED_ABSOLUTE);
+  EXPECT_EQ(g.requested(5).collective_asked(), v1::ASKED_STILL);
+  EXPECT_EQ(g.requested(0).peak_asked(), v1::ASKED_OVERALL);
+  EXPECT_EQ(g.measured(0).peak_asked(), v1::ASKED_UNSPECIFIED);
   test::TempDir d;
   std::string out;
   ASSERT_EQ(run_cli("sample --run " + run_dir() + " --prompt \"a person waves both hands\" --frames 30 --steps 4 --seed 3 --scale 1.2"

@@ -47,8 +47,8 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
   EXPECT_EQ(read_npy(d / "f.npy").shape, (std::vector<size_t>{32, 263}));
   EXPECT_TRUE(std::filesystem::exists(d / "m.bvh"));
   EXPECT_TRUE(std::filesystem::exists(d / "m.gif"));
-  EXPECT_TRUE(contains(out, "left_upper          0.05000")) << out;   // requested peak, as given
-  EXPECT_TRUE(contains(out, "right_upper         0.00000")) << out;   // stilled region
+  EXPECT_TRUE(contains(out, "left_upper      absolute      0.05000")) << out;   // requested peak, as given
+  EXPECT_TRUE(contains(out, "right_upper        still      0.00000")) << out;   // stilled region
   EXPECT_TRUE(contains(out, "{\"fps\":20,\"frames\":32")) << out;
   // The same seed gives the same motion.
   ASSERT_EQ(run_cli(sample + " --scale 1.2 --region left_upper=peak:0.05,collective:1.5 --region right_upper=0 --out " + (d / "m2.npy"), &out), 0);
@@ -74,12 +74,12 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
     std::string text;
     EXPECT_EQ(run_cli(sample + " --region left_upper=peak:0.05 --region right_lower=1.3 " + flags + " --out " + (d / "e.npy"), &text), 0) << text;
     std::istringstream in(text);
-    std::string name;
+    std::string name, peak_as, coll_as;
     double peak_req, peak_got, coll_req, coll_got, sum = 0;
     int n = 0;
     for (std::string line; std::getline(in, line);) {
       std::istringstream row(line);
-      if (!(row >> name >> peak_req >> peak_got >> coll_req >> coll_got)) continue;
+      if (!(row >> name >> peak_as >> peak_req >> peak_got >> coll_as >> coll_req >> coll_got)) continue;
       if (name == "left_upper" || name == "right_lower") {
         sum += std::pow(std::log(peak_got / peak_req), 2);
         ++n;
@@ -97,21 +97,35 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
   // The regions a request does not name are held at what the same request without its named
   // targets gives (same seed): asking the left arm for 1.5x leaves the other regions' peaks
   // near that motion's (the reference pass runs first, in the same call).
+  // The table says how each metric was asked for, and a held metric's requested value is the
+  // reference motion's (not the typical effort): "requested vs measured" reads true.
+  std::map<std::string, std::pair<std::string, double>> asked;  // region -> (peak as, peak req)
   auto peaks = [&](const std::string& flags) {
     std::string text;
     EXPECT_EQ(run_cli(sample + " " + flags + " --out " + (d / "h.npy"), &text), 0) << text;
     std::map<std::string, double> got;
     std::istringstream in(text);
-    std::string name;
+    std::string name, peak_as, coll_as;
     double peak_req, peak_got, coll_req, coll_got;
+    asked.clear();
     for (std::string line; std::getline(in, line);) {
       std::istringstream row(line);
-      if (row >> name >> peak_req >> peak_got >> coll_req >> coll_got) got[name] = peak_got;
+      if (row >> name >> peak_as >> peak_req >> peak_got >> coll_as >> coll_req >> coll_got) got[name] = peak_got, asked[name] = {peak_as, peak_req};
     }
     EXPECT_EQ(got.size(), 7u) << text;
     return got;
   };
-  const auto plain = peaks(""), held = peaks("--region left_upper=1.5 --effort-term 1");
+  const auto plain = peaks("");
+  for (const auto& [region, a] : asked) EXPECT_EQ(a.first, "overall") << region;
+  const auto held = peaks("--region left_upper=1.5 --effort-term 1");
+  EXPECT_EQ(asked.at("left_upper").first, "scale");
+  for (const auto& [region, a] : asked) {
+    if (region == "left_upper") continue;
+    EXPECT_EQ(a.first, "held") << region;
+    // Held at the reference: the same request without the left arm's target, which is the
+    // plain request here (same seed, no overall scale).
+    EXPECT_NEAR(a.second, plain.at(region), 1e-4 + 1e-3 * plain.at(region)) << region;
+  }
   double moved = 0;
   for (const auto& [region, p] : plain)
     if (region != "left_upper") moved = std::max(moved, std::abs(std::log(held.at(region) / p)));
@@ -140,7 +154,8 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
   }
   // Effort MAE, reduced, with the effort term: real clips' feet slide, so their skating is positive.
   ASSERT_EQ(run_cli("eval effort-mae --run " + (d / "run") + " --out " + (d / "eval") + " --split all --limit 2 --steps 2 --effort-term 0.5", &out), 0) << out;
-  EXPECT_TRUE(contains(out, "foot skating (m/frame): clips ")) << out;
+  EXPECT_TRUE(contains(out, "skate m/fr.")) << out;
+  EXPECT_TRUE(contains(out, "  the clips ")) << out;
   {
     YAML::Node j = YAML::Load(read_file(d / "eval/effort-mae.json"));
     EXPECT_EQ(j["clips"].as<int>(), 2);
@@ -158,7 +173,7 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
   EXPECT_TRUE(contains(out, "effort_guidance: -1 is outside the allowed range [0, 20]")) << out;
   // Absolute targets hold for the length generated: 121 frames are rounded up to 124 first.
   ASSERT_EQ(run_cli(sample + " --frames 121 --region left_upper=peak:0.03,collective:2.5 --out " + (d / "r.npy"), &out), 0) << out;
-  EXPECT_TRUE(contains(out, "left_upper          0.03000")) << out;
+  EXPECT_TRUE(contains(out, "left_upper      absolute      0.03000")) << out;
   EXPECT_TRUE(contains(out, "2.5000")) << out;
   EXPECT_EQ(read_npy(d / "r.npy").shape[0], 124u);
   EXPECT_EQ(run_cli(sample + " --effort-guidance nan --out " + (d / "x.npy"), &out), 1);

@@ -43,7 +43,7 @@ int run_sample(const std::vector<std::string>& argv) {
   if (args.has("features")) write_npy(args.get("features"), s.features);
   if (args.has("bvh")) write_bvh(args.get("bvh"), s.joints, SkeletonDef::builtin());
   if (args.has("gif")) write_gif(args.get("gif"), s.joints, SkeletonDef::builtin());
-  print_requested_and_measured(s.requested, s.measured);
+  print_requested_and_measured(s.requested, s.measured, s.asked);
   if (args.has("json")) std::printf("%s\n", s.measured.to_json().c_str());
   log::info("wrote ", out, ": ", s.joints.frames, " frames x 22 joints at 20 fps");
   return 0;

@@ -91,9 +91,15 @@ function show(slot, entry) {
 function fillTable() {
   const body = $('measured').querySelector('tbody');
   body.innerHTML = '';
+  // A requested value says how it was asked for (the JSON names the enum, e.g. ASKED_HELD):
+  // scale, absolute, still, held at the reference motion, or the overall scale. The label is
+  // shown by CSS from data-asked, so the cell's text stays the number.
   const cell = (list, region, key, digits) => {
     const e = list && list.find((x) => x.region === region);
-    return `<td>${e ? Number(e[key]).toFixed(digits) : '-'}</td>`;
+    if (!e) return '<td>-</td>';
+    const as = e[key + '_asked'];
+    const how = as && as !== 'ASKED_UNSPECIFIED' ? String(as).replace('ASKED_', '').toLowerCase() : '';
+    return `<td${how ? ` data-asked="${how}" title="asked: ${how}"` : ''}>${Number(e[key] || 0).toFixed(digits)}</td>`;
   };
   for (const r of state.info.regions) {
     const tr = document.createElement('tr');

@@ -103,7 +103,9 @@ int run_generate(const std::vector<std::string>& argv) {
   write_npy(out, to_array(j));
   if (args.has("bvh")) write_bvh(args.get("bvh"), j, SkeletonDef::builtin());
   if (args.has("gif")) write_gif(args.get("gif"), j, SkeletonDef::builtin());
-  print_requested_and_measured(effort_from_proto(result.requested()), effort_from_proto(result.measured()));
+  std::vector<Asked> asked;
+  const EffortTable requested = effort_from_proto(result.requested(), &asked);
+  print_requested_and_measured(requested, effort_from_proto(result.measured()), asked);
   log::info("wrote ", out, ": ", j.frames, " frames x 22 joints at 20 fps (", result.seconds(), " s of compute, batch of ", result.batch_size(), ")");
   return 0;
 }
