@@ -113,6 +113,13 @@ v1::ModelInfo MotionApi::model_info(const Call& call) {
     info.set_conditioning(cfg.at("conditioning.type").as<std::string>());
     for (const auto& r : norm.regions) info.add_regions(r);
     effort_to_proto(norm.absolute(std::vector<float>(2 * norm.regions.size(), 1.f), lim.default_frames), info.mutable_baseline());
+    if (lim.max_effort.regions == norm.regions) {
+      EffortTable most;
+      for (size_t g = 0; g < norm.regions.size(); ++g)
+        most.regions.push_back({norm.regions[g], lim.max_effort.peak[g], lim.max_effort.collective_per_frame[g] * std::max(1, lim.default_frames - 1)});
+      effort_to_proto(most, info.mutable_max_effort());
+    }
+    info.set_extrapolation_margin(static_cast<float>(lim.extrapolation_margin));
     info.set_max_frames(lim.max_frames);
     info.set_min_frames(lim.min_frames);
     info.set_frame_multiple(lim.frame_multiple);

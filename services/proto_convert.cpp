@@ -14,6 +14,7 @@ EffortRequest request_from_proto(const v1::GenerateRequest& r) {
   if (r.has_effort_guidance()) q.effort_guidance = r.effort_guidance();
   if (r.has_effort_term()) q.effort_term = r.effort_term();
   if (r.has_scale()) q.scale = r.scale();
+  q.allow_extrapolation = r.allow_extrapolation();
   // A map has no order; sorted names make the request (and its errors) deterministic.
   std::map<std::string, v1::RegionTarget> sorted(r.regions().begin(), r.regions().end());
   for (const auto& [name, t] : sorted) {

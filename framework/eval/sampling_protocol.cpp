@@ -15,6 +15,9 @@ EffortRequest protocol_request(const std::string& prompt, const ProtocolOptions&
   q.seed = static_cast<uint64_t>(seed);
   q.effort_guidance = o.effort_guidance;
   q.effort_term = o.effort_term;
+  // Protocols ask what the paper asks (S2's atypical arm, test clips' own effort): the range
+  // guard is for users, and it must not change what a protocol measures.
+  q.allow_extrapolation = true;
   return q;
 }
 

@@ -27,10 +27,10 @@ EffortTable EffortNormaliser::absolute(const std::vector<float>& rel, int frames
   return t;
 }
 
-std::string EffortNormaliser::to_yaml() const {
+std::string EffortNormaliser::to_yaml(const std::string& comment) const {
   std::ostringstream os;
   os.precision(9);
-  os << "# Typical effort of the training motions, used to normalise the model's effort input.\n";
+  os << "# " << comment << "\n";
   for (size_t g = 0; g < regions.size(); ++g)
     os << regions[g] << ": {peak: " << peak[g] << ", collective_per_frame: " << collective_per_frame[g] << "}\n";
   return os.str();
@@ -76,6 +76,19 @@ EffortNormaliser EffortNormaliser::measure(const std::vector<EffortTable>& table
     n.peak[k] = std::max(n.peak[k] / count, 1e-6);
     n.collective_per_frame[k] = std::max(n.collective_per_frame[k] / count, 1e-6);
   }
+  return n;
+}
+
+EffortNormaliser EffortNormaliser::measure_max(const std::vector<EffortTable>& tables, const Grouping& g) {
+  EffortNormaliser n;
+  n.regions = g.group_names;
+  n.peak.assign(g.groups.size(), 1e-6);
+  n.collective_per_frame.assign(g.groups.size(), 1e-6);
+  for (const EffortTable& t : tables)
+    for (size_t k = 0; k < g.groups.size() && k < t.regions.size(); ++k) {
+      n.peak[k] = std::max(n.peak[k], t.regions[k].peak);
+      n.collective_per_frame[k] = std::max(n.collective_per_frame[k], t.regions[k].collective / std::max(1, t.frames - 1));
+    }
   return n;
 }
 

@@ -30,6 +30,7 @@ struct EffortRequest {
   int steps = 0;   // 0: the run's sampling.steps
   std::optional<double> guidance, effort_guidance, effort_term, scale;
   std::vector<std::pair<std::string, RegionTarget>> regions;  // a later entry for a region wins
+  bool allow_extrapolation = false;  // ask beyond the range the run's training data holds
 };
 
 /// The bounds a request is checked against and the defaults it falls back on.
@@ -41,6 +42,11 @@ struct RequestLimits {
   double max_effort_term = 1, default_effort_term = 0;
   double max_scale = 100;
   size_t max_prompt_bytes = 1000;
+  // The largest effort of the run's training motions per region (effort_range.yaml; no regions:
+  // not checked). An effort past `extrapolation_margin` times it is refused unless the request
+  // allows extrapolation: no body in the data moved like that, and the effort term would deliver it.
+  EffortNormaliser max_effort;
+  double extrapolation_margin = 1.5;
 };
 
 /// How one metric of a request was asked for: what its "requested" value means.

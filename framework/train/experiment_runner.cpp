@@ -13,6 +13,7 @@
 
 #include "framework/core/error.h"
 #include "framework/core/log.h"
+#include "framework/core/progress.h"
 #include "framework/core/registry.h"
 #include "framework/core/resources.h"
 #include "framework/core/seeding.h"
@@ -96,6 +97,17 @@ RunData load_data(const Config& cfg, const std::string& run_dir, TrainSync& sync
     // The run goes on with what the file says, as a resumed run will.
     write_file_atomic(np, EffortNormaliser::measure(effort_tables(), g).to_yaml());
     d.norm = EffortNormaliser::from_yaml(read_file(np), np);
+  }
+  // The range of effort the model is trained on (every training motion, copies included), which
+  // requests are checked against (RequestLimits::max_effort).
+  const std::string rp = run_dir + "/effort_range.yaml";
+  if (!fs::exists(rp)) {
+    std::vector<EffortTable> all;
+    Progress progress("effort range", static_cast<long>(d.train->size()), "motions");
+    for (size_t i = 0; i < d.train->size(); ++i, progress.advance()) all.push_back(compute_effort(hml::recover_from_ric(d.train->item(i).features), g));
+    progress.finish();
+    write_file_atomic(rp, EffortNormaliser::measure_max(all, g).to_yaml(
+                              "The largest effort of the training motions (copies included): requests past 1.5x it are refused unless they allow extrapolation."));
   }
   if (fs::exists(sp)) {
     d.speed = ContentSpeed::from_yaml(read_file(sp), sp);

@@ -9,6 +9,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "framework/core/error.h"
+#include "framework/core/log.h"
 #include "framework/core/schema.h"
 #include "framework/core/strings.h"
 #include "framework/diffusion/ddim_sampler.h"
@@ -49,6 +50,14 @@ RunSampler::RunSampler(const std::string& dir) : dir_(dir) {
   limits_.default_guidance = cfg_.at("sampling.guidance").as<double>();
   limits_.default_effort_guidance = cfg_.at("sampling.effort_guidance").as<double>();
   limits_.default_effort_term = cfg_.at("sampling.effort_term").as<double>();
+  const std::string range = dir + "/effort_range.yaml";
+  if (fs::exists(range)) {
+    limits_.max_effort = EffortNormaliser::from_yaml(read_file(range), range);
+    if (limits_.max_effort.regions != norm_.regions)
+      throw Error(ErrorCode::kInvalidArgument, range, "regions (" + join(limits_.max_effort.regions, ", ") + ") are not the run's (" + join(norm_.regions, ", ") + ")");
+  } else {
+    log::warn(dir, " has no effort_range.yaml (trained before it was written): requests are not checked against its training data's range");
+  }
 }
 
 bool RunSampler::same_batch(const SampleRequest& a, const SampleRequest& b) {

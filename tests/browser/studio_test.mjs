@@ -95,6 +95,10 @@ try {
     el.dispatchEvent(new Event('input', { bubbles: true }));
   }, String(v));
 
+  // Each absolute field shows the range the run's training data holds.
+  const range = await page.getByTestId('peak-left_upper').getAttribute('title');
+  check('the absolute peak field shows the training range', /training data: peak up to \d/.test(range || ''), range);
+
   await page.getByTestId('prompt').fill('a person waves both hands');
   await page.getByTestId('frames').fill('40');
   await page.getByTestId('seed').fill('7');

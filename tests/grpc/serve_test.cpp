@@ -151,6 +151,22 @@ TEST(Serve, EveryBadInputClassHasItsStatusAndTheServerGoesOn) {
   EXPECT_TRUE(contains(msg, "frames: 5000 is outside the allowed range [8, 1000]")) << msg;
   r = request("a person walks", -8, 1);
   EXPECT_EQ(code_of(r), grpc::StatusCode::INVALID_ARGUMENT);
+  // An effort no training motion came near (100 m/s) is refused, naming the region and its
+  // range, unless the request allows extrapolation; ModelInfo gives the range.
+  r = request("a person kicks", 40, 1);
+  (*r.mutable_regions())["right_lower"].mutable_absolute()->set_peak(5.0f);
+  EXPECT_EQ(code_of(r, &msg), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_TRUE(contains(msg, "regions[right_lower].peak: 5 m/frame") && contains(msg, "training data") && contains(msg, "allow_extrapolation")) << msg;
+  r.set_allow_extrapolation(true);
+  EXPECT_EQ(code_of(r), grpc::StatusCode::OK);
+  {
+    grpc::ClientContext c;
+    v1::ModelInfo info;
+    ASSERT_TRUE(s.stub->GetModelInfo(&c, v1::GetModelInfoRequest(), &info).ok());
+    ASSERT_EQ(info.max_effort_size(), 7);
+    EXPECT_GT(info.max_effort(2).peak(), info.baseline(2).peak());  // the most is above the typical
+    EXPECT_FLOAT_EQ(info.extrapolation_margin(), 1.5f);
+  }
   r = request("a person walks", 40, 1, 5000);
   EXPECT_EQ(code_of(r, &msg), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_TRUE(contains(msg, "steps: 5000")) << msg;

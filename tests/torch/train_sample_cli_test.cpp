@@ -168,6 +168,12 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
   EXPECT_EQ(run_cli("eval consistency --run " + (d / "run") + " --out " + (d / "eval") + " --prompts " + (d / "prompts.yaml") + " --seeds 0", &out), 1);
   EXPECT_TRUE(contains(out, "--seeds: 0 is outside the allowed range [1, 100]")) << out;
 
+  // A target no training motion came near is refused, naming the region, value and range; the
+  // user may ask anyway. The run records its training range.
+  EXPECT_TRUE(std::filesystem::exists(d / "run/effort_range.yaml"));
+  EXPECT_EQ(run_cli(sample + " --region right_lower=peak:5 --out " + (d / "x.npy"), &out), 1);
+  EXPECT_TRUE(contains(out, "regions[right_lower].peak: 5 m/frame") && contains(out, "--allow-extrapolation")) << out;
+  EXPECT_EQ(run_cli(sample + " --region right_lower=peak:5 --allow-extrapolation --out " + (d / "x.npy"), &out), 0) << out;
   // Bad requests fail clearly.
   EXPECT_EQ(run_cli(sample + " --effort-guidance -1 --out " + (d / "x.npy"), &out), 1);
   EXPECT_TRUE(contains(out, "effort_guidance: -1 is outside the allowed range [0, 20]")) << out;

@@ -111,6 +111,39 @@ TEST(EffortRequest, EveryBadFieldIsNamedWithItsRange) {
             "regions[root].collective: inf is outsi");
 }
 
+// An effort no training motion came near is refused, naming the region, the value and the
+// range, unless the request allows extrapolation; what each metric was asked as is recorded.
+TEST(EffortRequest, TargetsBeyondTheTrainingRangeNeedExtrapolation) {
+  EffortNormaliser n = two_regions();
+  RequestLimits lim;
+  lim.max_effort = EffortNormaliser::from_yaml("root: {peak: 0.05, collective_per_frame: 0.04}\nleft_upper: {peak: 0.2, collective_per_frame: 0.01}\n", "r.yaml");
+  EffortRequest q;
+  q.prompt = "a person kicks";
+  q.regions = {{"left_upper", RegionTarget{{}, 0.29, {}}}};  // under 1.5 x 0.2
+  SampleRequest r = resolve_request(q, lim, n);
+  EXPECT_EQ(r.asked, (std::vector<Asked>{Asked::kOverall, Asked::kOverall, Asked::kAbsolute, Asked::kOverall}));
+  q.regions = {{"left_upper", RegionTarget{{}, 1.0, {}}}};
+  const std::string m = test::error_of([&] { resolve_request(q, lim, n); });
+  EXPECT_TRUE(m.rfind("regions[left_upper].peak: 1 m/frame for left_upper's peak is beyond the run's training data (at most 0.2 there; allowed up to 1.5x that, 0.3)", 0) == 0) << m;
+  EXPECT_NE(m.find("allow_extrapolation"), std::string::npos) << m;
+  q.allow_extrapolation = true;
+  EXPECT_NEAR(resolve_request(q, lim, n).effort[2], 1.0 / 0.04, 1e-3);
+  // A scale asks scale x typical: x100 of the root's typical 0.01 is past 1.5 x 0.05 too, and
+  // the overall scale is checked on every region it sets.
+  q.allow_extrapolation = false;
+  q.regions = {{"root", RegionTarget{100.0, {}, {}}}};
+  EXPECT_TRUE(test::error_of([&] { resolve_request(q, lim, n); }).rfind("regions[root].peak: ", 0) == 0);
+  q.regions.clear();
+  q.scale = 8;  // 8 x 0.01 = 0.08 > 0.075
+  EXPECT_TRUE(test::error_of([&] { resolve_request(q, lim, n); }).rfind("scale: 0.08 m/frame for root's peak", 0) == 0);
+  q.scale = 0;  // still is never beyond the range
+  EXPECT_EQ(resolve_request(q, lim, n).asked[0], Asked::kOverall);
+  // A run without a recorded range is not checked.
+  lim.max_effort = EffortNormaliser();
+  q.scale = 50;
+  EXPECT_NO_THROW(resolve_request(q, lim, n));
+}
+
 TEST(EffortRequest, Utf8) {
   EXPECT_TRUE(valid_utf8("a person waves \xE2\x9C\x8B"));
   EXPECT_TRUE(valid_utf8(""));

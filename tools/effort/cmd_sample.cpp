@@ -22,7 +22,7 @@ std::optional<double> optional_number(const Args& args, const std::string& name)
 }
 
 int run_sample(const std::vector<std::string>& argv) {
-  Args args(argv, {"run", "prompt", "frames", "seed", "scale", "region", "steps", "guidance", "effort-guidance", "effort-term", "out", "features", "threads", "bvh", "gif"}, {"json"},
+  Args args(argv, {"run", "prompt", "frames", "seed", "scale", "region", "steps", "guidance", "effort-guidance", "effort-term", "out", "features", "threads", "bvh", "gif"}, {"json", "allow-extrapolation"},
             "sample");
   set_torch_threads(static_cast<int>(parse_long(args.get("threads", "0"), "--threads")));
   RunSampler sampler(args.require("run"));
@@ -36,6 +36,7 @@ int run_sample(const std::vector<std::string>& argv) {
   q.effort_term = optional_number(args, "effort-term");
   q.scale = optional_number(args, "scale");
   for (const auto& spec : args.all("region")) q.regions.push_back(parse_region(spec));
+  q.allow_extrapolation = args.has("allow-extrapolation");
   SampleRequest r = resolve_request(q, sampler.limits(), sampler.normaliser());
   SampleResult s = sampler.generate(r);
   std::string out = args.require("out");
@@ -53,6 +54,8 @@ int run_sample(const std::vector<std::string>& argv) {
 EFFORT_COMMAND("sample", "generate a motion from a trained run with per-region effort control",
                "effort sample --run DIR --prompt TEXT [--frames 120] [--seed 0] [--scale 1.0] "
                "[--region left_upper=peak:0.03,collective:2.5] [--region right_upper=0] [--steps 50] [--guidance 7.5] [--effort-guidance 0] [--effort-term 0] "
-               "--out J.npy [--features F.npy] [--bvh M.bvh] [--gif M.gif] [--json]",
+               "--out J.npy [--features F.npy] [--bvh M.bvh] [--gif M.gif] [--json] [--allow-extrapolation]\n\n"
+               "  An effort past 1.5x the largest the run's training data holds for a region (effort_range.yaml) is refused,\n"
+               "  naming the region, the value and the range, unless --allow-extrapolation is given.",
                run_sample);
 }  // namespace effort::cli

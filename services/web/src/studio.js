@@ -38,6 +38,19 @@ function regionRow(name, index) {
   return tr;
 }
 
+/// Beside each region's absolute fields, the range its training data holds (ModelInfo.max_effort).
+function showRanges() {
+  const margin = state.info.extrapolation_margin || 1.5;
+  for (const m of state.info.max_effort || []) {
+    const peak = $('peak-' + m.region), coll = $('collective-' + m.region);
+    if (!peak || !coll) continue;
+    peak.title = `training data: peak up to ${Number(m.peak).toFixed(4)} m/frame; requests up to ${(margin * m.peak).toFixed(4)} (x${margin})`;
+    coll.title = `training data: collective up to ${Number(m.collective).toFixed(2)} m over 120 frames; requests up to x${margin} that`;
+    peak.placeholder = `peak <=${(margin * m.peak).toFixed(3)}`;
+    peak.dataset.max = String(margin * m.peak);
+  }
+}
+
 function setAllScales(v) {
   for (const r of state.info.regions) {
     $('effort-' + r).value = String(v);
@@ -206,6 +219,7 @@ async function start() {
     const body = $('regions').querySelector('tbody');
     body.innerHTML = '';
     info.regions.forEach((r, i) => body.appendChild(regionRow(r, i)));
+    showRanges();
     viewer.setSkeleton(info.skeleton, info.regions.length);
     fillTable();
     setStatus('ready');

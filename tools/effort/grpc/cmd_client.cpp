@@ -51,8 +51,8 @@ void check(const grpc::Status& st, const Args& args) {
 }
 
 int run_generate(const std::vector<std::string>& argv) {
-  Args args(argv, with_connection({"prompt", "frames", "seed", "steps", "guidance", "effort-guidance", "effort-term", "scale", "region", "out", "bvh", "gif"}), {},
-            "client generate");
+  Args args(argv, with_connection({"prompt", "frames", "seed", "steps", "guidance", "effort-guidance", "effort-term", "scale", "region", "out", "bvh", "gif"}),
+            {"allow-extrapolation"}, "client generate");
   v1::GenerateRequest req;
   req.set_prompt(args.require("prompt"));
   req.set_frames(static_cast<int>(parse_long(args.get("frames", "0"), "--frames")));
@@ -62,6 +62,7 @@ int run_generate(const std::vector<std::string>& argv) {
   if (args.has("effort-guidance")) req.set_effort_guidance(static_cast<float>(parse_double(args.get("effort-guidance"), "--effort-guidance")));
   if (args.has("effort-term")) req.set_effort_term(static_cast<float>(parse_double(args.get("effort-term"), "--effort-term")));
   if (args.has("scale")) req.set_scale(static_cast<float>(parse_double(args.get("scale"), "--scale")));
+  req.set_allow_extrapolation(args.has("allow-extrapolation"));
   for (const auto& spec : args.all("region")) {
     auto [name, t] = parse_region(spec);
     v1::RegionTarget& target = (*req.mutable_regions())[name];
@@ -144,7 +145,7 @@ int run_effort(const std::vector<std::string>& argv) {
 }  // namespace
 EFFORT_COMMAND("client generate", "generate a motion on an `effort serve` server (progress, then the motion and its measured effort)",
                "effort client generate --target HOST:PORT --prompt TEXT [--frames 120] [--seed 0] [--steps N] [--guidance W] [--effort-guidance W] [--effort-term W]\n"
-               "       [--scale S] [--region R=0|S|peak:P,collective:C ...] --out J.npy [--bvh M.bvh] [--gif M.gif]\n"
+               "       [--scale S] [--region R=0|S|peak:P,collective:C ...] [--allow-extrapolation] --out J.npy [--bvh M.bvh] [--gif M.gif]\n"
                "       [--token-file F] [--tls-ca F] [--timeout S]",
                run_generate);
 EFFORT_COMMAND("client info", "the served model: regions, typical effort, limits",
