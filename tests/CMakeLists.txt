@@ -1,5 +1,12 @@
 include(GoogleTest)
 
+# A test whose prerequisite this machine lacks is still registered: it fails under CI=true, naming
+# what is missing, and is reported as skipped elsewhere, so the suite never silently shrinks.
+function(effort_missing_prerequisite_test name what)
+  add_test(NAME ${name} COMMAND sh -c "echo '${name}: prerequisite missing: ${what}'; if [ \"$CI\" = true ]; then exit 1; else exit 77; fi")
+  set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77)
+endfunction()
+
 # A test binary: its sources, test_support, the paths the tests read, and the effort binary built
 # first (tests run it). Extra arguments are the libraries it links; TORCH puts it behind the PCH.
 function(effort_test_binary name timeout)
@@ -32,7 +39,10 @@ if(EFFORT_WITH_GRPC)
   file(GLOB EFFORT_GRPC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/grpc/*.cpp)
   effort_test_binary(effort_grpc_tests 120 TORCH SOURCES ${EFFORT_GRPC_TEST_SOURCES}
                      LIBS effort_framework effort_torch effort_plugins effort_torch_plugins effort_services)
-  if(TARGET effort_python_stubs)
+  execute_process(COMMAND /usr/bin/python3 -c "import grpc, google.protobuf" RESULT_VARIABLE EFFORT_PY_GRPC_MISSING OUTPUT_QUIET ERROR_QUIET)
+  if(NOT TARGET effort_python_stubs OR EFFORT_PY_GRPC_MISSING)
+    effort_missing_prerequisite_test(PythonClient.AgainstARealServer "python3-grpcio and python3-protobuf with the generated stubs (tools/setup.sh --test)")
+  else()
     add_test(NAME PythonClient.AgainstARealServer
              COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/grpc/python_client_test.py
                      --effort $<TARGET_FILE:effort> --stubs ${CMAKE_BINARY_DIR}/python
@@ -59,6 +69,7 @@ if(EFFORT_WITH_GRPC)
                      --chromium ${EFFORT_CHROMIUM})
     set_tests_properties(Studio.BrowserTest PROPERTIES TIMEOUT 600)
   else()
-    message(STATUS "Studio.BrowserTest: not registered (needs the built studio, chromium, Node.js >= 20 (found '${EFFORT_NODE_VERSION}') and playwright-core; tools/setup.sh --test installs them)")
+    effort_missing_prerequisite_test(Studio.BrowserTest
+      "the built studio, chromium, Node.js >= 20 (found '${EFFORT_NODE_VERSION}') and playwright-core (tools/setup.sh --test installs them)")
   endif()
 endif()

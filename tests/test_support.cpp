@@ -15,6 +15,20 @@ namespace effort::test {
 namespace {
 // The test binaries train small models too: same malloc settings as the effort binary.
 [[maybe_unused]] const bool kMallocTuned = (keep_tensor_memory_in_process(), true);
+
+// Tests share nothing outside their own folders, and CTest runs each test in a process of its
+// own: this process (and every effort command it starts) gets its own cache folder, so one test's
+// BLAS kernel choice cannot change another's bit-identity; and one torch thread unless a test
+// says otherwise, so `ctest -j2` on 2 cores does not oversubscribe them.
+TempDir& own_cache() {
+  static TempDir d;
+  return d;
+}
+[[maybe_unused]] const bool kIsolated = [] {
+  setenv("XDG_CACHE_HOME", own_cache().path().c_str(), 1);
+  setenv("EFFORT_TORCH_THREADS", "1", 0);
+  return true;
+}();
 }  // namespace
 
 

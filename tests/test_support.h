@@ -13,6 +13,12 @@ inline std::string shared() {
 inline std::string samples() { return shared() + "/data/bandai-namco/samples"; }
 inline std::string hml_sample() { return shared() + "/data/humanml3d-sample"; }
 
+/// Under CI (CI=true) a missing prerequisite must fail the suite rather than shrink it.
+inline bool in_ci() {
+  const char* ci = std::getenv("CI");
+  return ci && std::string(ci) == "true";
+}
+
 /// A fresh temporary folder removed at the end of the test.
 class TempDir {
  public:

@@ -434,11 +434,11 @@ TEST(Serve, TheCliServesAndStopsGracefullyOnSigterm) {
   std::string cmd = "(" + serve + " > " + (d / "serve.out") + " 2> " + (d / "serve.err") + " & S=$!; " +
                     "for i in $(seq 300); do P=$(sed -n 's/.*listening on port //p' " + (d / "serve.out") + "); [ -n \"$P\" ] && break; sleep 0.1; done; " +
                     EFFORT_BINARY + " client info --target 127.0.0.1:$P --token-file " + (d / "token") + "; " +
-                    // SIGTERM once the client holds a connection to the server (a loaded machine can
-                    // take seconds to start it), and a moment later, when its request is running.
-                    client + " & C=$!; H=$(printf '%04X' $P); " +
-                    "for i in $(seq 600); do awk -v h=\":$H\" '$3 ~ h\"$\" && $4 == \"01\" {f=1} END {exit !f}' /proc/net/tcp /proc/net/tcp6 && break; sleep 0.1; done; " +
-                    "sleep 1.5; kill -TERM $S; wait $C; echo client $?; wait $S; echo server $?)";
+                    // SIGTERM once the request is running: the client has printed its first
+                    // step of progress (an observable event, not a guessed delay).
+                    client + " > " + (d / "client.out") + " 2>&1 & C=$!; " +
+                    "for i in $(seq 1200); do grep -q 'generate [0-9]*/300' " + (d / "client.out") + " && break; sleep 0.1; done; " +
+                    "kill -TERM $S; wait $C; echo client $?; cat " + (d / "client.out") + "; wait $S; echo server $?)";
   ASSERT_EQ(run_command(cmd, &out), 0) << out;
   std::string err = read_file(d / "serve.err");
   EXPECT_TRUE(contains(out, "model quickstart, conditioning ema")) << out;

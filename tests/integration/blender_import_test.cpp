@@ -12,7 +12,10 @@ namespace effort {
 namespace {
 
 TEST(BlenderImport, ReproducesTheJointsAndPointsEveryChainBoneAtItsChild) {
-  if (test::run_command("command -v blender") != 0) GTEST_SKIP() << "blender is not installed (tools/setup.sh --test installs it)";
+  if (test::run_command("command -v blender") != 0) {
+    if (test::in_ci()) FAIL() << "prerequisite missing under CI=true: blender (tools/setup.sh --test installs it)";
+    GTEST_SKIP() << "blender is not installed (tools/setup.sh --test installs it)";
+  }
   test::TempDir d;
   const std::string joints = test::hml_sample() + "/new_joints/012314.npy";
   std::string out;
