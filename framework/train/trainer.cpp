@@ -148,13 +148,15 @@ std::string Trainer::check_checkpoint(const std::string& ckpt) {
   } catch (const std::exception& e) {
     return ckpt + "/state.yaml: " + e.what();
   }
-  if (!st["step"]) return ckpt + "/state.yaml: no step recorded";
+  if (!st.IsMap() || !st["step"]) return ckpt + "/state.yaml: no step recorded";
+  // Without its files' sizes and digests a checkpoint cannot be checked, so it is not trusted.
+  if (!st["files"] || !st["files"].IsMap()) return ckpt + "/state.yaml: no files block (the sizes and digests of model.pt and optimizer.pt)";
   for (const char* f : kCheckpointFiles) {
     std::string path = ckpt + "/" + f;
     std::error_code ec;
     if (!fs::is_regular_file(path, ec)) return path + ": missing";
-    YAML::Node rec = st["files"] ? st["files"][f] : YAML::Node();
-    if (!rec) continue;  // written before digests were recorded: LibTorch's own checks only
+    const YAML::Node rec = st["files"][f];
+    if (!rec || !rec["bytes"] || !rec["fnv1a64"]) return ckpt + "/state.yaml: no size and digest recorded for " + f;
     uintmax_t size = fs::file_size(path, ec);
     if (size != rec["bytes"].as<uintmax_t>())
       return path + ": " + std::to_string(size) + " bytes, " + rec["bytes"].as<std::string>() + " were written (truncated or replaced)";

@@ -89,6 +89,30 @@ TEST(Checkpoints, ATruncatedOrCorruptedFileIsNamedAndResumeFallsBack) {
   EXPECT_TRUE(contains(out, run + "/denoiser/best/model.pt: 100 bytes, ")) << out;
 }
 
+// state.yaml damaged, missing, or without its files block (sizes and digests): each is named and
+// resume falls back to the next older checkpoint.
+TEST(Checkpoints, ADamagedOrIncompleteStateFileIsNamedAndResumeFallsBack) {
+  test::TempDir d;
+  std::string out;
+  const std::string run = d / "run";
+  ASSERT_EQ(run_cli(train_args(run, 5, 15) + " train.denoiser.keep_last=3", &out), 0) << out;
+  const std::string c5 = run + "/denoiser/ckpt-00000005", c10 = run + "/denoiser/ckpt-00000010", c15 = run + "/denoiser/ckpt-00000015";
+  // No files block: it used to be trusted on LibTorch's checks alone.
+  std::string state = read_file(c15 + "/state.yaml");
+  state = state.substr(0, state.find("files:"));
+  test::write_text(c15 + "/state.yaml", state);
+  EXPECT_EQ(Trainer::check_checkpoint(c15), c15 + "/state.yaml: no files block (the sizes and digests of model.pt and optimizer.pt)");
+  // Not YAML at all, and missing.
+  test::write_text(c10 + "/state.yaml", "step: [unclosed\n");
+  EXPECT_TRUE(contains(Trainer::check_checkpoint(c10), c10 + "/state.yaml: ")) << Trainer::check_checkpoint(c10);
+  ASSERT_EQ(run_cli(train_args(run, 5, 16) + " train.denoiser.keep_last=3", &out), 0) << out;
+  EXPECT_TRUE(contains(out, "checkpoint " + c15 + " is unusable (" + c15 + "/state.yaml: no files block")) << out;
+  EXPECT_TRUE(contains(out, "checkpoint " + c10 + " is unusable (" + c10 + "/state.yaml: ")) << out;
+  EXPECT_TRUE(contains(out, "denoiser: resumed from " + c5 + " at step 5")) << out;
+  fs::remove(run + "/denoiser/ckpt-00000016/state.yaml");
+  EXPECT_TRUE(contains(Trainer::check_checkpoint(run + "/denoiser/ckpt-00000016"), "state.yaml")) << Trainer::check_checkpoint(run + "/denoiser/ckpt-00000016");
+}
+
 TEST(Checkpoints, WeightsOfAnotherArchitectureAreRefusedNamingTheParameter) {
   test::TempDir d;
   std::string out;

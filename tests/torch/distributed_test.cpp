@@ -230,6 +230,29 @@ TEST(Distributed, AKilledRankEndsTheJobAndTheLastCheckpointResumesOnOneProcess) 
   EXPECT_TRUE(contains(out, "resumed from " + last)) << out;
 }
 
+// Rank 0 hosts the store: when it dies the others cannot ask anyone, and each must still end with
+// an error naming rank 0 within distributed.timeout_s. Ranks by hand, so no launcher stops them.
+TEST(Distributed, WhenRankZeroDiesTheOthersEndNamingIt) {
+  test::TempDir d;
+  const std::string args = exp() + tiny(5, 100000) + " train.denoiser.checkpoint_every=20 --dist-timeout 8 --run-dir " + (d / "run");
+  const std::string port = std::to_string(free_port());
+  auto line = [&](int r) {
+    return "EFFORT_BLAS=keep RANK=" + std::to_string(r) + " WORLD_SIZE=2 LOCAL_RANK=" + std::to_string(r) +
+           " LOCAL_WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + port + " " + EFFORT_BINARY + " train " + args;
+  };
+  std::string out;
+  auto t0 = std::chrono::steady_clock::now();
+  const std::string cmd = "(" + line(1) + " > " + (d / "r1.log") + " 2>&1 & P1=$!; " + line(0) + " > " + (d / "r0.log") + " 2>&1 & P0=$!; " +
+                          "for i in $(seq 900); do [ -d " + (d / "run/denoiser/ckpt-00000020") + " ] && break; sleep 0.1; done; " +
+                          "kill -9 $P0; wait $P1; echo rank1 $?)";
+  ASSERT_EQ(run_command(cmd, &out), 0) << out;
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const std::string r1 = read_file(d / "r1.log");
+  EXPECT_FALSE(contains(out, "rank1 0")) << "rank 1 must fail, not finish\n" << out << r1;
+  EXPECT_TRUE(contains(r1, "rank 0 stopped")) << "rank 1 names rank 0\n" << r1;
+  EXPECT_LT(took, 120.0) << r1;
+}
+
 TEST(Distributed, AHungRankEndsTheJobWithinTheTimeoutNamingIt) {
   test::TempDir d;
   std::string args = exp() + tiny(5, 100000) + " train.denoiser.checkpoint_every=20 --dist-timeout 4 --nproc 2 --run-dir " + (d / "run");
