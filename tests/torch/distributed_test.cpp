@@ -230,6 +230,34 @@ TEST(Distributed, AKilledRankEndsTheJobAndTheLastCheckpointResumesOnOneProcess) 
   EXPECT_TRUE(contains(out, "resumed from " + last)) << out;
 }
 
+// The launcher stopped by SIGTERM or SIGINT (a user's Ctrl-C): its ranks stop with it, none is
+// left behind, and `--resume auto` continues from the newest complete checkpoint.
+TEST(Distributed, AStoppedLauncherLeavesNoRankAndTheRunResumes) {
+  for (const char* sig : {"TERM", "INT"}) {
+    test::TempDir d;
+    const std::string run = d / "run";
+    const std::string args = exp() + tiny(5, 100000) + " train.denoiser.checkpoint_every=20 --nproc 2 --run-dir " + run;
+    std::string out;
+    const std::string cmd = "(" + std::string(EFFORT_BINARY) + " train " + args + " > " + (d / "job.log") + " 2>&1 & L=$!; " +
+                            "for i in $(seq 900); do [ -d " + run + "/denoiser/ckpt-00000020 ] && break; sleep 0.1; done; " +
+                            "kill -" + sig + " $L; wait $L; echo launcher $?; " +
+                            // Every effort process of this run, ranks included, has the run folder on its
+                            // command line (anchored, so this shell's own line does not count).
+                            "for i in $(seq 100); do pgrep -f '^" + EFFORT_BINARY + " .*--run-dir " + run + "' > /dev/null || break; sleep 0.1; done; " +
+                            "pgrep -fa '^" + EFFORT_BINARY + " .*--run-dir " + run + "' && echo orphans || echo no-orphans)";
+    ASSERT_EQ(run_command(cmd, &out), 0) << out;
+    const std::string job = read_file(d / "job.log");
+    EXPECT_TRUE(contains(out, "no-orphans")) << sig << "\n" << out << job;
+    EXPECT_FALSE(contains(out, "launcher 0\n")) << sig << "\n" << out;
+    EXPECT_TRUE(contains(job, "stopping ranks")) << sig << "\n" << job;
+    const std::string last = Trainer::newest_complete_checkpoint(run + "/denoiser");
+    ASSERT_FALSE(last.empty()) << job;
+    const long step = std::stol(fs::path(last).filename().string().substr(5));
+    ASSERT_EQ(run_cli("train " + exp() + tiny(5, step + 2) + " train.denoiser.checkpoint_every=20 --nproc 2 --run-dir " + run, &out), 0) << out;
+    EXPECT_TRUE(contains(out, "resumed from " + last)) << out;
+  }
+}
+
 // Rank 0 hosts the store: when it dies the others cannot ask anyone, and each must still end with
 // an error naming rank 0 within distributed.timeout_s. Ranks by hand, so no launcher stops them.
 TEST(Distributed, WhenRankZeroDiesTheOthersEndNamingIt) {
