@@ -1,5 +1,6 @@
 #include "services/motion_api.h"
 
+#include <atomic>
 #include <chrono>
 #include <optional>
 
@@ -65,13 +66,19 @@ v1::GenerateResponse MotionApi::generate(const char* rpc, const v1::GenerateRequ
   const char* status = "OK";
   std::exception_ptr failure;
   v1::GenerateResponse resp;
-  // The log line shows what the request resolved to (its defaults filled in), once it is valid.
+  // The log line shows what the request resolved to (its defaults filled in), once it is valid,
+  // and how many of its steps were sampled: a cancelled or late request says where it stopped.
   std::optional<SampleRequest> resolved;
+  std::atomic<int> done{0};
+  const StepReport report = [&](int step, int steps) {
+    done = step;
+    if (call.report) call.report(step, steps);
+  };
   try {
     MotionHost& h = admit(call);
     const EffortRequest q = request_from_proto(req);
     resolved = resolve_request(q, h.sampler().limits(), h.sampler().normaliser());
-    g = h.generate(q, call.check, call.report);
+    g = h.generate(q, call.check, report);
     joints_to_proto(g.result.joints, 20.0, resp.mutable_motion());
     effort_to_proto(g.result.requested, resp.mutable_requested(), g.result.asked);
     effort_to_proto(g.result.measured, resp.mutable_measured());
@@ -85,7 +92,7 @@ v1::GenerateResponse MotionApi::generate(const char* rpc, const v1::GenerateRequ
     failure = std::make_exception_ptr(Error(ErrorCode::kInternal, rpc, e.what()));
   }
   log::info("request id=", id, " transport=", call.transport, " rpc=", rpc, " frames=", resolved ? resolved->frames : req.frames(),
-            " steps=", resolved ? resolved->steps : req.steps(), " batch=", g.batch_size, " queue_ms=", ms(g.queue_s), " compute_ms=", ms(g.compute_s),
+            " steps=", resolved ? resolved->steps : req.steps(), " done=", done.load(), " batch=", g.batch_size, " queue_ms=", ms(g.queue_s), " compute_ms=", ms(g.compute_s),
             " total_ms=", ms(std::chrono::duration<double>(Clock::now() - t0).count()), " status=", status);
   if (failure) std::rethrow_exception(failure);
   return resp;

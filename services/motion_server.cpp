@@ -74,8 +74,9 @@ class MotionServiceImpl final : public v1::MotionService::Service {
     auto it = ctx->client_metadata().find("authorization");
     if (it != ctx->client_metadata().end()) c.authorization.assign(it->second.data(), it->second.size());
     c.check = [ctx]() -> std::optional<ErrorCode> {
-      if (ctx->IsCancelled()) return ErrorCode::kCancelled;
+      // The deadline first: gRPC also marks a call whose deadline passed as cancelled.
       if (std::chrono::system_clock::now() > ctx->deadline()) return ErrorCode::kDeadlineExceeded;
+      if (ctx->IsCancelled()) return ErrorCode::kCancelled;
       return std::nullopt;
     };
     return c;

@@ -4,11 +4,14 @@
 
 #include "framework/core/malloc_tuning.h"
 
+#include <fcntl.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 
 namespace effort::test {
 
@@ -31,6 +34,26 @@ TempDir& own_cache() {
 }();
 }  // namespace
 
+
+CaptureStderr::CaptureStderr() {
+  std::fflush(stderr);
+  saved_ = ::dup(2);
+  const int fd = ::open((dir_ / "stderr.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+  ::dup2(fd, 2);
+  ::close(fd);
+}
+
+CaptureStderr::~CaptureStderr() {
+  std::fflush(stderr);
+  ::dup2(saved_, 2);
+  ::close(saved_);
+}
+
+std::string CaptureStderr::text() const {
+  std::fflush(stderr);
+  std::ifstream in(dir_ / "stderr.txt", std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
 
 int run_cli(const std::string& args, std::string* output) { return run_command(std::string(EFFORT_BINARY) + " " + args, output); }
 

@@ -37,6 +37,19 @@ class TempDir {
   std::string path_;
 };
 
+/// Captures what this process writes to stderr (the logging path) while it lives.
+class CaptureStderr {
+ public:
+  CaptureStderr();
+  ~CaptureStderr();
+  /// Everything written so far (capture goes on).
+  std::string text() const;
+
+ private:
+  TempDir dir_;
+  int saved_ = -1;
+};
+
 /// Runs the effort CLI; returns its exit code, with stdout+stderr in `output`.
 int run_cli(const std::string& args, std::string* output = nullptr);
 

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <future>
+#include <sstream>
 #include <thread>
 
 #include "effort/v1/motion.grpc.pb.h"
@@ -270,7 +271,22 @@ TEST(Serve, BatchedRequestsGiveWhatEachGetsAlone) {
   }
 }
 
+/// The log line of the first request of `rpc` with `status` in `log`.
+std::string log_line(const std::string& log, const std::string& rpc, const std::string& status) {
+  std::istringstream in(log);
+  for (std::string line; std::getline(in, line);)
+    if (contains(line, "rpc=" + rpc + " ") && contains(line, "status=" + status)) return line;
+  return "";
+}
+
+/// The value of `key=` in a log line (-1 if absent).
+long field(const std::string& line, const std::string& key) {
+  const size_t at = line.find(" " + key + "=");
+  return at == std::string::npos ? -1 : std::atol(line.c_str() + at + key.size() + 2);
+}
+
 TEST(Serve, CancellationDeadlinesAndBackPressure) {
+  test::CaptureStderr log;
   ServeOptions o;
   o.host.max_inflight = 1;
   o.host.max_batch = 1;
@@ -309,6 +325,18 @@ TEST(Serve, CancellationDeadlinesAndBackPressure) {
     if (!ok_after) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   EXPECT_TRUE(ok_after);
+  // On the server's side: each stopped request's log line says it ended between steps, well
+  // before its 1000, and the requests after it were served (its slot was freed).
+  const std::string text = log.text();
+  const std::string cancelled = log_line(text, "GenerateStream", "CANCELLED"), late = log_line(text, "Generate", "DEADLINE_EXCEEDED");
+  ASSERT_FALSE(cancelled.empty()) << text;
+  ASSERT_FALSE(late.empty()) << text;
+  for (const auto& line : {cancelled, late}) {
+    EXPECT_EQ(field(line, "steps"), 1000) << line;
+    EXPECT_GE(field(line, "done"), 1) << line;
+    EXPECT_LT(field(line, "done"), 1000) << line;
+  }
+  EXPECT_FALSE(log_line(text.substr(text.find(late)), "Generate", "OK").empty()) << "a request after the late one was served\n" << text;
 }
 
 TEST(Serve, AStoppedRequestLeavesItsBatchAtOnceAndTheOthersAreUnchanged) {
@@ -447,7 +475,7 @@ TEST(Serve, TheCliServesAndStopsGracefullyOnSigterm) {
   EXPECT_TRUE(contains(out, "server 0")) << out << err;
   EXPECT_EQ(read_npy(d / "c.npy").shape[0], 200u);
   // The request was in flight when SIGTERM came, and it was finished before the server stopped.
-  const size_t term = err.find("finishing the requests in flight"), done = err.find("rpc=GenerateStream frames=200 steps=300 batch=1");
+  const size_t term = err.find("finishing the requests in flight"), done = err.find("rpc=GenerateStream frames=200 steps=300 done=300 batch=1");
   ASSERT_NE(term, std::string::npos) << err;
   ASSERT_NE(done, std::string::npos) << err;
   EXPECT_LT(term, done) << err;
