@@ -23,11 +23,11 @@ MotionHost::~MotionHost() {
   if (worker_.joinable()) worker_.join();
 }
 
-void MotionHost::drain() {
+bool MotionHost::drain(std::chrono::milliseconds limit) {
   std::unique_lock<std::mutex> l(mu_);
   draining_ = true;
   cv_.notify_all();
-  cv_.wait(l, [this] { return inflight_ == 0; });
+  return cv_.wait_for(l, limit, [this] { return inflight_ == 0; });
 }
 
 EffortTable MotionHost::effort_of(const Joints& joints, double fps) const {

@@ -49,8 +49,9 @@ class MotionHost {
   EffortTable effort_of(const Joints& joints, double fps) const;
   const RunSampler& sampler() const { return *sampler_; }
   const HostOptions& options() const { return opt_; }
-  /// Stops taking requests; what is queued or running finishes.
-  void drain();
+  /// Stops taking requests; what is queued or running finishes. Returns false if some was still
+  /// running after `limit`.
+  bool drain(std::chrono::milliseconds limit = std::chrono::hours(24 * 365));
 
  private:
   struct Job {

@@ -172,8 +172,12 @@ void MotionServer::shutdown() {
   impl_->set_health(false);
   // New HTTP calls get 503 from now on, while gRPC waits below for the calls it has taken.
   if (impl_->http) impl_->http->begin_stop(60);
-  // New calls are refused; calls in flight run to their end (a minute at most).
-  if (impl_->server) impl_->server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(60));
+  // The gRPC server keeps answering while the requests in flight finish (a minute at most): a
+  // load balancer's health check sees NOT_SERVING and new generation calls get UNAVAILABLE,
+  // rather than connections refused.
+  if (impl_->host) impl_->host->drain(std::chrono::seconds(60));
+  // Then new calls are refused; what still runs is cancelled after a grace second.
+  if (impl_->server) impl_->server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(1));
   if (impl_->host) impl_->host->drain();
   // After the drain: HTTP requests in flight have had their answers (new ones got 503).
   if (impl_->http) impl_->http->stop();

@@ -12,6 +12,6 @@ if(EFFORT_WITH_GRPC)
     add_dependencies(effort effort_web)  # the server and its page are built together
   endif()
 endif()
-target_compile_definitions(effort PRIVATE EFFORT_SHARED_DIR="${EFFORT_SHARED_DIR}")
+
 set_target_properties(effort PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 effort_use_torch(effort)

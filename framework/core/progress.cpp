@@ -42,8 +42,12 @@ void Progress::set(long done, const std::string& extra) {
   extra_ = extra;
   auto now = std::chrono::steady_clock::now();
   double since = std::chrono::duration<double>(now - last_draw_).count();
-  if (since >= (tty_ ? 0.2 : 5.0) || done_ == total_) {
+  // A log file gets a line every 5 s, but its first within a second: whoever watches it knows
+  // early that the work started.
+  const double every = tty_ ? 0.2 : (drawn_ ? 5.0 : 1.0);
+  if (since >= every || done_ == total_) {
     last_draw_ = now;
+    drawn_ = true;
     draw(false);
   }
 }

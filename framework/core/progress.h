@@ -23,7 +23,7 @@ class Progress {
   void draw(bool final_line);
   std::string label_, unit_, extra_;
   long total_, done_ = 0, base_ = 0;
-  bool tty_, finished_ = false;
+  bool tty_, finished_ = false, drawn_ = false;
   std::chrono::steady_clock::time_point start_, last_draw_;
 };
 

@@ -308,7 +308,6 @@ void check_shared_run_folder(const std::string& run_dir, TrainSync& sync) {
 void train_experiment(Config cfg, const std::string& run_dir, const std::string& stage, bool resume, TrainSync& sync) {
   if (stage != "all" && stage != "vae" && stage != "denoiser")
     throw Error(ErrorCode::kInvalidArgument, "train", "--stage must be all, vae or denoiser, got '" + stage + "'");
-  torch::manual_seed(static_cast<uint64_t>(cfg.at("seed").as<long>()));
   std::error_code ec;
   if (sync.writer()) fs::create_directories(run_dir, ec);
   if (ec) throw Error(ErrorCode::kIo, run_dir, "cannot create run folder: " + ec.message());
@@ -324,6 +323,9 @@ void train_experiment(Config cfg, const std::string& run_dir, const std::string&
   // Built once up front, so that a text encoder that cannot load (CLIP without its weights) fails
   // before the VAE trains, not after.
   if (stage != "vae") Registry<TextEncoder>::instance().create(ConfigNode(cfg, "text"));
+  // Seeded after that check, whose random initialisation would otherwise make `--stage vae`
+  // train a different VAE than `--stage all` (and break resuming across the two).
+  torch::manual_seed(static_cast<uint64_t>(cfg.at("seed").as<long>()));
   RunData d = load_data(cfg, run_dir, sync);
   sync.check_same("the training data (ids and lengths)", dataset_fingerprint(*d.train) + dataset_fingerprint(*d.val));
   if (sync.writer()) write_run_files(cfg, run_dir, *d.train);

@@ -13,6 +13,8 @@
 #include <sstream>
 #include <thread>
 
+#include <grpcpp/generic/generic_stub.h>
+
 #include "effort/v1/motion.grpc.pb.h"
 #include "framework/motion/npy.h"
 #include "services/motion_server.h"
@@ -385,6 +387,86 @@ TEST(Serve, AStoppedRequestLeavesItsBatchAtOnceAndTheOthersAreUnchanged) {
   EXPECT_LT(worst, 1e-5);
 }
 
+// A message over the size limit is RESOURCE_EXHAUSTED (gRPC's own check), and the server goes on.
+TEST(Serve, AMessageOverTheSizeLimitIsRefused) {
+  ServeOptions o;
+  o.max_message_bytes = 4096;
+  Served s(o);
+  v1::GenerateResponse g;
+  grpc::Status st = generate(*s.stub, request(std::string(10000, 'a'), 24, 1), &g);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << st.error_message();
+  grpc::ClientContext c;
+  v1::ComputeEffortRequest big;
+  for (int i = 0; i < 3000; ++i) big.mutable_motion()->add_positions(0.f);
+  v1::ComputeEffortResponse e;
+  EXPECT_EQ(s.stub->ComputeEffort(&c, big, &e).error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  // A response over the limit is refused too: the client is told, not sent a cut motion.
+  st = generate(*s.stub, request("a person walks", 200, 1), &g);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << st.error_message();
+  EXPECT_TRUE(generate(*s.stub, request("a person walks", 8, 1), &g).ok()) << "a small request still works";
+}
+
+// While draining, health is NOT_SERVING (asserted, not only set), new calls are refused and the
+// call in flight finishes.
+TEST(Serve, HealthIsNotServingWhileDraining) {
+  ServeOptions o;
+  o.address = "127.0.0.1:0";
+  auto server = std::make_unique<MotionServer>(run_dir(), o);
+  auto channel = grpc::CreateChannel("127.0.0.1:" + std::to_string(server->port()), grpc::InsecureChannelCredentials());
+  auto stub = v1::MotionService::NewStub(channel);
+  // grpc.health.v1.Health/Check in raw protobuf (Debian ships no stub for it): the request names
+  // the service (field 1); the reply's field 1 is 1 for SERVING and 2 for NOT_SERVING.
+  grpc::GenericStub generic(channel);
+  auto status_of = [&]() -> int {
+    grpc::ClientContext c;
+    c.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    const std::string q = std::string("\x0a\x17") + "effort.v1.MotionService";
+    grpc::Slice slice(q);
+    grpc::ByteBuffer request(&slice, 1), reply;
+    grpc::CompletionQueue cq;
+    auto call = generic.PrepareUnaryCall(&c, "/grpc.health.v1.Health/Check", request, &cq);
+    call->StartCall();
+    grpc::Status st;
+    call->Finish(&reply, &st, reinterpret_cast<void*>(1));
+    void* tag = nullptr;
+    bool ok = false;
+    cq.Next(&tag, &ok);
+    if (!st.ok()) return -1;
+    std::vector<grpc::Slice> parts;
+    (void)reply.Dump(&parts);
+    std::string bytes;
+    for (const auto& p : parts) bytes.append(reinterpret_cast<const char*>(p.begin()), p.size());
+    return bytes.size() == 2 && bytes[0] == '\x08' ? bytes[1] : 0;
+  };
+  constexpr int kServing = 1, kNotServing = 2;
+  for (int i = 0; i < 300 && status_of() != kServing; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ASSERT_EQ(status_of(), kServing);
+  // A long request in flight keeps the server draining.
+  grpc::ClientContext long_ctx;
+  auto stream = stub->GenerateStream(&long_ctx, request("a person runs", 120, 1, 400));
+  v1::GenerateEvent ev;
+  ASSERT_TRUE(stream->Read(&ev));
+  std::thread stopper([&] { server->shutdown(); });
+  bool not_serving = false;
+  for (int i = 0; i < 100 && !not_serving; ++i) {
+    not_serving = status_of() == kNotServing;
+    if (!not_serving) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_TRUE(not_serving) << "health while draining";
+  v1::GenerateResponse g;
+  EXPECT_EQ(generate(*stub, request("a person walks", 24, 2), &g).error_code(), grpc::StatusCode::UNAVAILABLE);
+  int last = ev.step();
+  bool result = false;
+  while (stream->Read(&ev)) {
+    if (ev.has_result()) result = true;
+    else last = ev.step();
+  }
+  EXPECT_TRUE(stream->Finish().ok());
+  EXPECT_TRUE(result);
+  EXPECT_EQ(last, 400);
+  stopper.join();
+}
+
 TEST(Serve, TheBearerTokenIsRequired) {
   ServeOptions o;
   o.token = "s3cret-token";
@@ -433,7 +515,9 @@ TEST(Serve, ProgressAndLogsShowTheResolvedRequest) {
   v1::GenerateEvent ev;
   int events = 0;
   while (stream->Read(&ev))
-    if (!ev.has_result()) EXPECT_EQ(ev.steps(), 20) << "event " << ++events;
+    if (!ev.has_result()) {
+      EXPECT_EQ(ev.steps(), 20) << "event " << ++events;
+    }
   ASSERT_TRUE(stream->Finish().ok());
   test::TempDir d;
   std::string out;
@@ -456,16 +540,17 @@ TEST(Serve, TheCliServesAndStopsGracefullyOnSigterm) {
   std::string out;
   // `effort serve` in the background; a client asks while SIGTERM arrives; the request finishes.
   std::string serve = std::string(EFFORT_BINARY) + " serve --run " + run_dir() + " --address 127.0.0.1:0 --token-file " + (d / "token");
-  // 300 steps: in flight when SIGTERM comes, and done well inside the 60 s grace on a loaded machine.
+  // 600 steps (about 6 s on a fast machine, its first progress line after 1 s): in flight when
+  // SIGTERM comes, and done well inside the 60 s grace on a loaded machine.
   std::string client = std::string(EFFORT_BINARY) + " client generate --target 127.0.0.1:$P --token-file " + (d / "token") +
-                       " --prompt 'a person waves' --frames 200 --steps 300 --region right_upper=0 --out " + (d / "c.npy");
+                       " --prompt 'a person waves' --frames 200 --steps 600 --region right_upper=0 --out " + (d / "c.npy");
   std::string cmd = "(" + serve + " > " + (d / "serve.out") + " 2> " + (d / "serve.err") + " & S=$!; " +
                     "for i in $(seq 300); do P=$(sed -n 's/.*listening on port //p' " + (d / "serve.out") + "); [ -n \"$P\" ] && break; sleep 0.1; done; " +
                     EFFORT_BINARY + " client info --target 127.0.0.1:$P --token-file " + (d / "token") + "; " +
                     // SIGTERM once the request is running: the client has printed its first
                     // step of progress (an observable event, not a guessed delay).
                     client + " > " + (d / "client.out") + " 2>&1 & C=$!; " +
-                    "for i in $(seq 1200); do grep -q 'generate [0-9]*/300' " + (d / "client.out") + " && break; sleep 0.1; done; " +
+                    "for i in $(seq 1200); do grep -q 'generate [0-9]*/600' " + (d / "client.out") + " && break; sleep 0.1; done; " +
                     "kill -TERM $S; wait $C; echo client $?; cat " + (d / "client.out") + "; wait $S; echo server $?)";
   ASSERT_EQ(run_command(cmd, &out), 0) << out;
   std::string err = read_file(d / "serve.err");
@@ -475,7 +560,7 @@ TEST(Serve, TheCliServesAndStopsGracefullyOnSigterm) {
   EXPECT_TRUE(contains(out, "server 0")) << out << err;
   EXPECT_EQ(read_npy(d / "c.npy").shape[0], 200u);
   // The request was in flight when SIGTERM came, and it was finished before the server stopped.
-  const size_t term = err.find("finishing the requests in flight"), done = err.find("rpc=GenerateStream frames=200 steps=300 done=300 batch=1");
+  const size_t term = err.find("finishing the requests in flight"), done = err.find("rpc=GenerateStream frames=200 steps=600 done=600 batch=1");
   ASSERT_NE(term, std::string::npos) << err;
   ASSERT_NE(done, std::string::npos) << err;
   EXPECT_LT(term, done) << err;

@@ -1,6 +1,7 @@
 // effort data prepare | info: build and inspect HumanML3D-layout datasets.
 #include <cstdio>
 
+#include "framework/core/shared_data.h"
 #include "framework/core/config.h"
 #include "framework/core/log.h"
 #include "framework/core/registry.h"
@@ -18,7 +19,7 @@ int run_prepare(const std::vector<std::string>& argv) {
                          "warp-copies", "warp-regions"},
             {"no-augment"}, "data prepare");
   PrepareOptions o;
-  o.source = args.get("source", shared_dir() + "/data/bandai-namco");
+  o.source = args.get("source", shared_data_dir() + "/data/bandai-namco");
   o.out = args.get("out", "data/bandai");
   o.preset = args.get("preset", "bandai");
   o.grouping = args.get("grouping", o.grouping);

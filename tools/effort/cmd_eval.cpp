@@ -9,6 +9,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "framework/core/error.h"
+#include "framework/core/shared_data.h"
 #include "framework/core/log.h"
 #include "framework/core/strings.h"
 #include "framework/eval/consistency_protocol.h"
@@ -158,7 +159,7 @@ int run_selectivity_cmd(const std::vector<std::string>& argv) {
 int run_selectivity_reference_cmd(const std::vector<std::string>& argv) {
   Args args(argv, {"source", "contents", "per-content", "frames", "preset", "out"}, {"json"}, "eval selectivity-reference");
   args.require("out");
-  const std::string source = args.get("source", shared_dir() + "/data/bandai-namco");
+  const std::string source = args.get("source", shared_data_dir() + "/data/bandai-namco");
   const auto contents = split(args.get("contents", "walk,wave-both-hands,punch"), ',');
   const int per_content = args.integer("per-content", 3, 1, 1000);
   SelectivityReferenceOptions o;

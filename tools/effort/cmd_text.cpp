@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "framework/core/error.h"
+#include "framework/core/shared_data.h"
 #include "framework/core/strings.h"
 #include "plugins/text/clip/clip_tokenizer.h"
 #include "tools/effort/command.h"
@@ -13,7 +14,7 @@ int run_tokenize(const std::vector<std::string>& argv) {
   Args args(argv, {"encoder", "vocab", "context"}, {"pad"}, "text tokenize");
   std::string enc = args.get("encoder", "clip");
   if (enc != "clip") throw Error(ErrorCode::kInvalidArgument, "text tokenize", "--encoder must be clip, got '" + enc + "'");
-  ClipTokenizer tok(args.get("vocab", shared_dir() + "/data/clip/bpe_simple_vocab_16e6.txt.gz"));
+  ClipTokenizer tok(args.get("vocab", shared_data_dir() + "/data/clip/bpe_simple_vocab_16e6.txt.gz"));
   std::string text = join(args.positional(), " ");
   int context = static_cast<int>(parse_long(args.get("context", "77"), "--context"));
   if (context < 2 || context > 100000) throw Error(ErrorCode::kInvalidArgument, "text tokenize", "--context must be in [2, 100000]");

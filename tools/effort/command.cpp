@@ -93,13 +93,4 @@ bool add_command(Command c) {
 
 const std::map<std::string, Command>& commands() { return table(); }
 
-std::string shared_dir() {
-  if (const char* env = std::getenv("EFFORT_SHARED")) return env;
-#ifdef EFFORT_SHARED_DIR
-  return EFFORT_SHARED_DIR;
-#else
-  return "../shared";
-#endif
-}
-
 }  // namespace effort::cli

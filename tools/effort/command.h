@@ -40,9 +40,6 @@ struct Command {
 bool add_command(Command c);
 const std::map<std::string, Command>& commands();
 
-/// The shared data folder: $EFFORT_SHARED or the build's default (../shared beside the checkout).
-std::string shared_dir();
-
 }  // namespace effort::cli
 
 #define EFFORT_CLI_CONCAT_INNER(a, b) a##b
