@@ -13,6 +13,7 @@
 #include <set>
 
 #include "framework/core/error.h"
+#include "framework/core/shared_data.h"
 #include "framework/core/registry.h"
 #include "framework/core/strings.h"
 #include "framework/model/conditions.h"
@@ -26,7 +27,7 @@ class ClipTextEncoder : public TextEncoder {
   static Schema schema() {
     return Schema()
         .string("weights", "", "state dict of the text tower saved by torch.save (see plugins/text/clip)")
-        .string("vocab", "../shared/data/clip/bpe_simple_vocab_16e6.txt.gz", "CLIP's BPE merges file")
+        .string("vocab", shared_data_dir() + "/data/clip/bpe_simple_vocab_16e6.txt.gz", "CLIP's BPE merges file")
         .integer("width", 512, 8, 8192, "transformer width (512 for ViT-B/32)")
         .integer("layers", 12, 1, 128, "transformer layers")
         .integer("heads", 8, 1, 128, "attention heads")
