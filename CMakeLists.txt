@@ -25,6 +25,14 @@ find_package(Threads REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
 
+# AddressSanitizer and UndefinedBehaviorSanitizer, for the torch-free layers (LibTorch is not built
+# with them): configure a build folder of its own and build the target effort_sanitize_tests.
+option(EFFORT_SANITIZE "Build with ASan and UBSan (target effort_sanitize_tests)" OFF)
+if(EFFORT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # The default location of ../shared, baked into tests and the CLI's defaults.
 set(EFFORT_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Folder with the shared data")
 

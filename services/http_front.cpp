@@ -11,6 +11,7 @@
 #include "framework/core/log.h"
 #include "framework/core/strings.h"
 #include "services/motion_api.h"
+#include "services/proto_convert.h"
 
 namespace effort {
 namespace {
@@ -30,11 +31,7 @@ void send_error(httplib::Response& res, ErrorCode code, const std::string& messa
 template <class M>
 M parse_body(const httplib::Request& req, const char* what) {
   M msg;
-  if (req.body.empty()) throw Error(ErrorCode::kInvalidArgument, what, "the request body is empty; send a JSON object");
-  google::protobuf::util::JsonParseOptions o;
-  o.ignore_unknown_fields = false;  // a misspelt field is an error, not a silent default
-  auto st = google::protobuf::util::JsonStringToMessage(req.body, &msg, o);
-  if (!st.ok()) throw Error(ErrorCode::kInvalidArgument, what, "not a valid JSON " + std::string(what) + ": " + std::string(st.message()));
+  message_from_json(req.body, &msg, what);
   return msg;
 }
 

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <google/protobuf/util/json_util.h>
+
 namespace effort {
 
 EffortRequest request_from_proto(const v1::GenerateRequest& r) {
@@ -121,6 +123,14 @@ EffortTable effort_from_proto(const google::protobuf::RepeatedPtrField<v1::Regio
     if (asked) asked->push_back(asked_from_proto(e.peak_asked())), asked->push_back(asked_from_proto(e.collective_asked()));
   }
   return t;
+}
+
+void message_from_json(const std::string& json, google::protobuf::Message* msg, const std::string& what) {
+  if (json.empty()) throw Error(ErrorCode::kInvalidArgument, what, "the request body is empty; send a JSON object");
+  google::protobuf::util::JsonParseOptions o;
+  o.ignore_unknown_fields = false;  // a misspelt field is an error, not a silent default
+  auto st = google::protobuf::util::JsonStringToMessage(json, msg, o);
+  if (!st.ok()) throw Error(ErrorCode::kInvalidArgument, what, "not a valid JSON " + what + ": " + std::string(st.message()));
 }
 
 grpc::StatusCode status_code_of(ErrorCode code) {

@@ -28,6 +28,16 @@ endfunction()
 file(GLOB EFFORT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/integration/*.cpp)
 effort_test_binary(effort_tests 60 SOURCES ${EFFORT_TEST_SOURCES} LIBS effort_framework effort_plugins)
 
+# The torch-free unit tests (parser fuzz included) under ASan and UBSan, without the CLI: see
+# EFFORT_SANITIZE in the top CMakeLists.txt and tools/test.sh.
+if(EFFORT_SANITIZE)
+  file(GLOB EFFORT_UNIT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
+  add_executable(effort_sanitize_tests EXCLUDE_FROM_ALL ${EFFORT_UNIT_TEST_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/test_support.cpp)
+  target_link_libraries(effort_sanitize_tests PRIVATE effort_framework effort_plugins GTest::gtest GTest::gtest_main)
+  target_compile_definitions(effort_sanitize_tests PRIVATE
+    EFFORT_SHARED_DIR="${EFFORT_SHARED_DIR}" EFFORT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" EFFORT_BINARY="effort-is-not-built-with-sanitizers")
+endif()
+
 # Tests of the LibTorch layers, behind the shared precompiled header.
 file(GLOB EFFORT_TORCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/torch/*.cpp)
 effort_test_binary(effort_torch_tests 120 TORCH SOURCES ${EFFORT_TORCH_TEST_SOURCES}

@@ -31,9 +31,29 @@ std::string mark_str(const std::string& file, const YAML::Mark& m) {
   return file + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1);
 }
 
+// An experiment file is a few hundred nodes; aliases of aliases can make a tiny file name a tree
+// of billions, which every walk of the config would expand.
+constexpr size_t kMaxYamlNodes = 100000, kMaxYamlDepth = 64;
+
+void check_yaml_size(const YAML::Node& n, const std::string& name, size_t depth, size_t& nodes) {
+  if (++nodes > kMaxYamlNodes)
+    throw Error(ErrorCode::kConfig, name, "the YAML expands to more than " + std::to_string(kMaxYamlNodes) + " nodes (aliases of aliases?); an experiment file is far smaller");
+  if (depth > kMaxYamlDepth) throw Error(ErrorCode::kConfig, mark_str(name, n.Mark()), "the YAML nests deeper than " + std::to_string(kMaxYamlDepth) + " levels");
+  if (n.IsMap()) {
+    for (auto it = n.begin(); it != n.end(); ++it) {
+      check_yaml_size(it->first, name, depth + 1, nodes);
+      check_yaml_size(it->second, name, depth + 1, nodes);
+    }
+  } else if (n.IsSequence()) {
+    for (auto it = n.begin(); it != n.end(); ++it) check_yaml_size(*it, name, depth + 1, nodes);
+  }
+}
+
 YAML::Node parse_yaml(const std::string& text, const std::string& name) {
   try {
     YAML::Node n = YAML::Load(text);
+    size_t nodes = 0;
+    check_yaml_size(n, name, 0, nodes);
     return n;
   } catch (const YAML::ParserException& e) {
     throw Error(ErrorCode::kConfig, mark_str(name, e.mark), "malformed YAML: " + e.msg);
@@ -333,7 +353,7 @@ void dump_node(std::ostringstream& os, const YAML::Node& node, const std::string
     for (auto it = node.begin(); it != node.end(); ++it) {
       std::string key = it->first.as<std::string>();
       std::string p = join_path(path, key);
-      const YAML::Node& v = it->second;
+      const YAML::Node v = it->second;  // a copy: `it->` yields a temporary proxy
       os << pad << key << ":";
       if ((v.IsMap() && v.size() > 0) || (v.IsSequence() && !is_flat(v))) {
         os << "\n";

@@ -16,8 +16,10 @@ std::vector<EvalPrompt> load_eval_prompts(const std::string& path) {
   try {
     YAML::Node root = YAML::Load(read_file(path));
     if (!root.IsMap()) throw Error(ErrorCode::kInvalidArgument, path, "expected {category: [prompt, ...]}");
-    for (auto it = root.begin(); it != root.end(); ++it)
-      for (const auto& p : it->second) out.push_back({p.as<std::string>(), it->first.as<std::string>()});
+    for (auto it = root.begin(); it != root.end(); ++it) {
+      const YAML::Node prompts = it->second;  // a copy: `it->` yields a temporary proxy
+      for (const auto& p : prompts) out.push_back({p.as<std::string>(), it->first.as<std::string>()});
+    }
   } catch (const YAML::Exception& e) {
     throw Error(ErrorCode::kInvalidArgument, path, std::string("malformed prompts file: ") + e.what());
   }

@@ -3,11 +3,12 @@
 // regions, generates a motion, draws it (the canvas is not blank and changes between frames),
 // plays it (the frame counter advances), fills the measured-effort table, shows the server's
 // message for a bad value (frames 5000), downloads a valid .npy, opens it again, and compares
-// two effort levels side by side. Screenshots are kept under --artifacts.
+// two effort levels side by side; against a server with a bearer token the page asks for it, says
+// why a wrong one was refused, and opens with the right one. Screenshots are kept under --artifacts.
 // Usage: node studio_test.mjs --effort BIN --samples DIR --experiment YAML --web DIR
 //          --modules DIR (where playwright-core is installed) --artifacts DIR [--chromium PATH]
 import { spawn, spawnSync } from 'node:child_process';
-import { mkdirSync, mkdtempSync, readFileSync, rmSync } from 'node:fs';
+import { mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { createRequire } from 'node:module';
 import { tmpdir } from 'node:os';
 import { join, resolve } from 'node:path';
@@ -43,18 +44,24 @@ try {
   run('data', 'prepare', '--source', arg('samples'), '--out', `${tmp}/data`);
   run('train', arg('experiment'), `data.root=${tmp}/data`, 'denoiser.dim=32', 'text.dim=16', 'train.vae.steps=4', 'train.denoiser.steps=4',
       'train.vae.batch_size=4', 'train.denoiser.batch_size=4', 'train.crop_frames=48', 'train.threads=1', '--run-dir', `${tmp}/run`);
-  server = spawn(effort, ['serve', '--run', `${tmp}/run`, '--address', 'none', '--http', '127.0.0.1:0', '--web-dir', arg('web')],
-                 { stdio: ['ignore', 'pipe', 'inherit'] });
-  const port = await new Promise((resolve, reject) => {
-    let out = '';
-    server.stdout.on('data', (d) => {
-      out += d;
-      const m = /http on port (\d+)/.exec(out);
-      if (m) resolve(Number(m[1]));
+  // `effort serve --http` on a port of its own choosing, read back from its output.
+  const serve = async (...extra) => {
+    const child = spawn(effort, ['serve', '--run', `${tmp}/run`, '--address', 'none', '--http', '127.0.0.1:0', '--web-dir', arg('web'), ...extra],
+                        { stdio: ['ignore', 'pipe', 'inherit'] });
+    const port = await new Promise((resolve, reject) => {
+      let out = '';
+      child.stdout.on('data', (d) => {
+        out += d;
+        const m = /http on port (\d+)/.exec(out);
+        if (m) resolve(Number(m[1]));
+      });
+      child.on('exit', (code) => reject(new Error(`effort serve exited with ${code}: ${out}`)));
+      setTimeout(() => reject(new Error('effort serve did not report its port in 60 s')), 60000);
     });
-    server.on('exit', (code) => reject(new Error(`effort serve exited with ${code}: ${out}`)));
-    setTimeout(() => reject(new Error('effort serve did not report its port in 60 s')), 60000);
-  });
+    return { child, port };
+  };
+  let port;
+  ({ child: server, port } = await serve());
 
   browser = await chromium.launch({
     executablePath: chromiumPath,
@@ -173,6 +180,31 @@ try {
   await page.waitForFunction(() => document.querySelector('[data-testid=status]').classList.contains('error'), null, { timeout: 10000 });
   check('a bad .npy is named in the status', /bad\.npy: not a \.npy file/.test(await status.textContent()), await status.textContent());
   check('no script errors on the page', errors.length === 0, errors.join('; '));
+
+  // A server that requires a bearer token: the page asks for it and says why it was refused.
+  server.kill('SIGTERM');
+  writeFileSync(`${tmp}/token`, 'studio-s3cret\n');
+  ({ child: server, port } = await serve('--token-file', `${tmp}/token`));
+  const locked = await browser.newPage({ viewport: { width: 1400, height: 900 } });
+  locked.on('pageerror', (e) => errors.push(e.message));
+  await locked.goto(`http://127.0.0.1:${port}/`);
+  const lockedStatus = () => locked.getByTestId('status').textContent();
+  await locked.waitForFunction(() => /bearer token/.test(document.querySelector('[data-testid=status]').textContent), null, { timeout: 30000 });
+  let said = await lockedStatus();
+  check('without a token the page asks for one and says why', /this server requires a bearer token/.test(said) && /UNAUTHENTICATED \(HTTP 401\)/.test(said), said);
+  check('the token field is marked and focused', await locked.evaluate(() => document.activeElement.id === 'token' && document.getElementById('token').hasAttribute('aria-invalid')));
+  await locked.getByTestId('token').fill('wrong-token');
+  await locked.getByTestId('token').dispatchEvent('change');
+  await locked.waitForFunction(() => /refused this bearer token/.test(document.querySelector('[data-testid=status]').textContent), null, { timeout: 30000 });
+  said = await lockedStatus();
+  check('a wrong token is refused, saying so', /UNAUTHENTICATED \(HTTP 401\)/.test(said), said);
+  await locked.getByTestId('token').fill('studio-s3cret');
+  await locked.getByTestId('token').dispatchEvent('change');
+  await locked.waitForFunction(() => document.querySelector('[data-testid=status]').textContent === 'ready', null, { timeout: 30000 });
+  check('the right token opens the model', (await locked.locator('[data-testid^=effort-]').count()) === 7);
+  check('and the token field is no longer marked', !(await locked.evaluate(() => document.getElementById('token').hasAttribute('aria-invalid'))));
+  await locked.screenshot({ path: join(artifacts, 'studio-token.png') });
+  check('no script errors on the token page', errors.length === 0, errors.join('; '));
 } catch (e) {
   failed++;
   console.log(`FAILED: ${e.stack || e}`);

@@ -534,6 +534,22 @@ TEST(Serve, ProgressAndLogsShowTheResolvedRequest) {
   EXPECT_TRUE(contains(err, "rpc=GenerateStream frames=120 steps=20 ")) << err;
 }
 
+// Ctrl-C at a terminal: the same graceful stop as SIGTERM, exit status 0. (A shell starts a
+// background job with SIGINT ignored; the server takes it all the same.)
+TEST(Serve, TheCliStopsGracefullyOnSigint) {
+  test::TempDir d;
+  std::string out;
+  const std::string serve = std::string(EFFORT_BINARY) + " serve --run " + run_dir() + " --address 127.0.0.1:0 --http 127.0.0.1:0";
+  const std::string cmd = "(" + serve + " > " + (d / "serve.out") + " 2> " + (d / "serve.err") + " & S=$!; " +
+                          "for i in $(seq 600); do grep -q 'serving ' " + (d / "serve.err") + " && break; sleep 0.1; done; " +
+                          "kill -INT $S; wait $S; echo server $?)";
+  ASSERT_EQ(run_command(cmd, &out), 0) << out;
+  const std::string err = read_file(d / "serve.err");
+  EXPECT_TRUE(contains(out, "server 0")) << out << err;
+  EXPECT_TRUE(contains(err, "serve: Interrupt; finishing the requests in flight")) << err;
+  EXPECT_TRUE(contains(err, "serve: stopped")) << err;
+}
+
 TEST(Serve, TheCliServesAndStopsGracefullyOnSigterm) {
   test::TempDir d;
   test::write_text(d / "token", "tok-123\n");

@@ -14,6 +14,20 @@ function setStatus(text, error = false) {
   s.classList.toggle('error', error);
 }
 
+// A server started with a token refuses every call without it (401): the page asks for the token
+// and says why, rather than showing a bare error. Returns whether that was the failure.
+function needsToken(e) {
+  const refused = /HTTP 401/.test(e.message);
+  $('token').toggleAttribute('aria-invalid', refused);
+  if (!refused) return false;
+  const given = $('token').value.trim() !== '';
+  setStatus((given ? 'the server refused this bearer token: check it and enter it again in the Bearer token field'
+                   : 'this server requires a bearer token: enter it in the Bearer token field') + ` (${e.message})`, true);
+  $('token').closest('details').open = true;  // the field lives in the folded Server section
+  $('token').focus();
+  return true;
+}
+
 const viewer = new Viewer($('viewport'), (frame, total) => {
   $('frame').textContent = String(frame);
   $('frames-total').textContent = String(total);
@@ -147,7 +161,7 @@ async function guarded(button, body) {
   try {
     await body();
   } catch (e) {
-    setStatus(e.message, true);
+    if (!needsToken(e)) setStatus(e.message, true);
   } finally {
     buttons.forEach((b) => (b.disabled = false));
   }
@@ -166,7 +180,7 @@ async function download(format) {
     a.remove();
     setTimeout(() => URL.revokeObjectURL(a.href), 10000);
   } catch (e) {
-    setStatus(e.message, true);
+    if (!needsToken(e)) setStatus(e.message, true);
   }
 }
 
@@ -178,7 +192,7 @@ async function openNpy(file) {
     show(slot, { motion, requested: null, measured, label: file.name });
     setStatus(`${slot}: ${file.name}, ${motion.frames} frames`);
   } catch (e) {
-    setStatus(e.message, true);
+    if (!needsToken(e)) setStatus(e.message, true);
   }
 }
 
@@ -222,11 +236,13 @@ async function start() {
     showRanges();
     viewer.setSkeleton(info.skeleton, info.regions.length);
     fillTable();
+    $('token').removeAttribute('aria-invalid');
     setStatus('ready');
   } catch (e) {
     $('model').textContent = 'no model';
     // A server still loading its model (503) or not reachable yet is asked again.
     const again = /HTTP 503|cannot reach/.test(e.message);
+    if (needsToken(e)) return;
     setStatus(e.message + (again ? '\nasking again in 2 s ...' : ''), true);
     if (again) retry = setTimeout(start, 2000);
   }
