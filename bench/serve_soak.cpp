@@ -68,9 +68,21 @@ struct Tally {
       ++unexpected;
       if (examples.size() < 5) examples.push_back(transport + " " + name(k) + ": " + status);
     }
-    if (status == "OK" && k == Kind::kPlain) (transport == "grpc" ? grpc_ms : http_ms).push_back(ms);
+    if ((status == "OK" || status == "200") && k == Kind::kPlain) (transport == "grpc" ? grpc_ms : http_ms).push_back(ms);
   }
 };
+
+std::string code_name(grpc::StatusCode c) {
+  switch (c) {
+    case grpc::StatusCode::OK: return "OK";
+    case grpc::StatusCode::CANCELLED: return "CANCELLED";
+    case grpc::StatusCode::INVALID_ARGUMENT: return "INVALID_ARGUMENT";
+    case grpc::StatusCode::DEADLINE_EXCEEDED: return "DEADLINE_EXCEEDED";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED: return "RESOURCE_EXHAUSTED";
+    case grpc::StatusCode::UNAVAILABLE: return "UNAVAILABLE";
+    default: return "status " + std::to_string(static_cast<int>(c));
+  }
+}
 
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0;
@@ -104,7 +116,7 @@ void grpc_request(v1::MotionService::Stub& stub, int i, Kind k, int steps, int f
     case Kind::kDeadline: expected = st.ok() || code == grpc::StatusCode::DEADLINE_EXCEEDED; break;
     case Kind::kCancel: expected = st.ok() || code == grpc::StatusCode::CANCELLED; break;
   }
-  t.add("grpc", k, st.ok() ? "OK" : std::to_string(static_cast<int>(code)), expected, ms);
+  t.add("grpc", k, code_name(code), expected, ms);
 }
 
 void http_request(httplib::Client& cli, int i, Kind k, int steps, int frames, Tally& t) {

@@ -77,7 +77,9 @@ DistSettings resolve_dist_settings(const Config& cfg, const std::map<std::string
 
   auto has = [](const std::map<std::string, std::string>& m, const std::string& k) { return m.count(k) && !m.at(k).empty(); };
   if (has(env, "MASTER_ADDR")) d.master_addr = env.at("MASTER_ADDR");
-  if (has(env, "MASTER_PORT")) d.master_port = parse_count(env.at("MASTER_PORT"), "MASTER_PORT", 1, 65535);
+  if (has(env, "EFFORT_STORE_PORT_FILE")) d.store_port_file = env.at("EFFORT_STORE_PORT_FILE");
+  // Port 0 only where our launcher waits for rank 0 to say which port the OS gave its store.
+  if (has(env, "MASTER_PORT")) d.master_port = parse_count(env.at("MASTER_PORT"), "MASTER_PORT", d.store_port_file.empty() ? 1 : 0, 65535);
   if (has(env, "EFFORT_STORE")) d.store = env.at("EFFORT_STORE");
   if (has(env, "EFFORT_STORE_FILE")) d.store_file = env.at("EFFORT_STORE_FILE");
   if (has(env, "RANK")) {
@@ -87,7 +89,7 @@ DistSettings resolve_dist_settings(const Config& cfg, const std::map<std::string
     d.rank = parse_count(env.at("RANK"), "RANK", 0, (1 << 20) - 1);
     d.local_world_size = has(env, "LOCAL_WORLD_SIZE") ? parse_count(env.at("LOCAL_WORLD_SIZE"), "LOCAL_WORLD_SIZE", 1, 1 << 20) : 1;
     d.local_rank = has(env, "LOCAL_RANK") ? parse_count(env.at("LOCAL_RANK"), "LOCAL_RANK", 0, (1 << 20) - 1) : 0;
-    if (d.world_size > 1 && d.store == "tcp" && d.master_port == 0)
+    if (d.world_size > 1 && d.store == "tcp" && d.master_port == 0 && !(d.rank == 0 && !d.store_port_file.empty()))
       throw Error(ErrorCode::kInvalidArgument, "MASTER_PORT", "RANK and WORLD_SIZE are set but MASTER_PORT is not (or use --store file)");
   }
 

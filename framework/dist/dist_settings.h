@@ -17,6 +17,7 @@ struct DistSettings {
   int master_port = 0;          // 0: not given
   std::string store = "tcp";    // tcp (TCPStore hosted by rank 0) | file (FileStore, one machine)
   std::string store_file;       // the FileStore's path
+  std::string store_port_file;  // rank 0 of our launcher hosts the TCPStore on a port the OS picks and writes it here
   double timeout_s = 60;        // a peer silent this long is an error, never a hang
   double bucket_mb = 25;        // gradient all-reduce bucket size
   int nproc = 1, nnodes = 1, node_rank = 0;  // what a launcher starts

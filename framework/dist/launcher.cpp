@@ -18,6 +18,7 @@
 #include "framework/core/error.h"
 #include "framework/core/log.h"
 #include "framework/core/subprocess.h"
+#include "framework/motion/npy.h"
 
 namespace effort {
 namespace {
@@ -53,30 +54,20 @@ void emit(int fd, int rank, std::string& buf, bool flush_all) {
 
 }  // namespace
 
-int free_local_port() {
-  int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  if (fd < 0) throw Error(ErrorCode::kIo, "launcher", std::string("socket: ") + std::strerror(errno));
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  a.sin_port = 0;
-  socklen_t len = sizeof a;
-  if (::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
-    ::close(fd);
-    throw Error(ErrorCode::kIo, "launcher", std::string("cannot find a free port: ") + std::strerror(errno));
-  }
-  int port = ntohs(a.sin_port);
-  ::close(fd);
-  return port;
-}
-
 int launch_ranks(LaunchPlan plan) {
   DistSettings& s = plan.settings;
   // Survivors of a dead rank find out within the distributed timeout and report it themselves.
   plan.grace_s = std::max(plan.grace_s, s.timeout_s + 10);
-  if (s.master_port == 0) {
+  // One machine and no port given: rank 0 binds port 0 and says which port it got (a port probed
+  // here and bound later could be taken by another job in between).
+  std::string port_dir;
+  const bool port_from_rank0 = s.store == "tcp" && s.master_port == 0;
+  if (port_from_rank0) {
     s.master_addr = "127.0.0.1";
-    s.master_port = free_local_port();
+    char tmpl[] = "/tmp/effort-port-XXXXXX";
+    if (!::mkdtemp(tmpl)) throw Error(ErrorCode::kIo, "/tmp", "cannot create a folder for the rendezvous port");
+    port_dir = tmpl;
+    s.store_port_file = port_dir + "/port";
   }
   std::string store_dir;
   if (s.store == "file" && s.store_file.empty()) {
@@ -94,7 +85,7 @@ int launch_ranks(LaunchPlan plan) {
   const int world = s.nproc * s.nnodes;
   log::info("launching ", s.nproc, " rank(s) of ", world, " on this machine (ranks ", s.node_rank * s.nproc, "..",
             s.node_rank * s.nproc + s.nproc - 1, "), ", plan.threads_per_rank, " torch thread(s) each, rendezvous ",
-            s.store == "tcp" ? "TCPStore " + s.master() : "FileStore " + s.store_file);
+            s.store == "tcp" ? "TCPStore " + (port_from_rank0 ? s.master_addr + " on a port rank 0 binds" : s.master()) : "FileStore " + s.store_file);
 
   struct sigaction sa{};
   sa.sa_handler = on_stop_signal;
@@ -115,7 +106,30 @@ int launch_ranks(LaunchPlan plan) {
     sigaction(SIGTERM, &old_term, nullptr);
     sigaction(SIGHUP, &old_hup, nullptr);
   };
+  // Waits for rank 0's port; false if rank 0 ended first (the loop below reports how).
+  auto wait_for_port = [&]() -> bool {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(s.timeout_s);
+    while (std::chrono::steady_clock::now() < until && !g_stop_signal) {
+      std::error_code ec;
+      if (std::filesystem::exists(s.store_port_file, ec)) {
+        s.master_port = std::atoi(read_file(s.store_port_file).c_str());
+        return s.master_port > 0;
+      }
+      // Ended already? Asked without reaping it: the loop below collects and reports its end.
+      siginfo_t info{};
+      if (::waitid(P_PID, static_cast<id_t>(kids[0].pid), &info, WEXITED | WNOHANG | WNOWAIT) == 0 && info.si_pid == kids[0].pid) return false;
+      ::usleep(20 * 1000);
+    }
+    return false;
+  };
   for (int i = 0; i < s.nproc; ++i) {
+    if (i == 1 && port_from_rank0 && !wait_for_port()) {
+      for (int k = 1; k < s.nproc; ++k) {
+        kids[static_cast<size_t>(k)].rank = s.node_rank * s.nproc + k;
+        kids[static_cast<size_t>(k)].running = false;  // never started
+      }
+      break;
+    }
     Child& c = kids[static_cast<size_t>(i)];
     c.rank = s.node_rank * s.nproc + i;
     std::map<std::string, std::string> env = environment();
@@ -124,8 +138,11 @@ int launch_ranks(LaunchPlan plan) {
     env["WORLD_SIZE"] = std::to_string(world);
     env["LOCAL_RANK"] = std::to_string(i);
     env["LOCAL_WORLD_SIZE"] = std::to_string(s.nproc);
-    env["MASTER_ADDR"] = s.master_addr;
-    env["MASTER_PORT"] = std::to_string(s.master_port);
+    if (s.store == "tcp") {
+      env["MASTER_ADDR"] = s.master_addr;
+      env["MASTER_PORT"] = std::to_string(s.master_port);
+    }
+    if (port_from_rank0 && i == 0) env["EFFORT_STORE_PORT_FILE"] = s.store_port_file;
     env["EFFORT_STORE"] = s.store;
     if (s.store == "file") env["EFFORT_STORE_FILE"] = s.store_file;
     env["EFFORT_LAUNCHER"] = "1";
@@ -226,9 +243,9 @@ int launch_ranks(LaunchPlan plan) {
   sigaction(SIGINT, &old_int, nullptr);
   sigaction(SIGTERM, &old_term, nullptr);
   sigaction(SIGHUP, &old_hup, nullptr);
-  if (!store_dir.empty()) {
+  for (const std::string& dir : {store_dir, port_dir}) {
     std::error_code ec;
-    std::filesystem::remove_all(store_dir, ec);
+    if (!dir.empty()) std::filesystem::remove_all(dir, ec);
   }
   int code = 0;
   for (auto& c : kids)

@@ -26,8 +26,6 @@ struct LaunchPlan {
 /// failure's exit code (128 + signal for a signal).
 int launch_ranks(LaunchPlan plan);
 
-/// A TCP port that was free on 127.0.0.1 a moment ago.
-int free_local_port();
 
 
 }  // namespace effort

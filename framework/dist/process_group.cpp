@@ -15,6 +15,7 @@
 #include "framework/core/error.h"
 #include "framework/core/log.h"
 #include "framework/dist/gradient_buckets.h"
+#include "framework/motion/npy.h"
 #include "framework/train/checkpoint_files.h"
 
 namespace effort {
@@ -134,7 +135,15 @@ struct DistGroup::Impl {
     o.waitWorkers = false;  // the join below waits, and says who is missing
     o.timeout = timeout();
     try {
-      store = c10::make_intrusive<c10d::TCPStore>(s.master_addr, o);
+      auto tcp = c10::make_intrusive<c10d::TCPStore>(s.master_addr, o);
+      if (s.rank == 0 && !s.store_port_file.empty()) {
+        // Bound to port 0: the OS chose a free port, which the launcher hands to the other ranks.
+        s.master_port = tcp->getPort();
+        write_file_atomic(s.store_port_file, std::to_string(s.master_port) + "\n");
+      }
+      store = tcp;
+    } catch (const Error&) {
+      throw;
     } catch (const std::exception& e) {
       if (s.rank == 0)
         throw Error(ErrorCode::kIo, "--master " + s.master(),

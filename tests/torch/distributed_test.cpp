@@ -3,12 +3,14 @@
 // job with the rank named, and checkpoints that resume anywhere.
 #include <gtest/gtest.h>
 
+#include <arpa/inet.h>
 #include <signal.h>
 #include <sys/socket.h>
 #include <netinet/in.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -57,7 +59,22 @@ std::pair<double, double> relative_differences(const std::string& a, const std::
   return {worst, std::sqrt(num / std::max(den, 1e-30))};
 }
 
-int free_port() { return free_local_port(); }
+// The port of a rendezvous that a user (or torchrun) names up front, as these tests emulate: one
+// that was free a moment ago. The project's own launcher never does this (rank 0 binds port 0).
+int free_port() {
+  int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof a;
+  if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
+    ADD_FAILURE() << "cannot find a free port: " << std::strerror(errno);
+    if (fd >= 0) ::close(fd);
+    return 0;
+  }
+  ::close(fd);
+  return ntohs(a.sin_port);
+}
 
 const std::string& data_dir() { return test::prepared_sample_data(); }
 
@@ -84,6 +101,10 @@ TEST(Distributed, TwoRanksGiveTheParametersOfOneProcess) {
       << out;
   EXPECT_TRUE(contains(out, "[rank 0]")) << out;
   EXPECT_TRUE(contains(out, "[rank 1]")) << out;
+  // No port probed and reused: rank 0 bound port 0 and the others were told the port it got.
+  EXPECT_TRUE(contains(out, "rendezvous TCPStore 127.0.0.1 on a port rank 0 binds")) << out;
+  EXPECT_TRUE(contains(out, "rendezvous TCPStore 127.0.0.1:")) << out;
+  EXPECT_FALSE(contains(out, "rendezvous TCPStore 127.0.0.1:0\n")) << out;
   EXPECT_FALSE(contains(out, "[rank 1] [effort info] denoiser")) << "only rank 0 draws the progress line\n" << out;
   auto [per_tensor, overall] = relative_differences(d / "one/denoiser/ckpt-00000020/model.pt", d / "two/denoiser/ckpt-00000020/model.pt");
   EXPECT_LT(per_tensor, 1e-5);
