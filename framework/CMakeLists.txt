@@ -15,12 +15,14 @@ set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/core/shared_data.cpp APPEND PROP
 file(GLOB EFFORT_SKELETONS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/motion/skeletons/*.yaml)
 effort_embed_resources(effort_framework ${EFFORT_SKELETONS})
 
-# Torch-heavy parts of the engine (diffusion now; models and training later), behind one
-# precompiled header.
+# The LibTorch parts of the engine, behind one precompiled header: diffusion < model < run (the run
+# folder and its checkpoints) < train, distributed, sampling (a run as a generator) < eval.
 file(GLOB EFFORT_TORCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/diffusion/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/model/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/run/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/train/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/dist/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/distributed/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/sampling/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/eval/*_protocol.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/eval/evaluator_*.cpp)
 add_library(effort_torch OBJECT ${EFFORT_TORCH_SOURCES})

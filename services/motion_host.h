@@ -19,7 +19,7 @@
 #include "framework/core/error.h"
 #include "framework/motion/effort_request.h"
 #include "framework/motion/joints.h"
-#include "framework/train/run_sampler.h"
+#include "framework/sampling/run_sampler.h"
 #include "services/request_hooks.h"
 
 namespace effort {

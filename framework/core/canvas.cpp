@@ -9,7 +9,7 @@
 #include <map>
 
 #include "framework/core/error.h"
-#include "framework/motion/npy.h"
+#include "framework/core/file_io.h"
 
 namespace effort {
 namespace {

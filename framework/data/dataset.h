@@ -1,9 +1,11 @@
 #pragma once
 // The dataset interface: motions as normalisable HumanML3D features with their captions. Concrete
 // readers are plugins (plugins/datasets/); an experiment names one in its `data:` section.
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "framework/core/config.h"
 #include "framework/data/captions.h"
 #include "framework/motion/npy.h"
 
@@ -30,5 +32,9 @@ class Dataset {
   virtual NdArray joints(size_t i) const = 0;
   virtual std::string describe() const = 0;
 };
+
+/// The experiment's `data:` section opened on another split; `who` is the source its override
+/// is recorded under (a command's name).
+std::unique_ptr<Dataset> open_split(const Config& config, const std::string& split, const std::string& who);
 
 }  // namespace effort

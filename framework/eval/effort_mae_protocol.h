@@ -4,7 +4,7 @@
 #include <string>
 
 #include "framework/eval/effort_mae.h"
-#include "framework/train/run_sampler.h"
+#include "framework/sampling/run_sampler.h"
 
 namespace effort {
 

@@ -1,4 +1,5 @@
 #include "framework/eval/evaluator_run.h"
+#include "framework/run/checkpoint_store.h"
 
 #include <filesystem>
 
@@ -7,7 +8,6 @@
 #include "framework/core/schema.h"
 #include "framework/model/text_motion_evaluator.h"
 #include "framework/motion/humanml3d.h"
-#include "framework/train/trainer.h"
 
 namespace fs = std::filesystem;
 
@@ -35,7 +35,7 @@ EvaluatorRun::EvaluatorRun(const std::string& dir) : dir_(dir) {
   validate_experiment(cfg_);
   model_ = Registry<TextMotionEvaluator>::instance().create(ConfigNode(cfg_, "evaluator"));
   model_->load_extra(dir);
-  Trainer::load_weights(dir + "/evaluator", *model_);
+  CheckpointStore::load_weights(dir + "/evaluator", *model_);
   model_->eval();
   mean_ = read_npy(dir + "/Mean.npy");
   std_ = read_npy(dir + "/Std.npy");

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "framework/train/run_sampler.h"
+#include "framework/sampling/run_sampler.h"
 
 namespace effort {
 

@@ -7,7 +7,7 @@
 
 #include "framework/eval/evaluator_run.h"
 #include "framework/eval/standard.h"
-#include "framework/train/run_sampler.h"
+#include "framework/sampling/run_sampler.h"
 
 namespace effort {
 

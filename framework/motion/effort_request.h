@@ -69,7 +69,7 @@ struct SampleRequest {
   int steps = 50;
   double guidance = 7.5;
   double effort_guidance = 0;  // w_e of guided_velocity (framework/diffusion/ddim_sampler.h)
-  double effort_term = 0;      // weight of the differentiable effort term (framework/train/effort_term.h)
+  double effort_term = 0;      // weight of the differentiable effort term (framework/sampling/effort_term.h)
   /// [G * 2] the metrics the request names (a region's scale sets both, an absolute value its
   /// own): the effort term steers only these. The global scale names none, because "typical" is
   /// the training data's typical, which a caption's own motion need not be (a wave's legs). A

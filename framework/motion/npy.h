@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "framework/core/file_io.h"  // read_file and write_file_atomic, which every .npy user needs
+
 namespace effort {
 
 /// A dense C-order array; values are held as double whatever the file's dtype.
@@ -28,9 +30,5 @@ NdArray parse_npy(const std::string& bytes, const std::string& name);
 void write_npy(const std::string& path, const NdArray& array, NpyDtype dtype = NpyDtype::kFloat32);
 std::string serialize_npy(const NdArray& array, NpyDtype dtype = NpyDtype::kFloat32);
 
-/// Writes `bytes` to `path` through `path.tmp`, fsync and rename, so a crash never leaves a
-/// half-written file under the final name.
-void write_file_atomic(const std::string& path, const std::string& bytes);
-std::string read_file(const std::string& path);
 
 }  // namespace effort

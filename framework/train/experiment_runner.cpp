@@ -1,4 +1,5 @@
 #include "framework/train/experiment_runner.h"
+#include "framework/run/checkpoint_store.h"
 
 #include <unistd.h>
 
@@ -28,7 +29,7 @@
 #include "framework/motion/skeleton.h"
 #include "framework/train/caption_dropout.h"
 #include "framework/train/motion_batcher.h"
-#include "framework/train/run_files.h"
+#include "framework/run/run_files.h"
 #include "framework/train/trainer.h"
 
 namespace fs = std::filesystem;
@@ -176,7 +177,7 @@ void train_vae(Config& cfg, const std::string& run_dir, RunData& d, bool resume,
 /// Returns the denoiser trainer, finished.
 std::pair<long, double> train_denoiser(Config& cfg, const std::string& run_dir, RunData& d, bool resume, TrainSync& sync) {
   auto vae = build_vae(cfg);
-  Trainer::load_weights(run_dir + "/vae", *vae);
+  CheckpointStore::load_weights(run_dir + "/vae", *vae);
   vae->eval();
   for (auto& p : vae->parameters()) p.set_requires_grad(false);
   EffortModel model(cfg, *vae);

@@ -17,7 +17,8 @@
 #include "framework/core/progress.h"
 #include "framework/core/seeding.h"
 #include "framework/motion/npy.h"
-#include "framework/train/checkpoint_files.h"
+#include "framework/run/checkpoint_files.h"
+#include "framework/run/checkpoint_store.h"
 
 namespace fs = std::filesystem;
 
@@ -71,23 +72,6 @@ double TrainSettings::lr_at(long step) const {
   return lr * f;
 }
 
-namespace {
-
-void fsync_path(const std::string& p) {
-  int fd = ::open(p.c_str(), O_RDONLY);
-  if (fd >= 0) {
-    ::fsync(fd);
-    ::close(fd);
-  }
-}
-
-std::string ckpt_name(long step) {
-  char b[32];
-  std::snprintf(b, sizeof b, "ckpt-%08ld", step);
-  return b;
-}
-
-}  // namespace
 
 TrainSync& single_process() {
   static TrainSync one;
@@ -95,7 +79,7 @@ TrainSync& single_process() {
 }
 
 Trainer::Trainer(std::string dir, std::string label, TrainSettings s, torch::nn::Module& module, TrainSync& sync)
-    : dir_(std::move(dir)), label_(std::move(label)), s_(std::move(s)), module_(module), sync_(sync) {
+    : dir_(std::move(dir)), label_(std::move(label)), s_(std::move(s)), module_(module), sync_(sync), store_(dir_) {
   if (sync_.writer()) {
     std::error_code ec;
     fs::create_directories(dir_, ec);
@@ -117,108 +101,17 @@ void Trainer::set_extra_state(std::function<std::string()> get, std::function<vo
   set_extra_ = std::move(set);
 }
 
-namespace {
-
-const char* const kCheckpointFiles[] = {"model.pt", "optimizer.pt"};
-
-std::vector<std::string> checkpoints_newest_first(const std::string& dir) {
-  std::vector<std::string> all;
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) return all;
-  for (const auto& e : fs::directory_iterator(dir, ec)) {
-    std::string n = e.path().filename().string();
-    if (n.rfind("ckpt-", 0) == 0 && n.find(".tmp") == std::string::npos) all.push_back(n);
-  }
-  std::sort(all.rbegin(), all.rend());
-  for (auto& n : all) n = dir + "/" + n;
-  return all;
-}
-
-}  // namespace
-
-std::string Trainer::latest_checkpoint(const std::string& dir) {
-  auto all = checkpoints_newest_first(dir);
-  return all.empty() ? "" : all.front();
-}
-
-std::string Trainer::check_checkpoint(const std::string& ckpt) {
-  YAML::Node st;
-  try {
-    st = YAML::Load(read_file(ckpt + "/state.yaml"));
-  } catch (const std::exception& e) {
-    return ckpt + "/state.yaml: " + e.what();
-  }
-  if (!st.IsMap() || !st["step"]) return ckpt + "/state.yaml: no step recorded";
-  // Without its files' sizes and digests a checkpoint cannot be checked, so it is not trusted.
-  if (!st["files"] || !st["files"].IsMap()) return ckpt + "/state.yaml: no files block (the sizes and digests of model.pt and optimizer.pt)";
-  for (const char* f : kCheckpointFiles) {
-    std::string path = ckpt + "/" + f;
-    std::error_code ec;
-    if (!fs::is_regular_file(path, ec)) return path + ": missing";
-    const YAML::Node rec = st["files"][f];
-    if (!rec || !rec["bytes"] || !rec["fnv1a64"]) return ckpt + "/state.yaml: no size and digest recorded for " + f;
-    uintmax_t size = fs::file_size(path, ec);
-    if (size != rec["bytes"].as<uintmax_t>())
-      return path + ": " + std::to_string(size) + " bytes, " + rec["bytes"].as<std::string>() + " were written (truncated or replaced)";
-    if (digest_hex(read_file(path)) != rec["fnv1a64"].as<std::string>()) return path + ": contents differ from what was written (corrupted)";
-  }
-  return "";
-}
-
-std::string Trainer::newest_complete_checkpoint(const std::string& dir) {
-  for (const std::string& ck : checkpoints_newest_first(dir)) {
-    std::string why = check_checkpoint(ck);
-    if (why.empty()) return ck;
-    log::warn("checkpoint ", ck, " is unusable (", why, "); falling back to the next older one");
-  }
-  return "";
-}
-
-void Trainer::load_weights(const std::string& dir, torch::nn::Module& module) {
-  std::string src = fs::exists(dir + "/best/model.pt") ? dir + "/best" : latest_checkpoint(dir);
-  if (src.empty()) throw Error(ErrorCode::kNotFound, dir, "no checkpoint to load (train this stage first)");
-  std::string why = check_checkpoint(src);
-  if (!why.empty()) throw Error(ErrorCode::kInvalidArgument, why, "cannot load weights");
-  load_module_checked(module, read_file(src + "/model.pt"), src + "/model.pt");
-}
-
 void Trainer::save_checkpoint(double val) {
-  auto write = [&](const std::string& target) {
-    std::string tmp = target + ".tmp";
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
-    fs::create_directories(tmp);
-    {
-      torch::serialize::OutputArchive m;
-      module_.save(m);
-      m.save_to(tmp + "/model.pt");
-      torch::serialize::OutputArchive o;
-      opt_->save(o);
-      o.save_to(tmp + "/optimizer.pt");
-    }
-    YAML::Emitter e;
-    e << YAML::BeginMap << YAML::Key << "step" << YAML::Value << step_ << YAML::Key << "val_loss" << YAML::Value << val
-      << YAML::Key << "best_val_loss" << YAML::Value << best_val_ << YAML::Key << "extra" << YAML::Value
-      << (get_extra_ ? get_extra_() : std::string()) << YAML::Key << "files" << YAML::Value << YAML::BeginMap;
-    for (const char* f : kCheckpointFiles) {
-      std::string bytes = read_file(tmp + "/" + f);
-      e << YAML::Key << f << YAML::Value << YAML::BeginMap << YAML::Key << "bytes" << YAML::Value << bytes.size() << YAML::Key
-        << "fnv1a64" << YAML::Value << digest_hex(bytes) << YAML::EndMap;
-    }
-    e << YAML::EndMap << YAML::EndMap;
-    write_file_atomic(tmp + "/state.yaml", std::string(e.c_str()) + "\n");
-    for (const char* f : kCheckpointFiles) fsync_path(tmp + "/" + f);
-    fs::remove_all(target, ec);
-    fs::rename(tmp, target);
-    fsync_path(dir_);
-  };
-  if (val < best_val_) {
-    best_val_ = val;
-    write(dir_ + "/best");
-  }
-  write(dir_ + "/" + ckpt_name(step_));
-  auto all = checkpoints_newest_first(dir_);
-  for (size_t i = static_cast<size_t>(s_.keep_last); i < all.size(); ++i) fs::remove_all(all[i]);
+  const bool best = val < best_val_;
+  if (best) best_val_ = val;
+  store_.save({step_, val, best_val_, get_extra_ ? get_extra_() : std::string()}, best, s_.keep_last, [&](const std::string& folder) {
+    torch::serialize::OutputArchive m;
+    module_.save(m);
+    m.save_to(folder + "/model.pt");
+    torch::serialize::OutputArchive o;
+    opt_->save(o);
+    o.save_to(folder + "/optimizer.pt");
+  });
 }
 
 void Trainer::restore(const std::string& ckpt) {
@@ -235,16 +128,16 @@ void Trainer::restore(const std::string& ckpt) {
   } catch (const c10::Error& e) {
     throw Error(ErrorCode::kInvalidArgument, ckpt + "/optimizer.pt", std::string("cannot resume from it: ") + e.what_without_backtrace());
   }
-  YAML::Node st = YAML::Load(state);
-  step_ = st["step"].as<long>();
-  best_val_ = st["best_val_loss"].as<double>();
-  if (set_extra_ && st["extra"]) set_extra_(st["extra"].as<std::string>());
+  const CheckpointState st = CheckpointStore::parse_state(state, ckpt + "/state.yaml");
+  step_ = st.step;
+  best_val_ = st.best_val_loss;
+  if (set_extra_ && !st.extra.empty()) set_extra_(st.extra);
   if (sync_.writer()) log::info(label_, ": resumed from ", ckpt, " at step ", step_);
 }
 
 void Trainer::run(const StepFn& step_fn, const ValFn& validate, bool resume) {
   if (resume) {
-    std::string ck = sync_.share(sync_.writer() ? newest_complete_checkpoint(dir_) : "");
+    std::string ck = sync_.share(sync_.writer() ? CheckpointStore::newest_complete(dir_) : "");
     if (!ck.empty()) restore(ck);
   }
   sync_.broadcast(module_);

@@ -1,7 +1,8 @@
 #pragma once
 // The training loop shared by both stages: AdamW, warm-up then step decay, gradient clipping,
 // a progress line, metrics.jsonl, and atomic checkpoints (model, optimiser, step, RNG states)
-// with the last N kept and the best by validation loss; `resume` picks up the latest one.
+// with the last N kept and the best by validation loss (through the run's CheckpointStore);
+// `resume` picks up the newest complete one.
 #include <torch/torch.h>
 
 #include <functional>
@@ -11,6 +12,7 @@
 
 #include "framework/core/config_node.h"
 #include "framework/core/schema.h"
+#include "framework/run/checkpoint_store.h"
 #include "framework/train/train_sync.h"
 
 namespace effort {
@@ -52,15 +54,6 @@ class Trainer {
   double best_val() const { return best_val_; }
   long step() const { return step_; }
 
-  /// Loads the model weights of `dir`/best (or the latest checkpoint) into `module`.
-  static void load_weights(const std::string& dir, torch::nn::Module& module);
-  /// The latest checkpoint folder in `dir`, or "".
-  static std::string latest_checkpoint(const std::string& dir);
-  /// The newest checkpoint of `dir` whose files match their recorded digests, or ""; each
-  /// newer one that does not is reported with the file at fault.
-  static std::string newest_complete_checkpoint(const std::string& dir);
-  /// Why `ckpt` cannot be trusted ("" if it can): a missing, truncated or altered file, named.
-  static std::string check_checkpoint(const std::string& ckpt);
 
  private:
   void save_checkpoint(double val);
@@ -75,6 +68,7 @@ class Trainer {
   std::function<void(const std::string&)> set_extra_;
   long step_ = 0;
   double best_val_ = 1e300;
+  CheckpointStore store_;
 };
 
 }  // namespace effort

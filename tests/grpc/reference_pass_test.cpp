@@ -6,7 +6,7 @@
 #include <set>
 
 #include "framework/motion/effort_request.h"
-#include "framework/train/run_sampler.h"
+#include "framework/sampling/run_sampler.h"
 #include "tests/grpc/tiny_run.h"
 
 namespace effort {

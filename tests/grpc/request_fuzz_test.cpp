@@ -7,7 +7,7 @@
 #include <cmath>
 
 #include "framework/motion/skeleton.h"
-#include "framework/train/run_sampler.h"
+#include "framework/sampling/run_sampler.h"
 #include "services/proto_convert.h"
 #include "tests/experiment_yaml_fuzz.h"
 #include "tests/grpc/tiny_run.h"

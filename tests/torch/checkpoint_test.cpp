@@ -11,8 +11,9 @@
 #include <torch/torch.h>
 
 #include "framework/core/error.h"
+#include "framework/run/checkpoint_store.h"
 #include "framework/motion/npy.h"
-#include "framework/train/checkpoint_files.h"
+#include "framework/run/checkpoint_files.h"
 #include "framework/train/trainer.h"
 #include "tests/test_support.h"
 #include "tests/torch/saved_weights.h"
@@ -80,9 +81,9 @@ TEST(Checkpoints, ATruncatedOrCorruptedFileIsNamedAndResumeFallsBack) {
     c = static_cast<char>(c ^ 0x5a);
     f.write(&c, 1);
   }
-  EXPECT_EQ(Trainer::check_checkpoint(latest), latest + "/optimizer.pt: contents differ from what was written (corrupted)");
+  EXPECT_EQ(CheckpointStore::check(latest), latest + "/optimizer.pt: contents differ from what was written (corrupted)");
   // The resumed run rewrote ckpt-10 and kept the last two.
-  EXPECT_EQ(Trainer::newest_complete_checkpoint(run + "/denoiser"), newest);
+  EXPECT_EQ(CheckpointStore::newest_complete(run + "/denoiser"), newest);
   // Sampling from a damaged best checkpoint names the file.
   fs::resize_file(run + "/denoiser/best/model.pt", 100);
   EXPECT_EQ(run_cli("sample --run " + run + " --prompt \"a person walks\" --frames 24 --steps 2 --out " + (d / "m.npy"), &out), 1);
@@ -101,16 +102,16 @@ TEST(Checkpoints, ADamagedOrIncompleteStateFileIsNamedAndResumeFallsBack) {
   std::string state = read_file(c15 + "/state.yaml");
   state = state.substr(0, state.find("files:"));
   test::write_text(c15 + "/state.yaml", state);
-  EXPECT_EQ(Trainer::check_checkpoint(c15), c15 + "/state.yaml: no files block (the sizes and digests of model.pt and optimizer.pt)");
+  EXPECT_EQ(CheckpointStore::check(c15), c15 + "/state.yaml: no files block (the sizes and digests of model.pt and optimizer.pt)");
   // Not YAML at all, and missing.
   test::write_text(c10 + "/state.yaml", "step: [unclosed\n");
-  EXPECT_TRUE(contains(Trainer::check_checkpoint(c10), c10 + "/state.yaml: ")) << Trainer::check_checkpoint(c10);
+  EXPECT_TRUE(contains(CheckpointStore::check(c10), c10 + "/state.yaml: ")) << CheckpointStore::check(c10);
   ASSERT_EQ(run_cli(train_args(run, 5, 16) + " train.denoiser.keep_last=3", &out), 0) << out;
   EXPECT_TRUE(contains(out, "checkpoint " + c15 + " is unusable (" + c15 + "/state.yaml: no files block")) << out;
   EXPECT_TRUE(contains(out, "checkpoint " + c10 + " is unusable (" + c10 + "/state.yaml: ")) << out;
   EXPECT_TRUE(contains(out, "denoiser: resumed from " + c5 + " at step 5")) << out;
   fs::remove(run + "/denoiser/ckpt-00000016/state.yaml");
-  EXPECT_TRUE(contains(Trainer::check_checkpoint(run + "/denoiser/ckpt-00000016"), "state.yaml")) << Trainer::check_checkpoint(run + "/denoiser/ckpt-00000016");
+  EXPECT_TRUE(contains(CheckpointStore::check(run + "/denoiser/ckpt-00000016"), "state.yaml")) << CheckpointStore::check(run + "/denoiser/ckpt-00000016");
 }
 
 TEST(Checkpoints, WeightsOfAnotherArchitectureAreRefusedNamingTheParameter) {

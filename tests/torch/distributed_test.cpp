@@ -19,10 +19,11 @@
 #include <torch/torch.h>
 
 #include "framework/core/config.h"
+#include "framework/run/checkpoint_store.h"
 #include "framework/core/error.h"
 #include "framework/core/schema.h"
-#include "framework/dist/dist_settings.h"
-#include "framework/dist/launcher.h"
+#include "framework/distributed/dist_settings.h"
+#include "framework/distributed/launcher.h"
 #include "framework/motion/npy.h"
 #include "framework/train/trainer.h"
 #include "tests/test_support.h"
@@ -244,7 +245,7 @@ TEST(Distributed, AKilledRankEndsTheJobAndTheLastCheckpointResumesOnOneProcess) 
   EXPECT_TRUE(contains(job, "rank 1 stopped")) << "rank 0 names the rank that died\n" << job;
   EXPECT_LT(took, 120.0) << job;
   // The newest complete checkpoint resumes on one process.
-  std::string last = Trainer::latest_checkpoint(d / "run/denoiser");
+  std::string last = CheckpointStore::latest(d / "run/denoiser");
   ASSERT_FALSE(last.empty());
   long step = std::stol(fs::path(last).filename().string().substr(5));
   ASSERT_EQ(run_cli("train " + exp() + tiny(5, step + 5) + " train.denoiser.checkpoint_every=20 --run-dir " + (d / "run"), &out), 0) << out;
@@ -271,7 +272,7 @@ TEST(Distributed, AStoppedLauncherLeavesNoRankAndTheRunResumes) {
     EXPECT_TRUE(contains(out, "no-orphans")) << sig << "\n" << out << job;
     EXPECT_FALSE(contains(out, "launcher 0\n")) << sig << "\n" << out;
     EXPECT_TRUE(contains(job, "stopping ranks")) << sig << "\n" << job;
-    const std::string last = Trainer::newest_complete_checkpoint(run + "/denoiser");
+    const std::string last = CheckpointStore::newest_complete(run + "/denoiser");
     ASSERT_FALSE(last.empty()) << job;
     const long step = std::stol(fs::path(last).filename().string().substr(5));
     ASSERT_EQ(run_cli("train " + exp() + tiny(5, step + 2) + " train.denoiser.checkpoint_every=20 --nproc 2 --run-dir " + run, &out), 0) << out;

@@ -3,11 +3,11 @@
 #include <gtest/gtest.h>
 
 #include "framework/core/config.h"
-#include "framework/model/differentiable_effort.h"
+#include "framework/sampling/differentiable_effort.h"
 #include "framework/model/effort_model.h"
 #include "framework/motion/effort_metrics.h"
 #include "framework/motion/humanml3d.h"
-#include "framework/train/effort_term.h"
+#include "framework/sampling/effort_term.h"
 #include "tests/test_support.h"
 
 namespace effort {

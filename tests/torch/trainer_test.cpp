@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "framework/core/error.h"
+#include "framework/run/checkpoint_store.h"
 #include "framework/train/trainer.h"
 
 namespace fs = std::filesystem;
@@ -99,10 +100,10 @@ TEST(Trainer, KeepsTheLastCheckpointsAndTheBest) {
   EXPECT_DOUBLE_EQ(t.best_val(), 3);
   // A half-written checkpoint from a crash is never picked up.
   fs::create_directories(d + "/ckpt-00000099.tmp");
-  EXPECT_EQ(Trainer::latest_checkpoint(d), d + "/ckpt-00000010");
+  EXPECT_EQ(CheckpointStore::latest(d), d + "/ckpt-00000010");
   Tiny loaded;
-  Trainer::load_weights(d, loaded);
-  EXPECT_THROW(Trainer::load_weights(d + "/missing", loaded), Error);
+  CheckpointStore::load_weights(d, loaded);
+  EXPECT_THROW(CheckpointStore::load_weights(d + "/missing", loaded), Error);
   fs::remove_all(d);
 }
 

@@ -19,9 +19,9 @@
 
 #include "framework/core/error.h"
 #include "framework/core/log.h"
-#include "framework/dist/launcher.h"
+#include "framework/distributed/launcher.h"
 #include "framework/motion/npy.h"
-#include "framework/train/checkpoint_files.h"
+#include "framework/run/checkpoint_files.h"
 
 namespace fs = std::filesystem;
 

@@ -8,7 +8,7 @@
 #include "framework/motion/bvh_export.h"
 #include "framework/motion/gif_render.h"
 #include "framework/motion/npy.h"
-#include "framework/train/run_sampler.h"
+#include "framework/sampling/run_sampler.h"
 #include "tools/effort/command.h"
 #include "tools/effort/region_flags.h"
 #include "tools/effort/torch_threads.h"

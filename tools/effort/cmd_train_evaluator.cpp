@@ -2,7 +2,8 @@
 #include "framework/core/config.h"
 #include "framework/core/error.h"
 #include "framework/core/schema.h"
-#include "framework/eval/evaluator_training.h"
+#include "framework/eval/evaluator_report.h"
+#include "framework/train/evaluator_training.h"
 #include "tools/effort/blas_kernel.h"
 #include "tools/effort/command.h"
 #include "tools/effort/torch_threads.h"
@@ -20,7 +21,8 @@ int run_train_evaluator(const std::vector<std::string>& argv) {
   const std::string run_dir = args.require("run-dir");
   apply_fastest_blas(false);
   set_torch_threads(args.integer("threads", c.at("train.threads").as<long>(), 0, 1024));
-  train_evaluator(c, run_dir, resume == "auto");
+  const EvaluatorTraining trained = train_evaluator(c, run_dir, resume == "auto");
+  write_evaluator_report(c, run_dir, trained.steps, trained.best_val);
   return 0;
 }
 

@@ -13,7 +13,6 @@
 #include "framework/motion/effort_metrics.h"
 #include "framework/motion/effort_request.h"
 #include "framework/motion/joints.h"
-#include "framework/train/motion_batcher.h"
 
 namespace effort {
 
@@ -52,7 +51,7 @@ class RunSampler {
 
  private:
   // One batched DDIM pass; `hold[i]`, where set, is the effort request i's unnamed metrics are
-  // steered toward (framework/train/effort_term.h).
+  // steered toward (framework/sampling/effort_term.h).
   std::vector<std::optional<SampleResult>> sample_pass(const std::vector<SampleRequest>& requests, const BatchProgress& progress,
                                                        const std::vector<std::optional<EffortTable>>& hold);
   // Decoded latents [1, T', G, C] (unscaled) as features, joints and measured effort.

@@ -8,7 +8,7 @@
 // `timeout_s`, and either way the error names the rank that stopped.
 #include <memory>
 
-#include "framework/dist/dist_settings.h"
+#include "framework/distributed/dist_settings.h"
 #include "framework/train/train_sync.h"
 
 namespace effort {

@@ -1,4 +1,4 @@
-#include "framework/train/checkpoint_files.h"
+#include "framework/run/checkpoint_files.h"
 
 #include <cstdio>
 #include <set>
@@ -7,17 +7,6 @@
 #include "framework/core/error.h"
 
 namespace effort {
-
-std::string digest_hex(const std::string& bytes) {
-  uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
-}
 
 namespace {
 

@@ -1,9 +1,9 @@
-#include "framework/train/effort_term.h"
+#include "framework/sampling/effort_term.h"
 
 #include <map>
 
 #include "framework/core/error.h"
-#include "framework/model/differentiable_effort.h"
+#include "framework/sampling/differentiable_effort.h"
 #include "framework/motion/humanml3d.h"
 
 namespace effort {

@@ -1,7 +1,7 @@
 #pragma once
 // The effort metrics (paper Eq. 1-4) as differentiable tensor functions of HumanML3D features,
 // so that sampling can steer a predicted motion toward requested per-region efforts (the effort
-// term of framework/train/effort_term.h). The double-precision reference implementations are
+// term of framework/sampling/effort_term.h). The double-precision reference implementations are
 // hml::recover_from_ric and compute_effort; these agree with them to float precision.
 #include <torch/torch.h>
 

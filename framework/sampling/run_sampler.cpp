@@ -1,4 +1,5 @@
-#include "framework/train/run_sampler.h"
+#include "framework/sampling/run_sampler.h"
+#include "framework/run/checkpoint_store.h"
 
 #include <algorithm>
 #include <cstdint>
@@ -15,8 +16,7 @@
 #include "framework/diffusion/ddim_sampler.h"
 #include "framework/motion/humanml3d.h"
 #include "framework/motion/skeleton.h"
-#include "framework/train/effort_term.h"
-#include "framework/train/trainer.h"
+#include "framework/sampling/effort_term.h"
 
 namespace fs = std::filesystem;
 
@@ -28,11 +28,11 @@ RunSampler::RunSampler(const std::string& dir) : dir_(dir) {
   cfg_ = Config::load(dir + "/config.yaml");
   validate_experiment(cfg_);
   vae_ = build_vae(cfg_);
-  Trainer::load_weights(dir + "/vae", *vae_);
+  CheckpointStore::load_weights(dir + "/vae", *vae_);
   vae_->eval();
   model_ = EffortModel(cfg_, *vae_);
   model_->text().load_extra(dir);
-  Trainer::load_weights(dir + "/denoiser", *model_);
+  CheckpointStore::load_weights(dir + "/denoiser", *model_);
   model_->eval();
   norm_ = EffortNormaliser::from_yaml(read_file(dir + "/effort_normalisation.yaml"), dir + "/effort_normalisation.yaml");
   mean_ = read_npy(dir + "/Mean.npy");

@@ -1,4 +1,4 @@
-#include "framework/dist/process_group.h"
+#include "framework/distributed/process_group.h"
 
 #include <torch/csrc/distributed/c10d/FileStore.hpp>
 #include <torch/csrc/distributed/c10d/PrefixStore.hpp>
@@ -14,9 +14,8 @@
 
 #include "framework/core/error.h"
 #include "framework/core/log.h"
-#include "framework/dist/gradient_buckets.h"
-#include "framework/motion/npy.h"
-#include "framework/train/checkpoint_files.h"
+#include "framework/distributed/gradient_buckets.h"
+#include "framework/core/file_io.h"
 
 namespace effort {
 

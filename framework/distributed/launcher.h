@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "framework/core/subprocess.h"
-#include "framework/dist/dist_settings.h"
+#include "framework/distributed/dist_settings.h"
 
 namespace effort {
 

@@ -1,4 +1,4 @@
-#include "framework/train/run_files.h"
+#include "framework/run/run_files.h"
 
 #include <filesystem>
 

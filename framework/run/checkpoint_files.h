@@ -7,10 +7,9 @@
 
 #include <string>
 
-namespace effort {
+#include "framework/core/file_io.h"
 
-/// FNV-1a 64 of the bytes, as 16 hex digits.
-std::string digest_hex(const std::string& bytes);
+namespace effort {
 
 /// Loads serialized module weights (`bytes` of a model.pt) into `module`, checking every
 /// parameter's and buffer's name and shape first; `source` names the file in errors.

@@ -1,4 +1,4 @@
-#include "framework/dist/gradient_buckets.h"
+#include "framework/distributed/gradient_buckets.h"
 
 #include <chrono>
 

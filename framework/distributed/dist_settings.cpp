@@ -1,4 +1,4 @@
-#include "framework/dist/dist_settings.h"
+#include "framework/distributed/dist_settings.h"
 
 #include <cstdlib>
 

@@ -1,4 +1,4 @@
-#include "framework/model/differentiable_effort.h"
+#include "framework/sampling/differentiable_effort.h"
 
 #include <vector>
 

@@ -1,4 +1,4 @@
-#include "framework/dist/launcher.h"
+#include "framework/distributed/launcher.h"
 
 #include <arpa/inet.h>
 #include <fcntl.h>
@@ -18,7 +18,7 @@
 #include "framework/core/error.h"
 #include "framework/core/log.h"
 #include "framework/core/subprocess.h"
-#include "framework/motion/npy.h"
+#include "framework/core/file_io.h"
 
 namespace effort {
 namespace {
