@@ -12,6 +12,7 @@
 #include "framework/core/strings.h"
 #include "services/motion_api.h"
 #include "services/proto_convert.h"
+#include "services/status_table.h"
 
 namespace effort {
 namespace {
@@ -64,21 +65,7 @@ std::pair<std::string, int> split_address(const std::string& address) {
 
 }  // namespace
 
-int http_status_of(ErrorCode code) {
-  switch (code) {
-    case ErrorCode::kInvalidArgument:
-    case ErrorCode::kConfig: return 400;
-    case ErrorCode::kUnauthenticated: return 401;
-    case ErrorCode::kNotFound: return 404;
-    case ErrorCode::kResourceExhausted: return 429;
-    case ErrorCode::kCancelled: return 499;
-    case ErrorCode::kUnavailable: return 503;
-    case ErrorCode::kDeadlineExceeded: return 504;
-    case ErrorCode::kIo:
-    case ErrorCode::kInternal: return 500;
-  }
-  return 500;
-}
+int http_status_of(ErrorCode code) { return status_row(code).http; }
 
 struct HttpFront::Impl {
   MotionApi* api = nullptr;

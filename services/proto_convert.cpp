@@ -1,5 +1,7 @@
 #include "services/proto_convert.h"
 
+#include "services/status_table.h"
+
 #include <cmath>
 
 #include <google/protobuf/util/json_util.h>
@@ -133,33 +135,8 @@ void message_from_json(const std::string& json, google::protobuf::Message* msg, 
   if (!st.ok()) throw Error(ErrorCode::kInvalidArgument, what, "not a valid JSON " + what + ": " + std::string(st.message()));
 }
 
-grpc::StatusCode status_code_of(ErrorCode code) {
-  switch (code) {
-    case ErrorCode::kInvalidArgument:
-    case ErrorCode::kConfig: return grpc::StatusCode::INVALID_ARGUMENT;
-    case ErrorCode::kNotFound: return grpc::StatusCode::NOT_FOUND;
-    case ErrorCode::kCancelled: return grpc::StatusCode::CANCELLED;
-    case ErrorCode::kDeadlineExceeded: return grpc::StatusCode::DEADLINE_EXCEEDED;
-    case ErrorCode::kResourceExhausted: return grpc::StatusCode::RESOURCE_EXHAUSTED;
-    case ErrorCode::kUnauthenticated: return grpc::StatusCode::UNAUTHENTICATED;
-    case ErrorCode::kUnavailable: return grpc::StatusCode::UNAVAILABLE;
-    case ErrorCode::kIo:
-    case ErrorCode::kInternal: return grpc::StatusCode::INTERNAL;
-  }
-  return grpc::StatusCode::INTERNAL;
-}
+grpc::StatusCode status_code_of(ErrorCode code) { return static_cast<grpc::StatusCode>(status_row(code).grpc); }
 
-ErrorCode error_code_of(grpc::StatusCode code) {
-  switch (code) {
-    case grpc::StatusCode::INVALID_ARGUMENT: return ErrorCode::kInvalidArgument;
-    case grpc::StatusCode::NOT_FOUND: return ErrorCode::kNotFound;
-    case grpc::StatusCode::CANCELLED: return ErrorCode::kCancelled;
-    case grpc::StatusCode::DEADLINE_EXCEEDED: return ErrorCode::kDeadlineExceeded;
-    case grpc::StatusCode::RESOURCE_EXHAUSTED: return ErrorCode::kResourceExhausted;
-    case grpc::StatusCode::UNAUTHENTICATED: return ErrorCode::kUnauthenticated;
-    case grpc::StatusCode::UNAVAILABLE: return ErrorCode::kUnavailable;
-    default: return ErrorCode::kIo;
-  }
-}
+ErrorCode error_code_of(grpc::StatusCode code) { return error_code_of_grpc(static_cast<int>(code)); }
 
 }  // namespace effort

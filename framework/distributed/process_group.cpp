@@ -5,6 +5,8 @@
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
 #include <torch/csrc/distributed/c10d/TCPStore.hpp>
 
+#include <signal.h>
+
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -57,6 +59,9 @@ struct DistGroup::Impl {
   std::string beat_key(int r) const { return "effort/beat/" + std::to_string(r); }
 
   explicit Impl(const DistSettings& settings) : s(settings) {
+    // A peer that died leaves its sockets closed: writing to one must be an error Gloo reports
+    // (and this rank names the dead peer), not SIGPIPE killing this rank too.
+    ::signal(SIGPIPE, SIG_IGN);
     open_store();
     if (store->add("effort/rank/" + std::to_string(s.rank), 1) > 1)
       throw Error(ErrorCode::kInvalidArgument, "RANK", "another process has already joined this job as rank " + std::to_string(s.rank));

@@ -22,6 +22,7 @@
 #include "effort/v1/motion.grpc.pb.h"
 #include "framework/motion/npy.h"
 #include "services/http_front.h"
+#include "services/proto_convert.h"
 #include "services/motion_server.h"
 #include "tests/grpc/tiny_run.h"
 #include "tests/test_support.h"
@@ -324,6 +325,25 @@ TEST(HttpApi, StatusCodesOfEveryErrorCode) {
   EXPECT_EQ(http_status_of(ErrorCode::kDeadlineExceeded), 504);
   EXPECT_EQ(http_status_of(ErrorCode::kInternal), 500);
   EXPECT_EQ(http_status_of(ErrorCode::kIo), 500);
+}
+
+// gRPC's side of the one status table: every code's status, its name (logs and HTTP bodies), and
+// the way back a client takes (a config error reads as a bad argument, an internal one as I/O).
+TEST(HttpApi, GrpcStatusesOfEveryErrorCodeAndBack) {
+  const std::pair<ErrorCode, grpc::StatusCode> expect[] = {
+      {ErrorCode::kInvalidArgument, grpc::StatusCode::INVALID_ARGUMENT}, {ErrorCode::kConfig, grpc::StatusCode::INVALID_ARGUMENT},
+      {ErrorCode::kNotFound, grpc::StatusCode::NOT_FOUND},               {ErrorCode::kIo, grpc::StatusCode::INTERNAL},
+      {ErrorCode::kInternal, grpc::StatusCode::INTERNAL},                {ErrorCode::kCancelled, grpc::StatusCode::CANCELLED},
+      {ErrorCode::kDeadlineExceeded, grpc::StatusCode::DEADLINE_EXCEEDED}, {ErrorCode::kResourceExhausted, grpc::StatusCode::RESOURCE_EXHAUSTED},
+      {ErrorCode::kUnauthenticated, grpc::StatusCode::UNAUTHENTICATED},  {ErrorCode::kUnavailable, grpc::StatusCode::UNAVAILABLE}};
+  for (const auto& [code, status] : expect) {
+    EXPECT_EQ(status_code_of(code), status) << error_code_name(code);
+    const ErrorCode back = error_code_of(status);
+    EXPECT_EQ(back, code == ErrorCode::kConfig ? ErrorCode::kInvalidArgument : code == ErrorCode::kInternal ? ErrorCode::kIo : code);
+  }
+  EXPECT_STREQ(error_code_name(ErrorCode::kResourceExhausted), "RESOURCE_EXHAUSTED");
+  EXPECT_STREQ(error_code_name(ErrorCode::kConfig), "INVALID_ARGUMENT");
+  EXPECT_EQ(error_code_of(grpc::StatusCode::PERMISSION_DENIED), ErrorCode::kIo);
 }
 
 // A port in use is an error naming the address, for gRPC and for HTTP: the libraries' default

@@ -60,8 +60,9 @@ std::pair<double, double> relative_differences(const std::string& a, const std::
   return {worst, std::sqrt(num / std::max(den, 1e-30))};
 }
 
-// The port of a rendezvous that a user (or torchrun) names up front, as these tests emulate: one
-// that was free a moment ago. The project's own launcher never does this (rank 0 binds port 0).
+// A port that was free a moment ago: only where a user must name the port up front (two machines'
+// `--master HOST:PORT`) or for a master nobody answers at. Ranks started by hand bind port 0
+// (rank_line), as the project's launcher does.
 int free_port() {
   int fd = ::socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in a{};
@@ -146,23 +147,32 @@ TEST(Distributed, FileStoreAndTwoNodeLaunchersOnLoopback) {
   EXPECT_TRUE(fs::exists(d / "nodes/denoiser/ckpt-00000005/model.pt"));
 }
 
-/// Two ranks started by hand, as torchrun would: RANK, WORLD_SIZE, MASTER_ADDR, MASTER_PORT.
-std::string by_hand(const test::TempDir& d, const std::string& args0, const std::string& args1, int port, int world = 2) {
-  auto rank = [&](int r, const std::string& args) {
-    // EFFORT_BLAS=keep: no kernel measurement before the rendezvous, whose timeouts are short here.
-    return "EFFORT_BLAS=keep RANK=" + std::to_string(r) + " WORLD_SIZE=" + std::to_string(world) + " LOCAL_RANK=" + std::to_string(r) +
-           " LOCAL_WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port) + " " + EFFORT_BINARY + " train " + args + " > " +
-           (d / ("r" + std::to_string(r) + ".log")) + " 2>&1";
-  };
+/// Shell lines for ranks started by hand, as torchrun would (RANK, WORLD_SIZE, MASTER_ADDR,
+/// MASTER_PORT): rank 0 binds its store to port 0 and writes the port it got to `d`/port (as our
+/// launcher has it do), and `$PORT` is that port once `wait_port` has run, so no port is probed
+/// and reused.
+std::string rank_line(const test::TempDir& d, int r, int world, const std::string& args) {
+  // EFFORT_BLAS=keep: no kernel measurement before the rendezvous, whose timeouts are short here.
+  return "EFFORT_BLAS=keep RANK=" + std::to_string(r) + " WORLD_SIZE=" + std::to_string(world) + " LOCAL_RANK=" + std::to_string(r) +
+         " LOCAL_WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 " + (r == 0 ? "MASTER_PORT=0 EFFORT_STORE_PORT_FILE=" + (d / "port") : std::string("MASTER_PORT=$PORT")) +
+         " " + EFFORT_BINARY + " train " + args;
+}
+std::string wait_port(const test::TempDir& d) {
+  return "for i in $(seq 600); do [ -s " + (d / "port") + " ] && break; sleep 0.1; done; PORT=$(cat " + (d / "port") + "); ";
+}
+
+std::string by_hand(const test::TempDir& d, const std::string& args0, const std::string& args1, int world = 2) {
   std::string out;
-  run_command("(" + rank(1, args1) + " & p=$!; " + rank(0, args0) + "; a=$?; wait $p; b=$?; echo codes $a $b)", &out);
+  run_command("(" + rank_line(d, 0, world, args0) + " > " + (d / "r0.log") + " 2>&1 & p=$!; " + wait_port(d) + rank_line(d, 1, world, args1) + " > " +
+                  (d / "r1.log") + " 2>&1; b=$?; wait $p; a=$?; echo codes $a $b)",
+              &out);
   return out + read_file(d / "r0.log") + read_file(d / "r1.log");
 }
 
 TEST(Distributed, RanksStartedByHandWithTorchrunVariables) {
   test::TempDir d;
   std::string args = exp() + tiny(5, 5) + " --run-dir " + (d / "run");
-  std::string out = by_hand(d, args, args, free_port());
+  std::string out = by_hand(d, args, args);
   EXPECT_TRUE(contains(out, "codes 0 0")) << out;
   EXPECT_TRUE(contains(out, "[effort info rank 0] denoiser")) << "a rank not started by effort's launcher names itself\n" << out;
   EXPECT_TRUE(fs::exists(d / "run/denoiser/ckpt-00000005/model.pt"));
@@ -171,7 +181,7 @@ TEST(Distributed, RanksStartedByHandWithTorchrunVariables) {
 TEST(Distributed, ADifferentConfigOnOneRankIsRefused) {
   test::TempDir d;
   std::string args = exp() + tiny(5, 5) + " --run-dir " + (d / "run");
-  std::string out = by_hand(d, args, args + " train.vae.lr=0.005", free_port());
+  std::string out = by_hand(d, args, args + " train.vae.lr=0.005");
   EXPECT_TRUE(contains(out, "codes 2 2")) << out;
   EXPECT_TRUE(contains(out, "the resolved experiment config (with --stage and --resume) differs between ranks: rank 1 disagree")) << out;
 }
@@ -197,7 +207,7 @@ TEST(Distributed, RendezvousErrorsAreClear) {
   EXPECT_EQ(run_command("EFFORT_BLAS=keep RANK=1 WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(free_port()) + " " + EFFORT_BINARY + " train " + args, &out), 1);
   EXPECT_TRUE(contains(out, "cannot reach the rendezvous")) << out;
   // A world size that does not match the ranks started.
-  out = by_hand(d, args, args, free_port(), 3);
+  out = by_hand(d, args, args, 3);
   EXPECT_TRUE(contains(out, "only 2 of WORLD_SIZE=3 ranks joined")) << out;
   EXPECT_TRUE(contains(out, "missing: rank 2")) << out;
   // A rank outside the world, and flags out of range.
@@ -285,14 +295,10 @@ TEST(Distributed, AStoppedLauncherLeavesNoRankAndTheRunResumes) {
 TEST(Distributed, WhenRankZeroDiesTheOthersEndNamingIt) {
   test::TempDir d;
   const std::string args = exp() + tiny(5, 100000) + " train.denoiser.checkpoint_every=20 --dist-timeout 8 --run-dir " + (d / "run");
-  const std::string port = std::to_string(free_port());
-  auto line = [&](int r) {
-    return "EFFORT_BLAS=keep RANK=" + std::to_string(r) + " WORLD_SIZE=2 LOCAL_RANK=" + std::to_string(r) +
-           " LOCAL_WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + port + " " + EFFORT_BINARY + " train " + args;
-  };
   std::string out;
   auto t0 = std::chrono::steady_clock::now();
-  const std::string cmd = "(" + line(1) + " > " + (d / "r1.log") + " 2>&1 & P1=$!; " + line(0) + " > " + (d / "r0.log") + " 2>&1 & P0=$!; " +
+  const std::string cmd = "(" + rank_line(d, 0, 2, args) + " > " + (d / "r0.log") + " 2>&1 & P0=$!; " + wait_port(d) + rank_line(d, 1, 2, args) +
+                          " > " + (d / "r1.log") + " 2>&1 & P1=$!; " +
                           "for i in $(seq 900); do [ -d " + (d / "run/denoiser/ckpt-00000020") + " ] && break; sleep 0.1; done; " +
                           "kill -9 $P0; wait $P1; echo rank1 $?)";
   ASSERT_EQ(run_command(cmd, &out), 0) << out;
