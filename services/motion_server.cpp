@@ -1,5 +1,6 @@
 #include "services/motion_server.h"
 
+#include <algorithm>
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
@@ -175,9 +176,11 @@ void MotionServer::shutdown() {
   // The gRPC server keeps answering while the requests in flight finish (a minute at most): a
   // load balancer's health check sees NOT_SERVING and new generation calls get UNAVAILABLE,
   // rather than connections refused.
+  const auto deadline = std::chrono::system_clock::now() + std::chrono::seconds(60);
   if (impl_->host) impl_->host->drain(std::chrono::seconds(60));
-  // Then new calls are refused; what still runs is cancelled after a grace second.
-  if (impl_->server) impl_->server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(1));
+  // Then new calls are refused; handlers still writing their answers (or computing effort) have
+  // what is left of the minute, and at least a second, before they are cancelled.
+  if (impl_->server) impl_->server->Shutdown(std::max(deadline, std::chrono::system_clock::now() + std::chrono::seconds(1)));
   if (impl_->host) impl_->host->drain();
   // After the drain: HTTP requests in flight have had their answers (new ones got 503).
   if (impl_->http) impl_->http->stop();

@@ -55,7 +55,7 @@ void DistSettings::validate() const {
   if (store == "file" && store_file.empty() && distributed())
     throw Error(ErrorCode::kInvalidArgument, "--store-file", "store 'file' needs a path (distributed.store_file or --store-file)");
   if (store != "tcp" && store != "file") throw Error(ErrorCode::kInvalidArgument, "--store", "'" + store + "' is not tcp or file");
-  if (nnodes > 1 && master_port == 0)
+  if (nnodes > 1 && store == "tcp" && master_port == 0)
     throw Error(ErrorCode::kInvalidArgument, "--master", "training on several machines needs --master HOST:PORT (rank 0's machine)");
   if (store == "file" && nnodes > 1 && store_file.empty())
     throw Error(ErrorCode::kInvalidArgument, "--store-file", "a FileStore across machines needs a path on a shared filesystem");

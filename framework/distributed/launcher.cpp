@@ -106,6 +106,7 @@ int launch_ranks(LaunchPlan plan) {
     sigaction(SIGTERM, &old_term, nullptr);
     sigaction(SIGHUP, &old_hup, nullptr);
   };
+  std::string no_port;  // why the other ranks were never started, if they were not
   // Waits for rank 0's port; false if rank 0 ended first (the loop below reports how).
   auto wait_for_port = [&]() -> bool {
     const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(s.timeout_s);
@@ -127,6 +128,14 @@ int launch_ranks(LaunchPlan plan) {
       for (int k = 1; k < s.nproc; ++k) {
         kids[static_cast<size_t>(k)].rank = s.node_rank * s.nproc + k;
         kids[static_cast<size_t>(k)].running = false;  // never started
+      }
+      // Rank 0 alone would wait its own timeout for ranks that will never come: stop it.
+      if (!g_stop_signal) {
+        no_port = "ranks 1.." + std::to_string(s.nproc - 1) + " were not started: rank 0 gave no rendezvous port within " +
+                  std::to_string(static_cast<int>(s.timeout_s)) + " s";
+        siginfo_t info{};
+        if (!(::waitid(P_PID, static_cast<id_t>(kids[0].pid), &info, WEXITED | WNOHANG | WNOWAIT) == 0 && info.si_pid == kids[0].pid))
+          ::kill(kids[0].pid, SIGTERM);
       }
       break;
     }
@@ -250,6 +259,10 @@ int launch_ranks(LaunchPlan plan) {
   int code = 0;
   for (auto& c : kids)
     if (c.rank == first_failure) code = exit_code_of(c.status);
+  if (!no_port.empty()) {
+    notes.insert(notes.begin(), no_port);
+    if (code == 0) code = 1;
+  }
   if (first_failure < 0 && g_stop_signal) code = 128 + g_stop_signal;
   if (first_failure < 0)
     for (auto& c : kids)

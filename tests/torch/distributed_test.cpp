@@ -373,6 +373,19 @@ TEST(DistSettings, EnvironmentAndFlagsOverTheExperimentBlock) {
   EXPECT_EQ(test::error_of([&] { resolve_dist_settings(c, {{"RANK", "0"}}, {}); }), "WORLD_SIZE: RANK is set but WORLD_SIZE is not");
   EXPECT_EQ(test::error_of([&] { resolve_dist_settings(c, {}, {{"dist-timeout", "0"}}); }), "--dist-timeout: 0 s is outside the allowed range [1, 86400]");
   EXPECT_EQ(test::error_of([&] { resolve_dist_settings(c, {}, {{"node-rank", "3"}, {"nnodes", "2"}}); }), "--node-rank: 3 must be below --nnodes 2");
+  // Several machines over a shared FileStore need its path, not a --master.
+  Config plain = Config::load(exp());
+  validate_experiment(plain);
+  s = resolve_dist_settings(plain, {}, {{"nnodes", "2"}, {"node-rank", "1"}, {"store", "file"}, {"store-file", "/shared/job/store"}});
+  EXPECT_EQ(s.store_file, "/shared/job/store");
+  EXPECT_EQ(s.nnodes, 2);
+  EXPECT_NE(test::error_of([&] { resolve_dist_settings(plain, {}, {{"nnodes", "2"}, {"store", "tcp"}}); }).find("needs --master HOST:PORT"), std::string::npos);
+  // Port 0 is taken only where our launcher waits for rank 0's port file.
+  EXPECT_EQ(test::error_of([&] { resolve_dist_settings(plain, {{"RANK", "0"}, {"WORLD_SIZE", "2"}, {"MASTER_PORT", "0"}}, {}); }),
+            "MASTER_PORT: 0 is outside the allowed range [1, 65535]");
+  s = resolve_dist_settings(plain, {{"RANK", "0"}, {"WORLD_SIZE", "2"}, {"MASTER_PORT", "0"}, {"EFFORT_STORE_PORT_FILE", "/tmp/p"}}, {});
+  EXPECT_EQ(s.master_port, 0);
+  EXPECT_EQ(s.store_port_file, "/tmp/p");
   Config bad = Config::load(exp());
   bad.apply_override("distributed.store=udp");
   EXPECT_THROW(validate_experiment(bad), Error);
