@@ -11,14 +11,14 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "effort/v1/motion.grpc.pb.h"
 #include "framework/core/log.h"
-#include "framework/core/malloc_tuning.h"
-#include "framework/train/tensor_block_cache.h"
+#include "bench/bench_main.h"
 #include "services/motion_server.h"
 
 using namespace effort;
@@ -80,20 +80,9 @@ Result load(int port, int clients, int requests, int steps, int frames) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  keep_tensor_memory_in_process();
-  install_tensor_block_cache();
-  std::setvbuf(stdout, nullptr, _IOLBF, 0);
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: serve_bench RUN_DIR [--steps 50] [--frames 120] [--rounds 1]\n");
-    return 2;
-  }
-  int steps = 50, frames = 120, rounds = 1;
-  for (int i = 2; i + 1 < argc; i += 2) {
-    std::string f = argv[i];
-    if (f == "--steps") steps = std::atoi(argv[i + 1]);
-    else if (f == "--frames") frames = std::atoi(argv[i + 1]);
-    else if (f == "--rounds") rounds = std::atoi(argv[i + 1]);
-  }
+  std::map<std::string, int> flags{{"steps", 50}, {"frames", 120}, {"rounds", 1}};
+  if (!bench::start(argc, argv, "serve_bench RUN_DIR [--steps 50] [--frames 120] [--rounds 1]", flags)) return 2;
+  const int steps = flags["steps"], frames = flags["frames"], rounds = flags["rounds"];
   torch::set_num_threads(static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
   log::set_level(log::Level::kWarn);
   const char* core = std::getenv("OPENBLAS_CORETYPE");

@@ -23,8 +23,7 @@
 
 #include "effort/v1/motion.grpc.pb.h"
 #include "framework/core/log.h"
-#include "framework/core/malloc_tuning.h"
-#include "framework/train/tensor_block_cache.h"
+#include "bench/bench_main.h"
 #include "services/motion_server.h"
 
 using namespace effort;
@@ -145,22 +144,9 @@ void http_request(httplib::Client& cli, int i, Kind k, int steps, int frames, Ta
 }  // namespace
 
 int main(int argc, char** argv) {
-  keep_tensor_memory_in_process();
-  install_tensor_block_cache();
-  std::setvbuf(stdout, nullptr, _IOLBF, 0);
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: serve_soak RUN_DIR [--clients 16] [--requests 1000] [--steps 2] [--frames 24]\n");
-    return 2;
-  }
-  int clients = 16, requests = 1000, steps = 2, frames = 24;
-  for (int i = 2; i + 1 < argc; i += 2) {
-    const std::string f = argv[i];
-    const int v = std::atoi(argv[i + 1]);
-    if (f == "--clients") clients = v;
-    else if (f == "--requests") requests = v;
-    else if (f == "--steps") steps = v;
-    else if (f == "--frames") frames = v;
-  }
+  std::map<std::string, int> flags{{"clients", 16}, {"requests", 1000}, {"steps", 2}, {"frames", 24}};
+  if (!bench::start(argc, argv, "serve_soak RUN_DIR [--clients 16] [--requests 1000] [--steps 2] [--frames 24]", flags)) return 2;
+  const int clients = flags["clients"], requests = flags["requests"], steps = flags["steps"], frames = flags["frames"];
   torch::set_num_threads(static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
   log::set_level(log::Level::kWarn);
   const char* core = std::getenv("OPENBLAS_CORETYPE");

@@ -285,6 +285,8 @@ void Config::apply_override(const std::string& assignment, const Source& source)
   YAML::Node value;
   try {
     value = YAML::Load(text);
+    size_t nodes = 0;
+    check_yaml_size(value, source.str(), 0, nodes);  // the same bound as a file's
   } catch (const YAML::Exception& e) {
     throw Error(ErrorCode::kConfig, source.str(), "override '" + assignment + "': value is not valid YAML: " + e.msg);
   }

@@ -52,6 +52,13 @@ void emit(int fd, int rank, std::string& buf, bool flush_all) {
   }
 }
 
+/// Whether a child has ended, asked without reaping it: the launcher's loop collects and reports
+/// its end.
+bool ended(pid_t pid) {
+  siginfo_t info{};
+  return ::waitid(P_PID, static_cast<id_t>(pid), &info, WEXITED | WNOHANG | WNOWAIT) == 0 && info.si_pid == pid;
+}
+
 }  // namespace
 
 int launch_ranks(LaunchPlan plan) {
@@ -116,9 +123,7 @@ int launch_ranks(LaunchPlan plan) {
         s.master_port = std::atoi(read_file(s.store_port_file).c_str());
         return s.master_port > 0;
       }
-      // Ended already? Asked without reaping it: the loop below collects and reports its end.
-      siginfo_t info{};
-      if (::waitid(P_PID, static_cast<id_t>(kids[0].pid), &info, WEXITED | WNOHANG | WNOWAIT) == 0 && info.si_pid == kids[0].pid) return false;
+      if (ended(kids[0].pid)) return false;
       ::usleep(20 * 1000);
     }
     return false;
@@ -133,9 +138,7 @@ int launch_ranks(LaunchPlan plan) {
       if (!g_stop_signal) {
         no_port = "ranks 1.." + std::to_string(s.nproc - 1) + " were not started: rank 0 gave no rendezvous port within " +
                   std::to_string(static_cast<int>(s.timeout_s)) + " s";
-        siginfo_t info{};
-        if (!(::waitid(P_PID, static_cast<id_t>(kids[0].pid), &info, WEXITED | WNOHANG | WNOWAIT) == 0 && info.si_pid == kids[0].pid))
-          ::kill(kids[0].pid, SIGTERM);
+        if (!ended(kids[0].pid)) ::kill(kids[0].pid, SIGTERM);
       }
       break;
     }
