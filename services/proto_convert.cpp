@@ -24,19 +24,42 @@ EffortRequest request_from_proto(const v1::GenerateRequest& r) {
   for (const auto& [name, t] : sorted) {
     RegionTarget target;
     if (t.has_absolute()) {
-      // proto3 cannot tell an absolute 0 from an unset one: 0 means unset, and a region is held
-      // still with scale 0.
-      if (t.absolute().peak() != 0) target.peak = t.absolute().peak();
-      if (t.absolute().collective() != 0) target.collective = t.absolute().collective();
+      if (t.absolute().has_peak()) target.peak = t.absolute().peak();
+      if (t.absolute().has_collective()) target.collective = t.absolute().collective();
       if (!target.peak && !target.collective)
-        throw Error(ErrorCode::kInvalidArgument, "regions[" + name + "].absolute",
-                    "gives neither peak nor collective (0 means unset; hold a region still with scale 0)");
+        throw Error(ErrorCode::kInvalidArgument, "regions[" + name + "].absolute", "gives neither peak nor collective");
     } else if (t.target_case() == v1::RegionTarget::kScale) {
       target.scale = t.scale();
     }
     q.regions.push_back({name, target});
   }
   return q;
+}
+
+v1::GenerateRequest request_to_proto(const EffortRequest& q) {
+  v1::GenerateRequest r;
+  r.set_prompt(q.prompt);
+  r.set_frames(q.frames);
+  r.set_seed(q.seed);
+  r.set_steps(q.steps);
+  if (q.guidance) r.set_guidance(static_cast<float>(*q.guidance));
+  if (q.effort_guidance) r.set_effort_guidance(static_cast<float>(*q.effort_guidance));
+  if (q.effort_term) r.set_effort_term(static_cast<float>(*q.effort_term));
+  if (q.scale) r.set_scale(static_cast<float>(*q.scale));
+  r.set_allow_extrapolation(q.allow_extrapolation);
+  // A map holds one target per region: the last one given wins, as resolve_request has it.
+  for (const auto& [name, t] : q.regions) {
+    v1::RegionTarget& target = (*r.mutable_regions())[name];
+    target.Clear();
+    if (t.scale && (t.peak || t.collective))
+      throw Error(ErrorCode::kInvalidArgument, "regions[" + name + "]", "give a scale or absolute values, not both");
+    if (t.scale) target.set_scale(static_cast<float>(*t.scale));
+    if (!t.peak && !t.collective) continue;
+    target.mutable_absolute()->set_region(name);
+    if (t.peak) target.mutable_absolute()->set_peak(static_cast<float>(*t.peak));
+    if (t.collective) target.mutable_absolute()->set_collective(static_cast<float>(*t.collective));
+  }
+  return r;
 }
 
 Joints joints_from_proto(const v1::Motion& m, int max_frames, double* fps) {

@@ -13,6 +13,9 @@ namespace effort {
 
 /// The request as the framework's validator takes it (ranges are checked there).
 EffortRequest request_from_proto(const v1::GenerateRequest& r);
+/// The message a client sends for `q` (a region given twice: the later target, as the validator
+/// takes it); request_from_proto(request_to_proto(q)) is q up to float precision.
+v1::GenerateRequest request_to_proto(const EffortRequest& q);
 /// Joints of a Motion: 22 joints, frames * 22 * 3 finite positions, frames within [2, max_frames].
 Joints joints_from_proto(const v1::Motion& m, int max_frames, double* fps);
 void joints_to_proto(const Joints& j, double fps, v1::Motion* m);

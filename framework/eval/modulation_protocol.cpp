@@ -1,8 +1,30 @@
 #include "framework/eval/modulation_protocol.h"
 
+#include <algorithm>
+
 #include "framework/eval/sampling_protocol.h"
 
 namespace effort {
+
+EffortRequest modulation_request(const Scenario& scenario, const ProtocolOptions& o, int seed, const EffortNormaliser& norm,
+                                 const RequestLimits& lim) {
+  EffortRequest q = protocol_request(scenario.prompt, o, seed);
+  // A scenario states relative (peak, collective) per region, each metric on its own: a metric
+  // off typical is named as the absolute value it means at the protocol's length, so that the
+  // one rule of resolve_request decides what the effort term steers (a metric at 1 is not named
+  // and is held at what the caption gives; a metric at 0 is left to the model).
+  const int frames = (o.frames + lim.frame_multiple - 1) / lim.frame_multiple * lim.frame_multiple;  // the length generated
+  const double steps = std::max(1, frames - 1);
+  for (size_t g = 0; g < scenario.relative.size() && g < norm.regions.size(); ++g) {
+    const auto [peak, collective] = scenario.relative[g];
+    if (peak == 1.0 && collective == 1.0) continue;
+    RegionTarget t;
+    if (peak != 1.0) t.peak = peak * norm.peak[g];
+    if (collective != 1.0) t.collective = collective * (norm.collective_per_frame[g] * steps);
+    q.regions.push_back({norm.regions[g], t});
+  }
+  return q;
+}
 
 Modulation run_modulation(RunSampler& sampler, const ProtocolOptions& o) {
   const EffortNormaliser& norm = sampler.normaliser();
@@ -11,18 +33,7 @@ Modulation run_modulation(RunSampler& sampler, const ProtocolOptions& o) {
   std::vector<size_t> owner;
   for (size_t k = 0; k < scenarios.size(); ++k)
     for (int seed = 0; seed < o.seeds; ++seed) {
-      SampleRequest r = resolve_request(protocol_request(scenarios[k].prompt, o, seed), sampler.limits(), norm);
-      // The scenario's relative (peak, collective) per region is the model's effort input itself.
-      for (size_t g = 0; g < scenarios[k].relative.size(); ++g) {
-        r.effort[2 * g] = static_cast<float>(scenarios[k].relative[g].first);
-        r.effort[2 * g + 1] = static_cast<float>(scenarios[k].relative[g].second);
-        // Under the effort term a scenario names what it moves off typical, except a region held
-        // at 0, which the term leaves to the model (framework/motion/effort_request.h); the rest
-        // is held at what the caption gives.
-        r.steered[2 * g] = scenarios[k].relative[g].first != 1.0 && scenarios[k].relative[g].first > 0;
-        r.steered[2 * g + 1] = scenarios[k].relative[g].second != 1.0 && scenarios[k].relative[g].second > 0;
-      }
-      requests.push_back(r);
+      requests.push_back(resolve_request(modulation_request(scenarios[k], o, seed, norm, sampler.limits()), sampler.limits(), norm));
       owner.push_back(k);
     }
   std::vector<std::vector<EffortTable>> samples(scenarios.size());

@@ -71,7 +71,9 @@ struct SampleRequest {
   double effort_guidance = 0;  // w_e of guided_velocity (framework/diffusion/ddim_sampler.h)
   double effort_term = 0;      // weight of the differentiable effort term (framework/sampling/effort_term.h)
   /// [G * 2] the metrics the request names (a region's scale sets both, an absolute value its
-  /// own): the effort term steers only these. The global scale names none, because "typical" is
+  /// own): the effort term steers only these. This is the one steering rule: every front end
+  /// (CLI flags, gRPC, HTTP, the studio's moved sliders) and every protocol states what it asks as
+  /// an EffortRequest and lets resolve_request set this; nothing overwrites it afterwards. The global scale names none, because "typical" is
   /// the training data's typical, which a caption's own motion need not be (a wave's legs). A
   /// target of 0 is left to the model too: steering a metric toward 0 only adds jitter (the
   /// modulation protocol's S1: a stilled arm's peak x3.6 with it).

@@ -171,6 +171,20 @@ try {
   await scrubTo(20);
   await page.screenshot({ path: join(artifacts, 'studio-compare.png') });
 
+  // The one steering rule (framework/motion/effort_request.h): a slider moved back to 1 names its
+  // region at scale 1, as `--region right_upper=1` does; the untouched ones stay unnamed.
+  await page.getByTestId('reset').click();
+  await setRange('effort-right_upper', 1.5);
+  await setRange('effort-right_upper', 1);
+  await page.getByTestId('slot').selectOption('A');
+  await page.getByTestId('generate').click();
+  await page.waitForFunction(() => /^A: 40 frames/.test(document.querySelector('[data-testid=status]').textContent), null, { timeout: 60000 });
+  // Each row's first two cells that say how they were asked are A's requested peak and collective.
+  const namedAt1 = await page.locator('[data-testid=measured] tbody tr').evaluateAll((trs) => trs.flatMap((tr) =>
+    [...tr.querySelectorAll('td[data-asked]')].slice(0, 2).map((td) => `${tr.dataset.region}:${td.dataset.asked}`)));
+  check('a slider moved back to 1 names its region at scale 1', namedAt1.filter((a) => a === 'right_upper:scale').length === 2 &&
+        namedAt1.filter((a) => a.endsWith(':scale')).length === 2, namedAt1.join(','));
+
   // A local .npy opens in the chosen slot, with its measured effort.
   await page.getByTestId('slot').selectOption('B');
   await page.getByTestId('load-npy').setInputFiles(saved);

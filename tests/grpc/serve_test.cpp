@@ -192,7 +192,7 @@ TEST(Serve, EveryBadInputClassHasItsStatusAndTheServerGoesOn) {
   (*r.mutable_regions())["root"].mutable_absolute()->set_peak(INFINITY);
   EXPECT_EQ(code_of(r), grpc::StatusCode::INVALID_ARGUMENT);
   r = request("a person walks", 40, 1);
-  (*r.mutable_regions())["root"].mutable_absolute();  // neither metric: 0 reads as unset
+  (*r.mutable_regions())["root"].mutable_absolute();  // neither metric set
   EXPECT_EQ(code_of(r, &msg), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_TRUE(contains(msg, "regions[root].absolute: gives neither peak nor collective")) << msg;
   r = request(std::string(1001, 'a'), 40, 1);

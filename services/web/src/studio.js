@@ -46,7 +46,14 @@ function regionRow(name, index) {
     <td><input type="number" step="0.001" min="0" placeholder="peak" data-testid="peak-${name}" id="peak-${name}" aria-label="${name} absolute peak"></td>
     <td><input type="number" step="0.1" min="0" placeholder="coll." data-testid="collective-${name}" id="collective-${name}" aria-label="${name} absolute collective"></td>`;
   const slider = tr.querySelector('input[type=range]');
-  slider.addEventListener('input', () => { $('value-' + name).textContent = Number(slider.value).toFixed(2); });
+  // A slider the user has moved names its region, at 1 too (steered to its typical effort under
+  // the effort term, as `effort sample --region NAME=1` is); one never moved is not named (held at
+  // the reference motion under the term). Reset un-names every slider.
+  slider.addEventListener('input', () => {
+    $('value-' + name).textContent = Number(slider.value).toFixed(2);
+    slider.dataset.named = '1';
+    $('value-' + name).title = 'named: this region is asked for this scale';
+  });
   const still = tr.querySelector('input[type=checkbox]');
   still.addEventListener('change', () => { slider.disabled = still.checked; });
   return tr;
@@ -71,6 +78,8 @@ function setAllScales(v) {
     $('value-' + r).textContent = Number(v).toFixed(2);
     $('still-' + r).checked = false;
     $('effort-' + r).disabled = false;
+    delete $('effort-' + r).dataset.named;
+    $('value-' + r).title = '';
     $('peak-' + r).value = '';
     $('collective-' + r).value = '';
   }
@@ -88,8 +97,13 @@ function request() {
   for (const r of state.info.regions) {
     const peak = $('peak-' + r).value, coll = $('collective-' + r).value;
     if ($('still-' + r).checked) q.regions[r] = { scale: 0 };
-    else if (peak !== '' || coll !== '') q.regions[r] = { absolute: { peak: Number(peak || 0), collective: Number(coll || 0) } };
-    else if (Number($('effort-' + r).value) !== 1) q.regions[r] = { scale: Number($('effort-' + r).value) };
+    else if (peak !== '' || coll !== '') {
+      // A field left empty is not sent: it keeps the overall scale, and an explicit 0 holds that metric still.
+      const absolute = {};
+      if (peak !== '') absolute.peak = Number(peak);
+      if (coll !== '') absolute.collective = Number(coll);
+      q.regions[r] = { absolute };
+    } else if ($('effort-' + r).dataset.named || Number($('effort-' + r).value) !== 1) q.regions[r] = { scale: Number($('effort-' + r).value) };
   }
   return q;
 }

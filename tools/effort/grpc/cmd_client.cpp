@@ -14,7 +14,7 @@
 #include "framework/motion/skeleton.h"
 #include "services/proto_convert.h"
 #include "tools/effort/command.h"
-#include "tools/effort/region_flags.h"
+#include "tools/effort/request_flags.h"
 
 namespace effort::cli {
 namespace {
@@ -51,32 +51,8 @@ void check(const grpc::Status& st, const Args& args) {
 }
 
 int run_generate(const std::vector<std::string>& argv) {
-  Args args(argv, with_connection({"prompt", "frames", "seed", "steps", "guidance", "effort-guidance", "effort-term", "scale", "region", "out", "bvh", "gif"}),
-            {"allow-extrapolation"}, "client generate");
-  v1::GenerateRequest req;
-  req.set_prompt(args.require("prompt"));
-  req.set_frames(static_cast<int>(parse_long(args.get("frames", "0"), "--frames")));
-  req.set_seed(static_cast<uint64_t>(parse_long(args.get("seed", "0"), "--seed")));
-  req.set_steps(static_cast<int>(parse_long(args.get("steps", "0"), "--steps")));
-  if (args.has("guidance")) req.set_guidance(static_cast<float>(parse_double(args.get("guidance"), "--guidance")));
-  if (args.has("effort-guidance")) req.set_effort_guidance(static_cast<float>(parse_double(args.get("effort-guidance"), "--effort-guidance")));
-  if (args.has("effort-term")) req.set_effort_term(static_cast<float>(parse_double(args.get("effort-term"), "--effort-term")));
-  if (args.has("scale")) req.set_scale(static_cast<float>(parse_double(args.get("scale"), "--scale")));
-  req.set_allow_extrapolation(args.has("allow-extrapolation"));
-  for (const auto& spec : args.all("region")) {
-    auto [name, t] = parse_region(spec);
-    v1::RegionTarget& target = (*req.mutable_regions())[name];
-    if (t.scale) {
-      target.set_scale(static_cast<float>(*t.scale));
-    } else {
-      if ((t.peak && *t.peak == 0) || (t.collective && *t.collective == 0))
-        throw Error(ErrorCode::kInvalidArgument, "--region " + name,
-                    "an absolute 0 reads as unset over gRPC; hold the region still with " + name + "=0");
-      target.mutable_absolute()->set_region(name);
-      if (t.peak) target.mutable_absolute()->set_peak(static_cast<float>(*t.peak));
-      if (t.collective) target.mutable_absolute()->set_collective(static_cast<float>(*t.collective));
-    }
-  }
+  Args args(argv, with_request_flags(with_connection({"out", "bvh", "gif"})), request_switches(), "client generate");
+  const v1::GenerateRequest req = request_to_proto(request_from_args(args));
   const std::string out = args.require("out");
   auto stub = connect(args);
   grpc::ClientContext ctx;
@@ -144,9 +120,9 @@ int run_effort(const std::vector<std::string>& argv) {
 
 }  // namespace
 EFFORT_COMMAND("client generate", "generate a motion on an `effort serve` server (progress, then the motion and its measured effort)",
-               "effort client generate --target HOST:PORT --prompt TEXT [--frames 120] [--seed 0] [--steps N] [--guidance W] [--effort-guidance W] [--effort-term W]\n"
-               "       [--scale S] [--region R=0|S|peak:P,collective:C ...] [--allow-extrapolation] --out J.npy [--bvh M.bvh] [--gif M.gif]\n"
-               "       [--token-file F] [--tls-ca F] [--timeout S]",
+               std::string("effort client generate --target HOST:PORT ") + kRequestUsage +
+                   "\n       --out J.npy [--bvh M.bvh] [--gif M.gif] [--token-file F] [--tls-ca F] [--timeout S]\n\n"
+                   "  The same request flags as `effort sample`; unset numbers take the served run's.",
                run_generate);
 EFFORT_COMMAND("client info", "the served model: regions, typical effort, limits",
                "effort client info --target HOST:PORT [--token-file F] [--tls-ca F] [--timeout S]", run_info);

@@ -1,4 +1,4 @@
-#include "tools/effort/region_flags.h"
+#include "tools/effort/request_flags.h"
 
 #include <cstdio>
 
@@ -6,6 +6,43 @@
 #include "framework/core/strings.h"
 
 namespace effort::cli {
+
+const std::set<std::string>& request_value_flags() {
+  static const std::set<std::string> f{"prompt", "frames", "seed", "steps", "guidance", "effort-guidance", "effort-term", "scale", "region"};
+  return f;
+}
+
+const std::set<std::string>& request_switches() {
+  static const std::set<std::string> f{"allow-extrapolation"};
+  return f;
+}
+
+std::set<std::string> with_request_flags(std::set<std::string> base) {
+  base.insert(request_value_flags().begin(), request_value_flags().end());
+  return base;
+}
+
+namespace {
+std::optional<double> optional_number(const Args& args, const std::string& name) {
+  if (!args.has(name)) return std::nullopt;
+  return parse_double(args.get(name), "--" + name);
+}
+}  // namespace
+
+EffortRequest request_from_args(const Args& args) {
+  EffortRequest q;
+  q.prompt = args.require("prompt");
+  q.frames = static_cast<int>(parse_long(args.get("frames", "0"), "--frames"));
+  q.seed = static_cast<uint64_t>(parse_long(args.get("seed", "0"), "--seed"));
+  q.steps = static_cast<int>(parse_long(args.get("steps", "0"), "--steps"));
+  q.guidance = optional_number(args, "guidance");
+  q.effort_guidance = optional_number(args, "effort-guidance");
+  q.effort_term = optional_number(args, "effort-term");
+  q.scale = optional_number(args, "scale");
+  for (const auto& spec : args.all("region")) q.regions.push_back(parse_region(spec));
+  q.allow_extrapolation = args.has("allow-extrapolation");
+  return q;
+}
 
 /// "--region NAME=0", "NAME=1.3" (a scale) or "NAME=peak:0.03,collective:2.5" (absolute): the
 /// CLI's spelling of a RegionTarget; what the values may be is resolve_request's business.
