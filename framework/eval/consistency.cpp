@@ -7,6 +7,7 @@
 
 #include "framework/core/error.h"
 #include "framework/core/strings.h"
+#include "framework/eval/protocol_registry.h"
 #include "framework/motion/npy.h"
 
 namespace effort {
@@ -155,5 +156,21 @@ std::string Consistency::to_json() const {
   os << "]}";
   return os.str();
 }
+
+namespace {
+using Cells = std::vector<std::vector<std::string>>;
+EFFORT_PROTOCOL((ProtocolInfo{
+    "consistency",
+    true, {"prompts"},
+    {ReportColumns{"control", 20, {"struct. peak %", "struct. coll. %", "Weight %", "Flow %", "Time %"},
+                   [](const YAML::Node& c) {
+                     return Cells{{report_number(c, {"structural", "peak_pct"}, 1), report_number(c, {"structural", "collective_pct"}, 1),
+                                   report_number(c, {"laban", "weight_pct"}, 1), report_number(c, {"laban", "flow_pct"}, 1),
+                                   report_number(c, {"laban", "time_pct"}, 1)}};
+                   }},
+     ReportColumns{"selectivity", 10, {"all-sample peak %", "all-sample coll. %"}, [](const YAML::Node& c) {
+                     return Cells{{report_number(c, {"structural", "peak_pct_all"}, 1), report_number(c, {"structural", "collective_pct_all"}, 1)}};
+                   }}}}));
+}  // namespace
 
 }  // namespace effort

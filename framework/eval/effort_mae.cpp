@@ -5,6 +5,7 @@
 
 #include "framework/core/error.h"
 #include "framework/core/strings.h"
+#include "framework/eval/protocol_registry.h"
 
 namespace effort {
 
@@ -67,5 +68,18 @@ std::string EffortMae::to_json() const {
      << ",\"requested\":" << requested_plausibility.to_json() << ",\"typical\":" << typical_plausibility.to_json() << "}}";
   return os.str();
 }
+
+namespace {
+using Cells = std::vector<std::vector<std::string>>;
+EFFORT_PROTOCOL((ProtocolInfo{
+    "effort-mae", true, {"limit"},
+    {ReportColumns{"control", 10, {"MAE peak", "MAE coll."}, [](const YAML::Node& m) {
+       auto mae = [&](const char* metric, int digits) {
+         const std::string asked = report_number(m, {"requested", metric}, digits);
+         return asked == "-" ? asked : asked + " (" + report_number(m, {"typical", metric}, digits) + ")";
+       };
+       return Cells{{mae("peak", 4), mae("collective", 3)}};
+     }}}}));
+}  // namespace
 
 }  // namespace effort

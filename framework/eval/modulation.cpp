@@ -6,6 +6,7 @@
 
 #include "framework/core/error.h"
 #include "framework/core/strings.h"
+#include "framework/eval/protocol_registry.h"
 
 namespace effort {
 namespace {
@@ -190,5 +191,16 @@ std::string Modulation::to_text() const {
   os << passed() << " of " << judged() << " scenarios pass\n";
   return os.str();
 }
+
+namespace {
+using Cells = std::vector<std::vector<std::string>>;
+EFFORT_PROTOCOL((ProtocolInfo{
+    "modulation", true, {},
+    {ReportColumns{"selectivity", 30, {"modulation"}, [](const YAML::Node& m) {
+       std::string mod = "-";
+       if (m.IsMap() && m["passed"] && m["judged"]) mod = m["passed"].as<std::string>() + " of " + m["judged"].as<std::string>() + " pass";
+       return Cells{{mod}};
+     }}}}));
+}  // namespace
 
 }  // namespace effort

@@ -5,6 +5,7 @@
 
 #include "framework/core/error.h"
 #include "framework/core/strings.h"
+#include "framework/eval/protocol_registry.h"
 
 namespace effort {
 
@@ -168,5 +169,29 @@ std::string Selectivity::to_json() const {
   os << "\n]}";
   return os.str();
 }
+
+namespace {
+using Cells = std::vector<std::vector<std::string>>;
+std::string estimate(const YAML::Node& s, const char* key, int digits) {
+  const std::string v = report_number(s, {"summary", "elasticity", key, "value"}, digits);
+  return v == "-" ? v : v + " [" + report_number(s, {"summary", "elasticity", key, "lo"}, digits) + ", " +
+                            report_number(s, {"summary", "elasticity", key, "hi"}, digits) + "]";
+}
+EFFORT_PROTOCOL((ProtocolInfo{
+    "selectivity",
+    true, {"prompts"},
+    {ReportColumns{"selectivity", 20,
+                   {"target rho peak", "leakage peak", "target rho coll.", "leakage coll.", "uncarried leak. peak", "gain peak", "selective peak %"},
+                   [](const YAML::Node& s) {
+                     return Cells{{report_number(s, {"summary", "target_peak_rho"}, 3), report_number(s, {"summary", "leakage_peak"}, 3),
+                                   report_number(s, {"summary", "target_collective_rho"}, 3), report_number(s, {"summary", "leakage_collective"}, 3),
+                                   report_number(s, {"summary", "leakage_uncarried_peak"}, 3), report_number(s, {"summary", "gain_peak"}, 2),
+                                   report_number(s, {"summary", "controlled_peak_pct"}, 1)}};
+                   }},
+     ReportColumns{"elasticity", 10, {"target slope peak", "target slope coll.", "leakage peak", "leakage coll."}, [](const YAML::Node& s) {
+                     return Cells{{estimate(s, "target_peak", 3), estimate(s, "target_collective", 3), estimate(s, "leakage_peak", 3),
+                                   estimate(s, "leakage_collective", 3)}};
+                   }}}}));
+}  // namespace
 
 }  // namespace effort

@@ -4,6 +4,7 @@
 
 #include "framework/core/error.h"
 #include "framework/data/prepare.h"
+#include "framework/eval/protocol_registry.h"
 #include "framework/motion/bvh.h"
 #include "framework/motion/effort_metrics.h"
 #include "framework/motion/humanml3d.h"
@@ -70,5 +71,8 @@ Selectivity real_motion_selectivity(const std::vector<ClipFile>& clips, const Se
   s.has_plausibility = !plausibility.empty();
   return s;
 }
+
+EFFORT_PROTOCOL((ProtocolInfo{"selectivity-reference",
+                              false, {}, {}}));
 
 }  // namespace effort

@@ -9,6 +9,7 @@
 #include "framework/core/error.h"
 #include "framework/core/strings.h"
 #include "framework/data/captions.h"
+#include "framework/eval/protocol_registry.h"
 
 namespace effort {
 
@@ -216,5 +217,27 @@ std::string StandardEval::to_text() const {
   }
   return os.str();
 }
+
+namespace {
+using Cells = std::vector<std::vector<std::string>>;
+EFFORT_PROTOCOL((ProtocolInfo{
+    "standard",
+    true, {"evaluator", "limit"},
+    {ReportColumns{"quality", 10,
+                   {"motions", "FID", "top-3", "MM-Dist", "Diversity", "MultiModality", "skating", "jerk", "MAE peak", "MAE coll."},
+                   [](const YAML::Node& st) {
+                     if (!st.IsMap() || !st["rows"] || !st["rows"].IsSequence()) return Cells{std::vector<std::string>(10, "-")};
+                     Cells out;
+                     for (const auto& row : st["rows"]) {
+                       const std::string fid = report_number(row, {"fid", "mean"}, 3);
+                       out.push_back({row["name"].as<std::string>(""), fid == "-" ? fid : fid + " +- " + report_number(row, {"fid", "half"}, 3),
+                                      report_number(row, {"top3", "mean"}, 3), report_number(row, {"mm_dist", "mean"}, 3),
+                                      report_number(row, {"diversity", "mean"}, 3), report_number(row, {"multimodality", "mean"}, 3),
+                                      report_number(row, {"plausibility", "foot_skate", "mean"}, 4), report_number(row, {"plausibility", "jerk", "mean"}, 1),
+                                      report_number(row, {"effort_mae", "peak", "mean"}, 4), report_number(row, {"effort_mae", "collective", "mean"}, 3)});
+                     }
+                     return out;
+                   }}}}));
+}  // namespace
 
 }  // namespace effort

@@ -5,10 +5,13 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <set>
+#include <sstream>
 
 #include "framework/core/error.h"
 #include "framework/eval/effort_mae.h"
 #include "framework/eval/modulation.h"
+#include "framework/eval/protocol_registry.h"
 #include "framework/eval/report.h"
 #include "framework/eval/selectivity.h"
 #include "tests/test_support.h"
@@ -207,6 +210,29 @@ TEST(SweepReport, TabulatesEveryPointAndNamesBadFiles) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("selectivity.json"), std::string::npos) << e.what();
   }
+}
+
+// The protocols registry and the CLI's `eval NAME` commands are one list: a protocol without its
+// command, or a command the sweep and the report do not know, fails here.
+TEST(ProtocolRegistry, EveryProtocolIsAnEvalCommandAndBack) {
+  std::string out;
+  ASSERT_EQ(test::run_cli("help", &out), 0) << out;
+  std::set<std::string> commands, registered;
+  std::istringstream in(out);
+  std::string word, name;
+  for (std::string line; std::getline(in, line);) {
+    std::istringstream row(line);
+    if (row >> word >> name && word == "eval" && name != "report") commands.insert(name);
+  }
+  for (const ProtocolInfo* p : protocols::all()) registered.insert(p->name);
+  EXPECT_EQ(commands, registered);
+  EXPECT_EQ(registered.size(), 6u);
+  EXPECT_FALSE(protocols::get("selectivity-reference", "t").per_run);
+  EXPECT_TRUE(protocols::get("standard", "t").sweep_flags.count("evaluator"));
+  const std::string why = test::error_of([] { protocols::get("selectivty", "--eval"); });
+  EXPECT_NE(why.find("--eval: 'selectivty' is not an evaluation protocol, did you mean 'selectivity'?"), std::string::npos) << why;
+  // Every protocol that runs per point has columns in the report.
+  for (const ProtocolInfo* p : protocols::all()) EXPECT_EQ(p->per_run, !p->report.empty()) << p->name;
 }
 
 }  // namespace

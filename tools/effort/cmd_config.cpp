@@ -6,6 +6,7 @@
 #include "framework/core/error.h"
 #include "framework/core/strings.h"
 #include "framework/core/subprocess.h"
+#include "framework/eval/protocol_registry.h"
 #include "framework/sweep/sweep.h"
 #include "framework/sweep/sweep_runner.h"
 #include "tools/effort/command.h"
@@ -51,13 +52,9 @@ int run_sweep(const std::vector<std::string>& argv) {
     for (const auto& n : split(list, ',')) {
       std::string proto = trim(n);
       if (proto.empty()) continue;
-      if (proto == "report" || !commands().count("eval " + proto)) {
-        std::vector<std::string> known;
-        for (const auto& [k, cmd] : commands())
-          if (starts_with(k, "eval ") && k != "eval report") known.push_back(k.substr(5));
-        throw Error(ErrorCode::kInvalidArgument, "--eval", "'" + proto + "' is not an evaluation protocol" + did_you_mean(proto, known) +
-                                                                " (protocols: " + join(known, ", ") + ")");
-      }
+      const ProtocolInfo& info = protocols::get(proto, "--eval");
+      if (!info.per_run)
+        throw Error(ErrorCode::kInvalidArgument, "--eval", "'" + proto + "' needs no trained run, so it is not run per point: run `effort eval " + proto + "` once");
       o.evals.push_back(proto);
     }
   std::vector<std::string> common;
@@ -65,15 +62,14 @@ int run_sweep(const std::vector<std::string>& argv) {
   if (args.has("eval-steps")) common.insert(common.end(), {"--steps", std::to_string(args.integer("eval-steps", 50, 1, 1000))});
   for (const auto& proto : o.evals) {
     std::vector<std::string> a = common;
-    // Only the protocols whose usage names --prompts take a prompts file (modulation and
-    // effort-mae bring their own prompts), and only effort-mae takes --limit.
-    const std::string& usage = commands().at("eval " + proto).usage;
-    if (args.has("eval-prompts") && usage.find("--prompts") != std::string::npos) a.insert(a.end(), {"--prompts", args.get("eval-prompts")});
-    if (args.has("eval-limit") && usage.find("--limit") != std::string::npos)
-      a.insert(a.end(), {"--limit", std::to_string(args.integer("eval-limit", 0, 0, 1000000))});
+    // Each protocol takes the forwarded flags it registered (framework/eval/protocol_registry.h):
+    // modulation and effort-mae bring their own prompts, and only some take --limit.
+    const std::set<std::string>& takes = protocols::get(proto, "--eval").sweep_flags;
+    if (args.has("eval-prompts") && takes.count("prompts")) a.insert(a.end(), {"--prompts", args.get("eval-prompts")});
+    if (args.has("eval-limit") && takes.count("limit")) a.insert(a.end(), {"--limit", std::to_string(args.integer("eval-limit", 0, 0, 1000000))});
     // A protocol that scores with the text-motion evaluator is refused here without one, not
     // after every point has trained.
-    if (usage.find("--evaluator") != std::string::npos) {
+    if (takes.count("evaluator")) {
       if (!args.has("eval-evaluator"))
         throw Error(ErrorCode::kInvalidArgument, "--eval", "'" + proto + "' needs a trained evaluator: add --eval-evaluator DIR (`effort train-evaluator`)");
       a.insert(a.end(), {"--evaluator", args.get("eval-evaluator")});
