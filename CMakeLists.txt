@@ -38,8 +38,11 @@ set(EFFORT_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Folder with th
 
 include_directories(${CMAKE_SOURCE_DIR})
 
-# The gRPC service (services/, proto/); the framework and the CLI build without it.
-option(EFFORT_WITH_GRPC "Build the gRPC motion service and client" ON)
+# What to build: the framework and the CLI always; each of these can be turned off.
+option(EFFORT_WITH_GRPC "Build the gRPC motion service and client (services/, proto/)" ON)
+option(EFFORT_WITH_WEB "Bundle the web studio page the HTTP front end serves (needs node and npm ci; with EFFORT_WITH_GRPC)" ON)
+option(EFFORT_BUILD_TESTS "Build the GoogleTest suites and register them with CTest" ON)
+option(EFFORT_BUILD_BENCH "Build the benchmarks in bench/ (run by hand)" ON)
 if(EFFORT_WITH_GRPC)
   find_package(Protobuf REQUIRED)
   find_package(gRPC CONFIG REQUIRED)
@@ -57,8 +60,10 @@ endif()
 add_subdirectory(tools)
 
 include(CTest)
-if(BUILD_TESTING)
+if(BUILD_TESTING AND EFFORT_BUILD_TESTS)
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
 endif()
-add_subdirectory(bench)
+if(EFFORT_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

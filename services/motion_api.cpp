@@ -79,7 +79,7 @@ v1::GenerateResponse MotionApi::generate(const char* rpc, const v1::GenerateRequ
     const EffortRequest q = request_from_proto(req);
     resolved = resolve_request(q, h.sampler().limits(), h.sampler().normaliser());
     g = h.generate(q, call.check, report);
-    joints_to_proto(g.result.joints, 20.0, resp.mutable_motion());
+    joints_to_proto(g.result.joints, kEffortFps, resp.mutable_motion());
     effort_to_proto(g.result.requested, resp.mutable_requested(), g.result.asked);
     effort_to_proto(g.result.measured, resp.mutable_measured());
     resp.set_seconds(g.compute_s);
@@ -101,8 +101,8 @@ v1::GenerateResponse MotionApi::generate(const char* rpc, const v1::GenerateRequ
 v1::ComputeEffortResponse MotionApi::compute_effort(const v1::ComputeEffortRequest& req, const Call& call) {
   return logged("ComputeEffort", call, [&] {
     MotionHost& h = admit(call);
-    double fps = 20;
-    Joints j = joints_from_proto(req.motion(), 100000, &fps);
+    double fps = kEffortFps;
+    Joints j = joints_from_proto(req.motion(), h.sampler().skeleton(), 100000, &fps);
     v1::ComputeEffortResponse resp;
     effort_to_proto(h.effort_of(j, fps), resp.mutable_regions());
     return resp;
@@ -134,8 +134,8 @@ v1::ModelInfo MotionApi::model_info(const Call& call) {
     info.set_default_steps(lim.default_steps);
     info.set_default_guidance(static_cast<float>(lim.default_guidance));
     info.set_max_batch(h.options().max_batch);
-    const SkeletonDef& sk = SkeletonDef::builtin();
-    const Grouping& regions = sk.grouping("smpl22_regions");
+    const SkeletonDef& sk = h.sampler().skeleton();
+    const Grouping& regions = h.sampler().regions();
     auto* skel = info.mutable_skeleton();
     std::vector<int> region_of(sk.num_joints(), -1);
     for (size_t g = 0; g < regions.groups.size(); ++g)
@@ -158,10 +158,10 @@ std::string MotionApi::export_motion(const v1::Motion& motion, const std::string
     MotionHost& h = admit(call);
     if (format != "npy" && format != "bvh" && format != "gif")
       throw Error(ErrorCode::kInvalidArgument, "format", "'" + format + "' is not one of npy, bvh, gif");
-    double fps = 20;
+    double fps = kEffortFps;
     // A file is rendered in full in memory: bounded by what the model could have generated.
-    Joints j = joints_from_proto(motion, h.sampler().limits().max_frames, &fps);
-    const SkeletonDef& sk = SkeletonDef::builtin();
+    const SkeletonDef& sk = h.sampler().skeleton();
+    Joints j = joints_from_proto(motion, sk, h.sampler().limits().max_frames, &fps);
     if (format == "npy") return serialize_npy(to_array(j));
     if (format == "bvh") return bvh_from_joints(j, sk, fps);
     GifOptions o;

@@ -31,8 +31,8 @@ bool MotionHost::drain(std::chrono::milliseconds limit) {
 }
 
 EffortTable MotionHost::effort_of(const Joints& joints, double fps) const {
-  const Grouping& g = SkeletonDef::builtin().grouping("smpl22_regions");
-  return compute_effort(fps == 20.0 ? joints : resample(joints, fps, 20.0), g, 20);
+  const Grouping& g = sampler_->regions();
+  return compute_effort(fps == kEffortFps ? joints : resample(joints, fps, kEffortFps), g, kEffortFps);
 }
 
 Generated MotionHost::generate(const EffortRequest& q, const RequestCheck& check, const StepReport& report) {

@@ -1,5 +1,6 @@
 #include "services/proto_convert.h"
 
+#include "framework/core/strings.h"
 #include "services/status_table.h"
 
 #include <cmath>
@@ -62,23 +63,28 @@ v1::GenerateRequest request_to_proto(const EffortRequest& q) {
   return r;
 }
 
-Joints joints_from_proto(const v1::Motion& m, int max_frames, double* fps) {
-  if (m.joints() != 22) throw Error(ErrorCode::kInvalidArgument, "motion.joints", std::to_string(m.joints()) + " joints; the SMPL-22 skeleton has 22");
+Joints joints_from_proto(const v1::Motion& m, const SkeletonDef& skeleton, int max_frames, double* fps) {
+  const int joints = skeleton.num_joints();
+  if (m.joints() != joints)
+    throw Error(ErrorCode::kInvalidArgument, "motion.joints",
+                std::to_string(m.joints()) + " joints; the " + skeleton.title + " skeleton has " + std::to_string(joints));
   if (m.frames() < 2 || m.frames() > max_frames)
     throw Error(ErrorCode::kInvalidArgument, "motion.frames", std::to_string(m.frames()) + " is outside the allowed range [2, " + std::to_string(max_frames) + "]");
-  const size_t want = static_cast<size_t>(m.frames()) * 22 * 3;
+  const size_t want = static_cast<size_t>(m.frames()) * static_cast<size_t>(joints) * 3;
   if (static_cast<size_t>(m.positions_size()) != want)
     throw Error(ErrorCode::kInvalidArgument, "motion.positions",
                 std::to_string(m.positions_size()) + " values, frames * joints * 3 = " + std::to_string(want));
-  *fps = m.fps() == 0 ? 20.0 : m.fps();
-  if (!(*fps >= 1 && *fps <= 1000)) throw Error(ErrorCode::kInvalidArgument, "motion.fps", std::to_string(*fps) + " is outside the allowed range [1, 1000] (0 = 20)");
-  // The metrics are taken at 20 fps: the resampled motion must have two frames and stay bounded.
-  const double at20 = (m.frames() - 1) / *fps * 20.0 + 1;
-  if (at20 < 2 || at20 > max_frames)
+  const double metric_fps = kEffortFps;
+  *fps = m.fps() == 0 ? metric_fps : m.fps();
+  if (!(*fps >= 1 && *fps <= 1000))
+    throw Error(ErrorCode::kInvalidArgument, "motion.fps", std::to_string(*fps) + " is outside the allowed range [1, 1000] (0 = " + std::to_string(kEffortFps) + ")");
+  // The metrics are taken at kEffortFps: the resampled motion must have two frames and stay bounded.
+  const double resampled = (m.frames() - 1) / *fps * metric_fps + 1;
+  if (resampled < 2 || resampled > max_frames)
     throw Error(ErrorCode::kInvalidArgument, "motion.frames",
-                std::to_string(m.frames()) + " frames at " + std::to_string(*fps) + " fps are " + std::to_string(static_cast<long>(at20)) +
-                    " at 20 fps, outside the allowed range [2, " + std::to_string(max_frames) + "]");
-  Joints j(m.frames(), 22);
+                std::to_string(m.frames()) + " frames at " + std::to_string(*fps) + " fps are " + std::to_string(static_cast<long>(resampled)) + " at " +
+                    std::to_string(kEffortFps) + " fps, outside the allowed range [2, " + std::to_string(max_frames) + "]");
+  Joints j(m.frames(), joints);
   for (size_t i = 0; i < j.p.size(); ++i) {
     for (int k = 0; k < 3; ++k) {
       const float v = m.positions(static_cast<int>(3 * i + static_cast<size_t>(k)));

@@ -8,6 +8,7 @@
 #include "framework/motion/effort_metrics.h"
 #include "framework/motion/effort_request.h"
 #include "framework/motion/joints.h"
+#include "framework/motion/skeleton.h"
 
 namespace effort {
 
@@ -16,8 +17,9 @@ EffortRequest request_from_proto(const v1::GenerateRequest& r);
 /// The message a client sends for `q` (a region given twice: the later target, as the validator
 /// takes it); request_from_proto(request_to_proto(q)) is q up to float precision.
 v1::GenerateRequest request_to_proto(const EffortRequest& q);
-/// Joints of a Motion: 22 joints, frames * 22 * 3 finite positions, frames within [2, max_frames].
-Joints joints_from_proto(const v1::Motion& m, int max_frames, double* fps);
+/// Joints of a Motion: the skeleton's joints, frames * joints * 3 finite positions, frames within
+/// [2, max_frames] at its own rate and at kEffortFps; `fps` gets its rate (0 = kEffortFps).
+Joints joints_from_proto(const v1::Motion& m, const SkeletonDef& skeleton, int max_frames, double* fps);
 void joints_to_proto(const Joints& j, double fps, v1::Motion* m);
 /// `asked` ([G * 2], optional) says how each requested metric was asked for.
 void effort_to_proto(const EffortTable& t, google::protobuf::RepeatedPtrField<v1::RegionEffort>* out, const std::vector<Asked>& asked = {});

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 
@@ -28,7 +29,14 @@ pid_t spawn_child(const ChildSpec& spec) {
   for (auto& a : argv_copy) args.push_back(a.data());
   args.push_back(nullptr);
   const pid_t parent = ::getpid();
+  // Signals are blocked across the fork: a stop sent to a child before it has reset its handlers
+  // would otherwise run the parent's handler in the child and be lost; blocked, it waits until
+  // the child unblocks it with the default actions in place.
+  sigset_t all, before;
+  sigfillset(&all);
+  ::pthread_sigmask(SIG_SETMASK, &all, &before);
   pid_t pid = ::fork();
+  if (pid != 0) ::pthread_sigmask(SIG_SETMASK, &before, nullptr);
   if (pid < 0) throw Error(ErrorCode::kIo, spec.argv[0], std::string("fork: ") + std::strerror(errno));
   if (pid == 0) {
     ::prctl(PR_SET_PDEATHSIG, SIGTERM);
@@ -50,6 +58,91 @@ pid_t spawn_child(const ChildSpec& spec) {
   }
   return pid;
 }
+
+namespace {
+volatile sig_atomic_t g_stop_signal = 0;
+volatile sig_atomic_t g_supervisors = 0;
+void on_stop_signal(int sig) { g_stop_signal = sig; }
+constexpr auto kNotStopping = std::chrono::steady_clock::time_point::max();
+}  // namespace
+
+ChildSupervisor::ChildSupervisor(std::chrono::duration<double> grace) : grace_(grace) {
+  if (g_supervisors != 0) throw Error(ErrorCode::kInternal, "ChildSupervisor", "only one may live at a time in a process");
+  g_supervisors = 1;
+  g_stop_signal = 0;
+  struct sigaction sa{}, dfl{};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, &old_int_);
+  sigaction(SIGTERM, &sa, &old_term_);
+  sigaction(SIGHUP, &sa, &old_hup_);
+  dfl.sa_handler = SIG_DFL;
+  sigemptyset(&dfl.sa_mask);
+  sigaction(SIGCHLD, &dfl, &old_chld_);
+}
+
+ChildSupervisor::~ChildSupervisor() {
+  stop_and_wait();
+  sigaction(SIGINT, &old_int_, nullptr);
+  sigaction(SIGTERM, &old_term_, nullptr);
+  sigaction(SIGHUP, &old_hup_, nullptr);
+  sigaction(SIGCHLD, &old_chld_, nullptr);
+  g_stop_signal = 0;
+  g_supervisors = 0;
+}
+
+pid_t ChildSupervisor::start(const ChildSpec& spec) {
+  const pid_t pid = spawn_child(spec);
+  children_[pid] = kNotStopping;
+  return pid;
+}
+
+std::vector<ChildSupervisor::Ended> ChildSupervisor::reap() {
+  std::vector<Ended> out;
+  const auto now = std::chrono::steady_clock::now();
+  for (auto it = children_.begin(); it != children_.end();) {
+    int st = 0;
+    const pid_t got = ::waitpid(it->first, &st, WNOHANG);
+    if (got == it->first || (got < 0 && errno != EINTR)) {
+      out.push_back({it->first, got < 0 ? 1 << 8 : st});
+      it = children_.erase(it);
+      continue;
+    }
+    if (it->second != kNotStopping && now >= it->second) {
+      ::kill(it->first, SIGKILL);
+      it->second = kNotStopping;  // sent once; the next reap collects it
+    }
+    ++it;
+  }
+  return out;
+}
+
+bool ChildSupervisor::has_ended(pid_t pid) const {
+  siginfo_t info{};
+  return ::waitid(P_PID, static_cast<id_t>(pid), &info, WEXITED | WNOHANG | WNOWAIT) == 0 && info.si_pid == pid;
+}
+
+void ChildSupervisor::stop(pid_t pid) {
+  auto it = children_.find(pid);
+  if (it == children_.end()) return;
+  ::kill(pid, SIGTERM);
+  if (it->second == kNotStopping)
+    it->second = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(grace_);
+}
+
+void ChildSupervisor::stop_all() {
+  for (const auto& [pid, due] : children_) stop(pid);
+}
+
+void ChildSupervisor::stop_and_wait() {
+  stop_all();
+  while (!children_.empty()) {
+    reap();
+    if (!children_.empty()) ::usleep(20 * 1000);
+  }
+}
+
+int ChildSupervisor::stop_signal() const { return g_stop_signal; }
 
 std::string describe_exit(int status) {
   if (WIFSIGNALED(status)) return "was killed by signal " + std::to_string(WTERMSIG(status)) + " (" + strsignal(WTERMSIG(status)) + ")";

@@ -124,7 +124,7 @@ const Variant kVariants[] = {{"", 0, 0}, {"F1_", 1, 0}, {"F2_", 2, 0}, {"S1_", 0
 class Preparer {
  public:
   explicit Preparer(const PrepareOptions& o)
-      : opt_(o), sk_(SkeletonDef::builtin(o.skeleton)), grouping_(sk_.grouping(o.grouping)) {
+      : opt_(o), sk_(SkeletonDef::builtin(o.skeleton)), grouping_(o.grouping.empty() ? sk_.effort_regions() : sk_.grouping(o.grouping)) {
     preset_yaml_ = preset_yaml(o.preset, &preset_source_);
     still_ = region_indices(o.still_regions, "--still-regions");
     if (o.augment && o.warp_copies > 0) warp_ = region_indices(o.warp_regions, "--warp-regions");

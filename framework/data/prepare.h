@@ -16,7 +16,7 @@ struct PrepareOptions {
   std::string out;
   std::string preset = "bandai";
   std::string skeleton = "smpl22";
-  std::string grouping = "smpl22_regions";
+  std::string grouping;  // "": the skeleton's effort regions
   double fps = 20;
   int min_frames = 40;   // feature frames; shorter clips (and windows) are skipped
   int max_frames = 196;  // longer clips are cut into windows of at most this many

@@ -23,8 +23,6 @@
 namespace effort {
 namespace {
 
-volatile sig_atomic_t g_stop_signal = 0;
-void on_stop_signal(int sig) { g_stop_signal = sig; }
 
 struct Child {
   int rank = 0;
@@ -50,13 +48,6 @@ void emit(int fd, int rank, std::string& buf, bool flush_all) {
     (void)!::write(fd, line.data(), line.size());
     buf.clear();
   }
-}
-
-/// Whether a child has ended, asked without reaping it: the launcher's loop collects and reports
-/// its end.
-bool ended(pid_t pid) {
-  siginfo_t info{};
-  return ::waitid(P_PID, static_cast<id_t>(pid), &info, WEXITED | WNOHANG | WNOWAIT) == 0 && info.si_pid == pid;
 }
 
 }  // namespace
@@ -94,36 +85,21 @@ int launch_ranks(LaunchPlan plan) {
             s.node_rank * s.nproc + s.nproc - 1, "), ", plan.threads_per_rank, " torch thread(s) each, rendezvous ",
             s.store == "tcp" ? "TCPStore " + (port_from_rank0 ? s.master_addr + " on a port rank 0 binds" : s.master()) : "FileStore " + s.store_file);
 
-  struct sigaction sa{};
-  sa.sa_handler = on_stop_signal;
-  sigemptyset(&sa.sa_mask);
-  struct sigaction old_int{}, old_term{}, old_hup{};
-  sigaction(SIGINT, &sa, &old_int);
-  sigaction(SIGTERM, &sa, &old_term);
-  sigaction(SIGHUP, &sa, &old_hup);
-
+  // A rank asked to stop has nothing to save (checkpoints are written at steps): 5 s after
+  // SIGTERM it is killed.
+  ChildSupervisor sup(std::chrono::seconds(5));
   std::vector<Child> kids(static_cast<size_t>(s.nproc));
-  auto stop_started = [&] {
-    for (auto& c : kids)
-      if (c.pid > 0) {
-        ::kill(c.pid, SIGKILL);
-        ::waitpid(c.pid, nullptr, 0);
-      }
-    sigaction(SIGINT, &old_int, nullptr);
-    sigaction(SIGTERM, &old_term, nullptr);
-    sigaction(SIGHUP, &old_hup, nullptr);
-  };
   std::string no_port;  // why the other ranks were never started, if they were not
   // Waits for rank 0's port; false if rank 0 ended first (the loop below reports how).
   auto wait_for_port = [&]() -> bool {
     const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(s.timeout_s);
-    while (std::chrono::steady_clock::now() < until && !g_stop_signal) {
+    while (std::chrono::steady_clock::now() < until && !sup.stop_signal()) {
       std::error_code ec;
       if (std::filesystem::exists(s.store_port_file, ec)) {
         s.master_port = std::atoi(read_file(s.store_port_file).c_str());
         return s.master_port > 0;
       }
-      if (ended(kids[0].pid)) return false;
+      if (sup.has_ended(kids[0].pid)) return false;
       ::usleep(20 * 1000);
     }
     return false;
@@ -135,10 +111,10 @@ int launch_ranks(LaunchPlan plan) {
         kids[static_cast<size_t>(k)].running = false;  // never started
       }
       // Rank 0 alone would wait its own timeout for ranks that will never come: stop it.
-      if (!g_stop_signal) {
+      if (!sup.stop_signal()) {
         no_port = "ranks 1.." + std::to_string(s.nproc - 1) + " were not started: rank 0 gave no rendezvous port within " +
                   std::to_string(static_cast<int>(s.timeout_s)) + " s";
-        if (!ended(kids[0].pid)) ::kill(kids[0].pid, SIGTERM);
+        sup.stop(kids[0].pid);
       }
       break;
     }
@@ -162,15 +138,13 @@ int launch_ranks(LaunchPlan plan) {
     env["OMP_NUM_THREADS"] = std::to_string(plan.threads_per_rank);
     int out[2], err[2];
     if (::pipe2(out, O_CLOEXEC) != 0 || ::pipe2(err, O_CLOEXEC) != 0) {
-      stop_started();
       throw Error(ErrorCode::kIo, "launcher", std::string("pipe: ") + std::strerror(errno));
     }
     pid_t pid = -1;
     try {
-      pid = spawn_child({plan.argv, env, out[1], err[1]});
+      pid = sup.start({plan.argv, env, out[1], err[1]});
     } catch (...) {
       for (int fd : {out[0], out[1], err[0], err[1]}) ::close(fd);
-      stop_started();
       throw;
     }
     ::close(out[1]);
@@ -182,8 +156,8 @@ int launch_ranks(LaunchPlan plan) {
 
   using Clock = std::chrono::steady_clock;
   int first_failure = -1;
-  Clock::time_point failed_at, termed_at;
-  bool termed = false, killed = false;
+  Clock::time_point failed_at;
+  bool termed = false;
   std::vector<std::string> notes;
   auto alive = [&] {
     for (auto& c : kids)
@@ -216,45 +190,33 @@ int launch_ranks(LaunchPlan plan) {
         (is_err ? c.err : c.out) = -1;
       }
     }
-    for (auto& c : kids) {
-      if (!c.running) continue;
-      int st = 0;
-      if (::waitpid(c.pid, &st, WNOHANG) == c.pid) {
+    for (const auto& e : sup.reap())
+      for (auto& c : kids) {
+        if (c.pid != e.pid || !c.running) continue;
         c.running = false;
-        c.status = st;
-        if (st != 0 && first_failure < 0 && !termed) {
+        c.status = e.status;
+        if (e.status != 0 && first_failure < 0 && !termed) {
           first_failure = c.rank;
           failed_at = Clock::now();
-          notes.push_back("rank " + std::to_string(c.rank) + " " + describe_exit(st));
+          notes.push_back("rank " + std::to_string(c.rank) + " " + describe_exit(e.status));
         }
       }
-    }
     auto now = Clock::now();
     bool any_running = false;
     for (auto& c : kids) any_running |= c.running;
     if (!any_running) continue;
-    if (!termed && (g_stop_signal || (first_failure >= 0 && now - failed_at > std::chrono::duration<double>(plan.grace_s)))) {
+    if (!termed && (sup.stop_signal() || (first_failure >= 0 && now - failed_at > std::chrono::duration<double>(plan.grace_s)))) {
       std::vector<int> stopped;
       for (auto& c : kids)
-        if (c.running) {
-          ::kill(c.pid, SIGTERM);
-          stopped.push_back(c.rank);
-        }
+        if (c.running) stopped.push_back(c.rank);
+      sup.stop_all();
       std::string list;
       for (int r : stopped) list += (list.empty() ? "" : ", ") + std::to_string(r);
-      if (g_stop_signal) log::warn("launcher: ", strsignal(g_stop_signal), "; stopping ranks ", list);
+      if (sup.stop_signal()) log::warn("launcher: ", strsignal(sup.stop_signal()), "; stopping ranks ", list);
       else log::warn("launcher: rank ", first_failure, " failed; stopping ranks ", list, " still running after ", plan.grace_s, " s");
       termed = true;
-      termed_at = now;
-    } else if (termed && !killed && now - termed_at > std::chrono::seconds(5)) {
-      for (auto& c : kids)
-        if (c.running) ::kill(c.pid, SIGKILL);
-      killed = true;
     }
   }
-  sigaction(SIGINT, &old_int, nullptr);
-  sigaction(SIGTERM, &old_term, nullptr);
-  sigaction(SIGHUP, &old_hup, nullptr);
   for (const std::string& dir : {store_dir, port_dir}) {
     std::error_code ec;
     if (!dir.empty()) std::filesystem::remove_all(dir, ec);
@@ -266,7 +228,7 @@ int launch_ranks(LaunchPlan plan) {
     notes.insert(notes.begin(), no_port);
     if (code == 0) code = 1;
   }
-  if (first_failure < 0 && g_stop_signal) code = 128 + g_stop_signal;
+  if (first_failure < 0 && sup.stop_signal()) code = 128 + sup.stop_signal();
   if (first_failure < 0)
     for (auto& c : kids)
       if (c.status != 0 && code == 0) code = exit_code_of(c.status);
@@ -275,7 +237,6 @@ int launch_ranks(LaunchPlan plan) {
   if (code != 0) log::error("launcher: ", notes.empty() ? std::string("stopped") : notes.front(), notes.size() > 1 ? " (then: " : "",
                             [&] { std::string r; for (size_t i = 1; i < notes.size(); ++i) r += (i > 1 ? "; " : "") + notes[i]; return r; }(),
                             notes.size() > 1 ? ")" : "");
-  g_stop_signal = 0;
   return code == 0 ? 0 : (code > 255 ? 1 : code);
 }
 

@@ -23,7 +23,7 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
   if (!o.data_root.empty()) cfg.set("data.root", YAML::Node(o.data_root), Source{"effort-mae"});
   auto data = Registry<Dataset>::instance().create(ConfigNode(cfg, "data"));
   const RequestLimits& lim = sampler.limits();
-  const Grouping& grouping = SkeletonDef::builtin().grouping("smpl22_regions");
+  const Grouping& grouping = sampler.regions();
   // Which clips: every usable one, or `limit` of them evenly spaced (the same ones every time).
   std::vector<size_t> usable;
   for (size_t i = 0; i < data->size(); ++i) {
@@ -81,7 +81,7 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
       try {
         SampleRequest asked = resolve_request(q, lim, sampler.normaliser()), plain = resolve_request(typical, lim, sampler.normaliser());
         truth.push_back(t);
-        clip_plausibility.push_back(measure_plausibility(clip, SkeletonDef::builtin()));
+        clip_plausibility.push_back(measure_plausibility(clip, sampler.skeleton()));
         requests.push_back(asked);
         requests.push_back(plain);
       } catch (const Error& e) {
@@ -97,7 +97,7 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
   std::vector<Plausibility> asked_plausibility(truth.size()), plain_plausibility(truth.size());
   sample_all(sampler, requests, o.batch, "effort-mae", [&](size_t i, const SampleResult& r) {
     (i % 2 == 0 ? asked : plain)[i / 2] = r.measured;
-    (i % 2 == 0 ? asked_plausibility : plain_plausibility)[i / 2] = measure_plausibility(r.joints, SkeletonDef::builtin());
+    (i % 2 == 0 ? asked_plausibility : plain_plausibility)[i / 2] = measure_plausibility(r.joints, sampler.skeleton());
   });
   EffortMae m = effort_mae(truth, asked, plain);
   m.clips_plausibility = mean_plausibility(clip_plausibility);

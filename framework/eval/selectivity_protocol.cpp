@@ -33,11 +33,11 @@ Selectivity run_selectivity(RunSampler& sampler, const std::vector<EvalPrompt>& 
   std::vector<Plausibility> plausibility;
   sample_all(sampler, requests, o.batch, "selectivity", [&](size_t i, const SampleResult& r) {
     samples[jobs[i].target].push_back({jobs[i].scale, jobs[i].seed, r.measured, {}});
-    plausibility.push_back(measure_plausibility(r.joints, SkeletonDef::builtin()));
+    plausibility.push_back(measure_plausibility(r.joints, sampler.skeleton()));
   });
-  const SkeletonDef& sk = SkeletonDef::builtin();
-  const Grouping& grouping = sk.grouping("smpl22_regions");
-  // Regions named otherwise than the built-in grouping's: nothing is known to ride on anything.
+  const SkeletonDef& sk = sampler.skeleton();
+  const Grouping& grouping = sampler.regions();
+  // Regions named otherwise than the skeleton's grouping: nothing is known to ride on anything.
   const auto carried = regions == grouping.group_names ? carried_regions(sk, grouping) : std::vector<std::vector<bool>>{};
   std::vector<SelectivityTarget> targets;
   for (size_t k = 0; k < groups.size(); ++k)

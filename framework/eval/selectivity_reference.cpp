@@ -25,7 +25,7 @@ Selectivity real_motion_selectivity(const std::vector<ClipFile>& clips, const Se
     throw Error(ErrorCode::kInvalidArgument, "selectivity reference", "need 2 <= min frames <= --frames, got " + std::to_string(o.min_frames) + ", " +
                                                                           std::to_string(o.frames));
   const SkeletonDef& sk = SkeletonDef::builtin();
-  const Grouping& g = sk.grouping("smpl22_regions");
+  const Grouping& g = sk.effort_regions();
   const auto carried = carried_regions(sk, g);
   const std::string preset = preset_yaml(o.preset);
   std::vector<SelectivityTarget> targets;

@@ -61,7 +61,7 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
   if (terms.empty()) terms = o.requests == "caption" ? std::vector<double>{lim.default_effort_term} : std::vector<double>{0.0, 1.0};
 
   const auto& regions = sampler.normaliser().regions;
-  const Grouping& grouping = SkeletonDef::builtin().grouping("smpl22_regions");
+  const Grouping& grouping = sampler.regions();
   auto request = [&](const ScoringClip& clip, const EffortTable& own, size_t i, int seed, double term) {
     ProtocolOptions p;
     p.frames = clip.frames();
@@ -146,7 +146,7 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
     for (const auto& c : clips) results.push_back(sampler.reconstruct(c.features));
     for (const auto& r : results) {
       features.push_back(&r.features);
-      plausibility.push_back(measure_plausibility(r.joints, SkeletonDef::builtin()));
+      plausibility.push_back(measure_plausibility(r.joints, sampler.skeleton()));
     }
     recon.motions.assign(static_cast<size_t>(o.repeats), evaluator.embed_motions(features));
     recon.texts = texts;
@@ -176,7 +176,7 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
       const Job& j = jobs[k];
       emb[static_cast<size_t>(j.seed)][j.clip] = evaluator.embed_motions({&r.features})[0];
       if (j.seed < seeds) {
-        pl[static_cast<size_t>(j.seed)][j.clip] = measure_plausibility(r.joints, SkeletonDef::builtin());
+        pl[static_cast<size_t>(j.seed)][j.clip] = measure_plausibility(r.joints, sampler.skeleton());
         err[static_cast<size_t>(j.seed) * n + j.clip] = named_error(requests[k], r);
       }
     });

@@ -30,6 +30,9 @@ struct EffortTable {
 };
 
 /// Paper Eq. 1-4 on joints sampled at `fps` (the metrics are defined at 20 fps).
+/// The frame rate the paper's metrics are taken at (HumanML3D's); motions at other rates are resampled first.
+inline constexpr int kEffortFps = 20;
+
 EffortTable compute_effort(const Joints& joints, const Grouping& grouping, int fps = 20);
 
 }  // namespace effort

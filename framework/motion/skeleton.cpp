@@ -40,6 +40,13 @@ const Grouping& SkeletonDef::grouping(const std::string& g) const {
   return it->second;
 }
 
+const Grouping& SkeletonDef::effort_regions() const {
+  if (effort_grouping.empty())
+    throw Error(ErrorCode::kConfig, "skeleton '" + name + "'",
+                "names no effort_grouping (one of: " + join(grouping_names(), ", ") + ") and has more than one grouping");
+  return grouping(effort_grouping);
+}
+
 std::vector<Vec3> SkeletonDef::reference_offsets() const {
   std::vector<Vec3> out(joints.size());
   for (size_t i = 0; i < joints.size(); ++i) out[i] = raw_offsets[i] * reference_lengths[i];
@@ -75,6 +82,7 @@ SkeletonDef SkeletonDef::parse(const std::string& text, const std::string& src) 
   if (!root.IsMap()) throw Error(ErrorCode::kInvalidArgument, src, "a skeleton definition must be a mapping");
   SkeletonDef s;
   s.name = read<std::string>(root, "name", src);
+  s.title = root["title"] ? root["title"].as<std::string>() : s.name;
   s.joints = read<std::vector<std::string>>(root, "joints", src);
   s.parents = read<std::vector<int>>(root, "parents", src);
   s.chains = read<std::vector<std::vector<int>>>(root, "kinematic_chain", src);
@@ -132,6 +140,13 @@ SkeletonDef SkeletonDef::parse(const std::string& text, const std::string& src) 
       }
       s.groupings[g.name] = g;
     }
+  }
+  if (YAML::Node eg = root["effort_grouping"]) {
+    s.effort_grouping = eg.as<std::string>();
+    if (!s.groupings.count(s.effort_grouping))
+      bad("effort_grouping '" + s.effort_grouping + "' is not one of its groupings (" + join(s.grouping_names(), ", ") + ")");
+  } else if (s.groupings.size() == 1) {
+    s.effort_grouping = s.groupings.begin()->first;
   }
   if (YAML::Node vp = root["vae_pooling"]) {
     s.pool_level1 = vp["level1"].as<std::vector<std::vector<int>>>();

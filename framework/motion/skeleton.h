@@ -19,7 +19,7 @@ struct Grouping {
 
 /// A skeleton definition loaded from YAML.
 struct SkeletonDef {
-  std::string name;
+  std::string name, title;  // title: how messages name it (default: the name)
   std::vector<std::string> joints;
   std::vector<int> parents;
   std::vector<std::vector<int>> chains;
@@ -29,12 +29,17 @@ struct SkeletonDef {
   std::vector<int> feet_left, feet_right;
   int leg_joints[2] = {0, 0};
   std::map<std::string, Grouping> groupings;
+  /// The grouping whose groups are the effort regions (and the latent groups, in order): the
+  /// YAML's `effort_grouping`, or its only grouping.
+  std::string effort_grouping;
   /// VAE pooling: level-1 nodes as joint sets, level-2 groups as sets of level-1 nodes (may be empty).
   std::vector<std::vector<int>> pool_level1, pool_level2;
 
   int num_joints() const { return static_cast<int>(joints.size()); }
   int index(const std::string& joint) const;  // throws with the nearest name
   const Grouping& grouping(const std::string& name) const;
+  /// The effort regions: grouping(effort_grouping); an Error where the file names none.
+  const Grouping& effort_regions() const;
   std::vector<std::string> grouping_names() const;
   /// Reference bone vectors: raw direction times reference length (HumanML3D's tgt_offsets).
   std::vector<Vec3> reference_offsets() const;

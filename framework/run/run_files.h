@@ -5,9 +5,12 @@
 
 #include "framework/core/config.h"
 #include "framework/data/dataset.h"
+#include "framework/motion/skeleton.h"
 
 namespace effort {
 
 void write_run_files(const Config& config, const std::string& run_dir, const Dataset& train);
+/// The skeleton a run was trained on (RUN/skeleton.yaml; the built-in SMPL-22 for a run without one).
+SkeletonDef run_skeleton(const std::string& run_dir);
 
 }  // namespace effort

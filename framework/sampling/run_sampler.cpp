@@ -1,5 +1,6 @@
 #include "framework/sampling/run_sampler.h"
 #include "framework/run/checkpoint_store.h"
+#include "framework/run/run_files.h"
 
 #include <algorithm>
 #include <cstdint>
@@ -38,11 +39,11 @@ RunSampler::RunSampler(const std::string& dir) : dir_(dir) {
   mean_ = read_npy(dir + "/Mean.npy");
   std_ = read_npy(dir + "/Std.npy");
   latent_scale_ = YAML::Load(read_file(dir + "/latent.yaml"))["scale"].as<double>();
+  skeleton_ = run_skeleton(dir);
   // Targets are read in the normaliser's region order and measured in the grouping's.
-  if (norm_.regions != SkeletonDef::builtin().grouping("smpl22_regions").group_names)
+  if (norm_.regions != regions().group_names)
     throw Error(ErrorCode::kInvalidArgument, dir + "/effort_normalisation.yaml",
-                "regions (" + join(norm_.regions, ", ") + ") are not the smpl22_regions grouping's (" +
-                    join(SkeletonDef::builtin().grouping("smpl22_regions").group_names, ", ") + ")");
+                "regions (" + join(norm_.regions, ", ") + ") are not the " + regions().name + " grouping's (" + join(regions().group_names, ", ") + ")");
   // Read once: requests are checked against these from many threads.
   limits_.frame_multiple = static_cast<int>(vae_->downsample());
   limits_.max_steps = static_cast<int>(std::min<long>(limits_.max_steps, cfg_.at("diffusion.steps").as<long>()));
@@ -241,7 +242,7 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
   opt.keep_rows = report;
   // The rows sampled to the end are those still active before the last report, which can still
   // drop a request (after its last step) so that it gets no result.
-  const Grouping& grouping = SkeletonDef::builtin().grouping("smpl22_regions");
+  const Grouping& grouping = regions();
   // The effort term steers each request toward its own absolute targets at its own length.
   std::vector<EffortTerm::Row> term_rows(rs.size());
   std::optional<EffortTerm> term;
@@ -319,7 +320,7 @@ SampleResult RunSampler::decoded(const torch::Tensor& latents) {
   for (int64_t t = 0; t < frames; ++t)
     for (int64_t d = 0; d < hml::kFeatureDim; ++d) r.features.data[t * hml::kFeatureDim + d] = fa[t][d] * std_.data[d] + mean_.data[d];
   r.joints = hml::recover_from_ric(r.features);
-  r.measured = compute_effort(r.joints, SkeletonDef::builtin().grouping("smpl22_regions"));
+  r.measured = compute_effort(r.joints, regions());
   return r;
 }
 

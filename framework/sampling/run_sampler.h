@@ -12,6 +12,7 @@
 #include "framework/model/effort_model.h"
 #include "framework/motion/effort_metrics.h"
 #include "framework/motion/effort_request.h"
+#include "framework/motion/skeleton.h"
 #include "framework/motion/joints.h"
 
 namespace effort {
@@ -46,6 +47,9 @@ class RunSampler {
   /// Whether two requests can share one batched pass (the same steps and guidance weights).
   static bool same_batch(const SampleRequest& a, const SampleRequest& b);
   const EffortNormaliser& normaliser() const { return norm_; }
+  /// The run's skeleton (its skeleton.yaml) and effort regions, in which effort is measured.
+  const SkeletonDef& skeleton() const { return skeleton_; }
+  const Grouping& regions() const { return skeleton_.effort_regions(); }
   const Config& config() const { return cfg_; }
   const std::string& dir() const { return dir_; }
 
@@ -61,6 +65,7 @@ class RunSampler {
   std::shared_ptr<MotionVae> vae_;
   EffortModel model_{nullptr};
   EffortNormaliser norm_;
+  SkeletonDef skeleton_;
   NdArray mean_, std_;
   double latent_scale_ = 1;
   RequestLimits limits_;

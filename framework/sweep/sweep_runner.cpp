@@ -31,8 +31,6 @@ namespace fs = std::filesystem;
 namespace effort {
 namespace {
 
-volatile sig_atomic_t g_stop = 0;
-void on_stop(int sig) { g_stop = sig; }
 
 /// The last logged step and the best validation loss of one stage's metrics.jsonl.
 struct StageLog {
@@ -128,6 +126,47 @@ int open_log(const std::string& path, const std::string& header) {
   return fd;
 }
 
+/// Every point stays in the record; --only picks the ones this invocation works on.
+std::vector<bool> select_points(const std::vector<SweepRun>& runs, const std::vector<std::string>& only) {
+  std::vector<bool> selected(runs.size(), only.empty());
+  std::vector<std::string> names;
+  for (const auto& r : runs) names.push_back(r.name);
+  for (const auto& n : only) {
+    auto it = std::find(names.begin(), names.end(), n);
+    if (it == names.end())
+      throw Error(ErrorCode::kInvalidArgument, "--only", "'" + n + "' is not a point of this sweep" + did_you_mean(n, names) + " (points: " + join(names, ", ") + ")");
+    selected[static_cast<size_t>(it - names.begin())] = true;
+  }
+  return selected;
+}
+
+/// What earlier invocations recorded in DIR/sweep.json: their training time, and the points left out now.
+std::map<std::string, PointOutcome> read_record(const std::string& record) {
+  std::map<std::string, PointOutcome> earlier;
+  std::error_code ec;
+  if (!fs::exists(record, ec)) return earlier;
+  try {
+    YAML::Node j = YAML::LoadFile(record);
+    for (const auto& p : j["points"]) {
+      PointOutcome e;
+      e.name = p["name"].as<std::string>();
+      e.overrides = p["overrides"].as<std::string>("");
+      e.status = p["status"].as<std::string>("not run");
+      e.stage = p["stage"].as<std::string>("");
+      e.steps = p["steps"].as<long>(0);
+      e.best_val = p["best_val"].as<double>(-1);
+      e.wall_s = p["wall_s"].as<double>(0);
+      e.error = p["error"].as<std::string>("");
+      if (p["evals"] && p["evals"].IsMap())
+        for (auto it = p["evals"].begin(); it != p["evals"].end(); ++it) e.evals[it->first.as<std::string>()] = it->second.as<std::string>();
+      earlier[e.name] = e;
+    }
+  } catch (const std::exception& e) {
+    log::warn(record, ": unreadable (", e.what(), "); earlier wall times are not carried over");
+  }
+  return earlier;
+}
+
 }  // namespace
 
 std::string eval_output(const std::string& point_dir, const std::string& protocol) { return point_dir + "/eval/" + protocol + ".json"; }
@@ -185,51 +224,18 @@ std::string SweepSummary::to_json(const std::string& sweep_name) const {
 SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun>& all_runs, const SweepOptions& o) {
   if (o.run_dir.empty()) throw Error(ErrorCode::kInvalidArgument, "--run-dir", "a sweep needs a run folder");
   if (o.jobs < 1) throw Error(ErrorCode::kInvalidArgument, "--jobs", "must be at least 1");
-  // Every point stays in the record; --only picks the ones this invocation works on.
   const std::vector<const SweepRun*> runs = [&] {
     std::vector<const SweepRun*> r;
     for (const auto& run : all_runs) r.push_back(&run);
     return r;
   }();
-  std::vector<bool> selected(runs.size(), o.only.empty());
-  {
-    std::vector<std::string> names;
-    for (const auto& r : all_runs) names.push_back(r.name);
-    for (const auto& n : o.only) {
-      auto it = std::find(names.begin(), names.end(), n);
-      if (it == names.end())
-        throw Error(ErrorCode::kInvalidArgument, "--only", "'" + n + "' is not a point of this sweep" + did_you_mean(n, names) + " (points: " + join(names, ", ") + ")");
-      selected[static_cast<size_t>(it - names.begin())] = true;
-    }
-  }
+  const std::vector<bool> selected = select_points(all_runs, o.only);
   std::error_code ec;
   fs::create_directories(o.run_dir, ec);
   if (ec) throw Error(ErrorCode::kIo, o.run_dir, "cannot create the sweep folder: " + ec.message());
   const std::string record = o.run_dir + "/sweep.json";
 
-  // What earlier invocations recorded: their training time, and the points left out now.
-  std::map<std::string, PointOutcome> earlier;
-  if (fs::exists(record, ec)) {
-    try {
-      YAML::Node j = YAML::LoadFile(record);
-      for (const auto& p : j["points"]) {
-        PointOutcome e;
-        e.name = p["name"].as<std::string>();
-        e.overrides = p["overrides"].as<std::string>("");
-        e.status = p["status"].as<std::string>("not run");
-        e.stage = p["stage"].as<std::string>("");
-        e.steps = p["steps"].as<long>(0);
-        e.best_val = p["best_val"].as<double>(-1);
-        e.wall_s = p["wall_s"].as<double>(0);
-        e.error = p["error"].as<std::string>("");
-        if (p["evals"] && p["evals"].IsMap())
-          for (auto it = p["evals"].begin(); it != p["evals"].end(); ++it) e.evals[it->first.as<std::string>()] = it->second.as<std::string>();
-        earlier[e.name] = e;
-      }
-    } catch (const std::exception& e) {
-      log::warn(record, ": unreadable (", e.what(), "); earlier wall times are not carried over");
-    }
-  }
+  const std::map<std::string, PointOutcome> earlier = read_record(record);
 
   SweepSummary summary;
   std::deque<Task> queue;
@@ -303,25 +309,10 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
             " evaluation(s); up to ", slots, " job(s) at once, ", threads, " torch thread(s) per ", o.nproc > 1 ? "rank" : "job", "; logs in ", o.run_dir,
             "/NAME/");
 
-  g_stop = 0;
-  struct sigaction sa{}, old_int{}, old_term{}, old_hup{}, dfl{}, old_chld{};
-  sa.sa_handler = on_stop;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, &old_int);
-  sigaction(SIGTERM, &sa, &old_term);
-  sigaction(SIGHUP, &sa, &old_hup);
-  // An ignored SIGCHLD (inherited across exec) would make the kernel reap the jobs itself and
-  // waitpid never report them.
-  dfl.sa_handler = SIG_DFL;
-  sigemptyset(&dfl.sa_mask);
-  sigaction(SIGCHLD, &dfl, &old_chld);
-  auto restore_signals = [&] {
-    sigaction(SIGINT, &old_int, nullptr);
-    sigaction(SIGTERM, &old_term, nullptr);
-    sigaction(SIGHUP, &old_hup, nullptr);
-    sigaction(SIGCHLD, &old_chld, nullptr);
-  };
-
+  // A job is itself a supervisor (a training's launcher stops its ranks within 5 s), so the
+  // sweep waits longer before it kills one that did not stop.
+  ChildSupervisor sup(std::chrono::seconds(30));
+  auto stopped = [&] { return sup.stop_signal() != 0; };
   std::vector<Running> running;
   auto start = [&](const Task& t) {
     PointOutcome& p = summary.points[t.point];
@@ -349,7 +340,7 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
     spec.stderr_fd = fd;
     pid_t pid = -1;
     try {
-      pid = spawn_child(spec);
+      pid = sup.start(spec);
     } catch (...) {
       ::close(fd);
       throw;
@@ -371,8 +362,8 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
         p.error.clear();
         p.best_val = finished_best_val(dir, p.best_val);
         log::info("sweep: ", p.name, " finished in ", format_duration(wall), ", best val ", fixed(p.best_val, 4));
-        if (!g_stop) queue_evals(r.task.point);
-      } else if (g_stop) {
+        if (!stopped()) queue_evals(r.task.point);
+      } else if (stopped()) {
         p.status = "interrupted";
         log::warn("sweep: ", p.name, " interrupted at ", p.stage, " step ", p.steps, "; the next `effort sweep` resumes it");
       } else {
@@ -386,41 +377,25 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
         p.evals[r.task.protocol] = "done";
         log::info("sweep: ", p.name, " ", r.task.protocol, " done in ", format_duration(wall));
       } else {
-        p.evals[r.task.protocol] = g_stop ? "interrupted" : "failed: " + why + (tail.empty() ? "" : ": " + tail) + " (log " + r.log + ")";
-        if (!g_stop) log::error("sweep: ", p.name, " ", r.task.protocol, " ", p.evals[r.task.protocol]);
+        p.evals[r.task.protocol] = stopped() ? "interrupted" : "failed: " + why + (tail.empty() ? "" : ": " + tail) + " (log " + r.log + ")";
+        if (!stopped()) log::error("sweep: ", p.name, " ", r.task.protocol, " ", p.evals[r.task.protocol]);
       }
     }
     save();
   };
 
-  // On an unexpected error no job outlives the sweep: they are stopped and reaped first.
-  auto stop_all = [&] {
-    for (const auto& r : running) ::kill(r.pid, SIGTERM);
-    auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-    for (const auto& r : running) {
-      while (::waitpid(r.pid, nullptr, WNOHANG) == 0 && std::chrono::steady_clock::now() < until) ::usleep(100 * 1000);
-      ::kill(r.pid, SIGKILL);
-      ::waitpid(r.pid, nullptr, WNOHANG);
-    }
-    running.clear();
-  };
-
   auto last_status = std::chrono::steady_clock::now();
   bool stopping = false;
-  std::chrono::steady_clock::time_point stop_at;
-  try {
+  // On an unexpected error no job outlives the sweep: the supervisor's destructor stops and reaps them.
   while (!queue.empty() || !running.empty()) {
-    if (g_stop && !stopping) {
+    if (stopped() && !stopping) {
       stopping = true;
-      stop_at = std::chrono::steady_clock::now();
       summary.interrupted = true;
-      log::warn("sweep: ", strsignal(g_stop), "; stopping ", running.size(), " job(s); run the same command again to resume");
-      for (const auto& r : running) ::kill(r.pid, SIGTERM);
+      log::warn("sweep: ", strsignal(sup.stop_signal()), "; stopping ", running.size(), " job(s); run the same command again to resume");
+      sup.stop_all();
       queue.clear();
     }
-    if (stopping && std::chrono::steady_clock::now() - stop_at > std::chrono::seconds(30))
-      for (const auto& r : running) ::kill(r.pid, SIGKILL);
-    while (!stopping && !g_stop && !queue.empty() && static_cast<int>(running.size()) < slots) {
+    while (!stopping && !stopped() && !queue.empty() && static_cast<int>(running.size()) < slots) {
       Task t = queue.front();
       queue.pop_front();
       try {
@@ -432,19 +407,15 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
         save();
       }
     }
-    for (size_t k = 0; k < running.size();) {
-      int st = 0;
-      pid_t got = ::waitpid(running[k].pid, &st, WNOHANG);
-      if (got == running[k].pid || (got < 0 && errno != EINTR)) {
-        // A job that cannot be waited for (it vanished) counts as failed, never as running.
-        if (got < 0) st = 1 << 8;
-        Running r = running[k];
-        running.erase(running.begin() + static_cast<long>(k));
-        finish(r, st);
-      } else {
-        ++k;
-      }
-    }
+    // A job that cannot be waited for (it vanished) counts as failed, never as running.
+    for (const auto& e : sup.reap())
+      for (size_t k = 0; k < running.size(); ++k)
+        if (running[k].pid == e.pid) {
+          Running r = running[k];
+          running.erase(running.begin() + static_cast<long>(k));
+          finish(r, e.status);
+          break;
+        }
     auto now = std::chrono::steady_clock::now();
     if (!running.empty() && std::chrono::duration<double>(now - last_status).count() >= o.status_every_s) {
       last_status = now;
@@ -462,17 +433,9 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
     }
     if (!running.empty()) ::usleep(200 * 1000);
   }
-  } catch (...) {
-    stop_all();
-    restore_signals();
-    g_stop = 0;
-    throw;
-  }
-  restore_signals();
   for (auto& p : summary.points)
     if (p.selected && p.status == "not run" && summary.interrupted) p.status = "interrupted";
   save();
-  g_stop = 0;
   return summary;
 }
 

@@ -76,7 +76,7 @@ RunData load_data(const Config& cfg, const std::string& run_dir, TrainSync& sync
     log::warn("no validation split (", e.what(), "); validating on the training data");
     d.val = Registry<Dataset>::instance().create(ConfigNode(cfg, "data"));
   }
-  const Grouping& g = SkeletonDef::builtin().grouping("smpl22_regions");
+  const Grouping& g = SkeletonDef::builtin().effort_regions();
   std::string np = run_dir + "/effort_normalisation.yaml", sp = run_dir + "/content_speed.yaml";
   if (!sync.writer()) {
     sync.barrier();  // rank 0 writes both files
@@ -152,7 +152,7 @@ int max_frames(const Config& cfg) {
 
 void train_vae(Config& cfg, const std::string& run_dir, RunData& d, bool resume, TrainSync& sync) {
   auto vae = build_vae(cfg);
-  const Grouping& g = SkeletonDef::builtin().grouping("smpl22_regions");
+  const Grouping& g = SkeletonDef::builtin().effort_regions();
   uint64_t seed = static_cast<uint64_t>(cfg.at("seed").as<long>());
   MotionBatcher batcher(*d.train, g, d.norm, static_cast<int>(vae->downsample()), max_frames(cfg), seed);
   MotionBatcher val_batcher(*d.val, g, d.norm, static_cast<int>(vae->downsample()), max_frames(cfg), seed + 1);
@@ -193,7 +193,7 @@ std::pair<long, double> train_denoiser(Config& cfg, const std::string& run_dir, 
     model->text().fit(captions);
     model->text().save_extra(run_dir);
   }
-  const Grouping& g = SkeletonDef::builtin().grouping("smpl22_regions");
+  const Grouping& g = SkeletonDef::builtin().effort_regions();
   uint64_t seed = static_cast<uint64_t>(cfg.at("seed").as<long>());
   const int ds = static_cast<int>(vae->downsample());
   MotionBatcher batcher(*d.train, g, d.norm, ds, max_frames(cfg), seed + 7);

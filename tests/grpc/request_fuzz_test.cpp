@@ -30,9 +30,9 @@ void check_generate(const v1::GenerateRequest& r) {
 
 void check_effort(const v1::ComputeEffortRequest& r) {
   double fps = 0;
-  Joints j = joints_from_proto(r.motion(), sampler().limits().max_frames, &fps);
+  Joints j = joints_from_proto(r.motion(), sampler().skeleton(), sampler().limits().max_frames, &fps);
   ASSERT_TRUE(std::isfinite(fps) && fps > 0);
-  compute_effort(j, SkeletonDef::builtin().grouping("smpl22_regions"));
+  compute_effort(j, sampler().regions());
 }
 
 v1::GenerateRequest generate_request() {

@@ -339,7 +339,9 @@ TEST(Doctor, ReportsTheKernelAndMeasuresEveryCandidateInAChild) {
   ASSERT_EQ(run_command(env + EFFORT_BINARY + " train " + exp() + tiny(5, 5) + " --stage vae --run-dir " + (d / "run"), &out), 0) << out;
   EXPECT_TRUE(contains(out, "[effort info] BLAS: ")) << out;
   // The doctor's measurement is what training starts from, unless the user has set the variable.
-  if (!std::getenv("OPENBLAS_CORETYPE")) EXPECT_TRUE(contains(out, "cached in " + cache.path())) << out;
+  if (!std::getenv("OPENBLAS_CORETYPE")) {
+    EXPECT_TRUE(contains(out, "cached in " + cache.path())) << out;
+  }
 }
 
 TEST(DistSettings, EnvironmentAndFlagsOverTheExperimentBlock) {

@@ -13,7 +13,7 @@
 namespace effort {
 namespace {
 
-const Grouping& regions() { return SkeletonDef::builtin().grouping("smpl22_regions"); }
+const Grouping& regions() { return SkeletonDef::builtin().effort_regions(); }
 
 torch::Tensor tensor_of(const NdArray& a) {
   std::vector<int64_t> shape(a.shape.begin(), a.shape.end());

@@ -240,7 +240,7 @@ TEST_F(PreparedSamples, AdverbSpeedIsRelativeToTheContentsMedian) {
   Config c = Config::parse("data: {type: humanml3d, root: '" + dir_->path() + "', split: all, augmented: false}\n");
   validate_experiment(c);
   auto ds = Registry<Dataset>::instance().create(ConfigNode(c, "data"));
-  const Grouping& g = SkeletonDef::builtin().grouping("smpl22_regions");
+  const Grouping& g = SkeletonDef::builtin().effort_regions();
   std::vector<double> typical(g.groups.size(), 0.05);
   auto rel = [&](const std::string& id) {
     EffortTable t = compute_effort(hml::recover_from_ric(read_npy(dir_->path() + "/new_joint_vecs/" + id + ".npy")), g);

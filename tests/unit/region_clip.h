@@ -12,8 +12,8 @@
 namespace effort::test {
 
 inline const SkeletonDef& smpl22() { return SkeletonDef::builtin(); }
-inline const Grouping& smpl22_regions() { return smpl22().grouping("smpl22_regions"); }
-inline int region_index(const std::string& name) { return smpl22_regions().index(name); }
+inline const Grouping& effort_regions() { return smpl22().effort_regions(); }
+inline int region_index(const std::string& name) { return effort_regions().index(name); }
 
 struct RegionClip {
   Bvh bvh;
@@ -22,11 +22,11 @@ struct RegionClip {
   explicit RegionClip(const std::string& file)
       : bvh(read_bvh(samples() + "/" + file)),
         map(RetargetMap::resolve(preset_yaml("bandai"), "bandai", smpl22(), bvh)),
-        owners(bvh_region_owners(bvh, map, smpl22_regions())) {}
+        owners(bvh_region_owners(bvh, map, effort_regions())) {}
   Joints joints(const Bvh& b) const { return map.apply(b.forward_kinematics()); }
   /// Every region at pace 1 but `region`, at `s`.
   std::vector<double> pace(const std::string& region, double s) const {
-    std::vector<double> v(smpl22_regions().groups.size(), 1.0);
+    std::vector<double> v(effort_regions().groups.size(), 1.0);
     v[static_cast<size_t>(region_index(region))] = s;
     return v;
   }

@@ -11,7 +11,7 @@
 namespace effort {
 namespace {
 
-const Grouping& regions() { return test::smpl22_regions(); }
+const Grouping& regions() { return test::effort_regions(); }
 int region(const std::string& name) { return test::region_index(name); }
 using Clip = test::RegionClip;
 

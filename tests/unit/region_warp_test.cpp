@@ -17,7 +17,7 @@ namespace effort {
 namespace {
 
 const SkeletonDef& sk() { return test::smpl22(); }
-const Grouping& regions() { return test::smpl22_regions(); }
+const Grouping& regions() { return test::effort_regions(); }
 int region(const std::string& name) { return test::region_index(name); }
 using Clip = test::RegionClip;
 

@@ -13,7 +13,7 @@ namespace effort {
 namespace {
 
 const SkeletonDef& sk() { return SkeletonDef::builtin(); }
-const Grouping& regions() { return sk().grouping("smpl22_regions"); }
+const Grouping& regions() { return sk().effort_regions(); }
 size_t region(const std::string& name) { return static_cast<size_t>(regions().index(name)); }
 
 TEST(RegionTree, ArmsAndHeadRideOnTheSpineAndEverythingOnThePelvis) {

@@ -14,18 +14,18 @@ int run_effort(const std::vector<std::string>& argv) {
   Args args(argv, {"grouping", "fps", "skeleton"}, {"json"}, "effort");
   std::string path = args.positional_at(0, "a joints .npy file (T x 22 x 3)");
   const SkeletonDef& sk = SkeletonDef::builtin(args.get("skeleton", "smpl22"));
-  const Grouping& g = sk.grouping(args.get("grouping", "smpl22_regions"));
+  const Grouping& g = args.has("grouping") ? sk.grouping(args.get("grouping")) : sk.effort_regions();
   Joints j = joints_from_array(read_npy(path), path, sk.num_joints());
-  double fps = args.has("fps") ? parse_double(args.get("fps"), "--fps") : 20.0;
+  double fps = args.has("fps") ? parse_double(args.get("fps"), "--fps") : double(kEffortFps);
   if (!(fps > 0) || fps > 1000) throw Error(ErrorCode::kInvalidArgument, "effort", "--fps must be in (0, 1000]");
-  j = resample(j, fps, 20.0);
-  EffortTable t = compute_effort(j, g, 20);
+  j = resample(j, fps, kEffortFps);
+  EffortTable t = compute_effort(j, g, kEffortFps);
   if (args.has("json")) std::printf("%s\n", t.to_json().c_str());
-  else std::printf("%s: %d frames at 20 fps, grouping %s\n%s", path.c_str(), t.frames, g.name.c_str(), t.to_text().c_str());
+  else std::printf("%s: %d frames at %d fps, grouping %s\n%s", path.c_str(), t.frames, kEffortFps, g.name.c_str(), t.to_text().c_str());
   return 0;
 }
 
 }  // namespace
 EFFORT_COMMAND("effort", "peak and collective effort per region of a joints .npy (20 fps)",
-               "effort effort J.npy [--grouping smpl22_regions|salad_effective] [--fps N] [--json]", run_effort);
+               "effort effort J.npy [--skeleton smpl22] [--grouping NAME (default: the skeleton's effort regions)] [--fps N] [--json]", run_effort);
 }  // namespace effort::cli

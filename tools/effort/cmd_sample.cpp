@@ -28,11 +28,11 @@ int run_sample(const std::vector<std::string>& argv) {
   std::string out = args.require("out");
   write_npy(out, to_array(s.joints));
   if (args.has("features")) write_npy(args.get("features"), s.features);
-  if (args.has("bvh")) write_bvh(args.get("bvh"), s.joints, SkeletonDef::builtin());
-  if (args.has("gif")) write_gif(args.get("gif"), s.joints, SkeletonDef::builtin());
+  if (args.has("bvh")) write_bvh(args.get("bvh"), s.joints, sampler.skeleton());
+  if (args.has("gif")) write_gif(args.get("gif"), s.joints, sampler.skeleton());
   print_requested_and_measured(s.requested, s.measured, s.asked);
   if (args.has("json")) std::printf("%s\n", s.measured.to_json().c_str());
-  log::info("wrote ", out, ": ", s.joints.frames, " frames x 22 joints at 20 fps");
+  log::info("wrote ", out, ": ", s.joints.frames, " frames x ", s.joints.joints, " joints at ", kEffortFps, " fps");
   return 0;
 }
 

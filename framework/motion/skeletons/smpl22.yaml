@@ -1,5 +1,6 @@
 # The SMPL-22 skeleton used by HumanML3D (Guo et al., CVPR 2022), as data.
 name: smpl22
+title: SMPL-22  # how messages name it
 joints: [pelvis, l_hip, r_hip, spine1, l_knee, r_knee, spine2, l_ankle, r_ankle, spine3, l_foot,
          r_foot, neck, l_collar, r_collar, head, l_shoulder, r_shoulder, l_elbow, r_elbow, l_wrist,
          r_wrist]
@@ -21,6 +22,8 @@ reference_bone_lengths: [0.0, 0.103074, 0.109883, 0.131568, 0.393623, 0.390188, 
 face_joints: [2, 1, 17, 16]   # r_hip, l_hip, r_shoulder, l_shoulder
 feet: {left: [7, 10], right: [8, 11]}
 leg_joints: [5, 8]            # the uniform-skeleton scale is the ratio of these bone lengths
+# The effort regions (and, in order, the VAE's latent groups).
+effort_grouping: smpl22_regions
 groupings:
   smpl22_regions:
     doc: "Seven disjoint effort regions aligned with the seven latent groups (default)"

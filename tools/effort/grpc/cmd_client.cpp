@@ -75,15 +75,15 @@ int run_generate(const std::vector<std::string>& argv) {
   progress.reset();
   check(stream->Finish(), args);
   if (!got) throw Error(ErrorCode::kIo, args.get("target"), "the server ended the stream without a motion");
-  double fps = 20;
-  Joints j = joints_from_proto(result.motion(), 100000, &fps);
+  double fps = kEffortFps;
+  Joints j = joints_from_proto(result.motion(), SkeletonDef::builtin(), 100000, &fps);
   write_npy(out, to_array(j));
   if (args.has("bvh")) write_bvh(args.get("bvh"), j, SkeletonDef::builtin());
   if (args.has("gif")) write_gif(args.get("gif"), j, SkeletonDef::builtin());
   std::vector<Asked> asked;
   const EffortTable requested = effort_from_proto(result.requested(), &asked);
   print_requested_and_measured(requested, effort_from_proto(result.measured()), asked);
-  log::info("wrote ", out, ": ", j.frames, " frames x 22 joints at 20 fps (", result.seconds(), " s of compute, batch of ", result.batch_size(), ")");
+  log::info("wrote ", out, ": ", j.frames, " frames x ", j.joints, " joints at ", fps, " fps (", result.seconds(), " s of compute, batch of ", result.batch_size(), ")");
   return 0;
 }
 
@@ -105,9 +105,9 @@ int run_info(const std::vector<std::string>& argv) {
 int run_effort(const std::vector<std::string>& argv) {
   Args args(argv, with_connection({"fps"}), {}, "client effort");
   const std::string path = args.positional_at(0, "a joints .npy file (T x 22 x 3)");
-  Joints j = joints_from_array(read_npy(path), path, 22);
+  Joints j = joints_from_array(read_npy(path), path, SkeletonDef::builtin().num_joints());
   v1::ComputeEffortRequest req;
-  joints_to_proto(j, args.has("fps") ? parse_double(args.get("fps"), "--fps") : 20.0, req.mutable_motion());
+  joints_to_proto(j, args.has("fps") ? parse_double(args.get("fps"), "--fps") : double(kEffortFps), req.mutable_motion());
   auto stub = connect(args);
   grpc::ClientContext ctx;
   prepare(args, ctx);
