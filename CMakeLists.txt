@@ -24,6 +24,14 @@ find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
+# CI builds with warnings as errors (tools/setup.sh sets it under CI=true).
+option(EFFORT_WERROR "Treat compiler warnings as errors" OFF)
+if(EFFORT_WERROR)
+  add_compile_options(-Werror)
+endif()
+# __FILE__ (the plugin registries' "registered at") names files relative to the checkout: no
+# source path of the machine that built it is baked into the binary.
+add_compile_options(-ffile-prefix-map=${CMAKE_SOURCE_DIR}/=)
 
 # AddressSanitizer and UndefinedBehaviorSanitizer, for the torch-free layers (LibTorch is not built
 # with them): configure a build folder of its own and build the target effort_sanitize_tests.
@@ -33,7 +41,7 @@ if(EFFORT_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# The default location of ../shared, baked into tests and the CLI's defaults.
+# The location of ../shared that the tests read (the CLI finds it at run time: core/shared_data.h).
 set(EFFORT_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Folder with the shared data")
 
 include_directories(${CMAKE_SOURCE_DIR})
@@ -67,3 +75,14 @@ endif()
 if(EFFORT_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# `cmake --install build --prefix P`: P/bin/effort, the studio page in P/share/effort/web (where
+# `effort serve --http` looks beside its program) and the experiment files in P/share/effort/experiments.
+include(GNUInstallDirs)
+# An installed binary keeps the library paths it was linked with (LibTorch outside /usr/lib too).
+set_target_properties(effort PROPERTIES INSTALL_RPATH_USE_LINK_PATH ON)
+install(TARGETS effort RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(EFFORT_WEB_BUILT)
+  install(DIRECTORY ${EFFORT_WEB_DIR}/ DESTINATION ${CMAKE_INSTALL_DATADIR}/effort/web)
+endif()
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/experiments/ DESTINATION ${CMAKE_INSTALL_DATADIR}/effort/experiments)

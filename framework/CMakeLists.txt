@@ -11,7 +11,6 @@ file(GLOB EFFORT_FRAMEWORK_SOURCES CONFIGURE_DEPENDS
 list(FILTER EFFORT_FRAMEWORK_SOURCES EXCLUDE REGEX "(_protocol|/evaluator_[a-z_]+)\\.cpp$")
 add_library(effort_framework OBJECT ${EFFORT_FRAMEWORK_SOURCES})
 target_link_libraries(effort_framework PUBLIC yaml-cpp LibArchive::LibArchive ZLIB::ZLIB Threads::Threads)
-set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/core/shared_data.cpp APPEND PROPERTY COMPILE_DEFINITIONS EFFORT_SHARED_DIR="${EFFORT_SHARED_DIR}")
 file(GLOB EFFORT_SKELETONS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/motion/skeletons/*.yaml)
 effort_embed_resources(effort_framework ${EFFORT_SKELETONS})
 

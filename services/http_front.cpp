@@ -185,8 +185,11 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
   m.page = !o.web_dir.empty() && fs::exists(fs::path(o.web_dir) / "index.html");
   if (m.page) {
     s.set_mount_point("/", o.web_dir);
+    // The page and the server change together: a browser must not keep an old studio.js that
+    // asks another API (an explicit absolute 0 once meant "unset").
+    s.set_file_request_handler([](const httplib::Request&, httplib::Response& res) { res.set_header("Cache-Control", "no-cache"); });
   } else {
-    const std::string why = o.web_dir.empty() ? "no --web-dir was given"
+    const std::string why = o.web_dir.empty() ? "no page was found beside the program (BUILD/web or PREFIX/share/effort/web) and no --web-dir was given"
                                               : o.web_dir + " has no index.html (effort was built without node and npm, or the page's build failed)";
     s.Get("/", [why](const httplib::Request&, httplib::Response& res) {
       res.status = 404;

@@ -48,14 +48,24 @@ v1::GenerateRequest request_to_proto(const EffortRequest& q) {
   if (q.effort_term) r.set_effort_term(static_cast<float>(*q.effort_term));
   if (q.scale) r.set_scale(static_cast<float>(*q.scale));
   r.set_allow_extrapolation(q.allow_extrapolation);
-  // A map holds one target per region: the last one given wins, as resolve_request has it.
+  // A map holds one target per region, where resolve_request applies a region's targets in
+  // order, each to the metrics it names: later absolute values merge into earlier ones, and a
+  // scale replaces everything before it. What one target cannot say (a scale on one metric, an
+  // absolute value on the other) is refused rather than sent as something else.
   for (const auto& [name, t] : q.regions) {
+    const std::string field = "regions[" + name + "]";
+    if (t.scale && (t.peak || t.collective)) throw Error(ErrorCode::kInvalidArgument, field, "give a scale or absolute values, not both");
     v1::RegionTarget& target = (*r.mutable_regions())[name];
-    target.Clear();
-    if (t.scale && (t.peak || t.collective))
-      throw Error(ErrorCode::kInvalidArgument, "regions[" + name + "]", "give a scale or absolute values, not both");
-    if (t.scale) target.set_scale(static_cast<float>(*t.scale));
-    if (!t.peak && !t.collective) continue;
+    if (t.scale) {
+      target.Clear();
+      target.set_scale(static_cast<float>(*t.scale));
+      continue;
+    }
+    if (!t.peak && !t.collective) continue;  // resolve_request names what is missing
+    if (target.target_case() == v1::RegionTarget::kScale && !(t.peak && t.collective))
+      throw Error(ErrorCode::kInvalidArgument, field,
+                  "a scale and then an absolute value for one metric cannot be sent as one target: give both metrics absolute, or one scale");
+    if (target.target_case() == v1::RegionTarget::kScale) target.Clear();
     target.mutable_absolute()->set_region(name);
     if (t.peak) target.mutable_absolute()->set_peak(static_cast<float>(*t.peak));
     if (t.collective) target.mutable_absolute()->set_collective(static_cast<float>(*t.collective));

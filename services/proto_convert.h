@@ -14,8 +14,9 @@ namespace effort {
 
 /// The request as the framework's validator takes it (ranges are checked there).
 EffortRequest request_from_proto(const v1::GenerateRequest& r);
-/// The message a client sends for `q` (a region given twice: the later target, as the validator
-/// takes it); request_from_proto(request_to_proto(q)) is q up to float precision.
+/// The message a client sends for `q`: a region given twice is merged as the validator applies
+/// targets (absolute values per metric; a scale replaces what came before), and a mix one target
+/// cannot hold is an Error; resolving the message gives what resolving q gives, up to float precision.
 v1::GenerateRequest request_to_proto(const EffortRequest& q);
 /// Joints of a Motion: the skeleton's joints, frames * joints * 3 finite positions, frames within
 /// [2, max_frames] at its own rate and at kEffortFps; `fps` gets its rate (0 = kEffortFps).

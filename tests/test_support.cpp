@@ -30,6 +30,8 @@ TempDir& own_cache() {
 [[maybe_unused]] const bool kIsolated = [] {
   setenv("XDG_CACHE_HOME", own_cache().path().c_str(), 1);
   setenv("EFFORT_TORCH_THREADS", "1", 0);
+  // The effort commands a test starts read the shared data the tests were configured with.
+  setenv("EFFORT_SHARED", EFFORT_SHARED_DIR, 0);
   return true;
 }();
 }  // namespace

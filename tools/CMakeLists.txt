@@ -7,7 +7,6 @@ add_executable(effort ${EFFORT_CLI_SOURCES})
 target_link_libraries(effort PRIVATE effort_framework effort_torch effort_plugins effort_torch_plugins)
 if(EFFORT_WITH_GRPC)
   target_link_libraries(effort PRIVATE effort_services)
-  target_compile_definitions(effort PRIVATE EFFORT_WEB_DIR="${EFFORT_WEB_DIR}")
   if(TARGET effort_web)
     add_dependencies(effort effort_web)  # the server and its page are built together
   endif()

@@ -61,5 +61,8 @@ fi
 
 [ "$BUILD" = 1 ] || exit 0
 
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=ON
+# CI (CI=true) builds with warnings as errors.
+WERROR=OFF
+[ "${CI:-}" = true ] && WERROR=ON
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=ON -DEFFORT_WERROR="$WERROR"
 cmake --build build -j "${EFFORT_JOBS:-2}"

@@ -11,6 +11,7 @@
 #include <filesystem>
 
 #include "framework/core/error.h"
+#include "framework/core/log.h"
 
 extern char** environ;
 
@@ -136,10 +137,19 @@ void ChildSupervisor::stop_all() {
 
 void ChildSupervisor::stop_and_wait() {
   stop_all();
-  while (!children_.empty()) {
+  // A child past its SIGKILL that still has not ended (stuck in the kernel) is given up on after
+  // a bounded wait rather than waited for forever.
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(grace_) +
+                       std::chrono::seconds(5);
+  while (!children_.empty() && std::chrono::steady_clock::now() < give_up) {
     reap();
     if (!children_.empty()) ::usleep(20 * 1000);
   }
+  for (const auto& [pid, due] : children_) {
+    ::kill(pid, SIGKILL);
+    log::warn("child ", pid, " did not end after SIGKILL; left behind");
+  }
+  children_.clear();
 }
 
 int ChildSupervisor::stop_signal() const { return g_stop_signal; }

@@ -48,7 +48,8 @@ class ChildSupervisor {
   /// SIGTERM to `pid` now (and SIGKILL after the grace if it still runs), or to every child.
   void stop(pid_t pid);
   void stop_all();
-  /// stop_all(), then waits until every child has ended (at most the grace and a moment more).
+  /// stop_all(), then waits until every child has ended (at most the grace and 5 s more; a child
+  /// that survives its SIGKILL that long is named and given up on).
   void stop_and_wait();
   size_t running() const { return children_.size(); }
   /// The stop signal this process got while the supervisor lived (0: none).

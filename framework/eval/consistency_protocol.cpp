@@ -24,7 +24,7 @@ Consistency run_consistency(RunSampler& sampler, const std::vector<EvalPrompt>& 
   for (const auto& j : jobs) requests.push_back(j.request);
   sample_all(sampler, requests, o.batch, "consistency", [&](size_t i, const SampleResult& r) {
     const Job& j = jobs[i];
-    samples[j.prompt].push_back({j.scale, j.seed, r.measured, laban_effort(r.joints, 20.0)});
+    samples[j.prompt].push_back({j.scale, j.seed, r.measured, laban_effort(r.joints, kEffortFps)});
   });
   std::vector<PromptConsistency> per_prompt;
   for (size_t p = 0; p < prompts.size(); ++p) per_prompt.push_back(prompt_consistency(prompts[p], samples[p]));

@@ -13,7 +13,8 @@ EffortRequest modulation_request(const Scenario& scenario, const ProtocolOptions
   // off typical is named as the absolute value it means at the protocol's length, so that the
   // one rule of resolve_request decides what the effort term steers (a metric at 1 is not named
   // and is held at what the caption gives; a metric at 0 is left to the model).
-  const int frames = (o.frames + lim.frame_multiple - 1) / lim.frame_multiple * lim.frame_multiple;  // the length generated
+  const int asked = o.frames == 0 ? lim.default_frames : o.frames;
+  const int frames = (asked + lim.frame_multiple - 1) / lim.frame_multiple * lim.frame_multiple;  // the length generated
   const double steps = std::max(1, frames - 1);
   for (size_t g = 0; g < scenario.relative.size() && g < norm.regions.size(); ++g) {
     const auto [peak, collective] = scenario.relative[g];

@@ -52,6 +52,7 @@ std::vector<PointEvals> read_sweep(const std::string& dir) {
       throw Error(ErrorCode::kInvalidArgument, record, std::string("malformed point: ") + ex.what());
     }
     for (const ProtocolInfo* proto : protocols::all()) {
+      if (!proto->per_run) continue;  // not written per point
       std::string path = dir + "/" + e.name + "/eval/" + proto->name + ".json";
       if (!fs::exists(path)) continue;
       e.evals[proto->name] = load_json(path, &e.raw[proto->name]);
@@ -111,14 +112,14 @@ void write_table(std::ostream& os, const Table& t, const std::vector<PointEvals>
   os << "\n";
   for (const auto& p : points) {
     std::vector<std::vector<std::vector<std::string>>> cells;  // part -> rows -> cells
-    size_t rows = 1;
+    size_t rows = 0;
     for (const auto& part : parts) {
       auto it = p.evals.find(part.proto->name);
       cells.push_back(part.columns->rows(it == p.evals.end() ? YAML::Node() : it->second));
-      if (cells.back().empty()) cells.back().push_back({});
       for (auto& row : cells.back()) row.resize(part.columns->headers.size(), "-");
       rows = std::max(rows, cells.back().size());
     }
+    if (rows == 0) continue;  // a file with no rows (an empty `rows:` list) shows no line
     for (size_t r = 0; r < rows; ++r) {
       os << "| " << p.name << " |";
       if (t.best_val) os << " " << (p.best_val >= 0 ? fixed(p.best_val, 4) : "-") << " |";

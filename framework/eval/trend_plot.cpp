@@ -113,7 +113,7 @@ std::vector<std::string> write_trend_plots(const Consistency& c, const std::stri
   if (ec) throw Error(ErrorCode::kIo, dir, "cannot create the plot folder: " + ec.message());
   std::vector<std::string> paths;
   for (size_t i = 0; i < c.prompts.size(); ++i) {
-    char prefix[16];
+    char prefix[32];
     std::snprintf(prefix, sizeof prefix, "%02zu-", i + 1);
     std::string path = dir + "/" + prefix + slug(c.prompts[i].prompt.text) + ".png";
     write_png(path, trend_plot(c.prompts[i]));

@@ -143,11 +143,21 @@ TEST(SteeringRule, TheCliBothClientsHttpAndTheProtocolsNameTheSameMetrics) {
       {"head", {"overall", "overall"}},
   };
   EXPECT_EQ(asked_of_resolved(mod, norm.regions), mod_expected);
-  // The model's effort input is the scenario's relative effort itself.
-  for (size_t g = 0; g < 7; ++g) {
-    EXPECT_NEAR(mod.effort[2 * g], sc.relative[g].first, 1e-6) << g;
-    EXPECT_NEAR(mod.effort[2 * g + 1], sc.relative[g].second, 1e-6) << g;
-  }
+  // The model's effort input is the scenario's relative effort itself, to the last bit, for every
+  // scenario of the protocol and typical efforts of a real run's size (what the protocol fed the
+  // model before it stated its scenarios as absolute targets).
+  norm.peak = {0.0123457, 0.00891, 0.0211, 0.0208, 0.0317, 0.0329, 0.00977};
+  norm.collective_per_frame = {0.00613, 0.00452, 0.0139, 0.0141, 0.0187, 0.0192, 0.00533};
+  for (const Scenario& s : modulation_scenarios(norm.regions))
+    for (int frames : {120, 117, 196}) {
+      ProtocolOptions fo;
+      fo.frames = frames;
+      const SampleRequest r = resolve_request(modulation_request(s, fo, 0, norm, lim), lim, norm);
+      for (size_t g = 0; g < 7; ++g) {
+        EXPECT_EQ(r.effort[2 * g], static_cast<float>(s.relative[g].first)) << s.name << " " << g << " at " << frames;
+        EXPECT_EQ(r.effort[2 * g + 1], static_cast<float>(s.relative[g].second)) << s.name << " " << g << " at " << frames;
+      }
+    }
 }
 
 TEST(SteeringRule, AnAbsoluteZeroRoundTripsOverTheWire) {
@@ -168,6 +178,19 @@ TEST(SteeringRule, AnAbsoluteZeroRoundTripsOverTheWire) {
   EXPECT_TRUE(by["left_upper"].collective.has_value() && *by["left_upper"].collective == 0);
   EXPECT_TRUE(by["head"].scale.has_value() && *by["head"].scale == 0);
   EXPECT_FALSE(by["head"].peak.has_value());
+  // A region given twice is merged as resolve_request applies targets: absolute values per metric.
+  EffortRequest twice;
+  twice.prompt = "a person walks";
+  twice.regions.push_back({"left_upper", RegionTarget{std::nullopt, 0.03, std::nullopt}});
+  twice.regions.push_back({"left_upper", RegionTarget{std::nullopt, std::nullopt, 2.0}});
+  const v1::GenerateRequest merged = request_to_proto(twice);
+  ASSERT_TRUE(merged.regions().at("left_upper").has_absolute());
+  EXPECT_FLOAT_EQ(merged.regions().at("left_upper").absolute().peak(), 0.03f);
+  EXPECT_FLOAT_EQ(merged.regions().at("left_upper").absolute().collective(), 2.0f);
+  twice.regions.push_back({"left_upper", RegionTarget{1.3, std::nullopt, std::nullopt}});  // a scale replaces both
+  EXPECT_FLOAT_EQ(request_to_proto(twice).regions().at("left_upper").scale(), 1.3f);
+  twice.regions.push_back({"left_upper", RegionTarget{std::nullopt, 0.03, std::nullopt}});  // scale on one metric, absolute on the other
+  EXPECT_NE(test::error_of([&] { request_to_proto(twice); }).find("cannot be sent as one target"), std::string::npos);
   // A target with a scale and absolute values is refused, not sent as one of them.
   q.regions.push_back({"spine", RegionTarget{1.2, 0.01, std::nullopt}});
   const std::string why = test::error_of([&] { request_to_proto(q); });

@@ -61,7 +61,9 @@ TEST(Cli, EveryShippedExperimentFileValidates) {
     ++files;
     std::string out;
     EXPECT_EQ(run_cli("config " + e.path().string(), &out), 0) << e.path() << "\n" << out;
-    if (contains(out, "sweep:")) EXPECT_EQ(run_cli("sweep " + e.path().string() + " --dry-run", &out), 0) << e.path() << "\n" << out;
+    if (contains(out, "sweep:")) {
+      EXPECT_EQ(run_cli("sweep " + e.path().string() + " --dry-run", &out), 0) << e.path() << "\n" << out;
+    }
   }
   EXPECT_GE(files, 7);
 }

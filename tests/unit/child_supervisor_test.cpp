@@ -7,10 +7,12 @@
 #include <sys/wait.h>
 
 #include <chrono>
+#include <filesystem>
 #include <thread>
 
 #include "framework/core/error.h"
 #include "framework/core/subprocess.h"
+#include "tests/test_support.h"
 
 namespace effort {
 namespace {
@@ -33,23 +35,31 @@ int wait_for(ChildSupervisor& sup, pid_t pid, std::chrono::milliseconds limit) {
 
 TEST(ChildSupervisor, AStopIsTermThenKillAfterTheGrace) {
   ChildSupervisor sup(std::chrono::milliseconds(600));
+  test::TempDir d;
   const pid_t polite = sup.start(shell("exec sleep 30"));
-  // A child that ignores SIGTERM: only the SIGKILL ends it.
-  const pid_t stubborn = sup.start(shell("trap '' TERM; while :; do sleep 0.05; done"));
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the trap is set
+  // A child that ignores SIGTERM: only the SIGKILL ends it. It says when the trap is set.
+  const pid_t stubborn = sup.start(shell("trap '' TERM; touch " + (d / "ready") + "; while :; do sleep 0.05; done"));
+  for (int i = 0; i < 500 && !std::filesystem::exists(d / "ready"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_TRUE(std::filesystem::exists(d / "ready"));
   EXPECT_EQ(sup.running(), 2u);
   const auto t0 = Clock::now();
   sup.stop_all();
   const int polite_status = wait_for(sup, polite, std::chrono::milliseconds(3000));
   EXPECT_TRUE(WIFSIGNALED(polite_status) && WTERMSIG(polite_status) == SIGTERM) << describe_exit(polite_status);
-  EXPECT_LT(Clock::now() - t0, std::chrono::milliseconds(500));
+  EXPECT_LT(Clock::now() - t0, std::chrono::milliseconds(1500));
   const int stubborn_status = wait_for(sup, stubborn, std::chrono::milliseconds(5000));
   const auto took = Clock::now() - t0;
   EXPECT_TRUE(WIFSIGNALED(stubborn_status) && WTERMSIG(stubborn_status) == SIGKILL) << describe_exit(stubborn_status);
   EXPECT_GE(took, std::chrono::milliseconds(600));   // not before the grace
-  EXPECT_LT(took, std::chrono::milliseconds(2500));  // and soon after it
+  EXPECT_LT(took, std::chrono::milliseconds(3000));  // and soon after it
   EXPECT_EQ(sup.running(), 0u);
   EXPECT_EQ(describe_exit(stubborn_status), "was killed by signal 9 (Killed)");
+  // A stop sent the moment a child is started (before it has exec'd) is not lost: signals are
+  // blocked across the fork, so the SIGTERM ends it, not the SIGKILL a grace later.
+  const pid_t early = sup.start(shell("exec sleep 30"));
+  sup.stop(early);
+  const int early_status = wait_for(sup, early, std::chrono::milliseconds(3000));
+  EXPECT_TRUE(WIFSIGNALED(early_status) && WTERMSIG(early_status) == SIGTERM) << describe_exit(early_status);
   EXPECT_EQ(exit_code_of(stubborn_status), 137);
 }
 

@@ -47,7 +47,9 @@ TEST(RegionWarp, AFasterArmReplaysItsOwnChannelsWhileTheRestKeepsItsPace) {
   Joints before = c.joints(c.bvh), after = c.joints(w);
   for (int t = 0; t < after.frames; t += 5)
     for (int j = 0; j < 22; ++j)
-      if (!in_region("left_upper", j)) EXPECT_LT(norm(after.at(t, j) - before.at(t, j)), 1e-9) << "frame " << t << " joint " << j;
+      if (!in_region("left_upper", j)) {
+        EXPECT_LT(norm(after.at(t, j) - before.at(t, j)), 1e-9) << "frame " << t << " joint " << j;
+      }
   // Rotations only: the skeleton keeps its bones, and the feet do what they did.
   EXPECT_LT(bone_length_excess(after, before, sk()), 1e-6);
   EXPECT_NEAR(foot_skate(after, sk()), foot_skate(before.slice(0, after.frames), sk()), 1e-12);

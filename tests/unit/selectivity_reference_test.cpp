@@ -54,7 +54,9 @@ TEST(SelectivityReference, ALocalChangeBarelyMovesTheRegionsNotRidingOnTheTarget
       EXPECT_GT(t.gain_peak, 1.4) << t.target;
       EXPECT_LT(t.others_change_peak, 0.01) << t.target;
     }
-    if (t.target == "root") EXPECT_GT(t.leak_peak, 0.5);
+    if (t.target == "root") {
+      EXPECT_GT(t.leak_peak, 0.5);
+    }
   }
   YAML::Node j = YAML::Load(s.to_json());
   EXPECT_NEAR(j["summary"]["uncarried_change_peak"].as<double>(), s.uncarried_change_peak, 1e-9);

@@ -7,6 +7,7 @@
 
 #include "framework/core/error.h"
 #include "framework/core/log.h"
+#include "framework/core/shared_data.h"
 #include "framework/core/strings.h"
 #include "framework/motion/npy.h"
 #include "services/motion_server.h"
@@ -23,8 +24,9 @@ int run_serve(const std::vector<std::string>& argv) {
   o.address = args.get("address", "127.0.0.1:50051");
   if (o.address == "none") o.address.clear();
   o.http_address = args.get("http");
-  // The studio's page is built into the build folder (services/web/); --web-dir serves another.
-  o.web_dir = args.get("web-dir", EFFORT_WEB_DIR);
+  // The studio's page lies beside the program (BUILD/web, or PREFIX/share/effort/web when
+  // installed); --web-dir serves another.
+  o.web_dir = args.has("web-dir") ? args.get("web-dir") : program_resource_dir("web");
   if (args.has("http-timeout")) {
     o.http_request_timeout_s = parse_double(args.get("http-timeout"), "--http-timeout");
     if (!(o.http_request_timeout_s > 0 && o.http_request_timeout_s <= 86400)) throw Error(ErrorCode::kInvalidArgument, "--http-timeout", "must be in (0, 86400] seconds");
