@@ -221,26 +221,19 @@ std::string SweepSummary::to_json(const std::string& sweep_name) const {
   return os.str();
 }
 
-SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun>& all_runs, const SweepOptions& o) {
-  if (o.run_dir.empty()) throw Error(ErrorCode::kInvalidArgument, "--run-dir", "a sweep needs a run folder");
-  if (o.jobs < 1) throw Error(ErrorCode::kInvalidArgument, "--jobs", "must be at least 1");
-  const std::vector<const SweepRun*> runs = [&] {
-    std::vector<const SweepRun*> r;
-    for (const auto& run : all_runs) r.push_back(&run);
-    return r;
-  }();
-  const std::vector<bool> selected = select_points(all_runs, o.only);
-  std::error_code ec;
-  fs::create_directories(o.run_dir, ec);
-  if (ec) throw Error(ErrorCode::kIo, o.run_dir, "cannot create the sweep folder: " + ec.message());
-  const std::string record = o.run_dir + "/sweep.json";
+namespace {
 
-  const std::map<std::string, PointOutcome> earlier = read_record(record);
-
+/// The points' records and the first jobs: each selected point's folder and point.yaml (refused
+/// where the sweep file changed since it was trained), its training or, when it has finished, its
+/// evaluations; evaluations of finished points first, then training in the sweep's order.
+struct SweepPlan {
+  const SweepOptions& o;
   SweepSummary summary;
   std::deque<Task> queue;
-  auto point_dir = [&](size_t i) { return o.run_dir + "/" + summary.points[i].name; };
-  auto queue_evals = [&](size_t i) {
+  std::string point_dir(size_t i) const { return o.run_dir + "/" + summary.points[i].name; }
+  /// Queues the protocols not yet run on finished point i.
+  void queue_evals(size_t i) {
+    std::error_code ec;
     for (const auto& proto : o.evals) {
       if (fs::exists(eval_output(point_dir(i), proto), ec)) {
         summary.points[i].evals[proto] = "done";
@@ -249,7 +242,17 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
         queue.push_back({i, proto});
       }
     }
-  };
+  }
+};
+
+SweepPlan plan_sweep(const std::string& sweep_name, const std::vector<const SweepRun*>& runs, const std::vector<bool>& selected,
+                     const std::map<std::string, PointOutcome>& earlier, const SweepOptions& o) {
+  SweepPlan plan{o, {}, {}};
+  SweepSummary& summary = plan.summary;
+  std::deque<Task>& queue = plan.queue;
+  std::error_code ec;
+  auto point_dir = [&](size_t i) { return plan.point_dir(i); };
+  auto queue_evals = [&](size_t i) { plan.queue_evals(i); };
   for (size_t i = 0; i < runs.size(); ++i) {
     PointOutcome p;
     p.name = runs[i]->name;
@@ -295,6 +298,33 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
     if (a.protocol.empty() != b.protocol.empty()) return !a.protocol.empty();
     return a.point < b.point;
   });
+
+  return plan;
+}
+
+}  // namespace
+
+SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun>& all_runs, const SweepOptions& o) {
+  if (o.run_dir.empty()) throw Error(ErrorCode::kInvalidArgument, "--run-dir", "a sweep needs a run folder");
+  if (o.jobs < 1) throw Error(ErrorCode::kInvalidArgument, "--jobs", "must be at least 1");
+  const std::vector<const SweepRun*> runs = [&] {
+    std::vector<const SweepRun*> r;
+    for (const auto& run : all_runs) r.push_back(&run);
+    return r;
+  }();
+  const std::vector<bool> selected = select_points(all_runs, o.only);
+  std::error_code ec;
+  fs::create_directories(o.run_dir, ec);
+  if (ec) throw Error(ErrorCode::kIo, o.run_dir, "cannot create the sweep folder: " + ec.message());
+  const std::string record = o.run_dir + "/sweep.json";
+
+  const std::map<std::string, PointOutcome> earlier = read_record(record);
+
+  SweepPlan plan = plan_sweep(sweep_name, runs, selected, earlier, o);
+  SweepSummary& summary = plan.summary;
+  std::deque<Task>& queue = plan.queue;
+  auto point_dir = [&](size_t i) { return plan.point_dir(i); };
+  auto queue_evals = [&](size_t i) { plan.queue_evals(i); };
 
   const int cores = o.cores > 0 ? o.cores : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   size_t tasks = queue.size();
