@@ -9,7 +9,7 @@
 
 namespace effort {
 
-/// A named partition (or cover) of the joints into regions, e.g. smpl22_regions.
+/// A named partition (or cover) of the joints into regions, e.g. the effort regions of skeletons/smpl22.yaml.
 struct Grouping {
   std::string name, doc;
   std::vector<std::string> group_names;
