@@ -13,9 +13,8 @@ EffortRequest modulation_request(const Scenario& scenario, const ProtocolOptions
   // off typical is named as the absolute value it means at the protocol's length, so that the
   // one rule of resolve_request decides what the effort term steers (a metric at 1 is not named
   // and is held at what the caption gives; a metric at 0 is left to the model).
-  const int asked = o.frames == 0 ? lim.default_frames : o.frames;
-  const int frames = (asked + lim.frame_multiple - 1) / lim.frame_multiple * lim.frame_multiple;  // the length generated
-  const double steps = std::max(1, frames - 1);
+  // The length generated, as the validator defaults and rounds it (its rule, not a copy of it).
+  const double steps = std::max(1, resolve_request(q, lim, norm).frames - 1);
   for (size_t g = 0; g < scenario.relative.size() && g < norm.regions.size(); ++g) {
     const auto [peak, collective] = scenario.relative[g];
     if (peak == 1.0 && collective == 1.0) continue;

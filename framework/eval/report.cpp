@@ -105,7 +105,7 @@ void write_table(std::ostream& os, const Table& t, const std::vector<PointEvals>
   std::vector<std::string> headers{"point"};
   if (t.best_val) headers.push_back("best val");
   for (const auto& part : parts) headers.insert(headers.end(), part.columns->headers.begin(), part.columns->headers.end());
-  os << (t.id == kTables[0].id ? "" : "\n") << t.caption << "\n\n|";
+  os << (&t == &kTables[0] ? "" : "\n") << t.caption << "\n\n|";
   for (const auto& h : headers) os << " " << h << " |";
   os << "\n|";
   for (size_t k = 0; k < headers.size(); ++k) os << " --- |";
