@@ -19,32 +19,46 @@ include(EffortResources)
 include(EffortTorch)
 
 find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+# Boost.Math's distributions (header-only): the statistics' tests of significance.
+find_package(Boost 1.74 REQUIRED)
+find_package(PNG REQUIRED)
+find_package(GIF REQUIRED)
 find_package(LibArchive REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
 
-add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
+# Every target of the project links effort_build_options (through effort_framework): the include
+# root, warnings and sanitizer flags are its usage requirements, not directory-wide settings, so a
+# target that is not ours (the generated proto code) keeps its own.
+add_library(effort_build_options INTERFACE)
+target_include_directories(effort_build_options INTERFACE ${CMAKE_SOURCE_DIR})
+# -Winvalid-pch: a target that cannot use the shared LibTorch precompiled header says so (and fails
+# the CI build) instead of silently compiling the headers again.
+# -pthread everywhere: gRPC's targets add it (it defines _REENTRANT), and the precompiled header
+# must be built the way every target that reuses it compiles.
+target_compile_options(effort_build_options INTERFACE
+  -Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers -Winvalid-pch -pthread)
 # CI builds with warnings as errors (tools/setup.sh sets it under CI=true).
 option(EFFORT_WERROR "Treat compiler warnings as errors" OFF)
 if(EFFORT_WERROR)
-  add_compile_options(-Werror)
+  target_compile_options(effort_build_options INTERFACE -Werror)
 endif()
 # __FILE__ (the plugin registries' "registered at") names files relative to the checkout: no
 # source path of the machine that built it is baked into the binary.
-add_compile_options(-ffile-prefix-map=${CMAKE_SOURCE_DIR}/=)
+target_compile_options(effort_build_options INTERFACE -ffile-prefix-map=${CMAKE_SOURCE_DIR}/=)
 
 # AddressSanitizer and UndefinedBehaviorSanitizer, for the torch-free layers (LibTorch is not built
 # with them): configure a build folder of its own and build the target effort_sanitize_tests.
 option(EFFORT_SANITIZE "Build with ASan and UBSan (target effort_sanitize_tests)" OFF)
 if(EFFORT_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
-  add_link_options(-fsanitize=address,undefined)
+  target_compile_options(effort_build_options INTERFACE
+    -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  target_link_options(effort_build_options INTERFACE -fsanitize=address,undefined)
 endif()
 
 # The location of ../shared that the tests read (the CLI finds it at run time: core/shared_data.h).
 set(EFFORT_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Folder with the shared data")
-
-include_directories(${CMAKE_SOURCE_DIR})
 
 # What to build: the framework and the CLI always; each of these can be turned off.
 option(EFFORT_WITH_GRPC "Build the gRPC motion service and client (services/, proto/)" ON)

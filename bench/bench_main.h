@@ -7,7 +7,7 @@
 #include <string>
 
 #include "framework/core/malloc_tuning.h"
-#include "framework/train/tensor_block_cache.h"
+#include "framework/model/tensor_block_cache.h"
 
 namespace effort::bench {
 

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -18,6 +19,7 @@
 #include <string>
 
 #include "framework/core/config.h"
+#include "framework/core/json.h"
 #include "framework/core/log.h"
 #include "framework/core/malloc_tuning.h"
 #include "framework/core/schema.h"
@@ -27,9 +29,9 @@
 #include "framework/distributed/launcher.h"
 #include "framework/distributed/process_group.h"
 #include "framework/model/denoiser.h"
+#include "framework/model/tensor_block_cache.h"
 #include "framework/motion/npy.h"
 #include "framework/train/motion_batcher.h"
-#include "framework/train/tensor_block_cache.h"
 #include "framework/train/trainer.h"
 
 using namespace effort;
@@ -92,7 +94,8 @@ int worker(const std::string& exp, const std::string& dir, int steps) {
       times.push_back(group->take_wait_seconds());
     }
     std::sort(times.begin(), times.end());
-    if (sync.writer()) write_file_atomic(dir + "/allreduce.txt", std::to_string(bytes) + " " + std::to_string(times[2]) + "\n");
+    if (sync.writer())
+      write_file_atomic(dir + "/allreduce.txt", std::to_string(bytes) + " " + std::to_string(times[2]) + "\n");
     group->close();
   }
   return 0;
@@ -113,11 +116,12 @@ Side read_side(const std::string& dir, int batch) {
       first = false;
       continue;
     }
-    auto num = [&](const std::string& key) {
-      auto p = line.find("\"" + key + "\":");
-      return p == std::string::npos ? 0.0 : std::stod(line.substr(p + key.size() + 3));
+    const Json j = parse_json(line, dir + "/bench/metrics.jsonl");
+    auto num = [&](const char* key) {
+      const double v = json_double(j, key);
+      return std::isfinite(v) ? v : 0.0;
     };
-    double sps = num("samples_per_s");
+    const double sps = num("samples_per_s");
     if (sps > best.samples_per_s) best = {sps, num("allreduce_wait_share"), batch / sps};
   }
   return best;
@@ -134,31 +138,36 @@ int main(int argc, char** argv) {
   int steps = 8, rounds = 2;
   std::vector<std::string> exps;
   for (size_t i = 0; i < args.size(); ++i) {
-    if (args[i] == "--steps" && i + 1 < args.size()) steps = std::atoi(args[++i].c_str());
-    else if (args[i] == "--rounds" && i + 1 < args.size()) rounds = std::atoi(args[++i].c_str());
-    else exps.push_back(args[i]);
+    if (args[i] == "--steps" && i + 1 < args.size())
+      steps = std::atoi(args[++i].c_str());
+    else if (args[i] == "--rounds" && i + 1 < args.size())
+      rounds = std::atoi(args[++i].c_str());
+    else
+      exps.push_back(args[i]);
   }
   if (exps.empty() || steps < 4 || rounds < 1) {
     std::fprintf(stderr, "usage: dist_step_bench [--steps N>=4] [--rounds R>=1] EXP.yaml [EXP.yaml ...]\n");
     return 2;
   }
   const char* core = std::getenv("OPENBLAS_CORETYPE");
-  std::printf("OPENBLAS_CORETYPE=%s; %d steps per side per round (the first 2 are warm-up), %d rounds\n", core ? core : "(unset)", steps, rounds);
+  std::printf("OPENBLAS_CORETYPE=%s; %d steps per side per round (the first 2 are warm-up), %d rounds\n",
+              core ? core : "(unset)", steps, rounds);
   std::error_code ec;
   const std::string self = current_executable();
   for (const auto& exp : exps) {
     Config cfg = Config::load(exp);
     validate_experiment(cfg);
     const int batch = static_cast<int>(cfg.at("train.denoiser.batch_size").as<long>());
-    std::printf("\n%s: denoiser D=%ld L=%ld, global batch %d, %ld frames\n", exp.c_str(), cfg.at("denoiser.dim").as<long>(),
-                cfg.at("denoiser.layers").as<long>(), batch, cfg.at("train.crop_frames").as<long>());
+    std::printf("\n%s: denoiser D=%ld L=%ld, global batch %d, %ld frames\n", exp.c_str(),
+                cfg.at("denoiser.dim").as<long>(), cfg.at("denoiser.layers").as<long>(), batch,
+                cfg.at("train.crop_frames").as<long>());
     Side one, two;
     double ar_bytes = 0, ar_s = 1e30;
     for (int r = 0; r < rounds; ++r) {
       char tmpl[] = "/tmp/effort-dist-bench-XXXXXX";
       std::string dir = ::mkdtemp(tmpl);
-      std::string cmd = "EFFORT_LOG_LEVEL=warn EFFORT_TORCH_THREADS=2 OMP_NUM_THREADS=2 " + self + " --worker " + exp + " " + dir + "/one/bench " + std::to_string(steps) +
-                        " > " + dir + "/one.log 2>&1";
+      std::string cmd = "EFFORT_LOG_LEVEL=warn EFFORT_TORCH_THREADS=2 OMP_NUM_THREADS=2 " + self + " --worker " + exp +
+                        " " + dir + "/one/bench " + std::to_string(steps) + " > " + dir + "/one.log 2>&1";
       fs::create_directories(dir + "/one");
       if (std::system(cmd.c_str()) != 0) {
         std::fprintf(stderr, "1-process side failed: see %s/one.log\n", dir.c_str());
@@ -179,18 +188,24 @@ int main(int argc, char** argv) {
       std::istringstream ar(read_file(dir + "/two/bench/allreduce.txt"));
       double bytes = 0, secs = 0;
       ar >> bytes >> secs;
-      std::printf("  round %d: 1x2 %.2f samples/s | 2x1 %.2f samples/s, all-reduce wait %.1f%% of the step | one all-reduce of %.1f MB: %.1f ms\n",
-                  r + 1, a.samples_per_s, b.samples_per_s, 100 * b.wait_share, bytes / 1e6, secs * 1e3);
+      std::printf(
+          "  round %d: 1x2 %.2f samples/s | 2x1 %.2f samples/s, all-reduce wait %.1f%% of the step | one all-reduce of "
+          "%.1f MB: %.1f ms\n",
+          r + 1, a.samples_per_s, b.samples_per_s, 100 * b.wait_share, bytes / 1e6, secs * 1e3);
       if (a.samples_per_s > one.samples_per_s) one = a;
       if (b.samples_per_s > two.samples_per_s) two = b;
       ar_bytes = bytes;
       ar_s = std::min(ar_s, secs);
       fs::remove_all(dir, ec);
     }
-    std::printf("  best: 1 process x 2 threads %.2f samples/s (%.3f s/step) | 2 ranks x 1 thread %.2f samples/s (%.3f s/step): ratio %.2f\n",
-                one.samples_per_s, one.step_s, two.samples_per_s, two.step_s, two.samples_per_s / one.samples_per_s);
-    std::printf("  all-reduce: %.1f%% of the 2-rank step spent blocked on it (goal < 10%%); alone, %.1f MB in %.1f ms = %.2f GB/s over loopback\n",
-                100 * two.wait_share, ar_bytes / 1e6, ar_s * 1e3, ar_bytes / ar_s / 1e9);
+    std::printf(
+        "  best: 1 process x 2 threads %.2f samples/s (%.3f s/step) | 2 ranks x 1 thread %.2f samples/s (%.3f s/step): "
+        "ratio %.2f\n",
+        one.samples_per_s, one.step_s, two.samples_per_s, two.step_s, two.samples_per_s / one.samples_per_s);
+    std::printf(
+        "  all-reduce: %.1f%% of the 2-rank step spent blocked on it (goal < 10%%); alone, %.1f MB in %.1f ms = %.2f "
+        "GB/s over loopback\n",
+        100 * two.wait_share, ar_bytes / 1e6, ar_s * 1e3, ar_bytes / ar_s / 1e9);
   }
   return 0;
 }

@@ -16,9 +16,9 @@
 #include <thread>
 #include <vector>
 
+#include "bench/bench_main.h"
 #include "effort/v1/motion.grpc.pb.h"
 #include "framework/core/log.h"
-#include "bench/bench_main.h"
 #include "services/motion_server.h"
 
 using namespace effort;
@@ -40,8 +40,10 @@ Result load(int port, int clients, int requests, int steps, int frames) {
   std::vector<std::thread> threads;
   for (int c = 0; c < clients; ++c)
     threads.emplace_back([&, c] {
-      auto stub = v1::MotionService::NewStub(grpc::CreateChannel("127.0.0.1:" + std::to_string(port), grpc::InsecureChannelCredentials()));
-      const char* prompts[] = {"a person waves both hands", "a person walks forward", "a person kicks", "a person bows"};
+      auto stub = v1::MotionService::NewStub(
+          grpc::CreateChannel("127.0.0.1:" + std::to_string(port), grpc::InsecureChannelCredentials()));
+      const char* prompts[] = {"a person waves both hands", "a person walks forward", "a person kicks",
+                               "a person bows"};
       for (int i = next++; i < requests; i = next++) {
         v1::GenerateRequest r;
         r.set_prompt(prompts[i % 4]);
@@ -86,8 +88,8 @@ int main(int argc, char** argv) {
   torch::set_num_threads(static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
   log::set_level(log::Level::kWarn);
   const char* core = std::getenv("OPENBLAS_CORETYPE");
-  std::printf("serving %s: %d frames, %d DDIM steps, %d torch threads, OPENBLAS_CORETYPE=%s\n", argv[1], frames, steps, torch::get_num_threads(),
-              core ? core : "(unset)");
+  std::printf("serving %s: %d frames, %d DDIM steps, %d torch threads, OPENBLAS_CORETYPE=%s\n", argv[1], frames, steps,
+              torch::get_num_threads(), core ? core : "(unset)");
   ServeOptions on, off;
   on.address = off.address = "127.0.0.1:0";
   on.host.max_batch = 16;
@@ -95,15 +97,17 @@ int main(int argc, char** argv) {
   off.host.max_batch = 1;
   on.host.max_inflight = off.host.max_inflight = 256;
   MotionServer batching(argv[1], on), single(argv[1], off);
-  std::printf("%8s | %-34s | %-34s | %s\n", "clients", "batching on: req/s  p50  p99 (batch)", "batching off: req/s  p50  p99", "on/off");
+  std::printf("%8s | %-34s | %-34s | %s\n", "clients", "batching on: req/s  p50  p99 (batch)",
+              "batching off: req/s  p50  p99", "on/off");
   for (int round = 0; round < rounds; ++round)
     for (int clients : {1, 4, 16}) {
       const int requests = std::max(8, 3 * clients);
       load(batching.port(), 1, 1, steps, frames);  // warm-up
       Result a = load(batching.port(), clients, requests, steps, frames);
       Result b = load(single.port(), clients, requests, steps, frames);
-      std::printf("%8d | %8.2f %6.2fs %6.2fs (%5.1f)      | %8.2f %6.2fs %6.2fs             | %5.2fx%s\n", clients, a.rps, a.p50, a.p99,
-                  a.mean_batch, b.rps, b.p50, b.p99, b.rps > 0 ? a.rps / b.rps : 0.0, a.failed + b.failed ? "  (some requests failed)" : "");
+      std::printf("%8d | %8.2f %6.2fs %6.2fs (%5.1f)      | %8.2f %6.2fs %6.2fs             | %5.2fx%s\n", clients,
+                  a.rps, a.p50, a.p99, a.mean_batch, b.rps, b.p50, b.p99, b.rps > 0 ? a.rps / b.rps : 0.0,
+                  a.failed + b.failed ? "  (some requests failed)" : "");
     }
   return 0;
 }

@@ -18,7 +18,7 @@
 #include "framework/core/schema.h"
 #include "framework/diffusion/ddim_sampler.h"
 #include "framework/model/denoiser.h"
-#include "framework/train/tensor_block_cache.h"
+#include "framework/model/tensor_block_cache.h"
 
 using namespace effort;
 
@@ -38,9 +38,10 @@ double median_seconds(int reps, const std::function<void()>& fn) {
 }
 
 /// Analytic multiply-add count (x2 = FLOPs) of one denoiser forward pass.
-double denoiser_flops(int64_t b, int64_t tp, int64_t g, int64_t d, int64_t layers, int64_t ff, int64_t text_len, int64_t text_dim, int64_t c) {
+double denoiser_flops(int64_t b, int64_t tp, int64_t g, int64_t d, int64_t layers, int64_t ff, int64_t text_len,
+                      int64_t text_dim, int64_t c) {
   double n = static_cast<double>(b * tp * g);
-  double proj = 4.0 * n * d * d;                   // q, k, v, o of a self-attention
+  double proj = 4.0 * n * d * d;  // q, k, v, o of a self-attention
   double temporal = proj + 2.0 * b * g * tp * tp * d;
   double skeletal = proj + 2.0 * b * tp * g * g * d;
   double ema = 2.0 * n * d * d + 2.0 * n * g * d + 2.0 * b * g * (2 * d + 2 * d * d);
@@ -103,16 +104,19 @@ int main(int argc, char** argv) {
     for (int i = 0; i < 3; ++i) train_step();
   }
   char cmd[512];
-  std::snprintf(cmd, sizeof cmd, "/usr/bin/python3 %s/bench/denoiser_step.py %ld %ld %ld %d %d %d %d", EFFORT_SOURCE_DIR,
-                static_cast<long>(d), static_cast<long>(heads), static_cast<long>(layers), batch, frames, threads, steps);
+  std::snprintf(cmd, sizeof cmd, "/usr/bin/python3 %s/bench/denoiser_step.py %ld %ld %ld %d %d %d %d",
+                EFFORT_SOURCE_DIR, static_cast<long>(d), static_cast<long>(heads), static_cast<long>(layers), batch,
+                frames, threads, steps);
   // The machine is shared: C++ and Python alternate for `rounds` rounds, each side reports the
   // median step of a round, and the fastest round of each side is compared.
-  std::printf("denoiser train step (D=%ld, L=%ld, heads %ld, batch %d, %d frames, %d threads), median of %d steps per round:\n",
-              static_cast<long>(d), static_cast<long>(layers), static_cast<long>(heads), batch, frames, threads, steps);
+  std::printf(
+      "denoiser train step (D=%ld, L=%ld, heads %ld, batch %d, %d frames, %d threads), median of %d steps per round:\n",
+      static_cast<long>(d), static_cast<long>(layers), static_cast<long>(heads), batch, frames, threads, steps);
   // PyTorch runs twice per round: as installed, and with glibc told (by environment) to keep freed
   // memory the way keep_tensor_memory_in_process() tells it in the C++ binary, so the ratio that
   // is left is the code's, not the allocator's.
-  const std::string tuned = "MALLOC_MMAP_THRESHOLD_=33554432 MALLOC_TRIM_THRESHOLD_=1073741824 MALLOC_TOP_PAD_=268435456 ";
+  const std::string tuned =
+      "MALLOC_MMAP_THRESHOLD_=33554432 MALLOC_TRIM_THRESHOLD_=1073741824 MALLOC_TOP_PAD_=268435456 ";
   auto python = [&](const std::string& env, double* full, double* fb) {
     *full = *fb = -1;
     if (std::getenv("EFFORT_BENCH_SKIP_PYTHON")) return;  // times the C++ side alone (profiling runs)
@@ -134,12 +138,14 @@ int main(int argc, char** argv) {
     double c = median_seconds(steps, train_step);
     const TensorBlockCacheStats s1 = tensor_block_cache_stats();
     double cf = median_seconds(steps, forward_backward), p, pf, pt, ptf;
-    std::printf("  round %d: block cache %ld hits, %ld misses over %d full steps\n", r + 1, static_cast<long>(s1.hits - s0.hits),
-                static_cast<long>(s1.misses - s0.misses), steps + 1);
+    std::printf("  round %d: block cache %ld hits, %ld misses over %d full steps\n", r + 1,
+                static_cast<long>(s1.hits - s0.hits), static_cast<long>(s1.misses - s0.misses), steps + 1);
     python("", &p, &pf);
     python(tuned, &pt, &ptf);
-    std::printf("  round %d: C++ %.4f s (fwd+bwd %.4f; %.4f s without the block cache), PyTorch %.4f s (fwd+bwd %.4f), PyTorch with the same malloc settings %.4f s (fwd+bwd %.4f)\n",
-                r + 1, c, cf, cn, p, pf, pt, ptf);
+    std::printf(
+        "  round %d: C++ %.4f s (fwd+bwd %.4f; %.4f s without the block cache), PyTorch %.4f s (fwd+bwd %.4f), PyTorch "
+        "with the same malloc settings %.4f s (fwd+bwd %.4f)\n",
+        r + 1, c, cf, cn, p, pf, pt, ptf);
     std::fflush(stdout);
     cpp = std::min(cpp, c), cpp_fb = std::min(cpp_fb, cf), cpp_nc = std::min(cpp_nc, cn);
     if (p > 0) py = std::min(py, p), py_fb = std::min(py_fb, pf);
@@ -148,14 +154,17 @@ int main(int argc, char** argv) {
   const bool have_py = py < 1e29 && pyt < 1e29;
   std::printf("  fastest round of each:\n");
   std::sort(adamw.begin(), adamw.end());
-  std::printf("  C++                  %.4f s/step (forward+backward %.4f s, AdamW %.4f s; timed inside the step: median %.4f s)\n", cpp,
-              cpp_fb, cpp - cpp_fb, adamw[adamw.size() / 2]);
+  std::printf(
+      "  C++                  %.4f s/step (forward+backward %.4f s, AdamW %.4f s; timed inside the step: median %.4f "
+      "s)\n",
+      cpp, cpp_fb, cpp - cpp_fb, adamw[adamw.size() / 2]);
   const TensorBlockCacheStats cs = tensor_block_cache_stats();
   std::printf("  C++ without the block cache %.4f s/step (cache: %ld hits, %ld misses, %.0f MB held)\n", cpp_nc,
               static_cast<long>(cs.hits), static_cast<long>(cs.misses), (cs.cached_bytes + cs.live_bytes) / 1e6);
   if (have_py) {
     std::printf("  PyTorch              %.4f s/step (forward+backward %.4f s, AdamW %.4f s)\n", py, py_fb, py - py_fb);
-    std::printf("  PyTorch, same malloc %.4f s/step (forward+backward %.4f s, AdamW %.4f s)\n", pyt, pyt_fb, pyt - pyt_fb);
+    std::printf("  PyTorch, same malloc %.4f s/step (forward+backward %.4f s, AdamW %.4f s)\n", pyt, pyt_fb,
+                pyt - pyt_fb);
   }
   std::printf("  ratio C++/PyTorch = %.2f, C++/PyTorch with the same malloc settings = %.2f (target <= 0.80)\n",
               have_py ? cpp / py : -1.0, have_py ? cpp / pyt : -1.0);
@@ -170,7 +179,9 @@ int main(int argc, char** argv) {
   sc.text = torch::randn({2, text_len, text_dim});
   sc.text_pad = torch::zeros({2, text_len}, torch::kBool);
   NoiseSchedule sched;
-  VelocityModel vm = [&](const torch::Tensor& zz, const torch::Tensor& tt, const std::vector<Branch>&) { return model(zz, tt, sc); };
+  VelocityModel vm = [&](const torch::Tensor& zz, const torch::Tensor& tt, const std::vector<Branch>&) {
+    return model(zz, tt, sc);
+  };
   DdimOptions o;
   o.steps = 50;
   o.guidance = 7.5;
@@ -179,8 +190,10 @@ int main(int argc, char** argv) {
   auto a = torch::randn({1024, 1024}), bm = torch::randn({1024, 1024});
   double mm = median_seconds(20, [&] { torch::matmul(a, bm); });
   double peak = 2.0 * 1024 * 1024 * 1024 / mm / 1e9;
-  std::printf("sampling 196 frames, 50 DDIM steps with guidance: %.3f s, %.1f GFLOP/s = %.0f%% of matmul peak %.1f GFLOP/s\n",
-              sample_s, flops / sample_s / 1e9, 100 * flops / sample_s / 1e9 / peak, peak);
-  std::printf("OPENBLAS_CORETYPE=%s\n", std::getenv("OPENBLAS_CORETYPE") ? std::getenv("OPENBLAS_CORETYPE") : "(unset)");
+  std::printf(
+      "sampling 196 frames, 50 DDIM steps with guidance: %.3f s, %.1f GFLOP/s = %.0f%% of matmul peak %.1f GFLOP/s\n",
+      sample_s, flops / sample_s / 1e9, 100 * flops / sample_s / 1e9 / peak, peak);
+  std::printf("OPENBLAS_CORETYPE=%s\n",
+              std::getenv("OPENBLAS_CORETYPE") ? std::getenv("OPENBLAS_CORETYPE") : "(unset)");
   return 0;
 }

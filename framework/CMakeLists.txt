@@ -10,7 +10,8 @@ file(GLOB EFFORT_FRAMEWORK_SOURCES CONFIGURE_DEPENDS
 # with the LibTorch parts.
 list(FILTER EFFORT_FRAMEWORK_SOURCES EXCLUDE REGEX "(_protocol|/evaluator_[a-z_]+)\\.cpp$")
 add_library(effort_framework OBJECT ${EFFORT_FRAMEWORK_SOURCES})
-target_link_libraries(effort_framework PUBLIC yaml-cpp LibArchive::LibArchive ZLIB::ZLIB Threads::Threads)
+target_link_libraries(effort_framework PUBLIC effort_build_options yaml-cpp nlohmann_json::nlohmann_json Boost::headers
+  LibArchive::LibArchive ZLIB::ZLIB PNG::PNG GIF::GIF Threads::Threads)
 file(GLOB EFFORT_SKELETONS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/motion/skeletons/*.yaml)
 effort_embed_resources(effort_framework ${EFFORT_SKELETONS})
 

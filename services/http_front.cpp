@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <thread>
 
+#include "framework/core/json.h"
 #include "framework/core/log.h"
 #include "framework/core/strings.h"
 #include "services/motion_api.h"
@@ -21,7 +22,7 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 std::string error_json(ErrorCode code, const std::string& message) {
-  return std::string("{\"error\": {\"code\": ") + json_string(error_code_name(code)) + ", \"message\": " + json_string(message) + "}}";
+  return dump_json(Json{{"error", {{"code", error_code_name(code)}, {"message", message}}}});
 }
 
 void send_error(httplib::Response& res, ErrorCode code, const std::string& message) {
@@ -49,7 +50,8 @@ std::string to_json(const google::protobuf::Message& msg) {
 /// "host:port" -> (host, port), port in [0, 65535].
 std::pair<std::string, int> split_address(const std::string& address) {
   const size_t colon = address.rfind(':');
-  if (colon == std::string::npos || colon == 0) throw Error(ErrorCode::kInvalidArgument, "--http", "'" + address + "' is not HOST:PORT");
+  if (colon == std::string::npos || colon == 0)
+    throw Error(ErrorCode::kInvalidArgument, "--http", "'" + address + "' is not HOST:PORT");
   std::string host = address.substr(0, colon), port = address.substr(colon + 1);
   if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
   long p = -1;
@@ -57,9 +59,9 @@ std::pair<std::string, int> split_address(const std::string& address) {
     size_t used = 0;
     p = std::stol(port, &used);
     if (used != port.size()) p = -1;
-  } catch (const std::exception&) {
-  }
-  if (p < 0 || p > 65535) throw Error(ErrorCode::kInvalidArgument, "--http", "port '" + port + "' is not in [0, 65535]");
+  } catch (const std::exception&) {}
+  if (p < 0 || p > 65535)
+    throw Error(ErrorCode::kInvalidArgument, "--http", "port '" + port + "' is not in [0, 65535]");
   return {host, static_cast<int>(p)};
 }
 
@@ -84,7 +86,9 @@ struct HttpFront::Impl {
     api->log_refused(what.empty() ? "-" : what.c_str(), c, code);
   }
 
-  static long long now_ns() { return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count(); }
+  static long long now_ns() {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
+  }
 
   Call call_of(const httplib::Request& req) {
     Call c;
@@ -141,9 +145,12 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
     std::string why;
     int status = 0;
     const std::string encoding = req.get_header_value("Content-Encoding");
-    if (req.has_header("Transfer-Encoding")) status = 411, why = "chunked bodies are not accepted; send a Content-Length";
-    else if (!req.has_header("Content-Length")) status = 411, why = "a POST needs a Content-Length";
-    else if (!encoding.empty() && encoding != "identity") status = 415, why = "Content-Encoding '" + encoding + "' is not accepted; send the JSON as it is";
+    if (req.has_header("Transfer-Encoding"))
+      status = 411, why = "chunked bodies are not accepted; send a Content-Length";
+    else if (!req.has_header("Content-Length"))
+      status = 411, why = "a POST needs a Content-Length";
+    else if (!encoding.empty() && encoding != "identity")
+      status = 415, why = "Content-Encoding '" + encoding + "' is not accepted; send the JSON as it is";
     if (!status) return httplib::Server::HandlerResponse::Unhandled;
     res.status = status;
     res.set_content(error_json(ErrorCode::kInvalidArgument, why), "application/json");
@@ -187,13 +194,17 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
     s.set_mount_point("/", o.web_dir);
     // The page and the server change together: a browser must not keep an old studio.js that
     // asks another API (an explicit absolute 0 once meant "unset").
-    s.set_file_request_handler([](const httplib::Request&, httplib::Response& res) { res.set_header("Cache-Control", "no-cache"); });
+    s.set_file_request_handler(
+        [](const httplib::Request&, httplib::Response& res) { res.set_header("Cache-Control", "no-cache"); });
   } else {
-    const std::string why = o.web_dir.empty() ? "no page was found beside the program (BUILD/web or PREFIX/share/effort/web) and no --web-dir was given"
-                                              : o.web_dir + " has no index.html (effort was built without node and npm, or the page's build failed)";
+    const std::string why =
+        o.web_dir.empty()
+            ? "no page was found beside the program (BUILD/web or PREFIX/share/effort/web) and no --web-dir was given"
+            : o.web_dir + " has no index.html (effort was built without node and npm, or the page's build failed)";
     s.Get("/", [why](const httplib::Request&, httplib::Response& res) {
       res.status = 404;
-      res.set_content("The web studio is not available: " + why + ".\nThe JSON API is served at /api/info, /api/generate, /api/effort and /api/export.\n",
+      res.set_content("The web studio is not available: " + why +
+                          ".\nThe JSON API is served at /api/info, /api/generate, /api/effort and /api/export.\n",
                       "text/plain");
     });
   }
@@ -203,9 +214,12 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
     if (!res.body.empty()) return;
     ErrorCode code = ErrorCode::kInvalidArgument;
     std::string message = "the request could not be read (HTTP " + std::to_string(res.status) + ")";
-    if (res.status == 413) code = ErrorCode::kResourceExhausted, message = "the request body is over the limit";
-    else if (res.status == 404) code = ErrorCode::kNotFound, message = req.path + " is not a route or file of this server";
-    else if (res.status >= 500) code = ErrorCode::kInternal;
+    if (res.status == 413)
+      code = ErrorCode::kResourceExhausted, message = "the request body is over the limit";
+    else if (res.status == 404)
+      code = ErrorCode::kNotFound, message = req.path + " is not a route or file of this server";
+    else if (res.status >= 500)
+      code = ErrorCode::kInternal;
     res.set_content(error_json(code, message), "application/json");
     m.log_refused(req.path, code);
   });
@@ -222,7 +236,8 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
     m.port = port;
   }
   if (m.port <= 0)
-    throw Error(ErrorCode::kIo, o.address, "cannot listen there: the port is in use (another server?) or this is not an address of this machine");
+    throw Error(ErrorCode::kIo, o.address,
+                "cannot listen there: the port is in use (another server?) or this is not an address of this machine");
   m.thread = std::thread([&m] {
     if (!m.server.listen_after_bind() && !m.stopping) log::error("http: the server stopped listening on port ", m.port);
   });
@@ -233,7 +248,8 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
     m.thread.detach();
     throw Error(ErrorCode::kIo, o.address, "the HTTP server did not start");
   }
-  log::info("http on port ", m.port, " (", o.address, m.page ? ", web studio from " + o.web_dir : ", API only: no web studio page", ")");
+  log::info("http on port ", m.port, " (", o.address,
+            m.page ? ", web studio from " + o.web_dir : ", API only: no web studio page", ")");
 }
 
 HttpFront::~HttpFront() { stop(); }

@@ -22,8 +22,8 @@ struct HttpOptions {
   std::string address = "127.0.0.1:8080";  // port 0 picks a free one (see port())
   std::string web_dir;                     // the built studio; empty or missing: API only
   size_t max_body_bytes = 16 << 20;
-  size_t threads = 72;              // connections served at once (the host's in-flight limit and a few)
-  double request_timeout_s = 600;   // a generation still running after this ends with 504
+  size_t threads = 72;             // connections served at once (the host's in-flight limit and a few)
+  double request_timeout_s = 600;  // a generation still running after this ends with 504
 };
 
 /// HTTP status of an error code: 400, 401, 404, 429, 499 (cancelled), 503, 504 or 500.

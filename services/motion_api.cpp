@@ -91,9 +91,11 @@ v1::GenerateResponse MotionApi::generate(const char* rpc, const v1::GenerateRequ
     status = "INTERNAL";
     failure = std::make_exception_ptr(Error(ErrorCode::kInternal, rpc, e.what()));
   }
-  log::info("request id=", id, " transport=", call.transport, " rpc=", rpc, " frames=", resolved ? resolved->frames : req.frames(),
-            " steps=", resolved ? resolved->steps : req.steps(), " done=", done.load(), " batch=", g.batch_size, " queue_ms=", ms(g.queue_s), " compute_ms=", ms(g.compute_s),
-            " total_ms=", ms(std::chrono::duration<double>(Clock::now() - t0).count()), " status=", status);
+  log::info("request id=", id, " transport=", call.transport, " rpc=", rpc,
+            " frames=", resolved ? resolved->frames : req.frames(), " steps=", resolved ? resolved->steps : req.steps(),
+            " done=", done.load(), " batch=", g.batch_size, " queue_ms=", ms(g.queue_s),
+            " compute_ms=", ms(g.compute_s), " total_ms=", ms(std::chrono::duration<double>(Clock::now() - t0).count()),
+            " status=", status);
   if (failure) std::rethrow_exception(failure);
   return resp;
 }
@@ -119,11 +121,13 @@ v1::ModelInfo MotionApi::model_info(const Call& call) {
     info.set_name(cfg.at("name").as<std::string>());
     info.set_conditioning(cfg.at("conditioning.type").as<std::string>());
     for (const auto& r : norm.regions) info.add_regions(r);
-    effort_to_proto(norm.absolute(std::vector<float>(2 * norm.regions.size(), 1.f), lim.default_frames), info.mutable_baseline());
+    effort_to_proto(norm.absolute(std::vector<float>(2 * norm.regions.size(), 1.f), lim.default_frames),
+                    info.mutable_baseline());
     if (lim.max_effort.regions == norm.regions) {
       EffortTable most;
       for (size_t g = 0; g < norm.regions.size(); ++g)
-        most.regions.push_back({norm.regions[g], lim.max_effort.peak[g], lim.max_effort.collective_per_frame[g] * std::max(1, lim.default_frames - 1)});
+        most.regions.push_back({norm.regions[g], lim.max_effort.peak[g],
+                                lim.max_effort.collective_per_frame[g] * std::max(1, lim.default_frames - 1)});
       effort_to_proto(most, info.mutable_max_effort());
     }
     info.set_extrapolation_margin(static_cast<float>(lim.extrapolation_margin));

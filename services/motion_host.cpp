@@ -8,9 +8,11 @@ namespace effort {
 
 using Clock = std::chrono::steady_clock;
 
-MotionHost::MotionHost(const std::string& run_dir, HostOptions options) : opt_(options), sampler_(std::make_unique<RunSampler>(run_dir)) {
+MotionHost::MotionHost(const std::string& run_dir, HostOptions options)
+    : opt_(options), sampler_(std::make_unique<RunSampler>(run_dir)) {
   if (opt_.max_batch < 1 || opt_.max_inflight < 1 || !(opt_.max_queue_delay_ms >= 0))
-    throw Error(ErrorCode::kInvalidArgument, "serve", "--max-batch and --max-inflight must be >= 1 and --max-queue-delay-ms >= 0");
+    throw Error(ErrorCode::kInvalidArgument, "serve",
+                "--max-batch and --max-inflight must be >= 1 and --max-queue-delay-ms >= 0");
   worker_ = std::thread([this] { work(); });
 }
 
@@ -46,7 +48,9 @@ Generated MotionHost::generate(const EffortRequest& q, const RequestCheck& check
     std::lock_guard<std::mutex> l(mu_);
     if (draining_) throw Error(ErrorCode::kUnavailable, "serve", "the server is shutting down");
     if (inflight_ >= opt_.max_inflight)
-      throw Error(ErrorCode::kResourceExhausted, "serve", std::to_string(inflight_) + " requests in flight, the limit is " + std::to_string(opt_.max_inflight) + "; retry later");
+      throw Error(ErrorCode::kResourceExhausted, "serve",
+                  std::to_string(inflight_) + " requests in flight, the limit is " + std::to_string(opt_.max_inflight) +
+                      "; retry later");
     ++inflight_;
     queue_.push_back(job);
   }
@@ -62,7 +66,8 @@ void MotionHost::work() {
       cv_.wait(l, [this] { return stop_ || !queue_.empty(); });
       if (queue_.empty()) return;
       // The first request waits at most the queue delay for others to join it.
-      const auto until = queue_.front()->queued + std::chrono::microseconds(static_cast<long>(opt_.max_queue_delay_ms * 1000));
+      const auto until =
+          queue_.front()->queued + std::chrono::microseconds(static_cast<long>(opt_.max_queue_delay_ms * 1000));
       const SampleRequest head = queue_.front()->request;
       auto count = [&] {
         int n = 0;
@@ -92,8 +97,10 @@ void MotionHost::finish(Job& job, std::exception_ptr error, Generated* result) {
     --inflight_;
   }
   cv_.notify_all();
-  if (error) job.done.set_exception(error);
-  else job.done.set_value(std::move(*result));
+  if (error)
+    job.done.set_exception(error);
+  else
+    job.done.set_value(std::move(*result));
 }
 
 void MotionHost::sweep_queue() {
@@ -112,7 +119,8 @@ void MotionHost::sweep_queue() {
       }
     }
   }
-  for (auto& [job, code] : gone) finish(*job, std::make_exception_ptr(Error(code, "serve", "stopped while queued")), nullptr);
+  for (auto& [job, code] : gone)
+    finish(*job, std::make_exception_ptr(Error(code, "serve", "stopped while queued")), nullptr);
 }
 
 void MotionHost::run_batch(std::vector<std::shared_ptr<Job>>& jobs) {
@@ -121,8 +129,10 @@ void MotionHost::run_batch(std::vector<std::shared_ptr<Job>>& jobs) {
     // A request given up on while it queued is not sampled at all.
     for (auto& j : jobs) {
       auto stop = j->check ? j->check() : std::nullopt;
-      if (stop) finish(*j, std::make_exception_ptr(Error(*stop, "serve", "stopped while queued")), nullptr);
-      else live.push_back(j);
+      if (stop)
+        finish(*j, std::make_exception_ptr(Error(*stop, "serve", "stopped while queued")), nullptr);
+      else
+        live.push_back(j);
     }
     if (live.empty()) return;
     std::vector<SampleRequest> requests;
@@ -134,7 +144,10 @@ void MotionHost::run_batch(std::vector<std::shared_ptr<Job>>& jobs) {
         if (live[i]->report) live[i]->report(step, steps);
         auto stop = live[i]->check ? live[i]->check() : std::nullopt;
         // A stopped request is answered now and its slot freed; the batch goes on without it.
-        if (stop) finish(*live[i], std::make_exception_ptr(Error(*stop, "serve", "stopped after DDIM step " + std::to_string(step))), nullptr);
+        if (stop)
+          finish(*live[i],
+                 std::make_exception_ptr(Error(*stop, "serve", "stopped after DDIM step " + std::to_string(step))),
+                 nullptr);
         keep.push_back(!stop);
       }
       sweep_queue();

@@ -1,9 +1,9 @@
 #include "services/motion_server.h"
 
-#include <algorithm>
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
+#include <algorithm>
 
 #include <atomic>
 #include <chrono>
@@ -34,7 +34,8 @@ class MotionServiceImpl final : public v1::MotionService::Service {
     return guarded([&] { *resp = api_.generate("Generate", *req, call_of(ctx)); });
   }
 
-  grpc::Status GenerateStream(grpc::ServerContext* ctx, const v1::GenerateRequest* req, grpc::ServerWriter<v1::GenerateEvent>* writer) override {
+  grpc::Status GenerateStream(grpc::ServerContext* ctx, const v1::GenerateRequest* req,
+                              grpc::ServerWriter<v1::GenerateEvent>* writer) override {
     return guarded([&] {
       // The host's worker only records the step; this thread writes, so a slow client never
       // holds up the batch it is sampled in.
@@ -60,7 +61,8 @@ class MotionServiceImpl final : public v1::MotionService::Service {
     });
   }
 
-  grpc::Status ComputeEffort(grpc::ServerContext* ctx, const v1::ComputeEffortRequest* req, v1::ComputeEffortResponse* resp) override {
+  grpc::Status ComputeEffort(grpc::ServerContext* ctx, const v1::ComputeEffortRequest* req,
+                             v1::ComputeEffortResponse* resp) override {
     return guarded([&] { *resp = api_.compute_effort(*req, call_of(ctx)); });
   }
 
@@ -119,8 +121,10 @@ struct MotionServer::Impl {
 };
 
 MotionServer::MotionServer(const std::string& run_dir, const ServeOptions& o) : impl_(std::make_unique<Impl>()) {
-  if (o.tls_cert.empty() != o.tls_key.empty()) throw Error(ErrorCode::kInvalidArgument, "serve", "--tls-cert and --tls-key go together");
-  if (o.address.empty() && o.http_address.empty()) throw Error(ErrorCode::kInvalidArgument, "serve", "neither a gRPC nor an HTTP address was given");
+  if (o.tls_cert.empty() != o.tls_key.empty())
+    throw Error(ErrorCode::kInvalidArgument, "serve", "--tls-cert and --tls-key go together");
+  if (o.address.empty() && o.http_address.empty())
+    throw Error(ErrorCode::kInvalidArgument, "serve", "neither a gRPC nor an HTTP address was given");
   impl_->api = std::make_unique<MotionApi>(o.token);
   if (!o.address.empty()) {
     impl_->service = std::make_unique<MotionServiceImpl>(*impl_->api);
@@ -142,10 +146,12 @@ MotionServer::MotionServer(const std::string& run_dir, const ServeOptions& o) : 
     b.RegisterService(impl_->service.get());
     impl_->server = b.BuildAndStart();
     if (!impl_->server || impl_->port == 0)
-      throw Error(ErrorCode::kIo, o.address, "cannot listen there: the port is in use (another server?) or this is not an address of this machine");
+      throw Error(
+          ErrorCode::kIo, o.address,
+          "cannot listen there: the port is in use (another server?) or this is not an address of this machine");
     impl_->set_health(false);
-    log::info("listening on port ", impl_->port, " (", o.address, o.tls_cert.empty() ? ", plaintext" : ", TLS", o.token.empty() ? "" : ", bearer token",
-              "); loading ", run_dir);
+    log::info("listening on port ", impl_->port, " (", o.address, o.tls_cert.empty() ? ", plaintext" : ", TLS",
+              o.token.empty() ? "" : ", bearer token", "); loading ", run_dir);
   }
   if (!o.http_address.empty()) {
     HttpOptions h;
@@ -159,8 +165,8 @@ MotionServer::MotionServer(const std::string& run_dir, const ServeOptions& o) : 
   impl_->host = std::make_unique<MotionHost>(run_dir, o.host);
   impl_->api->attach(impl_->host.get());
   impl_->set_health(true);
-  log::info("serving ", run_dir, " (max batch ", o.host.max_batch, ", queue delay ", o.host.max_queue_delay_ms, " ms, ", o.host.max_inflight,
-            " in flight)");
+  log::info("serving ", run_dir, " (max batch ", o.host.max_batch, ", queue delay ", o.host.max_queue_delay_ms, " ms, ",
+            o.host.max_inflight, " in flight)");
 }
 
 MotionServer::~MotionServer() { shutdown(); }
@@ -180,7 +186,8 @@ void MotionServer::shutdown() {
   if (impl_->host) impl_->host->drain(std::chrono::seconds(60));
   // Then new calls are refused; handlers still writing their answers (or computing effort) have
   // what is left of the minute, and at least a second, before they are cancelled.
-  if (impl_->server) impl_->server->Shutdown(std::max(deadline, std::chrono::system_clock::now() + std::chrono::seconds(1)));
+  if (impl_->server)
+    impl_->server->Shutdown(std::max(deadline, std::chrono::system_clock::now() + std::chrono::seconds(1)));
   if (impl_->host) impl_->host->drain();
   // After the drain: HTTP requests in flight have had their answers (new ones got 503).
   if (impl_->http) impl_->http->stop();

@@ -54,7 +54,8 @@ v1::GenerateRequest request_to_proto(const EffortRequest& q) {
   // absolute value on the other) is refused rather than sent as something else.
   for (const auto& [name, t] : q.regions) {
     const std::string field = "regions[" + name + "]";
-    if (t.scale && (t.peak || t.collective)) throw Error(ErrorCode::kInvalidArgument, field, "give a scale or absolute values, not both");
+    if (t.scale && (t.peak || t.collective))
+      throw Error(ErrorCode::kInvalidArgument, field, "give a scale or absolute values, not both");
     v1::RegionTarget& target = (*r.mutable_regions())[name];
     if (t.scale) {
       target.Clear();
@@ -64,7 +65,8 @@ v1::GenerateRequest request_to_proto(const EffortRequest& q) {
     if (!t.peak && !t.collective) continue;  // resolve_request names what is missing
     if (target.target_case() == v1::RegionTarget::kScale && !(t.peak && t.collective))
       throw Error(ErrorCode::kInvalidArgument, field,
-                  "a scale and then an absolute value for one metric cannot be sent as one target: give both metrics absolute, or one scale");
+                  "a scale and then an absolute value for one metric cannot be sent as one target: give both metrics "
+                  "absolute, or one scale");
     if (target.target_case() == v1::RegionTarget::kScale) target.Clear();
     target.mutable_absolute()->set_region(name);
     if (t.peak) target.mutable_absolute()->set_peak(static_cast<float>(*t.peak));
@@ -76,10 +78,12 @@ v1::GenerateRequest request_to_proto(const EffortRequest& q) {
 Joints joints_from_proto(const v1::Motion& m, const SkeletonDef& skeleton, int max_frames, double* fps) {
   const int joints = skeleton.num_joints();
   if (m.joints() != joints)
-    throw Error(ErrorCode::kInvalidArgument, "motion.joints",
-                std::to_string(m.joints()) + " joints; the " + skeleton.title + " skeleton has " + std::to_string(joints));
+    throw Error(
+        ErrorCode::kInvalidArgument, "motion.joints",
+        std::to_string(m.joints()) + " joints; the " + skeleton.title + " skeleton has " + std::to_string(joints));
   if (m.frames() < 2 || m.frames() > max_frames)
-    throw Error(ErrorCode::kInvalidArgument, "motion.frames", std::to_string(m.frames()) + " is outside the allowed range [2, " + std::to_string(max_frames) + "]");
+    throw Error(ErrorCode::kInvalidArgument, "motion.frames",
+                std::to_string(m.frames()) + " is outside the allowed range [2, " + std::to_string(max_frames) + "]");
   const size_t want = static_cast<size_t>(m.frames()) * static_cast<size_t>(joints) * 3;
   if (static_cast<size_t>(m.positions_size()) != want)
     throw Error(ErrorCode::kInvalidArgument, "motion.positions",
@@ -87,20 +91,26 @@ Joints joints_from_proto(const v1::Motion& m, const SkeletonDef& skeleton, int m
   const double metric_fps = kEffortFps;
   *fps = m.fps() == 0 ? metric_fps : m.fps();
   if (!(*fps >= 1 && *fps <= 1000))
-    throw Error(ErrorCode::kInvalidArgument, "motion.fps", std::to_string(*fps) + " is outside the allowed range [1, 1000] (0 = " + std::to_string(kEffortFps) + ")");
+    throw Error(
+        ErrorCode::kInvalidArgument, "motion.fps",
+        std::to_string(*fps) + " is outside the allowed range [1, 1000] (0 = " + std::to_string(kEffortFps) + ")");
   // The metrics are taken at kEffortFps: the resampled motion must have two frames and stay bounded.
   const double resampled = (m.frames() - 1) / *fps * metric_fps + 1;
   if (resampled < 2 || resampled > max_frames)
     throw Error(ErrorCode::kInvalidArgument, "motion.frames",
-                std::to_string(m.frames()) + " frames at " + std::to_string(*fps) + " fps are " + std::to_string(static_cast<long>(resampled)) + " at " +
-                    std::to_string(kEffortFps) + " fps, outside the allowed range [2, " + std::to_string(max_frames) + "]");
+                std::to_string(m.frames()) + " frames at " + std::to_string(*fps) + " fps are " +
+                    std::to_string(static_cast<long>(resampled)) + " at " + std::to_string(kEffortFps) +
+                    " fps, outside the allowed range [2, " + std::to_string(max_frames) + "]");
   Joints j(m.frames(), joints);
   for (size_t i = 0; i < j.p.size(); ++i) {
     for (int k = 0; k < 3; ++k) {
       const float v = m.positions(static_cast<int>(3 * i + static_cast<size_t>(k)));
-      if (!std::isfinite(v)) throw Error(ErrorCode::kInvalidArgument, "motion.positions", "value " + std::to_string(3 * i + static_cast<size_t>(k)) + " is not finite");
+      if (!std::isfinite(v))
+        throw Error(ErrorCode::kInvalidArgument, "motion.positions",
+                    "value " + std::to_string(3 * i + static_cast<size_t>(k)) + " is not finite");
     }
-    j.p[i] = {m.positions(static_cast<int>(3 * i)), m.positions(static_cast<int>(3 * i + 1)), m.positions(static_cast<int>(3 * i + 2))};
+    j.p[i] = {m.positions(static_cast<int>(3 * i)), m.positions(static_cast<int>(3 * i + 1)),
+              m.positions(static_cast<int>(3 * i + 2))};
   }
   return j;
 }
@@ -121,28 +131,39 @@ namespace {
 
 v1::Asked asked_to_proto(Asked a) {
   switch (a) {
-    case Asked::kOverall: return v1::ASKED_OVERALL;
-    case Asked::kScale: return v1::ASKED_SCALE;
-    case Asked::kAbsolute: return v1::ASKED_ABSOLUTE;
-    case Asked::kStill: return v1::ASKED_STILL;
-    case Asked::kHeld: return v1::ASKED_HELD;
+    case Asked::kOverall:
+      return v1::ASKED_OVERALL;
+    case Asked::kScale:
+      return v1::ASKED_SCALE;
+    case Asked::kAbsolute:
+      return v1::ASKED_ABSOLUTE;
+    case Asked::kStill:
+      return v1::ASKED_STILL;
+    case Asked::kHeld:
+      return v1::ASKED_HELD;
   }
   return v1::ASKED_UNSPECIFIED;
 }
 
 Asked asked_from_proto(v1::Asked a) {
   switch (a) {
-    case v1::ASKED_SCALE: return Asked::kScale;
-    case v1::ASKED_ABSOLUTE: return Asked::kAbsolute;
-    case v1::ASKED_STILL: return Asked::kStill;
-    case v1::ASKED_HELD: return Asked::kHeld;
-    default: return Asked::kOverall;
+    case v1::ASKED_SCALE:
+      return Asked::kScale;
+    case v1::ASKED_ABSOLUTE:
+      return Asked::kAbsolute;
+    case v1::ASKED_STILL:
+      return Asked::kStill;
+    case v1::ASKED_HELD:
+      return Asked::kHeld;
+    default:
+      return Asked::kOverall;
   }
 }
 
 }  // namespace
 
-void effort_to_proto(const EffortTable& t, google::protobuf::RepeatedPtrField<v1::RegionEffort>* out, const std::vector<Asked>& asked) {
+void effort_to_proto(const EffortTable& t, google::protobuf::RepeatedPtrField<v1::RegionEffort>* out,
+                     const std::vector<Asked>& asked) {
   for (size_t g = 0; g < t.regions.size(); ++g) {
     const auto& r = t.regions[g];
     auto* e = out->Add();
@@ -156,12 +177,14 @@ void effort_to_proto(const EffortTable& t, google::protobuf::RepeatedPtrField<v1
   }
 }
 
-EffortTable effort_from_proto(const google::protobuf::RepeatedPtrField<v1::RegionEffort>& in, std::vector<Asked>* asked) {
+EffortTable effort_from_proto(const google::protobuf::RepeatedPtrField<v1::RegionEffort>& in,
+                              std::vector<Asked>* asked) {
   EffortTable t;
   if (asked) asked->clear();
   for (const auto& e : in) {
     t.regions.push_back({e.region(), e.peak(), e.collective()});
-    if (asked) asked->push_back(asked_from_proto(e.peak_asked())), asked->push_back(asked_from_proto(e.collective_asked()));
+    if (asked)
+      asked->push_back(asked_from_proto(e.peak_asked())), asked->push_back(asked_from_proto(e.collective_asked()));
   }
   return t;
 }
@@ -171,7 +194,8 @@ void message_from_json(const std::string& json, google::protobuf::Message* msg, 
   google::protobuf::util::JsonParseOptions o;
   o.ignore_unknown_fields = false;  // a misspelt field is an error, not a silent default
   auto st = google::protobuf::util::JsonStringToMessage(json, msg, o);
-  if (!st.ok()) throw Error(ErrorCode::kInvalidArgument, what, "not a valid JSON " + what + ": " + std::string(st.message()));
+  if (!st.ok())
+    throw Error(ErrorCode::kInvalidArgument, what, "not a valid JSON " + what + ": " + std::string(st.message()));
 }
 
 grpc::StatusCode status_code_of(ErrorCode code) { return static_cast<grpc::StatusCode>(status_row(code).grpc); }

@@ -11,7 +11,7 @@ endfunction()
 # first (tests run it). Extra arguments are the libraries it links; TORCH puts it behind the PCH.
 function(effort_test_binary name timeout)
   cmake_parse_arguments(T "TORCH" "" "SOURCES;LIBS" ${ARGN})
-  add_executable(${name} ${T_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/test_support.cpp)
+  add_executable(${name} ${T_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/test_support.cpp ${CMAKE_CURRENT_SOURCE_DIR}/json_schema.cpp)
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     EFFORT_SHARED_DIR="${EFFORT_SHARED_DIR}"
@@ -24,6 +24,14 @@ function(effort_test_binary name timeout)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT ${timeout} PROPERTIES TIMEOUT 600)
 endfunction()
 
+# The sources as clang-format writes them, at most 120 columns (tools/check_format.sh).
+find_program(EFFORT_CLANG_FORMAT clang-format)
+if(EFFORT_CLANG_FORMAT)
+  add_test(NAME Format.ClangFormat COMMAND ${CMAKE_SOURCE_DIR}/tools/check_format.sh)
+else()
+  effort_missing_prerequisite_test(Format.ClangFormat "clang-format (tools/setup.sh installs it)")
+endif()
+
 # Tests of the torch-free layers: quick to build, no LibTorch in the process.
 file(GLOB EFFORT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/integration/*.cpp)
 effort_test_binary(effort_tests 60 SOURCES ${EFFORT_TEST_SOURCES} LIBS effort_framework effort_plugins)
@@ -32,7 +40,8 @@ effort_test_binary(effort_tests 60 SOURCES ${EFFORT_TEST_SOURCES} LIBS effort_fr
 # EFFORT_SANITIZE in the top CMakeLists.txt and tools/test.sh.
 if(EFFORT_SANITIZE)
   file(GLOB EFFORT_UNIT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
-  add_executable(effort_sanitize_tests EXCLUDE_FROM_ALL ${EFFORT_UNIT_TEST_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/test_support.cpp)
+  add_executable(effort_sanitize_tests EXCLUDE_FROM_ALL ${EFFORT_UNIT_TEST_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/test_support.cpp
+                 ${CMAKE_CURRENT_SOURCE_DIR}/json_schema.cpp)
   target_link_libraries(effort_sanitize_tests PRIVATE effort_framework effort_plugins GTest::gtest GTest::gtest_main)
   target_compile_definitions(effort_sanitize_tests PRIVATE
     EFFORT_SHARED_DIR="${EFFORT_SHARED_DIR}" EFFORT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" EFFORT_BINARY="effort-is-not-built-with-sanitizers")

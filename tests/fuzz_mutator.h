@@ -33,11 +33,50 @@ class Mutator {
   size_t pick(size_t n) { return n ? std::uniform_int_distribution<size_t>(0, n - 1)(rng_) : 0; }
 
   std::string edit(std::string s) {
-    static const std::vector<std::string> tokens = {
-        "nan", "NaN", "inf", "-inf", "1e308", "-1", "0", "4294967296", "99999999999", "-2147483649", "1e-320", "\xff\xfe", "\0",
-        "{", "}", "[", "]", "\"", ":", ",", "\n", "  ", "\t", "#", "&a", "*a", "<<: *a", "!!binary", "'", "\\u0000", "null", "true",
-        "CHANNELS 7", "JOINT", "End Site", "Frames: 100000000", "Frame Time: 0", "OFFSET", "MOTION", "HIERARCHY", "'shape': (",
-        "'descr': '<f8'", "'fortran_order': True", "\x93NUMPY"};
+    static const std::vector<std::string> tokens = {"nan",
+                                                    "NaN",
+                                                    "inf",
+                                                    "-inf",
+                                                    "1e308",
+                                                    "-1",
+                                                    "0",
+                                                    "4294967296",
+                                                    "99999999999",
+                                                    "-2147483649",
+                                                    "1e-320",
+                                                    "\xff\xfe",
+                                                    "\0",
+                                                    "{",
+                                                    "}",
+                                                    "[",
+                                                    "]",
+                                                    "\"",
+                                                    ":",
+                                                    ",",
+                                                    "\n",
+                                                    "  ",
+                                                    "\t",
+                                                    "#",
+                                                    "&a",
+                                                    "*a",
+                                                    "<<: *a",
+                                                    "!!binary",
+                                                    "'",
+                                                    "\\u0000",
+                                                    "null",
+                                                    "true",
+                                                    "CHANNELS 7",
+                                                    "JOINT",
+                                                    "End Site",
+                                                    "Frames: 100000000",
+                                                    "Frame Time: 0",
+                                                    "OFFSET",
+                                                    "MOTION",
+                                                    "HIERARCHY",
+                                                    "'shape': (",
+                                                    "'descr': '<f8'",
+                                                    "'fortran_order': True",
+                                                    "\x93NUMPY"};
     const size_t at = pick(s.size() + 1);
     switch (pick(7)) {
       case 0:  // flip a bit
@@ -77,7 +116,8 @@ class Mutator {
 
 /// Runs `parse` on `n` mutations of `valid`: each must succeed or throw effort::Error (never
 /// another exception, a crash or a hang: every call must end within `limit`).
-inline void fuzz(const std::string& what, const std::string& valid, int n, const std::function<void(const std::string&)>& parse,
+inline void fuzz(const std::string& what, const std::string& valid, int n,
+                 const std::function<void(const std::string&)>& parse,
                  std::chrono::milliseconds limit = std::chrono::seconds(5)) {
   Mutator m(0x5eed0000u + std::hash<std::string>{}(what));
   int accepted = 0, refused = 0;
@@ -93,10 +133,12 @@ inline void fuzz(const std::string& what, const std::string& valid, int n, const
       EXPECT_FALSE(std::string(e.what()).empty()) << what << " mutation " << i;
       EXPECT_NE(e.code(), ErrorCode::kInternal) << what << " mutation " << i << ": " << e.what();
     } catch (const std::exception& e) {
-      ADD_FAILURE() << what << " mutation " << i << ": " << typeid(e).name() << " instead of effort::Error: " << e.what();
+      ADD_FAILURE() << what << " mutation " << i << ": " << typeid(e).name()
+                    << " instead of effort::Error: " << e.what();
     }
     const auto took = std::chrono::steady_clock::now() - start;
-    EXPECT_LT(took, limit) << what << " mutation " << i << " took " << std::chrono::duration<double>(took).count() << " s";
+    EXPECT_LT(took, limit) << what << " mutation " << i << " took " << std::chrono::duration<double>(took).count()
+                           << " s";
   }
   // Both outcomes occur: the mutations reach past the first check, and they do break the input.
   EXPECT_GT(refused, n / 20) << what;

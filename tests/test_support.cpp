@@ -36,7 +36,6 @@ TempDir& own_cache() {
 }();
 }  // namespace
 
-
 CaptureStderr::CaptureStderr() {
   std::fflush(stderr);
   saved_ = ::dup(2);
@@ -57,7 +56,9 @@ std::string CaptureStderr::text() const {
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
-int run_cli(const std::string& args, std::string* output) { return run_command(std::string(EFFORT_BINARY) + " " + args, output); }
+int run_cli(const std::string& args, std::string* output) {
+  return run_command(std::string(EFFORT_BINARY) + " " + args, output);
+}
 
 int run_command(const std::string& command, std::string* output) {
   std::string cmd = command + " 2>&1";
@@ -72,9 +73,7 @@ int run_command(const std::string& command, std::string* output) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-void write_text(const std::string& path, const std::string& text) {
-  std::ofstream(path, std::ios::binary) << text;
-}
+void write_text(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
 
 const std::string& prepared_sample_data() {
   static TempDir* dir = nullptr;

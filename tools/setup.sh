@@ -18,11 +18,12 @@ for a in "$@"; do
 done
 
 PACKAGES=(
-  build-essential cmake ninja-build pkg-config ccache git xz-utils procps
+  build-essential cmake ninja-build pkg-config ccache git xz-utils procps clang-format
   libtorch-dev libopenblas0-openmp
   libgloo-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
-  libyaml-cpp-dev
+  libyaml-cpp-dev nlohmann-json3-dev libboost-math-dev
+  libgif-dev libpng-dev
   libgtest-dev libgmock-dev
   libarchive-dev zlib1g-dev
   libcpp-httplib-dev

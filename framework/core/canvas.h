@@ -1,6 +1,6 @@
 #pragma once
-// An RGB raster with lines, rectangles and a built-in 5x7 pixel font, written out as PNG
-// (zlib-compressed, no other library): the project's plots (trend plots of `effort eval`).
+// An RGB raster with lines, rectangles and a built-in 5x7 pixel font, written out as PNG by
+// libpng: the project's plots (trend plots of `effort eval`).
 #include <cstdint>
 #include <string>
 #include <vector>

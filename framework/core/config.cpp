@@ -37,8 +37,12 @@ constexpr size_t kMaxYamlNodes = 100000, kMaxYamlDepth = 64;
 
 void check_yaml_size(const YAML::Node& n, const std::string& name, size_t depth, size_t& nodes) {
   if (++nodes > kMaxYamlNodes)
-    throw Error(ErrorCode::kConfig, name, "the YAML expands to more than " + std::to_string(kMaxYamlNodes) + " nodes (aliases of aliases?); an experiment file is far smaller");
-  if (depth > kMaxYamlDepth) throw Error(ErrorCode::kConfig, mark_str(name, n.Mark()), "the YAML nests deeper than " + std::to_string(kMaxYamlDepth) + " levels");
+    throw Error(ErrorCode::kConfig, name,
+                "the YAML expands to more than " + std::to_string(kMaxYamlNodes) +
+                    " nodes (aliases of aliases?); an experiment file is far smaller");
+  if (depth > kMaxYamlDepth)
+    throw Error(ErrorCode::kConfig, mark_str(name, n.Mark()),
+                "the YAML nests deeper than " + std::to_string(kMaxYamlDepth) + " levels");
   if (n.IsMap()) {
     for (auto it = n.begin(); it != n.end(); ++it) {
       check_yaml_size(it->first, name, depth + 1, nodes);
@@ -96,7 +100,8 @@ Config load_recursive(const std::string& path, std::vector<std::string>& stack) 
   YAML::Node tree = parse_yaml(read_text(path), path);
   if (!tree.IsDefined() || tree.IsNull()) tree = YAML::Node(YAML::NodeType::Map);
   if (!tree.IsMap())
-    throw Error(ErrorCode::kConfig, mark_str(path, tree.Mark()), "an experiment file must be a YAML mapping at the top level");
+    throw Error(ErrorCode::kConfig, mark_str(path, tree.Mark()),
+                "an experiment file must be a YAML mapping at the top level");
   Config merged;
   if (YAML::Node base = tree["base"]) {
     std::string where = mark_str(path, base.Mark());
@@ -149,7 +154,8 @@ Config Config::load(const std::string& path) {
 Config Config::parse(const std::string& text, const std::string& name) {
   YAML::Node tree = parse_yaml(text, name);
   if (!tree.IsDefined() || tree.IsNull()) tree = YAML::Node(YAML::NodeType::Map);
-  if (!tree.IsMap()) throw Error(ErrorCode::kConfig, mark_str(name, tree.Mark()), "expected a YAML mapping at the top level");
+  if (!tree.IsMap())
+    throw Error(ErrorCode::kConfig, mark_str(name, tree.Mark()), "expected a YAML mapping at the top level");
   Config c;
   c.merge(tree, name);
   c.file_ = name;
@@ -175,7 +181,8 @@ void Config::forget_sources(const std::string& path) {
   for (auto it = sources_.begin(); it != sources_.end();) {
     if (path.empty() || it->first == path || it->first == path + "@key" || starts_with(it->first, path + "."))
       it = sources_.erase(it);
-    else ++it;
+    else
+      ++it;
   }
 }
 
@@ -185,8 +192,9 @@ void Config::merge_at(const std::string& path, const YAML::Node& node, const Sou
   // fields mean nothing to the new one (as a Hydra config group swaps its whole option).
   // Read through a const node: a non-const operator[] would add the key to the tree.
   const YAML::Node& old = existing;
-  const bool other_plugin = node.IsMap() && node["type"] && old.IsDefined() && old.IsMap() && old["type"] && node["type"].IsScalar() &&
-                            old["type"].IsScalar() && node["type"].Scalar() != old["type"].Scalar();
+  const bool other_plugin = node.IsMap() && node["type"] && old.IsDefined() && old.IsMap() && old["type"] &&
+                            node["type"].IsScalar() && old["type"].IsScalar() &&
+                            node["type"].Scalar() != old["type"].Scalar();
   if (node.IsMap() && existing.IsDefined() && existing.IsMap() && !other_plugin) {
     Source s = source_of(path, node);
     if (!path.empty() && !s.file.empty() && !sources_.count(path)) sources_[path] = s;
@@ -200,8 +208,10 @@ void Config::merge_at(const std::string& path, const YAML::Node& node, const Sou
   }
   forget_sources(path);
   YAML::Node copy = YAML::Clone(node);
-  if (path.empty()) root_ = copy;
-  else set(path, copy, Source{});
+  if (path.empty())
+    root_ = copy;
+  else
+    set(path, copy, Source{});
   record_sources(path, node, source_of);
 }
 
@@ -241,8 +251,7 @@ void Config::set(const std::string& dotted, const YAML::Node& value, const Sourc
     path = join_path(path, keys[i]);
     YAML::Node next = child(cur, keys[i]);
     if (!next.IsDefined() || next.IsNull()) {
-      if (cur.IsSequence())
-        throw Error(ErrorCode::kConfig, source.str(), "'" + path + "': index out of range");
+      if (cur.IsSequence()) throw Error(ErrorCode::kConfig, source.str(), "'" + path + "': index out of range");
       cur[keys[i]] = YAML::Node(YAML::NodeType::Map);
       next.reset(child(cur, keys[i]));
     } else if (!next.IsMap() && !next.IsSequence()) {
@@ -332,11 +341,11 @@ std::string scalar_text(const YAML::Node& n) {
   return e.c_str();
 }
 
-void dump_node(std::ostringstream& os, const YAML::Node& node, const std::string& path, int indent,
-               const Config& cfg, bool with_sources);
+void dump_node(std::ostringstream& os, const YAML::Node& node, const std::string& path, int indent, const Config& cfg,
+               bool with_sources);
 
-void dump_value_inline(std::ostringstream& os, const YAML::Node& node, const std::string& path,
-                       const Config& cfg, bool with_sources) {
+void dump_value_inline(std::ostringstream& os, const YAML::Node& node, const std::string& path, const Config& cfg,
+                       bool with_sources) {
   os << scalar_text(node);
   if (with_sources) os << "  # " << cfg.source(path).str();
   os << "\n";
@@ -344,12 +353,13 @@ void dump_value_inline(std::ostringstream& os, const YAML::Node& node, const std
 
 bool is_flat(const YAML::Node& n) {
   if (!n.IsSequence()) return n.IsScalar() || n.IsNull();
-  for (const auto& e : n) if (!(e.IsScalar() || e.IsNull() || (e.IsSequence() && is_flat(e)))) return false;
+  for (const auto& e : n)
+    if (!(e.IsScalar() || e.IsNull() || (e.IsSequence() && is_flat(e)))) return false;
   return true;
 }
 
-void dump_node(std::ostringstream& os, const YAML::Node& node, const std::string& path, int indent,
-               const Config& cfg, bool with_sources) {
+void dump_node(std::ostringstream& os, const YAML::Node& node, const std::string& path, int indent, const Config& cfg,
+               bool with_sources) {
   std::string pad(indent, ' ');
   if (node.IsMap()) {
     for (auto it = node.begin(); it != node.end(); ++it) {

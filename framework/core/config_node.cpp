@@ -39,8 +39,7 @@ std::string ConfigNode::where(const std::string& key) const {
 template <class T>
 T ConfigNode::get(const std::string& key, const char* type_name) const {
   YAML::Node n = node(key);
-  if (!n.IsDefined() || n.IsNull())
-    throw Error(ErrorCode::kConfig, where(key), "missing required value");
+  if (!n.IsDefined() || n.IsNull()) throw Error(ErrorCode::kConfig, where(key), "missing required value");
   try {
     return n.as<T>();
   } catch (const YAML::Exception&) {

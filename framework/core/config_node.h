@@ -34,7 +34,8 @@ class ConfigNode {
   const Config& config() const { return *config_; }
 
  private:
-  template <class T> T get(const std::string& key, const char* type_name) const;
+  template <class T>
+  T get(const std::string& key, const char* type_name) const;
   std::shared_ptr<Config> owned_;
   const Config* config_;
   std::string path_;

@@ -8,16 +8,16 @@ namespace effort {
 
 /// Error categories; they decide the CLI exit code and, later, the gRPC status code.
 enum class ErrorCode {
-  kInvalidArgument,  // bad user input: a value, a shape, a malformed file
-  kConfig,           // an experiment/config error (CLI exits 2)
-  kNotFound,         // a missing file, folder, plugin or key
-  kIo,               // a read/write failure of the operating system
-  kInternal,         // a bug: an invariant that should never break
-  kCancelled,        // the client gave up
-  kDeadlineExceeded, // the request's deadline passed before it was done
-  kResourceExhausted,// over a limit of concurrent work: retry later
-  kUnauthenticated,  // a missing or wrong credential
-  kUnavailable,      // the service is starting or shutting down
+  kInvalidArgument,    // bad user input: a value, a shape, a malformed file
+  kConfig,             // an experiment/config error (CLI exits 2)
+  kNotFound,           // a missing file, folder, plugin or key
+  kIo,                 // a read/write failure of the operating system
+  kInternal,           // a bug: an invariant that should never break
+  kCancelled,          // the client gave up
+  kDeadlineExceeded,   // the request's deadline passed before it was done
+  kResourceExhausted,  // over a limit of concurrent work: retry later
+  kUnauthenticated,    // a missing or wrong credential
+  kUnavailable,        // the service is starting or shutting down
 };
 
 /// The project's error: a message, optionally prefixed by a location ("file:line:col" or a path).

@@ -17,7 +17,8 @@ namespace effort {
 std::string read_file(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw Error(ErrorCode::kNotFound, path, "file does not exist");
-  if (std::filesystem::is_directory(path, ec)) throw Error(ErrorCode::kInvalidArgument, path, "is a folder, expected a file");
+  if (std::filesystem::is_directory(path, ec))
+    throw Error(ErrorCode::kInvalidArgument, path, "is a folder, expected a file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorCode::kIo, path, "cannot open for reading");
   std::stringstream ss;

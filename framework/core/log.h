@@ -21,9 +21,21 @@ std::string concat(const Args&... args) {
   (os << ... << args);
   return os.str();
 }
-template <class... Args> void debug(const Args&... a) { if (level() <= Level::kDebug) write(Level::kDebug, concat(a...)); }
-template <class... Args> void info(const Args&... a) { if (level() <= Level::kInfo) write(Level::kInfo, concat(a...)); }
-template <class... Args> void warn(const Args&... a) { if (level() <= Level::kWarn) write(Level::kWarn, concat(a...)); }
-template <class... Args> void error(const Args&... a) { write(Level::kError, concat(a...)); }
+template <class... Args>
+void debug(const Args&... a) {
+  if (level() <= Level::kDebug) write(Level::kDebug, concat(a...));
+}
+template <class... Args>
+void info(const Args&... a) {
+  if (level() <= Level::kInfo) write(Level::kInfo, concat(a...));
+}
+template <class... Args>
+void warn(const Args&... a) {
+  if (level() <= Level::kWarn) write(Level::kWarn, concat(a...));
+}
+template <class... Args>
+void error(const Args&... a) {
+  write(Level::kError, concat(a...));
+}
 
 }  // namespace effort::log

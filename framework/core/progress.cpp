@@ -12,15 +12,22 @@ std::string format_duration(double s) {
   if (s < 0 || s != s) return "?";
   long t = static_cast<long>(s + 0.5);
   char buf[64];
-  if (t >= 3600) std::snprintf(buf, sizeof buf, "%ldh%02ldm", t / 3600, (t % 3600) / 60);
-  else if (t >= 60) std::snprintf(buf, sizeof buf, "%ldm%02lds", t / 60, t % 60);
-  else std::snprintf(buf, sizeof buf, "%.1fs", s);
+  if (t >= 3600)
+    std::snprintf(buf, sizeof buf, "%ldh%02ldm", t / 3600, (t % 3600) / 60);
+  else if (t >= 60)
+    std::snprintf(buf, sizeof buf, "%ldm%02lds", t / 60, t % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%.1fs", s);
   return buf;
 }
 
 Progress::Progress(std::string label, long total, std::string unit)
-    : label_(std::move(label)), unit_(std::move(unit)), total_(total),
-      tty_(isatty(STDERR_FILENO)), start_(std::chrono::steady_clock::now()), last_draw_(start_) {}
+    : label_(std::move(label)),
+      unit_(std::move(unit)),
+      total_(total),
+      tty_(isatty(STDERR_FILENO)),
+      start_(std::chrono::steady_clock::now()),
+      last_draw_(start_) {}
 
 Progress::~Progress() {
   if (!finished_) finish();
@@ -67,15 +74,13 @@ void Progress::draw(bool final_line) {
     std::snprintf(buf, sizeof buf, "%s done in %s%s%s", label_.c_str(), format_duration(el).c_str(),
                   extra_.empty() ? "" : " | ", extra_.c_str());
   } else if (final_line) {
-    std::snprintf(buf, sizeof buf, "%s %ld/%ld %s in %s (%.1f %s/s)%s%s", label_.c_str(), done_,
-                  total_, unit_.c_str(), format_duration(el).c_str(), rate, unit_.c_str(),
-                  extra_.empty() ? "" : " | ", extra_.c_str());
+    std::snprintf(buf, sizeof buf, "%s %ld/%ld %s in %s (%.1f %s/s)%s%s", label_.c_str(), done_, total_, unit_.c_str(),
+                  format_duration(el).c_str(), rate, unit_.c_str(), extra_.empty() ? "" : " | ", extra_.c_str());
   } else {
     double pct = total_ > 0 ? 100.0 * done_ / total_ : 0;
     double eta = rate > 0 ? (total_ - done_) / rate : -1;
-    std::snprintf(buf, sizeof buf, "%s %ld/%ld (%.1f%%) | %.1f %s/s | eta %s%s%s", label_.c_str(),
-                  done_, total_, pct, rate, unit_.c_str(), format_duration(eta).c_str(),
-                  extra_.empty() ? "" : " | ", extra_.c_str());
+    std::snprintf(buf, sizeof buf, "%s %ld/%ld (%.1f%%) | %.1f %s/s | eta %s%s%s", label_.c_str(), done_, total_, pct,
+                  rate, unit_.c_str(), format_duration(eta).c_str(), extra_.empty() ? "" : " | ", extra_.c_str());
   }
   if (tty_ && log::rank() <= 0) {
     std::fprintf(stderr, "\r\033[K%s%s", buf, final_line ? "\n" : "");

@@ -12,21 +12,32 @@ namespace effort {
 
 std::string to_string(FieldType t) {
   switch (t) {
-    case FieldType::kInt: return "integer";
-    case FieldType::kFloat: return "number";
-    case FieldType::kBool: return "boolean";
-    case FieldType::kString: return "string";
-    case FieldType::kList: return "list";
-    case FieldType::kMap: return "mapping";
-    case FieldType::kPlugin: return "plugin";
-    case FieldType::kAny: return "any";
+    case FieldType::kInt:
+      return "integer";
+    case FieldType::kFloat:
+      return "number";
+    case FieldType::kBool:
+      return "boolean";
+    case FieldType::kString:
+      return "string";
+    case FieldType::kList:
+      return "list";
+    case FieldType::kMap:
+      return "mapping";
+    case FieldType::kPlugin:
+      return "plugin";
+    case FieldType::kAny:
+      return "any";
   }
   return "?";
 }
 
 Schema& Schema::add(Field f) {
   for (auto& existing : fields_)
-    if (existing.name == f.name) { existing = std::move(f); return *this; }
+    if (existing.name == f.name) {
+      existing = std::move(f);
+      return *this;
+    }
   fields_.push_back(std::move(f));
   return *this;
 }
@@ -90,7 +101,8 @@ Schema& Schema::map(const std::string& name, Schema sub, const std::string& doc)
   return add(std::move(f));
 }
 
-Field plugin_field(const std::string& name, const std::string& kind, const std::string& default_type, const std::string& doc) {
+Field plugin_field(const std::string& name, const std::string& kind, const std::string& default_type,
+                   const std::string& doc) {
   Field f{name, FieldType::kPlugin, doc};
   f.plugin_kind = kind;
   if (!default_type.empty()) f.default_value = YAML::Node(default_type);
@@ -143,11 +155,22 @@ bool scalar_is(const YAML::Node& n, FieldType t) {
   if (!n.IsScalar()) return false;
   try {
     switch (t) {
-      case FieldType::kInt: { n.as<long>(); return true; }
-      case FieldType::kFloat: { double v = n.as<double>(); return std::isfinite(v); }
-      case FieldType::kBool: { n.as<bool>(); return true; }
-      case FieldType::kString: return true;
-      default: return true;
+      case FieldType::kInt: {
+        n.as<long>();
+        return true;
+      }
+      case FieldType::kFloat: {
+        double v = n.as<double>();
+        return std::isfinite(v);
+      }
+      case FieldType::kBool: {
+        n.as<bool>();
+        return true;
+      }
+      case FieldType::kString:
+        return true;
+      default:
+        return true;
     }
   } catch (const YAML::Exception&) {
     return false;
@@ -165,7 +188,10 @@ void check_scalar(const Config& cfg, const std::string& path, const YAML::Node& 
                   std::vector<ConfigIssue>& issues) {
   auto issue = [&](const std::string& msg) { issues.push_back({cfg.where(path), path, msg}); };
   if (!scalar_is(n, t)) {
-    std::string got = n.IsScalar() ? "'" + n.Scalar() + "'" : (n.IsMap() ? "a mapping" : n.IsSequence() ? "a list" : "null");
+    std::string got = n.IsScalar() ? "'" + n.Scalar() + "'"
+                                   : (n.IsMap()        ? "a mapping"
+                                      : n.IsSequence() ? "a list"
+                                                       : "null");
     issue("expected " + to_string(t) + range_text(f) + ", got " + got);
     return;
   }
@@ -195,14 +221,15 @@ void validate_plugin(Config& cfg, const std::string& path, const std::string& ki
   }
   YAML::Node type = n["type"];
   if (!type || !type.IsScalar()) {
-    issues.push_back({cfg.where(path), path + ".type", "missing 'type:' (known " + kind + " plugins: " + join(reg->names(), ", ") + ")"});
+    issues.push_back({cfg.where(path), path + ".type",
+                      "missing 'type:' (known " + kind + " plugins: " + join(reg->names(), ", ") + ")"});
     return;
   }
   const PluginInfo* info = reg->find(type.Scalar());
   if (!info) {
     issues.push_back({cfg.where(path + ".type"), path + ".type",
-                      "unknown " + kind + " plugin '" + type.Scalar() + "'" + did_you_mean(type.Scalar(), reg->names()) +
-                          " (known: " + join(reg->names(), ", ") + ")"});
+                      "unknown " + kind + " plugin '" + type.Scalar() + "'" +
+                          did_you_mean(type.Scalar(), reg->names()) + " (known: " + join(reg->names(), ", ") + ")"});
     return;
   }
   Schema s = info->schema;
@@ -228,7 +255,8 @@ void validate_field(Config& cfg, const std::string& path, const Field& f, std::v
       cfg.set(path, YAML::Node(YAML::NodeType::Map), Source{"default"});
       n.reset(cfg.at(path));
     } else {
-      if (f.required) issues.push_back({cfg.where(path), path, "missing required " + to_string(f.type) + " (" + f.doc + ")"});
+      if (f.required)
+        issues.push_back({cfg.where(path), path, "missing required " + to_string(f.type) + " (" + f.doc + ")"});
       return;
     }
   }
@@ -250,17 +278,22 @@ void validate_field(Config& cfg, const std::string& path, const Field& f, std::v
         issues.push_back({cfg.where(path), path, "expected at most " + std::to_string(*f.max_items) + " items"});
       for (size_t i = 0; i < n.size(); ++i) {
         std::string p = join_path(path, std::to_string(i));
-        if (f.element == FieldType::kPlugin) validate_plugin(cfg, p, f.plugin_kind, issues);
-        else if (f.element != FieldType::kAny) check_scalar(cfg, p, n[i], f, f.element, issues);
+        if (f.element == FieldType::kPlugin)
+          validate_plugin(cfg, p, f.plugin_kind, issues);
+        else if (f.element != FieldType::kAny)
+          check_scalar(cfg, p, n[i], f, f.element, issues);
       }
       break;
     }
     case FieldType::kMap:
-      if (!n.IsMap()) issues.push_back({cfg.where(path), path, "expected a mapping"});
-      else if (f.sub) validate(cfg, path, *f.sub, issues);
+      if (!n.IsMap())
+        issues.push_back({cfg.where(path), path, "expected a mapping"});
+      else if (f.sub)
+        validate(cfg, path, *f.sub, issues);
       break;
     case FieldType::kPlugin:
-      if (n.IsMap() && !n["type"] && f.default_value.IsDefined()) cfg.set(join_path(path, "type"), YAML::Clone(f.default_value), Source{"default"});
+      if (n.IsMap() && !n["type"] && f.default_value.IsDefined())
+        cfg.set(join_path(path, "type"), YAML::Clone(f.default_value), Source{"default"});
       validate_plugin(cfg, path, f.plugin_kind, issues);
       break;
     case FieldType::kAny:
@@ -282,8 +315,9 @@ void validate(Config& cfg, const std::string& path, const Schema& schema, std::v
       std::string key = it->first.as<std::string>();
       if (!schema.find(key)) {
         std::string p = join_path(path, key);
-        issues.push_back({cfg.key_source(p).str(), p, "unknown key '" + key + "'" + did_you_mean(key, known) +
-                                               (known.empty() ? "" : " (known: " + join(known, ", ") + ")")});
+        issues.push_back({cfg.key_source(p).str(), p,
+                          "unknown key '" + key + "'" + did_you_mean(key, known) +
+                              (known.empty() ? "" : " (known: " + join(known, ", ") + ")")});
       }
     }
   }

@@ -79,7 +79,8 @@ void validate(Config& config, const std::string& path, const Schema& schema, std
 void throw_if_issues(const std::vector<ConfigIssue>& issues, const std::string& what);
 
 /// A field holding one plugin of `kind` (a mapping with `type:`), defaulting to `default_type`.
-Field plugin_field(const std::string& name, const std::string& kind, const std::string& default_type, const std::string& doc);
+Field plugin_field(const std::string& name, const std::string& kind, const std::string& default_type,
+                   const std::string& doc);
 
 /// The top-level schema of an experiment file; framework modules add their sections to it.
 Schema& experiment_schema();

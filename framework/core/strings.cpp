@@ -1,10 +1,10 @@
 #include "framework/core/strings.h"
 
-#include <cstdio>
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 
 #include "framework/core/error.h"
@@ -15,8 +15,11 @@ std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> out;
   std::string cur;
   for (char c : s) {
-    if (c == sep) { out.push_back(cur); cur.clear(); }
-    else cur += c;
+    if (c == sep) {
+      out.push_back(cur);
+      cur.clear();
+    } else
+      cur += c;
   }
   out.push_back(cur);
   return out;
@@ -59,7 +62,10 @@ std::string nearest(const std::string& name, const std::vector<std::string>& can
   size_t best_d = static_cast<size_t>(-1);
   for (const auto& c : candidates) {
     size_t d = edit_distance(name, c);
-    if (d < best_d) { best_d = d; best = c; }
+    if (d < best_d) {
+      best_d = d;
+      best = c;
+    }
   }
   // Only suggest a name that shares most of its letters with what was typed.
   size_t limit = std::max<size_t>(2, std::max(name.size(), best.size()) / 2);
@@ -94,32 +100,6 @@ long parse_long(const std::string& s, const std::string& what) {
 std::string fixed(double v, int digits) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.*f", digits, v);
-  return buf;
-}
-
-std::string json_string(const std::string& s) {
-  std::string q = "\"";
-  for (unsigned char c : s) {
-    if (c == '"' || c == '\\') {
-      q += '\\';
-      q += static_cast<char>(c);
-    } else if (c == '\n') {
-      q += "\\n";
-    } else if (c < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      q += buf;
-    } else {
-      q += static_cast<char>(c);
-    }
-  }
-  return q + "\"";
-}
-
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.10g", v);
   return buf;
 }
 

@@ -18,10 +18,6 @@ std::string did_you_mean(const std::string& name, const std::vector<std::string>
 /// Parses a whole string as a finite double; throws effort::Error naming `what` otherwise.
 double parse_double(const std::string& s, const std::string& what);
 long parse_long(const std::string& s, const std::string& what);
-/// `s` as a JSON string literal, quotes included (control characters escaped).
-std::string json_string(const std::string& s);
-/// `v` for JSON: 10 significant digits, or null when it is not finite (NaN is not JSON).
-std::string json_number(double v);
 /// `v` with `digits` decimals ("0.2246").
 std::string fixed(double v, int digits);
 

@@ -68,10 +68,12 @@ constexpr auto kNotStopping = std::chrono::steady_clock::time_point::max();
 }  // namespace
 
 ChildSupervisor::ChildSupervisor(std::chrono::duration<double> grace) : grace_(grace) {
-  if (g_supervisors != 0) throw Error(ErrorCode::kInternal, "ChildSupervisor", "only one may live at a time in a process");
+  if (g_supervisors != 0)
+    throw Error(ErrorCode::kInternal, "ChildSupervisor", "only one may live at a time in a process");
   g_supervisors = 1;
   g_stop_signal = 0;
-  struct sigaction sa{}, dfl{};
+  struct sigaction sa {
+  }, dfl{};
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, &old_int_);
@@ -128,7 +130,8 @@ void ChildSupervisor::stop(pid_t pid) {
   if (it == children_.end()) return;
   ::kill(pid, SIGTERM);
   if (it->second == kNotStopping)
-    it->second = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(grace_);
+    it->second =
+        std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(grace_);
 }
 
 void ChildSupervisor::stop_all() {
@@ -139,7 +142,8 @@ void ChildSupervisor::stop_and_wait() {
   stop_all();
   // A child past its SIGKILL that still has not ended (stuck in the kernel) is given up on after
   // a bounded wait rather than waited for forever.
-  const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(grace_) +
+  const auto give_up = std::chrono::steady_clock::now() +
+                       std::chrono::duration_cast<std::chrono::steady_clock::duration>(grace_) +
                        std::chrono::seconds(5);
   while (!children_.empty() && std::chrono::steady_clock::now() < give_up) {
     reap();
@@ -155,7 +159,8 @@ void ChildSupervisor::stop_and_wait() {
 int ChildSupervisor::stop_signal() const { return g_stop_signal; }
 
 std::string describe_exit(int status) {
-  if (WIFSIGNALED(status)) return "was killed by signal " + std::to_string(WTERMSIG(status)) + " (" + strsignal(WTERMSIG(status)) + ")";
+  if (WIFSIGNALED(status))
+    return "was killed by signal " + std::to_string(WTERMSIG(status)) + " (" + strsignal(WTERMSIG(status)) + ")";
   return "exited with status " + std::to_string(WEXITSTATUS(status));
 }
 

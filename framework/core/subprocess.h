@@ -57,8 +57,10 @@ class ChildSupervisor {
 
  private:
   std::chrono::duration<double> grace_;
-  std::map<pid_t, std::chrono::steady_clock::time_point> children_;  // running child -> when its SIGKILL is due (max: not stopping)
-  struct sigaction old_int_{}, old_term_{}, old_hup_{}, old_chld_{};
+  std::map<pid_t, std::chrono::steady_clock::time_point>
+      children_;  // running child -> when its SIGKILL is due (max: not stopping)
+  struct sigaction old_int_ {
+  }, old_term_{}, old_hup_{}, old_chld_{};
 };
 
 /// "exited with status 3", "was killed by signal 9 (Killed)".

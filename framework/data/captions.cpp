@@ -91,12 +91,12 @@ const std::map<std::string, Manner>& manners() {
 
 const std::map<std::string, std::string>& tags() {
   static const std::map<std::string, std::string> t = {
-      {"a", "DET"}, {"an", "DET"}, {"the", "DET"}, {"their", "DET"}, {"both", "DET"}, {"with", "ADP"},
-      {"to", "ADP"}, {"like", "ADP"}, {"in", "ADP"}, {"over", "ADP"}, {"and", "CCONJ"}, {"someone", "PRON"},
-      {"forward", "ADV"}, {"backwards", "ADV"}, {"left", "ADJ"}, {"right", "ADJ"}, {"goodbye", "NOUN"},
-      {"briefly", "ADV"}, {"way", "NOUN"}, {"person", "NOUN"}, {"man", "NOUN"}, {"hand", "NOUN"},
-      {"hands", "NOUN"}, {"sword", "NOUN"}, {"gesture", "NOUN"}, {"guide", "VERB"}, {"turns", "VERB"},
-      {"swagger", "NOUN"}, {"giant", "NOUN"},
+      {"a", "DET"},      {"an", "DET"},       {"the", "DET"},      {"their", "DET"},     {"both", "DET"},
+      {"with", "ADP"},   {"to", "ADP"},       {"like", "ADP"},     {"in", "ADP"},        {"over", "ADP"},
+      {"and", "CCONJ"},  {"someone", "PRON"}, {"forward", "ADV"},  {"backwards", "ADV"}, {"left", "ADJ"},
+      {"right", "ADJ"},  {"goodbye", "NOUN"}, {"briefly", "ADV"},  {"way", "NOUN"},      {"person", "NOUN"},
+      {"man", "NOUN"},   {"hand", "NOUN"},    {"hands", "NOUN"},   {"sword", "NOUN"},    {"gesture", "NOUN"},
+      {"guide", "VERB"}, {"turns", "VERB"},   {"swagger", "NOUN"}, {"giant", "NOUN"},
   };
   return t;
 }
@@ -141,18 +141,22 @@ std::string Caption::line() const {
 std::vector<Caption> captions_for_labels(const std::string& content, const std::string& style) {
   Action act;
   auto a = actions().find(content);
-  if (a != actions().end()) act = a->second;
+  if (a != actions().end())
+    act = a->second;
   else {
     std::string t = content;
-    for (auto& ch : t) if (ch == '-' || ch == '_') ch = ' ';
+    for (auto& ch : t)
+      if (ch == '-' || ch == '_') ch = ' ';
     act = {"performs", "perform", "a " + t + " motion"};
   }
   Manner man;
   auto m = manners().find(style);
-  if (m != manners().end()) man = m->second;
+  if (m != manners().end())
+    man = m->second;
   else {
     std::string t = style;
-    for (auto& ch : t) if (ch == '-' || ch == '_') ch = ' ';
+    for (auto& ch : t)
+      if (ch == '-' || ch == '_') ch = ' ';
     man = {"in a " + t + " way", t};
   }
   Phrase verb{{act.verb, "VERB", act.lemma}};
@@ -194,11 +198,13 @@ std::vector<size_t> shared_caption_groups(const std::vector<std::vector<std::str
 
 Caption parse_caption_line(const std::string& line, const std::string& where) {
   auto parts = split(line, '#');
-  if (parts.size() < 2) throw Error(ErrorCode::kInvalidArgument, where, "caption line must look like text#tokens#start#end");
+  if (parts.size() < 2)
+    throw Error(ErrorCode::kInvalidArgument, where, "caption line must look like text#tokens#start#end");
   Caption c;
   c.text = trim(parts[0]);
   if (c.text.empty()) throw Error(ErrorCode::kInvalidArgument, where, "empty caption");
-  for (const auto& t : split(parts[1], ' ')) if (!t.empty()) c.tokens.push_back(t);
+  for (const auto& t : split(parts[1], ' '))
+    if (!t.empty()) c.tokens.push_back(t);
   if (parts.size() >= 4) {
     auto num = [&](const std::string& s) {
       std::string t = trim(s);

@@ -41,7 +41,8 @@ void read_archive(const std::string& path, const std::function<void(ClipFile&&)>
     la_int64_t size = archive_entry_size(entry);
     if (size > kMaxClipBytes) {
       archive_read_free(a);
-      throw Error(ErrorCode::kInvalidArgument, path + ":" + name, "entry too large (" + std::to_string(size) + " bytes)");
+      throw Error(ErrorCode::kInvalidArgument, path + ":" + name,
+                  "entry too large (" + std::to_string(size) + " bytes)");
     }
     ClipFile clip{base_name(name), path, {}};
     clip.text.resize(static_cast<size_t>(std::max<la_int64_t>(size, 0)));
@@ -82,9 +83,12 @@ std::vector<std::string> for_each_clip(const std::string& source, const std::fun
       if (!it->is_regular_file()) continue;
       std::string p = it->path().string();
       std::string b = base_name(p);
-      if (is_archive(p)) archives.push_back(p);
-      else if (ends_with(b, ".bvh")) bvhs.push_back(p);
-      else if (starts_with(b, "LICENSE")) licences.push_back(p);
+      if (is_archive(p))
+        archives.push_back(p);
+      else if (ends_with(b, ".bvh"))
+        bvhs.push_back(p);
+      else if (starts_with(b, "LICENSE"))
+        licences.push_back(p);
     }
   } else {
     throw Error(ErrorCode::kInvalidArgument, source, "expected a folder or a .tar.xz archive");
@@ -101,7 +105,9 @@ std::vector<std::string> for_each_clip(const std::string& source, const std::fun
   for (const auto& a : archives) total += static_cast<double>(fs::file_size(a));
   for (const auto& b : bvhs) total += static_cast<double>(fs::file_size(b));
   for (const auto& a : archives) {
-    read_archive(a, visit, [&](double bytes) { if (progress) progress(done_before + bytes, total); });
+    read_archive(a, visit, [&](double bytes) {
+      if (progress) progress(done_before + bytes, total);
+    });
     done_before += static_cast<double>(fs::file_size(a));
   }
   for (const auto& b : bvhs) {

@@ -9,7 +9,7 @@ namespace effort {
 
 /// One BVH clip as read from an archive or folder.
 struct ClipFile {
-  std::string name;  // file name without folders, e.g. dataset-2_walk_normal_001.bvh
+  std::string name;    // file name without folders, e.g. dataset-2_walk_normal_001.bvh
   std::string origin;  // archive path or folder path, for messages
   std::string text;
 };

@@ -73,7 +73,8 @@ ContentSpeed ContentSpeed::from_yaml(const std::string& text, const std::string&
   } catch (const YAML::Exception& e) {
     throw Error(ErrorCode::kInvalidArgument, source, std::string("malformed content speed table: ") + e.what());
   }
-  if (!(s.overall > 0) || !std::isfinite(s.overall)) throw Error(ErrorCode::kInvalidArgument, source, "overall must be positive");
+  if (!(s.overall > 0) || !std::isfinite(s.overall))
+    throw Error(ErrorCode::kInvalidArgument, source, "overall must be positive");
   for (const auto& kv : s.median)
     if (!(kv.second > 0) || !std::isfinite(kv.second))
       throw Error(ErrorCode::kInvalidArgument, source, "content '" + kv.first + "': median must be positive");

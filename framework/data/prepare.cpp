@@ -1,15 +1,15 @@
 #include "framework/data/prepare.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <atomic>
 #include <mutex>
-#include <sstream>
 #include <random>
+#include <sstream>
 #include <thread>
 
 #include <yaml-cpp/yaml.h>
@@ -56,15 +56,19 @@ std::map<std::string, ClipLabels> read_index_labels(const std::string& root) {
   const auto head = split(trim(line), ',');
   auto column = [&](const std::string& name) {
     auto it = std::find(head.begin(), head.end(), name);
-    if (it == head.end()) throw Error(ErrorCode::kInvalidArgument, path + ":1", "index.csv has no '" + name + "' column");
+    if (it == head.end())
+      throw Error(ErrorCode::kInvalidArgument, path + ":1", "index.csv has no '" + name + "' column");
     return static_cast<size_t>(it - head.begin());
   };
-  const size_t id = column("id"), dataset = column("dataset"), content = column("content"), style = column("style"), take = column("take");
+  const size_t id = column("id"), dataset = column("dataset"), content = column("content"), style = column("style"),
+               take = column("take");
   const size_t need = std::max({id, dataset, content, style, take}) + 1;
   for (int n = 2; std::getline(in, line); ++n) {
     if (trim(line).empty()) continue;
     const auto f = split(trim(line), ',');
-    if (f.size() < need) throw Error(ErrorCode::kInvalidArgument, path + ":" + std::to_string(n), "expected " + std::to_string(head.size()) + " columns, got " + std::to_string(f.size()));
+    if (f.size() < need)
+      throw Error(ErrorCode::kInvalidArgument, path + ":" + std::to_string(n),
+                  "expected " + std::to_string(head.size()) + " columns, got " + std::to_string(f.size()));
     out[f[id]] = {f[dataset], f[content], f[style], f[take]};
   }
   return out;
@@ -78,13 +82,16 @@ bool is_still_copy_id(const std::string& id) { return starts_with(id, "Z1_") || 
 
 bool is_region_warp_id(const std::string& id) { return starts_with(id, "W1_") || starts_with(id, "W2_"); }
 
-bool is_augmented_copy_id(const std::string& id) { return is_speed_variant_id(id) || is_still_copy_id(id) || is_region_warp_id(id); }
+bool is_augmented_copy_id(const std::string& id) {
+  return is_speed_variant_id(id) || is_still_copy_id(id) || is_region_warp_id(id);
+}
 
 namespace {
 
 /// One written motion (a window of a clip or of one of its speed variants).
 struct Motion {
-  std::string id, variant, augment;  // augment: "none", "F1".."S2", "still:REGION+REGION" or "warp:REGION*1.6+REGION*0.6"
+  std::string id, variant,
+      augment;  // augment: "none", "F1".."S2", "still:REGION+REGION" or "warp:REGION*1.6+REGION*0.6"
   int window = 0, start = 0, frames = 0;
   EffortTable effort;
 };
@@ -124,7 +131,9 @@ const Variant kVariants[] = {{"", 0, 0}, {"F1_", 1, 0}, {"F2_", 2, 0}, {"S1_", 0
 class Preparer {
  public:
   explicit Preparer(const PrepareOptions& o)
-      : opt_(o), sk_(SkeletonDef::builtin(o.skeleton)), grouping_(o.grouping.empty() ? sk_.effort_regions() : sk_.grouping(o.grouping)) {
+      : opt_(o),
+        sk_(SkeletonDef::builtin(o.skeleton)),
+        grouping_(o.grouping.empty() ? sk_.effort_regions() : sk_.grouping(o.grouping)) {
     preset_yaml_ = preset_yaml(o.preset, &preset_source_);
     still_ = region_indices(o.still_regions, "--still-regions");
     if (o.augment && o.warp_copies > 0) warp_ = region_indices(o.warp_regions, "--warp-regions");
@@ -161,7 +170,8 @@ class Preparer {
           // displacement as the real arm had, the copy would pair "less effort" with no less motion.
           EffortTable e = compute_effort(held, grouping_);
           bool stiller = true;
-          for (int g : sets[k]) stiller = stiller && e.regions[g].collective <= kStillerThan * moving.regions[g].collective;
+          for (int g : sets[k])
+            stiller = stiller && e.regions[g].collective <= kStillerThan * moving.regions[g].collective;
           if (!stiller) {
             r.variant_skips["held-still copy with more than " + std::to_string(static_cast<int>(kStillerThan * 100)) +
                             "% of the original's displacement"]++;
@@ -175,9 +185,10 @@ class Preparer {
         for (size_t k = 0; k < warps.size(); ++k) {
           Joints warped = to_joints(warp_regions(bvh, owners, warps[k]));
           Joints same = joints.slice(0, std::min(joints.frames, warped.frames));
-          const double skate = foot_skate(warped, sk_), skate0 = foot_skate(same, sk_), bones = bone_length_excess(warped, joints, sk_);
-          log::debug("region-warped copy ", k + 1, " of ", r.clip, ": foot skate ", skate, " m/frame (original ", skate0,
-                     "), bone length excess ", bones, " m");
+          const double skate = foot_skate(warped, sk_), skate0 = foot_skate(same, sk_),
+                       bones = bone_length_excess(warped, joints, sk_);
+          log::debug("region-warped copy ", k + 1, " of ", r.clip, ": foot skate ", skate, " m/frame (original ",
+                     skate0, "), bone length excess ", bones, " m");
           if (!(skate <= kSkateRatio * skate0 + kSkateSlack)) {
             r.variant_skips["region-warped copy whose feet slide more than the original's"]++;
             continue;
@@ -271,7 +282,10 @@ class Preparer {
     rng.discard(opt_.seed % 1024);
     // libstdc++'s distribution (the one of Debian's toolchain): the data in the README's runs came from it.
     std::uniform_real_distribution<double> log_pace(std::log(kMinWarp), std::log(kMaxWarp));
-    auto pace = [&](bool faster) { double s = std::exp(log_pace(rng)); return faster ? s : 1 / s; };
+    auto pace = [&](bool faster) {
+      double s = std::exp(log_pace(rng));
+      return faster ? s : 1 / s;
+    };
     const size_t regions = grouping_.group_names.size();
     std::vector<double> one(regions, 1.0);
     const int g = warp_[rng() % n];
@@ -294,8 +308,9 @@ class Preparer {
     for (const auto& name : names) {
       auto it = std::find(grouping_.group_names.begin(), grouping_.group_names.end(), name);
       if (it == grouping_.group_names.end())
-        throw Error(ErrorCode::kInvalidArgument, "data prepare", flag + ": no region '" + name + "' in grouping '" + grouping_.name + "'" +
-                                                                     did_you_mean(name, grouping_.group_names));
+        throw Error(ErrorCode::kInvalidArgument, "data prepare",
+                    flag + ": no region '" + name + "' in grouping '" + grouping_.name + "'" +
+                        did_you_mean(name, grouping_.group_names));
       const int k = static_cast<int>(it - grouping_.group_names.begin());
       if (std::find(out.begin(), out.end(), k) == out.end()) out.push_back(k);
     }
@@ -347,9 +362,11 @@ EffortTable read_baseline_effort(const std::string& path) {
     t.grouping = n["grouping"].as<std::string>();
     t.fps = n["fps"].as<int>();
     for (auto it = n["regions"].begin(); it != n["regions"].end(); ++it)
-      t.regions.push_back({it->first.as<std::string>(), it->second["peak"].as<double>(), it->second["collective"].as<double>()});
+      t.regions.push_back(
+          {it->first.as<std::string>(), it->second["peak"].as<double>(), it->second["collective"].as<double>()});
   } catch (const YAML::Exception& e) {
-    throw Error(ErrorCode::kInvalidArgument, path, "baseline effort table needs grouping, fps and regions: {name: {peak, collective}}");
+    throw Error(ErrorCode::kInvalidArgument, path,
+                "baseline effort table needs grouping, fps and regions: {name: {peak, collective}}");
   }
   return t;
 }
@@ -358,8 +375,10 @@ std::string PrepareSummary::to_text() const {
   std::ostringstream os;
   char buf[256];
   std::snprintf(buf, sizeof buf,
-                "clips read %d, used %d; motions written %d (+%d augmented, +%d held still, +%d region-warped), %.1f minutes of original motion; %.1f s\n",
-                clips_read, clips_used, motions_written, augmented_written, still_written, warped_written, minutes, seconds);
+                "clips read %d, used %d; motions written %d (+%d augmented, +%d held still, +%d region-warped), %.1f "
+                "minutes of original motion; %.1f s\n",
+                clips_read, clips_used, motions_written, augmented_written, still_written, warped_written, minutes,
+                seconds);
   os << buf << "splits (original motions):";
   for (const auto& kv : split_counts) os << " " << kv.first << " " << kv.second;
   os << "\n";
@@ -367,7 +386,8 @@ std::string PrepareSummary::to_text() const {
     os << "skipped:\n";
     for (const auto& kv : skipped) os << "  " << kv.second << " x " << kv.first << "\n";
   }
-  os << "baseline effort (train split, " << baseline.grouping << ", " << baseline.fps << " fps):\n" << baseline.to_text();
+  os << "baseline effort (train split, " << baseline.grouping << ", " << baseline.fps << " fps):\n"
+     << baseline.to_text();
   return os.str();
 }
 
@@ -375,11 +395,14 @@ PrepareSummary prepare_dataset(const PrepareOptions& opt) {
   auto t0 = std::chrono::steady_clock::now();
   if (opt.out.empty()) throw Error("data prepare: --out is required");
   if (opt.min_frames < 2 || opt.max_frames < opt.min_frames)
-    throw Error("data prepare: need 2 <= min_frames <= max_frames, got " + std::to_string(opt.min_frames) + ", " + std::to_string(opt.max_frames));
+    throw Error("data prepare: need 2 <= min_frames <= max_frames, got " + std::to_string(opt.min_frames) + ", " +
+                std::to_string(opt.max_frames));
   if (opt.still_copies < 0 || opt.still_copies > 2)
-    throw Error(ErrorCode::kInvalidArgument, "data prepare", "--still-copies must be 0, 1 or 2, got " + std::to_string(opt.still_copies));
+    throw Error(ErrorCode::kInvalidArgument, "data prepare",
+                "--still-copies must be 0, 1 or 2, got " + std::to_string(opt.still_copies));
   if (opt.warp_copies < 0 || opt.warp_copies > 2)
-    throw Error(ErrorCode::kInvalidArgument, "data prepare", "--warp-copies must be 0, 1 or 2, got " + std::to_string(opt.warp_copies));
+    throw Error(ErrorCode::kInvalidArgument, "data prepare",
+                "--warp-copies must be 0, 1 or 2, got " + std::to_string(opt.warp_copies));
   Preparer prep(opt);
   for (const char* d : {"new_joints", "new_joint_vecs", "texts"}) {
     std::error_code ec;
@@ -459,7 +482,10 @@ PrepareSummary prepare_dataset(const PrepareOptions& opt) {
     ++s.clips_used;
     const std::string& sp = split_of.at(r.clip);
     if (sp == "train") {
-      for (int i = 0; i < hml::kFeatureDim; ++i) { sum[i] += r.sum[i]; sumsq[i] += r.sumsq[i]; }
+      for (int i = 0; i < hml::kFeatureDim; ++i) {
+        sum[i] += r.sum[i];
+        sumsq[i] += r.sumsq[i];
+      }
       rows += r.rows;
     }
     for (const auto& m : r.motions) {
@@ -485,9 +511,9 @@ PrepareSummary prepare_dataset(const PrepareOptions& opt) {
         ++s.augmented_written;
       }
       char buf[64];
-      index << m.id << "," << r.clip << "," << r.labels.dataset << "," << r.labels.content << "," << r.labels.style << ","
-            << r.labels.take << "," << m.augment << "," << m.window << "," << m.start << ","
-            << m.frames << "," << sp;
+      index << m.id << "," << r.clip << "," << r.labels.dataset << "," << r.labels.content << "," << r.labels.style
+            << "," << r.labels.take << "," << m.augment << "," << m.window << "," << m.start << "," << m.frames << ","
+            << sp;
       for (const auto& reg : m.effort.regions) {
         std::snprintf(buf, sizeof buf, ",%.6f,%.6f", reg.peak, reg.collective);
         index << buf;
@@ -497,7 +523,10 @@ PrepareSummary prepare_dataset(const PrepareOptions& opt) {
   }
   if (s.clips_used == 0) throw Error(ErrorCode::kInvalidArgument, opt.source, "no usable clips (all were skipped)");
   if (base_n == 0 || rows == 0) throw Error(ErrorCode::kInvalidArgument, opt.source, "the training split is empty");
-  for (auto& reg : base.regions) { reg.peak /= base_n; reg.collective /= base_n; }
+  for (auto& reg : base.regions) {
+    reg.peak /= base_n;
+    reg.collective /= base_n;
+  }
   s.baseline = base;
 
   // Mean/Std as HumanML3D computes them: per feature, then Std averaged within each block.

@@ -30,15 +30,16 @@ struct PrepareOptions {
   // faster and another slower than the rest), drawn from these regions; a copy whose feet slide
   // more than the original's, or whose bones leave their lengths, is dropped.
   int warp_copies = 0;
-  std::vector<std::string> warp_regions = {"root", "left_lower", "right_lower", "spine", "left_upper", "right_upper", "head"};
+  std::vector<std::string> warp_regions = {"root",       "left_lower",  "right_lower", "spine",
+                                           "left_upper", "right_upper", "head"};
   uint64_t seed = 1234;
   int threads = 2;
 };
 
 struct PrepareSummary {
   int clips_read = 0, clips_used = 0, motions_written = 0, augmented_written = 0, still_written = 0, warped_written = 0;
-  double minutes = 0;  // of original (non-augmented) motion written
-  double seconds = 0;  // wall time
+  double minutes = 0;                       // of original (non-augmented) motion written
+  double seconds = 0;                       // wall time
   std::map<std::string, int> split_counts;  // originals per split
   std::map<std::string, int> skipped;       // reason -> count
   std::vector<std::string> skipped_examples;

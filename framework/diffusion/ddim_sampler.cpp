@@ -13,7 +13,8 @@ std::vector<int> ddim_timesteps(int train_steps, int sample_steps) {
   return ts;
 }
 
-torch::Tensor guided_velocity(const VelocityModel& model, const torch::Tensor& z, const torch::Tensor& t, double w, double w_e) {
+torch::Tensor guided_velocity(const VelocityModel& model, const torch::Tensor& z, const torch::Tensor& t, double w,
+                              double w_e) {
   const int64_t b = z.size(0);
   std::vector<Branch> branches{Branch::kConditional};
   if (w != 1.0) branches.push_back(Branch::kNoText);
@@ -39,7 +40,8 @@ torch::Tensor guided_velocity(const VelocityModel& model, const torch::Tensor& z
   return out;
 }
 
-torch::Tensor ddim_sample(const NoiseSchedule& schedule, const VelocityModel& model, torch::Tensor z, const DdimOptions& opt) {
+torch::Tensor ddim_sample(const NoiseSchedule& schedule, const VelocityModel& model, torch::Tensor z,
+                          const DdimOptions& opt) {
   torch::NoGradGuard no_grad;
   auto ts = ddim_timesteps(schedule.steps(), opt.steps);
   for (size_t i = 0; i < ts.size(); ++i) {
@@ -59,7 +61,8 @@ torch::Tensor ddim_sample(const NoiseSchedule& schedule, const VelocityModel& mo
       throw Error("DDIM sampling cancelled after step " + std::to_string(i + 1));
     if (opt.keep_rows && i + 1 < ts.size()) {
       std::vector<bool> keep = opt.keep_rows(static_cast<int>(i) + 1, static_cast<int>(ts.size()));
-      if (keep.size() != static_cast<size_t>(z.size(0))) throw Error(ErrorCode::kInternal, "", "ddim_sample: keep_rows returned the wrong size");
+      if (keep.size() != static_cast<size_t>(z.size(0)))
+        throw Error(ErrorCode::kInternal, "", "ddim_sample: keep_rows returned the wrong size");
       std::vector<int64_t> rows;
       for (size_t r = 0; r < keep.size(); ++r)
         if (keep[r]) rows.push_back(static_cast<int64_t>(r));

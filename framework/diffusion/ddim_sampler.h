@@ -21,7 +21,8 @@ enum class Branch {
 
 /// The model as the sampler sees it: v = f(z_t [N, ...], t [N], branch of each row). The caller
 /// binds the text and effort conditions of each branch into the function.
-using VelocityModel = std::function<torch::Tensor(const torch::Tensor& z, const torch::Tensor& t, const std::vector<Branch>& rows)>;
+using VelocityModel =
+    std::function<torch::Tensor(const torch::Tensor& z, const torch::Tensor& t, const std::vector<Branch>& rows)>;
 
 struct DdimOptions {
   int steps = 50;
@@ -45,10 +46,12 @@ std::vector<int> ddim_timesteps(int train_steps, int sample_steps);
 /// weight makes it vanish (w = 1, w_e = 0). The effort term pushes the motion further from what
 /// the same caption gives at typical effort, in the direction the requested effort points: it
 /// is zero when the request is typical, and it sharpens stilling (`--region X=0`) and scaling.
-torch::Tensor guided_velocity(const VelocityModel& model, const torch::Tensor& z, const torch::Tensor& t, double w, double w_e = 0.0);
+torch::Tensor guided_velocity(const VelocityModel& model, const torch::Tensor& z, const torch::Tensor& t, double w,
+                              double w_e = 0.0);
 
 /// Runs DDIM from the noise `z_T`; returns the clean latents of the rows kept (all of them unless
 /// keep_rows drops some; possibly none). Throws effort::Error if on_step asks to stop.
-torch::Tensor ddim_sample(const NoiseSchedule& schedule, const VelocityModel& model, torch::Tensor z_T, const DdimOptions& opt);
+torch::Tensor ddim_sample(const NoiseSchedule& schedule, const VelocityModel& model, torch::Tensor z_T,
+                          const DdimOptions& opt);
 
 }  // namespace effort

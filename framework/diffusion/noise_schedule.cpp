@@ -7,7 +7,8 @@
 namespace effort {
 
 NoiseSchedule::NoiseSchedule(int steps, double beta_start, double beta_end, const std::string& kind) {
-  if (steps < 2 || steps > 100000) throw Error("noise schedule: steps must be in [2, 100000], got " + std::to_string(steps));
+  if (steps < 2 || steps > 100000)
+    throw Error("noise schedule: steps must be in [2, 100000], got " + std::to_string(steps));
   if (!(beta_start > 0) || !(beta_end < 1) || !(beta_start < beta_end))
     throw Error("noise schedule: need 0 < beta_start < beta_end < 1");
   betas_.resize(steps);
@@ -34,13 +35,15 @@ NoiseSchedule::NoiseSchedule(int steps, double beta_start, double beta_end, cons
 double NoiseSchedule::alpha(int t) const { return alpha_.at(t); }
 double NoiseSchedule::sigma(int t) const { return sigma_.at(t); }
 
-torch::Tensor NoiseSchedule::gather(const std::vector<double>& table, const torch::Tensor& t, const torch::Tensor& like) const {
-  if (t.dim() != 1 || t.size(0) != like.size(0))
-    throw Error("noise schedule: expected one timestep per batch element");
+torch::Tensor NoiseSchedule::gather(const std::vector<double>& table, const torch::Tensor& t,
+                                    const torch::Tensor& like) const {
+  if (t.dim() != 1 || t.size(0) != like.size(0)) throw Error("noise schedule: expected one timestep per batch element");
   auto idx = t.to(torch::kLong).cpu();
   auto mn = idx.min().item<int64_t>(), mx = idx.max().item<int64_t>();
-  if (mn < 0 || mx >= steps()) throw Error("noise schedule: timestep out of range [0, " + std::to_string(steps() - 1) + "]");
-  auto values = torch::from_blob(const_cast<double*>(table.data()), {static_cast<int64_t>(table.size())}, torch::kFloat64);
+  if (mn < 0 || mx >= steps())
+    throw Error("noise schedule: timestep out of range [0, " + std::to_string(steps() - 1) + "]");
+  auto values =
+      torch::from_blob(const_cast<double*>(table.data()), {static_cast<int64_t>(table.size())}, torch::kFloat64);
   std::vector<int64_t> shape(like.dim(), 1);
   shape[0] = like.size(0);
   return values.index_select(0, idx).to(like.dtype()).to(like.device()).view(shape);
@@ -58,7 +61,8 @@ torch::Tensor NoiseSchedule::x0_from_v(const torch::Tensor& x_t, const torch::Te
   return gather(alpha_, t, x_t) * x_t - gather(sigma_, t, x_t) * v;
 }
 
-torch::Tensor NoiseSchedule::eps_from_v(const torch::Tensor& x_t, const torch::Tensor& v, const torch::Tensor& t) const {
+torch::Tensor NoiseSchedule::eps_from_v(const torch::Tensor& x_t, const torch::Tensor& v,
+                                        const torch::Tensor& t) const {
   return gather(sigma_, t, x_t) * x_t + gather(alpha_, t, x_t) * v;
 }
 

@@ -6,7 +6,6 @@
 #include "framework/core/schema.h"
 #include "framework/core/strings.h"
 
-
 namespace effort {
 namespace {
 
@@ -15,7 +14,8 @@ Field distributed_section() {
   s.integer("nproc", 1, 1, 1024, "ranks `effort train` starts on this machine")
       .integer("nnodes", 1, 1, 4096, "machines taking part (each runs the same command)")
       .integer("node_rank", 0, 0, 4095, "this machine's index among nnodes")
-      .string("master", "", "HOST:PORT of the rendezvous (TCPStore on rank 0); empty: 127.0.0.1 and a free port on one machine")
+      .string("master", "",
+              "HOST:PORT of the rendezvous (TCPStore on rank 0); empty: 127.0.0.1 and a free port on one machine")
       .string("store", "tcp", "rendezvous store", {"tcp", "file"})
       .string("store_file", "", "FileStore path (store: file); one machine or a shared filesystem")
       .number("timeout_s", 60, 1, 86400, "a rank silent this long ends the job with an error naming it")
@@ -28,7 +28,9 @@ Field distributed_section() {
 int parse_count(const std::string& text, const std::string& what, int min, int max) {
   long v = parse_long(text, what);
   if (v < min || v > max)
-    throw Error(ErrorCode::kInvalidArgument, what, std::to_string(v) + " is outside the allowed range [" + std::to_string(min) + ", " + std::to_string(max) + "]");
+    throw Error(
+        ErrorCode::kInvalidArgument, what,
+        std::to_string(v) + " is outside the allowed range [" + std::to_string(min) + ", " + std::to_string(max) + "]");
   return static_cast<int>(v);
 }
 
@@ -47,18 +49,26 @@ std::pair<std::string, int> parse_host_port(const std::string& text, const std::
 
 void DistSettings::validate() const {
   if (rank < 0 || rank >= world_size)
-    throw Error(ErrorCode::kInvalidArgument, "RANK", std::to_string(rank) + " is outside [0, WORLD_SIZE=" + std::to_string(world_size) + ")");
+    throw Error(ErrorCode::kInvalidArgument, "RANK",
+                std::to_string(rank) + " is outside [0, WORLD_SIZE=" + std::to_string(world_size) + ")");
   if (local_rank < 0 || local_rank >= local_world_size)
-    throw Error(ErrorCode::kInvalidArgument, "LOCAL_RANK", std::to_string(local_rank) + " is outside [0, LOCAL_WORLD_SIZE=" + std::to_string(local_world_size) + ")");
+    throw Error(
+        ErrorCode::kInvalidArgument, "LOCAL_RANK",
+        std::to_string(local_rank) + " is outside [0, LOCAL_WORLD_SIZE=" + std::to_string(local_world_size) + ")");
   if (node_rank >= nnodes)
-    throw Error(ErrorCode::kInvalidArgument, "--node-rank", std::to_string(node_rank) + " must be below --nnodes " + std::to_string(nnodes));
+    throw Error(ErrorCode::kInvalidArgument, "--node-rank",
+                std::to_string(node_rank) + " must be below --nnodes " + std::to_string(nnodes));
   if (store == "file" && store_file.empty() && distributed())
-    throw Error(ErrorCode::kInvalidArgument, "--store-file", "store 'file' needs a path (distributed.store_file or --store-file)");
-  if (store != "tcp" && store != "file") throw Error(ErrorCode::kInvalidArgument, "--store", "'" + store + "' is not tcp or file");
+    throw Error(ErrorCode::kInvalidArgument, "--store-file",
+                "store 'file' needs a path (distributed.store_file or --store-file)");
+  if (store != "tcp" && store != "file")
+    throw Error(ErrorCode::kInvalidArgument, "--store", "'" + store + "' is not tcp or file");
   if (nnodes > 1 && store == "tcp" && master_port == 0)
-    throw Error(ErrorCode::kInvalidArgument, "--master", "training on several machines needs --master HOST:PORT (rank 0's machine)");
+    throw Error(ErrorCode::kInvalidArgument, "--master",
+                "training on several machines needs --master HOST:PORT (rank 0's machine)");
   if (store == "file" && nnodes > 1 && store_file.empty())
-    throw Error(ErrorCode::kInvalidArgument, "--store-file", "a FileStore across machines needs a path on a shared filesystem");
+    throw Error(ErrorCode::kInvalidArgument, "--store-file",
+                "a FileStore across machines needs a path on a shared filesystem");
 }
 
 DistSettings resolve_dist_settings(const Config& cfg, const std::map<std::string, std::string>& env,
@@ -73,24 +83,31 @@ DistSettings resolve_dist_settings(const Config& cfg, const std::map<std::string
   d.timeout_s = conf("timeout_s").as<double>();
   d.bucket_mb = conf("bucket_mb").as<double>();
   std::string master = conf("master").as<std::string>();
-  if (!master.empty()) std::tie(d.master_addr, d.master_port) = parse_host_port(master, cfg.where("distributed.master"));
+  if (!master.empty())
+    std::tie(d.master_addr, d.master_port) = parse_host_port(master, cfg.where("distributed.master"));
 
-  auto has = [](const std::map<std::string, std::string>& m, const std::string& k) { return m.count(k) && !m.at(k).empty(); };
+  auto has = [](const std::map<std::string, std::string>& m, const std::string& k) {
+    return m.count(k) && !m.at(k).empty();
+  };
   if (has(env, "MASTER_ADDR")) d.master_addr = env.at("MASTER_ADDR");
   if (has(env, "EFFORT_STORE_PORT_FILE")) d.store_port_file = env.at("EFFORT_STORE_PORT_FILE");
   // Port 0 only where our launcher waits for rank 0 to say which port the OS gave its store.
-  if (has(env, "MASTER_PORT")) d.master_port = parse_count(env.at("MASTER_PORT"), "MASTER_PORT", d.store_port_file.empty() ? 1 : 0, 65535);
+  if (has(env, "MASTER_PORT"))
+    d.master_port = parse_count(env.at("MASTER_PORT"), "MASTER_PORT", d.store_port_file.empty() ? 1 : 0, 65535);
   if (has(env, "EFFORT_STORE")) d.store = env.at("EFFORT_STORE");
   if (has(env, "EFFORT_STORE_FILE")) d.store_file = env.at("EFFORT_STORE_FILE");
   if (has(env, "RANK")) {
     d.rank_process = true;
-    if (!has(env, "WORLD_SIZE")) throw Error(ErrorCode::kInvalidArgument, "WORLD_SIZE", "RANK is set but WORLD_SIZE is not");
+    if (!has(env, "WORLD_SIZE"))
+      throw Error(ErrorCode::kInvalidArgument, "WORLD_SIZE", "RANK is set but WORLD_SIZE is not");
     d.world_size = parse_count(env.at("WORLD_SIZE"), "WORLD_SIZE", 1, 1 << 20);
     d.rank = parse_count(env.at("RANK"), "RANK", 0, (1 << 20) - 1);
-    d.local_world_size = has(env, "LOCAL_WORLD_SIZE") ? parse_count(env.at("LOCAL_WORLD_SIZE"), "LOCAL_WORLD_SIZE", 1, 1 << 20) : 1;
+    d.local_world_size =
+        has(env, "LOCAL_WORLD_SIZE") ? parse_count(env.at("LOCAL_WORLD_SIZE"), "LOCAL_WORLD_SIZE", 1, 1 << 20) : 1;
     d.local_rank = has(env, "LOCAL_RANK") ? parse_count(env.at("LOCAL_RANK"), "LOCAL_RANK", 0, (1 << 20) - 1) : 0;
     if (d.world_size > 1 && d.store == "tcp" && d.master_port == 0 && !(d.rank == 0 && !d.store_port_file.empty()))
-      throw Error(ErrorCode::kInvalidArgument, "MASTER_PORT", "RANK and WORLD_SIZE are set but MASTER_PORT is not (or use --store file)");
+      throw Error(ErrorCode::kInvalidArgument, "MASTER_PORT",
+                  "RANK and WORLD_SIZE are set but MASTER_PORT is not (or use --store file)");
   }
 
   if (has(flags, "nproc")) d.nproc = parse_count(flags.at("nproc"), "--nproc", 1, 1024);
@@ -102,7 +119,8 @@ DistSettings resolve_dist_settings(const Config& cfg, const std::map<std::string
   if (has(flags, "dist-timeout")) {
     d.timeout_s = parse_double(flags.at("dist-timeout"), "--dist-timeout");
     if (!(d.timeout_s >= 1 && d.timeout_s <= 86400))
-      throw Error(ErrorCode::kInvalidArgument, "--dist-timeout", flags.at("dist-timeout") + " s is outside the allowed range [1, 86400]");
+      throw Error(ErrorCode::kInvalidArgument, "--dist-timeout",
+                  flags.at("dist-timeout") + " s is outside the allowed range [1, 86400]");
   }
   d.validate();
   return d;

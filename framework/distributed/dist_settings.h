@@ -21,7 +21,7 @@ struct DistSettings {
   double timeout_s = 60;        // a peer silent this long is an error, never a hang
   double bucket_mb = 25;        // gradient all-reduce bucket size
   int nproc = 1, nnodes = 1, node_rank = 0;  // what a launcher starts
-  bool rank_process = false;    // RANK is set: this process is a rank, never a launcher
+  bool rank_process = false;                 // RANK is set: this process is a rank, never a launcher
 
   bool distributed() const { return world_size > 1; }
   bool launcher() const { return !rank_process && (nproc > 1 || nnodes > 1); }
@@ -35,7 +35,6 @@ struct DistSettings {
 /// master, store, store-file, dist-timeout).
 DistSettings resolve_dist_settings(const Config& config, const std::map<std::string, std::string>& env,
                                    const std::map<std::string, std::string>& flags);
-
 
 /// "host:port" -> (host, port), with an Error naming `what` on a malformed value.
 std::pair<std::string, int> parse_host_port(const std::string& text, const std::string& what);

@@ -4,9 +4,13 @@
 
 namespace effort {
 
-GradientBuckets::GradientBuckets(c10d::ProcessGroup& pg, std::vector<torch::Tensor> params, size_t bucket_bytes, OnError on_error,
-                                 double& wait_seconds)
-    : pg_(pg), params_(std::move(params)), where_(params_.size()), got_(params_.size(), false), on_error_(std::move(on_error)),
+GradientBuckets::GradientBuckets(c10d::ProcessGroup& pg, std::vector<torch::Tensor> params, size_t bucket_bytes,
+                                 OnError on_error, double& wait_seconds)
+    : pg_(pg),
+      params_(std::move(params)),
+      where_(params_.size()),
+      got_(params_.size(), false),
+      on_error_(std::move(on_error)),
       wait_seconds_(wait_seconds) {
   // Backward reaches the last parameters first, so they fill the first bucket.
   size_t bytes = 0;
@@ -39,7 +43,8 @@ GradientBuckets::~GradientBuckets() {
 void GradientBuckets::on_grad(size_t k, const torch::Tensor& grad) {
   // Autograd sums every use of a leaf before its hook runs, so a second call means a second
   // backward before finish(): its bucket may already be on the wire.
-  if (got_[k]) throw std::logic_error("gradient all-reduce: a parameter got two gradients in one step (one backward per step)");
+  if (got_[k])
+    throw std::logic_error("gradient all-reduce: a parameter got two gradients in one step (one backward per step)");
   auto [bi, slot] = where_[k];
   Bucket& b = buckets_[bi];
   b.flat.narrow(0, b.offsets[slot], params_[k].numel()).copy_(grad.reshape(-1));
@@ -93,8 +98,10 @@ void GradientBuckets::finish() {
         continue;
       }
       auto summed = b.flat.narrow(0, b.offsets[slot], p.numel()).view(p.sizes());
-      if (p.grad().defined()) p.mutable_grad().copy_(summed);
-      else p.mutable_grad() = summed.clone();
+      if (p.grad().defined())
+        p.mutable_grad().copy_(summed);
+      else
+        p.mutable_grad() = summed.clone();
     }
     b.ready = 0;
     b.work.reset();

@@ -3,8 +3,8 @@
 // its gradient into its bucket's flat buffer, and a full bucket's all-reduce starts at once (in
 // bucket order, the same on every rank, as Gloo matches collectives by order) while backward goes
 // on computing the rest. finish() waits for all of them and writes the sums back.
-#include <torch/csrc/distributed/c10d/ProcessGroup.hpp>
 #include <torch/torch.h>
+#include <torch/csrc/distributed/c10d/ProcessGroup.hpp>
 
 #include <functional>
 #include <vector>

@@ -9,20 +9,19 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
-#include <algorithm>
 #include <filesystem>
 
 #include "framework/core/error.h"
+#include "framework/core/file_io.h"
 #include "framework/core/log.h"
 #include "framework/core/subprocess.h"
-#include "framework/core/file_io.h"
 
 namespace effort {
 namespace {
-
 
 struct Child {
   int rank = 0;
@@ -83,7 +82,8 @@ int launch_ranks(LaunchPlan plan) {
   const int world = s.nproc * s.nnodes;
   log::info("launching ", s.nproc, " rank(s) of ", world, " on this machine (ranks ", s.node_rank * s.nproc, "..",
             s.node_rank * s.nproc + s.nproc - 1, "), ", plan.threads_per_rank, " torch thread(s) each, rendezvous ",
-            s.store == "tcp" ? "TCPStore " + (port_from_rank0 ? s.master_addr + " on a port rank 0 binds" : s.master()) : "FileStore " + s.store_file);
+            s.store == "tcp" ? "TCPStore " + (port_from_rank0 ? s.master_addr + " on a port rank 0 binds" : s.master())
+                             : "FileStore " + s.store_file);
 
   // A rank asked to stop has nothing to save (checkpoints are written at steps): 5 s after
   // SIGTERM it is killed.
@@ -112,7 +112,8 @@ int launch_ranks(LaunchPlan plan) {
       }
       // Rank 0 alone would wait its own timeout for ranks that will never come: stop it.
       if (!sup.stop_signal()) {
-        no_port = "ranks 1.." + std::to_string(s.nproc - 1) + " were not started: rank 0 gave no rendezvous port within " +
+        no_port = "ranks 1.." + std::to_string(s.nproc - 1) +
+                  " were not started: rank 0 gave no rendezvous port within " +
                   std::to_string(static_cast<int>(s.timeout_s)) + " s";
         sup.stop(kids[0].pid);
       }
@@ -168,11 +169,19 @@ int launch_ranks(LaunchPlan plan) {
     std::vector<pollfd> fds;
     std::vector<std::pair<Child*, bool>> owner;
     for (auto& c : kids) {
-      if (c.out >= 0) { fds.push_back({c.out, POLLIN, 0}); owner.push_back({&c, false}); }
-      if (c.err >= 0) { fds.push_back({c.err, POLLIN, 0}); owner.push_back({&c, true}); }
+      if (c.out >= 0) {
+        fds.push_back({c.out, POLLIN, 0});
+        owner.push_back({&c, false});
+      }
+      if (c.err >= 0) {
+        fds.push_back({c.err, POLLIN, 0});
+        owner.push_back({&c, true});
+      }
     }
-    if (!fds.empty()) ::poll(fds.data(), fds.size(), 100);
-    else ::usleep(100 * 1000);
+    if (!fds.empty())
+      ::poll(fds.data(), fds.size(), 100);
+    else
+      ::usleep(100 * 1000);
     for (size_t k = 0; k < fds.size(); ++k) {
       if (!(fds[k].revents & (POLLIN | POLLHUP | POLLERR))) continue;
       Child& c = *owner[k].first;
@@ -205,15 +214,19 @@ int launch_ranks(LaunchPlan plan) {
     bool any_running = false;
     for (auto& c : kids) any_running |= c.running;
     if (!any_running) continue;
-    if (!termed && (sup.stop_signal() || (first_failure >= 0 && now - failed_at > std::chrono::duration<double>(plan.grace_s)))) {
+    if (!termed &&
+        (sup.stop_signal() || (first_failure >= 0 && now - failed_at > std::chrono::duration<double>(plan.grace_s)))) {
       std::vector<int> stopped;
       for (auto& c : kids)
         if (c.running) stopped.push_back(c.rank);
       sup.stop_all();
       std::string list;
       for (int r : stopped) list += (list.empty() ? "" : ", ") + std::to_string(r);
-      if (sup.stop_signal()) log::warn("launcher: ", strsignal(sup.stop_signal()), "; stopping ranks ", list);
-      else log::warn("launcher: rank ", first_failure, " failed; stopping ranks ", list, " still running after ", plan.grace_s, " s");
+      if (sup.stop_signal())
+        log::warn("launcher: ", strsignal(sup.stop_signal()), "; stopping ranks ", list);
+      else
+        log::warn("launcher: rank ", first_failure, " failed; stopping ranks ", list, " still running after ",
+                  plan.grace_s, " s");
       termed = true;
     }
   }
@@ -233,10 +246,17 @@ int launch_ranks(LaunchPlan plan) {
     for (auto& c : kids)
       if (c.status != 0 && code == 0) code = exit_code_of(c.status);
   for (auto& c : kids)
-    if (c.status != 0 && c.rank != first_failure) notes.push_back("rank " + std::to_string(c.rank) + " " + describe_exit(c.status));
-  if (code != 0) log::error("launcher: ", notes.empty() ? std::string("stopped") : notes.front(), notes.size() > 1 ? " (then: " : "",
-                            [&] { std::string r; for (size_t i = 1; i < notes.size(); ++i) r += (i > 1 ? "; " : "") + notes[i]; return r; }(),
-                            notes.size() > 1 ? ")" : "");
+    if (c.status != 0 && c.rank != first_failure)
+      notes.push_back("rank " + std::to_string(c.rank) + " " + describe_exit(c.status));
+  if (code != 0)
+    log::error(
+        "launcher: ", notes.empty() ? std::string("stopped") : notes.front(), notes.size() > 1 ? " (then: " : "",
+        [&] {
+          std::string r;
+          for (size_t i = 1; i < notes.size(); ++i) r += (i > 1 ? "; " : "") + notes[i];
+          return r;
+        }(),
+        notes.size() > 1 ? ")" : "");
   return code == 0 ? 0 : (code > 255 ? 1 : code);
 }
 

@@ -15,9 +15,9 @@
 #include <thread>
 
 #include "framework/core/error.h"
+#include "framework/core/file_io.h"
 #include "framework/core/log.h"
 #include "framework/distributed/gradient_buckets.h"
-#include "framework/core/file_io.h"
 
 namespace effort {
 
@@ -64,7 +64,8 @@ struct DistGroup::Impl {
     ::signal(SIGPIPE, SIG_IGN);
     open_store();
     if (store->add("effort/rank/" + std::to_string(s.rank), 1) > 1)
-      throw Error(ErrorCode::kInvalidArgument, "RANK", "another process has already joined this job as rank " + std::to_string(s.rank));
+      throw Error(ErrorCode::kInvalidArgument, "RANK",
+                  "another process has already joined this job as rank " + std::to_string(s.rank));
     store->set("effort/world/" + std::to_string(s.rank), bytes_of(std::to_string(s.world_size)));
     beat = std::thread([this] { heartbeat(); });
     try {
@@ -75,18 +76,22 @@ struct DistGroup::Impl {
         std::string w = string_of(store->get(keys[r]));
         if (w != std::to_string(s.world_size))
           throw Error(ErrorCode::kInvalidArgument, "WORLD_SIZE",
-                      "rank " + std::to_string(r) + " was started with WORLD_SIZE=" + w + ", this rank (" + std::to_string(s.rank) +
-                          ") with " + std::to_string(s.world_size) + ": start every rank with the same --nproc and --nnodes");
+                      "rank " + std::to_string(r) + " was started with WORLD_SIZE=" + w + ", this rank (" +
+                          std::to_string(s.rank) + ") with " + std::to_string(s.world_size) +
+                          ": start every rank with the same --nproc and --nnodes");
       }
       auto opts = c10d::ProcessGroupGloo::Options::create(timeout());
       const char* iface = std::getenv("GLOO_SOCKET_IFNAME");
       // One machine (every rank local, or a loopback master): Gloo over loopback.
-    if (s.world_size == s.local_world_size || (s.store == "tcp" && is_loopback(s.master_addr)))
-      opts->devices.push_back(c10d::ProcessGroupGloo::createDeviceForHostname("127.0.0.1"));
-      else if (iface && *iface) opts->devices.push_back(c10d::ProcessGroupGloo::createDeviceForInterface(iface));
-      else opts->devices.push_back(c10d::ProcessGroupGloo::createDefaultDevice());
+      if (s.world_size == s.local_world_size || (s.store == "tcp" && is_loopback(s.master_addr)))
+        opts->devices.push_back(c10d::ProcessGroupGloo::createDeviceForHostname("127.0.0.1"));
+      else if (iface && *iface)
+        opts->devices.push_back(c10d::ProcessGroupGloo::createDeviceForInterface(iface));
+      else
+        opts->devices.push_back(c10d::ProcessGroupGloo::createDefaultDevice());
       try {
-        pg = c10::make_intrusive<c10d::ProcessGroupGloo>(c10::make_intrusive<c10d::PrefixStore>("gloo", store), s.rank, s.world_size, opts);
+        pg = c10::make_intrusive<c10d::ProcessGroupGloo>(c10::make_intrusive<c10d::PrefixStore>("gloo", store), s.rank,
+                                                         s.world_size, opts);
       } catch (const std::exception& e) {
         fail("connecting to the other ranks", e.what());
       }
@@ -94,7 +99,9 @@ struct DistGroup::Impl {
       stop_heartbeat();
       throw;
     }
-    if (s.rank == 0) log::info("distributed: ", s.world_size, " ranks over Gloo, rendezvous ", s.store == "tcp" ? "TCPStore " + s.master() : "FileStore " + s.store_file);
+    if (s.rank == 0)
+      log::info("distributed: ", s.world_size, " ranks over Gloo, rendezvous ",
+                s.store == "tcp" ? "TCPStore " + s.master() : "FileStore " + s.store_file);
   }
 
   ~Impl() {
@@ -105,8 +112,7 @@ struct DistGroup::Impl {
       try {
         store->set("effort/failed", bytes_of(std::to_string(s.rank)));
         if (s.rank == 0 && s.store == "tcp") std::this_thread::sleep_for(std::chrono::milliseconds(2500));
-      } catch (const std::exception&) {
-      }
+      } catch (const std::exception&) {}
     }
     stop_heartbeat();
     pg.reset();
@@ -154,8 +160,8 @@ struct DistGroup::Impl {
                     "rank 0 cannot host the rendezvous there (" + first_line(e.what()) +
                         "); is the port in use by another job? choose another with --master HOST:PORT");
       throw Error(ErrorCode::kIo, "--master " + s.master(),
-                  "cannot reach the rendezvous within " + std::to_string(static_cast<int>(s.timeout_s)) + " s (" + first_line(e.what()) +
-                      "); is rank 0 running, and is MASTER_ADDR/--master its address?");
+                  "cannot reach the rendezvous within " + std::to_string(static_cast<int>(s.timeout_s)) + " s (" +
+                      first_line(e.what()) + "); is rank 0 running, and is MASTER_ADDR/--master its address?");
     }
   }
 
@@ -190,10 +196,12 @@ struct DistGroup::Impl {
       auto silent = silent_ranks(std::chrono::milliseconds(2500));
       if (!silent.empty()) who = join_ranks(silent) + " stopped (no heartbeat for 2.5 s)";
     } catch (const std::exception&) {
-      if (s.store == "tcp" && s.rank != 0) who = "rank 0 stopped (the rendezvous store it hosts at " + s.master() + " does not answer)";
+      if (s.store == "tcp" && s.rank != 0)
+        who = "rank 0 stopped (the rendezvous store it hosts at " + s.master() + " does not answer)";
     }
     if (who.empty()) who = "a peer rank failed or timed out";
-    throw Error(ErrorCode::kIo, "rank " + std::to_string(s.rank), op + " failed: " + who + " [" + first_line(detail) + "]");
+    throw Error(ErrorCode::kIo, "rank " + std::to_string(s.rank),
+                op + " failed: " + who + " [" + first_line(detail) + "]");
   }
 
   /// Waits until every key exists, for as long as every rank's heartbeat moves.
@@ -213,15 +221,18 @@ struct DistGroup::Impl {
         next_check = Clock::now() + std::chrono::seconds(1);
         // A rank that failed after arriving does not fail this wait.
         if (store->check({"effort/failed"}) && !store->check(keys))
-          throw Error(ErrorCode::kIo, "rank " + std::to_string(s.rank),
-                      what + " failed: rank " + string_of(store->get("effort/failed")) + " failed (its own error says why)");
+          throw Error(
+              ErrorCode::kIo, "rank " + std::to_string(s.rank),
+              what + " failed: rank " + string_of(store->get("effort/failed")) + " failed (its own error says why)");
         if (Clock::now() > deadline) {
           std::vector<int> missing;
           for (const auto& k : keys)
             if (!store->check({k})) missing.push_back(std::stoi(k.substr(k.rfind('/') + 1)));
           throw Error(ErrorCode::kIo, "rank " + std::to_string(s.rank),
                       what + " failed: " + join_ranks(missing) + " did not arrive within " +
-                          std::to_string(std::chrono::duration_cast<std::chrono::seconds>(std::max(timeout(), std::chrono::milliseconds(1800 * 1000))).count()) +
+                          std::to_string(std::chrono::duration_cast<std::chrono::seconds>(
+                                             std::max(timeout(), std::chrono::milliseconds(1800 * 1000)))
+                                             .count()) +
                           " s although still running");
         }
         std::vector<int> silent;
@@ -239,19 +250,21 @@ struct DistGroup::Impl {
           int present = 0;
           for (const auto& k : keys) present += store->check({k}) ? 1 : 0;
           throw Error(ErrorCode::kIo, "rendezvous",
-                      "only " + std::to_string(present) + " of WORLD_SIZE=" + std::to_string(s.world_size) + " ranks joined within " +
-                          std::to_string(static_cast<int>(s.timeout_s)) + " s (missing: " + join_ranks(silent) +
-                          "); check WORLD_SIZE, --nproc and --nnodes on every machine");
+                      "only " + std::to_string(present) + " of WORLD_SIZE=" + std::to_string(s.world_size) +
+                          " ranks joined within " + std::to_string(static_cast<int>(s.timeout_s)) + " s (missing: " +
+                          join_ranks(silent) + "); check WORLD_SIZE, --nproc and --nnodes on every machine");
         }
         throw Error(ErrorCode::kIo, "rank " + std::to_string(s.rank),
-                    what + " failed: " + join_ranks(silent) + " stopped (no heartbeat for " + std::to_string(static_cast<int>(s.timeout_s)) + " s)");
+                    what + " failed: " + join_ranks(silent) + " stopped (no heartbeat for " +
+                        std::to_string(static_cast<int>(s.timeout_s)) + " s)");
       }
     } catch (const Error&) {
       throw;
     } catch (const std::exception& e) {
       if (s.store == "tcp" && s.rank != 0)
         throw Error(ErrorCode::kIo, "rank " + std::to_string(s.rank),
-                    what + " failed: rank 0 stopped (the rendezvous store it hosts at " + s.master() + " does not answer) [" + first_line(e.what()) + "]");
+                    what + " failed: rank 0 stopped (the rendezvous store it hosts at " + s.master() +
+                        " does not answer) [" + first_line(e.what()) + "]");
       throw Error(ErrorCode::kIo, "rank " + std::to_string(s.rank), what + " failed: " + first_line(e.what()));
     }
   }
@@ -301,8 +314,8 @@ void DistGroup::broadcast(torch::nn::Module& module) {
 
 std::unique_ptr<GradientSync> DistGroup::attach(const std::vector<torch::Tensor>& params) {
   auto on_error = [this](const std::string& op, const std::string& detail) { impl_->fail(op, detail); };
-  return std::make_unique<GradientBuckets>(*impl_->pg, params, static_cast<size_t>(impl_->s.bucket_mb * 1024 * 1024), on_error,
-                                           impl_->wait_s);
+  return std::make_unique<GradientBuckets>(*impl_->pg, params, static_cast<size_t>(impl_->s.bucket_mb * 1024 * 1024),
+                                           on_error, impl_->wait_s);
 }
 
 void DistGroup::sum(std::vector<double>& values) {
@@ -329,7 +342,8 @@ void DistGroup::check_same(const std::string& what, const std::string& value) {
   impl_->store_barrier("comparing " + what);
   if (!differ.empty())
     throw Error(ErrorCode::kConfig, "rank " + std::to_string(rank()),
-                what + " differs between ranks: " + join_ranks(differ) + " disagree with rank 0; start every rank with the same experiment file, overrides and data");
+                what + " differs between ranks: " + join_ranks(differ) +
+                    " disagree with rank 0; start every rank with the same experiment file, overrides and data");
 }
 
 std::string DistGroup::share(const std::string& bytes) {
@@ -338,8 +352,9 @@ std::string DistGroup::share(const std::string& bytes) {
   impl_->run("sharing rank 0's files", [&] { return impl_->pg->broadcast(len); });
   const int64_t n = len[0].item<int64_t>();
   if (n == 0) return "";
-  std::vector<torch::Tensor> data{rank() == 0 ? torch::from_blob(const_cast<char*>(bytes.data()), {n}, torch::kUInt8).clone()
-                                              : torch::empty({n}, torch::kUInt8)};
+  std::vector<torch::Tensor> data{rank() == 0
+                                      ? torch::from_blob(const_cast<char*>(bytes.data()), {n}, torch::kUInt8).clone()
+                                      : torch::empty({n}, torch::kUInt8)};
   impl_->run("sharing rank 0's files", [&] { return impl_->pg->broadcast(data); });
   return std::string(reinterpret_cast<const char*>(data[0].data_ptr<uint8_t>()), static_cast<size_t>(n));
 }

@@ -3,9 +3,9 @@
 #include <yaml-cpp/yaml.h>
 
 #include <map>
-#include <sstream>
 
 #include "framework/core/error.h"
+#include "framework/core/json.h"
 #include "framework/core/strings.h"
 #include "framework/eval/protocol_registry.h"
 #include "framework/motion/npy.h"
@@ -30,7 +30,8 @@ std::vector<EvalPrompt> load_eval_prompts(const std::string& path) {
 
 bool controlled(const Spearman& s) { return s.defined && s.p < 0.05 && s.rho > 0.5; }
 
-std::vector<std::pair<double, double>> seed_means(const std::vector<EvalSample>& samples, const std::function<double(const EvalSample&)>& value) {
+std::vector<std::pair<double, double>> seed_means(const std::vector<EvalSample>& samples,
+                                                  const std::function<double(const EvalSample&)>& value) {
   std::map<double, std::pair<double, int>> by_scale;
   for (const auto& s : samples) {
     auto& e = by_scale[s.scale];
@@ -104,72 +105,75 @@ Consistency summarise(std::vector<PromptConsistency> prompts) {
   return c;
 }
 
-std::string spearman_json(const Spearman& s) {
-  std::ostringstream os;
-  os.precision(10);
-  os << "{\"rho\":" << s.rho << ",\"p\":" << s.p << ",\"n\":" << s.n << ",\"exact\":" << (s.exact ? "true" : "false")
-     << ",\"controlled\":" << (controlled(s) ? "true" : "false") << "}";
-  return os.str();
+Json spearman_json(const Spearman& s) {
+  return {{"rho", json_number(s.rho)},
+          {"p", json_number(s.p)},
+          {"n", s.n},
+          {"exact", s.exact},
+          {"controlled", controlled(s)}};
 }
 
-namespace {
-void put(std::ostringstream& os, const Spearman& s) { os << spearman_json(s); }
-}  // namespace
-
-std::string Consistency::to_json() const {
-  std::ostringstream os;
-  os.precision(10);
-  os << "{\"structural\":{\"peak_pct\":" << peak_pct << ",\"collective_pct\":" << collective_pct << ",\"peak_pct_all\":" << peak_pct_all
-     << ",\"collective_pct_all\":" << collective_pct_all << "},\"laban\":{\"weight_pct\":" << weight_pct << ",\"time_pct\":" << time_pct
-     << ",\"flow_pct\":" << flow_pct << "},\"per_prompt\":[";
-  for (size_t i = 0; i < prompts.size(); ++i) {
-    const auto& p = prompts[i];
-    os << (i ? "," : "") << "{\"prompt\":" << json_string(p.prompt.text) << ",\"category\":" << json_string(p.prompt.category) << ",\"regions\":{";
-    for (size_t g = 0; g < p.regions.size(); ++g) {
-      os << (g ? "," : "") << json_string(p.regions[g]) << ":{\"peak\":";
-      put(os, p.peak[g]);
-      os << ",\"collective\":";
-      put(os, p.collective[g]);
-      os << ",\"peak_all\":";
-      put(os, p.peak_all[g]);
-      os << ",\"collective_all\":";
-      put(os, p.collective_all[g]);
-      os << "}";
+Json Consistency::to_json() const {
+  Json per_prompt = Json::array();
+  for (const auto& p : prompts) {
+    Json regions = Json::object();
+    for (size_t g = 0; g < p.regions.size(); ++g)
+      regions[p.regions[g]] = {{"peak", spearman_json(p.peak[g])},
+                               {"collective", spearman_json(p.collective[g])},
+                               {"peak_all", spearman_json(p.peak_all[g])},
+                               {"collective_all", spearman_json(p.collective_all[g])}};
+    Json samples = Json::array();
+    for (const auto& s : p.samples) {
+      Json peak = Json::array(), coll = Json::array();
+      for (const auto& r : s.effort.regions)
+        peak.push_back(json_number(r.peak)), coll.push_back(json_number(r.collective));
+      samples.push_back({{"scale", s.scale},
+                         {"seed", s.seed},
+                         {"peak", peak},
+                         {"collective", coll},
+                         {"weight", json_number(s.laban.weight)},
+                         {"time", json_number(s.laban.time)},
+                         {"flow", json_number(s.laban.flow)}});
     }
-    os << "},\"laban\":{\"weight\":";
-    put(os, p.weight);
-    os << ",\"time\":";
-    put(os, p.time);
-    os << ",\"flow\":";
-    put(os, p.flow);
-    os << "},\"samples\":[";
-    for (size_t k = 0; k < p.samples.size(); ++k) {
-      const auto& s = p.samples[k];
-      os << (k ? "," : "") << "{\"scale\":" << s.scale << ",\"seed\":" << s.seed << ",\"peak\":[";
-      for (size_t g = 0; g < s.effort.regions.size(); ++g) os << (g ? "," : "") << s.effort.regions[g].peak;
-      os << "],\"collective\":[";
-      for (size_t g = 0; g < s.effort.regions.size(); ++g) os << (g ? "," : "") << s.effort.regions[g].collective;
-      os << "],\"weight\":" << s.laban.weight << ",\"time\":" << s.laban.time << ",\"flow\":" << s.laban.flow << "}";
-    }
-    os << "]}";
+    per_prompt.push_back(
+        {{"prompt", p.prompt.text},
+         {"category", p.prompt.category},
+         {"regions", regions},
+         {"laban",
+          {{"weight", spearman_json(p.weight)}, {"time", spearman_json(p.time)}, {"flow", spearman_json(p.flow)}}},
+         {"samples", samples}});
   }
-  os << "]}";
-  return os.str();
+  return {{"structural",
+           {{"peak_pct", json_number(peak_pct)},
+            {"collective_pct", json_number(collective_pct)},
+            {"peak_pct_all", json_number(peak_pct_all)},
+            {"collective_pct_all", json_number(collective_pct_all)}}},
+          {"laban",
+           {{"weight_pct", json_number(weight_pct)},
+            {"time_pct", json_number(time_pct)},
+            {"flow_pct", json_number(flow_pct)}}},
+          {"per_prompt", per_prompt}};
 }
 
 namespace {
 using Cells = std::vector<std::vector<std::string>>;
 EFFORT_PROTOCOL((ProtocolInfo{
     "consistency",
-    true, {"prompts"},
-    {ReportColumns{"control", 20, {"struct. peak %", "struct. coll. %", "Weight %", "Flow %", "Time %"},
-                   [](const YAML::Node& c) {
-                     return Cells{{report_number(c, {"structural", "peak_pct"}, 1), report_number(c, {"structural", "collective_pct"}, 1),
-                                   report_number(c, {"laban", "weight_pct"}, 1), report_number(c, {"laban", "flow_pct"}, 1),
+    true,
+    {"prompts"},
+    {ReportColumns{"control",
+                   20,
+                   {"struct. peak %", "struct. coll. %", "Weight %", "Flow %", "Time %"},
+                   [](const Json& c) {
+                     return Cells{{report_number(c, {"structural", "peak_pct"}, 1),
+                                   report_number(c, {"structural", "collective_pct"}, 1),
+                                   report_number(c, {"laban", "weight_pct"}, 1),
+                                   report_number(c, {"laban", "flow_pct"}, 1),
                                    report_number(c, {"laban", "time_pct"}, 1)}};
                    }},
-     ReportColumns{"selectivity", 10, {"all-sample peak %", "all-sample coll. %"}, [](const YAML::Node& c) {
-                     return Cells{{report_number(c, {"structural", "peak_pct_all"}, 1), report_number(c, {"structural", "collective_pct_all"}, 1)}};
+     ReportColumns{"selectivity", 10, {"all-sample peak %", "all-sample coll. %"}, [](const Json& c) {
+                     return Cells{{report_number(c, {"structural", "peak_pct_all"}, 1),
+                                   report_number(c, {"structural", "collective_pct_all"}, 1)}};
                    }}}}));
 }  // namespace
 

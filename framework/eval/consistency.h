@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "framework/core/json_fwd.h"
 #include "framework/eval/laban.h"
 #include "framework/eval/spearman.h"
 #include "framework/motion/effort_metrics.h"
@@ -44,16 +45,17 @@ struct Consistency {
   std::vector<PromptConsistency> prompts;
   double peak_pct = 0, collective_pct = 0, peak_pct_all = 0, collective_pct_all = 0;
   double weight_pct = 0, time_pct = 0, flow_pct = 0;
-  std::string to_json() const;
+  Json to_json() const;
 };
 
 /// p < 0.05 and rho > 0.5.
 bool controlled(const Spearman& s);
 /// {"rho":..,"p":..,"n":..,"exact":..,"controlled":..}
-std::string spearman_json(const Spearman& s);
+Json spearman_json(const Spearman& s);
 
 /// Per distinct scale (ascending): the scale and the mean of `value` over that scale's samples.
-std::vector<std::pair<double, double>> seed_means(const std::vector<EvalSample>& samples, const std::function<double(const EvalSample&)>& value);
+std::vector<std::pair<double, double>> seed_means(const std::vector<EvalSample>& samples,
+                                                  const std::function<double(const EvalSample&)>& value);
 
 /// The statistics of one prompt's samples (any number of scales and seeds).
 PromptConsistency prompt_consistency(const EvalPrompt& prompt, const std::vector<EvalSample>& samples);

@@ -9,6 +9,7 @@
 namespace effort {
 
 /// The protocol with the run's guidance weight; shows progress on long runs.
-Consistency run_consistency(RunSampler& sampler, const std::vector<EvalPrompt>& prompts, const ProtocolOptions& options);
+Consistency run_consistency(RunSampler& sampler, const std::vector<EvalPrompt>& prompts,
+                            const ProtocolOptions& options);
 
 }  // namespace effort

@@ -1,9 +1,9 @@
 #include "framework/eval/effort_mae.h"
 
 #include <cmath>
-#include <sstream>
 
 #include "framework/core/error.h"
+#include "framework/core/json.h"
 #include "framework/core/strings.h"
 #include "framework/eval/protocol_registry.h"
 
@@ -11,7 +11,8 @@ namespace effort {
 
 MaeRow mae_row(const std::vector<EffortTable>& truth, const std::vector<EffortTable>& generated) {
   if (truth.size() != generated.size())
-    throw Error(ErrorCode::kInvalidArgument, "effort-mae", std::to_string(generated.size()) + " generated motions for " + std::to_string(truth.size()) + " clips");
+    throw Error(ErrorCode::kInvalidArgument, "effort-mae",
+                std::to_string(generated.size()) + " generated motions for " + std::to_string(truth.size()) + " clips");
   MaeRow row;
   if (truth.empty()) return row;
   const size_t g = truth[0].regions.size();
@@ -19,13 +20,18 @@ MaeRow mae_row(const std::vector<EffortTable>& truth, const std::vector<EffortTa
   row.collective.assign(g, 0);
   for (size_t i = 0; i < truth.size(); ++i) {
     if (truth[i].regions.size() != g || generated[i].regions.size() != g)
-      throw Error(ErrorCode::kInvalidArgument, "effort-mae", "motion " + std::to_string(i) + " has another number of regions");
+      throw Error(ErrorCode::kInvalidArgument, "effort-mae",
+                  "motion " + std::to_string(i) + " has another number of regions");
     for (size_t r = 0; r < g; ++r) {
       if (truth[i].regions[r].name != generated[i].regions[r].name)
-        throw Error(ErrorCode::kInvalidArgument, "effort-mae", "region " + truth[i].regions[r].name + " paired with " + generated[i].regions[r].name);
-      for (double v : {generated[i].regions[r].peak, generated[i].regions[r].collective, truth[i].regions[r].peak, truth[i].regions[r].collective})
+        throw Error(ErrorCode::kInvalidArgument, "effort-mae",
+                    "region " + truth[i].regions[r].name + " paired with " + generated[i].regions[r].name);
+      for (double v : {generated[i].regions[r].peak, generated[i].regions[r].collective, truth[i].regions[r].peak,
+                       truth[i].regions[r].collective})
         if (!std::isfinite(v))
-          throw Error(ErrorCode::kInvalidArgument, "effort-mae", "motion " + std::to_string(i) + ", region " + truth[i].regions[r].name + ": effort is not finite");
+          throw Error(
+              ErrorCode::kInvalidArgument, "effort-mae",
+              "motion " + std::to_string(i) + ", region " + truth[i].regions[r].name + ": effort is not finite");
       row.peak[r] += std::fabs(generated[i].regions[r].peak - truth[i].regions[r].peak);
       row.collective[r] += std::fabs(generated[i].regions[r].collective - truth[i].regions[r].collective);
     }
@@ -40,7 +46,8 @@ MaeRow mae_row(const std::vector<EffortTable>& truth, const std::vector<EffortTa
   return row;
 }
 
-EffortMae effort_mae(const std::vector<EffortTable>& truth, const std::vector<EffortTable>& requested, const std::vector<EffortTable>& typical) {
+EffortMae effort_mae(const std::vector<EffortTable>& truth, const std::vector<EffortTable>& requested,
+                     const std::vector<EffortTable>& typical) {
   EffortMae m;
   m.clips = static_cast<int>(truth.size());
   if (!truth.empty())
@@ -50,36 +57,43 @@ EffortMae effort_mae(const std::vector<EffortTable>& truth, const std::vector<Ef
   return m;
 }
 
-std::string EffortMae::to_json() const {
-  std::ostringstream os;
-  os.precision(10);
+Json EffortMae::to_json() const {
   auto row = [&](const MaeRow& r) {
-    os << "{\"peak\":" << json_number(r.peak_mean) << ",\"collective\":" << json_number(r.collective_mean) << ",\"per_region\":{";
+    Json per_region = Json::object();
     for (size_t g = 0; g < regions.size() && g < r.peak.size(); ++g)
-      os << (g ? "," : "") << json_string(regions[g]) << ":{\"peak\":" << json_number(r.peak[g]) << ",\"collective\":" << json_number(r.collective[g]) << "}";
-    os << "}}";
+      per_region[regions[g]] = {{"peak", json_number(r.peak[g])}, {"collective", json_number(r.collective[g])}};
+    return Json{
+        {"peak", json_number(r.peak_mean)}, {"collective", json_number(r.collective_mean)}, {"per_region", per_region}};
   };
-  os << "{\"split\":" << json_string(split) << ",\"clips\":" << clips << ",\"skipped\":" << skipped << ",\"units\":\"peak m/frame at 20 fps, collective m\",\"requested\":";
-  row(requested);
-  os << ",\"typical\":";
-  row(typical);
-  os << ",\"foot_skate\":{\"clips\":" << json_number(clips_plausibility.foot_skate) << ",\"requested\":" << json_number(requested_plausibility.foot_skate)
-     << ",\"typical\":" << json_number(typical_plausibility.foot_skate) << "},\"plausibility\":{\"clips\":" << clips_plausibility.to_json()
-     << ",\"requested\":" << requested_plausibility.to_json() << ",\"typical\":" << typical_plausibility.to_json() << "}}";
-  return os.str();
+  return {{"split", split},
+          {"clips", clips},
+          {"skipped", skipped},
+          {"units", "peak m/frame at 20 fps, collective m"},
+          {"requested", row(requested)},
+          {"typical", row(typical)},
+          {"foot_skate",
+           {{"clips", json_number(clips_plausibility.foot_skate)},
+            {"requested", json_number(requested_plausibility.foot_skate)},
+            {"typical", json_number(typical_plausibility.foot_skate)}}},
+          {"plausibility",
+           {{"clips", clips_plausibility.to_json()},
+            {"requested", requested_plausibility.to_json()},
+            {"typical", typical_plausibility.to_json()}}}};
 }
 
 namespace {
 using Cells = std::vector<std::vector<std::string>>;
 EFFORT_PROTOCOL((ProtocolInfo{
-    "effort-mae", true, {"limit"},
-    {ReportColumns{"control", 10, {"MAE peak", "MAE coll."}, [](const YAML::Node& m) {
-       auto mae = [&](const char* metric, int digits) {
-         const std::string asked = report_number(m, {"requested", metric}, digits);
-         return asked == "-" ? asked : asked + " (" + report_number(m, {"typical", metric}, digits) + ")";
-       };
-       return Cells{{mae("peak", 4), mae("collective", 3)}};
-     }}}}));
+    "effort-mae",
+    true,
+    {"limit"},
+    {ReportColumns{"control", 10, {"MAE peak", "MAE coll."}, [](const Json& m) {
+                     auto mae = [&](const char* metric, int digits) {
+                       const std::string asked = report_number(m, {"requested", metric}, digits);
+                       return asked == "-" ? asked : asked + " (" + report_number(m, {"typical", metric}, digits) + ")";
+                     };
+                     return Cells{{mae("peak", 4), mae("collective", 3)}};
+                   }}}}));
 }  // namespace
 
 }  // namespace effort

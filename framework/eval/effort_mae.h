@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "framework/core/json_fwd.h"
 #include "framework/motion/effort_metrics.h"
 #include "framework/motion/plausibility.h"
 
@@ -13,7 +14,7 @@ namespace effort {
 
 /// Mean absolute errors of one way of asking.
 struct MaeRow {
-  std::vector<double> peak, collective;  // per region
+  std::vector<double> peak, collective;       // per region
   double peak_mean = 0, collective_mean = 0;  // over regions
 };
 
@@ -27,12 +28,13 @@ struct EffortMae {
   /// floating, jerk, bone-length deviation) of the clips and of the motions generated each way:
   /// what steering toward an effort costs.
   Plausibility clips_plausibility, requested_plausibility, typical_plausibility;
-  std::string to_json() const;
+  Json to_json() const;
 };
 
 /// MAE of `generated` against `truth` (paired, same regions); an Error if they do not pair.
 MaeRow mae_row(const std::vector<EffortTable>& truth, const std::vector<EffortTable>& generated);
 
-EffortMae effort_mae(const std::vector<EffortTable>& truth, const std::vector<EffortTable>& requested, const std::vector<EffortTable>& typical);
+EffortMae effort_mae(const std::vector<EffortTable>& truth, const std::vector<EffortTable>& requested,
+                     const std::vector<EffortTable>& typical);
 
 }  // namespace effort

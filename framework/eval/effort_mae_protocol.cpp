@@ -32,10 +32,13 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
     if (it.frames() / lim.frame_multiple * lim.frame_multiple < lim.min_frames) continue;
     usable.push_back(i);
   }
-  if (usable.empty()) throw Error(ErrorCode::kNotFound, data->describe(), "no clip with a caption and at least " + std::to_string(lim.min_frames) + " frames");
+  if (usable.empty())
+    throw Error(ErrorCode::kNotFound, data->describe(),
+                "no clip with a caption and at least " + std::to_string(lim.min_frames) + " frames");
   std::vector<size_t> picked;
   if (o.limit > 0 && static_cast<size_t>(o.limit) < usable.size()) {
-    for (int k = 0; k < o.limit; ++k) picked.push_back(usable[static_cast<size_t>(k) * usable.size() / static_cast<size_t>(o.limit)]);
+    for (int k = 0; k < o.limit; ++k)
+      picked.push_back(usable[static_cast<size_t>(k) * usable.size() / static_cast<size_t>(o.limit)]);
   } else {
     picked = usable;
   }
@@ -79,7 +82,8 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
         q.regions.push_back({r.name, target});
       }
       try {
-        SampleRequest asked = resolve_request(q, lim, sampler.normaliser()), plain = resolve_request(typical, lim, sampler.normaliser());
+        SampleRequest asked = resolve_request(q, lim, sampler.normaliser()),
+                      plain = resolve_request(typical, lim, sampler.normaliser());
         truth.push_back(t);
         clip_plausibility.push_back(measure_plausibility(clip, sampler.skeleton()));
         requests.push_back(asked);
@@ -92,7 +96,8 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
       }
     }
   }
-  if (truth.empty()) throw Error(ErrorCode::kInvalidArgument, data->describe(), "no clip's effort is within the run's request limits");
+  if (truth.empty())
+    throw Error(ErrorCode::kInvalidArgument, data->describe(), "no clip's effort is within the run's request limits");
   std::vector<EffortTable> asked(truth.size()), plain(truth.size());
   std::vector<Plausibility> asked_plausibility(truth.size()), plain_plausibility(truth.size());
   sample_all(sampler, requests, o.batch, "effort-mae", [&](size_t i, const SampleResult& r) {

@@ -5,15 +5,16 @@
 #include <map>
 #include <random>
 #include <set>
-#include <sstream>
 
 #include "framework/core/error.h"
+#include "framework/core/json.h"
 #include "framework/core/strings.h"
 
 namespace effort {
 
 double fixed_effects_slope(const std::vector<double>& x, const std::vector<double>& y, const std::vector<int>& group) {
-  if (x.size() != y.size() || x.size() != group.size()) throw Error(ErrorCode::kInvalidArgument, "elasticity", "x, y and groups differ in length");
+  if (x.size() != y.size() || x.size() != group.size())
+    throw Error(ErrorCode::kInvalidArgument, "elasticity", "x, y and groups differ in length");
   std::map<int, std::pair<double, double>> sums;  // group -> (sum x, sum y)
   std::map<int, int> counts;
   for (size_t i = 0; i < x.size(); ++i) {
@@ -32,8 +33,8 @@ double fixed_effects_slope(const std::vector<double>& x, const std::vector<doubl
   return sxx > 0 ? sxy / sxx : 0.0;
 }
 
-double slope_permutation_p(const std::vector<double>& x, const std::vector<double>& y, const std::vector<int>& group, int permutations,
-                           uint64_t seed) {
+double slope_permutation_p(const std::vector<double>& x, const std::vector<double>& y, const std::vector<int>& group,
+                           int permutations, uint64_t seed) {
   const double observed = std::fabs(fixed_effects_slope(x, y, group));
   std::map<int, std::vector<size_t>> rows;
   for (size_t i = 0; i < group.size(); ++i) rows[group[i]].push_back(i);
@@ -58,7 +59,8 @@ namespace {
 double log_effort(double v) { return std::log(std::max(v, 1e-9)); }
 
 /// Slopes per region of the samples whose seed is in `seeds` (a seed drawn twice is two groups).
-void slopes_of(const std::vector<EvalSample>& samples, const std::vector<int>& seeds, std::vector<double>& peak, std::vector<double>& coll) {
+void slopes_of(const std::vector<EvalSample>& samples, const std::vector<int>& seeds, std::vector<double>& peak,
+               std::vector<double>& coll) {
   const size_t n = samples.empty() ? 0 : samples[0].effort.regions.size();
   std::vector<double> x;
   std::vector<std::vector<double>> yp(n), yc(n);
@@ -115,13 +117,14 @@ double percentile(std::vector<double> v, double q) {
   return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
 }
 
-std::string estimate_json(const Estimate& e) {
-  return "{\"value\":" + json_number(e.value) + ",\"lo\":" + json_number(e.lo) + ",\"hi\":" + json_number(e.hi) + "}";
+Json estimate_json(const Estimate& e) {
+  return {{"value", json_number(e.value)}, {"lo", json_number(e.lo)}, {"hi", json_number(e.hi)}};
 }
 
 }  // namespace
 
-TargetElasticity target_elasticity(size_t target_index, const std::vector<EvalSample>& samples, int permutations, uint64_t seed) {
+TargetElasticity target_elasticity(size_t target_index, const std::vector<EvalSample>& samples, int permutations,
+                                   uint64_t seed) {
   TargetElasticity t;
   t.target_index = target_index;
   slopes_of(samples, seeds_of(samples), t.peak, t.collective);
@@ -133,15 +136,17 @@ TargetElasticity target_elasticity(size_t target_index, const std::vector<EvalSa
   for (size_t g = 0; g < n; ++g) {
     std::vector<double> yp, yc;
     for (const auto& s : samples)
-      if (s.effort.regions.size() == n && s.scale > 0) yp.push_back(log_effort(s.effort.regions[g].peak)), yc.push_back(log_effort(s.effort.regions[g].collective));
+      if (s.effort.regions.size() == n && s.scale > 0)
+        yp.push_back(log_effort(s.effort.regions[g].peak)), yc.push_back(log_effort(s.effort.regions[g].collective));
     t.peak_p.push_back(slope_permutation_p(x, yp, group, permutations, seed + 2 * g));
     t.collective_p.push_back(slope_permutation_p(x, yc, group, permutations, seed + 2 * g + 1));
   }
   return t;
 }
 
-ElasticitySummary summarise_elasticity(const std::vector<ElasticityInput>& targets, std::vector<TargetElasticity>* per_target, int bootstrap,
-                                       int permutations, uint64_t seed) {
+ElasticitySummary summarise_elasticity(const std::vector<ElasticityInput>& targets,
+                                       std::vector<TargetElasticity>* per_target, int bootstrap, int permutations,
+                                       uint64_t seed) {
   ElasticitySummary s;
   s.bootstrap = bootstrap;
   std::vector<TargetElasticity> all;
@@ -167,7 +172,9 @@ ElasticitySummary summarise_elasticity(const std::vector<ElasticityInput>& targe
     s.leak_collective.value = ratio(s.others_collective.value, s.target_collective.value);
     s.target_significant_peak_pct = 100.0 * sig[0] / sums.n;
     s.target_significant_collective_pct = 100.0 * sig[1] / sums.n;
-    if (others) s.others_significant_peak_pct = 100.0 * sig[2] / others, s.others_significant_collective_pct = 100.0 * sig[3] / others;
+    if (others)
+      s.others_significant_peak_pct = 100.0 * sig[2] / others,
+      s.others_significant_collective_pct = 100.0 * sig[3] / others;
   }
   // The bootstrap resamples prompts and seeds, the two sources of the protocol's variation.
   std::vector<std::string> prompts;
@@ -196,7 +203,8 @@ ElasticitySummary summarise_elasticity(const std::vector<ElasticityInput>& targe
     double v[6] = {tp, tc, op, oc, ratio(op, tp), ratio(oc, tc)};
     for (int k = 0; k < 6; ++k) draws[k].push_back(v[k]);
   }
-  Estimate* out[6] = {&s.target_peak, &s.target_collective, &s.others_peak, &s.others_collective, &s.leak_peak, &s.leak_collective};
+  Estimate* out[6] = {&s.target_peak,       &s.target_collective, &s.others_peak,
+                      &s.others_collective, &s.leak_peak,         &s.leak_collective};
   for (int k = 0; k < 6; ++k) {
     out[k]->lo = draws[k].empty() ? out[k]->value : percentile(draws[k], 0.025);
     out[k]->hi = draws[k].empty() ? out[k]->value : percentile(draws[k], 0.975);
@@ -205,16 +213,18 @@ ElasticitySummary summarise_elasticity(const std::vector<ElasticityInput>& targe
   return s;
 }
 
-std::string ElasticitySummary::to_json() const {
-  std::ostringstream os;
-  os << "{\"target_peak\":" << estimate_json(target_peak) << ",\"target_collective\":" << estimate_json(target_collective)
-     << ",\"others_peak\":" << estimate_json(others_peak) << ",\"others_collective\":" << estimate_json(others_collective)
-     << ",\"leakage_peak\":" << estimate_json(leak_peak) << ",\"leakage_collective\":" << estimate_json(leak_collective)
-     << ",\"target_significant_peak_pct\":" << json_number(target_significant_peak_pct)
-     << ",\"target_significant_collective_pct\":" << json_number(target_significant_collective_pct)
-     << ",\"others_significant_peak_pct\":" << json_number(others_significant_peak_pct)
-     << ",\"others_significant_collective_pct\":" << json_number(others_significant_collective_pct) << ",\"bootstrap\":" << bootstrap << "}";
-  return os.str();
+Json ElasticitySummary::to_json() const {
+  return {{"target_peak", estimate_json(target_peak)},
+          {"target_collective", estimate_json(target_collective)},
+          {"others_peak", estimate_json(others_peak)},
+          {"others_collective", estimate_json(others_collective)},
+          {"leakage_peak", estimate_json(leak_peak)},
+          {"leakage_collective", estimate_json(leak_collective)},
+          {"target_significant_peak_pct", json_number(target_significant_peak_pct)},
+          {"target_significant_collective_pct", json_number(target_significant_collective_pct)},
+          {"others_significant_peak_pct", json_number(others_significant_peak_pct)},
+          {"others_significant_collective_pct", json_number(others_significant_collective_pct)},
+          {"bootstrap", bootstrap}};
 }
 
 }  // namespace effort

@@ -30,7 +30,8 @@ struct TargetElasticity {
 };
 
 /// The slopes of one target's samples (scale = the target's scale, seed = the fixed effect).
-TargetElasticity target_elasticity(size_t target_index, const std::vector<EvalSample>& samples, int permutations, uint64_t seed);
+TargetElasticity target_elasticity(size_t target_index, const std::vector<EvalSample>& samples, int permutations,
+                                   uint64_t seed);
 
 /// A ratio or slope with its bootstrap 95 % interval (percentiles over resamples).
 struct Estimate {
@@ -47,7 +48,7 @@ struct ElasticitySummary {
   double target_significant_peak_pct = 0, target_significant_collective_pct = 0;
   double others_significant_peak_pct = 0, others_significant_collective_pct = 0;
   int bootstrap = 0;
-  std::string to_json() const;
+  Json to_json() const;
 };
 
 /// One target of the protocol: which prompt (the bootstrap's cluster) and its samples.
@@ -59,7 +60,8 @@ struct ElasticityInput {
 
 /// Slopes of every target, the summary and its interval from `bootstrap` resamples of prompts and
 /// seeds (each with replacement, a drawn seed standing for its motions in every target).
-ElasticitySummary summarise_elasticity(const std::vector<ElasticityInput>& targets, std::vector<TargetElasticity>* per_target = nullptr,
-                                       int bootstrap = 1000, int permutations = 999, uint64_t seed = 1);
+ElasticitySummary summarise_elasticity(const std::vector<ElasticityInput>& targets,
+                                       std::vector<TargetElasticity>* per_target = nullptr, int bootstrap = 1000,
+                                       int permutations = 999, uint64_t seed = 1);
 
 }  // namespace effort

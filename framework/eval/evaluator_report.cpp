@@ -1,7 +1,7 @@
 #include "framework/eval/evaluator_report.h"
 
 #include "framework/core/error.h"
-#include "framework/core/file_io.h"
+#include "framework/core/json.h"
 #include "framework/core/log.h"
 #include "framework/core/strings.h"
 #include "framework/data/dataset.h"
@@ -37,20 +37,26 @@ void write_evaluator_report(const Config& cfg, const std::string& run_dir, long 
   qo.seed = seed;
   qo.batch = r_precision_batch(clips);
   RealScoring real = score_real_clips(run, std::move(clips), 20, qo);
-  std::string json = "{\"split\":" + json_string(test->describe()) + ",\"r_precision_batch\":" + std::to_string(qo.batch) + ",\"steps\":" + std::to_string(steps) +
-                     ",\"best_val\":" + json_number(best_val) + ",\"clips\":" + std::to_string(real.clips.size()) +
-                     ",\"retrieval\":{\"labelled\":" + (real.retrieval.labelled ? "true" : "false") +
-                     ",\"content_pct\":" + json_number(real.retrieval.content_pct) + ",\"style_pct\":" + json_number(real.retrieval.style_pct) +
-                     ",\"both_pct\":" + json_number(real.retrieval.both_pct) + ",\"candidates\":" + std::to_string(real.retrieval.candidates) +
-                     "},\"real\":" + real.row.to_json() + "}\n";
   // Written last: its presence says the evaluator finished.
-  write_file_atomic(run_dir + "/evaluator.json", json);
-  log::info("evaluator on ", real.clips.size(), " real ", split, " clips: R-precision top-1 ", fixed(real.row.top1.mean, 3), ", top-3 ",
-            fixed(real.row.top3.mean, 3), " (chance ", fixed(1.0 / qo.batch, 3), " and ", fixed(3.0 / qo.batch, 3), "), FID of bootstrap resamples ",
+  write_json_file(run_dir + "/evaluator.json", {{"split", test->describe()},
+                                                {"r_precision_batch", qo.batch},
+                                                {"steps", steps},
+                                                {"best_val", json_number(best_val)},
+                                                {"clips", real.clips.size()},
+                                                {"retrieval",
+                                                 {{"labelled", real.retrieval.labelled},
+                                                  {"content_pct", json_number(real.retrieval.content_pct)},
+                                                  {"style_pct", json_number(real.retrieval.style_pct)},
+                                                  {"both_pct", json_number(real.retrieval.both_pct)},
+                                                  {"candidates", real.retrieval.candidates}}},
+                                                {"real", real.row.to_json()}});
+  log::info("evaluator on ", real.clips.size(), " real ", split, " clips: R-precision top-1 ",
+            fixed(real.row.top1.mean, 3), ", top-3 ", fixed(real.row.top3.mean, 3), " (chance ",
+            fixed(1.0 / qo.batch, 3), " and ", fixed(3.0 / qo.batch, 3), "), FID of bootstrap resamples ",
             fixed(real.row.fid_resampled.mean, 4));
   if (real.retrieval.labelled)
-    log::info("nearest of ", real.retrieval.candidates, " captions: content ", fixed(real.retrieval.content_pct, 1), " %, style ",
-              fixed(real.retrieval.style_pct, 1), " %, both ", fixed(real.retrieval.both_pct, 1), " %");
+    log::info("nearest of ", real.retrieval.candidates, " captions: content ", fixed(real.retrieval.content_pct, 1),
+              " %, style ", fixed(real.retrieval.style_pct, 1), " %, both ", fixed(real.retrieval.both_pct, 1), " %");
   log::info("evaluator written to ", run_dir);
 }
 

@@ -30,7 +30,8 @@ void append_rows(const torch::Tensor& emb, Embeddings& out) {
 EvaluatorRun::EvaluatorRun(const std::string& dir) : dir_(dir) {
   for (const char* f : {"config.yaml", "Mean.npy", "Std.npy"})
     if (!fs::exists(dir + "/" + f))
-      throw Error(ErrorCode::kNotFound, dir + "/" + f, "not a trained evaluator folder (missing file; train one with `effort train-evaluator`)");
+      throw Error(ErrorCode::kNotFound, dir + "/" + f,
+                  "not a trained evaluator folder (missing file; train one with `effort train-evaluator`)");
   cfg_ = Config::load(dir + "/config.yaml");
   validate_experiment(cfg_);
   model_ = Registry<TextMotionEvaluator>::instance().create(ConfigNode(cfg_, "evaluator"));
@@ -41,7 +42,8 @@ EvaluatorRun::EvaluatorRun(const std::string& dir) : dir_(dir) {
   std_ = read_npy(dir + "/Std.npy");
   for (const NdArray* a : {&mean_, &std_})
     if (a->shape.size() != 1 || a->shape[0] != static_cast<size_t>(hml::kFeatureDim))
-      throw Error(ErrorCode::kInvalidArgument, dir + "/Mean.npy|Std.npy", "must have shape (263,), got " + a->shape_str());
+      throw Error(ErrorCode::kInvalidArgument, dir + "/Mean.npy|Std.npy",
+                  "must have shape (263,), got " + a->shape_str());
 }
 
 EvaluatorRun::~EvaluatorRun() = default;
@@ -69,7 +71,8 @@ Embeddings EvaluatorRun::embed_motions(const std::vector<const NdArray*>& featur
       const NdArray& f = *features[i];
       for (int t = 0; t < lengths[i - b]; ++t)
         for (int64_t d = 0; d < dim; ++d)
-          xa[static_cast<int64_t>(i - b)][t][d] = static_cast<float>((f.data[static_cast<size_t>(t * dim + d)] - mean_.data[d]) / std_.data[d]);
+          xa[static_cast<int64_t>(i - b)][t][d] =
+              static_cast<float>((f.data[static_cast<size_t>(t * dim + d)] - mean_.data[d]) / std_.data[d]);
     }
     append_rows(model_->embed_motion(x, lengths), out);
   }
@@ -81,7 +84,9 @@ Embeddings EvaluatorRun::embed_texts(const std::vector<std::string>& captions, i
   torch::NoGradGuard ng;
   for (size_t b = 0; b < captions.size(); b += static_cast<size_t>(batch)) {
     const size_t e = std::min(captions.size(), b + static_cast<size_t>(batch));
-    append_rows(model_->embed_text(std::vector<std::string>(captions.begin() + static_cast<long>(b), captions.begin() + static_cast<long>(e))), out);
+    append_rows(model_->embed_text(std::vector<std::string>(captions.begin() + static_cast<long>(b),
+                                                            captions.begin() + static_cast<long>(e))),
+                out);
   }
   return out;
 }

@@ -1,14 +1,16 @@
 #include "framework/eval/evaluator_scoring.h"
 
-
 #include "framework/core/error.h"
 #include "framework/motion/humanml3d.h"
 #include "framework/motion/skeleton.h"
 
 namespace effort {
 
-RealScoring score_real_clips(EvaluatorRun& evaluator, std::vector<ScoringClip> clips, int repeats, const QualityOptions& o) {
-  if (clips.size() < 2) throw Error(ErrorCode::kInvalidArgument, "standard", "at least 2 real clips are needed, got " + std::to_string(clips.size()));
+RealScoring score_real_clips(EvaluatorRun& evaluator, std::vector<ScoringClip> clips, int repeats,
+                             const QualityOptions& o) {
+  if (clips.size() < 2)
+    throw Error(ErrorCode::kInvalidArgument, "standard",
+                "at least 2 real clips are needed, got " + std::to_string(clips.size()));
   RealScoring s;
   s.clips = std::move(clips);
   std::vector<const NdArray*> features;

@@ -18,10 +18,11 @@ struct RealScoring {
   Embeddings texts;               // per clip: its `caption`
   Gaussian gaussian;              // of `motions`
   LabelRetrieval retrieval;
-  QualityRow row;                 // real against real: FID on resamples, R-precision, ...
+  QualityRow row;  // real against real: FID on resamples, R-precision, ...
 };
 
 /// Embeds the clips and scores them against themselves over `repeats`; an Error if fewer than 2.
-RealScoring score_real_clips(EvaluatorRun& evaluator, std::vector<ScoringClip> clips, int repeats, const QualityOptions& options);
+RealScoring score_real_clips(EvaluatorRun& evaluator, std::vector<ScoringClip> clips, int repeats,
+                             const QualityOptions& options);
 
 }  // namespace effort

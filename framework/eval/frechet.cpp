@@ -9,13 +9,17 @@
 namespace effort {
 
 Gaussian fit_gaussian(const std::vector<std::vector<float>>& x) {
-  if (x.size() < 2) throw Error(ErrorCode::kInvalidArgument, "fid", "a Gaussian needs at least 2 embeddings, got " + std::to_string(x.size()));
+  if (x.size() < 2)
+    throw Error(ErrorCode::kInvalidArgument, "fid",
+                "a Gaussian needs at least 2 embeddings, got " + std::to_string(x.size()));
   const size_t d = x[0].size();
   if (d == 0) throw Error(ErrorCode::kInvalidArgument, "fid", "embeddings of dimension 0");
   Gaussian g;
   g.mean.assign(d, 0.0);
   for (const auto& row : x) {
-    if (row.size() != d) throw Error(ErrorCode::kInvalidArgument, "fid", "embeddings of dimensions " + std::to_string(d) + " and " + std::to_string(row.size()));
+    if (row.size() != d)
+      throw Error(ErrorCode::kInvalidArgument, "fid",
+                  "embeddings of dimensions " + std::to_string(d) + " and " + std::to_string(row.size()));
     for (size_t k = 0; k < d; ++k) {
       if (!std::isfinite(row[k])) throw Error(ErrorCode::kInvalidArgument, "fid", "an embedding is not finite");
       g.mean[k] += row[k];
@@ -102,7 +106,8 @@ Matrix multiply(const Matrix& a, const Matrix& b) {
 }  // namespace
 
 double trace_sqrt_product(const Matrix& a, const Matrix& b) {
-  if (a.rows != a.cols || b.rows != b.cols || a.rows != b.rows) throw Error(ErrorCode::kInvalidArgument, "fid", "covariances of different shapes");
+  if (a.rows != a.cols || b.rows != b.cols || a.rows != b.rows)
+    throw Error(ErrorCode::kInvalidArgument, "fid", "covariances of different shapes");
   const int n = a.rows;
   std::vector<double> values;
   Matrix vectors;
@@ -125,7 +130,8 @@ double trace_sqrt_product(const Matrix& a, const Matrix& b) {
 }
 
 double frechet_distance(const Gaussian& a, const Gaussian& b) {
-  if (a.mean.size() != b.mean.size()) throw Error(ErrorCode::kInvalidArgument, "fid", "embeddings of different dimensions");
+  if (a.mean.size() != b.mean.size())
+    throw Error(ErrorCode::kInvalidArgument, "fid", "embeddings of different dimensions");
   double d = 0;
   for (size_t k = 0; k < a.mean.size(); ++k) d += (a.mean[k] - b.mean[k]) * (a.mean[k] - b.mean[k]);
   for (int k = 0; k < a.cov.rows; ++k) d += a.cov.at(k, k) + b.cov.at(k, k);

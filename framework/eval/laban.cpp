@@ -8,7 +8,9 @@
 namespace effort {
 
 LabanEffort laban_effort(const Joints& j, double fps) {
-  if (j.frames < 4) throw Error(ErrorCode::kInvalidArgument, "laban", "a motion of at least 4 frames is needed for jerk, got " + std::to_string(j.frames));
+  if (j.frames < 4)
+    throw Error(ErrorCode::kInvalidArgument, "laban",
+                "a motion of at least 4 frames is needed for jerk, got " + std::to_string(j.frames));
   if (!(fps > 0)) throw Error(ErrorCode::kInvalidArgument, "laban", "fps must be positive");
   // Successive differences: order 1 (velocity) to 3 (jerk), each frame's vectors per joint.
   std::vector<Vec3> d(j.p);

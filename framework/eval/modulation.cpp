@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "framework/core/error.h"
+#include "framework/core/json.h"
 #include "framework/core/strings.h"
 #include "framework/eval/protocol_registry.h"
 
@@ -13,7 +14,8 @@ namespace {
 
 size_t index_of(const std::vector<std::string>& regions, const std::string& name) {
   auto it = std::find(regions.begin(), regions.end(), name);
-  if (it == regions.end()) throw Error(ErrorCode::kInvalidArgument, "modulation", "the run has no region '" + name + "'");
+  if (it == regions.end())
+    throw Error(ErrorCode::kInvalidArgument, "modulation", "the run has no region '" + name + "'");
   return static_cast<size_t>(it - regions.begin());
 }
 
@@ -33,16 +35,21 @@ std::vector<Scenario> modulation_scenarios(const std::vector<std::string>& regio
   return {
       {"S0", kBoth, "", typical, "both arms move: left and right upper peak at least half their typical value"},
       {"S1", kBoth, "S0", only({left}, {1, 1}),
-       "suppression: every other region's peak below a quarter of its S0 value, left upper keeps at least half of its S0 peak"},
+       "suppression: every other region's peak below a quarter of its S0 value, left upper keeps at least half of its "
+       "S0 peak"},
       {"S2", kBoth, "S0", only({left}, {1.3, 0.6}),
-       "suppression-amplification: every other region's peak below a quarter of its S0 value, left upper peak above its S1 value"},
+       "suppression-amplification: every other region's peak below a quarter of its S0 value, left upper peak above "
+       "its S1 value"},
       {"S0'", kEither, "", typical, "reference for S3A, S3B and S30 (the prompt leaves the arm open): no criterion"},
       {"S3A", kEither, "S0'", only({right}, {1, 1}),
-       "right arm only: right upper peak at least twice the left upper one and at least half its typical value; the regions other than the arms below a quarter of S0'"},
+       "right arm only: right upper peak at least twice the left upper one and at least half its typical value; the "
+       "regions other than the arms below a quarter of S0'"},
       {"S3B", kEither, "S0'", only({left}, {1, 1}),
-       "left arm only: left upper peak at least twice the right upper one and at least half its typical value; the regions other than the arms below a quarter of S0'"},
+       "left arm only: left upper peak at least twice the right upper one and at least half its typical value; the "
+       "regions other than the arms below a quarter of S0'"},
       {"S30", kEither, "S0'", only({left, right}, {1, 1}),
-       "both arms: the smaller upper peak at least half the larger, each at least half its typical value; other regions below a quarter of S0'"},
+       "both arms: the smaller upper peak at least half the larger, each at least half its typical value; other "
+       "regions below a quarter of S0'"},
   };
 }
 
@@ -58,15 +65,18 @@ int Modulation::judged() const {
   return n;
 }
 
-Modulation judge_modulation(const std::vector<Scenario>& scenarios, const std::vector<std::vector<EffortTable>>& samples,
+Modulation judge_modulation(const std::vector<Scenario>& scenarios,
+                            const std::vector<std::vector<EffortTable>>& samples,
                             const std::vector<double>& typical_peak) {
-  if (samples.size() != scenarios.size()) throw Error(ErrorCode::kInvalidArgument, "modulation", "one list of samples per scenario");
+  if (samples.size() != scenarios.size())
+    throw Error(ErrorCode::kInvalidArgument, "modulation", "one list of samples per scenario");
   Modulation m;
   for (size_t k = 0; k < scenarios.size(); ++k) {
     ScenarioResult r;
     r.scenario = scenarios[k];
     r.samples = samples[k];
-    if (r.samples.empty()) throw Error(ErrorCode::kInvalidArgument, "modulation", "scenario " + r.scenario.name + " has no samples");
+    if (r.samples.empty())
+      throw Error(ErrorCode::kInvalidArgument, "modulation", "scenario " + r.scenario.name + " has no samples");
     const size_t g = r.samples[0].regions.size();
     if (m.regions.empty())
       for (const auto& reg : r.samples[0].regions) m.regions.push_back(reg.name);
@@ -100,7 +110,8 @@ Modulation judge_modulation(const std::vector<Scenario>& scenarios, const std::v
         double ratio = ref.peak[i] > 0 ? r.peak[i] / ref.peak[i] : (r.peak[i] > 0 ? 1e9 : 0);
         if (ratio >= worst) worst = ratio, worst_region = m.regions[i];
       }
-      d << "largest other-region peak " << fixed(worst, 3) << "x " << r.scenario.reference << " (" << worst_region << "); ";
+      d << "largest other-region peak " << fixed(worst, 3) << "x " << r.scenario.reference << " (" << worst_region
+        << "); ";
       return ok;
     };
     r.judged = true;
@@ -124,14 +135,16 @@ Modulation judge_modulation(const std::vector<Scenario>& scenarios, const std::v
       // The asked-for arm must move, not only outpace a frozen one.
       double moved = r.peak[mover] / typical_peak.at(mover);
       bool ratio_ok = r.peak[mover] >= 2 * r.peak[other];
-      d << m.regions[mover] << " / " << m.regions[other] << " peak " << (r.peak[other] > 0 ? fixed(r.peak[mover] / r.peak[other], 3) : "inf") << ", "
-        << m.regions[mover] << " " << fixed(moved, 3) << "x typical";
+      d << m.regions[mover] << " / " << m.regions[other] << " peak "
+        << (r.peak[other] > 0 ? fixed(r.peak[mover] / r.peak[other], 3) : "inf") << ", " << m.regions[mover] << " "
+        << fixed(moved, 3) << "x typical";
       r.passed = still && ratio_ok && moved >= 0.5;
     } else if (name == "S30") {
       bool still = still_except({left, right});
       double lo = std::min(r.peak[left], r.peak[right]), hi = std::max(r.peak[left], r.peak[right]);
       double lr = r.peak[left] / typical_peak.at(left), rr = r.peak[right] / typical_peak.at(right);
-      d << "smaller / larger arm peak " << fixed(hi > 0 ? lo / hi : 0, 3) << ", left " << fixed(lr, 3) << "x typical, right " << fixed(rr, 3) << "x typical";
+      d << "smaller / larger arm peak " << fixed(hi > 0 ? lo / hi : 0, 3) << ", left " << fixed(lr, 3)
+        << "x typical, right " << fixed(rr, 3) << "x typical";
       r.passed = still && hi > 0 && lo / hi >= 0.5 && lr >= 0.5 && rr >= 0.5;
     } else {
       r.judged = false;
@@ -142,27 +155,25 @@ Modulation judge_modulation(const std::vector<Scenario>& scenarios, const std::v
   return m;
 }
 
-std::string Modulation::to_json() const {
-  std::ostringstream os;
-  os.precision(10);
-  os << "{\"passed\":" << passed() << ",\"judged\":" << judged() << ",\"regions\":[";
-  for (size_t g = 0; g < regions.size(); ++g) os << (g ? "," : "") << json_string(regions[g]);
-  os << "],\"scenarios\":[";
-  for (size_t k = 0; k < scenarios.size(); ++k) {
-    const auto& s = scenarios[k];
-    os << (k ? ",\n" : "\n") << "{\"name\":" << json_string(s.scenario.name) << ",\"prompt\":" << json_string(s.scenario.prompt)
-       << ",\"criterion\":" << json_string(s.scenario.criterion) << ",\"judged\":" << (s.judged ? "true" : "false")
-       << ",\"passed\":" << (s.passed ? "true" : "false") << ",\"detail\":" << json_string(s.detail) << ",\"requested\":[";
-    for (size_t g = 0; g < s.scenario.relative.size(); ++g)
-      os << (g ? "," : "") << "[" << s.scenario.relative[g].first << "," << s.scenario.relative[g].second << "]";
-    os << "],\"peak\":[";
-    for (size_t g = 0; g < s.peak.size(); ++g) os << (g ? "," : "") << json_number(s.peak[g]);
-    os << "],\"collective\":[";
-    for (size_t g = 0; g < s.collective.size(); ++g) os << (g ? "," : "") << json_number(s.collective[g]);
-    os << "],\"seeds\":" << s.samples.size() << "}";
+Json Modulation::to_json() const {
+  Json out_scenarios = Json::array();
+  for (const auto& s : scenarios) {
+    Json requested = Json::array(), peak = Json::array(), coll = Json::array();
+    for (const auto& [p, c] : s.scenario.relative) requested.push_back({json_number(p), json_number(c)});
+    for (double v : s.peak) peak.push_back(json_number(v));
+    for (double v : s.collective) coll.push_back(json_number(v));
+    out_scenarios.push_back({{"name", s.scenario.name},
+                             {"prompt", s.scenario.prompt},
+                             {"criterion", s.scenario.criterion},
+                             {"judged", s.judged},
+                             {"passed", s.passed},
+                             {"detail", s.detail},
+                             {"requested", requested},
+                             {"peak", peak},
+                             {"collective", coll},
+                             {"seeds", s.samples.size()}});
   }
-  os << "\n]}";
-  return os.str();
+  return {{"passed", passed()}, {"judged", judged()}, {"regions", regions}, {"scenarios", out_scenarios}};
 }
 
 std::string Modulation::to_text() const {
@@ -187,7 +198,8 @@ std::string Modulation::to_text() const {
   }
   os << "criteria and numbers:\n";
   for (const auto& s : scenarios)
-    os << "  " << s.scenario.name << " (" << s.scenario.prompt << "): " << s.scenario.criterion << "\n      " << s.detail << "\n";
+    os << "  " << s.scenario.name << " (" << s.scenario.prompt << "): " << s.scenario.criterion << "\n      "
+       << s.detail << "\n";
   os << passed() << " of " << judged() << " scenarios pass\n";
   return os.str();
 }
@@ -195,12 +207,15 @@ std::string Modulation::to_text() const {
 namespace {
 using Cells = std::vector<std::vector<std::string>>;
 EFFORT_PROTOCOL((ProtocolInfo{
-    "modulation", true, {},
-    {ReportColumns{"selectivity", 30, {"modulation"}, [](const YAML::Node& m) {
-       std::string mod = "-";
-       if (m.IsMap() && m["passed"] && m["judged"]) mod = m["passed"].as<std::string>() + " of " + m["judged"].as<std::string>() + " pass";
-       return Cells{{mod}};
-     }}}}));
+    "modulation", true, {}, {ReportColumns{"selectivity", 30, {"modulation"}, [](const Json& m) {
+                                             std::string mod = "-";
+                                             if (m.is_object() && m.contains("passed") &&
+                                                 m["passed"].is_number_integer() && m.contains("judged") &&
+                                                 m["judged"].is_number_integer())
+                                               mod = std::to_string(m["passed"].get<long>()) + " of " +
+                                                     std::to_string(m["judged"].get<long>()) + " pass";
+                                             return Cells{{mod}};
+                                           }}}}));
 }  // namespace
 
 }  // namespace effort

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "framework/core/json_fwd.h"
 #include "framework/motion/effort_metrics.h"
 
 namespace effort {
@@ -19,7 +20,7 @@ namespace effort {
 struct Scenario {
   std::string name, prompt, reference;  // reference: the scenario its criteria compare with
   std::vector<std::pair<double, double>> relative;
-  std::string criterion;                // stated in the output
+  std::string criterion;  // stated in the output
 };
 
 /// The six scenarios (two S0s) for `regions` (the run's region names).
@@ -27,7 +28,7 @@ std::vector<Scenario> modulation_scenarios(const std::vector<std::string>& regio
 
 struct ScenarioResult {
   Scenario scenario;
-  std::vector<EffortTable> samples;  // one per seed
+  std::vector<EffortTable> samples;      // one per seed
   std::vector<double> peak, collective;  // seed means per region
   bool judged = false, passed = false;
   std::string detail;  // the numbers behind the verdict
@@ -38,12 +39,13 @@ struct Modulation {
   std::vector<ScenarioResult> scenarios;
   int passed() const;
   int judged() const;
-  std::string to_json() const;
+  Json to_json() const;
   std::string to_text() const;
 };
 
 /// Seed means and verdicts; `samples[k]` holds scenario k's measured tables.
-Modulation judge_modulation(const std::vector<Scenario>& scenarios, const std::vector<std::vector<EffortTable>>& samples,
+Modulation judge_modulation(const std::vector<Scenario>& scenarios,
+                            const std::vector<std::vector<EffortTable>>& samples,
                             const std::vector<double>& typical_peak);
 
 }  // namespace effort

@@ -6,8 +6,8 @@
 
 namespace effort {
 
-EffortRequest modulation_request(const Scenario& scenario, const ProtocolOptions& o, int seed, const EffortNormaliser& norm,
-                                 const RequestLimits& lim) {
+EffortRequest modulation_request(const Scenario& scenario, const ProtocolOptions& o, int seed,
+                                 const EffortNormaliser& norm, const RequestLimits& lim) {
   EffortRequest q = protocol_request(scenario.prompt, o, seed);
   // A scenario states relative (peak, collective) per region, each metric on its own: a metric
   // off typical is named as the absolute value it means at the protocol's length, so that the
@@ -33,11 +33,13 @@ Modulation run_modulation(RunSampler& sampler, const ProtocolOptions& o) {
   std::vector<size_t> owner;
   for (size_t k = 0; k < scenarios.size(); ++k)
     for (int seed = 0; seed < o.seeds; ++seed) {
-      requests.push_back(resolve_request(modulation_request(scenarios[k], o, seed, norm, sampler.limits()), sampler.limits(), norm));
+      requests.push_back(
+          resolve_request(modulation_request(scenarios[k], o, seed, norm, sampler.limits()), sampler.limits(), norm));
       owner.push_back(k);
     }
   std::vector<std::vector<EffortTable>> samples(scenarios.size());
-  sample_all(sampler, requests, o.batch, "modulation", [&](size_t i, const SampleResult& r) { samples[owner[i]].push_back(r.measured); });
+  sample_all(sampler, requests, o.batch, "modulation",
+             [&](size_t i, const SampleResult& r) { samples[owner[i]].push_back(r.measured); });
   return judge_modulation(scenarios, samples, norm.peak);
 }
 

@@ -4,14 +4,13 @@
 // sweep's forwarded flags it takes, and the columns it contributes to `effort eval report`'s
 // tables. `effort sweep --eval` and `effort eval report` ask this registry; the protocol's run is
 // the CLI command `eval NAME` (a test checks that the two lists agree).
-#include <yaml-cpp/yaml.h>
-
 #include <functional>
 #include <initializer_list>
 #include <set>
 #include <string>
 #include <vector>
 
+#include "framework/core/json_fwd.h"
 #include "framework/core/schema.h"  // EFFORT_CONCAT
 
 namespace effort {
@@ -22,15 +21,15 @@ struct ReportColumns {
   std::string table;
   int order = 0;  // where its columns go among the table's others (smaller first)
   std::vector<std::string> headers;
-  /// The cells of a point's row(s) from its evaluation file (a null node when the point has
+  /// The cells of a point's row(s) from its evaluation file (null when the point has
   /// none: every cell "-"). A protocol with several rows per point (the quality table's real,
   /// reconstructed and generated motions) returns one per row; every row has headers.size() cells.
-  std::function<std::vector<std::vector<std::string>>(const YAML::Node& eval)> rows;
+  std::function<std::vector<std::vector<std::string>>(const Json& eval)> rows;
 };
 
 /// One protocol.
 struct ProtocolInfo {
-  std::string name;  // its summary and usage are the CLI command's (`effort help`)
+  std::string name;     // its summary and usage are the CLI command's (`effort help`)
   bool per_run = true;  // false: it needs no trained run, so a sweep cannot run it per point
   /// The sweep flags it takes: "prompts" (--eval-prompts), "limit" (--eval-limit), "evaluator"
   /// (--eval-evaluator, required).
@@ -51,7 +50,7 @@ const ProtocolInfo& get(const std::string& name, const std::string& where);
 
 /// The number at a path of keys of an evaluation file, with `digits` decimals, or "-" where the
 /// file or the key is absent (the report's cells).
-std::string report_number(const YAML::Node& root, std::initializer_list<const char*> path, int digits);
+std::string report_number(const Json& root, std::initializer_list<const char*> path, int digits);
 
 }  // namespace effort
 

@@ -1,7 +1,5 @@
 #include "framework/eval/report.h"
 
-#include <yaml-cpp/yaml.h>
-
 #include <algorithm>
 #include <filesystem>
 #include <map>
@@ -9,6 +7,7 @@
 #include <vector>
 
 #include "framework/core/error.h"
+#include "framework/core/json.h"
 #include "framework/core/strings.h"
 #include "framework/eval/protocol_registry.h"
 #include "framework/motion/npy.h"
@@ -21,41 +20,31 @@ namespace {
 struct PointEvals {
   std::string name, overrides, status;
   double best_val = -1;
-  std::map<std::string, YAML::Node> evals;  // protocol -> its evaluation file
-  std::map<std::string, std::string> raw;   // protocol -> the file's text, for --json
+  std::map<std::string, Json> evals;  // protocol -> its evaluation file
 };
-
-YAML::Node load_json(const std::string& path, std::string* raw) {
-  std::string text = read_file(path);
-  if (raw) *raw = text;
-  try {
-    return YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw Error(ErrorCode::kInvalidArgument, path, std::string("malformed evaluation file: ") + e.what());
-  }
-}
 
 std::vector<PointEvals> read_sweep(const std::string& dir) {
   const std::string record = dir + "/sweep.json";
-  if (!fs::exists(record)) throw Error(ErrorCode::kNotFound, record, "no sweep record here (run `effort sweep EXP.yaml --run-dir " + dir + "` first)");
-  YAML::Node j = load_json(record, nullptr);
-  if (!j["points"] || !j["points"].IsSequence()) throw Error(ErrorCode::kInvalidArgument, record, "has no points list");
+  if (!fs::exists(record))
+    throw Error(ErrorCode::kNotFound, record,
+                "no sweep record here (run `effort sweep EXP.yaml --run-dir " + dir + "` first)");
+  const Json j = read_json_file(record);
+  if (!j.is_object() || !j.contains("points") || !j["points"].is_array())
+    throw Error(ErrorCode::kInvalidArgument, record, "has no points list");
   std::vector<PointEvals> out;
   for (const auto& p : j["points"]) {
     PointEvals e;
-    try {
-      e.name = p["name"].as<std::string>();
-      e.overrides = p["overrides"].as<std::string>("");
-      e.status = p["status"].as<std::string>("");
-      e.best_val = p["best_val"].as<double>(-1);
-    } catch (const YAML::Exception& ex) {
-      throw Error(ErrorCode::kInvalidArgument, record, std::string("malformed point: ") + ex.what());
-    }
+    if (!p.is_object() || !p.contains("name") || !p["name"].is_string())
+      throw Error(ErrorCode::kInvalidArgument, record, "malformed point (no name): " + dump_json(p));
+    e.name = p["name"].get<std::string>();
+    e.overrides = json_text(p, "overrides");
+    e.status = json_text(p, "status");
+    e.best_val = p.contains("best_val") && p["best_val"].is_number() ? p["best_val"].get<double>() : -1;
     for (const ProtocolInfo* proto : protocols::all()) {
       if (!proto->per_run) continue;  // not written per point
       std::string path = dir + "/" + e.name + "/eval/" + proto->name + ".json";
       if (!fs::exists(path)) continue;
-      e.evals[proto->name] = load_json(path, &e.raw[proto->name]);
+      e.evals[proto->name] = read_json_file(path);
     }
     out.push_back(e);
   }
@@ -71,22 +60,29 @@ struct Table {
 
 const Table kTables[] = {
     {"control",
-     "Effort control (paper Table S2 analogue). MAE: peak in m/frame at 20 fps, collective in m; each test clip generated from its own effort "
-     "(in brackets: from the typical effort). Monotonicity: share of (prompt, region) pairs, or of prompts for Laban, with p < 0.05 and rho > 0.5 "
+     "Effort control (paper Table S2 analogue). MAE: peak in m/frame at 20 fps, collective in m; each test clip "
+     "generated from its own effort "
+     "(in brackets: from the typical effort). Monotonicity: share of (prompt, region) pairs, or of prompts for Laban, "
+     "with p < 0.05 and rho > 0.5 "
      "over the seed-averaged scales 0.7 .. 1.3.",
      true},
     {"selectivity",
-     "Structural monotonicity over every sample (not seed-averaged), and selectivity: one region scaled, the others at 1; target rho (mean "
-     "Spearman of the scaled region), leakage (mean |rho| of the other regions), the same over the regions not riding on the target, and the "
+     "Structural monotonicity over every sample (not seed-averaged), and selectivity: one region scaled, the others at "
+     "1; target rho (mean "
+     "Spearman of the scaled region), leakage (mean |rho| of the other regions), the same over the regions not riding "
+     "on the target, and the "
      "target's gain from the smallest scale to the largest.",
      false},
     {"elasticity",
-     "Selectivity by elasticity: the slope of log(effort) on log(scale) with seed fixed effects; leakage = the other regions' mean |slope| over "
+     "Selectivity by elasticity: the slope of log(effort) on log(scale) with seed fixed effects; leakage = the other "
+     "regions' mean |slope| over "
      "the target's (95 % bootstrap interval over prompts and seeds).",
      false},
     {"quality",
-     "Text-motion quality (paper Table S3; `effort eval standard`): FID, R-precision top-3 and MM-Dist on the evaluator's embeddings, Diversity, "
-     "MultiModality, foot skating (m/frame), jerk (m/s^3) and the effort MAE of the same motions (peak m/frame, collective m), each the mean "
+     "Text-motion quality (paper Table S3; `effort eval standard`): FID, R-precision top-3 and MM-Dist on the "
+     "evaluator's embeddings, Diversity, "
+     "MultiModality, foot skating (m/frame), jerk (m/s^3) and the effort MAE of the same motions (peak m/frame, "
+     "collective m), each the mean "
      "over repeats (+- T2M's 95 % interval for FID).",
      false},
 };
@@ -100,11 +96,13 @@ void write_table(std::ostream& os, const Table& t, const std::vector<PointEvals>
   for (const ProtocolInfo* proto : protocols::all())
     for (const auto& c : proto->report)
       if (c.table == t.id) parts.push_back({proto, &c});
-  std::stable_sort(parts.begin(), parts.end(), [](const Part& a, const Part& b) { return a.columns->order < b.columns->order; });
+  std::stable_sort(parts.begin(), parts.end(),
+                   [](const Part& a, const Part& b) { return a.columns->order < b.columns->order; });
   if (parts.empty()) return;
   std::vector<std::string> headers{"point"};
   if (t.best_val) headers.push_back("best val");
-  for (const auto& part : parts) headers.insert(headers.end(), part.columns->headers.begin(), part.columns->headers.end());
+  for (const auto& part : parts)
+    headers.insert(headers.end(), part.columns->headers.begin(), part.columns->headers.end());
   os << (&t == &kTables[0] ? "" : "\n") << t.caption << "\n\n|";
   for (const auto& h : headers) os << " " << h << " |";
   os << "\n|";
@@ -115,7 +113,7 @@ void write_table(std::ostream& os, const Table& t, const std::vector<PointEvals>
     size_t rows = 0;
     for (const auto& part : parts) {
       auto it = p.evals.find(part.proto->name);
-      cells.push_back(part.columns->rows(it == p.evals.end() ? YAML::Node() : it->second));
+      cells.push_back(part.columns->rows(it == p.evals.end() ? Json() : it->second));
       for (auto& row : cells.back()) row.resize(part.columns->headers.size(), "-");
       rows = std::max(rows, cells.back().size());
     }
@@ -124,7 +122,8 @@ void write_table(std::ostream& os, const Table& t, const std::vector<PointEvals>
       os << "| " << p.name << " |";
       if (t.best_val) os << " " << (p.best_val >= 0 ? fixed(p.best_val, 4) : "-") << " |";
       for (size_t k = 0; k < parts.size(); ++k)
-        for (size_t c = 0; c < parts[k].columns->headers.size(); ++c) os << " " << (r < cells[k].size() ? cells[k][r][c] : "-") << " |";
+        for (size_t c = 0; c < parts[k].columns->headers.size(); ++c)
+          os << " " << (r < cells[k].size() ? cells[k][r][c] : "-") << " |";
       os << "\n";
     }
   }
@@ -140,20 +139,17 @@ std::string sweep_report_markdown(const std::string& dir) {
 }
 
 std::string sweep_report_json(const std::string& dir) {
-  auto points = read_sweep(dir);
-  std::ostringstream os;
-  os.precision(10);
-  os << "{\"sweep_dir\":" << json_string(dir) << ",\"points\":[";
-  for (size_t i = 0; i < points.size(); ++i) {
-    const auto& p = points[i];
-    os << (i ? ",\n" : "\n") << "{\"name\":" << json_string(p.name) << ",\"overrides\":" << json_string(p.overrides) << ",\"status\":" << json_string(p.status)
-       << ",\"best_val\":" << p.best_val << ",\"evals\":{";
-    size_t k = 0;
-    for (const auto& [proto, text] : p.raw) os << (k++ ? "," : "") << json_string(proto) << ":" << trim(text);
-    os << "}}";
+  Json points = Json::array();
+  for (const auto& p : read_sweep(dir)) {
+    Json evals = Json::object();
+    for (const auto& [proto, doc] : p.evals) evals[proto] = doc;
+    points.push_back({{"name", p.name},
+                      {"overrides", p.overrides},
+                      {"status", p.status},
+                      {"best_val", p.best_val},
+                      {"evals", evals}});
   }
-  os << "\n]}\n";
-  return os.str();
+  return dump_json(Json{{"sweep_dir", dir}, {"points", points}}, 1) + "\n";
 }
 
 }  // namespace effort

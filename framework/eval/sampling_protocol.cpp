@@ -32,9 +32,12 @@ void sample_all(RunSampler& sampler, const std::vector<SampleRequest>& requests,
     std::vector<SampleRequest> chunk(requests.begin() + static_cast<long>(b), requests.begin() + static_cast<long>(e));
     auto results = sampler.generate_batch(chunk);
     if (results.size() != chunk.size())
-      throw Error(ErrorCode::kInternal, label, "the sampler returned " + std::to_string(results.size()) + " results for " + std::to_string(chunk.size()) + " requests");
+      throw Error(ErrorCode::kInternal, label,
+                  "the sampler returned " + std::to_string(results.size()) + " results for " +
+                      std::to_string(chunk.size()) + " requests");
     for (size_t k = 0; k < results.size(); ++k) {
-      if (!results[k]) throw Error(ErrorCode::kInternal, label, "the sampler returned no result for request " + std::to_string(b + k));
+      if (!results[k])
+        throw Error(ErrorCode::kInternal, label, "the sampler returned no result for request " + std::to_string(b + k));
       on_result(b + k, *results[k]);
     }
     progress.advance(static_cast<long>(results.size()));

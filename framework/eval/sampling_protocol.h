@@ -15,7 +15,7 @@ struct ProtocolOptions {
   int seeds = 3;
   int steps = 50;  // DDIM steps (the paper's 50)
   int frames = 120;
-  int batch = 8;   // requests sampled together (results do not depend on it)
+  int batch = 8;                          // requests sampled together (results do not depend on it)
   std::optional<double> effort_guidance;  // w_e of every request; unset: the run's sampling.effort_guidance
   std::optional<double> effort_term;      // the effort term's weight; unset: the run's sampling.effort_term
   std::vector<double> scales = {0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3};

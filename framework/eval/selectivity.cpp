@@ -1,23 +1,24 @@
 #include "framework/eval/selectivity.h"
 
 #include <cmath>
-#include <sstream>
 
 #include "framework/core/error.h"
+#include "framework/core/json.h"
 #include "framework/core/strings.h"
 #include "framework/eval/protocol_registry.h"
 
 namespace effort {
 
-SelectivityTarget selectivity_target(const EvalPrompt& prompt, size_t target_index, const std::vector<EvalSample>& samples,
-                                     const std::vector<bool>& carried) {
+SelectivityTarget selectivity_target(const EvalPrompt& prompt, size_t target_index,
+                                     const std::vector<EvalSample>& samples, const std::vector<bool>& carried) {
   SelectivityTarget t;
   t.prompt = prompt;
   t.target_index = target_index;
   t.by_region = prompt_consistency(prompt, samples);
   const auto& regions = t.by_region.regions;
   if (target_index >= regions.size())
-    throw Error(ErrorCode::kInvalidArgument, "selectivity", "target region " + std::to_string(target_index) + " of " + std::to_string(regions.size()));
+    throw Error(ErrorCode::kInvalidArgument, "selectivity",
+                "target region " + std::to_string(target_index) + " of " + std::to_string(regions.size()));
   t.target = regions[target_index];
   double lp = 0, lc = 0;
   int others = 0;
@@ -45,14 +46,18 @@ SelectivityTarget selectivity_target(const EvalPrompt& prompt, size_t target_ind
     for (const auto& s : samples) {
       const int k = s.scale == lo ? 0 : s.scale == hi ? 1 : -1;
       if (k < 0 || s.effort.regions.size() < n) continue;
-      for (size_t g = 0; g < n; ++g) peak[k][g] += s.effort.regions[g].peak, coll[k][g] += s.effort.regions[g].collective;
+      for (size_t g = 0; g < n; ++g)
+        peak[k][g] += s.effort.regions[g].peak, coll[k][g] += s.effort.regions[g].collective;
       ++count[k];
     }
     if (lo > 0 && hi > lo && count[0] && count[1]) {
       t.requested_gain = hi / lo;
       // Seed means cancel in the ratio: the sums at each end have the same count of seeds.
-      auto ratio = [&](const std::vector<double>* v, size_t g) { return v[0][g] > 0 ? (v[1][g] / count[1]) / (v[0][g] / count[0]) : 0.0; };
-      for (size_t g = 0; g < n; ++g) t.region_gain_peak.push_back(ratio(peak, g)), t.region_gain_collective.push_back(ratio(coll, g));
+      auto ratio = [&](const std::vector<double>* v, size_t g) {
+        return v[0][g] > 0 ? (v[1][g] / count[1]) / (v[0][g] / count[0]) : 0.0;
+      };
+      for (size_t g = 0; g < n; ++g)
+        t.region_gain_peak.push_back(ratio(peak, g)), t.region_gain_collective.push_back(ratio(coll, g));
       t.gain_peak = t.region_gain_peak[target_index];
       t.gain_collective = t.region_gain_collective[target_index];
       int others = 0, free = 0;
@@ -122,75 +127,104 @@ Selectivity summarise_selectivity(std::vector<SelectivityTarget> targets, int bo
   return s;
 }
 
-std::string Selectivity::to_json() const {
-  std::ostringstream os;
-  os.precision(10);
-  os << "{\"summary\":{\"target_peak_rho\":" << target_peak_rho << ",\"target_collective_rho\":" << target_collective_rho
-     << ",\"leakage_peak\":" << leak_peak << ",\"leakage_collective\":" << leak_collective << ",\"leakage_noise_floor\":" << leak_noise_floor << ",\"leakage_uncarried_peak\":" << uncarried_peak
-     << ",\"leakage_uncarried_collective\":" << uncarried_collective << ",\"others_change_peak\":" << others_change_peak
-     << ",\"others_change_collective\":" << others_change_collective << ",\"uncarried_change_peak\":" << uncarried_change_peak
-     << ",\"uncarried_change_collective\":" << uncarried_change_collective << ",\"controlled_peak_pct\":" << controlled_peak_pct
-     << ",\"controlled_collective_pct\":" << controlled_collective_pct << ",\"gain_peak\":" << gain_peak << ",\"gain_collective\":" << gain_collective
-     << ",\"requested_gain\":" << requested_gain << ",\"targets\":" << targets.size() << ",\"elasticity\":" << elasticity.to_json()
-     << ",\"plausibility\":" << (has_plausibility ? plausibility.to_json() : "null") << "},\"per_target\":[";
+Json Selectivity::to_json() const {
+  Json per_target = Json::array();
   for (size_t i = 0; i < targets.size(); ++i) {
     const auto& t = targets[i];
-    os << (i ? ",\n" : "\n") << "{\"prompt\":" << json_string(t.prompt.text) << ",\"category\":" << json_string(t.prompt.category)
-       << ",\"target\":" << json_string(t.target) << ",\"peak\":" << spearman_json(t.by_region.peak[t.target_index])
-       << ",\"collective\":" << spearman_json(t.by_region.collective[t.target_index]) << ",\"leakage_peak\":" << t.leak_peak
-       << ",\"leakage_collective\":" << t.leak_collective << ",\"leakage_noise_floor\":" << t.leak_noise_floor << ",\"leakage_uncarried_peak\":" << t.uncarried_peak
-       << ",\"leakage_uncarried_collective\":" << t.uncarried_collective << ",\"free_regions\":" << t.free_regions << ",\"others_change_peak\":" << t.others_change_peak
-       << ",\"others_change_collective\":" << t.others_change_collective << ",\"uncarried_change_peak\":" << t.uncarried_change_peak
-       << ",\"gain_peak\":" << t.gain_peak << ",\"gain_collective\":" << t.gain_collective
-       << ",\"requested_gain\":" << t.requested_gain << ",\"peak_rho_by_region\":{";
-    for (size_t g = 0; g < t.by_region.regions.size(); ++g)
-      os << (g ? "," : "") << json_string(t.by_region.regions[g]) << ":" << t.by_region.peak[g].rho;
-    os << "},\"collective_rho_by_region\":{";
-    for (size_t g = 0; g < t.by_region.regions.size(); ++g)
-      os << (g ? "," : "") << json_string(t.by_region.regions[g]) << ":" << t.by_region.collective[g].rho;
-    os << "},\"peak_gain_by_region\":{";
-    for (size_t g = 0; g < t.region_gain_peak.size(); ++g) os << (g ? "," : "") << json_string(t.by_region.regions[g]) << ":" << t.region_gain_peak[g];
-    os << "},\"collective_gain_by_region\":{";
-    for (size_t g = 0; g < t.region_gain_collective.size(); ++g)
-      os << (g ? "," : "") << json_string(t.by_region.regions[g]) << ":" << t.region_gain_collective[g];
-    os << "}";
+    const auto& regions = t.by_region.regions;
+    auto by_region = [&](const std::vector<double>& values) {
+      Json o = Json::object();
+      for (size_t g = 0; g < values.size() && g < regions.size(); ++g) o[regions[g]] = json_number(values[g]);
+      return o;
+    };
+    auto rho_by_region = [&](const std::vector<Spearman>& rhos) {
+      Json o = Json::object();
+      for (size_t g = 0; g < regions.size(); ++g) o[regions[g]] = json_number(rhos[g].rho);
+      return o;
+    };
+    Json row = {{"prompt", t.prompt.text},
+                {"category", t.prompt.category},
+                {"target", t.target},
+                {"peak", spearman_json(t.by_region.peak[t.target_index])},
+                {"collective", spearman_json(t.by_region.collective[t.target_index])},
+                {"leakage_peak", json_number(t.leak_peak)},
+                {"leakage_collective", json_number(t.leak_collective)},
+                {"leakage_noise_floor", json_number(t.leak_noise_floor)},
+                {"leakage_uncarried_peak", json_number(t.uncarried_peak)},
+                {"leakage_uncarried_collective", json_number(t.uncarried_collective)},
+                {"free_regions", t.free_regions},
+                {"others_change_peak", json_number(t.others_change_peak)},
+                {"others_change_collective", json_number(t.others_change_collective)},
+                {"uncarried_change_peak", json_number(t.uncarried_change_peak)},
+                {"gain_peak", json_number(t.gain_peak)},
+                {"gain_collective", json_number(t.gain_collective)},
+                {"requested_gain", json_number(t.requested_gain)},
+                {"peak_rho_by_region", rho_by_region(t.by_region.peak)},
+                {"collective_rho_by_region", rho_by_region(t.by_region.collective)},
+                {"peak_gain_by_region", by_region(t.region_gain_peak)},
+                {"collective_gain_by_region", by_region(t.region_gain_collective)}};
     if (i < slopes.size()) {
-      const auto& e = slopes[i];
-      const std::pair<const char*, const std::vector<double>*> fields[] = {
-          {"peak_slope_by_region", &e.peak}, {"collective_slope_by_region", &e.collective}, {"peak_slope_p_by_region", &e.peak_p}, {"collective_slope_p_by_region", &e.collective_p}};
-      for (const auto& [name, values] : fields) {
-        os << ",\"" << name << "\":{";
-        for (size_t g = 0; g < values->size() && g < t.by_region.regions.size(); ++g) os << (g ? "," : "") << json_string(t.by_region.regions[g]) << ":" << json_number((*values)[g]);
-        os << "}";
-      }
+      row["peak_slope_by_region"] = by_region(slopes[i].peak);
+      row["collective_slope_by_region"] = by_region(slopes[i].collective);
+      row["peak_slope_p_by_region"] = by_region(slopes[i].peak_p);
+      row["collective_slope_p_by_region"] = by_region(slopes[i].collective_p);
     }
-    os << "}";
+    per_target.push_back(std::move(row));
   }
-  os << "\n]}";
-  return os.str();
+  return {{"summary",
+           {{"target_peak_rho", json_number(target_peak_rho)},
+            {"target_collective_rho", json_number(target_collective_rho)},
+            {"leakage_peak", json_number(leak_peak)},
+            {"leakage_collective", json_number(leak_collective)},
+            {"leakage_noise_floor", json_number(leak_noise_floor)},
+            {"leakage_uncarried_peak", json_number(uncarried_peak)},
+            {"leakage_uncarried_collective", json_number(uncarried_collective)},
+            {"others_change_peak", json_number(others_change_peak)},
+            {"others_change_collective", json_number(others_change_collective)},
+            {"uncarried_change_peak", json_number(uncarried_change_peak)},
+            {"uncarried_change_collective", json_number(uncarried_change_collective)},
+            {"controlled_peak_pct", json_number(controlled_peak_pct)},
+            {"controlled_collective_pct", json_number(controlled_collective_pct)},
+            {"gain_peak", json_number(gain_peak)},
+            {"gain_collective", json_number(gain_collective)},
+            {"requested_gain", json_number(requested_gain)},
+            {"targets", targets.size()},
+            {"elasticity", elasticity.to_json()},
+            {"plausibility", has_plausibility ? plausibility.to_json() : Json()}}},
+          {"per_target", per_target}};
 }
 
 namespace {
 using Cells = std::vector<std::vector<std::string>>;
-std::string estimate(const YAML::Node& s, const char* key, int digits) {
+std::string estimate(const Json& s, const char* key, int digits) {
   const std::string v = report_number(s, {"summary", "elasticity", key, "value"}, digits);
-  return v == "-" ? v : v + " [" + report_number(s, {"summary", "elasticity", key, "lo"}, digits) + ", " +
-                            report_number(s, {"summary", "elasticity", key, "hi"}, digits) + "]";
+  return v == "-" ? v
+                  : v + " [" + report_number(s, {"summary", "elasticity", key, "lo"}, digits) + ", " +
+                        report_number(s, {"summary", "elasticity", key, "hi"}, digits) + "]";
 }
 EFFORT_PROTOCOL((ProtocolInfo{
     "selectivity",
-    true, {"prompts"},
-    {ReportColumns{"selectivity", 20,
-                   {"target rho peak", "leakage peak", "target rho coll.", "leakage coll.", "uncarried leak. peak", "gain peak", "selective peak %"},
-                   [](const YAML::Node& s) {
-                     return Cells{{report_number(s, {"summary", "target_peak_rho"}, 3), report_number(s, {"summary", "leakage_peak"}, 3),
-                                   report_number(s, {"summary", "target_collective_rho"}, 3), report_number(s, {"summary", "leakage_collective"}, 3),
-                                   report_number(s, {"summary", "leakage_uncarried_peak"}, 3), report_number(s, {"summary", "gain_peak"}, 2),
+    true,
+    {"prompts"},
+    {ReportColumns{"selectivity",
+                   20,
+                   {"target rho peak", "leakage peak", "target rho coll.", "leakage coll.", "uncarried leak. peak",
+                    "gain peak", "selective peak %"},
+                   [](const Json& s) {
+                     return Cells{{report_number(s, {"summary", "target_peak_rho"}, 3),
+                                   report_number(s, {"summary", "leakage_peak"}, 3),
+                                   report_number(s, {"summary", "target_collective_rho"}, 3),
+                                   report_number(s, {"summary", "leakage_collective"}, 3),
+                                   report_number(s, {"summary", "leakage_uncarried_peak"}, 3),
+                                   report_number(s, {"summary", "gain_peak"}, 2),
                                    report_number(s, {"summary", "controlled_peak_pct"}, 1)}};
                    }},
-     ReportColumns{"elasticity", 10, {"target slope peak", "target slope coll.", "leakage peak", "leakage coll."}, [](const YAML::Node& s) {
-                     return Cells{{estimate(s, "target_peak", 3), estimate(s, "target_collective", 3), estimate(s, "leakage_peak", 3),
-                                   estimate(s, "leakage_collective", 3)}};
+     ReportColumns{"elasticity",
+                   10,
+                   {"target slope peak", "target slope coll.", "leakage peak", "leakage coll."},
+                   [](const Json& s) {
+                     return Cells{{estimate(s, "target_peak", 3), estimate(s, "target_collective", 3),
+                                   estimate(s, "leakage_peak", 3), estimate(s, "leakage_collective", 3)}};
                    }}}}));
 }  // namespace
 

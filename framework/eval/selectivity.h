@@ -35,18 +35,19 @@ struct SelectivityTarget {
   // noise, so its |rho| is not small): the mean |gain - 1| of the other regions, and of those not
   // riding on the target, beside the target's own gain - 1. Gains per region (0 where undefined).
   std::vector<double> region_gain_peak, region_gain_collective;
-  double others_change_peak = 0, others_change_collective = 0, uncarried_change_peak = 0, uncarried_change_collective = 0;
+  double others_change_peak = 0, others_change_collective = 0, uncarried_change_peak = 0,
+         uncarried_change_collective = 0;
 };
 
 struct Selectivity {
   std::vector<SelectivityTarget> targets;
-  double target_peak_rho = 0, target_collective_rho = 0;  // means over targets
-  double leak_peak = 0, leak_collective = 0;              // means over targets
-  double leak_noise_floor = 0;                            // mean over targets
-  double uncarried_peak = 0, uncarried_collective = 0;    // means over targets with free regions
-  double controlled_peak_pct = 0, controlled_collective_pct = 0;  // targets with p < 0.05, rho > 0.5
-  double gain_peak = 0, gain_collective = 0, requested_gain = 0;  // means over targets
-  double others_change_peak = 0, others_change_collective = 0;       // means over targets
+  double target_peak_rho = 0, target_collective_rho = 0;              // means over targets
+  double leak_peak = 0, leak_collective = 0;                          // means over targets
+  double leak_noise_floor = 0;                                        // mean over targets
+  double uncarried_peak = 0, uncarried_collective = 0;                // means over targets with free regions
+  double controlled_peak_pct = 0, controlled_collective_pct = 0;      // targets with p < 0.05, rho > 0.5
+  double gain_peak = 0, gain_collective = 0, requested_gain = 0;      // means over targets
+  double others_change_peak = 0, others_change_collective = 0;        // means over targets
   double uncarried_change_peak = 0, uncarried_change_collective = 0;  // means over targets with free regions
   // The headline: slopes of log(effort) on log(scale) with seed fixed effects, leakage as the
   // others' mean |slope| over the target's, with bootstrap intervals over prompts and seeds.
@@ -55,13 +56,13 @@ struct Selectivity {
   // The mean plausibility of every motion the protocol measured (what its control costs).
   Plausibility plausibility;
   bool has_plausibility = false;
-  std::string to_json() const;
+  Json to_json() const;
 };
 
 /// The statistics of one target's samples (scale = the target's scale). `carried[g]`: region g
 /// rides on the target (empty: none does).
-SelectivityTarget selectivity_target(const EvalPrompt& prompt, size_t target_index, const std::vector<EvalSample>& samples,
-                                     const std::vector<bool>& carried = {});
+SelectivityTarget selectivity_target(const EvalPrompt& prompt, size_t target_index,
+                                     const std::vector<EvalSample>& samples, const std::vector<bool>& carried = {});
 
 /// Means and shares over every target, and the elasticity (`bootstrap` resamples).
 Selectivity summarise_selectivity(std::vector<SelectivityTarget> targets, int bootstrap = 1000);

@@ -38,11 +38,13 @@ Selectivity run_selectivity(RunSampler& sampler, const std::vector<EvalPrompt>& 
   const SkeletonDef& sk = sampler.skeleton();
   const Grouping& grouping = sampler.regions();
   // Regions named otherwise than the skeleton's grouping: nothing is known to ride on anything.
-  const auto carried = regions == grouping.group_names ? carried_regions(sk, grouping) : std::vector<std::vector<bool>>{};
+  const auto carried =
+      regions == grouping.group_names ? carried_regions(sk, grouping) : std::vector<std::vector<bool>>{};
   std::vector<SelectivityTarget> targets;
   for (size_t k = 0; k < groups.size(); ++k)
-    targets.push_back(selectivity_target(prompts[groups[k].first], groups[k].second, samples[k],
-                                         groups[k].second < carried.size() ? carried[groups[k].second] : std::vector<bool>{}));
+    targets.push_back(
+        selectivity_target(prompts[groups[k].first], groups[k].second, samples[k],
+                           groups[k].second < carried.size() ? carried[groups[k].second] : std::vector<bool>{}));
   Selectivity s = summarise_selectivity(std::move(targets));
   s.plausibility = mean_plausibility(plausibility);
   s.has_plausibility = true;

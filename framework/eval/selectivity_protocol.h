@@ -8,6 +8,7 @@
 
 namespace effort {
 
-Selectivity run_selectivity(RunSampler& sampler, const std::vector<EvalPrompt>& prompts, const ProtocolOptions& options);
+Selectivity run_selectivity(RunSampler& sampler, const std::vector<EvalPrompt>& prompts,
+                            const ProtocolOptions& options);
 
 }  // namespace effort

@@ -17,13 +17,18 @@
 
 namespace effort {
 
-Selectivity real_motion_selectivity(const std::vector<ClipFile>& clips, const SelectivityReferenceOptions& o, int* skipped) {
-  if (o.scales.size() < 2) throw Error(ErrorCode::kInvalidArgument, "selectivity reference", "needs at least two scales");
+Selectivity real_motion_selectivity(const std::vector<ClipFile>& clips, const SelectivityReferenceOptions& o,
+                                    int* skipped) {
+  if (o.scales.size() < 2)
+    throw Error(ErrorCode::kInvalidArgument, "selectivity reference", "needs at least two scales");
   for (double s : o.scales)
-    if (!(s >= 0.25 && s <= 4)) throw Error(ErrorCode::kInvalidArgument, "selectivity reference", "scales must be in [0.25, 4], got " + std::to_string(s));
+    if (!(s >= 0.25 && s <= 4))
+      throw Error(ErrorCode::kInvalidArgument, "selectivity reference",
+                  "scales must be in [0.25, 4], got " + std::to_string(s));
   if (o.min_frames < 2 || o.frames < o.min_frames)
-    throw Error(ErrorCode::kInvalidArgument, "selectivity reference", "need 2 <= min frames <= --frames, got " + std::to_string(o.min_frames) + ", " +
-                                                                          std::to_string(o.frames));
+    throw Error(
+        ErrorCode::kInvalidArgument, "selectivity reference",
+        "need 2 <= min frames <= --frames, got " + std::to_string(o.min_frames) + ", " + std::to_string(o.frames));
   const SkeletonDef& sk = SkeletonDef::builtin();
   const Grouping& g = sk.effort_regions();
   const auto carried = carried_regions(sk, g);
@@ -45,7 +50,8 @@ Selectivity real_motion_selectivity(const std::vector<ClipFile>& clips, const Se
       for (double s : o.scales) {
         std::vector<double> pace(g.groups.size(), 1.0);
         pace[target] = s;
-        warped[target].push_back(resample(map.apply(warp_regions(bvh, owners, pace).forward_kinematics()), bvh.fps(), PrepareOptions{}.fps));
+        warped[target].push_back(
+            resample(map.apply(warp_regions(bvh, owners, pace).forward_kinematics()), bvh.fps(), PrepareOptions{}.fps));
         shortest = std::min(shortest, warped[target].back().frames);
       }
     if (shortest - 1 < o.min_frames) {
@@ -72,7 +78,6 @@ Selectivity real_motion_selectivity(const std::vector<ClipFile>& clips, const Se
   return s;
 }
 
-EFFORT_PROTOCOL((ProtocolInfo{"selectivity-reference",
-                              false, {}, {}}));
+EFFORT_PROTOCOL((ProtocolInfo{"selectivity-reference", false, {}, {}}));
 
 }  // namespace effort

@@ -25,6 +25,7 @@ struct SelectivityReferenceOptions {
 /// `frames` frames or as many as the clip has at the largest scale; a clip with fewer than
 /// `min_frames` there is skipped (counted in `*skipped` when given). Throws on a malformed BVH,
 /// naming it.
-Selectivity real_motion_selectivity(const std::vector<ClipFile>& clips, const SelectivityReferenceOptions& options, int* skipped = nullptr);
+Selectivity real_motion_selectivity(const std::vector<ClipFile>& clips, const SelectivityReferenceOptions& options,
+                                    int* skipped = nullptr);
 
 }  // namespace effort

@@ -1,13 +1,23 @@
 #include "framework/eval/spearman.h"
 
+#include <boost/math/distributions/students_t.hpp>
+#include <boost/math/special_functions/beta.hpp>
+
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "framework/core/error.h"
 
 namespace effort {
 namespace {
+
+// Boost.Math's distributions, with a domain error (a statistic that is not a number) giving NaN
+// instead of an exception: an undefined test is reported as undefined, like scipy does.
+using StatisticsPolicy =
+    boost::math::policies::policy<boost::math::policies::domain_error<boost::math::policies::ignore_error>,
+                                  boost::math::policies::overflow_error<boost::math::policies::ignore_error>>;
 
 double pearson(const std::vector<double>& a, const std::vector<double>& b) {
   const double n = static_cast<double>(a.size());
@@ -19,33 +29,6 @@ double pearson(const std::vector<double>& a, const std::vector<double>& b) {
     sbb += (b[i] - mb) * (b[i] - mb);
   }
   return sab / std::sqrt(saa * sbb);
-}
-
-// Lentz's continued fraction for the incomplete beta (converges for x < (a + 1) / (a + b + 2)).
-double beta_fraction(double a, double b, double x) {
-  const double tiny = 1e-300;
-  double c = 1, d = 1 - (a + b) * x / (a + 1);
-  if (std::abs(d) < tiny) d = tiny;
-  d = 1 / d;
-  double f = d;
-  for (int m = 1; m <= 500; ++m) {
-    const double m2 = 2.0 * m;
-    double num = m * (b - m) * x / ((a + m2 - 1) * (a + m2));
-    d = 1 + num * d;
-    d = std::abs(d) < tiny ? 1 / tiny : 1 / d;
-    c = 1 + num / c;
-    if (std::abs(c) < tiny) c = tiny;
-    f *= d * c;
-    num = -(a + m) * (a + b + m) * x / ((a + m2) * (a + m2 + 1));
-    d = 1 + num * d;
-    d = std::abs(d) < tiny ? 1 / tiny : 1 / d;
-    c = 1 + num / c;
-    if (std::abs(c) < tiny) c = tiny;
-    const double delta = d * c;
-    f *= delta;
-    if (std::abs(delta - 1) < 1e-15) break;
-  }
-  return f;
 }
 
 }  // namespace
@@ -68,20 +51,22 @@ std::vector<double> average_ranks(const std::vector<double>& v) {
 double incomplete_beta(double a, double b, double x) {
   if (x <= 0) return 0;
   if (x >= 1) return 1;
-  const double log_front = std::lgamma(a + b) - std::lgamma(a) - std::lgamma(b) + a * std::log(x) + b * std::log1p(-x);
-  if (x < (a + 1) / (a + b + 2)) return std::exp(log_front) * beta_fraction(a, b, x) / a;
-  return 1 - std::exp(log_front) * beta_fraction(b, a, 1 - x) / b;
+  return boost::math::ibeta(a, b, x, StatisticsPolicy());
 }
 
 double student_t_two_sided(double t, double dof) {
-  if (!std::isfinite(t)) return 0;
-  return incomplete_beta(dof / 2, 0.5, dof / (dof + t * t));
+  if (std::isnan(t) || !(dof > 0)) return std::numeric_limits<double>::quiet_NaN();
+  if (std::isinf(t)) return 0;
+  // The upper tail as a complement, not 1 - cdf: p-values near 1e-12 keep their digits.
+  return 2 * boost::math::cdf(boost::math::complement(
+                 boost::math::students_t_distribution<double, StatisticsPolicy>(dof), std::abs(t)));
 }
 
 Spearman spearman(const std::vector<double>& x, const std::vector<double>& y) {
   if (x.size() != y.size()) throw Error(ErrorCode::kInvalidArgument, "spearman", "x and y differ in length");
   for (size_t i = 0; i < x.size(); ++i)
-    if (!std::isfinite(x[i]) || !std::isfinite(y[i])) throw Error(ErrorCode::kInvalidArgument, "spearman", "a value is not finite");
+    if (!std::isfinite(x[i]) || !std::isfinite(y[i]))
+      throw Error(ErrorCode::kInvalidArgument, "spearman", "a value is not finite");
   Spearman s;
   s.n = static_cast<int>(x.size());
   if (s.n < 3) {
@@ -130,7 +115,8 @@ double mean_abs_rho_independent(int n) {
   long total = 0;
   do {
     long d2 = 0;
-    for (int i = 0; i < n; ++i) d2 += static_cast<long>(perm[static_cast<size_t>(i)] - i) * (perm[static_cast<size_t>(i)] - i);
+    for (int i = 0; i < n; ++i)
+      d2 += static_cast<long>(perm[static_cast<size_t>(i)] - i) * (perm[static_cast<size_t>(i)] - i);
     sum += std::fabs(1 - scale * static_cast<double>(d2));
     ++total;
   } while (std::next_permutation(perm.begin(), perm.end()));

@@ -7,11 +7,11 @@ namespace effort {
 
 /// The correlation of paired samples and how it was tested.
 struct Spearman {
-  double rho = 0;      // Pearson's correlation of the average ranks
-  double p = 1;        // two-sided
+  double rho = 0;  // Pearson's correlation of the average ranks
+  double p = 1;    // two-sided
   int n = 0;
-  bool exact = false;  // p from every permutation (n <= kExactMax), else the t approximation
-  bool defined = true; // false when a variable is constant (rho 0, p 1 reported)
+  bool exact = false;   // p from every permutation (n <= kExactMax), else the t approximation
+  bool defined = true;  // false when a variable is constant (rho 0, p 1 reported)
 };
 
 /// Sample sizes up to this get an exact p-value.
@@ -31,10 +31,10 @@ Spearman spearman(const std::vector<double>& x, const std::vector<double>& y);
 /// for 3, 0.336 for 7), else sqrt(2 / (pi (n - 1))), rho's normal limit; 0 below 2 pairs.
 double mean_abs_rho_independent(int n);
 
-/// Two-sided p-value of Student's t with `dof` degrees of freedom.
+/// Two-sided p-value of Student's t with `dof` degrees of freedom (Boost.Math's distribution).
 double student_t_two_sided(double t, double dof);
 
-/// The regularised incomplete beta function I_x(a, b).
+/// The regularised incomplete beta function I_x(a, b) (Boost.Math's ibeta), what the t tail is.
 double incomplete_beta(double a, double b, double x);
 
 }  // namespace effort

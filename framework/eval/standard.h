@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "framework/core/json_fwd.h"
 #include "framework/data/dataset.h"
 #include "framework/data/prepare.h"
 #include "framework/eval/frechet.h"
@@ -32,8 +33,8 @@ struct ScoringClip {
 /// The clips of `data` with a caption and at least `min_frames` frames once cut to `max_frames`
 /// and rounded down to a multiple of `multiple`; labels from `labels` (read_index_labels). Clip k
 /// (in order) uses its caption k mod its caption count, so the paraphrases are spread over clips.
-std::vector<ScoringClip> scoring_clips(const Dataset& data, const std::map<std::string, ClipLabels>& labels, int multiple, int min_frames,
-                                       int max_frames);
+std::vector<ScoringClip> scoring_clips(const Dataset& data, const std::map<std::string, ClipLabels>& labels,
+                                       int multiple, int min_frames, int max_frames);
 
 /// Content and style retrieval: each motion's nearest caption among every distinct caption of the
 /// clips, and whether that caption's clip has the motion's content (style) label.
@@ -44,7 +45,8 @@ struct LabelRetrieval {
 };
 /// `caption_embeddings[k]` embeds `candidates[k].second` of clip `candidates[k].first`.
 LabelRetrieval label_retrieval(const Embeddings& motions, const std::vector<ScoringClip>& clips,
-                               const std::vector<std::pair<size_t, std::string>>& candidates, const Embeddings& caption_embeddings);
+                               const std::vector<std::pair<size_t, std::string>>& candidates,
+                               const Embeddings& caption_embeddings);
 /// One (clip, caption) per distinct caption of the clips, in order of first appearance.
 std::vector<std::pair<size_t, std::string>> distinct_captions(const std::vector<ScoringClip>& clips);
 
@@ -68,9 +70,9 @@ struct QualitySet {
 };
 
 struct QualityOptions {
-  int batch = 32;           // R-precision: one true caption against 31 others (r_precision_batch)
+  int batch = 32;  // R-precision: one true caption against 31 others (r_precision_batch)
   int diversity_pairs = 300;
-  int mm_pairs = 10;        // pairs per caption for MultiModality
+  int mm_pairs = 10;  // pairs per caption for MultiModality
   uint64_t seed = 1;
 };
 
@@ -81,7 +83,7 @@ struct QualityRow {
   Interval fid, top1, top2, top3, mm_dist, diversity, multimodality, fid_resampled;
   bool has_multimodality = false, has_mae = false, has_fid_resampled = false;
   Interval skate, penetration, floating, jerk, bone_deviation, mae_peak, mae_collective;
-  std::string to_json() const;
+  Json to_json() const;
 };
 
 /// T2M's R-precision batch of 32, or as many clips as have distinct captions where that is fewer
@@ -89,16 +91,17 @@ struct QualityRow {
 int r_precision_batch(const std::vector<ScoringClip>& clips, int wanted = 32);
 
 /// Scores `set` against the real clips' Gaussian; `keys[i]` is clip i's caption key.
-QualityRow score_quality(const QualitySet& set, const Gaussian& real, const std::vector<std::string>& keys, const QualityOptions& options);
+QualityRow score_quality(const QualitySet& set, const Gaussian& real, const std::vector<std::string>& keys,
+                         const QualityOptions& options);
 
 /// Everything `effort eval standard` reports.
 struct StandardEval {
   std::string run, evaluator, split, requests;
   int clips = 0, skipped = 0, repeats = 0, seeds = 0, mm_captions = 0, mm_samples = 0, steps = 0;
   int r_precision_batch = 0, r_precision_batches = 0;  // batch size, and full batches per repeat
-  LabelRetrieval retrieval;  // the evaluator on the real clips
+  LabelRetrieval retrieval;                            // the evaluator on the real clips
   std::vector<QualityRow> rows;
-  std::string to_json() const;
+  Json to_json() const;
   std::string to_text() const;
 };
 

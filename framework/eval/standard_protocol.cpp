@@ -28,7 +28,8 @@ NamedError named_error(const SampleRequest& q, const SampleResult& r) {
   NamedError e;
   for (size_t g = 0; g < r.measured.regions.size() && 2 * g + 1 < q.steered.size(); ++g) {
     if (q.steered[2 * g]) e.peak += std::fabs(r.measured.regions[g].peak - r.requested.regions[g].peak), ++e.peaks;
-    if (q.steered[2 * g + 1]) e.collective += std::fabs(r.measured.regions[g].collective - r.requested.regions[g].collective), ++e.collectives;
+    if (q.steered[2 * g + 1])
+      e.collective += std::fabs(r.measured.regions[g].collective - r.requested.regions[g].collective), ++e.collectives;
   }
   return e;
 }
@@ -37,11 +38,13 @@ NamedError named_error(const SampleRequest& q, const SampleResult& r) {
 
 StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const StandardOptions& o) {
   if (o.requests != "own-effort" && o.requests != "one-region" && o.requests != "caption")
-    throw Error(ErrorCode::kInvalidArgument, "--requests", "'" + o.requests + "' is not one of: own-effort, one-region, caption");
+    throw Error(ErrorCode::kInvalidArgument, "--requests",
+                "'" + o.requests + "' is not one of: own-effort, one-region, caption");
   const int seeds = o.seeds > 0 ? o.seeds : o.repeats;
   if (o.repeats < 1 || seeds > o.repeats)
-    throw Error(ErrorCode::kInvalidArgument, "--seeds", std::to_string(seeds) + " sampling seeds for " + std::to_string(o.repeats) +
-                                                           " repeats: each repeat scores one seed's motions, so at most as many seeds as repeats");
+    throw Error(ErrorCode::kInvalidArgument, "--seeds",
+                std::to_string(seeds) + " sampling seeds for " + std::to_string(o.repeats) +
+                    " repeats: each repeat scores one seed's motions, so at most as many seeds as repeats");
   Config cfg = sampler.config();
   cfg.set("data.split", YAML::Node(o.split), Source{"eval standard"});
   cfg.set("data.augmented", YAML::Node(o.augmented), Source{"eval standard"});
@@ -50,15 +53,18 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
   auto data = Registry<Dataset>::instance().create(ConfigNode(cfg, "data"));
   const RequestLimits& lim = sampler.limits();
   const int multiple = std::lcm(lim.frame_multiple, evaluator.frame_multiple());
-  std::vector<ScoringClip> all = scoring_clips(*data, read_index_labels(cfg.at("data.root").as<std::string>()), multiple, lim.min_frames, lim.max_frames);
+  std::vector<ScoringClip> all = scoring_clips(*data, read_index_labels(cfg.at("data.root").as<std::string>()),
+                                               multiple, lim.min_frames, lim.max_frames);
   std::vector<ScoringClip> picked;
   if (o.limit > 0 && static_cast<size_t>(o.limit) < all.size()) {
-    for (int k = 0; k < o.limit; ++k) picked.push_back(all[static_cast<size_t>(k) * all.size() / static_cast<size_t>(o.limit)]);
+    for (int k = 0; k < o.limit; ++k)
+      picked.push_back(all[static_cast<size_t>(k) * all.size() / static_cast<size_t>(o.limit)]);
   } else {
     picked = std::move(all);
   }
   std::vector<double> terms = o.effort_terms;
-  if (terms.empty()) terms = o.requests == "caption" ? std::vector<double>{lim.default_effort_term} : std::vector<double>{0.0, 1.0};
+  if (terms.empty())
+    terms = o.requests == "caption" ? std::vector<double>{lim.default_effort_term} : std::vector<double>{0.0, 1.0};
 
   const auto& regions = sampler.normaliser().regions;
   const Grouping& grouping = sampler.regions();
@@ -109,14 +115,16 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
     clips.push_back(std::move(c));
     own.push_back(std::move(e));
   }
-  if (clips.size() < 2) throw Error(ErrorCode::kInvalidArgument, data->describe(), "fewer than 2 usable clips to score");
+  if (clips.size() < 2)
+    throw Error(ErrorCode::kInvalidArgument, data->describe(), "fewer than 2 usable clips to score");
   const int mm_n = o.mm_samples >= 2 ? std::min<int>(o.mm_captions, static_cast<int>(clips.size())) : 0;
   const int mm_k = mm_n > 0 ? o.mm_samples : 0;
   // MultiModality's captions: clips evenly spaced over the split, each with its own caption.
   std::vector<int> mm_slot(clips.size(), -1);
   for (int c = 0; c < mm_n; ++c) mm_slot[static_cast<size_t>(c) * clips.size() / static_cast<size_t>(mm_n)] = c;
-  log::info("eval standard: ", clips.size(), " clip(s) of ", data->describe(), ", ", o.repeats, " repeat(s), ", seeds, " seed(s), requests ",
-            o.requests, ", DDIM ", o.steps, "; MultiModality ", mm_k, " motions x ", mm_n, " captions");
+  log::info("eval standard: ", clips.size(), " clip(s) of ", data->describe(), ", ", o.repeats, " repeat(s), ", seeds,
+            " seed(s), requests ", o.requests, ", DDIM ", o.steps, "; MultiModality ", mm_k, " motions x ", mm_n,
+            " captions");
 
   QualityOptions qo;
   qo.seed = o.seed;
@@ -172,14 +180,15 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
     std::vector<std::vector<std::vector<float>>> emb(static_cast<size_t>(std::max(seeds, mm_k)), Embeddings(n));
     std::vector<std::vector<Plausibility>> pl(static_cast<size_t>(seeds), std::vector<Plausibility>(n));
     std::vector<NamedError> err(static_cast<size_t>(seeds) * n);
-    sample_all(sampler, requests, o.batch, "eval standard (effort term " + fixed(w, 2) + ")", [&](size_t k, const SampleResult& r) {
-      const Job& j = jobs[k];
-      emb[static_cast<size_t>(j.seed)][j.clip] = evaluator.embed_motions({&r.features})[0];
-      if (j.seed < seeds) {
-        pl[static_cast<size_t>(j.seed)][j.clip] = measure_plausibility(r.joints, sampler.skeleton());
-        err[static_cast<size_t>(j.seed) * n + j.clip] = named_error(requests[k], r);
-      }
-    });
+    sample_all(sampler, requests, o.batch, "eval standard (effort term " + fixed(w, 2) + ")",
+               [&](size_t k, const SampleResult& r) {
+                 const Job& j = jobs[k];
+                 emb[static_cast<size_t>(j.seed)][j.clip] = evaluator.embed_motions({&r.features})[0];
+                 if (j.seed < seeds) {
+                   pl[static_cast<size_t>(j.seed)][j.clip] = measure_plausibility(r.joints, sampler.skeleton());
+                   err[static_cast<size_t>(j.seed) * n + j.clip] = named_error(requests[k], r);
+                 }
+               });
     QualitySet set;
     set.name = "generated, effort term " + fixed(w, 2);
     set.effort_term = fixed(w, 2);

@@ -11,7 +11,8 @@ namespace effort {
 
 double embedding_distance(const std::vector<float>& a, const std::vector<float>& b) {
   if (a.size() != b.size())
-    throw Error(ErrorCode::kInvalidArgument, "embeddings", "dimensions " + std::to_string(a.size()) + " and " + std::to_string(b.size()));
+    throw Error(ErrorCode::kInvalidArgument, "embeddings",
+                "dimensions " + std::to_string(a.size()) + " and " + std::to_string(b.size()));
   double s = 0;
   for (size_t k = 0; k < a.size(); ++k) s += (static_cast<double>(a[k]) - b[k]) * (static_cast<double>(a[k]) - b[k]);
   return std::sqrt(s);
@@ -40,14 +41,18 @@ std::vector<std::vector<size_t>> distinct_key_batches(const std::vector<std::str
   return full;
 }
 
-std::vector<double> r_precision(const Embeddings& texts, const Embeddings& motions, const std::vector<std::vector<size_t>>& batches, int k) {
+std::vector<double> r_precision(const Embeddings& texts, const Embeddings& motions,
+                                const std::vector<std::vector<size_t>>& batches, int k) {
   if (texts.size() != motions.size())
-    throw Error(ErrorCode::kInvalidArgument, "r-precision", std::to_string(texts.size()) + " texts for " + std::to_string(motions.size()) + " motions");
+    throw Error(ErrorCode::kInvalidArgument, "r-precision",
+                std::to_string(texts.size()) + " texts for " + std::to_string(motions.size()) + " motions");
   std::vector<double> hits(static_cast<size_t>(std::max(k, 0)), 0.0);
   size_t rows = 0;
   for (const auto& batch : batches)
     for (size_t i : batch) {
-      if (i >= texts.size()) throw Error(ErrorCode::kInvalidArgument, "r-precision", "batch row " + std::to_string(i) + " of " + std::to_string(texts.size()));
+      if (i >= texts.size())
+        throw Error(ErrorCode::kInvalidArgument, "r-precision",
+                    "batch row " + std::to_string(i) + " of " + std::to_string(texts.size()));
       const double own = embedding_distance(texts[i], motions[i]);
       int rank = 1;
       for (size_t j : batch)
@@ -89,7 +94,8 @@ double multimodality(const std::vector<Embeddings>& groups, int pairs_per_captio
   if (groups.empty()) return 0;
   double s = 0;
   for (size_t c = 0; c < groups.size(); ++c) {
-    if (groups[c].size() < 2) throw Error(ErrorCode::kInvalidArgument, "multimodality", "a caption needs at least 2 motions");
+    if (groups[c].size() < 2)
+      throw Error(ErrorCode::kInvalidArgument, "multimodality", "a caption needs at least 2 motions");
     s += diversity(groups[c], random_pairs(groups[c].size(), pairs_per_caption, seed * 1000003u + c));
   }
   return s / static_cast<double>(groups.size());

@@ -24,7 +24,8 @@ std::vector<std::vector<size_t>> distinct_key_batches(const std::vector<std::str
 /// R-precision top-1 .. top-`k`: for each row i of each batch, whether motion i is among the
 /// `j` motions of the batch nearest to text i (j = 1 .. k); ties count against it. The share of
 /// rows over all batches, per j.
-std::vector<double> r_precision(const Embeddings& texts, const Embeddings& motions, const std::vector<std::vector<size_t>>& batches, int k = 3);
+std::vector<double> r_precision(const Embeddings& texts, const Embeddings& motions,
+                                const std::vector<std::vector<size_t>>& batches, int k = 3);
 
 /// MM-Dist: the mean distance between each text and its own motion over `rows`.
 double mm_distance(const Embeddings& texts, const Embeddings& motions, const std::vector<size_t>& rows);

@@ -11,12 +11,15 @@
 namespace effort {
 namespace {
 
-const Rgb kColours[] = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44}, {214, 39, 40}, {148, 103, 189}, {140, 86, 75}, {227, 119, 194}, {127, 127, 127}};
+const Rgb kColours[] = {{31, 119, 180},  {255, 127, 14}, {44, 160, 44},   {214, 39, 40},
+                        {148, 103, 189}, {140, 86, 75},  {227, 119, 194}, {127, 127, 127}};
 const Rgb kInk{30, 30, 30}, kGrid{225, 225, 225};
 
 /// Seed means per scale of region g's metric, relative to the mean at the scale nearest 1.
 std::vector<std::pair<double, double>> series(const PromptConsistency& p, size_t g, bool peak) {
-  auto out = seed_means(p.samples, [&](const EvalSample& s) { return peak ? s.effort.regions.at(g).peak : s.effort.regions.at(g).collective; });
+  auto out = seed_means(p.samples, [&](const EvalSample& s) {
+    return peak ? s.effort.regions.at(g).peak : s.effort.regions.at(g).collective;
+  });
   double ref = 0, best = 1e9;
   for (const auto& [x, y] : out)
     if (std::fabs(x - 1) < best) best = std::fabs(x - 1), ref = y;
@@ -71,16 +74,21 @@ void panel(Canvas& c, int x0, int y0, int w, int h, const PromptConsistency& p, 
   for (size_t g = 0; g < lines.size(); ++g) {
     const Rgb col = kColours[g % 8];
     for (size_t k = 0; k + 1 < lines[g].size(); ++k)
-      c.line(px(lines[g][k].first), py(lines[g][k].second), px(lines[g][k + 1].first), py(lines[g][k + 1].second), col, 2);
-    for (const auto& [x, y] : lines[g]) c.fill(static_cast<int>(px(x)) - 2, static_cast<int>(py(y)) - 2, static_cast<int>(px(x)) + 3, static_cast<int>(py(y)) + 3, col);
+      c.line(px(lines[g][k].first), py(lines[g][k].second), px(lines[g][k + 1].first), py(lines[g][k + 1].second), col,
+             2);
+    for (const auto& [x, y] : lines[g])
+      c.fill(static_cast<int>(px(x)) - 2, static_cast<int>(py(y)) - 2, static_cast<int>(px(x)) + 3,
+             static_cast<int>(py(y)) + 3, col);
   }
 }
 
 std::string slug(const std::string& s) {
   std::string out;
   for (char ch : s) {
-    if (std::isalnum(static_cast<unsigned char>(ch))) out += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-    else if (!out.empty() && out.back() != '-') out += '-';
+    if (std::isalnum(static_cast<unsigned char>(ch)))
+      out += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    else if (!out.empty() && out.back() != '-')
+      out += '-';
   }
   while (!out.empty() && out.back() == '-') out.pop_back();
   return out.substr(0, 60);

@@ -17,7 +17,8 @@ MultiHeadAttentionImpl::MultiHeadAttentionImpl(int64_t dim, int64_t heads, int64
   wo_ = register_module("wo", torch::nn::Linear(dim, dim));
 }
 
-torch::Tensor MultiHeadAttentionImpl::forward(const torch::Tensor& q_in, const torch::Tensor& kv, const torch::Tensor& key_pad) {
+torch::Tensor MultiHeadAttentionImpl::forward(const torch::Tensor& q_in, const torch::Tensor& kv,
+                                              const torch::Tensor& key_pad) {
   const int64_t n = q_in.size(0), lq = q_in.size(1), lk = kv.size(1), dh = dim_ / heads_;
   // The 1/sqrt(dh) of the scores is folded into the query projection (D x D values instead of
   // every score), and the projections that read the same input run as one matmul over the

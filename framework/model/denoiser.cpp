@@ -19,8 +19,8 @@ Schema denoiser_schema() {
       .integer("latent_groups", 7, 1, 64, "set from the VAE; leave as is");
   Field block{"block", FieldType::kList, "sub-layers of every block, in order (denoiser plugins)"};
   block.element = FieldType::kString;
-  block.default_value = YAML::Node(std::vector<std::string>{"temporal_attention", "skeletal_attention", "metric_attention",
-                                                            "text_cross_attention", "feed_forward"});
+  block.default_value = YAML::Node(std::vector<std::string>{
+      "temporal_attention", "skeletal_attention", "metric_attention", "text_cross_attention", "feed_forward"});
   block.min_items = 1;
   s.add(block);
   return s;
@@ -52,7 +52,8 @@ torch::Tensor FilmImpl::forward(const torch::Tensor& h, const torch::Tensor& tim
   return h * (1 + scale) + shift;
 }
 
-DenoiserBlockImpl::DenoiserBlockImpl(const Config& config, int64_t dim, double dropout, bool skip_input) : dropout_(dropout) {
+DenoiserBlockImpl::DenoiserBlockImpl(const Config& config, int64_t dim, double dropout, bool skip_input)
+    : dropout_(dropout) {
   auto names = config.at("denoiser.block").as<std::vector<std::string>>();
   auto& reg = Registry<SubLayer>::instance();
   ConfigNode node(config, "denoiser");
@@ -63,7 +64,8 @@ DenoiserBlockImpl::DenoiserBlockImpl(const Config& config, int64_t dim, double d
     std::string id = std::to_string(i) + "_" + names[i];
     names_.push_back(names[i]);
     subs_.push_back(register_module(id, sub));
-    norms_.push_back(register_module("ln" + std::to_string(i), torch::nn::LayerNorm(torch::nn::LayerNormOptions({dim}))));
+    norms_.push_back(
+        register_module("ln" + std::to_string(i), torch::nn::LayerNorm(torch::nn::LayerNormOptions({dim}))));
     films_.push_back(register_module("film" + std::to_string(i), Film(dim)));
   }
   if (skip_input) skip_proj_ = register_module("skip", torch::nn::Linear(2 * dim, dim));
@@ -99,19 +101,25 @@ DenoiserImpl::DenoiserImpl(const Config& config) {
   groups_ = n.get_int("latent_groups");
   const int64_t layers = n.get_int("layers");
   const double dropout = n.get_double("dropout");
-  in_ = register_module("input", torch::nn::Sequential(torch::nn::Linear(channels_, dim_), torch::nn::ReLU(), torch::nn::Linear(dim_, dim_)));
-  time_mlp_ = register_module("time", torch::nn::Sequential(torch::nn::Linear(dim_, dim_), torch::nn::SiLU(), torch::nn::Linear(dim_, dim_)));
+  in_ = register_module("input", torch::nn::Sequential(torch::nn::Linear(channels_, dim_), torch::nn::ReLU(),
+                                                       torch::nn::Linear(dim_, dim_)));
+  time_mlp_ = register_module(
+      "time", torch::nn::Sequential(torch::nn::Linear(dim_, dim_), torch::nn::SiLU(), torch::nn::Linear(dim_, dim_)));
   group_embedding_ = register_parameter("group_embedding", torch::randn({groups_, dim_}) * 0.02);
-  for (int64_t i = 0; i < layers / 2; ++i) in_blocks_.push_back(register_module("in" + std::to_string(i), DenoiserBlock(config, dim_, dropout, false)));
+  for (int64_t i = 0; i < layers / 2; ++i)
+    in_blocks_.push_back(register_module("in" + std::to_string(i), DenoiserBlock(config, dim_, dropout, false)));
   if (layers % 2) middle_ = register_module("middle", DenoiserBlock(config, dim_, dropout, false));
-  for (int64_t i = 0; i < layers / 2; ++i) out_blocks_.push_back(register_module("out" + std::to_string(i), DenoiserBlock(config, dim_, dropout, true)));
+  for (int64_t i = 0; i < layers / 2; ++i)
+    out_blocks_.push_back(register_module("out" + std::to_string(i), DenoiserBlock(config, dim_, dropout, true)));
   out_norm_ = register_module("out_norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({dim_})));
-  out_ = register_module("out", torch::nn::Sequential(torch::nn::Linear(dim_, dim_), torch::nn::SiLU(), torch::nn::Linear(dim_, channels_)));
+  out_ = register_module("out", torch::nn::Sequential(torch::nn::Linear(dim_, dim_), torch::nn::SiLU(),
+                                                      torch::nn::Linear(dim_, channels_)));
 }
 
 torch::Tensor DenoiserImpl::forward(const torch::Tensor& z, const torch::Tensor& t, Conditions c) {
   if (z.dim() != 4 || z.size(2) != groups_ || z.size(3) != channels_)
-    throw Error("denoiser: expected latents [B, T', " + std::to_string(groups_) + ", " + std::to_string(channels_) + "]");
+    throw Error("denoiser: expected latents [B, T', " + std::to_string(groups_) + ", " + std::to_string(channels_) +
+                "]");
   const int64_t tp = z.size(1);
   c.time = time_mlp_->forward(sinusoidal_embedding(t, dim_));
   auto pos = sinusoidal_embedding(torch::arange(tp), dim_).view({1, tp, 1, dim_});

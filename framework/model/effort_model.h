@@ -26,8 +26,8 @@ class EffortModelImpl : public torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& z, const torch::Tensor& t, const std::vector<std::string>& captions,
                         const torch::Tensor& effort, const torch::Tensor& frame_pad);
   /// The same with the captions already encoded (a sampler encodes them once for all its steps).
-  torch::Tensor forward_encoded(const torch::Tensor& z, const torch::Tensor& t, const TextStates& text, const torch::Tensor& effort,
-                        const torch::Tensor& frame_pad);
+  torch::Tensor forward_encoded(const torch::Tensor& z, const torch::Tensor& t, const TextStates& text,
+                                const torch::Tensor& effort, const torch::Tensor& frame_pad);
   TextEncoder& text() { return *text_; }
   const Conditioning& conditioning() const { return *conditioning_; }
 

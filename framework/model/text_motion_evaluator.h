@@ -22,7 +22,8 @@ class TextMotionEvaluator : public torch::nn::Module {
   /// The training loss of paired embeddings (row i of each describes the same motion);
   /// `not_negative` [B, B] bool is true where text i also describes motion j (a shared caption),
   /// so that pair is neither a positive nor a negative.
-  virtual torch::Tensor loss(const torch::Tensor& motions, const torch::Tensor& texts, const torch::Tensor& not_negative) = 0;
+  virtual torch::Tensor loss(const torch::Tensor& motions, const torch::Tensor& texts,
+                             const torch::Tensor& not_negative) = 0;
   /// Motion lengths must be multiples of this.
   virtual int frame_multiple() const = 0;
   /// Builds what the text encoder learns from the training captions (a vocabulary), once.

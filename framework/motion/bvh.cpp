@@ -158,11 +158,13 @@ Bvh parse_bvh(const std::string& text, const std::string& name) {
   if (t != "MOTION") tk.fail("expected MOTION, got '" + t + "'");
   tk.expect("Frames:");
   double frames = tk.number("frame count");
-  if (frames < 1 || frames != std::floor(frames) || frames > 1e7) tk.fail("frame count must be a positive integer, got " + std::to_string(frames));
+  if (frames < 1 || frames != std::floor(frames) || frames > 1e7)
+    tk.fail("frame count must be a positive integer, got " + std::to_string(frames));
   tk.expect("Frame");
   tk.expect("Time:");
   bvh.frame_time = tk.number("frame time");
-  if (!(bvh.frame_time > 0) || bvh.frame_time > 10) tk.fail("frame time must be in (0, 10] seconds, got " + std::to_string(bvh.frame_time));
+  if (!(bvh.frame_time > 0) || bvh.frame_time > 10)
+    tk.fail("frame time must be in (0, 10] seconds, got " + std::to_string(bvh.frame_time));
   bvh.frames = static_cast<int>(frames);
   bvh.channels_per_frame = channels;
   long total = static_cast<long>(bvh.frames) * channels;
@@ -171,12 +173,13 @@ Bvh parse_bvh(const std::string& text, const std::string& name) {
   for (int f = 0; f < bvh.frames; ++f) {
     for (int c = 0; c < channels; ++c) {
       if (tk.done())
-        tk.fail("truncated motion data: frame " + std::to_string(f + 1) + " of " + std::to_string(bvh.frames) + " has " +
-                std::to_string(c) + " of " + std::to_string(channels) + " values");
+        tk.fail("truncated motion data: frame " + std::to_string(f + 1) + " of " + std::to_string(bvh.frames) +
+                " has " + std::to_string(c) + " of " + std::to_string(channels) + " values");
       bvh.values[static_cast<size_t>(f) * channels + c] = tk.fast_number("a channel value");
     }
   }
-  if (!tk.done()) tk.fail("unexpected data after the last frame (the Frames: count says " + std::to_string(bvh.frames) + ")");
+  if (!tk.done())
+    tk.fail("unexpected data after the last frame (the Frames: count says " + std::to_string(bvh.frames) + ")");
   return bvh;
 }
 
@@ -196,12 +199,24 @@ Joints Bvh::forward_kinematics() const {
       for (size_t c = 0; c < bj.channels.size(); ++c) {
         double x = v[bj.first_channel + c];
         switch (bj.channels[c]) {
-          case BvhChannel::kXpos: trans.x = x; break;
-          case BvhChannel::kYpos: trans.y = x; break;
-          case BvhChannel::kZpos: trans.z = x; break;
-          case BvhChannel::kXrot: local = local * axis_angle({1, 0, 0}, x * deg); break;
-          case BvhChannel::kYrot: local = local * axis_angle({0, 1, 0}, x * deg); break;
-          case BvhChannel::kZrot: local = local * axis_angle({0, 0, 1}, x * deg); break;
+          case BvhChannel::kXpos:
+            trans.x = x;
+            break;
+          case BvhChannel::kYpos:
+            trans.y = x;
+            break;
+          case BvhChannel::kZpos:
+            trans.z = x;
+            break;
+          case BvhChannel::kXrot:
+            local = local * axis_angle({1, 0, 0}, x * deg);
+            break;
+          case BvhChannel::kYrot:
+            local = local * axis_angle({0, 1, 0}, x * deg);
+            break;
+          case BvhChannel::kZrot:
+            local = local * axis_angle({0, 0, 1}, x * deg);
+            break;
         }
       }
       if (bj.parent < 0) {

@@ -61,10 +61,12 @@ std::vector<Quat> world_rotations(const Joints& j, const SkeletonDef& sk) {
 
 std::string bvh_from_joints(const Joints& jt, const SkeletonDef& sk, double fps) {
   const int J = sk.num_joints();
-  if (jt.joints != J) throw Error("BVH export: expected " + std::to_string(J) + " joints, got " + std::to_string(jt.joints));
+  if (jt.joints != J)
+    throw Error("BVH export: expected " + std::to_string(J) + " joints, got " + std::to_string(jt.joints));
   if (jt.frames < 1) throw Error("BVH export: no frames");
   for (const auto& p : jt.p)
-    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) throw Error("BVH export: positions must be finite");
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      throw Error("BVH export: positions must be finite");
   std::vector<Vec3> rest = sk.reference_offsets();
   std::vector<std::vector<int>> children(J);
   for (int k = 1; k < J; ++k) children[sk.parents[k]].push_back(k);
@@ -81,7 +83,10 @@ std::string bvh_from_joints(const Joints& jt, const SkeletonDef& sk, double fps)
     for (int c : children[k]) emit(c, depth + 1);
     if (children[k].empty()) {
       Vec3 e = normalized(sk.raw_offsets[k]) * 5.0;
-      os << pad << "  End Site\n" << pad << "  {\n" << pad << "    OFFSET " << e.x << " " << e.y << " " << e.z << "\n" << pad << "  }\n";
+      os << pad << "  End Site\n"
+         << pad << "  {\n"
+         << pad << "    OFFSET " << e.x << " " << e.y << " " << e.z << "\n"
+         << pad << "  }\n";
     }
     os << pad << "}\n";
   };

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "framework/core/error.h"
+#include "framework/core/json.h"
 #include "framework/core/strings.h"
 
 namespace effort {
@@ -16,14 +17,11 @@ const RegionEffort& EffortTable::region(const std::string& name) const {
   throw Error("no region '" + name + "' in effort table" + did_you_mean(name, names));
 }
 
-std::string EffortTable::to_json() const {
-  std::string s = "{\"fps\":" + std::to_string(fps) + ",\"frames\":" + std::to_string(frames) + ",\"groups\":{";
-  char buf[128];
-  for (size_t i = 0; i < regions.size(); ++i) {
-    std::snprintf(buf, sizeof buf, "\"peak\":%.9g,\"collective\":%.9g", regions[i].peak, regions[i].collective);
-    s += (i ? ",\"" : "\"") + regions[i].name + "\":{" + buf + "}";
-  }
-  return s + "}}";
+Json EffortTable::to_json() const {
+  Json groups = Json::object();
+  for (const auto& r : regions)
+    groups[r.name] = {{"peak", json_number(r.peak)}, {"collective", json_number(r.collective)}};
+  return {{"fps", fps}, {"frames", frames}, {"groups", groups}};
 }
 
 std::string EffortTable::to_text() const {

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "framework/core/json_fwd.h"
 #include "framework/motion/joints.h"
 #include "framework/motion/skeleton.h"
 
@@ -24,7 +25,7 @@ struct EffortTable {
 
   const RegionEffort& region(const std::string& name) const;
   /// {"fps":20,"frames":T,"groups":{"root":{"peak":..,"collective":..},...}}
-  std::string to_json() const;
+  Json to_json() const;
   /// An aligned text table.
   std::string to_text() const;
 };

@@ -23,7 +23,8 @@ EffortTable EffortNormaliser::absolute(const std::vector<float>& rel, int frames
   EffortTable t;
   t.frames = frames;
   for (size_t g = 0; g < regions.size(); ++g)
-    t.regions.push_back({regions[g], rel[2 * g] * peak[g], rel[2 * g + 1] * collective_per_frame[g] * std::max(1, frames - 1)});
+    t.regions.push_back(
+        {regions[g], rel[2 * g] * peak[g], rel[2 * g + 1] * collective_per_frame[g] * std::max(1, frames - 1)});
   return t;
 }
 
@@ -50,7 +51,8 @@ EffortNormaliser EffortNormaliser::from_yaml(const std::string& text, const std:
   }
   if (n.regions.empty()) throw Error(ErrorCode::kInvalidArgument, source, "effort normalisation lists no regions");
   for (size_t g = 0; g < n.regions.size(); ++g)
-    if (!(n.peak[g] > 0) || !(n.collective_per_frame[g] > 0)) throw Error(ErrorCode::kInvalidArgument, source, "typical effort must be positive");
+    if (!(n.peak[g] > 0) || !(n.collective_per_frame[g] > 0))
+      throw Error(ErrorCode::kInvalidArgument, source, "typical effort must be positive");
   return n;
 }
 
@@ -87,7 +89,8 @@ EffortNormaliser EffortNormaliser::measure_max(const std::vector<EffortTable>& t
   for (const EffortTable& t : tables)
     for (size_t k = 0; k < g.groups.size() && k < t.regions.size(); ++k) {
       n.peak[k] = std::max(n.peak[k], t.regions[k].peak);
-      n.collective_per_frame[k] = std::max(n.collective_per_frame[k], t.regions[k].collective / std::max(1, t.frames - 1));
+      n.collective_per_frame[k] =
+          std::max(n.collective_per_frame[k], t.regions[k].collective / std::max(1, t.frames - 1));
     }
   return n;
 }

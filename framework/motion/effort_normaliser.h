@@ -19,7 +19,8 @@ struct EffortNormaliser {
   std::vector<float> relative(const EffortTable& t) const;
   /// The absolute table a relative request means for a motion of `frames` frames.
   EffortTable absolute(const std::vector<float>& rel, int frames) const;
-  std::string to_yaml(const std::string& comment = "Typical effort of the training motions, used to normalise the model's effort input.") const;
+  std::string to_yaml(const std::string& comment =
+                          "Typical effort of the training motions, used to normalise the model's effort input.") const;
   static EffortNormaliser from_yaml(const std::string& text, const std::string& source);
   /// Mean over regions of peak / typical peak: the one number the adverb baseline phrases.
   double mean_relative_peak(const EffortTable& t) const;

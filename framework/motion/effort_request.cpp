@@ -18,7 +18,8 @@ std::string num(double v) {
 double bounded(std::optional<double> v, double fallback, double lo, double hi, const std::string& field) {
   double x = v ? *v : fallback;
   if (!(x >= lo && x <= hi))
-    throw Error(ErrorCode::kInvalidArgument, field, num(x) + " is outside the allowed range [" + num(lo) + ", " + num(hi) + "]");
+    throw Error(ErrorCode::kInvalidArgument, field,
+                num(x) + " is outside the allowed range [" + num(lo) + ", " + num(hi) + "]");
   return x;
 }
 
@@ -35,10 +36,14 @@ bool valid_utf8(const std::string& s) {
       ++i;
       continue;
     }
-    if ((c & 0xE0) == 0xC0) len = 2, cp = c & 0x1F;
-    else if ((c & 0xF0) == 0xE0) len = 3, cp = c & 0x0F;
-    else if ((c & 0xF8) == 0xF0) len = 4, cp = c & 0x07;
-    else return false;
+    if ((c & 0xE0) == 0xC0)
+      len = 2, cp = c & 0x1F;
+    else if ((c & 0xF0) == 0xE0)
+      len = 3, cp = c & 0x0F;
+    else if ((c & 0xF8) == 0xF0)
+      len = 4, cp = c & 0x07;
+    else
+      return false;
     if (i + len > s.size()) return false;
     for (size_t k = 1; k < len; ++k) {
       const unsigned char cc = static_cast<unsigned char>(s[i + k]);
@@ -54,11 +59,16 @@ bool valid_utf8(const std::string& s) {
 
 const char* asked_name(Asked a) {
   switch (a) {
-    case Asked::kOverall: return "overall";
-    case Asked::kScale: return "scale";
-    case Asked::kAbsolute: return "absolute";
-    case Asked::kStill: return "still";
-    case Asked::kHeld: return "held";
+    case Asked::kOverall:
+      return "overall";
+    case Asked::kScale:
+      return "scale";
+    case Asked::kAbsolute:
+      return "absolute";
+    case Asked::kStill:
+      return "still";
+    case Asked::kHeld:
+      return "held";
   }
   return "overall";
 }
@@ -66,22 +76,27 @@ const char* asked_name(Asked a) {
 SampleRequest resolve_request(const EffortRequest& q, const RequestLimits& lim, const EffortNormaliser& norm) {
   SampleRequest r;
   if (q.prompt.size() > lim.max_prompt_bytes)
-    throw Error(ErrorCode::kInvalidArgument, "prompt", std::to_string(q.prompt.size()) + " bytes is over the limit of " + std::to_string(lim.max_prompt_bytes));
+    throw Error(
+        ErrorCode::kInvalidArgument, "prompt",
+        std::to_string(q.prompt.size()) + " bytes is over the limit of " + std::to_string(lim.max_prompt_bytes));
   if (!valid_utf8(q.prompt)) throw Error(ErrorCode::kInvalidArgument, "prompt", "is not valid UTF-8");
   r.prompt = q.prompt;
   const int frames = q.frames == 0 ? lim.default_frames : q.frames;
   if (frames < lim.min_frames || frames > lim.max_frames)
     throw Error(ErrorCode::kInvalidArgument, "frames",
-                std::to_string(frames) + " is outside the allowed range [" + std::to_string(lim.min_frames) + ", " + std::to_string(lim.max_frames) +
-                    "] (0 = " + std::to_string(lim.default_frames) + "; rounded up to a multiple of " + std::to_string(lim.frame_multiple) + ")");
+                std::to_string(frames) + " is outside the allowed range [" + std::to_string(lim.min_frames) + ", " +
+                    std::to_string(lim.max_frames) + "] (0 = " + std::to_string(lim.default_frames) +
+                    "; rounded up to a multiple of " + std::to_string(lim.frame_multiple) + ")");
   r.frames = (frames + lim.frame_multiple - 1) / lim.frame_multiple * lim.frame_multiple;
   r.seed = q.seed;
   r.steps = q.steps == 0 ? lim.default_steps : q.steps;
   if (r.steps < 1 || r.steps > lim.max_steps)
     throw Error(ErrorCode::kInvalidArgument, "steps",
-                std::to_string(r.steps) + " is outside the allowed range [1, " + std::to_string(lim.max_steps) + "] (0 = " + std::to_string(lim.default_steps) + ")");
+                std::to_string(r.steps) + " is outside the allowed range [1, " + std::to_string(lim.max_steps) +
+                    "] (0 = " + std::to_string(lim.default_steps) + ")");
   r.guidance = bounded(q.guidance, lim.default_guidance, 0, lim.max_guidance, "guidance");
-  r.effort_guidance = bounded(q.effort_guidance, lim.default_effort_guidance, 0, lim.max_effort_guidance, "effort_guidance");
+  r.effort_guidance =
+      bounded(q.effort_guidance, lim.default_effort_guidance, 0, lim.max_effort_guidance, "effort_guidance");
   r.effort_term = bounded(q.effort_term, lim.default_effort_term, 0, lim.max_effort_term, "effort_term");
   const double scale = bounded(q.scale, 1, 0, lim.max_scale, "scale");
   r.effort.assign(2 * norm.regions.size(), static_cast<float>(scale));
@@ -93,7 +108,8 @@ SampleRequest resolve_request(const EffortRequest& q, const RequestLimits& lim, 
       if (norm.regions[k] == name) g = k;
     if (g == norm.regions.size())
       throw Error(ErrorCode::kInvalidArgument, "regions",
-                  "unknown region '" + name + "'" + did_you_mean(name, norm.regions) + " (regions: " + join(norm.regions, ", ") + ")");
+                  "unknown region '" + name + "'" + did_you_mean(name, norm.regions) +
+                      " (regions: " + join(norm.regions, ", ") + ")");
     const std::string field = "regions[" + name + "]";
     if (target.scale && (target.peak || target.collective))
       throw Error(ErrorCode::kInvalidArgument, field, "give a scale or absolute values, not both");
@@ -116,7 +132,8 @@ SampleRequest resolve_request(const EffortRequest& q, const RequestLimits& lim, 
     }
     if (target.collective) {
       const double hi = lim.max_scale * norm.collective_per_frame[g] * steps;
-      r.effort[2 * g + 1] = static_cast<float>(bounded(target.collective, 0, 0, hi, field + ".collective") / (norm.collective_per_frame[g] * steps));
+      r.effort[2 * g + 1] = static_cast<float>(bounded(target.collective, 0, 0, hi, field + ".collective") /
+                                               (norm.collective_per_frame[g] * steps));
       r.steered[2 * g + 1] = r.effort[2 * g + 1] > 0;
       r.asked[2 * g + 1] = r.steered[2 * g + 1] ? Asked::kAbsolute : Asked::kStill;
     }
@@ -129,11 +146,14 @@ SampleRequest resolve_request(const EffortRequest& q, const RequestLimits& lim, 
         const double most = k == 0 ? lim.max_effort.peak[g] : lim.max_effort.collective_per_frame[g] * steps;
         if (asked <= m * most) continue;
         const bool named = r.asked[2 * g + k] != Asked::kOverall;
-        const std::string metric = k == 0 ? "peak" : "collective", unit = k == 0 ? " m/frame" : " m over " + std::to_string(r.frames) + " frames";
-        throw Error(ErrorCode::kInvalidArgument, named ? "regions[" + norm.regions[g] + "]." + metric : "scale",
-                    num(asked) + unit + " for " + norm.regions[g] + "'s " + metric + " is beyond the run's training data (at most " + num(most) +
-                        " there; allowed up to " + num(m) + "x that, " + num(m * most) +
-                        "): no motion it learned from moved so; set allow_extrapolation (--allow-extrapolation) to ask anyway");
+        const std::string metric = k == 0 ? "peak" : "collective",
+                          unit = k == 0 ? " m/frame" : " m over " + std::to_string(r.frames) + " frames";
+        throw Error(
+            ErrorCode::kInvalidArgument, named ? "regions[" + norm.regions[g] + "]." + metric : "scale",
+            num(asked) + unit + " for " + norm.regions[g] + "'s " + metric +
+                " is beyond the run's training data (at most " + num(most) + " there; allowed up to " + num(m) +
+                "x that, " + num(m * most) +
+                "): no motion it learned from moved so; set allow_extrapolation (--allow-extrapolation) to ask anyway");
       }
   }
   return r;

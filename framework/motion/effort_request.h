@@ -27,10 +27,10 @@ struct EffortRequest {
   std::string prompt;
   int frames = 0;  // 0: the default length
   uint64_t seed = 0;
-  int steps = 0;   // 0: the run's sampling.steps
+  int steps = 0;  // 0: the run's sampling.steps
   std::optional<double> guidance, effort_guidance, effort_term, scale;
   std::vector<std::pair<std::string, RegionTarget>> regions;  // a later entry for a region wins
-  bool allow_extrapolation = false;  // ask beyond the range the run's training data holds
+  bool allow_extrapolation = false;                           // ask beyond the range the run's training data holds
 };
 
 /// The bounds a request is checked against and the defaults it falls back on.
@@ -73,8 +73,8 @@ struct SampleRequest {
   /// [G * 2] the metrics the request names (a region's scale sets both, an absolute value its
   /// own): the effort term steers only these. This is the one steering rule: every front end
   /// (CLI flags, gRPC, HTTP, the studio's moved sliders) and every protocol states what it asks as
-  /// an EffortRequest and lets resolve_request set this; nothing overwrites it afterwards. The global scale names none, because "typical" is
-  /// the training data's typical, which a caption's own motion need not be (a wave's legs). A
+  /// an EffortRequest and lets resolve_request set this; nothing overwrites it afterwards. The global scale names none,
+  /// because "typical" is the training data's typical, which a caption's own motion need not be (a wave's legs). A
   /// target of 0 is left to the model too: steering a metric toward 0 only adds jitter (the
   /// modulation protocol's S1: a stilled arm's peak x3.6 with it).
   std::vector<bool> steered;

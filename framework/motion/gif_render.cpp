@@ -1,8 +1,9 @@
 #include "framework/motion/gif_render.h"
 
+#include <gif_lib.h>
+
 #include <algorithm>
 #include <cmath>
-#include <map>
 
 #include "framework/core/error.h"
 #include "framework/motion/npy.h"
@@ -12,28 +13,6 @@ namespace effort {
 namespace {
 
 enum Colour : uint8_t { kWhite = 0, kBlack = 1, kRed = 2, kBlue = 3, kGrey = 4 };
-
-class BitWriter {
- public:
-  void put(uint32_t code, int bits) {
-    acc_ |= code << nbits_;
-    nbits_ += bits;
-    while (nbits_ >= 8) {
-      out_ += static_cast<char>(acc_ & 0xff);
-      acc_ >>= 8;
-      nbits_ -= 8;
-    }
-  }
-  std::string finish() {
-    if (nbits_ > 0) out_ += static_cast<char>(acc_ & 0xff);
-    return out_;
-  }
-
- private:
-  std::string out_;
-  uint32_t acc_ = 0;
-  int nbits_ = 0;
-};
 
 void draw_line(std::vector<uint8_t>& img, int size, double x0, double y0, double x1, double y1, uint8_t c, int thick) {
   int steps = static_cast<int>(std::max(std::fabs(x1 - x0), std::fabs(y1 - y0))) + 1;
@@ -48,43 +27,79 @@ void draw_line(std::vector<uint8_t>& img, int size, double x0, double y0, double
   }
 }
 
-}  // namespace
+/// giflib's encoder writing into memory: a GIF89a of n x n frames over the palette above, looping
+/// forever (the NETSCAPE2.0 extension), each frame a full image with its delay.
+class GifWriter {
+ public:
+  explicit GifWriter(int n) : n_(n) {
+    int err = 0;
+    gif_ = EGifOpen(&out_, &GifWriter::append, &err);
+    if (!gif_) fail("cannot start the encoder", err);
+    try {
+      header(n);
+    } catch (...) {
+      EGifCloseFile(gif_, nullptr);  // the destructor of a half-built object does not run
+      throw;
+    }
+  }
+  GifWriter(const GifWriter&) = delete;
+  GifWriter& operator=(const GifWriter&) = delete;
+  ~GifWriter() {
+    if (gif_) EGifCloseFile(gif_, nullptr);
+  }
 
-std::string gif_lzw(const std::vector<uint8_t>& pixels, int min_code_size) {
-  const uint32_t clear = 1u << min_code_size, end = clear + 1;
-  BitWriter bw;
-  std::map<std::pair<uint32_t, uint8_t>, uint32_t> dict;
-  uint32_t next = end + 1;
-  int width = min_code_size + 1;
-  bw.put(clear, width);
-  if (pixels.empty()) {
-    bw.put(end, width);
-    return bw.finish();
+  void frame(std::vector<uint8_t>& pixels, int delay_centiseconds) {
+    GraphicsControlBlock gcb{};
+    gcb.DisposalMode = DISPOSE_DO_NOT;
+    gcb.DelayTime = delay_centiseconds;
+    gcb.TransparentColor = NO_TRANSPARENT_COLOR;
+    GifByteType ext[4];
+    const size_t len = EGifGCBToExtension(&gcb, ext);
+    check(EGifPutExtension(gif_, GRAPHICS_EXT_FUNC_CODE, static_cast<int>(len), ext), "frame delay");
+    check(EGifPutImageDesc(gif_, 0, 0, n_, n_, false, nullptr), "image descriptor");
+    for (int y = 0; y < n_; ++y) check(EGifPutLine(gif_, pixels.data() + static_cast<size_t>(y) * n_, n_), "image row");
   }
-  uint32_t prefix = pixels[0];
-  for (size_t i = 1; i < pixels.size(); ++i) {
-    uint8_t k = pixels[i];
-    auto it = dict.find({prefix, k});
-    if (it != dict.end()) {
-      prefix = it->second;
-      continue;
-    }
-    bw.put(prefix, width);
-    if (next < 4096) {
-      dict[{prefix, k}] = next++;
-      if (next > (1u << width) && width < 12) ++width;
-    } else {
-      bw.put(clear, width);
-      dict.clear();
-      next = end + 1;
-      width = min_code_size + 1;
-    }
-    prefix = k;
+  std::string finish() {
+    int err = 0;
+    const int ok = EGifCloseFile(gif_, &err);
+    gif_ = nullptr;
+    if (ok != GIF_OK) fail("cannot finish the file", err);
+    return std::move(out_);
   }
-  bw.put(prefix, width);
-  bw.put(end, width);
-  return bw.finish();
-}
+
+ private:
+  void header(int n) {
+    EGifSetGifVersion(gif_, true);
+    const GifColorType palette[8] = {{255, 255, 255}, {30, 30, 30}, {210, 40, 40}, {40, 80, 210},
+                                     {170, 170, 170}, {0, 0, 0},    {0, 0, 0},     {0, 0, 0}};
+    ColorMapObject* map = GifMakeMapObject(8, palette);
+    const int ok = map ? EGifPutScreenDesc(gif_, n, n, 8, kWhite, map) : GIF_ERROR;
+    GifFreeMapObject(map);
+    check(ok, "screen descriptor");
+    static const GifByteType kNetscape[] = {'N', 'E', 'T', 'S', 'C', 'A', 'P', 'E', '2', '.', '0'};
+    static const GifByteType kLoopForever[] = {1, 0, 0};
+    check(EGifPutExtensionLeader(gif_, APPLICATION_EXT_FUNC_CODE), "loop extension");
+    check(EGifPutExtensionBlock(gif_, sizeof kNetscape, kNetscape), "loop extension");
+    check(EGifPutExtensionBlock(gif_, sizeof kLoopForever, kLoopForever), "loop extension");
+    check(EGifPutExtensionTrailer(gif_), "loop extension");
+  }
+  static int append(GifFileType* gif, const GifByteType* bytes, int len) {
+    static_cast<std::string*>(gif->UserData)->append(reinterpret_cast<const char*>(bytes), static_cast<size_t>(len));
+    return len;
+  }
+  void check(int ok, const char* what) {
+    if (ok != GIF_OK) fail(std::string("cannot write the ") + what, gif_->Error);
+  }
+  [[noreturn]] static void fail(const std::string& what, int err) {
+    const char* why = GifErrorString(err);
+    throw Error(ErrorCode::kInternal, "GIF", what + " (giflib: " + (why ? why : "unknown error") + ")");
+  }
+  int n_;
+  std::string out_;
+  GifFileType* gif_ = nullptr;
+};
+
+}  // namespace
 
 std::string render_gif(const Joints& jt, const SkeletonDef& sk, const GifOptions& o) {
   if (jt.joints != sk.num_joints()) throw Error("GIF: expected " + std::to_string(sk.num_joints()) + " joints");
@@ -106,17 +121,8 @@ std::string render_gif(const Joints& jt, const SkeletonDef& sk, const GifOptions
     Vec3 q = project(p);
     return std::pair<double, double>{(q.x - cx) / span * n + n / 2.0, n / 2.0 - (q.y - cy) / span * n};
   };
-  std::string out = "GIF89a";
-  auto u16 = [&](int v) { out += static_cast<char>(v & 0xff); out += static_cast<char>((v >> 8) & 0xff); };
-  u16(n);
-  u16(n);
-  out += static_cast<char>(0xF2);  // global colour table, 8 entries
-  out += '\0';
-  out += '\0';
-  const uint8_t palette[8][3] = {{255, 255, 255}, {30, 30, 30}, {210, 40, 40}, {40, 80, 210}, {170, 170, 170}, {0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
-  for (const auto& c : palette) out.append(reinterpret_cast<const char*>(c), 3);
-  out += std::string("\x21\xFF\x0BNETSCAPE2.0\x03\x01\x00\x00\x00", 19);  // loop forever
-  int delay = static_cast<int>(std::lround(100.0 / o.fps));
+  GifWriter gif(n);
+  const int delay = static_cast<int>(std::lround(100.0 / o.fps));
   std::vector<uint8_t> img(static_cast<size_t>(n) * n);
   auto side = [&](int j) {
     const std::string& name = sk.joints[j];
@@ -132,28 +138,9 @@ std::string render_gif(const Joints& jt, const SkeletonDef& sk, const GifOptions
       auto a = px(jt.at(t, sk.parents[j])), b = px(jt.at(t, j));
       draw_line(img, n, a.first, a.second, b.first, b.second, side(j), std::max(2, n / 96));
     }
-    out += std::string("\x21\xF9\x04\x04", 4);
-    u16(delay);
-    out += '\0';
-    out += '\0';
-    out += ',';
-    u16(0);
-    u16(0);
-    u16(n);
-    u16(n);
-    out += '\0';
-    const int min_code = 3;
-    out += static_cast<char>(min_code);
-    std::string data = gif_lzw(img, min_code);
-    for (size_t i = 0; i < data.size(); i += 255) {
-      size_t len = std::min<size_t>(255, data.size() - i);
-      out += static_cast<char>(len);
-      out.append(data, i, len);
-    }
-    out += '\0';
+    gif.frame(img, delay);
   }
-  out += ';';
-  return out;
+  return gif.finish();
 }
 
 void write_gif(const std::string& path, const Joints& joints, const SkeletonDef& skeleton, const GifOptions& options) {

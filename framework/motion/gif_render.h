@@ -1,6 +1,6 @@
 #pragma once
-// Renders joint positions as an animated stick-figure GIF (GIF89a, LZW, looping), written by the
-// project itself: a 3/4 view, left limbs red, right limbs blue, the floor grey.
+// Renders joint positions as an animated stick-figure GIF (GIF89a, looping, encoded by giflib): a
+// 3/4 view, left limbs red, right limbs blue, the floor grey.
 #include <string>
 
 #include "framework/motion/joints.h"
@@ -9,14 +9,13 @@
 namespace effort {
 
 struct GifOptions {
-  int size = 256;     // pixels, square
+  int size = 256;  // pixels, square
   double fps = 20;
   double yaw_degrees = 35;  // view rotation about the vertical axis
 };
 
 std::string render_gif(const Joints& joints, const SkeletonDef& skeleton, const GifOptions& options = {});
-void write_gif(const std::string& path, const Joints& joints, const SkeletonDef& skeleton, const GifOptions& options = {});
-/// LZW-compresses palette indices for a GIF image block (exposed for tests).
-std::string gif_lzw(const std::vector<uint8_t>& pixels, int min_code_size);
+void write_gif(const std::string& path, const Joints& joints, const SkeletonDef& skeleton,
+               const GifOptions& options = {});
 
 }  // namespace effort

@@ -126,7 +126,8 @@ Joints uniform_skeleton(const Joints& pos, const SkeletonDef& sk, const std::vec
 void check_features(const NdArray& a, const std::string& what, int joints) {
   Layout L{joints};
   if (a.shape.size() != 2 || a.shape[1] != static_cast<size_t>(L.dim()))
-    throw Error(what + ": expected HumanML3D features of shape (frames, " + std::to_string(L.dim()) + "), got " + a.shape_str());
+    throw Error(what + ": expected HumanML3D features of shape (frames, " + std::to_string(L.dim()) + "), got " +
+                a.shape_str());
   if (a.shape[0] < 1) throw Error(what + ": no frames");
   a.require_finite(what);
 }
@@ -145,7 +146,10 @@ Features extract_features(const Joints& input, const SkeletonDef& sk, const Feat
   double floor = pos.p[0].y;
   for (const auto& v : pos.p) floor = std::min(floor, v.y);
   Vec3 origin{pos.at(0, 0).x, 0, pos.at(0, 0).z};
-  for (auto& v : pos.p) { v.y -= floor; v -= origin; }
+  for (auto& v : pos.p) {
+    v.y -= floor;
+    v -= origin;
+  }
   Vec3 across = (pos.at(0, sk.face[0]) - pos.at(0, sk.face[1])) + (pos.at(0, sk.face[2]) - pos.at(0, sk.face[3]));
   Vec3 forward_init = unit_or(cross(kUp, unit_or(across, {1, 0, 0})), kForward);
   Quat face = safe_between(forward_init, kForward);
@@ -176,8 +180,12 @@ Features extract_features(const Joints& input, const SkeletonDef& sk, const Feat
       row[L.ric() + 3 * (j - 1) + 2] = ric.z;
       Mat3 m = to_matrix(q[static_cast<size_t>(t) * J + j]);
       double* r6 = row + L.rot() + 6 * (j - 1);
-      r6[0] = m.m[0][0]; r6[1] = m.m[1][0]; r6[2] = m.m[2][0];
-      r6[3] = m.m[0][1]; r6[4] = m.m[1][1]; r6[5] = m.m[2][1];
+      r6[0] = m.m[0][0];
+      r6[1] = m.m[1][0];
+      r6[2] = m.m[2][0];
+      r6[3] = m.m[0][1];
+      r6[4] = m.m[1][1];
+      r6[5] = m.m[2][1];
     }
     for (int j = 0; j < J; ++j) {
       Vec3 lv = rotate(r_rot[t], pos.at(t + 1, j) - pos.at(t, j));
@@ -190,8 +198,10 @@ Features extract_features(const Joints& input, const SkeletonDef& sk, const Feat
       return dot(d, d) < opt.feet_threshold ? 1.0 : 0.0;
     };
     int k = 0;
-    for (int joint : sk.feet_left) if (k < 4) row[L.feet() + k++] = contact(joint);
-    for (int joint : sk.feet_right) if (k < 4) row[L.feet() + k++] = contact(joint);
+    for (int joint : sk.feet_left)
+      if (k < 4) row[L.feet() + k++] = contact(joint);
+    for (int joint : sk.feet_right)
+      if (k < 4) row[L.feet() + k++] = contact(joint);
   }
   return out;
 }

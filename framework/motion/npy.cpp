@@ -89,9 +89,15 @@ NdArray parse_npy(const std::string& bytes, const std::string& name) {
   if (descr.size() >= 2 && (descr.front() == '\'' || descr.front() == '"')) descr = descr.substr(1, descr.size() - 2);
   size_t item;
   bool is64;
-  if (descr == "<f4" || descr == "|f4" || descr == "=f4") { item = 4; is64 = false; }
-  else if (descr == "<f8" || descr == "|f8" || descr == "=f8") { item = 8; is64 = true; }
-  else throw Error(name + ": unsupported dtype '" + descr + "' (supported: little-endian float32 '<f4' and float64 '<f8')");
+  if (descr == "<f4" || descr == "|f4" || descr == "=f4") {
+    item = 4;
+    is64 = false;
+  } else if (descr == "<f8" || descr == "|f8" || descr == "=f8") {
+    item = 8;
+    is64 = true;
+  } else
+    throw Error(name + ": unsupported dtype '" + descr +
+                "' (supported: little-endian float32 '<f4' and float64 '<f8')");
 
   std::string fortran = dict_value(header, "fortran_order", name);
   if (fortran == "True") throw Error(name + ": Fortran-order arrays are not supported; save with C order");
@@ -104,7 +110,9 @@ NdArray parse_npy(const std::string& bytes, const std::string& name) {
     std::string p = trim(part);
     if (p.empty()) continue;
     long d;
-    try { d = parse_long(p, name + ": shape"); } catch (const Error&) {
+    try {
+      d = parse_long(p, name + ": shape");
+    } catch (const Error&) {
       throw Error(name + ": malformed shape " + shape_text + " in .npy header");
     }
     if (d < 0) throw Error(name + ": negative dimension in shape " + shape_text);
@@ -119,23 +127,31 @@ NdArray parse_npy(const std::string& bytes, const std::string& name) {
   size_t data_start = header_start + header_len;
   size_t need = n * item;
   if (bytes.size() - data_start < need)
-    throw Error(name + ": truncated data: shape " + shape_text + " needs " + std::to_string(need) + " bytes, file has " +
-                std::to_string(bytes.size() - data_start));
+    throw Error(name + ": truncated data: shape " + shape_text + " needs " + std::to_string(need) +
+                " bytes, file has " + std::to_string(bytes.size() - data_start));
   if (bytes.size() - data_start > need)
     throw Error(name + ": " + std::to_string(bytes.size() - data_start - need) + " unexpected bytes after the data");
   a.data.resize(n);
   const char* p = bytes.data() + data_start;
   for (size_t i = 0; i < n; ++i) {
-    if (is64) { double v; std::memcpy(&v, p + 8 * i, 8); a.data[i] = v; }
-    else { float v; std::memcpy(&v, p + 4 * i, 4); a.data[i] = v; }
+    if (is64) {
+      double v;
+      std::memcpy(&v, p + 8 * i, 8);
+      a.data[i] = v;
+    } else {
+      float v;
+      std::memcpy(&v, p + 4 * i, 4);
+      a.data[i] = v;
+    }
   }
   return a;
 }
 
 std::string serialize_npy(const NdArray& a, NpyDtype dtype) {
   if (a.size() != a.data.size())
-    throw Error(ErrorCode::kInternal, "", "serialize_npy: shape " + a.shape_str() + " does not match " +
-                                              std::to_string(a.data.size()) + " values");
+    throw Error(
+        ErrorCode::kInternal, "",
+        "serialize_npy: shape " + a.shape_str() + " does not match " + std::to_string(a.data.size()) + " values");
   std::string header = "{'descr': '";
   header += dtype == NpyDtype::kFloat32 ? "<f4" : "<f8";
   header += "', 'fortran_order': False, 'shape': " + a.shape_str() + ", }";
@@ -150,8 +166,13 @@ std::string serialize_npy(const NdArray& a, NpyDtype dtype) {
   size_t start = out.size();
   out.resize(start + a.data.size() * item);
   for (size_t i = 0; i < a.data.size(); ++i) {
-    if (dtype == NpyDtype::kFloat32) { float v = static_cast<float>(a.data[i]); std::memcpy(&out[start + 4 * i], &v, 4); }
-    else { double v = a.data[i]; std::memcpy(&out[start + 8 * i], &v, 8); }
+    if (dtype == NpyDtype::kFloat32) {
+      float v = static_cast<float>(a.data[i]);
+      std::memcpy(&out[start + 4 * i], &v, 4);
+    } else {
+      double v = a.data[i];
+      std::memcpy(&out[start + 8 * i], &v, 8);
+    }
   }
   return out;
 }

@@ -30,5 +30,4 @@ NdArray parse_npy(const std::string& bytes, const std::string& name);
 void write_npy(const std::string& path, const NdArray& array, NpyDtype dtype = NpyDtype::kFloat32);
 std::string serialize_npy(const NdArray& array, NpyDtype dtype = NpyDtype::kFloat32);
 
-
 }  // namespace effort

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "framework/core/error.h"
+#include "framework/core/json.h"
 #include "framework/core/strings.h"
 
 namespace effort {
@@ -13,7 +14,9 @@ double foot_skate(const Joints& j, const SkeletonDef& sk) {
   std::vector<int> feet = sk.feet_left;
   feet.insert(feet.end(), sk.feet_right.begin(), sk.feet_right.end());
   for (int f : feet)
-    if (f < 0 || f >= j.joints) throw Error("foot_skate: foot joint " + std::to_string(f) + " outside a " + std::to_string(j.joints) + "-joint motion");
+    if (f < 0 || f >= j.joints)
+      throw Error("foot_skate: foot joint " + std::to_string(f) + " outside a " + std::to_string(j.joints) +
+                  "-joint motion");
   if (j.frames < 2 || feet.empty()) return 0;
   double floor = std::numeric_limits<double>::infinity();
   for (int t = 0; t < j.frames; ++t)
@@ -32,14 +35,16 @@ double foot_skate(const Joints& j, const SkeletonDef& sk) {
 
 double bone_length_excess(const Joints& copy, const Joints& original, const SkeletonDef& sk) {
   if (copy.joints != original.joints || copy.joints != sk.num_joints())
-    throw Error("bone_length_excess: motions of " + std::to_string(copy.joints) + " and " + std::to_string(original.joints) +
-                " joints for a " + std::to_string(sk.num_joints()) + "-joint skeleton");
+    throw Error("bone_length_excess: motions of " + std::to_string(copy.joints) + " and " +
+                std::to_string(original.joints) + " joints for a " + std::to_string(sk.num_joints()) +
+                "-joint skeleton");
   const int n = sk.num_joints();
   std::vector<double> lo(n, std::numeric_limits<double>::infinity()), hi(n, -std::numeric_limits<double>::infinity());
   auto length = [&](const Joints& j, int t, int q) { return norm(j.at(t, q) - j.at(t, sk.parents[q])); };
   for (int t = 0; t < original.frames; ++t)
     for (int q = 0; q < n; ++q)
-      if (sk.parents[q] >= 0) lo[q] = std::min(lo[q], length(original, t, q)), hi[q] = std::max(hi[q], length(original, t, q));
+      if (sk.parents[q] >= 0)
+        lo[q] = std::min(lo[q], length(original, t, q)), hi[q] = std::max(hi[q], length(original, t, q));
   if (original.frames == 0) throw Error("bone_length_excess: the original has no frames");
   double worst = 0;
   for (int t = 0; t < copy.frames; ++t)
@@ -55,7 +60,8 @@ double bone_length_excess(const Joints& copy, const Joints& original, const Skel
 
 Plausibility measure_plausibility(const Joints& j, const SkeletonDef& sk, double fps) {
   if (j.joints != sk.num_joints())
-    throw Error("plausibility: a " + std::to_string(j.joints) + "-joint motion for a " + std::to_string(sk.num_joints()) + "-joint skeleton");
+    throw Error("plausibility: a " + std::to_string(j.joints) + "-joint motion for a " +
+                std::to_string(sk.num_joints()) + "-joint skeleton");
   Plausibility p;
   p.foot_skate = foot_skate(j, sk);
   std::vector<int> feet = sk.feet_left;
@@ -99,9 +105,12 @@ Plausibility measure_plausibility(const Joints& j, const SkeletonDef& sk, double
   return p;
 }
 
-std::string Plausibility::to_json() const {
-  return "{\"foot_skate\":" + json_number(foot_skate) + ",\"penetration\":" + json_number(penetration) + ",\"floating\":" + json_number(floating) +
-         ",\"jerk\":" + json_number(jerk) + ",\"bone_deviation\":" + json_number(bone_deviation) + "}";
+Json Plausibility::to_json() const {
+  return {{"foot_skate", json_number(foot_skate)},
+          {"penetration", json_number(penetration)},
+          {"floating", json_number(floating)},
+          {"jerk", json_number(jerk)},
+          {"bone_deviation", json_number(bone_deviation)}};
 }
 
 Plausibility mean_plausibility(const std::vector<Plausibility>& all) {

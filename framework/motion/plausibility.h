@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "framework/core/json_fwd.h"
 #include "framework/motion/joints.h"
 #include "framework/motion/skeleton.h"
 
@@ -28,7 +29,7 @@ struct Plausibility {
   double jerk = 0;            // mean over frames and joints of |third difference of position| * fps^3, m/s^3
   double bone_deviation = 0;  // mean over bones of the standard deviation of its length over frames, m
   /// {"foot_skate":..,"penetration":..,"floating":..,"jerk":..,"bone_deviation":..}
-  std::string to_json() const;
+  Json to_json() const;
 };
 
 /// Measures `j`, sampled at `fps`; an Error names a motion whose joints do not fit the skeleton.

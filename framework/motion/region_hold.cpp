@@ -28,7 +28,8 @@ std::vector<int> bvh_region_owners(const Bvh& bvh, const RetargetMap& map, const
 
 Bvh hold_regions_still(const Bvh& bvh, const std::vector<int>& owners, const std::vector<int>& regions) {
   if (owners.size() != bvh.joints.size())
-    throw Error("hold_regions_still: " + std::to_string(owners.size()) + " owners for " + std::to_string(bvh.joints.size()) + " joints");
+    throw Error("hold_regions_still: " + std::to_string(owners.size()) + " owners for " +
+                std::to_string(bvh.joints.size()) + " joints");
   Bvh out = bvh;
   if (bvh.frames < 1) return out;
   const int c = bvh.channels_per_frame;

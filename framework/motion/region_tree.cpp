@@ -10,10 +10,12 @@ std::vector<std::vector<bool>> carried_regions(const SkeletonDef& sk, const Grou
   for (size_t k = 0; k < n; ++k)
     for (int j : g.groups[k]) {
       if (j < 0 || j >= sk.num_joints())
-        throw Error("grouping '" + g.name + "' uses joint " + std::to_string(j) + " of a " + std::to_string(sk.num_joints()) + "-joint skeleton");
+        throw Error("grouping '" + g.name + "' uses joint " + std::to_string(j) + " of a " +
+                    std::to_string(sk.num_joints()) + "-joint skeleton");
       // In an overlapping grouping (salad_effective) "rides on" has no single answer.
       if (region_of[static_cast<size_t>(j)] >= 0)
-        throw Error("carried_regions: grouping '" + g.name + "' puts joint " + std::to_string(j) + " in two regions; it needs disjoint regions");
+        throw Error("carried_regions: grouping '" + g.name + "' puts joint " + std::to_string(j) +
+                    " in two regions; it needs disjoint regions");
       region_of[static_cast<size_t>(j)] = static_cast<int>(k);
     }
   std::vector<std::vector<bool>> carried(n, std::vector<bool>(n, false));

@@ -25,10 +25,17 @@ Quat local_rotation(const BvhJoint& jt, const double* v) {
   constexpr double kDeg = 3.14159265358979323846 / 180;
   Quat q;
   for (size_t ch = 0; ch < jt.channels.size(); ++ch) switch (jt.channels[ch]) {
-      case BvhChannel::kXrot: q = q * axis_angle({1, 0, 0}, v[ch] * kDeg); break;
-      case BvhChannel::kYrot: q = q * axis_angle({0, 1, 0}, v[ch] * kDeg); break;
-      case BvhChannel::kZrot: q = q * axis_angle({0, 0, 1}, v[ch] * kDeg); break;
-      default: break;
+      case BvhChannel::kXrot:
+        q = q * axis_angle({1, 0, 0}, v[ch] * kDeg);
+        break;
+      case BvhChannel::kYrot:
+        q = q * axis_angle({0, 1, 0}, v[ch] * kDeg);
+        break;
+      case BvhChannel::kZrot:
+        q = q * axis_angle({0, 0, 1}, v[ch] * kDeg);
+        break;
+      default:
+        break;
     }
   return q;
 }
@@ -42,10 +49,12 @@ double angle_between(const Quat& a, const Quat& b) {
 
 Bvh warp_regions(const Bvh& bvh, const std::vector<int>& owners, const std::vector<double>& speed) {
   if (owners.size() != bvh.joints.size())
-    throw Error("warp_regions: " + std::to_string(owners.size()) + " owners for " + std::to_string(bvh.joints.size()) + " joints");
+    throw Error("warp_regions: " + std::to_string(owners.size()) + " owners for " + std::to_string(bvh.joints.size()) +
+                " joints");
   double fastest = 1;
   for (double s : speed) {
-    if (!(s >= 0.25 && s <= 4)) throw Error("warp_regions: a region's speed must be in [0.25, 4], got " + std::to_string(s));
+    if (!(s >= 0.25 && s <= 4))
+      throw Error("warp_regions: a region's speed must be in [0.25, 4], got " + std::to_string(s));
     fastest = std::max(fastest, s);
   }
   Bvh out = bvh;

@@ -30,7 +30,8 @@ RetargetMap RetargetMap::resolve(const std::string& yaml, const std::string& sou
   try {
     root = YAML::Load(yaml);
   } catch (const YAML::ParserException& e) {
-    throw Error(ErrorCode::kInvalidArgument, source + ":" + std::to_string(e.mark.line + 1), "malformed YAML: " + e.msg);
+    throw Error(ErrorCode::kInvalidArgument, source + ":" + std::to_string(e.mark.line + 1),
+                "malformed YAML: " + e.msg);
   }
   if (!root.IsMap() || !root["joints"] || !root["joints"].IsMap())
     throw Error(ErrorCode::kInvalidArgument, source, "a retarget preset needs a 'joints:' mapping");
@@ -39,7 +40,8 @@ RetargetMap RetargetMap::resolve(const std::string& yaml, const std::string& sou
   m.scale = root["scale"] ? root["scale"].as<double>() : 1.0;
   if (!(m.scale > 0)) throw Error(ErrorCode::kInvalidArgument, source, "scale must be positive");
   std::string up = root["up"] ? root["up"].as<std::string>() : "y";
-  if (up != "y" && up != "z") throw Error(ErrorCode::kInvalidArgument, source, "up must be 'y' or 'z', got '" + up + "'");
+  if (up != "y" && up != "z")
+    throw Error(ErrorCode::kInvalidArgument, source, "up must be 'y' or 'z', got '" + up + "'");
   m.z_up = up == "z";
   m.picks.resize(target.joints.size());
   std::vector<bool> seen(target.joints.size(), false);
@@ -63,13 +65,16 @@ RetargetMap RetargetMap::resolve(const std::string& yaml, const std::string& sou
       p.b = bvh_joint(bvh, pair[1], where, tname);
       p.t = it->second["t"] ? it->second["t"].as<double>() : 0.5;
     } else {
-      throw Error(ErrorCode::kInvalidArgument, where, "joint '" + tname + "' must map to a BVH joint name or {between: [A, B], t: 0.5}");
+      throw Error(ErrorCode::kInvalidArgument, where,
+                  "joint '" + tname + "' must map to a BVH joint name or {between: [A, B], t: 0.5}");
     }
     m.picks[ti] = p;
     seen[ti] = true;
   }
   for (size_t k = 0; k < seen.size(); ++k)
-    if (!seen[k]) throw Error(ErrorCode::kInvalidArgument, source, "preset does not map " + target.name + " joint '" + target.joints[k] + "'");
+    if (!seen[k])
+      throw Error(ErrorCode::kInvalidArgument, source,
+                  "preset does not map " + target.name + " joint '" + target.joints[k] + "'");
   return m;
 }
 

@@ -42,8 +42,9 @@ const Grouping& SkeletonDef::grouping(const std::string& g) const {
 
 const Grouping& SkeletonDef::effort_regions() const {
   if (effort_grouping.empty())
-    throw Error(ErrorCode::kConfig, "skeleton '" + name + "'",
-                "names no effort_grouping (one of: " + join(grouping_names(), ", ") + ") and has more than one grouping");
+    throw Error(
+        ErrorCode::kConfig, "skeleton '" + name + "'",
+        "names no effort_grouping (one of: " + join(grouping_names(), ", ") + ") and has more than one grouping");
   return grouping(effort_grouping);
 }
 
@@ -91,20 +92,26 @@ SkeletonDef SkeletonDef::parse(const std::string& text, const std::string& src) 
   auto face = read<std::vector<int>>(root, "face_joints", src);
   auto legs = read<std::vector<int>>(root, "leg_joints", src);
   YAML::Node feet = root["feet"];
-  if (!feet || !feet["left"] || !feet["right"]) throw Error(ErrorCode::kInvalidArgument, src, "skeleton needs feet: {left: [...], right: [...]}");
+  if (!feet || !feet["left"] || !feet["right"])
+    throw Error(ErrorCode::kInvalidArgument, src, "skeleton needs feet: {left: [...], right: [...]}");
   s.feet_left = feet["left"].as<std::vector<int>>();
   s.feet_right = feet["right"].as<std::vector<int>>();
 
   const size_t n = s.joints.size();
   auto bad = [&](const std::string& m) { throw Error(ErrorCode::kInvalidArgument, src, m); };
   if (n < 2) bad("a skeleton needs at least 2 joints");
-  if (s.parents.size() != n) bad("parents has " + std::to_string(s.parents.size()) + " entries for " + std::to_string(n) + " joints");
-  if (raw.size() != n) bad("raw_offsets has " + std::to_string(raw.size()) + " entries for " + std::to_string(n) + " joints");
-  if (s.reference_lengths.size() != n) bad("reference_bone_lengths has " + std::to_string(s.reference_lengths.size()) + " entries for " + std::to_string(n) + " joints");
+  if (s.parents.size() != n)
+    bad("parents has " + std::to_string(s.parents.size()) + " entries for " + std::to_string(n) + " joints");
+  if (raw.size() != n)
+    bad("raw_offsets has " + std::to_string(raw.size()) + " entries for " + std::to_string(n) + " joints");
+  if (s.reference_lengths.size() != n)
+    bad("reference_bone_lengths has " + std::to_string(s.reference_lengths.size()) + " entries for " +
+        std::to_string(n) + " joints");
   if (face.size() != 4) bad("face_joints needs 4 joints: r_hip, l_hip, r_shoulder, l_shoulder");
   if (legs.size() != 2) bad("leg_joints needs 2 joints");
   auto check_index = [&](int j, const std::string& what) {
-    if (j < 0 || static_cast<size_t>(j) >= n) bad(what + ": joint index " + std::to_string(j) + " out of range [0, " + std::to_string(n - 1) + "]");
+    if (j < 0 || static_cast<size_t>(j) >= n)
+      bad(what + ": joint index " + std::to_string(j) + " out of range [0, " + std::to_string(n - 1) + "]");
   };
   for (size_t i = 0; i < n; ++i) {
     if (i == 0 && s.parents[0] != -1) bad("joint 0 must be the root (parent -1)");
@@ -113,15 +120,22 @@ SkeletonDef SkeletonDef::parse(const std::string& text, const std::string& src) 
     if (raw[i].size() != 3) bad("raw_offsets[" + std::to_string(i) + "] must have 3 numbers");
     s.raw_offsets.push_back({raw[i][0], raw[i][1], raw[i][2]});
   }
-  for (int k = 0; k < 4; ++k) { check_index(face[k], "face_joints"); s.face[k] = face[k]; }
-  for (int k = 0; k < 2; ++k) { check_index(legs[k], "leg_joints"); s.leg_joints[k] = legs[k]; }
+  for (int k = 0; k < 4; ++k) {
+    check_index(face[k], "face_joints");
+    s.face[k] = face[k];
+  }
+  for (int k = 0; k < 2; ++k) {
+    check_index(legs[k], "leg_joints");
+    s.leg_joints[k] = legs[k];
+  }
   for (int j : s.feet_left) check_index(j, "feet.left");
   for (int j : s.feet_right) check_index(j, "feet.right");
   for (const auto& c : s.chains) {
     if (c.size() < 2) bad("each kinematic chain needs at least 2 joints");
     for (size_t k = 0; k < c.size(); ++k) {
       check_index(c[k], "kinematic_chain");
-      if (k > 0 && s.parents[c[k]] != c[k - 1]) bad("kinematic_chain: joint " + std::to_string(c[k]) + " does not follow its parent");
+      if (k > 0 && s.parents[c[k]] != c[k - 1])
+        bad("kinematic_chain: joint " + std::to_string(c[k]) + " does not follow its parent");
     }
   }
   if (YAML::Node gs = root["groupings"]) {
@@ -144,7 +158,8 @@ SkeletonDef SkeletonDef::parse(const std::string& text, const std::string& src) 
   if (YAML::Node eg = root["effort_grouping"]) {
     s.effort_grouping = eg.as<std::string>();
     if (!s.groupings.count(s.effort_grouping))
-      bad("effort_grouping '" + s.effort_grouping + "' is not one of its groupings (" + join(s.grouping_names(), ", ") + ")");
+      bad("effort_grouping '" + s.effort_grouping + "' is not one of its groupings (" + join(s.grouping_names(), ", ") +
+          ")");
   } else if (s.groupings.size() == 1) {
     s.effort_grouping = s.groupings.begin()->first;
   }
@@ -154,13 +169,18 @@ SkeletonDef SkeletonDef::parse(const std::string& text, const std::string& src) 
     std::vector<int> covered(n, 0);
     for (const auto& node : s.pool_level1) {
       if (node.empty()) bad("vae_pooling.level1 has an empty node");
-      for (int j : node) { check_index(j, "vae_pooling.level1"); covered[j] = 1; }
+      for (int j : node) {
+        check_index(j, "vae_pooling.level1");
+        covered[j] = 1;
+      }
     }
-    for (size_t j = 0; j < n; ++j) if (!covered[j]) bad("vae_pooling.level1 leaves joint " + std::to_string(j) + " out");
+    for (size_t j = 0; j < n; ++j)
+      if (!covered[j]) bad("vae_pooling.level1 leaves joint " + std::to_string(j) + " out");
     for (const auto& grp : s.pool_level2) {
       if (grp.empty()) bad("vae_pooling.level2 has an empty group");
       for (int k : grp)
-        if (k < 0 || static_cast<size_t>(k) >= s.pool_level1.size()) bad("vae_pooling.level2: node " + std::to_string(k) + " out of range");
+        if (k < 0 || static_cast<size_t>(k) >= s.pool_level1.size())
+          bad("vae_pooling.level2: node " + std::to_string(k) + " out of range");
     }
   }
   return s;

@@ -10,8 +10,18 @@ struct Vec3 {
   Vec3 operator+(const Vec3& o) const { return {x + o.x, y + o.y, z + o.z}; }
   Vec3 operator-(const Vec3& o) const { return {x - o.x, y - o.y, z - o.z}; }
   Vec3 operator*(double s) const { return {x * s, y * s, z * s}; }
-  Vec3& operator+=(const Vec3& o) { x += o.x; y += o.y; z += o.z; return *this; }
-  Vec3& operator-=(const Vec3& o) { x -= o.x; y -= o.y; z -= o.z; return *this; }
+  Vec3& operator+=(const Vec3& o) {
+    x += o.x;
+    y += o.y;
+    z += o.z;
+    return *this;
+  }
+  Vec3& operator-=(const Vec3& o) {
+    x -= o.x;
+    y -= o.y;
+    z -= o.z;
+    return *this;
+  }
   double& operator[](int i) { return i == 0 ? x : i == 1 ? y : z; }
   double operator[](int i) const { return i == 0 ? x : i == 1 ? y : z; }
 };
@@ -21,7 +31,10 @@ inline Vec3 cross(const Vec3& a, const Vec3& b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
 inline double norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
-inline Vec3 normalized(const Vec3& a) { double n = norm(a); return n > 0 ? a * (1.0 / n) : a; }
+inline Vec3 normalized(const Vec3& a) {
+  double n = norm(a);
+  return n > 0 ? a * (1.0 / n) : a;
+}
 inline Vec3 lerp(const Vec3& a, const Vec3& b, double t) { return a + (b - a) * t; }
 
 struct Quat {
@@ -30,10 +43,8 @@ struct Quat {
 };
 
 inline Quat operator*(const Quat& q, const Quat& r) {
-  return {q.w * r.w - q.x * r.x - q.y * r.y - q.z * r.z,
-          q.w * r.x + q.x * r.w + q.y * r.z - q.z * r.y,
-          q.w * r.y - q.x * r.z + q.y * r.w + q.z * r.x,
-          q.w * r.z + q.x * r.y - q.y * r.x + q.z * r.w};
+  return {q.w * r.w - q.x * r.x - q.y * r.y - q.z * r.z, q.w * r.x + q.x * r.w + q.y * r.z - q.z * r.y,
+          q.w * r.y - q.x * r.z + q.y * r.w + q.z * r.x, q.w * r.z + q.x * r.y - q.y * r.x + q.z * r.w};
 }
 inline Quat inverse(const Quat& q) { return {q.w, -q.x, -q.y, -q.z}; }  // unit quaternions
 inline Quat normalized(const Quat& q) {

@@ -61,13 +61,13 @@ void CheckpointStore::save(const CheckpointState& state, bool best, int keep_las
     fs::create_directories(tmp);
     write_archives(tmp);
     YAML::Emitter e;
-    e << YAML::BeginMap << YAML::Key << "step" << YAML::Value << state.step << YAML::Key << "val_loss" << YAML::Value << state.val_loss
-      << YAML::Key << "best_val_loss" << YAML::Value << state.best_val_loss << YAML::Key << "extra" << YAML::Value << state.extra
-      << YAML::Key << "files" << YAML::Value << YAML::BeginMap;
+    e << YAML::BeginMap << YAML::Key << "step" << YAML::Value << state.step << YAML::Key << "val_loss" << YAML::Value
+      << state.val_loss << YAML::Key << "best_val_loss" << YAML::Value << state.best_val_loss << YAML::Key << "extra"
+      << YAML::Value << state.extra << YAML::Key << "files" << YAML::Value << YAML::BeginMap;
     for (const char* f : kCheckpointFiles) {
       std::string bytes = read_file(tmp + "/" + f);
-      e << YAML::Key << f << YAML::Value << YAML::BeginMap << YAML::Key << "bytes" << YAML::Value << bytes.size() << YAML::Key
-        << "fnv1a64" << YAML::Value << digest_hex(bytes) << YAML::EndMap;
+      e << YAML::Key << f << YAML::Value << YAML::BeginMap << YAML::Key << "bytes" << YAML::Value << bytes.size()
+        << YAML::Key << "fnv1a64" << YAML::Value << digest_hex(bytes) << YAML::EndMap;
     }
     e << YAML::EndMap << YAML::EndMap;
     write_file_atomic(tmp + "/state.yaml", std::string(e.c_str()) + "\n");
@@ -110,7 +110,8 @@ std::string CheckpointStore::check(const std::string& ckpt) {
   }
   if (!st.IsMap() || !st["step"]) return ckpt + "/state.yaml: no step recorded";
   // Without its files' sizes and digests a checkpoint cannot be checked, so it is not trusted.
-  if (!st["files"] || !st["files"].IsMap()) return ckpt + "/state.yaml: no files block (the sizes and digests of model.pt and optimizer.pt)";
+  if (!st["files"] || !st["files"].IsMap())
+    return ckpt + "/state.yaml: no files block (the sizes and digests of model.pt and optimizer.pt)";
   for (const char* f : kCheckpointFiles) {
     std::string path = ckpt + "/" + f;
     std::error_code ec;
@@ -119,8 +120,10 @@ std::string CheckpointStore::check(const std::string& ckpt) {
     if (!rec || !rec["bytes"] || !rec["fnv1a64"]) return ckpt + "/state.yaml: no size and digest recorded for " + f;
     uintmax_t size = fs::file_size(path, ec);
     if (size != rec["bytes"].as<uintmax_t>())
-      return path + ": " + std::to_string(size) + " bytes, " + rec["bytes"].as<std::string>() + " were written (truncated or replaced)";
-    if (digest_hex(read_file(path)) != rec["fnv1a64"].as<std::string>()) return path + ": contents differ from what was written (corrupted)";
+      return path + ": " + std::to_string(size) + " bytes, " + rec["bytes"].as<std::string>() +
+             " were written (truncated or replaced)";
+    if (digest_hex(read_file(path)) != rec["fnv1a64"].as<std::string>())
+      return path + ": contents differ from what was written (corrupted)";
   }
   return "";
 }

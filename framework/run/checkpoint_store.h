@@ -28,7 +28,8 @@ class CheckpointStore {
   /// Writes DIR/ckpt-<step>, and DIR/best too when `best`: `write_archives(folder)` puts model.pt
   /// and optimizer.pt in the folder, the store adds state.yaml with their digests. Then only the
   /// newest `keep_last` ckpt-* folders are kept.
-  void save(const CheckpointState& state, bool best, int keep_last, const std::function<void(const std::string& folder)>& write_archives) const;
+  void save(const CheckpointState& state, bool best, int keep_last,
+            const std::function<void(const std::string& folder)>& write_archives) const;
 
   /// Parses the text of a state.yaml (one that check() accepted).
   static CheckpointState parse_state(const std::string& state_yaml, const std::string& source);

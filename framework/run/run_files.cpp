@@ -17,7 +17,8 @@ void write_run_files(const Config& cfg, const std::string& run_dir, const Datase
   std::string root = cfg.at("data.root").as<std::string>();
   std::error_code ec;
   if (fs::exists(root + "/baseline_effort.yaml"))
-    fs::copy_file(root + "/baseline_effort.yaml", run_dir + "/baseline_effort.yaml", fs::copy_options::overwrite_existing, ec);
+    fs::copy_file(root + "/baseline_effort.yaml", run_dir + "/baseline_effort.yaml",
+                  fs::copy_options::overwrite_existing, ec);
   write_file_atomic(run_dir + "/config.yaml", cfg.dump(true));
 }
 

@@ -19,8 +19,12 @@ torch::Tensor joints_from_features(const torch::Tensor& f, int J) {
   auto angle = torch::cat({zero, torch::cumsum(f.index({Slice(0, T - 1), 0}), 0)});
   auto c = torch::cos(2 * angle), s = torch::sin(2 * angle);
   // The inverse heading rotation: x' = x c - z s, z' = x s + z c.
-  auto turn_x = [&](const torch::Tensor& x, const torch::Tensor& z, const torch::Tensor& cc, const torch::Tensor& ss) { return x * cc - z * ss; };
-  auto turn_z = [&](const torch::Tensor& x, const torch::Tensor& z, const torch::Tensor& cc, const torch::Tensor& ss) { return x * ss + z * cc; };
+  auto turn_x = [&](const torch::Tensor& x, const torch::Tensor& z, const torch::Tensor& cc, const torch::Tensor& ss) {
+    return x * cc - z * ss;
+  };
+  auto turn_z = [&](const torch::Tensor& x, const torch::Tensor& z, const torch::Tensor& cc, const torch::Tensor& ss) {
+    return x * ss + z * cc;
+  };
   // Frame t's root moves by frame t-1's velocity, turned by frame t's heading.
   auto vx = f.index({Slice(0, T - 1), 1}), vz = f.index({Slice(0, T - 1), 2});
   auto c1 = c.index({Slice(1, T)}), s1 = s.index({Slice(1, T)});
@@ -31,7 +35,7 @@ torch::Tensor joints_from_features(const torch::Tensor& f, int J) {
   auto cc = c.unsqueeze(1), ss = s.unsqueeze(1);
   auto px = turn_x(ric.select(2, 0), ric.select(2, 2), cc, ss) + root_x.unsqueeze(1);
   auto pz = turn_z(ric.select(2, 0), ric.select(2, 2), cc, ss) + root_z.unsqueeze(1);
-  auto rest = torch::stack({px, ric.select(2, 1), pz}, 2);          // [T, J-1, 3]
+  auto rest = torch::stack({px, ric.select(2, 1), pz}, 2);             // [T, J-1, 3]
   auto root = torch::stack({root_x, root_y, root_z}, 1).unsqueeze(1);  // [T, 1, 3]
   return torch::cat({root, rest}, 1);
 }
@@ -46,14 +50,16 @@ RegionEffortTensors region_effort(const torch::Tensor& j, const Grouping& g) {
   for (int64_t k = 0; k < G; ++k) {
     const auto& joints = g.groups[static_cast<size_t>(k)];
     for (int n : joints) {
-      if (n >= J) throw Error("grouping '" + g.name + "' uses joint " + std::to_string(n) + " but the motion has " + std::to_string(J) + " joints");
+      if (n >= J)
+        throw Error("grouping '" + g.name + "' uses joint " + std::to_string(n) + " but the motion has " +
+                    std::to_string(J) + " joints");
       average[static_cast<size_t>(n * G + k)] = 1.0f / static_cast<float>(joints.size());
     }
   }
   using torch::indexing::Slice;
   auto step = j.index({Slice(1, torch::indexing::None)}) - j.index({Slice(0, -1)});
   // The small constant keeps the gradient finite where a joint stands still.
-  auto displacement = torch::sqrt(step.pow(2).sum(-1) + 1e-12);  // [T-1, J]
+  auto displacement = torch::sqrt(step.pow(2).sum(-1) + 1e-12);                                     // [T-1, J]
   auto per_region = torch::matmul(displacement, torch::tensor(average, j.options()).view({J, G}));  // [T-1, G]
   return {std::get<0>(per_region.max(0)), per_region.sum(0)};
 }

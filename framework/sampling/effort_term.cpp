@@ -3,8 +3,8 @@
 #include <map>
 
 #include "framework/core/error.h"
-#include "framework/sampling/differentiable_effort.h"
 #include "framework/motion/humanml3d.h"
+#include "framework/sampling/differentiable_effort.h"
 
 namespace effort {
 namespace {
@@ -28,8 +28,14 @@ bool EffortTerm::Row::steers_any() const {
   return false;
 }
 
-EffortTerm::EffortTerm(MotionVae& vae, const NdArray& mean, const NdArray& std, double latent_scale, const Grouping& grouping, double weight)
-    : vae_(vae), mean_(row_of(mean, "Mean.npy")), std_(row_of(std, "Std.npy")), scale_(latent_scale), grouping_(grouping), weight_(weight) {}
+EffortTerm::EffortTerm(MotionVae& vae, const NdArray& mean, const NdArray& std, double latent_scale,
+                       const Grouping& grouping, double weight)
+    : vae_(vae),
+      mean_(row_of(mean, "Mean.npy")),
+      std_(row_of(std, "Std.npy")),
+      scale_(latent_scale),
+      grouping_(grouping),
+      weight_(weight) {}
 
 torch::Tensor EffortTerm::residuals(const torch::Tensor& latents, const std::vector<const Row*>& rows) const {
   auto features = vae_.decode(latents / scale_) * std_ + mean_;  // [n, T, 263]
@@ -45,7 +51,9 @@ torch::Tensor EffortTerm::residuals(const torch::Tensor& latents, const std::vec
     auto floor = 0.05 * torch::stack({metric(r.typical, true), metric(r.typical, false)}, 1);  // [G, 2]
     auto target = torch::stack({metric(r.target, true), metric(r.target, false)}, 1);
     auto measured = torch::stack({e.peak, e.collective}, 1);
-    out.push_back((torch::log((measured + floor) / (target + floor)) * torch::tensor(mask).view({static_cast<int64_t>(groups), 2})).flatten());
+    out.push_back((torch::log((measured + floor) / (target + floor)) *
+                   torch::tensor(mask).view({static_cast<int64_t>(groups), 2}))
+                      .flatten());
   }
   return torch::stack(out);
 }
@@ -67,7 +75,8 @@ std::vector<double> EffortTerm::errors(const torch::Tensor& x0, const std::vecto
 }
 
 torch::Tensor EffortTerm::refine(const torch::Tensor& x0, const std::vector<const Row*>& rows, int iterations) const {
-  if (static_cast<size_t>(x0.size(0)) != rows.size()) throw Error(ErrorCode::kInternal, "effort term", "one target per row");
+  if (static_cast<size_t>(x0.size(0)) != rows.size())
+    throw Error(ErrorCode::kInternal, "effort term", "one target per row");
   if (weight_ <= 0) return x0;
   auto out = step_once(x0, rows);
   if (iterations <= 1) return out;
@@ -105,12 +114,14 @@ torch::Tensor EffortTerm::step_once(const torch::Tensor& x0, const std::vector<c
       bool any = false;
       for (const Row* row : group) any = any || row->steered[static_cast<size_t>(k)];
       if (!any) continue;
-      jac.push_back(torch::autograd::grad({r.select(1, k).sum()}, {z}, /*grad_outputs=*/{}, /*retain_graph=*/true)[0].flatten(1));
+      jac.push_back(
+          torch::autograd::grad({r.select(1, k).sum()}, {z}, /*grad_outputs=*/{}, /*retain_graph=*/true)[0].flatten(1));
       res.push_back(r.select(1, k).detach());
     }
-    auto j = torch::stack(jac, 1);                                        // [n, K, D]
-    auto gram = torch::matmul(j, j.transpose(1, 2));                      // [n, K, K]
-    auto ridge = 1e-4 * gram.diagonal(0, 1, 2).amax(1).clamp_min(1e-30);  // near-dependent and unsteered rows stay solvable
+    auto j = torch::stack(jac, 1);                    // [n, K, D]
+    auto gram = torch::matmul(j, j.transpose(1, 2));  // [n, K, K]
+    auto ridge =
+        1e-4 * gram.diagonal(0, 1, 2).amax(1).clamp_min(1e-30);  // near-dependent and unsteered rows stay solvable
     gram = gram + ridge.view({n, 1, 1}) * torch::eye(gram.size(1)).unsqueeze(0);
     // The least-norm Gauss-Newton step that zeroes every steered residual to first order.
     auto coef = torch::linalg_solve(gram, torch::stack(res, 1).unsqueeze(2));
@@ -120,7 +131,9 @@ torch::Tensor EffortTerm::step_once(const torch::Tensor& x0, const std::vector<c
     // In double: a near-singular solve can ask for a step whose square overflows a float.
     auto rms = step.to(torch::kDouble).pow(2).mean(1).sqrt();
     auto finite = torch::isfinite(step).all(1);
-    step = torch::where(finite.unsqueeze(1), step * (kMaxStepRms / rms.clamp_min(kMaxStepRms)).to(step.dtype()).unsqueeze(1), torch::zeros_like(step));
+    step = torch::where(finite.unsqueeze(1),
+                        step * (kMaxStepRms / rms.clamp_min(kMaxStepRms)).to(step.dtype()).unsqueeze(1),
+                        torch::zeros_like(step));
     torch::NoGradGuard ng;
     step = step.view(z.sizes());
     for (int64_t k = 0; k < n; ++k) out[idx[static_cast<size_t>(k)]].narrow(0, 0, frames).sub_(step[k]);

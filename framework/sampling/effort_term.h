@@ -30,7 +30,8 @@ class EffortTerm {
     bool steers_any() const;
   };
   /// `mean`/`std` unnormalise the VAE's features; `latent_scale` is the run's latent.yaml scale.
-  EffortTerm(MotionVae& vae, const NdArray& mean, const NdArray& std, double latent_scale, const Grouping& grouping, double weight);
+  EffortTerm(MotionVae& vae, const NdArray& mean, const NdArray& std, double latent_scale, const Grouping& grouping,
+             double weight);
   /// Gauss-Newton iterations on the last DDIM step's latents: nothing after it corrects what one
   /// linearised step leaves, and that leftover moves with the request (held regions' peaks rank
   /// with the target's scale), while the extra decodes cost about what one more DDIM step does.

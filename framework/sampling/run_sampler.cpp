@@ -25,7 +25,8 @@ namespace effort {
 
 RunSampler::RunSampler(const std::string& dir) : dir_(dir) {
   for (const char* f : {"config.yaml", "Mean.npy", "Std.npy", "effort_normalisation.yaml", "latent.yaml"})
-    if (!fs::exists(dir + "/" + f)) throw Error(ErrorCode::kNotFound, dir + "/" + f, "not a trained run folder (missing file)");
+    if (!fs::exists(dir + "/" + f))
+      throw Error(ErrorCode::kNotFound, dir + "/" + f, "not a trained run folder (missing file)");
   cfg_ = Config::load(dir + "/config.yaml");
   validate_experiment(cfg_);
   vae_ = build_vae(cfg_);
@@ -35,7 +36,8 @@ RunSampler::RunSampler(const std::string& dir) : dir_(dir) {
   model_->text().load_extra(dir);
   CheckpointStore::load_weights(dir + "/denoiser", *model_);
   model_->eval();
-  norm_ = EffortNormaliser::from_yaml(read_file(dir + "/effort_normalisation.yaml"), dir + "/effort_normalisation.yaml");
+  norm_ =
+      EffortNormaliser::from_yaml(read_file(dir + "/effort_normalisation.yaml"), dir + "/effort_normalisation.yaml");
   mean_ = read_npy(dir + "/Mean.npy");
   std_ = read_npy(dir + "/Std.npy");
   latent_scale_ = YAML::Load(read_file(dir + "/latent.yaml"))["scale"].as<double>();
@@ -43,7 +45,8 @@ RunSampler::RunSampler(const std::string& dir) : dir_(dir) {
   // Targets are read in the normaliser's region order and measured in the grouping's.
   if (norm_.regions != regions().group_names)
     throw Error(ErrorCode::kInvalidArgument, dir + "/effort_normalisation.yaml",
-                "regions (" + join(norm_.regions, ", ") + ") are not the " + regions().name + " grouping's (" + join(regions().group_names, ", ") + ")");
+                "regions (" + join(norm_.regions, ", ") + ") are not the " + regions().name + " grouping's (" +
+                    join(regions().group_names, ", ") + ")");
   // Read once: requests are checked against these from many threads.
   limits_.frame_multiple = static_cast<int>(vae_->downsample());
   limits_.max_steps = static_cast<int>(std::min<long>(limits_.max_steps, cfg_.at("diffusion.steps").as<long>()));
@@ -55,14 +58,19 @@ RunSampler::RunSampler(const std::string& dir) : dir_(dir) {
   if (fs::exists(range)) {
     limits_.max_effort = EffortNormaliser::from_yaml(read_file(range), range);
     if (limits_.max_effort.regions != norm_.regions)
-      throw Error(ErrorCode::kInvalidArgument, range, "regions (" + join(limits_.max_effort.regions, ", ") + ") are not the run's (" + join(norm_.regions, ", ") + ")");
+      throw Error(ErrorCode::kInvalidArgument, range,
+                  "regions (" + join(limits_.max_effort.regions, ", ") + ") are not the run's (" +
+                      join(norm_.regions, ", ") + ")");
   } else {
-    log::warn(dir, " has no effort_range.yaml (trained before it was written): requests are not checked against its training data's range");
+    log::warn(dir,
+              " has no effort_range.yaml (trained before it was written): requests are not checked against its "
+              "training data's range");
   }
 }
 
 bool RunSampler::same_batch(const SampleRequest& a, const SampleRequest& b) {
-  return a.steps == b.steps && a.guidance == b.guidance && a.effort_guidance == b.effort_guidance && a.effort_term == b.effort_term;
+  return a.steps == b.steps && a.guidance == b.guidance && a.effort_guidance == b.effort_guidance &&
+         a.effort_term == b.effort_term;
 }
 
 SampleResult RunSampler::generate(const SampleRequest& r, const std::function<bool(int, int)>& on_step) {
@@ -73,7 +81,8 @@ SampleResult RunSampler::generate(const SampleRequest& r, const std::function<bo
   return std::move(*out[0]);
 }
 
-std::vector<std::optional<SampleResult>> RunSampler::generate_batch(const std::vector<SampleRequest>& rs, const BatchProgress& progress) {
+std::vector<std::optional<SampleResult>> RunSampler::generate_batch(const std::vector<SampleRequest>& rs,
+                                                                    const BatchProgress& progress) {
   // Under the effort term, a request that names some metrics holds the others at what its
   // motion has without the named targets: the same seed, noise, length and global scale,
   // sampled first (once for requests that share it). So one region's request leaves the other
@@ -84,8 +93,10 @@ std::vector<std::optional<SampleResult>> RunSampler::generate_batch(const std::v
     const SampleRequest& r = rs[i];
     size_t named = 0, first_unnamed = r.steered.size();
     for (size_t k = 0; k < r.steered.size(); ++k) {
-      if (r.steered[k]) ++named;
-      else if (first_unnamed == r.steered.size()) first_unnamed = k;
+      if (r.steered[k])
+        ++named;
+      else if (first_unnamed == r.steered.size())
+        first_unnamed = k;
     }
     if (r.effort_term <= 0 || named == 0 || first_unnamed == r.steered.size()) continue;
     SampleRequest q = r;
@@ -115,26 +126,29 @@ std::vector<std::optional<SampleResult>> RunSampler::generate_batch(const std::v
   auto ask = [&](int done, const std::vector<size_t>& asked) {
     if (!progress || asked.empty()) return;
     std::vector<bool> go = progress(scaled(done), steps_total, asked);
-    if (go.size() != asked.size()) throw Error(ErrorCode::kInternal, "sample", "batch progress returned the wrong size");
+    if (go.size() != asked.size())
+      throw Error(ErrorCode::kInternal, "sample", "batch progress returned the wrong size");
     for (size_t a = 0; a < asked.size(); ++a)
       if (!go[a]) dropped[asked[a]] = true;
   };
-  auto held = sample_pass(references, [&](int step, int, const std::vector<size_t>& active) {
-    // A reference goes on while any request that needs it does; the requests without one are
-    // asked too, so that they can be stopped while they wait.
-    std::vector<size_t> asked;
-    for (size_t j : active)
-      for (size_t i : users[j])
-        if (!dropped[i]) asked.push_back(i);
-    for (size_t i = 0; i < rs.size(); ++i)
-      if (reference_of[i] == SIZE_MAX && !dropped[i]) asked.push_back(i);
-    std::sort(asked.begin(), asked.end());
-    ask(step, asked);
-    std::vector<bool> keep(active.size(), false);
-    for (size_t j = 0; j < active.size(); ++j)
-      for (size_t i : users[active[j]]) keep[j] = keep[j] || !dropped[i];
-    return keep;
-  }, {});
+  auto held = sample_pass(references,
+                          [&](int step, int, const std::vector<size_t>& active) {
+                            // A reference goes on while any request that needs it does; the requests without one are
+                            // asked too, so that they can be stopped while they wait.
+                            std::vector<size_t> asked;
+                            for (size_t j : active)
+                              for (size_t i : users[j])
+                                if (!dropped[i]) asked.push_back(i);
+                            for (size_t i = 0; i < rs.size(); ++i)
+                              if (reference_of[i] == SIZE_MAX && !dropped[i]) asked.push_back(i);
+                            std::sort(asked.begin(), asked.end());
+                            ask(step, asked);
+                            std::vector<bool> keep(active.size(), false);
+                            for (size_t j = 0; j < active.size(); ++j)
+                              for (size_t i : users[active[j]]) keep[j] = keep[j] || !dropped[i];
+                            return keep;
+                          },
+                          {});
   // The main pass samples only the requests still wanted, each with its reference's effort.
   std::vector<size_t> still;
   for (size_t i = 0; i < rs.size(); ++i) {
@@ -147,21 +161,26 @@ std::vector<std::optional<SampleResult>> RunSampler::generate_batch(const std::v
   std::vector<std::optional<EffortTable>> hold;
   for (size_t i : still) {
     main.push_back(rs[i]);
-    hold.push_back(reference_of[i] == SIZE_MAX ? std::nullopt : std::optional<EffortTable>(held[reference_of[i]]->measured));
+    hold.push_back(reference_of[i] == SIZE_MAX ? std::nullopt
+                                               : std::optional<EffortTable>(held[reference_of[i]]->measured));
   }
-  auto results = sample_pass(main, [&](int step, int, const std::vector<size_t>& active) {
-    std::vector<size_t> asked;
-    for (size_t j : active) asked.push_back(still[j]);
-    ask(steps_total + step, asked);
-    std::vector<bool> keep(active.size());
-    for (size_t j = 0; j < active.size(); ++j) keep[j] = !dropped[still[active[j]]];
-    return keep;
-  }, hold);
+  auto results = sample_pass(
+      main,
+      [&](int step, int, const std::vector<size_t>& active) {
+        std::vector<size_t> asked;
+        for (size_t j : active) asked.push_back(still[j]);
+        ask(steps_total + step, asked);
+        std::vector<bool> keep(active.size());
+        for (size_t j = 0; j < active.size(); ++j) keep[j] = !dropped[still[active[j]]];
+        return keep;
+      },
+      hold);
   for (size_t j = 0; j < still.size(); ++j) out[still[j]] = std::move(results[j]);
   return out;
 }
 
-std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vector<SampleRequest>& rs, const BatchProgress& progress,
+std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vector<SampleRequest>& rs,
+                                                                 const BatchProgress& progress,
                                                                  const std::vector<std::optional<EffortTable>>& hold) {
   const int64_t ds = vae_->downsample(), g = vae_->latent_groups(), c = vae_->latent_channels();
   const int64_t n = static_cast<int64_t>(rs.size());
@@ -216,25 +235,32 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
       std::vector<int64_t> which;
       for (size_t j = 0; j < rows.size(); ++j) {
         const size_t i = active[j % active.size()];
-        caps.push_back(rows[j] == Branch::kNoText ? "" : rows[j] == Branch::kReferenceEffort ? reference_captions[i] : captions[i]);
+        caps.push_back(rows[j] == Branch::kNoText            ? ""
+                       : rows[j] == Branch::kReferenceEffort ? reference_captions[i]
+                                                             : captions[i]);
         eff.push_back(rows[j] == Branch::kReferenceEffort ? reference : efforts[i]);
         which.push_back(static_cast<int64_t>(i));
       }
-      it = built.emplace(key, Rows{model_->text().encode(caps), torch::cat(eff), pad.index_select(0, torch::tensor(which, torch::kLong))}).first;
+      it = built
+               .emplace(key, Rows{model_->text().encode(caps), torch::cat(eff),
+                                  pad.index_select(0, torch::tensor(which, torch::kLong))})
+               .first;
     }
     return model_->forward_encoded(zz, t, it->second.text, it->second.effort, it->second.pad);
   };
   auto report = [&](int step, int steps) {
     std::vector<bool> keep = progress ? progress(step, steps, active) : std::vector<bool>(active.size(), true);
-    if (keep.size() != active.size()) throw Error(ErrorCode::kInternal, "sample", "batch progress returned the wrong size");
+    if (keep.size() != active.size())
+      throw Error(ErrorCode::kInternal, "sample", "batch progress returned the wrong size");
     std::vector<size_t> still;
     for (size_t j = 0; j < active.size(); ++j)
       if (keep[j]) still.push_back(active[j]);
     active = still;
     return keep;
   };
-  NoiseSchedule sched(static_cast<int>(cfg_.at("diffusion.steps").as<long>()), cfg_.at("diffusion.beta_start").as<double>(),
-                      cfg_.at("diffusion.beta_end").as<double>(), cfg_.at("diffusion.schedule").as<std::string>());
+  NoiseSchedule sched(static_cast<int>(cfg_.at("diffusion.steps").as<long>()),
+                      cfg_.at("diffusion.beta_start").as<double>(), cfg_.at("diffusion.beta_end").as<double>(),
+                      cfg_.at("diffusion.schedule").as<std::string>());
   DdimOptions opt;
   opt.steps = rs[0].steps;
   opt.guidance = rs[0].guidance;
@@ -302,7 +328,8 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
           // stillness (the reference is sampled with that region at 0).
           if (r.asked[at] != Asked::kStill) r.asked[at] = Asked::kHeld;
           RegionEffort& t = r.requested.regions[static_cast<size_t>(k)];
-          (m == 0 ? t.peak : t.collective) = m == 0 ? hold[i]->regions[static_cast<size_t>(k)].peak : hold[i]->regions[static_cast<size_t>(k)].collective;
+          (m == 0 ? t.peak : t.collective) = m == 0 ? hold[i]->regions[static_cast<size_t>(k)].peak
+                                                    : hold[i]->regions[static_cast<size_t>(k)].collective;
         }
     }
     out[i] = std::move(r);
@@ -318,7 +345,8 @@ SampleResult RunSampler::decoded(const torch::Tensor& latents) {
   r.features.data.resize(r.features.size());
   auto fa = f.accessor<float, 2>();
   for (int64_t t = 0; t < frames; ++t)
-    for (int64_t d = 0; d < hml::kFeatureDim; ++d) r.features.data[t * hml::kFeatureDim + d] = fa[t][d] * std_.data[d] + mean_.data[d];
+    for (int64_t d = 0; d < hml::kFeatureDim; ++d)
+      r.features.data[t * hml::kFeatureDim + d] = fa[t][d] * std_.data[d] + mean_.data[d];
   r.joints = hml::recover_from_ric(r.features);
   r.measured = compute_effort(r.joints, regions());
   return r;
@@ -328,7 +356,8 @@ SampleResult RunSampler::reconstruct(const NdArray& features) {
   hml::check_features(features, "reconstruct");
   const int64_t frames = static_cast<int64_t>(features.shape[0]), ds = vae_->downsample();
   if (frames < ds || frames % ds)
-    throw Error(ErrorCode::kInvalidArgument, "reconstruct", std::to_string(frames) + " frames: the VAE takes a positive multiple of " + std::to_string(ds));
+    throw Error(ErrorCode::kInvalidArgument, "reconstruct",
+                std::to_string(frames) + " frames: the VAE takes a positive multiple of " + std::to_string(ds));
   torch::NoGradGuard ng;
   auto x = torch::empty({1, frames, hml::kFeatureDim});
   auto xa = x.accessor<float, 3>();

@@ -12,8 +12,8 @@
 #include "framework/model/effort_model.h"
 #include "framework/motion/effort_metrics.h"
 #include "framework/motion/effort_request.h"
-#include "framework/motion/skeleton.h"
 #include "framework/motion/joints.h"
+#include "framework/motion/skeleton.h"
 
 namespace effort {
 
@@ -37,7 +37,8 @@ class RunSampler {
   using BatchProgress = std::function<std::vector<bool>(int step, int steps, const std::vector<size_t>& active)>;
   /// Requests of any prompts, efforts and lengths that share steps and guidance weights, in
   /// one batched pass; each result is the one the request gets alone (same seed, same noise).
-  std::vector<std::optional<SampleResult>> generate_batch(const std::vector<SampleRequest>& requests, const BatchProgress& progress = {});
+  std::vector<std::optional<SampleResult>> generate_batch(const std::vector<SampleRequest>& requests,
+                                                          const BatchProgress& progress = {});
   /// The run's VAE reconstruction of unnormalised features (T, 263), T a multiple of its
   /// downsampling: the ceiling of what any latent model of this VAE can generate. `requested`
   /// is the measured effort.
@@ -56,7 +57,8 @@ class RunSampler {
  private:
   // One batched DDIM pass; `hold[i]`, where set, is the effort request i's unnamed metrics are
   // steered toward (framework/sampling/effort_term.h).
-  std::vector<std::optional<SampleResult>> sample_pass(const std::vector<SampleRequest>& requests, const BatchProgress& progress,
+  std::vector<std::optional<SampleResult>> sample_pass(const std::vector<SampleRequest>& requests,
+                                                       const BatchProgress& progress,
                                                        const std::vector<std::optional<EffortTable>>& hold);
   // Decoded latents [1, T', G, C] (unscaled) as features, joints and measured effort.
   SampleResult decoded(const torch::Tensor& latents);

@@ -18,7 +18,8 @@ std::string value_text(const YAML::Node& n) {
 
 std::string safe_name(const std::string& s) {
   std::string out;
-  for (char c : s) out += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '.' || c == '_' || c == '=') ? c : '_';
+  for (char c : s)
+    out += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '.' || c == '_' || c == '=') ? c : '_';
   return out;
 }
 
@@ -47,7 +48,9 @@ std::vector<SweepRun> expand_sweep(const Config& base) {
   YAML::Node sw = base.at("sweep");
   std::string exp_name = base.has("name") ? base.at("name").as<std::string>() : "run";
   std::vector<ConfigIssue> issues;
-  auto issue = [&](const std::string& path, const std::string& msg) { issues.push_back({base.where(path), path, msg}); };
+  auto issue = [&](const std::string& path, const std::string& msg) {
+    issues.push_back({base.where(path), path, msg});
+  };
   std::vector<std::pair<std::string, Overrides>> points;  // name, overrides
   std::vector<Source> point_sources;
 
@@ -63,7 +66,8 @@ std::vector<SweepRun> expand_sweep(const Config& base) {
     }
     std::string mode = sw["mode"] ? sw["mode"].as<std::string>() : "grid";
     if (mode != "grid" && mode != "zip" && mode != "list")
-      issue("sweep.mode", "'" + mode + "' is not one of: grid, zip, list" + did_you_mean(mode, {"grid", "zip", "list"}));
+      issue("sweep.mode",
+            "'" + mode + "' is not one of: grid, zip, list" + did_you_mean(mode, {"grid", "zip", "list"}));
     if (mode == "grid" || mode == "zip") {
       YAML::Node params = sw["params"];
       if (!params || !params.IsMap() || params.size() == 0) {
@@ -83,8 +87,9 @@ std::vector<SweepRun> expand_sweep(const Config& base) {
             size_t n = axes[0].second.size();
             for (const auto& a : axes)
               if (a.second.size() != n)
-                issue("sweep.params." + a.first, "zip mode needs lists of equal length (" + std::to_string(a.second.size()) +
-                                                      " vs " + std::to_string(n) + " for " + axes[0].first + ")");
+                issue("sweep.params." + a.first, "zip mode needs lists of equal length (" +
+                                                     std::to_string(a.second.size()) + " vs " + std::to_string(n) +
+                                                     " for " + axes[0].first + ")");
             if (issues.empty())
               for (size_t i = 0; i < n; ++i) {
                 Overrides o;
@@ -102,10 +107,16 @@ std::vector<SweepRun> expand_sweep(const Config& base) {
                 --a;
                 if (++idx[a] < axes[a].second.size()) break;
                 idx[a] = 0;
-                if (a == 0) { a = static_cast<size_t>(-1); break; }
+                if (a == 0) {
+                  a = static_cast<size_t>(-1);
+                  break;
+                }
               }
               if (a == static_cast<size_t>(-1)) break;
-              if (points.size() > 10000) { issue("sweep.params", "more than 10000 runs"); break; }
+              if (points.size() > 10000) {
+                issue("sweep.params", "more than 10000 runs");
+                break;
+              }
             }
           }
         }
@@ -123,7 +134,8 @@ std::vector<SweepRun> expand_sweep(const Config& base) {
             continue;
           }
           Overrides o;
-          for (auto it = r["set"].begin(); it != r["set"].end(); ++it) o.push_back({it->first.as<std::string>(), it->second});
+          for (auto it = r["set"].begin(); it != r["set"].end(); ++it)
+            o.push_back({it->first.as<std::string>(), it->second});
           points.push_back({r["name"] ? r["name"].as<std::string>() : "", o});
         }
       }

@@ -17,9 +17,8 @@
 #include <sstream>
 #include <thread>
 
-#include <yaml-cpp/yaml.h>
-
 #include "framework/core/error.h"
+#include "framework/core/json.h"
 #include "framework/core/log.h"
 #include "framework/core/progress.h"
 #include "framework/core/strings.h"
@@ -30,7 +29,6 @@ namespace fs = std::filesystem;
 
 namespace effort {
 namespace {
-
 
 /// The last logged step and the best validation loss of one stage's metrics.jsonl.
 struct StageLog {
@@ -44,20 +42,13 @@ StageLog read_stage_log(const std::string& path) {
   if (!fs::exists(path, ec)) return s;
   std::istringstream in(read_file(path));
   std::string line;
-  auto number_after = [](const std::string& l, const std::string& key, double& out) {
-    size_t k = l.find("\"" + key + "\":");
-    if (k == std::string::npos) return false;
-    char* end = nullptr;
-    const char* start = l.c_str() + k + key.size() + 3;
-    double v = std::strtod(start, &end);
-    if (end == start) return false;
-    out = v;
-    return true;
-  };
   while (std::getline(in, line)) {
-    double v = 0;
-    if (number_after(line, "step", v)) s.step = static_cast<long>(v);
-    if (number_after(line, "val_loss", v) && std::isfinite(v) && (s.best_val < 0 || v < s.best_val)) s.best_val = v;
+    // A training killed mid-write leaves a partial last line: it says nothing yet, so skip it.
+    const Json j = Json::parse(line, nullptr, false);
+    if (!j.is_object()) continue;
+    const double step = json_double(j, "step"), val = json_double(j, "val_loss");
+    if (std::isfinite(step)) s.step = static_cast<long>(step);
+    if (std::isfinite(val) && (s.best_val < 0 || val < s.best_val)) s.best_val = val;
   }
   return s;
 }
@@ -78,8 +69,9 @@ void read_progress(const std::string& dir, PointOutcome& p) {
 /// The denoiser's best validation loss that `effort train` wrote on finishing, or `fallback`.
 double finished_best_val(const std::string& dir, double fallback) {
   try {
-    return YAML::LoadFile(dir + "/finished.json")["best_val"].as<double>();
-  } catch (const std::exception&) {
+    const double v = json_double(read_json_file(dir + "/finished.json"), "best_val");
+    return std::isfinite(v) ? v : fallback;
+  } catch (const Error&) {
     return fallback;
   }
 }
@@ -134,7 +126,9 @@ std::vector<bool> select_points(const std::vector<SweepRun>& runs, const std::ve
   for (const auto& n : only) {
     auto it = std::find(names.begin(), names.end(), n);
     if (it == names.end())
-      throw Error(ErrorCode::kInvalidArgument, "--only", "'" + n + "' is not a point of this sweep" + did_you_mean(n, names) + " (points: " + join(names, ", ") + ")");
+      throw Error(
+          ErrorCode::kInvalidArgument, "--only",
+          "'" + n + "' is not a point of this sweep" + did_you_mean(n, names) + " (points: " + join(names, ", ") + ")");
     selected[static_cast<size_t>(it - names.begin())] = true;
   }
   return selected;
@@ -146,19 +140,27 @@ std::map<std::string, PointOutcome> read_record(const std::string& record) {
   std::error_code ec;
   if (!fs::exists(record, ec)) return earlier;
   try {
-    YAML::Node j = YAML::LoadFile(record);
+    const Json j = read_json_file(record);
+    if (!j.is_object() || !j.contains("points") || !j["points"].is_array())
+      throw Error(ErrorCode::kInvalidArgument, record, "has no points list");
     for (const auto& p : j["points"]) {
       PointOutcome e;
-      e.name = p["name"].as<std::string>();
-      e.overrides = p["overrides"].as<std::string>("");
-      e.status = p["status"].as<std::string>("not run");
-      e.stage = p["stage"].as<std::string>("");
-      e.steps = p["steps"].as<long>(0);
-      e.best_val = p["best_val"].as<double>(-1);
-      e.wall_s = p["wall_s"].as<double>(0);
-      e.error = p["error"].as<std::string>("");
-      if (p["evals"] && p["evals"].IsMap())
-        for (auto it = p["evals"].begin(); it != p["evals"].end(); ++it) e.evals[it->first.as<std::string>()] = it->second.as<std::string>();
+      e.name = json_text(p, "name");
+      if (e.name.empty()) {
+        log::warn(record, ": a point without a name is ignored");
+        continue;
+      }
+      e.overrides = json_text(p, "overrides");
+      e.status = json_text(p, "status", "not run");
+      e.stage = json_text(p, "stage");
+      const double steps = json_double(p, "steps"), best = json_double(p, "best_val"), wall = json_double(p, "wall_s");
+      e.steps = std::isfinite(steps) ? static_cast<long>(steps) : 0;
+      e.best_val = std::isfinite(best) ? best : -1;
+      e.wall_s = std::isfinite(wall) ? wall : 0;
+      e.error = json_text(p, "error");
+      if (p.contains("evals") && p["evals"].is_object())
+        for (const auto& [proto, state] : p["evals"].items())
+          if (state.is_string()) e.evals[proto] = state.get<std::string>();
       earlier[e.name] = e;
     }
   } catch (const std::exception& e) {
@@ -169,7 +171,9 @@ std::map<std::string, PointOutcome> read_record(const std::string& record) {
 
 }  // namespace
 
-std::string eval_output(const std::string& point_dir, const std::string& protocol) { return point_dir + "/eval/" + protocol + ".json"; }
+std::string eval_output(const std::string& point_dir, const std::string& protocol) {
+  return point_dir + "/eval/" + protocol + ".json";
+}
 
 int SweepSummary::failures() const {
   int n = 0;
@@ -186,15 +190,18 @@ std::string SweepSummary::table() const {
   size_t w = 5;
   for (const auto& p : points) w = std::max(w, p.name.size());
   char line[512];
-  std::snprintf(line, sizeof line, "%-*s  %-16s  %-15s  %9s  %9s  %s\n", static_cast<int>(w), "point", "status", "steps", "best val", "wall", "evaluations");
+  std::snprintf(line, sizeof line, "%-*s  %-16s  %-15s  %9s  %9s  %s\n", static_cast<int>(w), "point", "status",
+                "steps", "best val", "wall", "evaluations");
   os << line;
   for (const auto& p : points) {
     std::string steps = p.stage.empty() ? "-" : p.stage + " " + std::to_string(p.steps);
     std::string best = p.best_val >= 0 ? fixed(p.best_val, 4) : "-";
     std::string evals;
-    for (const auto& [k, v] : p.evals) evals += (evals.empty() ? "" : ", ") + k + " " + (v.rfind("failed", 0) == 0 ? "failed" : v);
-    std::snprintf(line, sizeof line, "%-*s  %-16s  %-15s  %9s  %9s  %s\n", static_cast<int>(w), p.name.c_str(), p.status.c_str(), steps.c_str(), best.c_str(),
-                  p.wall_s > 0 ? format_duration(p.wall_s).c_str() : "-", evals.empty() ? "-" : evals.c_str());
+    for (const auto& [k, v] : p.evals)
+      evals += (evals.empty() ? "" : ", ") + k + " " + (v.rfind("failed", 0) == 0 ? "failed" : v);
+    std::snprintf(line, sizeof line, "%-*s  %-16s  %-15s  %9s  %9s  %s\n", static_cast<int>(w), p.name.c_str(),
+                  p.status.c_str(), steps.c_str(), best.c_str(), p.wall_s > 0 ? format_duration(p.wall_s).c_str() : "-",
+                  evals.empty() ? "-" : evals.c_str());
     os << line;
     if (!p.error.empty()) os << "    " << p.error << "\n";
     for (const auto& [k, v] : p.evals)
@@ -203,22 +210,19 @@ std::string SweepSummary::table() const {
   return os.str();
 }
 
-std::string SweepSummary::to_json(const std::string& sweep_name) const {
-  std::ostringstream os;
-  os.precision(10);
-  os << "{\"sweep\":" << json_string(sweep_name) << ",\"updated\":" << json_string(now_text()) << ",\"interrupted\":" << (interrupted ? "true" : "false")
-     << ",\"points\":[";
-  for (size_t i = 0; i < points.size(); ++i) {
-    const auto& p = points[i];
-    os << (i ? ",\n" : "\n") << "{\"name\":" << json_string(p.name) << ",\"overrides\":" << json_string(p.overrides) << ",\"status\":" << json_string(p.status)
-       << ",\"stage\":" << json_string(p.stage) << ",\"steps\":" << p.steps << ",\"best_val\":" << p.best_val << ",\"wall_s\":" << p.wall_s
-       << ",\"error\":" << json_string(p.error) << ",\"evals\":{";
-    size_t k = 0;
-    for (const auto& [proto, v] : p.evals) os << (k++ ? "," : "") << json_string(proto) << ":" << json_string(v);
-    os << "}}";
-  }
-  os << "\n]}\n";
-  return os.str();
+Json SweepSummary::to_json(const std::string& sweep_name) const {
+  Json out = Json::array();
+  for (const auto& p : points)
+    out.push_back({{"name", p.name},
+                   {"overrides", p.overrides},
+                   {"status", p.status},
+                   {"stage", p.stage},
+                   {"steps", p.steps},
+                   {"best_val", json_number(p.best_val)},
+                   {"wall_s", json_number(p.wall_s)},
+                   {"error", p.error},
+                   {"evals", p.evals}});
+  return {{"sweep", sweep_name}, {"updated", now_text()}, {"interrupted", interrupted}, {"points", out}};
 }
 
 namespace {
@@ -245,8 +249,9 @@ struct SweepPlan {
   }
 };
 
-SweepPlan plan_sweep(const std::string& sweep_name, const std::vector<const SweepRun*>& runs, const std::vector<bool>& selected,
-                     const std::map<std::string, PointOutcome>& earlier, const SweepOptions& o) {
+SweepPlan plan_sweep(const std::string& sweep_name, const std::vector<const SweepRun*>& runs,
+                     const std::vector<bool>& selected, const std::map<std::string, PointOutcome>& earlier,
+                     const SweepOptions& o) {
   SweepPlan plan{o, {}, {}};
   SweepSummary& summary = plan.summary;
   std::deque<Task>& queue = plan.queue;
@@ -259,7 +264,7 @@ SweepPlan plan_sweep(const std::string& sweep_name, const std::vector<const Swee
     p.overrides = runs[i]->overrides_text();
     auto e = earlier.find(p.name);
     if (!selected[i] && e != earlier.end()) p = e->second;  // left as it was
-    if (e != earlier.end()) p.evals = e->second.evals;       // protocols not asked for now stay recorded
+    if (e != earlier.end()) p.evals = e->second.evals;      // protocols not asked for now stay recorded
     p.selected = selected[i];
     if (e != earlier.end()) p.wall_s = e->second.wall_s;
     summary.points.push_back(p);
@@ -275,11 +280,14 @@ SweepPlan plan_sweep(const std::string& sweep_name, const std::vector<const Swee
       continue;
     }
     const std::string point_file = dir + "/point.yaml";
-    std::string text = "# point " + p.name + " of sweep " + sweep_name + (p.overrides.empty() ? "" : ": " + p.overrides) + "\n" + runs[i]->config.dump(false);
+    std::string text = "# point " + p.name + " of sweep " + sweep_name +
+                       (p.overrides.empty() ? "" : ": " + p.overrides) + "\n" + runs[i]->config.dump(false);
     if (fs::exists(point_file, ec) && read_file(point_file) != text) {
       p.status = "failed";
-      p.error = point_file + " holds a different config (the sweep file changed since this point was trained); "
-                "remove " + dir + " to train it again, or give another --run-dir";
+      p.error = point_file +
+                " holds a different config (the sweep file changed since this point was trained); "
+                "remove " +
+                dir + " to train it again, or give another --run-dir";
       continue;
     }
     write_file_atomic(point_file, text);
@@ -331,13 +339,14 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
   for (const auto& t : queue) tasks += t.protocol.empty() ? o.evals.size() : 0;  // evaluations after training
   const int slots = std::max(1, std::min<int>(o.jobs, static_cast<int>(tasks)));
   const int threads = std::max(1, cores / (slots * std::max(1, o.nproc)));
-  auto save = [&] { write_file_atomic(record, summary.to_json(sweep_name)); };
+  auto save = [&] { write_json_file(record, summary.to_json(sweep_name)); };
   save();
   long trainings = 0;
   for (const auto& t : queue) trainings += t.protocol.empty();
-  log::info("sweep ", sweep_name, ": ", std::count(selected.begin(), selected.end(), true), " of ", summary.points.size(), " point(s), ", trainings, " to train, ", queue.size() - static_cast<size_t>(trainings),
-            " evaluation(s); up to ", slots, " job(s) at once, ", threads, " torch thread(s) per ", o.nproc > 1 ? "rank" : "job", "; logs in ", o.run_dir,
-            "/NAME/");
+  log::info("sweep ", sweep_name, ": ", std::count(selected.begin(), selected.end(), true), " of ",
+            summary.points.size(), " point(s), ", trainings, " to train, ",
+            queue.size() - static_cast<size_t>(trainings), " evaluation(s); up to ", slots, " job(s) at once, ",
+            threads, " torch thread(s) per ", o.nproc > 1 ? "rank" : "job", "; logs in ", o.run_dir, "/NAME/");
 
   // A job is itself a supervisor (a training's launcher stops its ranks within 5 s), so the
   // sweep waits longer before it kills one that did not stop.
@@ -353,15 +362,19 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
     std::string log_path;
     if (t.protocol.empty()) {
       const bool resuming = fs::exists(dir + "/vae", ec) || fs::exists(dir + "/denoiser", ec);
-      spec.argv = {o.program, "train", dir + "/point.yaml", "--run-dir", dir, "--resume", "auto", "--threads", std::to_string(threads)};
+      spec.argv = {o.program, "train",     dir + "/point.yaml",    "--run-dir", dir, "--resume",
+                   "auto",    "--threads", std::to_string(threads)};
       if (o.nproc > 1) spec.argv.insert(spec.argv.end(), {"--nproc", std::to_string(o.nproc)});
       log_path = dir + "/train.log";
-      log::info("sweep: ", resuming ? "resuming " : "training ", p.name, resuming && !p.stage.empty() ? " from " + p.stage + " step " + std::to_string(p.steps) : "",
-                " (log ", log_path, ")");
+      log::info("sweep: ", resuming ? "resuming " : "training ", p.name,
+                resuming && !p.stage.empty() ? " from " + p.stage + " step " + std::to_string(p.steps) : "", " (log ",
+                log_path, ")");
     } else {
       fs::create_directories(dir + "/eval", ec);
-      spec.argv = {o.program, "eval", t.protocol, "--run", dir, "--out", dir + "/eval", "--threads", std::to_string(threads)};
-      if (auto it = o.eval_args.find(t.protocol); it != o.eval_args.end()) spec.argv.insert(spec.argv.end(), it->second.begin(), it->second.end());
+      spec.argv = {
+          o.program, "eval", t.protocol, "--run", dir, "--out", dir + "/eval", "--threads", std::to_string(threads)};
+      if (auto it = o.eval_args.find(t.protocol); it != o.eval_args.end())
+        spec.argv.insert(spec.argv.end(), it->second.begin(), it->second.end());
       log_path = dir + "/eval/" + t.protocol + ".log";
       log::info("sweep: evaluating ", p.name, " with ", t.protocol, " (log ", log_path, ")");
     }
@@ -395,10 +408,12 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
         if (!stopped()) queue_evals(r.task.point);
       } else if (stopped()) {
         p.status = "interrupted";
-        log::warn("sweep: ", p.name, " interrupted at ", p.stage, " step ", p.steps, "; the next `effort sweep` resumes it");
+        log::warn("sweep: ", p.name, " interrupted at ", p.stage, " step ", p.steps,
+                  "; the next `effort sweep` resumes it");
       } else {
         p.status = "failed";
-        p.error = "training " + why + (status == 0 ? " without finishing" : "") + (tail.empty() ? "" : ": " + tail) + " (log " + r.log + ")";
+        p.error = "training " + why + (status == 0 ? " without finishing" : "") + (tail.empty() ? "" : ": " + tail) +
+                  " (log " + r.log + ")";
         log::error("sweep: ", p.name, " failed: ", p.error);
       }
     } else {
@@ -407,7 +422,8 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
         p.evals[r.task.protocol] = "done";
         log::info("sweep: ", p.name, " ", r.task.protocol, " done in ", format_duration(wall));
       } else {
-        p.evals[r.task.protocol] = stopped() ? "interrupted" : "failed: " + why + (tail.empty() ? "" : ": " + tail) + " (log " + r.log + ")";
+        p.evals[r.task.protocol] =
+            stopped() ? "interrupted" : "failed: " + why + (tail.empty() ? "" : ": " + tail) + " (log " + r.log + ")";
         if (!stopped()) log::error("sweep: ", p.name, " ", r.task.protocol, " ", p.evals[r.task.protocol]);
       }
     }
@@ -421,7 +437,8 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
     if (stopped() && !stopping) {
       stopping = true;
       summary.interrupted = true;
-      log::warn("sweep: ", strsignal(sup.stop_signal()), "; stopping ", running.size(), " job(s); run the same command again to resume");
+      log::warn("sweep: ", strsignal(sup.stop_signal()), "; stopping ", running.size(),
+                " job(s); run the same command again to resume");
       sup.stop_all();
       queue.clear();
     }
@@ -432,8 +449,10 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
         start(t);
       } catch (const Error& e) {
         PointOutcome& p = summary.points[t.point];
-        if (t.protocol.empty()) p.status = "failed", p.error = e.what();
-        else p.evals[t.protocol] = std::string("failed: ") + e.what();
+        if (t.protocol.empty())
+          p.status = "failed", p.error = e.what();
+        else
+          p.evals[t.protocol] = std::string("failed: ") + e.what();
         save();
       }
     }
@@ -454,7 +473,8 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
         PointOutcome& p = summary.points[r.task.point];
         if (r.task.protocol.empty()) {
           read_progress(point_dir(r.task.point), p);
-          parts.push_back(p.name + (p.stage.empty() ? " preparing" : " " + p.stage + " step " + std::to_string(p.steps)));
+          parts.push_back(p.name +
+                          (p.stage.empty() ? " preparing" : " " + p.stage + " step " + std::to_string(p.steps)));
         } else {
           parts.push_back(p.name + " " + r.task.protocol);
         }

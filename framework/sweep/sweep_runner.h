@@ -8,33 +8,34 @@
 #include <string>
 #include <vector>
 
+#include "framework/core/json_fwd.h"
 #include "framework/sweep/sweep.h"
 
 namespace effort {
 
 struct SweepOptions {
   std::string run_dir;
-  std::string program;                 // the effort executable the jobs run
-  int jobs = 1;                        // points trained (or evaluated) at once
-  int nproc = 1;                       // ranks per training job (`effort train --nproc`)
-  int cores = 0;                       // shared between the jobs; 0: this machine's
-  std::vector<std::string> only;       // point names; empty: all
-  std::vector<std::string> evals;      // protocols run on every finished point
+  std::string program;                                        // the effort executable the jobs run
+  int jobs = 1;                                               // points trained (or evaluated) at once
+  int nproc = 1;                                              // ranks per training job (`effort train --nproc`)
+  int cores = 0;                                              // shared between the jobs; 0: this machine's
+  std::vector<std::string> only;                              // point names; empty: all
+  std::vector<std::string> evals;                             // protocols run on every finished point
   std::map<std::string, std::vector<std::string>> eval_args;  // per protocol, extra flags (e.g. --seeds 1)
-  double status_every_s = 60;          // a line on the running jobs this often
+  double status_every_s = 60;                                 // a line on the running jobs this often
 };
 
 /// What became of one point.
 struct PointOutcome {
   std::string name, overrides;
-  std::string status = "not run";  // finished, already finished, failed, interrupted, not run
-  std::string stage;               // the last stage that logged a step (vae, denoiser)
-  long steps = 0;                  // that stage's last logged step
-  double best_val = -1;            // the denoiser's best validation loss (-1: none yet)
-  double wall_s = 0;               // training time over every sweep invocation
-  std::string error;               // why it failed
+  std::string status = "not run";            // finished, already finished, failed, interrupted, not run
+  std::string stage;                         // the last stage that logged a step (vae, denoiser)
+  long steps = 0;                            // that stage's last logged step
+  double best_val = -1;                      // the denoiser's best validation loss (-1: none yet)
+  double wall_s = 0;                         // training time over every sweep invocation
+  std::string error;                         // why it failed
   std::map<std::string, std::string> evals;  // protocol -> done | failed: why | not run
-  bool selected = true;            // false: left out by --only, kept as recorded
+  bool selected = true;                      // false: left out by --only, kept as recorded
 };
 
 struct SweepSummary {
@@ -43,7 +44,7 @@ struct SweepSummary {
   int failures() const;  // of the selected points
   /// point, status, steps, best validation loss, wall time, evaluations.
   std::string table() const;
-  std::string to_json(const std::string& sweep_name) const;
+  Json to_json(const std::string& sweep_name) const;
 };
 
 /// Runs the points of `runs` (all validated by expand_sweep) as `options` says.

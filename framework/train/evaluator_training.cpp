@@ -22,7 +22,9 @@ namespace effort {
 
 namespace {
 
-std::unique_ptr<Dataset> split_of(const Config& cfg, const std::string& split) { return open_split(cfg, split, "train-evaluator"); }
+std::unique_ptr<Dataset> split_of(const Config& cfg, const std::string& split) {
+  return open_split(cfg, split, "train-evaluator");
+}
 
 /// Each motion's shared-caption group (shared_caption_groups).
 std::vector<size_t> caption_groups(const Dataset& data) {
@@ -46,7 +48,8 @@ EvaluatorTraining train_evaluator(Config& cfg, const std::string& run_dir, bool 
   std::error_code ec;
   fs::create_directories(run_dir, ec);
   if (ec) throw Error(ErrorCode::kIo, run_dir, "cannot create run folder: " + ec.message());
-  if (cfg.at("data.augmented").as<bool>()) log::info("train-evaluator: real clips only (data.augmented is set to false)");
+  if (cfg.at("data.augmented").as<bool>())
+    log::info("train-evaluator: real clips only (data.augmented is set to false)");
   cfg.set("data.augmented", YAML::Node(false), Source{"train-evaluator"});
   auto train = split_of(cfg, "train");
   log::info("evaluator train data: ", train->describe());
@@ -76,20 +79,24 @@ EvaluatorTraining train_evaluator(Config& cfg, const std::string& run_dir, bool 
   static const EffortNormaliser no_norm;
   const int max_frames = static_cast<int>(cfg.at("data.max_frames").as<long>());
   MotionBatcher batcher(*train, no_regions, no_norm, model->frame_multiple(), max_frames, seed + 21);
-  auto val_batcher = std::make_unique<MotionBatcher>(*val, no_regions, no_norm, model->frame_multiple(), max_frames, seed + 22);
+  auto val_batcher =
+      std::make_unique<MotionBatcher>(*val, no_regions, no_norm, model->frame_multiple(), max_frames, seed + 22);
   TrainSettings s = TrainSettings::from(ConfigNode(cfg, "train.evaluator"));
   s.seed = seed + 21;
-  if (s.batch_size < 2) throw Error(ErrorCode::kConfig, "train.evaluator.batch_size", "a contrastive batch needs at least 2 motions");
+  if (s.batch_size < 2)
+    throw Error(ErrorCode::kConfig, "train.evaluator.batch_size", "a contrastive batch needs at least 2 motions");
   const std::vector<size_t> train_groups = caption_groups(*train);
   std::vector<size_t> val_groups = caption_groups(*val);
   BatchPlan val_plan = val_batcher->fixed_plan(std::min<int>(64, static_cast<int>(val->size())), seed);
   // A validation batch whose motions all share one caption scores 0 whatever the weights, and the
   // best checkpoint would be the first.
   if (distinct_groups(val_plan, val_groups) < 2) {
-    log::warn("the validation split has fewer than 2 distinct captions; validating on a fixed batch of the training data");
+    log::warn(
+        "the validation split has fewer than 2 distinct captions; validating on a fixed batch of the training data");
     val = split_of(cfg, "train");
     val_groups = caption_groups(*val);
-    val_batcher = std::make_unique<MotionBatcher>(*val, no_regions, no_norm, model->frame_multiple(), max_frames, seed + 22);
+    val_batcher =
+        std::make_unique<MotionBatcher>(*val, no_regions, no_norm, model->frame_multiple(), max_frames, seed + 22);
     val_plan = val_batcher->fixed_plan(std::min<int>(64, static_cast<int>(val->size())), seed);
   }
   const Batch val_batch = val_batcher->make(val_plan, 0, val_plan.size());
@@ -99,7 +106,8 @@ EvaluatorTraining train_evaluator(Config& cfg, const std::string& run_dir, bool 
     auto same = torch::zeros({n, n}, torch::kBool);
     auto sa = same.accessor<bool, 2>();
     for (int64_t i = 0; i < n; ++i)
-      for (int64_t j = 0; j < n; ++j) sa[i][j] = groups[plan.items[static_cast<size_t>(i)]] == groups[plan.items[static_cast<size_t>(j)]];
+      for (int64_t j = 0; j < n; ++j)
+        sa[i][j] = groups[plan.items[static_cast<size_t>(i)]] == groups[plan.items[static_cast<size_t>(j)]];
     return model->loss(model->embed_motion(b.features, b.lengths), model->embed_text(b.captions), same);
   };
   Trainer trainer(run_dir + "/evaluator", "evaluator", s, *model);

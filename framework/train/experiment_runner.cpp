@@ -1,4 +1,5 @@
 #include "framework/train/experiment_runner.h"
+#include "framework/core/json.h"
 #include "framework/run/checkpoint_store.h"
 
 #include <unistd.h>
@@ -27,9 +28,9 @@
 #include "framework/motion/effort_metrics.h"
 #include "framework/motion/humanml3d.h"
 #include "framework/motion/skeleton.h"
+#include "framework/run/run_files.h"
 #include "framework/train/caption_dropout.h"
 #include "framework/train/motion_batcher.h"
-#include "framework/run/run_files.h"
 #include "framework/train/trainer.h"
 
 namespace fs = std::filesystem;
@@ -89,7 +90,8 @@ RunData load_data(const Config& cfg, const std::string& run_dir, TrainSync& sync
   std::vector<EffortTable> tables;
   auto effort_tables = [&]() -> const std::vector<EffortTable>& {
     if (tables.empty())
-      for (size_t i = 0; i < originals.size(); ++i) tables.push_back(compute_effort(hml::recover_from_ric(originals.item(i).features), g));
+      for (size_t i = 0; i < originals.size(); ++i)
+        tables.push_back(compute_effort(hml::recover_from_ric(originals.item(i).features), g));
     return tables;
   };
   if (fs::exists(np)) {
@@ -105,16 +107,19 @@ RunData load_data(const Config& cfg, const std::string& run_dir, TrainSync& sync
   if (!fs::exists(rp)) {
     std::vector<EffortTable> all;
     Progress progress("effort range", static_cast<long>(d.train->size()), "motions");
-    for (size_t i = 0; i < d.train->size(); ++i, progress.advance()) all.push_back(compute_effort(hml::recover_from_ric(d.train->item(i).features), g));
+    for (size_t i = 0; i < d.train->size(); ++i, progress.advance())
+      all.push_back(compute_effort(hml::recover_from_ric(d.train->item(i).features), g));
     progress.finish();
     write_file_atomic(rp, EffortNormaliser::measure_max(all, g).to_yaml(
-                              "The largest effort of the training motions (copies included): requests past 1.5x it are refused unless they allow extrapolation."));
+                              "The largest effort of the training motions (copies included): requests past 1.5x it are "
+                              "refused unless they allow extrapolation."));
   }
   if (fs::exists(sp)) {
     d.speed = ContentSpeed::from_yaml(read_file(sp), sp);
   } else {
     std::vector<std::pair<std::string, double>> rel;
-    for (size_t i = 0; i < originals.size(); ++i) rel.push_back({originals.item(i).id, d.norm.mean_relative_peak(effort_tables()[i])});
+    for (size_t i = 0; i < originals.size(); ++i)
+      rel.push_back({originals.item(i).id, d.norm.mean_relative_peak(effort_tables()[i])});
     write_file_atomic(sp, ContentSpeed::measure(rel).to_yaml());
     d.speed = ContentSpeed::from_yaml(read_file(sp), sp);
   }
@@ -143,7 +148,8 @@ BatchTotals totals_of(const Batch& b) { return {b.total_rows, b.total_frames}; }
 void check_batch(const TrainSettings& s, const TrainSync& sync, const std::string& section) {
   if (s.batch_size < sync.world())
     throw Error(ErrorCode::kConfig, section + ".batch_size",
-                std::to_string(s.batch_size) + " is the global batch and must be at least the number of ranks (" + std::to_string(sync.world()) + ")");
+                std::to_string(s.batch_size) + " is the global batch and must be at least the number of ranks (" +
+                    std::to_string(sync.world()) + ")");
 }
 
 int max_frames(const Config& cfg) {
@@ -159,7 +165,8 @@ void train_vae(Config& cfg, const std::string& run_dir, RunData& d, bool resume,
   TrainSettings s = TrainSettings::from(ConfigNode(cfg, "train.vae"));
   s.seed = seed;
   check_batch(s, sync, "train.vae");
-  Shard val = shard_of(val_batcher, val_batcher.fixed_plan(std::min<int>(64, static_cast<int>(d.val->size())), seed), sync);
+  Shard val =
+      shard_of(val_batcher, val_batcher.fixed_plan(std::min<int>(64, static_cast<int>(d.val->size())), seed), sync);
   Trainer trainer(run_dir + "/vae", "vae", s, *vae, sync);
   trainer.run(
       [&](long step, std::map<std::string, double>& parts) {
@@ -175,7 +182,8 @@ void train_vae(Config& cfg, const std::string& run_dir, RunData& d, bool resume,
 }
 
 /// Returns the denoiser trainer, finished.
-std::pair<long, double> train_denoiser(Config& cfg, const std::string& run_dir, RunData& d, bool resume, TrainSync& sync) {
+std::pair<long, double> train_denoiser(Config& cfg, const std::string& run_dir, RunData& d, bool resume,
+                                       TrainSync& sync) {
   auto vae = build_vae(cfg);
   CheckpointStore::load_weights(run_dir + "/vae", *vae);
   vae->eval();
@@ -201,7 +209,8 @@ std::pair<long, double> train_denoiser(Config& cfg, const std::string& run_dir, 
   TrainSettings s = TrainSettings::from(ConfigNode(cfg, "train.denoiser"));
   s.seed = seed + 7;
   check_batch(s, sync, "train.denoiser");
-  Shard val = shard_of(val_batcher, val_batcher.fixed_plan(std::min<int>(64, static_cast<int>(d.val->size())), seed), sync);
+  Shard val =
+      shard_of(val_batcher, val_batcher.fixed_plan(std::min<int>(64, static_cast<int>(d.val->size())), seed), sync);
 
   // Latents are scaled to unit variance, measured once on training batches.
   double scale = 0;
@@ -224,13 +233,15 @@ std::pair<long, double> train_denoiser(Config& cfg, const std::string& run_dir, 
     write_file_atomic(lp, text);
   }
   if (sync.writer()) sync.barrier();
-  NoiseSchedule sched(static_cast<int>(cfg.at("diffusion.steps").as<long>()), cfg.at("diffusion.beta_start").as<double>(),
-                      cfg.at("diffusion.beta_end").as<double>(), cfg.at("diffusion.schedule").as<std::string>());
+  NoiseSchedule sched(static_cast<int>(cfg.at("diffusion.steps").as<long>()),
+                      cfg.at("diffusion.beta_start").as<double>(), cfg.at("diffusion.beta_end").as<double>(),
+                      cfg.at("diffusion.schedule").as<std::string>());
   const double drop = cfg.at("train.caption_dropout").as<double>();
   const int64_t groups = vae->latent_groups(), channels = vae->latent_channels();
 
   // This rank's share of the loss over the whole batch: summed over ranks, the whole batch's loss.
-  auto loss_of = [&](const Batch& b, const torch::Tensor& t, const torch::Tensor& eps, const std::vector<bool>& dropped) {
+  auto loss_of = [&](const Batch& b, const torch::Tensor& t, const torch::Tensor& eps,
+                     const std::vector<bool>& dropped) {
     torch::Tensor z0;
     {
       torch::NoGradGuard ng;
@@ -243,7 +254,9 @@ std::pair<long, double> train_denoiser(Config& cfg, const std::string& run_dir, 
     auto speeds = b.effort.select(2, 0).mean(1);
     auto speed = speeds.accessor<float, 1>();
     for (size_t i = 0; i < b.captions.size(); ++i)
-      caps.push_back(dropped[i] ? std::string() : model->conditioning().caption(b.captions[i], d.speed.speed(b.ids[i], speed[static_cast<int64_t>(i)])));
+      caps.push_back(dropped[i] ? std::string()
+                                : model->conditioning().caption(
+                                      b.captions[i], d.speed.speed(b.ids[i], speed[static_cast<int64_t>(i)])));
     auto v = model(zt, t, caps, b.effort, lmask.logical_not());
     auto m = lmask.unsqueeze(-1).unsqueeze(-1).to(v.dtype());
     const double latent_frames = static_cast<double>(b.total_frames / ds);
@@ -251,7 +264,8 @@ std::pair<long, double> train_denoiser(Config& cfg, const std::string& run_dir, 
   };
   // Timesteps, noise and dropped captions are drawn for the whole batch, then sliced to the rows.
   auto draws = [&](const Shard& sh, at::Generator gen, double drop_p, uint64_t drop_seed) {
-    const int64_t n = static_cast<int64_t>(sh.plan.size()), b0 = static_cast<int64_t>(sh.begin), b1 = static_cast<int64_t>(sh.end);
+    const int64_t n = static_cast<int64_t>(sh.plan.size()), b0 = static_cast<int64_t>(sh.begin),
+                  b1 = static_cast<int64_t>(sh.end);
     auto t = torch::randint(0, sched.steps(), {n}, gen, torch::kLong).slice(0, b0, b1);
     auto eps = torch::randn({n, sh.plan.longest / ds, groups, channels}, gen, torch::kFloat32).slice(0, b0, b1);
     std::vector<bool> all = caption_drops(n, drop_p, drop_seed);
@@ -266,10 +280,12 @@ std::pair<long, double> train_denoiser(Config& cfg, const std::string& run_dir, 
   trainer.run(
       [&](long step, std::map<std::string, double>& parts) {
         Shard sh = shard_of(batcher, batcher.plan(s.batch_size, step), sync);
-        auto [t, eps, dropped] = draws(sh, at::detail::createCPUGenerator(mix_seed(seed + 12, static_cast<uint64_t>(step))), drop,
-                                       mix_seed(seed + 11, static_cast<uint64_t>(step)));
+        auto [t, eps, dropped] =
+            draws(sh, at::detail::createCPUGenerator(mix_seed(seed + 12, static_cast<uint64_t>(step))), drop,
+                  mix_seed(seed + 11, static_cast<uint64_t>(step)));
         // This rank's share of the batch's dropped fraction: summed over ranks, the whole batch's.
-        parts["captions_dropped"] = static_cast<double>(std::count(dropped.begin(), dropped.end(), true)) / static_cast<double>(sh.plan.size());
+        parts["captions_dropped"] =
+            static_cast<double>(std::count(dropped.begin(), dropped.end(), true)) / static_cast<double>(sh.plan.size());
         return loss_of(sh.batch, t, eps, dropped);
       },
       [&] { return val.end == val.begin ? 0.0 : loss_of(val.batch, val_t, val_eps, val_kept).item<double>(); }, resume);
@@ -286,9 +302,10 @@ std::string dataset_fingerprint(const Dataset& data) {
 /// Rank 0 prepares the run folder and the others read it, so they must see the same folder.
 void check_shared_run_folder(const std::string& run_dir, TrainSync& sync) {
   if (sync.world() == 1) return;
-  std::string token = sync.share(sync.writer() ? std::to_string(::getpid()) + "-" +
-                                                     std::to_string(std::chrono::steady_clock::now().time_since_epoch().count())
-                                               : "");
+  std::string token =
+      sync.share(sync.writer() ? std::to_string(::getpid()) + "-" +
+                                     std::to_string(std::chrono::steady_clock::now().time_since_epoch().count())
+                               : "");
   std::string path = run_dir + "/.ranks-see-this-folder";
   if (sync.writer()) write_file_atomic(path, token);
   sync.barrier();
@@ -300,8 +317,12 @@ void check_shared_run_folder(const std::string& run_dir, TrainSync& sync) {
   if (sync.writer()) fs::remove(path, ec);
   if (!same)
     throw Error(ErrorCode::kInvalidArgument, run_dir,
-                "this rank does not see rank 0's run folder; with several machines the run folder must be on a shared filesystem at the same path");
-  if (missing[0] > 0) throw Error(ErrorCode::kInvalidArgument, run_dir, std::to_string(static_cast<int>(missing[0])) + " rank(s) do not see rank 0's run folder (it must be on a shared filesystem)");
+                "this rank does not see rank 0's run folder; with several machines the run folder must be on a shared "
+                "filesystem at the same path");
+  if (missing[0] > 0)
+    throw Error(ErrorCode::kInvalidArgument, run_dir,
+                std::to_string(static_cast<int>(missing[0])) +
+                    " rank(s) do not see rank 0's run folder (it must be on a shared filesystem)");
 }
 
 }  // namespace
@@ -337,12 +358,9 @@ void train_experiment(Config cfg, const std::string& run_dir, const std::string&
   if (sync.writer()) {
     write_file_atomic(run_dir + "/config.yaml", cfg.dump(true));
     // Written last: a sweep takes a run with this file as finished and does not train it again.
-    if (denoiser.first >= 0) {
-      std::ostringstream os;
-      os.precision(10);
-      os << "{\"denoiser_steps\":" << denoiser.first << ",\"best_val\":" << denoiser.second << "}\n";
-      write_file_atomic(run_dir + "/finished.json", os.str());
-    }
+    if (denoiser.first >= 0)
+      write_json_file(run_dir + "/finished.json",
+                      {{"denoiser_steps", denoiser.first}, {"best_val", json_number(denoiser.second)}});
     log::info("run written to ", run_dir);
   }
 }

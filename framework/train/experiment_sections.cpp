@@ -31,9 +31,11 @@ Field diffusion_section() {
 
 Field sampling_section() {
   Schema s;
-  s.integer("steps", 50, 1, 1000, "DDIM steps").number("guidance", 7.5, 0, 100, "classifier-free guidance weight w")
+  s.integer("steps", 50, 1, 1000, "DDIM steps")
+      .number("guidance", 7.5, 0, 100, "classifier-free guidance weight w")
       .number("effort_guidance", 0, 0, 20, "effort guidance weight w_e (0: the paper's Eq. 12)")
-      .number("effort_term", 0, 0, 1, "differentiable effort term: the fraction of the effort error removed per DDIM step (0: off)");
+      .number("effort_term", 0, 0, 1,
+              "differentiable effort term: the fraction of the effort error removed per DDIM step (0: off)");
   Field f{"sampling", FieldType::kMap, "defaults of `effort sample`"};
   f.sub = std::make_shared<Schema>(s);
   return f;

@@ -43,7 +43,8 @@ BatchPlan MotionBatcher::draw(std::vector<size_t> items, std::mt19937_64& rng) c
   for (size_t i : p.items) {
     const MotionItem& m = data_.item(i);
     int len = std::min(m.frames(), max_frames_) / multiple_ * multiple_;
-    if (len < multiple_) throw Error("batcher: motion '" + m.id + "' is shorter than " + std::to_string(multiple_) + " frames");
+    if (len < multiple_)
+      throw Error("batcher: motion '" + m.id + "' is shorter than " + std::to_string(multiple_) + " frames");
     int start = m.frames() > len ? static_cast<int>(rng() % static_cast<uint64_t>(m.frames() - len + 1)) : 0;
     p.windows.push_back({start, len});
     p.longest = std::max(p.longest, len);
@@ -71,9 +72,11 @@ Batch MotionBatcher::make(const BatchPlan& p, size_t begin, size_t end) const {
     auto [start, len] = p.windows[row];
     NdArray w;
     w.shape = {static_cast<size_t>(len), static_cast<size_t>(dim)};
-    w.data.assign(m.features.data.begin() + static_cast<long>(start) * dim, m.features.data.begin() + static_cast<long>(start + len) * dim);
+    w.data.assign(m.features.data.begin() + static_cast<long>(start) * dim,
+                  m.features.data.begin() + static_cast<long>(start + len) * dim);
     for (int t = 0; t < len; ++t)
-      for (int64_t d = 0; d < dim; ++d) fa[k][t][d] = static_cast<float>((w.data[t * dim + d] - mean.data[d]) / stdv.data[d]);
+      for (int64_t d = 0; d < dim; ++d)
+        fa[k][t][d] = static_cast<float>((w.data[t * dim + d] - mean.data[d]) / stdv.data[d]);
     b.mask[k].narrow(0, 0, len).fill_(true);
     b.captions.push_back(m.captions[p.captions[row]].text);
     b.ids.push_back(m.id);

@@ -41,8 +41,8 @@ struct Batch {
 /// Batches of one dataset; with a grouping of no groups, batches carry no effort ([B, 0, 2]).
 class MotionBatcher {
  public:
-  MotionBatcher(const Dataset& data, const Grouping& grouping, const EffortNormaliser& norm, int multiple, int max_frames,
-                uint64_t seed);
+  MotionBatcher(const Dataset& data, const Grouping& grouping, const EffortNormaliser& norm, int multiple,
+                int max_frames, uint64_t seed);
   /// The random batch of training step `step`: a function of the seed and the step alone.
   BatchPlan plan(int batch_size, long step) const;
   /// A fixed batch (motions spread evenly over the dataset) for validation.

@@ -13,6 +13,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "framework/core/error.h"
+#include "framework/core/json.h"
 #include "framework/core/log.h"
 #include "framework/core/progress.h"
 #include "framework/core/seeding.h"
@@ -72,7 +73,6 @@ double TrainSettings::lr_at(long step) const {
   return lr * f;
 }
 
-
 TrainSync& single_process() {
   static TrainSync one;
   return one;
@@ -104,14 +104,15 @@ void Trainer::set_extra_state(std::function<std::string()> get, std::function<vo
 void Trainer::save_checkpoint(double val) {
   const bool best = val < best_val_;
   if (best) best_val_ = val;
-  store_.save({step_, val, best_val_, get_extra_ ? get_extra_() : std::string()}, best, s_.keep_last, [&](const std::string& folder) {
-    torch::serialize::OutputArchive m;
-    module_.save(m);
-    m.save_to(folder + "/model.pt");
-    torch::serialize::OutputArchive o;
-    opt_->save(o);
-    o.save_to(folder + "/optimizer.pt");
-  });
+  store_.save({step_, val, best_val_, get_extra_ ? get_extra_() : std::string()}, best, s_.keep_last,
+              [&](const std::string& folder) {
+                torch::serialize::OutputArchive m;
+                module_.save(m);
+                m.save_to(folder + "/model.pt");
+                torch::serialize::OutputArchive o;
+                opt_->save(o);
+                o.save_to(folder + "/optimizer.pt");
+              });
 }
 
 void Trainer::restore(const std::string& ckpt) {
@@ -126,7 +127,8 @@ void Trainer::restore(const std::string& ckpt) {
     o.load_from(optim.data(), optim.size());
     opt_->load(o);
   } catch (const c10::Error& e) {
-    throw Error(ErrorCode::kInvalidArgument, ckpt + "/optimizer.pt", std::string("cannot resume from it: ") + e.what_without_backtrace());
+    throw Error(ErrorCode::kInvalidArgument, ckpt + "/optimizer.pt",
+                std::string("cannot resume from it: ") + e.what_without_backtrace());
   }
   const CheckpointState st = CheckpointStore::parse_state(state, ckpt + "/state.yaml");
   step_ = st.step;
@@ -180,7 +182,9 @@ void Trainer::run(const StepFn& step_fn, const ValFn& validate, bool resume) {
     double lv = reduced[0];
     size_t k = 1;
     for (auto& kv : parts) kv.second = reduced[k++];
-    if (!std::isfinite(lv)) throw Error(ErrorCode::kInternal, "", label_ + ": loss became " + std::to_string(lv) + " at step " + std::to_string(step_));
+    if (!std::isfinite(lv))
+      throw Error(ErrorCode::kInternal, "",
+                  label_ + ": loss became " + std::to_string(lv) + " at step " + std::to_string(step_));
     if (s_.grad_clip > 0) torch::nn::utils::clip_grad_norm_(module_.parameters(), s_.grad_clip);
     opt_->step();
     ++step_;
@@ -205,16 +209,23 @@ void Trainer::run(const StepFn& step_fn, const ValFn& validate, bool resume) {
       auto now = std::chrono::steady_clock::now();
       double dt = std::chrono::duration<double>(now - t_log).count();
       char buf[320];
-      std::string sync_note = sync_.world() > 1 ? " | all-reduce wait " + std::to_string(static_cast<int>(100 * wait_acc / std::max(dt, 1e-9) + 0.5)) + "%" : "";
-      std::snprintf(buf, sizeof buf, "loss %.4f | %.1f samples/s | lr %.2e%s%s", loss_acc / loss_n, dt > 0 ? samples / dt : 0.0, lr,
-                    sync_note.c_str(), std::isnan(val) ? "" : (" | val " + std::to_string(val)).c_str());
+      std::string sync_note =
+          sync_.world() > 1 ? " | all-reduce wait " +
+                                  std::to_string(static_cast<int>(100 * wait_acc / std::max(dt, 1e-9) + 0.5)) + "%"
+                            : "";
+      std::snprintf(buf, sizeof buf, "loss %.4f | %.1f samples/s | lr %.2e%s%s", loss_acc / loss_n,
+                    dt > 0 ? samples / dt : 0.0, lr, sync_note.c_str(),
+                    std::isnan(val) ? "" : (" | val " + std::to_string(val)).c_str());
       progress->set(step_, buf);
-      metrics << "{\"step\":" << step_ << ",\"loss\":" << loss_acc / loss_n << ",\"lr\":" << lr
-              << ",\"samples_per_s\":" << (dt > 0 ? samples / dt : 0.0) << ",\"ranks\":" << sync_.world();
-      if (sync_.world() > 1) metrics << ",\"allreduce_wait_share\":" << wait_acc / std::max(dt, 1e-9);
-      for (const auto& [k, v] : parts) metrics << ",\"" << k << "\":" << v;
-      if (!std::isnan(val)) metrics << ",\"val_loss\":" << val;
-      metrics << "}\n";
+      Json line = {{"step", step_},
+                   {"loss", json_number(loss_acc / loss_n)},
+                   {"lr", lr},
+                   {"samples_per_s", dt > 0 ? samples / dt : 0.0},
+                   {"ranks", sync_.world()}};
+      if (sync_.world() > 1) line["allreduce_wait_share"] = wait_acc / std::max(dt, 1e-9);
+      for (const auto& [k, v] : parts) line[k] = json_number(v);
+      if (!std::isnan(val)) line["val_loss"] = json_number(val);
+      metrics << dump_json(line) << "\n";
       metrics.flush();
     }
     if (step_ % s_.log_every == 0 || do_val || step_ == s_.steps) {
@@ -225,8 +236,10 @@ void Trainer::run(const StepFn& step_fn, const ValFn& validate, bool resume) {
       t_log = std::chrono::steady_clock::now();
     }
     if (do_ckpt) {
-      if (sync_.writer()) save_checkpoint(val);
-      else if (val < best_val_) best_val_ = val;
+      if (sync_.writer())
+        save_checkpoint(val);
+      else if (val < best_val_)
+        best_val_ = val;
       sync_.barrier();
     }
   }

@@ -54,7 +54,6 @@ class Trainer {
   double best_val() const { return best_val_; }
   long step() const { return step_; }
 
-
  private:
   void save_checkpoint(double val);
   void restore(const std::string& ckpt);

@@ -13,8 +13,8 @@ namespace {
 
 Schema metric_schema() {
   return Schema()
-      .string_list("metrics", {"peak", "collective"}, "which effort metrics are fed (paper ablations: [peak], [collective])",
-                   {"peak", "collective"}, 1)
+      .string_list("metrics", {"peak", "collective"},
+                   "which effort metrics are fed (paper ablations: [peak], [collective])", {"peak", "collective"}, 1)
       .number("attn_dropout", 0.1, 0, 0.9, "dropout on the attention weights");
 }
 
@@ -39,11 +39,14 @@ class EffortMetricAttention : public Conditioning {
     return metric_schema()
         .string("scope", "all", "which region tokens a latent group reads: all (the paper) or only its own region's",
                 {"all", "own_region"})
-        .number("token_dropout", 0, 0, 0.9,
-                "training only: the chance that one region's metric token is replaced by a learned 'unspecified' token");
+        .number(
+            "token_dropout", 0, 0, 0.9,
+            "training only: the chance that one region's metric token is replaced by a learned 'unspecified' token");
   }
   explicit EffortMetricAttention(const ConfigNode& n)
-      : cols_(columns(n)), own_region_(n.get_string("scope") == "own_region"), token_dropout_(n.get_double("token_dropout")) {
+      : cols_(columns(n)),
+        own_region_(n.get_string("scope") == "own_region"),
+        token_dropout_(n.get_double("token_dropout")) {
     const int64_t d = dim_of(n), g = groups_of(n);
     // Not a buffer: it is derived from the config, so checkpoints need not carry it.
     col_index_ = torch::tensor(cols_, torch::kLong);
@@ -67,8 +70,9 @@ class EffortMetricAttention : public Conditioning {
     auto kv = norm_(tokens + region_);
     if (!own_region_) return attn_(x.reshape({b, t * g, d}), kv).view({b, t, g, d});
     if (kv.size(1) != g)
-      throw Error(ErrorCode::kConfig, "conditioning.scope", "own_region needs one effort region per latent group: " + std::to_string(kv.size(1)) +
-                                                                " regions, " + std::to_string(g) + " groups");
+      throw Error(ErrorCode::kConfig, "conditioning.scope",
+                  "own_region needs one effort region per latent group: " + std::to_string(kv.size(1)) + " regions, " +
+                      std::to_string(g) + " groups");
     // Each (sample, group) is its own attention problem over the single token of its region.
     auto q = x.permute({0, 2, 1, 3}).reshape({b * g, t, d});
     return attn_(q, kv.reshape({b * g, 1, d})).view({b, g, t, d}).permute({0, 2, 1, 3}).contiguous();
@@ -135,7 +139,8 @@ class AdverbText : public Conditioning {
   std::vector<int64_t> metric_columns() const override { return {}; }
   bool uses_effort() const override { return false; }
   std::string caption(const std::string& text, double speed) const override {
-    static const char* adverbs[] = {"extremely slowly", "very slowly", "slowly", "", "fast", "very fast", "extremely fast"};
+    static const char* adverbs[] = {"extremely slowly", "very slowly",   "slowly", "", "fast",
+                                    "very fast",        "extremely fast"};
     if (!std::isfinite(speed)) throw Error("adverb_text: speed must be finite");
     long level = std::lround((speed - 1.0) / 0.1);
     level = std::max(-3L, std::min(3L, level));
@@ -149,11 +154,15 @@ class AdverbText : public Conditioning {
 
 }  // namespace
 
-EFFORT_REGISTER(Conditioning, "ema", EffortMetricAttention, "Effort Metric Attention: per-region metric tokens as keys/values (paper III-C)");
-EFFORT_REGISTER(Conditioning, "global_embedding", GlobalEffortEmbedding, "all metrics flattened into one token, no region identity");
+EFFORT_REGISTER(Conditioning, "ema", EffortMetricAttention,
+                "Effort Metric Attention: per-region metric tokens as keys/values (paper III-C)");
+EFFORT_REGISTER(Conditioning, "global_embedding", GlobalEffortEmbedding,
+                "all metrics flattened into one token, no region identity");
 EFFORT_REGISTER(Conditioning, "none", NoConditioning, "text only: no effort input");
-EFFORT_REGISTER(Conditioning, "adverb_text", AdverbText, "SALAD-style baseline: effort as speed adverbs in the caption");
+EFFORT_REGISTER(Conditioning, "adverb_text", AdverbText,
+                "SALAD-style baseline: effort as speed adverbs in the caption");
 
-EFFORT_EXPERIMENT_SECTION(plugin_field("conditioning", "conditioning", "ema", "how effort metrics reach the denoiser (a `conditioning` plugin)"));
+EFFORT_EXPERIMENT_SECTION(plugin_field("conditioning", "conditioning", "ema",
+                                       "how effort metrics reach the denoiser (a `conditioning` plugin)"));
 
 }  // namespace effort

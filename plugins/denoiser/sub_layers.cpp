@@ -67,7 +67,8 @@ class FeedForward : public SubLayer {
   static Schema schema() { return no_fields(); }
   explicit FeedForward(const ConfigNode& n) {
     int64_t d = n.get_int("dim"), h = d * n.get_int("ff_mult");
-    net_ = register_module("net", torch::nn::Sequential(torch::nn::Linear(d, h), torch::nn::GELU(), torch::nn::Linear(h, d)));
+    net_ = register_module("net",
+                           torch::nn::Sequential(torch::nn::Linear(d, h), torch::nn::GELU(), torch::nn::Linear(h, d)));
   }
   torch::Tensor forward(const torch::Tensor& x, const Conditions&) override { return net_->forward(x); }
 
@@ -80,7 +81,8 @@ class MetricAttention : public SubLayer {
  public:
   static Schema schema() { return no_fields(); }
   explicit MetricAttention(const ConfigNode& n) {
-    std::shared_ptr<Conditioning> c(Registry<Conditioning>::instance().create(ConfigNode(n.config(), "conditioning")).release());
+    std::shared_ptr<Conditioning> c(
+        Registry<Conditioning>::instance().create(ConfigNode(n.config(), "conditioning")).release());
     cond_ = register_module("cond", c);
   }
   torch::Tensor forward(const torch::Tensor& x, const Conditions& c) override { return cond_->forward(x, c); }
@@ -93,9 +95,12 @@ class MetricAttention : public SubLayer {
 }  // namespace
 
 EFFORT_REGISTER(SubLayer, "temporal_attention", TemporalAttention, "self-attention over time within each latent group");
-EFFORT_REGISTER(SubLayer, "skeletal_attention", SkeletalAttention, "self-attention across latent groups within each frame");
-EFFORT_REGISTER(SubLayer, "text_cross_attention", TextCrossAttention, "cross-attention from latent tokens to caption token states");
+EFFORT_REGISTER(SubLayer, "skeletal_attention", SkeletalAttention,
+                "self-attention across latent groups within each frame");
+EFFORT_REGISTER(SubLayer, "text_cross_attention", TextCrossAttention,
+                "cross-attention from latent tokens to caption token states");
 EFFORT_REGISTER(SubLayer, "feed_forward", FeedForward, "position-wise MLP (ff_mult * D hidden, GELU)");
-EFFORT_REGISTER(SubLayer, "metric_attention", MetricAttention, "the effort layer built from the `conditioning:` plugin");
+EFFORT_REGISTER(SubLayer, "metric_attention", MetricAttention,
+                "the effort layer built from the `conditioning:` plugin");
 
 }  // namespace effort

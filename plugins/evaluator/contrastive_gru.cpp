@@ -38,7 +38,8 @@ class ContrastiveGru : public TextMotionEvaluator {
     return Schema()
         .integer("hidden", 256, 8, 4096, "width of the convolutions and GRUs")
         .integer("word_dim", 128, 4, 4096, "word embedding width")
-        .integer("embed", 64, 2, 4096, "embedding dimension (FID's covariance is embed x embed: keep it below the test set's size)")
+        .integer("embed", 64, 2, 4096,
+                 "embedding dimension (FID's covariance is embed x embed: keep it below the test set's size)")
         .number("temperature", 0.1, 1e-3, 10, "InfoNCE temperature (TMR's 0.1)")
         .number("dropout", 0.1, 0, 0.9, "dropout after each convolution")
         .integer("vocab_size", 2048, 8, 1000000, "maximum vocabulary (words of the training captions)")
@@ -46,16 +47,25 @@ class ContrastiveGru : public TextMotionEvaluator {
   }
 
   explicit ContrastiveGru(const ConfigNode& n)
-      : hidden_(n.get_int("hidden")), embed_(n.get_int("embed")), vocab_size_(n.get_int("vocab_size")), max_tokens_(n.get_int("max_tokens")),
-        temperature_(n.get_double("temperature")), dropout_(n.get_double("dropout")) {
+      : hidden_(n.get_int("hidden")),
+        embed_(n.get_int("embed")),
+        vocab_size_(n.get_int("vocab_size")),
+        max_tokens_(n.get_int("max_tokens")),
+        temperature_(n.get_double("temperature")),
+        dropout_(n.get_double("dropout")) {
     const int64_t h = hidden_;
-    conv1_ = register_module("conv1", torch::nn::Conv1d(torch::nn::Conv1dOptions(hml::kFeatureDim, h, 4).stride(2).padding(1)));
+    conv1_ = register_module("conv1",
+                             torch::nn::Conv1d(torch::nn::Conv1dOptions(hml::kFeatureDim, h, 4).stride(2).padding(1)));
     conv2_ = register_module("conv2", torch::nn::Conv1d(torch::nn::Conv1dOptions(h, h, 4).stride(2).padding(1)));
     motion_in_ = register_module("motion_in", torch::nn::Linear(h, h));
-    motion_gru_ = register_module("motion_gru", torch::nn::GRU(torch::nn::GRUOptions(h, h).batch_first(true).bidirectional(true)));
+    motion_gru_ = register_module("motion_gru",
+                                  torch::nn::GRU(torch::nn::GRUOptions(h, h).batch_first(true).bidirectional(true)));
     motion_out_ = register_module("motion_out", head(h));
-    words_embed_ = register_module("words", torch::nn::Embedding(torch::nn::EmbeddingOptions(vocab_size_, n.get_int("word_dim")).padding_idx(0)));
-    text_gru_ = register_module("text_gru", torch::nn::GRU(torch::nn::GRUOptions(n.get_int("word_dim"), h).batch_first(true).bidirectional(true)));
+    words_embed_ = register_module(
+        "words", torch::nn::Embedding(torch::nn::EmbeddingOptions(vocab_size_, n.get_int("word_dim")).padding_idx(0)));
+    text_gru_ = register_module(
+        "text_gru",
+        torch::nn::GRU(torch::nn::GRUOptions(n.get_int("word_dim"), h).batch_first(true).bidirectional(true)));
     text_out_ = register_module("text_out", head(h));
     words_ = {"<pad>", "<unk>"};
     for (size_t i = 0; i < words_.size(); ++i) ids_[words_[i]] = static_cast<int64_t>(i);
@@ -63,12 +73,14 @@ class ContrastiveGru : public TextMotionEvaluator {
 
   torch::Tensor embed_motion(const torch::Tensor& features, const std::vector<int>& lengths) override {
     const int64_t b = features.size(0);
-    if (static_cast<int64_t>(lengths.size()) != b) throw Error(ErrorCode::kInvalidArgument, "evaluator", "one length per motion is needed");
+    if (static_cast<int64_t>(lengths.size()) != b)
+      throw Error(ErrorCode::kInvalidArgument, "evaluator", "one length per motion is needed");
     std::vector<int64_t> full, half, quarter;
     for (int l : lengths) {
       if (l < 4 || l % 4 || l > features.size(1))
-        throw Error(ErrorCode::kInvalidArgument, "evaluator", "motion length " + std::to_string(l) + " is not a multiple of 4 within the batch's " +
-                                                                  std::to_string(features.size(1)) + " frames");
+        throw Error(ErrorCode::kInvalidArgument, "evaluator",
+                    "motion length " + std::to_string(l) + " is not a multiple of 4 within the batch's " +
+                        std::to_string(features.size(1)) + " frames");
       full.push_back(l);
       half.push_back(l / 2);
       quarter.push_back(l / 4);
@@ -81,7 +93,8 @@ class ContrastiveGru : public TextMotionEvaluator {
     x = masked(torch::leaky_relu(conv2_(x), 0.2), quarter);
     x = torch::dropout(x, dropout_, is_training());
     auto h = final_states(motion_gru_, motion_in_(x.transpose(1, 2)), quarter);
-    return torch::nn::functional::normalize(motion_out_->forward(h), torch::nn::functional::NormalizeFuncOptions().dim(1));
+    return torch::nn::functional::normalize(motion_out_->forward(h),
+                                            torch::nn::functional::NormalizeFuncOptions().dim(1));
   }
 
   torch::Tensor embed_text(const std::vector<std::string>& captions) override {
@@ -104,17 +117,20 @@ class ContrastiveGru : public TextMotionEvaluator {
       lengths.push_back(static_cast<int64_t>(tok[i].size()));
     }
     auto h = final_states(text_gru_, words_embed_(ids), lengths);
-    return torch::nn::functional::normalize(text_out_->forward(h), torch::nn::functional::NormalizeFuncOptions().dim(1));
+    return torch::nn::functional::normalize(text_out_->forward(h),
+                                            torch::nn::functional::NormalizeFuncOptions().dim(1));
   }
 
-  torch::Tensor loss(const torch::Tensor& motions, const torch::Tensor& texts, const torch::Tensor& not_negative) override {
+  torch::Tensor loss(const torch::Tensor& motions, const torch::Tensor& texts,
+                     const torch::Tensor& not_negative) override {
     const int64_t b = motions.size(0);
     auto logits = torch::matmul(texts, motions.t()) / temperature_;  // [B texts, B motions]
     auto eye = torch::eye(b, torch::kBool);
     auto excluded = not_negative.logical_and(eye.logical_not());
     logits = logits.masked_fill(excluded, -1e9);
     auto target = torch::arange(b, torch::kLong);
-    return 0.5 * (torch::nn::functional::cross_entropy(logits, target) + torch::nn::functional::cross_entropy(logits.t(), target));
+    return 0.5 * (torch::nn::functional::cross_entropy(logits, target) +
+                  torch::nn::functional::cross_entropy(logits.t(), target));
   }
 
   int frame_multiple() const override { return 4; }
@@ -149,13 +165,16 @@ class ContrastiveGru : public TextMotionEvaluator {
       ids_[w] = static_cast<int64_t>(words_.size());
       words_.push_back(w);
     }
-    if (words_.size() < 2 || words_[0] != "<pad>" || words_[1] != "<unk>") throw Error(ErrorCode::kInvalidArgument, path, "not an evaluator vocabulary");
-    if (static_cast<int64_t>(words_.size()) > vocab_size_) throw Error(ErrorCode::kInvalidArgument, path, "more words than evaluator.vocab_size");
+    if (words_.size() < 2 || words_[0] != "<pad>" || words_[1] != "<unk>")
+      throw Error(ErrorCode::kInvalidArgument, path, "not an evaluator vocabulary");
+    if (static_cast<int64_t>(words_.size()) > vocab_size_)
+      throw Error(ErrorCode::kInvalidArgument, path, "more words than evaluator.vocab_size");
   }
 
  private:
   torch::nn::Sequential head(int64_t h) {
-    return torch::nn::Sequential(torch::nn::Linear(2 * h, h), torch::nn::LeakyReLU(torch::nn::LeakyReLUOptions().negative_slope(0.2)),
+    return torch::nn::Sequential(torch::nn::Linear(2 * h, h),
+                                 torch::nn::LeakyReLU(torch::nn::LeakyReLUOptions().negative_slope(0.2)),
                                  torch::nn::Linear(h, embed_));
   }
 
@@ -171,8 +190,10 @@ class ContrastiveGru : public TextMotionEvaluator {
     std::string cur;
     for (char ch : text) {
       const unsigned char c = static_cast<unsigned char>(ch);
-      if (std::isalnum(c) || ch == '\'') cur += static_cast<char>(std::tolower(c));
-      else if (!cur.empty()) out.push_back(cur), cur.clear();
+      if (std::isalnum(c) || ch == '\'')
+        cur += static_cast<char>(std::tolower(c));
+      else if (!cur.empty())
+        out.push_back(cur), cur.clear();
     }
     if (!cur.empty()) out.push_back(cur);
     return out;
@@ -191,8 +212,10 @@ class ContrastiveGru : public TextMotionEvaluator {
 
 }  // namespace
 
-EFFORT_REGISTER(TextMotionEvaluator, "contrastive_gru", ContrastiveGru,
-                "T2M-style conv + GRU motion and text encoders trained with InfoNCE (the evaluator of `effort eval standard`)");
-EFFORT_EXPERIMENT_SECTION(plugin_field("evaluator", "evaluator", "contrastive_gru", "the text-motion evaluator (`effort train-evaluator`)"));
+EFFORT_REGISTER(
+    TextMotionEvaluator, "contrastive_gru", ContrastiveGru,
+    "T2M-style conv + GRU motion and text encoders trained with InfoNCE (the evaluator of `effort eval standard`)");
+EFFORT_EXPERIMENT_SECTION(plugin_field("evaluator", "evaluator", "contrastive_gru",
+                                       "the text-motion evaluator (`effort train-evaluator`)"));
 
 }  // namespace effort

@@ -20,7 +20,8 @@ class EncoderLayerImpl : public torch::nn::Module {
     ln1_ = register_module("ln1", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d})));
     ln2_ = register_module("ln2", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d})));
     attn_ = register_module("attn", MultiHeadAttention(d, heads));
-    ff_ = register_module("ff", torch::nn::Sequential(torch::nn::Linear(d, 4 * d), torch::nn::GELU(), torch::nn::Linear(4 * d, d)));
+    ff_ = register_module(
+        "ff", torch::nn::Sequential(torch::nn::Linear(d, 4 * d), torch::nn::GELU(), torch::nn::Linear(4 * d, d)));
   }
   torch::Tensor forward(torch::Tensor x, const torch::Tensor& pad) {
     auto h = ln1_(x);
@@ -61,8 +62,12 @@ class LearnedTextEncoder : public TextEncoder {
     std::string cur;
     for (char ch : text) {
       unsigned char c = static_cast<unsigned char>(ch);
-      if (std::isalnum(c) || ch == '\'') cur += static_cast<char>(std::tolower(c));
-      else if (!cur.empty()) { out.push_back(cur); cur.clear(); }
+      if (std::isalnum(c) || ch == '\'')
+        cur += static_cast<char>(std::tolower(c));
+      else if (!cur.empty()) {
+        out.push_back(cur);
+        cur.clear();
+      }
     }
     if (!cur.empty()) out.push_back(cur);
     return out;
@@ -125,7 +130,8 @@ class LearnedTextEncoder : public TextEncoder {
       ids_[w] = static_cast<int64_t>(words_.size());
       words_.push_back(w);
     }
-    if (static_cast<int64_t>(words_.size()) > vocab_size_) throw Error(dir + "/vocab.txt: more words than text.vocab_size");
+    if (static_cast<int64_t>(words_.size()) > vocab_size_)
+      throw Error(dir + "/vocab.txt: more words than text.vocab_size");
   }
 
  private:
@@ -137,10 +143,10 @@ class LearnedTextEncoder : public TextEncoder {
   std::map<std::string, int64_t> ids_;
 };
 
-
 }  // namespace
 
-EFFORT_REGISTER(TextEncoder, "learned", LearnedTextEncoder, "word vocabulary + small transformer, trained with the denoiser (default)");
+EFFORT_REGISTER(TextEncoder, "learned", LearnedTextEncoder,
+                "word vocabulary + small transformer, trained with the denoiser (default)");
 EFFORT_EXPERIMENT_SECTION(plugin_field("text", "text", "learned", "the text encoder (a `text` plugin)"));
 
 }  // namespace effort

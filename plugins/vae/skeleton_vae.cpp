@@ -82,7 +82,10 @@ class SkeletonVae : public MotionVae {
   }
 
   explicit SkeletonVae(const ConfigNode& n)
-      : c_(n.get_int("channels")), latent_(n.get_int("latent")), kl_(n.get_double("kl_weight")), aux_(n.get_double("aux_weight")) {
+      : c_(n.get_int("channels")),
+        latent_(n.get_int("latent")),
+        kl_(n.get_double("kl_weight")),
+        aux_(n.get_double("aux_weight")) {
     const SkeletonDef& sk = SkeletonDef::builtin(n.get_string("skeleton"));
     if (sk.pool_level1.empty() || sk.pool_level2.empty())
       throw Error(ErrorCode::kConfig, n.where("skeleton"), "skeleton '" + sk.name + "' has no vae_pooling levels");
@@ -105,7 +108,8 @@ class SkeletonVae : public MotionVae {
     auto u2 = (p2_ > 0).to(torch::kFloat32).t();
     u2_ = register_buffer("unpool2", u2 / u2.sum(1, true).clamp_min(1));
 
-    in_w_ = register_parameter("in_weight", torch::randn({joints_, kJointIn, c_}) / std::sqrt(static_cast<double>(kJointIn)));
+    in_w_ = register_parameter("in_weight",
+                               torch::randn({joints_, kJointIn, c_}) / std::sqrt(static_cast<double>(kJointIn)));
     in_b_ = register_parameter("in_bias", torch::zeros({joints_, c_}));
     enc0_ = register_module("enc0", SkeletoTemporalBlock(c_, normalised_adjacency(adj0)));
     enc1_ = register_module("enc1", SkeletoTemporalBlock(c_, normalised_adjacency(adj1)));
@@ -115,30 +119,31 @@ class SkeletonVae : public MotionVae {
     dec2_ = register_module("dec2", SkeletoTemporalBlock(c_, normalised_adjacency(adj2)));
     dec1_ = register_module("dec1", SkeletoTemporalBlock(c_, normalised_adjacency(adj1)));
     dec0_ = register_module("dec0", SkeletoTemporalBlock(c_, normalised_adjacency(adj0)));
-    out_w_ = register_parameter("out_weight", torch::randn({joints_, c_, kJointIn}) / std::sqrt(static_cast<double>(c_)));
+    out_w_ =
+        register_parameter("out_weight", torch::randn({joints_, c_, kJointIn}) / std::sqrt(static_cast<double>(c_)));
     out_b_ = register_parameter("out_bias", torch::zeros({joints_, kJointIn}));
   }
 
   Encoded encode(const torch::Tensor& f) override {
     check(f);
-    auto x = gather_joints(f);                                               // [B, T, 22, 13]
-    auto h = torch::einsum("btji,jic->btjc", {x, in_w_}) + in_b_;           // [B, T, 22, C]
+    auto x = gather_joints(f);                                     // [B, T, 22, 13]
+    auto h = torch::einsum("btji,jic->btjc", {x, in_w_}) + in_b_;  // [B, T, 22, C]
     h = enc0_(h);
-    h = pool_time(torch::einsum("kj,btjc->btkc", {p1_, h}));               // [B, T/2, 12, C]
+    h = pool_time(torch::einsum("kj,btjc->btkc", {p1_, h}));  // [B, T/2, 12, C]
     h = enc1_(h);
-    h = pool_time(torch::einsum("kj,btjc->btkc", {p2_, h}));               // [B, T/4, 7, C]
+    h = pool_time(torch::einsum("kj,btjc->btkc", {p2_, h}));  // [B, T/4, 7, C]
     h = enc2_(h);
     auto ml = to_latent_(h);
     return {ml.narrow(-1, 0, latent_), ml.narrow(-1, latent_, latent_)};
   }
 
   torch::Tensor decode(const torch::Tensor& z) override {
-    auto h = dec2_(from_latent_(z));                                        // [B, T/4, 7, C]
+    auto h = dec2_(from_latent_(z));                                       // [B, T/4, 7, C]
     h = torch::einsum("kj,btjc->btkc", {u2_, h}).repeat_interleave(2, 1);  // [B, T/2, 12, C]
     h = dec1_(h);
     h = torch::einsum("kj,btjc->btkc", {u1_, h}).repeat_interleave(2, 1);  // [B, T, 22, C]
     h = dec0_(h);
-    auto y = torch::einsum("btjc,jci->btji", {h, out_w_}) + out_b_;        // [B, T, 22, 13]
+    auto y = torch::einsum("btjc,jci->btji", {h, out_w_}) + out_b_;  // [B, T, 22, 13]
     return scatter_features(y);
   }
 
@@ -179,8 +184,10 @@ class SkeletonVae : public MotionVae {
 
   void check(const torch::Tensor& f) const {
     hml::Layout L{joints_};
-    if (f.dim() != 3 || f.size(2) != L.dim()) throw Error("skeleton_vae: expected features [B, T, " + std::to_string(L.dim()) + "]");
-    if (f.size(1) % 4) throw Error("skeleton_vae: the frame count must be a multiple of 4, got " + std::to_string(f.size(1)));
+    if (f.dim() != 3 || f.size(2) != L.dim())
+      throw Error("skeleton_vae: expected features [B, T, " + std::to_string(L.dim()) + "]");
+    if (f.size(1) % 4)
+      throw Error("skeleton_vae: the frame count must be a multiple of 4, got " + std::to_string(f.size(1)));
   }
 
   // Which feature goes to which (joint, slot); -1 slots stay zero. The root gets its 4 root values
@@ -229,10 +236,11 @@ class SkeletonVae : public MotionVae {
   torch::nn::Linear to_latent_{nullptr}, from_latent_{nullptr};
 };
 
-
 }  // namespace
 
-EFFORT_REGISTER(MotionVae, "skeleton_vae", SkeletonVae, "SALAD-style skeleton-aware VAE: 22->12->7 joints, T->T/4, latent 32 per group");
-EFFORT_EXPERIMENT_SECTION(plugin_field("vae", "vae", "skeleton_vae", "the motion autoencoder (a `vae` plugin), stage 1"));
+EFFORT_REGISTER(MotionVae, "skeleton_vae", SkeletonVae,
+                "SALAD-style skeleton-aware VAE: 22->12->7 joints, T->T/4, latent 32 per group");
+EFFORT_EXPERIMENT_SECTION(plugin_field("vae", "vae", "skeleton_vae",
+                                       "the motion autoencoder (a `vae` plugin), stage 1"));
 
 }  // namespace effort

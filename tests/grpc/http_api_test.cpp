@@ -20,10 +20,11 @@
 #include <thread>
 
 #include "effort/v1/motion.grpc.pb.h"
+#include "framework/core/json.h"
 #include "framework/motion/npy.h"
 #include "services/http_front.h"
-#include "services/proto_convert.h"
 #include "services/motion_server.h"
+#include "services/proto_convert.h"
 #include "tests/grpc/tiny_run.h"
 #include "tests/test_support.h"
 
@@ -42,7 +43,8 @@ struct HttpServed {
     server = std::make_unique<MotionServer>(test::tiny_served_run(), o);
     http = std::make_unique<httplib::Client>("127.0.0.1", server->http_port());
     http->set_read_timeout(120, 0);
-    stub = v1::MotionService::NewStub(grpc::CreateChannel("127.0.0.1:" + std::to_string(server->port()), grpc::InsecureChannelCredentials()));
+    stub = v1::MotionService::NewStub(
+        grpc::CreateChannel("127.0.0.1:" + std::to_string(server->port()), grpc::InsecureChannelCredentials()));
   }
   httplib::Result post(const std::string& path, const std::string& body, const httplib::Headers& h = {}) {
     return http->Post(path.c_str(), h, body, "application/json");
@@ -75,7 +77,8 @@ std::string raw_http(int port, const std::string& request) {
   timeval tv{10, 0};
   setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
   std::string out;
-  if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 && send(fd, request.data(), request.size(), 0) == static_cast<ssize_t>(request.size())) {
+  if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
+      send(fd, request.data(), request.size(), 0) == static_cast<ssize_t>(request.size())) {
     char buf[4096];
     // Until the server closes, or its answer (headers and the JSON body) is complete.
     for (ssize_t n; (n = recv(fd, buf, sizeof buf, 0)) > 0;) {
@@ -94,7 +97,9 @@ const char* const kWave = R"({"prompt": "a person waves both hands", "frames": 3
 void expect_error(const httplib::Result& r, int status, const std::string& code, const std::string& part) {
   ASSERT_TRUE(r) << "no answer";
   EXPECT_EQ(r->status, status) << r->body;
-  EXPECT_TRUE(contains(r->body, "\"code\": \"" + code + "\"")) << r->body;
+  const Json body = Json::parse(r->body, nullptr, false);
+  ASSERT_TRUE(body.is_object() && body.contains("error")) << r->body;
+  EXPECT_EQ(json_text(body["error"], "code"), code) << r->body;
   EXPECT_TRUE(contains(r->body, part)) << r->body;
 }
 
@@ -132,7 +137,8 @@ TEST(HttpApi, EveryRouteAnswersAndGenerateEqualsGrpc) {
   v1::GenerateResponse viagrpc;
   ASSERT_TRUE(s.stub->Generate(&ctx, q, &viagrpc).ok());
   ASSERT_EQ(viagrpc.motion().positions_size(), g.motion().positions_size());
-  for (int i = 0; i < g.motion().positions_size(); ++i) ASSERT_FLOAT_EQ(viagrpc.motion().positions(i), g.motion().positions(i)) << i;
+  for (int i = 0; i < g.motion().positions_size(); ++i)
+    ASSERT_FLOAT_EQ(viagrpc.motion().positions(i), g.motion().positions(i)) << i;
 
   // Effort of the generated motion is what generation measured.
   auto eff = s.post("/api/effort", motion_json(g.motion()));
@@ -168,20 +174,28 @@ TEST(HttpApi, EveryRouteAnswersAndGenerateEqualsGrpc) {
 
 TEST(HttpApi, EveryBadInputClassHasItsStatusAndTheServerGoesOn) {
   HttpServed s;
-  expect_error(s.post("/api/generate", "{\"prompt\": \"a person walks\""), 400, "INVALID_ARGUMENT", "not a valid JSON GenerateRequest");
+  expect_error(s.post("/api/generate", "{\"prompt\": \"a person walks\""), 400, "INVALID_ARGUMENT",
+               "not a valid JSON GenerateRequest");
   expect_error(s.post("/api/generate", ""), 400, "INVALID_ARGUMENT", "the request body is empty");
-  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "frame": 40})"), 400, "INVALID_ARGUMENT", "frame");
-  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "frames": "many"})"), 400, "INVALID_ARGUMENT", "frames");
+  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "frame": 40})"), 400, "INVALID_ARGUMENT",
+               "frame");
+  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "frames": "many"})"), 400, "INVALID_ARGUMENT",
+               "frames");
   expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "frames": 5000})"), 400, "INVALID_ARGUMENT",
                "frames: 5000 is outside the allowed range");
-  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "frames": 40, "scale": "NaN"})"), 400, "INVALID_ARGUMENT", "scale");
-  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "frames": 40, "regions": {"left_arm": {"scale": 1.2}}})"), 400,
-               "INVALID_ARGUMENT", "left_arm");
-  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "frames": 40, "regions": {"head": {"scale": -1}}})"), 400,
-               "INVALID_ARGUMENT", "head");
-  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "frames": 40, "regions": {"head": {"absolute": {}}}})"), 400,
-               "INVALID_ARGUMENT", "gives neither peak nor collective");
-  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "steps": 100000})"), 400, "INVALID_ARGUMENT", "steps");
+  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "frames": 40, "scale": "NaN"})"), 400,
+               "INVALID_ARGUMENT", "scale");
+  expect_error(
+      s.post("/api/generate", R"({"prompt": "a person walks", "frames": 40, "regions": {"left_arm": {"scale": 1.2}}})"),
+      400, "INVALID_ARGUMENT", "left_arm");
+  expect_error(
+      s.post("/api/generate", R"({"prompt": "a person walks", "frames": 40, "regions": {"head": {"scale": -1}}})"), 400,
+      "INVALID_ARGUMENT", "head");
+  expect_error(
+      s.post("/api/generate", R"({"prompt": "a person walks", "frames": 40, "regions": {"head": {"absolute": {}}}})"),
+      400, "INVALID_ARGUMENT", "gives neither peak nor collective");
+  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "steps": 100000})"), 400, "INVALID_ARGUMENT",
+               "steps");
   expect_error(s.post("/api/generate", "[1, 2, 3]"), 400, "INVALID_ARGUMENT", "not a valid JSON");
 
   v1::Motion bad;
@@ -196,7 +210,8 @@ TEST(HttpApi, EveryBadInputClassHasItsStatusAndTheServerGoesOn) {
   nan.set_joints(22);
   for (int i = 0; i < 2 * 66; ++i) nan.add_positions(i == 5 ? std::nanf("") : 0.f);
   expect_error(s.post("/api/effort", motion_json(nan)), 400, "INVALID_ARGUMENT", "motion");
-  expect_error(s.post("/api/export?format=fbx", motion_json(nan)), 400, "INVALID_ARGUMENT", "'fbx' is not one of npy, bvh, gif");
+  expect_error(s.post("/api/export?format=fbx", motion_json(nan)), 400, "INVALID_ARGUMENT",
+               "'fbx' is not one of npy, bvh, gif");
   expect_error(s.post("/api/export", motion_json(nan)), 400, "INVALID_ARGUMENT", "give ?format=npy, bvh or gif");
   v1::Motion huge;
   huge.set_frames(50000);
@@ -212,27 +227,36 @@ TEST(HttpApi, EveryBadInputClassHasItsStatusAndTheServerGoesOn) {
   ServeOptions small;
   small.max_message_bytes = 1000;
   HttpServed t(small);
-  expect_error(t.post("/api/generate", "{\"prompt\": \"" + std::string(5000, 'a') + "\"}"), 413, "RESOURCE_EXHAUSTED", "over the limit");
+  expect_error(t.post("/api/generate", "{\"prompt\": \"" + std::string(5000, 'a') + "\"}"), 413, "RESOURCE_EXHAUSTED",
+               "over the limit");
   // Bodies that would dodge the limit: chunked, length-less and compressed ones are refused on
   // their headers (sent alone here, so that the answer cannot race an unread body).
-  const std::string chunked = raw_http(t.server->http_port(), "POST /api/generate HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: chunked\r\n\r\n");
+  const std::string chunked =
+      raw_http(t.server->http_port(), "POST /api/generate HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: chunked\r\n\r\n");
   EXPECT_EQ(chunked.rfind("HTTP/1.1 411", 0), 0u) << chunked;
   EXPECT_TRUE(contains(chunked, "chunked bodies are not accepted")) << chunked;
-  const std::string lengthless = raw_http(t.server->http_port(), "POST /api/generate HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+  const std::string lengthless =
+      raw_http(t.server->http_port(), "POST /api/generate HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
   EXPECT_EQ(lengthless.rfind("HTTP/1.1 411", 0), 0u) << lengthless;
   EXPECT_TRUE(contains(lengthless, "a POST needs a Content-Length")) << lengthless;
-  const std::string gzip = raw_http(t.server->http_port(), "POST /api/generate HTTP/1.1\r\nHost: x\r\nContent-Length: 20\r\nContent-Encoding: gzip\r\n\r\n");
+  const std::string gzip =
+      raw_http(t.server->http_port(),
+               "POST /api/generate HTTP/1.1\r\nHost: x\r\nContent-Length: 20\r\nContent-Encoding: gzip\r\n\r\n");
   EXPECT_EQ(gzip.rfind("HTTP/1.1 415", 0), 0u) << gzip;
   EXPECT_TRUE(contains(gzip, "Content-Encoding 'gzip' is not accepted")) << gzip;
 
   // More classes: signs, nesting, infinities, bytes that are not UTF-8, a oneof given twice.
   expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "seed": -3})"), 400, "INVALID_ARGUMENT", "seed");
-  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "frames": -40})"), 400, "INVALID_ARGUMENT", "frames");
-  expect_error(s.post("/api/generate", std::string(200, '[') + std::string(200, ']')), 400, "INVALID_ARGUMENT", "not a valid JSON");
-  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "guidance": "Infinity"})"), 400, "INVALID_ARGUMENT", "guidance");
+  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "frames": -40})"), 400, "INVALID_ARGUMENT",
+               "frames");
+  expect_error(s.post("/api/generate", std::string(200, '[') + std::string(200, ']')), 400, "INVALID_ARGUMENT",
+               "not a valid JSON");
+  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "guidance": "Infinity"})"), 400,
+               "INVALID_ARGUMENT", "guidance");
   expect_error(s.post("/api/generate", "{\"prompt\": \"a person \xff\xfe walks\"}"), 400, "INVALID_ARGUMENT", "");
-  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "regions": {"head": {"scale": 1, "absolute": {"peak": 0.1}}}})"), 400,
-               "INVALID_ARGUMENT", "");
+  expect_error(s.post("/api/generate",
+                      R"({"prompt": "a person walks", "regions": {"head": {"scale": 1, "absolute": {"peak": 0.1}}}})"),
+               400, "INVALID_ARGUMENT", "");
 
   // ... and the first server still serves.
   auto ok = s.post("/api/generate", R"({"prompt": "a person walks", "frames": 24, "steps": 2})");
@@ -259,7 +283,8 @@ TEST(HttpApi, BackPressureIs429AndADrainingServerIs503) {
   HttpServed s(o);
   // A long request over gRPC fills the one slot (its stream tells when it is being sampled).
   grpc::ClientContext long_ctx;
-  v1::GenerateRequest slow = from_json<v1::GenerateRequest>(R"({"prompt": "a person runs", "frames": 200, "steps": 1000})");
+  v1::GenerateRequest slow =
+      from_json<v1::GenerateRequest>(R"({"prompt": "a person runs", "frames": 200, "steps": 1000})");
   auto stream = s.stub->GenerateStream(&long_ctx, slow);
   v1::GenerateEvent ev;
   ASSERT_TRUE(stream->Read(&ev));
@@ -267,12 +292,12 @@ TEST(HttpApi, BackPressureIs429AndADrainingServerIs503) {
   // While the server drains, new work is refused with 503 and the request in flight goes on.
   auto stopping = std::async(std::launch::async, [&] { s.server->shutdown(); });
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  ASSERT_EQ(stopping.wait_for(std::chrono::seconds(0)), std::future_status::timeout) << "the drain ended with a request in flight";
+  ASSERT_EQ(stopping.wait_for(std::chrono::seconds(0)), std::future_status::timeout)
+      << "the drain ended with a request in flight";
   expect_error(s.post("/api/generate", kWave), 503, "UNAVAILABLE", "shutting down");
   expect_error(s.http->Get("/api/info"), 503, "UNAVAILABLE", "shutting down");
   long_ctx.TryCancel();
-  while (stream->Read(&ev)) {
-  }
+  while (stream->Read(&ev)) {}
   stopping.get();
 }
 
@@ -281,7 +306,8 @@ TEST(HttpApi, AGenerationPastItsDeadlineIs504) {
   o.http_request_timeout_s = 0.5;
   HttpServed s(o);
   auto t0 = std::chrono::steady_clock::now();
-  expect_error(s.post("/api/generate", R"({"prompt": "a person runs", "frames": 200, "steps": 1000})"), 504, "DEADLINE_EXCEEDED", "");
+  expect_error(s.post("/api/generate", R"({"prompt": "a person runs", "frames": 200, "steps": 1000})"), 504,
+               "DEADLINE_EXCEEDED", "");
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 30.0);
   auto ok = s.post("/api/generate", R"({"prompt": "a person walks", "frames": 24, "steps": 2})");
   ASSERT_TRUE(ok);
@@ -290,9 +316,7 @@ TEST(HttpApi, AGenerationPastItsDeadlineIs504) {
 
 TEST(HttpApi, ServesThePageOrSaysItIsMissing) {
   test::TempDir web;
-  {
-    std::ofstream(web / "index.html") << "<!doctype html><title>effort studio</title>";
-  }
+  { std::ofstream(web / "index.html") << "<!doctype html><title>effort studio</title>"; }
   ServeOptions with;
   with.web_dir = web.path();
   HttpServed s(with);
@@ -331,15 +355,22 @@ TEST(HttpApi, StatusCodesOfEveryErrorCode) {
 // the way back a client takes (a config error reads as a bad argument, an internal one as I/O).
 TEST(HttpApi, GrpcStatusesOfEveryErrorCodeAndBack) {
   const std::pair<ErrorCode, grpc::StatusCode> expect[] = {
-      {ErrorCode::kInvalidArgument, grpc::StatusCode::INVALID_ARGUMENT}, {ErrorCode::kConfig, grpc::StatusCode::INVALID_ARGUMENT},
-      {ErrorCode::kNotFound, grpc::StatusCode::NOT_FOUND},               {ErrorCode::kIo, grpc::StatusCode::INTERNAL},
-      {ErrorCode::kInternal, grpc::StatusCode::INTERNAL},                {ErrorCode::kCancelled, grpc::StatusCode::CANCELLED},
-      {ErrorCode::kDeadlineExceeded, grpc::StatusCode::DEADLINE_EXCEEDED}, {ErrorCode::kResourceExhausted, grpc::StatusCode::RESOURCE_EXHAUSTED},
-      {ErrorCode::kUnauthenticated, grpc::StatusCode::UNAUTHENTICATED},  {ErrorCode::kUnavailable, grpc::StatusCode::UNAVAILABLE}};
+      {ErrorCode::kInvalidArgument, grpc::StatusCode::INVALID_ARGUMENT},
+      {ErrorCode::kConfig, grpc::StatusCode::INVALID_ARGUMENT},
+      {ErrorCode::kNotFound, grpc::StatusCode::NOT_FOUND},
+      {ErrorCode::kIo, grpc::StatusCode::INTERNAL},
+      {ErrorCode::kInternal, grpc::StatusCode::INTERNAL},
+      {ErrorCode::kCancelled, grpc::StatusCode::CANCELLED},
+      {ErrorCode::kDeadlineExceeded, grpc::StatusCode::DEADLINE_EXCEEDED},
+      {ErrorCode::kResourceExhausted, grpc::StatusCode::RESOURCE_EXHAUSTED},
+      {ErrorCode::kUnauthenticated, grpc::StatusCode::UNAUTHENTICATED},
+      {ErrorCode::kUnavailable, grpc::StatusCode::UNAVAILABLE}};
   for (const auto& [code, status] : expect) {
     EXPECT_EQ(status_code_of(code), status) << error_code_name(code);
     const ErrorCode back = error_code_of(status);
-    EXPECT_EQ(back, code == ErrorCode::kConfig ? ErrorCode::kInvalidArgument : code == ErrorCode::kInternal ? ErrorCode::kIo : code);
+    EXPECT_EQ(back, code == ErrorCode::kConfig     ? ErrorCode::kInvalidArgument
+                    : code == ErrorCode::kInternal ? ErrorCode::kIo
+                                                   : code);
   }
   EXPECT_STREQ(error_code_name(ErrorCode::kResourceExhausted), "RESOURCE_EXHAUSTED");
   EXPECT_STREQ(error_code_name(ErrorCode::kConfig), "INVALID_ARGUMENT");

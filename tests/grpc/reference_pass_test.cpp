@@ -32,7 +32,9 @@ TEST(ReferencePass, BatchedEqualsAloneAndAStoppedRequestIsNotAskedAgain) {
   auto same = [](const Joints& a, const Joints& b) {
     if (a.frames != b.frames || a.joints != b.joints) return false;
     for (size_t i = 0; i < a.p.size(); ++i)
-      if (std::abs(a.p[i].x - b.p[i].x) > 1e-4 || std::abs(a.p[i].y - b.p[i].y) > 1e-4 || std::abs(a.p[i].z - b.p[i].z) > 1e-4) return false;
+      if (std::abs(a.p[i].x - b.p[i].x) > 1e-4 || std::abs(a.p[i].y - b.p[i].y) > 1e-4 ||
+          std::abs(a.p[i].z - b.p[i].z) > 1e-4)
+        return false;
     return true;
   };
   std::vector<int> seen_steps;

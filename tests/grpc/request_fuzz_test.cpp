@@ -61,7 +61,9 @@ v1::ComputeEffortRequest effort_request() {
 }
 
 // Here every plugin's schema is registered, so mutated experiments reach validation in depth.
-TEST(RequestFuzz, ExperimentYamlWithEveryPlugin) { test::fuzz_experiment_yaml("experiment yaml (every plugin)", kMutations); }
+TEST(RequestFuzz, ExperimentYamlWithEveryPlugin) {
+  test::fuzz_experiment_yaml("experiment yaml (every plugin)", kMutations);
+}
 
 TEST(RequestFuzz, HttpJsonBodies) {
   std::string json;
@@ -90,7 +92,8 @@ TEST(RequestFuzz, ProtoMessages) {
   });
   test::fuzz("grpc effort bytes", effort_request().SerializeAsString(), kMutations, [](const std::string& bytes) {
     v1::ComputeEffortRequest r;
-    if (!r.ParseFromString(bytes)) throw Error(ErrorCode::kInvalidArgument, "ComputeEffortRequest", "not a valid message");
+    if (!r.ParseFromString(bytes))
+      throw Error(ErrorCode::kInvalidArgument, "ComputeEffortRequest", "not a valid message");
     check_effort(r);
   });
 }

@@ -38,7 +38,8 @@ struct Served {
   explicit Served(ServeOptions o = {}) {
     o.address = "127.0.0.1:0";
     server = std::make_unique<MotionServer>(run_dir(), o);
-    stub = v1::MotionService::NewStub(grpc::CreateChannel("127.0.0.1:" + std::to_string(server->port()), grpc::InsecureChannelCredentials()));
+    stub = v1::MotionService::NewStub(
+        grpc::CreateChannel("127.0.0.1:" + std::to_string(server->port()), grpc::InsecureChannelCredentials()));
   }
 };
 
@@ -51,8 +52,8 @@ v1::GenerateRequest request(const std::string& prompt, int frames, uint64_t seed
   return r;
 }
 
-grpc::Status generate(v1::MotionService::Stub& stub, const v1::GenerateRequest& r, v1::GenerateResponse* out, const std::string& token = "",
-                      double deadline_s = 120) {
+grpc::Status generate(v1::MotionService::Stub& stub, const v1::GenerateRequest& r, v1::GenerateResponse* out,
+                      const std::string& token = "", double deadline_s = 120) {
   grpc::ClientContext ctx;
   if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
   ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(static_cast<long>(deadline_s * 1000)));
@@ -62,7 +63,8 @@ grpc::Status generate(v1::MotionService::Stub& stub, const v1::GenerateRequest& 
 double max_abs_difference(const v1::Motion& a, const v1::Motion& b) {
   EXPECT_EQ(a.positions_size(), b.positions_size());
   double d = 0;
-  for (int i = 0; i < std::min(a.positions_size(), b.positions_size()); ++i) d = std::max(d, std::abs(static_cast<double>(a.positions(i) - b.positions(i))));
+  for (int i = 0; i < std::min(a.positions_size(), b.positions_size()); ++i)
+    d = std::max(d, std::abs(static_cast<double>(a.positions(i) - b.positions(i))));
   return d;
 }
 
@@ -101,15 +103,18 @@ TEST(Serve, EveryRpcRoundTripsAndGenerateEqualsTheCli) {
   EXPECT_EQ(g.measured(0).peak_asked(), v1::ASKED_UNSPECIFIED);
   test::TempDir d;
   std::string out;
-  ASSERT_EQ(run_cli("sample --run " + run_dir() + " --prompt \"a person waves both hands\" --frames 30 --steps 4 --seed 3 --scale 1.2"
-                    " --region left_upper=peak:0.05,collective:1.5 --region right_upper=0 --out " + (d / "m.npy"),
+  ASSERT_EQ(run_cli("sample --run " + run_dir() +
+                        " --prompt \"a person waves both hands\" --frames 30 --steps 4 --seed 3 --scale 1.2"
+                        " --region left_upper=peak:0.05,collective:1.5 --region right_upper=0 --out " +
+                        (d / "m.npy"),
                     &out),
             0)
       << out;
   NdArray cli = read_npy(d / "m.npy");
   ASSERT_EQ(static_cast<int>(cli.data.size()), g.motion().positions_size());
   double worst = 0;
-  for (size_t i = 0; i < cli.data.size(); ++i) worst = std::max(worst, std::abs(cli.data[i] - g.motion().positions(static_cast<int>(i))));
+  for (size_t i = 0; i < cli.data.size(); ++i)
+    worst = std::max(worst, std::abs(cli.data[i] - g.motion().positions(static_cast<int>(i))));
   EXPECT_LT(worst, 1e-5);
 
   // The measured effort is the one ComputeEffort reports for the same motion.
@@ -132,8 +137,10 @@ TEST(Serve, EveryRpcRoundTripsAndGenerateEqualsTheCli) {
   std::vector<int> steps;
   v1::GenerateResponse streamed;
   while (stream->Read(&ev)) {
-    if (ev.has_result()) streamed = ev.result();
-    else steps.push_back(ev.step());
+    if (ev.has_result())
+      streamed = ev.result();
+    else
+      steps.push_back(ev.step());
   }
   ASSERT_TRUE(stream->Finish().ok());
   EXPECT_EQ(steps, (std::vector<int>{1, 2, 3, 4}));
@@ -159,7 +166,9 @@ TEST(Serve, EveryBadInputClassHasItsStatusAndTheServerGoesOn) {
   r = request("a person kicks", 40, 1);
   (*r.mutable_regions())["right_lower"].mutable_absolute()->set_peak(5.0f);
   EXPECT_EQ(code_of(r, &msg), grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_TRUE(contains(msg, "regions[right_lower].peak: 5 m/frame") && contains(msg, "training data") && contains(msg, "allow_extrapolation")) << msg;
+  EXPECT_TRUE(contains(msg, "regions[right_lower].peak: 5 m/frame") && contains(msg, "training data") &&
+              contains(msg, "allow_extrapolation"))
+      << msg;
   r.set_allow_extrapolation(true);
   EXPECT_EQ(code_of(r), grpc::StatusCode::OK);
   {
@@ -243,8 +252,9 @@ TEST(Serve, BatchedRequestsGiveWhatEachGetsAlone) {
   o.host.max_batch = 4;
   o.host.max_queue_delay_ms = 2000;  // long enough for all four to meet in one batch
   Served s(o);
-  std::vector<v1::GenerateRequest> rs = {request("a person waves both hands", 40, 1), request("a person walks forward", 24, 2),
-                                         request("a person kicks", 52, 3), request("a person bows", 40, 4)};
+  std::vector<v1::GenerateRequest> rs = {request("a person waves both hands", 40, 1),
+                                         request("a person walks forward", 24, 2), request("a person kicks", 52, 3),
+                                         request("a person bows", 40, 4)};
   (*rs[0].mutable_regions())["left_upper"].set_scale(1.3f);
   rs[2].set_scale(0.7f);
   std::vector<std::future<std::pair<grpc::Status, v1::GenerateResponse>>> futures;
@@ -306,8 +316,7 @@ TEST(Serve, CancellationDeadlinesAndBackPressure) {
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
   // Cancelling the stream stops its work between DDIM steps and frees the slot.
   long_ctx.TryCancel();
-  while (stream->Read(&ev)) {
-  }
+  while (stream->Read(&ev)) {}
   EXPECT_EQ(stream->Finish().error_code(), grpc::StatusCode::CANCELLED);
   bool freed = false;
   for (int i = 0; i < 100 && !freed; ++i) {
@@ -330,7 +339,8 @@ TEST(Serve, CancellationDeadlinesAndBackPressure) {
   // On the server's side: each stopped request's log line says it ended between steps, well
   // before its 1000, and the requests after it were served (its slot was freed).
   const std::string text = log.text();
-  const std::string cancelled = log_line(text, "GenerateStream", "CANCELLED"), late = log_line(text, "Generate", "DEADLINE_EXCEEDED");
+  const std::string cancelled = log_line(text, "GenerateStream", "CANCELLED"),
+                    late = log_line(text, "Generate", "DEADLINE_EXCEEDED");
   ASSERT_FALSE(cancelled.empty()) << text;
   ASSERT_FALSE(late.empty()) << text;
   for (const auto& line : {cancelled, late}) {
@@ -338,7 +348,9 @@ TEST(Serve, CancellationDeadlinesAndBackPressure) {
     EXPECT_GE(field(line, "done"), 1) << line;
     EXPECT_LT(field(line, "done"), 1000) << line;
   }
-  EXPECT_FALSE(log_line(text.substr(text.find(late)), "Generate", "OK").empty()) << "a request after the late one was served\n" << text;
+  EXPECT_FALSE(log_line(text.substr(text.find(late)), "Generate", "OK").empty())
+      << "a request after the late one was served\n"
+      << text;
 }
 
 TEST(Serve, AStoppedRequestLeavesItsBatchAtOnceAndTheOthersAreUnchanged) {
@@ -358,7 +370,10 @@ TEST(Serve, AStoppedRequestLeavesItsBatchAtOnceAndTheOthersAreUnchanged) {
   std::atomic<int> a_steps{0}, b_steps{0};
   auto fa = std::async(std::launch::async, [&] {
     return host.generate(
-        a, [&]() -> std::optional<ErrorCode> { return a_steps >= 3 ? std::optional<ErrorCode>(ErrorCode::kCancelled) : std::nullopt; },
+        a,
+        [&]() -> std::optional<ErrorCode> {
+          return a_steps >= 3 ? std::optional<ErrorCode>(ErrorCode::kCancelled) : std::nullopt;
+        },
         [&](int s, int) { a_steps = s; });
   });
   auto fb = std::async(std::launch::async, [&] { return host.generate(b, {}, [&](int s, int) { b_steps = s; }); });
@@ -382,7 +397,8 @@ TEST(Serve, AStoppedRequestLeavesItsBatchAtOnceAndTheOthersAreUnchanged) {
   ASSERT_EQ(alone.result.joints.p.size(), gb.result.joints.p.size());
   double worst = 0;
   for (size_t i = 0; i < alone.result.joints.p.size(); ++i)
-    worst = std::max({worst, std::abs(alone.result.joints.p[i].x - gb.result.joints.p[i].x), std::abs(alone.result.joints.p[i].y - gb.result.joints.p[i].y),
+    worst = std::max({worst, std::abs(alone.result.joints.p[i].x - gb.result.joints.p[i].x),
+                      std::abs(alone.result.joints.p[i].y - gb.result.joints.p[i].y),
                       std::abs(alone.result.joints.p[i].z - gb.result.joints.p[i].z)});
   EXPECT_LT(worst, 1e-5);
 }
@@ -458,8 +474,10 @@ TEST(Serve, HealthIsNotServingWhileDraining) {
   int last = ev.step();
   bool result = false;
   while (stream->Read(&ev)) {
-    if (ev.has_result()) result = true;
-    else last = ev.step();
+    if (ev.has_result())
+      result = true;
+    else
+      last = ev.step();
   }
   EXPECT_TRUE(stream->Finish().ok());
   EXPECT_TRUE(result);
@@ -473,18 +491,21 @@ TEST(Serve, TheBearerTokenIsRequired) {
   Served s(o);
   v1::GenerateResponse g;
   EXPECT_EQ(generate(*s.stub, request("a person walks", 24, 1), &g).error_code(), grpc::StatusCode::UNAUTHENTICATED);
-  EXPECT_EQ(generate(*s.stub, request("a person walks", 24, 1), &g, "s3cret-tokeN").error_code(), grpc::StatusCode::UNAUTHENTICATED);
-  EXPECT_EQ(generate(*s.stub, request("a person walks", 24, 1), &g, "s3cret").error_code(), grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_EQ(generate(*s.stub, request("a person walks", 24, 1), &g, "s3cret-tokeN").error_code(),
+            grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_EQ(generate(*s.stub, request("a person walks", 24, 1), &g, "s3cret").error_code(),
+            grpc::StatusCode::UNAUTHENTICATED);
   EXPECT_TRUE(generate(*s.stub, request("a person walks", 24, 1), &g, "s3cret-token").ok());
 }
 
 TEST(Serve, TlsWithACertificateTheClientTrusts) {
   test::TempDir d;
   std::string out;
-  ASSERT_EQ(run_command("openssl req -x509 -newkey rsa:2048 -nodes -keyout " + (d / "key.pem") + " -out " + (d / "cert.pem") +
-                            " -days 1 -subj /CN=localhost -addext subjectAltName=DNS:localhost,IP:127.0.0.1",
-                        &out),
-            0)
+  ASSERT_EQ(
+      run_command("openssl req -x509 -newkey rsa:2048 -nodes -keyout " + (d / "key.pem") + " -out " + (d / "cert.pem") +
+                      " -days 1 -subj /CN=localhost -addext subjectAltName=DNS:localhost,IP:127.0.0.1",
+                  &out),
+      0)
       << out;
   ServeOptions o;
   o.address = "127.0.0.1:0";
@@ -493,14 +514,19 @@ TEST(Serve, TlsWithACertificateTheClientTrusts) {
   MotionServer server(run_dir(), o);
   grpc::SslCredentialsOptions ssl;
   ssl.pem_root_certs = read_file(d / "cert.pem");
-  auto secure = v1::MotionService::NewStub(grpc::CreateChannel("localhost:" + std::to_string(server.port()), grpc::SslCredentials(ssl)));
+  auto secure = v1::MotionService::NewStub(
+      grpc::CreateChannel("localhost:" + std::to_string(server.port()), grpc::SslCredentials(ssl)));
   v1::GenerateResponse g;
   EXPECT_TRUE(generate(*secure, request("a person walks", 24, 1), &g).ok());
   // A plaintext client cannot talk to it.
-  auto plain = v1::MotionService::NewStub(grpc::CreateChannel("127.0.0.1:" + std::to_string(server.port()), grpc::InsecureChannelCredentials()));
+  auto plain = v1::MotionService::NewStub(
+      grpc::CreateChannel("127.0.0.1:" + std::to_string(server.port()), grpc::InsecureChannelCredentials()));
   EXPECT_FALSE(generate(*plain, request("a person walks", 24, 1), &g, "", 5).ok());
   // The CLI client with --tls-ca.
-  EXPECT_EQ(run_cli("client info --target localhost:" + std::to_string(server.port()) + " --tls-ca " + (d / "cert.pem"), &out), 0) << out;
+  EXPECT_EQ(run_cli("client info --target localhost:" + std::to_string(server.port()) + " --tls-ca " + (d / "cert.pem"),
+                    &out),
+            0)
+      << out;
 }
 
 // A request that leaves steps and frames to the run: the client's progress, the stream's events and
@@ -523,8 +549,9 @@ TEST(Serve, ProgressAndLogsShowTheResolvedRequest) {
   std::string out;
   const std::string serve = std::string(EFFORT_BINARY) + " serve --run " + run_dir() + " --address 127.0.0.1:0";
   const std::string cmd = "(" + serve + " > " + (d / "serve.out") + " 2> " + (d / "serve.err") + " & S=$!; " +
-                          "for i in $(seq 600); do P=$(sed -n 's/.*listening on port //p' " + (d / "serve.out") + "); [ -n \"$P\" ] && break; sleep 0.1; done; " +
-                          EFFORT_BINARY + " client generate --target 127.0.0.1:$P --prompt 'a person waves' --out " + (d / "c.npy") +
+                          "for i in $(seq 600); do P=$(sed -n 's/.*listening on port //p' " + (d / "serve.out") +
+                          "); [ -n \"$P\" ] && break; sleep 0.1; done; " + EFFORT_BINARY +
+                          " client generate --target 127.0.0.1:$P --prompt 'a person waves' --out " + (d / "c.npy") +
                           "; echo client $?; kill -TERM $S; wait $S)";
   ASSERT_EQ(run_command(cmd, &out), 0) << out;
   EXPECT_TRUE(contains(out, "client 0")) << out;
@@ -539,10 +566,11 @@ TEST(Serve, ProgressAndLogsShowTheResolvedRequest) {
 TEST(Serve, TheCliStopsGracefullyOnSigint) {
   test::TempDir d;
   std::string out;
-  const std::string serve = std::string(EFFORT_BINARY) + " serve --run " + run_dir() + " --address 127.0.0.1:0 --http 127.0.0.1:0";
+  const std::string serve =
+      std::string(EFFORT_BINARY) + " serve --run " + run_dir() + " --address 127.0.0.1:0 --http 127.0.0.1:0";
   const std::string cmd = "(" + serve + " > " + (d / "serve.out") + " 2> " + (d / "serve.err") + " & S=$!; " +
-                          "for i in $(seq 600); do grep -q 'serving ' " + (d / "serve.err") + " && break; sleep 0.1; done; " +
-                          "kill -INT $S; wait $S; echo server $?)";
+                          "for i in $(seq 600); do grep -q 'serving ' " + (d / "serve.err") +
+                          " && break; sleep 0.1; done; " + "kill -INT $S; wait $S; echo server $?)";
   ASSERT_EQ(run_command(cmd, &out), 0) << out;
   const std::string err = read_file(d / "serve.err");
   EXPECT_TRUE(contains(out, "server 0")) << out << err;
@@ -555,19 +583,23 @@ TEST(Serve, TheCliServesAndStopsGracefullyOnSigterm) {
   test::write_text(d / "token", "tok-123\n");
   std::string out;
   // `effort serve` in the background; a client asks while SIGTERM arrives; the request finishes.
-  std::string serve = std::string(EFFORT_BINARY) + " serve --run " + run_dir() + " --address 127.0.0.1:0 --token-file " + (d / "token");
+  std::string serve =
+      std::string(EFFORT_BINARY) + " serve --run " + run_dir() + " --address 127.0.0.1:0 --token-file " + (d / "token");
   // 600 steps (about 6 s on a fast machine, its first progress line after 1 s): in flight when
   // SIGTERM comes, and done well inside the 60 s grace on a loaded machine.
-  std::string client = std::string(EFFORT_BINARY) + " client generate --target 127.0.0.1:$P --token-file " + (d / "token") +
-                       " --prompt 'a person waves' --frames 200 --steps 600 --region right_upper=0 --out " + (d / "c.npy");
+  std::string client =
+      std::string(EFFORT_BINARY) + " client generate --target 127.0.0.1:$P --token-file " + (d / "token") +
+      " --prompt 'a person waves' --frames 200 --steps 600 --region right_upper=0 --out " + (d / "c.npy");
   std::string cmd = "(" + serve + " > " + (d / "serve.out") + " 2> " + (d / "serve.err") + " & S=$!; " +
-                    "for i in $(seq 300); do P=$(sed -n 's/.*listening on port //p' " + (d / "serve.out") + "); [ -n \"$P\" ] && break; sleep 0.1; done; " +
-                    EFFORT_BINARY + " client info --target 127.0.0.1:$P --token-file " + (d / "token") + "; " +
+                    "for i in $(seq 300); do P=$(sed -n 's/.*listening on port //p' " + (d / "serve.out") +
+                    "); [ -n \"$P\" ] && break; sleep 0.1; done; " + EFFORT_BINARY +
+                    " client info --target 127.0.0.1:$P --token-file " + (d / "token") + "; " +
                     // SIGTERM once the request is running: the client has printed its first
                     // step of progress (an observable event, not a guessed delay).
                     client + " > " + (d / "client.out") + " 2>&1 & C=$!; " +
-                    "for i in $(seq 1200); do grep -q 'generate [0-9]*/600' " + (d / "client.out") + " && break; sleep 0.1; done; " +
-                    "kill -TERM $S; wait $C; echo client $?; cat " + (d / "client.out") + "; wait $S; echo server $?)";
+                    "for i in $(seq 1200); do grep -q 'generate [0-9]*/600' " + (d / "client.out") +
+                    " && break; sleep 0.1; done; " + "kill -TERM $S; wait $C; echo client $?; cat " +
+                    (d / "client.out") + "; wait $S; echo server $?)";
   ASSERT_EQ(run_command(cmd, &out), 0) << out;
   std::string err = read_file(d / "serve.err");
   EXPECT_TRUE(contains(out, "model quickstart, conditioning ema")) << out;
@@ -576,7 +608,8 @@ TEST(Serve, TheCliServesAndStopsGracefullyOnSigterm) {
   EXPECT_TRUE(contains(out, "server 0")) << out << err;
   EXPECT_EQ(read_npy(d / "c.npy").shape[0], 200u);
   // The request was in flight when SIGTERM came, and it was finished before the server stopped.
-  const size_t term = err.find("finishing the requests in flight"), done = err.find("rpc=GenerateStream frames=200 steps=600 done=600 batch=1");
+  const size_t term = err.find("finishing the requests in flight"),
+               done = err.find("rpc=GenerateStream frames=200 steps=600 done=600 batch=1");
   ASSERT_NE(term, std::string::npos) << err;
   ASSERT_NE(done, std::string::npos) << err;
   EXPECT_LT(term, done) << err;

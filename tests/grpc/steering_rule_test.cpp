@@ -29,12 +29,13 @@ using AskedByRegion = std::map<std::string, std::pair<std::string, std::string>>
 
 // left_upper=1, right_upper=0, root=peak:0.02, right_lower=peak:0; every other region unnamed.
 const AskedByRegion kExpected = {
-    {"root", {"absolute", "overall"}},    {"spine", {"overall", "overall"}},     {"left_lower", {"overall", "overall"}},
+    {"root", {"absolute", "overall"}},     {"spine", {"overall", "overall"}},  {"left_lower", {"overall", "overall"}},
     {"right_lower", {"still", "overall"}}, {"left_upper", {"scale", "scale"}}, {"right_upper", {"still", "still"}},
     {"head", {"overall", "overall"}},
 };
-const char* kFlags = "--prompt 'a person waves both hands' --frames 40 --steps 2 --seed 3 --effort-term 0 "
-                     "--region left_upper=1 --region right_upper=0 --region root=peak:0.02 --region right_lower=peak:0";
+const char* kFlags =
+    "--prompt 'a person waves both hands' --frames 40 --steps 2 --seed 3 --effort-term 0 "
+    "--region left_upper=1 --region right_upper=0 --region root=peak:0.02 --region right_lower=peak:0";
 
 /// The "as" columns of the requested-and-measured table `effort sample` and `effort client generate` print.
 AskedByRegion asked_of_table(const std::string& out) {
@@ -44,7 +45,8 @@ AskedByRegion asked_of_table(const std::string& out) {
   while (std::getline(in, line)) {
     std::istringstream row(line);
     std::string region, peak_as, peak_req, peak_got, coll_as;
-    if (row >> region >> peak_as >> peak_req >> peak_got >> coll_as && kExpected.count(region)) a[region] = {peak_as, coll_as};
+    if (row >> region >> peak_as >> peak_req >> peak_got >> coll_as && kExpected.count(region))
+      a[region] = {peak_as, coll_as};
   }
   return a;
 }
@@ -108,7 +110,8 @@ TEST(SteeringRule, TheCliBothClientsHttpAndTheProtocolsNameTheSameMetrics) {
 
   httplib::Client http("127.0.0.1", server.http_port());
   http.set_read_timeout(120, 0);
-  const std::string body = R"({"prompt": "a person waves both hands", "frames": 40, "steps": 2, "seed": "3", "effort_term": 0,
+  const std::string body =
+      R"({"prompt": "a person waves both hands", "frames": 40, "steps": 2, "seed": "3", "effort_term": 0,
     "regions": {"left_upper": {"scale": 1}, "right_upper": {"scale": 0}, "root": {"absolute": {"peak": 0.02}},
                 "right_lower": {"absolute": {"peak": 0}}}})";
   auto res = http.Post("/api/generate", body, "application/json");
@@ -138,8 +141,9 @@ TEST(SteeringRule, TheCliBothClientsHttpAndTheProtocolsNameTheSameMetrics) {
   sc.relative = {{1.5, 1.0}, {1, 1}, {1, 1}, {1, 1}, {1.3, 1.3}, {0, 0}, {1, 1}};
   const SampleRequest mod = resolve_request(modulation_request(sc, po, 0, norm, lim), lim, norm);
   AskedByRegion mod_expected = {
-      {"root", {"absolute", "overall"}},      {"spine", {"overall", "overall"}},       {"left_lower", {"overall", "overall"}},
-      {"right_lower", {"overall", "overall"}}, {"left_upper", {"absolute", "absolute"}}, {"right_upper", {"still", "still"}},
+      {"root", {"absolute", "overall"}},        {"spine", {"overall", "overall"}},
+      {"left_lower", {"overall", "overall"}},   {"right_lower", {"overall", "overall"}},
+      {"left_upper", {"absolute", "absolute"}}, {"right_upper", {"still", "still"}},
       {"head", {"overall", "overall"}},
   };
   EXPECT_EQ(asked_of_resolved(mod, norm.regions), mod_expected);
@@ -155,7 +159,8 @@ TEST(SteeringRule, TheCliBothClientsHttpAndTheProtocolsNameTheSameMetrics) {
       const SampleRequest r = resolve_request(modulation_request(s, fo, 0, norm, lim), lim, norm);
       for (size_t g = 0; g < 7; ++g) {
         EXPECT_EQ(r.effort[2 * g], static_cast<float>(s.relative[g].first)) << s.name << " " << g << " at " << frames;
-        EXPECT_EQ(r.effort[2 * g + 1], static_cast<float>(s.relative[g].second)) << s.name << " " << g << " at " << frames;
+        EXPECT_EQ(r.effort[2 * g + 1], static_cast<float>(s.relative[g].second))
+            << s.name << " " << g << " at " << frames;
       }
     }
 }
@@ -189,7 +194,8 @@ TEST(SteeringRule, AnAbsoluteZeroRoundTripsOverTheWire) {
   EXPECT_FLOAT_EQ(merged.regions().at("left_upper").absolute().collective(), 2.0f);
   twice.regions.push_back({"left_upper", RegionTarget{1.3, std::nullopt, std::nullopt}});  // a scale replaces both
   EXPECT_FLOAT_EQ(request_to_proto(twice).regions().at("left_upper").scale(), 1.3f);
-  twice.regions.push_back({"left_upper", RegionTarget{std::nullopt, 0.03, std::nullopt}});  // scale on one metric, absolute on the other
+  twice.regions.push_back(
+      {"left_upper", RegionTarget{std::nullopt, 0.03, std::nullopt}});  // scale on one metric, absolute on the other
   EXPECT_NE(test::error_of([&] { request_to_proto(twice); }).find("cannot be sent as one target"), std::string::npos);
   // A target with a scale and absolute values is refused, not sent as one of them.
   q.regions.push_back({"spine", RegionTarget{1.2, 0.01, std::nullopt}});

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "framework/motion/npy.h"
+#include "tests/json_schema.h"
 #include "tests/test_support.h"
 
 namespace effort {
@@ -43,7 +44,9 @@ TEST(Cli, ConfigErrorsExitTwoAndListEveryProblem) {
   std::string out;
   EXPECT_EQ(run_cli("config " + (d / "bad.yaml"), &out), 2);
   EXPECT_TRUE(contains(out, "3 errors")) << out;
-  EXPECT_TRUE(contains(out, "bad.yaml:4:10: data.split: 'trian' is not one of: train, val, test, all, did you mean 'train'?")) << out;
+  EXPECT_TRUE(
+      contains(out, "bad.yaml:4:10: data.split: 'trian' is not one of: train, val, test, all, did you mean 'train'?"))
+      << out;
   EXPECT_TRUE(contains(out, "bad.yaml:6:1: seeed: unknown key 'seeed', did you mean 'seed'?")) << out;
   EXPECT_TRUE(contains(out, "data.min_frames: value -3 out of range")) << out;
   test::write_text(d / "broken.yaml", "name: [x\n");
@@ -77,33 +80,46 @@ TEST(Cli, PaperYamlIsThePaperAndNeedsClipWeightsUpFront) {
   EXPECT_TRUE(contains(out, "type: clip")) << out;
   EXPECT_TRUE(contains(out, "effort_term: 0\n")) << out;
   EXPECT_TRUE(contains(out, "still: false")) << out;
-  ASSERT_EQ(run_cli("config " + std::string(EFFORT_SOURCE_DIR) + "/experiments/ours_paper_size.yaml --no-sources", &out), 0) << out;
+  ASSERT_EQ(
+      run_cli("config " + std::string(EFFORT_SOURCE_DIR) + "/experiments/ours_paper_size.yaml --no-sources", &out), 0)
+      << out;
   EXPECT_TRUE(contains(out, "type: learned")) << out;
   EXPECT_FALSE(contains(out, "weights:")) << out;
   EXPECT_TRUE(contains(out, "effort_term: 1\n")) << out;
   test::TempDir d;
-  EXPECT_EQ(run_cli("train " + exp + " data.root=" + test::prepared_sample_data() + " text.weights=" + (d / "clip_text.pt") + " --run-dir " + (d / "run"), &out), 1);
+  EXPECT_EQ(run_cli("train " + exp + " data.root=" + test::prepared_sample_data() +
+                        " text.weights=" + (d / "clip_text.pt") + " --run-dir " + (d / "run"),
+                    &out),
+            1);
   EXPECT_TRUE(contains(out, "clip_text.pt") && contains(out, "cannot open CLIP weights")) << out;
   EXPECT_FALSE(std::filesystem::exists(d / "run/vae")) << "the VAE trained before the text encoder was checked";
 }
 
 TEST(Cli, SweepDryRunPrintsValidatedRuns) {
   std::string out;
-  ASSERT_EQ(run_cli("sweep " + std::string(EFFORT_SOURCE_DIR) + "/experiments/ablations.yaml --dry-run", &out), 0) << out;
+  ASSERT_EQ(run_cli("sweep " + std::string(EFFORT_SOURCE_DIR) + "/experiments/ablations.yaml --dry-run", &out), 0)
+      << out;
   EXPECT_TRUE(contains(out, "6 runs (all validated)")) << out;
   EXPECT_TRUE(contains(out, "ema_peak_only")) << out;
   EXPECT_TRUE(contains(out, "conditioning.metrics=[peak]")) << out;
   EXPECT_TRUE(contains(out, "no_augmentation")) << out;
   EXPECT_TRUE(contains(out, "data.augmented=false")) << out;
   // A point that names an unknown plugin is refused before anything runs.
-  EXPECT_EQ(run_cli("sweep " + std::string(EFFORT_SOURCE_DIR) + "/experiments/ablations.yaml 'sweep.runs.0.set={conditioning.type: emma}' --dry-run", &out), 2);
+  EXPECT_EQ(run_cli("sweep " + std::string(EFFORT_SOURCE_DIR) +
+                        "/experiments/ablations.yaml 'sweep.runs.0.set={conditioning.type: emma}' --dry-run",
+                    &out),
+            2);
   EXPECT_TRUE(contains(out, "did you mean 'ema'?")) << out;
 }
 
 TEST(Cli, MotionCommandsRoundTripARealClip) {
   test::TempDir d;
   std::string out;
-  ASSERT_EQ(run_cli("motion fk " + test::samples() + "/dataset-2_wave-left-hand_active_001.bvh --preset bandai --out " + (d / "j30.npy"), &out), 0) << out;
+  ASSERT_EQ(run_cli("motion fk " + test::samples() + "/dataset-2_wave-left-hand_active_001.bvh --preset bandai --out " +
+                        (d / "j30.npy"),
+                    &out),
+            0)
+      << out;
   NdArray j30 = read_npy(d / "j30.npy");
   EXPECT_EQ(j30.shape, (std::vector<size_t>{181, 22, 3}));
   ASSERT_EQ(run_cli("effort " + (d / "j30.npy") + " --fps 30 --json", &out), 0) << out;
@@ -151,9 +167,15 @@ TEST(Cli, BadInputsFailWithClearMessages) {
   EXPECT_EQ(run_cli("motion fk " + (d / "cut.bvh") + " --out " + (d / "x.npy"), &out), 1);
   EXPECT_TRUE(contains(out, "cut.bvh:") && contains(out, "truncated motion data")) << out;
   EXPECT_FALSE(std::filesystem::exists(d / "x.npy"));
-  EXPECT_EQ(run_cli("motion fk " + test::samples() + "/dataset-2_walk_normal_001.bvh --preset cmu --out " + (d / "x.npy"), &out), 1);
+  EXPECT_EQ(
+      run_cli("motion fk " + test::samples() + "/dataset-2_walk_normal_001.bvh --preset cmu --out " + (d / "x.npy"),
+              &out),
+      1);
   EXPECT_TRUE(contains(out, "which the file does not have")) << out;
-  EXPECT_EQ(run_cli("motion fk " + test::samples() + "/dataset-2_walk_normal_001.bvh --preset nope --out " + (d / "x.npy"), &out), 1);
+  EXPECT_EQ(
+      run_cli("motion fk " + test::samples() + "/dataset-2_walk_normal_001.bvh --preset nope --out " + (d / "x.npy"),
+              &out),
+      1);
   EXPECT_TRUE(contains(out, "unknown BVH preset 'nope'")) << out;
   test::write_text(d / "text.npy", "not numpy");
   EXPECT_EQ(run_cli("effort " + (d / "text.npy"), &out), 1);
@@ -183,17 +205,22 @@ TEST(Cli, BadInputsFailWithClearMessages) {
   EXPECT_TRUE(contains(out, "does not exist")) << out;
   EXPECT_EQ(run_cli("data prepare --source " + test::samples() + " --out " + (d / "w") + " --warp-copies 3", &out), 1);
   EXPECT_TRUE(contains(out, "--warp-copies")) << out;
-  EXPECT_EQ(run_cli("eval selectivity-reference --source " + test::samples() + " --contents walk,moonwalk --out " + (d / "r"), &out), 1);
+  EXPECT_EQ(
+      run_cli("eval selectivity-reference --source " + test::samples() + " --contents walk,moonwalk --out " + (d / "r"),
+              &out),
+      1);
   EXPECT_TRUE(contains(out, "no clip with content 'moonwalk'")) << out;
-  EXPECT_EQ(run_cli("eval selectivity-reference --source " + test::samples() + " --contents dash --out " + (d / "r"), &out), 1);
+  EXPECT_EQ(
+      run_cli("eval selectivity-reference --source " + test::samples() + " --contents dash --out " + (d / "r"), &out),
+      1);
   EXPECT_TRUE(contains(out, "every chosen clip is shorter than 40 frames at the largest pace")) << out;
 }
 
 TEST(Cli, SelectivityReferenceOnRealClips) {
   test::TempDir d;
   std::string out;
-  ASSERT_EQ(run_cli("eval selectivity-reference --source " + test::samples() + " --contents wave-both-hands,walk --per-content 1 --frames 60 --out " +
-                        (d / "r"),
+  ASSERT_EQ(run_cli("eval selectivity-reference --source " + test::samples() +
+                        " --contents wave-both-hands,walk --per-content 1 --frames 60 --out " + (d / "r"),
                     &out),
             0)
       << out;
@@ -201,13 +228,17 @@ TEST(Cli, SelectivityReferenceOnRealClips) {
   EXPECT_TRUE(contains(out, "leakage into regions not riding on the target: peak ")) << out;
   EXPECT_TRUE(contains(out, "change of the other regions, mean |gain - 1|: peak ")) << out;
   EXPECT_TRUE(std::filesystem::exists((d / "r") + "/selectivity-reference.json"));
+  EXPECT_EQ(test::file_schema_violation((d / "r") + "/selectivity-reference.json", "selectivity"), "");
 }
 
 TEST(Cli, DataPrepareAndInfoOnRealClips) {
   test::TempDir d;
   std::string out;
-  ASSERT_EQ(run_cli("data prepare --source " + test::samples() + " --out " + (d / "bn") + " --no-augment", &out), 0) << out;
-  EXPECT_TRUE(contains(out, "clips read 12, used 11; motions written 12 (+0 augmented, +0 held still, +0 region-warped)")) << out;
+  ASSERT_EQ(run_cli("data prepare --source " + test::samples() + " --out " + (d / "bn") + " --no-augment", &out), 0)
+      << out;
+  EXPECT_TRUE(
+      contains(out, "clips read 12, used 11; motions written 12 (+0 augmented, +0 held still, +0 region-warped)"))
+      << out;
   EXPECT_TRUE(contains(out, "1 x shorter than 40 frames at 20 fps")) << out;
   EXPECT_TRUE(contains(out, "left_upper")) << out;
   ASSERT_EQ(run_cli("data info --root " + (d / "bn") + " --split all", &out), 0) << out;

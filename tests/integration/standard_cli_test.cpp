@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "framework/motion/npy.h"
+#include "tests/json_schema.h"
 #include "tests/test_support.h"
 
 namespace effort {
@@ -18,8 +19,10 @@ using test::run_cli;
 bool contains(const std::string& s, const std::string& what) { return s.find(what) != std::string::npos; }
 
 const std::string kTinyEvaluator =
-    " evaluator.hidden=16 evaluator.word_dim=8 evaluator.embed=4 train.evaluator.batch_size=8 train.evaluator.checkpoint_every=2"
-    " train.evaluator.val_every=2 train.evaluator.log_every=1 train.evaluator.warmup=5 train.evaluator.lr=3e-3 --threads 1";
+    " evaluator.hidden=16 evaluator.word_dim=8 evaluator.embed=4 train.evaluator.batch_size=8 "
+    "train.evaluator.checkpoint_every=2"
+    " train.evaluator.val_every=2 train.evaluator.log_every=1 train.evaluator.warmup=5 train.evaluator.lr=3e-3 "
+    "--threads 1";
 
 TEST(StandardEvalCli, TrainsAnEvaluatorAndScoresATinyRunWithAndWithoutTheTerm) {
   test::TempDir d;
@@ -27,30 +30,42 @@ TEST(StandardEvalCli, TrainsAnEvaluatorAndScoresATinyRunWithAndWithoutTheTerm) {
   std::string out;
   ASSERT_EQ(run_cli("train " + src + "/experiments/quickstart.yaml data.root=" + data +
                         " denoiser.dim=32 text.dim=16 train.vae.steps=4 train.denoiser.steps=4 train.vae.batch_size=4"
-                        " train.denoiser.batch_size=4 train.crop_frames=48 train.threads=1 --run-dir " + (d / "run"),
+                        " train.denoiser.batch_size=4 train.crop_frames=48 train.threads=1 --run-dir " +
+                        (d / "run"),
                     &out),
             0)
       << out;
   const std::string ev = d / "ev", exp = src + "/experiments/evaluator.yaml data.root=" + data;
-  ASSERT_EQ(run_cli("train-evaluator " + exp + " data.augmented=true train.evaluator.steps=60" + kTinyEvaluator + " --run-dir " + ev, &out), 0) << out;
+  ASSERT_EQ(run_cli("train-evaluator " + exp + " data.augmented=true train.evaluator.steps=60" + kTinyEvaluator +
+                        " --run-dir " + ev,
+                    &out),
+            0)
+      << out;
   // The sample clips' test split has one clip: the report says it falls back, and on what.
   EXPECT_TRUE(contains(out, "fewer than 2 usable test clips")) << out;
-  EXPECT_TRUE(contains(out, "real clips only")) << out;  // data.augmented=true is overridden
+  EXPECT_TRUE(contains(out, "real clips only")) << out;      // data.augmented=true is overridden
   EXPECT_TRUE(contains(out, "[train]: 10 motions")) << out;  // the 10 original training clips, no copies
-  for (const char* f : {"/evaluator.json", "/config.yaml", "/Mean.npy", "/Std.npy", "/evaluator_vocab.txt", "/evaluator/metrics.jsonl", "/evaluator/best/model.pt"})
+  for (const char* f : {"/evaluator.json", "/config.yaml", "/Mean.npy", "/Std.npy", "/evaluator_vocab.txt",
+                        "/evaluator/metrics.jsonl", "/evaluator/best/model.pt"})
     EXPECT_TRUE(std::filesystem::exists(ev + f)) << f;
+  EXPECT_EQ(test::file_schema_violation(ev + "/evaluator.json", "evaluator"), "");
+  EXPECT_EQ(test::file_schema_violation(ev + "/evaluator/metrics.jsonl", "metrics_line"), "");
   YAML::Node report = YAML::LoadFile(ev + "/evaluator.json");
   EXPECT_EQ(report["steps"].as<int>(), 60);
   const double top3 = report["real"]["top3"]["mean"].as<double>();
   EXPECT_TRUE(top3 >= 0 && top3 <= 1) << top3;
   EXPECT_TRUE(report["retrieval"]["labelled"].as<bool>());
   // Resuming continues from the last checkpoint, not from scratch.
-  ASSERT_EQ(run_cli("train-evaluator " + exp + " train.evaluator.steps=62" + kTinyEvaluator + " --run-dir " + ev, &out), 0) << out;
+  ASSERT_EQ(run_cli("train-evaluator " + exp + " train.evaluator.steps=62" + kTinyEvaluator + " --run-dir " + ev, &out),
+            0)
+      << out;
   EXPECT_TRUE(contains(out, "resumed from")) << out;
   EXPECT_EQ(YAML::LoadFile(ev + "/evaluator.json")["steps"].as<int>(), 62);
 
-  const std::string standard = "eval standard --run " + (d / "run") + " --evaluator " + ev + " --split all --repeats 2 --mm-captions 2 --mm-samples 3 --steps 2 --threads 1";
+  const std::string standard = "eval standard --run " + (d / "run") + " --evaluator " + ev +
+                               " --split all --repeats 2 --mm-captions 2 --mm-samples 3 --steps 2 --threads 1";
   ASSERT_EQ(run_cli(standard + " --out " + (d / "out"), &out), 0) << out;
+  EXPECT_EQ(test::file_schema_violation(d / "out/standard.json", "standard"), "");
   YAML::Node j = YAML::LoadFile(d / "out/standard.json");
   EXPECT_EQ(j["requests"].as<std::string>(), "own-effort");
   EXPECT_EQ(j["seeds"].as<int>(), 2);
@@ -82,7 +97,8 @@ TEST(StandardEvalCli, TrainsAnEvaluatorAndScoresATinyRunWithAndWithoutTheTerm) {
   EXPECT_TRUE(j["rows"][1]["effort_mae"].IsNull());
   EXPECT_GT(j["rows"][2]["effort_mae"]["peak"]["mean"].as<double>(), 0);
   // The term steers toward the clips' own effort: its error is lower (4 tiny DDIM steps, 2 seeds).
-  EXPECT_LT(j["rows"][3]["effort_mae"]["peak"]["mean"].as<double>(), j["rows"][2]["effort_mae"]["peak"]["mean"].as<double>());
+  EXPECT_LT(j["rows"][3]["effort_mae"]["peak"]["mean"].as<double>(),
+            j["rows"][2]["effort_mae"]["peak"]["mean"].as<double>());
   // Caption-only requests name nothing, so one generated row and no effort error.
   ASSERT_EQ(run_cli(standard + " --requests caption --seeds 1 --out " + (d / "cap"), &out), 0) << out;
   YAML::Node c = YAML::LoadFile(d / "cap/standard.json");
@@ -98,32 +114,51 @@ TEST(StandardEvalCli, TrainsAnEvaluatorAndScoresATinyRunWithAndWithoutTheTerm) {
   EXPECT_TRUE(contains(out, "effort_term")) << out;
   EXPECT_EQ(run_cli(standard + " --effort-term x --out " + (d / "bad"), &out), 1);
   EXPECT_TRUE(contains(out, "--effort-term")) << out;
-  EXPECT_EQ(run_cli("eval standard --run " + (d / "run") + " --evaluator " + (d / "run") + " --out " + (d / "bad"), &out), 1);
+  EXPECT_EQ(
+      run_cli("eval standard --run " + (d / "run") + " --evaluator " + (d / "run") + " --out " + (d / "bad"), &out), 1);
   EXPECT_TRUE(contains(out, "evaluator") && contains(out, "missing")) << out;
-  EXPECT_EQ(run_cli("eval standard --run " + (d / "run") + " --evaluator " + ev + " --split dev --out " + (d / "bad"), &out), 1);
+  EXPECT_EQ(
+      run_cli("eval standard --run " + (d / "run") + " --evaluator " + ev + " --split dev --out " + (d / "bad"), &out),
+      1);
   EXPECT_TRUE(contains(out, "--split")) << out;
   EXPECT_FALSE(std::filesystem::exists(d / "bad/standard.json"));
 }
 
 TEST(StandardEvalCli, TrainEvaluatorRefusesBadConfigAndInput) {
   test::TempDir d;
-  const std::string data = test::prepared_sample_data(), exp = std::string(EFFORT_SOURCE_DIR) + "/experiments/evaluator.yaml";
+  const std::string data = test::prepared_sample_data(),
+                    exp = std::string(EFFORT_SOURCE_DIR) + "/experiments/evaluator.yaml";
   std::string out;
   // Out of range, unknown plugin, unknown key: config errors (exit 2) naming the field.
-  EXPECT_EQ(run_cli("train-evaluator " + exp + " data.root=" + data + " evaluator.temperature=0 --run-dir " + (d / "a"), &out), 2);
+  EXPECT_EQ(run_cli("train-evaluator " + exp + " data.root=" + data + " evaluator.temperature=0 --run-dir " + (d / "a"),
+                    &out),
+            2);
   EXPECT_TRUE(contains(out, "evaluator.temperature")) << out;
-  EXPECT_EQ(run_cli("train-evaluator " + exp + " data.root=" + data + " evaluator.type=clip_gru --run-dir " + (d / "a"), &out), 2);
+  EXPECT_EQ(run_cli("train-evaluator " + exp + " data.root=" + data + " evaluator.type=clip_gru --run-dir " + (d / "a"),
+                    &out),
+            2);
   EXPECT_TRUE(contains(out, "contrastive_gru")) << out;
-  EXPECT_EQ(run_cli("train-evaluator " + exp + " data.root=" + data + " train.evaluator.batch_size=1 --run-dir " + (d / "a"), &out), 2);
+  EXPECT_EQ(
+      run_cli("train-evaluator " + exp + " data.root=" + data + " train.evaluator.batch_size=1 --run-dir " + (d / "a"),
+              &out),
+      2);
   EXPECT_TRUE(contains(out, "train.evaluator.batch_size")) << out;
   EXPECT_EQ(run_cli("train-evaluator " + exp + " data.root=" + (d / "nowhere") + " --run-dir " + (d / "a"), &out), 1);
   EXPECT_TRUE(contains(out, "does not exist")) << out;
-  EXPECT_EQ(run_cli("train-evaluator " + exp + " data.root=" + data + " --resume maybe --run-dir " + (d / "a"), &out), 1);
+  EXPECT_EQ(run_cli("train-evaluator " + exp + " data.root=" + data + " --resume maybe --run-dir " + (d / "a"), &out),
+            1);
   EXPECT_TRUE(contains(out, "--resume")) << out;
   // A damaged vocabulary is named, not read as words.
-  ASSERT_EQ(run_cli("train-evaluator " + exp + " data.root=" + data + " train.evaluator.steps=2" + kTinyEvaluator + " --run-dir " + (d / "b"), &out), 0) << out;
+  ASSERT_EQ(run_cli("train-evaluator " + exp + " data.root=" + data + " train.evaluator.steps=2" + kTinyEvaluator +
+                        " --run-dir " + (d / "b"),
+                    &out),
+            0)
+      << out;
   test::write_text(d / "b/evaluator_vocab.txt", "hello\nworld\n");
-  EXPECT_EQ(run_cli("train-evaluator " + exp + " data.root=" + data + " train.evaluator.steps=3" + kTinyEvaluator + " --run-dir " + (d / "b"), &out), 1);
+  EXPECT_EQ(run_cli("train-evaluator " + exp + " data.root=" + data + " train.evaluator.steps=3" + kTinyEvaluator +
+                        " --run-dir " + (d / "b"),
+                    &out),
+            1);
   EXPECT_TRUE(contains(out, "evaluator_vocab.txt") && contains(out, "not an evaluator vocabulary")) << out;
 }
 

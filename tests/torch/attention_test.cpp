@@ -14,9 +14,11 @@ namespace {
 torch::Tensor param(const torch::nn::Module& m, const std::string& name) { return m.named_parameters()[name]; }
 
 /// softmax(q k^T / sqrt(dh)) v with separate projections, as written in the paper's references.
-torch::Tensor reference_attention(const MultiHeadAttention& a, const torch::Tensor& x, const torch::Tensor& kv, int64_t heads,
-                                  const torch::Tensor& pad) {
-  auto lin = [&](const std::string& w, const torch::Tensor& in) { return torch::linear(in, param(*a, w + ".weight"), param(*a, w + ".bias")); };
+torch::Tensor reference_attention(const MultiHeadAttention& a, const torch::Tensor& x, const torch::Tensor& kv,
+                                  int64_t heads, const torch::Tensor& pad) {
+  auto lin = [&](const std::string& w, const torch::Tensor& in) {
+    return torch::linear(in, param(*a, w + ".weight"), param(*a, w + ".bias"));
+  };
   const int64_t n = x.size(0), lq = x.size(1), lk = kv.size(1), d = x.size(2), dh = d / heads;
   auto q = lin("wq", x).view({n, lq, heads, dh}).transpose(1, 2);
   auto k = lin("wk", kv).view({n, lk, heads, dh}).transpose(1, 2);
@@ -27,7 +29,8 @@ torch::Tensor reference_attention(const MultiHeadAttention& a, const torch::Tens
   return lin("wo", o);
 }
 
-void expect_same_values_and_grads(MultiHeadAttention& a, const torch::Tensor& x, const torch::Tensor& kv, const torch::Tensor& pad) {
+void expect_same_values_and_grads(MultiHeadAttention& a, const torch::Tensor& x, const torch::Tensor& kv,
+                                  const torch::Tensor& pad) {
   auto fused = a(x, kv, pad);
   auto ref = reference_attention(a, x, kv, 4, pad);
   EXPECT_LT((fused - ref).abs().max().item<double>(), 1e-5);
@@ -64,11 +67,11 @@ TEST(Attention, DropoutKeepsTheExpectationAndDropsTheRightShare) {
   auto y = masked_dropout(x, 0.25, true);
   const double dropped = (y == 0).to(torch::kFloat64).mean().item<double>();
   EXPECT_NEAR(dropped, 0.25, 0.005);
-  EXPECT_NEAR(y.mean().item<double>(), 1.0, 0.01);                          // kept values are 1 / 0.75
+  EXPECT_NEAR(y.mean().item<double>(), 1.0, 0.01);  // kept values are 1 / 0.75
   EXPECT_NEAR(y.max().item<double>(), 1.0 / 0.75, 1e-6);
   y.sum().backward();
-  EXPECT_TRUE(torch::equal(x.grad(), y.detach()));                          // gradient through the same mask
-  EXPECT_TRUE(masked_dropout(x, 0.25, false).is_same(x));                   // identity when evaluating
+  EXPECT_TRUE(torch::equal(x.grad(), y.detach()));         // gradient through the same mask
+  EXPECT_TRUE(masked_dropout(x, 0.25, false).is_same(x));  // identity when evaluating
   EXPECT_EQ(masked_dropout(x, 1.0, true).abs().sum().item<double>(), 0.0);
 }
 

@@ -5,15 +5,15 @@
 
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <map>
+#include <sstream>
 
 #include <torch/torch.h>
 
 #include "framework/core/error.h"
-#include "framework/run/checkpoint_store.h"
 #include "framework/motion/npy.h"
 #include "framework/run/checkpoint_files.h"
+#include "framework/run/checkpoint_store.h"
 #include "framework/train/trainer.h"
 #include "tests/test_support.h"
 #include "tests/torch/saved_weights.h"
@@ -27,16 +27,17 @@ using test::run_cli;
 
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
-
 const std::string& data_dir() { return test::prepared_sample_data(); }
 
 /// The quickstart model made tiny; dropout stays on, so resuming must restore the random draws too.
 std::string train_args(const std::string& run, long vae_steps, long denoiser_steps, const std::string& extra = "") {
   return "train " + std::string(EFFORT_SOURCE_DIR) + "/experiments/quickstart.yaml data.root=" + data_dir() +
          " denoiser.dim=32 text.dim=16 train.crop_frames=48 train.vae.batch_size=4 train.denoiser.batch_size=4"
-         " train.vae.checkpoint_every=5 train.denoiser.checkpoint_every=5 train.vae.val_every=5 train.denoiser.val_every=5 train.threads=1"
-         " train.vae.steps=" + std::to_string(vae_steps) + " train.denoiser.steps=" + std::to_string(denoiser_steps) + extra +
-         " --run-dir " + run;
+         " train.vae.checkpoint_every=5 train.denoiser.checkpoint_every=5 train.vae.val_every=5 "
+         "train.denoiser.val_every=5 train.threads=1"
+         " train.vae.steps=" +
+         std::to_string(vae_steps) + " train.denoiser.steps=" + std::to_string(denoiser_steps) + extra + " --run-dir " +
+         run;
 }
 
 void expect_resume_is_bit_identical(const std::string& ranks) {
@@ -49,8 +50,10 @@ void expect_resume_is_bit_identical(const std::string& ranks) {
   EXPECT_TRUE(contains(out, "vae: resumed from")) << out;
   ASSERT_EQ(run_cli(train_args(d / "resumed", 10, 10) + ranks, &out), 0) << out;
   EXPECT_TRUE(contains(out, "denoiser: resumed from")) << out;
-  EXPECT_TRUE(test::identical_weights(d / "straight/vae/ckpt-00000010/model.pt", d / "resumed/vae/ckpt-00000010/model.pt"));
-  EXPECT_TRUE(test::identical_weights(d / "straight/denoiser/ckpt-00000010/model.pt", d / "resumed/denoiser/ckpt-00000010/model.pt"));
+  EXPECT_TRUE(
+      test::identical_weights(d / "straight/vae/ckpt-00000010/model.pt", d / "resumed/vae/ckpt-00000010/model.pt"));
+  EXPECT_TRUE(test::identical_weights(d / "straight/denoiser/ckpt-00000010/model.pt",
+                                      d / "resumed/denoiser/ckpt-00000010/model.pt"));
   EXPECT_EQ(read_file(d / "straight/latent.yaml"), read_file(d / "resumed/latent.yaml"));
 }
 
@@ -81,12 +84,15 @@ TEST(Checkpoints, ATruncatedOrCorruptedFileIsNamedAndResumeFallsBack) {
     c = static_cast<char>(c ^ 0x5a);
     f.write(&c, 1);
   }
-  EXPECT_EQ(CheckpointStore::check(latest), latest + "/optimizer.pt: contents differ from what was written (corrupted)");
+  EXPECT_EQ(CheckpointStore::check(latest),
+            latest + "/optimizer.pt: contents differ from what was written (corrupted)");
   // The resumed run rewrote ckpt-10 and kept the last two.
   EXPECT_EQ(CheckpointStore::newest_complete(run + "/denoiser"), newest);
   // Sampling from a damaged best checkpoint names the file.
   fs::resize_file(run + "/denoiser/best/model.pt", 100);
-  EXPECT_EQ(run_cli("sample --run " + run + " --prompt \"a person walks\" --frames 24 --steps 2 --out " + (d / "m.npy"), &out), 1);
+  EXPECT_EQ(run_cli("sample --run " + run + " --prompt \"a person walks\" --frames 24 --steps 2 --out " + (d / "m.npy"),
+                    &out),
+            1);
   EXPECT_TRUE(contains(out, run + "/denoiser/best/model.pt: 100 bytes, ")) << out;
 }
 
@@ -97,12 +103,14 @@ TEST(Checkpoints, ADamagedOrIncompleteStateFileIsNamedAndResumeFallsBack) {
   std::string out;
   const std::string run = d / "run";
   ASSERT_EQ(run_cli(train_args(run, 5, 15) + " train.denoiser.keep_last=3", &out), 0) << out;
-  const std::string c5 = run + "/denoiser/ckpt-00000005", c10 = run + "/denoiser/ckpt-00000010", c15 = run + "/denoiser/ckpt-00000015";
+  const std::string c5 = run + "/denoiser/ckpt-00000005", c10 = run + "/denoiser/ckpt-00000010",
+                    c15 = run + "/denoiser/ckpt-00000015";
   // No files block: it used to be trusted on LibTorch's checks alone.
   std::string state = read_file(c15 + "/state.yaml");
   state = state.substr(0, state.find("files:"));
   test::write_text(c15 + "/state.yaml", state);
-  EXPECT_EQ(CheckpointStore::check(c15), c15 + "/state.yaml: no files block (the sizes and digests of model.pt and optimizer.pt)");
+  EXPECT_EQ(CheckpointStore::check(c15),
+            c15 + "/state.yaml: no files block (the sizes and digests of model.pt and optimizer.pt)");
   // Not YAML at all, and missing.
   test::write_text(c10 + "/state.yaml", "step: [unclosed\n");
   EXPECT_TRUE(contains(CheckpointStore::check(c10), c10 + "/state.yaml: ")) << CheckpointStore::check(c10);
@@ -111,7 +119,8 @@ TEST(Checkpoints, ADamagedOrIncompleteStateFileIsNamedAndResumeFallsBack) {
   EXPECT_TRUE(contains(out, "checkpoint " + c10 + " is unusable (" + c10 + "/state.yaml: ")) << out;
   EXPECT_TRUE(contains(out, "denoiser: resumed from " + c5 + " at step 5")) << out;
   fs::remove(run + "/denoiser/ckpt-00000016/state.yaml");
-  EXPECT_TRUE(contains(CheckpointStore::check(run + "/denoiser/ckpt-00000016"), "state.yaml")) << CheckpointStore::check(run + "/denoiser/ckpt-00000016");
+  EXPECT_TRUE(contains(CheckpointStore::check(run + "/denoiser/ckpt-00000016"), "state.yaml"))
+      << CheckpointStore::check(run + "/denoiser/ckpt-00000016");
 }
 
 TEST(Checkpoints, WeightsOfAnotherArchitectureAreRefusedNamingTheParameter) {
@@ -144,12 +153,14 @@ TEST(Checkpoints, WeightsOfAnotherArchitectureAreRefusedNamingTheParameter) {
   std::string saved = bytes_of(a);
   const torch::Tensor wider_before = wider.lin->weight.clone(), extra_before = extra.lin->weight.clone();
   EXPECT_EQ(test::error_of([&] { load_module_checked(wider, saved, "a.pt"); }),
-            "a.pt: parameter 'lin.weight' has shape [2, 4] in the file but [3, 4] in this model: the weights are of another architecture");
+            "a.pt: parameter 'lin.weight' has shape [2, 4] in the file but [3, 4] in this model: the weights are of "
+            "another architecture");
   EXPECT_EQ(test::error_of([&] { load_module_checked(extra, saved, "a.pt"); }),
             "a.pt: parameter 'gain' is missing: the weights are of another architecture");
   EXPECT_EQ(test::error_of([&] { load_module_checked(a, bytes_of(extra), "b.pt"); }),
             "b.pt: the file has 'gain', which this model lacks: the weights are of another architecture");
-  EXPECT_TRUE(contains(test::error_of([&] { load_module_checked(a, "not a zip", "c.pt"); }), "c.pt: not a readable weights file"));
+  EXPECT_TRUE(contains(test::error_of([&] { load_module_checked(a, "not a zip", "c.pt"); }),
+                       "c.pt: not a readable weights file"));
   // A refused file leaves the module as it was (extra's lin would have fitted); an accepted one
   // is copied in whole.
   EXPECT_TRUE(torch::equal(wider.lin->weight, wider_before));

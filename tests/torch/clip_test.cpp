@@ -27,7 +27,8 @@ TEST(ClipTokenizer, MatchesClipsOwnIds) {
   EXPECT_EQ(tok.encode("!"), (std::vector<int64_t>{256}));
   // CLIP's canonical example.
   auto ids = tok.tokenize("a photo of a cat");
-  EXPECT_EQ(std::vector<int64_t>(ids.begin(), ids.begin() + 8), (std::vector<int64_t>{49406, 320, 1125, 539, 320, 2368, 49407, 0}));
+  EXPECT_EQ(std::vector<int64_t>(ids.begin(), ids.begin() + 8),
+            (std::vector<int64_t>{49406, 320, 1125, 539, 320, 2368, 49407, 0}));
   EXPECT_EQ(ids.size(), 77u);
   // Lower-casing and whitespace collapsing.
   EXPECT_EQ(tok.encode("  A   Photo\tof a CAT "), tok.encode("a photo of a cat"));
@@ -41,7 +42,8 @@ TEST(ClipTokenizer, MatchesClipsOwnIds) {
 }
 
 TEST(ClipTextEncoder, MatchesPyTorchReferenceOnTheSameWeights) {
-  std::filesystem::path test_dir_ = std::filesystem::temp_directory_path() / ("effort_clip_" + std::to_string(::getpid()));
+  std::filesystem::path test_dir_ =
+      std::filesystem::temp_directory_path() / ("effort_clip_" + std::to_string(::getpid()));
   std::filesystem::create_directories(test_dir_);
   const std::string d = test_dir_.string();
   ClipTokenizer tok(vocab());
@@ -51,12 +53,14 @@ TEST(ClipTextEncoder, MatchesPyTorchReferenceOnTheSameWeights) {
   for (const auto& p : prompts)
     for (int64_t id : tok.tokenize(p)) ids.data.push_back(static_cast<double>(id));
   write_npy(d + "/ids.npy", ids, NpyDtype::kFloat64);
-  std::string cmd = "/usr/bin/python3 " + std::string(EFFORT_SOURCE_DIR) + "/tests/torch/clip_reference.py " + d + " 32 2 4";
+  std::string cmd =
+      "/usr/bin/python3 " + std::string(EFFORT_SOURCE_DIR) + "/tests/torch/clip_reference.py " + d + " 32 2 4";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   NdArray ref = read_npy(d + "/reference.npy");
   ASSERT_EQ(ref.shape, (std::vector<size_t>{2, 77, 32}));
 
-  Config c = Config::parse("text: {type: clip, weights: '" + d + "/weights.pt', vocab: '" + vocab() + "', width: 32, layers: 2, heads: 4}\n");
+  Config c = Config::parse("text: {type: clip, weights: '" + d + "/weights.pt', vocab: '" + vocab() +
+                           "', width: 32, layers: 2, heads: 4}\n");
   validate_experiment(c);
   auto enc = Registry<TextEncoder>::instance().create(ConfigNode(c, "text"));
   EXPECT_FALSE(enc->trainable());
@@ -70,7 +74,8 @@ TEST(ClipTextEncoder, MatchesPyTorchReferenceOnTheSameWeights) {
   EXPECT_TRUE(s.pad[0][7].item<bool>());
 
   // Wrong sizes name the key and the expected shape.
-  Config wrong = Config::parse("text: {type: clip, weights: '" + d + "/weights.pt', vocab: '" + vocab() + "', width: 64, layers: 2, heads: 4}\n");
+  Config wrong = Config::parse("text: {type: clip, weights: '" + d + "/weights.pt', vocab: '" + vocab() +
+                               "', width: 64, layers: 2, heads: 4}\n");
   validate_experiment(wrong);
   try {
     Registry<TextEncoder>::instance().create(ConfigNode(wrong, "text"));

@@ -36,7 +36,8 @@ TEST(NoiseSchedule, VPredictionRecoversCleanSampleAndNoise) {
   EXPECT_LT((s.x0_from_v(xt, v, t) - x).abs().max().item<double>(), 1e-12);
   EXPECT_LT((s.eps_from_v(xt, v, t) - eps).abs().max().item<double>(), 1e-12);
   // v = alpha eps - sigma x, element by element.
-  EXPECT_NEAR(v[2][0][0][0].item<double>(), s.alpha(500) * eps[2][0][0][0].item<double>() - s.sigma(500) * x[2][0][0][0].item<double>(), 1e-12);
+  EXPECT_NEAR(v[2][0][0][0].item<double>(),
+              s.alpha(500) * eps[2][0][0][0].item<double>() - s.sigma(500) * x[2][0][0][0].item<double>(), 1e-12);
   EXPECT_THROW(s.add_noise(x, eps, torch::tensor({0, 1, 2, 1000}, torch::kLong)), Error);
 }
 
@@ -80,7 +81,10 @@ TEST(Ddim, OracleModelLandsExactlyOnTheData) {
 // intermediate update would change the result.
 TEST(Ddim, TrajectoriesMatchAnIndependentPythonImplementation) {
   std::string out;
-  ASSERT_EQ(test::run_command("/usr/bin/python3 " + std::string(EFFORT_SOURCE_DIR) + "/tests/torch/ddim_reference.py", &out), 0) << out;
+  ASSERT_EQ(
+      test::run_command("/usr/bin/python3 " + std::string(EFFORT_SOURCE_DIR) + "/tests/torch/ddim_reference.py", &out),
+      0)
+      << out;
   NoiseSchedule s;  // 1000 steps, scaled linear 0.00085 -> 0.012
   VelocityModel analytic = [](const torch::Tensor& z, const torch::Tensor& t, const std::vector<Branch>& rows) {
     auto tt = (t.to(torch::kFloat64) / 1000.0).view({-1, 1, 1});
@@ -121,8 +125,8 @@ TEST(Ddim, GuidanceUsesOneBatchedPassAndDropsOnlyTheText) {
     ++calls;
     EXPECT_EQ(z.size(0), 6);
     EXPECT_EQ(t.size(0), 6);
-    EXPECT_EQ(rows, (std::vector<Branch>{Branch::kConditional, Branch::kConditional, Branch::kConditional, Branch::kNoText,
-                                         Branch::kNoText, Branch::kNoText}));
+    EXPECT_EQ(rows, (std::vector<Branch>{Branch::kConditional, Branch::kConditional, Branch::kConditional,
+                                         Branch::kNoText, Branch::kNoText, Branch::kNoText}));
     return branch_velocity(z, rows);
   };
   auto z = torch::tensor({0.1, 0.2, 0.3}, torch::kFloat64).view({3, 1});
@@ -149,7 +153,8 @@ TEST(Ddim, EffortGuidanceAddsAReferenceEffortBranchToTheSamePass) {
   EXPECT_NEAR(v[1][0].item<double>(), 0.5 + 0.2 + 2.5 * 1.5 + 3.0 * 3.0, 1e-12);
   // Without text guidance (w = 1) only the conditional and reference rows are evaluated.
   v = guided_velocity(m, z, t, 1.0, 3.0);
-  EXPECT_EQ(seen, (std::vector<Branch>{Branch::kConditional, Branch::kConditional, Branch::kReferenceEffort, Branch::kReferenceEffort}));
+  EXPECT_EQ(seen, (std::vector<Branch>{Branch::kConditional, Branch::kConditional, Branch::kReferenceEffort,
+                                       Branch::kReferenceEffort}));
   EXPECT_NEAR(v[0][0].item<double>(), 2.0 + 0.1 + 3.0 * 3.0, 1e-12);
   // And with neither, one row per sample.
   v = guided_velocity(m, z, t, 1.0, 0.0);
@@ -159,11 +164,17 @@ TEST(Ddim, EffortGuidanceAddsAReferenceEffortBranchToTheSamePass) {
 
 TEST(Ddim, StepCallbackCanCancel) {
   NoiseSchedule s;
-  VelocityModel zero = [](const torch::Tensor& z, const torch::Tensor&, const std::vector<Branch>&) { return torch::zeros_like(z); };
+  VelocityModel zero = [](const torch::Tensor& z, const torch::Tensor&, const std::vector<Branch>&) {
+    return torch::zeros_like(z);
+  };
   DdimOptions o;
   o.steps = 10;
   int seen = 0;
-  o.on_step = [&](int i, int n) { seen = i; EXPECT_EQ(n, 10); return i < 3; };
+  o.on_step = [&](int i, int n) {
+    seen = i;
+    EXPECT_EQ(n, 10);
+    return i < 3;
+  };
   EXPECT_THROW(ddim_sample(s, zero, torch::randn({1, 4}), o), Error);
   EXPECT_EQ(seen, 3);
 }

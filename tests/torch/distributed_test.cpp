@@ -4,9 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <arpa/inet.h>
+#include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
-#include <netinet/in.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -19,12 +19,12 @@
 #include <torch/torch.h>
 
 #include "framework/core/config.h"
-#include "framework/run/checkpoint_store.h"
 #include "framework/core/error.h"
 #include "framework/core/schema.h"
 #include "framework/distributed/dist_settings.h"
 #include "framework/distributed/launcher.h"
 #include "framework/motion/npy.h"
+#include "framework/run/checkpoint_store.h"
 #include "framework/train/trainer.h"
 #include "tests/test_support.h"
 #include "tests/torch/saved_weights.h"
@@ -69,7 +69,8 @@ int free_port() {
   a.sin_family = AF_INET;
   a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   socklen_t len = sizeof a;
-  if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
+  if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
     ADD_FAILURE() << "cannot find a free port: " << std::strerror(errno);
     if (fd >= 0) ::close(fd);
     return 0;
@@ -85,10 +86,13 @@ std::string exp() { return std::string(EFFORT_SOURCE_DIR) + "/experiments/quicks
 /// A tiny model; dropout off so that only the order of floating-point sums differs between
 /// 1 and 2 ranks.
 std::string tiny(long vae_steps, long denoiser_steps) {
-  return " data.root=" + data_dir() + " denoiser.dim=32 text.dim=16 train.crop_frames=48 train.vae.steps=" + std::to_string(vae_steps) +
+  return " data.root=" + data_dir() +
+         " denoiser.dim=32 text.dim=16 train.crop_frames=48 train.vae.steps=" + std::to_string(vae_steps) +
          " train.denoiser.steps=" + std::to_string(denoiser_steps) +
-         " train.vae.batch_size=4 train.denoiser.batch_size=6 train.vae.checkpoint_every=5 train.denoiser.checkpoint_every=5"
-         " train.vae.log_every=5 train.denoiser.log_every=5 denoiser.dropout=0 conditioning.attn_dropout=0 train.threads=1";
+         " train.vae.batch_size=4 train.denoiser.batch_size=6 train.vae.checkpoint_every=5 "
+         "train.denoiser.checkpoint_every=5"
+         " train.vae.log_every=5 train.denoiser.log_every=5 denoiser.dropout=0 conditioning.attn_dropout=0 "
+         "train.threads=1";
 }
 
 TEST(Distributed, TwoRanksGiveTheParametersOfOneProcess) {
@@ -99,7 +103,10 @@ TEST(Distributed, TwoRanksGiveTheParametersOfOneProcess) {
   fs::copy(d / "base", d / "two", fs::copy_options::recursive);
   ASSERT_EQ(run_cli("train " + exp() + tiny(5, 20) + " --stage denoiser --run-dir " + (d / "one"), &out), 0) << out;
   // Small buckets: many all-reduces overlapped with backward, launched in the same order on both ranks.
-  ASSERT_EQ(run_cli("train " + exp() + tiny(5, 20) + " distributed.bucket_mb=0.02 --stage denoiser --nproc 2 --run-dir " + (d / "two"), &out), 0)
+  ASSERT_EQ(run_cli("train " + exp() + tiny(5, 20) +
+                        " distributed.bucket_mb=0.02 --stage denoiser --nproc 2 --run-dir " + (d / "two"),
+                    &out),
+            0)
       << out;
   EXPECT_TRUE(contains(out, "[rank 0]")) << out;
   EXPECT_TRUE(contains(out, "[rank 1]")) << out;
@@ -108,12 +115,15 @@ TEST(Distributed, TwoRanksGiveTheParametersOfOneProcess) {
   EXPECT_TRUE(contains(out, "rendezvous TCPStore 127.0.0.1:")) << out;
   EXPECT_FALSE(contains(out, "rendezvous TCPStore 127.0.0.1:0\n")) << out;
   EXPECT_FALSE(contains(out, "[rank 1] [effort info] denoiser")) << "only rank 0 draws the progress line\n" << out;
-  auto [per_tensor, overall] = relative_differences(d / "one/denoiser/ckpt-00000020/model.pt", d / "two/denoiser/ckpt-00000020/model.pt");
+  auto [per_tensor, overall] =
+      relative_differences(d / "one/denoiser/ckpt-00000020/model.pt", d / "two/denoiser/ckpt-00000020/model.pt");
   EXPECT_LT(per_tensor, 1e-5);
   EXPECT_LT(overall, 1e-6);
   EXPECT_GT(overall, 0.0) << "suspicious: two ranks reproduced every bit (was the second run distributed?)";
   // And the parameters moved, by far more than that, over the last 5 steps.
-  EXPECT_GT(relative_differences(d / "one/denoiser/ckpt-00000020/model.pt", d / "one/denoiser/ckpt-00000015/model.pt").second, 1e-4);
+  EXPECT_GT(
+      relative_differences(d / "one/denoiser/ckpt-00000020/model.pt", d / "one/denoiser/ckpt-00000015/model.pt").second,
+      1e-4);
   // The logged losses are the global batch's.
   std::string m1 = read_file(d / "one/denoiser/metrics.jsonl"), m2 = read_file(d / "two/denoiser/metrics.jsonl");
   EXPECT_TRUE(contains(m2, "\"ranks\":2")) << m2;
@@ -124,7 +134,8 @@ TEST(Distributed, TwoRanksGiveTheParametersOfOneProcess) {
   ASSERT_EQ(run_cli("train " + exp() + tiny(5, 25) + " --stage denoiser --run-dir " + (d / "two"), &out), 0) << out;
   EXPECT_TRUE(contains(out, "resumed from")) << out;
   EXPECT_TRUE(fs::exists(d / "two/denoiser/ckpt-00000025/model.pt"));
-  ASSERT_EQ(run_cli("train " + exp() + tiny(5, 30) + " --stage denoiser --nproc 3 --run-dir " + (d / "two"), &out), 0) << out;
+  ASSERT_EQ(run_cli("train " + exp() + tiny(5, 30) + " --stage denoiser --nproc 3 --run-dir " + (d / "two"), &out), 0)
+      << out;
   EXPECT_TRUE(contains(out, "resumed from")) << out;
   EXPECT_TRUE(fs::exists(d / "two/denoiser/ckpt-00000030/model.pt"));
 }
@@ -132,13 +143,15 @@ TEST(Distributed, TwoRanksGiveTheParametersOfOneProcess) {
 TEST(Distributed, FileStoreAndTwoNodeLaunchersOnLoopback) {
   test::TempDir d;
   std::string out;
-  ASSERT_EQ(run_cli("train " + exp() + tiny(5, 5) + " --nproc 2 --store file --run-dir " + (d / "file"), &out), 0) << out;
+  ASSERT_EQ(run_cli("train " + exp() + tiny(5, 5) + " --nproc 2 --store file --run-dir " + (d / "file"), &out), 0)
+      << out;
   EXPECT_TRUE(contains(out, "FileStore")) << out;
   EXPECT_TRUE(fs::exists(d / "file/denoiser/ckpt-00000005/model.pt"));
 
   // Two "machines" of one rank each: the same command twice, node ranks 0 and 1.
-  std::string node = std::string(EFFORT_BINARY) + " train " + exp() + tiny(5, 5) + " --nproc 1 --nnodes 2 --master 127.0.0.1:" +
-                     std::to_string(free_port()) + " --run-dir " + (d / "nodes") + " --node-rank ";
+  std::string node = std::string(EFFORT_BINARY) + " train " + exp() + tiny(5, 5) +
+                     " --nproc 1 --nnodes 2 --master 127.0.0.1:" + std::to_string(free_port()) + " --run-dir " +
+                     (d / "nodes") + " --node-rank ";
   std::string cmd = "(" + node + "1 > " + (d / "n1.log") + " 2>&1 & p=$!; " + node + "0 > " + (d / "n0.log") +
                     " 2>&1; a=$?; wait $p; b=$?; echo codes $a $b)";
   ASSERT_EQ(run_command(cmd, &out), 0) << out;
@@ -153,18 +166,21 @@ TEST(Distributed, FileStoreAndTwoNodeLaunchersOnLoopback) {
 /// and reused.
 std::string rank_line(const test::TempDir& d, int r, int world, const std::string& args) {
   // EFFORT_BLAS=keep: no kernel measurement before the rendezvous, whose timeouts are short here.
-  return "EFFORT_BLAS=keep RANK=" + std::to_string(r) + " WORLD_SIZE=" + std::to_string(world) + " LOCAL_RANK=" + std::to_string(r) +
-         " LOCAL_WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 " + (r == 0 ? "MASTER_PORT=0 EFFORT_STORE_PORT_FILE=" + (d / "port") : std::string("MASTER_PORT=$PORT")) +
-         " " + EFFORT_BINARY + " train " + args;
+  return "EFFORT_BLAS=keep RANK=" + std::to_string(r) + " WORLD_SIZE=" + std::to_string(world) +
+         " LOCAL_RANK=" + std::to_string(r) + " LOCAL_WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 " +
+         (r == 0 ? "MASTER_PORT=0 EFFORT_STORE_PORT_FILE=" + (d / "port") : std::string("MASTER_PORT=$PORT")) + " " +
+         EFFORT_BINARY + " train " + args;
 }
 std::string wait_port(const test::TempDir& d) {
-  return "for i in $(seq 600); do [ -s " + (d / "port") + " ] && break; sleep 0.1; done; PORT=$(cat " + (d / "port") + "); ";
+  return "for i in $(seq 600); do [ -s " + (d / "port") + " ] && break; sleep 0.1; done; PORT=$(cat " + (d / "port") +
+         "); ";
 }
 
 std::string by_hand(const test::TempDir& d, const std::string& args0, const std::string& args1, int world = 2) {
   std::string out;
-  run_command("(" + rank_line(d, 0, world, args0) + " > " + (d / "r0.log") + " 2>&1 & p=$!; " + wait_port(d) + rank_line(d, 1, world, args1) + " > " +
-                  (d / "r1.log") + " 2>&1; b=$?; wait $p; a=$?; echo codes $a $b)",
+  run_command("(" + rank_line(d, 0, world, args0) + " > " + (d / "r0.log") + " 2>&1 & p=$!; " + wait_port(d) +
+                  rank_line(d, 1, world, args1) + " > " + (d / "r1.log") +
+                  " 2>&1; b=$?; wait $p; a=$?; echo codes $a $b)",
               &out);
   return out + read_file(d / "r0.log") + read_file(d / "r1.log");
 }
@@ -174,7 +190,9 @@ TEST(Distributed, RanksStartedByHandWithTorchrunVariables) {
   std::string args = exp() + tiny(5, 5) + " --run-dir " + (d / "run");
   std::string out = by_hand(d, args, args);
   EXPECT_TRUE(contains(out, "codes 0 0")) << out;
-  EXPECT_TRUE(contains(out, "[effort info rank 0] denoiser")) << "a rank not started by effort's launcher names itself\n" << out;
+  EXPECT_TRUE(contains(out, "[effort info rank 0] denoiser"))
+      << "a rank not started by effort's launcher names itself\n"
+      << out;
   EXPECT_TRUE(fs::exists(d / "run/denoiser/ckpt-00000005/model.pt"));
 }
 
@@ -183,7 +201,9 @@ TEST(Distributed, ADifferentConfigOnOneRankIsRefused) {
   std::string args = exp() + tiny(5, 5) + " --run-dir " + (d / "run");
   std::string out = by_hand(d, args, args + " train.vae.lr=0.005");
   EXPECT_TRUE(contains(out, "codes 2 2")) << out;
-  EXPECT_TRUE(contains(out, "the resolved experiment config (with --stage and --resume) differs between ranks: rank 1 disagree")) << out;
+  EXPECT_TRUE(contains(
+      out, "the resolved experiment config (with --stage and --resume) differs between ranks: rank 1 disagree"))
+      << out;
 }
 
 TEST(Distributed, RendezvousErrorsAreClear) {
@@ -200,18 +220,25 @@ TEST(Distributed, RendezvousErrorsAreClear) {
   socklen_t len = sizeof a;
   ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
   int busy = ntohs(a.sin_port);
-  EXPECT_EQ(run_command("EFFORT_BLAS=keep RANK=0 WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(busy) + " " + EFFORT_BINARY + " train " + args, &out), 1);
+  EXPECT_EQ(run_command("EFFORT_BLAS=keep RANK=0 WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" +
+                            std::to_string(busy) + " " + EFFORT_BINARY + " train " + args,
+                        &out),
+            1);
   EXPECT_TRUE(contains(out, "cannot host the rendezvous")) << out;
   ::close(fd);
   // A master nobody answers at.
-  EXPECT_EQ(run_command("EFFORT_BLAS=keep RANK=1 WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(free_port()) + " " + EFFORT_BINARY + " train " + args, &out), 1);
+  EXPECT_EQ(run_command("EFFORT_BLAS=keep RANK=1 WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" +
+                            std::to_string(free_port()) + " " + EFFORT_BINARY + " train " + args,
+                        &out),
+            1);
   EXPECT_TRUE(contains(out, "cannot reach the rendezvous")) << out;
   // A world size that does not match the ranks started.
   out = by_hand(d, args, args, 3);
   EXPECT_TRUE(contains(out, "only 2 of WORLD_SIZE=3 ranks joined")) << out;
   EXPECT_TRUE(contains(out, "missing: rank 2")) << out;
   // A rank outside the world, and flags out of range.
-  EXPECT_EQ(run_command("RANK=2 WORLD_SIZE=2 MASTER_PORT=1234 " + std::string(EFFORT_BINARY) + " train " + args, &out), 1);
+  EXPECT_EQ(run_command("RANK=2 WORLD_SIZE=2 MASTER_PORT=1234 " + std::string(EFFORT_BINARY) + " train " + args, &out),
+            1);
   EXPECT_TRUE(contains(out, "RANK: 2 is outside [0, WORLD_SIZE=2)")) << out;
   EXPECT_EQ(run_cli("train " + args + " --nproc 0", &out), 1);
   EXPECT_TRUE(contains(out, "--nproc: 0 is outside the allowed range [1, 1024]")) << out;
@@ -226,26 +253,28 @@ TEST(Distributed, RendezvousErrorsAreClear) {
 
 /// Shell that sets K to the pid of the launcher $L's child with RANK=1 in its environment.
 std::string rank1_of_launcher() {
-  return "K=; for c in $(pgrep -P $L); do tr '\\0' '\\n' < /proc/$c/environ | grep -qx RANK=1 && K=$c; done; [ -n \"$K\" ] || echo no-rank-1;";
+  return "K=; for c in $(pgrep -P $L); do tr '\\0' '\\n' < /proc/$c/environ | grep -qx RANK=1 && K=$c; done; [ -n "
+         "\"$K\" ] || echo no-rank-1;";
 }
 
 /// Starts `effort train ARGS` (a launcher) in the background, waits for `checkpoint` to appear,
 /// sends `signal` to rank 1 and waits for the launcher; returns the shell's output ("launcher
 /// STATUS") and the seconds it took, with the job's log in `log`.
-std::pair<std::string, double> signal_rank1(const std::string& args, const std::string& checkpoint, const std::string& signal,
-                                            const std::string& log) {
+std::pair<std::string, double> signal_rank1(const std::string& args, const std::string& checkpoint,
+                                            const std::string& signal, const std::string& log) {
   std::string out;
   auto t0 = std::chrono::steady_clock::now();
   std::string cmd = "(" + std::string(EFFORT_BINARY) + " train " + args + " > " + log + " 2>&1 & L=$!; " +
-                    "for i in $(seq 600); do [ -d " + checkpoint + " ] && break; sleep 0.1; done; " + rank1_of_launcher() + " kill -" +
-                    signal + " $K; wait $L; echo launcher $?)";
+                    "for i in $(seq 600); do [ -d " + checkpoint + " ] && break; sleep 0.1; done; " +
+                    rank1_of_launcher() + " kill -" + signal + " $K; wait $L; echo launcher $?)";
   EXPECT_EQ(run_command(cmd, &out), 0) << out;
   return {out, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()};
 }
 
 TEST(Distributed, AKilledRankEndsTheJobAndTheLastCheckpointResumesOnOneProcess) {
   test::TempDir d;
-  std::string args = exp() + tiny(5, 100000) + " train.denoiser.checkpoint_every=20 --dist-timeout 20 --nproc 2 --run-dir " + (d / "run");
+  std::string args = exp() + tiny(5, 100000) +
+                     " train.denoiser.checkpoint_every=20 --dist-timeout 20 --nproc 2 --run-dir " + (d / "run");
   std::string log = d / "job.log", out;
   // The launcher in the background; rank 1 is killed once checkpoints exist.
   auto [shell, took] = signal_rank1(args, d / "run/denoiser/ckpt-00000040", "9", log);
@@ -258,7 +287,11 @@ TEST(Distributed, AKilledRankEndsTheJobAndTheLastCheckpointResumesOnOneProcess) 
   std::string last = CheckpointStore::latest(d / "run/denoiser");
   ASSERT_FALSE(last.empty());
   long step = std::stol(fs::path(last).filename().string().substr(5));
-  ASSERT_EQ(run_cli("train " + exp() + tiny(5, step + 5) + " train.denoiser.checkpoint_every=20 --run-dir " + (d / "run"), &out), 0) << out;
+  ASSERT_EQ(
+      run_cli("train " + exp() + tiny(5, step + 5) + " train.denoiser.checkpoint_every=20 --run-dir " + (d / "run"),
+              &out),
+      0)
+      << out;
   EXPECT_TRUE(contains(out, "resumed from " + last)) << out;
 }
 
@@ -270,13 +303,15 @@ TEST(Distributed, AStoppedLauncherLeavesNoRankAndTheRunResumes) {
     const std::string run = d / "run";
     const std::string args = exp() + tiny(5, 100000) + " train.denoiser.checkpoint_every=20 --nproc 2 --run-dir " + run;
     std::string out;
-    const std::string cmd = "(" + std::string(EFFORT_BINARY) + " train " + args + " > " + (d / "job.log") + " 2>&1 & L=$!; " +
-                            "for i in $(seq 900); do [ -d " + run + "/denoiser/ckpt-00000020 ] && break; sleep 0.1; done; " +
-                            "kill -" + sig + " $L; wait $L; echo launcher $?; " +
+    const std::string cmd = "(" + std::string(EFFORT_BINARY) + " train " + args + " > " + (d / "job.log") +
+                            " 2>&1 & L=$!; " + "for i in $(seq 900); do [ -d " + run +
+                            "/denoiser/ckpt-00000020 ] && break; sleep 0.1; done; " + "kill -" + sig +
+                            " $L; wait $L; echo launcher $?; " +
                             // Every effort process of this run, ranks included, has the run folder on its
                             // command line (anchored, so this shell's own line does not count).
-                            "for i in $(seq 100); do pgrep -f '^" + EFFORT_BINARY + " .*--run-dir " + run + "' > /dev/null || break; sleep 0.1; done; " +
-                            "pgrep -fa '^" + EFFORT_BINARY + " .*--run-dir " + run + "' && echo orphans || echo no-orphans)";
+                            "for i in $(seq 100); do pgrep -f '^" + EFFORT_BINARY + " .*--run-dir " + run +
+                            "' > /dev/null || break; sleep 0.1; done; " + "pgrep -fa '^" + EFFORT_BINARY +
+                            " .*--run-dir " + run + "' && echo orphans || echo no-orphans)";
     ASSERT_EQ(run_command(cmd, &out), 0) << out;
     const std::string job = read_file(d / "job.log");
     EXPECT_TRUE(contains(out, "no-orphans")) << sig << "\n" << out << job;
@@ -285,7 +320,11 @@ TEST(Distributed, AStoppedLauncherLeavesNoRankAndTheRunResumes) {
     const std::string last = CheckpointStore::newest_complete(run + "/denoiser");
     ASSERT_FALSE(last.empty()) << job;
     const long step = std::stol(fs::path(last).filename().string().substr(5));
-    ASSERT_EQ(run_cli("train " + exp() + tiny(5, step + 2) + " train.denoiser.checkpoint_every=20 --nproc 2 --run-dir " + run, &out), 0) << out;
+    ASSERT_EQ(
+        run_cli("train " + exp() + tiny(5, step + 2) + " train.denoiser.checkpoint_every=20 --nproc 2 --run-dir " + run,
+                &out),
+        0)
+        << out;
     EXPECT_TRUE(contains(out, "resumed from " + last)) << out;
   }
 }
@@ -294,13 +333,14 @@ TEST(Distributed, AStoppedLauncherLeavesNoRankAndTheRunResumes) {
 // an error naming rank 0 within distributed.timeout_s. Ranks by hand, so no launcher stops them.
 TEST(Distributed, WhenRankZeroDiesTheOthersEndNamingIt) {
   test::TempDir d;
-  const std::string args = exp() + tiny(5, 100000) + " train.denoiser.checkpoint_every=20 --dist-timeout 8 --run-dir " + (d / "run");
+  const std::string args =
+      exp() + tiny(5, 100000) + " train.denoiser.checkpoint_every=20 --dist-timeout 8 --run-dir " + (d / "run");
   std::string out;
   auto t0 = std::chrono::steady_clock::now();
-  const std::string cmd = "(" + rank_line(d, 0, 2, args) + " > " + (d / "r0.log") + " 2>&1 & P0=$!; " + wait_port(d) + rank_line(d, 1, 2, args) +
-                          " > " + (d / "r1.log") + " 2>&1 & P1=$!; " +
-                          "for i in $(seq 900); do [ -d " + (d / "run/denoiser/ckpt-00000020") + " ] && break; sleep 0.1; done; " +
-                          "kill -9 $P0; wait $P1; echo rank1 $?)";
+  const std::string cmd = "(" + rank_line(d, 0, 2, args) + " > " + (d / "r0.log") + " 2>&1 & P0=$!; " + wait_port(d) +
+                          rank_line(d, 1, 2, args) + " > " + (d / "r1.log") + " 2>&1 & P1=$!; " +
+                          "for i in $(seq 900); do [ -d " + (d / "run/denoiser/ckpt-00000020") +
+                          " ] && break; sleep 0.1; done; " + "kill -9 $P0; wait $P1; echo rank1 $?)";
   ASSERT_EQ(run_command(cmd, &out), 0) << out;
   const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const std::string r1 = read_file(d / "r1.log");
@@ -311,7 +351,8 @@ TEST(Distributed, WhenRankZeroDiesTheOthersEndNamingIt) {
 
 TEST(Distributed, AHungRankEndsTheJobWithinTheTimeoutNamingIt) {
   test::TempDir d;
-  std::string args = exp() + tiny(5, 100000) + " train.denoiser.checkpoint_every=20 --dist-timeout 4 --nproc 2 --run-dir " + (d / "run");
+  std::string args = exp() + tiny(5, 100000) +
+                     " train.denoiser.checkpoint_every=20 --dist-timeout 4 --nproc 2 --run-dir " + (d / "run");
   std::string log = d / "job.log";
   // SIGSTOP: the rank neither exits nor answers, its heartbeat included.
   auto [shell, took] = signal_rank1(args, d / "run/denoiser/ckpt-00000020", "STOP", log);
@@ -336,7 +377,10 @@ TEST(Doctor, ReportsTheKernelAndMeasuresEveryCandidateInAChild) {
   EXPECT_TRUE(contains(out, "set: export OPENBLAS_CORETYPE=") || contains(out, "nothing to set")) << out;
   // Training says which kernel it runs under, in one line.
   test::TempDir d;
-  ASSERT_EQ(run_command(env + EFFORT_BINARY + " train " + exp() + tiny(5, 5) + " --stage vae --run-dir " + (d / "run"), &out), 0) << out;
+  ASSERT_EQ(
+      run_command(env + EFFORT_BINARY + " train " + exp() + tiny(5, 5) + " --stage vae --run-dir " + (d / "run"), &out),
+      0)
+      << out;
   EXPECT_TRUE(contains(out, "[effort info] BLAS: ")) << out;
   // The doctor's measurement is what training starts from, unless the user has set the variable.
   if (!std::getenv("OPENBLAS_CORETYPE")) {
@@ -356,7 +400,14 @@ TEST(DistSettings, EnvironmentAndFlagsOverTheExperimentBlock) {
   EXPECT_TRUE(s.launcher());
   EXPECT_FALSE(s.distributed());
   // torchrun's variables make the process a rank, and beat the block.
-  s = resolve_dist_settings(c, {{"RANK", "1"}, {"WORLD_SIZE", "4"}, {"LOCAL_RANK", "1"}, {"LOCAL_WORLD_SIZE", "2"}, {"MASTER_ADDR", "h"}, {"MASTER_PORT", "123"}}, {});
+  s = resolve_dist_settings(c,
+                            {{"RANK", "1"},
+                             {"WORLD_SIZE", "4"},
+                             {"LOCAL_RANK", "1"},
+                             {"LOCAL_WORLD_SIZE", "2"},
+                             {"MASTER_ADDR", "h"},
+                             {"MASTER_PORT", "123"}},
+                            {});
   EXPECT_EQ(s.rank, 1);
   EXPECT_EQ(s.world_size, 4);
   EXPECT_EQ(s.local_world_size, 2);
@@ -364,28 +415,48 @@ TEST(DistSettings, EnvironmentAndFlagsOverTheExperimentBlock) {
   EXPECT_FALSE(s.launcher());
   EXPECT_TRUE(s.distributed());
   // Flags beat both.
-  s = resolve_dist_settings(c, {{"MASTER_PORT", "123"}}, {{"master", "[::1]:7"}, {"nproc", "2"}, {"dist-timeout", "5"}, {"store", "file"}});
+  s = resolve_dist_settings(c, {{"MASTER_PORT", "123"}},
+                            {{"master", "[::1]:7"}, {"nproc", "2"}, {"dist-timeout", "5"}, {"store", "file"}});
   EXPECT_EQ(s.master_addr, "::1");
   EXPECT_EQ(s.master_port, 7);
   EXPECT_EQ(s.nproc, 2);
   EXPECT_DOUBLE_EQ(s.timeout_s, 5);
   EXPECT_EQ(s.store, "file");
   // Bad values name the variable or flag.
-  EXPECT_EQ(test::error_of([&] { resolve_dist_settings(c, {{"RANK", "x"}, {"WORLD_SIZE", "2"}}, {}); }), "RANK: expected an integer, got 'x'");
-  EXPECT_EQ(test::error_of([&] { resolve_dist_settings(c, {{"RANK", "0"}}, {}); }), "WORLD_SIZE: RANK is set but WORLD_SIZE is not");
-  EXPECT_EQ(test::error_of([&] { resolve_dist_settings(c, {}, {{"dist-timeout", "0"}}); }), "--dist-timeout: 0 s is outside the allowed range [1, 86400]");
-  EXPECT_EQ(test::error_of([&] { resolve_dist_settings(c, {}, {{"node-rank", "3"}, {"nnodes", "2"}}); }), "--node-rank: 3 must be below --nnodes 2");
+  EXPECT_EQ(test::error_of([&] {
+              resolve_dist_settings(c, {{"RANK", "x"}, {"WORLD_SIZE", "2"}}, {});
+            }),
+            "RANK: expected an integer, got 'x'");
+  EXPECT_EQ(test::error_of([&] {
+              resolve_dist_settings(c, {{"RANK", "0"}}, {});
+            }),
+            "WORLD_SIZE: RANK is set but WORLD_SIZE is not");
+  EXPECT_EQ(test::error_of([&] {
+              resolve_dist_settings(c, {}, {{"dist-timeout", "0"}});
+            }),
+            "--dist-timeout: 0 s is outside the allowed range [1, 86400]");
+  EXPECT_EQ(test::error_of([&] {
+              resolve_dist_settings(c, {}, {{"node-rank", "3"}, {"nnodes", "2"}});
+            }),
+            "--node-rank: 3 must be below --nnodes 2");
   // Several machines over a shared FileStore need its path, not a --master.
   Config plain = Config::load(exp());
   validate_experiment(plain);
-  s = resolve_dist_settings(plain, {}, {{"nnodes", "2"}, {"node-rank", "1"}, {"store", "file"}, {"store-file", "/shared/job/store"}});
+  s = resolve_dist_settings(
+      plain, {}, {{"nnodes", "2"}, {"node-rank", "1"}, {"store", "file"}, {"store-file", "/shared/job/store"}});
   EXPECT_EQ(s.store_file, "/shared/job/store");
   EXPECT_EQ(s.nnodes, 2);
-  EXPECT_NE(test::error_of([&] { resolve_dist_settings(plain, {}, {{"nnodes", "2"}, {"store", "tcp"}}); }).find("needs --master HOST:PORT"), std::string::npos);
+  EXPECT_NE(test::error_of([&] {
+              resolve_dist_settings(plain, {}, {{"nnodes", "2"}, {"store", "tcp"}});
+            }).find("needs --master HOST:PORT"),
+            std::string::npos);
   // Port 0 is taken only where our launcher waits for rank 0's port file.
-  EXPECT_EQ(test::error_of([&] { resolve_dist_settings(plain, {{"RANK", "0"}, {"WORLD_SIZE", "2"}, {"MASTER_PORT", "0"}}, {}); }),
+  EXPECT_EQ(test::error_of([&] {
+              resolve_dist_settings(plain, {{"RANK", "0"}, {"WORLD_SIZE", "2"}, {"MASTER_PORT", "0"}}, {});
+            }),
             "MASTER_PORT: 0 is outside the allowed range [1, 65535]");
-  s = resolve_dist_settings(plain, {{"RANK", "0"}, {"WORLD_SIZE", "2"}, {"MASTER_PORT", "0"}, {"EFFORT_STORE_PORT_FILE", "/tmp/p"}}, {});
+  s = resolve_dist_settings(
+      plain, {{"RANK", "0"}, {"WORLD_SIZE", "2"}, {"MASTER_PORT", "0"}, {"EFFORT_STORE_PORT_FILE", "/tmp/p"}}, {});
   EXPECT_EQ(s.master_port, 0);
   EXPECT_EQ(s.store_port_file, "/tmp/p");
   Config bad = Config::load(exp());

@@ -3,10 +3,10 @@
 #include <gtest/gtest.h>
 
 #include "framework/core/config.h"
-#include "framework/sampling/differentiable_effort.h"
 #include "framework/model/effort_model.h"
 #include "framework/motion/effort_metrics.h"
 #include "framework/motion/humanml3d.h"
+#include "framework/sampling/differentiable_effort.h"
 #include "framework/sampling/effort_term.h"
 #include "tests/test_support.h"
 
@@ -36,8 +36,11 @@ TEST(DifferentiableEffort, JointsAndMetricsMatchTheReferenceOnRealFeatures) {
   EffortTable ref = compute_effort(expected, regions());
   auto e = region_effort(got, regions());
   for (size_t k = 0; k < ref.regions.size(); ++k) {
-    EXPECT_NEAR(e.peak[static_cast<int64_t>(k)].item<double>(), ref.regions[k].peak, 1e-4 * ref.regions[k].peak) << ref.regions[k].name;
-    EXPECT_NEAR(e.collective[static_cast<int64_t>(k)].item<double>(), ref.regions[k].collective, 1e-4 * ref.regions[k].collective) << ref.regions[k].name;
+    EXPECT_NEAR(e.peak[static_cast<int64_t>(k)].item<double>(), ref.regions[k].peak, 1e-4 * ref.regions[k].peak)
+        << ref.regions[k].name;
+    EXPECT_NEAR(e.collective[static_cast<int64_t>(k)].item<double>(), ref.regions[k].collective,
+                1e-4 * ref.regions[k].collective)
+        << ref.regions[k].name;
   }
 }
 
@@ -51,7 +54,8 @@ TEST(DifferentiableEffort, GradientsStayFiniteWhereJointsStandStill) {
 EffortTable table_of(const torch::Tensor& peak, const torch::Tensor& collective) {
   EffortTable t;
   for (size_t k = 0; k < regions().groups.size(); ++k)
-    t.regions.push_back({regions().group_names[k], peak[static_cast<int64_t>(k)].item<double>(), collective[static_cast<int64_t>(k)].item<double>()});
+    t.regions.push_back({regions().group_names[k], peak[static_cast<int64_t>(k)].item<double>(),
+                         collective[static_cast<int64_t>(k)].item<double>()});
   return t;
 }
 
@@ -79,8 +83,10 @@ TEST(EffortTerm, AStepMovesEachRowTowardItsOwnTargetAndLeavesPaddingAlone) {
     auto e = region_effort(joints_from_features(f), regions());
     rows[i].typical = table_of(e.peak, e.collective);
     auto peak = e.peak.clone(), collective = e.collective.clone();
-    if (i == 0) peak[left_upper] *= 2;
-    else collective *= 0.5;
+    if (i == 0)
+      peak[left_upper] *= 2;
+    else
+      collective *= 0.5;
     rows[i].target = table_of(peak, collective);
     ptrs.push_back(&rows[i]);
   }

@@ -16,8 +16,9 @@ namespace effort {
 namespace {
 
 std::unique_ptr<TextMotionEvaluator> tiny(double temperature = 0.1) {
-  Config c = Config::parse("evaluator: {type: contrastive_gru, hidden: 16, word_dim: 8, embed: 6, dropout: 0.0, temperature: " +
-                           std::to_string(temperature) + "}\n");
+  Config c = Config::parse(
+      "evaluator: {type: contrastive_gru, hidden: 16, word_dim: 8, embed: 6, dropout: 0.0, temperature: " +
+      std::to_string(temperature) + "}\n");
   validate_experiment(c);
   return Registry<TextMotionEvaluator>::instance().create(ConfigNode(c, "evaluator"));
 }

@@ -16,7 +16,9 @@ Config small_config(const std::string& conditioning = "ema", const std::string& 
       "denoiser: {dim: 32, heads: 4, layers: 3, dropout: 0.0}\n"
       "text: {type: learned, dim: 16, layers: 1, heads: 2, vocab_size: 64}\n"
       "vae: {type: skeleton_vae, channels: 16, latent: 8}\n"
-      "conditioning: {type: " + conditioning + (conditioning == "ema" || conditioning == "global_embedding" ? ", metrics: " + metrics : "") + "}\n");
+      "conditioning: {type: " +
+      conditioning + (conditioning == "ema" || conditioning == "global_embedding" ? ", metrics: " + metrics : "") +
+      "}\n");
   validate_experiment(c);
   return c;
 }
@@ -24,7 +26,8 @@ Config small_config(const std::string& conditioning = "ema", const std::string& 
 TEST(ModelPlugins, AllExpectedPluginsAreRegistered) {
   const std::map<std::string, std::vector<std::string>> expected = {
       {"conditioning", {"ema", "global_embedding", "none", "adverb_text"}},
-      {"denoiser", {"temporal_attention", "skeletal_attention", "metric_attention", "text_cross_attention", "feed_forward"}},
+      {"denoiser",
+       {"temporal_attention", "skeletal_attention", "metric_attention", "text_cross_attention", "feed_forward"}},
       {"vae", {"skeleton_vae"}},
       {"text", {"learned"}},
       {"evaluator", {"contrastive_gru"}},
@@ -88,7 +91,8 @@ TEST(EffortModel, DenoiserShapesAndGradientsReachEma) {
   fx.model->train();
   torch::manual_seed(1);
   auto z = torch::randn({2, 5, 7, 8});
-  auto v = fx.model->forward(z, torch::tensor({3, 900}), {"a person walks forward", ""}, torch::rand({2, 7, 2}), torch::zeros({2, 5}, torch::kBool));
+  auto v = fx.model->forward(z, torch::tensor({3, 900}), {"a person walks forward", ""}, torch::rand({2, 7, 2}),
+                             torch::zeros({2, 5}, torch::kBool));
   EXPECT_EQ(v.sizes(), z.sizes());
   v.pow(2).mean().backward();
   bool ema_grad = false, text_grad = false;
@@ -132,10 +136,12 @@ double effort_sensitivity(Fixture& fx, int column) {
   torch::manual_seed(3);
   auto z = torch::randn({1, 4, 7, 8});
   auto e = torch::ones({1, 7, 2});
-  auto a = fx.model->forward(z, torch::tensor({100}), {"a person walks forward"}, e, torch::zeros({1, 4}, torch::kBool));
+  auto a =
+      fx.model->forward(z, torch::tensor({100}), {"a person walks forward"}, e, torch::zeros({1, 4}, torch::kBool));
   auto e2 = e.clone();
   e2.select(2, column).fill_(2.0);
-  auto b = fx.model->forward(z, torch::tensor({100}), {"a person walks forward"}, e2, torch::zeros({1, 4}, torch::kBool));
+  auto b =
+      fx.model->forward(z, torch::tensor({100}), {"a person walks forward"}, e2, torch::zeros({1, 4}, torch::kBool));
   return (a - b).abs().max().item<double>();
 }
 
@@ -157,12 +163,14 @@ TEST(Conditioning, EffortReachesTheOutputOnlyWhereConfigured) {
   EXPECT_GT(effort_sensitivity(global, 1), 1e-6);
   Fixture none("none");
   EXPECT_EQ(effort_sensitivity(none, 0), 0.0);
-  for (const auto& p : none.model->named_parameters()) EXPECT_EQ(p.key().find("metric_attention"), std::string::npos) << p.key();
+  for (const auto& p : none.model->named_parameters())
+    EXPECT_EQ(p.key().find("metric_attention"), std::string::npos) << p.key();
 }
 
 /// An EMA conditioning with `field_value` fails validation with an error naming `field`.
 void expect_conditioning_refused(const std::string& field_value, const std::string& field) {
-  Config bad = Config::parse("denoiser: {dim: 32, heads: 4}\nconditioning: {type: ema, " + field_value + "}\n", "bad.yaml");
+  Config bad =
+      Config::parse("denoiser: {dim: 32, heads: 4}\nconditioning: {type: ema, " + field_value + "}\n", "bad.yaml");
   try {
     validate_experiment(bad);
     ADD_FAILURE() << field_value << " was accepted";
@@ -179,7 +187,9 @@ TEST(Conditioning, OwnRegionScopeKeepsARegionsRequestInItsLatentGroup) {
         "denoiser: {dim: 32, heads: 4, layers: 3, dropout: 0.0}\n"
         "text: {type: learned, dim: 16, layers: 1, heads: 2, vocab_size: 64}\n"
         "vae: {type: skeleton_vae, channels: 16, latent: 8}\n"
-        "conditioning: {type: ema, scope: " + scope + ", attn_dropout: 0.0}\n", "own.yaml");
+        "conditioning: {type: ema, scope: " +
+            scope + ", attn_dropout: 0.0}\n",
+        "own.yaml");
     validate_experiment(c);
     torch::manual_seed(3);
     auto cond = Registry<Conditioning>::instance().create(ConfigNode(c, "conditioning"));
@@ -196,8 +206,10 @@ TEST(Conditioning, OwnRegionScopeKeepsARegionsRequestInItsLatentGroup) {
   };
   auto own = update_change("own_region");
   for (int g = 0; g < 7; ++g) {
-    if (g == 3) EXPECT_GT(own[g].item<double>(), 1e-4);
-    else EXPECT_EQ(own[g].item<double>(), 0.0) << "group " << g;
+    if (g == 3)
+      EXPECT_GT(own[g].item<double>(), 1e-4);
+    else
+      EXPECT_EQ(own[g].item<double>(), 0.0) << "group " << g;
   }
   auto all = update_change("all");
   for (int g = 0; g < 7; ++g) EXPECT_GT(all[g].item<double>(), 1e-6) << "group " << g;
@@ -212,7 +224,8 @@ TEST(Conditioning, TokenDropoutHidesSingleRegionsOnlyInTraining) {
       "denoiser: {dim: 32, heads: 4, layers: 3, dropout: 0.0}\n"
       "text: {type: learned, dim: 16, layers: 1, heads: 2, vocab_size: 64}\n"
       "vae: {type: skeleton_vae, channels: 16, latent: 8}\n"
-      "conditioning: {type: ema, scope: own_region, attn_dropout: 0.0, token_dropout: 0.75}\n", "drop.yaml");
+      "conditioning: {type: ema, scope: own_region, attn_dropout: 0.0, token_dropout: 0.75}\n",
+      "drop.yaml");
   validate_experiment(c);
   torch::manual_seed(5);
   auto cond = Registry<Conditioning>::instance().create(ConfigNode(c, "conditioning"));
@@ -238,9 +251,13 @@ TEST(Conditioning, TokenDropoutHidesSingleRegionsOnlyInTraining) {
   cond->eval();
   EXPECT_EQ(moved_rows(), rows);
   // Without dropout the module has no such parameter, so runs trained before it keep loading.
-  Config plain = Config::parse("denoiser: {dim: 32, heads: 4}\nvae: {type: skeleton_vae, channels: 16, latent: 8}\nconditioning: {type: ema}\n");
+  Config plain = Config::parse(
+      "denoiser: {dim: 32, heads: 4}\nvae: {type: skeleton_vae, channels: 16, latent: 8}\nconditioning: {type: ema}\n");
   validate_experiment(plain);
-  EXPECT_FALSE(Registry<Conditioning>::instance().create(ConfigNode(plain, "conditioning"))->named_parameters().contains("unspecified"));
+  EXPECT_FALSE(Registry<Conditioning>::instance()
+                   .create(ConfigNode(plain, "conditioning"))
+                   ->named_parameters()
+                   .contains("unspecified"));
   expect_conditioning_refused("token_dropout: 1.5", "token_dropout");
 }
 

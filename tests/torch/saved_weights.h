@@ -7,7 +7,8 @@
 
 namespace effort::test {
 
-inline void flatten_archive(torch::serialize::InputArchive& in, const std::string& prefix, std::map<std::string, torch::Tensor>& out) {
+inline void flatten_archive(torch::serialize::InputArchive& in, const std::string& prefix,
+                            std::map<std::string, torch::Tensor>& out) {
   for (const auto& k : in.keys()) {
     torch::Tensor t;
     if (in.try_read(k, t) || in.try_read(k, t, true)) {

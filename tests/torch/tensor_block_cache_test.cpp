@@ -6,7 +6,7 @@
 
 #include <cstdint>
 
-#include "framework/train/tensor_block_cache.h"
+#include "framework/model/tensor_block_cache.h"
 
 namespace effort {
 namespace {

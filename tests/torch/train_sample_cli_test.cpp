@@ -9,6 +9,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "framework/motion/npy.h"
+#include "tests/json_schema.h"
 #include "tests/test_support.h"
 
 namespace effort {
@@ -23,23 +24,28 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
   std::string out;
   ASSERT_EQ(run_cli("data prepare --source " + test::samples() + " --out " + (d / "data"), &out), 0) << out;
   std::string exp = std::string(EFFORT_SOURCE_DIR) + "/experiments/quickstart.yaml";
-  std::string tiny = " data.root=" + (d / "data") +
-                     " denoiser.dim=32 text.dim=16 train.vae.steps=6 train.denoiser.steps=6 train.vae.checkpoint_every=3"
-                     " train.denoiser.checkpoint_every=3 train.vae.batch_size=4 train.denoiser.batch_size=4 train.crop_frames=48";
+  std::string tiny =
+      " data.root=" + (d / "data") +
+      " denoiser.dim=32 text.dim=16 train.vae.steps=6 train.denoiser.steps=6 train.vae.checkpoint_every=3"
+      " train.denoiser.checkpoint_every=3 train.vae.batch_size=4 train.denoiser.batch_size=4 train.crop_frames=48";
   ASSERT_EQ(run_cli("train " + exp + tiny + " --run-dir " + (d / "run"), &out), 0) << out;
-  for (const char* f : {"config.yaml", "Mean.npy", "Std.npy", "vocab.txt", "latent.yaml", "effort_normalisation.yaml", "content_speed.yaml",
-                        "baseline_effort.yaml", "skeleton.yaml", "vae/best/model.pt", "vae/ckpt-00000006/optimizer.pt",
-                        "denoiser/best/model.pt", "denoiser/metrics.jsonl"})
+  for (const char* f : {"config.yaml", "Mean.npy", "Std.npy", "vocab.txt", "latent.yaml", "effort_normalisation.yaml",
+                        "content_speed.yaml", "baseline_effort.yaml", "skeleton.yaml", "vae/best/model.pt",
+                        "vae/ckpt-00000006/optimizer.pt", "denoiser/best/model.pt", "denoiser/metrics.jsonl"})
     EXPECT_TRUE(std::filesystem::exists(d / "run/" + f)) << f;
   EXPECT_TRUE(contains(read_file(d / "run/config.yaml"), "text_dim: 16  # derived from the text encoder"));
   // Resuming a finished run trains nothing more.
-  ASSERT_EQ(run_cli("train " + exp + tiny + " train.denoiser.steps=8 --stage denoiser --run-dir " + (d / "run"), &out), 0) << out;
+  ASSERT_EQ(run_cli("train " + exp + tiny + " train.denoiser.steps=8 --stage denoiser --run-dir " + (d / "run"), &out),
+            0)
+      << out;
   EXPECT_TRUE(contains(out, "resumed from")) << out;
   EXPECT_TRUE(std::filesystem::exists(d / "run/denoiser/ckpt-00000008"));
 
-  std::string sample = "sample --run " + (d / "run") + " --prompt \"a person waves both hands\" --frames 30 --steps 4 --seed 3";
-  ASSERT_EQ(run_cli(sample + " --scale 1.2 --region left_upper=peak:0.05,collective:1.5 --region right_upper=0 --out " + (d / "m.npy") +
-                        " --features " + (d / "f.npy") + " --bvh " + (d / "m.bvh") + " --gif " + (d / "m.gif") + " --json",
+  std::string sample =
+      "sample --run " + (d / "run") + " --prompt \"a person waves both hands\" --frames 30 --steps 4 --seed 3";
+  ASSERT_EQ(run_cli(sample + " --scale 1.2 --region left_upper=peak:0.05,collective:1.5 --region right_upper=0 --out " +
+                        (d / "m.npy") + " --features " + (d / "f.npy") + " --bvh " + (d / "m.bvh") + " --gif " +
+                        (d / "m.gif") + " --json",
                     &out),
             0)
       << out;
@@ -47,17 +53,23 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
   EXPECT_EQ(read_npy(d / "f.npy").shape, (std::vector<size_t>{32, 263}));
   EXPECT_TRUE(std::filesystem::exists(d / "m.bvh"));
   EXPECT_TRUE(std::filesystem::exists(d / "m.gif"));
-  EXPECT_TRUE(contains(out, "left_upper      absolute      0.05000")) << out;   // requested peak, as given
-  EXPECT_TRUE(contains(out, "right_upper        still      0.00000")) << out;   // stilled region
+  EXPECT_TRUE(contains(out, "left_upper      absolute      0.05000")) << out;  // requested peak, as given
+  EXPECT_TRUE(contains(out, "right_upper        still      0.00000")) << out;  // stilled region
   EXPECT_TRUE(contains(out, "{\"fps\":20,\"frames\":32")) << out;
   // The same seed gives the same motion.
-  ASSERT_EQ(run_cli(sample + " --scale 1.2 --region left_upper=peak:0.05,collective:1.5 --region right_upper=0 --out " + (d / "m2.npy"), &out), 0);
+  ASSERT_EQ(run_cli(sample + " --scale 1.2 --region left_upper=peak:0.05,collective:1.5 --region right_upper=0 --out " +
+                        (d / "m2.npy"),
+                    &out),
+            0);
   EXPECT_EQ(read_npy(d / "m.npy").data, read_npy(d / "m2.npy").data);
 
   // Effort guidance pushes away from the typical request, so it changes this one and leaves a
   // typical one (scale 1, no region) as it was.
-  ASSERT_EQ(run_cli(sample + " --scale 1.2 --region left_upper=peak:0.05,collective:1.5 --region right_upper=0 --effort-guidance 2 --out " +
-                        (d / "m3.npy"), &out),
+  ASSERT_EQ(run_cli(sample +
+                        " --scale 1.2 --region left_upper=peak:0.05,collective:1.5 --region right_upper=0 "
+                        "--effort-guidance 2 --out " +
+                        (d / "m3.npy"),
+                    &out),
             0)
       << out;
   EXPECT_NE(read_npy(d / "m.npy").data, read_npy(d / "m3.npy").data);
@@ -72,7 +84,11 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
   // and noise).
   auto request_error = [&](const std::string& flags) {
     std::string text;
-    EXPECT_EQ(run_cli(sample + " --region left_upper=peak:0.05 --region right_lower=1.3 " + flags + " --out " + (d / "e.npy"), &text), 0) << text;
+    EXPECT_EQ(
+        run_cli(sample + " --region left_upper=peak:0.05 --region right_lower=1.3 " + flags + " --out " + (d / "e.npy"),
+                &text),
+        0)
+        << text;
     std::istringstream in(text);
     std::string name, peak_as, coll_as;
     double peak_req, peak_got, coll_req, coll_got, sum = 0;
@@ -110,7 +126,8 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
     asked.clear();
     for (std::string line; std::getline(in, line);) {
       std::istringstream row(line);
-      if (row >> name >> peak_as >> peak_req >> peak_got >> coll_as >> coll_req >> coll_got) got[name] = peak_got, asked[name] = {peak_as, peak_req};
+      if (row >> name >> peak_as >> peak_req >> peak_got >> coll_as >> coll_req >> coll_got)
+        got[name] = peak_got, asked[name] = {peak_as, peak_req};
     }
     EXPECT_EQ(got.size(), 7u) << text;
     return got;
@@ -139,33 +156,48 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
   EXPECT_TRUE(contains(out, "effort_term: 2 is outside the allowed range [0, 1]")) << out;
 
   // The consistency protocol on this run, reduced: 2 prompts, 1 seed, 2 DDIM steps.
-  test::write_text(d / "prompts.yaml", "upper_body: [a person waves both hands]\nlower_body: [a person walks forward]\n");
-  ASSERT_EQ(run_cli("eval consistency --run " + (d / "run") + " --out " + (d / "eval") + " --prompts " + (d / "prompts.yaml") +
-                        " --seeds 1 --steps 2 --frames 24",
+  test::write_text(d / "prompts.yaml",
+                   "upper_body: [a person waves both hands]\nlower_body: [a person walks forward]\n");
+  ASSERT_EQ(run_cli("eval consistency --run " + (d / "run") + " --out " + (d / "eval") + " --prompts " +
+                        (d / "prompts.yaml") + " --seeds 1 --steps 2 --frames 24",
                     &out),
             0)
       << out;
   EXPECT_TRUE(contains(out, "structural monotonicity")) << out;
   {
+    EXPECT_EQ(test::file_schema_violation(d / "eval/consistency.json", "consistency"), "");
     std::string json = read_file(d / "eval/consistency.json");
-    for (const char* key : {"\"structural\"", "\"peak_pct\"", "\"collective_pct_all\"", "\"laban\"", "\"flow_pct\"", "\"per_prompt\""})
+    for (const char* key :
+         {"\"structural\"", "\"peak_pct\"", "\"collective_pct_all\"", "\"laban\"", "\"flow_pct\"", "\"per_prompt\""})
       EXPECT_TRUE(contains(json, key)) << key;
     EXPECT_TRUE(contains(json, "\"prompt\":\"a person walks forward\"")) << json.substr(0, 300);
   }
   // Effort MAE, reduced, with the effort term: real clips' feet slide, so their skating is positive.
-  ASSERT_EQ(run_cli("eval effort-mae --run " + (d / "run") + " --out " + (d / "eval") + " --split all --limit 2 --steps 2 --effort-term 0.5", &out), 0) << out;
+  ASSERT_EQ(run_cli("eval effort-mae --run " + (d / "run") + " --out " + (d / "eval") +
+                        " --split all --limit 2 --steps 2 --effort-term 0.5",
+                    &out),
+            0)
+      << out;
   EXPECT_TRUE(contains(out, "skate m/fr.")) << out;
   EXPECT_TRUE(contains(out, "  the clips ")) << out;
   {
+    EXPECT_EQ(test::file_schema_violation(d / "eval/effort-mae.json", "effort-mae"), "");
     YAML::Node j = YAML::Load(read_file(d / "eval/effort-mae.json"));
     EXPECT_EQ(j["clips"].as<int>(), 2);
     EXPECT_GT(j["foot_skate"]["clips"].as<double>(), 0.0);
     EXPECT_GT(j["foot_skate"]["requested"].as<double>(), 0.0);
   }
-  EXPECT_EQ(run_cli("eval effort-mae --run " + (d / "run") + " --out " + (d / "eval") + " --effort-term -0.5", &out), 1);
+  EXPECT_EQ(run_cli("eval effort-mae --run " + (d / "run") + " --out " + (d / "eval") + " --effort-term -0.5", &out),
+            1);
   EXPECT_TRUE(contains(out, "effort_term: -0.5 is outside the allowed range [0, 1]")) << out;
-  EXPECT_EQ(run_cli("eval consistency --run " + (d / "run") + " --out " + (d / "eval") + " --prompts " + (d / "nope.yaml"), &out), 1);
-  EXPECT_EQ(run_cli("eval consistency --run " + (d / "run") + " --out " + (d / "eval") + " --prompts " + (d / "prompts.yaml") + " --seeds 0", &out), 1);
+  EXPECT_EQ(
+      run_cli("eval consistency --run " + (d / "run") + " --out " + (d / "eval") + " --prompts " + (d / "nope.yaml"),
+              &out),
+      1);
+  EXPECT_EQ(run_cli("eval consistency --run " + (d / "run") + " --out " + (d / "eval") + " --prompts " +
+                        (d / "prompts.yaml") + " --seeds 0",
+                    &out),
+            1);
   EXPECT_TRUE(contains(out, "--seeds: 0 is outside the allowed range [1, 100]")) << out;
 
   // A target no training motion came near is refused, naming the region, value and range; the
@@ -173,12 +205,15 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
   EXPECT_TRUE(std::filesystem::exists(d / "run/effort_range.yaml"));
   EXPECT_EQ(run_cli(sample + " --region right_lower=peak:5 --out " + (d / "x.npy"), &out), 1);
   EXPECT_TRUE(contains(out, "regions[right_lower].peak: 5 m/frame") && contains(out, "--allow-extrapolation")) << out;
-  EXPECT_EQ(run_cli(sample + " --region right_lower=peak:5 --allow-extrapolation --out " + (d / "x.npy"), &out), 0) << out;
+  EXPECT_EQ(run_cli(sample + " --region right_lower=peak:5 --allow-extrapolation --out " + (d / "x.npy"), &out), 0)
+      << out;
   // Bad requests fail clearly.
   EXPECT_EQ(run_cli(sample + " --effort-guidance -1 --out " + (d / "x.npy"), &out), 1);
   EXPECT_TRUE(contains(out, "effort_guidance: -1 is outside the allowed range [0, 20]")) << out;
   // Absolute targets hold for the length generated: 121 frames are rounded up to 124 first.
-  ASSERT_EQ(run_cli(sample + " --frames 121 --region left_upper=peak:0.03,collective:2.5 --out " + (d / "r.npy"), &out), 0) << out;
+  ASSERT_EQ(run_cli(sample + " --frames 121 --region left_upper=peak:0.03,collective:2.5 --out " + (d / "r.npy"), &out),
+            0)
+      << out;
   EXPECT_TRUE(contains(out, "left_upper      absolute      0.03000")) << out;
   EXPECT_TRUE(contains(out, "2.5000")) << out;
   EXPECT_EQ(read_npy(d / "r.npy").shape[0], 124u);
@@ -204,7 +239,8 @@ TEST(TrainSampleCli, AdverbBaselineKnowsItsAdverbsAndWritesItsYardstick) {
   ASSERT_EQ(run_cli("data prepare --source " + test::samples() + " --out " + (d / "data"), &out), 0) << out;
   std::string exp = std::string(EFFORT_SOURCE_DIR) + "/experiments/quickstart.yaml";
   // A whole map as the value replaces the section, dropping the EMA's `metrics:`.
-  std::string tiny = " data.root=" + (d / "data") + " 'conditioning={type: adverb_text}' denoiser.dim=32 text.dim=16 train.vae.steps=2"
+  std::string tiny = " data.root=" + (d / "data") +
+                     " 'conditioning={type: adverb_text}' denoiser.dim=32 text.dim=16 train.vae.steps=2"
                      " train.denoiser.steps=2 train.vae.batch_size=4 train.denoiser.batch_size=4 train.crop_frames=48";
   ASSERT_EQ(run_cli("train " + exp + tiny + " --run-dir " + (d / "run"), &out), 0) << out;
   // The sampler phrases 0.7 .. 1.3 as adverbs; the vocabulary must hold them although the
@@ -213,15 +249,18 @@ TEST(TrainSampleCli, AdverbBaselineKnowsItsAdverbsAndWritesItsYardstick) {
   for (const char* w : {"\nextremely\n", "\nslowly\n", "\nfast\n", "\nvery\n"}) EXPECT_TRUE(contains(vocab, w)) << w;
   // The yardstick is written beside the weights (the sample clips' training split has no content
   // with 3 clips, so only the overall median; tests/unit/data_test.cpp covers the per-content ones).
-  EXPECT_TRUE(contains(read_file(d / "run/content_speed.yaml"), "overall: ")) << read_file(d / "run/content_speed.yaml");
+  EXPECT_TRUE(contains(read_file(d / "run/content_speed.yaml"), "overall: "))
+      << read_file(d / "run/content_speed.yaml");
 }
 
 TEST(TrainSampleCli, CaptionDropoutDropsTheConfiguredShareOfRows) {
   const std::string& data = test::prepared_sample_data();
   std::string exp = std::string(EFFORT_SOURCE_DIR) + "/experiments/quickstart.yaml";
-  std::string tiny = " data.root=" + data + " denoiser.dim=32 text.dim=16 train.vae.steps=2 train.vae.batch_size=4 train.crop_frames=48"
-                     " train.denoiser.steps=40 train.denoiser.batch_size=8 train.denoiser.log_every=1 train.denoiser.val_every=1000"
-                     " train.denoiser.checkpoint_every=1000";
+  std::string tiny =
+      " data.root=" + data +
+      " denoiser.dim=32 text.dim=16 train.vae.steps=2 train.vae.batch_size=4 train.crop_frames=48"
+      " train.denoiser.steps=40 train.denoiser.batch_size=8 train.denoiser.log_every=1 train.denoiser.val_every=1000"
+      " train.denoiser.checkpoint_every=1000";
   auto dropped_share = [&](const std::string& rate, const std::string& dir) {
     std::string out;
     EXPECT_EQ(run_cli("train " + exp + tiny + " train.caption_dropout=" + rate + " --run-dir " + dir, &out), 0) << out;

@@ -62,13 +62,15 @@ TEST(Trainer, ResumeIsBitIdenticalToAnUninterruptedRun) {
   Tiny straight;
   {
     Trainer t(a, "a", settings(10), straight);
-    t.run(regression(straight), [] { return 1.0; }, false);
+    t.run(
+        regression(straight), [] { return 1.0; }, false);
   }
   torch::manual_seed(5);
   Tiny first;
   {
     Trainer t(b, "b", settings(6), first);
-    t.run(regression(first), [] { return 1.0; }, false);
+    t.run(
+        regression(first), [] { return 1.0; }, false);
   }
   torch::manual_seed(999);  // resume must not depend on the RNG state of the new process
   Tiny resumed;
@@ -76,7 +78,8 @@ TEST(Trainer, ResumeIsBitIdenticalToAnUninterruptedRun) {
   {
     Trainer t(b, "b", settings(10), resumed);
     t.set_extra_state([] { return std::string("rng-of-the-batcher"); }, [&](const std::string& s) { extra_seen = s; });
-    t.run(regression(resumed), [] { return 1.0; }, true);
+    t.run(
+        regression(resumed), [] { return 1.0; }, true);
     EXPECT_EQ(t.step(), 10);
   }
   EXPECT_TRUE(torch::equal(straight.lin->weight, resumed.lin->weight));
@@ -92,7 +95,8 @@ TEST(Trainer, KeepsTheLastCheckpointsAndTheBest) {
   std::vector<double> vals = {5, 3, 4, 6, 7};
   size_t k = 0;
   Trainer t(d, "keep", settings(10), m);
-  t.run(regression(m), [&] { return vals[std::min(k++, vals.size() - 1)]; }, false);
+  t.run(
+      regression(m), [&] { return vals[std::min(k++, vals.size() - 1)]; }, false);
   std::vector<std::string> names;
   for (const auto& e : fs::directory_iterator(d)) names.push_back(e.path().filename().string());
   std::sort(names.begin(), names.end());
@@ -111,8 +115,11 @@ TEST(Trainer, NonFiniteLossStopsWithAClearError) {
   std::string d = tmpdir("nan");
   Tiny m;
   Trainer t(d, "nan", settings(4), m);
-  EXPECT_THROW(t.run([&](long, std::map<std::string, double>&) { return m.lin(torch::randn({2, 4})).sum() * std::nan(""); },
-                     [] { return 1.0; }, false),
+  EXPECT_THROW(t.run(
+                   [&](long, std::map<std::string, double>&) {
+                     return m.lin(torch::randn({2, 4})).sum() * std::nan("");
+                   },
+                   [] { return 1.0; }, false),
                Error);
   fs::remove_all(d);
 }

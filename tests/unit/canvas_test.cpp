@@ -1,6 +1,6 @@
-// The PNG writer and the trend plots: the file decodes (zlib, CRCs) to the pixels drawn.
+// The PNG writer and the trend plots: the file decodes (libpng: CRCs, zlib) to the pixels drawn.
 #include <gtest/gtest.h>
-#include <zlib.h>
+#include <png.h>
 
 #include "framework/core/canvas.h"
 #include "framework/core/error.h"
@@ -11,36 +11,18 @@
 namespace effort {
 namespace {
 
-uint32_t be32(const std::string& s, size_t at) {
-  return (static_cast<uint32_t>(static_cast<uint8_t>(s[at])) << 24) | (static_cast<uint32_t>(static_cast<uint8_t>(s[at + 1])) << 16) |
-         (static_cast<uint32_t>(static_cast<uint8_t>(s[at + 2])) << 8) | static_cast<uint32_t>(static_cast<uint8_t>(s[at + 3]));
-}
-
-/// Decodes an 8-bit RGB, unfiltered PNG as Canvas writes it, checking every chunk's CRC.
+/// Decodes a PNG with libpng (signature, every chunk's CRC and the zlib stream checked) to RGB rows.
 std::vector<uint8_t> decode(const std::string& png, int& w, int& h) {
-  EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
-  std::string idat;
-  size_t at = 8;
-  while (at + 12 <= png.size()) {
-    uint32_t len = be32(png, at);
-    std::string type = png.substr(at + 4, 4), data = png.substr(at + 8, len);
-    uint32_t crc = static_cast<uint32_t>(crc32(0L, reinterpret_cast<const Bytef*>(png.data() + at + 4), len + 4));
-    EXPECT_EQ(crc, be32(png, at + 8 + len)) << type;
-    if (type == "IHDR") {
-      w = static_cast<int>(be32(data, 0));
-      h = static_cast<int>(be32(data, 4));
-      EXPECT_EQ(data[8], 8);
-      EXPECT_EQ(data[9], 2);
-    }
-    if (type == "IDAT") idat += data;
-    at += 12 + len;
-  }
-  EXPECT_EQ(at, png.size());
-  std::vector<uint8_t> raw(static_cast<size_t>(h) * (static_cast<size_t>(w) * 3 + 1));
-  uLongf n = static_cast<uLongf>(raw.size());
-  EXPECT_EQ(uncompress(raw.data(), &n, reinterpret_cast<const Bytef*>(idat.data()), static_cast<uLong>(idat.size())), Z_OK);
-  EXPECT_EQ(n, raw.size());
-  return raw;
+  png_image image{};
+  image.version = PNG_IMAGE_VERSION;
+  EXPECT_TRUE(png_image_begin_read_from_memory(&image, png.data(), png.size())) << image.message;
+  EXPECT_EQ(image.format & PNG_FORMAT_FLAG_COLOR, PNG_FORMAT_FLAG_COLOR);  // written as colour, not palette or grey
+  image.format = PNG_FORMAT_RGB;
+  w = static_cast<int>(image.width);
+  h = static_cast<int>(image.height);
+  std::vector<uint8_t> rgb(PNG_IMAGE_SIZE(image));
+  EXPECT_TRUE(png_image_finish_read(&image, nullptr, rgb.data(), 0, nullptr)) << image.message;
+  return rgb;
 }
 
 TEST(Canvas, PngDecodesToThePixelsDrawn) {
@@ -53,10 +35,19 @@ TEST(Canvas, PngDecodesToThePixelsDrawn) {
   ASSERT_EQ(w, 20);
   ASSERT_EQ(h, 10);
   auto px = [&](int x, int y) {
-    size_t i = static_cast<size_t>(y) * (20 * 3 + 1) + 1 + static_cast<size_t>(x) * 3;
+    size_t i = (static_cast<size_t>(y) * 20 + static_cast<size_t>(x)) * 3;
     return std::vector<int>{raw[i], raw[i + 1], raw[i + 2]};
   };
-  EXPECT_EQ(raw[0], 0);  // filter byte
+  // A corrupted file is refused by the decoder (the CRCs are checked).
+  std::string broken = c.png();
+  broken[broken.size() / 2] ^= 0x5a;
+  png_image bad{};
+  bad.version = PNG_IMAGE_VERSION;
+  std::vector<uint8_t> sink(20 * 10 * 3);
+  const bool read = png_image_begin_read_from_memory(&bad, broken.data(), broken.size()) &&
+                    (bad.format = PNG_FORMAT_RGB, png_image_finish_read(&bad, nullptr, sink.data(), 0, nullptr));
+  EXPECT_FALSE(read);
+  png_image_free(&bad);
   EXPECT_EQ(px(7, 5), (std::vector<int>{255, 0, 0}));
   EXPECT_EQ(px(3, 2), (std::vector<int>{0, 0, 255}));
   EXPECT_EQ(px(3, 8), (std::vector<int>{255, 255, 255}));

@@ -39,7 +39,8 @@ TEST(ChildSupervisor, AStopIsTermThenKillAfterTheGrace) {
   const pid_t polite = sup.start(shell("exec sleep 30"));
   // A child that ignores SIGTERM: only the SIGKILL ends it. It says when the trap is set.
   const pid_t stubborn = sup.start(shell("trap '' TERM; touch " + (d / "ready") + "; while :; do sleep 0.05; done"));
-  for (int i = 0; i < 500 && !std::filesystem::exists(d / "ready"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  for (int i = 0; i < 500 && !std::filesystem::exists(d / "ready"); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   ASSERT_TRUE(std::filesystem::exists(d / "ready"));
   EXPECT_EQ(sup.running(), 2u);
   const auto t0 = Clock::now();
@@ -64,7 +65,8 @@ TEST(ChildSupervisor, AStopIsTermThenKillAfterTheGrace) {
 }
 
 TEST(ChildSupervisor, ReapsItsChildrenUnderAnInheritedIgnoredSigchld) {
-  struct sigaction ign{}, before{};
+  struct sigaction ign {
+  }, before{};
   ign.sa_handler = SIG_IGN;
   sigemptyset(&ign.sa_mask);
   sigaction(SIGCHLD, &ign, &before);
@@ -75,14 +77,14 @@ TEST(ChildSupervisor, ReapsItsChildrenUnderAnInheritedIgnoredSigchld) {
     // Under SIG_IGN the kernel would have reaped it and waitpid failed: its status would be lost.
     EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 3) << describe_exit(st);
   }
-  struct sigaction now{};
+  struct sigaction now {};
   sigaction(SIGCHLD, nullptr, &now);
   EXPECT_EQ(now.sa_handler, SIG_IGN);  // restored
   sigaction(SIGCHLD, &before, nullptr);
 }
 
 TEST(ChildSupervisor, CatchesStopSignalsWhileItLivesAndStopsItsChildrenWhenItEnds) {
-  struct sigaction before{};
+  struct sigaction before {};
   sigaction(SIGTERM, nullptr, &before);
   pid_t pid = -1;
   {
@@ -96,7 +98,7 @@ TEST(ChildSupervisor, CatchesStopSignalsWhileItLivesAndStopsItsChildrenWhenItEnd
   }
   // The destructor stopped and reaped the child: it is no longer ours to wait for.
   EXPECT_EQ(::waitpid(pid, nullptr, WNOHANG), -1);
-  struct sigaction after{};
+  struct sigaction after {};
   sigaction(SIGTERM, nullptr, &after);
   EXPECT_EQ(after.sa_handler, before.sa_handler);
   ChildSupervisor next(std::chrono::seconds(1));

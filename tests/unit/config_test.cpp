@@ -93,7 +93,9 @@ TEST(Config, CircularAndMissingBasesAreErrors) {
 
 TEST(Schema, ReportsEveryErrorAtOnceWithPathsAndHints) {
   Schema s;
-  s.integer("layers", 5, 1, 64, "blocks").number("lr", 5e-4, 0, 1, "learning rate").string("mode", "a", "m", {"alpha", "beta"});
+  s.integer("layers", 5, 1, 64, "blocks")
+      .number("lr", 5e-4, 0, 1, "learning rate")
+      .string("mode", "a", "m", {"alpha", "beta"});
   Config c = Config::parse("layers: 100\nlr: fast\nmode: alpah\nlayres: 3\n", "e.yaml");
   std::vector<ConfigIssue> issues;
   validate(c, "", s, issues);
@@ -101,7 +103,8 @@ TEST(Schema, ReportsEveryErrorAtOnceWithPathsAndHints) {
   for (const auto& i : issues) all += i.str() + "\n";
   ASSERT_EQ(issues.size(), 4u) << all;
   EXPECT_NE(all.find("e.yaml:4:1: layres: unknown key 'layres', did you mean 'layers'?"), std::string::npos) << all;
-  EXPECT_NE(all.find("e.yaml:1:9: layers: value 100 out of range: expected integer in [1, 64]"), std::string::npos) << all;
+  EXPECT_NE(all.find("e.yaml:1:9: layers: value 100 out of range: expected integer in [1, 64]"), std::string::npos)
+      << all;
   EXPECT_NE(all.find("lr: expected number in [0, 1], got 'fast'"), std::string::npos) << all;
   EXPECT_NE(all.find("did you mean 'alpha'?"), std::string::npos) << all;
 }
@@ -120,7 +123,9 @@ TEST(Schema, FillsDefaultsWithDefaultSource) {
 TEST(Schema, ExperimentValidatesPluginSections) {
   Config c = Config::parse("data:\n  type: humanml3dd\n", "exp.yaml");
   std::string m = test::error_of([&] { validate_experiment(c); });
-  EXPECT_NE(m.find("exp.yaml:2:9: data.type: unknown dataset plugin 'humanml3dd', did you mean 'humanml3d'?"), std::string::npos) << m;
+  EXPECT_NE(m.find("exp.yaml:2:9: data.type: unknown dataset plugin 'humanml3dd', did you mean 'humanml3d'?"),
+            std::string::npos)
+      << m;
   Config ok = Config::parse("data:\n  type: humanml3d\n  split: test\n");
   validate_experiment(ok);
   EXPECT_EQ(ok.at("data.min_frames").as<int>(), 40);

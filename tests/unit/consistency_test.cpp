@@ -4,6 +4,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "framework/core/error.h"
+#include "framework/core/json.h"
 #include "framework/eval/consistency.h"
 #include "tests/test_support.h"
 
@@ -13,14 +14,17 @@ namespace {
 /// 7 scales x 3 seeds; region 0 rises with the scale, region 1 falls, region 2 is noise.
 std::vector<EvalSample> synthetic() {
   std::vector<EvalSample> out;
-  const double noise[] = {0.3, -0.2, 0.5, -0.4, 0.1, 0.0, -0.3, 0.2, 0.4, -0.1, 0.6, -0.5, 0.25, -0.35, 0.05, 0.45, -0.15, 0.35, -0.45, 0.15, -0.05};
+  const double noise[] = {0.3,  -0.2, 0.5,   -0.4, 0.1,  0.0,   -0.3, 0.2,   0.4,  -0.1, 0.6,
+                          -0.5, 0.25, -0.35, 0.05, 0.45, -0.15, 0.35, -0.45, 0.15, -0.05};
   int k = 0;
   for (double scale : {0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3})
     for (int seed = 0; seed < 3; ++seed, ++k) {
       EvalSample s;
       s.scale = scale;
       s.seed = seed;
-      s.effort.regions = {{"root", 0.01 * scale + 0.0001 * seed, 1.0 * scale}, {"head", 0.02 / scale, 2.0 / scale}, {"spine", 0.01 + 0.01 * noise[k], 1 + noise[k]}};
+      s.effort.regions = {{"root", 0.01 * scale + 0.0001 * seed, 1.0 * scale},
+                          {"head", 0.02 / scale, 2.0 / scale},
+                          {"spine", 0.01 + 0.01 * noise[k], 1 + noise[k]}};
       s.laban = {scale * scale, scale * 3, 1.0 + noise[k]};
       out.push_back(s);
     }
@@ -44,7 +48,7 @@ TEST(Consistency, ControlledPairsAndLabanShares) {
   EXPECT_NEAR(c.peak_pct, 100.0 / 3 + (controlled(p.peak[2]) ? 100.0 / 3 : 0), 1e-9);
   EXPECT_NEAR(c.weight_pct, 100, 1e-9);
   // The JSON has the fields the report reads.
-  YAML::Node j = YAML::Load(c.to_json());
+  YAML::Node j = YAML::Load(dump_json(c.to_json()));
   EXPECT_NEAR(j["structural"]["peak_pct"].as<double>(), c.peak_pct, 1e-6);
   EXPECT_NEAR(j["laban"]["weight_pct"].as<double>(), 100, 1e-9);
   ASSERT_EQ(j["per_prompt"].size(), 2u);

@@ -29,7 +29,9 @@ namespace {
 TEST(Captions, HumanML3DLineFormatWithTokens) {
   auto c = captions_for_labels("wave-left-hand", "active");
   ASSERT_EQ(c.size(), 3u);
-  EXPECT_EQ(c[0].line(), "a person waves their left hand energetically.#a/DET person/NOUN wave/VERB their/DET left/ADJ hand/NOUN energetically/ADV#0.0#0.0");
+  EXPECT_EQ(c[0].line(),
+            "a person waves their left hand energetically.#a/DET person/NOUN wave/VERB their/DET left/ADJ hand/NOUN "
+            "energetically/ADV#0.0#0.0");
   EXPECT_EQ(c[1].text, "an energetic person waves their left hand.");
   auto n = captions_for_labels("walk", "normal");
   EXPECT_EQ(n[0].text, "a person walks forward.");
@@ -110,7 +112,8 @@ double PreparedSamples::effort_of(const std::string& id, const std::string& colu
 
 TEST_F(PreparedSamples, WritesTheHumanML3DLayout) {
   const std::string& d = dir_->path();
-  for (const char* f : {"Mean.npy", "Std.npy", "train.txt", "val.txt", "test.txt", "all.txt", "index.csv", "baseline_effort.yaml", "README.md"})
+  for (const char* f : {"Mean.npy", "Std.npy", "train.txt", "val.txt", "test.txt", "all.txt", "index.csv",
+                        "baseline_effort.yaml", "README.md"})
     EXPECT_TRUE(fs::exists(d + "/" + f)) << f;
   EXPECT_TRUE(fs::exists(d + "/new_joint_vecs/dataset-2_walk_normal_001.npy"));
   EXPECT_TRUE(fs::exists(d + "/new_joints/F1_dataset-2_walk_normal_001.npy"));
@@ -141,7 +144,8 @@ TEST_F(PreparedSamples, EffortTableIsPlausible) {
   EXPECT_GT(effort_of("dataset-2_wave-right-hand_exhausted_001", "right_upper_collective"),
             3 * effort_of("dataset-2_wave-right-hand_exhausted_001", "left_upper_collective"));
   // Faster copies have higher peaks.
-  EXPECT_GT(effort_of("F2_dataset-2_walk_normal_001", "root_peak"), 2 * effort_of("dataset-2_walk_normal_001", "root_peak"));
+  EXPECT_GT(effort_of("F2_dataset-2_walk_normal_001", "root_peak"),
+            2 * effort_of("dataset-2_walk_normal_001", "root_peak"));
   EffortTable t = read_baseline_effort(dir_->path() + "/baseline_effort.yaml");
   EXPECT_EQ(t.regions.size(), 7u);
   EXPECT_NEAR(t.region("root").peak, summary_->baseline.region("root").peak, 1e-6);
@@ -166,7 +170,8 @@ TEST_F(PreparedSamples, HeldStillCopiesLowerTheHeldRegionsEffort) {
       held_count[region]++;
       ASSERT_TRUE(region == "left_upper" || region == "right_upper") << line;
       // Copies whose held arm still moved as much (it rides a walking or bowing body) are dropped.
-      EXPECT_LT(effort_of(v[0], region + "_collective"), 0.85 * effort_of(original, region + "_collective")) << v[0] << " " << region;
+      EXPECT_LT(effort_of(v[0], region + "_collective"), 0.85 * effort_of(original, region + "_collective"))
+          << v[0] << " " << region;
     }
   }
   EXPECT_EQ(copies, summary_->still_written);
@@ -175,13 +180,16 @@ TEST_F(PreparedSamples, HeldStillCopiesLowerTheHeldRegionsEffort) {
   EXPECT_GE(summary_->skipped.at("held-still copy with more than 80% of the original's displacement"), 5);
   // Waving in place: holding both arms leaves a tenth of their displacement.
   for (const char* r : {"left_upper_collective", "right_upper_collective"})
-    EXPECT_LT(effort_of("Z2_dataset-2_wave-both-hands_normal_001", r), 0.15 * effort_of("dataset-2_wave-both-hands_normal_001", r)) << r;
+    EXPECT_LT(effort_of("Z2_dataset-2_wave-both-hands_normal_001", r),
+              0.15 * effort_of("dataset-2_wave-both-hands_normal_001", r))
+        << r;
   EXPECT_TRUE(fs::exists(dir_->path() + "/texts/Z1_dataset-2_wave-both-hands_normal_001.txt"));
   // The dataset reader can leave the held-still copies out while keeping the speed variants.
   Config c = Config::parse("data: {type: humanml3d, root: '" + dir_->path() + "', split: all, still: false}\n");
   validate_experiment(c);
   auto ds = Registry<Dataset>::instance().create(ConfigNode(c, "data"));
-  EXPECT_EQ(ds->size(), static_cast<size_t>(summary_->motions_written + summary_->augmented_written + summary_->warped_written));
+  EXPECT_EQ(ds->size(),
+            static_cast<size_t>(summary_->motions_written + summary_->augmented_written + summary_->warped_written));
 }
 
 TEST_F(PreparedSamples, RegionWarpedCopiesMoveTheirRegionsApart) {
@@ -225,7 +233,8 @@ TEST_F(PreparedSamples, RegionWarpedCopiesMoveTheirRegionsApart) {
   Config c = Config::parse("data: {type: humanml3d, root: '" + dir_->path() + "', split: all, warped: false}\n");
   validate_experiment(c);
   auto ds = Registry<Dataset>::instance().create(ConfigNode(c, "data"));
-  EXPECT_EQ(ds->size(), static_cast<size_t>(summary_->motions_written + summary_->augmented_written + summary_->still_written));
+  EXPECT_EQ(ds->size(),
+            static_cast<size_t>(summary_->motions_written + summary_->augmented_written + summary_->still_written));
 }
 
 TEST(ContentSpeed, ContentComesFromTheIdWithoutCopyPrefixOrWindow) {
@@ -256,7 +265,8 @@ TEST_F(PreparedSamples, AdverbSpeedIsRelativeToTheContentsMedian) {
   EXPECT_EQ(cs.median.count("bow"), 0u);
   // The median of an even count is the mean of the middle two, so two walks are above it, two below.
   int above = 0;
-  for (const char* id : {"dataset-2_walk_normal_001", "dataset-2_walk_active_001", "dataset-2_walk_exhausted_001", "dataset-1_walk_tired_001"})
+  for (const char* id : {"dataset-2_walk_normal_001", "dataset-2_walk_active_001", "dataset-2_walk_exhausted_001",
+                         "dataset-1_walk_tired_001"})
     above += cs.speed(id, rel(id)) > 1.0;
   EXPECT_EQ(above, 2);
   EXPECT_GT(cs.speed("dataset-2_walk_active_001", rel("dataset-2_walk_active_001")),
@@ -315,8 +325,9 @@ TEST(HumanML3DDataset, ReadsTheRealReleaseLayout) {
   fs::copy_file(test::hml_sample() + "/new_joints/012314.npy", d / "new_joints/012314.npy");
   fs::copy_file(test::hml_sample() + "/Mean.npy", d / "Mean.npy");
   fs::copy_file(test::hml_sample() + "/Std.npy", d / "Std.npy");
-  test::write_text(d / "texts/012314.txt", "a man walks in a circle.#a/DET man/NOUN walk/VERB in/ADP a/DET circle/NOUN#0.0#0.0\n"
-                                           "someone walks around.#someone/PRON walk/VERB around/ADV#nan#nan\n");
+  test::write_text(d / "texts/012314.txt",
+                   "a man walks in a circle.#a/DET man/NOUN walk/VERB in/ADP a/DET circle/NOUN#0.0#0.0\n"
+                   "someone walks around.#someone/PRON walk/VERB around/ADV#nan#nan\n");
   test::write_text(d / "test.txt", "012314\nmissing_id\n");
   Config c = Config::parse("data: {type: humanml3d, root: '" + d.path() + "', split: test}\n");
   validate_experiment(c);

@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
 
 #include "framework/core/error.h"
+#include "framework/core/json.h"
 #include "framework/motion/effort_metrics.h"
 #include "framework/motion/speed_augment.h"
+#include "tests/json_schema.h"
 
 namespace effort {
 namespace {
@@ -31,7 +33,9 @@ TEST(EffortMetrics, MatchHandComputedValues) {
   EXPECT_DOUBLE_EQ(e.region("b").peak, 2.5);      // (5 + 0) / 2 between frames 1 and 2
   EXPECT_DOUBLE_EQ(e.region("b").collective, 2.5);
   EXPECT_EQ(e.frames, 4);
-  EXPECT_EQ(e.to_json(), "{\"fps\":20,\"frames\":4,\"groups\":{\"a\":{\"peak\":3,\"collective\":6},\"b\":{\"peak\":2.5,\"collective\":2.5}}}");
+  EXPECT_EQ(test::schema_violation(e.to_json(), test::schema("effort_table")), "");
+  EXPECT_EQ(e.to_json(), Json::parse("{\"fps\":20,\"frames\":4,\"groups\":{\"a\":{\"peak\":3,\"collective\":6},\"b\":{"
+                                     "\"peak\":2.5,\"collective\":2.5}}}"));
 }
 
 TEST(EffortMetrics, SpeedAugmentationScalesPeakAsExpected) {

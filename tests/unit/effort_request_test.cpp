@@ -10,7 +10,9 @@ namespace effort {
 namespace {
 
 EffortNormaliser two_regions() {
-  return EffortNormaliser::from_yaml("root: {peak: 0.01, collective_per_frame: 0.02}\nleft_upper: {peak: 0.04, collective_per_frame: 0.005}\n", "n.yaml");
+  return EffortNormaliser::from_yaml(
+      "root: {peak: 0.01, collective_per_frame: 0.02}\nleft_upper: {peak: 0.04, collective_per_frame: 0.005}\n",
+      "n.yaml");
 }
 
 TEST(EffortNormaliser, RelativeAndAbsoluteAreInverse) {
@@ -34,10 +36,13 @@ TEST(EffortNormaliser, RelativeAndAbsoluteAreInverse) {
 }
 
 TEST(EffortNormaliser, MalformedFilesAreNamed) {
-  EXPECT_EQ(test::error_of([] { EffortNormaliser::from_yaml("", "n.yaml"); }), "n.yaml: effort normalisation lists no regions");
+  EXPECT_EQ(test::error_of([] { EffortNormaliser::from_yaml("", "n.yaml"); }),
+            "n.yaml: effort normalisation lists no regions");
   EXPECT_EQ(test::error_of([] { EffortNormaliser::from_yaml("root: {peak: 0, collective_per_frame: 1}", "n.yaml"); }),
             "n.yaml: typical effort must be positive");
-  EXPECT_TRUE(test::error_of([] { EffortNormaliser::from_yaml("root: [1", "n.yaml"); }).rfind("n.yaml: malformed effort normalisation", 0) == 0);
+  EXPECT_TRUE(test::error_of([] {
+                EffortNormaliser::from_yaml("root: [1", "n.yaml");
+              }).rfind("n.yaml: malformed effort normalisation", 0) == 0);
 }
 
 TEST(EffortRequest, DefaultsScalesAndAbsoluteTargetsAfterRounding) {
@@ -60,7 +65,7 @@ TEST(EffortRequest, DefaultsScalesAndAbsoluteTargetsAfterRounding) {
   EXPECT_EQ(r.frames, 124);
   EXPECT_FLOAT_EQ(r.effort[0], 0.0f);
   EXPECT_FLOAT_EQ(r.effort[1], 0.0f);
-  EXPECT_FLOAT_EQ(r.effort[2], 0.75f);                               // 0.03 / 0.04
+  EXPECT_FLOAT_EQ(r.effort[2], 0.75f);  // 0.03 / 0.04
   EXPECT_FLOAT_EQ(r.effort[3], static_cast<float>(2.5 / (0.005 * 123)));
   // Held still (0) is left to the model; the absolute targets are steered.
   EXPECT_EQ(r.steered, (std::vector<bool>{false, false, true, true}));
@@ -93,21 +98,36 @@ TEST(EffortRequest, EveryBadFieldIsNamedWithItsRange) {
   EXPECT_EQ(err([](EffortRequest& q) { q.frames = 5000; }),
             "frames: 5000 is outside the allowed range [8, 1000] (0 = 120; rounded up to a multiple of 4)");
   EXPECT_EQ(err([](EffortRequest& q) { q.frames = -4; }).substr(0, 26), "frames: -4 is outside the ");
-  EXPECT_EQ(err([](EffortRequest& q) { q.steps = 1001; }), "steps: 1001 is outside the allowed range [1, 1000] (0 = 50)");
-  EXPECT_EQ(err([](EffortRequest& q) { q.guidance = std::nan(""); }), "guidance: nan is outside the allowed range [0, 100]");
-  EXPECT_EQ(err([](EffortRequest& q) { q.effort_guidance = 21; }), "effort_guidance: 21 is outside the allowed range [0, 20]");
+  EXPECT_EQ(err([](EffortRequest& q) { q.steps = 1001; }),
+            "steps: 1001 is outside the allowed range [1, 1000] (0 = 50)");
+  EXPECT_EQ(err([](EffortRequest& q) { q.guidance = std::nan(""); }),
+            "guidance: nan is outside the allowed range [0, 100]");
+  EXPECT_EQ(err([](EffortRequest& q) { q.effort_guidance = 21; }),
+            "effort_guidance: 21 is outside the allowed range [0, 20]");
   EXPECT_EQ(err([](EffortRequest& q) { q.effort_term = 1.5; }), "effort_term: 1.5 is outside the allowed range [0, 1]");
   EXPECT_EQ(err([](EffortRequest& q) { q.scale = -0.5; }), "scale: -0.5 is outside the allowed range [0, 100]");
-  EXPECT_EQ(err([](EffortRequest& q) { q.prompt = std::string(1001, 'a'); }), "prompt: 1001 bytes is over the limit of 1000");
+  EXPECT_EQ(err([](EffortRequest& q) { q.prompt = std::string(1001, 'a'); }),
+            "prompt: 1001 bytes is over the limit of 1000");
   EXPECT_EQ(err([](EffortRequest& q) { q.prompt = "caf\xC3"; }), "prompt: is not valid UTF-8");
-  EXPECT_EQ(err([](EffortRequest& q) { q.regions = {{"left_uper", RegionTarget{1.0, {}, {}}}}; }),
+  EXPECT_EQ(err([](EffortRequest& q) {
+              q.regions = {{"left_uper", RegionTarget{1.0, {}, {}}}};
+            }),
             "regions: unknown region 'left_uper', did you mean 'left_upper'? (regions: root, left_upper)");
-  EXPECT_EQ(err([](EffortRequest& q) { q.regions = {{"root", RegionTarget{1.0, 0.01, {}}}}; }),
+  EXPECT_EQ(err([](EffortRequest& q) {
+              q.regions = {{"root", RegionTarget{1.0, 0.01, {}}}};
+            }),
             "regions[root]: give a scale or absolute values, not both");
-  EXPECT_EQ(err([](EffortRequest& q) { q.regions = {{"root", RegionTarget{}}}; }), "regions[root]: no target given (a scale, or peak and/or collective)");
-  EXPECT_EQ(err([](EffortRequest& q) { q.regions = {{"root", RegionTarget{{}, -0.01, {}}}}; }),
+  EXPECT_EQ(err([](EffortRequest& q) {
+              q.regions = {{"root", RegionTarget{}}};
+            }),
+            "regions[root]: no target given (a scale, or peak and/or collective)");
+  EXPECT_EQ(err([](EffortRequest& q) {
+              q.regions = {{"root", RegionTarget{{}, -0.01, {}}}};
+            }),
             "regions[root].peak: -0.01 is outside the allowed range [0, 1]");
-  EXPECT_EQ(err([](EffortRequest& q) { q.regions = {{"root", RegionTarget{{}, {}, std::numeric_limits<double>::infinity()}}}; }).substr(0, 38),
+  EXPECT_EQ(err([](EffortRequest& q) {
+              q.regions = {{"root", RegionTarget{{}, {}, std::numeric_limits<double>::infinity()}}};
+            }).substr(0, 38),
             "regions[root].collective: inf is outsi");
 }
 
@@ -116,7 +136,9 @@ TEST(EffortRequest, EveryBadFieldIsNamedWithItsRange) {
 TEST(EffortRequest, TargetsBeyondTheTrainingRangeNeedExtrapolation) {
   EffortNormaliser n = two_regions();
   RequestLimits lim;
-  lim.max_effort = EffortNormaliser::from_yaml("root: {peak: 0.05, collective_per_frame: 0.04}\nleft_upper: {peak: 0.2, collective_per_frame: 0.01}\n", "r.yaml");
+  lim.max_effort = EffortNormaliser::from_yaml(
+      "root: {peak: 0.05, collective_per_frame: 0.04}\nleft_upper: {peak: 0.2, collective_per_frame: 0.01}\n",
+      "r.yaml");
   EffortRequest q;
   q.prompt = "a person kicks";
   q.regions = {{"left_upper", RegionTarget{{}, 0.29, {}}}};  // under 1.5 x 0.2
@@ -124,7 +146,10 @@ TEST(EffortRequest, TargetsBeyondTheTrainingRangeNeedExtrapolation) {
   EXPECT_EQ(r.asked, (std::vector<Asked>{Asked::kOverall, Asked::kOverall, Asked::kAbsolute, Asked::kOverall}));
   q.regions = {{"left_upper", RegionTarget{{}, 1.0, {}}}};
   const std::string m = test::error_of([&] { resolve_request(q, lim, n); });
-  EXPECT_TRUE(m.rfind("regions[left_upper].peak: 1 m/frame for left_upper's peak is beyond the run's training data (at most 0.2 there; allowed up to 1.5x that, 0.3)", 0) == 0) << m;
+  EXPECT_TRUE(m.rfind("regions[left_upper].peak: 1 m/frame for left_upper's peak is beyond the run's training data (at "
+                      "most 0.2 there; allowed up to 1.5x that, 0.3)",
+                      0) == 0)
+      << m;
   EXPECT_NE(m.find("allow_extrapolation"), std::string::npos) << m;
   q.allow_extrapolation = true;
   EXPECT_NEAR(resolve_request(q, lim, n).effort[2], 1.0 / 0.04, 1e-3);

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "framework/core/json.h"
 #include "framework/eval/elasticity.h"
 #include "tests/test_support.h"
 
@@ -26,7 +27,8 @@ std::vector<EvalSample> samples(const std::vector<double>& slopes, int seeds, do
       e.scale = kScales[k];
       e.seed = s;
       for (size_t g = 0; g < slopes.size(); ++g) {
-        const double level = 0.05 * (1 + 0.3 * s + 0.1 * g), wobble = 1 + jitter * std::sin(17.0 * k + 5.0 * g + 3.0 * s);
+        const double level = 0.05 * (1 + 0.3 * s + 0.1 * g),
+                     wobble = 1 + jitter * std::sin(17.0 * k + 5.0 * g + 3.0 * s);
         e.effort.regions.push_back({"r" + std::to_string(g), level * std::pow(kScales[k], slopes[g]) * wobble,
                                     4 * level * std::pow(kScales[k], slopes[g]) * wobble});
       }
@@ -47,14 +49,18 @@ TEST(Elasticity, FixedEffectsSlopeByHandAndAgainstNumpy) {
   EXPECT_THROW(fixed_effects_slope({1, 2}, {1}, {0, 0}), Error);
 
   std::string out;
-  ASSERT_EQ(test::run_command("/usr/bin/python3 " + std::string(EFFORT_SOURCE_DIR) + "/tests/eval/text_motion_reference.py", &out), 0)
-      << "python3-scipy is needed for the reference values (tools/setup.sh --test installs it)\n" << out;
+  ASSERT_EQ(test::run_command(
+                "/usr/bin/python3 " + std::string(EFFORT_SOURCE_DIR) + "/tests/eval/text_motion_reference.py", &out),
+            0)
+      << "python3-scipy is needed for the reference values (tools/setup.sh --test installs it)\n"
+      << out;
   std::istringstream in(out);
   int cases = 0;
   for (std::string line; std::getline(in, line);) {
     YAML::Node n = YAML::Load(line);
     if (!n["slope"]) continue;
-    EXPECT_NEAR(fixed_effects_slope(n["x"].as<std::vector<double>>(), n["y"].as<std::vector<double>>(), n["group"].as<std::vector<int>>()),
+    EXPECT_NEAR(fixed_effects_slope(n["x"].as<std::vector<double>>(), n["y"].as<std::vector<double>>(),
+                                    n["group"].as<std::vector<int>>()),
                 n["slope"].as<double>(), 1e-10);
     ++cases;
   }
@@ -101,7 +107,7 @@ TEST(Elasticity, LeakageOfKnownSlopes) {
   EXPECT_GE(s.leak_peak.hi, s.leak_peak.value);
   EXPECT_LT(s.target_peak.lo, s.target_peak.hi);
   EXPECT_LT(s.others_significant_peak_pct, 50.0);
-  const std::string json = s.to_json();
+  const std::string json = dump_json(s.to_json());
   EXPECT_NE(json.find("\"leakage_peak\":{\"value\":"), std::string::npos) << json;
 }
 

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "framework/core/error.h"
+#include "framework/core/json.h"
 #include "framework/eval/effort_mae.h"
 #include "framework/eval/modulation.h"
 #include "framework/eval/protocol_registry.h"
@@ -19,7 +20,8 @@
 namespace effort {
 namespace {
 
-const std::vector<std::string> kRegions = {"root", "left_lower", "right_lower", "spine", "left_upper", "right_upper", "head"};
+const std::vector<std::string> kRegions = {"root",       "left_lower",  "right_lower", "spine",
+                                           "left_upper", "right_upper", "head"};
 
 EffortTable table(const std::vector<double>& peak, const std::vector<double>& coll) {
   EffortTable t;
@@ -44,7 +46,7 @@ TEST(Selectivity, TargetRhoAndLeakage) {
   // Second target (region 3) is constant: rho 0, not controlled.
   EXPECT_NEAR(s.target_peak_rho, 0.5, 1e-12);
   EXPECT_NEAR(s.controlled_peak_pct, 50, 1e-12);
-  YAML::Node j = YAML::Load(s.to_json());
+  YAML::Node j = YAML::Load(dump_json(s.to_json()));
   EXPECT_EQ(j["per_target"].size(), 2u);
   EXPECT_NEAR(j["summary"]["leakage_peak"].as<double>(), s.leak_peak, 1e-9);
   // 7 scales: what a region that ignores the scale scores on average (see spearman_test).
@@ -57,7 +59,8 @@ TEST(Selectivity, UncarriedLeakageLeavesOutTheRegionsRidingOnTheTarget) {
   // As above: region 0 rises with the target (|rho| 1), region 2 falls (1), region 3 is constant
   // (0). With region 0 riding on the target, only regions 2 and 3 count: (1 + 0) / 2.
   std::vector<EvalSample> samples;
-  for (double s : {0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3}) samples.push_back({s, 0, table({0.5 * s, s, 1 / s, 0.2}, {s, s, 1, 0.2}), {}});
+  for (double s : {0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3})
+    samples.push_back({s, 0, table({0.5 * s, s, 1 / s, 0.2}, {s, s, 1, 0.2}), {}});
   SelectivityTarget t = selectivity_target({"a person kicks", "lower"}, 1, samples, {true, false, false, false});
   EXPECT_EQ(t.free_regions, 2);
   EXPECT_NEAR(t.uncarried_peak, 0.5, 1e-12);
@@ -71,7 +74,7 @@ TEST(Selectivity, UncarriedLeakageLeavesOutTheRegionsRidingOnTheTarget) {
   EXPECT_EQ(all.free_regions, 0);
   Selectivity s = summarise_selectivity({t, all});
   EXPECT_NEAR(s.uncarried_peak, 0.5, 1e-12);
-  YAML::Node j = YAML::Load(s.to_json());
+  YAML::Node j = YAML::Load(dump_json(s.to_json()));
   EXPECT_NEAR(j["summary"]["leakage_uncarried_peak"].as<double>(), 0.5, 1e-9);
   EXPECT_EQ(j["per_target"][1]["free_regions"].as<int>(), 0);
 }
@@ -94,12 +97,14 @@ TEST(Selectivity, GainIsTheSeedMeanAtTheLargestScaleOverTheSmallest) {
   EXPECT_NEAR(t.region_gain_peak[0], 1.0, 1e-12);
   EXPECT_NEAR(t.others_change_peak, 0.0, 1e-12);
   // A target that never moved at the smallest scale has no gain (0), and the mean counts it.
-  SelectivityTarget still = selectivity_target({"a person kicks", "lower"}, 1, {{0.7, 0, table({1, 0, 1}, {1, 0, 1}), {}}, {1.3, 0, table({1, 0.1, 1}, {1, 1, 1}), {}}});
+  SelectivityTarget still =
+      selectivity_target({"a person kicks", "lower"}, 1,
+                         {{0.7, 0, table({1, 0, 1}, {1, 0, 1}), {}}, {1.3, 0, table({1, 0.1, 1}, {1, 1, 1}), {}}});
   EXPECT_EQ(still.gain_peak, 0);
   Selectivity s = summarise_selectivity({t, still});
   EXPECT_NEAR(s.gain_peak, 1.0, 1e-12);
   EXPECT_NEAR(s.requested_gain, 1.3 / 0.7, 1e-12);
-  YAML::Node j = YAML::Load(s.to_json());
+  YAML::Node j = YAML::Load(dump_json(s.to_json()));
   EXPECT_NEAR(j["summary"]["gain_peak"].as<double>(), 1.0, 1e-9);
   EXPECT_NEAR(j["per_target"][0]["gain_collective"].as<double>(), 1.5, 1e-9);
 }
@@ -117,12 +122,12 @@ TEST(EffortMae, HandComputedErrors) {
   EXPECT_NEAR(m.requested.collective_mean, 0.375, 1e-12);
   EXPECT_NEAR(m.typical.peak[0], 0.1, 1e-12);
   EXPECT_NEAR(m.typical.collective_mean, (1 + 1 + 0 + 1) / 4.0, 1e-12);
-  YAML::Node j = YAML::Load(m.to_json());
+  YAML::Node j = YAML::Load(dump_json(m.to_json()));
   EXPECT_NEAR(j["requested"]["peak"].as<double>(), 0.0175, 1e-9);
   EXPECT_NEAR(j["typical"]["per_region"]["root"]["peak"].as<double>(), 0.1, 1e-9);
   m.clips_plausibility.foot_skate = 0.002;
   m.requested_plausibility.foot_skate = 0.004;
-  j = YAML::Load(m.to_json());
+  j = YAML::Load(dump_json(m.to_json()));
   EXPECT_NEAR(j["foot_skate"]["clips"].as<double>(), 0.002, 1e-12);
   EXPECT_NEAR(j["foot_skate"]["requested"].as<double>(), 0.004, 1e-12);
   EXPECT_EQ(j["foot_skate"]["typical"].as<double>(), 0.0);
@@ -145,10 +150,10 @@ TEST(Modulation, VerdictsFollowTheStatedCriteria) {
   const std::vector<double> typical(7, 0.1);
   auto peaks = [](std::vector<double> p) { return std::vector<EffortTable>{table(p, std::vector<double>(7, 1))}; };
   std::vector<std::vector<EffortTable>> good = {
-      peaks({0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1}),        // S0: both arms at typical
+      peaks({0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1}),         // S0: both arms at typical
       peaks({0.01, 0.01, 0.01, 0.01, 0.08, 0.01, 0.01}),  // S1: others < 1/4, left keeps 80 %
       peaks({0.01, 0.01, 0.01, 0.01, 0.12, 0.01, 0.01}),  // S2: left above S1
-      peaks({0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1}),        // S0'
+      peaks({0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1}),         // S0'
       peaks({0.01, 0.01, 0.01, 0.01, 0.02, 0.1, 0.01}),   // S3A: right 5x left
       peaks({0.01, 0.01, 0.01, 0.01, 0.1, 0.04, 0.01}),   // S3B: left 2.5x right
       peaks({0.01, 0.01, 0.01, 0.01, 0.09, 0.1, 0.01}),   // S30: symmetric
@@ -171,7 +176,7 @@ TEST(Modulation, VerdictsFollowTheStatedCriteria) {
   // division by its zero); an arm that "outpaces" a frozen one must still move itself.
   auto edge = good;
   edge[0] = peaks({0.1, 0.1, 0.1, 0.1, 0.04, 0.1, 0.1});
-  edge[3] = peaks({0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.0});  // S0': head still
+  edge[3] = peaks({0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.0});         // S0': head still
   edge[4] = peaks({0.01, 0.01, 0.01, 0.01, 0.001, 0.02, 0.0});  // S3A: right arm at 0.2x typical
   edge[5] = peaks({0.01, 0.01, 0.01, 0.01, 0.1, 0.04, 0.01});   // S3B: head moves where S0' had it still
   Modulation e = judge_modulation(scenarios, edge, typical);
@@ -179,7 +184,7 @@ TEST(Modulation, VerdictsFollowTheStatedCriteria) {
   EXPECT_TRUE(e.scenarios[1].passed);
   EXPECT_FALSE(e.scenarios[4].passed);
   EXPECT_FALSE(e.scenarios[5].passed);
-  YAML::Node j = YAML::Load(b.to_json());
+  YAML::Node j = YAML::Load(dump_json(b.to_json()));
   EXPECT_EQ(j["scenarios"].size(), 7u);
   EXPECT_FALSE(j["scenarios"][3]["judged"].as<bool>());
   EXPECT_FALSE(j["scenarios"][1]["criterion"].as<std::string>().empty());
@@ -188,16 +193,22 @@ TEST(Modulation, VerdictsFollowTheStatedCriteria) {
 TEST(SweepReport, TabulatesEveryPointAndNamesBadFiles) {
   test::TempDir d;
   EXPECT_THROW(sweep_report_markdown(d.path()), Error);  // no sweep.json
-  test::write_text(d / "sweep.json",
-                   "{\"sweep\":\"s\",\"points\":[{\"name\":\"a\",\"overrides\":\"x=1\",\"status\":\"finished\",\"best_val\":0.25},"
-                   "{\"name\":\"b\",\"overrides\":\"x=2\",\"status\":\"failed\",\"best_val\":-1}]}");
+  test::write_text(
+      d / "sweep.json",
+      "{\"sweep\":\"s\",\"points\":[{\"name\":\"a\",\"overrides\":\"x=1\",\"status\":\"finished\",\"best_val\":0.25},"
+      "{\"name\":\"b\",\"overrides\":\"x=2\",\"status\":\"failed\",\"best_val\":-1}]}");
   std::filesystem::create_directories(d / "a/eval");
-  test::write_text(d / "a/eval/consistency.json",
-                   "{\"structural\":{\"peak_pct\":74.5,\"collective_pct\":60.2,\"peak_pct_all\":50,\"collective_pct_all\":40},"
-                   "\"laban\":{\"weight_pct\":78.6,\"time_pct\":92.9,\"flow_pct\":85.7},\"per_prompt\":[]}");
-  test::write_text(d / "a/eval/effort-mae.json", "{\"requested\":{\"peak\":0.0597,\"collective\":1.574},\"typical\":{\"peak\":0.08,\"collective\":2.5}}");
+  test::write_text(
+      d / "a/eval/consistency.json",
+      "{\"structural\":{\"peak_pct\":74.5,\"collective_pct\":60.2,\"peak_pct_all\":50,\"collective_pct_all\":40},"
+      "\"laban\":{\"weight_pct\":78.6,\"time_pct\":92.9,\"flow_pct\":85.7},\"per_prompt\":[]}");
+  test::write_text(
+      d / "a/eval/effort-mae.json",
+      "{\"requested\":{\"peak\":0.0597,\"collective\":1.574},\"typical\":{\"peak\":0.08,\"collective\":2.5}}");
   std::string md = sweep_report_markdown(d.path());
-  EXPECT_NE(md.find("| a | 0.2500 | 0.0597 (0.0800) | 1.574 (2.500) | 74.5 | 60.2 | 78.6 | 85.7 | 92.9 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| a | 0.2500 | 0.0597 (0.0800) | 1.574 (2.500) | 74.5 | 60.2 | 78.6 | 85.7 | 92.9 |"),
+            std::string::npos)
+      << md;
   EXPECT_NE(md.find("| b | - | - | - | - | - | - | - | - |"), std::string::npos) << md;
   EXPECT_NE(md.find("FID"), std::string::npos);
   YAML::Node j = YAML::Load(sweep_report_json(d.path()));
@@ -215,11 +226,14 @@ TEST(SweepReport, TabulatesEveryPointAndNamesBadFiles) {
 TEST(ProtocolRegistry, NamesFlagsAndReportColumns) {
   std::set<std::string> registered;
   for (const ProtocolInfo* p : protocols::all()) registered.insert(p->name);
-  EXPECT_EQ(registered, (std::set<std::string>{"consistency", "effort-mae", "modulation", "selectivity", "selectivity-reference", "standard"}));
+  EXPECT_EQ(registered, (std::set<std::string>{"consistency", "effort-mae", "modulation", "selectivity",
+                                               "selectivity-reference", "standard"}));
   EXPECT_FALSE(protocols::get("selectivity-reference", "t").per_run);
   EXPECT_TRUE(protocols::get("standard", "t").sweep_flags.count("evaluator"));
   const std::string why = test::error_of([] { protocols::get("selectivty", "--eval"); });
-  EXPECT_NE(why.find("--eval: 'selectivty' is not an evaluation protocol, did you mean 'selectivity'?"), std::string::npos) << why;
+  EXPECT_NE(why.find("--eval: 'selectivty' is not an evaluation protocol, did you mean 'selectivity'?"),
+            std::string::npos)
+      << why;
   // Every protocol that runs per point has columns in the report.
   for (const ProtocolInfo* p : protocols::all()) EXPECT_EQ(p->per_run, !p->report.empty()) << p->name;
 }

@@ -1,8 +1,12 @@
 // BVH and GIF export: the BVH reads back through our parser to the same positions; the GIF is
-// decoded by an independent reader (Debian's python3-pil).
+// decoded by an independent reader (Debian's python3-pil) and, frame by frame, by giflib.
 #include <gtest/gtest.h>
 
+#include <gif_lib.h>
+
+#include <algorithm>
 #include <cstdio>
+#include <cstring>
 
 #include "framework/core/error.h"
 #include "framework/motion/bvh.h"
@@ -54,9 +58,10 @@ TEST(GifExport, DecodesWithAnIndependentReader) {
   Joints j = kick().slice(0, 40);
   write_gif(d / "k.gif", j, sk());
   std::string out;
-  std::string cmd = "/usr/bin/python3 -c \"from PIL import Image; im = Image.open('" + (d / "k.gif") +
-                    "'); print(im.n_frames, im.size[0], im.size[1]); im.seek(10); c = im.convert('RGB').getcolors(1000); "
-                    "print(sorted(x[1] for x in c))\"";
+  std::string cmd =
+      "/usr/bin/python3 -c \"from PIL import Image; im = Image.open('" + (d / "k.gif") +
+      "'); print(im.n_frames, im.size[0], im.size[1]); im.seek(10); c = im.convert('RGB').getcolors(1000); "
+      "print(sorted(x[1] for x in c))\"";
   FILE* p = popen(cmd.c_str(), "r");
   ASSERT_NE(p, nullptr);
   char buf[4096];
@@ -68,52 +73,56 @@ TEST(GifExport, DecodesWithAnIndependentReader) {
   EXPECT_THROW(render_gif(Joints(3, 21), sk()), Error);
 }
 
-// A plain GIF LZW decoder, written from the format's description, to check the encoder.
-std::vector<uint8_t> lzw_decode(const std::string& data, int min_code) {
-  const int clear = 1 << min_code, end = clear + 1;
-  std::vector<std::vector<uint8_t>> dict;
-  auto reset = [&] {
-    dict.clear();
-    for (int i = 0; i < clear + 2; ++i) dict.push_back({static_cast<uint8_t>(i)});
-  };
-  reset();
-  int width = min_code + 1;
-  size_t bitpos = 0;
-  auto read = [&]() {
-    int code = 0;
-    for (int b = 0; b < width; ++b, ++bitpos)
-      if (static_cast<unsigned char>(data[bitpos / 8]) >> (bitpos % 8) & 1) code |= 1 << b;
-    return code;
-  };
-  std::vector<uint8_t> out;
-  int prev = -1;
-  while ((bitpos + width) <= data.size() * 8) {
-    int code = read();
-    if (code == clear) { reset(); width = min_code + 1; prev = -1; continue; }
-    if (code == end) break;
-    std::vector<uint8_t> entry;
-    if (code < static_cast<int>(dict.size())) entry = dict[code];
-    else { entry = dict[prev]; entry.push_back(dict[prev][0]); }
-    out.insert(out.end(), entry.begin(), entry.end());
-    if (prev >= 0 && dict.size() < 4096) {
-      auto e = dict[prev];
-      e.push_back(entry[0]);
-      dict.push_back(e);
-      if (dict.size() == (1u << width) && width < 12) ++width;
-    }
-    prev = code;
-  }
-  return out;
+int read_memory(GifFileType* gif, GifByteType* out, int n) {
+  auto* src = static_cast<std::pair<const std::string*, size_t>*>(gif->UserData);
+  const int k = static_cast<int>(std::min<size_t>(static_cast<size_t>(n), src->first->size() - src->second));
+  std::memcpy(out, src->first->data() + src->second, static_cast<size_t>(k));
+  src->second += static_cast<size_t>(k);
+  return k;
 }
 
-TEST(GifExport, LzwRoundTripsThroughADecoder) {
-  // 70,000 pixels force dictionary resets; an empty image is still a valid stream.
-  std::vector<uint8_t> px(70000);
-  for (size_t i = 0; i < px.size(); ++i) px[i] = static_cast<uint8_t>((i * 7 + i / 13) % 5);
-  EXPECT_EQ(lzw_decode(gif_lzw(px, 3), 3), px);
-  std::vector<uint8_t> flat(5000, 2);
-  EXPECT_EQ(lzw_decode(gif_lzw(flat, 3), 3), flat);
-  EXPECT_TRUE(lzw_decode(gif_lzw({}, 3), 3).empty());
+TEST(GifExport, EveryFrameDecodesWithGiflibToTheFigureDrawn) {
+  // A whole clip at 256 x 256 pixels (LZW dictionary resets within a frame); each frame a full image.
+  Joints j = kick();
+  ASSERT_GE(j.frames, 40);
+  GifOptions o;
+  o.fps = 20;
+  const std::string bytes = render_gif(j, sk(), o);
+  EXPECT_EQ(bytes.substr(0, 6), "GIF89a");
+  std::pair<const std::string*, size_t> src{&bytes, 0};
+  int err = 0;
+  GifFileType* gif = DGifOpen(&src, read_memory, &err);
+  ASSERT_NE(gif, nullptr) << GifErrorString(err);
+  ASSERT_EQ(DGifSlurp(gif), GIF_OK) << GifErrorString(gif->Error);
+  EXPECT_EQ(gif->SWidth, 256);
+  EXPECT_EQ(gif->SHeight, 256);
+  ASSERT_EQ(gif->ImageCount, j.frames);
+  ASSERT_NE(gif->SColorMap, nullptr);
+  const GifColorType red = gif->SColorMap->Colors[2], blue = gif->SColorMap->Colors[3];
+  EXPECT_EQ((std::vector<int>{red.Red, red.Green, red.Blue}), (std::vector<int>{210, 40, 40}));
+  EXPECT_EQ((std::vector<int>{blue.Red, blue.Green, blue.Blue}), (std::vector<int>{40, 80, 210}));
+  // giflib files the extensions before the first image with that image.
+  bool loops = false;
+  const SavedImage& first = gif->SavedImages[0];
+  for (int e = 0; e < first.ExtensionBlockCount; ++e)
+    loops = loops || (first.ExtensionBlocks[e].Function == APPLICATION_EXT_FUNC_CODE &&
+                      first.ExtensionBlocks[e].ByteCount == 11 &&
+                      std::memcmp(first.ExtensionBlocks[e].Bytes, "NETSCAPE2.0", 11) == 0);
+  EXPECT_TRUE(loops) << "the animation must loop";
+  for (int t = 0; t < gif->ImageCount; t += 37) {
+    GraphicsControlBlock gcb;
+    ASSERT_EQ(DGifSavedExtensionToGCB(gif, t, &gcb), GIF_OK);
+    EXPECT_EQ(gcb.DelayTime, 5) << t;  // 20 fps = 5 centiseconds
+    // Both sides of the figure are drawn in every frame, on a white background.
+    const SavedImage& im = gif->SavedImages[t];
+    ASSERT_EQ(im.ImageDesc.Width * im.ImageDesc.Height, 256 * 256);
+    std::vector<int> count(8, 0);
+    for (int k = 0; k < 256 * 256; ++k) ++count[im.RasterBits[k] & 7];
+    EXPECT_GT(count[2], 20) << "left limbs in frame " << t;
+    EXPECT_GT(count[3], 20) << "right limbs in frame " << t;
+    EXPECT_GT(count[0], 256 * 256 / 2) << t;
+  }
+  DGifCloseFile(gif, &err);
 }
 
 }  // namespace

@@ -37,7 +37,8 @@ TEST(HeldOutPrompts, NoPreparedCaptionContainsThem) {
   ASSERT_EQ(prompts.size(), 3u);
   for (const auto& p : prompts) {
     const std::string q = normalised(p.text);
-    for (const auto& c : captions) EXPECT_EQ(c.find(q), std::string::npos) << "'" << p.text << "' is inside the caption '" << c << "'";
+    for (const auto& c : captions)
+      EXPECT_EQ(c.find(q), std::string::npos) << "'" << p.text << "' is inside the caption '" << c << "'";
   }
   // The check itself: a training caption would be caught.
   EXPECT_TRUE(captions.count("a person walks forward"));

@@ -40,13 +40,15 @@ TEST(HumanML3D, FeaturesOfPublishedJointsMatchPublishedFeatures) {
   ASSERT_EQ(f.features.shape[0], 169u);
   double worst = 0;
   for (int t = 0; t < 120; ++t)
-    for (int k = 0; k < 263; ++k) worst = std::max(worst, std::fabs(f.features.data[t * 263 + k] - ref.data[t * 263 + k]));
+    for (int k = 0; k < 263; ++k)
+      worst = std::max(worst, std::fabs(f.features.data[t * 263 + k] - ref.data[t * 263 + k]));
   EXPECT_LT(worst, 5e-4);
 }
 
 TEST(HumanML3D, ReferenceSkeletonMatchesThePublishedBoneLengths) {
   Joints j = joints_from_array(read_npy(test::hml_sample() + "/new_joints/012314.npy"), "new_joints", 22);
-  for (int k = 1; k < 22; ++k) EXPECT_NEAR(norm(j.at(0, k) - j.at(0, sk().parents[k])), sk().reference_lengths[k], 2e-6) << k;
+  for (int k = 1; k < 22; ++k)
+    EXPECT_NEAR(norm(j.at(0, k) - j.at(0, sk().parents[k])), sk().reference_lengths[k], 2e-6) << k;
 }
 
 Joints bandai(const std::string& clip) {
@@ -55,7 +57,8 @@ Joints bandai(const std::string& clip) {
 }
 
 TEST(HumanML3D, FeaturesToJointsRoundTripOnBandaiClips) {
-  for (const char* clip : {"dataset-2_walk_normal_001.bvh", "dataset-1_kick_normal_001.bvh", "dataset-2_wave-left-hand_active_001.bvh"}) {
+  for (const char* clip :
+       {"dataset-2_walk_normal_001.bvh", "dataset-1_kick_normal_001.bvh", "dataset-2_wave-left-hand_active_001.bvh"}) {
     hml::Features f = hml::extract_features(bandai(clip), sk());
     Joints rec = hml::recover_from_ric(f.features);
     ASSERT_EQ(rec.frames, f.global.frames - 1);
@@ -89,7 +92,8 @@ TEST(HumanML3D, NoRetargetKeepsTheClipsOwnBones) {
   o.retarget = false;
   hml::Features f = hml::extract_features(j, sk(), o);
   for (int k = 1; k < 22; ++k)
-    EXPECT_NEAR(norm(f.global.at(5, k) - f.global.at(5, sk().parents[k])), norm(j.at(0, k) - j.at(0, sk().parents[k])), 1e-9);
+    EXPECT_NEAR(norm(f.global.at(5, k) - f.global.at(5, sk().parents[k])), norm(j.at(0, k) - j.at(0, sk().parents[k])),
+                1e-9);
 }
 
 TEST(HumanML3D, GaussianFilterMatchesScipySemantics) {

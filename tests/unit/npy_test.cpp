@@ -72,7 +72,8 @@ TEST(Npy, BadInputsGetClearErrors) {
   expect_error(with_header("{'descr': '>f4', 'fortran_order': False, 'shape': (2,), }", 8), "unsupported dtype '>f4'");
   expect_error(with_header("{'descr': '<f4', 'fortran_order': True, 'shape': (2,), }", 8), "Fortran-order");
   expect_error(with_header("{'descr': '<f4', 'fortran_order': False, 'shape': (4,), }", 8), "truncated data");
-  expect_error(with_header("{'descr': '<f4', 'fortran_order': False, 'shape': (100000000000, 100000000000), }", 8), "too large");
+  expect_error(with_header("{'descr': '<f4', 'fortran_order': False, 'shape': (100000000000, 100000000000), }", 8),
+               "too large");
   expect_error(with_header("{'descr': '<f4', 'fortran_order': False, 'shape': (x,), }", 8), "malformed shape");
   std::string v = serialize_npy(sample());
   v[6] = 9;

@@ -47,13 +47,14 @@ TEST(ParserFuzz, Npy) {
   a.shape = {6, 22, 3};
   for (size_t i = 0; i < 6 * 22 * 3; ++i) a.data.push_back(std::sin(0.1 * static_cast<double>(i)));
   for (auto dtype : {NpyDtype::kFloat32, NpyDtype::kFloat64}) {
-    test::fuzz(dtype == NpyDtype::kFloat32 ? "npy f4" : "npy f8", serialize_npy(a, dtype), kMutations, [](const std::string& bytes) {
-      NdArray b = parse_npy(bytes, "fuzz.npy");
-      size_t n = 1;
-      for (size_t d : b.shape) n *= d;
-      ASSERT_EQ(n, b.data.size());
-      joints_from_array(b, "fuzz.npy");
-    });
+    test::fuzz(dtype == NpyDtype::kFloat32 ? "npy f4" : "npy f8", serialize_npy(a, dtype), kMutations,
+               [](const std::string& bytes) {
+                 NdArray b = parse_npy(bytes, "fuzz.npy");
+                 size_t n = 1;
+                 for (size_t d : b.shape) n *= d;
+                 ASSERT_EQ(n, b.data.size());
+                 joints_from_array(b, "fuzz.npy");
+               });
   }
 }
 

@@ -40,7 +40,8 @@ TEST(RegionWarp, AFasterArmReplaysItsOwnChannelsWhileTheRestKeepsItsPace) {
         const size_t col = static_cast<size_t>(jt.first_channel) + ch;
         const double want = c.bvh.values[static_cast<size_t>(arm ? 2 * t : t) * cpf + col];
         // Equal as angles: the copy may hold the same rotation 360 degrees apart.
-        EXPECT_NEAR(std::remainder(w.values[static_cast<size_t>(t) * cpf + col] - want, 360.0), 0, 1e-9) << jt.name << " frame " << t;
+        EXPECT_NEAR(std::remainder(w.values[static_cast<size_t>(t) * cpf + col] - want, 360.0), 0, 1e-9)
+            << jt.name << " frame " << t;
       }
   }
   // Joints outside the arm are exactly where the original had them at the same frame.
@@ -69,7 +70,8 @@ TEST(RegionWarp, ASlowerRegionInterpolatesBetweenItsFrames) {
   ASSERT_GE(hand, 0);
   const size_t col = static_cast<size_t>(c.bvh.joints[static_cast<size_t>(hand)].first_channel);
   for (int t : {1, 7, 33}) {
-    const double a = c.bvh.values[static_cast<size_t>(t / 2) * cpf + col], b = c.bvh.values[static_cast<size_t>(t / 2 + 1) * cpf + col];
+    const double a = c.bvh.values[static_cast<size_t>(t / 2) * cpf + col],
+                 b = c.bvh.values[static_cast<size_t>(t / 2 + 1) * cpf + col];
     EXPECT_NEAR(w.values[static_cast<size_t>(t) * cpf + col], a + 0.5 * std::remainder(b - a, 360.0), 1e-9) << t;
     EXPECT_NEAR(w.values[static_cast<size_t>(t + 1) * cpf + col], b, 1e-9) << t;
   }
@@ -177,7 +179,8 @@ TEST(Plausibility, BoneLengthExcessIsHowFarABoneLeavesItsRange) {
   const double d = norm(a.at(3, 21) - a.at(3, sk().parents[21]));
   EXPECT_NEAR(bone_length_excess(b, a, sk()), norm(b.at(3, 21) - b.at(3, sk().parents[21])) - d, 1e-12);
   EXPECT_GT(bone_length_excess(b, a, sk()), 0.015);
-  EXPECT_NE(test::error_of([&] { bone_length_excess(Joints(3, 5), a, sk()); }).find("22-joint skeleton"), std::string::npos);
+  EXPECT_NE(test::error_of([&] { bone_length_excess(Joints(3, 5), a, sk()); }).find("22-joint skeleton"),
+            std::string::npos);
 }
 
 }  // namespace

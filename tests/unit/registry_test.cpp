@@ -38,7 +38,8 @@ TEST(Registry, UnknownNameListsKnownAndNearest) {
 }
 
 TEST(Registry, DuplicateRegistrationNamesBothLocations) {
-  std::string m = test::error_of([] { Registry<Widget>::instance().add("seven", "again", Schema(), nullptr, "other.cpp", 12); });
+  std::string m =
+      test::error_of([] { Registry<Widget>::instance().add("seven", "again", Schema(), nullptr, "other.cpp", 12); });
   EXPECT_NE(m.find("duplicate test_widget plugin 'seven'"), std::string::npos) << m;
   EXPECT_NE(m.find("registry_test.cpp"), std::string::npos) << m;
   EXPECT_NE(m.find("other.cpp:12"), std::string::npos) << m;

@@ -46,13 +46,17 @@ TEST(Retarget, UnknownJointInPresetNamesTheJointAndTheFile) {
 
 // A minimal CMU-style hierarchy: every joint one unit along its offset, Y up.
 std::string cmu_bvh() {
-  const char* names[] = {"LeftUpLeg", "RightUpLeg", "Spine", "LeftLeg", "RightLeg", "Spine1", "LeftFoot", "RightFoot",
-                         "LeftToeBase", "RightToeBase", "Neck1", "LeftShoulder", "RightShoulder", "Head", "LeftArm",
-                         "RightArm", "LeftForeArm", "RightForeArm", "LeftHand", "RightHand"};
-  std::string s = "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n";
+  const char* names[] = {"LeftUpLeg", "RightUpLeg",   "Spine",         "LeftLeg",     "RightLeg",
+                         "Spine1",    "LeftFoot",     "RightFoot",     "LeftToeBase", "RightToeBase",
+                         "Neck1",     "LeftShoulder", "RightShoulder", "Head",        "LeftArm",
+                         "RightArm",  "LeftForeArm",  "RightForeArm",  "LeftHand",    "RightHand"};
+  std::string s =
+      "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation "
+      "Yrotation\n";
   int n = 0;
   for (const char* name : names) {
-    s += " JOINT " + std::string(name) + "\n {\n  OFFSET 0 1 " + std::to_string(n++) + "\n  CHANNELS 3 Zrotation Xrotation Yrotation\n }\n";
+    s += " JOINT " + std::string(name) + "\n {\n  OFFSET 0 1 " + std::to_string(n++) +
+         "\n  CHANNELS 3 Zrotation Xrotation Yrotation\n }\n";
   }
   s += "}\nMOTION\nFrames: 2\nFrame Time: 0.0083333\n";
   for (int f = 0; f < 2; ++f) {

@@ -4,6 +4,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "framework/core/error.h"
+#include "framework/core/json.h"
 #include "framework/core/strings.h"
 #include "framework/eval/selectivity_reference.h"
 #include "framework/motion/region_tree.h"
@@ -33,7 +34,8 @@ TEST(SelectivityReference, ALocalChangeBarelyMovesTheRegionsNotRidingOnTheTarget
   SelectivityReferenceOptions o;
   o.frames = 60;
   int skipped = -1;
-  Selectivity s = real_motion_selectivity({sample("dataset-2_wave-both-hands_normal_001.bvh"), sample("dataset-2_walk_normal_001.bvh")}, o, &skipped);
+  Selectivity s = real_motion_selectivity(
+      {sample("dataset-2_wave-both-hands_normal_001.bvh"), sample("dataset-2_walk_normal_001.bvh")}, o, &skipped);
   EXPECT_EQ(skipped, 0);
   ASSERT_EQ(s.targets.size(), 14u);
   // Through the HumanML3D round trip (the facing direction reads the shoulders, the root's turn
@@ -58,7 +60,7 @@ TEST(SelectivityReference, ALocalChangeBarelyMovesTheRegionsNotRidingOnTheTarget
       EXPECT_GT(t.leak_peak, 0.5);
     }
   }
-  YAML::Node j = YAML::Load(s.to_json());
+  YAML::Node j = YAML::Load(dump_json(s.to_json()));
   EXPECT_NEAR(j["summary"]["uncarried_change_peak"].as<double>(), s.uncarried_change_peak, 1e-9);
   EXPECT_EQ(j["per_target"][0]["free_regions"].as<int>(), 0);
 }
@@ -71,12 +73,14 @@ TEST(SelectivityReference, ShortClipsAreSkippedAndBadOptionsRejected) {
   EXPECT_EQ(skipped, 1);
   EXPECT_TRUE(s.targets.empty());
   o.frames = 20;
-  EXPECT_NE(test::error_of([&] { real_motion_selectivity({}, o); }).find("need 2 <= min frames <= --frames"), std::string::npos);
+  EXPECT_NE(test::error_of([&] { real_motion_selectivity({}, o); }).find("need 2 <= min frames <= --frames"),
+            std::string::npos);
   o.frames = 60;
   o.scales = {1.0};
   EXPECT_NE(test::error_of([&] { real_motion_selectivity({}, o); }).find("at least two scales"), std::string::npos);
   o.scales = {0.7, 9.0};
-  EXPECT_NE(test::error_of([&] { real_motion_selectivity({}, o); }).find("scales must be in [0.25, 4]"), std::string::npos);
+  EXPECT_NE(test::error_of([&] { real_motion_selectivity({}, o); }).find("scales must be in [0.25, 4]"),
+            std::string::npos);
   o.scales = {0.7, 1.3};
   ClipFile broken = sample("dataset-2_walk_normal_001.bvh");
   broken.text = broken.text.substr(0, broken.text.size() / 2);

@@ -50,14 +50,19 @@ TEST(Spearman, MeanAbsRhoOfIndependentOrders) {
 
 TEST(Spearman, MatchesScipy) {
   std::string out;
-  ASSERT_EQ(test::run_command("/usr/bin/python3 " + std::string(EFFORT_SOURCE_DIR) + "/tests/eval/spearman_reference.py", &out), 0)
-      << "python3-scipy is needed for the reference values (tools/setup.sh --test installs it)\n" << out;
+  ASSERT_EQ(test::run_command(
+                "/usr/bin/python3 " + std::string(EFFORT_SOURCE_DIR) + "/tests/eval/spearman_reference.py", &out),
+            0)
+      << "python3-scipy is needed for the reference values (tools/setup.sh --test installs it)\n"
+      << out;
   std::istringstream in(out);
   int cases = 0, betas = 0;
   for (std::string line; std::getline(in, line);) {
     YAML::Node n = YAML::Load(line);
     if (n["betainc"]) {
-      EXPECT_NEAR(incomplete_beta(n["a"].as<double>(), n["b"].as<double>(), n["x"].as<double>()), n["betainc"].as<double>(), 1e-12) << line;
+      EXPECT_NEAR(incomplete_beta(n["a"].as<double>(), n["b"].as<double>(), n["x"].as<double>()),
+                  n["betainc"].as<double>(), 1e-12)
+          << line;
       ++betas;
       continue;
     }

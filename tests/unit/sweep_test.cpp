@@ -21,11 +21,14 @@ TEST(Sweep, GridIsTheCartesianProductMinusExclusions) {
 }
 
 TEST(Sweep, ZipPairsValuesAndListNamesRuns) {
-  Config z = Config::parse("data: {type: humanml3d}\nsweep: {mode: zip, params: {data.split: [train, val], data.min_frames: [40, 50]}}\n");
+  Config z = Config::parse(
+      "data: {type: humanml3d}\nsweep: {mode: zip, params: {data.split: [train, val], data.min_frames: [40, 50]}}\n");
   auto runs = expand_sweep(z);
   ASSERT_EQ(runs.size(), 2u);
   EXPECT_EQ(runs[1].overrides_text(), "data.split=val data.min_frames=50");
-  Config l = Config::parse("data: {type: humanml3d}\nsweep:\n  mode: list\n  runs:\n    - {name: a, set: {data.split: val}}\n    - {name: b, set: {data.limit: 3}}\n");
+  Config l = Config::parse(
+      "data: {type: humanml3d}\nsweep:\n  mode: list\n  runs:\n    - {name: a, set: {data.split: val}}\n    - {name: "
+      "b, set: {data.limit: 3}}\n");
   auto lr = expand_sweep(l);
   ASSERT_EQ(lr.size(), 2u);
   EXPECT_EQ(lr[0].name, "a");
@@ -33,7 +36,8 @@ TEST(Sweep, ZipPairsValuesAndListNamesRuns) {
 }
 
 TEST(Sweep, EveryPointIsValidatedBeforeAnyRun) {
-  Config c = Config::parse("data: {type: humanml3d}\nsweep: {mode: grid, params: {data.split: [train, bogus, worse]}}\n", "s.yaml");
+  Config c = Config::parse(
+      "data: {type: humanml3d}\nsweep: {mode: grid, params: {data.split: [train, bogus, worse]}}\n", "s.yaml");
   std::string m = test::error_of([&] { expand_sweep(c); });
   EXPECT_NE(m.find("2 errors"), std::string::npos) << m;
   EXPECT_NE(m.find("'bogus' is not one of"), std::string::npos) << m;

@@ -43,7 +43,8 @@ TEST(Frechet, EigenDecompositionReconstructsTheMatrix) {
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j) {
       double back = 0, dot = 0;
-      for (int k = 0; k < n; ++k) back += vectors.at(i, k) * values[k] * vectors.at(j, k), dot += vectors.at(k, i) * vectors.at(k, j);
+      for (int k = 0; k < n; ++k)
+        back += vectors.at(i, k) * values[k] * vectors.at(j, k), dot += vectors.at(k, i) * vectors.at(k, j);
       EXPECT_NEAR(back, b.at(i, j), 1e-12);
       EXPECT_NEAR(dot, i == j ? 1.0 : 0.0, 1e-12);
     }
@@ -71,15 +72,19 @@ TEST(Frechet, HandComputedCases) {
 
 TEST(Frechet, MatchesScipy) {
   std::string out;
-  ASSERT_EQ(test::run_command("/usr/bin/python3 " + std::string(EFFORT_SOURCE_DIR) + "/tests/eval/text_motion_reference.py", &out), 0)
-      << "python3-scipy is needed for the reference values (tools/setup.sh --test installs it)\n" << out;
+  ASSERT_EQ(test::run_command(
+                "/usr/bin/python3 " + std::string(EFFORT_SOURCE_DIR) + "/tests/eval/text_motion_reference.py", &out),
+            0)
+      << "python3-scipy is needed for the reference values (tools/setup.sh --test installs it)\n"
+      << out;
   std::istringstream in(out);
   int cases = 0;
   for (std::string line; std::getline(in, line);) {
     YAML::Node n = YAML::Load(line);
     if (!n["fid"]) continue;
     const double want = n["fid"].as<double>();
-    EXPECT_NEAR(frechet_distance(fit_gaussian(rows_of(n["fid_a"])), fit_gaussian(rows_of(n["fid_b"]))), want, 1e-7 * std::max(1.0, want));
+    EXPECT_NEAR(frechet_distance(fit_gaussian(rows_of(n["fid_a"])), fit_gaussian(rows_of(n["fid_b"]))), want,
+                1e-7 * std::max(1.0, want));
     ++cases;
   }
   EXPECT_EQ(cases, 3);

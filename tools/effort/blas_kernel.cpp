@@ -59,8 +59,10 @@ KernelTiming probe(const std::string& coretype) {
     ::dup2(fds[1], STDOUT_FILENO);
     ::close(fds[0]);
     ::close(fds[1]);
-    if (coretype.empty()) ::unsetenv("OPENBLAS_CORETYPE");
-    else ::setenv("OPENBLAS_CORETYPE", coretype.c_str(), 1);
+    if (coretype.empty())
+      ::unsetenv("OPENBLAS_CORETYPE");
+    else
+      ::setenv("OPENBLAS_CORETYPE", coretype.c_str(), 1);
     ::setenv("OMP_NUM_THREADS", "1", 1);
     ::setenv("EFFORT_BLAS", "keep", 1);
     ::execl(exe.c_str(), exe.c_str(), "doctor", "--probe-matmul", static_cast<char*>(nullptr));
@@ -77,12 +79,17 @@ KernelTiming probe(const std::string& coretype) {
   std::istringstream is(out);
   std::string word;
   while (is >> word) {
-    if (word == "gflops") is >> t.gflops;
-    else if (word == "core") is >> t.core;
+    if (word == "gflops")
+      is >> t.gflops;
+    else if (word == "core")
+      is >> t.core;
   }
-  if (WIFSIGNALED(st)) t.error = std::string("crashed (") + strsignal(WTERMSIG(st)) + "): not supported on this CPU";
-  else if (t.gflops < 0) t.error = "wrong results: not usable";
-  else if (!WIFEXITED(st) || WEXITSTATUS(st) != 0 || !(t.gflops > 0)) t.error = "failed";
+  if (WIFSIGNALED(st))
+    t.error = std::string("crashed (") + strsignal(WTERMSIG(st)) + "): not supported on this CPU";
+  else if (t.gflops < 0)
+    t.error = "wrong results: not usable";
+  else if (!WIFEXITED(st) || WEXITSTATUS(st) != 0 || !(t.gflops > 0))
+    t.error = "failed";
   return t;
 }
 
@@ -93,7 +100,8 @@ std::string cache_path() {
   // Per CPU and OpenBLAS library, whatever kernel this process happens to run.
   std::string lib;
   Dl_info info{};
-  if (void* sym = ::dlsym(RTLD_DEFAULT, "openblas_get_corename"); sym && ::dladdr(sym, &info) && info.dli_fname) lib = info.dli_fname;
+  if (void* sym = ::dlsym(RTLD_DEFAULT, "openblas_get_corename"); sym && ::dladdr(sym, &info) && info.dli_fname)
+    lib = info.dli_fname;
   std::string key = digest_hex(cpu_field("model name") + "|" + cpu_field("flags") + "|" + lib);
   return base + "/effort/blas-" + key + ".yaml";
 }
@@ -181,18 +189,19 @@ std::string remember_blas_choice(const std::vector<KernelTiming>& timings, std::
     why = "could not measure the BLAS kernels; keeping OpenBLAS's choice";
   } else if (best != automatic && best->gflops > 1.1 * automatic->gflops) {
     choice = best->coretype;
-    std::snprintf(buf, sizeof buf, "OPENBLAS_CORETYPE=%s: %.1f GFLOP/s against %.1f for OpenBLAS's own choice (%s)", choice.c_str(),
-                  best->gflops, automatic->gflops, automatic->core.c_str());
+    std::snprintf(buf, sizeof buf, "OPENBLAS_CORETYPE=%s: %.1f GFLOP/s against %.1f for OpenBLAS's own choice (%s)",
+                  choice.c_str(), best->gflops, automatic->gflops, automatic->core.c_str());
     why = buf;
   } else {
-    std::snprintf(buf, sizeof buf, "OpenBLAS's own kernel (%s, %.1f GFLOP/s) is as fast as any alternative", automatic->core.c_str(),
-                  automatic->gflops);
+    std::snprintf(buf, sizeof buf, "OpenBLAS's own kernel (%s, %.1f GFLOP/s) is as fast as any alternative",
+                  automatic->core.c_str(), automatic->gflops);
     why = buf;
   }
   try {
     fs::create_directories(fs::path(path).parent_path());
     YAML::Emitter e;
-    e << YAML::BeginMap << YAML::Key << "coretype" << YAML::Value << choice << YAML::Key << "why" << YAML::Value << why << YAML::EndMap;
+    e << YAML::BeginMap << YAML::Key << "coretype" << YAML::Value << choice << YAML::Key << "why" << YAML::Value << why
+      << YAML::EndMap;
     write_file_atomic(path, std::string(e.c_str()) + "\n");
   } catch (const std::exception&) {
     // Without a cache the next start measures again; nothing else is lost.
@@ -204,8 +213,10 @@ std::string apply_fastest_blas(bool for_children) {
   const char* set = std::getenv("OPENBLAS_CORETYPE");
   const char* mode = std::getenv("EFFORT_BLAS");
   if (set && *set) {
-    if (std::getenv("EFFORT_BLAS_REEXEC")) log::info("BLAS: now running kernel ", blas_core_name(), " (OPENBLAS_CORETYPE=", set, ")");
-    else log::info("BLAS: OPENBLAS_CORETYPE=", set, " as set by the user (kernel ", blas_core_name(), ")");
+    if (std::getenv("EFFORT_BLAS_REEXEC"))
+      log::info("BLAS: now running kernel ", blas_core_name(), " (OPENBLAS_CORETYPE=", set, ")");
+    else
+      log::info("BLAS: OPENBLAS_CORETYPE=", set, " as set by the user (kernel ", blas_core_name(), ")");
     return "";
   }
   if (mode && std::string(mode) == "keep") return "";

@@ -19,7 +19,7 @@ struct KernelTiming {
   std::string coretype;  // "" = OpenBLAS's automatic choice
   std::string core;      // what the child reported it ran
   double gflops = 0;
-  std::string error;     // why it could not be measured
+  std::string error;  // why it could not be measured
 };
 
 /// The automatic choice and every alternative this CPU can run, each measured in a child.

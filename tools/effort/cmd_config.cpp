@@ -2,8 +2,8 @@
 #include <cstdio>
 
 #include "framework/core/config.h"
-#include "framework/core/schema.h"
 #include "framework/core/error.h"
+#include "framework/core/schema.h"
 #include "framework/core/strings.h"
 #include "framework/core/subprocess.h"
 #include "framework/eval/protocol_registry.h"
@@ -29,7 +29,10 @@ int run_config(const std::vector<std::string>& argv) {
 }
 
 int run_sweep(const std::vector<std::string>& argv) {
-  Args args(argv, {"run-dir", "jobs", "only", "nproc", "eval", "eval-seeds", "eval-steps", "eval-prompts", "eval-limit", "eval-evaluator", "status-every"}, {"dry-run"}, "sweep");
+  Args args(argv,
+            {"run-dir", "jobs", "only", "nproc", "eval", "eval-seeds", "eval-steps", "eval-prompts", "eval-limit",
+             "eval-evaluator", "status-every"},
+            {"dry-run"}, "sweep");
   Config c = load_with_overrides(args);
   auto runs = expand_sweep(c);
   const std::string name = c.has("name") ? c.at("name").as<std::string>() : "sweep";
@@ -37,7 +40,8 @@ int run_sweep(const std::vector<std::string>& argv) {
     std::printf("%zu runs (all validated)\n", runs.size());
     for (const auto& r : runs) std::printf("  %-48s %s\n", r.name.c_str(), r.overrides_text().c_str());
     if (args.has("dry-run")) return 0;
-    throw Error(ErrorCode::kInvalidArgument, "sweep", "give --run-dir DIR to train these runs (or --dry-run to only expand them)");
+    throw Error(ErrorCode::kInvalidArgument, "sweep",
+                "give --run-dir DIR to train these runs (or --dry-run to only expand them)");
   }
   SweepOptions o;
   o.run_dir = args.get("run-dir");
@@ -54,24 +58,30 @@ int run_sweep(const std::vector<std::string>& argv) {
       if (proto.empty()) continue;
       const ProtocolInfo& info = protocols::get(proto, "--eval");
       if (!info.per_run)
-        throw Error(ErrorCode::kInvalidArgument, "--eval", "'" + proto + "' needs no trained run, so it is not run per point: run `effort eval " + proto + "` once");
+        throw Error(
+            ErrorCode::kInvalidArgument, "--eval",
+            "'" + proto + "' needs no trained run, so it is not run per point: run `effort eval " + proto + "` once");
       o.evals.push_back(proto);
     }
   std::vector<std::string> common;
-  if (args.has("eval-seeds")) common.insert(common.end(), {"--seeds", std::to_string(args.integer("eval-seeds", 3, 1, 100))});
-  if (args.has("eval-steps")) common.insert(common.end(), {"--steps", std::to_string(args.integer("eval-steps", 50, 1, 1000))});
+  if (args.has("eval-seeds"))
+    common.insert(common.end(), {"--seeds", std::to_string(args.integer("eval-seeds", 3, 1, 100))});
+  if (args.has("eval-steps"))
+    common.insert(common.end(), {"--steps", std::to_string(args.integer("eval-steps", 50, 1, 1000))});
   for (const auto& proto : o.evals) {
     std::vector<std::string> a = common;
     // Each protocol takes the forwarded flags it registered (framework/eval/protocol_registry.h):
     // modulation and effort-mae bring their own prompts, and only some take --limit.
     const std::set<std::string>& takes = protocols::get(proto, "--eval").sweep_flags;
     if (args.has("eval-prompts") && takes.count("prompts")) a.insert(a.end(), {"--prompts", args.get("eval-prompts")});
-    if (args.has("eval-limit") && takes.count("limit")) a.insert(a.end(), {"--limit", std::to_string(args.integer("eval-limit", 0, 0, 1000000))});
+    if (args.has("eval-limit") && takes.count("limit"))
+      a.insert(a.end(), {"--limit", std::to_string(args.integer("eval-limit", 0, 0, 1000000))});
     // A protocol that scores with the text-motion evaluator is refused here without one, not
     // after every point has trained.
     if (takes.count("evaluator")) {
       if (!args.has("eval-evaluator"))
-        throw Error(ErrorCode::kInvalidArgument, "--eval", "'" + proto + "' needs a trained evaluator: add --eval-evaluator DIR (`effort train-evaluator`)");
+        throw Error(ErrorCode::kInvalidArgument, "--eval",
+                    "'" + proto + "' needs a trained evaluator: add --eval-evaluator DIR (`effort train-evaluator`)");
       a.insert(a.end(), {"--evaluator", args.get("eval-evaluator")});
     }
     o.eval_args[proto] = a;
@@ -86,16 +96,19 @@ int run_sweep(const std::vector<std::string>& argv) {
 }  // namespace
 EFFORT_COMMAND("config", "print an experiment's resolved config with the source of each value, or its errors",
                "effort config EXP.yaml [key.path=value ...] [--no-sources]", run_config);
-EFFORT_COMMAND("sweep", "train (and evaluate) every point of an experiment's sweep: block, or only expand and validate it",
-               "effort sweep EXP.yaml [key=value ...] --dry-run\n"
-               "       effort sweep EXP.yaml [key=value ...] --run-dir DIR [--jobs N] [--only NAME,...] [--nproc N]\n"
-               "                    [--eval PROTOCOL,...] [--eval-seeds N] [--eval-steps N] [--eval-prompts FILE] [--eval-limit N]\n"
-               "                    [--eval-evaluator DIR] [--status-every S]\n\n"
-               "  Trains every point into DIR/NAME/ (its resolved config in point.yaml, its output in train.log), up to --jobs at once\n"
-               "  with the cores shared between them. A finished point is skipped and an interrupted one resumed, so the same\n"
-               "  command continues a sweep; a failed point is reported and the others go on. --eval runs those protocols\n"
-               "  (`effort eval NAME`) on every finished point into DIR/NAME/eval/ (`standard` scores with --eval-evaluator's\n"
-               "  evaluator). DIR/sweep.json records every point;\n"
-               "  `effort eval report --sweep DIR` tabulates the evaluations. Exit status 1 if a point or an evaluation failed.",
-               run_sweep);
+EFFORT_COMMAND(
+    "sweep", "train (and evaluate) every point of an experiment's sweep: block, or only expand and validate it",
+    "effort sweep EXP.yaml [key=value ...] --dry-run\n"
+    "       effort sweep EXP.yaml [key=value ...] --run-dir DIR [--jobs N] [--only NAME,...] [--nproc N]\n"
+    "                    [--eval PROTOCOL,...] [--eval-seeds N] [--eval-steps N] [--eval-prompts FILE] [--eval-limit "
+    "N]\n"
+    "                    [--eval-evaluator DIR] [--status-every S]\n\n"
+    "  Trains every point into DIR/NAME/ (its resolved config in point.yaml, its output in train.log), up to --jobs at "
+    "once\n"
+    "  with the cores shared between them. A finished point is skipped and an interrupted one resumed, so the same\n"
+    "  command continues a sweep; a failed point is reported and the others go on. --eval runs those protocols\n"
+    "  (`effort eval NAME`) on every finished point into DIR/NAME/eval/ (`standard` scores with --eval-evaluator's\n"
+    "  evaluator). DIR/sweep.json records every point;\n"
+    "  `effort eval report --sweep DIR` tabulates the evaluations. Exit status 1 if a point or an evaluation failed.",
+    run_sweep);
 }  // namespace effort::cli

@@ -1,11 +1,11 @@
 // effort data prepare | info: build and inspect HumanML3D-layout datasets.
 #include <cstdio>
 
-#include "framework/core/shared_data.h"
 #include "framework/core/config.h"
 #include "framework/core/log.h"
 #include "framework/core/registry.h"
 #include "framework/core/schema.h"
+#include "framework/core/shared_data.h"
 #include "framework/core/strings.h"
 #include "framework/data/dataset.h"
 #include "framework/data/prepare.h"
@@ -15,8 +15,9 @@ namespace effort::cli {
 namespace {
 
 int run_prepare(const std::vector<std::string>& argv) {
-  Args args(argv, {"source", "out", "preset", "seed", "threads", "grouping", "min-frames", "max-frames", "still-copies", "still-regions",
-                         "warp-copies", "warp-regions"},
+  Args args(argv,
+            {"source", "out", "preset", "seed", "threads", "grouping", "min-frames", "max-frames", "still-copies",
+             "still-regions", "warp-copies", "warp-regions"},
             {"no-augment"}, "data prepare");
   PrepareOptions o;
   o.source = args.get("source", shared_data_dir() + "/data/bandai-namco");
@@ -27,14 +28,18 @@ int run_prepare(const std::vector<std::string>& argv) {
   o.threads = static_cast<int>(parse_long(args.get("threads", "2"), "--threads"));
   o.min_frames = static_cast<int>(parse_long(args.get("min-frames", "40"), "--min-frames"));
   o.max_frames = static_cast<int>(parse_long(args.get("max-frames", "196"), "--max-frames"));
-  if (o.threads < 1 || o.threads > 64) throw Error(ErrorCode::kInvalidArgument, "data prepare", "--threads must be in [1, 64]");
+  if (o.threads < 1 || o.threads > 64)
+    throw Error(ErrorCode::kInvalidArgument, "data prepare", "--threads must be in [1, 64]");
   o.augment = !args.has("no-augment");
   o.still_copies = static_cast<int>(parse_long(args.get("still-copies", "2"), "--still-copies"));
   if (args.has("still-regions")) o.still_regions = split(args.get("still-regions"), ',');
   o.warp_copies = args.integer("warp-copies", o.warp_copies, 0, 2);
   if (args.has("warp-regions")) o.warp_regions = split(args.get("warp-regions"), ',');
   log::info("preparing ", o.source, " -> ", o.out, " (preset ", o.preset, ", ", o.augment ? "with" : "without",
-            " speed augmentation and held-still copies", o.augment && o.warp_copies ? ", " + std::to_string(o.warp_copies) + " region-warped copies a clip" : std::string(), ")");
+            " speed augmentation and held-still copies",
+            o.augment && o.warp_copies ? ", " + std::to_string(o.warp_copies) + " region-warped copies a clip"
+                                       : std::string(),
+            ")");
   PrepareSummary s = prepare_dataset(o);
   std::printf("%s", s.to_text().c_str());
   for (const auto& ex : s.skipped_examples) log::debug("skipped: ", ex);
@@ -58,7 +63,8 @@ int run_info(const std::vector<std::string>& argv) {
 }
 
 }  // namespace
-EFFORT_COMMAND("data prepare", "mocap (BVH archives or folder) -> HumanML3D layout at 20 fps with captions, splits, stats",
+EFFORT_COMMAND("data prepare",
+               "mocap (BVH archives or folder) -> HumanML3D layout at 20 fps with captions, splits, stats",
                "effort data prepare --source ../shared/data/bandai-namco --out data/bandai [--preset bandai] "
                "[--no-augment] [--still-copies 2] [--still-regions left_upper,right_upper] [--warp-copies 0..2] "
                "[--warp-regions root,left_lower,...] [--threads 2] [--seed 1234]",

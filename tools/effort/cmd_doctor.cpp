@@ -20,13 +20,18 @@ int run_doctor(const std::vector<std::string>& argv) {
   }
   const char* set = std::getenv("OPENBLAS_CORETYPE");
   std::printf("cores:            %u\n", std::thread::hardware_concurrency());
-  std::printf("torch threads:    %d at start (effort train uses train.threads, or every core; --nproc N gives each rank cores/N)\n",
-              torch::get_num_threads());
-  std::printf("BLAS kernel:      %s (OPENBLAS_CORETYPE %s)\n", blas_core_name().empty() ? "not OpenBLAS" : blas_core_name().c_str(),
+  std::printf(
+      "torch threads:    %d at start (effort train uses train.threads, or every core; --nproc N gives each rank "
+      "cores/N)\n",
+      torch::get_num_threads());
+  std::printf("BLAS kernel:      %s (OPENBLAS_CORETYPE %s)\n",
+              blas_core_name().empty() ? "not OpenBLAS" : blas_core_name().c_str(),
               set && *set ? set : "unset: OpenBLAS's own choice");
   const double here = measure_matmul_gflops();
-  if (here < 0) std::printf("matmul here:      WRONG RESULTS with this kernel: set another OPENBLAS_CORETYPE (see below)\n\n");
-  else std::printf("matmul here:      %.1f GFLOP/s (1 thread, 1024x1024 float)\n\n", here);
+  if (here < 0)
+    std::printf("matmul here:      WRONG RESULTS with this kernel: set another OPENBLAS_CORETYPE (see below)\n\n");
+  else
+    std::printf("matmul here:      %.1f GFLOP/s (1 thread, 1024x1024 float)\n\n", here);
   if (blas_core_name().empty()) return 0;
   std::printf("%-28s %-14s %s\n", "OPENBLAS_CORETYPE", "kernel", "GFLOP/s (1 thread, each in a child process)");
   auto timings = measure_blas_kernels();
@@ -39,8 +44,10 @@ int run_doctor(const std::vector<std::string>& argv) {
   std::string why;
   std::string choice = remember_blas_choice(timings, why);
   if (!choice.empty())
-    std::printf("\nset: export OPENBLAS_CORETYPE=%s\n  %s\n  `effort train` applies it by itself unless OPENBLAS_CORETYPE is set or EFFORT_BLAS=keep\n",
-                choice.c_str(), why.c_str());
+    std::printf(
+        "\nset: export OPENBLAS_CORETYPE=%s\n  %s\n  `effort train` applies it by itself unless OPENBLAS_CORETYPE is "
+        "set or EFFORT_BLAS=keep\n",
+        choice.c_str(), why.c_str());
   else
     std::printf("\n%s: nothing to set.\n", why.c_str());
   return 0;

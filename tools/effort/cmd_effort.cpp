@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "framework/core/error.h"
+#include "framework/core/json.h"
 #include "framework/core/strings.h"
 #include "framework/motion/effort_metrics.h"
 #include "framework/motion/speed_augment.h"
@@ -20,12 +21,17 @@ int run_effort(const std::vector<std::string>& argv) {
   if (!(fps > 0) || fps > 1000) throw Error(ErrorCode::kInvalidArgument, "effort", "--fps must be in (0, 1000]");
   j = resample(j, fps, kEffortFps);
   EffortTable t = compute_effort(j, g, kEffortFps);
-  if (args.has("json")) std::printf("%s\n", t.to_json().c_str());
-  else std::printf("%s: %d frames at %d fps, grouping %s\n%s", path.c_str(), t.frames, kEffortFps, g.name.c_str(), t.to_text().c_str());
+  if (args.has("json"))
+    std::printf("%s\n", dump_json(t.to_json()).c_str());
+  else
+    std::printf("%s: %d frames at %d fps, grouping %s\n%s", path.c_str(), t.frames, kEffortFps, g.name.c_str(),
+                t.to_text().c_str());
   return 0;
 }
 
 }  // namespace
 EFFORT_COMMAND("effort", "peak and collective effort per region of a joints .npy (20 fps)",
-               "effort effort J.npy [--skeleton smpl22] [--grouping NAME (default: the skeleton's effort regions)] [--fps N] [--json]", run_effort);
+               "effort effort J.npy [--skeleton smpl22] [--grouping NAME (default: the skeleton's effort regions)] "
+               "[--fps N] [--json]",
+               run_effort);
 }  // namespace effort::cli

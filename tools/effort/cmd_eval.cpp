@@ -2,16 +2,17 @@
 // effort eval report --sweep DIR [--json]
 #include <algorithm>
 #include <cstdio>
-#include <map>
 #include <filesystem>
+#include <map>
 #include <optional>
 
-#include <yaml-cpp/yaml.h>
-
 #include "framework/core/error.h"
-#include "framework/core/shared_data.h"
+#include "framework/core/json.h"
 #include "framework/core/log.h"
+#include "framework/core/shared_data.h"
 #include "framework/core/strings.h"
+#include "framework/data/clip_source.h"
+#include "framework/data/prepare.h"
 #include "framework/eval/consistency_protocol.h"
 #include "framework/eval/effort_mae_protocol.h"
 #include "framework/eval/modulation_protocol.h"
@@ -19,8 +20,6 @@
 #include "framework/eval/selectivity_protocol.h"
 #include "framework/eval/selectivity_reference.h"
 #include "framework/eval/standard_protocol.h"
-#include "framework/data/clip_source.h"
-#include "framework/data/prepare.h"
 #include "framework/eval/trend_plot.h"
 #include "framework/motion/npy.h"
 #include "tools/effort/command.h"
@@ -29,7 +28,8 @@
 namespace effort::cli {
 namespace {
 
-const std::set<std::string> kProtocolFlags = {"run", "out", "seeds", "steps", "prompts", "batch", "threads", "frames", "effort-guidance", "effort-term"};
+const std::set<std::string> kProtocolFlags = {"run",   "out",     "seeds",  "steps",           "prompts",
+                                              "batch", "threads", "frames", "effort-guidance", "effort-term"};
 
 /// The flags every sampling protocol shares, checked against the run's limits.
 ProtocolOptions protocol_options(const Args& args, RunSampler& sampler, int default_seeds) {
@@ -45,11 +45,12 @@ ProtocolOptions protocol_options(const Args& args, RunSampler& sampler, int defa
 }
 
 /// Writes OUT/NAME.json (creating OUT) and prints it with --json.
-void write_result(const Args& args, const std::string& name, const std::string& json) {
+void write_result(const Args& args, const std::string& name, const Json& result) {
   const std::string out = args.require("out");
   std::error_code ec;
   std::filesystem::create_directories(out, ec);
   if (ec) throw Error(ErrorCode::kIo, out, "cannot create the output folder: " + ec.message());
+  const std::string json = dump_json(result);
   write_file_atomic(out + "/" + name + ".json", json + "\n");
   if (args.has("json")) std::printf("%s\n", json.c_str());
   log::info("wrote ", out, "/", name, ".json");
@@ -62,8 +63,8 @@ int run_consistency_cmd(const std::vector<std::string>& argv) {
   auto prompts = load_eval_prompts(args.get("prompts", "experiments/eval/prompts.yaml"));
   RunSampler sampler(args.require("run"));
   ProtocolOptions o = protocol_options(args, sampler, 3);
-  log::info("consistency: ", prompts.size(), " prompts x ", o.scales.size(), " scales x ", o.seeds, " seeds, ", o.frames, " frames, DDIM ", o.steps,
-            ", guidance ", sampler.limits().default_guidance);
+  log::info("consistency: ", prompts.size(), " prompts x ", o.scales.size(), " scales x ", o.seeds, " seeds, ",
+            o.frames, " frames, DDIM ", o.steps, ", guidance ", sampler.limits().default_guidance);
   Consistency c = run_consistency(sampler, prompts, o);
   write_result(args, "consistency", c.to_json());
   if (!args.has("no-plots")) {
@@ -73,8 +74,10 @@ int run_consistency_cmd(const std::vector<std::string>& argv) {
   if (args.has("json")) return 0;
   std::printf("structural monotonicity (p < 0.05, rho > 0.5), %zu prompts x 7 regions:\n", c.prompts.size());
   std::printf("  seed-averaged points: peak %.1f %%, collective %.1f %%\n", c.peak_pct, c.collective_pct);
-  std::printf("  all %d samples:       peak %.1f %%, collective %.1f %%\n", static_cast<int>(o.scales.size()) * o.seeds, c.peak_pct_all, c.collective_pct_all);
-  std::printf("Laban monotonicity per prompt: weight %.1f %%, time %.1f %%, flow %.1f %%\n", c.weight_pct, c.time_pct, c.flow_pct);
+  std::printf("  all %d samples:       peak %.1f %%, collective %.1f %%\n", static_cast<int>(o.scales.size()) * o.seeds,
+              c.peak_pct_all, c.collective_pct_all);
+  std::printf("Laban monotonicity per prompt: weight %.1f %%, time %.1f %%, flow %.1f %%\n", c.weight_pct, c.time_pct,
+              c.flow_pct);
   std::printf("%-30s %s\n", "prompt", "peak rho per region (root .. head)");
   for (const auto& p : c.prompts) {
     std::printf("%-30s", p.prompt.text.c_str());
@@ -87,34 +90,53 @@ int run_consistency_cmd(const std::vector<std::string>& argv) {
 /// The summary lines of a selectivity result (a model's or real motion's); `unit`: what a target pairs with a region.
 void print_selectivity(const Selectivity& s, const char* unit) {
   std::printf("one region scaled 0.7 .. 1.3, the others at 1 (%zu %s x region targets):\n", s.targets.size(), unit);
-  std::printf("  target rho: peak %.3f, collective %.3f; controlled (p < 0.05, rho > 0.5): peak %.1f %%, collective %.1f %%\n", s.target_peak_rho,
-              s.target_collective_rho, s.controlled_peak_pct, s.controlled_collective_pct);
-  std::printf("  leakage (mean |rho| of the other regions): peak %.3f, collective %.3f (regions that ignore the scale score %.3f)\n", s.leak_peak,
-              s.leak_collective, s.leak_noise_floor);
-  std::printf("  leakage into regions not riding on the target: peak %.3f, collective %.3f\n", s.uncarried_peak, s.uncarried_collective);
-  std::printf("  change of the other regions, mean |gain - 1|: peak %.3f, collective %.3f (not riding on the target: %.3f, %.3f)\n",
-              s.others_change_peak, s.others_change_collective, s.uncarried_change_peak, s.uncarried_change_collective);
-  std::printf("  gain of the target, largest over smallest scale: peak x%.2f, collective x%.2f (asked x%.2f)\n", s.gain_peak, s.gain_collective,
-              s.requested_gain);
+  std::printf(
+      "  target rho: peak %.3f, collective %.3f; controlled (p < 0.05, rho > 0.5): peak %.1f %%, collective %.1f %%\n",
+      s.target_peak_rho, s.target_collective_rho, s.controlled_peak_pct, s.controlled_collective_pct);
+  std::printf(
+      "  leakage (mean |rho| of the other regions): peak %.3f, collective %.3f (regions that ignore the scale score "
+      "%.3f)\n",
+      s.leak_peak, s.leak_collective, s.leak_noise_floor);
+  std::printf("  leakage into regions not riding on the target: peak %.3f, collective %.3f\n", s.uncarried_peak,
+              s.uncarried_collective);
+  std::printf(
+      "  change of the other regions, mean |gain - 1|: peak %.3f, collective %.3f (not riding on the target: %.3f, "
+      "%.3f)\n",
+      s.others_change_peak, s.others_change_collective, s.uncarried_change_peak, s.uncarried_change_collective);
+  std::printf("  gain of the target, largest over smallest scale: peak x%.2f, collective x%.2f (asked x%.2f)\n",
+              s.gain_peak, s.gain_collective, s.requested_gain);
   const ElasticitySummary& e = s.elasticity;
-  std::printf("elasticity (slope of log effort on log scale, seed fixed effects; 95 %% bootstrap over prompts and seeds, %d resamples):\n", e.bootstrap);
-  std::printf("  target: peak %.3f [%.3f, %.3f], collective %.3f [%.3f, %.3f] (asked 1); slope != 0 (permutation p < 0.05): %.1f %% / %.1f %%\n",
-              e.target_peak.value, e.target_peak.lo, e.target_peak.hi, e.target_collective.value, e.target_collective.lo, e.target_collective.hi,
-              e.target_significant_peak_pct, e.target_significant_collective_pct);
-  std::printf("  leakage (others' mean |slope| / target's): peak %.3f [%.3f, %.3f], collective %.3f [%.3f, %.3f]; others' slopes != 0: %.1f %% / %.1f %%\n",
-              e.leak_peak.value, e.leak_peak.lo, e.leak_peak.hi, e.leak_collective.value, e.leak_collective.lo, e.leak_collective.hi,
-              e.others_significant_peak_pct, e.others_significant_collective_pct);
+  std::printf(
+      "elasticity (slope of log effort on log scale, seed fixed effects; 95 %% bootstrap over prompts and seeds, %d "
+      "resamples):\n",
+      e.bootstrap);
+  std::printf(
+      "  target: peak %.3f [%.3f, %.3f], collective %.3f [%.3f, %.3f] (asked 1); slope != 0 (permutation p < 0.05): "
+      "%.1f %% / %.1f %%\n",
+      e.target_peak.value, e.target_peak.lo, e.target_peak.hi, e.target_collective.value, e.target_collective.lo,
+      e.target_collective.hi, e.target_significant_peak_pct, e.target_significant_collective_pct);
+  std::printf(
+      "  leakage (others' mean |slope| / target's): peak %.3f [%.3f, %.3f], collective %.3f [%.3f, %.3f]; others' "
+      "slopes != 0: %.1f %% / %.1f %%\n",
+      e.leak_peak.value, e.leak_peak.lo, e.leak_peak.hi, e.leak_collective.value, e.leak_collective.lo,
+      e.leak_collective.hi, e.others_significant_peak_pct, e.others_significant_collective_pct);
   if (s.has_plausibility)
-    std::printf("  plausibility of the motions: foot skating %.4f m/frame, penetration %.4f m, floating %.4f m, jerk %.1f m/s^3, bone deviation %.4f m\n",
-                s.plausibility.foot_skate, s.plausibility.penetration, s.plausibility.floating, s.plausibility.jerk, s.plausibility.bone_deviation);
+    std::printf(
+        "  plausibility of the motions: foot skating %.4f m/frame, penetration %.4f m, floating %.4f m, jerk %.1f "
+        "m/s^3, bone deviation %.4f m\n",
+        s.plausibility.foot_skate, s.plausibility.penetration, s.plausibility.floating, s.plausibility.jerk,
+        s.plausibility.bone_deviation);
   std::printf("  %-14s %12s %12s %12s %14s\n", "target", "rho peak", "leak peak", "gain peak", "others |g-1|");
   const size_t n = s.targets.empty() ? 0 : s.targets[0].by_region.regions.size();
   for (size_t g = 0; g < n; ++g) {
     double rho = 0, leak = 0, gain = 0, change = 0;
     int k = 0;
     for (const auto& t : s.targets)
-      if (t.target_index == g) rho += t.by_region.peak[g].rho, leak += t.leak_peak, gain += t.gain_peak, change += t.others_change_peak, ++k;
-    if (k) std::printf("  %-14s %12.3f %12.3f %12.2f %14.3f\n", s.targets[0].by_region.regions[g].c_str(), rho / k, leak / k, gain / k, change / k);
+      if (t.target_index == g)
+        rho += t.by_region.peak[g].rho, leak += t.leak_peak, gain += t.gain_peak, change += t.others_change_peak, ++k;
+    if (k)
+      std::printf("  %-14s %12.3f %12.3f %12.2f %14.3f\n", s.targets[0].by_region.regions[g].c_str(), rho / k, leak / k,
+                  gain / k, change / k);
   }
 }
 
@@ -127,21 +149,24 @@ int run_selectivity_cmd(const std::vector<std::string>& argv) {
   auto prompts = load_eval_prompts(args.get("prompts", "experiments/eval/prompts.yaml"));
   RunSampler sampler(args.require("run"));
   ProtocolOptions o = protocol_options(args, sampler, 1);
-  log::info("selectivity: ", prompts.size(), " prompts x ", sampler.normaliser().regions.size(), " target regions x ", o.scales.size(), " scales x ",
-            o.seeds, " seeds, ", o.frames, " frames, DDIM ", o.steps, o.effort_guidance ? ", effort guidance " + fixed(*o.effort_guidance, 2) : "");
+  log::info("selectivity: ", prompts.size(), " prompts x ", sampler.normaliser().regions.size(), " target regions x ",
+            o.scales.size(), " scales x ", o.seeds, " seeds, ", o.frames, " frames, DDIM ", o.steps,
+            o.effort_guidance ? ", effort guidance " + fixed(*o.effort_guidance, 2) : "");
   // Real mocap under purely local control (`eval selectivity-reference`), read whole before
   // sampling so that a bad file fails at once.
   std::optional<std::map<std::string, double>> reference;
   if (args.has("reference")) {
     const std::string path = args.get("reference");
-    try {
-      const YAML::Node e = YAML::Load(read_file(path))["summary"]["elasticity"];
-      reference.emplace();
-      for (const char* key : {"leakage_peak", "leakage_collective", "target_peak", "target_collective"})
-        for (const char* part : {"value", "lo", "hi"}) (*reference)[std::string(key) + "." + part] = e[key][part].as<double>();
-    } catch (const YAML::Exception& ex) {
-      throw Error(ErrorCode::kInvalidArgument, path, std::string("not a selectivity-reference.json with an elasticity summary: ") + ex.what());
-    }
+    const Json doc = read_json_file(path);
+    reference.emplace();
+    for (const char* key : {"leakage_peak", "leakage_collective", "target_peak", "target_collective"})
+      for (const char* part : {"value", "lo", "hi"}) {
+        const Json::json_pointer at("/summary/elasticity/" + std::string(key) + "/" + part);
+        if (!doc.contains(at) || !doc.at(at).is_number())
+          throw Error(ErrorCode::kInvalidArgument, path,
+                      "not a selectivity-reference.json with an elasticity summary: no number at " + at.to_string());
+        (*reference)[std::string(key) + "." + part] = doc.at(at).get<double>();
+      }
   }
   Selectivity s = run_selectivity(sampler, prompts, o);
   write_result(args, "selectivity", s.to_json());
@@ -149,15 +174,19 @@ int run_selectivity_cmd(const std::vector<std::string>& argv) {
   print_selectivity(s, "prompt");
   if (reference) {
     auto& r = *reference;
-    std::printf("  real mocap under local control (%s): leakage peak %.3f [%.3f, %.3f], collective %.3f [%.3f, %.3f]; target %.3f / %.3f\n",
-                args.get("reference").c_str(), r["leakage_peak.value"], r["leakage_peak.lo"], r["leakage_peak.hi"], r["leakage_collective.value"],
-                r["leakage_collective.lo"], r["leakage_collective.hi"], r["target_peak.value"], r["target_collective.value"]);
+    std::printf(
+        "  real mocap under local control (%s): leakage peak %.3f [%.3f, %.3f], collective %.3f [%.3f, %.3f]; target "
+        "%.3f / %.3f\n",
+        args.get("reference").c_str(), r["leakage_peak.value"], r["leakage_peak.lo"], r["leakage_peak.hi"],
+        r["leakage_collective.value"], r["leakage_collective.lo"], r["leakage_collective.hi"], r["target_peak.value"],
+        r["target_collective.value"]);
   }
   return 0;
 }
 
 int run_selectivity_reference_cmd(const std::vector<std::string>& argv) {
-  Args args(argv, {"source", "contents", "per-content", "frames", "preset", "out"}, {"json"}, "eval selectivity-reference");
+  Args args(argv, {"source", "contents", "per-content", "frames", "preset", "out"}, {"json"},
+            "eval selectivity-reference");
   args.require("out");
   const std::string source = args.get("source", shared_data_dir() + "/data/bandai-namco");
   const auto contents = split(args.get("contents", "walk,wave-both-hands,punch"), ',');
@@ -175,19 +204,24 @@ int run_selectivity_reference_cmd(const std::vector<std::string>& argv) {
   });
   for (const auto& c : contents)
     if (!taken[c]) throw Error(ErrorCode::kNotFound, source, "no clip with content '" + c + "' (--contents)");
-  log::info("selectivity reference: ", clips.size(), " real clips x 7 target regions x ", o.scales.size(), " paces, first ", o.frames,
-            " frames (fewer where a clip is shorter at x", fixed(o.scales.back(), 1), ")");
+  log::info("selectivity reference: ", clips.size(), " real clips x 7 target regions x ", o.scales.size(),
+            " paces, first ", o.frames, " frames (fewer where a clip is shorter at x", fixed(o.scales.back(), 1), ")");
   int skipped = 0;
   Selectivity s = real_motion_selectivity(clips, o, &skipped);
   if (skipped) log::warn(skipped, " clip(s) shorter than ", o.min_frames, " frames at the largest pace were left out");
-  if (s.targets.empty()) throw Error(ErrorCode::kInvalidArgument, source, "every chosen clip is shorter than " + std::to_string(o.min_frames) + " frames at the largest pace");
+  if (s.targets.empty())
+    throw Error(ErrorCode::kInvalidArgument, source,
+                "every chosen clip is shorter than " + std::to_string(o.min_frames) + " frames at the largest pace");
   write_result(args, "selectivity-reference", s.to_json());
   if (!args.has("json")) print_selectivity(s, "clip");
   return 0;
 }
 
 int run_effort_mae_cmd(const std::vector<std::string>& argv) {
-  Args args(argv, {"run", "out", "split", "data", "limit", "seeds", "steps", "batch", "threads", "effort-guidance", "effort-term"}, {"json", "no-augmented"}, "eval effort-mae");
+  Args args(
+      argv,
+      {"run", "out", "split", "data", "limit", "seeds", "steps", "batch", "threads", "effort-guidance", "effort-term"},
+      {"json", "no-augmented"}, "eval effort-mae");
   set_torch_threads(args.integer("threads", 0, 0, 1024));
   args.require("out");
   RunSampler sampler(args.require("run"));
@@ -212,18 +246,22 @@ int run_effort_mae_cmd(const std::vector<std::string>& argv) {
   std::printf("  %-22s %10.4f %10.3f\n", "its own effort", m.requested.peak_mean, m.requested.collective_mean);
   std::printf("  %-22s %10.4f %10.3f\n", "typical effort (ref.)", m.typical.peak_mean, m.typical.collective_mean);
   for (size_t g = 0; g < m.regions.size(); ++g)
-    std::printf("  %-22s %10.4f %10.3f   (typical %.4f %.3f)\n", m.regions[g].c_str(), m.requested.peak[g], m.requested.collective[g], m.typical.peak[g],
-                m.typical.collective[g]);
-  std::printf("  %-22s %12s %12s %12s %12s %12s\n", "plausibility", "skate m/fr.", "penetr. m", "floating m", "jerk m/s^3", "bone dev. m");
-  const std::pair<const char*, const Plausibility*> rows[] = {
-      {"the clips", &m.clips_plausibility}, {"its own effort", &m.requested_plausibility}, {"typical effort", &m.typical_plausibility}};
+    std::printf("  %-22s %10.4f %10.3f   (typical %.4f %.3f)\n", m.regions[g].c_str(), m.requested.peak[g],
+                m.requested.collective[g], m.typical.peak[g], m.typical.collective[g]);
+  std::printf("  %-22s %12s %12s %12s %12s %12s\n", "plausibility", "skate m/fr.", "penetr. m", "floating m",
+              "jerk m/s^3", "bone dev. m");
+  const std::pair<const char*, const Plausibility*> rows[] = {{"the clips", &m.clips_plausibility},
+                                                              {"its own effort", &m.requested_plausibility},
+                                                              {"typical effort", &m.typical_plausibility}};
   for (const auto& [name, p] : rows)
-    std::printf("  %-22s %12.4f %12.4f %12.4f %12.1f %12.4f\n", name, p->foot_skate, p->penetration, p->floating, p->jerk, p->bone_deviation);
+    std::printf("  %-22s %12.4f %12.4f %12.4f %12.1f %12.4f\n", name, p->foot_skate, p->penetration, p->floating,
+                p->jerk, p->bone_deviation);
   return 0;
 }
 
 int run_modulation_cmd(const std::vector<std::string>& argv) {
-  Args args(argv, {"run", "out", "seeds", "steps", "frames", "batch", "threads", "effort-guidance", "effort-term"}, {"json"}, "eval modulation");
+  Args args(argv, {"run", "out", "seeds", "steps", "frames", "batch", "threads", "effort-guidance", "effort-term"},
+            {"json"}, "eval modulation");
   set_torch_threads(args.integer("threads", 0, 0, 1024));
   args.require("out");
   RunSampler sampler(args.require("run"));
@@ -235,15 +273,17 @@ int run_modulation_cmd(const std::vector<std::string>& argv) {
 }
 
 int run_standard_cmd(const std::vector<std::string>& argv) {
-  Args args(argv, {"run", "evaluator", "out", "split", "data", "limit", "repeats", "seeds", "steps", "batch", "threads", "requests", "effort-term",
-                   "effort-guidance", "mm-captions", "mm-samples"},
+  Args args(argv,
+            {"run", "evaluator", "out", "split", "data", "limit", "repeats", "seeds", "steps", "batch", "threads",
+             "requests", "effort-term", "effort-guidance", "mm-captions", "mm-samples"},
             {"json", "augmented"}, "eval standard");
   set_torch_threads(args.integer("threads", 0, 0, 1024));
   args.require("out");
   RunSampler sampler(args.require("run"));
   EvaluatorRun evaluator(args.require("evaluator"));
   if (!EvaluatorRun::finished(evaluator.dir()))
-    log::warn(evaluator.dir(), ": the evaluator has not finished training (no evaluator.json); scoring with its newest weights");
+    log::warn(evaluator.dir(),
+              ": the evaluator has not finished training (no evaluator.json); scoring with its newest weights");
   StandardOptions o;
   o.split = args.get("split", "test");
   if (o.split != "train" && o.split != "val" && o.split != "test" && o.split != "all")
@@ -261,7 +301,8 @@ int run_standard_cmd(const std::vector<std::string>& argv) {
   // Checked against the run's limits by the request validator, like every other request field.
   if (args.has("effort-guidance")) o.effort_guidance = parse_double(args.get("effort-guidance"), "--effort-guidance");
   if (args.has("effort-term"))
-    for (const auto& w : split(args.get("effort-term"), ',')) o.effort_terms.push_back(parse_double(trim(w), "--effort-term"));
+    for (const auto& w : split(args.get("effort-term"), ','))
+      o.effort_terms.push_back(parse_double(trim(w), "--effort-term"));
   StandardEval e = run_standard(sampler, evaluator, o);
   write_result(args, "standard", e.to_json());
   if (!args.has("json")) std::printf("%s", e.to_text().c_str());
@@ -275,57 +316,88 @@ int run_report_cmd(const std::vector<std::string>& argv) {
   return 0;
 }
 
-const char* const kCommon = "  --seeds N --steps N --frames N: a reduced version of the same protocol (defaults: the paper's); --batch N: requests sampled together\n"
-                            "  (results do not depend on it); --effort-guidance W: w_e of every request (default: the run's);\n"
-                            "  --effort-term W: the differentiable effort term's weight, 0..1 (default: the run's); --threads N;\n"
-                            "  --json prints the result file.";
+const char* const kCommon =
+    "  --seeds N --steps N --frames N: a reduced version of the same protocol (defaults: the paper's); --batch N: "
+    "requests sampled together\n"
+    "  (results do not depend on it); --effort-guidance W: w_e of every request (default: the run's);\n"
+    "  --effort-term W: the differentiable effort term's weight, 0..1 (default: the run's); --threads N;\n"
+    "  --json prints the result file.";
 
 }  // namespace
-EFFORT_COMMAND("eval consistency",
-               "metric-to-motion consistency (paper IV-B): Spearman of every region's effort against the scale, and Laban monotonicity",
-               std::string("effort eval consistency --run DIR --out OUT [--seeds 3] [--steps 50] [--frames 120] [--prompts experiments/eval/prompts.yaml]\n"
-                           "       [--batch 8] [--threads N] [--json] [--no-plots]\n\n"
-                           "  Writes OUT/consistency.json and a trend plot per prompt, OUT/trends/NAME.png (paper Fig. 3).\n") + kCommon,
-               run_consistency_cmd);
-EFFORT_COMMAND("eval selectivity", "one region's effort scaled, the others at 1: its Spearman rho and the leakage into the other regions",
-               std::string("effort eval selectivity --run DIR --out OUT [--seeds 1] [--steps 50] [--frames 120] [--prompts experiments/eval/prompts.yaml]\n"
-                           "       [--reference OUT/selectivity-reference.json] [--batch 8] [--threads N] [--json]\n\n"
-                           "  Reports the elasticity (the slope of log effort on log scale with seed fixed effects; leakage = the other\n"
-                           "  regions' mean |slope| over the target's, with bootstrap intervals and permutation tests) beside the rank\n"
-                           "  statistics, the plausibility of the motions, and with --reference the same for real mocap under local control.\n"
-                           "  Writes OUT/selectivity.json.\n") + kCommon,
-               run_selectivity_cmd);
-EFFORT_COMMAND("eval selectivity-reference",
-               "selectivity of real mocap under purely local control: each clip's target region replays its own motion at the scales",
-               "effort eval selectivity-reference --out OUT [--source ../shared/data/bandai-namco] [--contents walk,wave-both-hands,punch]\n"
-               "       [--per-content 3] [--frames 120] [--preset bandai] [--json]\n\n"
-               "  Each clip is measured over its first --frames frames, or fewer where it is shorter at the largest scale.\n"
-               "  The leakage that world-space effort implies when nothing but the target's own joints change (regions riding on it\n"
-               "  follow): the floor for `eval selectivity`. Writes OUT/selectivity-reference.json.",
-               run_selectivity_reference_cmd);
-EFFORT_COMMAND("eval effort-mae", "effort metric MAE (paper S2-B1): test clips generated from their own caption, length and effort",
-               std::string("effort eval effort-mae --run DIR --out OUT [--split test] [--limit N] [--no-augmented] [--data DIR] [--seeds 1] [--steps 50]\n"
+EFFORT_COMMAND(
+    "eval consistency",
+    "metric-to-motion consistency (paper IV-B): Spearman of every region's effort against the scale, and Laban "
+    "monotonicity",
+    std::string("effort eval consistency --run DIR --out OUT [--seeds 3] [--steps 50] [--frames 120] [--prompts "
+                "experiments/eval/prompts.yaml]\n"
+                "       [--batch 8] [--threads N] [--json] [--no-plots]\n\n"
+                "  Writes OUT/consistency.json and a trend plot per prompt, OUT/trends/NAME.png (paper Fig. 3).\n") +
+        kCommon,
+    run_consistency_cmd);
+EFFORT_COMMAND(
+    "eval selectivity",
+    "one region's effort scaled, the others at 1: its Spearman rho and the leakage into the other regions",
+    std::string(
+        "effort eval selectivity --run DIR --out OUT [--seeds 1] [--steps 50] [--frames 120] [--prompts "
+        "experiments/eval/prompts.yaml]\n"
+        "       [--reference OUT/selectivity-reference.json] [--batch 8] [--threads N] [--json]\n\n"
+        "  Reports the elasticity (the slope of log effort on log scale with seed fixed effects; leakage = the other\n"
+        "  regions' mean |slope| over the target's, with bootstrap intervals and permutation tests) beside the rank\n"
+        "  statistics, the plausibility of the motions, and with --reference the same for real mocap under local "
+        "control.\n"
+        "  Writes OUT/selectivity.json.\n") +
+        kCommon,
+    run_selectivity_cmd);
+EFFORT_COMMAND(
+    "eval selectivity-reference",
+    "selectivity of real mocap under purely local control: each clip's target region replays its own motion at the "
+    "scales",
+    "effort eval selectivity-reference --out OUT [--source ../shared/data/bandai-namco] [--contents "
+    "walk,wave-both-hands,punch]\n"
+    "       [--per-content 3] [--frames 120] [--preset bandai] [--json]\n\n"
+    "  Each clip is measured over its first --frames frames, or fewer where it is shorter at the largest scale.\n"
+    "  The leakage that world-space effort implies when nothing but the target's own joints change (regions riding on "
+    "it\n"
+    "  follow): the floor for `eval selectivity`. Writes OUT/selectivity-reference.json.",
+    run_selectivity_reference_cmd);
+EFFORT_COMMAND("eval effort-mae",
+               "effort metric MAE (paper S2-B1): test clips generated from their own caption, length and effort",
+               std::string("effort eval effort-mae --run DIR --out OUT [--split test] [--limit N] [--no-augmented] "
+                           "[--data DIR] [--seeds 1] [--steps 50]\n"
                            "       [--batch 8] [--threads N] [--json]\n\n"
-                           "  The split is read from the run's data.root (or --data), augmented as in the paper unless --no-augmented; --limit N takes\n"
-                           "  N clips evenly spaced over it. Writes OUT/effort-mae.json, with the same errors for requests at the typical effort.\n") + kCommon,
+                           "  The split is read from the run's data.root (or --data), augmented as in the paper unless "
+                           "--no-augmented; --limit N takes\n"
+                           "  N clips evenly spaced over it. Writes OUT/effort-mae.json, with the same errors for "
+                           "requests at the typical effort.\n") +
+                   kCommon,
                run_effort_mae_cmd);
-EFFORT_COMMAND("eval modulation", "body-part modulation (paper IV-C): scenarios S0, S1, S2, S3A, S3B, S30 with stated pass criteria",
-               std::string("effort eval modulation --run DIR --out OUT [--seeds 3] [--steps 50] [--frames 120] [--batch 8] [--threads N] [--json]\n\n"
-                           "  Writes OUT/modulation.json.\n") + kCommon,
+EFFORT_COMMAND("eval modulation",
+               "body-part modulation (paper IV-C): scenarios S0, S1, S2, S3A, S3B, S30 with stated pass criteria",
+               std::string("effort eval modulation --run DIR --out OUT [--seeds 3] [--steps 50] [--frames 120] "
+                           "[--batch 8] [--threads N] [--json]\n\n"
+                           "  Writes OUT/modulation.json.\n") +
+                   kCommon,
                run_modulation_cmd);
-EFFORT_COMMAND("eval standard",
-               "text-to-motion quality (paper Table S3): FID, R-precision, MM-Dist, Diversity, MultiModality and plausibility beside the effort error",
-               "effort eval standard --run DIR --evaluator DIR --out OUT [--repeats 20] [--seeds N] [--split test] [--data DIR] [--limit N] [--augmented]\n"
-               "       [--requests own-effort|one-region|caption] [--effort-term W[,W...]] [--effort-guidance W] [--mm-captions 100] [--mm-samples 10]\n"
-               "       [--steps 50] [--batch 8] [--threads N] [--json]\n\n"
-               "  Generates a motion for every real clip of the split (its caption and length; its own measured effort with\n"
-               "  own-effort, one region at x0.7 or x1.3 with one-region) for each of --seeds sampling seeds (default: --repeats)\n"
-               "  and scores them with the evaluator (`effort train-evaluator`) beside the real clips and the run's VAE\n"
-               "  reconstructions of them. Repeat r scores seed r mod --seeds with its own R-precision batches (32 clips of\n"
-               "  distinct captions) and Diversity pairs (300); intervals are T2M's 1.96 sigma / sqrt(repeats). One generated row\n"
-               "  per --effort-term value (default 0,1 where the requests name regions). Foot skating, floor penetration and\n"
-               "  floating, jerk and bone-length deviation of the joints, and the effort MAE of the named metrics, stand beside\n"
-               "  each row. Writes OUT/standard.json.",
-               run_standard_cmd);
-EFFORT_COMMAND("eval report", "a sweep's evaluations side by side (Markdown tables, or --json)", "effort eval report --sweep DIR [--json]", run_report_cmd);
+EFFORT_COMMAND(
+    "eval standard",
+    "text-to-motion quality (paper Table S3): FID, R-precision, MM-Dist, Diversity, MultiModality and plausibility "
+    "beside the effort error",
+    "effort eval standard --run DIR --evaluator DIR --out OUT [--repeats 20] [--seeds N] [--split test] [--data DIR] "
+    "[--limit N] [--augmented]\n"
+    "       [--requests own-effort|one-region|caption] [--effort-term W[,W...]] [--effort-guidance W] [--mm-captions "
+    "100] [--mm-samples 10]\n"
+    "       [--steps 50] [--batch 8] [--threads N] [--json]\n\n"
+    "  Generates a motion for every real clip of the split (its caption and length; its own measured effort with\n"
+    "  own-effort, one region at x0.7 or x1.3 with one-region) for each of --seeds sampling seeds (default: "
+    "--repeats)\n"
+    "  and scores them with the evaluator (`effort train-evaluator`) beside the real clips and the run's VAE\n"
+    "  reconstructions of them. Repeat r scores seed r mod --seeds with its own R-precision batches (32 clips of\n"
+    "  distinct captions) and Diversity pairs (300); intervals are T2M's 1.96 sigma / sqrt(repeats). One generated "
+    "row\n"
+    "  per --effort-term value (default 0,1 where the requests name regions). Foot skating, floor penetration and\n"
+    "  floating, jerk and bone-length deviation of the joints, and the effort MAE of the named metrics, stand beside\n"
+    "  each row. Writes OUT/standard.json.",
+    run_standard_cmd);
+EFFORT_COMMAND("eval report", "a sweep's evaluations side by side (Markdown tables, or --json)",
+               "effort eval report --sweep DIR [--json]", run_report_cmd);
 }  // namespace effort::cli

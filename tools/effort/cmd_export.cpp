@@ -14,7 +14,8 @@ int run_export(const std::vector<std::string>& argv) {
   std::string path = args.positional_at(0, "a joints .npy file (T x 22 x 3)");
   const SkeletonDef& sk = SkeletonDef::builtin();
   Joints j = joints_from_array(read_npy(path), path, sk.num_joints());
-  if (!args.has("bvh") && !args.has("gif")) throw Error(ErrorCode::kInvalidArgument, "motion export", "give --bvh and/or --gif");
+  if (!args.has("bvh") && !args.has("gif"))
+    throw Error(ErrorCode::kInvalidArgument, "motion export", "give --bvh and/or --gif");
   double fps = parse_double(args.get("fps", "20"), "--fps");
   if (!(fps > 0) || fps > 1000) throw Error(ErrorCode::kInvalidArgument, "motion export", "--fps must be in (0, 1000]");
   if (args.has("bvh")) {

@@ -15,20 +15,23 @@ int run_plugins(const std::vector<std::string>& argv) {
   for (auto* r : registries::all()) kinds.push_back(r->kind());
   std::string only = args.positional().empty() ? "" : args.positional()[0];
   if (!only.empty() && !registries::find(only))
-    throw Error(ErrorCode::kInvalidArgument, "plugins",
-                "unknown plugin kind '" + only + "'" + did_you_mean(only, kinds) + " (kinds: " + join(kinds, ", ") + ")");
+    throw Error(
+        ErrorCode::kInvalidArgument, "plugins",
+        "unknown plugin kind '" + only + "'" + did_you_mean(only, kinds) + " (kinds: " + join(kinds, ", ") + ")");
   for (auto* r : registries::all()) {
     if (!only.empty() && r->kind() != only) continue;
     std::printf("%s:\n", r->kind().c_str());
     for (const auto* p : r->list()) {
       std::printf("  %-20s %s\n", p->name.c_str(), p->doc.c_str());
       if (args.has("schema"))
-        for (const auto& f : p->schema.fields()) std::printf("      %-18s %-8s %s\n", f.name.c_str(), to_string(f.type).c_str(), f.doc.c_str());
+        for (const auto& f : p->schema.fields())
+          std::printf("      %-18s %-8s %s\n", f.name.c_str(), to_string(f.type).c_str(), f.doc.c_str());
     }
   }
   return 0;
 }
 
 }  // namespace
-EFFORT_COMMAND("plugins", "list registered plugins (optionally of one kind)", "effort plugins [KIND] [--schema]", run_plugins);
+EFFORT_COMMAND("plugins", "list registered plugins (optionally of one kind)", "effort plugins [KIND] [--schema]",
+               run_plugins);
 }  // namespace effort::cli

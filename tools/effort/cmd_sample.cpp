@@ -3,6 +3,7 @@
 #include <optional>
 
 #include "framework/core/error.h"
+#include "framework/core/json.h"
 #include "framework/core/log.h"
 #include "framework/core/strings.h"
 #include "framework/motion/bvh_export.h"
@@ -31,18 +32,20 @@ int run_sample(const std::vector<std::string>& argv) {
   if (args.has("bvh")) write_bvh(args.get("bvh"), s.joints, sampler.skeleton());
   if (args.has("gif")) write_gif(args.get("gif"), s.joints, sampler.skeleton());
   print_requested_and_measured(s.requested, s.measured, s.asked);
-  if (args.has("json")) std::printf("%s\n", s.measured.to_json().c_str());
+  if (args.has("json")) std::printf("%s\n", dump_json(s.measured.to_json()).c_str());
   log::info("wrote ", out, ": ", s.joints.frames, " frames x ", s.joints.joints, " joints at ", kEffortFps, " fps");
   return 0;
 }
 
 }  // namespace
-EFFORT_COMMAND("sample", "generate a motion from a trained run with per-region effort control",
-               std::string("effort sample --run DIR ") + kRequestUsage +
-                   "\n       --out J.npy [--features F.npy] [--bvh M.bvh] [--gif M.gif] [--json] [--threads N]\n\n"
-                   "  Unset numbers take the run's (sampling.steps, guidance, effort_guidance, effort_term; 120 frames).\n"
-                   "  --region left_upper=1.3 scales a region's typical effort, =0 holds it still, =peak:0.03,collective:2.5 asks absolute values.\n"
-               "  An effort past 1.5x the largest the run's training data holds for a region (effort_range.yaml) is refused,\n"
-               "  naming the region, the value and the range, unless --allow-extrapolation is given.",
-               run_sample);
+EFFORT_COMMAND(
+    "sample", "generate a motion from a trained run with per-region effort control",
+    std::string("effort sample --run DIR ") + kRequestUsage +
+        "\n       --out J.npy [--features F.npy] [--bvh M.bvh] [--gif M.gif] [--json] [--threads N]\n\n"
+        "  Unset numbers take the run's (sampling.steps, guidance, effort_guidance, effort_term; 120 frames).\n"
+        "  --region left_upper=1.3 scales a region's typical effort, =0 holds it still, =peak:0.03,collective:2.5 asks "
+        "absolute values.\n"
+        "  An effort past 1.5x the largest the run's training data holds for a region (effort_range.yaml) is refused,\n"
+        "  naming the region, the value and the range, unless --allow-extrapolation is given.",
+    run_sample);
 }  // namespace effort::cli

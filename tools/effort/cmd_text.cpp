@@ -13,11 +13,13 @@ namespace {
 int run_tokenize(const std::vector<std::string>& argv) {
   Args args(argv, {"encoder", "vocab", "context"}, {"pad"}, "text tokenize");
   std::string enc = args.get("encoder", "clip");
-  if (enc != "clip") throw Error(ErrorCode::kInvalidArgument, "text tokenize", "--encoder must be clip, got '" + enc + "'");
+  if (enc != "clip")
+    throw Error(ErrorCode::kInvalidArgument, "text tokenize", "--encoder must be clip, got '" + enc + "'");
   ClipTokenizer tok(args.get("vocab", shared_data_dir() + "/data/clip/bpe_simple_vocab_16e6.txt.gz"));
   std::string text = join(args.positional(), " ");
   int context = static_cast<int>(parse_long(args.get("context", "77"), "--context"));
-  if (context < 2 || context > 100000) throw Error(ErrorCode::kInvalidArgument, "text tokenize", "--context must be in [2, 100000]");
+  if (context < 2 || context > 100000)
+    throw Error(ErrorCode::kInvalidArgument, "text tokenize", "--context must be in [2, 100000]");
   std::vector<int64_t> ids = tok.tokenize(text, context);
   if (!args.has("pad"))
     while (!ids.empty() && ids.back() == 0) ids.pop_back();
@@ -29,5 +31,6 @@ int run_tokenize(const std::vector<std::string>& argv) {
 
 }  // namespace
 EFFORT_COMMAND("text tokenize", "CLIP token ids of a text (start and end tokens included) as JSON",
-               "effort text tokenize --encoder clip [--vocab bpe_simple_vocab_16e6.txt.gz] [--pad] \"TEXT\"", run_tokenize);
+               "effort text tokenize --encoder clip [--vocab bpe_simple_vocab_16e6.txt.gz] [--pad] \"TEXT\"",
+               run_tokenize);
 }  // namespace effort::cli

@@ -28,7 +28,9 @@ const char* const kDistFlags[] = {"nproc", "nnodes", "node-rank", "master", "sto
 
 int parse_threads(const std::string& text, const std::string& what) {
   long v = parse_long(text, what);
-  if (v < 1 || v > 1024) throw Error(ErrorCode::kInvalidArgument, what, std::to_string(v) + " is outside the allowed range [1, 1024] of thread counts");
+  if (v < 1 || v > 1024)
+    throw Error(ErrorCode::kInvalidArgument, what,
+                std::to_string(v) + " is outside the allowed range [1, 1024] of thread counts");
   return static_cast<int>(v);
 }
 
@@ -40,7 +42,8 @@ int run_train(const std::vector<std::string>& argv) {
   for (size_t i = 1; i < args.positional().size(); ++i) c.apply_override(args.positional()[i]);
   validate_experiment(c);
   std::string resume = args.get("resume", "auto");
-  if (resume != "auto" && resume != "no") throw Error(ErrorCode::kInvalidArgument, "train", "--resume must be auto or no");
+  if (resume != "auto" && resume != "no")
+    throw Error(ErrorCode::kInvalidArgument, "train", "--resume must be auto or no");
   std::string stage = args.get("stage", "all");
   if (stage != "all" && stage != "vae" && stage != "denoiser")
     throw Error(ErrorCode::kInvalidArgument, "train", "--stage must be all, vae or denoiser, got '" + stage + "'");
@@ -70,9 +73,9 @@ int run_train(const std::vector<std::string>& argv) {
   if (!std::getenv("EFFORT_LAUNCHER")) apply_fastest_blas(false);
   const char* env_threads = std::getenv("EFFORT_TORCH_THREADS");
   int threads = args.has("threads") ? parse_threads(args.get("threads"), "--threads")
-                : env_threads        ? parse_threads(env_threads, "EFFORT_TORCH_THREADS")
-                : conf_threads > 0   ? static_cast<int>(conf_threads)
-                                     : std::max(1, cores / std::max(1, ds.local_world_size));
+                : env_threads       ? parse_threads(env_threads, "EFFORT_TORCH_THREADS")
+                : conf_threads > 0  ? static_cast<int>(conf_threads)
+                                    : std::max(1, cores / std::max(1, ds.local_world_size));
   set_torch_threads(threads);
   if (!ds.distributed()) {
     train_experiment(c, run_dir, stage, resume == "auto");
@@ -87,14 +90,18 @@ int run_train(const std::vector<std::string>& argv) {
 }
 
 }  // namespace
-EFFORT_COMMAND("train", "train an experiment's VAE (stage 1) and denoiser (stage 2) into a run folder, on one process or many",
-               "effort train EXP.yaml [key=value ...] --run-dir DIR [--stage all|vae|denoiser] [--resume auto|no] [--threads N]\n"
-               "       [--nproc N] [--nnodes M --node-rank K --master HOST:PORT] [--store tcp|file] [--store-file PATH] [--dist-timeout S]\n\n"
-               "  --nproc N       start N ranks on this machine (data-parallel over Gloo; train.*.batch_size stays the global batch)\n"
-               "  --nnodes M      machines taking part; run the same command on each with its --node-rank K and rank 0's --master\n"
-               "  --store file    rendezvous through a FileStore (one machine, or --store-file on a shared filesystem)\n"
-               "  --dist-timeout  seconds after which a silent rank ends the job with an error naming it (default 60)\n"
-               "  --threads N     torch threads per process (default: train.threads, or the cores divided among the ranks)\n"
-               "  A process started with torchrun's RANK, WORLD_SIZE, MASTER_ADDR and MASTER_PORT joins that job as that rank.",
-               run_train);
+EFFORT_COMMAND(
+    "train", "train an experiment's VAE (stage 1) and denoiser (stage 2) into a run folder, on one process or many",
+    "effort train EXP.yaml [key=value ...] --run-dir DIR [--stage all|vae|denoiser] [--resume auto|no] [--threads N]\n"
+    "       [--nproc N] [--nnodes M --node-rank K --master HOST:PORT] [--store tcp|file] [--store-file PATH] "
+    "[--dist-timeout S]\n\n"
+    "  --nproc N       start N ranks on this machine (data-parallel over Gloo; train.*.batch_size stays the global "
+    "batch)\n"
+    "  --nnodes M      machines taking part; run the same command on each with its --node-rank K and rank 0's "
+    "--master\n"
+    "  --store file    rendezvous through a FileStore (one machine, or --store-file on a shared filesystem)\n"
+    "  --dist-timeout  seconds after which a silent rank ends the job with an error naming it (default 60)\n"
+    "  --threads N     torch threads per process (default: train.threads, or the cores divided among the ranks)\n"
+    "  A process started with torchrun's RANK, WORLD_SIZE, MASTER_ADDR and MASTER_PORT joins that job as that rank.",
+    run_train);
 }  // namespace effort::cli

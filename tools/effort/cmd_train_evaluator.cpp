@@ -17,7 +17,8 @@ int run_train_evaluator(const std::vector<std::string>& argv) {
   for (size_t i = 1; i < args.positional().size(); ++i) c.apply_override(args.positional()[i]);
   validate_experiment(c);
   const std::string resume = args.get("resume", "auto");
-  if (resume != "auto" && resume != "no") throw Error(ErrorCode::kInvalidArgument, "--resume", "must be auto or no, got '" + resume + "'");
+  if (resume != "auto" && resume != "no")
+    throw Error(ErrorCode::kInvalidArgument, "--resume", "must be auto or no, got '" + resume + "'");
   const std::string run_dir = args.require("run-dir");
   apply_fastest_blas(false);
   set_torch_threads(args.integer("threads", c.at("train.threads").as<long>(), 0, 1024));
@@ -27,10 +28,13 @@ int run_train_evaluator(const std::vector<std::string>& argv) {
 }
 
 }  // namespace
-EFFORT_COMMAND("train-evaluator", "train the text-motion evaluator of `effort eval standard` (FID, R-precision) into a run folder",
+EFFORT_COMMAND("train-evaluator",
+               "train the text-motion evaluator of `effort eval standard` (FID, R-precision) into a run folder",
                "effort train-evaluator EXP.yaml [key=value ...] --run-dir DIR [--resume auto|no] [--threads N]\n\n"
-               "  Trains the experiment's `evaluator:` section (experiments/evaluator.yaml) on the training split's original clips,\n"
-               "  validates on the val split's and scores the best weights on the test split's real clips (R-precision, content and\n"
+               "  Trains the experiment's `evaluator:` section (experiments/evaluator.yaml) on the training split's "
+               "original clips,\n"
+               "  validates on the val split's and scores the best weights on the test split's real clips "
+               "(R-precision, content and\n"
                "  style retrieval) into DIR/evaluator.json. Checkpoints, metrics.jsonl and --resume as `effort train`.",
                run_train_evaluator);
 }  // namespace effort::cli

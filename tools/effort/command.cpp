@@ -65,7 +65,9 @@ std::vector<std::string> Args::all(const std::string& flag) const {
 int Args::integer(const std::string& flag, long fallback, long lo, long hi) const {
   long v = has(flag) ? parse_long(get(flag), "--" + flag) : fallback;
   if (v < lo || v > hi)
-    throw Error(ErrorCode::kInvalidArgument, "--" + flag, std::to_string(v) + " is outside the allowed range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    throw Error(
+        ErrorCode::kInvalidArgument, "--" + flag,
+        std::to_string(v) + " is outside the allowed range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
   return static_cast<int>(v);
 }
 

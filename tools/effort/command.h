@@ -44,5 +44,6 @@ const std::map<std::string, Command>& commands();
 
 #define EFFORT_CLI_CONCAT_INNER(a, b) a##b
 #define EFFORT_CLI_CONCAT(a, b) EFFORT_CLI_CONCAT_INNER(a, b)
-#define EFFORT_COMMAND(...) \
-  static const bool EFFORT_CLI_CONCAT(effort_command_, __LINE__) = ::effort::cli::add_command(::effort::cli::Command{__VA_ARGS__})
+#define EFFORT_COMMAND(...)                                        \
+  static const bool EFFORT_CLI_CONCAT(effort_command_, __LINE__) = \
+      ::effort::cli::add_command(::effort::cli::Command{__VA_ARGS__})

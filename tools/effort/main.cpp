@@ -8,7 +8,7 @@
 #include "framework/core/log.h"
 #include "framework/core/malloc_tuning.h"
 #include "framework/core/strings.h"
-#include "framework/train/tensor_block_cache.h"
+#include "framework/model/tensor_block_cache.h"
 #include "tools/effort/command.h"
 
 namespace {
@@ -48,7 +48,8 @@ int main(int argc, char** argv) {
       if (group) return 0;
       std::vector<std::string> names;
       for (const auto& kv : cmds) names.push_back(kv.first);
-      std::fprintf(stderr, "effort help: unknown command '%s'%s\n", name.c_str(), effort::did_you_mean(name, names).c_str());
+      std::fprintf(stderr, "effort help: unknown command '%s'%s\n", name.c_str(),
+                   effort::did_you_mean(name, names).c_str());
       return 2;
     }
     usage();
@@ -59,24 +60,32 @@ int main(int argc, char** argv) {
   size_t consumed = 0;
   if (args.size() >= 2) {
     auto it = cmds.find(args[0] + " " + args[1]);
-    if (it != cmds.end()) { cmd = &it->second; consumed = 2; }
+    if (it != cmds.end()) {
+      cmd = &it->second;
+      consumed = 2;
+    }
   }
   if (!cmd) {
     auto it = cmds.find(args[0]);
-    if (it != cmds.end()) { cmd = &it->second; consumed = 1; }
+    if (it != cmds.end()) {
+      cmd = &it->second;
+      consumed = 1;
+    }
   }
   if (!cmd) {
     std::vector<std::string> names;
     for (const auto& kv : cmds) names.push_back(kv.first);
     std::string guess = args[0] + (args.size() >= 2 ? " " + args[1] : "");
-    std::fprintf(stderr, "effort: unknown command '%s'%s\n\n", guess.c_str(), effort::did_you_mean(guess, names).c_str());
+    std::fprintf(stderr, "effort: unknown command '%s'%s\n\n", guess.c_str(),
+                 effort::did_you_mean(guess, names).c_str());
     usage();
     return 2;
   }
   std::vector<std::string> rest(args.begin() + static_cast<long>(consumed), args.end());
   for (size_t i = 0; i < rest.size(); ++i)
     // Not when it is the value of a flag (`--prompt -h`).
-    if ((rest[i] == "--help" || rest[i] == "-h") && (i == 0 || rest[i - 1].rfind("--", 0) != 0 || rest[i - 1].find('=') != std::string::npos)) {
+    if ((rest[i] == "--help" || rest[i] == "-h") &&
+        (i == 0 || rest[i - 1].rfind("--", 0) != 0 || rest[i - 1].find('=') != std::string::npos)) {
       std::printf("usage: %s\n\n%s\n", cmd->usage.c_str(), cmd->summary.c_str());
       return 0;
     }

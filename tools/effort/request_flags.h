@@ -23,7 +23,8 @@ std::set<std::string> with_request_flags(std::set<std::string> base);
 EffortRequest request_from_args(const Args& args);
 /// The usage text of those flags.
 inline constexpr const char* kRequestUsage =
-    "--prompt TEXT [--frames 120] [--seed 0] [--steps N] [--guidance W] [--effort-guidance W] [--effort-term W] [--scale S]\n"
+    "--prompt TEXT [--frames 120] [--seed 0] [--steps N] [--guidance W] [--effort-guidance W] [--effort-term W] "
+    "[--scale S]\n"
     "       [--region R=0|S|peak:P,collective:C ...] [--allow-extrapolation]";
 
 /// "--region NAME=0", "NAME=1.3" (a scale) or "NAME=peak:0.03,collective:2.5" (absolute); what
@@ -32,6 +33,7 @@ std::pair<std::string, RegionTarget> parse_region(const std::string& spec);
 
 /// The requested-against-measured table both commands print, with how each metric was asked for
 /// (`asked` [G * 2]: scale, absolute, still, held at the reference motion, or the overall scale).
-void print_requested_and_measured(const EffortTable& requested, const EffortTable& measured, const std::vector<Asked>& asked);
+void print_requested_and_measured(const EffortTable& requested, const EffortTable& measured,
+                                  const std::vector<Asked>& asked);
 
 }  // namespace effort::cli

@@ -14,7 +14,9 @@ void set_torch_threads(int threads) {
   // jobs) gives this process when the command does not say.
   const char* given = std::getenv("EFFORT_TORCH_THREADS");
   const int from_env = given ? std::atoi(given) : 0;
-  int n = threads > 0 ? threads : from_env > 0 ? from_env : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  int n = threads > 0    ? threads
+          : from_env > 0 ? from_env
+                         : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   torch::set_num_threads(n);
   log::debug("torch intra-op threads: ", n);
 }

@@ -27,7 +27,8 @@ using CmuPreset = EmbeddedPreset<kCmu>;
 
 }  // namespace
 
-EFFORT_REGISTER(RetargetPreset, "bandai", BandaiPreset, "Bandai Namco Research Motion Dataset 1/2 (cm, Y up) -> SMPL-22");
+EFFORT_REGISTER(RetargetPreset, "bandai", BandaiPreset,
+                "Bandai Namco Research Motion Dataset 1/2 (cm, Y up) -> SMPL-22");
 EFFORT_REGISTER(RetargetPreset, "cmu", CmuPreset, "CMU mocap BVH conversion (31 joints, Y up) -> SMPL-22");
 
 }  // namespace effort

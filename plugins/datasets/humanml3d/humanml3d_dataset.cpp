@@ -27,7 +27,9 @@ class HumanML3DDataset : public Dataset {
         .string("split", "train", "which split file to read", {"train", "val", "test", "all"})
         .integer("min_frames", 40, 1, 10000, "skip motions shorter than this (feature frames)")
         .integer("max_frames", 196, 1, 10000, "skip motions longer than this")
-        .boolean("augmented", true, "include augmented copies: speed variants (F1_/F2_/S1_/S2_), held-still (Z1_/Z2_) and region-warped copies (W1_/W2_)")
+        .boolean("augmented", true,
+                 "include augmented copies: speed variants (F1_/F2_/S1_/S2_), held-still (Z1_/Z2_) and region-warped "
+                 "copies (W1_/W2_)")
         .boolean("still", true, "include the held-still copies (Z1_/Z2_) when augmented copies are included")
         .boolean("warped", true, "include the region-warped copies (W1_/W2_) when augmented copies are included")
         .integer("limit", 0, 0, 100000000, "read at most this many motions (0 = all)");
@@ -37,10 +39,13 @@ class HumanML3DDataset : public Dataset {
     std::string where = cfg.where("root");
     std::error_code ec;
     if (!fs::is_directory(root_, ec))
-      throw Error(ErrorCode::kNotFound, where, "dataset folder '" + root_ + "' does not exist (run `effort data prepare`?)");
+      throw Error(ErrorCode::kNotFound, where,
+                  "dataset folder '" + root_ + "' does not exist (run `effort data prepare`?)");
     split_ = cfg.get_string("split");
-    int min_frames = static_cast<int>(cfg.get_int("min_frames")), max_frames = static_cast<int>(cfg.get_int("max_frames"));
-    bool augmented = cfg.get_bool("augmented"), still = augmented && cfg.get_bool("still"), warped = augmented && cfg.get_bool("warped");
+    int min_frames = static_cast<int>(cfg.get_int("min_frames")),
+        max_frames = static_cast<int>(cfg.get_int("max_frames"));
+    bool augmented = cfg.get_bool("augmented"), still = augmented && cfg.get_bool("still"),
+         warped = augmented && cfg.get_bool("warped");
     long limit = cfg.get_int("limit");
     mean_ = read_npy(root_ + "/Mean.npy");
     std_ = read_npy(root_ + "/Std.npy");
@@ -58,7 +63,9 @@ class HumanML3DDataset : public Dataset {
     for (std::string line; std::getline(in, line);) {
       line = trim(line);
       if (line.empty()) continue;
-      if ((!augmented && is_speed_variant_id(line)) || (!still && is_still_copy_id(line)) || (!warped && is_region_warp_id(line))) continue;
+      if ((!augmented && is_speed_variant_id(line)) || (!still && is_still_copy_id(line)) ||
+          (!warped && is_region_warp_id(line)))
+        continue;
       ids.push_back(line);
     }
     Progress progress("load " + split_, static_cast<long>(ids.size()), "motions");
@@ -66,29 +73,42 @@ class HumanML3DDataset : public Dataset {
       progress.advance();
       if (limit && static_cast<long>(items_.size()) >= limit) break;
       std::string fp = root_ + "/new_joint_vecs/" + id + ".npy";
-      if (!fs::exists(fp, ec)) { ++missing_; continue; }
+      if (!fs::exists(fp, ec)) {
+        ++missing_;
+        continue;
+      }
       MotionItem m;
       m.id = id;
       m.features = read_npy(fp);
       hml::check_features(m.features, fp);
-      if (m.frames() < min_frames || m.frames() > max_frames) { ++filtered_; continue; }
+      if (m.frames() < min_frames || m.frames() > max_frames) {
+        ++filtered_;
+        continue;
+      }
       std::string tp = root_ + "/texts/" + id + ".txt";
       std::ifstream t(tp);
-      if (!t) { ++missing_; continue; }
+      if (!t) {
+        ++missing_;
+        continue;
+      }
       int n = 0;
       for (std::string line; std::getline(t, line);) {
         ++n;
         if (trim(line).empty()) continue;
         m.captions.push_back(parse_caption_line(line, tp + ":" + std::to_string(n)));
       }
-      if (m.captions.empty()) { ++missing_; continue; }
+      if (m.captions.empty()) {
+        ++missing_;
+        continue;
+      }
       items_.push_back(std::move(m));
     }
     progress.finish();
     if (items_.empty())
-      throw Error(ErrorCode::kNotFound, list, "no usable motions (" + std::to_string(ids.size()) + " listed, " +
-                                                  std::to_string(missing_) + " missing files, " + std::to_string(filtered_) +
-                                                  " outside " + std::to_string(min_frames) + ".." + std::to_string(max_frames) + " frames)");
+      throw Error(ErrorCode::kNotFound, list,
+                  "no usable motions (" + std::to_string(ids.size()) + " listed, " + std::to_string(missing_) +
+                      " missing files, " + std::to_string(filtered_) + " outside " + std::to_string(min_frames) + ".." +
+                      std::to_string(max_frames) + " frames)");
   }
 
   size_t size() const override { return items_.size(); }
@@ -110,6 +130,7 @@ class HumanML3DDataset : public Dataset {
 
 }  // namespace
 
-EFFORT_REGISTER(Dataset, "humanml3d", HumanML3DDataset, "HumanML3D layout (real release or `effort data prepare` output)");
+EFFORT_REGISTER(Dataset, "humanml3d", HumanML3DDataset,
+                "HumanML3D layout (real release or `effort data prepare` output)");
 
 }  // namespace effort

@@ -13,8 +13,8 @@
 #include <set>
 
 #include "framework/core/error.h"
-#include "framework/core/shared_data.h"
 #include "framework/core/registry.h"
+#include "framework/core/shared_data.h"
 #include "framework/core/strings.h"
 #include "framework/model/conditions.h"
 #include "plugins/text/clip/clip_tokenizer.h"
@@ -36,7 +36,10 @@ class ClipTextEncoder : public TextEncoder {
   }
 
   explicit ClipTextEncoder(const ConfigNode& n)
-      : width_(n.get_int("width")), layers_(n.get_int("layers")), heads_(n.get_int("heads")), context_(n.get_int("context")),
+      : width_(n.get_int("width")),
+        layers_(n.get_int("layers")),
+        heads_(n.get_int("heads")),
+        context_(n.get_int("context")),
         tokenizer_(n.get_string("vocab")) {
     if (width_ % heads_) throw Error(ErrorCode::kConfig, n.where("heads"), "width must be a multiple of heads");
     const int64_t w = width_;
@@ -87,14 +90,17 @@ class ClipTextEncoder : public TextEncoder {
   torch::Tensor forward_ids(const torch::Tensor& ids) {
     torch::NoGradGuard ng;
     const int64_t b = ids.size(0), l = ids.size(1), w = width_, h = heads_, dh = w / h;
-    auto x = p("token_embedding.weight").index_select(0, ids.reshape({-1})).view({b, l, w}) + p("positional_embedding").narrow(0, 0, l);
+    auto x = p("token_embedding.weight").index_select(0, ids.reshape({-1})).view({b, l, w}) +
+             p("positional_embedding").narrow(0, 0, l);
     auto causal = torch::full({l, l}, -std::numeric_limits<float>::infinity()).triu(1);
     for (int64_t layer = 0; layer < layers_; ++layer) {
       std::string q = "transformer.resblocks." + std::to_string(layer) + ".";
       auto y = torch::layer_norm(x, {w}, p(q + "ln_1.weight"), p(q + "ln_1.bias"), 1e-5);
       auto qkv = torch::linear(y, p(q + "attn.in_proj_weight"), p(q + "attn.in_proj_bias")).view({b, l, 3, h, dh});
-      auto qh = qkv.select(2, 0).transpose(1, 2), kh = qkv.select(2, 1).transpose(1, 2), vh = qkv.select(2, 2).transpose(1, 2);
-      auto att = torch::softmax(torch::matmul(qh, kh.transpose(-2, -1)) / std::sqrt(static_cast<double>(dh)) + causal, -1);
+      auto qh = qkv.select(2, 0).transpose(1, 2), kh = qkv.select(2, 1).transpose(1, 2),
+           vh = qkv.select(2, 2).transpose(1, 2);
+      auto att =
+          torch::softmax(torch::matmul(qh, kh.transpose(-2, -1)) / std::sqrt(static_cast<double>(dh)) + causal, -1);
       auto o = torch::matmul(att, vh).transpose(1, 2).reshape({b, l, w});
       x = x + torch::linear(o, p(q + "attn.out_proj.weight"), p(q + "attn.out_proj.bias"));
       y = torch::layer_norm(x, {w}, p(q + "ln_2.weight"), p(q + "ln_2.bias"), 1e-5);
@@ -111,7 +117,8 @@ class ClipTextEncoder : public TextEncoder {
  private:
   void add(const std::string& key, std::vector<int64_t> shape) {
     std::string name = key;
-    for (auto& c : name) if (c == '.') c = '_';
+    for (auto& c : name)
+      if (c == '.') c = '_';
     params_[key] = register_parameter(name, torch::zeros(shape), /*requires_grad=*/false);
   }
   const torch::Tensor& p(const std::string& key) const { return params_.at(key); }
@@ -124,7 +131,8 @@ class ClipTextEncoder : public TextEncoder {
     try {
       v = torch::pickle_load(bytes);
     } catch (const c10::Error& e) {
-      throw Error(ErrorCode::kInvalidArgument, path, std::string("not a torch.save state dict: ") + e.what_without_backtrace());
+      throw Error(ErrorCode::kInvalidArgument, path,
+                  std::string("not a torch.save state dict: ") + e.what_without_backtrace());
     }
     if (!v.isGenericDict()) throw Error(ErrorCode::kInvalidArgument, path, "expected a dict of tensors (a state dict)");
     std::set<std::string> seen;
@@ -133,15 +141,16 @@ class ClipTextEncoder : public TextEncoder {
       std::string key = kv.key().toStringRef();
       auto it = params_.find(key);
       if (it == params_.end()) {
-        if (key == "text_projection" || key == "logit_scale" || starts_with(key, "visual.") || key == "input_resolution" ||
-            key == "context_length" || key == "vocab_size")
+        if (key == "text_projection" || key == "logit_scale" || starts_with(key, "visual.") ||
+            key == "input_resolution" || key == "context_length" || key == "vocab_size")
           continue;  // parts of the full CLIP model the text states do not use
         throw Error(ErrorCode::kInvalidArgument, path, "unexpected key '" + key + "' in CLIP weights");
       }
       auto t = kv.value().toTensor();
       if (t.sizes() != it->second.sizes())
-        throw Error(ErrorCode::kInvalidArgument, path, "'" + key + "' has shape " + c10::str(t.sizes()) + ", expected " + c10::str(it->second.sizes()) +
-                                                           " (check text.width / layers / heads / context)");
+        throw Error(ErrorCode::kInvalidArgument, path,
+                    "'" + key + "' has shape " + c10::str(t.sizes()) + ", expected " + c10::str(it->second.sizes()) +
+                        " (check text.width / layers / heads / context)");
       it->second.copy_(t.to(torch::kFloat32));
       seen.insert(key);
     }
@@ -156,6 +165,7 @@ class ClipTextEncoder : public TextEncoder {
 
 }  // namespace
 
-EFFORT_REGISTER(TextEncoder, "clip", ClipTextEncoder, "frozen CLIP ViT-B/32 text tower (user-provided weights) with CLIP's BPE tokeniser");
+EFFORT_REGISTER(TextEncoder, "clip", ClipTextEncoder,
+                "frozen CLIP ViT-B/32 text tower (user-provided weights) with CLIP's BPE tokeniser");
 
 }  // namespace effort

@@ -68,7 +68,8 @@ int run_generate(const std::vector<std::string>& argv) {
       got = true;
     } else {
       // The server says how many steps the request resolved to (its default where --steps was not given).
-      if (!progress) progress = std::make_unique<Progress>("generate", ev.steps() > 0 ? ev.steps() : req.steps(), "steps");
+      if (!progress)
+        progress = std::make_unique<Progress>("generate", ev.steps() > 0 ? ev.steps() : req.steps(), "steps");
       progress->set(ev.step());
     }
   }
@@ -83,7 +84,8 @@ int run_generate(const std::vector<std::string>& argv) {
   std::vector<Asked> asked;
   const EffortTable requested = effort_from_proto(result.requested(), &asked);
   print_requested_and_measured(requested, effort_from_proto(result.measured()), asked);
-  log::info("wrote ", out, ": ", j.frames, " frames x ", j.joints, " joints at ", fps, " fps (", result.seconds(), " s of compute, batch of ", result.batch_size(), ")");
+  log::info("wrote ", out, ": ", j.frames, " frames x ", j.joints, " joints at ", fps, " fps (", result.seconds(),
+            " s of compute, batch of ", result.batch_size(), ")");
   return 0;
 }
 
@@ -94,11 +96,14 @@ int run_info(const std::vector<std::string>& argv) {
   prepare(args, ctx);
   v1::ModelInfo info;
   check(stub->GetModelInfo(&ctx, v1::GetModelInfoRequest(), &info), args);
-  std::printf("model %s, conditioning %s\nframes %d..%d (multiples of %d), steps up to %d (default %d), guidance %.2f, max batch %d\n",
-              info.name().c_str(), info.conditioning().c_str(), info.min_frames(), info.max_frames(), info.frame_multiple(), info.max_steps(),
-              info.default_steps(), info.default_guidance(), info.max_batch());
+  std::printf(
+      "model %s, conditioning %s\nframes %d..%d (multiples of %d), steps up to %d (default %d), guidance %.2f, max "
+      "batch %d\n",
+      info.name().c_str(), info.conditioning().c_str(), info.min_frames(), info.max_frames(), info.frame_multiple(),
+      info.max_steps(), info.default_steps(), info.default_guidance(), info.max_batch());
   std::printf("%-14s %12s %12s   (typical effort, 120 frames)\n", "region", "peak", "collective");
-  for (const auto& b : info.baseline()) std::printf("%-14s %12.5f %12.4f\n", b.region().c_str(), b.peak(), b.collective());
+  for (const auto& b : info.baseline())
+    std::printf("%-14s %12.5f %12.4f\n", b.region().c_str(), b.peak(), b.collective());
   return 0;
 }
 
@@ -107,19 +112,22 @@ int run_effort(const std::vector<std::string>& argv) {
   const std::string path = args.positional_at(0, "a joints .npy file (T x 22 x 3)");
   Joints j = joints_from_array(read_npy(path), path, SkeletonDef::builtin().num_joints());
   v1::ComputeEffortRequest req;
-  joints_to_proto(j, args.has("fps") ? parse_double(args.get("fps"), "--fps") : double(kEffortFps), req.mutable_motion());
+  joints_to_proto(j, args.has("fps") ? parse_double(args.get("fps"), "--fps") : double(kEffortFps),
+                  req.mutable_motion());
   auto stub = connect(args);
   grpc::ClientContext ctx;
   prepare(args, ctx);
   v1::ComputeEffortResponse resp;
   check(stub->ComputeEffort(&ctx, req, &resp), args);
   std::printf("%-14s %12s %12s\n", "region", "peak", "collective");
-  for (const auto& r : resp.regions()) std::printf("%-14s %12.5f %12.4f\n", r.region().c_str(), r.peak(), r.collective());
+  for (const auto& r : resp.regions())
+    std::printf("%-14s %12.5f %12.4f\n", r.region().c_str(), r.peak(), r.collective());
   return 0;
 }
 
 }  // namespace
-EFFORT_COMMAND("client generate", "generate a motion on an `effort serve` server (progress, then the motion and its measured effort)",
+EFFORT_COMMAND("client generate",
+               "generate a motion on an `effort serve` server (progress, then the motion and its measured effort)",
                std::string("effort client generate --target HOST:PORT ") + kRequestUsage +
                    "\n       --out J.npy [--bvh M.bvh] [--gif M.gif] [--token-file F] [--tls-ca F] [--timeout S]\n\n"
                    "  The same request flags as `effort sample`; unset numbers take the served run's.",
@@ -127,5 +135,6 @@ EFFORT_COMMAND("client generate", "generate a motion on an `effort serve` server
 EFFORT_COMMAND("client info", "the served model: regions, typical effort, limits",
                "effort client info --target HOST:PORT [--token-file F] [--tls-ca F] [--timeout S]", run_info);
 EFFORT_COMMAND("client effort", "effort per region of a joints .npy, computed by the server",
-               "effort client effort J.npy --target HOST:PORT [--fps 20] [--token-file F] [--tls-ca F] [--timeout S]", run_effort);
+               "effort client effort J.npy --target HOST:PORT [--fps 20] [--token-file F] [--tls-ca F] [--timeout S]",
+               run_effort);
 }  // namespace effort::cli

@@ -17,9 +17,11 @@
 namespace effort::cli {
 namespace {
 
-
 int run_serve(const std::vector<std::string>& argv) {
-  Args args(argv, {"run", "address", "http", "web-dir", "http-timeout", "max-batch", "max-queue-delay-ms", "max-inflight", "threads", "token-file", "tls-cert", "tls-key"}, {}, "serve");
+  Args args(argv,
+            {"run", "address", "http", "web-dir", "http-timeout", "max-batch", "max-queue-delay-ms", "max-inflight",
+             "threads", "token-file", "tls-cert", "tls-key"},
+            {}, "serve");
   ServeOptions o;
   o.address = args.get("address", "127.0.0.1:50051");
   if (o.address == "none") o.address.clear();
@@ -29,12 +31,15 @@ int run_serve(const std::vector<std::string>& argv) {
   o.web_dir = args.has("web-dir") ? args.get("web-dir") : program_resource_dir("web");
   if (args.has("http-timeout")) {
     o.http_request_timeout_s = parse_double(args.get("http-timeout"), "--http-timeout");
-    if (!(o.http_request_timeout_s > 0 && o.http_request_timeout_s <= 86400)) throw Error(ErrorCode::kInvalidArgument, "--http-timeout", "must be in (0, 86400] seconds");
+    if (!(o.http_request_timeout_s > 0 && o.http_request_timeout_s <= 86400))
+      throw Error(ErrorCode::kInvalidArgument, "--http-timeout", "must be in (0, 86400] seconds");
   }
-  if (o.address.empty() && o.http_address.empty()) throw Error(ErrorCode::kInvalidArgument, "serve", "--address none needs --http HOST:PORT");
+  if (o.address.empty() && o.http_address.empty())
+    throw Error(ErrorCode::kInvalidArgument, "serve", "--address none needs --http HOST:PORT");
   o.host.max_batch = args.integer("max-batch", 8, 1, 256);
   o.host.max_inflight = args.integer("max-inflight", 64, 1, 100000);
-  o.host.max_queue_delay_ms = args.has("max-queue-delay-ms") ? parse_double(args.get("max-queue-delay-ms"), "--max-queue-delay-ms") : 5;
+  o.host.max_queue_delay_ms =
+      args.has("max-queue-delay-ms") ? parse_double(args.get("max-queue-delay-ms"), "--max-queue-delay-ms") : 5;
   if (!(o.host.max_queue_delay_ms >= 0 && o.host.max_queue_delay_ms <= 10000))
     throw Error(ErrorCode::kInvalidArgument, "--max-queue-delay-ms", "must be in [0, 10000]");
   if (args.has("token-file")) {
@@ -53,8 +58,9 @@ int run_serve(const std::vector<std::string>& argv) {
   set_torch_threads(args.integer("threads", 0, 0, 1024));
   MotionServer server(args.require("run"), o);
   if (server.port()) std::printf("effort serve: listening on port %d\n", server.port());
-  if (server.http_port()) std::printf("effort serve: http on port %d (open http://%s:%d/)\n", server.http_port(),
-                                      o.http_address.substr(0, o.http_address.rfind(':')).c_str(), server.http_port());
+  if (server.http_port())
+    std::printf("effort serve: http on port %d (open http://%s:%d/)\n", server.http_port(),
+                o.http_address.substr(0, o.http_address.rfind(':')).c_str(), server.http_port());
   std::fflush(stdout);
   int sig = 0;
   sigwait(&stop, &sig);
@@ -65,8 +71,11 @@ int run_serve(const std::vector<std::string>& argv) {
 }
 
 }  // namespace
-EFFORT_COMMAND("serve", "serve a trained run over gRPC (effort.v1.MotionService, health, reflection) and/or HTTP (the web studio and its JSON API)",
-               "effort serve --run DIR [--address 127.0.0.1:50051|none] [--http 127.0.0.1:8080] [--web-dir DIR] [--http-timeout 600] [--max-batch 8] [--max-queue-delay-ms 5] [--max-inflight 64]\n"
+EFFORT_COMMAND("serve",
+               "serve a trained run over gRPC (effort.v1.MotionService, health, reflection) and/or HTTP (the web "
+               "studio and its JSON API)",
+               "effort serve --run DIR [--address 127.0.0.1:50051|none] [--http 127.0.0.1:8080] [--web-dir DIR] "
+               "[--http-timeout 600] [--max-batch 8] [--max-queue-delay-ms 5] [--max-inflight 64]\n"
                "       [--threads N] [--token-file F] [--tls-cert F --tls-key F]",
                run_serve);
 }  // namespace effort::cli

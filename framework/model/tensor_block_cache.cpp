@@ -1,4 +1,4 @@
-#include "framework/train/tensor_block_cache.h"
+#include "framework/model/tensor_block_cache.h"
 
 #include <c10/core/CPUAllocator.h>
 #include <sys/mman.h>
@@ -7,8 +7,8 @@
 #include <atomic>
 #include <cstdint>
 #include <cstdlib>
-#include <string>
 #include <mutex>
+#include <string>
 #include <unordered_map>
 #include <vector>
 
@@ -23,7 +23,8 @@ size_t round_up(size_t n, size_t to) { return (n + to - 1) / to * to; }
 
 class TensorBlockCache final : public c10::Allocator {
  public:
-  explicit TensorBlockCache(c10::Allocator* fallback) : fallback_(fallback), fallback_delete_(fallback->raw_deleter()) {}
+  explicit TensorBlockCache(c10::Allocator* fallback)
+      : fallback_(fallback), fallback_delete_(fallback->raw_deleter()) {}
 
   c10::DataPtr allocate(size_t n) const override {
     if (n < kMinCachedBytes || !enabled_.load(std::memory_order_relaxed)) return fallback_->allocate(n);
@@ -64,7 +65,9 @@ class TensorBlockCache final : public c10::Allocator {
     // the rule, and a small block is never served from a much bigger one.
     size_t best = free_.size();
     for (size_t i = 0; i < free_.size(); ++i)
-      if (free_[i].size >= want && free_[i].size <= want + want / 8 && (best == free_.size() || free_[i].size < free_[best].size)) best = i;
+      if (free_[i].size >= want && free_[i].size <= want + want / 8 &&
+          (best == free_.size() || free_[i].size < free_[best].size))
+        best = i;
     if (best != free_.size()) {
       FreeBlock b = free_[best];
       free_[best] = free_.back();
@@ -76,7 +79,8 @@ class TensorBlockCache final : public c10::Allocator {
     // peak by more than the slack, so the footprint follows the live peak.
     const int64_t peak = std::max(stats_.peak_live_bytes, stats_.live_bytes + static_cast<int64_t>(want));
     const int64_t budget = peak + std::max<int64_t>(peak / 4, kSlackBytes);
-    while (!free_.empty() && stats_.live_bytes + stats_.cached_bytes + static_cast<int64_t>(want) > budget) evict_oldest();
+    while (!free_.empty() && stats_.live_bytes + stats_.cached_bytes + static_cast<int64_t>(want) > budget)
+      evict_oldest();
     void* p = map_block(want);
     while (!p && !free_.empty()) {
       evict_oldest();
@@ -130,7 +134,8 @@ class TensorBlockCache final : public c10::Allocator {
     if (raw == MAP_FAILED) return nullptr;
     const auto start = reinterpret_cast<uintptr_t>(raw), aligned = round_up(start, kHugePage);
     if (aligned > start) munmap(raw, aligned - start);
-    if (const size_t tail = start + size + kHugePage - (aligned + size)) munmap(reinterpret_cast<void*>(aligned + size), tail);
+    if (const size_t tail = start + size + kHugePage - (aligned + size))
+      munmap(reinterpret_cast<void*>(aligned + size), tail);
     void* p = reinterpret_cast<void*>(aligned);
 #ifdef MADV_HUGEPAGE
     madvise(p, size, MADV_HUGEPAGE);
