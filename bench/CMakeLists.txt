@@ -1,18 +1,16 @@
-# Benchmarks: built with the project, run by hand (never by CTest).
-add_executable(train_step_bench train_step_bench.cpp)
-target_link_libraries(train_step_bench PRIVATE effort_framework effort_torch effort_plugins effort_torch_plugins)
-effort_use_torch(train_step_bench)
-target_compile_definitions(train_step_bench PRIVATE EFFORT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# Benchmarks: built with the project, run by hand (never by CTest). Each appends its figures to a
+# results file (bench_results.h); EFFORT_SOURCE_DIR names the checkout whose commit they record.
+function(effort_bench name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE effort_blas_kernel effort_framework effort_torch effort_plugins
+                        effort_torch_plugins ${ARGN})
+  effort_use_torch(${name})
+  target_compile_definitions(${name} PRIVATE EFFORT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+endfunction()
 
-add_executable(dist_step_bench dist_step_bench.cpp)
-target_link_libraries(dist_step_bench PRIVATE effort_framework effort_torch effort_plugins effort_torch_plugins)
-effort_use_torch(dist_step_bench)
-
+effort_bench(train_step_bench)
+effort_bench(dist_step_bench)
 if(EFFORT_WITH_GRPC)
-  add_executable(serve_bench serve_bench.cpp)
-  target_link_libraries(serve_bench PRIVATE effort_framework effort_torch effort_plugins effort_torch_plugins effort_services)
-  effort_use_torch(serve_bench)
-  add_executable(serve_soak serve_soak.cpp)
-  target_link_libraries(serve_soak PRIVATE effort_framework effort_torch effort_plugins effort_torch_plugins effort_services)
-  effort_use_torch(serve_soak)
+  effort_bench(serve_bench effort_services)
+  effort_bench(serve_soak effort_services)
 endif()

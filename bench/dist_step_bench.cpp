@@ -18,6 +18,7 @@
 #include <sstream>
 #include <string>
 
+#include "bench/bench_results.h"
 #include "framework/core/config.h"
 #include "framework/core/json.h"
 #include "framework/core/log.h"
@@ -206,6 +207,10 @@ int main(int argc, char** argv) {
         "  all-reduce: %.1f%% of the 2-rank step spent blocked on it (goal < 10%%); alone, %.1f MB in %.1f ms = %.2f "
         "GB/s over loopback\n",
         100 * two.wait_share, ar_bytes / 1e6, ar_s * 1e3, ar_bytes / ar_s / 1e9);
+    const Json params = {{"experiment", exp}, {"steps", steps}, {"rounds", rounds}};
+    bench::record("dist_step_bench", "2 ranks x 1 thread / 1 process x 2 threads, samples/s",
+                  two.samples_per_s / one.samples_per_s, "ratio", params);
+    bench::record("dist_step_bench", "all-reduce wait share of the 2-rank step", two.wait_share, "ratio", params);
   }
   return 0;
 }

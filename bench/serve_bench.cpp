@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "bench/bench_main.h"
+#include "bench/bench_results.h"
 #include "effort/v1/motion.grpc.pb.h"
 #include "framework/core/log.h"
 #include "services/motion_server.h"
@@ -108,6 +109,12 @@ int main(int argc, char** argv) {
       std::printf("%8d | %8.2f %6.2fs %6.2fs (%5.1f)      | %8.2f %6.2fs %6.2fs             | %5.2fx%s\n", clients,
                   a.rps, a.p50, a.p99, a.mean_batch, b.rps, b.p50, b.p99, b.rps > 0 ? a.rps / b.rps : 0.0,
                   a.failed + b.failed ? "  (some requests failed)" : "");
+      const Json params = {{"run", argv[1]}, {"clients", clients}, {"requests", requests},
+                           {"steps", steps}, {"frames", frames},   {"max_batch", on.host.max_batch}};
+      bench::record("serve_bench", "requests/s, batching on", a.rps, "1/s", params);
+      bench::record("serve_bench", "requests/s, batching off", b.rps, "1/s", params);
+      if (b.rps > 0) bench::record("serve_bench", "batching on / off, requests/s", a.rps / b.rps, "ratio", params);
+      bench::record("serve_bench", "mean batch, batching on", a.mean_batch, "requests", params);
     }
   return 0;
 }

@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <string>
 
+#include "bench/bench_results.h"
 #include "framework/core/config.h"
 #include "framework/core/malloc_tuning.h"
 #include "framework/core/schema.h"
@@ -195,5 +196,16 @@ int main(int argc, char** argv) {
       sample_s, flops / sample_s / 1e9, 100 * flops / sample_s / 1e9 / peak, peak);
   std::printf("OPENBLAS_CORETYPE=%s\n",
               std::getenv("OPENBLAS_CORETYPE") ? std::getenv("OPENBLAS_CORETYPE") : "(unset)");
+  const Json params = {{"experiment", argv[1]}, {"batch", batch}, {"frames", frames},
+                       {"threads", threads},    {"steps", steps}, {"rounds", rounds}};
+  bench::record("train_step_bench", "train step C++", cpp, "s", params);
+  if (have_py) {
+    bench::record("train_step_bench", "train step PyTorch eager", py, "s", params);
+    bench::record("train_step_bench", "train step C++ / PyTorch eager", cpp / py, "ratio", params);
+    bench::record("train_step_bench", "train step C++ / PyTorch eager, same malloc", cpp / pyt, "ratio", params);
+  }
+  bench::record("train_step_bench", "sampling 196 frames, 50 DDIM steps", sample_s, "s", params);
+  bench::record("train_step_bench", "sampling share of matmul peak", flops / sample_s / 1e9 / peak, "ratio", params);
+  bench::record("train_step_bench", "matmul peak", peak, "GFLOP/s", params);
   return 0;
 }

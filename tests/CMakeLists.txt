@@ -50,7 +50,7 @@ endif()
 # Tests of the LibTorch layers, behind the shared precompiled header.
 file(GLOB EFFORT_TORCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/torch/*.cpp)
 effort_test_binary(effort_torch_tests 120 TORCH SOURCES ${EFFORT_TORCH_TEST_SOURCES}
-                   LIBS effort_framework effort_torch effort_plugins effort_torch_plugins)
+                   LIBS effort_blas_kernel effort_framework effort_torch effort_plugins effort_torch_plugins)
 
 # The gRPC service: a real server on 127.0.0.1 (C++), and a client in a second language (Python,
 # Debian's python3-grpcio, stubs generated from the project's proto at build time).
