@@ -10,6 +10,7 @@ endfunction()
 
 effort_bench(train_step_bench)
 effort_bench(dist_step_bench)
+effort_bench(effort_term_bench)
 if(EFFORT_WITH_GRPC)
   effort_bench(serve_bench effort_services)
   effort_bench(serve_soak effort_services)
