@@ -10,6 +10,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -44,7 +46,7 @@ double control_error(const SampleResult& r, const SampleRequest& q) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   std::map<std::string, int> flags{{"steps", 50}, {"frames", 120}, {"rounds", 3}, {"threads", 2}};
   if (!bench::start(argc, argv, "effort_term_bench RUN_DIR [--steps 50] [--frames 120] [--rounds 3] [--threads 2]",
                     flags))
@@ -108,4 +110,13 @@ int main(int argc, char** argv) {
     bench::record("effort_term_bench", "control error without the effort term", eo, "mean |log ratio|", params);
   }
   return 0;
+}
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "effort_term_bench: %s\n", e.what());
+    return 1;
+  }
 }
