@@ -2,11 +2,14 @@
 // Every figure a bench prints is also appended as one JSON line to a results file, so that runs on
 // different days, machines and commits can be plotted side by side: the figure, its value and
 // unit, the bench's parameters, the machine (host, cores, CPU model), the BLAS kernel that ran
-// (OPENBLAS_CORETYPE as set and the kernel OpenBLAS reports), torch threads and the commit.
+// (OPENBLAS_CORETYPE as set and the kernel OpenBLAS reports), torch threads and the commit the
+// checkout is at when the bench runs (with -dirty for changes not committed): run a bench from the
+// build of the checkout it measures.
 // The file is $EFFORT_BENCH_RESULTS, else runs/bench/results.jsonl under the working folder.
 #include <torch/torch.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -42,18 +45,19 @@ inline Json machine_record() {
     std::ifstream info("/proc/cpuinfo");
     for (std::string line; std::getline(info, line);)
       if (line.rfind("model name", 0) == 0) {
-        cpu = line.substr(line.find(':') + 2);
+        const size_t colon = line.find(':');
+        cpu = colon == std::string::npos || colon + 2 > line.size() ? "" : line.substr(colon + 2);
         break;
       }
     std::string commit = "unknown";
 #ifdef EFFORT_SOURCE_DIR
     const std::string git = "git -C '" + std::string(EFFORT_SOURCE_DIR) + "' ";
     if (std::string c = first_line_of(git + "rev-parse --short HEAD"); !c.empty())
-      commit = c + (first_line_of(git + "status --porcelain --untracked-files=no").empty() ? "" : "-dirty");
+      commit = c + (first_line_of(git + "status --porcelain").empty() ? "" : "-dirty");
 #endif
     const char* coretype = std::getenv("OPENBLAS_CORETYPE");
     return Json{{"host", host},
-                {"cores", std::thread::hardware_concurrency()},
+                {"cores", std::max(1u, std::thread::hardware_concurrency())},
                 {"cpu", cpu},
                 {"openblas_coretype", coretype ? coretype : ""},
                 {"blas_kernel", cli::blas_core_name()},

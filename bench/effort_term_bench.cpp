@@ -17,6 +17,7 @@
 
 #include "bench/bench_main.h"
 #include "bench/bench_results.h"
+#include "framework/core/error.h"
 #include "framework/core/log.h"
 #include "framework/sampling/run_sampler.h"
 
@@ -56,6 +57,7 @@ int run(int argc, char** argv) {
   log::set_level(log::Level::kWarn);
   RunSampler sampler(argv[1]);
   const auto& regions = sampler.regions().group_names;
+  if (regions.empty()) throw Error(ErrorCode::kInvalidArgument, argv[1], "the run's skeleton has no effort regions");
   const std::string target =
       std::find(regions.begin(), regions.end(), "left_upper") != regions.end() ? "left_upper" : regions.front();
   std::printf("effort term cost on %s: %d frames, %d DDIM steps, %d torch threads, OPENBLAS_CORETYPE=%s\n", argv[1],

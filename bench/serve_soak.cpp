@@ -242,9 +242,10 @@ int main(int argc, char** argv) {
       "RSS: %.1f MiB at start, %.1f MiB after warm-up, %.1f MiB at the end: %+.2f %% after warm-up (limit 5 %%)\n",
       rss_start / 1024.0, rss_warm / 1024.0, rss_end / 1024.0, growth);
   const bool pass = tally.unexpected == 0 && growth < 5.0;
-  bench::record("serve_soak", "RSS growth after warm-up", growth, "%", {{"run", argv[1]}, {"requests", total}});
-  bench::record("serve_soak", "unexpected outcomes", tally.unexpected, "requests",
-                {{"run", argv[1]}, {"requests", total}});
+  const Json params = {{"run", argv[1]}, {"clients", clients}, {"requests_per_client", requests},
+                       {"steps", steps}, {"frames", frames},   {"requests_sent", total}};
+  bench::record("serve_soak", "RSS growth after warm-up", growth, "%", params);
+  bench::record("serve_soak", "unexpected outcomes", tally.unexpected, "requests", params);
   std::printf("%s\n", pass ? "PASS" : "FAIL");
   return pass ? 0 : 1;
 }

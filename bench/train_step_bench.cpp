@@ -204,8 +204,11 @@ int main(int argc, char** argv) {
     bench::record("train_step_bench", "train step C++ / PyTorch eager", cpp / py, "ratio", params);
     bench::record("train_step_bench", "train step C++ / PyTorch eager, same malloc", cpp / pyt, "ratio", params);
   }
-  bench::record("train_step_bench", "sampling 196 frames, 50 DDIM steps", sample_s, "s", params);
-  bench::record("train_step_bench", "sampling share of matmul peak", flops / sample_s / 1e9 / peak, "ratio", params);
-  bench::record("train_step_bench", "matmul peak", peak, "GFLOP/s", params);
+  // Sampling has its own settings: one motion of 196 frames, 50 DDIM steps, guidance (batch 2).
+  const Json sampling = {
+      {"experiment", argv[1]}, {"frames", 196}, {"ddim_steps", 50}, {"batch", 2}, {"threads", threads}};
+  bench::record("train_step_bench", "sampling 196 frames, 50 DDIM steps", sample_s, "s", sampling);
+  bench::record("train_step_bench", "sampling share of matmul peak", flops / sample_s / 1e9 / peak, "ratio", sampling);
+  bench::record("train_step_bench", "matmul peak", peak, "GFLOP/s", {{"matrix", 1024}, {"threads", threads}});
   return 0;
 }

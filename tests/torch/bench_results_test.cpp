@@ -28,8 +28,11 @@ TEST(BenchResults, EachFigureIsOneLineWithItsMachineAndCommit) {
   EXPECT_EQ(first["value"].get<double>(), 0.25);
   EXPECT_EQ(first["params"]["batch"], 16);
   EXPECT_GE(first["machine"]["cores"].get<int>(), 1);
-  // Built in a git checkout, the commit is named (with -dirty for uncommitted changes).
-  EXPECT_NE(first["machine"]["commit"].get<std::string>(), "") << text;
+  // Run in a git checkout, the commit is named (7 or more hex digits, -dirty for uncommitted changes).
+  const std::string commit = first["machine"]["commit"].get<std::string>();
+  if (std::system(("git -C '" + std::string(EFFORT_SOURCE_DIR) + "' rev-parse HEAD > /dev/null 2>&1").c_str()) == 0) {
+    EXPECT_GE(commit.find_first_not_of("0123456789abcdef"), 7u) << commit;
+  }
   EXPECT_TRUE(parse_json(text.substr(text.find('\n') + 1), path)["value"].is_null());
 }
 
