@@ -16,6 +16,7 @@
 #include "bench/bench_results.h"
 #include "framework/core/config.h"
 #include "framework/core/malloc_tuning.h"
+#include "framework/core/phase_timer.h"
 #include "framework/core/schema.h"
 #include "framework/diffusion/ddim_sampler.h"
 #include "framework/model/denoiser.h"
@@ -169,6 +170,48 @@ int main(int argc, char** argv) {
   }
   std::printf("  ratio C++/PyTorch = %.2f, C++/PyTorch with the same malloc settings = %.2f (target <= 0.80)\n",
               have_py ? cpp / py : -1.0, have_py ? cpp / pyt : -1.0);
+
+  // Where the C++ step's time goes, each figure timed directly (the phases of the step, and each
+  // kind of sub-layer's forward and backward summed over the blocks), over `steps` more steps.
+  {
+    auto profiled_step = [&] {
+      phases::Scope whole("step");
+      {
+        phases::Scope p("step: zero_grad");
+        opt.zero_grad();
+      }
+      torch::Tensor loss;
+      {
+        phases::Scope p("step: forward (model and loss)");
+        loss = model(z, t, cond).pow(2).mean();
+      }
+      {
+        phases::Scope p("step: backward");
+        loss.backward();
+      }
+      phases::Scope p("step: optimiser (AdamW)");
+      opt.step();
+    };
+    profiled_step();  // warm-up
+    phases::reset();
+    phases::enable(true);
+    for (int i = 0; i < steps; ++i) profiled_step();
+    phases::enable(false);
+    double whole = 0;
+    for (const auto& p : phases::totals())
+      if (p.name == "step") whole = p.seconds;
+    std::printf("  profile of %d C++ steps (%.4f s/step): phase, s/step, share of the step\n", steps, whole / steps);
+    for (const auto& p : phases::totals()) {
+      std::printf("    %-46s %8.4f %5.1f %%\n", p.name.c_str(), p.seconds / steps, 100 * p.seconds / whole);
+      bench::record("train_step_bench", "train step phase", p.seconds / steps, "s/step",
+                    {{"experiment", argv[1]},
+                     {"phase", p.name},
+                     {"batch", batch},
+                     {"frames", frames},
+                     {"threads", threads},
+                     {"steps", steps}});
+    }
+  }
 
   // Sampling: 196 frames, 50 DDIM steps, guidance (batch 2 per step).
   model->eval();

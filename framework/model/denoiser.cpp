@@ -63,6 +63,7 @@ DenoiserBlockImpl::DenoiserBlockImpl(const Config& config, int64_t dim, double d
     if (!sub->active()) continue;  // a metric layer under text-only conditioning
     std::string id = std::to_string(i) + "_" + names[i];
     names_.push_back(names[i]);
+    phases_.emplace_back("denoiser " + names[i]);
     subs_.push_back(register_module(id, sub));
     norms_.push_back(
         register_module("ln" + std::to_string(i), torch::nn::LayerNorm(torch::nn::LayerNormOptions({dim}))));
@@ -85,7 +86,7 @@ torch::Tensor DenoiserBlockImpl::forward(torch::Tensor x, const Conditions& c, c
   shape[0] = x.size(0);
   shape.back() = d;
   for (size_t i = 0; i < subs_.size(); ++i) {
-    auto h = subs_[i]->forward(norms_[i](x), c);
+    auto h = timed_layer(phases_[i], norms_[i](x), [&](const torch::Tensor& in) { return subs_[i]->forward(in, c); });
     h = masked_dropout(h, dropout_, is_training());
     auto scale = ss.narrow(1, static_cast<int64_t>(2 * i) * d, d).view(shape);
     auto shift = ss.narrow(1, static_cast<int64_t>(2 * i + 1) * d, d).view(shape);

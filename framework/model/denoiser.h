@@ -10,6 +10,7 @@
 #include "framework/core/config.h"
 #include "framework/core/schema.h"
 #include "framework/model/conditions.h"
+#include "framework/model/layer_phases.h"
 
 namespace effort {
 
@@ -34,6 +35,7 @@ class DenoiserBlockImpl : public torch::nn::Module {
 
  private:
   std::vector<std::string> names_;
+  std::vector<LayerPhases> phases_;  // one per sub-layer, for the training profile
   std::vector<std::shared_ptr<SubLayer>> subs_;
   std::vector<torch::nn::LayerNorm> norms_;
   std::vector<Film> films_;

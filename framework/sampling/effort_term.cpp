@@ -3,6 +3,7 @@
 #include <map>
 
 #include "framework/core/error.h"
+#include "framework/core/phase_timer.h"
 #include "framework/motion/humanml3d.h"
 #include "framework/sampling/differentiable_effort.h"
 
@@ -38,6 +39,7 @@ EffortTerm::EffortTerm(MotionVae& vae, const NdArray& mean, const NdArray& std, 
       weight_(weight) {}
 
 torch::Tensor EffortTerm::residuals(const torch::Tensor& latents, const std::vector<const Row*>& rows) const {
+  phases::Scope phase("effort term: decode and measure");
   auto features = vae_.decode(latents / scale_) * std_ + mean_;  // [n, T, 263]
   const size_t groups = grouping_.groups.size();
   std::vector<torch::Tensor> out;
@@ -59,6 +61,7 @@ torch::Tensor EffortTerm::residuals(const torch::Tensor& latents, const std::vec
 }
 
 std::vector<double> EffortTerm::errors(const torch::Tensor& x0, const std::vector<const Row*>& rows) const {
+  phases::Scope phase("effort term: check of a final iteration");
   torch::NoGradGuard ng;
   std::vector<double> out;
   for (size_t i = 0; i < rows.size(); ++i) {
@@ -93,6 +96,7 @@ torch::Tensor EffortTerm::refine(const torch::Tensor& x0, const std::vector<cons
 }
 
 torch::Tensor EffortTerm::step_once(const torch::Tensor& x0, const std::vector<const Row*>& rows) const {
+  phases::Scope phase("effort term: one step");
   torch::AutoGradMode grad(true);
   auto out = x0.clone();
   // Rows of one length are decoded together; a row is never decoded with another row's padding.
@@ -114,10 +118,12 @@ torch::Tensor EffortTerm::step_once(const torch::Tensor& x0, const std::vector<c
       bool any = false;
       for (const Row* row : group) any = any || row->steered[static_cast<size_t>(k)];
       if (!any) continue;
+      phases::Scope phase("effort term: one metric's backward");
       jac.push_back(
           torch::autograd::grad({r.select(1, k).sum()}, {z}, /*grad_outputs=*/{}, /*retain_graph=*/true)[0].flatten(1));
       res.push_back(r.select(1, k).detach());
     }
+    phases::Scope solve_phase("effort term: Gauss-Newton solve");
     auto j = torch::stack(jac, 1);                    // [n, K, D]
     auto gram = torch::matmul(j, j.transpose(1, 2));  // [n, K, K]
     auto ridge =

@@ -3,6 +3,7 @@
 #include "framework/run/run_files.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <map>
 
@@ -12,22 +13,29 @@
 
 #include "framework/core/error.h"
 #include "framework/core/log.h"
+#include "framework/core/phase_timer.h"
 #include "framework/core/schema.h"
 #include "framework/core/strings.h"
 #include "framework/diffusion/ddim_sampler.h"
 #include "framework/motion/humanml3d.h"
 #include "framework/motion/skeleton.h"
 #include "framework/sampling/effort_term.h"
+#include "framework/sampling/reference_cache.h"
 
 namespace fs = std::filesystem;
 
 namespace effort {
 
-RunSampler::RunSampler(const std::string& dir) : dir_(dir) {
+RunSampler::RunSampler(const std::string& dir, const std::vector<std::string>& overrides) : dir_(dir) {
   for (const char* f : {"config.yaml", "Mean.npy", "Std.npy", "effort_normalisation.yaml", "latent.yaml"})
     if (!fs::exists(dir + "/" + f))
       throw Error(ErrorCode::kNotFound, dir + "/" + f, "not a trained run folder (missing file)");
   cfg_ = Config::load(dir + "/config.yaml");
+  for (const std::string& o : overrides) {
+    if (o.rfind("sampling.", 0) != 0)
+      throw Error(ErrorCode::kInvalidArgument, o, "only sampling.* settings can be changed on a trained run");
+    cfg_.apply_override(o);
+  }
   validate_experiment(cfg_);
   vae_ = build_vae(cfg_);
   CheckpointStore::load_weights(dir + "/vae", *vae_);
@@ -85,7 +93,8 @@ std::vector<std::optional<SampleResult>> RunSampler::generate_batch(const std::v
                                                                     const BatchProgress& progress) {
   // Under the effort term, a request that names some metrics holds the others at what its
   // motion has without the named targets: the same seed, noise, length and global scale,
-  // sampled first (once for requests that share it). So one region's request leaves the other
+  // sampled first (once for requests that share it, and never where this sampler has sampled
+  // that plain motion before: references_ remembers its effort). So one region's request leaves the other
   // regions as they were, rather than as the model's habit of moving the body together makes them.
   std::vector<SampleRequest> references;
   std::vector<size_t> reference_of(rs.size(), SIZE_MAX);
@@ -113,11 +122,29 @@ std::vector<std::optional<SampleResult>> RunSampler::generate_batch(const std::v
       references.push_back(q);
     }
   }
-  if (references.empty()) return sample_pass(rs, progress, {});
+  // Plain motions sampled here become references for later requests.
+  auto remember_plain = [&](const std::vector<SampleRequest>& asked,
+                            const std::vector<std::optional<SampleResult>>& got) {
+    for (size_t i = 0; i < asked.size(); ++i)
+      if (got[i] && ReferenceCache::is_plain(asked[i])) references_.put(asked[i], got[i]->measured);
+  };
+  if (references.empty()) {
+    auto out = sample_pass(rs, progress, {});
+    remember_plain(rs, out);
+    return out;
+  }
+  std::vector<std::optional<EffortTable>> held(references.size());
+  std::vector<SampleRequest> missing;
+  std::vector<size_t> missing_of;  // the reference each missing one is
+  for (size_t j = 0; j < references.size(); ++j) {
+    held[j] = references_.find(references[j]);
+    if (!held[j]) missing.push_back(references[j]), missing_of.push_back(j);
+  }
   // Progress covers both passes, scaled to the requests' own steps: a step of either pass is
-  // half a step of the request.
+  // half a step of the request (with every reference remembered, there is one pass).
   const int steps_total = rs[0].steps;
-  auto scaled = [&](int done) { return (done + 1) / 2; };
+  const bool two_passes = !missing.empty();
+  auto scaled = [&](int done) { return two_passes ? (done + 1) / 2 : done; };
   std::vector<std::vector<size_t>> users(references.size());
   for (size_t i = 0; i < rs.size(); ++i)
     if (reference_of[i] != SIZE_MAX) users[reference_of[i]].push_back(i);
@@ -131,24 +158,34 @@ std::vector<std::optional<SampleResult>> RunSampler::generate_batch(const std::v
     for (size_t a = 0; a < asked.size(); ++a)
       if (!go[a]) dropped[asked[a]] = true;
   };
-  auto held = sample_pass(references,
-                          [&](int step, int, const std::vector<size_t>& active) {
-                            // A reference goes on while any request that needs it does; the requests without one are
-                            // asked too, so that they can be stopped while they wait.
-                            std::vector<size_t> asked;
-                            for (size_t j : active)
-                              for (size_t i : users[j])
-                                if (!dropped[i]) asked.push_back(i);
-                            for (size_t i = 0; i < rs.size(); ++i)
-                              if (reference_of[i] == SIZE_MAX && !dropped[i]) asked.push_back(i);
-                            std::sort(asked.begin(), asked.end());
-                            ask(step, asked);
-                            std::vector<bool> keep(active.size(), false);
-                            for (size_t j = 0; j < active.size(); ++j)
-                              for (size_t i : users[active[j]]) keep[j] = keep[j] || !dropped[i];
-                            return keep;
-                          },
-                          {});
+  if (two_passes) {
+    phases::Scope reference_phase("reference pass (the request without its named targets)");
+    auto sampled = sample_pass(missing,
+                               [&](int step, int, const std::vector<size_t>& active) {
+                                 // A reference goes on while any request that needs it does; the requests without one
+                                 // (or with a remembered one) are asked too, so that they can be stopped while they
+                                 // wait.
+                                 std::vector<size_t> asked;
+                                 for (size_t m : active)
+                                   for (size_t i : users[missing_of[m]])
+                                     if (!dropped[i]) asked.push_back(i);
+                                 for (size_t i = 0; i < rs.size(); ++i)
+                                   if ((reference_of[i] == SIZE_MAX || held[reference_of[i]]) && !dropped[i])
+                                     asked.push_back(i);
+                                 std::sort(asked.begin(), asked.end());
+                                 ask(step, asked);
+                                 std::vector<bool> keep(active.size(), false);
+                                 for (size_t m = 0; m < active.size(); ++m)
+                                   for (size_t i : users[missing_of[active[m]]]) keep[m] = keep[m] || !dropped[i];
+                                 return keep;
+                               },
+                               {});
+    for (size_t m = 0; m < missing.size(); ++m)
+      if (sampled[m]) {
+        held[missing_of[m]] = sampled[m]->measured;
+        references_.put(missing[m], sampled[m]->measured);
+      }
+  }
   // The main pass samples only the requests still wanted, each with its reference's effort.
   std::vector<size_t> still;
   for (size_t i = 0; i < rs.size(); ++i) {
@@ -161,20 +198,20 @@ std::vector<std::optional<SampleResult>> RunSampler::generate_batch(const std::v
   std::vector<std::optional<EffortTable>> hold;
   for (size_t i : still) {
     main.push_back(rs[i]);
-    hold.push_back(reference_of[i] == SIZE_MAX ? std::nullopt
-                                               : std::optional<EffortTable>(held[reference_of[i]]->measured));
+    hold.push_back(reference_of[i] == SIZE_MAX ? std::nullopt : held[reference_of[i]]);
   }
   auto results = sample_pass(
       main,
       [&](int step, int, const std::vector<size_t>& active) {
         std::vector<size_t> asked;
         for (size_t j : active) asked.push_back(still[j]);
-        ask(steps_total + step, asked);
+        ask(two_passes ? steps_total + step : step, asked);
         std::vector<bool> keep(active.size());
         for (size_t j = 0; j < active.size(); ++j) keep[j] = !dropped[still[active[j]]];
         return keep;
       },
       hold);
+  remember_plain(main, results);
   for (size_t j = 0; j < still.size(); ++j) out[still[j]] = std::move(results[j]);
   return out;
 }
@@ -246,6 +283,7 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
                                   pad.index_select(0, torch::tensor(which, torch::kLong))})
                .first;
     }
+    phases::Scope phase("denoiser forward (all guidance branches)");
     return model_->forward_encoded(zz, t, it->second.text, it->second.effort, it->second.pad);
   };
   auto report = [&](int step, int steps) {
@@ -295,7 +333,13 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
       term_rows[i].latent_frames = tps[i];
     }
     term.emplace(*vae_, mean_, std_, latent_scale_, grouping, rs[0].effort_term);
-    opt.refine_x0 = [&](const torch::Tensor& x0, int step, int steps) {
+    // Each step of the term costs about two denoiser steps (a backward pass through the decoder
+    // per steered metric), and the early steps' clean latents are the blurriest guesses, which
+    // the model redraws anyway: sampling.effort_term_from starts the term later.
+    const int first_term_step =
+        static_cast<int>(std::floor(cfg_.at("sampling.effort_term_from").as<double>() * rs[0].steps)) + 1;
+    opt.refine_x0 = [&, first_term_step](const torch::Tensor& x0, int step, int steps) {
+      if (step < first_term_step && step < steps) return x0;
       std::vector<const EffortTerm::Row*> rows;
       for (size_t i : active) rows.push_back(&term_rows[i]);
       return term->refine(x0, rows, step == steps ? EffortTerm::kFinalIterations : 1);
@@ -338,6 +382,7 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
 }
 
 SampleResult RunSampler::decoded(const torch::Tensor& latents) {
+  phases::Scope phase("decode and measure the result");
   auto f = vae_->decode(latents)[0];  // [T, 263], normalised
   const int64_t frames = f.size(0);
   SampleResult r;

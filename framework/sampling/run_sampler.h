@@ -14,6 +14,7 @@
 #include "framework/motion/effort_request.h"
 #include "framework/motion/joints.h"
 #include "framework/motion/skeleton.h"
+#include "framework/sampling/reference_cache.h"
 
 namespace effort {
 
@@ -28,7 +29,9 @@ struct SampleResult {
 
 class RunSampler {
  public:
-  explicit RunSampler(const std::string& run_dir);
+  /// `overrides` ("sampling.key=value") change the run's sampling settings for this sampler
+  /// only (a bench compares two of them); any other key is an error.
+  explicit RunSampler(const std::string& run_dir, const std::vector<std::string>& overrides = {});
   /// `r` comes from resolve_request against limits(); `on_step(step, steps)` may report
   /// progress, or return false to stop (an Error then).
   SampleResult generate(const SampleRequest& r, const std::function<bool(int, int)>& on_step = {});
@@ -52,6 +55,9 @@ class RunSampler {
   const SkeletonDef& skeleton() const { return skeleton_; }
   const Grouping& regions() const { return skeleton_.effort_regions(); }
   const Config& config() const { return cfg_; }
+  /// The reference motions' effort is remembered (framework/sampling/reference_cache.h); this
+  /// forgets it, so the next request samples its reference again.
+  void forget_references() { references_.clear(); }
   const std::string& dir() const { return dir_; }
 
  private:
@@ -71,6 +77,7 @@ class RunSampler {
   NdArray mean_, std_;
   double latent_scale_ = 1;
   RequestLimits limits_;
+  ReferenceCache references_;
 };
 
 }  // namespace effort

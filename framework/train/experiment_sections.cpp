@@ -35,7 +35,10 @@ Field sampling_section() {
       .number("guidance", 7.5, 0, 100, "classifier-free guidance weight w")
       .number("effort_guidance", 0, 0, 20, "effort guidance weight w_e (0: the paper's Eq. 12)")
       .number("effort_term", 0, 0, 1,
-              "differentiable effort term: the fraction of the effort error removed per DDIM step (0: off)");
+              "differentiable effort term: the fraction of the effort error removed per DDIM step (0: off)")
+      .number("effort_term_from", 0, 0, 1,
+              "the fraction of DDIM steps sampled before the effort term starts (0: from the first; the last step "
+              "always has it)");
   Field f{"sampling", FieldType::kMap, "defaults of `effort sample`"};
   f.sub = std::make_shared<Schema>(s);
   return f;

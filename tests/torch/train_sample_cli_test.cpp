@@ -227,6 +227,16 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
   EXPECT_EQ(run_cli(sample + " --guidance nan --out " + (d / "x.npy"), &out), 1);
   EXPECT_EQ(run_cli("sample --run " + (d / "nope") + " --prompt x --out " + (d / "x.npy"), &out), 1);
   EXPECT_TRUE(contains(out, "not a trained run folder")) << out;
+  // A sampling setting can be changed for one command; a model setting or a bad value cannot.
+  EXPECT_EQ(
+      run_cli(sample + " --region left_upper=1.2 --effort-term 1 sampling.effort_term_from=0.5 --out " + (d / "x.npy"),
+              &out),
+      0)
+      << out;
+  EXPECT_EQ(run_cli(sample + " denoiser.layers=9 --out " + (d / "x.npy"), &out), 1);
+  EXPECT_TRUE(contains(out, "only sampling.* settings")) << out;
+  EXPECT_EQ(run_cli(sample + " sampling.effort_term_from=2 --out " + (d / "x.npy"), &out), 2);  // a config error
+  EXPECT_TRUE(contains(out, "sampling.effort_term_from: value 2 out of range: expected number in [0, 1]")) << out;
   EXPECT_EQ(run_cli("train " + exp + tiny + " --stage vea --run-dir " + (d / "run2"), &out), 1);
   // dim 64 is not a multiple of 3 heads: refused before any training.
   EXPECT_EQ(run_cli("train " + exp + tiny + " denoiser.dim=64 denoiser.heads=3 --run-dir " + (d / "run3"), &out), 1);

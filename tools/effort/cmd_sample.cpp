@@ -1,4 +1,4 @@
-// effort sample --run DIR --prompt TEXT --frames N [--scale S] [--region R=...] --out J.npy
+// effort sample --run DIR --prompt TEXT --frames N [--scale S] [--region R=...] --out J.npy [sampling.KEY=VALUE ...]
 #include <cstdio>
 #include <optional>
 
@@ -22,7 +22,8 @@ int run_sample(const std::vector<std::string>& argv) {
   switches.insert("json");
   Args args(argv, with_request_flags({"run", "out", "features", "threads", "bvh", "gif"}), switches, "sample");
   set_torch_threads(static_cast<int>(parse_long(args.get("threads", "0"), "--threads")));
-  RunSampler sampler(args.require("run"));
+  // Positionals change the run's sampling settings for this command (sampling.effort_term_from=0.5).
+  RunSampler sampler(args.require("run"), args.positional());
   const EffortRequest q = request_from_args(args);
   SampleRequest r = resolve_request(q, sampler.limits(), sampler.normaliser());
   SampleResult s = sampler.generate(r);
@@ -41,8 +42,10 @@ int run_sample(const std::vector<std::string>& argv) {
 EFFORT_COMMAND(
     "sample", "generate a motion from a trained run with per-region effort control",
     std::string("effort sample --run DIR ") + kRequestUsage +
-        "\n       --out J.npy [--features F.npy] [--bvh M.bvh] [--gif M.gif] [--json] [--threads N]\n\n"
-        "  Unset numbers take the run's (sampling.steps, guidance, effort_guidance, effort_term; 120 frames).\n"
+        "\n       --out J.npy [--features F.npy] [--bvh M.bvh] [--gif M.gif] [--json] [--threads N] "
+        "[sampling.KEY=VALUE ...]\n\n"
+        "  Unset numbers take the run's (sampling.steps, guidance, effort_guidance, effort_term; 120 frames);\n"
+        "  sampling.KEY=VALUE changes one of the run's sampling settings for this command (effort_term_from=0.5).\n"
         "  --region left_upper=1.3 scales a region's typical effort, =0 holds it still, =peak:0.03,collective:2.5 asks "
         "absolute values.\n"
         "  An effort past 1.5x the largest the run's training data holds for a region (effort_range.yaml) is refused,\n"
