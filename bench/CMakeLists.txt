@@ -15,3 +15,6 @@ if(EFFORT_WITH_GRPC)
   effort_bench(serve_bench effort_services)
   effort_bench(serve_soak effort_services)
 endif()
+# The README's performance table from the results file (no LibTorch).
+add_executable(bench_table bench_table.cpp)
+target_link_libraries(bench_table PRIVATE effort_framework)
