@@ -36,6 +36,13 @@ struct DdimOptions {
   /// Called on every step's predicted clean latents (the rows still sampled) with (step index,
   /// steps): the clean latents DDIM goes on with (the differentiable effort term steers them).
   std::function<torch::Tensor(const torch::Tensor&, int, int)> refine_x0;
+  /// The noisiest steps not run: z_T is then the latent at the timestep after them (an edit
+  /// starts from a given motion noised to that level). Step indices passed to the callbacks
+  /// count the steps run, of `steps - skip_steps`.
+  int skip_steps = 0;
+  /// Called on the latents after every step with the timestep they are at (-1: clean, after the
+  /// last): the latents DDIM goes on with (an edit holds the latent groups it keeps).
+  std::function<torch::Tensor(const torch::Tensor&, int)> constrain_z;
 };
 
 /// The timesteps DDIM visits, from noisiest to cleanest ("leading" spacing: 0, k, 2k, ... reversed).

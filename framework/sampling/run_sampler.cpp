@@ -218,7 +218,8 @@ std::vector<std::optional<SampleResult>> RunSampler::generate_batch(const std::v
 
 std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vector<SampleRequest>& rs,
                                                                  const BatchProgress& progress,
-                                                                 const std::vector<std::optional<EffortTable>>& hold) {
+                                                                 const std::vector<std::optional<EffortTable>>& hold,
+                                                                 const EditStart* edit) {
   const int64_t ds = vae_->downsample(), g = vae_->latent_groups(), c = vae_->latent_channels();
   const int64_t n = static_cast<int64_t>(rs.size());
   if (rs.empty()) return {};
@@ -304,6 +305,31 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
   opt.guidance = rs[0].guidance;
   opt.effort_guidance = rs[0].effort_guidance;
   opt.keep_rows = report;
+  torch::Tensor edit_noise;
+  if (edit) {
+    if (n != 1 || edit->latents.size(0) != tmax)
+      throw Error(ErrorCode::kInternal, "edit", "an edit is one request at the input's length");
+    // The input noised to the level of the first step run (SDEdit); with nothing skipped it is
+    // the seed's noise alone, as a plain sample starts.
+    edit_noise = z.clone();
+    opt.skip_steps = edit->skip_steps;
+    if (edit->skip_steps > 0) {
+      const int t0 = ddim_timesteps(sched.steps(), opt.steps)[static_cast<size_t>(edit->skip_steps)];
+      z = sched.alpha(t0) * edit->latents.unsqueeze(0) + sched.sigma(t0) * edit_noise;
+    }
+    bool keeps = false;
+    for (bool k : edit->keep_groups) keeps = keeps || k;
+    if (keeps)
+      opt.constrain_z = [&](const torch::Tensor& zz, int t) {
+        if (zz.size(0) == 0) return zz;
+        auto held = t >= 0 ? sched.alpha(t) * edit->latents.unsqueeze(0) + sched.sigma(t) * edit_noise
+                           : edit->latents.unsqueeze(0);
+        auto out = zz.clone();
+        for (int64_t k = 0; k < g; ++k)
+          if (edit->keep_groups[static_cast<size_t>(k)]) out.select(2, k).copy_(held.select(2, k));
+        return out;
+      };
+  }
   // The rows sampled to the end are those still active before the last report, which can still
   // drop a request (after its last step) so that it gets no result.
   const Grouping& grouping = regions();
@@ -336,10 +362,9 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
     // Each step of the term costs about two denoiser steps (a backward pass through the decoder
     // per steered metric), and the early steps' clean latents are the blurriest guesses, which
     // the model redraws anyway: sampling.effort_term_from starts the term later.
-    const int first_term_step =
-        static_cast<int>(std::floor(cfg_.at("sampling.effort_term_from").as<double>() * rs[0].steps)) + 1;
-    opt.refine_x0 = [&, first_term_step](const torch::Tensor& x0, int step, int steps) {
-      if (step < first_term_step && step < steps) return x0;
+    const double term_from = cfg_.at("sampling.effort_term_from").as<double>();
+    opt.refine_x0 = [&, term_from](const torch::Tensor& x0, int step, int steps) {
+      if (step <= static_cast<int>(std::floor(term_from * steps)) && step < steps) return x0;
       std::vector<const EffortTerm::Row*> rows;
       for (size_t i : active) rows.push_back(&term_rows[i]);
       return term->refine(x0, rows, step == steps ? EffortTerm::kFinalIterations : 1);
@@ -397,21 +422,111 @@ SampleResult RunSampler::decoded(const torch::Tensor& latents) {
   return r;
 }
 
-SampleResult RunSampler::reconstruct(const NdArray& features) {
-  hml::check_features(features, "reconstruct");
+torch::Tensor RunSampler::normalised(const NdArray& features, const std::string& what) const {
+  hml::check_features(features, what);
   const int64_t frames = static_cast<int64_t>(features.shape[0]), ds = vae_->downsample();
   if (frames < ds || frames % ds)
-    throw Error(ErrorCode::kInvalidArgument, "reconstruct",
+    throw Error(ErrorCode::kInvalidArgument, what,
                 std::to_string(frames) + " frames: the VAE takes a positive multiple of " + std::to_string(ds));
-  torch::NoGradGuard ng;
   auto x = torch::empty({1, frames, hml::kFeatureDim});
   auto xa = x.accessor<float, 3>();
   for (int64_t t = 0; t < frames; ++t)
     for (int64_t d = 0; d < hml::kFeatureDim; ++d)
       xa[0][t][d] = static_cast<float>((features.data[t * hml::kFeatureDim + d] - mean_.data[d]) / std_.data[d]);
-  SampleResult r = decoded(vae_->encode(x).mean);
+  return x;
+}
+
+SampleResult RunSampler::reconstruct(const NdArray& features) {
+  torch::NoGradGuard ng;
+  SampleResult r = decoded(vae_->encode(normalised(features, "reconstruct")).mean);
   r.requested = r.measured;
   return r;
+}
+
+namespace {
+
+// The first `frames` rows of (T, 263) features.
+NdArray first_rows(const NdArray& f, int frames) {
+  NdArray out;
+  out.shape = {static_cast<size_t>(frames), static_cast<size_t>(hml::kFeatureDim)};
+  out.data.assign(f.data.begin(), f.data.begin() + static_cast<long>(frames) * hml::kFeatureDim);
+  return out;
+}
+
+// The length an edit works at: the motion's, cut to a multiple of the VAE's downsampling.
+int edit_frames(const NdArray& f, const RequestLimits& lim, const std::string& what) {
+  hml::check_features(f, what);
+  const int frames = static_cast<int>(f.shape[0]) / lim.frame_multiple * lim.frame_multiple;
+  if (frames < lim.min_frames || frames > lim.max_frames)
+    throw Error(ErrorCode::kInvalidArgument, what,
+                std::to_string(f.shape[0]) + " frames: an edit takes " + std::to_string(lim.min_frames) + " to " +
+                    std::to_string(lim.max_frames) + " frames at " + std::to_string(kEffortFps) + " fps");
+  return frames;
+}
+
+}  // namespace
+
+SampleRequest RunSampler::resolve_edit(const EffortRequest& q, const NdArray& features) const {
+  EffortRequest e = q;
+  e.frames = edit_frames(features, limits_, "edit");
+  SampleRequest r = resolve_request(e, limits_, norm_);
+  const NdArray cut = first_rows(features, r.frames);
+  const std::vector<float> own = norm_.relative(compute_effort(hml::recover_from_ric(cut), regions()));
+  // A scale is of the input's own effort; the global scale (what no region names) too.
+  for (size_t m = 0; m < r.effort.size() && m < own.size(); ++m) {
+    const Asked a = m < r.asked.size() ? r.asked[m] : Asked::kOverall;
+    if (a == Asked::kScale || a == Asked::kOverall) r.effort[m] *= own[m];
+  }
+  return r;
+}
+
+SampleResult RunSampler::edit(const SampleRequest& r, const NdArray& features, const EditOptions& e,
+                              const std::function<bool(int, int)>& on_step) {
+  if (!(e.strength >= 0 && e.strength <= 1))
+    throw Error(ErrorCode::kInvalidArgument, "strength", "must be in [0, 1], got " + std::to_string(e.strength));
+  const int frames = edit_frames(features, limits_, "edit");
+  if (r.frames != frames) throw Error(ErrorCode::kInternal, "edit", "the request was not resolved for this motion");
+  const NdArray cut = first_rows(features, frames);
+  const int skip = r.steps - static_cast<int>(std::lround(e.strength * r.steps));
+  torch::Tensor latents;
+  {
+    torch::NoGradGuard ng;
+    latents = vae_->encode(normalised(cut, "edit")).mean;  // [1, T', G, C], unscaled
+  }
+  if (skip >= r.steps) {
+    // Nothing to denoise: the motion as the VAE gives it back.
+    SampleResult out = decoded(latents);
+    out.requested = out.measured;
+    out.asked.assign(r.effort.size(), Asked::kHeld);
+    return out;
+  }
+  EditStart start;
+  start.latents = (latents[0] * latent_scale_).contiguous();
+  start.skip_steps = skip;
+  const size_t groups = regions().groups.size();
+  start.keep_groups.assign(groups, false);
+  if (e.keep_unnamed)
+    for (size_t k = 0; k < groups; ++k)
+      start.keep_groups[k] = !(r.steered[2 * k] || r.steered[2 * k + 1]) && r.asked[2 * k] != Asked::kStill &&
+                             r.asked[2 * k + 1] != Asked::kStill;
+  // Under the effort term the metrics not named are held at the input's own values (the input
+  // is this request's reference motion); with their groups kept, there is nothing to hold.
+  std::vector<std::optional<EffortTable>> hold(1);
+  bool named = false, unnamed = false;
+  for (bool st : r.steered) (st ? named : unnamed) = true;
+  if (r.effort_term > 0 && named && unnamed && !e.keep_unnamed)
+    hold[0] = compute_effort(hml::recover_from_ric(cut), regions());
+  auto out = sample_pass(
+      {r},
+      [&](int step, int steps, const std::vector<size_t>& active) {
+        return std::vector<bool>(active.size(), !on_step || on_step(step, steps));
+      },
+      hold, &start);
+  if (!out[0]) throw Error(ErrorCode::kCancelled, "edit", "stopped before the last DDIM step");
+  SampleResult res = std::move(*out[0]);
+  for (size_t k = 0; k < groups; ++k)
+    if (start.keep_groups[k]) res.asked[2 * k] = res.asked[2 * k + 1] = Asked::kHeld;
+  return res;
 }
 
 }  // namespace effort

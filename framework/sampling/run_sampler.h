@@ -27,6 +27,16 @@ struct SampleResult {
   std::vector<Asked> asked;
 };
 
+/// How an edit of a given motion is sampled (issue 25).
+struct EditOptions {
+  /// How far the motion's latents are noised before DDIM takes them back: 0 returns the VAE's
+  /// reconstruction, 1 samples afresh from the seed's noise (the request's motion, as `sample`).
+  double strength = 0.5;
+  /// Hold the latent groups of the regions the request does not name at the noised input at
+  /// every step, and at the input's latents at the end (latent group g is effort region g).
+  bool keep_unnamed = false;
+};
+
 class RunSampler {
  public:
   /// `overrides` ("sampling.key=value") change the run's sampling settings for this sampler
@@ -46,6 +56,17 @@ class RunSampler {
   /// downsampling: the ceiling of what any latent model of this VAE can generate. `requested`
   /// is the measured effort.
   SampleResult reconstruct(const NdArray& features);
+  /// An edit request for the motion `features` (T, 263 unnormalised): `q` as for generate(), its
+  /// length the motion's (cut to a multiple of the VAE's downsampling), and each region's effort
+  /// relative to the motion's own (a scale of 1.5 asks 1.5 times what the region does in the
+  /// input; absolute values stay absolute; what is not named asks the input's own effort).
+  SampleRequest resolve_edit(const EffortRequest& q, const NdArray& features) const;
+  /// The motion `features` (cut as resolve_edit cuts it) edited toward `r` (from resolve_edit):
+  /// encoded, noised to `e.strength`, and denoised by DDIM under `r`, with the effort term where
+  /// `r` has it (the metrics not named held at the input's values, unless `e.keep_unnamed`
+  /// holds their latent groups instead).
+  SampleResult edit(const SampleRequest& r, const NdArray& features, const EditOptions& e,
+                    const std::function<bool(int, int)>& on_step = {});
   /// What requests to this run are checked against (the run's sampling defaults included).
   const RequestLimits& limits() const { return limits_; }
   /// Whether two requests can share one batched pass (the same steps and guidance weights).
@@ -63,9 +84,19 @@ class RunSampler {
  private:
   // One batched DDIM pass; `hold[i]`, where set, is the effort request i's unnamed metrics are
   // steered toward (framework/sampling/effort_term.h).
+  // Where an edit starts: the input's latents [T', G, C] (scaled, as diffusion sees them), the
+  // steps skipped, and the latent groups held.
+  struct EditStart {
+    torch::Tensor latents;
+    int skip_steps = 0;
+    std::vector<bool> keep_groups;
+  };
   std::vector<std::optional<SampleResult>> sample_pass(const std::vector<SampleRequest>& requests,
                                                        const BatchProgress& progress,
-                                                       const std::vector<std::optional<EffortTable>>& hold);
+                                                       const std::vector<std::optional<EffortTable>>& hold,
+                                                       const EditStart* edit = nullptr);
+  // Unnormalised features (T, 263) as normalised [1, T, 263], T checked against the VAE.
+  torch::Tensor normalised(const NdArray& features, const std::string& what) const;
   // Decoded latents [1, T', G, C] (unscaled) as features, joints and measured effort.
   SampleResult decoded(const torch::Tensor& latents);
   std::string dir_;

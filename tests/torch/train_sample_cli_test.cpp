@@ -227,6 +227,30 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
   EXPECT_EQ(run_cli(sample + " --guidance nan --out " + (d / "x.npy"), &out), 1);
   EXPECT_EQ(run_cli("sample --run " + (d / "nope") + " --prompt x --out " + (d / "x.npy"), &out), 1);
   EXPECT_TRUE(contains(out, "not a trained run folder")) << out;
+  // An edit of a prepared clip: its caption is the prompt, the named region is scaled from its
+  // own effort, the others are held, and the result is written (issue 25).
+  const std::string clip = d / "data/new_joint_vecs/dataset-1_bow_old_001.npy";
+  const std::string edit = "edit --run " + (d / "run") + " --motion " + clip + " --steps 4 --seed 3";
+  ASSERT_EQ(run_cli(edit + " --region left_upper=1.5 --keep-unnamed --strength 0.5 --out " + (d / "e.npy") + " --bvh " +
+                        (d / "e.bvh") + " --json",
+                    &out),
+            0)
+      << out;
+  EXPECT_TRUE(contains(out, "prompt from the clip's caption")) << out;
+  EXPECT_TRUE(contains(out, "regions not named: their joints are")) << out;
+  EXPECT_TRUE(contains(out, "\"untouched_distance_m\"")) << out;
+  EXPECT_TRUE(std::filesystem::exists(d / "e.bvh"));
+  EXPECT_EQ(read_npy(d / "e.npy").shape[1], 22u);
+  // A joints file has no caption beside it: the prompt must be given.
+  EXPECT_EQ(run_cli("edit --run " + (d / "run") + " --motion " + (d / "m.npy") + " --out " + (d / "x.npy"), &out), 1);
+  EXPECT_TRUE(contains(out, "give the motion's text with --prompt")) << out;
+  EXPECT_EQ(run_cli(edit + " --strength 2 --out " + (d / "x.npy"), &out), 1);
+  EXPECT_TRUE(contains(out, "--strength")) << out;
+  EXPECT_EQ(
+      run_cli("edit --run " + (d / "run") + " --prompt x --motion " + (d / "nothing.bvh") + " --out " + (d / "x.npy"),
+              &out),
+      1);
+  EXPECT_TRUE(contains(out, "no such motion file")) << out;
   // A sampling setting can be changed for one command; a model setting or a bad value cannot.
   EXPECT_EQ(
       run_cli(sample + " --region left_upper=1.2 --effort-term 1 sampling.effort_term_from=0.5 --out " + (d / "x.npy"),

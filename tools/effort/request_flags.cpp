@@ -30,9 +30,9 @@ std::optional<double> optional_number(const Args& args, const std::string& name)
 }
 }  // namespace
 
-EffortRequest request_from_args(const Args& args) {
+EffortRequest request_from_args(const Args& args, bool prompt_optional) {
   EffortRequest q;
-  q.prompt = args.require("prompt");
+  q.prompt = prompt_optional ? args.get("prompt") : args.require("prompt");
   q.frames = static_cast<int>(parse_long(args.get("frames", "0"), "--frames"));
   q.seed = static_cast<uint64_t>(parse_long(args.get("seed", "0"), "--seed"));
   q.steps = static_cast<int>(parse_long(args.get("steps", "0"), "--steps"));

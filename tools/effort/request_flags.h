@@ -19,8 +19,9 @@ const std::set<std::string>& request_switches();
 /// `base` with the request's flags added.
 std::set<std::string> with_request_flags(std::set<std::string> base);
 /// The request those flags state; a flag not given is left unset (the run's default: --frames
-/// 0 = the run's default length, 120 for every shipped experiment).
-EffortRequest request_from_args(const Args& args);
+/// 0 = the run's default length, 120 for every shipped experiment). `prompt_optional`: no
+/// --prompt leaves it empty (an edit takes the clip's caption) instead of an error.
+EffortRequest request_from_args(const Args& args, bool prompt_optional = false);
 /// The usage text of those flags.
 inline constexpr const char* kRequestUsage =
     "--prompt TEXT [--frames 120] [--seed 0] [--steps N] [--guidance W] [--effort-guidance W] [--effort-term W] "

@@ -1,0 +1,54 @@
+#include "framework/motion/motion_file.h"
+
+#include <filesystem>
+#include <fstream>
+
+#include "framework/core/error.h"
+#include "framework/motion/bvh.h"
+#include "framework/motion/effort_metrics.h"
+#include "framework/motion/humanml3d.h"
+#include "framework/motion/joints.h"
+#include "framework/motion/retarget.h"
+#include "framework/motion/speed_augment.h"
+
+namespace fs = std::filesystem;
+
+namespace effort {
+
+MotionFile read_motion_file(const std::string& path, const SkeletonDef& sk, const std::string& preset) {
+  if (!fs::exists(path)) throw Error(ErrorCode::kNotFound, path, "no such motion file");
+  const std::string ext = fs::path(path).extension().string();
+  MotionFile m;
+  if (ext == ".bvh") {
+    Bvh bvh = read_bvh(path);
+    m.features = hml::extract_features(resample(bvh_to_skeleton(bvh, preset, sk), bvh.fps(), kEffortFps), sk).features;
+    m.kind = "bvh";
+    return m;
+  }
+  if (ext != ".npy")
+    throw Error(ErrorCode::kInvalidArgument, path,
+                "a motion is a .npy (features T x 263 or joints T x " + std::to_string(sk.num_joints()) +
+                    " x 3) or a .bvh file");
+  NdArray a = read_npy(path);
+  if (a.shape.size() == 2) {
+    hml::check_features(a, path);
+    m.features = std::move(a);
+    m.kind = "features";
+  } else if (a.shape.size() == 3) {
+    m.features = hml::extract_features(joints_from_array(a, path, sk.num_joints()), sk).features;
+    m.kind = "joints";
+  } else {
+    throw Error(ErrorCode::kInvalidArgument, path,
+                "shape " + a.shape_str() + ": expected features (T, 263) or joints (T, " +
+                    std::to_string(sk.num_joints()) + ", 3)");
+  }
+  const fs::path p(path);
+  if (p.parent_path().filename() == "new_joint_vecs" || p.parent_path().filename() == "new_joints") {
+    std::ifstream text(p.parent_path().parent_path() / "texts" / (p.stem().string() + ".txt"));
+    std::string line;
+    if (std::getline(text, line) && !line.empty()) m.caption = line.substr(0, line.find('#'));
+  }
+  return m;
+}
+
+}  // namespace effort

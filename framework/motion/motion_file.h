@@ -1,0 +1,25 @@
+#pragma once
+// A motion a user brings (issue 25: edit and transfer): a HumanML3D features file (T x 263), a
+// joints file (T x 22 x 3, 20 fps) or a BVH file, read into the features the run's VAE takes by
+// the same FK, retargeting and feature pipeline as `effort data prepare`.
+#include <optional>
+#include <string>
+
+#include "framework/motion/npy.h"
+#include "framework/motion/skeleton.h"
+
+namespace effort {
+
+struct MotionFile {
+  NdArray features;  // (T, 263), unnormalised, 20 fps
+  std::string kind;  // "features", "joints" or "bvh"
+  /// The clip's first caption where the file sits in a HumanML3D-layout folder
+  /// (ROOT/new_joint_vecs/ID.npy beside ROOT/texts/ID.txt).
+  std::optional<std::string> caption;
+};
+
+/// Reads `path` (.npy or .bvh; `preset` names the BVH retargeting, as in `data prepare`). Errors
+/// name the file and what was expected.
+MotionFile read_motion_file(const std::string& path, const SkeletonDef& skeleton, const std::string& preset = "bandai");
+
+}  // namespace effort

@@ -1,0 +1,141 @@
+// Editing a given motion (issue 25): strength 0 is the VAE's reconstruction, every group kept is
+// the reconstruction at any strength, strength 1 without the term is the plain sample of the
+// same request, scales are of the input's own effort, and bad edits are clear errors.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "framework/core/error.h"
+#include "framework/motion/bvh.h"
+#include "framework/motion/humanml3d.h"
+#include "framework/motion/motion_file.h"
+#include "framework/motion/retarget.h"
+#include "framework/motion/speed_augment.h"
+#include "framework/sampling/run_sampler.h"
+#include "tests/grpc/tiny_run.h"
+#include "tests/test_support.h"
+
+namespace effort {
+namespace {
+
+NdArray sample_features(int frames) {
+  MotionFile m = read_motion_file(test::hml_sample() + "/new_joint_vecs/012314.npy", SkeletonDef::builtin("smpl22"));
+  m.features.shape[0] = static_cast<size_t>(frames);
+  m.features.data.resize(static_cast<size_t>(frames) * hml::kFeatureDim);
+  return m.features;
+}
+
+EffortRequest edit_request(const std::string& region, double scale, double term) {
+  EffortRequest q;
+  q.prompt = "a person walks forward";
+  q.steps = 6;
+  q.seed = 5;
+  q.effort_term = term;
+  if (!region.empty()) q.regions.push_back({region, RegionTarget{scale, {}, {}}});
+  return q;
+}
+
+bool same(const Joints& a, const Joints& b, double tol) {
+  if (a.frames != b.frames || a.joints != b.joints) return false;
+  for (size_t i = 0; i < a.p.size(); ++i)
+    if (std::abs(a.p[i].x - b.p[i].x) > tol || std::abs(a.p[i].y - b.p[i].y) > tol ||
+        std::abs(a.p[i].z - b.p[i].z) > tol)
+      return false;
+  return true;
+}
+
+TEST(Edit, StrengthZeroAndEveryGroupKeptAreTheReconstruction) {
+  RunSampler s(test::tiny_served_run());
+  const NdArray f = sample_features(26);  // cut to 24, the VAE's multiple of 4
+  const SampleRequest r = s.resolve_edit(edit_request("left_upper", 1.5, 1), f);
+  EXPECT_EQ(r.frames, 24);
+  NdArray cut = f;
+  cut.shape[0] = 24;
+  cut.data.resize(24 * hml::kFeatureDim);
+  const SampleResult rec = s.reconstruct(cut);
+  EXPECT_TRUE(same(s.edit(r, f, {0.0, false}).joints, rec.joints, 0)) << "strength 0 is not the reconstruction";
+  // Nothing named and every group kept: the latents end as the input's, whatever the strength.
+  const SampleRequest none = s.resolve_edit(edit_request("", 1, 1), f);
+  EXPECT_TRUE(same(s.edit(none, f, {0.7, true}).joints, rec.joints, 1e-5));
+  // One region named: the others' groups are held, so the result moves from the
+  // reconstruction, and differs from the unheld edit.
+  const Joints kept = s.edit(r, f, {0.7, true}).joints, free = s.edit(r, f, {0.7, false}).joints;
+  EXPECT_FALSE(same(kept, rec.joints, 1e-4));
+  EXPECT_FALSE(same(kept, free, 1e-4));
+}
+
+TEST(Edit, StrengthOneWithoutTheTermIsThePlainSampleOfTheSameRequest) {
+  RunSampler s(test::tiny_served_run());
+  const NdArray f = sample_features(24);
+  const SampleRequest r = s.resolve_edit(edit_request("right_upper", 1.3, 0), f);
+  EXPECT_TRUE(same(s.edit(r, f, {1.0, false}).joints, s.generate(r).joints, 1e-5));
+}
+
+TEST(Edit, ScalesAreOfTheInputsOwnEffort) {
+  RunSampler s(test::tiny_served_run());
+  const NdArray f = sample_features(24);
+  const std::vector<float> own = s.normaliser().relative(compute_effort(hml::recover_from_ric(f), s.regions()));
+  const SampleRequest r = s.resolve_edit(edit_request("left_upper", 1.5, 1), f);
+  const int k = s.regions().index("left_upper");
+  for (size_t m = 0; m < r.effort.size(); ++m) {
+    const bool named = m / 2 == static_cast<size_t>(k);
+    EXPECT_NEAR(r.effort[m], (named ? 1.5 : 1.0) * own[m], 1e-5 * (1 + own[m])) << m;
+    EXPECT_EQ(r.steered[m], named) << m;
+  }
+}
+
+TEST(Edit, BadEditsAreClearErrors) {
+  RunSampler s(test::tiny_served_run());
+  const NdArray f = sample_features(24);
+  const SampleRequest r = s.resolve_edit(edit_request("left_upper", 1.5, 0), f);
+  auto message = [](const std::function<void()>& fn) {
+    try {
+      fn();
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message([&] { s.edit(r, f, {1.5, false}); }).find("strength"), std::string::npos);
+  EXPECT_NE(message([&] { s.edit(r, f, {std::nan(""), false}); }).find("strength"), std::string::npos);
+  EXPECT_NE(message([&] { s.resolve_edit(edit_request("", 1, 0), sample_features(7)); }).find("an edit takes"),
+            std::string::npos);
+  NdArray wrong;
+  wrong.shape = {24, 12};
+  wrong.data.assign(24 * 12, 0.0);
+  EXPECT_NE(message([&] { s.resolve_edit(edit_request("", 1, 0), wrong); }), "no error");
+  test::TempDir d;
+  EXPECT_NE(message([&] { read_motion_file(d / "none.npy", s.skeleton()); }).find("no such motion file"),
+            std::string::npos);
+  { std::ofstream(d / "m.txt") << "x"; }
+  EXPECT_NE(message([&] { read_motion_file(d / "m.txt", s.skeleton()); }).find(".bvh"), std::string::npos);
+  write_npy(d / "m.npy", wrong);
+  EXPECT_NE(message([&] { read_motion_file(d / "m.npy", s.skeleton()); }), "no error");
+  NdArray four;
+  four.shape = {2, 2, 2, 2};
+  four.data.assign(16, 0.0);
+  write_npy(d / "m4.npy", four);
+  EXPECT_NE(message([&] { read_motion_file(d / "m4.npy", s.skeleton()); }).find("expected features"),
+            std::string::npos);
+  // A BVH goes through the data pipeline's FK, retargeting and 20 fps resampling: the same
+  // features (to float32 rounding) as the joints it gives, exported and read back.
+  const std::string bvh = test::samples() + "/dataset-1_bow_old_001.bvh";
+  MotionFile from_bvh = read_motion_file(bvh, s.skeleton());
+  EXPECT_EQ(from_bvh.kind, "bvh");
+  Bvh parsed = read_bvh(bvh);
+  const Joints j = resample(bvh_to_skeleton(parsed, "bandai", s.skeleton()), parsed.fps(), kEffortFps);
+  EXPECT_EQ(from_bvh.features.shape[0], static_cast<size_t>(j.frames - 1));
+  write_npy(d / "j.npy", to_array(j));
+  MotionFile from_joints = read_motion_file(d / "j.npy", s.skeleton());
+  EXPECT_EQ(from_joints.kind, "joints");
+  ASSERT_EQ(from_joints.features.data.size(), from_bvh.features.data.size());
+  double worst = 0;  // the joints file holds float32
+  for (size_t i = 0; i < from_bvh.features.data.size(); ++i)
+    worst = std::max(worst, std::abs(from_joints.features.data[i] - from_bvh.features.data[i]));
+  EXPECT_LT(worst, 1e-3);
+  // A clip in a prepared layout brings its caption.
+  EXPECT_FALSE(read_motion_file(test::hml_sample() + "/new_joint_vecs/012314.npy", s.skeleton()).caption);
+}
+
+}  // namespace
+}  // namespace effort

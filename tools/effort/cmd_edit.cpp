@@ -1,0 +1,114 @@
+// effort edit --run DIR --motion IN.(npy|bvh) [--prompt TEXT] [--region R=S ...] [--strength 0..1]
+//             [--keep-unnamed] --out OUT.npy [--bvh M.bvh] [--gif M.gif]
+#include <cmath>
+#include <cstdio>
+
+#include "framework/core/error.h"
+#include "framework/core/json.h"
+#include "framework/core/log.h"
+#include "framework/core/strings.h"
+#include "framework/motion/bvh_export.h"
+#include "framework/motion/gif_render.h"
+#include "framework/motion/humanml3d.h"
+#include "framework/motion/motion_file.h"
+#include "framework/motion/npy.h"
+#include "framework/sampling/run_sampler.h"
+#include "tools/effort/command.h"
+#include "tools/effort/request_flags.h"
+#include "tools/effort/torch_threads.h"
+
+namespace effort::cli {
+namespace {
+
+/// Mean distance (metres) between the joints of `regions` in two motions, over their common frames.
+double mean_distance(const Joints& a, const Joints& b, const Grouping& g, const std::vector<bool>& regions) {
+  double sum = 0;
+  long n = 0;
+  const int frames = std::min(a.frames, b.frames);
+  for (size_t k = 0; k < g.groups.size(); ++k) {
+    if (!regions[k]) continue;
+    for (int j : g.groups[k])
+      for (int t = 0; t < frames; ++t) {
+        const Vec3 d = a.at(t, j) - b.at(t, j);
+        sum += std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+        ++n;
+      }
+  }
+  return n ? sum / static_cast<double>(n) : 0.0;
+}
+
+int run_edit(const std::vector<std::string>& argv) {
+  std::set<std::string> switches = request_switches();
+  switches.insert({"json", "keep-unnamed"});
+  Args args(argv,
+            with_request_flags({"run", "motion", "preset", "strength", "out", "features", "threads", "bvh", "gif"}),
+            switches, "edit");
+  set_torch_threads(static_cast<int>(parse_long(args.get("threads", "0"), "--threads")));
+  RunSampler sampler(args.require("run"), args.positional());
+  const std::string path = args.require("motion");
+  MotionFile in = read_motion_file(path, sampler.skeleton(), args.get("preset", "bandai"));
+  EffortRequest q = request_from_args(args, /*prompt_optional=*/true);
+  if (q.prompt.empty()) {
+    if (!in.caption)
+      throw Error(ErrorCode::kInvalidArgument, "--prompt",
+                  path + " has no caption beside it (ROOT/texts/ID.txt): give the motion's text with --prompt");
+    q.prompt = *in.caption;
+    log::info("prompt from the clip's caption: \"", q.prompt, "\"");
+  }
+  EditOptions e;
+  e.strength = parse_double(args.get("strength", "0.5"), "--strength");
+  if (!(e.strength >= 0 && e.strength <= 1))
+    throw Error(ErrorCode::kInvalidArgument, "--strength", "must be in [0, 1], got " + args.get("strength"));
+  e.keep_unnamed = args.has("keep-unnamed");
+  const SampleRequest r = sampler.resolve_edit(q, in.features);
+  if (static_cast<size_t>(r.frames) < in.features.shape[0])
+    log::info("edit of the first ", r.frames, " of ", in.features.shape[0], " frames (the VAE takes a multiple of ",
+              sampler.limits().frame_multiple, ")");
+  NdArray cut = in.features;
+  cut.shape[0] = static_cast<size_t>(r.frames);
+  cut.data.resize(static_cast<size_t>(r.frames) * hml::kFeatureDim);
+  const Joints original = hml::recover_from_ric(cut);
+  const SampleResult input = sampler.reconstruct(cut);
+  SampleResult s = sampler.edit(r, in.features, e);
+  const std::string out = args.require("out");
+  write_npy(out, to_array(s.joints));
+  if (args.has("features")) write_npy(args.get("features"), s.features);
+  if (args.has("bvh")) write_bvh(args.get("bvh"), s.joints, sampler.skeleton());
+  if (args.has("gif")) write_gif(args.get("gif"), s.joints, sampler.skeleton());
+  const EffortTable own = compute_effort(original, sampler.regions());
+  std::printf("input (%s, %d frames):\n", in.kind.c_str(), r.frames);
+  print_requested_and_measured(own, own, std::vector<Asked>(r.effort.size(), Asked::kAbsolute));
+  std::printf("edited (strength %.2f%s):\n", e.strength, e.keep_unnamed ? ", unnamed regions kept" : "");
+  print_requested_and_measured(s.requested, s.measured, s.asked);
+  std::vector<bool> untouched(sampler.regions().groups.size());
+  for (size_t k = 0; k < untouched.size(); ++k) untouched[k] = !(r.steered[2 * k] || r.steered[2 * k + 1]);
+  const double moved = mean_distance(s.joints, original, sampler.regions(), untouched);
+  const double vae = mean_distance(input.joints, original, sampler.regions(), untouched);
+  std::printf(
+      "regions not named: their joints are %.4f m from the input on average (the VAE's own reconstruction: "
+      "%.4f m)\n",
+      moved, vae);
+  if (args.has("json"))
+    std::printf("%s\n", dump_json(Json{{"input", own.to_json()},
+                                       {"edited", s.measured.to_json()},
+                                       {"requested", s.requested.to_json()},
+                                       {"untouched_distance_m", json_number(moved)},
+                                       {"reconstruction_distance_m", json_number(vae)}})
+                            .c_str());
+  log::info("wrote ", out, ": ", s.joints.frames, " frames x ", s.joints.joints, " joints at ", kEffortFps, " fps");
+  return 0;
+}
+
+}  // namespace
+EFFORT_COMMAND(
+    "edit", "edit a given motion's effort region by region (the rest held, or left to the model)",
+    std::string("effort edit --run DIR --motion IN.(npy|bvh) [--preset bandai] ") + kRequestUsage +
+        "\n       [--strength 0.5] [--keep-unnamed] --out J.npy [--features F.npy] [--bvh M.bvh] [--gif M.gif] [--json]"
+        " [--threads N] [sampling.KEY=VALUE ...]\n\n"
+        "  The motion is encoded by the run's VAE, noised to --strength (0: its reconstruction; 1: sampled afresh)\n"
+        "  and denoised under the request. A region's scale is of the input's own effort (left_upper=2: twice what\n"
+        "  the left arm does in it); what is not named asks the input's own effort. --keep-unnamed holds the latent\n"
+        "  groups of the regions not named at the noised input (latent group g is effort region g). The prompt\n"
+        "  defaults to the clip's caption where the file sits in a prepared dataset (ROOT/new_joint_vecs/ID.npy).",
+    run_edit);
+}  // namespace effort::cli
