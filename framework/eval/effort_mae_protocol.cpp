@@ -14,34 +14,11 @@
 namespace effort {
 
 EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
-  Config cfg = sampler.config();
-  cfg.set("data.split", YAML::Node(o.split), Source{"effort-mae"});
-  cfg.set("data.augmented", YAML::Node(o.augmented), Source{"effort-mae"});
-  // The paper's test split is augmented by speed variants; region-warped copies exist only in data
-  // prepared for issue 12, and scoring them would make runs on that data incomparable with the rest.
-  cfg.set("data.warped", YAML::Node(false), Source{"effort-mae"});
-  if (!o.data_root.empty()) cfg.set("data.root", YAML::Node(o.data_root), Source{"effort-mae"});
-  auto data = Registry<Dataset>::instance().create(ConfigNode(cfg, "data"));
+  ProtocolClips clips = protocol_clips(sampler, o.split, o.augmented, o.data_root, o.limit, "effort-mae");
+  const Dataset* data = clips.data.get();
+  const std::vector<size_t>& picked = clips.picked;
   const RequestLimits& lim = sampler.limits();
   const Grouping& grouping = sampler.regions();
-  // Which clips: every usable one, or `limit` of them evenly spaced (the same ones every time).
-  std::vector<size_t> usable;
-  for (size_t i = 0; i < data->size(); ++i) {
-    const MotionItem& it = data->item(i);
-    if (it.captions.empty() || it.captions[0].text.empty()) continue;
-    if (it.frames() / lim.frame_multiple * lim.frame_multiple < lim.min_frames) continue;
-    usable.push_back(i);
-  }
-  if (usable.empty())
-    throw Error(ErrorCode::kNotFound, data->describe(),
-                "no clip with a caption and at least " + std::to_string(lim.min_frames) + " frames");
-  std::vector<size_t> picked;
-  if (o.limit > 0 && static_cast<size_t>(o.limit) < usable.size()) {
-    for (int k = 0; k < o.limit; ++k)
-      picked.push_back(usable[static_cast<size_t>(k) * usable.size() / static_cast<size_t>(o.limit)]);
-  } else {
-    picked = usable;
-  }
   log::info("effort-mae: ", picked.size(), " clip(s) of ", data->describe(), ", ", o.seeds, " seed(s), DDIM ", o.steps);
   {
     // The shared options are checked once here: below, a request that fails is one clip's effort

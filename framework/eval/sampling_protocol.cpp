@@ -4,6 +4,7 @@
 
 #include "framework/core/error.h"
 #include "framework/core/progress.h"
+#include "framework/core/registry.h"
 
 namespace effort {
 
@@ -19,6 +20,37 @@ EffortRequest protocol_request(const std::string& prompt, const ProtocolOptions&
   // guard is for users, and it must not change what a protocol measures.
   q.allow_extrapolation = true;
   return q;
+}
+
+ProtocolClips protocol_clips(const RunSampler& sampler, const std::string& split, bool augmented,
+                             const std::string& data_root, int limit, const std::string& label) {
+  Config cfg = sampler.config();
+  cfg.set("data.split", YAML::Node(split), Source{label});
+  cfg.set("data.augmented", YAML::Node(augmented), Source{label});
+  // The paper's test split is augmented by speed variants; region-warped copies exist only in data
+  // prepared for issue 12, and scoring them would make runs on that data incomparable with the rest.
+  cfg.set("data.warped", YAML::Node(false), Source{label});
+  if (!data_root.empty()) cfg.set("data.root", YAML::Node(data_root), Source{label});
+  ProtocolClips out;
+  out.data = Registry<Dataset>::instance().create(ConfigNode(cfg, "data"));
+  const RequestLimits& lim = sampler.limits();
+  std::vector<size_t> usable;
+  for (size_t i = 0; i < out.data->size(); ++i) {
+    const MotionItem& it = out.data->item(i);
+    if (it.captions.empty() || it.captions[0].text.empty()) continue;
+    if (it.frames() / lim.frame_multiple * lim.frame_multiple < lim.min_frames) continue;
+    usable.push_back(i);
+  }
+  if (usable.empty())
+    throw Error(ErrorCode::kNotFound, out.data->describe(),
+                "no clip with a caption and at least " + std::to_string(lim.min_frames) + " frames");
+  if (limit > 0 && static_cast<size_t>(limit) < usable.size()) {
+    for (int k = 0; k < limit; ++k)
+      out.picked.push_back(usable[static_cast<size_t>(k) * usable.size() / static_cast<size_t>(limit)]);
+  } else {
+    out.picked = usable;
+  }
+  return out;
 }
 
 void sample_all(RunSampler& sampler, const std::vector<SampleRequest>& requests, int batch, const std::string& label,

@@ -2,10 +2,12 @@
 // The one generation loop of every evaluation protocol: requests sampled through the run's
 // sampler a batch at a time (results do not depend on the batch size), with a progress line.
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "framework/data/dataset.h"
 #include "framework/sampling/run_sampler.h"
 
 namespace effort {
@@ -23,6 +25,17 @@ struct ProtocolOptions {
 
 /// A request of `prompt` at the protocol's length and steps with `seed`; effort left typical.
 EffortRequest protocol_request(const std::string& prompt, const ProtocolOptions& options, int seed);
+
+/// The clips of a split a protocol scores: the dataset of the run's data (or `data_root`) at
+/// `split`, speed-augmented or not, without region-warped copies, and the indices of its clips
+/// with a caption and a usable length, every one or `limit` of them evenly spaced (the same
+/// ones every time). An Error where none is usable.
+struct ProtocolClips {
+  std::unique_ptr<Dataset> data;
+  std::vector<size_t> picked;
+};
+ProtocolClips protocol_clips(const RunSampler& sampler, const std::string& split, bool augmented,
+                             const std::string& data_root, int limit, const std::string& label);
 
 /// Calls `on_result(i, result)` for every request i, in order.
 void sample_all(RunSampler& sampler, const std::vector<SampleRequest>& requests, int batch, const std::string& label,

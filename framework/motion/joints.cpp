@@ -1,5 +1,8 @@
 #include "framework/motion/joints.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include "framework/core/error.h"
 
 namespace effort {
@@ -33,6 +36,21 @@ NdArray to_array(const Joints& j) {
     a.data[3 * i + 2] = j.p[i].z;
   }
   return a;
+}
+
+double mean_joint_distance(const Joints& a, const Joints& b, const std::vector<int>& joints) {
+  double sum = 0;
+  long n = 0;
+  const int frames = std::min(a.frames, b.frames);
+  for (int j : joints) {
+    if (j < 0 || j >= a.joints || j >= b.joints) continue;
+    for (int t = 0; t < frames; ++t) {
+      const Vec3 d = a.at(t, j) - b.at(t, j);
+      sum += std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+      ++n;
+    }
+  }
+  return n ? sum / static_cast<double>(n) : 0.0;
 }
 
 }  // namespace effort

@@ -25,4 +25,8 @@ struct Joints {
 Joints joints_from_array(const NdArray& a, const std::string& what, int expect_joints = 0);
 NdArray to_array(const Joints& j);
 
+/// Mean distance (metres) between the positions of `joints` in `a` and `b` over their common
+/// frames (0 when there are none): how far an edit moved what it was to leave alone.
+double mean_joint_distance(const Joints& a, const Joints& b, const std::vector<int>& joints);
+
 }  // namespace effort

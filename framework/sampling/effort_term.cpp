@@ -124,7 +124,18 @@ torch::Tensor EffortTerm::step_once(const torch::Tensor& x0, const std::vector<c
       res.push_back(r.select(1, k).detach());
     }
     phases::Scope solve_phase("effort term: Gauss-Newton solve");
-    auto j = torch::stack(jac, 1);                    // [n, K, D]
+    auto j = torch::stack(jac, 1);  // [n, K, D]
+    // Frozen latent groups take no part in the step: their Jacobian columns are zero.
+    bool frozen = false;
+    for (const Row* row : group)
+      for (bool f : row->frozen_groups) frozen = frozen || f;
+    if (frozen) {
+      auto free = torch::ones({n, 1, frames, z.size(2), z.size(3)});
+      for (int64_t k = 0; k < n; ++k)
+        for (size_t g = 0; g < group[static_cast<size_t>(k)]->frozen_groups.size(); ++g)
+          if (group[static_cast<size_t>(k)]->frozen_groups[g]) free[k].select(2, static_cast<int64_t>(g)).zero_();
+      j = j * free.flatten(2);
+    }
     auto gram = torch::matmul(j, j.transpose(1, 2));  // [n, K, K]
     auto ridge =
         1e-4 * gram.diagonal(0, 1, 2).amax(1).clamp_min(1e-30);  // near-dependent and unsteered rows stay solvable

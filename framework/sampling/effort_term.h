@@ -27,6 +27,9 @@ class EffortTerm {
     EffortTable target, typical;
     std::vector<bool> steered;
     int64_t latent_frames = 0;
+    /// [G] latent groups the term must not move (an edit keeps them at the input's); empty:
+    /// none. Its step is then the least-norm one among the others.
+    std::vector<bool> frozen_groups;
     bool steers_any() const;
   };
   /// `mean`/`std` unnormalise the VAE's features; `latent_scale` is the run's latent.yaml scale.

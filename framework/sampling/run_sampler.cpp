@@ -357,6 +357,7 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
         term_rows[i].steered.assign(static_cast<size_t>(2 * g), true);
       }
       term_rows[i].latent_frames = tps[i];
+      if (edit) term_rows[i].frozen_groups = edit->keep_groups;
     }
     term.emplace(*vae_, mean_, std_, latent_scale_, grouping, rs[0].effort_term);
     // Each step of the term costs about two denoiser steps (a backward pass through the decoder

@@ -241,6 +241,16 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
   EXPECT_TRUE(contains(out, "\"untouched_distance_m\"")) << out;
   EXPECT_TRUE(std::filesystem::exists(d / "e.bvh"));
   EXPECT_EQ(read_npy(d / "e.npy").shape[1], 22u);
+  // The edit protocol on two clips, one region each, against its schema.
+  ASSERT_EQ(run_cli("eval edit --run " + (d / "run") + " --out " + (d / "eval") +
+                        " --split all --limit 2 --steps 3 --regions left_upper --effort-term 1",
+                    &out),
+            0)
+      << out;
+  EXPECT_TRUE(contains(out, "  left_upper       2 ")) << out;
+  EXPECT_EQ(test::file_schema_violation(d / "eval/edit.json", "edit"), "");
+  EXPECT_EQ(run_cli("eval edit --run " + (d / "run") + " --out " + (d / "eval") + " --regions left_uper", &out), 1);
+  EXPECT_TRUE(contains(out, "left_upper")) << out;  // the nearest region name
   // A joints file has no caption beside it: the prompt must be given.
   EXPECT_EQ(run_cli("edit --run " + (d / "run") + " --motion " + (d / "m.npy") + " --out " + (d / "x.npy"), &out), 1);
   EXPECT_TRUE(contains(out, "give the motion's text with --prompt")) << out;

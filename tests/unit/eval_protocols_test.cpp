@@ -226,7 +226,7 @@ TEST(SweepReport, TabulatesEveryPointAndNamesBadFiles) {
 TEST(ProtocolRegistry, NamesFlagsAndReportColumns) {
   std::set<std::string> registered;
   for (const ProtocolInfo* p : protocols::all()) registered.insert(p->name);
-  EXPECT_EQ(registered, (std::set<std::string>{"consistency", "effort-mae", "modulation", "selectivity",
+  EXPECT_EQ(registered, (std::set<std::string>{"consistency", "edit", "effort-mae", "modulation", "selectivity",
                                                "selectivity-reference", "standard"}));
   EXPECT_FALSE(protocols::get("selectivity-reference", "t").per_run);
   EXPECT_TRUE(protocols::get("standard", "t").sweep_flags.count("evaluator"));

@@ -20,21 +20,12 @@
 namespace effort::cli {
 namespace {
 
-/// Mean distance (metres) between the joints of `regions` in two motions, over their common frames.
-double mean_distance(const Joints& a, const Joints& b, const Grouping& g, const std::vector<bool>& regions) {
-  double sum = 0;
-  long n = 0;
-  const int frames = std::min(a.frames, b.frames);
-  for (size_t k = 0; k < g.groups.size(); ++k) {
-    if (!regions[k]) continue;
-    for (int j : g.groups[k])
-      for (int t = 0; t < frames; ++t) {
-        const Vec3 d = a.at(t, j) - b.at(t, j);
-        sum += std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
-        ++n;
-      }
-  }
-  return n ? sum / static_cast<double>(n) : 0.0;
+/// The joints of the regions marked in `regions`.
+std::vector<int> joints_of(const Grouping& g, const std::vector<bool>& regions) {
+  std::vector<int> out;
+  for (size_t k = 0; k < g.groups.size(); ++k)
+    if (regions[k]) out.insert(out.end(), g.groups[k].begin(), g.groups[k].end());
+  return out;
 }
 
 int run_edit(const std::vector<std::string>& argv) {
@@ -82,8 +73,9 @@ int run_edit(const std::vector<std::string>& argv) {
   print_requested_and_measured(s.requested, s.measured, s.asked);
   std::vector<bool> untouched(sampler.regions().groups.size());
   for (size_t k = 0; k < untouched.size(); ++k) untouched[k] = !(r.steered[2 * k] || r.steered[2 * k + 1]);
-  const double moved = mean_distance(s.joints, original, sampler.regions(), untouched);
-  const double vae = mean_distance(input.joints, original, sampler.regions(), untouched);
+  const std::vector<int> kept = joints_of(sampler.regions(), untouched);
+  const double moved = mean_joint_distance(s.joints, original, kept);
+  const double vae = mean_joint_distance(input.joints, original, kept);
   std::printf(
       "regions not named: their joints are %.4f m from the input on average (the VAE's own reconstruction: "
       "%.4f m)\n",

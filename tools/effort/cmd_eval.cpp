@@ -14,6 +14,7 @@
 #include "framework/data/clip_source.h"
 #include "framework/data/prepare.h"
 #include "framework/eval/consistency_protocol.h"
+#include "framework/eval/edit_protocol.h"
 #include "framework/eval/effort_mae_protocol.h"
 #include "framework/eval/modulation_protocol.h"
 #include "framework/eval/report.h"
@@ -309,6 +310,46 @@ int run_standard_cmd(const std::vector<std::string>& argv) {
   return 0;
 }
 
+int run_edit_cmd(const std::vector<std::string>& argv) {
+  Args args(argv,
+            {"run", "out", "split", "data", "limit", "seeds", "steps", "threads", "effort-term", "regions", "scale",
+             "strength"},
+            {"json", "free-unnamed"}, "eval edit");
+  set_torch_threads(args.integer("threads", 0, 0, 1024));
+  args.require("out");
+  RunSampler sampler(args.require("run"));
+  EditEvalOptions o;
+  o.split = args.get("split", "test");
+  o.data_root = args.get("data", "");
+  o.limit = args.integer("limit", 20, 0, 1000000);
+  o.seeds = args.integer("seeds", 1, 1, 1000);
+  o.steps = args.integer("steps", sampler.limits().default_steps, 1, sampler.limits().max_steps);
+  if (args.has("effort-term")) o.effort_term = parse_double(args.get("effort-term"), "--effort-term");
+  if (args.has("regions")) o.regions = split(args.get("regions"), ',');
+  o.scale = parse_double(args.get("scale", "1.5"), "--scale");
+  o.edit.strength = parse_double(args.get("strength", "0.5"), "--strength");
+  if (!(o.edit.strength >= 0 && o.edit.strength <= 1))
+    throw Error(ErrorCode::kInvalidArgument, "--strength", "must be in [0, 1], got " + args.get("strength"));
+  o.edit.keep_unnamed = !args.has("free-unnamed");
+  EditEval e = run_edit_eval(sampler, o);
+  write_result(args, "edit", e.to_json());
+  if (args.has("json")) return 0;
+  std::printf(
+      "edits of %d clip(s) of %s, one region at a time at x%.2f its own effort, strength %.2f, %s; goals: peak within "
+      "15 %%, collective within 25 %%, untouched joints within 2 cm beyond the VAE's error, skating at most +10 %%\n",
+      e.clips, e.split.c_str(), o.scale, o.edit.strength,
+      o.edit.keep_unnamed ? "the other regions' latent groups kept" : "the other regions free");
+  std::printf("  %-12s %5s %9s %7s %9s %7s %11s %11s %9s %11s\n", "region", "edits", "peak err", "<=15%", "coll err",
+              "<=25%", "untouched m", "VAE alone m", "excess m", "skate / VAE");
+  std::vector<EditScores> rows = e.per_region;
+  rows.push_back(e.all);
+  for (const EditScores& r : rows)
+    std::printf("  %-12s %5d %9.3f %6.0f%% %9.3f %6.0f%% %11.4f %11.4f %9.4f %11.2f\n", r.region.c_str(), r.edits,
+                r.peak_error, 100 * r.peak_within, r.collective_error, 100 * r.collective_within, r.untouched_m,
+                r.reconstruction_m, r.excess_m, r.skate / std::max(r.reconstruction_skate, 1e-12));
+  return 0;
+}
+
 int run_report_cmd(const std::vector<std::string>& argv) {
   Args args(argv, {"sweep"}, {"json"}, "eval report");
   const std::string dir = args.require("sweep");
@@ -371,6 +412,17 @@ EFFORT_COMMAND("eval effort-mae",
                            "requests at the typical effort.\n") +
                    kCommon,
                run_effort_mae_cmd);
+EFFORT_COMMAND("eval edit",
+               "edit test clips one region at a time and score what was asked against what stayed (issue 25)",
+               std::string("effort eval edit --run DIR --out OUT [--split test] [--data DIR] [--limit 20] [--seeds 1] "
+                           "[--steps 50]\n"
+                           "       [--regions R,R] [--scale 1.5] [--strength 0.5] [--free-unnamed] [--effort-term W] "
+                           "[--threads N] [--json]\n\n"
+                           "  Each clip (real clips of the split, --limit of them evenly spaced) is edited with each "
+                           "region at --scale times its own\n"
+                           "  effort, the other regions' latent groups kept (unless --free-unnamed). Writes "
+                           "OUT/edit.json."),
+               run_edit_cmd);
 EFFORT_COMMAND("eval modulation",
                "body-part modulation (paper IV-C): scenarios S0, S1, S2, S3A, S3B, S30 with stated pass criteria",
                std::string("effort eval modulation --run DIR --out OUT [--seeds 3] [--steps 50] [--frames 120] "

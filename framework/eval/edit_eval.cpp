@@ -1,0 +1,78 @@
+#include "framework/eval/edit_eval.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "framework/core/json.h"
+#include "framework/eval/protocol_registry.h"
+
+namespace effort {
+
+void EditTally::add(const EditRecord& e, double skate, double reconstruction_skate) {
+  const double pe = std::abs(e.peak_got / std::max(e.peak_asked, 1e-9) - 1);
+  const double ce = std::abs(e.collective_got / std::max(e.collective_asked, 1e-9) - 1);
+  ++sum_.edits;
+  sum_.peak_error += pe, sum_.collective_error += ce;
+  sum_.peak_within += pe <= kPeakBound ? 1 : 0, sum_.collective_within += ce <= kCollectiveBound ? 1 : 0;
+  sum_.untouched_m += e.untouched_m, sum_.reconstruction_m += e.reconstruction_m;
+  sum_.skate += skate, sum_.reconstruction_skate += reconstruction_skate;
+}
+
+EditScores EditTally::mean(const std::string& region) const {
+  EditScores m = sum_;
+  m.region = region;
+  const double n = std::max(1, sum_.edits);
+  for (double* v : {&m.peak_error, &m.collective_error, &m.peak_within, &m.collective_within, &m.untouched_m,
+                    &m.reconstruction_m, &m.skate, &m.reconstruction_skate})
+    *v /= n;
+  m.excess_m = m.untouched_m - m.reconstruction_m;
+  return m;
+}
+
+Json EditScores::to_json() const {
+  return Json{{"region", region},
+              {"edits", edits},
+              {"peak_error", json_number(peak_error)},
+              {"collective_error", json_number(collective_error)},
+              {"peak_within_15pct", json_number(peak_within)},
+              {"collective_within_25pct", json_number(collective_within)},
+              {"untouched_distance_m", json_number(untouched_m)},
+              {"reconstruction_distance_m", json_number(reconstruction_m)},
+              {"excess_distance_m", json_number(excess_m)},
+              {"foot_skate", json_number(skate)},
+              {"reconstruction_foot_skate", json_number(reconstruction_skate)}};
+}
+
+Json EditEval::to_json() const {
+  Json regions = Json::array();
+  for (const auto& r : per_region) regions.push_back(r.to_json());
+  Json records = Json::array();
+  for (const auto& e : edits)
+    records.push_back(
+        Json{{"clip", e.clip},
+             {"region", e.region},
+             {"seed", e.seed},
+             {"input", {{"peak", json_number(e.input_peak)}, {"collective", json_number(e.input_collective)}}},
+             {"asked", {{"peak", json_number(e.peak_asked)}, {"collective", json_number(e.collective_asked)}}},
+             {"got", {{"peak", json_number(e.peak_got)}, {"collective", json_number(e.collective_got)}}},
+             {"untouched_distance_m", json_number(e.untouched_m)},
+             {"reconstruction_distance_m", json_number(e.reconstruction_m)}});
+  return Json{{"protocol", "edit"}, {"split", split},       {"clips", clips},
+              {"scale", scale},     {"strength", strength}, {"keep_unnamed", keep_unnamed},
+              {"steps", steps},     {"seeds", seeds},       {"all", all.to_json()},
+              {"regions", regions}, {"edits", records}};
+}
+
+namespace {
+using Cells = std::vector<std::vector<std::string>>;
+EFFORT_PROTOCOL((ProtocolInfo{
+    "edit",
+    true,
+    {"limit"},
+    {ReportColumns{
+        "control", 40, {"edit peak err", "edit untouched +m"}, [](const Json& m) {
+          return Cells{{report_number(m, {"all", "peak_error"}, 3), report_number(m, {"all", "excess_distance_m"}, 4)}};
+        }}}}));
+}  // namespace
+
+}  // namespace effort

@@ -1,0 +1,58 @@
+#pragma once
+// The result of `effort eval edit` (issue 25; run by framework/eval/edit_protocol.h): test clips
+// edited one region at a time (a scale of the region's own effort, the other regions' latent
+// groups kept), scored on whether the edited region got what was asked and whether the rest
+// stayed as it was: the edited region's relative error (goal: peak within 15 %, collective within
+// 25 %), the untouched joints' mean distance from the input beyond the VAE's own reconstruction
+// error (goal: 2 cm), and foot skating against the reconstruction's (goal: at most 10 % more).
+#include <string>
+#include <vector>
+
+#include "framework/core/json_fwd.h"
+
+namespace effort {
+
+/// The scores of the edits of one region (or of all, for the summary).
+struct EditScores {
+  std::string region;
+  int edits = 0;
+  double peak_error = 0, collective_error = 0;    // mean |measured / asked - 1| of the edited region
+  double peak_within = 0, collective_within = 0;  // share of edits within 15 % / 25 %
+  double untouched_m = 0, reconstruction_m = 0;   // mean distance of the other regions' joints from the input
+  double excess_m = 0;                            // untouched_m - reconstruction_m
+  double skate = 0, reconstruction_skate = 0;     // mean foot skating, m/frame
+  Json to_json() const;
+};
+
+/// One edit, as measured.
+struct EditRecord {
+  std::string clip, region;
+  int seed = 0;
+  double peak_asked = 0, peak_got = 0, collective_asked = 0, collective_got = 0, input_peak = 0, input_collective = 0;
+  double untouched_m = 0, reconstruction_m = 0;
+};
+
+struct EditEval {
+  std::string split;
+  int clips = 0, steps = 0, seeds = 0;
+  double scale = 0, strength = 0;
+  bool keep_unnamed = true;
+  std::vector<EditRecord> edits;
+  std::vector<EditScores> per_region;
+  EditScores all;
+  Json to_json() const;
+};
+
+/// Sums edits into scores.
+class EditTally {
+ public:
+  static constexpr double kPeakBound = 0.15, kCollectiveBound = 0.25;
+  void add(const EditRecord& e, double skate, double reconstruction_skate);
+  /// The means (and the share within the bounds) of what was added, named `region`.
+  EditScores mean(const std::string& region) const;
+
+ private:
+  EditScores sum_;
+};
+
+}  // namespace effort

@@ -1,0 +1,88 @@
+#include "framework/eval/edit_protocol.h"
+
+#include <algorithm>
+
+#include "framework/core/error.h"
+#include "framework/core/log.h"
+#include "framework/core/progress.h"
+#include "framework/eval/sampling_protocol.h"
+#include "framework/motion/humanml3d.h"
+#include "framework/motion/plausibility.h"
+
+namespace effort {
+
+EditEval run_edit_eval(RunSampler& sampler, const EditEvalOptions& o) {
+  if (!(o.scale > 0)) throw Error(ErrorCode::kInvalidArgument, "--scale", "must be > 0");
+  const Grouping& g = sampler.regions();
+  std::vector<int> targets;
+  for (const auto& name : o.regions) targets.push_back(g.index(name));
+  if (targets.empty())
+    for (size_t k = 0; k < g.groups.size(); ++k) targets.push_back(static_cast<int>(k));
+  // Real clips only: a speed variant is the same motion again.
+  ProtocolClips clips = protocol_clips(sampler, o.split, false, o.data_root, o.limit, "edit");
+  const RequestLimits& lim = sampler.limits();
+  EditEval out;
+  out.split = clips.data->describe();
+  out.steps = o.steps, out.seeds = o.seeds, out.scale = o.scale;
+  out.strength = o.edit.strength, out.keep_unnamed = o.edit.keep_unnamed;
+  std::vector<EditTally> per(targets.size());
+  EditTally all;
+  log::info("eval edit: ", clips.picked.size(), " clip(s) of ", out.split, " x ", targets.size(), " region(s) x ",
+            o.seeds, " seed(s), x", o.scale, " of each region's own effort, strength ", o.edit.strength,
+            o.edit.keep_unnamed ? ", unnamed regions kept" : "");
+  Progress progress("eval edit", static_cast<long>(clips.picked.size() * targets.size() * o.seeds), "edits");
+  for (size_t i : clips.picked) {
+    const MotionItem& it = clips.data->item(i);
+    NdArray f = it.features;
+    const int frames = std::min(lim.max_frames, it.frames() / lim.frame_multiple * lim.frame_multiple);
+    f.shape[0] = static_cast<size_t>(frames);
+    f.data.resize(static_cast<size_t>(frames) * hml::kFeatureDim);
+    const Joints input = hml::recover_from_ric(f);
+    const EffortTable input_effort = compute_effort(input, g);
+    const SampleResult rec = sampler.reconstruct(f);
+    const double rec_skate = foot_skate(rec.joints, sampler.skeleton());
+    ++out.clips;
+    for (size_t t = 0; t < targets.size(); ++t) {
+      const int k = targets[t];
+      std::vector<int> others;
+      for (size_t r = 0; r < g.groups.size(); ++r)
+        if (static_cast<int>(r) != k) others.insert(others.end(), g.groups[r].begin(), g.groups[r].end());
+      const double rec_distance = mean_joint_distance(rec.joints, input, others);
+      for (int seed = 0; seed < o.seeds; ++seed) {
+        EffortRequest q;
+        q.prompt = it.captions[0].text;
+        q.steps = o.steps;
+        q.seed = static_cast<uint64_t>(seed);
+        q.effort_term = o.effort_term;
+        q.allow_extrapolation = true;  // the clip's own effort, scaled: the test is whether it is delivered
+        q.regions.push_back({g.group_names[static_cast<size_t>(k)], RegionTarget{o.scale, {}, {}}});
+        const SampleRequest r = sampler.resolve_edit(q, f);
+        const SampleResult e = sampler.edit(r, f, o.edit);
+        const RegionEffort& want = e.requested.regions[static_cast<size_t>(k)];
+        const RegionEffort& got = e.measured.regions[static_cast<size_t>(k)];
+        const RegionEffort& own = input_effort.regions[static_cast<size_t>(k)];
+        EditRecord rec_edit;
+        rec_edit.clip = it.id;
+        rec_edit.region = g.group_names[static_cast<size_t>(k)];
+        rec_edit.seed = seed;
+        rec_edit.peak_asked = want.peak, rec_edit.peak_got = got.peak;
+        rec_edit.collective_asked = want.collective, rec_edit.collective_got = got.collective;
+        rec_edit.input_peak = own.peak, rec_edit.input_collective = own.collective;
+        rec_edit.untouched_m = mean_joint_distance(e.joints, input, others);
+        rec_edit.reconstruction_m = rec_distance;
+        const double skate = foot_skate(e.joints, sampler.skeleton());
+        per[t].add(rec_edit, skate, rec_skate);
+        all.add(rec_edit, skate, rec_skate);
+        out.edits.push_back(rec_edit);
+        progress.advance();
+      }
+    }
+  }
+  progress.finish();
+  for (size_t t = 0; t < targets.size(); ++t)
+    out.per_region.push_back(per[t].mean(g.group_names[static_cast<size_t>(targets[t])]));
+  out.all = all.mean("all");
+  return out;
+}
+
+}  // namespace effort
