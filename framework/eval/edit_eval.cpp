@@ -15,6 +15,7 @@ void EditTally::add(const EditRecord& e, double skate, double reconstruction_ska
   sum_.peak_error += pe, sum_.collective_error += ce;
   sum_.peak_within += pe <= kPeakBound ? 1 : 0, sum_.collective_within += ce <= kCollectiveBound ? 1 : 0;
   sum_.untouched_m += e.untouched_m, sum_.reconstruction_m += e.reconstruction_m;
+  sum_.untouched_local_m += e.untouched_local_m, sum_.reconstruction_local_m += e.reconstruction_local_m;
   sum_.skate += skate, sum_.reconstruction_skate += reconstruction_skate;
 }
 
@@ -22,10 +23,12 @@ EditScores EditTally::mean(const std::string& region) const {
   EditScores m = sum_;
   m.region = region;
   const double n = std::max(1, sum_.edits);
-  for (double* v : {&m.peak_error, &m.collective_error, &m.peak_within, &m.collective_within, &m.untouched_m,
-                    &m.reconstruction_m, &m.skate, &m.reconstruction_skate})
+  for (double* v :
+       {&m.peak_error, &m.collective_error, &m.peak_within, &m.collective_within, &m.untouched_m, &m.reconstruction_m,
+        &m.untouched_local_m, &m.reconstruction_local_m, &m.skate, &m.reconstruction_skate})
     *v /= n;
   m.excess_m = m.untouched_m - m.reconstruction_m;
+  m.excess_local_m = m.untouched_local_m - m.reconstruction_local_m;
   return m;
 }
 
@@ -39,6 +42,9 @@ Json EditScores::to_json() const {
               {"untouched_distance_m", json_number(untouched_m)},
               {"reconstruction_distance_m", json_number(reconstruction_m)},
               {"excess_distance_m", json_number(excess_m)},
+              {"untouched_local_distance_m", json_number(untouched_local_m)},
+              {"reconstruction_local_distance_m", json_number(reconstruction_local_m)},
+              {"excess_local_distance_m", json_number(excess_local_m)},
               {"foot_skate", json_number(skate)},
               {"reconstruction_foot_skate", json_number(reconstruction_skate)}};
 }

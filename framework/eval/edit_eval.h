@@ -20,7 +20,10 @@ struct EditScores {
   double peak_within = 0, collective_within = 0;  // share of edits within 15 % / 25 %
   double untouched_m = 0, reconstruction_m = 0;   // mean distance of the other regions' joints from the input
   double excess_m = 0;                            // untouched_m - reconstruction_m
-  double skate = 0, reconstruction_skate = 0;     // mean foot skating, m/frame
+  // The same for the joints' positions relative to the root in each frame (the pose without
+  // the path: what an edit of the root or spine cannot leave in place in world space).
+  double untouched_local_m = 0, reconstruction_local_m = 0, excess_local_m = 0;
+  double skate = 0, reconstruction_skate = 0;  // mean foot skating, m/frame
   Json to_json() const;
 };
 
@@ -29,7 +32,7 @@ struct EditRecord {
   std::string clip, region;
   int seed = 0;
   double peak_asked = 0, peak_got = 0, collective_asked = 0, collective_got = 0, input_peak = 0, input_collective = 0;
-  double untouched_m = 0, reconstruction_m = 0;
+  double untouched_m = 0, reconstruction_m = 0, untouched_local_m = 0, reconstruction_local_m = 0;
 };
 
 struct EditEval {

@@ -48,6 +48,7 @@ EditEval run_edit_eval(RunSampler& sampler, const EditEvalOptions& o) {
       for (size_t r = 0; r < g.groups.size(); ++r)
         if (static_cast<int>(r) != k) others.insert(others.end(), g.groups[r].begin(), g.groups[r].end());
       const double rec_distance = mean_joint_distance(rec.joints, input, others);
+      const double rec_local = mean_local_joint_distance(rec.joints, input, others);
       for (int seed = 0; seed < o.seeds; ++seed) {
         EffortRequest q;
         q.prompt = it.captions[0].text;
@@ -70,6 +71,8 @@ EditEval run_edit_eval(RunSampler& sampler, const EditEvalOptions& o) {
         rec_edit.input_peak = own.peak, rec_edit.input_collective = own.collective;
         rec_edit.untouched_m = mean_joint_distance(e.joints, input, others);
         rec_edit.reconstruction_m = rec_distance;
+        rec_edit.untouched_local_m = mean_local_joint_distance(e.joints, input, others);
+        rec_edit.reconstruction_local_m = rec_local;
         const double skate = foot_skate(e.joints, sampler.skeleton());
         per[t].add(rec_edit, skate, rec_skate);
         all.add(rec_edit, skate, rec_skate);

@@ -38,19 +38,33 @@ NdArray to_array(const Joints& j) {
   return a;
 }
 
-double mean_joint_distance(const Joints& a, const Joints& b, const std::vector<int>& joints) {
+namespace {
+
+double mean_distance(const Joints& a, const Joints& b, const std::vector<int>& joints, int root) {
   double sum = 0;
   long n = 0;
   const int frames = std::min(a.frames, b.frames);
+  const bool local = root >= 0 && root < a.joints && root < b.joints;
   for (int j : joints) {
     if (j < 0 || j >= a.joints || j >= b.joints) continue;
     for (int t = 0; t < frames; ++t) {
-      const Vec3 d = a.at(t, j) - b.at(t, j);
+      Vec3 d = a.at(t, j) - b.at(t, j);
+      if (local) d = d - (a.at(t, root) - b.at(t, root));
       sum += std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
       ++n;
     }
   }
   return n ? sum / static_cast<double>(n) : 0.0;
+}
+
+}  // namespace
+
+double mean_joint_distance(const Joints& a, const Joints& b, const std::vector<int>& joints) {
+  return mean_distance(a, b, joints, -1);
+}
+
+double mean_local_joint_distance(const Joints& a, const Joints& b, const std::vector<int>& joints, int root) {
+  return mean_distance(a, b, joints, root);
 }
 
 }  // namespace effort

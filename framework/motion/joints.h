@@ -29,4 +29,8 @@ NdArray to_array(const Joints& j);
 /// frames (0 when there are none): how far an edit moved what it was to leave alone.
 double mean_joint_distance(const Joints& a, const Joints& b, const std::vector<int>& joints);
 
+/// The same for the positions relative to joint `root` in each frame: the pose without the
+/// path it travels (what a region keeps when what carries it moves).
+double mean_local_joint_distance(const Joints& a, const Joints& b, const std::vector<int>& joints, int root = 0);
+
 }  // namespace effort

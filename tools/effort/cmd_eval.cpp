@@ -339,14 +339,15 @@ int run_edit_cmd(const std::vector<std::string>& argv) {
       "15 %%, collective within 25 %%, untouched joints within 2 cm beyond the VAE's error, skating at most +10 %%\n",
       e.clips, e.split.c_str(), o.scale, o.edit.strength,
       o.edit.keep_unnamed ? "the other regions' latent groups kept" : "the other regions free");
-  std::printf("  %-12s %5s %9s %7s %9s %7s %11s %11s %9s %11s\n", "region", "edits", "peak err", "<=15%", "coll err",
-              "<=25%", "untouched m", "VAE alone m", "excess m", "skate / VAE");
+  std::printf("  %-12s %5s %9s %7s %9s %7s %11s %11s %9s %13s %11s\n", "region", "edits", "peak err", "<=15%",
+              "coll err", "<=25%", "untouched m", "VAE alone m", "excess m", "excess local", "skate / VAE");
   std::vector<EditScores> rows = e.per_region;
   rows.push_back(e.all);
   for (const EditScores& r : rows)
-    std::printf("  %-12s %5d %9.3f %6.0f%% %9.3f %6.0f%% %11.4f %11.4f %9.4f %11.2f\n", r.region.c_str(), r.edits,
-                r.peak_error, 100 * r.peak_within, r.collective_error, 100 * r.collective_within, r.untouched_m,
-                r.reconstruction_m, r.excess_m, r.skate / std::max(r.reconstruction_skate, 1e-12));
+    std::printf("  %-12s %5d %9.3f %6.0f%% %9.3f %6.0f%% %11.4f %11.4f %9.4f %13.4f %11.2f\n", r.region.c_str(),
+                r.edits, r.peak_error, 100 * r.peak_within, r.collective_error, 100 * r.collective_within,
+                r.untouched_m, r.reconstruction_m, r.excess_m, r.excess_local_m,
+                r.skate / std::max(r.reconstruction_skate, 1e-12));
   return 0;
 }
 
