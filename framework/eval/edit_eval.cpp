@@ -62,7 +62,9 @@ Json EditEval::to_json() const {
              {"asked", {{"peak", json_number(e.peak_asked)}, {"collective", json_number(e.collective_asked)}}},
              {"got", {{"peak", json_number(e.peak_got)}, {"collective", json_number(e.collective_got)}}},
              {"untouched_distance_m", json_number(e.untouched_m)},
-             {"reconstruction_distance_m", json_number(e.reconstruction_m)}});
+             {"reconstruction_distance_m", json_number(e.reconstruction_m)},
+             {"untouched_local_distance_m", json_number(e.untouched_local_m)},
+             {"reconstruction_local_distance_m", json_number(e.reconstruction_local_m)}});
   return Json{{"protocol", "edit"}, {"split", split},       {"clips", clips},
               {"scale", scale},     {"strength", strength}, {"keep_unnamed", keep_unnamed},
               {"steps", steps},     {"seeds", seeds},       {"all", all.to_json()},
