@@ -7,8 +7,6 @@
 #include "framework/core/json.h"
 #include "framework/core/log.h"
 #include "framework/core/strings.h"
-#include "framework/motion/bvh_export.h"
-#include "framework/motion/gif_render.h"
 #include "framework/motion/humanml3d.h"
 #include "framework/motion/motion_file.h"
 #include "framework/motion/npy.h"
@@ -62,10 +60,7 @@ int run_edit(const std::vector<std::string>& argv) {
   const SampleResult input = sampler.reconstruct(cut);
   SampleResult s = sampler.edit(r, in.features, e);
   const std::string out = args.require("out");
-  write_npy(out, to_array(s.joints));
-  if (args.has("features")) write_npy(args.get("features"), s.features);
-  if (args.has("bvh")) write_bvh(args.get("bvh"), s.joints, sampler.skeleton());
-  if (args.has("gif")) write_gif(args.get("gif"), s.joints, sampler.skeleton());
+  write_motion_outputs(args, s.joints, s.features, sampler.skeleton());
   const EffortTable own = compute_effort(original, sampler.regions());
   std::printf("input (%s, %d frames):\n", in.kind.c_str(), r.frames);
   print_requested_and_measured(own, own, std::vector<Asked>(r.effort.size(), Asked::kAbsolute));

@@ -6,8 +6,6 @@
 #include "framework/core/json.h"
 #include "framework/core/log.h"
 #include "framework/core/strings.h"
-#include "framework/motion/bvh_export.h"
-#include "framework/motion/gif_render.h"
 #include "framework/motion/npy.h"
 #include "framework/sampling/run_sampler.h"
 #include "tools/effort/command.h"
@@ -28,10 +26,7 @@ int run_sample(const std::vector<std::string>& argv) {
   SampleRequest r = resolve_request(q, sampler.limits(), sampler.normaliser());
   SampleResult s = sampler.generate(r);
   std::string out = args.require("out");
-  write_npy(out, to_array(s.joints));
-  if (args.has("features")) write_npy(args.get("features"), s.features);
-  if (args.has("bvh")) write_bvh(args.get("bvh"), s.joints, sampler.skeleton());
-  if (args.has("gif")) write_gif(args.get("gif"), s.joints, sampler.skeleton());
+  write_motion_outputs(args, s.joints, s.features, sampler.skeleton());
   print_requested_and_measured(s.requested, s.measured, s.asked);
   if (args.has("json")) std::printf("%s\n", dump_json(s.measured.to_json()).c_str());
   log::info("wrote ", out, ": ", s.joints.frames, " frames x ", s.joints.joints, " joints at ", kEffortFps, " fps");

@@ -4,6 +4,9 @@
 
 #include "framework/core/error.h"
 #include "framework/core/strings.h"
+#include "framework/motion/bvh_export.h"
+#include "framework/motion/gif_render.h"
+#include "framework/motion/npy.h"
 
 namespace effort::cli {
 
@@ -86,6 +89,14 @@ void print_requested_and_measured(const EffortTable& requested, const EffortTabl
       "(as: scale / absolute = what the request named; still = named 0; held = not named, held at the same request\n"
       " without its named targets under the effort term; overall = not named, the request's overall scale of "
       "typical)\n");
+}
+
+void write_motion_outputs(const Args& args, const Joints& joints, const NdArray& features,
+                          const SkeletonDef& skeleton) {
+  write_npy(args.require("out"), to_array(joints));
+  if (args.has("features")) write_npy(args.get("features"), features);
+  if (args.has("bvh")) write_bvh(args.get("bvh"), joints, skeleton);
+  if (args.has("gif")) write_gif(args.get("gif"), joints, skeleton);
 }
 
 }  // namespace effort::cli

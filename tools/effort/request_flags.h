@@ -8,6 +8,8 @@
 
 #include "framework/motion/effort_metrics.h"
 #include "framework/motion/effort_request.h"
+#include "framework/motion/joints.h"
+#include "framework/motion/skeleton.h"
 #include "tools/effort/command.h"
 
 namespace effort::cli {
@@ -31,6 +33,10 @@ inline constexpr const char* kRequestUsage =
 /// "--region NAME=0", "NAME=1.3" (a scale) or "NAME=peak:0.03,collective:2.5" (absolute); what
 /// the values may be is resolve_request's business.
 std::pair<std::string, RegionTarget> parse_region(const std::string& spec);
+
+/// Writes a generated motion where the command's flags say: the joints to --out, and where given
+/// the features to --features, a BVH to --bvh and a GIF to --gif.
+void write_motion_outputs(const Args& args, const Joints& joints, const NdArray& features, const SkeletonDef& skeleton);
 
 /// The requested-against-measured table both commands print, with how each metric was asked for
 /// (`asked` [G * 2]: scale, absolute, still, held at the reference motion, or the overall scale).
