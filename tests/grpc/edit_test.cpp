@@ -11,6 +11,7 @@
 #include "framework/motion/motion_file.h"
 #include "framework/motion/retarget.h"
 #include "framework/motion/speed_augment.h"
+#include "framework/sampling/effort_transfer.h"
 #include "framework/sampling/run_sampler.h"
 #include "tests/grpc/tiny_run.h"
 #include "tests/test_support.h"
@@ -135,6 +136,42 @@ TEST(Edit, BadEditsAreClearErrors) {
   EXPECT_LT(worst, 1e-3);
   // A clip in a prepared layout brings its caption.
   EXPECT_FALSE(read_motion_file(test::hml_sample() + "/new_joint_vecs/012314.npy", s.skeleton()).caption);
+}
+
+TEST(Transfer, AbsoluteAsksTheSourcesEffortAndRelativeScalesItByThePlainMotions) {
+  RunSampler s(test::tiny_served_run());
+  const NdArray f = sample_features(24);
+  const EffortTable source = compute_effort(hml::recover_from_ric(f), s.regions());
+  EffortRequest base = edit_request("", 1, 0);
+  base.prompt = "a person waves both hands";
+  base.frames = 48;  // twice the source's length: the collective per frame is what transfers
+  Transfer a = plan_transfer(s, base, f, TransferMode::kAbsolute);
+  EXPECT_EQ(a.request.frames, 48);
+  EXPECT_FALSE(a.source_typical);
+  const EffortTable asked = s.normaliser().absolute(a.request.effort, a.request.frames);
+  for (size_t k = 0; k < source.regions.size(); ++k) {
+    EXPECT_TRUE(a.request.steered[2 * k] && a.request.steered[2 * k + 1]) << k;
+    EXPECT_NEAR(asked.regions[k].peak, source.regions[k].peak, 1e-5 * (1 + source.regions[k].peak)) << k;
+    EXPECT_NEAR(asked.regions[k].collective, source.regions[k].collective * 47.0 / 23.0,
+                1e-4 * (1 + source.regions[k].collective))
+        << k;
+  }
+  // Relative: the source over its caption's plain motion, times the new prompt's plain motion.
+  EXPECT_THROW(plan_transfer(s, base, f, TransferMode::kRelative), Error);
+  Transfer r = plan_transfer(s, base, f, TransferMode::kRelative, "a person walks forward");
+  ASSERT_TRUE(r.source_typical && r.target_typical);
+  EffortRequest plain_src = base, plain_new = base;
+  plain_src.prompt = "a person walks forward";
+  const EffortTable st = s.generate(resolve_request(plain_src, s.limits(), s.normaliser())).measured;
+  const EffortTable nt = s.generate(resolve_request(plain_new, s.limits(), s.normaliser())).measured;
+  const EffortTable want = s.normaliser().absolute(r.request.effort, r.request.frames);
+  for (size_t k = 0; k < source.regions.size(); ++k) {
+    EXPECT_NEAR(r.source_typical->regions[k].peak, st.regions[k].peak, 1e-9) << k;
+    const double expect = source.regions[k].peak / st.regions[k].peak * nt.regions[k].peak;
+    EXPECT_NEAR(want.regions[k].peak, expect, 1e-4 * (1 + expect)) << k;
+  }
+  // A source too short to measure is refused.
+  EXPECT_THROW(plan_transfer(s, base, sample_features(1), TransferMode::kAbsolute), Error);
 }
 
 }  // namespace

@@ -251,6 +251,16 @@ TEST(TrainSampleCli, TrainsBothStagesResumesAndSamplesWithEffortControl) {
   EXPECT_EQ(test::file_schema_violation(d / "eval/edit.json", "edit"), "");
   EXPECT_EQ(run_cli("eval edit --run " + (d / "run") + " --out " + (d / "eval") + " --regions left_uper", &out), 1);
   EXPECT_TRUE(contains(out, "left_upper")) << out;  // the nearest region name
+  // Transfer of the clip's effort onto another prompt, both ways; relative needs the source's text.
+  const std::string transfer =
+      "transfer --run " + (d / "run") + " --prompt \"a person walks\" --steps 3 --out " + (d / "t.npy") + " --from ";
+  ASSERT_EQ(run_cli(transfer + clip + " --absolute", &out), 0) << out;
+  EXPECT_TRUE(contains(out, "asked peak")) << out;
+  ASSERT_EQ(run_cli(transfer + clip + " --relative", &out), 0) << out;
+  EXPECT_TRUE(contains(out, "src usual")) << out;
+  EXPECT_EQ(run_cli(transfer + (d / "m.npy") + " --relative", &out), 1);
+  EXPECT_TRUE(contains(out, "give the source's text")) << out;
+  EXPECT_EQ(run_cli(transfer + clip + " --region left_upper=2", &out), 1);
   // A joints file has no caption beside it: the prompt must be given.
   EXPECT_EQ(run_cli("edit --run " + (d / "run") + " --motion " + (d / "m.npy") + " --out " + (d / "x.npy"), &out), 1);
   EXPECT_TRUE(contains(out, "give the motion's text with --prompt")) << out;

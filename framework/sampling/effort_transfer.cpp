@@ -1,0 +1,49 @@
+#include "framework/sampling/effort_transfer.h"
+
+#include <algorithm>
+
+#include "framework/core/error.h"
+#include "framework/motion/humanml3d.h"
+
+namespace effort {
+
+Transfer plan_transfer(RunSampler& sampler, const EffortRequest& base, const NdArray& source_features,
+                       TransferMode mode, const std::string& source_prompt) {
+  hml::check_features(source_features, "transfer source");
+  const RequestLimits& lim = sampler.limits();
+  const int source_frames = static_cast<int>(source_features.shape[0]);
+  if (source_frames < 2) throw Error(ErrorCode::kInvalidArgument, "transfer source", "fewer than 2 frames");
+  Transfer t;
+  t.source = compute_effort(hml::recover_from_ric(source_features), sampler.regions());
+  EffortRequest q = base;
+  q.regions.clear();
+  if (q.frames == 0) q.frames = std::max(lim.min_frames, source_frames / lim.frame_multiple * lim.frame_multiple);
+  // Resolved once plain: the length that is generated, and the checks of every other field.
+  const SampleRequest plain = resolve_request(q, lim, sampler.normaliser());
+  const EffortNormaliser& norm = sampler.normaliser();
+  // Per-frame figures, so that a source of another length transfers its intensity, not its total.
+  std::vector<float> rel = norm.relative(t.source);
+  if (mode == TransferMode::kRelative) {
+    if (source_prompt.empty())
+      throw Error(ErrorCode::kInvalidArgument, "--from-prompt",
+                  "relative transfer compares the source with its own caption's usual effort: give the source's text");
+    EffortRequest sq = q;
+    sq.prompt = source_prompt;
+    SampleRequest splain = resolve_request(sq, lim, norm);
+    t.source_typical = sampler.generate(splain).measured;
+    t.target_typical = sampler.generate(plain).measured;
+    const std::vector<float> st = norm.relative(*t.source_typical), tt = norm.relative(*t.target_typical);
+    for (size_t m = 0; m < rel.size(); ++m) rel[m] = st[m] > 0 ? rel[m] / st[m] * tt[m] : 0.0f;
+  }
+  const EffortTable target = norm.absolute(rel, plain.frames);
+  for (size_t k = 0; k < target.regions.size(); ++k) {
+    RegionTarget r;
+    r.peak = target.regions[k].peak;
+    r.collective = target.regions[k].collective;
+    q.regions.push_back({norm.regions[k], r});
+  }
+  t.request = resolve_request(q, lim, norm);
+  return t;
+}
+
+}  // namespace effort
