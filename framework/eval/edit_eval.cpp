@@ -49,6 +49,15 @@ Json EditScores::to_json() const {
               {"reconstruction_foot_skate", json_number(reconstruction_skate)}};
 }
 
+Json TransferScores::to_json() const {
+  return Json{{"transfers", transfers},
+              {"regions", regions},
+              {"peak_error", json_number(peak_error)},
+              {"collective_error", json_number(collective_error)},
+              {"peak_within_15pct", json_number(peak_within)},
+              {"collective_within_25pct", json_number(collective_within)}};
+}
+
 Json EditEval::to_json() const {
   Json regions = Json::array();
   for (const auto& r : per_region) regions.push_back(r.to_json());
@@ -68,7 +77,7 @@ Json EditEval::to_json() const {
   return Json{{"protocol", "edit"}, {"split", split},       {"clips", clips},
               {"scale", scale},     {"strength", strength}, {"keep_unnamed", keep_unnamed},
               {"steps", steps},     {"seeds", seeds},       {"all", all.to_json()},
-              {"regions", regions}, {"edits", records}};
+              {"regions", regions}, {"edits", records},     {"transfer", transfer.to_json()}};
 }
 
 namespace {

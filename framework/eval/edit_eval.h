@@ -35,8 +35,17 @@ struct EditRecord {
   double untouched_m = 0, reconstruction_m = 0, untouched_local_m = 0, reconstruction_local_m = 0;
 };
 
+/// Absolute transfers of each clip's effort onto the next clip's caption: every region's error.
+struct TransferScores {
+  int transfers = 0, regions = 0;                 // transfers, and region results over them
+  double peak_error = 0, collective_error = 0;    // mean |measured / asked - 1| over regions
+  double peak_within = 0, collective_within = 0;  // share of region results within 15 % / 25 %
+  Json to_json() const;
+};
+
 struct EditEval {
   std::string split;
+  TransferScores transfer;
   int clips = 0, steps = 0, seeds = 0;
   double scale = 0, strength = 0;
   bool keep_unnamed = true;

@@ -1,6 +1,7 @@
 #include "framework/eval/edit_protocol.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "framework/core/error.h"
 #include "framework/core/log.h"
@@ -8,6 +9,7 @@
 #include "framework/eval/sampling_protocol.h"
 #include "framework/motion/humanml3d.h"
 #include "framework/motion/plausibility.h"
+#include "framework/sampling/effort_transfer.h"
 
 namespace effort {
 
@@ -44,9 +46,13 @@ EditEval run_edit_eval(RunSampler& sampler, const EditEvalOptions& o) {
     ++out.clips;
     for (size_t t = 0; t < targets.size(); ++t) {
       const int k = targets[t];
+      // The other regions' joints, less any the edited region shares with them (overlapping groupings).
+      const auto& edited = g.groups[static_cast<size_t>(k)];
       std::vector<int> others;
       for (size_t r = 0; r < g.groups.size(); ++r)
-        if (static_cast<int>(r) != k) others.insert(others.end(), g.groups[r].begin(), g.groups[r].end());
+        if (static_cast<int>(r) != k)
+          for (int j : g.groups[r])
+            if (std::find(edited.begin(), edited.end(), j) == edited.end()) others.push_back(j);
       const double rec_distance = mean_joint_distance(rec.joints, input, others);
       const double rec_local = mean_local_joint_distance(rec.joints, input, others);
       for (int seed = 0; seed < o.seeds; ++seed) {
@@ -82,6 +88,35 @@ EditEval run_edit_eval(RunSampler& sampler, const EditEvalOptions& o) {
     }
   }
   progress.finish();
+  // Each clip's effort carried onto the next clip's caption (absolute, at the source's length).
+  for (size_t c = 0; c < clips.picked.size() && clips.picked.size() > 1; ++c) {
+    const MotionItem& src = clips.data->item(clips.picked[c]);
+    const MotionItem& dst = clips.data->item(clips.picked[(c + 1) % clips.picked.size()]);
+    NdArray f = src.features;
+    const int frames = std::min(lim.max_frames, src.frames() / lim.frame_multiple * lim.frame_multiple);
+    f.shape[0] = static_cast<size_t>(frames);
+    f.data.resize(static_cast<size_t>(frames) * hml::kFeatureDim);
+    EffortRequest q;
+    q.prompt = dst.captions[0].text;
+    q.steps = o.steps;
+    q.effort_term = o.effort_term;
+    q.allow_extrapolation = true;
+    const SampleResult r = sampler.generate(plan_transfer(sampler, q, f, TransferMode::kAbsolute).request);
+    ++out.transfer.transfers;
+    for (size_t k = 0; k < r.measured.regions.size(); ++k) {
+      const double pe = std::abs(r.measured.regions[k].peak / std::max(r.requested.regions[k].peak, 1e-9) - 1);
+      const double ce =
+          std::abs(r.measured.regions[k].collective / std::max(r.requested.regions[k].collective, 1e-9) - 1);
+      ++out.transfer.regions;
+      out.transfer.peak_error += pe, out.transfer.collective_error += ce;
+      out.transfer.peak_within += pe <= EditTally::kPeakBound ? 1 : 0;
+      out.transfer.collective_within += ce <= EditTally::kCollectiveBound ? 1 : 0;
+    }
+  }
+  if (out.transfer.regions > 0)
+    for (double* v : {&out.transfer.peak_error, &out.transfer.collective_error, &out.transfer.peak_within,
+                      &out.transfer.collective_within})
+      *v /= out.transfer.regions;
   for (size_t t = 0; t < targets.size(); ++t)
     out.per_region.push_back(per[t].mean(g.group_names[static_cast<size_t>(targets[t])]));
   out.all = all.mean("all");

@@ -129,12 +129,14 @@ torch::Tensor EffortTerm::step_once(const torch::Tensor& x0, const std::vector<c
     bool frozen = false;
     for (const Row* row : group)
       for (bool f : row->frozen_groups) frozen = frozen || f;
+    auto free_elements = torch::full({n}, static_cast<double>(z[0].numel()), torch::kDouble);
     if (frozen) {
       auto free = torch::ones({n, 1, frames, z.size(2), z.size(3)});
       for (int64_t k = 0; k < n; ++k)
         for (size_t g = 0; g < group[static_cast<size_t>(k)]->frozen_groups.size(); ++g)
           if (group[static_cast<size_t>(k)]->frozen_groups[g]) free[k].select(2, static_cast<int64_t>(g)).zero_();
       j = j * free.flatten(2);
+      free_elements = free.flatten(1).sum(1).to(torch::kDouble);
     }
     auto gram = torch::matmul(j, j.transpose(1, 2));  // [n, K, K]
     auto ridge =
@@ -146,7 +148,8 @@ torch::Tensor EffortTerm::step_once(const torch::Tensor& x0, const std::vector<c
     // A trust region: no step moves the latents by more than kMaxStepRms (rms over the row),
     // where the metrics hardly respond and the linear model would ask for a leap.
     // In double: a near-singular solve can ask for a step whose square overflows a float.
-    auto rms = step.to(torch::kDouble).pow(2).mean(1).sqrt();
+    // Over the elements the step may move: frozen groups' zeros would loosen the trust region.
+    auto rms = (step.to(torch::kDouble).pow(2).sum(1) / free_elements.clamp_min(1)).sqrt();
     auto finite = torch::isfinite(step).all(1);
     step = torch::where(finite.unsqueeze(1),
                         step * (kMaxStepRms / rms.clamp_min(kMaxStepRms)).to(step.dtype()).unsqueeze(1),

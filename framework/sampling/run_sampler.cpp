@@ -329,6 +329,9 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
           if (edit->keep_groups[static_cast<size_t>(k)]) out.select(2, k).copy_(held.select(2, k));
         return out;
       };
+    // The start too: with nothing skipped it is the seed's noise, whose kept groups are the
+    // noised input's as at every later step.
+    if (keeps) z = opt.constrain_z(z, ddim_timesteps(sched.steps(), opt.steps)[static_cast<size_t>(edit->skip_steps)]);
   }
   // The rows sampled to the end are those still active before the last report, which can still
   // drop a request (after its last step) so that it gets no result.
@@ -355,6 +358,11 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
           if (!term_rows[i].steered[static_cast<size_t>(2 * k + 1)]) t.collective = h.collective;
         }
         term_rows[i].steered.assign(static_cast<size_t>(2 * g), true);
+        // An edit has no reference sampled with a still region at 0: a region asked to be still is
+        // left to the model, not held at the input's motion.
+        if (edit)
+          for (size_t m = 0; m < term_rows[i].steered.size() && m < rs[i].asked.size(); ++m)
+            if (rs[i].asked[m] == Asked::kStill) term_rows[i].steered[m] = false;
       }
       term_rows[i].latent_frames = tps[i];
       if (edit) term_rows[i].frozen_groups = edit->keep_groups;
@@ -368,7 +376,9 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
       if (step <= static_cast<int>(std::floor(term_from * steps)) && step < steps) return x0;
       std::vector<const EffortTerm::Row*> rows;
       for (size_t i : active) rows.push_back(&term_rows[i]);
-      return term->refine(x0, rows, step == steps ? EffortTerm::kFinalIterations : 1);
+      // An edit's kept groups end as the input's latents: the term measures the motion with them.
+      const torch::Tensor x = opt.constrain_z ? opt.constrain_z(x0, -1) : x0;
+      return term->refine(x, rows, step == steps ? EffortTerm::kFinalIterations : 1);
     };
   }
   std::vector<size_t> sampled;
@@ -394,6 +404,7 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
         for (int m = 0; m < 2; ++m) {
           const size_t at = static_cast<size_t>(2 * k + m);
           if (at < rs[i].steered.size() && rs[i].steered[at]) continue;
+          if (edit && r.asked[at] == Asked::kStill) continue;  // left to the model (above)
           // A region asked to be still is held too, at the reference's value: the model's own
           // stillness (the reference is sampled with that region at 0).
           if (r.asked[at] != Asked::kStill) r.asked[at] = Asked::kHeld;
@@ -477,6 +488,8 @@ SampleRequest RunSampler::resolve_edit(const EffortRequest& q, const NdArray& fe
   for (size_t m = 0; m < r.effort.size() && m < own.size(); ++m) {
     const Asked a = m < r.asked.size() ? r.asked[m] : Asked::kOverall;
     if (a == Asked::kScale || a == Asked::kOverall) r.effort[m] *= own[m];
+    // A scale of nothing asks nothing: left to the model, as a target of 0 always is.
+    if (a == Asked::kScale && r.effort[m] == 0) r.steered[m] = false, r.asked[m] = Asked::kStill;
   }
   return r;
 }
@@ -496,6 +509,7 @@ SampleResult RunSampler::edit(const SampleRequest& r, const NdArray& features, c
   }
   if (skip >= r.steps) {
     // Nothing to denoise: the motion as the VAE gives it back.
+    torch::NoGradGuard ng;
     SampleResult out = decoded(latents);
     out.requested = out.measured;
     out.asked.assign(r.effort.size(), Asked::kHeld);
@@ -516,7 +530,7 @@ SampleResult RunSampler::edit(const SampleRequest& r, const NdArray& features, c
   bool named = false, unnamed = false;
   for (bool st : r.steered) (st ? named : unnamed) = true;
   if (r.effort_term > 0 && named && unnamed && !e.keep_unnamed)
-    hold[0] = compute_effort(hml::recover_from_ric(cut), regions());
+    hold[0] = norm_.absolute(r.effort, frames);  // the input's own effort, times the global scale
   auto out = sample_pass(
       {r},
       [&](int step, int steps, const std::vector<size_t>& active) {

@@ -85,6 +85,28 @@ TEST(Edit, ScalesAreOfTheInputsOwnEffort) {
   }
 }
 
+TEST(Edit, ARegionAskedStillIsLeftToTheModelNotHeldAtTheInput) {
+  RunSampler s(test::tiny_served_run());
+  const NdArray f = sample_features(24);
+  EffortRequest q = edit_request("left_upper", 1.5, 1);
+  q.regions.push_back({"right_upper", RegionTarget{0.0, {}, {}}});
+  const SampleRequest r = s.resolve_edit(q, f);
+  const int still = s.regions().index("right_upper"), named = s.regions().index("left_upper");
+  EXPECT_EQ(r.asked[2 * still], Asked::kStill);
+  EXPECT_FALSE(r.steered[2 * still]);
+  const SampleResult e = s.edit(r, f, {0.6, false});
+  EXPECT_EQ(e.asked[2 * still], Asked::kStill);
+  EXPECT_EQ(e.requested.regions[still].peak, 0.0);
+  EXPECT_EQ(e.asked[2 * named], Asked::kScale);
+  // Every other region is held at the input's own effort.
+  const EffortTable own = compute_effort(hml::recover_from_ric(f), s.regions());
+  for (size_t k = 0; k < own.regions.size(); ++k) {
+    if (static_cast<int>(k) == still || static_cast<int>(k) == named) continue;
+    EXPECT_EQ(e.asked[2 * k], Asked::kHeld) << k;
+    EXPECT_NEAR(e.requested.regions[k].peak, own.regions[k].peak, 1e-6 * (1 + own.regions[k].peak)) << k;
+  }
+}
+
 TEST(Edit, BadEditsAreClearErrors) {
   RunSampler s(test::tiny_served_run());
   const NdArray f = sample_features(24);

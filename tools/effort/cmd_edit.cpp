@@ -1,5 +1,6 @@
 // effort edit --run DIR --motion IN.(npy|bvh) [--prompt TEXT] [--region R=S ...] [--strength 0..1]
 //             [--keep-unnamed] --out OUT.npy [--bvh M.bvh] [--gif M.gif]
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -18,11 +19,17 @@
 namespace effort::cli {
 namespace {
 
-/// The joints of the regions marked in `regions`.
+/// The joints of the regions marked in `regions` that no unmarked region has.
 std::vector<int> joints_of(const Grouping& g, const std::vector<bool>& regions) {
   std::vector<int> out;
   for (size_t k = 0; k < g.groups.size(); ++k)
-    if (regions[k]) out.insert(out.end(), g.groups[k].begin(), g.groups[k].end());
+    if (regions[k])
+      for (int j : g.groups[k]) {
+        bool shared = false;
+        for (size_t o = 0; o < g.groups.size(); ++o)
+          if (!regions[o] && std::find(g.groups[o].begin(), g.groups[o].end(), j) != g.groups[o].end()) shared = true;
+        if (!shared) out.push_back(j);
+      }
   return out;
 }
 
@@ -33,6 +40,10 @@ int run_edit(const std::vector<std::string>& argv) {
             with_request_flags({"run", "motion", "preset", "strength", "out", "features", "threads", "bvh", "gif"}),
             switches, "edit");
   set_torch_threads(static_cast<int>(parse_long(args.get("threads", "0"), "--threads")));
+  args.require("out");
+  if (args.has("frames"))
+    throw Error(ErrorCode::kInvalidArgument, "--frames",
+                "an edit has the motion's own length (cut to the VAE's multiple)");
   RunSampler sampler(args.require("run"), args.positional());
   const std::string path = args.require("motion");
   MotionFile in = read_motion_file(path, sampler.skeleton(), args.get("preset", "bandai"));
@@ -67,7 +78,9 @@ int run_edit(const std::vector<std::string>& argv) {
   std::printf("edited (strength %.2f%s):\n", e.strength, e.keep_unnamed ? ", unnamed regions kept" : "");
   print_requested_and_measured(s.requested, s.measured, s.asked);
   std::vector<bool> untouched(sampler.regions().groups.size());
-  for (size_t k = 0; k < untouched.size(); ++k) untouched[k] = !(r.steered[2 * k] || r.steered[2 * k + 1]);
+  // Untouched: neither named nor asked to be still.
+  for (size_t k = 0; k < untouched.size(); ++k)
+    untouched[k] = r.asked[2 * k] == Asked::kOverall && r.asked[2 * k + 1] == Asked::kOverall;
   const std::vector<int> kept = joints_of(sampler.regions(), untouched);
   const double moved = mean_joint_distance(s.joints, original, kept);
   const double vae = mean_joint_distance(input.joints, original, kept);

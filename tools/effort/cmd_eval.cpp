@@ -348,6 +348,12 @@ int run_edit_cmd(const std::vector<std::string>& argv) {
                 r.edits, r.peak_error, 100 * r.peak_within, r.collective_error, 100 * r.collective_within,
                 r.untouched_m, r.reconstruction_m, r.excess_m, r.excess_local_m,
                 r.skate / std::max(r.reconstruction_skate, 1e-12));
+  if (e.transfer.transfers > 0)
+    std::printf(
+        "transfers of each clip's effort onto the next clip's caption (%d, every region): peak error %.3f (%.0f %% "
+        "within 15 %%), collective error %.3f (%.0f %% within 25 %%)\n",
+        e.transfer.transfers, e.transfer.peak_error, 100 * e.transfer.peak_within, e.transfer.collective_error,
+        100 * e.transfer.collective_within);
   return 0;
 }
 
