@@ -138,25 +138,28 @@ SampleRequest resolve_request(const EffortRequest& q, const RequestLimits& lim, 
       r.asked[2 * g + 1] = r.steered[2 * g + 1] ? Asked::kAbsolute : Asked::kStill;
     }
   }
-  if (!q.allow_extrapolation && lim.max_effort.regions == norm.regions) {
-    const double steps = std::max(1, r.frames - 1), m = lim.extrapolation_margin;
-    for (size_t g = 0; g < norm.regions.size(); ++g)
-      for (int k = 0; k < 2; ++k) {
-        const double asked = r.effort[2 * g + k] * (k == 0 ? norm.peak[g] : norm.collective_per_frame[g] * steps);
-        const double most = k == 0 ? lim.max_effort.peak[g] : lim.max_effort.collective_per_frame[g] * steps;
-        if (asked <= m * most) continue;
-        const bool named = r.asked[2 * g + k] != Asked::kOverall;
-        const std::string metric = k == 0 ? "peak" : "collective",
-                          unit = k == 0 ? " m/frame" : " m over " + std::to_string(r.frames) + " frames";
-        throw Error(
-            ErrorCode::kInvalidArgument, named ? "regions[" + norm.regions[g] + "]." + metric : "scale",
-            num(asked) + unit + " for " + norm.regions[g] + "'s " + metric +
-                " is beyond the run's training data (at most " + num(most) + " there; allowed up to " + num(m) +
-                "x that, " + num(m * most) +
-                "): no motion it learned from moved so; set allow_extrapolation (--allow-extrapolation) to ask anyway");
-      }
-  }
+  if (!q.allow_extrapolation) check_extrapolation(r, lim, norm);
   return r;
+}
+
+void check_extrapolation(const SampleRequest& r, const RequestLimits& lim, const EffortNormaliser& norm) {
+  if (lim.max_effort.regions != norm.regions) return;  // a run without effort_range.yaml
+  const double steps = std::max(1, r.frames - 1), m = lim.extrapolation_margin;
+  for (size_t g = 0; g < norm.regions.size(); ++g)
+    for (int k = 0; k < 2; ++k) {
+      const double asked = r.effort[2 * g + k] * (k == 0 ? norm.peak[g] : norm.collective_per_frame[g] * steps);
+      const double most = k == 0 ? lim.max_effort.peak[g] : lim.max_effort.collective_per_frame[g] * steps;
+      if (asked <= m * most) continue;
+      const bool named = r.asked[2 * g + k] != Asked::kOverall;
+      const std::string metric = k == 0 ? "peak" : "collective",
+                        unit = k == 0 ? " m/frame" : " m over " + std::to_string(r.frames) + " frames";
+      throw Error(
+          ErrorCode::kInvalidArgument, named ? "regions[" + norm.regions[g] + "]." + metric : "scale",
+          num(asked) + unit + " for " + norm.regions[g] + "'s " + metric +
+              " is beyond the run's training data (at most " + num(most) + " there; allowed up to " + num(m) +
+              "x that, " + num(m * most) +
+              "): no motion it learned from moved so; set allow_extrapolation (--allow-extrapolation) to ask anyway");
+    }
 }
 
 }  // namespace effort

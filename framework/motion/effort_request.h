@@ -86,6 +86,11 @@ struct SampleRequest {
 /// converted for that rounded length, which is the length generated and measured.
 SampleRequest resolve_request(const EffortRequest& request, const RequestLimits& limits, const EffortNormaliser& norm);
 
+/// An Error naming the region and metric where `r` asks beyond `limits.extrapolation_margin`
+/// times the largest effort of the run's training data (resolve_request's check, for a request
+/// whose efforts were changed after resolving, as an edit's are).
+void check_extrapolation(const SampleRequest& r, const RequestLimits& limits, const EffortNormaliser& norm);
+
 /// True if `s` is valid UTF-8.
 bool valid_utf8(const std::string& s);
 

@@ -481,6 +481,7 @@ int edit_frames(const NdArray& f, const RequestLimits& lim, const std::string& w
 SampleRequest RunSampler::resolve_edit(const EffortRequest& q, const NdArray& features) const {
   EffortRequest e = q;
   e.frames = edit_frames(features, limits_, "edit");
+  e.allow_extrapolation = true;  // checked below, on the scales of the input's own effort
   SampleRequest r = resolve_request(e, limits_, norm_);
   const NdArray cut = first_rows(features, r.frames);
   const std::vector<float> own = norm_.relative(compute_effort(hml::recover_from_ric(cut), regions()));
@@ -491,6 +492,7 @@ SampleRequest RunSampler::resolve_edit(const EffortRequest& q, const NdArray& fe
     // A scale of nothing asks nothing: left to the model, as a target of 0 always is.
     if (a == Asked::kScale && r.effort[m] == 0) r.steered[m] = false, r.asked[m] = Asked::kStill;
   }
+  if (!q.allow_extrapolation) check_extrapolation(r, limits_, norm_);
   return r;
 }
 

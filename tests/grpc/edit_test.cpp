@@ -107,6 +107,36 @@ TEST(Edit, ARegionAskedStillIsLeftToTheModelNotHeldAtTheInput) {
   }
 }
 
+TEST(Edit, TheTrainingDataRangeIsCheckedOnTheScaledOwnEffort) {
+  RunSampler s(test::tiny_served_run());
+  const NdArray f = sample_features(24);
+  const RequestLimits& lim = s.limits();
+  const EffortNormaliser& norm = s.normaliser();
+  ASSERT_EQ(lim.max_effort.regions, norm.regions) << "the tiny run has no effort_range.yaml";
+  const std::vector<float> own = norm.relative(compute_effort(hml::recover_from_ric(f), s.regions()));
+  // A region and a scale where the two checks disagree: `scale` times the typical effort is past
+  // the range and `scale` times the input's own is inside it, or the other way round.
+  for (size_t g = 0; g < norm.regions.size(); ++g) {
+    const double lp = lim.extrapolation_margin * lim.max_effort.peak[g] / norm.peak[g];
+    const double lc = lim.extrapolation_margin * lim.max_effort.collective_per_frame[g] / norm.collective_per_frame[g];
+    for (double scale = 1.05; scale < 90; scale *= 1.05) {
+      const bool typical_ok = scale <= lp && scale <= lc;
+      const bool own_ok = scale * own[2 * g] <= lp && scale * own[2 * g + 1] <= lc;
+      if (typical_ok == own_ok) continue;
+      EffortRequest q = edit_request(norm.regions[g], scale, 0);
+      if (own_ok) {
+        EXPECT_NO_THROW(s.resolve_edit(q, f)) << norm.regions[g] << " x" << scale;
+      } else {
+        EXPECT_THROW(s.resolve_edit(q, f), Error) << norm.regions[g] << " x" << scale;
+        q.allow_extrapolation = true;
+        EXPECT_NO_THROW(s.resolve_edit(q, f));
+      }
+      return;
+    }
+  }
+  FAIL() << "no region where its own effort and the typical one give different answers";
+}
+
 TEST(Edit, BadEditsAreClearErrors) {
   RunSampler s(test::tiny_served_run());
   const NdArray f = sample_features(24);
