@@ -35,10 +35,7 @@ EditEval run_edit_eval(RunSampler& sampler, const EditEvalOptions& o) {
   Progress progress("eval edit", static_cast<long>(clips.picked.size() * targets.size() * o.seeds), "edits");
   for (size_t i : clips.picked) {
     const MotionItem& it = clips.data->item(i);
-    NdArray f = it.features;
-    const int frames = std::min(lim.max_frames, it.frames() / lim.frame_multiple * lim.frame_multiple);
-    f.shape[0] = static_cast<size_t>(frames);
-    f.data.resize(static_cast<size_t>(frames) * hml::kFeatureDim);
+    const NdArray f = protocol_clip_features(it, lim);
     const Joints input = hml::recover_from_ric(f);
     const EffortTable input_effort = compute_effort(input, g);
     const SampleResult rec = sampler.reconstruct(f);
@@ -92,10 +89,7 @@ EditEval run_edit_eval(RunSampler& sampler, const EditEvalOptions& o) {
   for (size_t c = 0; c < clips.picked.size() && clips.picked.size() > 1; ++c) {
     const MotionItem& src = clips.data->item(clips.picked[c]);
     const MotionItem& dst = clips.data->item(clips.picked[(c + 1) % clips.picked.size()]);
-    NdArray f = src.features;
-    const int frames = std::min(lim.max_frames, src.frames() / lim.frame_multiple * lim.frame_multiple);
-    f.shape[0] = static_cast<size_t>(frames);
-    f.data.resize(static_cast<size_t>(frames) * hml::kFeatureDim);
+    const NdArray f = protocol_clip_features(src, lim);
     EffortRequest q;
     q.prompt = dst.captions[0].text;
     q.steps = o.steps;

@@ -38,10 +38,8 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
     const MotionItem& it = data->item(i);
     // The generated length is a multiple of the VAE's downsampling: the clip is measured over
     // the same frames.
-    int frames = std::min(lim.max_frames, it.frames() / lim.frame_multiple * lim.frame_multiple);
-    NdArray f = it.features;
-    f.shape[0] = static_cast<size_t>(frames);
-    f.data.resize(static_cast<size_t>(frames) * f.shape[1]);
+    const NdArray f = protocol_clip_features(it, lim);
+    const int frames = static_cast<int>(f.shape[0]);
     const Joints clip = hml::recover_from_ric(f);
     EffortTable t = compute_effort(clip, grouping);
     for (int seed = 0; seed < o.seeds; ++seed) {

@@ -53,6 +53,14 @@ ProtocolClips protocol_clips(const RunSampler& sampler, const std::string& split
   return out;
 }
 
+NdArray protocol_clip_features(const MotionItem& clip, const RequestLimits& lim) {
+  const int frames = std::min(lim.max_frames, clip.frames() / lim.frame_multiple * lim.frame_multiple);
+  NdArray f = clip.features;
+  f.shape[0] = static_cast<size_t>(frames);
+  f.data.resize(static_cast<size_t>(frames) * f.shape[1]);
+  return f;
+}
+
 void sample_all(RunSampler& sampler, const std::vector<SampleRequest>& requests, int batch, const std::string& label,
                 const std::function<void(size_t, const SampleResult&)>& on_result) {
   const size_t step = static_cast<size_t>(std::max(1, batch));

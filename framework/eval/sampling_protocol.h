@@ -37,6 +37,10 @@ struct ProtocolClips {
 ProtocolClips protocol_clips(const RunSampler& sampler, const std::string& split, bool augmented,
                              const std::string& data_root, int limit, const std::string& label);
 
+/// A clip's features cut to the length a protocol generates and measures it at: a multiple of the
+/// VAE's downsampling, at most the run's longest request.
+NdArray protocol_clip_features(const MotionItem& clip, const RequestLimits& limits);
+
 /// Calls `on_result(i, result)` for every request i, in order.
 void sample_all(RunSampler& sampler, const std::vector<SampleRequest>& requests, int batch, const std::string& label,
                 const std::function<void(size_t, const SampleResult&)>& on_result);
