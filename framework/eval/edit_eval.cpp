@@ -8,9 +8,11 @@
 
 namespace effort {
 
+double relative_error(double got, double asked) { return std::abs(got / std::max(asked, 1e-9) - 1); }
+
 void EditTally::add(const EditRecord& e, double skate, double reconstruction_skate) {
-  const double pe = std::abs(e.peak_got / std::max(e.peak_asked, 1e-9) - 1);
-  const double ce = std::abs(e.collective_got / std::max(e.collective_asked, 1e-9) - 1);
+  const double pe = relative_error(e.peak_got, e.peak_asked);
+  const double ce = relative_error(e.collective_got, e.collective_asked);
   ++sum_.edits;
   sum_.peak_error += pe, sum_.collective_error += ce;
   sum_.peak_within += pe <= kPeakBound ? 1 : 0, sum_.collective_within += ce <= kCollectiveBound ? 1 : 0;

@@ -55,6 +55,10 @@ struct EditEval {
   Json to_json() const;
 };
 
+/// |got / asked - 1|: how far a delivered effort is from the one asked (no floor: a region asked
+/// almost nothing scores its whole miss).
+double relative_error(double got, double asked);
+
 /// Sums edits into scores.
 class EditTally {
  public:

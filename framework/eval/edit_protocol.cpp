@@ -43,13 +43,9 @@ EditEval run_edit_eval(RunSampler& sampler, const EditEvalOptions& o) {
     ++out.clips;
     for (size_t t = 0; t < targets.size(); ++t) {
       const int k = targets[t];
-      // The other regions' joints, less any the edited region shares with them (overlapping groupings).
-      const auto& edited = g.groups[static_cast<size_t>(k)];
-      std::vector<int> others;
-      for (size_t r = 0; r < g.groups.size(); ++r)
-        if (static_cast<int>(r) != k)
-          for (int j : g.groups[r])
-            if (std::find(edited.begin(), edited.end(), j) == edited.end()) others.push_back(j);
+      std::vector<bool> untouched(g.groups.size(), true);
+      untouched[static_cast<size_t>(k)] = false;
+      const std::vector<int> others = g.joints_only_in(untouched);
       const double rec_distance = mean_joint_distance(rec.joints, input, others);
       const double rec_local = mean_local_joint_distance(rec.joints, input, others);
       for (int seed = 0; seed < o.seeds; ++seed) {
@@ -98,9 +94,8 @@ EditEval run_edit_eval(RunSampler& sampler, const EditEvalOptions& o) {
     const SampleResult r = sampler.generate(plan_transfer(sampler, q, f, TransferMode::kAbsolute).request);
     ++out.transfer.transfers;
     for (size_t k = 0; k < r.measured.regions.size(); ++k) {
-      const double pe = std::abs(r.measured.regions[k].peak / std::max(r.requested.regions[k].peak, 1e-9) - 1);
-      const double ce =
-          std::abs(r.measured.regions[k].collective / std::max(r.requested.regions[k].collective, 1e-9) - 1);
+      const double pe = relative_error(r.measured.regions[k].peak, r.requested.regions[k].peak);
+      const double ce = relative_error(r.measured.regions[k].collective, r.requested.regions[k].collective);
       ++out.transfer.regions;
       out.transfer.peak_error += pe, out.transfer.collective_error += ce;
       out.transfer.peak_within += pe <= EditTally::kPeakBound ? 1 : 0;

@@ -1,5 +1,7 @@
 #include "framework/motion/skeleton.h"
 
+#include <algorithm>
+
 #include <yaml-cpp/yaml.h>
 
 #include <memory>
@@ -12,6 +14,21 @@
 #include "framework/motion/npy.h"
 
 namespace effort {
+
+std::vector<int> Grouping::joints_only_in(const std::vector<bool>& marked) const {
+  std::vector<int> out;
+  for (size_t k = 0; k < groups.size(); ++k) {
+    if (k >= marked.size() || !marked[k]) continue;
+    for (int j : groups[k]) {
+      bool shared = false;
+      for (size_t o = 0; o < groups.size() && !shared; ++o)
+        shared =
+            !(o < marked.size() && marked[o]) && std::find(groups[o].begin(), groups[o].end(), j) != groups[o].end();
+      if (!shared && std::find(out.begin(), out.end(), j) == out.end()) out.push_back(j);
+    }
+  }
+  return out;
+}
 
 int Grouping::index(const std::string& g) const {
   for (size_t i = 0; i < group_names.size(); ++i)

@@ -15,6 +15,9 @@ struct Grouping {
   std::vector<std::string> group_names;
   std::vector<std::vector<int>> groups;
   int index(const std::string& group) const;  // throws with the known names
+  /// The joints of the groups marked in `marked` [groups] that no unmarked group also has (an
+  /// overlapping grouping shares joints): what stays untouched when the unmarked groups change.
+  std::vector<int> joints_only_in(const std::vector<bool>& marked) const;
 };
 
 /// A skeleton definition loaded from YAML.

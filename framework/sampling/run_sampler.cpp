@@ -313,10 +313,8 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
     // the seed's noise alone, as a plain sample starts.
     edit_noise = z.clone();
     opt.skip_steps = edit->skip_steps;
-    if (edit->skip_steps > 0) {
-      const int t0 = ddim_timesteps(sched.steps(), opt.steps)[static_cast<size_t>(edit->skip_steps)];
-      z = sched.alpha(t0) * edit->latents.unsqueeze(0) + sched.sigma(t0) * edit_noise;
-    }
+    const int t0 = ddim_timesteps(sched.steps(), opt.steps)[static_cast<size_t>(edit->skip_steps)];
+    if (edit->skip_steps > 0) z = sched.alpha(t0) * edit->latents.unsqueeze(0) + sched.sigma(t0) * edit_noise;
     bool keeps = false;
     for (bool k : edit->keep_groups) keeps = keeps || k;
     if (keeps)
@@ -331,7 +329,7 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
       };
     // The start too: with nothing skipped it is the seed's noise, whose kept groups are the
     // noised input's as at every later step.
-    if (keeps) z = opt.constrain_z(z, ddim_timesteps(sched.steps(), opt.steps)[static_cast<size_t>(edit->skip_steps)]);
+    if (keeps) z = opt.constrain_z(z, t0);
   }
   // The rows sampled to the end are those still active before the last report, which can still
   // drop a request (after its last step) so that it gets no result.

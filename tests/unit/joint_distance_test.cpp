@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "framework/motion/joints.h"
+#include "framework/motion/skeleton.h"
 
 namespace effort {
 namespace {
@@ -27,6 +28,22 @@ TEST(JointDistance, WorldAndRootRelativeAgainstHandComputedValues) {
   EXPECT_DOUBLE_EQ(mean_joint_distance(a, b, {1, 7, -1}), 1.5);
   EXPECT_DOUBLE_EQ(mean_joint_distance(a, b, {}), 0.0);
   EXPECT_DOUBLE_EQ(mean_joint_distance(a, Joints(0, 3), {1}), 0.0);
+}
+
+}  // namespace
+}  // namespace effort
+
+namespace effort {
+namespace {
+
+TEST(JointDistance, UntouchedJointsLeaveOutThoseAnotherGroupShares) {
+  Grouping g;
+  g.group_names = {"a", "b", "c"};
+  g.groups = {{0, 1}, {1, 2}, {3}};
+  // b changes: a keeps 0 only (1 is shared with b), c keeps 3.
+  EXPECT_EQ(g.joints_only_in({true, false, true}), (std::vector<int>{0, 3}));
+  EXPECT_EQ(g.joints_only_in({true, true, true}), (std::vector<int>{0, 1, 2, 3}));
+  EXPECT_TRUE(g.joints_only_in({false, false, false}).empty());
 }
 
 }  // namespace

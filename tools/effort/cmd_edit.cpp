@@ -19,20 +19,6 @@
 namespace effort::cli {
 namespace {
 
-/// The joints of the regions marked in `regions` that no unmarked region has.
-std::vector<int> joints_of(const Grouping& g, const std::vector<bool>& regions) {
-  std::vector<int> out;
-  for (size_t k = 0; k < g.groups.size(); ++k)
-    if (regions[k])
-      for (int j : g.groups[k]) {
-        bool shared = false;
-        for (size_t o = 0; o < g.groups.size(); ++o)
-          if (!regions[o] && std::find(g.groups[o].begin(), g.groups[o].end(), j) != g.groups[o].end()) shared = true;
-        if (!shared) out.push_back(j);
-      }
-  return out;
-}
-
 int run_edit(const std::vector<std::string>& argv) {
   std::set<std::string> switches = request_switches();
   switches.insert({"json", "keep-unnamed"});
@@ -81,7 +67,7 @@ int run_edit(const std::vector<std::string>& argv) {
   // Untouched: neither named nor asked to be still.
   for (size_t k = 0; k < untouched.size(); ++k)
     untouched[k] = r.asked[2 * k] == Asked::kOverall && r.asked[2 * k + 1] == Asked::kOverall;
-  const std::vector<int> kept = joints_of(sampler.regions(), untouched);
+  const std::vector<int> kept = sampler.regions().joints_only_in(untouched);
   const double moved = mean_joint_distance(s.joints, original, kept);
   const double vae = mean_joint_distance(input.joints, original, kept);
   std::printf(
