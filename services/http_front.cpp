@@ -6,6 +6,8 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <future>
+#include <optional>
 #include <thread>
 
 #include "framework/core/json.h"
@@ -45,6 +47,18 @@ std::string to_json(const google::protobuf::Message& msg) {
   auto st = google::protobuf::util::MessageToJsonString(msg, &out, o);
   if (!st.ok()) throw Error(ErrorCode::kInternal, "http", "cannot write JSON: " + std::string(st.message()));
   return out;
+}
+
+/// One streamed call: the sampling runs on its own thread; the connection's thread writes its
+/// step events and then its result as server-sent events.
+struct Stream {
+  std::atomic<int> step{0}, steps{0};
+  std::atomic<bool> gone{false};    // the client went away: the call is cancelled at its next step
+  std::future<std::string> result;  // the result's JSON
+};
+
+std::string sse(const std::string& event, const std::string& data) {
+  return "event: " + event + "\ndata: " + data + "\n\n";
 }
 
 /// "host:port" -> (host, port), port in [0, 65535].
@@ -123,6 +137,51 @@ struct HttpFront::Impl {
       if (!reached) api->log_refused(rpc, call, ErrorCode::kInternal);
     }
   }
+
+  /// Answers with server-sent events: `step` ({"step": k, "steps": n}) after each DDIM step,
+  /// then `result` (the response's JSON) or `error` ({"error": ...}, as a failed call's body).
+  /// The handler waits for the first step, so a request refused before sampling has its HTTP
+  /// status and error body as any route's; a client that goes away cancels the call.
+  template <class F>
+  static void stream(const Call& call, httplib::Response& res, F run) {
+    auto st = std::make_shared<Stream>();
+    Call c = call;
+    c.check = [base = call.check, st]() -> std::optional<ErrorCode> {
+      if (st->gone) return ErrorCode::kCancelled;
+      return base ? base() : std::nullopt;
+    };
+    c.report = [st](int step, int steps) { st->steps = steps, st->step = step; };
+    st->result = std::async(std::launch::async, [c, run] { return to_json(run(c)); });
+    while (st->step == 0 && st->result.wait_for(std::chrono::milliseconds(10)) != std::future_status::ready) {}
+    std::optional<std::string> early;
+    if (st->step == 0) early = st->result.get();  // an error before the first step is thrown from here
+    res.set_header("Cache-Control", "no-cache");
+    res.set_chunked_content_provider(
+        "text/event-stream",
+        [st, early, sent = 0](size_t, httplib::DataSink& sink) mutable {
+          const bool ready = early || st->result.wait_for(std::chrono::milliseconds(10)) == std::future_status::ready;
+          for (const int now = st->step; sent < now;) {
+            const std::string ev =
+                sse("step", "{\"step\": " + std::to_string(++sent) + ", \"steps\": " + std::to_string(st->steps) + "}");
+            if (!sink.write(ev.data(), ev.size())) return st->gone = true, false;
+          }
+          if (!ready) return true;
+          std::string ev;
+          try {
+            ev = sse("result", early ? *early : st->result.get());
+          } catch (const Error& e) {
+            ev = sse("error", error_json(e.code(), e.what()));
+          } catch (const std::exception& e) {
+            ev = sse("error", error_json(ErrorCode::kInternal, e.what()));
+          }
+          if (!sink.write(ev.data(), ev.size())) return st->gone = true, false;
+          sink.done();
+          return true;
+        },
+        [st](bool success) {
+          if (!success) st->gone = true;
+        });
+  }
 };
 
 HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_unique<Impl>()) {
@@ -170,6 +229,42 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
       res.set_content(to_json(m.api->generate("Generate", q, c)), "application/json");
     });
   });
+  s.Post("/api/generate/stream", [&m](const httplib::Request& req, httplib::Response& res) {
+    m.route("GenerateStream", req, res, [&](const Call& c, bool& reached) {
+      auto q = parse_body<v1::GenerateRequest>(req, "GenerateRequest");
+      reached = true;
+      Impl::stream(c, res, [&m, q](const Call& call) { return m.api->generate("GenerateStream", q, call); });
+    });
+  });
+  s.Post("/api/edit", [&m](const httplib::Request& req, httplib::Response& res) {
+    m.route("Edit", req, res, [&](const Call& c, bool& reached) {
+      auto q = parse_body<v1::EditRequest>(req, "EditRequest");
+      reached = true;
+      res.set_content(to_json(m.api->edit("Edit", q, c)), "application/json");
+    });
+  });
+  s.Post("/api/edit/stream", [&m](const httplib::Request& req, httplib::Response& res) {
+    m.route("EditStream", req, res, [&](const Call& c, bool& reached) {
+      auto q = parse_body<v1::EditRequest>(req, "EditRequest");
+      reached = true;
+      Impl::stream(c, res, [&m, q](const Call& call) { return m.api->edit("EditStream", q, call); });
+    });
+  });
+  s.Post("/api/transfer", [&m](const httplib::Request& req, httplib::Response& res) {
+    m.route("Transfer", req, res, [&](const Call& c, bool& reached) {
+      auto q = parse_body<v1::TransferRequest>(req, "TransferRequest");
+      reached = true;
+      res.set_content(to_json(m.api->transfer(q, c)), "application/json");
+    });
+  });
+  s.Post("/api/import", [&m](const httplib::Request& req, httplib::Response& res) {
+    m.route("ImportMotion", req, res, [&](const Call& c, bool& reached) {
+      const std::string format = req.has_param("format") ? req.get_param_value("format") : "";
+      if (format.empty()) throw Error(ErrorCode::kInvalidArgument, "format", "give ?format=npy or bvh");
+      reached = true;
+      res.set_content(to_json(m.api->import_motion(req.body, format, c)), "application/json");
+    });
+  });
   s.Post("/api/effort", [&m](const httplib::Request& req, httplib::Response& res) {
     m.route("ComputeEffort", req, res, [&](const Call& c, bool& reached) {
       auto q = parse_body<v1::ComputeEffortRequest>(req, "ComputeEffortRequest");
@@ -204,7 +299,8 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
     s.Get("/", [why](const httplib::Request&, httplib::Response& res) {
       res.status = 404;
       res.set_content("The web studio is not available: " + why +
-                          ".\nThe JSON API is served at /api/info, /api/generate, /api/effort and /api/export.\n",
+                          ".\nThe JSON API is served at /api/info, /api/generate, /api/generate/stream, /api/edit, "
+                          "/api/edit/stream, /api/transfer, /api/import, /api/effort and /api/export.\n",
                       "text/plain");
     });
   }

@@ -4,6 +4,11 @@
 // gRPC server, so validation, limits, batching, the token and the error codes are the same.
 //   GET  /api/info                      ModelInfo
 //   POST /api/generate                  GenerateRequest -> GenerateResponse
+//   POST /api/generate/stream           GenerateRequest -> server-sent events: `step` per DDIM step, then `result`
+//   POST /api/edit                      EditRequest -> EditResponse
+//   POST /api/edit/stream               EditRequest -> events as /api/generate/stream
+//   POST /api/transfer                  TransferRequest -> TransferResponse
+//   POST /api/import?format=npy|bvh     a motion file's bytes -> Motion (as the run reads it)
 //   POST /api/effort                    ComputeEffortRequest -> ComputeEffortResponse
 //   POST /api/export?format=npy|bvh|gif ComputeEffortRequest (its motion) -> the file
 // Messages are effort.v1's in the proto3 JSON mapping (field names as in the .proto). Errors are

@@ -7,8 +7,13 @@
 #include "framework/core/log.h"
 #include "framework/motion/bvh_export.h"
 #include "framework/motion/gif_render.h"
+#include "framework/motion/humanml3d.h"
+#include "framework/motion/motion_file.h"
 #include "framework/motion/npy.h"
 #include "framework/motion/skeleton.h"
+#include "framework/motion/speed_augment.h"
+#include "framework/sampling/effort_transfer.h"
+#include "framework/sampling/motion_edit.h"
 #include "services/motion_host.h"
 #include "services/proto_convert.h"
 
@@ -58,32 +63,30 @@ void MotionApi::log_refused(const char* rpc, const Call& call, ErrorCode code) {
   log::info("request id=", ++ids_, " transport=", call.transport, " rpc=", rpc, " status=", error_code_name(code));
 }
 
-v1::GenerateResponse MotionApi::generate(const char* rpc, const v1::GenerateRequest& req, const Call& call) {
-  // Its own log line: the batching and timing of a generation are what operators look at.
+/// What a sampling call tells its log line: the request as it resolved, and how it was sampled.
+struct MotionApi::Sampled {
+  std::optional<SampleRequest> resolved;
+  Generated g;
+};
+
+template <class R, class F>
+R MotionApi::sampled(const char* rpc, const Call& call, int asked_frames, int asked_steps, F&& body) {
+  // Its own log line: the batching and timing of a generation are what operators look at. The
+  // line shows what the request resolved to (its defaults filled in), once it is valid, and how
+  // many of its steps were sampled: a cancelled or late request says where it stopped.
   const long id = ++ids_;
   const auto t0 = Clock::now();
-  Generated g;
   const char* status = "OK";
   std::exception_ptr failure;
-  v1::GenerateResponse resp;
-  // The log line shows what the request resolved to (its defaults filled in), once it is valid,
-  // and how many of its steps were sampled: a cancelled or late request says where it stopped.
-  std::optional<SampleRequest> resolved;
+  R resp;
+  Sampled info;
   std::atomic<int> done{0};
   const StepReport report = [&](int step, int steps) {
     done = step;
     if (call.report) call.report(step, steps);
   };
   try {
-    MotionHost& h = admit(call);
-    const EffortRequest q = request_from_proto(req);
-    resolved = resolve_request(q, h.sampler().limits(), h.sampler().normaliser());
-    g = h.generate(q, call.check, report);
-    joints_to_proto(g.result.joints, kEffortFps, resp.mutable_motion());
-    effort_to_proto(g.result.requested, resp.mutable_requested(), g.result.asked);
-    effort_to_proto(g.result.measured, resp.mutable_measured());
-    resp.set_seconds(g.compute_s);
-    resp.set_batch_size(g.batch_size);
+    resp = body(admit(call), report, info);
   } catch (const Error& e) {
     status = error_code_name(e.code());
     failure = std::current_exception();
@@ -91,13 +94,131 @@ v1::GenerateResponse MotionApi::generate(const char* rpc, const v1::GenerateRequ
     status = "INTERNAL";
     failure = std::make_exception_ptr(Error(ErrorCode::kInternal, rpc, e.what()));
   }
+  const Generated& g = info.g;
   log::info("request id=", id, " transport=", call.transport, " rpc=", rpc,
-            " frames=", resolved ? resolved->frames : req.frames(), " steps=", resolved ? resolved->steps : req.steps(),
-            " done=", done.load(), " batch=", g.batch_size, " queue_ms=", ms(g.queue_s),
-            " compute_ms=", ms(g.compute_s), " total_ms=", ms(std::chrono::duration<double>(Clock::now() - t0).count()),
-            " status=", status);
+            " frames=", info.resolved ? info.resolved->frames : asked_frames,
+            " steps=", info.resolved ? info.resolved->steps : asked_steps, " done=", done.load(),
+            " batch=", g.batch_size, " queue_ms=", ms(g.queue_s), " compute_ms=", ms(g.compute_s),
+            " total_ms=", ms(std::chrono::duration<double>(Clock::now() - t0).count()), " status=", status);
   if (failure) std::rethrow_exception(failure);
   return resp;
+}
+
+namespace {
+
+void result_to_proto(const Generated& g, v1::GenerateResponse* resp) {
+  joints_to_proto(g.result.joints, kEffortFps, resp->mutable_motion());
+  effort_to_proto(g.result.requested, resp->mutable_requested(), g.result.asked);
+  effort_to_proto(g.result.measured, resp->mutable_measured());
+  resp->set_seconds(g.compute_s);
+  resp->set_batch_size(g.batch_size);
+}
+
+// A client's motion as the features the run's VAE takes: resampled to 20 fps, then the
+// `data prepare` feature pipeline (its length one frame shorter: features are velocities).
+NdArray features_of(const MotionHost& h, const v1::Motion& m, const std::string& field) {
+  double fps = kEffortFps;
+  const SkeletonDef& sk = h.sampler().skeleton();
+  const Joints j = joints_from_proto(m, sk, h.sampler().limits().max_frames + 1, &fps, field);
+  return hml::extract_features(fps == kEffortFps ? j : resample(j, fps, kEffortFps), sk).features;
+}
+
+}  // namespace
+
+v1::GenerateResponse MotionApi::generate(const char* rpc, const v1::GenerateRequest& req, const Call& call) {
+  return sampled<v1::GenerateResponse>(
+      rpc, call, req.frames(), req.steps(), [&](MotionHost& h, const StepReport& report, Sampled& info) {
+        const EffortRequest q = request_from_proto(req);
+        info.resolved = resolve_request(q, h.sampler().limits(), h.sampler().normaliser());
+        info.g = h.generate(q, call.check, report);
+        v1::GenerateResponse resp;
+        result_to_proto(info.g, &resp);
+        return resp;
+      });
+}
+
+v1::EditResponse MotionApi::edit(const char* rpc, const v1::EditRequest& req, const Call& call) {
+  return sampled<v1::EditResponse>(
+      rpc, call, req.motion().frames(), req.request().steps(),
+      [&](MotionHost& h, const StepReport& report, Sampled& info) {
+        if (req.request().frames() != 0)
+          throw Error(ErrorCode::kInvalidArgument, "request.frames",
+                      "must be 0: an edit has the motion's own length (cut to the run's frame_multiple)");
+        if (req.request().prompt().empty())
+          throw Error(ErrorCode::kInvalidArgument, "request.prompt", "an edit needs the motion's text (its content)");
+        EditOptions e;
+        e.strength = req.has_strength() ? req.strength() : 0.5;
+        if (!(e.strength >= 0 && e.strength <= 1))
+          throw Error(ErrorCode::kInvalidArgument, "strength",
+                      std::to_string(e.strength) + " is outside the allowed range [0, 1]");
+        e.keep_unnamed = req.keep_unnamed();
+        const NdArray features = features_of(h, req.motion(), "motion");
+        const EffortRequest q = request_from_proto(req.request());
+        // Resolved here as well, so that a bad request is refused before it queues.
+        info.resolved = h.sampler().resolve_edit(q, features);
+        EditOutcome o;
+        info.g = h.run_alone(
+            [&](RunSampler& s, const std::function<bool(int, int)>& step) {
+              o = edit_motion(s, q, features, e, step);
+              return o.edited;
+            },
+            call.check, report);
+        v1::EditResponse resp;
+        result_to_proto(info.g, resp.mutable_result());
+        joints_to_proto(o.input, kEffortFps, resp.mutable_input());
+        effort_to_proto(o.input_effort, resp.mutable_input_effort());
+        resp.set_untouched_distance_m(o.untouched_m);
+        resp.set_reconstruction_distance_m(o.reconstruction_m);
+        return resp;
+      });
+}
+
+v1::TransferResponse MotionApi::transfer(const v1::TransferRequest& req, const Call& call) {
+  return sampled<v1::TransferResponse>(
+      "Transfer", call, req.request().frames(), req.request().steps(),
+      [&](MotionHost& h, const StepReport& report, Sampled& info) {
+        if (!req.request().regions().empty())
+          throw Error(ErrorCode::kInvalidArgument, "request.regions",
+                      "must be empty: a transfer names every region with the source's effort");
+        if (req.relative() && req.source_prompt().empty())
+          throw Error(ErrorCode::kInvalidArgument, "source_prompt",
+                      "a relative transfer compares the source with its own text's usual effort: give it");
+        const NdArray features = features_of(h, req.source(), "source");
+        const EffortRequest base = request_from_proto(req.request());
+        const TransferMode mode = req.relative() ? TransferMode::kRelative : TransferMode::kAbsolute;
+        Transfer t;
+        info.g = h.run_alone(
+            [&](RunSampler& s, const std::function<bool(int, int)>& step) {
+              t = plan_transfer(s, base, features, mode, req.source_prompt(), step);
+              info.resolved = t.request;
+              return s.generate(t.request, step);
+            },
+            call.check, report);
+        v1::TransferResponse resp;
+        result_to_proto(info.g, resp.mutable_result());
+        effort_to_proto(t.source, resp.mutable_source());
+        if (t.source_typical) effort_to_proto(*t.source_typical, resp.mutable_source_typical());
+        if (t.target_typical) effort_to_proto(*t.target_typical, resp.mutable_target_typical());
+        return resp;
+      });
+}
+
+v1::Motion MotionApi::import_motion(const std::string& bytes, const std::string& format, const Call& call) {
+  return logged("ImportMotion", call, [&] {
+    MotionHost& h = admit(call);
+    if (format != "npy" && format != "bvh")
+      throw Error(ErrorCode::kInvalidArgument, "format", "'" + format + "' is not one of npy, bvh");
+    const MotionFile m = parse_motion_file(bytes, "the uploaded ." + format, format, h.sampler().skeleton());
+    const int frames = static_cast<int>(m.features.shape[0]);
+    const RequestLimits& lim = h.sampler().limits();
+    if (frames < lim.min_frames || frames > lim.max_frames)
+      throw Error(ErrorCode::kInvalidArgument, "the uploaded ." + format,
+                  std::to_string(frames) + " frames at " + std::to_string(kEffortFps) + " fps: the run takes " +
+                      std::to_string(lim.min_frames) + " to " + std::to_string(lim.max_frames));
+    v1::Motion out;
+    joints_to_proto(hml::recover_from_ric(m.features), kEffortFps, &out);
+    return out;
+  });
 }
 
 v1::ComputeEffortResponse MotionApi::compute_effort(const v1::ComputeEffortRequest& req, const Call& call) {

@@ -28,6 +28,13 @@ class MotionApi {
   void attach(MotionHost* host) { host_ = host; }
 
   v1::GenerateResponse generate(const char* rpc, const v1::GenerateRequest& request, const Call& call);
+  /// A given motion's effort edited (framework/sampling/motion_edit.h), on the sampling thread by itself.
+  v1::EditResponse edit(const char* rpc, const v1::EditRequest& request, const Call& call);
+  /// A prompt's content with a given motion's effort (framework/sampling/effort_transfer.h).
+  v1::TransferResponse transfer(const v1::TransferRequest& request, const Call& call);
+  /// A motion file's bytes ("npy": features or joints; "bvh") as the run reads it: on its
+  /// skeleton, 20 fps, at the origin facing +Z (what an edit of it starts from).
+  v1::Motion import_motion(const std::string& bytes, const std::string& format, const Call& call);
   v1::ComputeEffortResponse compute_effort(const v1::ComputeEffortRequest& request, const Call& call);
   v1::ModelInfo model_info(const Call& call);
   /// A motion as a file a person can open: "npy" (T x 22 x 3 float32), "bvh" or "gif".
@@ -38,6 +45,10 @@ class MotionApi {
  private:
   /// The host, or Error kUnauthenticated (bad token) / kUnavailable (still loading).
   MotionHost& admit(const Call& call) const;
+  struct Sampled;
+  /// A call that samples (generate, edit, transfer), with the one log line of such calls.
+  template <class R, class F>
+  R sampled(const char* rpc, const Call& call, int asked_frames, int asked_steps, F&& body);
   template <class F>
   auto logged(const char* rpc, const Call& call, F&& body) -> decltype(body());
 

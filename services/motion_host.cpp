@@ -42,6 +42,18 @@ Generated MotionHost::generate(const EffortRequest& q, const RequestCheck& check
   job->request = resolve_request(q, sampler_->limits(), sampler_->normaliser());
   job->check = check;
   job->report = report;
+  return enqueue(job);
+}
+
+Generated MotionHost::run_alone(AloneTask task, const RequestCheck& check, const StepReport& report) {
+  auto job = std::make_shared<Job>();
+  job->alone = std::move(task);
+  job->check = check;
+  job->report = report;
+  return enqueue(job);
+}
+
+Generated MotionHost::enqueue(const std::shared_ptr<Job>& job) {
   job->queued = Clock::now();
   auto done = job->done.get_future();
   {
@@ -65,18 +77,25 @@ void MotionHost::work() {
       std::unique_lock<std::mutex> l(mu_);
       cv_.wait(l, [this] { return stop_ || !queue_.empty(); });
       if (queue_.empty()) return;
+      if (queue_.front()->alone) {
+        std::shared_ptr<Job> job = queue_.front();
+        queue_.pop_front();
+        l.unlock();
+        run_alone_job(*job);
+        continue;
+      }
       // The first request waits at most the queue delay for others to join it.
       const auto until =
           queue_.front()->queued + std::chrono::microseconds(static_cast<long>(opt_.max_queue_delay_ms * 1000));
       const SampleRequest head = queue_.front()->request;
       auto count = [&] {
         int n = 0;
-        for (const auto& j : queue_) n += RunSampler::same_batch(j->request, head) ? 1 : 0;
+        for (const auto& j : queue_) n += !j->alone && RunSampler::same_batch(j->request, head) ? 1 : 0;
         return n;
       };
       while (!stop_ && count() < opt_.max_batch && Clock::now() < until) cv_.wait_until(l, until);
       for (auto it = queue_.begin(); it != queue_.end() && static_cast<int>(batch.size()) < opt_.max_batch;) {
-        if (RunSampler::same_batch((*it)->request, head)) {
+        if (!(*it)->alone && RunSampler::same_batch((*it)->request, head)) {
           batch.push_back(*it);
           it = queue_.erase(it);
         } else {
@@ -121,6 +140,34 @@ void MotionHost::sweep_queue() {
   }
   for (auto& [job, code] : gone)
     finish(*job, std::make_exception_ptr(Error(code, "serve", "stopped while queued")), nullptr);
+}
+
+void MotionHost::run_alone_job(Job& job) {
+  std::optional<ErrorCode> stopped;
+  int at = 0;
+  try {
+    if ((stopped = job.check ? job.check() : std::nullopt)) throw Error(*stopped, "serve", "stopped while queued");
+    const auto t0 = Clock::now();
+    Generated g;
+    g.result = job.alone(*sampler_, [&](int step, int steps) {
+      at = step;
+      if (job.report) job.report(step, steps);
+      stopped = job.check ? job.check() : std::nullopt;
+      sweep_queue();
+      return !stopped;
+    });
+    g.compute_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    g.queue_s = std::chrono::duration<double>(t0 - job.queued).count();
+    finish(job, nullptr, &g);
+  } catch (...) {
+    // A task its check stopped ends with the check's code (a deadline or a cancellation), as a
+    // stopped request of a batch does.
+    if (stopped && at > 0)
+      finish(job, std::make_exception_ptr(Error(*stopped, "serve", "stopped after DDIM step " + std::to_string(at))),
+             nullptr);
+    else
+      finish(job, std::current_exception(), nullptr);
+  }
 }
 
 void MotionHost::run_batch(std::vector<std::shared_ptr<Job>>& jobs) {

@@ -45,6 +45,13 @@ class MotionHost {
   /// Validates, queues and waits; throws Error on a bad request, over the in-flight limit,
   /// while draining, or when `check` stops it.
   Generated generate(const EffortRequest& request, const RequestCheck& check = {}, const StepReport& report = {});
+  /// Work that needs the sampler to itself (an edit, a transfer): `step(done, steps)` must be
+  /// called after each DDIM step and its answer obeyed (false: stop, by throwing).
+  using AloneTask = std::function<SampleResult(RunSampler& sampler, const std::function<bool(int, int)>& step)>;
+  /// Queues `task` to run on the sampling thread between batches, under the same in-flight
+  /// limit, drain and `check` as generate(); waits for it. Its outputs beyond the result are the
+  /// task's to capture: it has finished (or never started) when this returns.
+  Generated run_alone(AloneTask task, const RequestCheck& check = {}, const StepReport& report = {});
   /// Effort per region of a motion at `fps` (resampled to 20 fps first).
   EffortTable effort_of(const Joints& joints, double fps) const;
   const RunSampler& sampler() const { return *sampler_; }
@@ -56,6 +63,7 @@ class MotionHost {
  private:
   struct Job {
     SampleRequest request;
+    AloneTask alone;  // set: not batched, runs by itself
     RequestCheck check;
     StepReport report;
     std::promise<Generated> done;
@@ -64,6 +72,9 @@ class MotionHost {
   };
   void work();
   void run_batch(std::vector<std::shared_ptr<Job>>& batch);
+  void run_alone_job(Job& job);
+  /// Queues `job` under the in-flight limit and waits for its outcome.
+  Generated enqueue(const std::shared_ptr<Job>& job);
   /// Sets a job's outcome (an error, or the result) once, and frees its in-flight slot.
   void finish(Job& job, std::exception_ptr error, Generated* result);
   void sweep_queue();

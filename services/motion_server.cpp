@@ -36,29 +36,20 @@ class MotionServiceImpl final : public v1::MotionService::Service {
 
   grpc::Status GenerateStream(grpc::ServerContext* ctx, const v1::GenerateRequest* req,
                               grpc::ServerWriter<v1::GenerateEvent>* writer) override {
-    return guarded([&] {
-      // The host's worker only records the step; this thread writes, so a slow client never
-      // holds up the batch it is sampled in.
-      std::atomic<int> step{0}, steps{0};
-      Call call = call_of(ctx);
-      call.report = [&](int s, int n) { steps = n, step = s; };
-      auto result = std::async(std::launch::async, [&] { return api_.generate("GenerateStream", *req, call); });
-      int sent = 0;
-      auto send_steps = [&] {
-        for (int s = step; sent < s;) {
-          v1::GenerateEvent ev;
-          ev.set_step(++sent);
-          ev.set_steps(steps);
-          writer->Write(ev);
-        }
-      };
-      while (result.wait_for(std::chrono::milliseconds(10)) != std::future_status::ready) send_steps();
-      v1::GenerateResponse g = result.get();
-      send_steps();
-      v1::GenerateEvent ev;
-      *ev.mutable_result() = std::move(g);
-      writer->Write(ev);
-    });
+    return streamed(ctx, writer, [&](const Call& c) { return api_.generate("GenerateStream", *req, c); });
+  }
+
+  grpc::Status Edit(grpc::ServerContext* ctx, const v1::EditRequest* req, v1::EditResponse* resp) override {
+    return guarded([&] { *resp = api_.edit("Edit", *req, call_of(ctx)); });
+  }
+
+  grpc::Status EditStream(grpc::ServerContext* ctx, const v1::EditRequest* req,
+                          grpc::ServerWriter<v1::EditEvent>* writer) override {
+    return streamed(ctx, writer, [&](const Call& c) { return api_.edit("EditStream", *req, c); });
+  }
+
+  grpc::Status Transfer(grpc::ServerContext* ctx, const v1::TransferRequest* req, v1::TransferResponse* resp) override {
+    return guarded([&] { *resp = api_.transfer(*req, call_of(ctx)); });
   }
 
   grpc::Status ComputeEffort(grpc::ServerContext* ctx, const v1::ComputeEffortRequest* req,
@@ -83,6 +74,34 @@ class MotionServiceImpl final : public v1::MotionService::Service {
       return std::nullopt;
     };
     return c;
+  }
+
+  /// A step event per DDIM step, then the result: `run(call)` answers the call. The host's worker
+  /// only records the step; this thread writes, so a slow client never holds up the batch it is
+  /// sampled in.
+  template <class Event, class F>
+  static grpc::Status streamed(grpc::ServerContext* ctx, grpc::ServerWriter<Event>* writer, F&& run) {
+    return guarded([&] {
+      std::atomic<int> step{0}, steps{0};
+      Call call = call_of(ctx);
+      call.report = [&](int s, int n) { steps = n, step = s; };
+      auto result = std::async(std::launch::async, [&] { return run(call); });
+      int sent = 0;
+      auto send_steps = [&] {
+        for (int s = step; sent < s;) {
+          Event ev;
+          ev.set_step(++sent);
+          ev.set_steps(steps);
+          writer->Write(ev);
+        }
+      };
+      while (result.wait_for(std::chrono::milliseconds(10)) != std::future_status::ready) send_steps();
+      auto g = result.get();
+      send_steps();
+      Event ev;
+      *ev.mutable_result() = std::move(g);
+      writer->Write(ev);
+    });
   }
 
   template <class F>

@@ -75,29 +75,30 @@ v1::GenerateRequest request_to_proto(const EffortRequest& q) {
   return r;
 }
 
-Joints joints_from_proto(const v1::Motion& m, const SkeletonDef& skeleton, int max_frames, double* fps) {
+Joints joints_from_proto(const v1::Motion& m, const SkeletonDef& skeleton, int max_frames, double* fps,
+                         const std::string& field) {
   const int joints = skeleton.num_joints();
   if (m.joints() != joints)
     throw Error(
-        ErrorCode::kInvalidArgument, "motion.joints",
+        ErrorCode::kInvalidArgument, field + ".joints",
         std::to_string(m.joints()) + " joints; the " + skeleton.title + " skeleton has " + std::to_string(joints));
   if (m.frames() < 2 || m.frames() > max_frames)
-    throw Error(ErrorCode::kInvalidArgument, "motion.frames",
+    throw Error(ErrorCode::kInvalidArgument, field + ".frames",
                 std::to_string(m.frames()) + " is outside the allowed range [2, " + std::to_string(max_frames) + "]");
   const size_t want = static_cast<size_t>(m.frames()) * static_cast<size_t>(joints) * 3;
   if (static_cast<size_t>(m.positions_size()) != want)
-    throw Error(ErrorCode::kInvalidArgument, "motion.positions",
+    throw Error(ErrorCode::kInvalidArgument, field + ".positions",
                 std::to_string(m.positions_size()) + " values, frames * joints * 3 = " + std::to_string(want));
   const double metric_fps = kEffortFps;
   *fps = m.fps() == 0 ? metric_fps : m.fps();
   if (!(*fps >= 1 && *fps <= 1000))
     throw Error(
-        ErrorCode::kInvalidArgument, "motion.fps",
+        ErrorCode::kInvalidArgument, field + ".fps",
         std::to_string(*fps) + " is outside the allowed range [1, 1000] (0 = " + std::to_string(kEffortFps) + ")");
   // The metrics are taken at kEffortFps: the resampled motion must have two frames and stay bounded.
   const double resampled = (m.frames() - 1) / *fps * metric_fps + 1;
   if (resampled < 2 || resampled > max_frames)
-    throw Error(ErrorCode::kInvalidArgument, "motion.frames",
+    throw Error(ErrorCode::kInvalidArgument, field + ".frames",
                 std::to_string(m.frames()) + " frames at " + std::to_string(*fps) + " fps are " +
                     std::to_string(static_cast<long>(resampled)) + " at " + std::to_string(kEffortFps) +
                     " fps, outside the allowed range [2, " + std::to_string(max_frames) + "]");
@@ -106,7 +107,7 @@ Joints joints_from_proto(const v1::Motion& m, const SkeletonDef& skeleton, int m
     for (int k = 0; k < 3; ++k) {
       const float v = m.positions(static_cast<int>(3 * i + static_cast<size_t>(k)));
       if (!std::isfinite(v))
-        throw Error(ErrorCode::kInvalidArgument, "motion.positions",
+        throw Error(ErrorCode::kInvalidArgument, field + ".positions",
                     "value " + std::to_string(3 * i + static_cast<size_t>(k)) + " is not finite");
     }
     j.p[i] = {m.positions(static_cast<int>(3 * i)), m.positions(static_cast<int>(3 * i + 1)),

@@ -20,7 +20,9 @@ EffortRequest request_from_proto(const v1::GenerateRequest& r);
 v1::GenerateRequest request_to_proto(const EffortRequest& q);
 /// Joints of a Motion: the skeleton's joints, frames * joints * 3 finite positions, frames within
 /// [2, max_frames] at its own rate and at kEffortFps; `fps` gets its rate (0 = kEffortFps).
-Joints joints_from_proto(const v1::Motion& m, const SkeletonDef& skeleton, int max_frames, double* fps);
+/// Errors name `field` (the message's field that holds the motion).
+Joints joints_from_proto(const v1::Motion& m, const SkeletonDef& skeleton, int max_frames, double* fps,
+                         const std::string& field = "motion");
 void joints_to_proto(const Joints& j, double fps, v1::Motion* m);
 /// `asked` ([G * 2], optional) says how each requested metric was asked for.
 void effort_to_proto(const EffortTable& t, google::protobuf::RepeatedPtrField<v1::RegionEffort>* out,

@@ -1,5 +1,7 @@
 #include "tests/test_support.h"
 
+#include <sstream>
+
 #include <gtest/gtest.h>
 
 #include "framework/core/malloc_tuning.h"
@@ -85,6 +87,19 @@ const std::string& prepared_sample_data() {
     if (run_cli("data prepare --source " + samples() + " --out " + path, &out) != 0) ADD_FAILURE() << out;
   }
   return path;
+}
+
+std::string log_line(const std::string& log, const std::string& rpc, const std::string& status) {
+  std::istringstream in(log);
+  for (std::string line; std::getline(in, line);)
+    if (line.find("rpc=" + rpc + " ") != std::string::npos && line.find("status=" + status) != std::string::npos)
+      return line;
+  return "";
+}
+
+long field(const std::string& line, const std::string& key) {
+  const size_t at = line.find(" " + key + "=");
+  return at == std::string::npos ? -1 : std::atol(line.c_str() + at + key.size() + 2);
 }
 
 }  // namespace effort::test

@@ -58,6 +58,11 @@ int run_command(const std::string& command, std::string* output = nullptr);
 
 void write_text(const std::string& path, const std::string& text);
 
+/// The service's log line of the first request of `rpc` with `status` in `log` ("" if none).
+std::string log_line(const std::string& log, const std::string& rpc, const std::string& status);
+/// The number after ` key=` in a log line (-1 if absent).
+long field(const std::string& line, const std::string& key);
+
 /// The sample clips prepared by `effort data prepare` once per test binary (a folder that lives
 /// until the binary exits); a test failure if preparing fails.
 const std::string& prepared_sample_data();

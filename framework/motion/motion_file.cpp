@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "framework/core/error.h"
+#include "framework/core/file_io.h"
 #include "framework/motion/bvh.h"
 #include "framework/motion/effort_metrics.h"
 #include "framework/motion/humanml3d.h"
@@ -15,33 +16,45 @@ namespace fs = std::filesystem;
 
 namespace effort {
 
-MotionFile read_motion_file(const std::string& path, const SkeletonDef& sk, const std::string& preset) {
-  if (!fs::exists(path)) throw Error(ErrorCode::kNotFound, path, "no such motion file");
-  const std::string ext = fs::path(path).extension().string();
+MotionFile parse_motion_file(const std::string& bytes, const std::string& name, const std::string& format,
+                             const SkeletonDef& sk, const std::string& preset) {
   MotionFile m;
-  if (ext == ".bvh") {
-    Bvh bvh = read_bvh(path);
+  if (format == "bvh") {
+    Bvh bvh = parse_bvh(bytes, name);
     m.features = hml::extract_features(resample(bvh_to_skeleton(bvh, preset, sk), bvh.fps(), kEffortFps), sk).features;
     m.kind = "bvh";
     return m;
   }
-  if (ext != ".npy")
-    throw Error(ErrorCode::kInvalidArgument, path,
+  if (format != "npy")
+    throw Error(ErrorCode::kInvalidArgument, name,
                 "a motion is a .npy (features T x 263 or joints T x " + std::to_string(sk.num_joints()) +
                     " x 3) or a .bvh file");
-  NdArray a = read_npy(path);
+  NdArray a = parse_npy(bytes, name);
   if (a.shape.size() == 2) {
-    hml::check_features(a, path);
+    hml::check_features(a, name);
     m.features = std::move(a);
     m.kind = "features";
   } else if (a.shape.size() == 3) {
-    m.features = hml::extract_features(joints_from_array(a, path, sk.num_joints()), sk).features;
+    m.features = hml::extract_features(joints_from_array(a, name, sk.num_joints()), sk).features;
     m.kind = "joints";
   } else {
-    throw Error(ErrorCode::kInvalidArgument, path,
+    throw Error(ErrorCode::kInvalidArgument, name,
                 "shape " + a.shape_str() + ": expected features (T, 263) or joints (T, " +
                     std::to_string(sk.num_joints()) + ", 3)");
   }
+  return m;
+}
+
+MotionFile read_motion_file(const std::string& path, const SkeletonDef& sk, const std::string& preset) {
+  if (!fs::exists(path)) throw Error(ErrorCode::kNotFound, path, "no such motion file");
+  std::string ext = fs::path(path).extension().string();
+  if (!ext.empty()) ext = ext.substr(1);
+  if (ext != "bvh" && ext != "npy")
+    throw Error(ErrorCode::kInvalidArgument, path,
+                "a motion is a .npy (features T x 263 or joints T x " + std::to_string(sk.num_joints()) +
+                    " x 3) or a .bvh file");
+  MotionFile m = parse_motion_file(read_file(path), path, ext, sk, preset);
+  if (ext == "bvh") return m;
   const fs::path p(path);
   if (p.parent_path().filename() == "new_joint_vecs" || p.parent_path().filename() == "new_joints") {
     std::ifstream text(p.parent_path().parent_path() / "texts" / (p.stem().string() + ".txt"));

@@ -20,6 +20,10 @@ struct MotionFile {
 
 /// Reads `path` (.npy or .bvh; `preset` names the BVH retargeting, as in `data prepare`). Errors
 /// name the file and what was expected.
+/// The same from a file's bytes (`format` "npy" or "bvh"; `name` for messages): what a client
+/// uploads to the service.
+MotionFile parse_motion_file(const std::string& bytes, const std::string& name, const std::string& format,
+                             const SkeletonDef& skeleton, const std::string& preset = "bandai");
 MotionFile read_motion_file(const std::string& path, const SkeletonDef& skeleton, const std::string& preset = "bandai");
 
 }  // namespace effort

@@ -8,7 +8,8 @@
 namespace effort {
 
 Transfer plan_transfer(RunSampler& sampler, const EffortRequest& base, const NdArray& source_features,
-                       TransferMode mode, const std::string& source_prompt) {
+                       TransferMode mode, const std::string& source_prompt,
+                       const std::function<bool(int, int)>& on_step) {
   hml::check_features(source_features, "transfer source");
   const RequestLimits& lim = sampler.limits();
   const int source_frames = static_cast<int>(source_features.shape[0]);
@@ -30,8 +31,8 @@ Transfer plan_transfer(RunSampler& sampler, const EffortRequest& base, const NdA
     EffortRequest sq = q;
     sq.prompt = source_prompt;
     SampleRequest splain = resolve_request(sq, lim, norm);
-    t.source_typical = sampler.generate(splain).measured;
-    t.target_typical = sampler.generate(plain).measured;
+    t.source_typical = sampler.generate(splain, on_step).measured;
+    t.target_typical = sampler.generate(plain, on_step).measured;
     const std::vector<float> st = norm.relative(*t.source_typical), tt = norm.relative(*t.target_typical);
     for (size_t m = 0; m < rel.size(); ++m) rel[m] = st[m] > 0 ? rel[m] / st[m] * tt[m] : 0.0f;
   }

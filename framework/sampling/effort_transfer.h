@@ -4,6 +4,7 @@
 // source's. Relative: each region's effort over what the model's plain motion of the source's
 // own caption has, times what the model's plain motion of the new prompt has, so that "twice as
 // energetic an arm as a bow usually has" becomes "twice as energetic an arm as a wave usually has".
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -24,8 +25,10 @@ struct Transfer {
 /// The request that carries `source_features`' (T, 263) effort onto `base.prompt`. `base`
 /// states the prompt, seed, steps and guidance; its frames (0: the source's length, cut to the
 /// VAE's multiple) and its regions (ignored: every region is named). Relative mode needs
-/// `source_prompt` (the source motion's caption) and samples the two plain motions.
+/// `source_prompt` (the source motion's caption) and samples the two plain motions (`on_step`
+/// as for RunSampler::generate, told the steps of each).
 Transfer plan_transfer(RunSampler& sampler, const EffortRequest& base, const NdArray& source_features,
-                       TransferMode mode, const std::string& source_prompt = "");
+                       TransferMode mode, const std::string& source_prompt = "",
+                       const std::function<bool(int, int)>& on_step = {});
 
 }  // namespace effort

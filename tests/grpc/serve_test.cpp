@@ -25,6 +25,8 @@
 namespace effort {
 namespace {
 
+using test::field;
+using test::log_line;
 using test::run_cli;
 using test::run_command;
 
@@ -281,20 +283,6 @@ TEST(Serve, BatchedRequestsGiveWhatEachGetsAlone) {
     EXPECT_EQ(g.motion().frames(), batched[i].motion().frames());
     EXPECT_LT(max_abs_difference(g.motion(), batched[i].motion()), 1e-5) << i;
   }
-}
-
-/// The log line of the first request of `rpc` with `status` in `log`.
-std::string log_line(const std::string& log, const std::string& rpc, const std::string& status) {
-  std::istringstream in(log);
-  for (std::string line; std::getline(in, line);)
-    if (contains(line, "rpc=" + rpc + " ") && contains(line, "status=" + status)) return line;
-  return "";
-}
-
-/// The value of `key=` in a log line (-1 if absent).
-long field(const std::string& line, const std::string& key) {
-  const size_t at = line.find(" " + key + "=");
-  return at == std::string::npos ? -1 : std::atol(line.c_str() + at + key.size() + 2);
 }
 
 TEST(Serve, CancellationDeadlinesAndBackPressure) {

@@ -11,7 +11,7 @@
 #include "framework/motion/humanml3d.h"
 #include "framework/motion/motion_file.h"
 #include "framework/motion/npy.h"
-#include "framework/sampling/run_sampler.h"
+#include "framework/sampling/motion_edit.h"
 #include "tools/effort/command.h"
 #include "tools/effort/request_flags.h"
 #include "tools/effort/torch_threads.h"
@@ -46,30 +46,20 @@ int run_edit(const std::vector<std::string>& argv) {
   if (!(e.strength >= 0 && e.strength <= 1))
     throw Error(ErrorCode::kInvalidArgument, "--strength", "must be in [0, 1], got " + args.get("strength"));
   e.keep_unnamed = args.has("keep-unnamed");
-  const SampleRequest r = sampler.resolve_edit(q, in.features);
+  const EditOutcome o = edit_motion(sampler, q, in.features, e);
+  const SampleRequest& r = o.request;
+  const SampleResult& s = o.edited;
   if (static_cast<size_t>(r.frames) < in.features.shape[0])
     log::info("edit of the first ", r.frames, " of ", in.features.shape[0], " frames (the VAE takes a multiple of ",
               sampler.limits().frame_multiple, ")");
-  NdArray cut = in.features;
-  cut.shape[0] = static_cast<size_t>(r.frames);
-  cut.data.resize(static_cast<size_t>(r.frames) * hml::kFeatureDim);
-  const Joints original = hml::recover_from_ric(cut);
-  const SampleResult input = sampler.reconstruct(cut);
-  SampleResult s = sampler.edit(r, in.features, e);
   const std::string out = args.require("out");
   write_motion_outputs(args, s.joints, s.features, sampler.skeleton());
-  const EffortTable own = compute_effort(original, sampler.regions());
+  const EffortTable& own = o.input_effort;
   std::printf("input (%s, %d frames):\n", in.kind.c_str(), r.frames);
   print_requested_and_measured(own, own, std::vector<Asked>(r.effort.size(), Asked::kAbsolute));
   std::printf("edited (strength %.2f%s):\n", e.strength, e.keep_unnamed ? ", unnamed regions kept" : "");
   print_requested_and_measured(s.requested, s.measured, s.asked);
-  std::vector<bool> untouched(sampler.regions().groups.size());
-  // Untouched: neither named nor asked to be still.
-  for (size_t k = 0; k < untouched.size(); ++k)
-    untouched[k] = r.asked[2 * k] == Asked::kOverall && r.asked[2 * k + 1] == Asked::kOverall;
-  const std::vector<int> kept = sampler.regions().joints_only_in(untouched);
-  const double moved = mean_joint_distance(s.joints, original, kept);
-  const double vae = mean_joint_distance(input.joints, original, kept);
+  const double moved = o.untouched_m, vae = o.reconstruction_m;
   std::printf(
       "regions not named: their joints are %.4f m from the input on average (the VAE's own reconstruction: "
       "%.4f m)\n",
