@@ -2,7 +2,7 @@
 """A client in a second language against a real `effort serve` on 127.0.0.1: Debian's
 python3-grpcio with stubs generated from proto/effort/v1/motion.proto at build time.
 Trains a tiny run, serves it, and checks health, reflection, every RPC, a bad request, the
-bearer token, and a graceful stop on SIGTERM. Prints 'N passed, N failed' and exits non-zero on
+bearer token, Edit, EditStream and Transfer, and a graceful stop on SIGTERM. Prints 'N passed, N failed' and exits non-zero on
 any failure."""
 import argparse, os, re, shutil, signal, subprocess, sys, tempfile, time
 
@@ -84,6 +84,50 @@ try:
     check("ComputeEffort agrees with Generate's measurement",
           all(abs(x.peak - y.peak) < 1e-6 and abs(x.collective - y.collective) < 1e-5 for x, y in zip(eff.regions, resp.measured)))
 
+    # Editing the generated motion: its left arm at 1.5x its own effort, the rest held.
+    ed = motion_pb2.EditRequest(motion=resp.motion, strength=0.5, keep_unnamed=True)
+    ed.request.prompt, ed.request.seed, ed.request.steps = "a person waves both hands", 2, 4
+    ed.request.regions["left_upper"].scale = 1.5
+    edited = stub.Edit(ed, metadata=auth, timeout=120)
+    check("Edit keeps the motion's length (31 feature frames cut to 28)", edited.result.motion.frames == 28
+          and edited.input.frames == 28, f"{edited.result.motion.frames} {edited.input.frames}")
+    asked = [r for r in edited.result.requested if r.region == "left_upper"][0]
+    own = [r for r in edited.input_effort if r.region == "left_upper"][0]
+    check("Edit asks 1.5x the input's own left_upper peak", abs(asked.peak - 1.5 * own.peak) < 1e-5 + 1e-4 * own.peak
+          and asked.peak_asked == motion_pb2.ASKED_SCALE, f"{asked} {own}")
+    check("Edit reports the untouched regions' distance", edited.untouched_distance_m >= 0
+          and edited.reconstruction_distance_m >= 0)
+    events = list(stub.EditStream(ed, metadata=auth, timeout=120))
+    steps = [(e.step, e.steps) for e in events if e.WhichOneof("event") == "step"]
+    check("EditStream: the 2 denoised steps of 4 at strength 0.5, then the edit", steps == [(1, 2), (2, 2)]
+          and events[-1].WhichOneof("event") == "result", str(steps))
+    check("streamed edit equals the unary one",
+          list(events[-1].result.result.motion.positions) == list(edited.result.motion.positions))
+    try:
+        bad = motion_pb2.EditRequest()
+        bad.CopyFrom(ed)
+        bad.request.frames = 28
+        stub.Edit(bad, metadata=auth, timeout=30)
+        check("an edit with frames is refused", False)
+    except grpc.RpcError as e:
+        check("an edit with frames is INVALID_ARGUMENT naming request.frames",
+              e.code() == grpc.StatusCode.INVALID_ARGUMENT and "request.frames" in e.details(), e.details())
+
+    # Transfer: the generated motion's effort onto another prompt, absolute and relative.
+    tr = motion_pb2.TransferRequest(source=resp.motion)
+    tr.request.prompt, tr.request.seed, tr.request.steps = "a person walks forward", 4, 4
+    moved = stub.Transfer(tr, metadata=auth, timeout=120)
+    src = {r.region: r for r in moved.source}
+    # 31 feature frames measured, 28 generated: the collective effort per frame is carried.
+    check("Transfer asks the source's peak and per-frame collective effort in every region",
+          len(moved.result.requested) == 7 and all(
+              abs(r.peak - src[r.region].peak) < 1e-5 + 1e-4 * src[r.region].peak and
+              abs(r.collective - src[r.region].collective * 27 / 30) < 1e-4 + 1e-4 * src[r.region].collective
+              for r in moved.result.requested), str(moved.result.requested))
+    tr.relative, tr.source_prompt = True, "a person waves both hands"
+    rel = stub.Transfer(tr, metadata=auth, timeout=120)
+    check("relative Transfer reports both plain motions' effort", len(rel.source_typical) == 7 and len(rel.target_typical) == 7)
+
     try:
         stub.Generate(motion_pb2.GenerateRequest(prompt="x", frames=5000), metadata=auth, timeout=30)
         check("frames 5000 is refused", False)
@@ -100,7 +144,7 @@ try:
     code = server.wait(timeout=90)
     err = server.stderr.read()
     check("SIGTERM stops the server with exit 0", code == 0, err[-2000:])
-    check("one log line per request", err.count("request id=") == 6, err[-2000:])
+    check("one log line per request", err.count("request id=") == 11, err[-2000:])
     check("the token is never logged", "py-token" not in err)
     server = None
 finally:
