@@ -134,13 +134,36 @@ std::string render_gif(const Joints& jt, const SkeletonDef& sk, const GifOptions
     std::fill(img.begin(), img.end(), kWhite);
     const double floor_y = n / 2.0 + cy / span * n;
     draw_line(img, n, 0, floor_y, n - 1, floor_y, kGrey, 1);
-    for (int j = 1; j < jt.joints; ++j) {
+    for (int j = 0; j < jt.joints; ++j) {
+      if (sk.parents[j] < 0) continue;  // a root (two of them side by side)
       auto a = px(jt.at(t, sk.parents[j])), b = px(jt.at(t, j));
       draw_line(img, n, a.first, a.second, b.first, b.second, side(j), std::max(2, n / 96));
     }
     gif.frame(img, delay);
   }
   return gif.finish();
+}
+
+std::string render_side_by_side(const Joints& left, const Joints& right, const SkeletonDef& sk, const GifOptions& o,
+                                double gap_m) {
+  const int J = sk.num_joints();
+  if (left.joints != J || right.joints != J) throw Error("GIF: expected " + std::to_string(J) + " joints");
+  if (left.frames < 1 || right.frames < 1) throw Error("GIF: no frames");
+  // One figure of both skeletons: the second's joints follow the first's, shifted across the view.
+  SkeletonDef both = sk;
+  both.joints.insert(both.joints.end(), sk.joints.begin(), sk.joints.end());
+  for (int j = 0; j < J; ++j) both.parents.push_back(sk.parents[j] < 0 ? -1 : sk.parents[j] + J);
+  const double yaw = o.yaw_degrees * M_PI / 180;
+  const Vec3 shift{gap_m * std::cos(yaw), 0, -gap_m * std::sin(yaw)};
+  const int frames = std::max(left.frames, right.frames);
+  Joints j(frames, 2 * J);
+  for (int t = 0; t < frames; ++t)
+    for (int k = 0; k < J; ++k) {
+      j.at(t, k) = left.at(std::min(t, left.frames - 1), k);
+      const Vec3& r = right.at(std::min(t, right.frames - 1), k);
+      j.at(t, J + k) = Vec3{r.x + shift.x, r.y + shift.y, r.z + shift.z};
+    }
+  return render_gif(j, both, o);
 }
 
 void write_gif(const std::string& path, const Joints& joints, const SkeletonDef& skeleton, const GifOptions& options) {

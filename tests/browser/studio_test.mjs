@@ -3,7 +3,9 @@
 // regions, generates a motion, draws it (the canvas is not blank and changes between frames),
 // plays it (the frame counter advances), fills the measured-effort table, shows the server's
 // message for a bad value (frames 5000), downloads a valid .npy, opens it again, and compares
-// two effort levels side by side; against a server with a bearer token the page asks for it, says
+// two effort levels side by side, shows per-step progress from server-sent events, opens a BVH,
+// edits it region by region (original and edit side by side) and transfers its effort onto a
+// prompt; against a server with a bearer token the page asks for it, says
 // why a wrong one was refused, and opens with the right one. Screenshots are kept under --artifacts.
 // Usage: node studio_test.mjs --effort BIN --samples DIR --experiment YAML --web DIR
 //          --modules DIR (where playwright-core is installed) --artifacts DIR [--chromium PATH]
@@ -114,6 +116,9 @@ try {
   await page.getByTestId('generate').click();
   await page.waitForFunction(() => /^A: 40 frames/.test(document.querySelector('[data-testid=status]').textContent), null, { timeout: 60000 });
   check('generation reports its frames', /^A: 40 frames/.test(await status.textContent()));
+  const bar = () => page.getByTestId('progress').evaluate((p) => ({ value: p.value, max: p.max, steps: p.dataset.steps }));
+  let prog = await bar();
+  check('the progress bar took one event per DDIM step', prog.value === 4 && prog.max === 4 && prog.steps === '4', JSON.stringify(prog));
 
   const rows = page.getByTestId('measured').locator('tbody tr');
   check('the measured table has one row per region', (await rows.count()) === 7, `${await rows.count()}`);
@@ -187,12 +192,54 @@ try {
 
   // A local .npy opens in the chosen slot, with its measured effort.
   await page.getByTestId('slot').selectOption('B');
-  await page.getByTestId('load-npy').setInputFiles(saved);
+  await page.getByTestId('load-motion').setInputFiles(saved);
   await page.waitForFunction(() => /^B: motion_A\.npy, 40 frames/.test(document.querySelector('[data-testid=status]').textContent), null, { timeout: 30000 });
   check('a local .npy opens', true);
-  await page.getByTestId('load-npy').setInputFiles({ name: 'bad.npy', mimeType: 'application/octet-stream', buffer: Buffer.from('not numpy') });
+  await page.getByTestId('load-motion').setInputFiles({ name: 'bad.npy', mimeType: 'application/octet-stream', buffer: Buffer.from('not numpy') });
   await page.waitForFunction(() => document.querySelector('[data-testid=status]').classList.contains('error'), null, { timeout: 10000 });
   check('a bad .npy is named in the status', /bad\.npy: not a \.npy file/.test(await status.textContent()), await status.textContent());
+
+  // A BVH opens as the run reads it; edited with the left arm at 1.5x its own effort, the rest
+  // kept, A (as the model reads it) and the edit B play side by side.
+  await page.getByTestId('slot').selectOption('A');
+  await page.getByTestId('load-motion').setInputFiles(join(arg('samples'), 'dataset-1_bow_old_001.bvh'));
+  await page.waitForFunction(() => /^A: dataset-1_bow_old_001\.bvh, \d+ frames/.test(document.querySelector('[data-testid=status]').textContent), null, { timeout: 30000 });
+  check('a BVH opens', true);
+  await page.getByTestId('reset').click();
+  await page.getByTestId('prompt').fill('a person bows');
+  await setRange('effort-left_upper', 1.5);
+  await page.getByTestId('strength').fill('0.5');
+  check('keep the regions not named is on by default', await page.getByTestId('keep-unnamed').isChecked());
+  await page.getByTestId('edit').click();
+  await page.waitForFunction(() => /^B: edit of A/.test(document.querySelector('[data-testid=status]').textContent) ||
+                                   document.querySelector('[data-testid=status]').classList.contains('error'), null, { timeout: 60000 });
+  const edited = await status.textContent();
+  check('the edit reports the untouched regions against A', /^B: edit of A.*the regions not named are [\d.]+ cm from A/.test(edited), edited);
+  prog = await bar();
+  check('the edit\'s progress counts its denoised steps (2 of 4 at strength 0.5)', prog.value === 2 && prog.max === 2 && prog.steps === '2', JSON.stringify(prog));
+  const captions = await page.evaluate(() => [document.getElementById('caption-A').textContent, document.getElementById('caption-B').textContent]);
+  check('A is shown as the model reads it beside its edit', /as the model reads it/.test(captions[0]) && /^B: edit of A/.test(captions[1]), captions.join(' | '));
+  const editAsked = await page.locator('[data-testid=measured] tbody tr').evaluateAll((trs) => trs.flatMap((tr) =>
+    [...tr.querySelectorAll('td[data-asked]')].map((td) => `${tr.dataset.region}:${td.dataset.asked}`)));
+  check('the edited region was asked a scale and the others were held', editAsked.length === 14 &&
+        editAsked.filter((x) => x.startsWith('left_upper:')).every((x) => x.endsWith(':scale')) &&
+        editAsked.filter((x) => !x.startsWith('left_upper:')).every((x) => x.endsWith(':held')), editAsked.join(','));
+  await scrubTo(10);
+  await page.screenshot({ path: join(artifacts, 'studio-edit.png') });
+
+  // A's effort onto another prompt: every region asked an absolute value.
+  await page.getByTestId('prompt').fill('a person waves both hands');
+  await page.getByTestId('transfer').click();
+  await page.waitForFunction(() => /^B: transfer of A/.test(document.querySelector('[data-testid=status]').textContent) ||
+                                   document.querySelector('[data-testid=status]').classList.contains('error'), null, { timeout: 60000 });
+  check('the transfer lands in B', /^B: transfer of A's effort onto "a person waves both hands"/.test(await status.textContent()), await status.textContent());
+  const moved = await page.locator('[data-testid=measured] tbody tr').evaluateAll((trs) => trs.flatMap((tr) =>
+    [...tr.querySelectorAll('td[data-asked]')].map((td) => td.dataset.asked)));
+  check('a transfer asks every region an absolute value', moved.length === 14 && moved.every((x) => x === 'absolute'), moved.join(','));
+  await page.getByTestId('transfer-relative').check();
+  await page.getByTestId('transfer').click();
+  await page.waitForFunction(() => document.querySelector('[data-testid=status]').classList.contains('error'), null, { timeout: 30000 });
+  check('a relative transfer without A\'s text shows the server\'s message', /INVALID_ARGUMENT.*source_prompt/.test(await status.textContent()), await status.textContent());
   check('no script errors on the page', errors.length === 0, errors.join('; '));
 
   // A server that requires a bearer token: the page asks for it and says why it was refused.

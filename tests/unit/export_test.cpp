@@ -125,5 +125,39 @@ TEST(GifExport, EveryFrameDecodesWithGiflibToTheFigureDrawn) {
   DGifCloseFile(gif, &err);
 }
 
+TEST(GifExport, SideBySideDrawsBothMotionsAndHoldsTheShortersLastFrame) {
+  const Joints j = kick();
+  const std::string bytes = render_side_by_side(j.slice(0, 40), j.slice(0, 20), sk());
+  std::pair<const std::string*, size_t> src{&bytes, 0};
+  int err = 0;
+  GifFileType* gif = DGifOpen(&src, read_memory, &err);
+  ASSERT_NE(gif, nullptr) << GifErrorString(err);
+  ASSERT_EQ(DGifSlurp(gif), GIF_OK) << GifErrorString(gif->Error);
+  ASSERT_EQ(gif->ImageCount, 40);
+  const int n = gif->SWidth;
+  // Left limbs (red) in the left and the right half of the picture: two figures.
+  auto red_in = [&](int t, int x0, int x1) {
+    int c = 0;
+    for (int y = 0; y < n; ++y)
+      for (int x = x0; x < x1; ++x) c += (gif->SavedImages[t].RasterBits[y * n + x] & 7) == 2;
+    return c;
+  };
+  for (int t : {0, 30}) {
+    EXPECT_GT(red_in(t, 0, n / 2), 20) << t;
+    EXPECT_GT(red_in(t, n / 2, n), 20) << t;
+  }
+  // The right one has 20 frames: from then on its half stays as it was at its last frame.
+  auto half = [&](int t) {
+    std::vector<uint8_t> h;
+    for (int y = 0; y < n; ++y)
+      for (int x = n / 2 + 20; x < n; ++x) h.push_back(gif->SavedImages[t].RasterBits[y * n + x]);
+    return h;
+  };
+  EXPECT_EQ(half(25), half(39));
+  EXPECT_NE(half(5), half(15));
+  DGifCloseFile(gif, &err);
+  EXPECT_THROW(render_side_by_side(j, Joints(3, 21), sk()), Error);
+}
+
 }  // namespace
 }  // namespace effort

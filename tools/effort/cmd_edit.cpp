@@ -1,13 +1,15 @@
 // effort edit --run DIR --motion IN.(npy|bvh) [--prompt TEXT] [--region R=S ...] [--strength 0..1]
-//             [--keep-unnamed] --out OUT.npy [--bvh M.bvh] [--gif M.gif]
+//             [--keep-unnamed] --out OUT.npy [--bvh M.bvh] [--gif M.gif] [--side-by-side BOTH.gif]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
 #include "framework/core/error.h"
+#include "framework/core/file_io.h"
 #include "framework/core/json.h"
 #include "framework/core/log.h"
 #include "framework/core/strings.h"
+#include "framework/motion/gif_render.h"
 #include "framework/motion/humanml3d.h"
 #include "framework/motion/motion_file.h"
 #include "framework/motion/npy.h"
@@ -23,7 +25,8 @@ int run_edit(const std::vector<std::string>& argv) {
   std::set<std::string> switches = request_switches();
   switches.insert({"json", "keep-unnamed"});
   Args args(argv,
-            with_request_flags({"run", "motion", "preset", "strength", "out", "features", "threads", "bvh", "gif"}),
+            with_request_flags(
+                {"run", "motion", "preset", "strength", "out", "features", "threads", "bvh", "gif", "side-by-side"}),
             switches, "edit");
   set_torch_threads(static_cast<int>(parse_long(args.get("threads", "0"), "--threads")));
   args.require("out");
@@ -54,6 +57,12 @@ int run_edit(const std::vector<std::string>& argv) {
               sampler.limits().frame_multiple, ")");
   const std::string out = args.require("out");
   write_motion_outputs(args, s.joints, s.features, sampler.skeleton());
+  if (args.has("side-by-side")) {
+    GifOptions g;
+    g.size = 384;
+    write_file_atomic(args.get("side-by-side"), render_side_by_side(o.input, s.joints, sampler.skeleton(), g));
+    log::info("wrote ", args.get("side-by-side"), ": the input (as the model reads it) left, the edit right");
+  }
   const EffortTable& own = o.input_effort;
   std::printf("input (%s, %d frames):\n", in.kind.c_str(), r.frames);
   print_requested_and_measured(own, own, std::vector<Asked>(r.effort.size(), Asked::kAbsolute));
@@ -79,7 +88,8 @@ int run_edit(const std::vector<std::string>& argv) {
 EFFORT_COMMAND(
     "edit", "edit a given motion's effort region by region (the rest held, or left to the model)",
     std::string("effort edit --run DIR --motion IN.(npy|bvh) [--preset bandai] ") + kRequestUsage +
-        "\n       [--strength 0.5] [--keep-unnamed] --out J.npy [--features F.npy] [--bvh M.bvh] [--gif M.gif] [--json]"
+        "\n       [--strength 0.5] [--keep-unnamed] --out J.npy [--features F.npy] [--bvh M.bvh] [--gif M.gif]"
+        "\n       [--side-by-side BOTH.gif] [--json]"
         " [--threads N] [sampling.KEY=VALUE ...]\n\n"
         "  The motion is encoded by the run's VAE, noised to --strength (0: its reconstruction; 1: sampled afresh)\n"
         "  and denoised under the request. A region's scale is of the input's own effort (left_upper=2: twice what\n"

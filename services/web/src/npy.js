@@ -1,4 +1,5 @@
-// Reads a joints .npy file (T x 22 x 3, float32 or float64, C order) as a Motion message.
+// Reads a joints .npy file (T x 22 x 3, float32 or float64, C order) as a Motion message; a
+// features file (T x 263) is only recognised ({features: true}).
 
 export function parseNpy(buffer, name) {
   const bytes = new Uint8Array(buffer);
@@ -18,6 +19,8 @@ export function parseNpy(buffer, name) {
   if (!descr || !order || !shape) throw new Error(`${name}: cannot read the header ${header.trim()}`);
   if (order[1] === 'True') throw new Error(`${name}: Fortran order is not supported; save it in C order`);
   const dims = shape[1].split(',').map((s) => s.trim()).filter((s) => s).map(Number);
+  // HumanML3D features: the server reads them (/api/import), the page does not.
+  if (dims.length === 2 && dims[1] === 263) return { features: true };
   if (dims.length !== 3 || dims[1] !== 22 || dims[2] !== 3) throw new Error(`${name}: shape (${dims.join(', ')}), expected (frames, 22, 3) joint positions`);
   if (!Number.isInteger(dims[0]) || dims[0] < 2) throw new Error(`${name}: ${dims[0]} frames; a motion needs at least 2`);
   const count = dims[0] * 66;

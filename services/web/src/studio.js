@@ -1,6 +1,7 @@
 // effort studio: a prompt, a length, a seed and one effort control per body region in; a motion
 // in 3D out, with the requested and measured effort of each region side by side. Two motions
-// (A and B) play in step so that two effort levels can be compared.
+// (A and B) play in step so that two effort levels can be compared, or a motion (generated, or
+// opened from a .npy or .bvh) and its edit, or its effort transferred onto another prompt.
 import * as api from './api.js';
 import { parseNpy } from './npy.js';
 import { Viewer, REGION_COLOURS } from './viewer.js';
@@ -110,7 +111,7 @@ function request() {
 
 function describe(q) {
   const parts = Object.entries(q.regions).map(([r, t]) => ('scale' in t ? `${r} x${t.scale}` : `${r} abs`));
-  return `"${q.prompt}", ${q.frames} frames, seed ${q.seed}${q.scale ? `, x${q.scale}` : ''}${parts.length ? ', ' + parts.join(', ') : ''}`;
+  return `"${q.prompt}"${q.frames !== undefined ? `, ${q.frames} frames` : ""}, seed ${q.seed}${q.scale ? `, x${q.scale}` : ''}${parts.length ? ', ' + parts.join(', ') : ''}`;
 }
 
 function peakRatios(measured) {
@@ -159,18 +160,77 @@ function fillTable() {
 function updateDownloads() {
   const has = !!state.slots[$('slot').value];
   for (const f of ['npy', 'bvh', 'gif']) $('download-' + f).disabled = !has;
+  for (const b of ['edit', 'transfer']) $(b).disabled = !state.slots.A;
+}
+
+const READ_AS = ' (as the model reads it)';
+
+/// Motion A edited by the controls into B; A becomes the input as the model reads it (on its
+/// skeleton, at the origin, on the edit's frames), so that the two play in step and in one frame.
+async function editA() {
+  const a = state.slots.A;
+  if (!a) throw new Error('motion A is empty: generate or open a motion first');
+  const q = request();
+  delete q.frames;  // an edit has A's own length
+  const strength = Number($('strength').value);
+  const keep = $('keep-unnamed').checked;
+  const asked = `${describe(q)}, strength ${strength}${keep ? ', the rest kept' : ''}`;
+  setStatus(`editing A: ${asked} ...`);
+  progress(0, 1);
+  const t0 = performance.now();
+  const r = await api.editStream({ motion: a.motion, request: q, strength, keep_unnamed: keep }, stepStatus('editing A'));
+  show('A', { motion: r.input, requested: null, measured: r.input_effort, label: a.label.endsWith(READ_AS) ? a.label : a.label + READ_AS });
+  const what = `edit of A: ${asked}`;
+  show('B', { motion: r.result.motion, requested: r.result.requested, measured: r.result.measured, label: what });
+  setStatus(`B: ${what}, ${r.result.motion.frames} frames in ${((performance.now() - t0) / 1000).toFixed(1)} s; the regions not named ` +
+            `are ${(100 * r.untouched_distance_m).toFixed(1)} cm from A on average (the VAE alone: ${(100 * r.reconstruction_distance_m).toFixed(1)} cm)`);
+}
+
+/// The prompt's content with A's effort, region by region, into B.
+async function transferA() {
+  const a = state.slots.A;
+  if (!a) throw new Error('motion A is empty: generate or open a motion first');
+  const q = request();
+  delete q.regions;  // every region is named by the transfer
+  delete q.scale;
+  const relative = $('transfer-relative').checked;
+  const body = { source: a.motion, request: q, relative };
+  if (relative) body.source_prompt = $('source-prompt').value.trim();
+  const what = `${relative ? 'relative ' : ''}transfer of A's effort onto "${q.prompt}"`;
+  setStatus(what + ' ...');
+  const t0 = performance.now();
+  const r = await api.transfer(body);
+  show('B', { motion: r.result.motion, requested: r.result.requested, measured: r.result.measured, label: what });
+  setStatus(`B: ${what}, ${r.result.motion.frames} frames in ${((performance.now() - t0) / 1000).toFixed(1)} s`);
+}
+
+// The DDIM steps of the call under way, from its server-sent events; `data-steps` counts the
+// step events the last call gave.
+function progress(step, steps) {
+  const p = $('progress');
+  p.max = Math.max(1, steps);
+  p.value = step;
+  p.dataset.steps = String(step === 0 ? 0 : Number(p.dataset.steps || 0) + 1);
+}
+
+function stepStatus(text) {
+  return (step, steps) => {
+    progress(step, steps);
+    setStatus(`${text}: step ${step} / ${steps}`);
+  };
 }
 
 async function generateInto(slot, q) {
   setStatus(`generating ${slot}: ${describe(q)} ...`);
+  progress(0, 1);
   const t0 = performance.now();
-  const r = await api.generate(q);
+  const r = await api.generateStream(q, stepStatus(`generating ${slot}`));
   show(slot, { motion: r.motion, requested: r.requested, measured: r.measured, label: describe(q) });
   setStatus(`${slot}: ${r.motion.frames} frames in ${((performance.now() - t0) / 1000).toFixed(1)} s (compute ${Number(r.seconds).toFixed(1)} s, batch ${r.batch_size})`);
 }
 
 async function guarded(button, body) {
-  const buttons = [$('generate'), $('compare')];
+  const buttons = [$('generate'), $('compare'), $('edit'), $('transfer')];
   buttons.forEach((b) => (b.disabled = true));
   try {
     await body();
@@ -178,6 +238,7 @@ async function guarded(button, body) {
     if (!needsToken(e)) setStatus(e.message, true);
   } finally {
     buttons.forEach((b) => (b.disabled = false));
+    updateDownloads();  // edit and transfer need a motion A
   }
 }
 
@@ -198,10 +259,12 @@ async function download(format) {
   }
 }
 
-async function openNpy(file) {
+async function openMotion(file) {
   const slot = $('slot').value;
   try {
-    const motion = parseNpy(await file.arrayBuffer(), file.name);
+    const bvh = /\.bvh$/i.test(file.name);
+    let motion = bvh ? null : parseNpy(await file.arrayBuffer(), file.name);
+    if (bvh || motion.features) motion = await api.importMotion(file, bvh ? 'bvh' : 'npy');
     const measured = (await api.effort(motion)).regions;
     show(slot, { motion, requested: null, measured, label: file.name });
     setStatus(`${slot}: ${file.name}, ${motion.frames} frames`);
@@ -222,9 +285,11 @@ function wire() {
   $('reset').addEventListener('click', () => setAllScales(1));
   $('slot').addEventListener('change', updateDownloads);
   for (const f of ['npy', 'bvh', 'gif']) $('download-' + f).addEventListener('click', () => download(f));
-  $('load-npy').addEventListener('change', async (e) => {
+  $('edit').addEventListener('click', () => guarded($('edit'), editA));
+  $('transfer').addEventListener('click', () => guarded($('transfer'), transferA));
+  $('load-motion').addEventListener('change', async (e) => {
     const file = e.target.files[0];
-    if (file) await openNpy(file);
+    if (file) await openMotion(file);
     e.target.value = '';  // the same file can be opened again
   });
   $('token').addEventListener('change', (e) => { api.setToken(e.target.value); start(); });
