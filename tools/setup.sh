@@ -2,7 +2,8 @@
 # Installs every Debian 12 package the project needs, then configures and builds it.
 # Usage: tools/setup.sh [--test] [--no-build]
 #   --test also installs what only the test suite uses (Blender, to import the BVH we export;
-#   python3-scipy, the reference statistics; Chromium, for the web studio's browser test).
+#   python3-scipy, the reference statistics; Chromium, for the web studio's browser test; Slurm
+#   and munge, for the sweep's Slurm launcher; iproute2, for network namespaces).
 # The web studio's packages (three.js, esbuild, playwright-core) come from the npm registry at the
 # versions pinned in services/web/package-lock.json; without node and npm the rest still builds.
 set -euo pipefail
@@ -30,7 +31,9 @@ PACKAGES=(
   python3-torch python3-numpy python3-pil
   python3-grpcio python3-protobuf openssl
 )
-[ "$WITH_TESTS" = 1 ] && PACKAGES+=(blender python3-scipy chromium)
+# Slurm's daemons and munge: the test suite starts a two-node cluster on this machine; iproute2:
+# two network namespaces for training across two network stacks.
+[ "$WITH_TESTS" = 1 ] && PACKAGES+=(blender python3-scipy chromium slurm-wlm munge iproute2)
 # A machine's own Node.js (with its npm) is used where it has one; Debian's otherwise.
 command -v node >/dev/null 2>&1 || PACKAGES+=(nodejs)
 command -v npm >/dev/null 2>&1 || PACKAGES+=(npm)

@@ -71,6 +71,40 @@ void DistSettings::validate() const {
                 "a FileStore across machines needs a path on a shared filesystem");
 }
 
+std::string first_slurm_host(const std::string& list) {
+  // "node[1-2,5],gpu7" -> "node1": the first name, its first bracketed number kept as written.
+  std::string first;
+  int depth = 0;
+  for (char c : list) {
+    if (c == ',' && depth == 0) break;
+    depth += c == '[' ? 1 : c == ']' ? -1 : 0;
+    first += c;
+  }
+  const size_t open = first.find('[');
+  if (open == std::string::npos) return first;
+  const size_t close = first.find(']', open);
+  std::string inside = first.substr(open + 1, close == std::string::npos ? std::string::npos : close - open - 1);
+  inside = inside.substr(0, inside.find_first_of(",-"));
+  return first.substr(0, open) + inside + (close == std::string::npos ? "" : first_slurm_host(first.substr(close + 1)));
+}
+
+int slurm_tasks_on_node(const std::string& tasks_per_node, int node) {
+  // "2(x3),1": two tasks on each of the first three nodes, then one.
+  int seen = 0;
+  for (const std::string& part : split(tasks_per_node, ',')) {
+    const size_t x = part.find("(x");
+    const int tasks = static_cast<int>(parse_count(part.substr(0, x), "SLURM_STEP_TASKS_PER_NODE", 1, 1 << 20));
+    const int nodes = x == std::string::npos ? 1
+                                             : static_cast<int>(parse_count(part.substr(x + 2, part.size() - x - 3),
+                                                                            "SLURM_STEP_TASKS_PER_NODE", 1, 1 << 20));
+    if (node < seen + nodes) return tasks;
+    seen += nodes;
+  }
+  throw Error(
+      ErrorCode::kInvalidArgument, "SLURM_STEP_TASKS_PER_NODE",
+      "'" + tasks_per_node + "' names " + std::to_string(seen) + " node(s), this is node " + std::to_string(node));
+}
+
 DistSettings resolve_dist_settings(const Config& cfg, const std::map<std::string, std::string>& env,
                                    const std::map<std::string, std::string>& flags) {
   DistSettings d;
@@ -96,7 +130,24 @@ DistSettings resolve_dist_settings(const Config& cfg, const std::map<std::string
     d.master_port = parse_count(env.at("MASTER_PORT"), "MASTER_PORT", d.store_port_file.empty() ? 1 : 0, 65535);
   if (has(env, "EFFORT_STORE")) d.store = env.at("EFFORT_STORE");
   if (has(env, "EFFORT_STORE_FILE")) d.store_file = env.at("EFFORT_STORE_FILE");
-  if (has(env, "RANK")) {
+  std::map<std::string, std::string> ranks = env;
+  // A task of a Slurm job step (srun) is a rank by Slurm's own variables, where no launcher set
+  // torchrun's: the batch script itself (no step) is not.
+  if (!has(env, "RANK") && has(env, "SLURM_STEP_ID") && has(env, "SLURM_PROCID") && has(env, "SLURM_STEP_NUM_TASKS")) {
+    ranks["RANK"] = env.at("SLURM_PROCID");
+    ranks["WORLD_SIZE"] = env.at("SLURM_STEP_NUM_TASKS");
+    if (has(env, "SLURM_LOCALID")) ranks["LOCAL_RANK"] = env.at("SLURM_LOCALID");
+    if (has(env, "SLURM_STEP_TASKS_PER_NODE"))
+      ranks["LOCAL_WORLD_SIZE"] = std::to_string(slurm_tasks_on_node(
+          env.at("SLURM_STEP_TASKS_PER_NODE"),
+          has(env, "SLURM_NODEID") ? parse_count(env.at("SLURM_NODEID"), "SLURM_NODEID", 0, 1 << 20) : 0));
+    if (!has(env, "MASTER_ADDR") && has(env, "SLURM_STEP_NODELIST"))
+      d.master_addr = first_slurm_host(env.at("SLURM_STEP_NODELIST"));
+    if (!has(env, "MASTER_PORT") && has(env, "SLURM_JOB_ID"))
+      d.master_port = 20000 + static_cast<int>(parse_count(env.at("SLURM_JOB_ID"), "SLURM_JOB_ID", 0, 1 << 30) % 10000);
+  }
+  if (has(ranks, "RANK")) {
+    const auto& env = ranks;
     d.rank_process = true;
     if (!has(env, "WORLD_SIZE"))
       throw Error(ErrorCode::kInvalidArgument, "WORLD_SIZE", "RANK is set but WORLD_SIZE is not");

@@ -31,10 +31,17 @@ struct DistSettings {
 };
 
 /// Reads the `distributed:` block of a validated experiment, then `env` (torchrun's variables;
-/// RANK present means "this process is a rank"), then `flags` (nproc, nnodes, node-rank,
-/// master, store, store-file, dist-timeout).
+/// RANK present means "this process is a rank"; without RANK, a task of a Slurm job step is a
+/// rank by SLURM_PROCID, SLURM_STEP_NUM_TASKS, SLURM_LOCALID, its master the step's first host
+/// unless MASTER_ADDR is set, on port 20000 + job id % 10000 unless MASTER_PORT is), then `flags` (nproc, nnodes,
+/// node-rank, master, store, store-file, dist-timeout).
 DistSettings resolve_dist_settings(const Config& config, const std::map<std::string, std::string>& env,
                                    const std::map<std::string, std::string>& flags);
+
+/// The first host of a Slurm host list ("node[1-2],gpu7" -> "node1"): where rank 0 of a step runs.
+std::string first_slurm_host(const std::string& list);
+/// How many tasks Slurm's SLURM_STEP_TASKS_PER_NODE ("2(x3),1") puts on node `node`.
+int slurm_tasks_on_node(const std::string& tasks_per_node, int node);
 
 /// "host:port" -> (host, port), with an Error naming `what` on a malformed value.
 std::pair<std::string, int> parse_host_port(const std::string& text, const std::string& what);

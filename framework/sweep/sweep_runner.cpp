@@ -1,5 +1,8 @@
 #include "framework/sweep/sweep_runner.h"
 
+#include "framework/sweep/slurm_sweep.h"
+#include "framework/sweep/sweep_plan.h"
+
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -30,79 +33,6 @@ namespace fs = std::filesystem;
 namespace effort {
 namespace {
 
-/// The last logged step and the best validation loss of one stage's metrics.jsonl.
-struct StageLog {
-  long step = -1;
-  double best_val = -1;
-};
-
-StageLog read_stage_log(const std::string& path) {
-  StageLog s;
-  std::error_code ec;
-  if (!fs::exists(path, ec)) return s;
-  std::istringstream in(read_file(path));
-  std::string line;
-  while (std::getline(in, line)) {
-    // A training killed mid-write leaves a partial last line: it says nothing yet, so skip it.
-    const Json j = Json::parse(line, nullptr, false);
-    if (!j.is_object()) continue;
-    const double step = json_double(j, "step"), val = json_double(j, "val_loss");
-    if (std::isfinite(step)) s.step = static_cast<long>(step);
-    if (std::isfinite(val) && (s.best_val < 0 || val < s.best_val)) s.best_val = val;
-  }
-  return s;
-}
-
-/// Fills stage, steps and best_val from the point's logs.
-void read_progress(const std::string& dir, PointOutcome& p) {
-  StageLog vae = read_stage_log(dir + "/vae/metrics.jsonl"), den = read_stage_log(dir + "/denoiser/metrics.jsonl");
-  if (den.step >= 0) {
-    p.stage = "denoiser";
-    p.steps = den.step;
-    p.best_val = den.best_val;
-  } else if (vae.step >= 0) {
-    p.stage = "vae";
-    p.steps = vae.step;
-  }
-}
-
-/// The denoiser's best validation loss that `effort train` wrote on finishing, or `fallback`.
-double finished_best_val(const std::string& dir, double fallback) {
-  try {
-    const double v = json_double(read_json_file(dir + "/finished.json"), "best_val");
-    return std::isfinite(v) ? v : fallback;
-  } catch (const Error&) {
-    return fallback;
-  }
-}
-
-std::string last_line(const std::string& path) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) return "";
-  std::string text = read_file(path);
-  // Progress redraws use \r: the last complete statement is what matters.
-  for (char& c : text)
-    if (c == '\r') c = '\n';
-  std::istringstream in(text);
-  std::string line, last;
-  while (std::getline(in, line))
-    if (line.find_first_not_of(" \t") != std::string::npos && line.rfind("===", 0) != 0) last = line;
-  return trim(last);
-}
-
-std::string now_text() {
-  std::time_t t = std::time(nullptr);
-  char buf[64];
-  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M:%S UTC", std::gmtime(&t));
-  return buf;
-}
-
-/// A job of the sweep: training a point, or one protocol on a finished point.
-struct Task {
-  size_t point;
-  std::string protocol;  // empty: training
-};
-
 struct Running {
   Task task;
   pid_t pid;
@@ -116,57 +46,6 @@ int open_log(const std::string& path, const std::string& header) {
   std::string h = "=== " + header + " (" + now_text() + ") ===\n";
   (void)!::write(fd, h.data(), h.size());
   return fd;
-}
-
-/// Every point stays in the record; --only picks the ones this invocation works on.
-std::vector<bool> select_points(const std::vector<SweepRun>& runs, const std::vector<std::string>& only) {
-  std::vector<bool> selected(runs.size(), only.empty());
-  std::vector<std::string> names;
-  for (const auto& r : runs) names.push_back(r.name);
-  for (const auto& n : only) {
-    auto it = std::find(names.begin(), names.end(), n);
-    if (it == names.end())
-      throw Error(
-          ErrorCode::kInvalidArgument, "--only",
-          "'" + n + "' is not a point of this sweep" + did_you_mean(n, names) + " (points: " + join(names, ", ") + ")");
-    selected[static_cast<size_t>(it - names.begin())] = true;
-  }
-  return selected;
-}
-
-/// What earlier invocations recorded in DIR/sweep.json: their training time, and the points left out now.
-std::map<std::string, PointOutcome> read_record(const std::string& record) {
-  std::map<std::string, PointOutcome> earlier;
-  std::error_code ec;
-  if (!fs::exists(record, ec)) return earlier;
-  try {
-    const Json j = read_json_file(record);
-    if (!j.is_object() || !j.contains("points") || !j["points"].is_array())
-      throw Error(ErrorCode::kInvalidArgument, record, "has no points list");
-    for (const auto& p : j["points"]) {
-      PointOutcome e;
-      e.name = json_text(p, "name");
-      if (e.name.empty()) {
-        log::warn(record, ": a point without a name is ignored");
-        continue;
-      }
-      e.overrides = json_text(p, "overrides");
-      e.status = json_text(p, "status", "not run");
-      e.stage = json_text(p, "stage");
-      const double steps = json_double(p, "steps"), best = json_double(p, "best_val"), wall = json_double(p, "wall_s");
-      e.steps = std::isfinite(steps) ? static_cast<long>(steps) : 0;
-      e.best_val = std::isfinite(best) ? best : -1;
-      e.wall_s = std::isfinite(wall) ? wall : 0;
-      e.error = json_text(p, "error");
-      if (p.contains("evals") && p["evals"].is_object())
-        for (const auto& [proto, state] : p["evals"].items())
-          if (state.is_string()) e.evals[proto] = state.get<std::string>();
-      earlier[e.name] = e;
-    }
-  } catch (const std::exception& e) {
-    log::warn(record, ": unreadable (", e.what(), "); earlier wall times are not carried over");
-  }
-  return earlier;
 }
 
 }  // namespace
@@ -185,13 +64,21 @@ int SweepSummary::failures() const {
   return n;
 }
 
+int SweepSummary::pending() const {
+  int n = 0;
+  for (const auto& p : points) n += p.selected && (p.status == "queued" || p.status == "running");
+  return n;
+}
+
 std::string SweepSummary::table() const {
   std::ostringstream os;
-  size_t w = 5;
-  for (const auto& p : points) w = std::max(w, p.name.size());
+  size_t w = 5, jw = 0;
+  for (const auto& p : points) w = std::max(w, p.name.size()), jw = std::max(jw, p.job.size());
+  // A column of Slurm job ids where the points have them.
+  if (jw > 0) jw = std::max<size_t>(jw, 3);
   char line[512];
-  std::snprintf(line, sizeof line, "%-*s  %-16s  %-15s  %9s  %9s  %s\n", static_cast<int>(w), "point", "status",
-                "steps", "best val", "wall", "evaluations");
+  std::snprintf(line, sizeof line, "%-*s  %-16s  %-*s%s%-15s  %9s  %9s  %s\n", static_cast<int>(w), "point", "status",
+                static_cast<int>(jw), jw ? "job" : "", jw ? "  " : "", "steps", "best val", "wall", "evaluations");
   os << line;
   for (const auto& p : points) {
     std::string steps = p.stage.empty() ? "-" : p.stage + " " + std::to_string(p.steps);
@@ -199,9 +86,9 @@ std::string SweepSummary::table() const {
     std::string evals;
     for (const auto& [k, v] : p.evals)
       evals += (evals.empty() ? "" : ", ") + k + " " + (v.rfind("failed", 0) == 0 ? "failed" : v);
-    std::snprintf(line, sizeof line, "%-*s  %-16s  %-15s  %9s  %9s  %s\n", static_cast<int>(w), p.name.c_str(),
-                  p.status.c_str(), steps.c_str(), best.c_str(), p.wall_s > 0 ? format_duration(p.wall_s).c_str() : "-",
-                  evals.empty() ? "-" : evals.c_str());
+    std::snprintf(line, sizeof line, "%-*s  %-16s  %-*s%s%-15s  %9s  %9s  %s\n", static_cast<int>(w), p.name.c_str(),
+                  p.status.c_str(), static_cast<int>(jw), p.job.c_str(), jw ? "  " : "", steps.c_str(), best.c_str(),
+                  p.wall_s > 0 ? format_duration(p.wall_s).c_str() : "-", evals.empty() ? "-" : evals.c_str());
     os << line;
     if (!p.error.empty()) os << "    " << p.error << "\n";
     for (const auto& [k, v] : p.evals)
@@ -221,106 +108,18 @@ Json SweepSummary::to_json(const std::string& sweep_name) const {
                    {"best_val", json_number(p.best_val)},
                    {"wall_s", json_number(p.wall_s)},
                    {"error", p.error},
-                   {"evals", p.evals}});
+                   {"job", p.job},
+                   {"evals", p.evals},
+                   {"eval_jobs", p.eval_jobs}});
   return {{"sweep", sweep_name}, {"updated", now_text()}, {"interrupted", interrupted}, {"points", out}};
 }
 
+namespace {}  // namespace
+
 namespace {
 
-/// The points' records and the first jobs: each selected point's folder and point.yaml (refused
-/// where the sweep file changed since it was trained), its training or, when it has finished, its
-/// evaluations; evaluations of finished points first, then training in the sweep's order.
-struct SweepPlan {
-  const SweepOptions& o;
-  SweepSummary summary;
-  std::deque<Task> queue;
-  std::string point_dir(size_t i) const { return o.run_dir + "/" + summary.points[i].name; }
-  /// Queues the protocols not yet run on finished point i.
-  void queue_evals(size_t i) {
-    std::error_code ec;
-    for (const auto& proto : o.evals) {
-      if (fs::exists(eval_output(point_dir(i), proto), ec)) {
-        summary.points[i].evals[proto] = "done";
-      } else {
-        summary.points[i].evals[proto] = "not run";
-        queue.push_back({i, proto});
-      }
-    }
-  }
-};
-
-SweepPlan plan_sweep(const std::string& sweep_name, const std::vector<const SweepRun*>& runs,
-                     const std::vector<bool>& selected, const std::map<std::string, PointOutcome>& earlier,
-                     const SweepOptions& o) {
-  SweepPlan plan{o, {}, {}};
-  SweepSummary& summary = plan.summary;
-  std::deque<Task>& queue = plan.queue;
-  std::error_code ec;
-  auto point_dir = [&](size_t i) { return plan.point_dir(i); };
-  auto queue_evals = [&](size_t i) { plan.queue_evals(i); };
-  for (size_t i = 0; i < runs.size(); ++i) {
-    PointOutcome p;
-    p.name = runs[i]->name;
-    p.overrides = runs[i]->overrides_text();
-    auto e = earlier.find(p.name);
-    if (!selected[i] && e != earlier.end()) p = e->second;  // left as it was
-    if (e != earlier.end()) p.evals = e->second.evals;      // protocols not asked for now stay recorded
-    p.selected = selected[i];
-    if (e != earlier.end()) p.wall_s = e->second.wall_s;
-    summary.points.push_back(p);
-  }
-  for (size_t i = 0; i < runs.size(); ++i) {
-    if (!selected[i]) continue;
-    PointOutcome& p = summary.points[i];
-    const std::string dir = point_dir(i);
-    fs::create_directories(dir, ec);
-    if (ec) {
-      p.status = "failed";
-      p.error = dir + ": cannot create the point's folder: " + ec.message();
-      continue;
-    }
-    const std::string point_file = dir + "/point.yaml";
-    std::string text = "# point " + p.name + " of sweep " + sweep_name +
-                       (p.overrides.empty() ? "" : ": " + p.overrides) + "\n" + runs[i]->config.dump(false);
-    if (fs::exists(point_file, ec) && read_file(point_file) != text) {
-      p.status = "failed";
-      p.error = point_file +
-                " holds a different config (the sweep file changed since this point was trained); "
-                "remove " +
-                dir + " to train it again, or give another --run-dir";
-      continue;
-    }
-    write_file_atomic(point_file, text);
-    read_progress(dir, p);
-    if (fs::exists(dir + "/finished.json", ec)) {
-      p.status = "already finished";
-      p.best_val = finished_best_val(dir, p.best_val);
-      queue_evals(i);
-    } else {
-      queue.push_front({i, ""});
-    }
-  }
-  // Evaluations of points already finished first (they are short and give results early),
-  // then training in the sweep's order.
-  std::stable_sort(queue.begin(), queue.end(), [](const Task& a, const Task& b) {
-    if (a.protocol.empty() != b.protocol.empty()) return !a.protocol.empty();
-    return a.point < b.point;
-  });
-
-  return plan;
-}
-
-}  // namespace
-
-SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun>& all_runs, const SweepOptions& o) {
-  if (o.run_dir.empty()) throw Error(ErrorCode::kInvalidArgument, "--run-dir", "a sweep needs a run folder");
-  if (o.jobs < 1) throw Error(ErrorCode::kInvalidArgument, "--jobs", "must be at least 1");
-  const std::vector<const SweepRun*> runs = [&] {
-    std::vector<const SweepRun*> r;
-    for (const auto& run : all_runs) r.push_back(&run);
-    return r;
-  }();
-  const std::vector<bool> selected = select_points(all_runs, o.only);
+SweepSummary run_local_sweep(const std::string& sweep_name, const std::vector<SweepRun>& runs, const SweepOptions& o) {
+  const std::vector<bool> selected = select_points(runs, o.only);
   std::error_code ec;
   fs::create_directories(o.run_dir, ec);
   if (ec) throw Error(ErrorCode::kIo, o.run_dir, "cannot create the sweep folder: " + ec.message());
@@ -395,37 +194,10 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
     PointOutcome& p = summary.points[r.task.point];
     const std::string dir = point_dir(r.task.point);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - r.start).count();
-    std::string why = describe_exit(status);
-    std::string tail = last_line(r.log);
     if (r.task.protocol.empty()) {
-      p.wall_s += wall;
-      read_progress(dir, p);
-      if (status == 0 && fs::exists(dir + "/finished.json", ec)) {
-        p.status = "finished";
-        p.error.clear();
-        p.best_val = finished_best_val(dir, p.best_val);
-        log::info("sweep: ", p.name, " finished in ", format_duration(wall), ", best val ", fixed(p.best_val, 4));
-        if (!stopped()) queue_evals(r.task.point);
-      } else if (stopped()) {
-        p.status = "interrupted";
-        log::warn("sweep: ", p.name, " interrupted at ", p.stage, " step ", p.steps,
-                  "; the next `effort sweep` resumes it");
-      } else {
-        p.status = "failed";
-        p.error = "training " + why + (status == 0 ? " without finishing" : "") + (tail.empty() ? "" : ": " + tail) +
-                  " (log " + r.log + ")";
-        log::error("sweep: ", p.name, " failed: ", p.error);
-      }
+      if (end_training(p, dir, status, r.log, stopped(), wall) && !stopped()) queue_evals(r.task.point);
     } else {
-      const bool ok = status == 0 && fs::exists(eval_output(dir, r.task.protocol), ec);
-      if (ok) {
-        p.evals[r.task.protocol] = "done";
-        log::info("sweep: ", p.name, " ", r.task.protocol, " done in ", format_duration(wall));
-      } else {
-        p.evals[r.task.protocol] =
-            stopped() ? "interrupted" : "failed: " + why + (tail.empty() ? "" : ": " + tail) + " (log " + r.log + ")";
-        if (!stopped()) log::error("sweep: ", p.name, " ", r.task.protocol, " ", p.evals[r.task.protocol]);
-      }
+      end_eval(p, dir, r.task.protocol, status, r.log, stopped(), wall);
     }
     save();
   };
@@ -487,6 +259,22 @@ SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun
     if (p.selected && p.status == "not run" && summary.interrupted) p.status = "interrupted";
   save();
   return summary;
+}
+
+}  // namespace
+
+SweepSummary run_sweep(const std::string& sweep_name, const std::vector<SweepRun>& runs, const SweepOptions& o) {
+  if (o.run_dir.empty()) throw Error(ErrorCode::kInvalidArgument, "--run-dir", "a sweep needs a run folder");
+  // Under Slurm, 0 jobs leaves it to the scheduler how many points train at once.
+  if (o.jobs < (o.launcher == "slurm" ? 0 : 1))
+    throw Error(ErrorCode::kInvalidArgument, "--jobs", "must be at least 1");
+  if (o.launcher == "slurm") return run_slurm_sweep(sweep_name, runs, o);
+  if (o.launcher != "local")
+    throw Error(ErrorCode::kInvalidArgument, "--launcher", "'" + o.launcher + "' is not one of local, slurm");
+  if (o.slurm.nodes_per_point > 1)
+    throw Error(ErrorCode::kInvalidArgument, "--nodes-per-point",
+                "a point spans machines only under a scheduler: add --launcher slurm");
+  return run_local_sweep(sweep_name, runs, o);
 }
 
 }  // namespace effort

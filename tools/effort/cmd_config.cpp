@@ -29,10 +29,11 @@ int run_config(const std::vector<std::string>& argv) {
 }
 
 int run_sweep(const std::vector<std::string>& argv) {
-  Args args(argv,
-            {"run-dir", "jobs", "only", "nproc", "eval", "eval-seeds", "eval-steps", "eval-prompts", "eval-limit",
-             "eval-evaluator", "status-every"},
-            {"dry-run"}, "sweep");
+  Args args(
+      argv,
+      {"run-dir", "jobs", "only", "nproc", "eval", "eval-seeds", "eval-steps", "eval-prompts", "eval-limit",
+       "eval-evaluator", "status-every", "launcher", "slurm-partition", "slurm-time", "slurm-cpus", "nodes-per-point"},
+      {"dry-run", "detach", "cancel"}, "sweep");
   Config c = load_with_overrides(args);
   auto runs = expand_sweep(c);
   const std::string name = c.has("name") ? c.at("name").as<std::string>() : "sweep";
@@ -46,7 +47,21 @@ int run_sweep(const std::vector<std::string>& argv) {
   SweepOptions o;
   o.run_dir = args.get("run-dir");
   o.program = current_executable();
-  o.jobs = args.integer("jobs", 1, 1, 64);
+  o.launcher = args.get("launcher", "local");
+  if (o.launcher != "local" && o.launcher != "slurm")
+    throw Error(ErrorCode::kInvalidArgument, "--launcher", "'" + o.launcher + "' is not one of local, slurm");
+  const bool slurm = o.launcher == "slurm";
+  for (const char* flag : {"slurm-partition", "slurm-time", "slurm-cpus", "detach", "cancel"})
+    if (args.has(flag) && !slurm)
+      throw Error(ErrorCode::kInvalidArgument, std::string("--") + flag, "goes with --launcher slurm");
+  o.slurm.partition = args.get("slurm-partition", "");
+  o.slurm.time = args.get("slurm-time", "");
+  o.slurm.cpus = args.integer("slurm-cpus", 1, 1, 1024);
+  o.slurm.nodes_per_point = args.integer("nodes-per-point", 1, 1, 4096);
+  o.slurm.detach = args.has("detach");
+  o.slurm.cancel = args.has("cancel");
+  // Under Slurm the scheduler decides how many points train at once unless --jobs caps it.
+  o.jobs = args.has("jobs") || !slurm ? args.integer("jobs", 1, 1, 64) : 0;
   o.nproc = args.integer("nproc", 1, 1, 64);
   o.status_every_s = args.integer("status-every", 60, 1, 86400);
   for (const auto& list : args.all("only"))
@@ -90,6 +105,8 @@ int run_sweep(const std::vector<std::string>& argv) {
   std::printf("%s", s.table().c_str());
   std::printf("recorded in %s/sweep.json\n", o.run_dir.c_str());
   if (s.interrupted) return 130;
+  if (s.pending() > 0)
+    std::printf("%d point(s) queued or running in Slurm: run the same command to follow them\n", s.pending());
   return s.failures() > 0 ? 1 : 0;
 }
 
@@ -102,13 +119,19 @@ EFFORT_COMMAND(
     "       effort sweep EXP.yaml [key=value ...] --run-dir DIR [--jobs N] [--only NAME,...] [--nproc N]\n"
     "                    [--eval PROTOCOL,...] [--eval-seeds N] [--eval-steps N] [--eval-prompts FILE] [--eval-limit "
     "N]\n"
-    "                    [--eval-evaluator DIR] [--status-every S]\n\n"
+    "                    [--eval-evaluator DIR] [--status-every S]\n"
+    "                    [--launcher local|slurm] [--slurm-partition P] [--slurm-time T] [--slurm-cpus N]\n"
+    "                    [--nodes-per-point M] [--detach] [--cancel]\n\n"
     "  Trains every point into DIR/NAME/ (its resolved config in point.yaml, its output in train.log), up to --jobs at "
     "once\n"
     "  with the cores shared between them. A finished point is skipped and an interrupted one resumed, so the same\n"
     "  command continues a sweep; a failed point is reported and the others go on. --eval runs those protocols\n"
     "  (`effort eval NAME`) on every finished point into DIR/NAME/eval/ (`standard` scores with --eval-evaluator's\n"
     "  evaluator). DIR/sweep.json records every point;\n"
-    "  `effort eval report --sweep DIR` tabulates the evaluations. Exit status 1 if a point or an evaluation failed.",
+    "  `effort eval report --sweep DIR` tabulates the evaluations. Exit status 1 if a point or an evaluation failed.\n"
+    "  --launcher slurm submits the points to train as one Slurm job array (each task `srun effort train`, on\n"
+    "  --nodes-per-point nodes x --nproc ranks x --slurm-cpus cores) and the evaluations as jobs after it; it waits\n"
+    "  with progress unless --detach. Run again, it reports on the jobs still in Slurm, resubmits failed or cancelled\n"
+    "  points (they resume) and skips finished ones; Ctrl-C asks whether to scancel (--cancel: without asking).",
     run_sweep);
 }  // namespace effort::cli
