@@ -388,6 +388,47 @@ TEST(Doctor, ReportsTheKernelAndMeasuresEveryCandidateInAChild) {
   }
 }
 
+TEST(DistSettings, ATaskOfASlurmStepIsARankBySlurmsVariables) {
+  EXPECT_EQ(first_slurm_host("node[1-2],gpu7"), "node1");
+  EXPECT_EQ(first_slurm_host("node[07-09,12]"), "node07");
+  EXPECT_EQ(first_slurm_host("login3,node[1-4]"), "login3");
+  EXPECT_EQ(first_slurm_host("rack[2-3]n[5-6]"), "rack2n5");
+  EXPECT_EQ(slurm_tasks_on_node("2(x3),1", 0), 2);
+  EXPECT_EQ(slurm_tasks_on_node("2(x3),1", 2), 2);
+  EXPECT_EQ(slurm_tasks_on_node("2(x3),1", 3), 1);
+  EXPECT_THROW(slurm_tasks_on_node("2(x3),1", 4), Error);
+  Config c = Config::load(exp());
+  validate_experiment(c);
+  // As srun sets them for task 3 of 4 (two per node) of job 4711, second node.
+  const std::map<std::string, std::string> step = {{"SLURM_STEP_ID", "0"},
+                                                   {"SLURM_PROCID", "3"},
+                                                   {"SLURM_STEP_NUM_TASKS", "4"},
+                                                   {"SLURM_LOCALID", "1"},
+                                                   {"SLURM_NODEID", "1"},
+                                                   {"SLURM_STEP_TASKS_PER_NODE", "2(x2)"},
+                                                   {"SLURM_STEP_NODELIST", "node[3-4]"},
+                                                   {"SLURM_JOB_ID", "4711"}};
+  DistSettings s = resolve_dist_settings(c, step, {});
+  EXPECT_TRUE(s.rank_process);
+  EXPECT_EQ(s.rank, 3);
+  EXPECT_EQ(s.world_size, 4);
+  EXPECT_EQ(s.local_rank, 1);
+  EXPECT_EQ(s.local_world_size, 2);
+  EXPECT_EQ(s.master(), "node3:24711");  // 20000 + 4711 % 10000
+  // MASTER_ADDR and MASTER_PORT (the batch script's) and torchrun's RANK come first.
+  auto with = step;
+  with["MASTER_ADDR"] = "10.1.2.3";
+  with["MASTER_PORT"] = "29500";
+  EXPECT_EQ(resolve_dist_settings(c, with, {}).master(), "10.1.2.3:29500");
+  with["RANK"] = "0";
+  with["WORLD_SIZE"] = "1";
+  EXPECT_EQ(resolve_dist_settings(c, with, {}).world_size, 1);
+  // The batch script itself (no step) is not a rank: it would wait for peers that never come.
+  auto batch = step;
+  batch.erase("SLURM_STEP_ID");
+  EXPECT_FALSE(resolve_dist_settings(c, batch, {}).rank_process);
+}
+
 TEST(DistSettings, EnvironmentAndFlagsOverTheExperimentBlock) {
   Config c = Config::load(exp());
   c.apply_override("distributed.nproc=3");
