@@ -5,12 +5,13 @@
 namespace effort {
 
 GradientBuckets::GradientBuckets(c10d::ProcessGroup& pg, std::vector<torch::Tensor> params, size_t bucket_bytes,
-                                 OnError on_error, double& wait_seconds)
+                                 OnError on_error, double& wait_seconds, std::chrono::milliseconds timeout)
     : pg_(pg),
       params_(std::move(params)),
       where_(params_.size()),
       got_(params_.size(), false),
       on_error_(std::move(on_error)),
+      timeout_(timeout),
       wait_seconds_(wait_seconds) {
   // Backward reaches the last parameters first, so they fill the first bucket.
   size_t bytes = 0;
@@ -81,9 +82,14 @@ void GradientBuckets::finish() {
   // After every bucket: collectives must start in the same order on every rank.
   auto used_work = pg_.allreduce(used);
   auto t0 = std::chrono::steady_clock::now();
+  const auto deadline = t0 + timeout_;
+  auto left = [&] {
+    return std::max(std::chrono::milliseconds(1),
+                    std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()));
+  };
   try {
-    used_work->wait();
-    for (auto& b : buckets_) b.work->wait();
+    used_work->wait(left());
+    for (auto& b : buckets_) b.work->wait(left());
   } catch (const std::exception& e) {
     on_error_("all-reduce of the gradients", e.what());
   }

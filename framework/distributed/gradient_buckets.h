@@ -6,6 +6,7 @@
 #include <torch/torch.h>
 #include <torch/csrc/distributed/c10d/ProcessGroup.hpp>
 
+#include <chrono>
 #include <functional>
 #include <vector>
 
@@ -17,9 +18,11 @@ namespace effort {
 class GradientBuckets : public GradientSync {
  public:
   using OnError = std::function<void(const std::string& op, const std::string& detail)>;
-  /// `wait_seconds` accumulates the time finish() spends blocked on the all-reduces.
+  /// `wait_seconds` accumulates the time finish() spends blocked on the all-reduces; finish()
+  /// waits `timeout` at most for all of them together (queued collectives time out one after
+  /// another on Gloo's threads, so their own timeouts would add up).
   GradientBuckets(c10d::ProcessGroup& pg, std::vector<torch::Tensor> params, size_t bucket_bytes, OnError on_error,
-                  double& wait_seconds);
+                  double& wait_seconds, std::chrono::milliseconds timeout);
   ~GradientBuckets() override;
   void finish() override;
   size_t buckets() const { return buckets_.size(); }
@@ -43,6 +46,7 @@ class GradientBuckets : public GradientSync {
   std::vector<Bucket> buckets_;
   size_t next_launch_ = 0;
   OnError on_error_;
+  std::chrono::milliseconds timeout_;
   double& wait_seconds_;
 };
 

@@ -1,5 +1,7 @@
 #include "framework/distributed/process_group.h"
 
+#include "framework/distributed/route_address.h"
+
 #include <torch/csrc/distributed/c10d/FileStore.hpp>
 #include <torch/csrc/distributed/c10d/PrefixStore.hpp>
 #include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
@@ -7,10 +9,12 @@
 
 #include <signal.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdlib>
+#include <future>
 #include <mutex>
 #include <thread>
 
@@ -35,10 +39,21 @@ std::string first_line(const std::string& s) {
 
 bool is_loopback(const std::string& host) { return host == "localhost" || host.rfind("127.", 0) == 0 || host == "::1"; }
 
-std::string join_ranks(const std::vector<int>& r) {
+std::string join_numbers(const std::vector<int>& r) {
   std::string s;
   for (size_t i = 0; i < r.size(); ++i) s += (i ? (i + 1 == r.size() ? " and " : ", ") : "") + std::to_string(r[i]);
-  return (r.size() > 1 ? "ranks " : "rank ") + s;
+  return s;
+}
+
+/// "rank 3", "ranks 1 and 2"; across machines (`per_node` ranks on each, in order) with the
+/// machines they ran on: "rank 3 (node 1)".
+std::string join_ranks(const std::vector<int>& r, int per_node = 0) {
+  std::string out = (r.size() > 1 ? "ranks " : "rank ") + join_numbers(r);
+  if (per_node <= 0 || r.empty()) return out;
+  std::vector<int> nodes;
+  for (int k : r)
+    if (std::find(nodes.begin(), nodes.end(), k / per_node) == nodes.end()) nodes.push_back(k / per_node);
+  return out + (nodes.size() > 1 ? " (nodes " : " (node ") + join_numbers(nodes) + ")";
 }
 
 }  // namespace
@@ -56,7 +71,19 @@ struct DistGroup::Impl {
   bool closed = false;
 
   std::chrono::milliseconds timeout() const { return std::chrono::milliseconds(static_cast<long>(s.timeout_s * 1000)); }
-  std::string beat_key(int r) const { return "effort/beat/" + std::to_string(r); }
+  /// How long the finding out of who stopped may take, after a collective timed out.
+  static constexpr std::chrono::milliseconds kDiagnosis{2500};
+  /// How long a failing rank spends telling the others (and rank 0 waits for them to read it).
+  static constexpr std::chrono::milliseconds kNotice{1500};
+  std::atomic<bool> store_lost{false};  // the diagnosis found the store out of reach
+  /// Ranks per machine where the job spans machines (messages name the node), else 0.
+  int per_node() const { return s.world_size > s.local_world_size ? s.local_world_size : 0; }
+  /// A collective waits this long for its peers: with the diagnosis and the notice after it, a
+  /// rank that lost a peer ends within timeout_s (half of it at least, for a short timeout).
+  std::chrono::milliseconds collective_timeout() const {
+    return std::max(timeout() / 2, timeout() - kDiagnosis - kNotice);
+  }
+  static std::string beat_key(int r) { return "effort/beat/" + std::to_string(r); }
 
   explicit Impl(const DistSettings& settings) : s(settings) {
     // A peer that died leaves its sockets closed: writing to one must be an error Gloo reports
@@ -80,13 +107,16 @@ struct DistGroup::Impl {
                           std::to_string(s.rank) + ") with " + std::to_string(s.world_size) +
                           ": start every rank with the same --nproc and --nnodes");
       }
-      auto opts = c10d::ProcessGroupGloo::Options::create(timeout());
+      auto opts = c10d::ProcessGroupGloo::Options::create(collective_timeout());
       const char* iface = std::getenv("GLOO_SOCKET_IFNAME");
       // One machine (every rank local, or a loopback master): Gloo over loopback.
       if (s.world_size == s.local_world_size || (s.store == "tcp" && is_loopback(s.master_addr)))
         opts->devices.push_back(c10d::ProcessGroupGloo::createDeviceForHostname("127.0.0.1"));
       else if (iface && *iface)
         opts->devices.push_back(c10d::ProcessGroupGloo::createDeviceForInterface(iface));
+      else if (const std::string here = local_address_toward(s.master_addr); !here.empty())
+        // The address this machine reaches the master from is one the other machines reach it by.
+        opts->devices.push_back(c10d::ProcessGroupGloo::createDeviceForHostname(here));
       else
         opts->devices.push_back(c10d::ProcessGroupGloo::createDefaultDevice());
       try {
@@ -108,11 +138,31 @@ struct DistGroup::Impl {
     if (!closed && store) {
       // Leaving without close() means this rank failed: tell the others, who may be waiting on
       // the store, so that they stop at once and name it; rank 0 hosts the store and gives them
-      // a moment to read it.
-      try {
-        store->set("effort/failed", bytes_of(std::to_string(s.rank)));
-        if (s.rank == 0 && s.store == "tcp") std::this_thread::sleep_for(std::chrono::milliseconds(2500));
-      } catch (const std::exception&) {}
+      // a moment to read it. Told within kNotice: across machines the store may be out of reach,
+      // and its calls (and Gloo's) then wait on TCP for minutes.
+      auto told = std::make_shared<std::promise<void>>();
+      auto done = told->get_future();
+      if (!store_lost)
+        std::thread([told, store = store, rank = s.rank] {
+          try {
+            store->set("effort/failed", bytes_of(std::to_string(rank)));
+          } catch (const std::exception&) {}
+          told->set_value();
+        }).detach();
+      if (store_lost || done.wait_for(kNotice) != std::future_status::ready) {
+        // Out of reach: what still waits on the network is left to the process's exit, so that
+        // the error is reported now rather than when TCP gives up.
+        {
+          std::lock_guard<std::mutex> l(beat_mu);
+          stop = true;
+        }
+        beat_cv.notify_all();
+        if (beat.joinable()) beat.detach();
+        (void)pg.release();
+        (void)store.release();
+        return;
+      }
+      if (s.rank == 0 && s.store == "tcp") std::this_thread::sleep_for(kNotice);
     }
     stop_heartbeat();
     pg.reset();
@@ -179,25 +229,39 @@ struct DistGroup::Impl {
   }
 
   /// Ranks whose heartbeat did not move for `window`.
-  std::vector<int> silent_ranks(std::chrono::milliseconds window) {
-    std::vector<int64_t> before(s.world_size);
-    for (int r = 0; r < s.world_size; ++r) before[r] = store->add(beat_key(r), 0);
+  static std::vector<int> silent_ranks(const c10::intrusive_ptr<c10d::Store>& store, int world, int me,
+                                       std::chrono::milliseconds window) {
+    std::vector<int64_t> before(world);
+    for (int r = 0; r < world; ++r) before[r] = store->add(beat_key(r), 0);
     std::this_thread::sleep_for(window);
     std::vector<int> silent;
-    for (int r = 0; r < s.world_size; ++r)
-      if (r != s.rank && store->add(beat_key(r), 0) == before[r]) silent.push_back(r);
+    for (int r = 0; r < world; ++r)
+      if (r != me && store->add(beat_key(r), 0) == before[r]) silent.push_back(r);
     return silent;
   }
 
   [[noreturn]] void fail(const std::string& op, const std::string& detail) {
-    std::string who;
-    try {
-      store->setTimeout(std::chrono::seconds(3));
-      auto silent = silent_ranks(std::chrono::milliseconds(2500));
-      if (!silent.empty()) who = join_ranks(silent) + " stopped (no heartbeat for 2.5 s)";
-    } catch (const std::exception&) {
-      if (s.store == "tcp" && s.rank != 0)
-        who = "rank 0 stopped (the rendezvous store it hosts at " + s.master() + " does not answer)";
+    // Who stopped, asked of the store within kDiagnosis: across machines a lost link leaves store
+    // calls waiting on TCP retransmission, so the asking runs on its own thread and an answer that
+    // does not come is itself the answer (the store's host is out of reach).
+    auto answer = std::make_shared<std::promise<std::string>>();
+    auto asked = answer->get_future();
+    std::thread([answer, store = store, world = s.world_size, me = s.rank, per_node = per_node()] {
+      try {
+        store->setTimeout(kDiagnosis);
+        auto silent = silent_ranks(store, world, me, std::chrono::milliseconds(1500));
+        answer->set_value(silent.empty() ? "" : join_ranks(silent, per_node) + " stopped (no heartbeat for 1.5 s)");
+      } catch (const std::exception&) {
+        answer->set_value("?");
+      }
+    }).detach();
+    std::string who = asked.wait_for(kDiagnosis) == std::future_status::ready ? asked.get() : "?";
+    if (who == "?") {
+      store_lost = true;
+      who = s.store == "tcp" && s.rank != 0
+                ? join_ranks({0}, per_node()) + " stopped (the rendezvous store it hosts at " + s.master() +
+                      " does not answer)"
+                : "";
     }
     if (who.empty()) who = "a peer rank failed or timed out";
     throw Error(ErrorCode::kIo, "rank " + std::to_string(s.rank),
@@ -255,7 +319,7 @@ struct DistGroup::Impl {
                           join_ranks(silent) + "); check WORLD_SIZE, --nproc and --nnodes on every machine");
         }
         throw Error(ErrorCode::kIo, "rank " + std::to_string(s.rank),
-                    what + " failed: " + join_ranks(silent) + " stopped (no heartbeat for " +
+                    what + " failed: " + join_ranks(silent, per_node()) + " stopped (no heartbeat for " +
                         std::to_string(static_cast<int>(s.timeout_s)) + " s)");
       }
     } catch (const Error&) {
@@ -263,8 +327,8 @@ struct DistGroup::Impl {
     } catch (const std::exception& e) {
       if (s.store == "tcp" && s.rank != 0)
         throw Error(ErrorCode::kIo, "rank " + std::to_string(s.rank),
-                    what + " failed: rank 0 stopped (the rendezvous store it hosts at " + s.master() +
-                        " does not answer) [" + first_line(e.what()) + "]");
+                    what + " failed: " + join_ranks({0}, per_node()) + " stopped (the rendezvous store it hosts at " +
+                        s.master() + " does not answer) [" + first_line(e.what()) + "]");
       throw Error(ErrorCode::kIo, "rank " + std::to_string(s.rank), what + " failed: " + first_line(e.what()));
     }
   }
@@ -279,7 +343,7 @@ struct DistGroup::Impl {
 
   void run(const std::string& op, const std::function<c10::intrusive_ptr<c10d::Work>()>& start) {
     try {
-      start()->wait();
+      start()->wait(collective_timeout());
     } catch (const Error&) {
       throw;
     } catch (const std::exception& e) {
@@ -315,7 +379,7 @@ void DistGroup::broadcast(torch::nn::Module& module) {
 std::unique_ptr<GradientSync> DistGroup::attach(const std::vector<torch::Tensor>& params) {
   auto on_error = [this](const std::string& op, const std::string& detail) { impl_->fail(op, detail); };
   return std::make_unique<GradientBuckets>(*impl_->pg, params, static_cast<size_t>(impl_->s.bucket_mb * 1024 * 1024),
-                                           on_error, impl_->wait_s);
+                                           on_error, impl_->wait_s, impl_->collective_timeout());
 }
 
 void DistGroup::sum(std::vector<double>& values) {

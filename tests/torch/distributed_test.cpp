@@ -13,14 +13,17 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <map>
 #include <thread>
 
 #include <torch/torch.h>
 
+#include "framework/core/command_output.h"
 #include "framework/core/config.h"
 #include "framework/core/error.h"
 #include "framework/core/schema.h"
+#include "framework/core/strings.h"
 #include "framework/distributed/dist_settings.h"
 #include "framework/distributed/launcher.h"
 #include "framework/motion/npy.h"
@@ -386,6 +389,149 @@ TEST(Doctor, ReportsTheKernelAndMeasuresEveryCandidateInAChild) {
   if (!std::getenv("OPENBLAS_CORETYPE")) {
     EXPECT_TRUE(contains(out, "cached in " + cache.path())) << out;
   }
+}
+
+/// Two "machines" on one: network namespaces with their own stacks, joined by a veth pair with
+/// private addresses, made for a test and removed after it.
+class TwoNetworkStacks {
+ public:
+  /// What is missing to make them ("" when nothing is): root and iproute2's `ip netns`.
+  static std::string missing() {
+    if (::geteuid() != 0) return "root";
+    if (find_program("ip").empty()) return "`ip` (iproute2; tools/setup.sh --test installs it)";
+    const std::string probe = "effprobe" + std::to_string(::getpid());
+    const CommandOutput r = run_for_output({"ip", "netns", "add", probe}, 10);
+    if (!r.ok()) return "network namespaces (`ip netns add` said: " + r.err + ")";
+    (void)run_for_output({"ip", "netns", "del", probe}, 10);
+    return "";
+  }
+  TwoNetworkStacks() {
+    const std::string id = std::to_string(::getpid() % 100000);
+    const std::string net = "10.233." + std::to_string(::getpid() % 250) + ".";
+    for (int k = 0; k < 2; ++k) {
+      ns_[k] = "eff" + id + "n" + std::to_string(k);
+      veth_[k] = "eff" + id + "v" + std::to_string(k);
+      addr_[k] = net + std::to_string(k + 1);
+    }
+    ip({"netns", "add", ns_[0]});
+    ip({"netns", "add", ns_[1]});
+    ip({"link", "add", veth_[0], "type", "veth", "peer", "name", veth_[1]});
+    for (int k = 0; k < 2; ++k) {
+      ip({"link", "set", veth_[k], "netns", ns_[k]});
+      ip({"-n", ns_[k], "addr", "add", addr_[k] + "/24", "dev", veth_[k]});
+      ip({"-n", ns_[k], "link", "set", veth_[k], "up"});
+      ip({"-n", ns_[k], "link", "set", "lo", "up"});
+    }
+  }
+  ~TwoNetworkStacks() {
+    for (const auto& n : ns_) (void)run_for_output({"ip", "netns", "del", n}, 10);  // the veth pair goes with them
+  }
+  /// The prefix that runs a command line on machine k.
+  std::string on(int k) const { return "ip netns exec " + ns_[k] + " "; }
+  const std::string& address(int k) const { return addr_[k]; }
+  /// Takes machine 0's end of the link down: packets vanish, no connection is reset.
+  void cut() const { ip({"-n", ns_[0], "link", "set", veth_[0], "down"}); }
+
+ private:
+  static void ip(std::vector<std::string> args) {
+    args.insert(args.begin(), "ip");
+    const CommandOutput r = run_for_output(args, 10);
+    if (!r.ok()) throw std::runtime_error(join(args, " ") + ": " + r.err);
+  }
+  std::string ns_[2], veth_[2], addr_[2];
+};
+
+/// Skips, or fails under CI, where namespaces cannot be made.
+#define NEEDS_NETWORK_NAMESPACES()                                                              \
+  do {                                                                                          \
+    const std::string why = TwoNetworkStacks::missing();                                        \
+    if (!why.empty()) {                                                                         \
+      if (test::in_ci()) FAIL() << "needs " << why << "; under CI=true this test may not skip"; \
+      GTEST_SKIP() << "needs " << why;                                                          \
+    }                                                                                           \
+  } while (0)
+
+/// `node K` of a two-machine job, on its own network stack, rank 0's machine the master.
+std::string node_line(const TwoNetworkStacks& net, int k, const std::string& args) {
+  return net.on(k) + "env EFFORT_BLAS=keep " + EFFORT_BINARY + " train " + args + " --nnodes 2 --node-rank " +
+         std::to_string(k) + " --master " + net.address(0) + ":29400";
+}
+
+TEST(Distributed, TrainingOnTwoNetworkStacksEqualsOneProcess) {
+  NEEDS_NETWORK_NAMESPACES();
+  TwoNetworkStacks net;
+  test::TempDir d;
+  std::string out;
+  ASSERT_EQ(run_cli("train " + exp() + tiny(5, 20) + " --stage vae --run-dir " + (d / "base"), &out), 0) << out;
+  fs::copy(d / "base", d / "one", fs::copy_options::recursive);
+  fs::copy(d / "base", d / "two", fs::copy_options::recursive);
+  ASSERT_EQ(run_cli("train " + exp() + tiny(5, 20) + " --stage denoiser --run-dir " + (d / "one"), &out), 0) << out;
+  const std::string args =
+      exp() + tiny(5, 20) + " distributed.bucket_mb=0.02 --stage denoiser --run-dir " + (d / "two");
+  ASSERT_EQ(
+      run_command("(" + node_line(net, 1, args) + " > " + (d / "n1.log") + " 2>&1 & p=$!; " + node_line(net, 0, args) +
+                      " > " + (d / "n0.log") + " 2>&1; a=$?; wait $p; b=$?; echo codes $a $b)",
+                  &out),
+      0)
+      << out;
+  const std::string logs = read_file(d / "n0.log") + read_file(d / "n1.log");
+  ASSERT_TRUE(contains(out, "codes 0 0")) << out << logs;
+  EXPECT_TRUE(contains(logs, "rendezvous TCPStore " + net.address(0) + ":29400")) << logs;
+  auto [per_tensor, overall] =
+      relative_differences(d / "one/denoiser/ckpt-00000020/model.pt", d / "two/denoiser/ckpt-00000020/model.pt");
+  EXPECT_LT(per_tensor, 1e-5);
+  EXPECT_LT(overall, 1e-6);
+  EXPECT_GT(overall, 0.0) << "suspicious: two machines reproduced every bit (was it distributed?)";
+}
+
+TEST(Distributed, ACutLinkEndsBothMachinesWithinTheTimeoutNamingTheLostNodeAndTheRunResumes) {
+  NEEDS_NETWORK_NAMESPACES();
+  TwoNetworkStacks net;
+  test::TempDir d;
+  const int timeout_s = 10;
+  const std::string args = exp() + tiny(5, 100000) + " train.denoiser.checkpoint_every=20 --dist-timeout " +
+                           std::to_string(timeout_s) + " --run-dir " + (d / "run");
+  // Each machine's end time, in seconds after the cut.
+  const std::string cmd = "(" + node_line(net, 0, args) + " > " + (d / "n0.log") + " 2>&1 & P0=$!; " +
+                          node_line(net, 1, args) + " > " + (d / "n1.log") + " 2>&1 & P1=$!; " +
+                          "for i in $(seq 1200); do [ -d " + (d / "run/denoiser/ckpt-00000020") +
+                          " ] && break; sleep 0.1; done; touch " + (d / "cut") + "; while [ ! -f " + (d / "go") +
+                          " ]; do sleep 0.01; done; t0=$(date +%s%N); wait $P0; a=$?; t1=$(date +%s%N); wait $P1; "
+                          "b=$?; t2=$(date +%s%N); echo codes $a $b ms $(( (t1 - t0) / 1000000 )) $(( (t2 - t0) / "
+                          "1000000 )))";
+  auto job = std::async(std::launch::async, [&] {
+    std::string out;
+    run_command(cmd, &out);
+    return out;
+  });
+  for (int i = 0; i < 1500 && !fs::exists(d / "cut"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ASSERT_TRUE(fs::exists(d / "cut")) << read_file(d / "n0.log");
+  net.cut();
+  test::write_text(d / "go", "");
+  const std::string out = job.get();
+  const std::string n0 = read_file(d / "n0.log"), n1 = read_file(d / "n1.log");
+  EXPECT_TRUE(contains(out, "codes 1 1")) << "both machines fail, neither finishes\n" << out << n0 << n1;
+  EXPECT_TRUE(contains(n0, "rank 1 (node 1) stopped")) << n0;
+  EXPECT_TRUE(contains(n1, "rank 0 (node 0) stopped (the rendezvous store it hosts at " + net.address(0))) << n1;
+  long ms0 = -1, ms1 = -1;
+  const size_t at = out.find(" ms ");
+  if (at != std::string::npos) std::sscanf(out.c_str() + at, " ms %ld %ld", &ms0, &ms1);
+  // Within timeout_s, and a step still being computed when the link went (2 s at most here).
+  EXPECT_GE(ms0, 0) << out;
+  EXPECT_LT(ms0, (timeout_s + 2) * 1000) << out;
+  EXPECT_LT(ms1, (timeout_s + 2) * 1000) << out;
+  std::printf("machines ended %ld ms and %ld ms after the cut (distributed.timeout_s %d)\n", ms0, ms1, timeout_s);
+  // The newest complete checkpoint resumes on one process.
+  const std::string last = CheckpointStore::newest_complete(d / "run/denoiser");
+  ASSERT_FALSE(last.empty());
+  const long step = std::stol(fs::path(last).filename().string().substr(5));
+  std::string resumed;
+  ASSERT_EQ(
+      run_cli("train " + exp() + tiny(5, step + 5) + " train.denoiser.checkpoint_every=20 --run-dir " + (d / "run"),
+              &resumed),
+      0)
+      << resumed;
+  EXPECT_TRUE(contains(resumed, "resumed from " + last)) << resumed;
 }
 
 TEST(DistSettings, ATaskOfASlurmStepIsARankBySlurmsVariables) {

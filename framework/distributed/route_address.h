@@ -1,0 +1,13 @@
+#pragma once
+// Which of this machine's addresses its peers reach it by: the one its kernel routes toward the
+// rendezvous master. A hostname resolving to loopback (as containers and many /etc/hosts files
+// have it) would otherwise be what Gloo advertises, and ranks on other machines could not connect.
+#include <string>
+
+namespace effort {
+
+/// The local address (numeric) of the route toward `host` (a name or an address); "" where it
+/// cannot be resolved or no route leads there. Sends nothing.
+std::string local_address_toward(const std::string& host);
+
+}  // namespace effort
