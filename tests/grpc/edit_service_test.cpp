@@ -9,9 +9,6 @@
 #include <grpcpp/grpcpp.h>
 #include <httplib.h>
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -30,10 +27,13 @@
 #include "services/motion_server.h"
 #include "services/proto_convert.h"
 #include "tests/grpc/tiny_run.h"
+#include "tests/grpc/wire.h"
 #include "tests/test_support.h"
 
 namespace effort {
 namespace {
+
+using test::max_abs_difference;
 
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
@@ -98,14 +98,6 @@ double max_abs_difference(const v1::Motion& a, const Joints& b) {
     d = std::max({d, std::abs(a.positions(k) - b.p[i].x), std::abs(a.positions(k + 1) - b.p[i].y),
                   std::abs(a.positions(k + 2) - b.p[i].z)});
   }
-  return d;
-}
-
-double max_abs_difference(const v1::Motion& a, const v1::Motion& b) {
-  EXPECT_EQ(a.positions_size(), b.positions_size());
-  double d = 0;
-  for (int i = 0; i < std::min(a.positions_size(), b.positions_size()); ++i)
-    d = std::max(d, std::abs(static_cast<double>(a.positions(i) - b.positions(i))));
   return d;
 }
 
@@ -389,26 +381,17 @@ TEST(EditService, HttpEditTransferAndImportAreGrpcsWithProgressAsServerSentEvent
   EXPECT_GT(from_bvh.frames(), 40);
 }
 
-/// Opens a connection, posts `body` to `path` and reads until `until` appears; the socket is returned open.
+/// Posts `body` to `path` over a new connection and reads until `until` appears; the socket is
+/// returned open.
 int post_and_read_until(int port, const std::string& path, const std::string& body, const std::string& until,
                         std::string* got) {
-  int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(static_cast<uint16_t>(port));
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  timeval tv{60, 0};
-  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-  const std::string req =
-      "POST " + path +
-      " HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) +
-      "\r\n\r\n" + body;
-  if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
-      send(fd, req.data(), req.size(), 0) != static_cast<ssize_t>(req.size()))
-    return fd;
-  char buf[4096];
-  for (ssize_t n; got->find(until) == std::string::npos && (n = recv(fd, buf, sizeof buf, 0)) > 0;)
-    got->append(buf, static_cast<size_t>(n));
+  const int fd = test::send_to_loopback(port,
+                                        "POST " + path +
+                                            " HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                                            "Content-Length: " +
+                                            std::to_string(body.size()) + "\r\n\r\n" + body,
+                                        60);
+  test::read_until(fd, until, got);
   return fd;
 }
 

@@ -26,6 +26,7 @@
 #include "services/motion_server.h"
 #include "services/proto_convert.h"
 #include "tests/grpc/tiny_run.h"
+#include "tests/grpc/wire.h"
 #include "tests/test_support.h"
 
 namespace effort {
@@ -67,26 +68,13 @@ std::string motion_json(const v1::Motion& m) {
   return out;
 }
 
-/// Sends `request` as it is over a new connection and returns everything the server answers.
+/// Sends `request` as it is over a new connection and returns what the server answers, until
+/// its JSON body is complete or it closes.
 std::string raw_http(int port, const std::string& request) {
-  int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(static_cast<uint16_t>(port));
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  timeval tv{10, 0};
-  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
   std::string out;
-  if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
-      send(fd, request.data(), request.size(), 0) == static_cast<ssize_t>(request.size())) {
-    char buf[4096];
-    // Until the server closes, or its answer (headers and the JSON body) is complete.
-    for (ssize_t n; (n = recv(fd, buf, sizeof buf, 0)) > 0;) {
-      out.append(buf, static_cast<size_t>(n));
-      if (out.find("}}") != std::string::npos) break;
-    }
-  }
-  close(fd);
+  const int fd = test::send_to_loopback(port, request);
+  test::read_until(fd, "}}", &out);
+  if (fd >= 0) close(fd);
   return out;
 }
 

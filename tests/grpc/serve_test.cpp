@@ -20,6 +20,7 @@
 #include "services/motion_server.h"
 #include "services/proto_convert.h"
 #include "tests/grpc/tiny_run.h"
+#include "tests/grpc/wire.h"
 #include "tests/test_support.h"
 
 namespace effort {
@@ -27,6 +28,7 @@ namespace {
 
 using test::field;
 using test::log_line;
+using test::max_abs_difference;
 using test::run_cli;
 using test::run_command;
 
@@ -60,14 +62,6 @@ grpc::Status generate(v1::MotionService::Stub& stub, const v1::GenerateRequest& 
   if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
   ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(static_cast<long>(deadline_s * 1000)));
   return stub.Generate(&ctx, r, out);
-}
-
-double max_abs_difference(const v1::Motion& a, const v1::Motion& b) {
-  EXPECT_EQ(a.positions_size(), b.positions_size());
-  double d = 0;
-  for (int i = 0; i < std::min(a.positions_size(), b.positions_size()); ++i)
-    d = std::max(d, std::abs(static_cast<double>(a.positions(i) - b.positions(i))));
-  return d;
 }
 
 TEST(Serve, EveryRpcRoundTripsAndGenerateEqualsTheCli) {

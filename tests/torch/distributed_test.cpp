@@ -274,6 +274,18 @@ std::pair<std::string, double> signal_rank1(const std::string& args, const std::
   return {out, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()};
 }
 
+/// The newest complete checkpoint of a failed job's denoiser resumes on one process.
+void expect_resumes_on_one_process(const std::string& run) {
+  const std::string last = CheckpointStore::newest_complete(run + "/denoiser");
+  ASSERT_FALSE(last.empty());
+  const long step = std::stol(fs::path(last).filename().string().substr(5));
+  std::string out;
+  ASSERT_EQ(
+      run_cli("train " + exp() + tiny(5, step + 5) + " train.denoiser.checkpoint_every=20 --run-dir " + run, &out), 0)
+      << out;
+  EXPECT_TRUE(contains(out, "resumed from " + last)) << out;
+}
+
 TEST(Distributed, AKilledRankEndsTheJobAndTheLastCheckpointResumesOnOneProcess) {
   test::TempDir d;
   std::string args = exp() + tiny(5, 100000) +
@@ -286,16 +298,7 @@ TEST(Distributed, AKilledRankEndsTheJobAndTheLastCheckpointResumesOnOneProcess) 
   EXPECT_TRUE(contains(job, "launcher: rank 1 was killed by signal 9")) << job;
   EXPECT_TRUE(contains(job, "rank 1 stopped")) << "rank 0 names the rank that died\n" << job;
   EXPECT_LT(took, 120.0) << job;
-  // The newest complete checkpoint resumes on one process.
-  std::string last = CheckpointStore::latest(d / "run/denoiser");
-  ASSERT_FALSE(last.empty());
-  long step = std::stol(fs::path(last).filename().string().substr(5));
-  ASSERT_EQ(
-      run_cli("train " + exp() + tiny(5, step + 5) + " train.denoiser.checkpoint_every=20 --run-dir " + (d / "run"),
-              &out),
-      0)
-      << out;
-  EXPECT_TRUE(contains(out, "resumed from " + last)) << out;
+  expect_resumes_on_one_process(d / "run");
 }
 
 // The launcher stopped by SIGTERM or SIGINT (a user's Ctrl-C): its ranks stop with it, none is
@@ -521,17 +524,7 @@ TEST(Distributed, ACutLinkEndsBothMachinesWithinTheTimeoutNamingTheLostNodeAndTh
   EXPECT_LT(ms0, (timeout_s + 2) * 1000) << out;
   EXPECT_LT(ms1, (timeout_s + 2) * 1000) << out;
   std::printf("machines ended %ld ms and %ld ms after the cut (distributed.timeout_s %d)\n", ms0, ms1, timeout_s);
-  // The newest complete checkpoint resumes on one process.
-  const std::string last = CheckpointStore::newest_complete(d / "run/denoiser");
-  ASSERT_FALSE(last.empty());
-  const long step = std::stol(fs::path(last).filename().string().substr(5));
-  std::string resumed;
-  ASSERT_EQ(
-      run_cli("train " + exp() + tiny(5, step + 5) + " train.denoiser.checkpoint_every=20 --run-dir " + (d / "run"),
-              &resumed),
-      0)
-      << resumed;
-  EXPECT_TRUE(contains(resumed, "resumed from " + last)) << resumed;
+  expect_resumes_on_one_process(d / "run");
 }
 
 TEST(DistSettings, ATaskOfASlurmStepIsARankBySlurmsVariables) {

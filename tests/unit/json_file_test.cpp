@@ -87,7 +87,7 @@ TEST(JsonSchema, EveryKindOfViolationIsFoundAndLocated) {
   const Json sweep = test::schema("sweep");
   Json doc = Json::parse(R"({"sweep": "s", "updated": "t", "interrupted": false, "points": [
     {"name": "a", "overrides": "", "status": "finished", "stage": "denoiser", "steps": 6, "best_val": 0.5,
-     "wall_s": 1.5, "error": "", "evals": {}}]})");
+     "wall_s": 1.5, "error": "", "job": "", "evals": {}, "eval_jobs": {}}]})");
   EXPECT_EQ(test::schema_violation(doc, sweep), "");
   doc["points"][0]["status"] = "done-ish";
   EXPECT_NE(test::schema_violation(doc, sweep).find("$.points[0].status"), std::string::npos);
