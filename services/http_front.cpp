@@ -51,9 +51,14 @@ std::string to_json(const google::protobuf::Message& msg) {
 
 /// One streamed call: the sampling runs on its own thread; the connection's thread writes its
 /// step events and then its result as server-sent events.
-struct Stream {
+struct Progress {
   std::atomic<int> step{0}, steps{0};
-  std::atomic<bool> gone{false};    // the client went away: the call is cancelled at its next step
+  std::atomic<bool> gone{false};  // the client went away: the call is cancelled at its next step
+};
+/// The sampling's own thread holds only the progress, so that nothing it holds keeps the stream
+/// (and the future that owns that thread's result) alive after the connection is gone.
+struct Stream {
+  std::shared_ptr<Progress> progress = std::make_shared<Progress>();
   std::future<std::string> result;  // the result's JSON
 };
 
@@ -145,25 +150,27 @@ struct HttpFront::Impl {
   template <class F>
   static void stream(const Call& call, httplib::Response& res, F run) {
     auto st = std::make_shared<Stream>();
+    Progress& pr = *st->progress;
     Call c = call;
-    c.check = [base = call.check, st]() -> std::optional<ErrorCode> {
-      if (st->gone) return ErrorCode::kCancelled;
+    c.check = [base = call.check, p = st->progress]() -> std::optional<ErrorCode> {
+      if (p->gone) return ErrorCode::kCancelled;
       return base ? base() : std::nullopt;
     };
-    c.report = [st](int step, int steps) { st->steps = steps, st->step = step; };
+    c.report = [p = st->progress](int step, int steps) { p->steps = steps, p->step = step; };
     st->result = std::async(std::launch::async, [c, run] { return to_json(run(c)); });
-    while (st->step == 0 && st->result.wait_for(std::chrono::milliseconds(10)) != std::future_status::ready) {}
+    while (pr.step == 0 && st->result.wait_for(std::chrono::milliseconds(10)) != std::future_status::ready) {}
     std::optional<std::string> early;
-    if (st->step == 0) early = st->result.get();  // an error before the first step is thrown from here
+    if (pr.step == 0) early = st->result.get();  // an error before the first step is thrown from here
     res.set_header("Cache-Control", "no-cache");
     res.set_chunked_content_provider(
         "text/event-stream",
         [st, early, sent = 0](size_t, httplib::DataSink& sink) mutable {
+          Progress& p = *st->progress;
           const bool ready = early || st->result.wait_for(std::chrono::milliseconds(10)) == std::future_status::ready;
-          for (const int now = st->step; sent < now;) {
+          for (const int now = p.step; sent < now;) {
             const std::string ev =
-                sse("step", "{\"step\": " + std::to_string(++sent) + ", \"steps\": " + std::to_string(st->steps) + "}");
-            if (!sink.write(ev.data(), ev.size())) return st->gone = true, false;
+                sse("step", "{\"step\": " + std::to_string(++sent) + ", \"steps\": " + std::to_string(p.steps) + "}");
+            if (!sink.write(ev.data(), ev.size())) return p.gone = true, false;
           }
           if (!ready) return true;
           std::string ev;
@@ -174,12 +181,12 @@ struct HttpFront::Impl {
           } catch (const std::exception& e) {
             ev = sse("error", error_json(ErrorCode::kInternal, e.what()));
           }
-          if (!sink.write(ev.data(), ev.size())) return st->gone = true, false;
+          if (!sink.write(ev.data(), ev.size())) return p.gone = true, false;
           sink.done();
           return true;
         },
         [st](bool success) {
-          if (!success) st->gone = true;
+          if (!success) st->progress->gone = true;
         });
   }
 };

@@ -185,6 +185,8 @@ v1::TransferResponse MotionApi::transfer(const v1::TransferRequest& req, const C
                       "a relative transfer compares the source with its own text's usual effort: give it");
         const NdArray features = features_of(h, req.source(), "source");
         const EffortRequest base = request_from_proto(req.request());
+        // Checked here as well, so that a bad request is refused before it queues.
+        info.resolved = transfer_base(h.sampler(), base, features);
         const TransferMode mode = req.relative() ? TransferMode::kRelative : TransferMode::kAbsolute;
         Transfer t;
         info.g = h.run_alone(
@@ -208,13 +210,16 @@ v1::Motion MotionApi::import_motion(const std::string& bytes, const std::string&
     MotionHost& h = admit(call);
     if (format != "npy" && format != "bvh")
       throw Error(ErrorCode::kInvalidArgument, "format", "'" + format + "' is not one of npy, bvh");
-    const MotionFile m = parse_motion_file(bytes, "the uploaded ." + format, format, h.sampler().skeleton());
-    const int frames = static_cast<int>(m.features.shape[0]);
     const RequestLimits& lim = h.sampler().limits();
+    const MotionFile m =
+        parse_motion_file(bytes, "the uploaded ." + format, format, h.sampler().skeleton(), "bandai", lim.max_frames);
+    // What an edit of it works on: its feature frames cut to the run's multiple.
+    const int frames = static_cast<int>(m.features.shape[0]) / lim.frame_multiple * lim.frame_multiple;
     if (frames < lim.min_frames || frames > lim.max_frames)
       throw Error(ErrorCode::kInvalidArgument, "the uploaded ." + format,
-                  std::to_string(frames) + " frames at " + std::to_string(kEffortFps) + " fps: the run takes " +
-                      std::to_string(lim.min_frames) + " to " + std::to_string(lim.max_frames));
+                  std::to_string(m.features.shape[0]) + " frames at " + std::to_string(kEffortFps) +
+                      " fps: an edit takes " + std::to_string(lim.min_frames) + " to " +
+                      std::to_string(lim.max_frames) + " (in multiples of " + std::to_string(lim.frame_multiple) + ")");
     v1::Motion out;
     joints_to_proto(hml::recover_from_ric(m.features), kEffortFps, &out);
     return out;

@@ -18,7 +18,7 @@
 
 namespace effort {
 
-bool CommandOutput::ok() const { return !timed_out && WIFEXITED(status) && WEXITSTATUS(status) == 0; }
+bool CommandOutput::ok() const { return !timed_out && status >= 0 && WIFEXITED(status) && WEXITSTATUS(status) == 0; }
 
 std::string find_program(const std::string& name) {
   if (name.find('/') != std::string::npos) return ::access(name.c_str(), X_OK) == 0 ? name : "";
@@ -47,11 +47,19 @@ CommandOutput run_for_output(const std::vector<std::string>& argv, double timeou
   }
   spec.stdout_fd = out[1];
   spec.stderr_fd = err[1];
+  // An ignored SIGCHLD (inherited across exec) lets the kernel reap the child behind waitpid's
+  // back: the default action while this child runs.
+  struct sigaction default_chld {
+  }, before{};
+  default_chld.sa_handler = SIG_DFL;
+  sigemptyset(&default_chld.sa_mask);
+  ::sigaction(SIGCHLD, &default_chld, &before);
   pid_t pid = -1;
   try {
     pid = spawn_child(spec);
   } catch (...) {
     for (int fd : {out[0], out[1], err[0], err[1]}) ::close(fd);
+    ::sigaction(SIGCHLD, &before, nullptr);
     throw;
   }
   ::close(out[1]), ::close(err[1]);
@@ -70,6 +78,7 @@ CommandOutput run_for_output(const std::vector<std::string>& argv, double timeou
     }
     if (::poll(fds, 2, static_cast<int>(left.count())) < 0) {
       if (errno == EINTR) continue;
+      ::kill(pid, SIGKILL);  // no way to read it: not left to block the wait below
       break;
     }
     for (int k = 0; k < 2; ++k) {
@@ -87,7 +96,11 @@ CommandOutput run_for_output(const std::vector<std::string>& argv, double timeou
   }
   for (auto& f : fds)
     if (f.fd >= 0) ::close(f.fd);
-  while (::waitpid(pid, &r.status, 0) < 0 && errno == EINTR) {}
+  int status = 0;
+  pid_t got = -1;
+  while ((got = ::waitpid(pid, &status, 0)) < 0 && errno == EINTR) {}
+  ::sigaction(SIGCHLD, &before, nullptr);
+  if (got == pid) r.status = status;
   return r;
 }
 

@@ -7,7 +7,7 @@
 namespace effort {
 
 struct CommandOutput {
-  int status = 0;  // as waitpid gives it (describe_exit, exit_code_of)
+  int status = -1;  // as waitpid gives it (describe_exit, exit_code_of); -1: it could not be waited for
   std::string out, err;
   bool timed_out = false;
   bool ok() const;  // exited with 0 in time

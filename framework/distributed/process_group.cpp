@@ -62,10 +62,17 @@ struct DistGroup::Impl {
   DistSettings s;
   c10::intrusive_ptr<c10d::Store> store;
   c10::intrusive_ptr<c10d::ProcessGroupGloo> pg;
+  /// The heartbeat's own state, shared with its thread: a thread left blocked on a lost store
+  /// (detached when this rank fails) must outlive this object.
+  struct Beat {
+    c10::intrusive_ptr<c10d::Store> store;
+    std::string key;
+    std::mutex mu;
+    std::condition_variable cv;
+    bool stop = false;
+  };
+  std::shared_ptr<Beat> beating = std::make_shared<Beat>();
   std::thread beat;
-  std::atomic<bool> stop{false};
-  std::mutex beat_mu;
-  std::condition_variable beat_cv;
   long seq = 0;
   double wait_s = 0;
   bool closed = false;
@@ -76,6 +83,14 @@ struct DistGroup::Impl {
   /// How long a failing rank spends telling the others (and rank 0 waits for them to read it).
   static constexpr std::chrono::milliseconds kNotice{1500};
   std::atomic<bool> store_lost{false};  // the diagnosis found the store out of reach
+  /// The address the other machines reach this one by: the one it routes toward the master from,
+  /// unless that is loopback (the master is this machine by a name resolving to 127.0.1.1, as
+  /// Debian's /etc/hosts has it): then an interface's that is not.
+  std::string address_for_peers() const {
+    std::string here = local_address_toward(s.master_addr);
+    if (here.empty() || is_loopback(here)) here = first_external_address();
+    return here;
+  }
   /// Ranks per machine where the job spans machines (messages name the node), else 0.
   int per_node() const { return s.world_size > s.local_world_size ? s.local_world_size : 0; }
   /// A collective waits this long for its peers: with the diagnosis and the notice after it, a
@@ -94,7 +109,9 @@ struct DistGroup::Impl {
       throw Error(ErrorCode::kInvalidArgument, "RANK",
                   "another process has already joined this job as rank " + std::to_string(s.rank));
     store->set("effort/world/" + std::to_string(s.rank), bytes_of(std::to_string(s.world_size)));
-    beat = std::thread([this] { heartbeat(); });
+    beating->store = store;
+    beating->key = beat_key(s.rank);
+    beat = std::thread([b = beating] { heartbeat(*b); });
     try {
       std::vector<std::string> keys;
       for (int r = 0; r < s.world_size; ++r) keys.push_back("effort/world/" + std::to_string(r));
@@ -114,8 +131,7 @@ struct DistGroup::Impl {
         opts->devices.push_back(c10d::ProcessGroupGloo::createDeviceForHostname("127.0.0.1"));
       else if (iface && *iface)
         opts->devices.push_back(c10d::ProcessGroupGloo::createDeviceForInterface(iface));
-      else if (const std::string here = local_address_toward(s.master_addr); !here.empty())
-        // The address this machine reaches the master from is one the other machines reach it by.
+      else if (const std::string here = address_for_peers(); !here.empty())
         opts->devices.push_back(c10d::ProcessGroupGloo::createDeviceForHostname(here));
       else
         opts->devices.push_back(c10d::ProcessGroupGloo::createDefaultDevice());
@@ -153,10 +169,10 @@ struct DistGroup::Impl {
         // Out of reach: what still waits on the network is left to the process's exit, so that
         // the error is reported now rather than when TCP gives up.
         {
-          std::lock_guard<std::mutex> l(beat_mu);
-          stop = true;
+          std::lock_guard<std::mutex> l(beating->mu);
+          beating->stop = true;
         }
-        beat_cv.notify_all();
+        beating->cv.notify_all();
         if (beat.joinable()) beat.detach();
         (void)pg.release();
         (void)store.release();
@@ -171,10 +187,10 @@ struct DistGroup::Impl {
 
   void stop_heartbeat() {
     {
-      std::lock_guard<std::mutex> l(beat_mu);
-      stop = true;
+      std::lock_guard<std::mutex> l(beating->mu);
+      beating->stop = true;
     }
-    beat_cv.notify_all();
+    beating->cv.notify_all();
     if (beat.joinable()) beat.join();
   }
 
@@ -215,16 +231,16 @@ struct DistGroup::Impl {
     }
   }
 
-  void heartbeat() {
+  static void heartbeat(Beat& b) {
     // A separate counter per rank; a rank whose counter stops has died or hangs.
     while (true) {
       try {
-        store->add(beat_key(s.rank), 1);
+        b.store->add(b.key, 1);
       } catch (const std::exception&) {
         // The store's host has gone; the main thread finds out and reports it.
       }
-      std::unique_lock<std::mutex> l(beat_mu);
-      if (beat_cv.wait_for(l, std::chrono::seconds(1), [this] { return stop.load(); })) return;
+      std::unique_lock<std::mutex> l(b.mu);
+      if (b.cv.wait_for(l, std::chrono::seconds(1), [&b] { return b.stop; })) return;
     }
   }
 
@@ -248,7 +264,8 @@ struct DistGroup::Impl {
     auto asked = answer->get_future();
     std::thread([answer, store = store, world = s.world_size, me = s.rank, per_node = per_node()] {
       try {
-        store->setTimeout(kDiagnosis);
+        // No timeout is set here: the store is in use on other threads, and this wait is bounded
+        // by the caller's.
         auto silent = silent_ranks(store, world, me, std::chrono::milliseconds(1500));
         answer->set_value(silent.empty() ? "" : join_ranks(silent, per_node) + " stopped (no heartbeat for 1.5 s)");
       } catch (const std::exception&) {

@@ -1,6 +1,8 @@
 #include "framework/distributed/route_address.h"
 
 #include <arpa/inet.h>
+#include <ifaddrs.h>
+#include <net/if.h>
 #include <netdb.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -32,6 +34,26 @@ std::string local_address_toward(const std::string& host) {
   }
   ::freeaddrinfo(found);
   return out;
+}
+
+std::string first_external_address() {
+  ifaddrs* all = nullptr;
+  if (::getifaddrs(&all) != 0) return "";
+  std::string v4, v6;
+  for (ifaddrs* i = all; i; i = i->ifa_next) {
+    if (!i->ifa_addr || !(i->ifa_flags & IFF_UP) || (i->ifa_flags & IFF_LOOPBACK)) continue;
+    char text[INET6_ADDRSTRLEN] = {};
+    if (i->ifa_addr->sa_family == AF_INET && v4.empty() &&
+        ::inet_ntop(AF_INET, &reinterpret_cast<sockaddr_in*>(i->ifa_addr)->sin_addr, text, sizeof text))
+      v4 = text;
+    const auto* a6 = reinterpret_cast<sockaddr_in6*>(i->ifa_addr);
+    // Link-local IPv6 addresses need a scope the other machines cannot guess: not these.
+    if (i->ifa_addr->sa_family == AF_INET6 && v6.empty() && !IN6_IS_ADDR_LINKLOCAL(&a6->sin6_addr) &&
+        ::inet_ntop(AF_INET6, &a6->sin6_addr, text, sizeof text))
+      v6 = text;
+  }
+  ::freeifaddrs(all);
+  return v4.empty() ? v6 : v4;
 }
 
 }  // namespace effort

@@ -10,4 +10,8 @@ namespace effort {
 /// cannot be resolved or no route leads there. Sends nothing.
 std::string local_address_toward(const std::string& host);
 
+/// The first address of an interface that is up and not loopback (IPv4 first), or "": where the
+/// master is this machine by a name that resolves to loopback, what the others reach it by.
+std::string first_external_address();
+
 }  // namespace effort

@@ -17,10 +17,17 @@ namespace fs = std::filesystem;
 namespace effort {
 
 MotionFile parse_motion_file(const std::string& bytes, const std::string& name, const std::string& format,
-                             const SkeletonDef& sk, const std::string& preset) {
+                             const SkeletonDef& sk, const std::string& preset, int max_frames) {
   MotionFile m;
+  auto bound = [&](double frames) {
+    if (max_frames > 0 && frames > max_frames + 1)
+      throw Error(ErrorCode::kInvalidArgument, name,
+                  std::to_string(static_cast<long>(frames)) + " frames at " + std::to_string(kEffortFps) +
+                      " fps: more than the " + std::to_string(max_frames) + " allowed");
+  };
   if (format == "bvh") {
     Bvh bvh = parse_bvh(bytes, name);
+    bound((bvh.frames - 1) * bvh.frame_time * kEffortFps + 1);
     m.features = hml::extract_features(resample(bvh_to_skeleton(bvh, preset, sk), bvh.fps(), kEffortFps), sk).features;
     m.kind = "bvh";
     return m;
@@ -30,6 +37,7 @@ MotionFile parse_motion_file(const std::string& bytes, const std::string& name, 
                 "a motion is a .npy (features T x 263 or joints T x " + std::to_string(sk.num_joints()) +
                     " x 3) or a .bvh file");
   NdArray a = parse_npy(bytes, name);
+  if (!a.shape.empty()) bound(static_cast<double>(a.shape[0]));
   if (a.shape.size() == 2) {
     hml::check_features(a, name);
     m.features = std::move(a);

@@ -21,9 +21,10 @@ struct MotionFile {
 /// Reads `path` (.npy or .bvh; `preset` names the BVH retargeting, as in `data prepare`). Errors
 /// name the file and what was expected.
 /// The same from a file's bytes (`format` "npy" or "bvh"; `name` for messages): what a client
-/// uploads to the service.
+/// uploads to the service. `max_frames` > 0 bounds its length at 20 fps, checked before any
+/// resampling or feature extraction (a BVH of long frame times resamples to many more frames).
 MotionFile parse_motion_file(const std::string& bytes, const std::string& name, const std::string& format,
-                             const SkeletonDef& skeleton, const std::string& preset = "bandai");
+                             const SkeletonDef& skeleton, const std::string& preset = "bandai", int max_frames = 0);
 MotionFile read_motion_file(const std::string& path, const SkeletonDef& skeleton, const std::string& preset = "bandai");
 
 }  // namespace effort

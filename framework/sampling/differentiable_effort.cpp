@@ -40,7 +40,7 @@ torch::Tensor joints_from_features(const torch::Tensor& f, int J) {
   return torch::cat({root, rest}, 1);
 }
 
-RegionEffortTensors region_effort(const torch::Tensor& j, const Grouping& g) {
+RegionEffortTensors region_effort(const torch::Tensor& j, const Grouping& g, double peak_softness) {
   if (j.dim() != 3 || j.size(0) < 2 || j.size(2) != 3)
     throw Error(ErrorCode::kInternal, "region_effort", "expected joints [T >= 2, J, 3]");
   const int64_t J = j.size(1), G = static_cast<int64_t>(g.groups.size());
@@ -61,7 +61,13 @@ RegionEffortTensors region_effort(const torch::Tensor& j, const Grouping& g) {
   // The small constant keeps the gradient finite where a joint stands still.
   auto displacement = torch::sqrt(step.pow(2).sum(-1) + 1e-12);                                     // [T-1, J]
   auto per_region = torch::matmul(displacement, torch::tensor(average, j.options()).view({J, G}));  // [T-1, G]
-  return {std::get<0>(per_region.max(0)), per_region.sum(0)};
+  auto peak = std::get<0>(per_region.max(0));
+  if (peak_softness > 0) {
+    auto tau = (peak_softness * peak.detach()).clamp_min(1e-6);
+    auto soft = tau * torch::logsumexp(per_region / tau, 0);
+    peak = peak.detach() + (soft - soft.detach());  // the value of the max, the gradient of the soft max
+  }
+  return {peak, per_region.sum(0)};
 }
 
 }  // namespace effort

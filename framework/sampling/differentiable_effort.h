@@ -16,6 +16,9 @@ torch::Tensor joints_from_features(const torch::Tensor& features, int joints = 2
 struct RegionEffortTensors {
   torch::Tensor peak, collective;
 };
-RegionEffortTensors region_effort(const torch::Tensor& joints, const Grouping& grouping);
+/// With `peak_softness` > 0 the peak's value is still the largest frame's, but its gradient is a
+/// log-sum-exp's at temperature softness x peak: spread over the frames near the peak, so that a
+/// step lowering it lowers them all rather than the one frame that happens to be largest.
+RegionEffortTensors region_effort(const torch::Tensor& joints, const Grouping& grouping, double peak_softness = 0);
 
 }  // namespace effort

@@ -30,13 +30,14 @@ bool EffortTerm::Row::steers_any() const {
 }
 
 EffortTerm::EffortTerm(MotionVae& vae, const NdArray& mean, const NdArray& std, double latent_scale,
-                       const Grouping& grouping, double weight)
+                       const Grouping& grouping, double weight, double peak_softness)
     : vae_(vae),
       mean_(row_of(mean, "Mean.npy")),
       std_(row_of(std, "Std.npy")),
       scale_(latent_scale),
       grouping_(grouping),
-      weight_(weight) {}
+      weight_(weight),
+      peak_softness_(peak_softness) {}
 
 torch::Tensor EffortTerm::residuals(const torch::Tensor& latents, const std::vector<const Row*>& rows) const {
   phases::Scope phase("effort term: decode and measure");
@@ -47,7 +48,7 @@ torch::Tensor EffortTerm::residuals(const torch::Tensor& latents, const std::vec
     const Row& r = *rows[i];
     if (r.target.regions.size() != groups || r.typical.regions.size() != groups || r.steered.size() != 2 * groups)
       throw Error(ErrorCode::kInternal, "effort term", "target tables do not match the grouping");
-    auto e = region_effort(joints_from_features(features[static_cast<int64_t>(i)]), grouping_);
+    auto e = region_effort(joints_from_features(features[static_cast<int64_t>(i)]), grouping_, peak_softness_);
     std::vector<float> mask(2 * groups);
     for (size_t k = 0; k < mask.size(); ++k) mask[k] = r.steered[k] ? 1.0f : 0.0f;
     auto floor = 0.05 * torch::stack({metric(r.typical, true), metric(r.typical, false)}, 1);  // [G, 2]

@@ -33,8 +33,9 @@ class EffortTerm {
     bool steers_any() const;
   };
   /// `mean`/`std` unnormalise the VAE's features; `latent_scale` is the run's latent.yaml scale.
+  /// `peak_softness`: region_effort's (sampling.effort_term_peak_softness).
   EffortTerm(MotionVae& vae, const NdArray& mean, const NdArray& std, double latent_scale, const Grouping& grouping,
-             double weight);
+             double weight, double peak_softness = 0);
   /// Gauss-Newton iterations on the last DDIM step's latents: nothing after it corrects what one
   /// linearised step leaves, and that leftover moves with the request (held regions' peaks rank
   /// with the target's scale), while the extra decodes cost about what one more DDIM step does.
@@ -59,6 +60,7 @@ class EffortTerm {
   double scale_;
   const Grouping& grouping_;
   double weight_;
+  double peak_softness_;
 };
 
 }  // namespace effort

@@ -7,20 +7,28 @@
 
 namespace effort {
 
-Transfer plan_transfer(RunSampler& sampler, const EffortRequest& base, const NdArray& source_features,
-                       TransferMode mode, const std::string& source_prompt,
-                       const std::function<bool(int, int)>& on_step) {
+SampleRequest transfer_base(const RunSampler& sampler, const EffortRequest& base, const NdArray& source_features) {
   hml::check_features(source_features, "transfer source");
   const RequestLimits& lim = sampler.limits();
   const int source_frames = static_cast<int>(source_features.shape[0]);
   if (source_frames < 2) throw Error(ErrorCode::kInvalidArgument, "transfer source", "fewer than 2 frames");
+  EffortRequest q = base;
+  q.regions.clear();
+  if (q.frames == 0) q.frames = std::max(lim.min_frames, source_frames / lim.frame_multiple * lim.frame_multiple);
+  return resolve_request(q, lim, sampler.normaliser());
+}
+
+Transfer plan_transfer(RunSampler& sampler, const EffortRequest& base, const NdArray& source_features,
+                       TransferMode mode, const std::string& source_prompt,
+                       const std::function<bool(int, int)>& on_step) {
+  const RequestLimits& lim = sampler.limits();
+  // Resolved once plain: the length that is generated, and the checks of every other field.
+  const SampleRequest plain = transfer_base(sampler, base, source_features);
   Transfer t;
   t.source = compute_effort(hml::recover_from_ric(source_features), sampler.regions());
   EffortRequest q = base;
   q.regions.clear();
-  if (q.frames == 0) q.frames = std::max(lim.min_frames, source_frames / lim.frame_multiple * lim.frame_multiple);
-  // Resolved once plain: the length that is generated, and the checks of every other field.
-  const SampleRequest plain = resolve_request(q, lim, sampler.normaliser());
+  q.frames = plain.frames;
   const EffortNormaliser& norm = sampler.normaliser();
   // Per-frame figures, so that a source of another length transfers its intensity, not its total.
   std::vector<float> rel = norm.relative(t.source);

@@ -22,6 +22,11 @@ struct Transfer {
   SampleRequest request;  // every region named, absolute targets at the request's length
 };
 
+/// The plain request a transfer generates at, resolved (every field of `base` checked; its
+/// frames 0: the source's length cut to the VAE's multiple; its regions ignored): what a service
+/// checks before it queues the transfer.
+SampleRequest transfer_base(const RunSampler& sampler, const EffortRequest& base, const NdArray& source_features);
+
 /// The request that carries `source_features`' (T, 263) effort onto `base.prompt`. `base`
 /// states the prompt, seed, steps and guidance; its frames (0: the source's length, cut to the
 /// VAE's multiple) and its regions (ignored: every region is named). Relative mode needs

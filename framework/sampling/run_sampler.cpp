@@ -365,7 +365,8 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
       term_rows[i].latent_frames = tps[i];
       if (edit) term_rows[i].frozen_groups = edit->keep_groups;
     }
-    term.emplace(*vae_, mean_, std_, latent_scale_, grouping, rs[0].effort_term);
+    term.emplace(*vae_, mean_, std_, latent_scale_, grouping, rs[0].effort_term,
+                 cfg_.at("sampling.effort_term_peak_softness").as<double>());
     // Each step of the term costs about two denoiser steps (a backward pass through the decoder
     // per steered metric), and the early steps' clean latents are the blurriest guesses, which
     // the model redraws anyway: sampling.effort_term_from starts the term later.

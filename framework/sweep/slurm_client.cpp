@@ -97,6 +97,9 @@ std::map<std::string, SlurmJobState> SlurmClient::states(const std::vector<std::
       {"squeue", "-h", "-r", "-o", "%i|%T|%r", "-j", join(std::vector<std::string>(jobs.begin(), jobs.end()), ",")},
       60);
   // squeue refuses a list of which no job is known any more ("Invalid job id"): none is queued.
+  // Any other failure (a controller restarting) says nothing, and is not read as "ended".
+  if (!q.ok() && q.err.find("Invalid job id") == std::string::npos)
+    throw Error(ErrorCode::kUnavailable, "squeue", "Slurm did not say what became of the jobs: " + said(q));
   if (q.ok())
     for (const auto& line : split(q.out, '\n')) {
       const auto parts = split(trim(line), '|');
@@ -110,6 +113,8 @@ std::map<std::string, SlurmJobState> SlurmClient::states(const std::vector<std::
       out[id] = {field(line, "JobState"), field(line, "Reason"), exit_of(field(line, "ExitCode"))};
       continue;
     }
+    if (!s.ok() && s.err.find("Invalid job id") == std::string::npos)
+      throw Error(ErrorCode::kUnavailable, "scontrol", "Slurm did not say what became of job " + id + ": " + said(s));
     if (!accounting_) continue;
     const CommandOutput a = run_for_output({"sacct", "-n", "-X", "-P", "-j", id, "-o", "JobID,State,ExitCode"}, 60);
     if (!a.ok()) continue;

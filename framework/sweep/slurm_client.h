@@ -26,7 +26,8 @@ class SlurmClient {
   /// `sbatch --parsable ARGS SCRIPT`: the job id; a refused submission is an Error with Slurm's words.
   std::string submit(const std::vector<std::string>& args, const std::string& script) const;
   /// What Slurm knows of each id (a job, or an array task ARRAY_INDEX): squeue for the queued and
-  /// running ones, then scontrol for those that ended lately, then sacct.
+  /// running ones, then scontrol for those that ended lately, then sacct; an id none of them
+  /// knows is absent. A scheduler that does not answer is an Error (kUnavailable), never "ended".
   std::map<std::string, SlurmJobState> states(const std::vector<std::string>& ids) const;
   void cancel(const std::vector<std::string>& ids) const;
 

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <thread>
 
@@ -41,7 +42,7 @@ std::string quoted(const std::vector<std::string>& argv) {
 /// A job this invocation watches: a point's training or one of its evaluations.
 struct Watched {
   Task task;
-  std::string id, log, dir;
+  std::string id, log, dir, record;  // record: the exit code the job's script writes
   bool done = false;
   int unknown_polls = 0;  // polls in which Slurm knew nothing of the job and it left no exit record
   bool warned = false;    // that it cannot start as submitted
@@ -63,7 +64,21 @@ std::string exit_record_lines(const std::string& record) {
   return "code=$?\necho \"$code\" > " + record + "\nexit $code\n";
 }
 
-std::string training_script(const SweepOptions& o, const std::string& list, const std::string& slurm_dir) {
+// Where a job's script writes its exit code, beside what it ran (job ids are reused when a
+// cluster's state is reset, so an old record of the same id is removed before a submission).
+std::string training_record(const std::string& dir, const std::string& id) { return dir + "/slurm-exit-" + id; }
+std::string eval_record(const std::string& dir, const std::string& protocol, const std::string& id) {
+  return dir + "/eval/slurm-exit-" + protocol + "-" + id;
+}
+
+void remove_records(const std::string& folder, const std::string& prefix) {
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec)) return;
+  for (const auto& e : fs::directory_iterator(folder, ec))
+    if (e.path().filename().string().rfind(prefix, 0) == 0) fs::remove(e.path(), ec);
+}
+
+std::string training_script(const SweepOptions& o, const std::string& list) {
   const std::string threads = std::to_string(o.slurm.cpus);
   return "#!/bin/bash\n"
          "# Written by effort sweep: the training of the points listed in " +
@@ -84,23 +99,25 @@ std::string training_script(const SweepOptions& o, const std::string& list, cons
          "first=$(scontrol show hostnames \"$SLURM_JOB_NODELIST\" | head -n 1)\n"
          "addr=$(scontrol -o show node \"$first\" | sed -n 's/.* NodeAddr=\\([^ ]*\\).*/\\1/p')\n"
          "export MASTER_ADDR=\"${addr:-$first}\"\n"
-         "srun --kill-on-bad-exit=1 " +
-         quoted(std::vector<std::string>{o.program, "train"}) +
+         // srun is given the cores per task itself: since Slurm 22.05 it does not take sbatch's.
+         "srun --kill-on-bad-exit=1 --cpus-per-task=" +
+         threads + " " + quoted(std::vector<std::string>{o.program, "train"}) +
          " \"$DIR/point.yaml\" --run-dir \"$DIR\" --resume auto --threads " + threads + "\n" +
-         exit_record_lines("\"" + slurm_dir + "/exit-$ID\"");
+         exit_record_lines("\"$DIR/slurm-exit-$ID\"");
 }
 
 std::string eval_script(const SweepOptions& o, const std::string& dir, const std::string& protocol,
-                        const std::string& log, const std::string& slurm_dir) {
+                        const std::string& log) {
   const std::string threads = std::to_string(o.slurm.cpus);
   std::vector<std::string> argv = {o.program, "eval",        protocol,    "--run", dir,
                                    "--out",   dir + "/eval", "--threads", threads};
   if (auto it = o.eval_args.find(protocol); it != o.eval_args.end())
     argv.insert(argv.end(), it->second.begin(), it->second.end());
-  return "#!/bin/bash\n# Written by effort sweep: " + protocol + " on " + dir + ".\nexec >> " + quoted(log) +
-         " 2>&1\necho \"=== slurm job $SLURM_JOB_ID on $(hostname): " + join(argv, " ") +
-         " ($(date -u '+%Y-%m-%d %H:%M:%S UTC')) ===\"\nexport OMP_NUM_THREADS=" + threads + "\n" + quoted(argv) +
-         "\n" + exit_record_lines("\"" + slurm_dir + "/exit-$SLURM_JOB_ID\"");
+  // Every path and argument goes in single-quoted: a folder may hold any character.
+  return "#!/bin/bash\n# Written by effort sweep: one evaluation of a point.\nexec >> " + quoted(log) +
+         " 2>&1\necho \"=== slurm job $SLURM_JOB_ID on $(hostname) ($(date -u '+%Y-%m-%d %H:%M:%S UTC')) ===\"\necho " +
+         quoted(join(argv, " ")) + "\nexport OMP_NUM_THREADS=" + threads + "\n" + quoted(argv) + "\n" +
+         exit_record_lines(quoted(eval_record(dir, protocol, "")) + "\"$SLURM_JOB_ID\"");
 }
 
 std::string write_script(const std::string& path, const std::string& text) {
@@ -158,10 +175,12 @@ SweepSummary run_slurm_sweep(const std::string& sweep_name, const std::vector<Sw
     for (const auto& [proto, id] : p.eval_jobs) recorded.push_back(id);
   }
   const auto earlier = slurm.states(recorded);
-  auto still_active = [&](const std::string& id) {
+  auto still_active = [&](const std::string& id, const std::string& record) {
     auto it = earlier.find(id);
-    return !id.empty() && it != earlier.end() && it->second.active() && !read_exit_record(slurm_dir + "/exit-" + id);
+    return !id.empty() && it != earlier.end() && it->second.active() && !read_exit_record(record);
   };
+  // Ctrl-C from here on is the sweep's to handle: a job Slurm accepted is never lost unrecorded.
+  ChildSupervisor signals(std::chrono::seconds(5));
 
   std::vector<Watched> watched;
   std::vector<size_t> to_train;
@@ -170,9 +189,9 @@ SweepSummary run_slurm_sweep(const std::string& sweep_name, const std::vector<Sw
     PointOutcome& p = summary.points[t.point];
     const std::string dir = fs::absolute(plan.point_dir(t.point)).string();
     if (t.protocol.empty()) {
-      if (still_active(p.job)) {
+      if (still_active(p.job, training_record(dir, p.job))) {
         p.status = earlier.at(p.job).state == "RUNNING" ? "running" : "queued";
-        watched.push_back({t, p.job, dir + "/train.log", dir});
+        watched.push_back({t, p.job, dir + "/train.log", dir, training_record(dir, p.job)});
         log::info("sweep: ", p.name, " is ", p.status, " in Slurm as job ", p.job);
       } else {
         if (!p.job.empty())
@@ -195,7 +214,8 @@ SweepSummary run_slurm_sweep(const std::string& sweep_name, const std::vector<Sw
     std::string lines;
     for (size_t i : to_train) lines += fs::absolute(plan.point_dir(i)).string() + "\n";
     write_file_atomic(list, lines);
-    const std::string script = write_script(slurm_dir + "/train-" + stamp + ".sh", training_script(o, list, slurm_dir));
+    const std::string script = write_script(slurm_dir + "/train-" + stamp + ".sh", training_script(o, list));
+    for (size_t i : to_train) remove_records(fs::absolute(plan.point_dir(i)).string(), "slurm-exit-");
     std::vector<std::string> args = common_args(sweep_name, o, slurm_dir + "/slurm-%A_%a.out");
     args.push_back("--array=0-" + std::to_string(to_train.size() - 1) +
                    (o.jobs > 0 ? "%" + std::to_string(o.jobs) : ""));
@@ -211,7 +231,7 @@ SweepSummary run_slurm_sweep(const std::string& sweep_name, const std::vector<Sw
       p.job = array + "_" + std::to_string(k);
       p.status = "queued";
       p.error.clear();
-      watched.push_back({{to_train[k], ""}, p.job, dir + "/train.log", dir});
+      watched.push_back({{to_train[k], ""}, p.job, dir + "/train.log", dir, training_record(dir, p.job)});
       for (const auto& proto : o.evals) after_training.push_back({to_train[k], proto});
     }
     save();
@@ -221,13 +241,14 @@ SweepSummary run_slurm_sweep(const std::string& sweep_name, const std::vector<Sw
     auto it = p.eval_jobs.find(t.protocol);
     const std::string dir = fs::absolute(plan.point_dir(t.point)).string();
     const std::string log = dir + "/eval/" + t.protocol + ".log";
-    if (it != p.eval_jobs.end() && still_active(it->second)) {
-      watched.push_back({t, it->second, log, dir});
+    if (it != p.eval_jobs.end() && still_active(it->second, eval_record(dir, t.protocol, it->second))) {
+      watched.push_back({t, it->second, log, dir, eval_record(dir, t.protocol, it->second)});
       return;
     }
     fs::create_directories(dir + "/eval", ec);
-    const std::string script = write_script(slurm_dir + "/eval-" + p.name + "-" + t.protocol + ".sh",
-                                            eval_script(o, dir, t.protocol, log, slurm_dir));
+    remove_records(dir + "/eval", "slurm-exit-" + t.protocol + "-");
+    const std::string script =
+        write_script(slurm_dir + "/eval-" + p.name + "-" + t.protocol + ".sh", eval_script(o, dir, t.protocol, log));
     std::vector<std::string> args = common_args(sweep_name, o, slurm_dir + "/slurm-%j.out");
     args.insert(args.end(), {"--nodes=1", "--ntasks=1"});
     // A training that fails leaves its evaluations no reason to wait: Slurm drops them.
@@ -235,22 +256,24 @@ SweepSummary run_slurm_sweep(const std::string& sweep_name, const std::vector<Sw
     const std::string id = slurm.submit(args, script);
     p.eval_jobs[t.protocol] = id;
     p.evals[t.protocol] = "queued";
-    watched.push_back({t, id, log, dir});
+    watched.push_back({t, id, log, dir, eval_record(dir, t.protocol, id)});
+    save();
   };
   for (const auto& t : evals_now) submit_eval(t, "");
   for (const auto& t : after_training) submit_eval(t, summary.points[t.point].job);
   save();
 
   if (o.slurm.detach || watched.empty()) {
+    summary.interrupted = signals.stop_signal() != 0;
     if (!watched.empty())
       log::info("sweep ", sweep_name, ": ", watched.size(),
                 " job(s) queued or running in Slurm; the same command again reports on them and resubmits what failed");
     return summary;
   }
 
-  ChildSupervisor signals(std::chrono::seconds(5));  // only to catch Ctrl-C while waiting
   const double poll_s = 1;
   auto last_status = Clock::now();
+  auto last_silence = Clock::now() - std::chrono::hours(1);
   auto open = [&] {
     size_t n = 0;
     for (const auto& w : watched) n += !w.done;
@@ -280,12 +303,23 @@ SweepSummary run_slurm_sweep(const std::string& sweep_name, const std::vector<Sw
     std::vector<std::string> ids;
     for (const auto& w : watched)
       if (!w.done) ids.push_back(w.id);
-    const auto states = slurm.states(ids);
+    std::map<std::string, SlurmJobState> states;
+    try {
+      states = slurm.states(ids);
+    } catch (const Error& e) {
+      // A controller restarting, or busy: what became of the jobs is asked again, never guessed.
+      if (std::chrono::duration<double>(Clock::now() - last_silence).count() >= 60) {
+        last_silence = Clock::now();
+        log::warn("sweep: ", e.what(), "; asking again");
+      }
+      std::this_thread::sleep_for(std::chrono::duration<double>(poll_s));
+      continue;
+    }
     bool changed = false;
     for (auto& w : watched) {
       if (w.done) continue;
       PointOutcome& p = summary.points[w.task.point];
-      const std::optional<int> code = read_exit_record(slurm_dir + "/exit-" + w.id);
+      const std::optional<int> code = read_exit_record(w.record);
       auto it = states.find(w.id);
       const SlurmJobState st = it == states.end() ? SlurmJobState{} : it->second;
       if (!code && st.active()) {

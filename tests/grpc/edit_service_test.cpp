@@ -291,6 +291,13 @@ TEST(EditService, EveryBadEditTransferAndUploadHasItsStatusAndTheServerGoesOn) {
   expect_upload(upload("fbx", "x"), "fbx");
   expect_upload(upload("npy", "not an npy file"), ".npy");
   expect_upload(upload("bvh", "HIERARCHY\nROOT Hips\n{"), "bvh");
+  // A BVH whose frame time would resample it to far more frames than the run takes: refused
+  // before anything is resampled.
+  std::string slow = read_file(test::samples() + "/dataset-1_bow_old_001.bvh");
+  const size_t at = slow.find("Frame Time:");
+  ASSERT_NE(at, std::string::npos);
+  slow.replace(at, slow.find('\n', at) - at, "Frame Time: 10");
+  expect_upload(upload("bvh", slow), "frames at 20 fps: more than the");
   NdArray wrong;
   wrong.shape = {10, 5};
   wrong.data.assign(50, 0.f);
@@ -409,7 +416,8 @@ TEST(EditService, StoppedEditsEndBetweenStepsAndFreeTheSampler) {
                                      "event: step", &got);
   EXPECT_TRUE(contains(got, "event: step")) << got;
   close(fd);
-  // Both freed the sampler: an edit after them is answered at once, not after 1000 steps.
+  // Both freed the sampler: an edit after them is served (the log lines below show each stopped
+  // between steps, well before its 1000).
   bool served = false;
   const auto t0 = std::chrono::steady_clock::now();
   for (int i = 0; i < 100 && !served; ++i) {

@@ -416,19 +416,22 @@ class TwoNetworkStacks {
       veth_[k] = "eff" + id + "v" + std::to_string(k);
       addr_[k] = net + std::to_string(k + 1);
     }
-    ip({"netns", "add", ns_[0]});
-    ip({"netns", "add", ns_[1]});
-    ip({"link", "add", veth_[0], "type", "veth", "peer", "name", veth_[1]});
-    for (int k = 0; k < 2; ++k) {
-      ip({"link", "set", veth_[k], "netns", ns_[k]});
-      ip({"-n", ns_[k], "addr", "add", addr_[k] + "/24", "dev", veth_[k]});
-      ip({"-n", ns_[k], "link", "set", veth_[k], "up"});
-      ip({"-n", ns_[k], "link", "set", "lo", "up"});
+    try {
+      ip({"netns", "add", ns_[0]});
+      ip({"netns", "add", ns_[1]});
+      ip({"link", "add", veth_[0], "type", "veth", "peer", "name", veth_[1]});
+      for (int k = 0; k < 2; ++k) {
+        ip({"link", "set", veth_[k], "netns", ns_[k]});
+        ip({"-n", ns_[k], "addr", "add", addr_[k] + "/24", "dev", veth_[k]});
+        ip({"-n", ns_[k], "link", "set", veth_[k], "up"});
+        ip({"-n", ns_[k], "link", "set", "lo", "up"});
+      }
+    } catch (...) {
+      remove();  // a half-made pair is not left behind
+      throw;
     }
   }
-  ~TwoNetworkStacks() {
-    for (const auto& n : ns_) (void)run_for_output({"ip", "netns", "del", n}, 10);  // the veth pair goes with them
-  }
+  ~TwoNetworkStacks() { remove(); }
   /// The prefix that runs a command line on machine k.
   std::string on(int k) const { return "ip netns exec " + ns_[k] + " "; }
   const std::string& address(int k) const { return addr_[k]; }
@@ -440,6 +443,10 @@ class TwoNetworkStacks {
     args.insert(args.begin(), "ip");
     const CommandOutput r = run_for_output(args, 10);
     if (!r.ok()) throw std::runtime_error(join(args, " ") + ": " + r.err);
+  }
+  void remove() const {
+    for (const auto& n : ns_) (void)run_for_output({"ip", "netns", "del", n}, 10);  // the veth pair goes with them
+    (void)run_for_output({"ip", "link", "del", veth_[0]}, 10);  // where it was made but not yet moved
   }
   std::string ns_[2], veth_[2], addr_[2];
 };

@@ -2,6 +2,8 @@
 // HumanML3D sample, and the effort term's step toward a requested effort.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "framework/core/config.h"
 #include "framework/model/effort_model.h"
 #include "framework/motion/effort_metrics.h"
@@ -49,6 +51,38 @@ TEST(DifferentiableEffort, GradientsStayFiniteWhereJointsStandStill) {
   auto e = region_effort(j, regions());
   (e.peak.sum() + e.collective.sum()).backward();
   EXPECT_TRUE(torch::isfinite(j.grad()).all().item<bool>());
+}
+
+TEST(DifferentiableEffort, ASoftPeakKeepsTheValueAndSpreadsTheGradientOverTheFramesNearIt) {
+  // The head (joint 15) alone moves: steps of 0.100, 0.098 and 0.050 m along x.
+  auto j = torch::zeros({4, 22, 3});
+  const float x[4] = {0, 0.100f, 0.198f, 0.248f};
+  for (int t = 0; t < 4; ++t) j[t][15][0] = x[t];
+  const int64_t head = static_cast<int64_t>(
+      std::find(regions().group_names.begin(), regions().group_names.end(), "head") - regions().group_names.begin());
+  const double per_joint = 1.0 / static_cast<double>(regions().groups[static_cast<size_t>(head)].size());
+  auto grad_of_peak = [&](double softness) {
+    auto z = j.clone().requires_grad_(true);
+    auto e = region_effort(z, regions(), softness);
+    EXPECT_NEAR(e.peak[head].item<double>(), 0.100 * per_joint, 1e-6) << "the value is the true peak";
+    e.peak[head].backward();
+    return z.grad().select(1, 15).select(1, 0);  // d peak / d x of the head over the frames
+  };
+  // The true max: only the largest step (frame 0 -> 1) has a gradient.
+  auto hard = grad_of_peak(0);
+  EXPECT_NEAR(hard[0].item<double>(), -per_joint, 1e-5);
+  EXPECT_NEAR(hard[1].item<double>(), per_joint, 1e-5);
+  EXPECT_NEAR(hard[2].item<double>(), 0, 1e-6);
+  // Soft (temperature 5 % of the peak): the gradient is softmax-weighted over the steps. The step
+  // 2 % below the peak gets e^-0.4 of its weight, the half-size one e^-10: weights 0.599, 0.401 and
+  // 2.7e-5, read back from d/dx0 = -w0, d/dx1 = w0 - w1, d/dx3 = w2 (per joint of the region).
+  auto soft = grad_of_peak(0.05);
+  const double w0 = -soft[0].item<double>() / per_joint, w2 = soft[3].item<double>() / per_joint;
+  const double w1 = w0 - soft[1].item<double>() / per_joint;
+  EXPECT_NEAR(w0, 1 / (1 + std::exp(-0.4) + std::exp(-10.0)), 1e-3);
+  EXPECT_NEAR(w1, std::exp(-0.4) / (1 + std::exp(-0.4) + std::exp(-10.0)), 1e-3);
+  EXPECT_NEAR(w2, 4.5e-5 / 1.67, 1e-5);
+  EXPECT_NEAR(w0 + w1 + w2, 1, 1e-5);
 }
 
 EffortTable table_of(const torch::Tensor& peak, const torch::Tensor& collective) {

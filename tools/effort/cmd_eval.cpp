@@ -317,7 +317,7 @@ int run_edit_cmd(const std::vector<std::string>& argv) {
             {"json", "free-unnamed"}, "eval edit");
   set_torch_threads(args.integer("threads", 0, 0, 1024));
   args.require("out");
-  RunSampler sampler(args.require("run"));
+  RunSampler sampler(args.require("run"), args.positional());
   EditEvalOptions o;
   o.split = args.get("split", "test");
   o.data_root = args.get("data", "");
@@ -422,6 +422,7 @@ EFFORT_COMMAND("eval effort-mae",
 EFFORT_COMMAND("eval edit",
                "edit test clips one region at a time and score what was asked against what stayed (issue 25)",
                std::string("effort eval edit --run DIR --out OUT [--split test] [--data DIR] [--limit 20] [--seeds 1] "
+                           "[sampling.KEY=VALUE ...] "
                            "[--steps 50]\n"
                            "       [--regions R,R] [--scale 1.5] [--strength 0.5] [--free-unnamed] [--effort-term W] "
                            "[--threads N] [--json]\n\n"

@@ -178,8 +178,12 @@ async function editA() {
   setStatus(`editing A: ${asked} ...`);
   progress(0, 1);
   const t0 = performance.now();
-  const r = await api.editStream({ motion: a.motion, request: q, strength, keep_unnamed: keep }, stepStatus('editing A'));
-  show('A', { motion: r.input, requested: null, measured: r.input_effort, label: a.label.endsWith(READ_AS) ? a.label : a.label + READ_AS });
+  // Each edit starts from the motion as it was opened or generated: A shown as the model reads it
+  // is on the edit's frames, and editing that again would shorten it by a frame each time.
+  const source = a.source || a.motion;
+  const r = await api.editStream({ motion: source, request: q, strength, keep_unnamed: keep }, stepStatus('editing A'));
+  show('A', { motion: r.input, requested: null, measured: r.input_effort, source,
+              label: a.label.endsWith(READ_AS) ? a.label : a.label + READ_AS });
   const what = `edit of A: ${asked}`;
   show('B', { motion: r.result.motion, requested: r.result.requested, measured: r.result.measured, label: what });
   setStatus(`B: ${what}, ${r.result.motion.frames} frames in ${((performance.now() - t0) / 1000).toFixed(1)} s; the regions not named ` +
