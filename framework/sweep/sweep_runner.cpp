@@ -58,7 +58,7 @@ int SweepSummary::failures() const {
   int n = 0;
   for (const auto& p : points) {
     if (!p.selected) continue;
-    n += p.status == "failed";
+    n += p.status == "failed" || p.status == "cancelled";
     for (const auto& [k, v] : p.evals) n += v.rfind("failed", 0) == 0;
   }
   return n;

@@ -56,7 +56,7 @@ struct PointOutcome {
 struct SweepSummary {
   std::vector<PointOutcome> points;
   bool interrupted = false;
-  int failures() const;  // of the selected points
+  int failures() const;  // failed or cancelled points and failed evaluations, of the selected points
   /// Selected points still queued or running in a scheduler (a detached or interrupted Slurm sweep).
   int pending() const;
   /// point, status, steps, best validation loss, wall time, evaluations.

@@ -263,14 +263,36 @@ TEST_F(SlurmSweep, ACancelledPointIsResubmittedAndResumesFromItsCheckpoint) {
   }
   EXPECT_TRUE(gone) << "job " << job << " still in Slurm";
 
-  // The same command again: resubmitted, resumed from the checkpoint, finished.
+  // The same command again, waiting, and its job cancelled from outside (`scancel`, as an
+  // administrator or a time limit would): the sweep says so and exits non-zero.
+  spec.argv.pop_back();  // no --cancel
+  const int log2 = ::open((d / "second.log").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  spec.stdout_fd = spec.stderr_fd = log2;
+  const pid_t second = spawn_child(spec);
+  ::close(log2);
+  std::string resubmitted;
+  for (int i = 0; i < 600; ++i) {
+    resubmitted = point_of(d / "runs/sweep.json", "ema")["job"];
+    if (resubmitted != job && contains(read_file(d / "runs/ema/train.log"), "vae: resumed from")) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_NE(resubmitted, job) << read_file(d / "second.log");
+  EXPECT_TRUE(contains(read_file(d / "second.log"), "resubmitting ema (job " + job)) << read_file(d / "second.log");
+  EXPECT_TRUE(run_for_output({"scancel", resubmitted}, 30).ok());
+  ::waitpid(second, &status, 0);
+  const std::string second_log = read_file(d / "second.log");
+  EXPECT_EQ(WEXITSTATUS(status), 1) << second_log;
+  EXPECT_TRUE(contains(second_log, "job " + resubmitted + " was cancelled")) << second_log;
+  EXPECT_EQ(point_of(d / "runs/sweep.json", "ema")["status"], "cancelled");
+
+  // Once more: resubmitted, resumed from the newest checkpoint, finished.
   std::string out;
   ASSERT_EQ(test::run_cli(args, &out), 0) << out;
-  EXPECT_TRUE(contains(out, "resubmitting ema (job " + job)) << out;
+  EXPECT_TRUE(contains(out, "resubmitting ema (job " + resubmitted)) << out;
   EXPECT_TRUE(contains(read_file(d / "runs/ema/train.log"), "vae: resumed from"))
       << read_file(d / "runs/ema/train.log");
   EXPECT_EQ(point_of(d / "runs/sweep.json", "ema")["status"], "finished");
-  EXPECT_NE(point_of(d / "runs/sweep.json", "ema")["job"], job);
+  EXPECT_NE(point_of(d / "runs/sweep.json", "ema")["job"], resubmitted);
 }
 
 TEST_F(SlurmSweep, RefusalsAreClearErrors) {
