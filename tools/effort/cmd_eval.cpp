@@ -62,7 +62,7 @@ int run_consistency_cmd(const std::vector<std::string>& argv) {
   set_torch_threads(args.integer("threads", 0, 0, 1024));
   args.require("out");
   auto prompts = load_eval_prompts(args.get("prompts", "experiments/eval/prompts.yaml"));
-  RunSampler sampler(args.require("run"));
+  RunSampler sampler(args.require("run"), args.positional());
   ProtocolOptions o = protocol_options(args, sampler, 3);
   log::info("consistency: ", prompts.size(), " prompts x ", o.scales.size(), " scales x ", o.seeds, " seeds, ",
             o.frames, " frames, DDIM ", o.steps, ", guidance ", sampler.limits().default_guidance);
@@ -148,7 +148,7 @@ int run_selectivity_cmd(const std::vector<std::string>& argv) {
   set_torch_threads(args.integer("threads", 0, 0, 1024));
   args.require("out");
   auto prompts = load_eval_prompts(args.get("prompts", "experiments/eval/prompts.yaml"));
-  RunSampler sampler(args.require("run"));
+  RunSampler sampler(args.require("run"), args.positional());
   ProtocolOptions o = protocol_options(args, sampler, 1);
   log::info("selectivity: ", prompts.size(), " prompts x ", sampler.normaliser().regions.size(), " target regions x ",
             o.scales.size(), " scales x ", o.seeds, " seeds, ", o.frames, " frames, DDIM ", o.steps,
@@ -225,7 +225,7 @@ int run_effort_mae_cmd(const std::vector<std::string>& argv) {
       {"json", "no-augmented"}, "eval effort-mae");
   set_torch_threads(args.integer("threads", 0, 0, 1024));
   args.require("out");
-  RunSampler sampler(args.require("run"));
+  RunSampler sampler(args.require("run"), args.positional());
   EffortMaeOptions o;
   o.split = args.get("split", "test");
   if (o.split != "train" && o.split != "val" && o.split != "test" && o.split != "all")
@@ -265,7 +265,7 @@ int run_modulation_cmd(const std::vector<std::string>& argv) {
             {"json"}, "eval modulation");
   set_torch_threads(args.integer("threads", 0, 0, 1024));
   args.require("out");
-  RunSampler sampler(args.require("run"));
+  RunSampler sampler(args.require("run"), args.positional());
   ProtocolOptions o = protocol_options(args, sampler, 3);
   Modulation m = run_modulation(sampler, o);
   write_result(args, "modulation", m.to_json());
@@ -280,7 +280,7 @@ int run_standard_cmd(const std::vector<std::string>& argv) {
             {"json", "augmented"}, "eval standard");
   set_torch_threads(args.integer("threads", 0, 0, 1024));
   args.require("out");
-  RunSampler sampler(args.require("run"));
+  RunSampler sampler(args.require("run"), args.positional());
   EvaluatorRun evaluator(args.require("evaluator"));
   if (!EvaluatorRun::finished(evaluator.dir()))
     log::warn(evaluator.dir(),
