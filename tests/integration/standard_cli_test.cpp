@@ -121,6 +121,11 @@ TEST(StandardEvalCli, TrainsAnEvaluatorAndScoresATinyRunWithAndWithoutTheTerm) {
       run_cli("eval standard --run " + (d / "run") + " --evaluator " + ev + " --split dev --out " + (d / "bad"), &out),
       1);
   EXPECT_TRUE(contains(out, "--split")) << out;
+  // Sampling settings can be overridden for an evaluation, nothing else of the trained run.
+  EXPECT_NE(run_cli(standard + " --out " + (d / "bad") + " model.dim=8", &out), 0);
+  EXPECT_TRUE(contains(out, "only sampling.* settings can be changed on a trained run")) << out;
+  EXPECT_NE(run_cli(standard + " --out " + (d / "bad") + " sampling.effort_term_peak_softness=3", &out), 0);
+  EXPECT_TRUE(contains(out, "effort_term_peak_softness")) << out;
   EXPECT_FALSE(std::filesystem::exists(d / "bad/standard.json"));
 }
 
