@@ -39,10 +39,10 @@ Field sampling_section() {
       .number("effort_term_from", 0, 0, 1,
               "the fraction of DDIM steps sampled before the effort term starts (0: from the first; the last step "
               "always has it)")
-      .number("effort_term_peak_softness", 0, 0, 1,
+      .number("effort_term_peak_softness", 0.05, 0, 1,
               "the effort term's gradient of a peak spread over the frames within about this fraction of it "
-              "(softmax at temperature softness x peak; 0: the largest frame's alone); the value steered is the "
-              "true peak either way");
+              "(softmax at temperature softness x peak; 0: the largest frame's alone, the default before 2026-12-18); "
+              "the value steered is the true peak either way");
   Field f{"sampling", FieldType::kMap, "defaults of `effort sample`"};
   f.sub = std::make_shared<Schema>(s);
   return f;
