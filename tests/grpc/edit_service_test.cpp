@@ -35,6 +35,7 @@ namespace {
 
 using test::max_abs_difference;
 
+using test::from_json;
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 struct Served {
@@ -109,14 +110,6 @@ void expect_effort(const google::protobuf::RepeatedPtrField<v1::RegionEffort>& g
     EXPECT_NEAR(got[static_cast<int>(k)].collective(), want.regions[k].collective,
                 1e-5 + 1e-4 * want.regions[k].collective);
   }
-}
-
-template <class M>
-M from_json(const std::string& json) {
-  M m;
-  auto st = google::protobuf::util::JsonStringToMessage(json, &m);
-  EXPECT_TRUE(st.ok()) << st.message() << "\n" << json.substr(0, 300);
-  return m;
 }
 
 std::string to_json(const google::protobuf::Message& m) {

@@ -32,6 +32,8 @@
 namespace effort {
 namespace {
 
+using test::from_json;
+
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
 struct HttpServed {
@@ -51,14 +53,6 @@ struct HttpServed {
     return http->Post(path.c_str(), h, body, "application/json");
   }
 };
-
-template <class M>
-M from_json(const std::string& json) {
-  M m;
-  auto st = google::protobuf::util::JsonStringToMessage(json, &m);
-  EXPECT_TRUE(st.ok()) << st.message() << "\n" << json.substr(0, 300);
-  return m;
-}
 
 std::string motion_json(const v1::Motion& m) {
   v1::ComputeEffortRequest r;

@@ -1,11 +1,24 @@
 #pragma once
 // What the service tests share on the wire: comparing two motions, and a raw loopback connection
 // for requests no client library would send.
+#include <gtest/gtest.h>
+
+#include <google/protobuf/util/json_util.h>
+
 #include <string>
 
 #include "effort/v1/motion.pb.h"
 
 namespace effort::test {
+
+/// A message from its proto3 JSON (a parse failure is a test failure).
+template <class M>
+M from_json(const std::string& json) {
+  M m;
+  auto st = google::protobuf::util::JsonStringToMessage(json, &m);
+  EXPECT_TRUE(st.ok()) << st.message() << "\n" << json.substr(0, 300);
+  return m;
+}
 
 /// The largest difference between two motions' positions (a count that differs is a test failure).
 double max_abs_difference(const v1::Motion& a, const v1::Motion& b);

@@ -98,13 +98,20 @@ std::string tiny(long vae_steps, long denoiser_steps) {
          "train.threads=1";
 }
 
-TEST(Distributed, TwoRanksGiveTheParametersOfOneProcess) {
-  test::TempDir d;
+/// One VAE trained once and copied to d/one and d/two, then d/one's denoiser trained on one
+/// process for 20 steps: what a distributed d/two is compared with.
+void one_process_from_a_shared_vae(const test::TempDir& d) {
   std::string out;
   ASSERT_EQ(run_cli("train " + exp() + tiny(5, 20) + " --stage vae --run-dir " + (d / "base"), &out), 0) << out;
   fs::copy(d / "base", d / "one", fs::copy_options::recursive);
   fs::copy(d / "base", d / "two", fs::copy_options::recursive);
   ASSERT_EQ(run_cli("train " + exp() + tiny(5, 20) + " --stage denoiser --run-dir " + (d / "one"), &out), 0) << out;
+}
+
+TEST(Distributed, TwoRanksGiveTheParametersOfOneProcess) {
+  test::TempDir d;
+  std::string out;
+  ASSERT_NO_FATAL_FAILURE(one_process_from_a_shared_vae(d));
   // Small buckets: many all-reduces overlapped with backward, launched in the same order on both ranks.
   ASSERT_EQ(run_cli("train " + exp() + tiny(5, 20) +
                         " distributed.bucket_mb=0.02 --stage denoiser --nproc 2 --run-dir " + (d / "two"),
@@ -472,10 +479,7 @@ TEST(Distributed, TrainingOnTwoNetworkStacksEqualsOneProcess) {
   TwoNetworkStacks net;
   test::TempDir d;
   std::string out;
-  ASSERT_EQ(run_cli("train " + exp() + tiny(5, 20) + " --stage vae --run-dir " + (d / "base"), &out), 0) << out;
-  fs::copy(d / "base", d / "one", fs::copy_options::recursive);
-  fs::copy(d / "base", d / "two", fs::copy_options::recursive);
-  ASSERT_EQ(run_cli("train " + exp() + tiny(5, 20) + " --stage denoiser --run-dir " + (d / "one"), &out), 0) << out;
+  ASSERT_NO_FATAL_FAILURE(one_process_from_a_shared_vae(d));
   const std::string args =
       exp() + tiny(5, 20) + " distributed.bucket_mb=0.02 --stage denoiser --run-dir " + (d / "two");
   ASSERT_EQ(

@@ -1,7 +1,5 @@
 // effort edit --run DIR --motion IN.(npy|bvh) [--prompt TEXT] [--region R=S ...] [--strength 0..1]
 //             [--keep-unnamed] --out OUT.npy [--bvh M.bvh] [--gif M.gif] [--side-by-side BOTH.gif]
-#include <algorithm>
-#include <cmath>
 #include <cstdio>
 
 #include "framework/core/error.h"
@@ -10,9 +8,7 @@
 #include "framework/core/log.h"
 #include "framework/core/strings.h"
 #include "framework/motion/gif_render.h"
-#include "framework/motion/humanml3d.h"
 #include "framework/motion/motion_file.h"
-#include "framework/motion/npy.h"
 #include "framework/sampling/motion_edit.h"
 #include "tools/effort/command.h"
 #include "tools/effort/request_flags.h"
