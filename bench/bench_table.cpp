@@ -1,8 +1,9 @@
 // The README's performance table, made from the results file every bench appends to
 // (bench_results.h): the latest value of each figure per bench and parameters, with the machine,
 // BLAS kernel and commit it was measured on, as a Markdown table.
-// Usage: bench_table [RESULTS.jsonl] [--bench NAME]... [--figure TEXT]
-//   RESULTS defaults to runs/bench/results.jsonl; --figure keeps figures containing TEXT.
+// Usage: bench_table [RESULTS.jsonl] [--bench NAME]... [--figure TEXT] [--except TEXT]...
+//   RESULTS defaults to runs/bench/results.jsonl; --figure keeps figures containing TEXT, --except
+//   drops them (the per-phase profiles, say).
 #include <algorithm>
 #include <cstdio>
 #include <exception>
@@ -40,13 +41,15 @@ std::string number(double v) {
 int main(int argc, char** argv) {
   try {
     std::string path = "runs/bench/results.jsonl", figure_filter;
-    std::vector<std::string> benches;
+    std::vector<std::string> benches, except;
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
-      if ((a == "--bench" || a == "--figure") && i + 1 < argc)
-        (a == "--bench" ? benches.emplace_back(argv[++i]) : figure_filter = argv[++i]);
+      if ((a == "--bench" || a == "--except") && i + 1 < argc)
+        (a == "--bench" ? benches : except).emplace_back(argv[++i]);
+      else if (a == "--figure" && i + 1 < argc)
+        figure_filter = argv[++i];
       else if (a.rfind("--", 0) == 0)
-        throw Error(ErrorCode::kInvalidArgument, a, "unknown option (--bench NAME, --figure TEXT)");
+        throw Error(ErrorCode::kInvalidArgument, a, "unknown option (--bench NAME, --figure TEXT, --except TEXT)");
       else
         path = a;
     }
@@ -63,6 +66,9 @@ int main(int argc, char** argv) {
       const std::string bench = json_text(j, "bench", ""), figure = json_text(j, "figure", "");
       if (!benches.empty() && std::find(benches.begin(), benches.end(), bench) == benches.end()) continue;
       if (!figure_filter.empty() && figure.find(figure_filter) == std::string::npos) continue;
+      if (std::any_of(except.begin(), except.end(),
+                      [&](const std::string& e) { return figure.find(e) != std::string::npos; }))
+        continue;
       auto key = std::make_tuple(bench, figure, compact(j.value("params", Json::object())));
       if (!latest.count(key)) order.push_back(key);
       latest[key] = j;

@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <map>
 #include <string>
 #include <thread>
@@ -20,6 +21,7 @@
 #include "bench/bench_results.h"
 #include "effort/v1/motion.grpc.pb.h"
 #include "framework/core/log.h"
+#include "framework/sampling/run_sampler.h"
 #include "services/motion_server.h"
 
 using namespace effort;
@@ -97,6 +99,37 @@ int main(int argc, char** argv) {
   on.host.max_queue_delay_ms = 5;
   off.host.max_batch = 1;
   on.host.max_inflight = off.host.max_inflight = 256;
+  // What bounds batching: the sampler alone (no server, no wire), 16 requests in one batched pass
+  // against one request, per request. Batching cannot gain more than this on these cores.
+  {
+    RunSampler sampler(argv[1]);
+    std::vector<SampleRequest> qs;
+    const char* prompts[] = {"a person waves both hands", "a person walks forward", "a person kicks", "a person bows"};
+    for (int i = 0; i < 16; ++i) {
+      EffortRequest e;
+      e.prompt = prompts[i % 4];
+      e.frames = frames;
+      e.steps = steps;
+      e.seed = static_cast<uint64_t>(i);
+      e.scale = 0.7 + 0.1 * (i % 7);
+      qs.push_back(resolve_request(e, sampler.limits(), sampler.normaliser()));
+    }
+    sampler.generate(qs[0]);  // warm-up
+    auto time = [](const std::function<void()>& f) {
+      const auto t0 = Clock::now();
+      f();
+      return std::chrono::duration<double>(Clock::now() - t0).count();
+    };
+    const double alone = time([&] { sampler.generate(qs[1]); });
+    const double batch = time([&] { sampler.generate_batch(qs); });
+    const double ceiling = alone / (batch / 16);
+    std::printf(
+        "the sampler alone: one request %.3f s, 16 in one batch %.3f s (%.3f s each): batching's ceiling on these "
+        "cores x%.2f requests/s\n",
+        alone, batch, batch / 16, ceiling);
+    const Json params = {{"run", argv[1]}, {"steps", steps}, {"frames", frames}};
+    bench::record("serve_bench", "sampler alone, per-request throughput 16 in a batch / 1", ceiling, "ratio", params);
+  }
   MotionServer batching(argv[1], on), single(argv[1], off);
   std::printf("%8s | %-34s | %-34s | %s\n", "clients", "batching on: req/s  p50  p99 (batch)",
               "batching off: req/s  p50  p99", "on/off");

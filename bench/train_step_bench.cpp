@@ -19,6 +19,7 @@
 #include "framework/core/phase_timer.h"
 #include "framework/core/schema.h"
 #include "framework/diffusion/ddim_sampler.h"
+#include "framework/model/batched_matmul.h"
 #include "framework/model/denoiser.h"
 #include "framework/model/tensor_block_cache.h"
 
@@ -129,6 +130,7 @@ int main(int argc, char** argv) {
       pclose(f);
     }
   };
+  double cpp_aten = 1e30;  // the same step with attention's products through ATen's bmm
   double cpp = 1e30, cpp_fb = 1e30, cpp_nc = 1e30, py = 1e30, py_fb = 1e30, pyt = 1e30, pyt_fb = 1e30;
   for (int r = 0; r < rounds; ++r) {
     // The C++ step also runs once per round with the tensor block cache off (malloc only).
@@ -140,14 +142,18 @@ int main(int argc, char** argv) {
     double c = median_seconds(steps, train_step);
     const TensorBlockCacheStats s1 = tensor_block_cache_stats();
     double cf = median_seconds(steps, forward_backward), p, pf, pt, ptf;
+    set_batched_matmul_enabled(false);
+    double ca = median_seconds(steps, train_step);
+    set_batched_matmul_enabled(true);
+    cpp_aten = std::min(cpp_aten, ca);
     std::printf("  round %d: block cache %ld hits, %ld misses over %d full steps\n", r + 1,
                 static_cast<long>(s1.hits - s0.hits), static_cast<long>(s1.misses - s0.misses), steps + 1);
     python("", &p, &pf);
     python(tuned, &pt, &ptf);
     std::printf(
-        "  round %d: C++ %.4f s (fwd+bwd %.4f; %.4f s without the block cache), PyTorch %.4f s (fwd+bwd %.4f), PyTorch "
-        "with the same malloc settings %.4f s (fwd+bwd %.4f)\n",
-        r + 1, c, cf, cn, p, pf, pt, ptf);
+        "  round %d: C++ %.4f s (fwd+bwd %.4f; %.4f s without the block cache, %.4f s with ATen's bmm), PyTorch %.4f s "
+        "(fwd+bwd %.4f), PyTorch with the same malloc settings %.4f s (fwd+bwd %.4f)\n",
+        r + 1, c, cf, cn, ca, p, pf, pt, ptf);
     std::fflush(stdout);
     cpp = std::min(cpp, c), cpp_fb = std::min(cpp_fb, cf), cpp_nc = std::min(cpp_nc, cn);
     if (p > 0) py = std::min(py, p), py_fb = std::min(py_fb, pf);
@@ -168,6 +174,7 @@ int main(int argc, char** argv) {
     std::printf("  PyTorch, same malloc %.4f s/step (forward+backward %.4f s, AdamW %.4f s)\n", pyt, pyt_fb,
                 pyt - pyt_fb);
   }
+  std::printf("  C++ with attention's products by ATen's bmm %.4f s/step (before batched_matmul)\n", cpp_aten);
   std::printf("  ratio C++/PyTorch = %.2f, C++/PyTorch with the same malloc settings = %.2f (target <= 0.80)\n",
               have_py ? cpp / py : -1.0, have_py ? cpp / pyt : -1.0);
 
@@ -192,66 +199,94 @@ int main(int argc, char** argv) {
       phases::Scope p("step: optimiser (AdamW)");
       opt.step();
     };
-    profiled_step();  // warm-up
-    phases::reset();
-    phases::enable(true);
-    for (int i = 0; i < steps; ++i) profiled_step();
-    phases::enable(false);
-    double whole = 0;
-    for (const auto& p : phases::totals())
-      if (p.name == "step") whole = p.seconds;
-    std::printf("  profile of %d C++ steps (%.4f s/step): phase, s/step, share of the step\n", steps, whole / steps);
-    for (const auto& p : phases::totals()) {
-      std::printf("    %-46s %8.4f %5.1f %%\n", p.name.c_str(), p.seconds / steps, 100 * p.seconds / whole);
-      bench::record("train_step_bench", "train step phase", p.seconds / steps, "s/step",
-                    {{"experiment", argv[1]},
-                     {"phase", p.name},
-                     {"batch", batch},
-                     {"frames", frames},
-                     {"threads", threads},
-                     {"steps", steps}});
+    // Before and after: the attention products through ATen's bmm, then through batched_matmul.
+    for (bool ours : {false, true}) {
+      set_batched_matmul_enabled(ours);
+      const char* products = ours ? "batched_matmul" : "ATen bmm";
+      profiled_step();  // warm-up
+      phases::reset();
+      phases::enable(true);
+      for (int i = 0; i < steps; ++i) profiled_step();
+      phases::enable(false);
+      double whole = 0;
+      for (const auto& p : phases::totals())
+        if (p.name == "step") whole = p.seconds;
+      std::printf(
+          "  profile of %d C++ steps, attention products by %s (%.4f s/step): phase, s/step, share of the step\n",
+          steps, products, whole / steps);
+      for (const auto& p : phases::totals()) {
+        std::printf("    %-46s %8.4f %5.1f %%\n", p.name.c_str(), p.seconds / steps, 100 * p.seconds / whole);
+        bench::record("train_step_bench", "train step phase", p.seconds / steps, "s/step",
+                      {{"experiment", argv[1]},
+                       {"phase", p.name},
+                       {"attention_products", products},
+                       {"batch", batch},
+                       {"frames", frames},
+                       {"threads", threads},
+                       {"steps", steps}});
+      }
     }
+    set_batched_matmul_enabled(true);
   }
 
-  // Sampling: 196 frames, 50 DDIM steps, guidance (batch 2 per step).
+  // Sampling: 196 frames, 50 DDIM steps, guidance (2 rows per motion per step), one motion and a
+  // batch of 16 (a server's full batch): the share of the matmul peak each reaches, and what the
+  // batch gives per request.
   model->eval();
   torch::NoGradGuard ng;
   const int64_t sf = 196, stp = sf / 4;
-  Conditions sc;
-  sc.effort = torch::ones({2, g, 2});
-  sc.frame_pad = torch::zeros({2, stp}, torch::kBool);
-  sc.text = torch::randn({2, text_len, text_dim});
-  sc.text_pad = torch::zeros({2, text_len}, torch::kBool);
-  NoiseSchedule sched;
-  VelocityModel vm = [&](const torch::Tensor& zz, const torch::Tensor& tt, const std::vector<Branch>&) {
-    return model(zz, tt, sc);
-  };
-  DdimOptions o;
-  o.steps = 50;
-  o.guidance = 7.5;
-  double sample_s = median_seconds(1, [&] { ddim_sample(sched, vm, torch::randn({1, stp, g, c}), o); });
-  double flops = 50 * denoiser_flops(2, stp, g, d, layers, ff, text_len, text_dim, c);
   auto a = torch::randn({1024, 1024}), bm = torch::randn({1024, 1024});
   double mm = median_seconds(20, [&] { torch::matmul(a, bm); });
   double peak = 2.0 * 1024 * 1024 * 1024 / mm / 1e9;
-  std::printf(
-      "sampling 196 frames, 50 DDIM steps with guidance: %.3f s, %.1f GFLOP/s = %.0f%% of matmul peak %.1f GFLOP/s\n",
-      sample_s, flops / sample_s / 1e9, 100 * flops / sample_s / 1e9 / peak, peak);
+  NoiseSchedule sched;
+  DdimOptions o;
+  o.steps = 50;
+  o.guidance = 7.5;
+  const int sample_batches[] = {1, 16};
+  double per_motion[2] = {0, 0}, share[2] = {0, 0}, sample_s[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    const int64_t nb = sample_batches[k];
+    Conditions sc;
+    sc.effort = torch::ones({2 * nb, g, 2});
+    sc.frame_pad = torch::zeros({2 * nb, stp}, torch::kBool);
+    sc.text = torch::randn({2 * nb, text_len, text_dim});
+    sc.text_pad = torch::zeros({2 * nb, text_len}, torch::kBool);
+    VelocityModel vm = [&](const torch::Tensor& zz, const torch::Tensor& tt, const std::vector<Branch>&) {
+      return model(zz, tt, sc);
+    };
+    sample_s[k] = median_seconds(1, [&] { ddim_sample(sched, vm, torch::randn({nb, stp, g, c}), o); });
+    const double flops = 50 * denoiser_flops(2 * nb, stp, g, d, layers, ff, text_len, text_dim, c);
+    per_motion[k] = sample_s[k] / static_cast<double>(nb);
+    share[k] = flops / sample_s[k] / 1e9 / peak;
+    std::printf(
+        "sampling %ld x 196 frames, 50 DDIM steps with guidance: %.3f s (%.3f s per motion), %.1f GFLOP/s = %.0f%% of "
+        "matmul peak %.1f GFLOP/s (goal >= %d %%)\n",
+        static_cast<long>(nb), sample_s[k], per_motion[k], flops / sample_s[k] / 1e9, 100 * share[k], peak,
+        nb == 1 ? 45 : 60);
+  }
+  std::printf("a batch of 16 gives x%.2f the per-request throughput of one motion alone (goal >= 2)\n",
+              per_motion[0] / per_motion[1]);
   std::printf("OPENBLAS_CORETYPE=%s\n",
               std::getenv("OPENBLAS_CORETYPE") ? std::getenv("OPENBLAS_CORETYPE") : "(unset)");
   const Json params = {{"experiment", argv[1]}, {"batch", batch}, {"frames", frames},
                        {"threads", threads},    {"steps", steps}, {"rounds", rounds}};
   bench::record("train_step_bench", "train step C++", cpp, "s", params);
+  bench::record("train_step_bench", "train step C++, attention products by ATen's bmm", cpp_aten, "s", params);
   if (have_py) {
     bench::record("train_step_bench", "train step PyTorch eager", py, "s", params);
     bench::record("train_step_bench", "train step C++ / PyTorch eager", cpp / py, "ratio", params);
     bench::record("train_step_bench", "train step C++ / PyTorch eager, same malloc", cpp / pyt, "ratio", params);
   }
-  // Sampling has its own settings: one motion of 196 frames, 50 DDIM steps, guidance (batch 2).
-  const Json sampling = {
-      {"experiment", argv[1]}, {"frames", 196}, {"ddim_steps", 50}, {"batch", 2}, {"threads", threads}};
-  bench::record("train_step_bench", "sampling 196 frames, 50 DDIM steps", sample_s, "s", sampling);
-  bench::record("train_step_bench", "sampling share of matmul peak", flops / sample_s / 1e9 / peak, "ratio", sampling);
+  // Sampling has its own settings: 196 frames, 50 DDIM steps, guidance (2 rows per motion).
+  for (int k = 0; k < 2; ++k) {
+    const Json sampling = {
+        {"experiment", argv[1]},        {"frames", 196},     {"ddim_steps", 50}, {"batch", 2 * sample_batches[k]},
+        {"motions", sample_batches[k]}, {"threads", threads}};
+    bench::record("train_step_bench", "sampling 196 frames, 50 DDIM steps", sample_s[k], "s", sampling);
+    bench::record("train_step_bench", "sampling share of matmul peak", share[k], "ratio", sampling);
+  }
+  bench::record("train_step_bench", "sampling per-request throughput, 16 motions / 1", per_motion[0] / per_motion[1],
+                "ratio", {{"experiment", argv[1]}, {"frames", 196}, {"ddim_steps", 50}, {"threads", threads}});
   bench::record("train_step_bench", "matmul peak", peak, "GFLOP/s", {{"matrix", 1024}, {"threads", threads}});
   return 0;
 }

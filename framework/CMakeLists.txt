@@ -26,5 +26,6 @@ file(GLOB EFFORT_TORCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dif
   ${CMAKE_CURRENT_SOURCE_DIR}/eval/*_protocol.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/eval/evaluator_*.cpp)
 add_library(effort_torch OBJECT ${EFFORT_TORCH_SOURCES})
-target_link_libraries(effort_torch PUBLIC effort_framework)
+# BLAS itself (libblas.so.3, the OpenBLAS LibTorch runs on): batched_matmul calls sgemm directly.
+target_link_libraries(effort_torch PUBLIC effort_framework blas)
 effort_use_torch(effort_torch)

@@ -20,7 +20,7 @@ done
 
 PACKAGES=(
   build-essential cmake ninja-build pkg-config ccache git xz-utils procps clang-format
-  libtorch-dev libopenblas0-openmp
+  libtorch-dev libopenblas0-openmp libblas-dev
   libgloo-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libyaml-cpp-dev nlohmann-json3-dev libboost-math-dev

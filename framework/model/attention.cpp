@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "framework/core/error.h"
+#include "framework/model/batched_matmul.h"
 
 namespace effort {
 
@@ -40,13 +41,13 @@ torch::Tensor MultiHeadAttentionImpl::forward(const torch::Tensor& q_in, const t
                    .unbind(0);
     k = kvp[0], v = kvp[1];
   }
-  auto scores = torch::matmul(q, k.transpose(-2, -1));
+  auto scores = batched_matmul(q, k.transpose(-2, -1));
   // In place: the matmul's backward needs q and k, not its output. A large negative instead of
   // -inf keeps fully padded rows finite (they are masked later).
   if (key_pad.defined()) scores.masked_fill_(key_pad.view({n, 1, 1, lk}), -1e9);
   auto w = torch::softmax(scores, -1);
   w = masked_dropout(w, attn_dropout_, is_training());
-  auto out = torch::matmul(w, v).transpose(1, 2).reshape({n, lq, dim_});
+  auto out = batched_matmul(w, v).transpose(1, 2).reshape({n, lq, dim_});
   return wo_(out);
 }
 

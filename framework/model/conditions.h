@@ -3,6 +3,7 @@
 // padding masks and the timestep embedding. Plugin interfaces of the model live here too.
 #include <torch/torch.h>
 
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -67,6 +68,14 @@ struct BatchTotals {
   int64_t rows = 0, frames = 0;
 };
 
+/// The decoder linearised at one set of latents [B, T', G, C]: its output there [B, T, F] (no
+/// autograd graph), and the vector-Jacobian products of that output for R cotangents at once,
+/// [R, B, T, F] -> [R, B, T', G, C] (the effort term's Jacobian: one cotangent per metric).
+struct DecoderLinearisation {
+  torch::Tensor output;
+  std::function<torch::Tensor(const torch::Tensor& cotangents)> vjp;
+};
+
 /// A motion autoencoder (kind "vae"): normalised features [B, T, 263] <-> latents [B, T/4, G, C].
 class MotionVae : public torch::nn::Module {
  public:
@@ -76,6 +85,10 @@ class MotionVae : public torch::nn::Module {
   };
   virtual Encoded encode(const torch::Tensor& features) = 0;
   virtual torch::Tensor decode(const torch::Tensor& latents) = 0;
+  /// By default autograd through one decode of R copies of the latents (the forward pass done R
+  /// times); a plugin whose decoder it can differentiate by hand overrides it with one forward
+  /// pass and a backward pass batched over the cotangents.
+  virtual DecoderLinearisation linearise_decoder(const torch::Tensor& latents);
   virtual int64_t latent_channels() const = 0;
   virtual int64_t latent_groups() const = 0;
   virtual int64_t downsample() const = 0;

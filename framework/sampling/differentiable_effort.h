@@ -9,10 +9,11 @@
 
 namespace effort {
 
-/// Joint positions [T, J, 3] from unnormalised features [T, 263] (HumanML3D's recover_from_ric).
+/// Joint positions [T, J, 3] from unnormalised features [T, 263] (HumanML3D's recover_from_ric);
+/// [B, T, 263] gives [B, T, J, 3], each row on its own.
 torch::Tensor joints_from_features(const torch::Tensor& features, int joints = 22);
 
-/// Per-region peak and collective [G] of joints [T, J, 3] sampled at 20 fps.
+/// Per-region peak and collective [G] of joints [T, J, 3] sampled at 20 fps ([B, G] of [B, T, J, 3]).
 struct RegionEffortTensors {
   torch::Tensor peak, collective;
 };

@@ -15,12 +15,6 @@ torch::Tensor row_of(const NdArray& a, const char* what) {
   return torch::tensor(std::vector<float>(a.data.begin(), a.data.end()));
 }
 
-torch::Tensor metric(const EffortTable& t, bool peak) {
-  std::vector<float> v;
-  for (const auto& r : t.regions) v.push_back(static_cast<float>(peak ? r.peak : r.collective));
-  return torch::tensor(v);
-}
-
 }  // namespace
 
 bool EffortTerm::Row::steers_any() const {
@@ -41,24 +35,32 @@ EffortTerm::EffortTerm(MotionVae& vae, const NdArray& mean, const NdArray& std, 
 
 torch::Tensor EffortTerm::residuals(const torch::Tensor& latents, const std::vector<const Row*>& rows) const {
   phases::Scope phase("effort term: decode and measure");
-  auto features = vae_.decode(latents / scale_) * std_ + mean_;  // [n, T, 263]
+  return measure(vae_.decode(latents / scale_) * std_ + mean_, rows);
+}
+
+torch::Tensor EffortTerm::measure(const torch::Tensor& features, const std::vector<const Row*>& rows) const {
   const size_t groups = grouping_.groups.size();
-  std::vector<torch::Tensor> out;
-  for (size_t i = 0; i < rows.size(); ++i) {
-    const Row& r = *rows[i];
-    if (r.target.regions.size() != groups || r.typical.regions.size() != groups || r.steered.size() != 2 * groups)
+  // Every row's targets, floors and mask as one [n, G, 2] tensor each: the rows are measured in
+  // one set of operations, however many there are.
+  std::vector<float> target, floor, mask;
+  for (const Row* r : rows) {
+    if (r->target.regions.size() != groups || r->typical.regions.size() != groups || r->steered.size() != 2 * groups)
       throw Error(ErrorCode::kInternal, "effort term", "target tables do not match the grouping");
-    auto e = region_effort(joints_from_features(features[static_cast<int64_t>(i)]), grouping_, peak_softness_);
-    std::vector<float> mask(2 * groups);
-    for (size_t k = 0; k < mask.size(); ++k) mask[k] = r.steered[k] ? 1.0f : 0.0f;
-    auto floor = 0.05 * torch::stack({metric(r.typical, true), metric(r.typical, false)}, 1);  // [G, 2]
-    auto target = torch::stack({metric(r.target, true), metric(r.target, false)}, 1);
-    auto measured = torch::stack({e.peak, e.collective}, 1);
-    out.push_back((torch::log((measured + floor) / (target + floor)) *
-                   torch::tensor(mask).view({static_cast<int64_t>(groups), 2}))
-                      .flatten());
+    for (size_t g = 0; g < groups; ++g) {
+      target.push_back(static_cast<float>(r->target.regions[g].peak));
+      target.push_back(static_cast<float>(r->target.regions[g].collective));
+      floor.push_back(static_cast<float>(0.05 * r->typical.regions[g].peak));
+      floor.push_back(static_cast<float>(0.05 * r->typical.regions[g].collective));
+      mask.push_back(r->steered[2 * g] ? 1.0f : 0.0f);
+      mask.push_back(r->steered[2 * g + 1] ? 1.0f : 0.0f);
+    }
   }
-  return torch::stack(out);
+  const std::vector<int64_t> shape{static_cast<int64_t>(rows.size()), static_cast<int64_t>(groups), 2};
+  auto e = region_effort(joints_from_features(features), grouping_, peak_softness_);
+  auto measured = torch::stack({e.peak, e.collective}, 2);  // [n, G, 2]
+  auto f = torch::tensor(floor).view(shape);
+  return (torch::log((measured + f) / (torch::tensor(target).view(shape) + f)) * torch::tensor(mask).view(shape))
+      .flatten(1);
 }
 
 std::vector<double> EffortTerm::errors(const torch::Tensor& x0, const std::vector<const Row*>& rows) const {
@@ -82,82 +84,123 @@ torch::Tensor EffortTerm::refine(const torch::Tensor& x0, const std::vector<cons
   if (static_cast<size_t>(x0.size(0)) != rows.size())
     throw Error(ErrorCode::kInternal, "effort term", "one target per row");
   if (weight_ <= 0) return x0;
-  auto out = step_once(x0, rows);
+  std::vector<double> unused;
+  auto out = step_once(x0, rows, unused);
   if (iterations <= 1) return out;
   // Past the first, an iteration is kept for a row only where it lowers that row's error: with
   // no DDIM step after it, an overshooting linearisation would otherwise be the final motion.
-  auto best = errors(out, rows);
-  for (int k = 1; k < iterations; ++k) {
-    auto next = step_once(out, rows);
-    auto e = errors(next, rows);
+  // Each step measures its own start, so only the last iteration's result is decoded again.
+  std::vector<double> best;
+  auto next = step_once(out, rows, best);
+  for (int k = 2; k <= iterations; ++k) {
+    std::vector<double> e;
+    auto after = k < iterations ? step_once(next, rows, e) : torch::Tensor();
+    if (k == iterations) e = errors(next, rows);
     for (size_t i = 0; i < rows.size(); ++i)
       if (e[i] < best[i]) out[static_cast<int64_t>(i)] = next[static_cast<int64_t>(i)], best[i] = e[i];
+    next = after;
   }
   return out;
 }
 
-torch::Tensor EffortTerm::step_once(const torch::Tensor& x0, const std::vector<const Row*>& rows) const {
+torch::Tensor EffortTerm::step_once(const torch::Tensor& x0, const std::vector<const Row*>& rows,
+                                    std::vector<double>& start_errors) const {
   phases::Scope phase("effort term: one step");
   torch::AutoGradMode grad(true);
   auto out = x0.clone();
+  start_errors.assign(rows.size(), 0.0);
   // Rows of one length are decoded together; a row is never decoded with another row's padding.
   std::map<int64_t, std::vector<int64_t>> by_length;
   for (size_t i = 0; i < rows.size(); ++i)
     if (rows[i]->steers_any()) by_length[rows[i]->latent_frames].push_back(static_cast<int64_t>(i));
   const int64_t metrics = 2 * static_cast<int64_t>(grouping_.groups.size());
-  for (const auto& [frames, idx] : by_length) {
-    const int64_t n = static_cast<int64_t>(idx.size());
-    auto index = torch::tensor(idx, torch::kLong);
-    auto z = x0.index_select(0, index).narrow(1, 0, frames).detach().requires_grad_(true);
-    std::vector<const Row*> group;
-    for (int64_t i : idx) group.push_back(rows[static_cast<size_t>(i)]);
-    auto r = residuals(z, group);  // [n, 2G], 0 where a row does not steer
-    // One Jacobian row per metric that any row steers: rows are independent, so the gradient of
-    // a sum over rows is each row's own gradient.
-    std::vector<torch::Tensor> jac, res;
+  for (const auto& [frames, all] : by_length) {
+    // The metrics any of these rows steers: one Jacobian row each.
+    std::vector<int64_t> steered;
     for (int64_t k = 0; k < metrics; ++k) {
       bool any = false;
-      for (const Row* row : group) any = any || row->steered[static_cast<size_t>(k)];
-      if (!any) continue;
-      phases::Scope phase("effort term: one metric's backward");
-      jac.push_back(
-          torch::autograd::grad({r.select(1, k).sum()}, {z}, /*grad_outputs=*/{}, /*retain_graph=*/true)[0].flatten(1));
-      res.push_back(r.select(1, k).detach());
+      for (int64_t i : all) any = any || rows[static_cast<size_t>(i)]->steered[static_cast<size_t>(k)];
+      if (any) steered.push_back(k);
     }
-    phases::Scope solve_phase("effort term: Gauss-Newton solve");
-    auto j = torch::stack(jac, 1);  // [n, K, D]
-    // Frozen latent groups take no part in the step: their Jacobian columns are zero.
-    bool frozen = false;
-    for (const Row* row : group)
-      for (bool f : row->frozen_groups) frozen = frozen || f;
-    auto free_elements = torch::full({n}, static_cast<double>(z[0].numel()), torch::kDouble);
-    if (frozen) {
-      auto free = torch::ones({n, 1, frames, z.size(2), z.size(3)});
-      for (int64_t k = 0; k < n; ++k)
-        for (size_t g = 0; g < group[static_cast<size_t>(k)]->frozen_groups.size(); ++g)
-          if (group[static_cast<size_t>(k)]->frozen_groups[g]) free[k].select(2, static_cast<int64_t>(g)).zero_();
-      j = j * free.flatten(2);
-      free_elements = free.flatten(1).sum(1).to(torch::kDouble);
+    const int64_t K = static_cast<int64_t>(steered.size());
+    // Chunks of rows bound the batch of replicas (rows x steered metrics).
+    const size_t per_chunk = static_cast<size_t>(std::max<int64_t>(1, kMaxReplicas / K));
+    for (size_t c0 = 0; c0 < all.size(); c0 += per_chunk) {
+      const std::vector<int64_t> idx(all.begin() + static_cast<std::ptrdiff_t>(c0),
+                                     all.begin() + static_cast<std::ptrdiff_t>(std::min(all.size(), c0 + per_chunk)));
+      const int64_t n = static_cast<int64_t>(idx.size());
+      auto index = torch::tensor(idx, torch::kLong);
+      auto z = x0.index_select(0, index).narrow(1, 0, frames).detach();
+      std::vector<const Row*> group, replicated;
+      for (int64_t i : idx) {
+        group.push_back(rows[static_cast<size_t>(i)]);
+        for (int64_t k = 0; k < K; ++k) replicated.push_back(rows[static_cast<size_t>(i)]);
+      }
+      // The decoder once, linearised; the measurement (cheap) once per steered metric, replica k
+      // summing its residual k, so one backward pass gives each metric's gradient at the
+      // decoder's output, and one batched VJP carries them all back to the latents.
+      auto lin = vae_.linearise_decoder(z / scale_);
+      const int64_t T = lin.output.size(1), F = lin.output.size(2);
+      auto fr = (lin.output * std_ + mean_).unsqueeze(1).expand({n, K, T, F}).reshape({n * K, T, F});
+      fr = fr.contiguous().requires_grad_(true);
+      auto r = measure(fr, replicated);  // [n * K, 2G], 0 where a row does not steer
+      auto pick = torch::zeros({K, metrics});
+      for (int64_t k = 0; k < K; ++k) pick[k][steered[static_cast<size_t>(k)]] = 1;
+      torch::Tensor j;
+      {
+        phases::Scope phase("effort term: the Jacobian's backward");
+        torch::Tensor gf;
+        {
+          phases::Scope measure_phase("effort term: backward through the measurement");
+          gf = torch::autograd::grad({(r.view({n, K, metrics}) * pick).sum()}, {fr})[0].view({n, K, T, F}) * std_;
+        }
+        phases::Scope vjp_phase("effort term: the decoder's VJP");
+        j = (lin.vjp(gf.transpose(0, 1)) / scale_).transpose(0, 1).reshape({n, K, -1});
+      }
+      // The residuals at the start, from each row's first replica.
+      auto res = r.detach().view({n, K, metrics}).select(1, 0).index_select(1, torch::tensor(steered, torch::kLong));
+      phases::Scope solve_phase("effort term: Gauss-Newton solve");
+      {
+        auto e = res.pow(2).sum(1).to(torch::kDouble);
+        for (int64_t k = 0; k < n; ++k) {
+          double named = 0;
+          for (bool s : group[static_cast<size_t>(k)]->steered) named += s ? 1 : 0;
+          start_errors[static_cast<size_t>(idx[static_cast<size_t>(k)])] = e[k].item<double>() / named;
+        }
+      }
+      // Frozen latent groups take no part in the step: their Jacobian columns are zero.
+      bool frozen = false;
+      for (const Row* row : group)
+        for (bool f : row->frozen_groups) frozen = frozen || f;
+      auto free_elements = torch::full({n}, static_cast<double>(z[0].numel()), torch::kDouble);
+      if (frozen) {
+        auto free = torch::ones({n, 1, frames, z.size(2), z.size(3)});
+        for (int64_t k = 0; k < n; ++k)
+          for (size_t g = 0; g < group[static_cast<size_t>(k)]->frozen_groups.size(); ++g)
+            if (group[static_cast<size_t>(k)]->frozen_groups[g]) free[k].select(2, static_cast<int64_t>(g)).zero_();
+        j = j * free.flatten(2);
+        free_elements = free.flatten(1).sum(1).to(torch::kDouble);
+      }
+      auto gram = torch::matmul(j, j.transpose(1, 2));  // [n, K, K]
+      auto ridge =
+          1e-4 * gram.diagonal(0, 1, 2).amax(1).clamp_min(1e-30);  // near-dependent and unsteered rows stay solvable
+      gram = gram + ridge.view({n, 1, 1}) * torch::eye(gram.size(1)).unsqueeze(0);
+      // The least-norm Gauss-Newton step that zeroes every steered residual to first order.
+      auto coef = torch::linalg_solve(gram, res.unsqueeze(2));
+      auto step = weight_ * torch::matmul(j.transpose(1, 2), coef).squeeze(2);  // [n, D]
+      // A trust region: no step moves the latents by more than kMaxStepRms (rms over the row),
+      // where the metrics hardly respond and the linear model would ask for a leap.
+      // In double: a near-singular solve can ask for a step whose square overflows a float.
+      // Over the elements the step may move: frozen groups' zeros would loosen the trust region.
+      auto rms = (step.to(torch::kDouble).pow(2).sum(1) / free_elements.clamp_min(1)).sqrt();
+      auto finite = torch::isfinite(step).all(1);
+      step = torch::where(finite.unsqueeze(1),
+                          step * (kMaxStepRms / rms.clamp_min(kMaxStepRms)).to(step.dtype()).unsqueeze(1),
+                          torch::zeros_like(step));
+      torch::NoGradGuard ng;
+      step = step.view(z.sizes());
+      for (int64_t k = 0; k < n; ++k) out[idx[static_cast<size_t>(k)]].narrow(0, 0, frames).sub_(step[k]);
     }
-    auto gram = torch::matmul(j, j.transpose(1, 2));  // [n, K, K]
-    auto ridge =
-        1e-4 * gram.diagonal(0, 1, 2).amax(1).clamp_min(1e-30);  // near-dependent and unsteered rows stay solvable
-    gram = gram + ridge.view({n, 1, 1}) * torch::eye(gram.size(1)).unsqueeze(0);
-    // The least-norm Gauss-Newton step that zeroes every steered residual to first order.
-    auto coef = torch::linalg_solve(gram, torch::stack(res, 1).unsqueeze(2));
-    auto step = weight_ * torch::matmul(j.transpose(1, 2), coef).squeeze(2);  // [n, D]
-    // A trust region: no step moves the latents by more than kMaxStepRms (rms over the row),
-    // where the metrics hardly respond and the linear model would ask for a leap.
-    // In double: a near-singular solve can ask for a step whose square overflows a float.
-    // Over the elements the step may move: frozen groups' zeros would loosen the trust region.
-    auto rms = (step.to(torch::kDouble).pow(2).sum(1) / free_elements.clamp_min(1)).sqrt();
-    auto finite = torch::isfinite(step).all(1);
-    step = torch::where(finite.unsqueeze(1),
-                        step * (kMaxStepRms / rms.clamp_min(kMaxStepRms)).to(step.dtype()).unsqueeze(1),
-                        torch::zeros_like(step));
-    torch::NoGradGuard ng;
-    step = step.view(z.sizes());
-    for (int64_t k = 0; k < n; ++k) out[idx[static_cast<size_t>(k)]].narrow(0, 0, frames).sub_(step[k]);
   }
   return out;
 }

@@ -54,7 +54,13 @@ class EffortTerm {
   // log((m + f) / (m* + f)) of rows sharing one length [n, 2G], (peak, collective) per region,
   // 0 where a row does not steer; measured on their latents [n, T', G, C].
   torch::Tensor residuals(const torch::Tensor& latents, const std::vector<const Row*>& rows) const;
-  torch::Tensor step_once(const torch::Tensor& x0, const std::vector<const Row*>& rows) const;
+  // The same of unnormalised features [n, T, 263] (decoded).
+  torch::Tensor measure(const torch::Tensor& features, const std::vector<const Row*>& rows) const;
+  /// One Gauss-Newton step; `start_errors` gets each row's error at x0 (as errors() would).
+  torch::Tensor step_once(const torch::Tensor& x0, const std::vector<const Row*>& rows,
+                          std::vector<double>& start_errors) const;
+  /// The most cotangents carried back through the decoder in one batch (rows x steered metrics).
+  static constexpr int64_t kMaxReplicas = 64;
   MotionVae& vae_;
   torch::Tensor mean_, std_;
   double scale_;

@@ -1,10 +1,11 @@
 // SALAD-style skeleton-aware VAE (kind "vae"): per-joint embedding of the HumanML3D features,
 // skeleto-temporal residual blocks (graph mixing over the joint adjacency + temporal conv,
-// kernel 3), pooling 22 -> 12 -> 7 joints and T -> T/4 frames, a Gaussian latent per group, and a
-// mirrored decoder.
+// kernel 3, as one GEMM on the channels-last layout: framework/model/temporal_conv.h), pooling 22 -> 12 -> 7 joints and
+// T -> T/4 frames, a Gaussian latent per group, and a mirrored decoder.
 #include "framework/core/error.h"
 #include "framework/core/registry.h"
 #include "framework/model/conditions.h"
+#include "framework/model/temporal_conv.h"
 #include "framework/motion/humanml3d.h"
 #include "framework/motion/skeleton.h"
 
@@ -54,16 +55,27 @@ class SkeletoTemporalBlockImpl : public torch::nn::Module {
     mix_ = register_module("mix", torch::nn::Linear(2 * channels, channels));
     conv_ = register_module("conv", torch::nn::Conv1d(torch::nn::Conv1dOptions(channels, channels, 3).padding(1)));
   }
-  torch::Tensor forward(const torch::Tensor& x) {
-    const int64_t b = x.size(0), t = x.size(1), j = x.size(2), c = x.size(3);
+  /// leaky_relu's slope at each pre-activation of one forward pass: what its VJP needs.
+  struct Slopes {
+    torch::Tensor mix, conv;
+  };
+  torch::Tensor forward(const torch::Tensor& x, Slopes* keep = nullptr) {
     auto neighbours = torch::einsum("kj,btjc->btkc", {adj_, x});
-    auto h = torch::leaky_relu(mix_(torch::cat({x, neighbours}, -1)), 0.2);
-    auto seq = h.permute({0, 2, 3, 1}).reshape({b * j, c, t});
-    h = conv_(seq).view({b, j, c, t}).permute({0, 3, 1, 2});
-    return x + torch::leaky_relu(h, 0.2);
+    auto a = mix_(torch::cat({x, neighbours}, -1));
+    auto v = temporal_conv(torch::leaky_relu(a, 0.2), conv_->weight, conv_->bias);
+    if (keep) keep->mix = slope(a), keep->conv = slope(v);
+    return x + torch::leaky_relu(v, 0.2);
+  }
+  /// The gradient at the input for cotangents g [R, B, T, J, C] of the output, the forward pass
+  /// that left `s` shared by all R.
+  torch::Tensor vjp(const torch::Tensor& g, const Slopes& s) const {
+    const int64_t c = g.size(4);
+    auto gm = torch::matmul(temporal_conv_vjp(g * s.conv, conv_->weight) * s.mix, mix_->weight);  // [R, B, T, J, 2C]
+    return g + gm.narrow(-1, 0, c) + torch::einsum("kj,rbtkc->rbtjc", {adj_, gm.narrow(-1, c, c)});
   }
 
  private:
+  static torch::Tensor slope(const torch::Tensor& pre) { return torch::where(pre > 0, 1.0f, 0.2f); }
   torch::Tensor adj_;
   torch::nn::Linear mix_{nullptr};
   torch::nn::Conv1d conv_{nullptr};
@@ -145,6 +157,36 @@ class SkeletonVae : public MotionVae {
     h = dec0_(h);
     auto y = torch::einsum("btjc,jci->btji", {h, out_w_}) + out_b_;  // [B, T, 22, 13]
     return scatter_features(y);
+  }
+
+  // One forward pass keeping each block's slopes, and a backward pass by hand for all the
+  // cotangents at once: the effort term's Jacobian without R copies of the forward pass.
+  DecoderLinearisation linearise_decoder(const torch::Tensor& z) override {
+    torch::NoGradGuard ng;
+    struct Saved {
+      SkeletoTemporalBlockImpl::Slopes s2, s1, s0;
+    };
+    auto saved = std::make_shared<Saved>();
+    auto h = dec2_->forward(from_latent_(z), &saved->s2);
+    h = dec1_->forward(torch::einsum("kj,btjc->btkc", {u2_, h}).repeat_interleave(2, 1), &saved->s1);
+    h = dec0_->forward(torch::einsum("kj,btjc->btkc", {u1_, h}).repeat_interleave(2, 1), &saved->s0);
+    DecoderLinearisation out;
+    out.output = scatter_features(torch::einsum("btjc,jci->btji", {h, out_w_}) + out_b_);
+    out.vjp = [this, saved](const torch::Tensor& g) {
+      torch::NoGradGuard ng2;
+      const int64_t r = g.size(0), b = g.size(1), t = g.size(2);
+      auto gy = gather_joints(g.reshape({r * b, t, g.size(3)})).view({r, b, t, joints_, kJointIn});
+      auto gh = dec0_->vjp(torch::einsum("rbtji,jci->rbtjc", {gy, out_w_}), saved->s0);
+      // Unpooling repeated each frame twice and spread each node over its members.
+      auto unpool = [](const torch::Tensor& x, const torch::Tensor& u) {
+        auto pairs = x.view({x.size(0), x.size(1), x.size(2) / 2, 2, x.size(3), x.size(4)}).sum(3);
+        return torch::einsum("kj,rbtkc->rbtjc", {u, pairs});
+      };
+      gh = dec1_->vjp(unpool(gh, u1_), saved->s1);
+      gh = dec2_->vjp(unpool(gh, u2_), saved->s2);
+      return torch::matmul(gh, from_latent_->weight);  // [R, B, T/4, G, latent]
+    };
+    return out;
   }
 
   torch::Tensor loss(const torch::Tensor& f, const torch::Tensor& mask, std::map<std::string, double>* parts,

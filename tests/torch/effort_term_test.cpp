@@ -85,6 +85,50 @@ TEST(DifferentiableEffort, ASoftPeakKeepsTheValueAndSpreadsTheGradientOverTheFra
   EXPECT_NEAR(w0 + w1 + w2, 1, 1e-5);
 }
 
+TEST(DifferentiableEffort, ABatchIsMeasuredRowByRow) {
+  NdArray f = read_npy(test::hml_sample() + "/new_joint_vecs/012314.npy");
+  auto one = tensor_of(f).narrow(0, 0, 40);
+  auto two = tensor_of(f).narrow(0, 40, 40);
+  auto batch = torch::stack({one, two});
+  auto joints = joints_from_features(batch);
+  ASSERT_EQ(joints.sizes(), (std::vector<int64_t>{2, 40, 22, 3}));
+  EXPECT_TRUE(torch::allclose(joints[0], joints_from_features(one), 1e-5, 1e-6));
+  EXPECT_TRUE(torch::allclose(joints[1], joints_from_features(two), 1e-5, 1e-6));
+  for (double softness : {0.0, 0.05}) {
+    auto both = region_effort(joints, regions(), softness);
+    for (int64_t i = 0; i < 2; ++i) {
+      auto alone = region_effort(joints[i], regions(), softness);
+      EXPECT_TRUE(torch::allclose(both.peak[i], alone.peak, 1e-5, 1e-7)) << "row " << i;
+      EXPECT_TRUE(torch::allclose(both.collective[i], alone.collective, 1e-5, 1e-7)) << "row " << i;
+    }
+  }
+}
+
+TEST(SkeletonVae, ItsDecoderVjpByHandEqualsAutogradForEveryCotangent) {
+  Config c = Config::parse("vae: {type: skeleton_vae, channels: 16, latent: 8}\n");
+  validate_experiment(c);
+  torch::manual_seed(4);
+  auto vae = build_vae(c);
+  vae->eval();
+  auto z = torch::randn({2, 6, 7, 8});
+  auto cotangents = torch::randn({3, 2, 24, 263});
+  auto by_hand = vae->linearise_decoder(z);
+  auto autograd = vae->MotionVae::linearise_decoder(z);
+  {
+    torch::NoGradGuard ng;
+    EXPECT_TRUE(torch::allclose(by_hand.output, vae->decode(z), 1e-5, 1e-6));
+  }
+  auto a = by_hand.vjp(cotangents), b = autograd.vjp(cotangents);
+  ASSERT_EQ(a.sizes(), (std::vector<int64_t>{3, 2, 6, 7, 8}));
+  EXPECT_LT((a - b).abs().max().item<double>(), 1e-5 * b.abs().max().item<double>());
+  // Each cotangent on its own: the batch of them mixes nothing.
+  for (int64_t k = 0; k < 3; ++k) {
+    auto zk = z.clone().requires_grad_(true);
+    auto gk = torch::autograd::grad({vae->decode(zk)}, {zk}, {cotangents[k]})[0];
+    EXPECT_LT((a[k] - gk).abs().max().item<double>(), 1e-5 * gk.abs().max().item<double>()) << "cotangent " << k;
+  }
+}
+
 EffortTable table_of(const torch::Tensor& peak, const torch::Tensor& collective) {
   EffortTable t;
   for (size_t k = 0; k < regions().groups.size(); ++k)

@@ -1,0 +1,21 @@
+#pragma once
+// A batched matrix product for the many small matrices of attention (7 x 7 scores per frame in
+// skeletal attention, thousands of them per batch). ATen's CPU bmm makes three tensor views and a
+// checked addmm per matrix when no MKL is present (Debian's build): about 135,000 view
+// operations per small.yaml training step. This calls BLAS once per matrix from a parallel loop
+// on raw strides, and its backward is two more of the same.
+#include <torch/torch.h>
+
+namespace effort {
+
+/// a [..., m, k] @ b [..., k, n], the same leading (batch) sizes on both, differentiable in
+/// both. float32 CPU tensors of any strides where each matrix has one unit stride (transposed
+/// views included) run without a copy; anything else (other dtypes, broadcast batch sizes)
+/// goes to torch::matmul.
+torch::Tensor batched_matmul(const torch::Tensor& a, const torch::Tensor& b);
+
+/// Off: every product goes to torch::matmul (ATen's bmm), so a bench can time the step both ways
+/// in one run. On by default.
+void set_batched_matmul_enabled(bool on);
+
+}  // namespace effort
