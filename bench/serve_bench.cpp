@@ -114,18 +114,26 @@ int main(int argc, char** argv) {
       e.scale = 0.7 + 0.1 * (i % 7);
       qs.push_back(resolve_request(e, sampler.limits(), sampler.normaliser()));
     }
-    sampler.generate(qs[0]);  // warm-up
+    sampler.generate(qs[0]);  // warm-up, of both shapes
+    sampler.generate_batch(qs);
     auto time = [](const std::function<void()>& f) {
       const auto t0 = Clock::now();
       f();
       return std::chrono::duration<double>(Clock::now() - t0).count();
     };
-    const double alone = time([&] { sampler.generate(qs[1]); });
-    const double batch = time([&] { sampler.generate_batch(qs); });
+    // Medians of 3, alternating.
+    std::vector<double> alones, batches;
+    for (int r = 0; r < 3; ++r) {
+      alones.push_back(time([&] { sampler.generate(qs[static_cast<size_t>(1 + r)]); }));
+      batches.push_back(time([&] { sampler.generate_batch(qs); }));
+    }
+    std::sort(alones.begin(), alones.end());
+    std::sort(batches.begin(), batches.end());
+    const double alone = alones[1], batch = batches[1];
     const double ceiling = alone / (batch / 16);
     std::printf(
-        "the sampler alone: one request %.3f s, 16 in one batch %.3f s (%.3f s each): batching's ceiling on these "
-        "cores x%.2f requests/s\n",
+        "the sampler alone (medians of 3): one request %.3f s, 16 in one batch %.3f s (%.3f s each): batching's "
+        "ceiling on these cores x%.2f requests/s\n",
         alone, batch, batch / 16, ceiling);
     const Json params = {{"run", argv[1]}, {"steps", steps}, {"frames", frames}};
     bench::record("serve_bench", "sampler alone, per-request throughput 16 in a batch / 1", ceiling, "ratio", params);

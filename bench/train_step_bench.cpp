@@ -132,7 +132,14 @@ int main(int argc, char** argv) {
   };
   double cpp_aten = 1e30;  // the same step with attention's products through ATen's bmm
   double cpp = 1e30, cpp_fb = 1e30, cpp_nc = 1e30, py = 1e30, py_fb = 1e30, pyt = 1e30, pyt_fb = 1e30;
+  auto aten_step = [&] {
+    set_batched_matmul_enabled(false);
+    const double t = median_seconds(steps, train_step);
+    set_batched_matmul_enabled(true);
+    return t;
+  };
   for (int r = 0; r < rounds; ++r) {
+    const double ca_first = r % 2 ? 0.0 : aten_step();
     // The C++ step also runs once per round with the tensor block cache off (malloc only).
     set_tensor_block_cache_enabled(false);
     double cn = median_seconds(steps, train_step);
@@ -142,9 +149,9 @@ int main(int argc, char** argv) {
     double c = median_seconds(steps, train_step);
     const TensorBlockCacheStats s1 = tensor_block_cache_stats();
     double cf = median_seconds(steps, forward_backward), p, pf, pt, ptf;
-    set_batched_matmul_enabled(false);
-    double ca = median_seconds(steps, train_step);
-    set_batched_matmul_enabled(true);
+    // ATen's bmm for attention's products: timed before the rest of the round in odd rounds and
+    // after it in even ones, so neither side always runs on a warmer machine.
+    double ca = r % 2 ? aten_step() : ca_first;
     cpp_aten = std::min(cpp_aten, ca);
     std::printf("  round %d: block cache %ld hits, %ld misses over %d full steps\n", r + 1,
                 static_cast<long>(s1.hits - s0.hits), static_cast<long>(s1.misses - s0.misses), steps + 1);

@@ -51,6 +51,11 @@ endif()
 file(GLOB EFFORT_TORCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/torch/*.cpp)
 effort_test_binary(effort_torch_tests 120 TORCH SOURCES ${EFFORT_TORCH_TEST_SOURCES}
                    LIBS effort_blas_kernel effort_framework effort_torch effort_plugins effort_torch_plugins)
+# The README's performance table is made by bench_table from the results file: tested on one.
+if(EFFORT_BUILD_BENCH)
+  target_compile_definitions(effort_torch_tests PRIVATE EFFORT_BENCH_TABLE="$<TARGET_FILE:bench_table>")
+  add_dependencies(effort_torch_tests bench_table)
+endif()
 
 # The gRPC service: a real server on 127.0.0.1 (C++), and a client in a second language (Python,
 # Debian's python3-grpcio, stubs generated from the project's proto at build time).

@@ -3,6 +3,7 @@
 #include <ATen/Parallel.h>
 
 #include <atomic>
+#include <climits>
 #include <vector>
 
 extern "C" void sgemm_(const char* transa, const char* transb, const int* m, const int* n, const int* k,
@@ -21,6 +22,7 @@ struct Operand {
 };
 bool operand_of(const torch::Tensor& x, Operand* o) {
   const int64_t rows = x.size(-2), cols = x.size(-1), sr = x.stride(-2), sc = x.stride(-1);
+  if (sr >= INT_MAX || sc >= INT_MAX) return false;
   if ((sc == 1 || cols == 1) && sr >= std::max<int64_t>(1, cols)) {
     o->op = 'N', o->ld = static_cast<int>(sr);
     return true;
@@ -55,7 +57,9 @@ bool runs_here(const torch::Tensor& a, const torch::Tensor& b) {
     return false;
   for (int64_t d = 0; d + 2 < a.dim(); ++d)
     if (a.size(d) != b.size(d)) return false;
-  return a.size(-2) < (1 << 30) && a.size(-1) < (1 << 30) && b.size(-1) < (1 << 30);
+  // A contiguous copy's leading dimension must fit BLAS's int too.
+  const int64_t limit = INT_MAX;
+  return a.size(-2) * a.size(-1) < limit && b.size(-2) * b.size(-1) < limit && a.size(-2) * b.size(-1) < limit;
 }
 
 torch::Tensor product(torch::Tensor a, torch::Tensor b) {
@@ -75,7 +79,9 @@ torch::Tensor product(torch::Tensor a, torch::Tensor b) {
   const int64_t count = static_cast<int64_t>(off_a.size()), size_c = static_cast<int64_t>(m) * n;
   // Row-major C = A B is column-major C^T = B^T A^T: B's operand first.
   const float one = 1, zero = 0;
-  const int64_t grain = std::max<int64_t>(1, 32768 / std::max<int64_t>(1, size_c * k));
+  // About 32k multiply-adds per task, so that small matrices are not one task each.
+  const double work = static_cast<double>(size_c) * k;
+  const int64_t grain = work >= 32768 ? 1 : static_cast<int64_t>(32768 / std::max(1.0, work));
   at::parallel_for(0, count, grain, [&](int64_t begin, int64_t end) {
     for (int64_t i = begin; i < end; ++i)
       sgemm_(&ob.op, &oa.op, &n, &m, &k, &one, pb + off_b[static_cast<size_t>(i)], &ob.ld,
@@ -95,8 +101,12 @@ class BatchedMatmul : public torch::autograd::Function<BatchedMatmul> {
     const auto saved = ctx->get_saved_variables();
     const torch::Tensor &a = saved[0], &b = saved[1], &g = grad[0];
     torch::Tensor ga, gb;
-    if (ctx->needs_input_grad(0)) ga = product(g, b.transpose(-2, -1));
-    if (ctx->needs_input_grad(1)) gb = product(a.transpose(-2, -1), g);
+    // Under create_graph the gradients must carry a graph of their own: this function again.
+    auto times = [](const torch::Tensor& x, const torch::Tensor& y) {
+      return torch::GradMode::is_enabled() ? BatchedMatmul::apply(x, y) : product(x, y);
+    };
+    if (ctx->needs_input_grad(0)) ga = times(g, b.transpose(-2, -1));
+    if (ctx->needs_input_grad(1)) gb = times(a.transpose(-2, -1), g);
     return {ga, gb};
   }
 };

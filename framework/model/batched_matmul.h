@@ -9,9 +9,10 @@
 namespace effort {
 
 /// a [..., m, k] @ b [..., k, n], the same leading (batch) sizes on both, differentiable in
-/// both. float32 CPU tensors of any strides where each matrix has one unit stride (transposed
-/// views included) run without a copy; anything else (other dtypes, broadcast batch sizes)
-/// goes to torch::matmul.
+/// both (and its backward in turn, under create_graph).
+/// float32 CPU tensors whose matrices have one unit stride (transposed views included) run
+/// without a copy, other float32 CPU layouts after one; other dtypes and devices, broadcast
+/// batch sizes and sizes past BLAS's 32-bit integers go to torch::matmul.
 torch::Tensor batched_matmul(const torch::Tensor& a, const torch::Tensor& b);
 
 /// Off: every product goes to torch::matmul (ATen's bmm), so a bench can time the step both ways

@@ -85,9 +85,9 @@ class MotionVae : public torch::nn::Module {
   };
   virtual Encoded encode(const torch::Tensor& features) = 0;
   virtual torch::Tensor decode(const torch::Tensor& latents) = 0;
-  /// By default autograd through one decode of R copies of the latents (the forward pass done R
-  /// times); a plugin whose decoder it can differentiate by hand overrides it with one forward
-  /// pass and a backward pass batched over the cotangents.
+  /// By default one decode with its autograd graph and one backward pass per cotangent; a
+  /// plugin whose decoder it can differentiate by hand overrides it with one backward pass
+  /// batched over the cotangents.
   virtual DecoderLinearisation linearise_decoder(const torch::Tensor& latents);
   virtual int64_t latent_channels() const = 0;
   virtual int64_t latent_groups() const = 0;

@@ -1,25 +1,22 @@
-// MotionVae's default decoder linearisation: autograd through the decoder, all cotangents in one
-// backward pass over that many copies of the latents.
+// MotionVae's default decoder linearisation: one decode with its autograd graph kept, and one
+// backward pass through it per cotangent (the graph retained between them). Decoding R copies
+// for a single backward pass measured slower on the skeleton VAE (README, issue 23).
 #include "framework/model/conditions.h"
 
 namespace effort {
 
 DecoderLinearisation MotionVae::linearise_decoder(const torch::Tensor& latents) {
+  torch::AutoGradMode grad(true);
+  auto z = latents.detach().requires_grad_(true);
+  auto y = decode(z);
   DecoderLinearisation out;
-  {
-    torch::NoGradGuard ng;
-    out.output = decode(latents);
-  }
-  const torch::Tensor z = latents.detach();
-  out.vjp = [this, z](const torch::Tensor& g) {
-    torch::AutoGradMode grad(true);
-    const int64_t r = g.size(0);
-    std::vector<int64_t> shape{r};
-    for (int64_t d : z.sizes()) shape.push_back(d);
-    auto copies = z.unsqueeze(0).expand(shape).reshape({r * z.size(0), z.size(1), z.size(2), z.size(3)});
-    copies = copies.contiguous().requires_grad_(true);
-    auto y = decode(copies);
-    return torch::autograd::grad({y}, {copies}, {g.reshape(y.sizes())})[0].view(shape);
+  out.output = y.detach();
+  out.vjp = [z, y](const torch::Tensor& g) {
+    torch::AutoGradMode on(true);
+    std::vector<torch::Tensor> rows;
+    for (int64_t r = 0; r < g.size(0); ++r)
+      rows.push_back(torch::autograd::grad({y}, {z}, {g[r]}, /*retain_graph=*/true)[0]);
+    return torch::stack(rows);
   };
   return out;
 }

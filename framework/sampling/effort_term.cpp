@@ -109,6 +109,10 @@ torch::Tensor EffortTerm::step_once(const torch::Tensor& x0, const std::vector<c
   torch::AutoGradMode grad(true);
   auto out = x0.clone();
   start_errors.assign(rows.size(), 0.0);
+  const size_t groups = grouping_.groups.size();
+  for (const Row* r : rows)
+    if (r->target.regions.size() != groups || r->typical.regions.size() != groups || r->steered.size() != 2 * groups)
+      throw Error(ErrorCode::kInternal, "effort term", "target tables do not match the grouping");
   // Rows of one length are decoded together; a row is never decoded with another row's padding.
   std::map<int64_t, std::vector<int64_t>> by_length;
   for (size_t i = 0; i < rows.size(); ++i)

@@ -38,11 +38,12 @@ class EffortTerm {
              double weight, double peak_softness = 0);
   /// Gauss-Newton iterations on the last DDIM step's latents: nothing after it corrects what one
   /// linearised step leaves, and that leftover moves with the request (held regions' peaks rank
-  /// with the target's scale), while the extra decodes cost about what one more DDIM step does.
+  /// with the target's scale), while the two extra steps cost about two more steps of the term.
   static constexpr int kFinalIterations = 3;
   /// The latents [N, T', G, C] (scaled, as diffusion sees them) after `iterations` steps toward
-  /// `rows[i]` for each row i, each after the first kept only where it lowers that row's error;
-  /// frames past a row's length are left as they are.
+  /// `rows[i]` for each row i. Each iteration steps from the one before; past the first, a row's
+  /// result is replaced only by an iterate that lowers its error, so it is never worse than
+  /// the first step's. Frames past a row's length are left as they are.
   torch::Tensor refine(const torch::Tensor& x0, const std::vector<const Row*>& rows, int iterations = 1) const;
   /// Each row's error: the mean over its steered metrics of log((m + f) / (m* + f))^2 (0 when it
   /// steers none).

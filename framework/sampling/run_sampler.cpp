@@ -367,9 +367,10 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
     }
     term.emplace(*vae_, mean_, std_, latent_scale_, grouping, rs[0].effort_term,
                  cfg_.at("sampling.effort_term_peak_softness").as<double>());
-    // Each step of the term costs about two denoiser steps (a backward pass through the decoder
-    // per steered metric), and the early steps' clean latents are the blurriest guesses, which
-    // the model redraws anyway: sampling.effort_term_from starts the term later.
+    // Each step of the term costs about a denoiser step at the small size (a decode and a VJP
+    // through the decoder carrying one cotangent per steered metric), and the early steps' clean
+    // latents are the blurriest guesses, which the model redraws anyway:
+    // sampling.effort_term_from starts the term later.
     const double term_from = cfg_.at("sampling.effort_term_from").as<double>();
     opt.refine_x0 = [&, term_from](const torch::Tensor& x0, int step, int steps) {
       if (step <= static_cast<int>(std::floor(term_from * steps)) && step < steps) return x0;

@@ -31,6 +31,10 @@ TEST(BatchedMatmul, EqualsMatmulOnAttentionsLayouts) {
   // Plain 3-D batches, transposed on either side, and single rows and columns.
   expect_same_as_matmul(torch::randn({5, 6, 3}).transpose(1, 2), torch::randn({5, 4, 6}).transpose(1, 2));
   expect_same_as_matmul(torch::randn({5, 1, 3}), torch::randn({5, 3, 1}));
+  // Enough matrices that the parallel loop hands them to the worker threads.
+  expect_same_as_matmul(torch::randn({4096, 7, 16}), torch::randn({4096, 16, 7}));
+  // A size-1 dimension whose stride is not what a contiguous tensor's would be.
+  expect_same_as_matmul(torch::randn({5, 3, 1}).transpose(1, 2), torch::randn({5, 3, 4}));
   // A strided view with no unit stride is copied first.
   expect_same_as_matmul(torch::randn({4, 6, 10}).slice(2, 0, 10, 2), torch::randn({4, 5, 3}));
 }
@@ -45,6 +49,18 @@ TEST(BatchedMatmul, PassesWhatItDoesNotHandleToMatmul) {
   // Empty inner dimension: zeros, as matmul gives.
   auto e = batched_matmul(torch::randn({2, 3, 0}), torch::randn({2, 0, 4}));
   EXPECT_TRUE(torch::equal(e, torch::zeros({2, 3, 4})));
+}
+
+TEST(BatchedMatmul, ItsBackwardIsDifferentiableToo) {
+  torch::manual_seed(5);
+  auto a = torch::randn({3, 4, 5}).requires_grad_(true), b = torch::randn({3, 5, 2}).requires_grad_(true);
+  auto ra = a.detach().clone().requires_grad_(true), rb = b.detach().clone().requires_grad_(true);
+  auto second = [](const torch::Tensor& y, const torch::Tensor& x, const torch::Tensor& other) {
+    auto g = torch::autograd::grad({y.pow(2).sum()}, {x}, {}, /*retain_graph=*/true, /*create_graph=*/true)[0];
+    return torch::autograd::grad({g.sum()}, {other})[0];
+  };
+  auto got = second(batched_matmul(a, b), a, b), want = second(torch::matmul(ra, rb), ra, rb);
+  EXPECT_TRUE(torch::allclose(got, want, 1e-4, 1e-5));
 }
 
 }  // namespace

@@ -36,5 +36,36 @@ TEST(BenchResults, EachFigureIsOneLineWithItsMachineAndCommit) {
   EXPECT_TRUE(parse_json(text.substr(text.find('\n') + 1), path)["value"].is_null());
 }
 
+#ifdef EFFORT_BENCH_TABLE
+TEST(BenchResults, TheTableHasTheLatestOfEachFigureAndLeavesOutWhatItIsTold) {
+  test::TempDir d;
+  const std::string path = d / "results.jsonl";
+  setenv("EFFORT_BENCH_RESULTS", path.c_str(), 1);
+  bench::record("a_bench", "step time", 0.5, "s", {{"batch", 16}});
+  bench::record("a_bench", "step time", 0.25, "s", {{"batch", 16}});  // measured again: this one counts
+  bench::record("a_bench", "step time", 2.0, "s", {{"batch", 64}});
+  bench::record("a_bench", "phase time of one request", 0.125, "s", {{"phase", "decode"}});
+  bench::record("b_bench", "ratio", 1.5, "ratio");
+  unsetenv("EFFORT_BENCH_RESULTS");
+  auto table = [&](const std::string& args) {
+    std::string out;
+    EXPECT_EQ(test::run_command(std::string(EFFORT_BENCH_TABLE) + " " + path + " " + args, &out), 0) << out;
+    return out;
+  };
+  const std::string all = table("");
+  EXPECT_NE(all.find("| a_bench | step time | batch=16 | 0.2500 s |"), std::string::npos) << all;
+  EXPECT_EQ(all.find("0.5000 s"), std::string::npos) << "an older value of the same figure: " << all;
+  EXPECT_NE(all.find("| a_bench | step time | batch=64 | 2.000 s |"), std::string::npos) << all;
+  EXPECT_NE(all.find("phase time"), std::string::npos) << all;
+  const std::string some = table("--except phase --bench a_bench");
+  EXPECT_EQ(some.find("phase time"), std::string::npos) << some;
+  EXPECT_EQ(some.find("b_bench"), std::string::npos) << some;
+  EXPECT_NE(some.find("batch=64"), std::string::npos) << some;
+  std::string bad;
+  EXPECT_NE(test::run_command(std::string(EFFORT_BENCH_TABLE) + " " + path + " --sort value", &bad), 0);
+  EXPECT_NE(bad.find("unknown option"), std::string::npos) << bad;
+}
+#endif
+
 }  // namespace
 }  // namespace effort

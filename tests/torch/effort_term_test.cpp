@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "framework/core/config.h"
+#include "framework/core/error.h"
 #include "framework/model/effort_model.h"
 #include "framework/motion/effort_metrics.h"
 #include "framework/motion/humanml3d.h"
@@ -186,6 +187,45 @@ TEST(EffortTerm, AStepMovesEachRowTowardItsOwnTargetAndLeavesPaddingAlone) {
   auto after3 = term.errors(x3, ptrs);
   for (int i = 0; i < 2; ++i) EXPECT_LT(after3[i], 0.9 * after[i]) << "row " << i;
   EXPECT_TRUE(torch::equal(x3[2], x0[2]));
+}
+
+TEST(EffortTerm, RowsBatchedAndChunkedStepAsEachRowAlone) {
+  Config c = Config::parse("vae: {type: skeleton_vae, channels: 16, latent: 8}\n");
+  validate_experiment(c);
+  torch::manual_seed(6);
+  auto vae = build_vae(c);
+  vae->eval();
+  const NdArray mean = read_npy(test::hml_sample() + "/Mean.npy"), std = read_npy(test::hml_sample() + "/Std.npy");
+  // Six rows of one length, each steering its own metrics (the union is all 14, so four rows go
+  // in a chunk and the six take two), every target off the row's own effort.
+  const int n = 6;
+  auto x0 = torch::randn({n, 8, 7, 8});
+  std::vector<EffortTerm::Row> rows(n);
+  std::vector<const EffortTerm::Row*> ptrs;
+  for (int i = 0; i < n; ++i) {
+    rows[i].latent_frames = 8;
+    rows[i].steered.assign(14, false);
+    for (int k = 0; k < 14; ++k) rows[i].steered[k] = i == 0 || (k + i) % 3 == 0;
+    torch::NoGradGuard ng;
+    auto f = vae->decode(x0.narrow(0, i, 1))[0] * tensor_of(std) + tensor_of(mean);
+    auto e = region_effort(joints_from_features(f), regions());
+    rows[i].typical = table_of(e.peak, e.collective);
+    rows[i].target = table_of(e.peak * (1.2 + 0.1 * i), e.collective * (0.9 - 0.05 * i));
+    ptrs.push_back(&rows[i]);
+  }
+  EffortTerm term(*vae, mean, std, 1.0, regions(), 0.5);
+  for (int iterations : {1, 3}) {
+    auto together = term.refine(x0, ptrs, iterations);
+    for (int i = 0; i < n; ++i) {
+      auto alone = term.refine(x0.narrow(0, i, 1), {ptrs[i]}, iterations)[0];
+      EXPECT_LT((together[i] - alone).abs().max().item<double>(), 1e-4)
+          << "row " << i << ", " << iterations << " iterations";
+    }
+  }
+  // A row whose tables do not match the grouping is an error, not a read past its end.
+  EffortTerm::Row bad = rows[1];
+  bad.steered.resize(3);
+  EXPECT_THROW(term.refine(x0.narrow(0, 0, 1), {&bad}), Error);
 }
 
 }  // namespace
