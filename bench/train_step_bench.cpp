@@ -162,9 +162,12 @@ int main(int argc, char** argv) {
         "(fwd+bwd %.4f), PyTorch with the same malloc settings %.4f s (fwd+bwd %.4f)\n",
         r + 1, c, cf, cn, ca, p, pf, pt, ptf);
     std::fflush(stdout);
-    cpp = std::min(cpp, c), cpp_fb = std::min(cpp_fb, cf), cpp_nc = std::min(cpp_nc, cn);
-    if (p > 0) py = std::min(py, p), py_fb = std::min(py_fb, pf);
-    if (pt > 0) pyt = std::min(pyt, pt), pyt_fb = std::min(pyt_fb, ptf);
+    // Each side's forward+backward comes from the round of its fastest full step, so that the
+    // optimiser's share (their difference) is of one round and never negative from mixing two.
+    if (c < cpp) cpp = c, cpp_fb = std::min(cf, c);
+    cpp_nc = std::min(cpp_nc, cn);
+    if (p > 0 && p < py) py = p, py_fb = std::min(pf, p);
+    if (pt > 0 && pt < pyt) pyt = pt, pyt_fb = std::min(ptf, pt);
   }
   const bool have_py = py < 1e29 && pyt < 1e29;
   std::printf("  fastest round of each:\n");
