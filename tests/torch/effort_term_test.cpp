@@ -23,6 +23,16 @@ torch::Tensor tensor_of(const NdArray& a) {
   return torch::tensor(std::vector<float>(a.data.begin(), a.data.end())).view(shape);
 }
 
+/// A small random skeleton VAE (16 channels, latent 8) in eval mode.
+std::shared_ptr<MotionVae> small_vae(uint64_t seed) {
+  Config c = Config::parse("vae: {type: skeleton_vae, channels: 16, latent: 8}\n");
+  validate_experiment(c);
+  torch::manual_seed(seed);
+  auto vae = build_vae(c);
+  vae->eval();
+  return vae;
+}
+
 TEST(DifferentiableEffort, JointsAndMetricsMatchTheReferenceOnRealFeatures) {
   NdArray f = read_npy(test::hml_sample() + "/new_joint_vecs/012314.npy");
   Joints expected = hml::recover_from_ric(f);
@@ -106,11 +116,7 @@ TEST(DifferentiableEffort, ABatchIsMeasuredRowByRow) {
 }
 
 TEST(SkeletonVae, ItsDecoderVjpByHandEqualsAutogradForEveryCotangent) {
-  Config c = Config::parse("vae: {type: skeleton_vae, channels: 16, latent: 8}\n");
-  validate_experiment(c);
-  torch::manual_seed(4);
-  auto vae = build_vae(c);
-  vae->eval();
+  auto vae = small_vae(4);
   auto z = torch::randn({2, 6, 7, 8});
   auto cotangents = torch::randn({3, 2, 24, 263});
   auto by_hand = vae->linearise_decoder(z);
@@ -138,12 +144,13 @@ EffortTable table_of(const torch::Tensor& peak, const torch::Tensor& collective)
   return t;
 }
 
+/// The per-region effort of one row of latents [1, T', G, C] as the VAE decodes it.
+RegionEffortTensors decoded_effort(MotionVae& vae, const torch::Tensor& z, const NdArray& mean, const NdArray& std) {
+  return region_effort(joints_from_features(vae.decode(z)[0] * tensor_of(std) + tensor_of(mean)), regions());
+}
+
 TEST(EffortTerm, AStepMovesEachRowTowardItsOwnTargetAndLeavesPaddingAlone) {
-  Config c = Config::parse("vae: {type: skeleton_vae, channels: 16, latent: 8}\n");
-  validate_experiment(c);
-  torch::manual_seed(2);
-  auto vae = build_vae(c);
-  vae->eval();
+  auto vae = small_vae(2);
   const NdArray mean = read_npy(test::hml_sample() + "/Mean.npy"), std = read_npy(test::hml_sample() + "/Std.npy");
   auto x0 = torch::randn({3, 8, 7, 8});
   // Row 0 (8 latent frames) asks for its left arm's peak twice as high; row 1 (6 frames) for
@@ -158,8 +165,7 @@ TEST(EffortTerm, AStepMovesEachRowTowardItsOwnTargetAndLeavesPaddingAlone) {
     if (i == 1)
       for (int k = 0; k < 7; ++k) rows[i].steered[2 * k + 1] = true;
     torch::NoGradGuard ng;
-    auto f = vae->decode(x0.narrow(0, i, 1).narrow(1, 0, rows[i].latent_frames))[0] * tensor_of(std) + tensor_of(mean);
-    auto e = region_effort(joints_from_features(f), regions());
+    auto e = decoded_effort(*vae, x0.narrow(0, i, 1).narrow(1, 0, rows[i].latent_frames), mean, std);
     rows[i].typical = table_of(e.peak, e.collective);
     auto peak = e.peak.clone(), collective = e.collective.clone();
     if (i == 0)
@@ -190,11 +196,7 @@ TEST(EffortTerm, AStepMovesEachRowTowardItsOwnTargetAndLeavesPaddingAlone) {
 }
 
 TEST(EffortTerm, RowsBatchedAndChunkedStepAsEachRowAlone) {
-  Config c = Config::parse("vae: {type: skeleton_vae, channels: 16, latent: 8}\n");
-  validate_experiment(c);
-  torch::manual_seed(6);
-  auto vae = build_vae(c);
-  vae->eval();
+  auto vae = small_vae(6);
   const NdArray mean = read_npy(test::hml_sample() + "/Mean.npy"), std = read_npy(test::hml_sample() + "/Std.npy");
   // Six rows of one length, each steering its own metrics (the union is all 14, so four rows go
   // in a chunk and the six take two), every target off the row's own effort.
@@ -207,8 +209,7 @@ TEST(EffortTerm, RowsBatchedAndChunkedStepAsEachRowAlone) {
     rows[i].steered.assign(14, false);
     for (int k = 0; k < 14; ++k) rows[i].steered[k] = i == 0 || (k + i) % 3 == 0;
     torch::NoGradGuard ng;
-    auto f = vae->decode(x0.narrow(0, i, 1))[0] * tensor_of(std) + tensor_of(mean);
-    auto e = region_effort(joints_from_features(f), regions());
+    auto e = decoded_effort(*vae, x0.narrow(0, i, 1), mean, std);
     rows[i].typical = table_of(e.peak, e.collective);
     rows[i].target = table_of(e.peak * (1.2 + 0.1 * i), e.collective * (0.9 - 0.05 * i));
     ptrs.push_back(&rows[i]);
