@@ -185,8 +185,10 @@ int main(int argc, char** argv) {
                 pyt - pyt_fb);
   }
   std::printf("  C++ with attention's products by ATen's bmm %.4f s/step (before batched_matmul)\n", cpp_aten);
-  std::printf("  ratio C++/PyTorch = %.2f, C++/PyTorch with the same malloc settings = %.2f (target <= 0.80)\n",
-              have_py ? cpp / py : -1.0, have_py ? cpp / pyt : -1.0);
+  std::printf(
+      "  ratio C++/PyTorch = %.2f, C++/PyTorch with the same malloc settings = %.2f (goal <= 0.80 at the "
+      "small size, <= 0.70 at the paper size)\n",
+      have_py ? cpp / py : -1.0, have_py ? cpp / pyt : -1.0);
 
   // Where the C++ step's time goes, each figure timed directly (the phases of the step, and each
   // kind of sub-layer's forward and backward summed over the blocks), over `steps` more steps.

@@ -31,7 +31,7 @@ TEST(BatchedMatmul, EqualsMatmulOnAttentionsLayouts) {
   // Plain 3-D batches, transposed on either side, and single rows and columns.
   expect_same_as_matmul(torch::randn({5, 6, 3}).transpose(1, 2), torch::randn({5, 4, 6}).transpose(1, 2));
   expect_same_as_matmul(torch::randn({5, 1, 3}), torch::randn({5, 3, 1}));
-  // Larger matrices, transposed on either side.
+  // Larger matrices (BLAS's own size), as they are and transposed on both sides.
   expect_same_as_matmul(torch::randn({3, 20, 30}), torch::randn({3, 30, 20}));
   expect_same_as_matmul(torch::randn({3, 30, 20}).transpose(1, 2), torch::randn({3, 20, 30}).transpose(1, 2));
   // Enough matrices that the parallel loop hands them to the worker threads.
