@@ -29,6 +29,10 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
+// The requests' prompts, over the wire and to the sampler alone.
+const char* const kPrompts[] = {"a person waves both hands", "a person walks forward", "a person kicks",
+                                "a person bows"};
+
 struct Result {
   double rps = 0, p50 = 0, p99 = 0, mean_batch = 0;
   int failed = 0;
@@ -45,11 +49,9 @@ Result load(int port, int clients, int requests, int steps, int frames) {
     threads.emplace_back([&, c] {
       auto stub = v1::MotionService::NewStub(
           grpc::CreateChannel("127.0.0.1:" + std::to_string(port), grpc::InsecureChannelCredentials()));
-      const char* prompts[] = {"a person waves both hands", "a person walks forward", "a person kicks",
-                               "a person bows"};
       for (int i = next++; i < requests; i = next++) {
         v1::GenerateRequest r;
-        r.set_prompt(prompts[i % 4]);
+        r.set_prompt(kPrompts[i % 4]);
         r.set_frames(frames);
         r.set_steps(steps);
         r.set_seed(static_cast<uint64_t>(i));
@@ -104,10 +106,9 @@ int main(int argc, char** argv) {
   {
     RunSampler sampler(argv[1]);
     std::vector<SampleRequest> qs;
-    const char* prompts[] = {"a person waves both hands", "a person walks forward", "a person kicks", "a person bows"};
     for (int i = 0; i < 16; ++i) {
       EffortRequest e;
-      e.prompt = prompts[i % 4];
+      e.prompt = kPrompts[i % 4];
       e.frames = frames;
       e.steps = steps;
       e.seed = static_cast<uint64_t>(i);

@@ -17,10 +17,19 @@ torch::Tensor row_of(const NdArray& a, const char* what) {
 
 }  // namespace
 
-bool EffortTerm::Row::steers_any() const {
-  for (bool s : steered)
-    if (s) return true;
-  return false;
+int EffortTerm::Row::steered_count() const {
+  int n = 0;
+  for (bool s : steered) n += s ? 1 : 0;
+  return n;
+}
+
+bool EffortTerm::Row::steers_any() const { return steered_count() > 0; }
+
+void EffortTerm::check_rows(const std::vector<const Row*>& rows) const {
+  const size_t groups = grouping_.groups.size();
+  for (const Row* r : rows)
+    if (r->target.regions.size() != groups || r->typical.regions.size() != groups || r->steered.size() != 2 * groups)
+      throw Error(ErrorCode::kInternal, "effort term", "target tables do not match the grouping");
 }
 
 EffortTerm::EffortTerm(MotionVae& vae, const NdArray& mean, const NdArray& std, double latent_scale,
@@ -44,8 +53,6 @@ torch::Tensor EffortTerm::measure(const torch::Tensor& features, const std::vect
   // one set of operations, however many there are.
   std::vector<float> target, floor, mask;
   for (const Row* r : rows) {
-    if (r->target.regions.size() != groups || r->typical.regions.size() != groups || r->steered.size() != 2 * groups)
-      throw Error(ErrorCode::kInternal, "effort term", "target tables do not match the grouping");
     for (size_t g = 0; g < groups; ++g) {
       target.push_back(static_cast<float>(r->target.regions[g].peak));
       target.push_back(static_cast<float>(r->target.regions[g].collective));
@@ -65,11 +72,11 @@ torch::Tensor EffortTerm::measure(const torch::Tensor& features, const std::vect
 
 std::vector<double> EffortTerm::errors(const torch::Tensor& x0, const std::vector<const Row*>& rows) const {
   phases::Scope phase("effort term: check of a final iteration");
+  check_rows(rows);
   torch::NoGradGuard ng;
   std::vector<double> out;
   for (size_t i = 0; i < rows.size(); ++i) {
-    double named = 0;
-    for (bool s : rows[i]->steered) named += s ? 1 : 0;
+    const int named = rows[i]->steered_count();
     if (named == 0) {
       out.push_back(0);
       continue;
@@ -84,6 +91,7 @@ torch::Tensor EffortTerm::refine(const torch::Tensor& x0, const std::vector<cons
   if (static_cast<size_t>(x0.size(0)) != rows.size())
     throw Error(ErrorCode::kInternal, "effort term", "one target per row");
   if (weight_ <= 0) return x0;
+  check_rows(rows);
   std::vector<double> unused;
   auto out = step_once(x0, rows, unused);
   if (iterations <= 1) return out;
@@ -103,16 +111,44 @@ torch::Tensor EffortTerm::refine(const torch::Tensor& x0, const std::vector<cons
   return out;
 }
 
+EffortTerm::Linearised EffortTerm::jacobian(const torch::Tensor& z, const std::vector<const Row*>& group,
+                                            const std::vector<int64_t>& steered) const {
+  const int64_t n = static_cast<int64_t>(group.size()), K = static_cast<int64_t>(steered.size());
+  const int64_t metrics = 2 * static_cast<int64_t>(grouping_.groups.size());
+  std::vector<const Row*> replicated;
+  for (const Row* row : group) replicated.insert(replicated.end(), static_cast<size_t>(K), row);
+  // The decoder once, linearised; the measurement (cheap) once per steered metric, replica k
+  // summing its residual k, so one backward pass gives each metric's gradient at the decoder's
+  // output, and one batched VJP carries them all back to the latents.
+  auto lin = vae_.linearise_decoder(z / scale_);
+  const int64_t T = lin.output.size(1), F = lin.output.size(2);
+  auto fr = (lin.output * std_ + mean_).unsqueeze(1).expand({n, K, T, F}).reshape({n * K, T, F}).requires_grad_(true);
+  auto r = measure(fr, replicated);  // [n * K, 2G], 0 where a row does not steer
+  std::vector<float> pick(static_cast<size_t>(K * metrics), 0.0f);
+  for (int64_t k = 0; k < K; ++k) pick[static_cast<size_t>(k * metrics + steered[static_cast<size_t>(k)])] = 1;
+  Linearised out;
+  {
+    phases::Scope phase("effort term: the Jacobian's backward");
+    torch::Tensor gf;
+    {
+      phases::Scope measure_phase("effort term: backward through the measurement");
+      auto picked = r.view({n, K, metrics}) * torch::tensor(pick).view({K, metrics});
+      gf = torch::autograd::grad({picked.sum()}, {fr})[0].view({n, K, T, F}) * std_;
+    }
+    phases::Scope vjp_phase("effort term: the decoder's VJP");
+    out.j = (lin.vjp(gf.transpose(0, 1)) / scale_).transpose(0, 1).reshape({n, K, -1});
+  }
+  // The residuals at the start, from each row's first replica.
+  out.res = r.detach().view({n, K, metrics}).select(1, 0).index_select(1, torch::tensor(steered, torch::kLong));
+  return out;
+}
+
 torch::Tensor EffortTerm::step_once(const torch::Tensor& x0, const std::vector<const Row*>& rows,
                                     std::vector<double>& start_errors) const {
   phases::Scope phase("effort term: one step");
   torch::AutoGradMode grad(true);
   auto out = x0.clone();
   start_errors.assign(rows.size(), 0.0);
-  const size_t groups = grouping_.groups.size();
-  for (const Row* r : rows)
-    if (r->target.regions.size() != groups || r->typical.regions.size() != groups || r->steered.size() != 2 * groups)
-      throw Error(ErrorCode::kInternal, "effort term", "target tables do not match the grouping");
   // Rows of one length are decoded together; a row is never decoded with another row's padding.
   std::map<int64_t, std::vector<int64_t>> by_length;
   for (size_t i = 0; i < rows.size(); ++i)
@@ -135,42 +171,15 @@ torch::Tensor EffortTerm::step_once(const torch::Tensor& x0, const std::vector<c
       const int64_t n = static_cast<int64_t>(idx.size());
       auto index = torch::tensor(idx, torch::kLong);
       auto z = x0.index_select(0, index).narrow(1, 0, frames).detach();
-      std::vector<const Row*> group, replicated;
-      for (int64_t i : idx) {
-        group.push_back(rows[static_cast<size_t>(i)]);
-        for (int64_t k = 0; k < K; ++k) replicated.push_back(rows[static_cast<size_t>(i)]);
-      }
-      // The decoder once, linearised; the measurement (cheap) once per steered metric, replica k
-      // summing its residual k, so one backward pass gives each metric's gradient at the
-      // decoder's output, and one batched VJP carries them all back to the latents.
-      auto lin = vae_.linearise_decoder(z / scale_);
-      const int64_t T = lin.output.size(1), F = lin.output.size(2);
-      auto fr = (lin.output * std_ + mean_).unsqueeze(1).expand({n, K, T, F}).reshape({n * K, T, F});
-      fr = fr.contiguous().requires_grad_(true);
-      auto r = measure(fr, replicated);  // [n * K, 2G], 0 where a row does not steer
-      auto pick = torch::zeros({K, metrics});
-      for (int64_t k = 0; k < K; ++k) pick[k][steered[static_cast<size_t>(k)]] = 1;
-      torch::Tensor j;
-      {
-        phases::Scope phase("effort term: the Jacobian's backward");
-        torch::Tensor gf;
-        {
-          phases::Scope measure_phase("effort term: backward through the measurement");
-          gf = torch::autograd::grad({(r.view({n, K, metrics}) * pick).sum()}, {fr})[0].view({n, K, T, F}) * std_;
-        }
-        phases::Scope vjp_phase("effort term: the decoder's VJP");
-        j = (lin.vjp(gf.transpose(0, 1)) / scale_).transpose(0, 1).reshape({n, K, -1});
-      }
-      // The residuals at the start, from each row's first replica.
-      auto res = r.detach().view({n, K, metrics}).select(1, 0).index_select(1, torch::tensor(steered, torch::kLong));
+      std::vector<const Row*> group;
+      for (int64_t i : idx) group.push_back(rows[static_cast<size_t>(i)]);
+      auto [j, res] = jacobian(z, group, steered);
       phases::Scope solve_phase("effort term: Gauss-Newton solve");
       {
         auto e = res.pow(2).sum(1).to(torch::kDouble);
-        for (int64_t k = 0; k < n; ++k) {
-          double named = 0;
-          for (bool s : group[static_cast<size_t>(k)]->steered) named += s ? 1 : 0;
-          start_errors[static_cast<size_t>(idx[static_cast<size_t>(k)])] = e[k].item<double>() / named;
-        }
+        for (int64_t k = 0; k < n; ++k)
+          start_errors[static_cast<size_t>(idx[static_cast<size_t>(k)])] =
+              e[k].item<double>() / group[static_cast<size_t>(k)]->steered_count();
       }
       // Frozen latent groups take no part in the step: their Jacobian columns are zero.
       bool frozen = false;

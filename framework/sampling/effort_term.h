@@ -31,6 +31,7 @@ class EffortTerm {
     /// none. Its step is then the least-norm one among the others.
     std::vector<bool> frozen_groups;
     bool steers_any() const;
+    int steered_count() const;
   };
   /// `mean`/`std` unnormalise the VAE's features; `latent_scale` is the run's latent.yaml scale.
   /// `peak_softness`: region_effort's (sampling.effort_term_peak_softness).
@@ -57,6 +58,15 @@ class EffortTerm {
   torch::Tensor residuals(const torch::Tensor& latents, const std::vector<const Row*>& rows) const;
   // The same of unnormalised features [n, T, 263] (decoded).
   torch::Tensor measure(const torch::Tensor& features, const std::vector<const Row*>& rows) const;
+  /// Rows whose tables do not match the grouping are an internal error.
+  void check_rows(const std::vector<const Row*>& rows) const;
+  /// The Jacobian [n, K, D] of the `steered` metrics (K of them) of rows of one length at their
+  /// latents z [n, T', G, C], and the residuals there [n, K].
+  struct Linearised {
+    torch::Tensor j, res;
+  };
+  Linearised jacobian(const torch::Tensor& z, const std::vector<const Row*>& group,
+                      const std::vector<int64_t>& steered) const;
   /// One Gauss-Newton step; `start_errors` gets each row's error at x0 (as errors() would).
   torch::Tensor step_once(const torch::Tensor& x0, const std::vector<const Row*>& rows,
                           std::vector<double>& start_errors) const;

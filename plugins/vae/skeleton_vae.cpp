@@ -149,29 +149,15 @@ class SkeletonVae : public MotionVae {
     return {ml.narrow(-1, 0, latent_), ml.narrow(-1, latent_, latent_)};
   }
 
-  torch::Tensor decode(const torch::Tensor& z) override {
-    auto h = dec2_(from_latent_(z));                                       // [B, T/4, 7, C]
-    h = torch::einsum("kj,btjc->btkc", {u2_, h}).repeat_interleave(2, 1);  // [B, T/2, 12, C]
-    h = dec1_(h);
-    h = torch::einsum("kj,btjc->btkc", {u1_, h}).repeat_interleave(2, 1);  // [B, T, 22, C]
-    h = dec0_(h);
-    auto y = torch::einsum("btjc,jci->btji", {h, out_w_}) + out_b_;  // [B, T, 22, 13]
-    return scatter_features(y);
-  }
+  torch::Tensor decode(const torch::Tensor& z) override { return decode_keeping(z, nullptr); }
 
   // One forward pass keeping each block's slopes, and a backward pass by hand for all the
   // cotangents at once: the effort term's Jacobian without R copies of the forward pass.
   DecoderLinearisation linearise_decoder(const torch::Tensor& z) override {
     torch::NoGradGuard ng;
-    struct Saved {
-      SkeletoTemporalBlockImpl::Slopes s2, s1, s0;
-    };
-    auto saved = std::make_shared<Saved>();
-    auto h = dec2_->forward(from_latent_(z), &saved->s2);
-    h = dec1_->forward(torch::einsum("kj,btjc->btkc", {u2_, h}).repeat_interleave(2, 1), &saved->s1);
-    h = dec0_->forward(torch::einsum("kj,btjc->btkc", {u1_, h}).repeat_interleave(2, 1), &saved->s0);
+    auto saved = std::make_shared<DecoderSlopes>();
     DecoderLinearisation out;
-    out.output = scatter_features(torch::einsum("btjc,jci->btji", {h, out_w_}) + out_b_);
+    out.output = decode_keeping(z, saved.get());
     out.vjp = [this, saved](const torch::Tensor& g) {
       torch::NoGradGuard ng2;
       const int64_t r = g.size(0), b = g.size(1), t = g.size(2);
@@ -223,6 +209,20 @@ class SkeletonVae : public MotionVae {
 
  private:
   static constexpr int64_t kJointIn = 13;  // 3 positions + 6 rotation + 3 velocity + 1 contact
+
+  /// The decoder blocks' slopes of one forward pass (what linearise_decoder's VJP needs).
+  struct DecoderSlopes {
+    SkeletoTemporalBlockImpl::Slopes s2, s1, s0;
+  };
+  /// The decoder; with `keep`, each block's slopes are kept in it.
+  torch::Tensor decode_keeping(const torch::Tensor& z, DecoderSlopes* keep) {
+    auto h = dec2_->forward(from_latent_(z), keep ? &keep->s2 : nullptr);  // [B, T/4, 7, C]
+    h = torch::einsum("kj,btjc->btkc", {u2_, h}).repeat_interleave(2, 1);  // [B, T/2, 12, C]
+    h = dec1_->forward(h, keep ? &keep->s1 : nullptr);
+    h = torch::einsum("kj,btjc->btkc", {u1_, h}).repeat_interleave(2, 1);  // [B, T, 22, C]
+    h = dec0_->forward(h, keep ? &keep->s0 : nullptr);
+    return scatter_features(torch::einsum("btjc,jci->btji", {h, out_w_}) + out_b_);  // from [B, T, 22, 13]
+  }
 
   void check(const torch::Tensor& f) const {
     hml::Layout L{joints_};
