@@ -4,7 +4,10 @@
 base: data.yaml
 name: quickstart
 seed: 1
-vae: {type: skeleton_vae, channels: 32, latent: 32}
+# The VAE's convolutions see a motion's edge frames repeated beyond its ends, and an L1 term on
+# the joints' frame-to-frame change: a reconstruction's per-region effort then stays near the
+# input's (README, "The VAE's own effort error").
+vae: {type: skeleton_vae, channels: 32, latent: 32, temporal_padding: replicate, displacement_weight: 2}
 text: {type: learned, dim: 64, layers: 1, heads: 2}
 conditioning: {type: ema, metrics: [peak, collective]}
 denoiser: {dim: 64, heads: 4, layers: 3, dropout: 0.1}

@@ -10,7 +10,7 @@ namespace effort {
 
 double relative_error(double got, double asked) { return std::abs(got / std::max(asked, 1e-9) - 1); }
 
-void EditTally::add(const EditRecord& e, double skate, double reconstruction_skate) {
+void EditTally::add(const EditRecord& e) {
   const double pe = relative_error(e.peak_got, e.peak_asked);
   const double ce = relative_error(e.collective_got, e.collective_asked);
   ++sum_.edits;
@@ -18,16 +18,22 @@ void EditTally::add(const EditRecord& e, double skate, double reconstruction_ska
   sum_.peak_within += pe <= kPeakBound ? 1 : 0, sum_.collective_within += ce <= kCollectiveBound ? 1 : 0;
   sum_.untouched_m += e.untouched_m, sum_.reconstruction_m += e.reconstruction_m;
   sum_.untouched_local_m += e.untouched_local_m, sum_.reconstruction_local_m += e.reconstruction_local_m;
-  sum_.skate += skate, sum_.reconstruction_skate += reconstruction_skate;
+  sum_.skate += e.skate, sum_.reconstruction_skate += e.reconstruction_skate;
+  const double rpe = relative_error(e.reconstruction_peak, e.input_peak);
+  const double rce = relative_error(e.reconstruction_collective, e.input_collective);
+  sum_.reconstruction_peak_error += rpe, sum_.reconstruction_collective_error += rce;
+  sum_.reconstruction_peak_within += rpe <= kPeakBound ? 1 : 0;
+  sum_.reconstruction_collective_within += rce <= kCollectiveBound ? 1 : 0;
 }
 
 EditScores EditTally::mean(const std::string& region) const {
   EditScores m = sum_;
   m.region = region;
   const double n = std::max(1, sum_.edits);
-  for (double* v :
-       {&m.peak_error, &m.collective_error, &m.peak_within, &m.collective_within, &m.untouched_m, &m.reconstruction_m,
-        &m.untouched_local_m, &m.reconstruction_local_m, &m.skate, &m.reconstruction_skate})
+  for (double* v : {&m.peak_error, &m.collective_error, &m.peak_within, &m.collective_within, &m.untouched_m,
+                    &m.reconstruction_m, &m.untouched_local_m, &m.reconstruction_local_m, &m.skate,
+                    &m.reconstruction_skate, &m.reconstruction_peak_error, &m.reconstruction_collective_error,
+                    &m.reconstruction_peak_within, &m.reconstruction_collective_within})
     *v /= n;
   m.excess_m = m.untouched_m - m.reconstruction_m;
   m.excess_local_m = m.untouched_local_m - m.reconstruction_local_m;
@@ -48,7 +54,11 @@ Json EditScores::to_json() const {
               {"reconstruction_local_distance_m", json_number(reconstruction_local_m)},
               {"excess_local_distance_m", json_number(excess_local_m)},
               {"foot_skate", json_number(skate)},
-              {"reconstruction_foot_skate", json_number(reconstruction_skate)}};
+              {"reconstruction_foot_skate", json_number(reconstruction_skate)},
+              {"reconstruction_peak_error", json_number(reconstruction_peak_error)},
+              {"reconstruction_collective_error", json_number(reconstruction_collective_error)},
+              {"reconstruction_peak_within_15pct", json_number(reconstruction_peak_within)},
+              {"reconstruction_collective_within_25pct", json_number(reconstruction_collective_within)}};
 }
 
 Json TransferScores::to_json() const {
@@ -72,6 +82,10 @@ Json EditEval::to_json() const {
              {"input", {{"peak", json_number(e.input_peak)}, {"collective", json_number(e.input_collective)}}},
              {"asked", {{"peak", json_number(e.peak_asked)}, {"collective", json_number(e.collective_asked)}}},
              {"got", {{"peak", json_number(e.peak_got)}, {"collective", json_number(e.collective_got)}}},
+             {"reconstruction",
+              {{"peak", json_number(e.reconstruction_peak)}, {"collective", json_number(e.reconstruction_collective)}}},
+             {"foot_skate", json_number(e.skate)},
+             {"reconstruction_foot_skate", json_number(e.reconstruction_skate)},
              {"untouched_distance_m", json_number(e.untouched_m)},
              {"reconstruction_distance_m", json_number(e.reconstruction_m)},
              {"untouched_local_distance_m", json_number(e.untouched_local_m)},

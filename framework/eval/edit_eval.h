@@ -24,6 +24,10 @@ struct EditScores {
   // the path: what an edit of the root or spine cannot leave in place in world space).
   double untouched_local_m = 0, reconstruction_local_m = 0, excess_local_m = 0;
   double skate = 0, reconstruction_skate = 0;  // mean foot skating, m/frame
+  // The VAE's reconstruction of the input against the input's own effort, for the edited region:
+  // how far the motion an edit starts from already is (an edit cannot be finer than its VAE).
+  double reconstruction_peak_error = 0, reconstruction_collective_error = 0;
+  double reconstruction_peak_within = 0, reconstruction_collective_within = 0;
   Json to_json() const;
 };
 
@@ -33,6 +37,8 @@ struct EditRecord {
   int seed = 0;
   double peak_asked = 0, peak_got = 0, collective_asked = 0, collective_got = 0, input_peak = 0, input_collective = 0;
   double untouched_m = 0, reconstruction_m = 0, untouched_local_m = 0, reconstruction_local_m = 0;
+  double reconstruction_peak = 0, reconstruction_collective = 0;  // the edited region in the VAE's reconstruction
+  double skate = 0, reconstruction_skate = 0;                     // foot skating of the edit and of the reconstruction
 };
 
 /// Absolute transfers of each clip's effort onto the next clip's caption: every region's error.
@@ -63,7 +69,7 @@ double relative_error(double got, double asked);
 class EditTally {
  public:
   static constexpr double kPeakBound = 0.15, kCollectiveBound = 0.25;
-  void add(const EditRecord& e, double skate, double reconstruction_skate);
+  void add(const EditRecord& e);
   /// The means (and the share within the bounds) of what was added, named `region`.
   EditScores mean(const std::string& region) const;
 

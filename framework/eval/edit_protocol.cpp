@@ -40,6 +40,7 @@ EditEval run_edit_eval(RunSampler& sampler, const EditEvalOptions& o) {
     const EffortTable input_effort = compute_effort(input, g);
     const SampleResult rec = sampler.reconstruct(f);
     const double rec_skate = foot_skate(rec.joints, sampler.skeleton());
+    const EffortTable rec_effort = compute_effort(rec.joints, g);
     ++out.clips;
     for (size_t t = 0; t < targets.size(); ++t) {
       const int k = targets[t];
@@ -68,13 +69,16 @@ EditEval run_edit_eval(RunSampler& sampler, const EditEvalOptions& o) {
         rec_edit.peak_asked = want.peak, rec_edit.peak_got = got.peak;
         rec_edit.collective_asked = want.collective, rec_edit.collective_got = got.collective;
         rec_edit.input_peak = own.peak, rec_edit.input_collective = own.collective;
+        rec_edit.reconstruction_peak = rec_effort.regions[static_cast<size_t>(k)].peak;
+        rec_edit.reconstruction_collective = rec_effort.regions[static_cast<size_t>(k)].collective;
         rec_edit.untouched_m = mean_joint_distance(e.joints, input, others);
         rec_edit.reconstruction_m = rec_distance;
         rec_edit.untouched_local_m = mean_local_joint_distance(e.joints, input, others);
         rec_edit.reconstruction_local_m = rec_local;
-        const double skate = foot_skate(e.joints, sampler.skeleton());
-        per[t].add(rec_edit, skate, rec_skate);
-        all.add(rec_edit, skate, rec_skate);
+        rec_edit.skate = foot_skate(e.joints, sampler.skeleton());
+        rec_edit.reconstruction_skate = rec_skate;
+        per[t].add(rec_edit);
+        all.add(rec_edit);
         out.edits.push_back(rec_edit);
         progress.advance();
       }

@@ -30,6 +30,25 @@ std::vector<int> Grouping::joints_only_in(const std::vector<bool>& marked) const
   return out;
 }
 
+std::vector<bool> Grouping::riding_on(int carrier, const std::vector<int>& parents) const {
+  std::vector<bool> out(groups.size(), false);
+  if (carrier < 0 || carrier >= static_cast<int>(groups.size())) return out;
+  const std::vector<int>& c = groups[static_cast<size_t>(carrier)];
+  const int n = static_cast<int>(parents.size());
+  auto parent = [&](int j) { return j >= 0 && j < n ? parents[static_cast<size_t>(j)] : -1; };
+  auto below_carrier = [&](int j) {
+    // At most n steps up: a malformed table with a cycle ends rather than loops.
+    int a = parent(j);
+    for (int steps = 0; a >= 0 && steps < n; ++steps, a = parent(a))
+      if (std::find(c.begin(), c.end(), a) != c.end()) return true;
+    return false;
+  };
+  for (size_t k = 0; k < groups.size(); ++k)
+    if (static_cast<int>(k) != carrier)
+      for (int j : groups[k]) out[k] = out[k] || below_carrier(j);
+  return out;
+}
+
 int Grouping::index(const std::string& g) const {
   for (size_t i = 0; i < group_names.size(); ++i)
     if (group_names[i] == g) return static_cast<int>(i);

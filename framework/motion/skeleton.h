@@ -18,6 +18,10 @@ struct Grouping {
   /// The joints of the groups marked in `marked` [groups] that no unmarked group also has (an
   /// overlapping grouping shares joints): what stays untouched when the unmarked groups change.
   std::vector<int> joints_only_in(const std::vector<bool>& marked) const;
+  /// The groups that ride on group `carrier` in world space: those with a joint below one of the
+  /// carrier's joints in the tree `parents` (the pelvis carries every other region, the spine the
+  /// arms and head, a leg nothing). Their world-space effort moves when the carrier's does.
+  std::vector<bool> riding_on(int carrier, const std::vector<int>& parents) const;
 };
 
 /// A skeleton definition loaded from YAML.

@@ -348,14 +348,19 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
       term_rows[i].steered = rs[i].steered;
       term_rows[i].steered.resize(static_cast<size_t>(2 * g), false);
       if (i < hold.size() && hold[i]) {
-        // The metrics not named are steered too, toward the reference motion's own values.
+        // The metrics not named are steered too, toward the reference motion's own values (for
+        // an edit: the input's, or with kept groups the reconstruction's, for the held ones).
         for (int64_t k = 0; k < g; ++k) {
           RegionEffort& t = term_rows[i].target.regions[static_cast<size_t>(k)];
           const RegionEffort& h = hold[i]->regions[static_cast<size_t>(k)];
           if (!term_rows[i].steered[static_cast<size_t>(2 * k)]) t.peak = h.peak;
           if (!term_rows[i].steered[static_cast<size_t>(2 * k + 1)]) t.collective = h.collective;
         }
-        term_rows[i].steered.assign(static_cast<size_t>(2 * g), true);
+        if (edit && !edit->held_metrics.empty())
+          for (size_t m = 0; m < term_rows[i].steered.size() && m < edit->held_metrics.size(); ++m)
+            term_rows[i].steered[m] = term_rows[i].steered[m] || edit->held_metrics[m];
+        else
+          term_rows[i].steered.assign(static_cast<size_t>(2 * g), true);
         // An edit has no reference sampled with a still region at 0: a region asked to be still is
         // left to the model, not held at the input's motion.
         if (edit)
@@ -404,7 +409,8 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
         for (int m = 0; m < 2; ++m) {
           const size_t at = static_cast<size_t>(2 * k + m);
           if (at < rs[i].steered.size() && rs[i].steered[at]) continue;
-          if (edit && r.asked[at] == Asked::kStill) continue;  // left to the model (above)
+          if (edit && r.asked[at] == Asked::kStill) continue;                            // left to the model (above)
+          if (edit && !edit->held_metrics.empty() && !edit->held_metrics[at]) continue;  // rides on a named region
           // A region asked to be still is held too, at the reference's value: the model's own
           // stillness (the reference is sampled with that region at 0).
           if (r.asked[at] != Asked::kStill) r.asked[at] = Asked::kHeld;
@@ -527,12 +533,30 @@ SampleResult RunSampler::edit(const SampleRequest& r, const NdArray& features, c
       start.keep_groups[k] = !(r.steered[2 * k] || r.steered[2 * k + 1]) && r.asked[2 * k] != Asked::kStill &&
                              r.asked[2 * k + 1] != Asked::kStill;
   // Under the effort term the metrics not named are held at the input's own values (the input
-  // is this request's reference motion); with their groups kept, there is nothing to hold.
+  // is this request's reference motion). With their groups kept they stay the input's but for
+  // what the decoder mixes in from the freed groups: the term could reach a spine's target by
+  // moving the root through the spine's group. So the regions that do not ride on a named one
+  // are held at what the kept groups give, the reconstruction's effort; those that ride on it
+  // (everything on the root, arms and head on the spine) are left to move with their carrier.
   std::vector<std::optional<EffortTable>> hold(1);
   bool named = false, unnamed = false;
   for (bool st : r.steered) (st ? named : unnamed) = true;
   if (r.effort_term > 0 && named && unnamed && !e.keep_unnamed)
     hold[0] = norm_.absolute(r.effort, frames);  // the input's own effort, times the global scale
+  if (r.effort_term > 0 && named && unnamed && e.keep_unnamed) {
+    torch::NoGradGuard ng;
+    hold[0] = decoded(latents).measured;
+    // Every group the edit frees carries what rides on it: a named region, and one asked still.
+    std::vector<bool> carried(groups, false);
+    for (size_t k = 0; k < groups; ++k)
+      if (!start.keep_groups[k]) {
+        carried[k] = true;
+        const std::vector<bool> riders = regions().riding_on(static_cast<int>(k), skeleton_.parents);
+        for (size_t o = 0; o < groups; ++o) carried[o] = carried[o] || riders[o];
+      }
+    start.held_metrics.assign(2 * groups, false);
+    for (size_t k = 0; k < groups; ++k) start.held_metrics[2 * k] = start.held_metrics[2 * k + 1] = !carried[k];
+  }
   auto out = sample_pass(
       {r},
       [&](int step, int steps, const std::vector<size_t>& active) {

@@ -33,7 +33,9 @@ struct EditOptions {
   /// reconstruction, 1 samples afresh from the seed's noise (the request's motion, as `sample`).
   double strength = 0.5;
   /// Hold the latent groups of the regions the request does not name at the noised input at
-  /// every step, and at the input's latents at the end (latent group g is effort region g).
+  /// every step, and at the input's latents at the end (latent group g is effort region g);
+  /// under the effort term the regions not riding on a freed one are also held at the
+  /// reconstruction's effort (the decoder mixes the freed groups into them).
   bool keep_unnamed = false;
 };
 
@@ -63,8 +65,9 @@ class RunSampler {
   SampleRequest resolve_edit(const EffortRequest& q, const NdArray& features) const;
   /// The motion `features` (cut as resolve_edit cuts it) edited toward `r` (from resolve_edit):
   /// encoded, noised to `e.strength`, and denoised by DDIM under `r`, with the effort term where
-  /// `r` has it (the metrics not named held at the input's values, unless `e.keep_unnamed`
-  /// holds their latent groups instead).
+  /// `r` has it (the metrics not named held at the input's values; with `e.keep_unnamed` their
+  /// latent groups are held instead, and the regions not riding on a freed group at the
+  /// reconstruction's effort).
   SampleResult edit(const SampleRequest& r, const NdArray& features, const EditOptions& e,
                     const std::function<bool(int, int)>& on_step = {});
   /// What requests to this run are checked against (the run's sampling defaults included).
@@ -90,6 +93,9 @@ class RunSampler {
     torch::Tensor latents;
     int skip_steps = 0;
     std::vector<bool> keep_groups;
+    // With kept groups, the metrics (2 per region) held at `hold` besides the named ones; empty:
+    // every metric not named, as for a generated request's reference.
+    std::vector<bool> held_metrics;
   };
   std::vector<std::optional<SampleResult>> sample_pass(const std::vector<SampleRequest>& requests,
                                                        const BatchProgress& progress,

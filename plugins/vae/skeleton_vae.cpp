@@ -50,7 +50,7 @@ std::vector<std::vector<int>> pooled_neighbours(const std::vector<std::vector<in
 /// Graph mixing + temporal convolution with a residual connection, on [B, T, J, C].
 class SkeletoTemporalBlockImpl : public torch::nn::Module {
  public:
-  SkeletoTemporalBlockImpl(int64_t channels, torch::Tensor adjacency) {
+  SkeletoTemporalBlockImpl(int64_t channels, torch::Tensor adjacency, TemporalPadding padding) : padding_(padding) {
     adj_ = register_buffer("adjacency", adjacency);
     mix_ = register_module("mix", torch::nn::Linear(2 * channels, channels));
     conv_ = register_module("conv", torch::nn::Conv1d(torch::nn::Conv1dOptions(channels, channels, 3).padding(1)));
@@ -62,7 +62,7 @@ class SkeletoTemporalBlockImpl : public torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& x, Slopes* keep = nullptr) {
     auto neighbours = torch::einsum("kj,btjc->btkc", {adj_, x});
     auto a = mix_(torch::cat({x, neighbours}, -1));
-    auto v = temporal_conv(torch::leaky_relu(a, 0.2), conv_->weight, conv_->bias);
+    auto v = temporal_conv(torch::leaky_relu(a, 0.2), conv_->weight, conv_->bias, padding_);
     if (keep) keep->mix = slope(a), keep->conv = slope(v);
     return x + torch::leaky_relu(v, 0.2);
   }
@@ -70,13 +70,15 @@ class SkeletoTemporalBlockImpl : public torch::nn::Module {
   /// that left `s` shared by all R.
   torch::Tensor vjp(const torch::Tensor& g, const Slopes& s) const {
     const int64_t c = g.size(4);
-    auto gm = torch::matmul(temporal_conv_vjp(g * s.conv, conv_->weight) * s.mix, mix_->weight);  // [R, B, T, J, 2C]
+    auto gm = torch::matmul(temporal_conv_vjp(g * s.conv, conv_->weight, padding_) * s.mix,
+                            mix_->weight);  // [R, B, T, J, 2C]
     return g + gm.narrow(-1, 0, c) + torch::einsum("kj,rbtkc->rbtjc", {adj_, gm.narrow(-1, c, c)});
   }
 
  private:
   static torch::Tensor slope(const torch::Tensor& pre) { return torch::where(pre > 0, 1.0f, 0.2f); }
   torch::Tensor adj_;
+  TemporalPadding padding_;
   torch::nn::Linear mix_{nullptr};
   torch::nn::Conv1d conv_{nullptr};
 };
@@ -90,14 +92,22 @@ class SkeletonVae : public MotionVae {
         .integer("latent", 32, 1, 1024, "latent channels per group")
         .number("kl_weight", 0.02, 0, 10, "weight of the KL term")
         .number("aux_weight", 0.5, 0, 10, "weight of the extra position and velocity terms")
-        .string("skeleton", "smpl22", "skeleton definition (vae_pooling levels)");
+        .number("displacement_weight", 0, 0, 100,
+                "weight of an L1 term on the frame-to-frame change of the root-relative joint positions")
+        .string("skeleton", "smpl22", "skeleton definition (vae_pooling levels)")
+        .string("temporal_padding", "zeros",
+                "what the temporal convolutions see beyond a motion's ends: zeros, or its edge frames repeated",
+                {"zeros", "replicate"});
   }
 
   explicit SkeletonVae(const ConfigNode& n)
       : c_(n.get_int("channels")),
         latent_(n.get_int("latent")),
         kl_(n.get_double("kl_weight")),
-        aux_(n.get_double("aux_weight")) {
+        aux_(n.get_double("aux_weight")),
+        displacement_(n.get_double("displacement_weight")),
+        padding_(n.get_string("temporal_padding") == "replicate" ? TemporalPadding::kReplicate
+                                                                 : TemporalPadding::kZeros) {
     const SkeletonDef& sk = SkeletonDef::builtin(n.get_string("skeleton"));
     if (sk.pool_level1.empty() || sk.pool_level2.empty())
       throw Error(ErrorCode::kConfig, n.where("skeleton"), "skeleton '" + sk.name + "' has no vae_pooling levels");
@@ -123,14 +133,14 @@ class SkeletonVae : public MotionVae {
     in_w_ = register_parameter("in_weight",
                                torch::randn({joints_, kJointIn, c_}) / std::sqrt(static_cast<double>(kJointIn)));
     in_b_ = register_parameter("in_bias", torch::zeros({joints_, c_}));
-    enc0_ = register_module("enc0", SkeletoTemporalBlock(c_, normalised_adjacency(adj0)));
-    enc1_ = register_module("enc1", SkeletoTemporalBlock(c_, normalised_adjacency(adj1)));
-    enc2_ = register_module("enc2", SkeletoTemporalBlock(c_, normalised_adjacency(adj2)));
+    enc0_ = register_module("enc0", SkeletoTemporalBlock(c_, normalised_adjacency(adj0), padding_));
+    enc1_ = register_module("enc1", SkeletoTemporalBlock(c_, normalised_adjacency(adj1), padding_));
+    enc2_ = register_module("enc2", SkeletoTemporalBlock(c_, normalised_adjacency(adj2), padding_));
     to_latent_ = register_module("to_latent", torch::nn::Linear(c_, 2 * latent_));
     from_latent_ = register_module("from_latent", torch::nn::Linear(latent_, c_));
-    dec2_ = register_module("dec2", SkeletoTemporalBlock(c_, normalised_adjacency(adj2)));
-    dec1_ = register_module("dec1", SkeletoTemporalBlock(c_, normalised_adjacency(adj1)));
-    dec0_ = register_module("dec0", SkeletoTemporalBlock(c_, normalised_adjacency(adj0)));
+    dec2_ = register_module("dec2", SkeletoTemporalBlock(c_, normalised_adjacency(adj2), padding_));
+    dec1_ = register_module("dec1", SkeletoTemporalBlock(c_, normalised_adjacency(adj1), padding_));
+    dec0_ = register_module("dec0", SkeletoTemporalBlock(c_, normalised_adjacency(adj0), padding_));
     out_w_ =
         register_parameter("out_weight", torch::randn({joints_, c_, kJointIn}) / std::sqrt(static_cast<double>(c_)));
     out_b_ = register_parameter("out_bias", torch::zeros({joints_, kJointIn}));
@@ -177,6 +187,9 @@ class SkeletonVae : public MotionVae {
 
   torch::Tensor loss(const torch::Tensor& f, const torch::Tensor& mask, std::map<std::string, double>* parts,
                      BatchTotals totals) override {
+    // A row shorter than the batch reaches the convolutions followed by the batcher's padding
+    // (zeros: the mean pose) rather than its own edge repeated, as at sampling time, where a
+    // motion is decoded at its own length. Only valid frames are scored.
     auto enc = encode(f);
     // Sampled latents while training; the mean in eval mode, so validation losses are repeatable.
     auto z = is_training() ? enc.mean + torch::exp(0.5 * enc.logvar) * torch::randn_like(enc.mean) : enc.mean;
@@ -192,6 +205,21 @@ class SkeletonVae : public MotionVae {
       return (s * m).sum() / std::max(1.0, frames * static_cast<double>(b - a));
     };
     auto aux = slice_loss(L.ric(), L.rot()) + slice_loss(L.vel(), L.feet());
+    // Effort is measured on frame-to-frame joint displacement, which a per-frame loss leaves free to
+    // jitter (a still leg reconstructed at several times its own peak); plain L1, because the
+    // smooth L1 above is quadratic, nearly flat, at these errors' size. Frame pairs are counted
+    // over the global batch (its frames less one per row), as the other terms count frames.
+    torch::Tensor displacement = torch::zeros({}, f.options());
+    if (displacement_ > 0 && f.size(1) > 1) {
+      const int64_t T = f.size(1), width = L.rot() - L.ric();
+      auto step = [&](const torch::Tensor& x) {
+        auto p = x.narrow(-1, L.ric(), width);
+        return p.narrow(1, 1, T - 1) - p.narrow(1, 0, T - 1);
+      };
+      auto pairs = m.narrow(1, 1, T - 1) * m.narrow(1, 0, T - 1);
+      displacement =
+          ((step(rec) - step(f)).abs() * pairs).sum() / std::max(1.0, (frames - rows) * static_cast<double>(width));
+    }
     // The mean over every latent of the whole batch (padding included, as before sharding).
     const double per_row = static_cast<double>(enc.mean.numel()) / static_cast<double>(std::max<int64_t>(1, f.size(0)));
     auto kl = -0.5 * (1 + enc.logvar - enc.mean.pow(2) - enc.logvar.exp()).sum() / std::max(1.0, rows * per_row);
@@ -199,8 +227,9 @@ class SkeletonVae : public MotionVae {
       (*parts)["recon"] = recon.item<double>();
       (*parts)["aux"] = aux.item<double>();
       (*parts)["kl"] = kl.item<double>();
+      if (displacement_ > 0) (*parts)["displacement"] = displacement.item<double>();
     }
-    return recon + aux_ * aux + kl_ * kl;
+    return recon + aux_ * aux + kl_ * kl + displacement_ * displacement;
   }
 
   int64_t latent_channels() const override { return latent_; }
@@ -270,7 +299,8 @@ class SkeletonVae : public MotionVae {
   }
 
   int64_t c_, latent_;
-  double kl_, aux_;
+  double kl_, aux_, displacement_;
+  TemporalPadding padding_;
   int joints_ = 22;
   int64_t n1_ = 12, groups_ = 7;
   torch::Tensor p1_, p2_, u1_, u2_, gather_, in_w_, in_b_, out_w_, out_b_;

@@ -107,6 +107,33 @@ TEST(Edit, ARegionAskedStillIsLeftToTheModelNotHeldAtTheInput) {
   }
 }
 
+// With the other groups kept, the regions that do not ride on the named one (for the spine: the
+// root and the legs) are held at the reconstruction's effort, which is what their kept groups
+// give; those that ride on it (the arms and the head) are neither held nor steered.
+TEST(Edit, KeptGroupsHoldTheRegionsNotRidingOnTheNamedOneAtTheReconstruction) {
+  RunSampler s(test::tiny_served_run());
+  const NdArray f = sample_features(24);
+  const SampleRequest r = s.resolve_edit(edit_request("spine", 1.5, 1), f);
+  const SampleResult rec = s.reconstruct(f);
+  const SampleResult e = s.edit(r, f, {0.6, true});
+  const Grouping& g = s.regions();
+  const EffortTable own = s.normaliser().absolute(r.effort, r.frames);
+  for (const char* held : {"root", "left_lower", "right_lower"}) {
+    const size_t k = static_cast<size_t>(g.index(held));
+    EXPECT_EQ(e.asked[2 * k], Asked::kHeld) << held;
+    EXPECT_NEAR(e.requested.regions[k].peak, rec.measured.regions[k].peak, 1e-6) << held;
+    EXPECT_NEAR(e.requested.regions[k].collective, rec.measured.regions[k].collective, 1e-5) << held;
+  }
+  for (const char* rider : {"left_upper", "right_upper", "head"}) {
+    const size_t k = static_cast<size_t>(g.index(rider));
+    EXPECT_EQ(e.asked[2 * k], Asked::kHeld) << rider;  // its group is kept
+    EXPECT_NEAR(e.requested.regions[k].peak, own.regions[k].peak, 1e-6) << rider;
+    EXPECT_GT(std::abs(e.requested.regions[k].peak - rec.measured.regions[k].peak), 1e-6) << rider;
+  }
+  const size_t spine = static_cast<size_t>(g.index("spine"));
+  EXPECT_EQ(e.asked[2 * spine], Asked::kScale);
+}
+
 TEST(Edit, TheTrainingDataRangeIsCheckedOnTheScaledOwnEffort) {
   RunSampler s(test::tiny_served_run());
   const NdArray f = sample_features(24);

@@ -34,11 +34,14 @@ TEST(ReferencePass, BatchedEqualsAloneAndAStoppedRequestIsNotAskedAgain) {
   std::vector<SampleRequest> rs = {request(s, "left_upper", 1.5), request(s, "left_upper", 0.5), request(s, "", 1)};
   std::vector<Joints> single;
   for (const auto& r : rs) single.push_back(s.generate(r).joints);
+  // Half a millimetre: a batch sums its products in another order than one row alone, and the
+  // term's Gauss-Newton solves carry that rounding on (1.6e-4 m at most on the tiny run of the
+  // VAE with replicated edges; 1e-6 m without the term).
   auto same = [](const Joints& a, const Joints& b) {
     if (a.frames != b.frames || a.joints != b.joints) return false;
     for (size_t i = 0; i < a.p.size(); ++i)
-      if (std::abs(a.p[i].x - b.p[i].x) > 1e-4 || std::abs(a.p[i].y - b.p[i].y) > 1e-4 ||
-          std::abs(a.p[i].z - b.p[i].z) > 1e-4)
+      if (std::abs(a.p[i].x - b.p[i].x) > 5e-4 || std::abs(a.p[i].y - b.p[i].y) > 5e-4 ||
+          std::abs(a.p[i].z - b.p[i].z) > 5e-4)
         return false;
     return true;
   };

@@ -24,8 +24,8 @@ torch::Tensor tensor_of(const NdArray& a) {
 }
 
 /// A small random skeleton VAE (16 channels, latent 8) in eval mode.
-std::shared_ptr<MotionVae> small_vae(uint64_t seed) {
-  Config c = Config::parse("vae: {type: skeleton_vae, channels: 16, latent: 8}\n");
+std::shared_ptr<MotionVae> small_vae(uint64_t seed, const std::string& padding = "zeros") {
+  Config c = Config::parse("vae: {type: skeleton_vae, channels: 16, latent: 8, temporal_padding: " + padding + "}\n");
   validate_experiment(c);
   torch::manual_seed(seed);
   auto vae = build_vae(c);
@@ -116,23 +116,26 @@ TEST(DifferentiableEffort, ABatchIsMeasuredRowByRow) {
 }
 
 TEST(SkeletonVae, ItsDecoderVjpByHandEqualsAutogradForEveryCotangent) {
-  auto vae = small_vae(4);
-  auto z = torch::randn({2, 6, 7, 8});
-  auto cotangents = torch::randn({3, 2, 24, 263});
-  auto by_hand = vae->linearise_decoder(z);
-  auto autograd = vae->MotionVae::linearise_decoder(z);
-  {
-    torch::NoGradGuard ng;
-    EXPECT_TRUE(torch::allclose(by_hand.output, vae->decode(z), 1e-5, 1e-6));
-  }
-  auto a = by_hand.vjp(cotangents), b = autograd.vjp(cotangents);
-  ASSERT_EQ(a.sizes(), (std::vector<int64_t>{3, 2, 6, 7, 8}));
-  EXPECT_LT((a - b).abs().max().item<double>(), 1e-5 * b.abs().max().item<double>());
-  // Each cotangent on its own: the batch of them mixes nothing.
-  for (int64_t k = 0; k < 3; ++k) {
-    auto zk = z.clone().requires_grad_(true);
-    auto gk = torch::autograd::grad({vae->decode(zk)}, {zk}, {cotangents[k]})[0];
-    EXPECT_LT((a[k] - gk).abs().max().item<double>(), 1e-5 * gk.abs().max().item<double>()) << "cotangent " << k;
+  for (const std::string padding : {"zeros", "replicate"}) {
+    SCOPED_TRACE("temporal_padding " + padding);
+    auto vae = small_vae(4, padding);
+    auto z = torch::randn({2, 6, 7, 8});
+    auto cotangents = torch::randn({3, 2, 24, 263});
+    auto by_hand = vae->linearise_decoder(z);
+    auto autograd = vae->MotionVae::linearise_decoder(z);
+    {
+      torch::NoGradGuard ng;
+      EXPECT_TRUE(torch::allclose(by_hand.output, vae->decode(z), 1e-5, 1e-6));
+    }
+    auto a = by_hand.vjp(cotangents), b = autograd.vjp(cotangents);
+    ASSERT_EQ(a.sizes(), (std::vector<int64_t>{3, 2, 6, 7, 8}));
+    EXPECT_LT((a - b).abs().max().item<double>(), 1e-5 * b.abs().max().item<double>());
+    // Each cotangent on its own: the batch of them mixes nothing.
+    for (int64_t k = 0; k < 3; ++k) {
+      auto zk = z.clone().requires_grad_(true);
+      auto gk = torch::autograd::grad({vae->decode(zk)}, {zk}, {cotangents[k]})[0];
+      EXPECT_LT((a[k] - gk).abs().max().item<double>(), 1e-5 * gk.abs().max().item<double>()) << "cotangent " << k;
+    }
   }
 }
 

@@ -63,6 +63,45 @@ TEST(SkeletonVae, ShapesLossAndGradients) {
   EXPECT_THROW(vae->encode(torch::randn({1, 16, 262})), Error);
 }
 
+// The displacement term: the L1 of the frame-to-frame change of the root-relative positions (the
+// 63 ric features), decoded against given, over frame pairs inside each row's length only, added
+// to the loss at its weight. In eval mode the latents are the encoder's mean, so the decoded
+// motion can be recomputed here.
+TEST(SkeletonVae, DisplacementTermIsTheL1OfTheFrameToFrameChangeOverValidPairs) {
+  auto build = [](double weight, const std::string& padding) {
+    Config c = Config::parse("vae: {type: skeleton_vae, channels: 16, latent: 8, temporal_padding: " + padding +
+                             ", displacement_weight: " + std::to_string(weight) + "}\n");
+    validate_experiment(c);
+    torch::manual_seed(3);
+    auto vae = build_vae(c);
+    vae->eval();
+    return vae;
+  };
+  for (const std::string padding : {"zeros", "replicate"}) {
+    auto with = build(2.0, padding), without = build(0.0, padding);
+    torch::manual_seed(1);
+    auto f = torch::randn({2, 16, 263});
+    auto mask = torch::ones({2, 16}, torch::kBool);
+    mask[1].narrow(0, 12, 4).fill_(false);  // row 1: 12 frames, 11 pairs
+    std::map<std::string, double> parts, parts0;
+    const double loss = with->loss(f, mask, &parts).item<double>();
+    const double loss0 = without->loss(f, mask, &parts0).item<double>();
+    EXPECT_EQ(parts0.count("displacement"), 0u);
+    torch::NoGradGuard ng;
+    auto rec = with->decode(with->encode(f).mean);
+    double sum = 0;
+    for (int64_t b = 0; b < 2; ++b) {
+      const int64_t frames = b == 0 ? 16 : 12;
+      auto ric = [&](const torch::Tensor& x) { return x[b].narrow(0, 0, frames).narrow(1, 4, 63); };
+      auto step = [](const torch::Tensor& p) { return p.narrow(0, 1, p.size(0) - 1) - p.narrow(0, 0, p.size(0) - 1); };
+      sum += (step(ric(rec)) - step(ric(f))).abs().sum().item<double>();
+    }
+    const double want = sum / ((15 + 11) * 63.0);
+    EXPECT_NEAR(parts["displacement"], want, 1e-5 * want) << padding;
+    EXPECT_NEAR(loss - loss0, 2.0 * want, 1e-4 * want) << padding;
+  }
+}
+
 TEST(SkeletonVae, ParameterCountIsSmall) {
   Config c = Config::parse("vae: {type: skeleton_vae}\n");
   validate_experiment(c);

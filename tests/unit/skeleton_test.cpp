@@ -18,6 +18,27 @@ TEST(Skeleton, Smpl22IsBuiltInWithHumanML3DChains) {
   EXPECT_THROW(s.index("l_wirst"), Error);
 }
 
+// What rides on what in world space, read off SMPL-22's parents: the pelvis carries every other
+// region, the spine (spine3 is the collars' and the neck's parent) the arms and the head, and a
+// leg, an arm or the head carries nothing. A table with a cycle ends.
+TEST(Skeleton, RegionsRideOnTheRegionsAboveThemInTheTree) {
+  const SkeletonDef& s = SkeletonDef::builtin("smpl22");
+  const Grouping& g = s.effort_regions();
+  auto riders = [&](const std::string& carrier) { return g.riding_on(g.index(carrier), s.parents); };
+  //                                          root   l_low  r_low  spine  l_up   r_up   head
+  EXPECT_EQ(riders("root"), (std::vector<bool>{false, true, true, true, true, true, true}));
+  EXPECT_EQ(riders("spine"), (std::vector<bool>{false, false, false, false, true, true, true}));
+  for (const char* none : {"left_lower", "right_lower", "left_upper", "right_upper", "head"})
+    EXPECT_EQ(riders(none), std::vector<bool>(7, false)) << none;
+  EXPECT_EQ(g.riding_on(7, s.parents), std::vector<bool>(7, false));
+  // A table with a cycle (the pelvis under the head): a carrier off the cycle walks it up to n
+  // steps and ends; one on it carries the rest as before.
+  std::vector<int> cyclic = s.parents;
+  cyclic[0] = 15;
+  EXPECT_EQ(g.riding_on(g.index("left_upper"), cyclic), std::vector<bool>(7, false));
+  EXPECT_TRUE(g.riding_on(g.index("head"), cyclic)[static_cast<size_t>(g.index("left_lower"))]);
+}
+
 TEST(Skeleton, DefaultGroupingIsADisjointCoverOfAll22Joints) {
   const Grouping& g = SkeletonDef::builtin().effort_regions();
   EXPECT_EQ(SkeletonDef::builtin().effort_grouping, g.name);

@@ -348,6 +348,11 @@ int run_edit_cmd(const std::vector<std::string>& argv) {
                 r.edits, r.peak_error, 100 * r.peak_within, r.collective_error, 100 * r.collective_within,
                 r.untouched_m, r.reconstruction_m, r.excess_m, r.excess_local_m,
                 r.skate / std::max(r.reconstruction_skate, 1e-12));
+  std::printf("  the VAE's reconstruction of the inputs, the edited regions against the input's own effort:\n");
+  for (const EditScores& r : rows)
+    std::printf("  %-12s %5s %9.3f %6.0f%% %9.3f %6.0f%%\n", r.region.c_str(), "", r.reconstruction_peak_error,
+                100 * r.reconstruction_peak_within, r.reconstruction_collective_error,
+                100 * r.reconstruction_collective_within);
   if (e.transfer.transfers > 0)
     std::printf(
         "transfers of each clip's effort onto the next clip's caption (%d, every region): peak error %.3f (%.0f %% "
