@@ -541,9 +541,9 @@ SampleResult RunSampler::edit(const SampleRequest& r, const NdArray& features, c
   std::vector<std::optional<EffortTable>> hold(1);
   bool named = false, unnamed = false;
   for (bool st : r.steered) (st ? named : unnamed) = true;
-  if (r.effort_term > 0 && named && unnamed && !e.keep_unnamed)
+  if (r.effort_term > 0 && named && unnamed && !e.keep_unnamed) {
     hold[0] = norm_.absolute(r.effort, frames);  // the input's own effort, times the global scale
-  if (r.effort_term > 0 && named && unnamed && e.keep_unnamed) {
+  } else if (r.effort_term > 0 && named && unnamed) {
     torch::NoGradGuard ng;
     hold[0] = decoded(latents).measured;
     // Every group the edit frees carries what rides on it: a named region, and one asked still.

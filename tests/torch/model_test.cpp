@@ -102,6 +102,20 @@ TEST(SkeletonVae, DisplacementTermIsTheL1OfTheFrameToFrameChangeOverValidPairs) 
   }
 }
 
+// The new options' bad values are the config's errors, naming the field.
+TEST(SkeletonVae, BadPaddingAndDisplacementWeightAreConfigErrors) {
+  for (const char* bad : {"temporal_padding: mirror", "displacement_weight: -1", "displacement_weight: 101"}) {
+    Config c = Config::parse(std::string("vae: {type: skeleton_vae, ") + bad + "}\n");
+    try {
+      validate_experiment(c);
+      ADD_FAILURE() << bad << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(std::string(bad).substr(0, std::string(bad).find(':'))), std::string::npos)
+          << e.what();
+    }
+  }
+}
+
 TEST(SkeletonVae, ParameterCountIsSmall) {
   Config c = Config::parse("vae: {type: skeleton_vae}\n");
   validate_experiment(c);
