@@ -19,6 +19,8 @@ void EditTally::add(const EditRecord& e) {
   sum_.untouched_m += e.untouched_m, sum_.reconstruction_m += e.reconstruction_m;
   sum_.untouched_local_m += e.untouched_local_m, sum_.reconstruction_local_m += e.reconstruction_local_m;
   sum_.skate += e.skate, sum_.reconstruction_skate += e.reconstruction_skate;
+  sum_.floating += e.floating, sum_.reconstruction_floating += e.reconstruction_floating;
+  sum_.jerk += e.jerk, sum_.reconstruction_jerk += e.reconstruction_jerk;
   const double rpe = relative_error(e.reconstruction_peak, e.input_peak);
   const double rce = relative_error(e.reconstruction_collective, e.input_collective);
   sum_.reconstruction_peak_error += rpe, sum_.reconstruction_collective_error += rce;
@@ -30,10 +32,11 @@ EditScores EditTally::mean(const std::string& region) const {
   EditScores m = sum_;
   m.region = region;
   const double n = std::max(1, sum_.edits);
-  for (double* v : {&m.peak_error, &m.collective_error, &m.peak_within, &m.collective_within, &m.untouched_m,
-                    &m.reconstruction_m, &m.untouched_local_m, &m.reconstruction_local_m, &m.skate,
-                    &m.reconstruction_skate, &m.reconstruction_peak_error, &m.reconstruction_collective_error,
-                    &m.reconstruction_peak_within, &m.reconstruction_collective_within})
+  for (double* v :
+       {&m.peak_error, &m.collective_error, &m.peak_within, &m.collective_within, &m.untouched_m, &m.reconstruction_m,
+        &m.untouched_local_m, &m.reconstruction_local_m, &m.skate, &m.reconstruction_skate, &m.floating,
+        &m.reconstruction_floating, &m.jerk, &m.reconstruction_jerk, &m.reconstruction_peak_error,
+        &m.reconstruction_collective_error, &m.reconstruction_peak_within, &m.reconstruction_collective_within})
     *v /= n;
   m.excess_m = m.untouched_m - m.reconstruction_m;
   m.excess_local_m = m.untouched_local_m - m.reconstruction_local_m;
@@ -55,6 +58,10 @@ Json EditScores::to_json() const {
               {"excess_local_distance_m", json_number(excess_local_m)},
               {"foot_skate", json_number(skate)},
               {"reconstruction_foot_skate", json_number(reconstruction_skate)},
+              {"floating_m", json_number(floating)},
+              {"reconstruction_floating_m", json_number(reconstruction_floating)},
+              {"jerk", json_number(jerk)},
+              {"reconstruction_jerk", json_number(reconstruction_jerk)},
               {"reconstruction_peak_error", json_number(reconstruction_peak_error)},
               {"reconstruction_collective_error", json_number(reconstruction_collective_error)},
               {"reconstruction_peak_within_15pct", json_number(reconstruction_peak_within)},
@@ -86,6 +93,10 @@ Json EditEval::to_json() const {
               {{"peak", json_number(e.reconstruction_peak)}, {"collective", json_number(e.reconstruction_collective)}}},
              {"foot_skate", json_number(e.skate)},
              {"reconstruction_foot_skate", json_number(e.reconstruction_skate)},
+             {"floating_m", json_number(e.floating)},
+             {"reconstruction_floating_m", json_number(e.reconstruction_floating)},
+             {"jerk", json_number(e.jerk)},
+             {"reconstruction_jerk", json_number(e.reconstruction_jerk)},
              {"untouched_distance_m", json_number(e.untouched_m)},
              {"reconstruction_distance_m", json_number(e.reconstruction_m)},
              {"untouched_local_distance_m", json_number(e.untouched_local_m)},

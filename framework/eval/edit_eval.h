@@ -24,6 +24,10 @@ struct EditScores {
   // the path: what an edit of the root or spine cannot leave in place in world space).
   double untouched_local_m = 0, reconstruction_local_m = 0, excess_local_m = 0;
   double skate = 0, reconstruction_skate = 0;  // mean foot skating, m/frame
+  // The plausibility of the same motions besides skating: how far the lowest foot joint is more
+  // than 5 cm above the floor (m, mean over frames), and jerk (m/s^3): what a skating bound
+  // could trade skating for.
+  double floating = 0, reconstruction_floating = 0, jerk = 0, reconstruction_jerk = 0;
   // The VAE's reconstruction of the input against the input's own effort, for the edited region:
   // how far the motion an edit starts from already is (an edit cannot be finer than its VAE).
   double reconstruction_peak_error = 0, reconstruction_collective_error = 0;
@@ -39,6 +43,7 @@ struct EditRecord {
   double untouched_m = 0, reconstruction_m = 0, untouched_local_m = 0, reconstruction_local_m = 0;
   double reconstruction_peak = 0, reconstruction_collective = 0;  // the edited region in the VAE's reconstruction
   double skate = 0, reconstruction_skate = 0;                     // foot skating of the edit and of the reconstruction
+  double floating = 0, reconstruction_floating = 0, jerk = 0, reconstruction_jerk = 0;  // as EditScores'
 };
 
 /// Absolute transfers of each clip's effort onto the next clip's caption: every region's error.

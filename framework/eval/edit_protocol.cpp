@@ -39,7 +39,7 @@ EditEval run_edit_eval(RunSampler& sampler, const EditEvalOptions& o) {
     const Joints input = hml::recover_from_ric(f);
     const EffortTable input_effort = compute_effort(input, g);
     const SampleResult rec = sampler.reconstruct(f);
-    const double rec_skate = foot_skate(rec.joints, sampler.skeleton());
+    const Plausibility rec_plausibility = measure_plausibility(rec.joints, sampler.skeleton(), kEffortFps);
     const EffortTable rec_effort = compute_effort(rec.joints, g);
     ++out.clips;
     for (size_t t = 0; t < targets.size(); ++t) {
@@ -75,8 +75,10 @@ EditEval run_edit_eval(RunSampler& sampler, const EditEvalOptions& o) {
         rec_edit.reconstruction_m = rec_distance;
         rec_edit.untouched_local_m = mean_local_joint_distance(e.joints, input, others);
         rec_edit.reconstruction_local_m = rec_local;
-        rec_edit.skate = foot_skate(e.joints, sampler.skeleton());
-        rec_edit.reconstruction_skate = rec_skate;
+        const Plausibility plausibility = measure_plausibility(e.joints, sampler.skeleton(), kEffortFps);
+        rec_edit.skate = plausibility.foot_skate, rec_edit.reconstruction_skate = rec_plausibility.foot_skate;
+        rec_edit.floating = plausibility.floating, rec_edit.reconstruction_floating = rec_plausibility.floating;
+        rec_edit.jerk = plausibility.jerk, rec_edit.reconstruction_jerk = rec_plausibility.jerk;
         per[t].add(rec_edit);
         all.add(rec_edit);
         out.edits.push_back(rec_edit);

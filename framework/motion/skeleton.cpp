@@ -56,6 +56,16 @@ int Grouping::index(const std::string& g) const {
               " (known: " + join(group_names, ", ") + ")");
 }
 
+std::vector<bool> SkeletonDef::ground_carriers() const {
+  const Grouping& g = effort_regions();
+  std::vector<bool> out(g.groups.size(), false);
+  for (size_t k = 0; k < g.groups.size(); ++k)
+    for (int j : g.groups[k])
+      for (const std::vector<int>* feet : {&feet_left, &feet_right})
+        out[k] = out[k] || std::find(feet->begin(), feet->end(), j) != feet->end();
+  return out;
+}
+
 int SkeletonDef::index(const std::string& joint) const {
   for (size_t i = 0; i < joints.size(); ++i)
     if (joints[i] == joint) return static_cast<int>(i);

@@ -50,6 +50,9 @@ struct SkeletonDef {
   std::vector<std::string> grouping_names() const;
   /// Reference bone vectors: raw direction times reference length (HumanML3D's tgt_offsets).
   std::vector<Vec3> reference_offsets() const;
+  /// The effort regions that carry the root over the ground [groups]: those holding a foot
+  /// joint. The root travels only as far as they step: an edit of the root moves them too.
+  std::vector<bool> ground_carriers() const;
 
   /// "smpl22" (built in) or a path to a YAML file.
   static const SkeletonDef& builtin(const std::string& name = "smpl22");

@@ -87,4 +87,30 @@ RegionEffortTensors region_effort(const torch::Tensor& joints, const Grouping& g
   return {peak, collective};
 }
 
+torch::Tensor foot_skate(const torch::Tensor& joints, const std::vector<int>& feet) {
+  if (joints.dim() != 4 || joints.size(1) < 2 || joints.size(3) != 3 || feet.empty())
+    throw Error(ErrorCode::kInternal, "foot_skate", "expected joints [B, T >= 2, J, 3] and some feet");
+  for (int f : feet)
+    if (f < 0 || f >= joints.size(2))
+      throw Error(ErrorCode::kInternal, "foot_skate",
+                  "foot joint " + std::to_string(f) + " outside " + std::to_string(joints.size(2)) + " joints");
+  using torch::indexing::Slice;
+  auto p = joints.index_select(2, torch::tensor(std::vector<int64_t>(feet.begin(), feet.end()), torch::kLong));
+  auto a = p.index({Slice(), Slice(0, -1)}), b = p.index({Slice(), Slice(1, torch::indexing::None)});
+  torch::Tensor w;
+  {
+    torch::NoGradGuard ng;
+    // As plausibility's: a foot within kContactHeight of the motion's lowest foot counts fully,
+    // one twice as high not at all.
+    constexpr double kContactHeight = 0.05;
+    auto floor = std::get<0>(p.select(3, 1).flatten(1).min(1)).view({-1, 1, 1});
+    auto h = 0.5 * (a.select(3, 1) + b.select(3, 1)) - floor;
+    w = (2 - torch::pow(2.0, h / kContactHeight)).clamp(0, 1);
+  }
+  auto d = b - a;
+  // The small constant keeps the gradient finite where a foot stands still.
+  auto speed = torch::sqrt(d.select(3, 0).pow(2) + d.select(3, 2).pow(2) + 1e-12);
+  return (w * speed).sum({1, 2}) / static_cast<double>((joints.size(1) - 1) * static_cast<int64_t>(feet.size()));
+}
+
 }  // namespace effort

@@ -5,6 +5,8 @@
 // hml::recover_from_ric and compute_effort; these agree with them to float precision.
 #include <torch/torch.h>
 
+#include <vector>
+
 #include "framework/motion/skeleton.h"
 
 namespace effort {
@@ -21,5 +23,10 @@ struct RegionEffortTensors {
 /// log-sum-exp's at temperature softness x peak: spread over the frames near the peak, so that a
 /// step lowering it lowers them all rather than the one frame that happens to be largest.
 RegionEffortTensors region_effort(const torch::Tensor& joints, const Grouping& grouping, double peak_softness = 0);
+
+/// plausibility's foot_skate (framework/motion/plausibility.h) of joints [B, T >= 2, J, 3]: [B],
+/// each row's contact-weighted horizontal speed of the `feet` joints. The contact weights and the
+/// floor are taken as constants: the gradient slows a planted foot, it never lifts one.
+torch::Tensor foot_skate(const torch::Tensor& joints, const std::vector<int>& feet);
 
 }  // namespace effort

@@ -1,6 +1,7 @@
 #include "framework/sampling/effort_term.h"
 
 #include <map>
+#include <utility>
 
 #include "framework/core/error.h"
 #include "framework/core/phase_timer.h"
@@ -20,27 +21,31 @@ torch::Tensor row_of(const NdArray& a, const char* what) {
 int EffortTerm::Row::steered_count() const {
   int n = 0;
   for (bool s : steered) n += s ? 1 : 0;
-  return n;
+  return n + (skate_ceiling > 0 ? 1 : 0);
 }
 
 bool EffortTerm::Row::steers_any() const { return steered_count() > 0; }
 
 void EffortTerm::check_rows(const std::vector<const Row*>& rows) const {
   const size_t groups = grouping_.groups.size();
-  for (const Row* r : rows)
+  for (const Row* r : rows) {
     if (r->target.regions.size() != groups || r->typical.regions.size() != groups || r->steered.size() != 2 * groups)
       throw Error(ErrorCode::kInternal, "effort term", "target tables do not match the grouping");
+    if (r->skate_ceiling > 0 && feet_.empty())
+      throw Error(ErrorCode::kInternal, "effort term", "a skating bound without the skeleton's feet");
+  }
 }
 
 EffortTerm::EffortTerm(MotionVae& vae, const NdArray& mean, const NdArray& std, double latent_scale,
-                       const Grouping& grouping, double weight, double peak_softness)
+                       const Grouping& grouping, double weight, double peak_softness, std::vector<int> feet)
     : vae_(vae),
       mean_(row_of(mean, "Mean.npy")),
       std_(row_of(std, "Std.npy")),
       scale_(latent_scale),
       grouping_(grouping),
       weight_(weight),
-      peak_softness_(peak_softness) {}
+      peak_softness_(peak_softness),
+      feet_(std::move(feet)) {}
 
 torch::Tensor EffortTerm::residuals(const torch::Tensor& latents, const std::vector<const Row*>& rows) const {
   phases::Scope phase("effort term: decode and measure");
@@ -63,11 +68,26 @@ torch::Tensor EffortTerm::measure(const torch::Tensor& features, const std::vect
     }
   }
   const std::vector<int64_t> shape{static_cast<int64_t>(rows.size()), static_cast<int64_t>(groups), 2};
-  auto e = region_effort(joints_from_features(features), grouping_, peak_softness_);
+  auto joints = joints_from_features(features);
+  auto e = region_effort(joints, grouping_, peak_softness_);
   auto measured = torch::stack({e.peak, e.collective}, 2);  // [n, G, 2]
   auto f = torch::tensor(floor).view(shape);
-  return (torch::log((measured + f) / (torch::tensor(target).view(shape) + f)) * torch::tensor(mask).view(shape))
-      .flatten(1);
+  auto effort = (torch::log((measured + f) / (torch::tensor(target).view(shape) + f)) * torch::tensor(mask).view(shape))
+                    .flatten(1);
+  std::vector<float> ceiling;
+  bool bounded = false;
+  std::vector<float> on;
+  for (const Row* r : rows) {
+    ceiling.push_back(static_cast<float>(std::max(0.0, r->skate_ceiling)));
+    on.push_back(r->skate_ceiling > 0 ? 1.0f : 0.0f);
+    bounded = bounded || r->skate_ceiling > 0;
+  }
+  if (!bounded) return torch::cat({effort, torch::zeros({effort.size(0), 1})}, 1);
+  // A one-sided residual: skating under the bound is not pulled up to it.
+  auto c = torch::tensor(ceiling);
+  auto fs = 0.05 * c + 1e-12;
+  auto skate = (torch::log((foot_skate(joints, feet_) + fs) / (c + fs)).clamp_min(0) * torch::tensor(on)).unsqueeze(1);
+  return torch::cat({effort, skate}, 1);
 }
 
 std::vector<double> EffortTerm::errors(const torch::Tensor& x0, const std::vector<const Row*>& rows) const {
@@ -114,7 +134,7 @@ torch::Tensor EffortTerm::refine(const torch::Tensor& x0, const std::vector<cons
 EffortTerm::Linearised EffortTerm::jacobian(const torch::Tensor& z, const std::vector<const Row*>& group,
                                             const std::vector<int64_t>& steered) const {
   const int64_t n = static_cast<int64_t>(group.size()), K = static_cast<int64_t>(steered.size());
-  const int64_t metrics = 2 * static_cast<int64_t>(grouping_.groups.size());
+  const int64_t metrics = 2 * static_cast<int64_t>(grouping_.groups.size()) + 1;  // and the skating bound
   std::vector<const Row*> replicated;
   for (const Row* row : group) replicated.insert(replicated.end(), static_cast<size_t>(K), row);
   // The decoder once, linearised; the measurement (cheap) once per steered metric, replica k
@@ -155,11 +175,15 @@ torch::Tensor EffortTerm::step_once(const torch::Tensor& x0, const std::vector<c
     if (rows[i]->steers_any()) by_length[rows[i]->latent_frames].push_back(static_cast<int64_t>(i));
   const int64_t metrics = 2 * static_cast<int64_t>(grouping_.groups.size());
   for (const auto& [frames, all] : by_length) {
-    // The metrics any of these rows steers: one Jacobian row each.
+    // The metrics any of these rows steers, and the skating bound where one has it (column
+    // `metrics` of the residuals): one Jacobian row each.
     std::vector<int64_t> steered;
-    for (int64_t k = 0; k < metrics; ++k) {
+    for (int64_t k = 0; k <= metrics; ++k) {
       bool any = false;
-      for (int64_t i : all) any = any || rows[static_cast<size_t>(i)]->steered[static_cast<size_t>(k)];
+      for (int64_t i : all) {
+        const Row& row = *rows[static_cast<size_t>(i)];
+        any = any || (k < metrics ? row.steered[static_cast<size_t>(k)] : row.skate_ceiling > 0);
+      }
       if (any) steered.push_back(k);
     }
     const int64_t K = static_cast<int64_t>(steered.size());

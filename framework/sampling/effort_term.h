@@ -3,8 +3,9 @@
 // decoded, their joints recovered and their per-region peak and collective measured, all in
 // autograd, and the latents are moved toward the requested absolute efforts before DDIM goes on.
 // The step is a Gauss-Newton step on the log ratios of measured to requested effort, one
-// residual per steered metric: weight 1 would zero every residual to first order, so the weight
-// is the fraction of the error removed per DDIM step.
+// residual per steered metric (and, for an edit, one for its foot skating past a bound): weight 1
+// would zero every residual to first order, so the weight is the fraction of the error removed
+// per DDIM step.
 #include <torch/torch.h>
 
 #include <vector>
@@ -30,13 +31,19 @@ class EffortTerm {
     /// [G] latent groups the term must not move (an edit keeps them at the input's); empty:
     /// none. Its step is then the least-norm one among the others.
     std::vector<bool> frozen_groups;
+    /// The most foot skating (m/frame, as plausibility's foot_skate) the row may have; 0: no
+    /// bound. Past it, a residual log((s + f) / (ceiling + f)) joins the row's (f = 5 % of the
+    /// ceiling): an edit keeps its feet planted as its input's reconstruction does.
+    double skate_ceiling = 0;
     bool steers_any() const;
+    /// The row's residuals: its steered metrics, and the skating bound where it has one.
     int steered_count() const;
   };
   /// `mean`/`std` unnormalise the VAE's features; `latent_scale` is the run's latent.yaml scale.
-  /// `peak_softness`: region_effort's (sampling.effort_term_peak_softness).
+  /// `peak_softness`: region_effort's (sampling.effort_term_peak_softness). `feet`: the foot
+  /// joints a row's skate_ceiling bounds (the skeleton's feet_left and feet_right).
   EffortTerm(MotionVae& vae, const NdArray& mean, const NdArray& std, double latent_scale, const Grouping& grouping,
-             double weight, double peak_softness = 0);
+             double weight, double peak_softness = 0, std::vector<int> feet = {});
   /// Gauss-Newton iterations on the last DDIM step's latents: nothing after it corrects what one
   /// linearised step leaves, and that leftover moves with the request (held regions' peaks rank
   /// with the target's scale), while the two extra steps cost about two more steps of the term.
@@ -46,15 +53,17 @@ class EffortTerm {
   /// result is replaced only by an iterate that lowers its error, so it is never worse than
   /// the first step's. Frames past a row's length are left as they are.
   torch::Tensor refine(const torch::Tensor& x0, const std::vector<const Row*>& rows, int iterations = 1) const;
-  /// Each row's error: the mean over its steered metrics of log((m + f) / (m* + f))^2 (0 when it
+  /// Each row's error: the mean over its residuals (Row::steered_count: the steered metrics'
+  /// log((m + f) / (m* + f)), and the skating bound's, 0 within it) of their squares (0 when it
   /// steers none).
   std::vector<double> errors(const torch::Tensor& x0, const std::vector<const Row*>& rows) const;
 
  private:
   /// The largest step, as the rms of its change to a row's (unit-variance) latents.
   static constexpr double kMaxStepRms = 0.5;
-  // log((m + f) / (m* + f)) of rows sharing one length [n, 2G], (peak, collective) per region,
-  // 0 where a row does not steer; measured on their latents [n, T', G, C].
+  // log((m + f) / (m* + f)) of rows sharing one length [n, 2G + 1], (peak, collective) per region,
+  // 0 where a row does not steer, and last the skating bound's (0 within it, or without one);
+  // measured on their latents [n, T', G, C].
   torch::Tensor residuals(const torch::Tensor& latents, const std::vector<const Row*>& rows) const;
   // The same of unnormalised features [n, T, 263] (decoded).
   torch::Tensor measure(const torch::Tensor& features, const std::vector<const Row*>& rows) const;
@@ -78,6 +87,7 @@ class EffortTerm {
   const Grouping& grouping_;
   double weight_;
   double peak_softness_;
+  std::vector<int> feet_;
 };
 
 }  // namespace effort

@@ -18,6 +18,7 @@
 #include "framework/core/strings.h"
 #include "framework/diffusion/ddim_sampler.h"
 #include "framework/motion/humanml3d.h"
+#include "framework/motion/plausibility.h"
 #include "framework/motion/skeleton.h"
 #include "framework/sampling/effort_term.h"
 #include "framework/sampling/reference_cache.h"
@@ -368,10 +369,12 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
             if (rs[i].asked[m] == Asked::kStill) term_rows[i].steered[m] = false;
       }
       term_rows[i].latent_frames = tps[i];
-      if (edit) term_rows[i].frozen_groups = edit->keep_groups;
+      if (edit) term_rows[i].frozen_groups = edit->keep_groups, term_rows[i].skate_ceiling = edit->skate_ceiling;
     }
+    std::vector<int> feet = skeleton_.feet_left;
+    feet.insert(feet.end(), skeleton_.feet_right.begin(), skeleton_.feet_right.end());
     term.emplace(*vae_, mean_, std_, latent_scale_, grouping, rs[0].effort_term,
-                 cfg_.at("sampling.effort_term_peak_softness").as<double>());
+                 cfg_.at("sampling.effort_term_peak_softness").as<double>(), feet);
     // Each step of the term costs about a denoiser step at the small size (a decode and a VJP
     // through the decoder carrying one cotangent per steered metric), and the early steps' clean
     // latents are the blurriest guesses, which the model redraws anyway:
@@ -528,10 +531,22 @@ SampleResult RunSampler::edit(const SampleRequest& r, const NdArray& features, c
   start.skip_steps = skip;
   const size_t groups = regions().groups.size();
   start.keep_groups.assign(groups, false);
-  if (e.keep_unnamed)
+  if (e.keep_unnamed) {
     for (size_t k = 0; k < groups; ++k)
       start.keep_groups[k] = !(r.steered[2 * k] || r.steered[2 * k + 1]) && r.asked[2 * k] != Asked::kStill &&
                              r.asked[2 * k + 1] != Asked::kStill;
+    // The root travels as far as the legs step: an edit of the root's region (faster, slower or
+    // still) frees the regions that carry it over the ground, whose feet would otherwise slide
+    // with it; under the effort term the skating bound below keeps the planted ones planted.
+    const int root =
+        static_cast<int>(std::find(skeleton_.parents.begin(), skeleton_.parents.end(), -1) - skeleton_.parents.begin());
+    const std::vector<bool> carriers = skeleton_.ground_carriers();
+    for (size_t k = 0; k < groups; ++k) {
+      const auto& members = regions().groups[k];
+      if (!start.keep_groups[k] && std::find(members.begin(), members.end(), root) != members.end())
+        for (size_t c = 0; c < groups; ++c) start.keep_groups[c] = start.keep_groups[c] && !carriers[c];
+    }
+  }
   // Under the effort term the metrics not named are held at the input's own values (the input
   // is this request's reference motion). With their groups kept they stay the input's but for
   // what the decoder mixes in from the freed groups: the term could reach a spine's target by
@@ -541,11 +556,22 @@ SampleResult RunSampler::edit(const SampleRequest& r, const NdArray& features, c
   std::vector<std::optional<EffortTable>> hold(1);
   bool named = false, unnamed = false;
   for (bool st : r.steered) (st ? named : unnamed) = true;
+  // The reconstruction: what the kept groups give, and the feet's contact an edit must not lose.
+  std::optional<SampleResult> reconstruction;
+  if (r.effort_term > 0 && named) {
+    torch::NoGradGuard ng;
+    reconstruction = decoded(latents);
+    // A reconstruction that does not skate at all still bounds (0 would be no bound), ten times
+    // above the 1e-6 m/frame the differentiable speed's smoothing adds. A skeleton without feet
+    // has nothing to bound.
+    const double ratio = cfg_.at("sampling.edit_skate_ceiling").as<double>();
+    if (ratio > 0 && !(skeleton_.feet_left.empty() && skeleton_.feet_right.empty()))
+      start.skate_ceiling = std::max(1e-5, ratio * foot_skate(reconstruction->joints, skeleton_));
+  }
   if (r.effort_term > 0 && named && unnamed && !e.keep_unnamed) {
     hold[0] = norm_.absolute(r.effort, frames);  // the input's own effort, times the global scale
   } else if (r.effort_term > 0 && named && unnamed) {
-    torch::NoGradGuard ng;
-    hold[0] = decoded(latents).measured;
+    hold[0] = reconstruction->measured;
     // Every group the edit frees carries what rides on it: a named region, and one asked still.
     std::vector<bool> carried(groups, false);
     for (size_t k = 0; k < groups; ++k)

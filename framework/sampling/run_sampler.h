@@ -35,7 +35,8 @@ struct EditOptions {
   /// Hold the latent groups of the regions the request does not name at the noised input at
   /// every step, and at the input's latents at the end (latent group g is effort region g);
   /// under the effort term the regions not riding on a freed one are also held at the
-  /// reconstruction's effort (the decoder mixes the freed groups into them).
+  /// reconstruction's effort (the decoder mixes the freed groups into them). An edit naming the
+  /// root's region frees the regions holding a foot as well (SkeletonDef::ground_carriers).
   bool keep_unnamed = false;
 };
 
@@ -67,7 +68,8 @@ class RunSampler {
   /// encoded, noised to `e.strength`, and denoised by DDIM under `r`, with the effort term where
   /// `r` has it (the metrics not named held at the input's values; with `e.keep_unnamed` their
   /// latent groups are held instead, and the regions not riding on a freed group at the
-  /// reconstruction's effort).
+  /// reconstruction's effort); under the term the edit's foot skating is also pulled under
+  /// sampling.edit_skate_ceiling times the reconstruction's.
   SampleResult edit(const SampleRequest& r, const NdArray& features, const EditOptions& e,
                     const std::function<bool(int, int)>& on_step = {});
   /// What requests to this run are checked against (the run's sampling defaults included).
@@ -96,6 +98,8 @@ class RunSampler {
     // With kept groups, the metrics (2 per region) held at `hold` besides the named ones; empty:
     // every metric not named, as for a generated request's reference.
     std::vector<bool> held_metrics;
+    // The effort term's skating bound (EffortTerm::Row::skate_ceiling); 0: none.
+    double skate_ceiling = 0;
   };
   std::vector<std::optional<SampleResult>> sample_pass(const std::vector<SampleRequest>& requests,
                                                        const BatchProgress& progress,

@@ -42,7 +42,10 @@ Field sampling_section() {
       .number("effort_term_peak_softness", 0.05, 0, 1,
               "the effort term's gradient of a peak spread over the frames within about this fraction of it "
               "(softmax at temperature softness x peak; 0: the largest frame's alone, the default before 2026-12-18); "
-              "the value steered is the true peak either way");
+              "the value steered is the true peak either way")
+      .number("edit_skate_ceiling", 1, 0, 100,
+              "under the effort term, an edit's foot skating is pulled under this multiple of its input's VAE "
+              "reconstruction's (0: no bound; edits only, generation has no reference to bound it by)");
   Field f{"sampling", FieldType::kMap, "defaults of `effort sample`"};
   f.sub = std::make_shared<Schema>(s);
   return f;

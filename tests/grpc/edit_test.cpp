@@ -3,12 +3,15 @@
 // same request, scales are of the input's own effort, and bad edits are clear errors.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 
 #include "framework/core/error.h"
+#include "framework/core/file_io.h"
 #include "framework/motion/bvh.h"
 #include "framework/motion/humanml3d.h"
 #include "framework/motion/motion_file.h"
+#include "framework/motion/plausibility.h"
 #include "framework/motion/retarget.h"
 #include "framework/motion/speed_augment.h"
 #include "framework/sampling/effort_transfer.h"
@@ -132,6 +135,47 @@ TEST(Edit, KeptGroupsHoldTheRegionsNotRidingOnTheNamedOneAtTheReconstruction) {
   }
   const size_t spine = static_cast<size_t>(g.index("spine"));
   EXPECT_EQ(e.asked[2 * spine], Asked::kScale);
+}
+
+TEST(Edit, ARootEditFreesTheLegsThatCarryItAndBoundsItsSkatingByTheReconstructions) {
+  const NdArray f = sample_features(24);
+  RunSampler s(test::tiny_served_run());
+  const SampleRequest r = s.resolve_edit(edit_request("root", 1.5, 1), f);
+  const SampleResult rec = s.reconstruct(f);
+  const SampleResult e = s.edit(r, f, {0.6, true});
+  const Grouping& g = s.regions();
+  // The legs are free (not held), everything else kept.
+  for (size_t k = 0; k < g.groups.size(); ++k) {
+    const bool leg = g.group_names[k] == "left_lower" || g.group_names[k] == "right_lower";
+    if (g.group_names[k] != "root") EXPECT_EQ(e.asked[2 * k] == Asked::kHeld, !leg) << g.group_names[k];
+  }
+  // The bound off, the same edit skates more; on, it skates at most about as the reconstruction.
+  RunSampler unbounded(test::tiny_served_run(), {"sampling.edit_skate_ceiling=0"});
+  const SampleResult free = unbounded.edit(unbounded.resolve_edit(edit_request("root", 1.5, 1), f), f, {0.6, true});
+  const double rs = foot_skate(rec.joints, s.skeleton()), bounded = foot_skate(e.joints, s.skeleton());
+  EXPECT_LT(bounded, foot_skate(free.joints, s.skeleton()));
+  EXPECT_LT(bounded, 1.1 * rs) << "reconstruction " << rs;
+  // The bound is a checked setting.
+  EXPECT_THROW(RunSampler(test::tiny_served_run(), {"sampling.edit_skate_ceiling=-1"}), Error);
+}
+
+TEST(Edit, OnASkeletonWithoutFeetARootEditKeepsTheLegsAndHasNoSkatingBound) {
+  // The tiny run again, its skeleton file naming no feet (a skeleton may): nothing carries the
+  // root over the ground and nothing can skate, so the edit runs as before the bound.
+  test::TempDir dir;
+  const std::string run = dir / "footless";
+  std::filesystem::copy(test::tiny_served_run(), run, std::filesystem::copy_options::recursive);
+  std::string yaml = read_file(run + "/skeleton.yaml");
+  const std::string feet = "feet: {left: [7, 10], right: [8, 11]}";
+  ASSERT_NE(yaml.find(feet), std::string::npos);
+  yaml.replace(yaml.find(feet), feet.size(), "feet: {left: [], right: []}");
+  write_file_atomic(run + "/skeleton.yaml", yaml);
+  RunSampler s(run);
+  const NdArray f = sample_features(24);
+  const SampleResult e = s.edit(s.resolve_edit(edit_request("root", 1.5, 1), f), f, {0.6, true});
+  const Grouping& g = s.regions();
+  for (const char* leg : {"left_lower", "right_lower"})
+    EXPECT_EQ(e.asked[2 * static_cast<size_t>(g.index(leg))], Asked::kHeld) << leg;
 }
 
 TEST(Edit, TheTrainingDataRangeIsCheckedOnTheScaledOwnEffort) {

@@ -9,6 +9,7 @@
 #include "framework/model/effort_model.h"
 #include "framework/motion/effort_metrics.h"
 #include "framework/motion/humanml3d.h"
+#include "framework/motion/plausibility.h"
 #include "framework/sampling/differentiable_effort.h"
 #include "framework/sampling/effort_term.h"
 #include "tests/test_support.h"
@@ -113,6 +114,28 @@ TEST(DifferentiableEffort, ABatchIsMeasuredRowByRow) {
       EXPECT_TRUE(torch::allclose(both.collective[i], alone.collective, 1e-5, 1e-7)) << "row " << i;
     }
   }
+}
+
+std::vector<int> feet() {
+  const SkeletonDef& sk = SkeletonDef::builtin();
+  std::vector<int> f = sk.feet_left;
+  f.insert(f.end(), sk.feet_right.begin(), sk.feet_right.end());
+  return f;
+}
+
+TEST(DifferentiableEffort, FootSkateIsPlausibilitysAndItsGradientNeverLiftsAFoot) {
+  NdArray f = read_npy(test::hml_sample() + "/new_joint_vecs/012314.npy");
+  const double expected = foot_skate(hml::recover_from_ric(f), SkeletonDef::builtin());
+  ASSERT_GT(expected, 1e-4) << "the sample's feet slide a little: a test of the weights, not of zero";
+  auto j = joints_from_features(tensor_of(f)).unsqueeze(0).requires_grad_(true);
+  auto s = foot_skate(j, feet());
+  ASSERT_EQ(s.sizes(), (std::vector<int64_t>{1}));
+  EXPECT_NEAR(s.item<double>(), expected, 1e-4 * expected);
+  s.sum().backward();
+  // The contact weights are constants: no gradient on any height, some on the feet's x and z.
+  EXPECT_EQ(j.grad().select(3, 1).abs().max().item<double>(), 0.0);
+  EXPECT_GT(j.grad().index_select(2, torch::tensor(std::vector<int64_t>{feet()[0]})).abs().max().item<double>(), 0.0);
+  EXPECT_EQ(j.grad().select(2, 15).abs().max().item<double>(), 0.0) << "the head is no foot";
 }
 
 TEST(SkeletonVae, ItsDecoderVjpByHandEqualsAutogradForEveryCotangent) {
@@ -230,6 +253,55 @@ TEST(EffortTerm, RowsBatchedAndChunkedStepAsEachRowAlone) {
   EffortTerm::Row bad = rows[1];
   bad.steered.resize(3);
   EXPECT_THROW(term.refine(x0.narrow(0, 0, 1), {&bad}), Error);
+}
+
+/// The foot skating [n] of latents [n, T', G, C] as the VAE decodes them.
+torch::Tensor decoded_skate(MotionVae& vae, const torch::Tensor& z, const NdArray& mean, const NdArray& std) {
+  torch::NoGradGuard ng;
+  return foot_skate(joints_from_features(vae.decode(z) * tensor_of(std) + tensor_of(mean)), feet());
+}
+
+TEST(EffortTerm, ASkatingBoundLowersTheSkatingPastItAndIsNoResidualWithinIt) {
+  auto vae = small_vae(3);
+  const NdArray mean = read_npy(test::hml_sample() + "/Mean.npy"), std = read_npy(test::hml_sample() + "/Std.npy");
+  auto one = torch::randn({1, 8, 7, 8});
+  auto x0 = one.expand({3, 8, 7, 8}).contiguous();
+  const double s0 = decoded_skate(*vae, one, mean, std).item<double>();
+  ASSERT_GT(s0, 1e-4);
+  // Three copies of one row asking its left arm's peak x1.5: without a bound, with one ten times
+  // its skating (never reached: no residual, the same step), and with one at half of it.
+  const int left_upper = regions().index("left_upper");
+  std::vector<EffortTerm::Row> rows(3);
+  std::vector<const EffortTerm::Row*> ptrs;
+  for (int i = 0; i < 3; ++i) {
+    rows[i].latent_frames = 8;
+    rows[i].steered.assign(14, false);
+    rows[i].steered[2 * left_upper] = true;
+    torch::NoGradGuard ng;
+    auto e = decoded_effort(*vae, one, mean, std);
+    rows[i].typical = table_of(e.peak, e.collective);
+    auto peak = e.peak.clone();
+    peak[left_upper] *= 1.5;
+    rows[i].target = table_of(peak, e.collective);
+    ptrs.push_back(&rows[i]);
+  }
+  rows[1].skate_ceiling = 10 * s0, rows[2].skate_ceiling = 0.5 * s0;
+  EXPECT_EQ(rows[0].steered_count(), 1);
+  EXPECT_EQ(rows[2].steered_count(), 2);
+  EffortTerm term(*vae, mean, std, 1.0, regions(), 0.5, 0, feet());
+  const auto before = term.errors(x0, ptrs);
+  EXPECT_NEAR(before[1], before[0] / 2, 1e-9) << "a bound within reach is a zero residual, counted";
+  // log(1 / 0.5) with the 5 % floor on both sides.
+  const double over = std::log((s0 + 0.025 * s0) / (0.5 * s0 + 0.025 * s0));
+  EXPECT_NEAR(before[2], (before[0] + over * over) / 2, 1e-3 * before[2]);
+  auto x1 = term.refine(x0, ptrs, 3);
+  EXPECT_LT((x1[1] - x1[0]).abs().max().item<double>(), 1e-6);
+  auto s1 = decoded_skate(*vae, x1, mean, std);
+  EXPECT_LT(s1[2].item<double>(), 0.85 * s1[0].item<double>());
+  const auto after = term.errors(x1, ptrs);
+  EXPECT_LT(after[2], 0.5 * before[2]);
+  // Without the skeleton's feet a bound is an internal error, not a silent no-op.
+  EXPECT_THROW(EffortTerm(*vae, mean, std, 1.0, regions(), 0.5).refine(x0, ptrs), Error);
 }
 
 }  // namespace

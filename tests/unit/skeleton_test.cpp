@@ -39,6 +39,19 @@ TEST(Skeleton, RegionsRideOnTheRegionsAboveThemInTheTree) {
   EXPECT_TRUE(g.riding_on(g.index("head"), cyclic)[static_cast<size_t>(g.index("left_lower"))]);
 }
 
+TEST(Skeleton, TheGroundCarriersAreTheRegionsHoldingAFoot) {
+  const SkeletonDef& sk = SkeletonDef::builtin();
+  const Grouping& g = sk.effort_regions();
+  const std::vector<bool> c = sk.ground_carriers();
+  ASSERT_EQ(c.size(), g.groups.size());
+  for (size_t k = 0; k < c.size(); ++k)
+    EXPECT_EQ(c[k], g.group_names[k] == "left_lower" || g.group_names[k] == "right_lower") << g.group_names[k];
+  // A skeleton whose feet are not named carries nothing: an edit of its root frees no other region.
+  SkeletonDef footless = sk;
+  footless.feet_left.clear(), footless.feet_right.clear();
+  for (bool b : footless.ground_carriers()) EXPECT_FALSE(b);
+}
+
 TEST(Skeleton, DefaultGroupingIsADisjointCoverOfAll22Joints) {
   const Grouping& g = SkeletonDef::builtin().effort_regions();
   EXPECT_EQ(SkeletonDef::builtin().effort_grouping, g.name);

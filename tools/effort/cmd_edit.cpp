@@ -90,7 +90,9 @@ EFFORT_COMMAND(
         "  The motion is encoded by the run's VAE, noised to --strength (0: its reconstruction; 1: sampled afresh)\n"
         "  and denoised under the request. A region's scale is of the input's own effort (left_upper=2: twice what\n"
         "  the left arm does in it); what is not named asks the input's own effort. --keep-unnamed holds the latent\n"
-        "  groups of the regions not named at the noised input (latent group g is effort region g). The prompt\n"
-        "  defaults to the clip's caption where the file sits in a prepared dataset (ROOT/new_joint_vecs/ID.npy).",
+        "  groups of the regions not named at the noised input (latent group g is effort region g); a root edit\n"
+        "  frees the legs that carry it. Under the effort term the edit's foot skating is pulled under\n"
+        "  sampling.edit_skate_ceiling (default 1) times its reconstruction's. The prompt defaults to the clip's\n"
+        "  caption where the file sits in a prepared dataset (ROOT/new_joint_vecs/ID.npy).",
     run_edit);
 }  // namespace effort::cli

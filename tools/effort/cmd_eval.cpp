@@ -339,15 +339,17 @@ int run_edit_cmd(const std::vector<std::string>& argv) {
       "15 %%, collective within 25 %%, untouched joints within 2 cm beyond the VAE's error, skating at most +10 %%\n",
       e.clips, e.split.c_str(), o.scale, o.edit.strength,
       o.edit.keep_unnamed ? "the other regions' latent groups kept" : "the other regions free");
-  std::printf("  %-12s %5s %9s %7s %9s %7s %11s %11s %9s %13s %11s\n", "region", "edits", "peak err", "<=15%",
-              "coll err", "<=25%", "untouched m", "VAE alone m", "excess m", "excess local", "skate / VAE");
+  std::printf("  %-12s %5s %9s %7s %9s %7s %11s %11s %9s %13s %11s %10s %10s\n", "region", "edits", "peak err", "<=15%",
+              "coll err", "<=25%", "untouched m", "VAE alone m", "excess m", "excess local", "skate / VAE", "float +mm",
+              "jerk / VAE");
   std::vector<EditScores> rows = e.per_region;
   rows.push_back(e.all);
   for (const EditScores& r : rows)
-    std::printf("  %-12s %5d %9.3f %6.0f%% %9.3f %6.0f%% %11.4f %11.4f %9.4f %13.4f %11.2f\n", r.region.c_str(),
-                r.edits, r.peak_error, 100 * r.peak_within, r.collective_error, 100 * r.collective_within,
-                r.untouched_m, r.reconstruction_m, r.excess_m, r.excess_local_m,
-                r.skate / std::max(r.reconstruction_skate, 1e-12));
+    std::printf("  %-12s %5d %9.3f %6.0f%% %9.3f %6.0f%% %11.4f %11.4f %9.4f %13.4f %11.2f %10.2f %10.2f\n",
+                r.region.c_str(), r.edits, r.peak_error, 100 * r.peak_within, r.collective_error,
+                100 * r.collective_within, r.untouched_m, r.reconstruction_m, r.excess_m, r.excess_local_m,
+                r.skate / std::max(r.reconstruction_skate, 1e-12), 1000 * (r.floating - r.reconstruction_floating),
+                r.jerk / std::max(r.reconstruction_jerk, 1e-12));
   std::printf("  the VAE's reconstruction of the inputs, the edited regions against the input's own effort:\n");
   for (const EditScores& r : rows)
     std::printf("  %-12s %5s %9.3f %6.0f%% %9.3f %6.0f%%\n", r.region.c_str(), "", r.reconstruction_peak_error,
@@ -433,8 +435,8 @@ EFFORT_COMMAND("eval edit",
                            "[--threads N] [--json]\n\n"
                            "  Each clip (real clips of the split, --limit of them evenly spaced) is edited with each "
                            "region at --scale times its own\n"
-                           "  effort, the other regions' latent groups kept (unless --free-unnamed). Writes "
-                           "OUT/edit.json."),
+                           "  effort, the other regions' latent groups kept (unless --free-unnamed; a root edit frees "
+                           "the legs that carry it).\n  Writes OUT/edit.json."),
                run_edit_cmd);
 EFFORT_COMMAND("eval modulation",
                "body-part modulation (paper IV-C): scenarios S0, S1, S2, S3A, S3B, S30 with stated pass criteria",
