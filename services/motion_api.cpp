@@ -169,6 +169,8 @@ v1::EditResponse MotionApi::edit(const char* rpc, const v1::EditRequest& req, co
         effort_to_proto(o.input_effort, resp.mutable_input_effort());
         resp.set_untouched_distance_m(o.untouched_m);
         resp.set_reconstruction_distance_m(o.reconstruction_m);
+        resp.set_foot_skate(o.skate);
+        resp.set_reconstruction_foot_skate(o.reconstruction_skate);
         return resp;
       });
 }

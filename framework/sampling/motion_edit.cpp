@@ -1,6 +1,7 @@
 #include "framework/sampling/motion_edit.h"
 
 #include "framework/motion/humanml3d.h"
+#include "framework/motion/plausibility.h"
 
 namespace effort {
 
@@ -22,6 +23,8 @@ EditOutcome edit_motion(RunSampler& sampler, const EffortRequest& q, const NdArr
   o.untouched_joints = sampler.regions().joints_only_in(untouched);
   o.untouched_m = mean_joint_distance(o.edited.joints, o.input, o.untouched_joints);
   o.reconstruction_m = mean_joint_distance(reconstruction.joints, o.input, o.untouched_joints);
+  o.skate = foot_skate(o.edited.joints, sampler.skeleton());
+  o.reconstruction_skate = foot_skate(reconstruction.joints, sampler.skeleton());
   return o;
 }
 

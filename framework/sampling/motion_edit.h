@@ -18,6 +18,8 @@ struct EditOutcome {
   /// input in the edit and in the VAE's reconstruction (the floor an edit cannot go below).
   std::vector<int> untouched_joints;
   double untouched_m = 0, reconstruction_m = 0;
+  /// Foot skating (plausibility's, m/frame) of the edit and of the reconstruction.
+  double skate = 0, reconstruction_skate = 0;
 };
 
 /// Resolves `q` against the motion `features` (T, 263 unnormalised) and edits it (RunSampler::

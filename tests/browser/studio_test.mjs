@@ -214,7 +214,7 @@ try {
   await page.waitForFunction(() => /^B: edit of A/.test(document.querySelector('[data-testid=status]').textContent) ||
                                    document.querySelector('[data-testid=status]').classList.contains('error'), null, { timeout: 60000 });
   const edited = await status.textContent();
-  check('the edit reports the untouched regions against A', /^B: edit of A.*the regions not named are [\d.]+ cm from A/.test(edited), edited);
+  check('the edit reports the untouched regions against A', /^B: edit of A.*the regions not named are [\d.]+ cm from A.*feet slide [\d.]+ mm\/frame/.test(edited), edited);
   prog = await bar();
   check('the edit\'s progress counts its denoised steps (2 of 4 at strength 0.5)', prog.value === 2 && prog.max === 2 && prog.steps === '2', JSON.stringify(prog));
   const captions = await page.evaluate(() => [document.getElementById('caption-A').textContent, document.getElementById('caption-B').textContent]);

@@ -153,6 +153,9 @@ TEST(EditService, EditOverGrpcIsTheFrameworksEditAndStreamsItsSteps) {
   expect_effort(got.result().requested(), want.edited.requested);
   EXPECT_NEAR(got.untouched_distance_m(), want.untouched_m, 1e-6);
   EXPECT_NEAR(got.reconstruction_distance_m(), want.reconstruction_m, 1e-6);
+  EXPECT_GT(want.reconstruction_skate, 0) << "the clip's feet slide a little: a test of the value, not of zero";
+  EXPECT_NEAR(got.foot_skate(), want.skate, 1e-7);
+  EXPECT_NEAR(got.reconstruction_foot_skate(), want.reconstruction_skate, 1e-7);
   EXPECT_EQ(got.result().batch_size(), 1);
   // The named region was asked 1.5 times its own effort in the input.
   for (const auto& r : got.result().requested()) {

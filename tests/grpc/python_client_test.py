@@ -97,6 +97,8 @@ try:
           and asked.peak_asked == motion_pb2.ASKED_SCALE, f"{asked} {own}")
     check("Edit reports the untouched regions' distance", edited.untouched_distance_m >= 0
           and edited.reconstruction_distance_m >= 0)
+    check("Edit reports the edit's and the reconstruction's foot skating", edited.foot_skate >= 0
+          and edited.reconstruction_foot_skate > 0, f"{edited.foot_skate} {edited.reconstruction_foot_skate}")
     events = list(stub.EditStream(ed, metadata=auth, timeout=120))
     steps = [(e.step, e.steps) for e in events if e.WhichOneof("event") == "step"]
     check("EditStream: the 2 denoised steps of 4 at strength 0.5, then the edit", steps == [(1, 2), (2, 2)]

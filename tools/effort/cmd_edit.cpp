@@ -69,12 +69,16 @@ int run_edit(const std::vector<std::string>& argv) {
       "regions not named: their joints are %.4f m from the input on average (the VAE's own reconstruction: "
       "%.4f m)\n",
       moved, vae);
+  std::printf("foot skating: %.5f m/frame (the VAE's own reconstruction: %.5f m/frame)\n", o.skate,
+              o.reconstruction_skate);
   if (args.has("json"))
     std::printf("%s\n", dump_json(Json{{"input", own.to_json()},
                                        {"edited", s.measured.to_json()},
                                        {"requested", s.requested.to_json()},
                                        {"untouched_distance_m", json_number(moved)},
-                                       {"reconstruction_distance_m", json_number(vae)}})
+                                       {"reconstruction_distance_m", json_number(vae)},
+                                       {"foot_skate", json_number(o.skate)},
+                                       {"reconstruction_foot_skate", json_number(o.reconstruction_skate)}})
                             .c_str());
   log::info("wrote ", out, ": ", s.joints.frames, " frames x ", s.joints.joints, " joints at ", kEffortFps, " fps");
   return 0;

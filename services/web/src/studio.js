@@ -187,7 +187,8 @@ async function editA() {
   const what = `edit of A: ${asked}`;
   show('B', { motion: r.result.motion, requested: r.result.requested, measured: r.result.measured, label: what });
   setStatus(`B: ${what}, ${r.result.motion.frames} frames in ${((performance.now() - t0) / 1000).toFixed(1)} s; the regions not named ` +
-            `are ${(100 * r.untouched_distance_m).toFixed(1)} cm from A on average (the VAE alone: ${(100 * r.reconstruction_distance_m).toFixed(1)} cm)`);
+            `are ${(100 * r.untouched_distance_m).toFixed(1)} cm from A on average (the VAE alone: ${(100 * r.reconstruction_distance_m).toFixed(1)} cm); ` +
+            `feet slide ${(1000 * (r.foot_skate || 0)).toFixed(2)} mm/frame (the VAE alone: ${(1000 * (r.reconstruction_foot_skate || 0)).toFixed(2)})`);
 }
 
 /// The prompt's content with A's effort, region by region, into B.
