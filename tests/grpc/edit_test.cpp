@@ -147,7 +147,9 @@ TEST(Edit, ARootEditFreesTheLegsThatCarryItAndBoundsItsSkatingByTheReconstructio
   // The legs are free (not held), everything else kept.
   for (size_t k = 0; k < g.groups.size(); ++k) {
     const bool leg = g.group_names[k] == "left_lower" || g.group_names[k] == "right_lower";
-    if (g.group_names[k] != "root") EXPECT_EQ(e.asked[2 * k] == Asked::kHeld, !leg) << g.group_names[k];
+    if (g.group_names[k] != "root") {
+      EXPECT_EQ(e.asked[2 * k] == Asked::kHeld, !leg) << g.group_names[k];
+    }
   }
   // The bound off, the same edit skates more; on, it skates at most about as the reconstruction.
   RunSampler unbounded(test::tiny_served_run(), {"sampling.edit_skate_ceiling=0"});
