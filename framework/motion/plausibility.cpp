@@ -11,8 +11,7 @@
 namespace effort {
 
 double foot_skate(const Joints& j, const SkeletonDef& sk) {
-  std::vector<int> feet = sk.feet_left;
-  feet.insert(feet.end(), sk.feet_right.begin(), sk.feet_right.end());
+  const std::vector<int> feet = sk.feet();
   for (int f : feet)
     if (f < 0 || f >= j.joints)
       throw Error("foot_skate: foot joint " + std::to_string(f) + " outside a " + std::to_string(j.joints) +
@@ -64,8 +63,7 @@ Plausibility measure_plausibility(const Joints& j, const SkeletonDef& sk, double
                 std::to_string(sk.num_joints()) + "-joint skeleton");
   Plausibility p;
   p.foot_skate = foot_skate(j, sk);
-  std::vector<int> feet = sk.feet_left;
-  feet.insert(feet.end(), sk.feet_right.begin(), sk.feet_right.end());
+  const std::vector<int> feet = sk.feet();
   constexpr double kContactHeight = 0.05;  // as foot_skate's contact weight
   if (j.frames > 0 && !feet.empty()) {
     for (int t = 0; t < j.frames; ++t) {

@@ -56,13 +56,18 @@ int Grouping::index(const std::string& g) const {
               " (known: " + join(group_names, ", ") + ")");
 }
 
+std::vector<int> SkeletonDef::feet() const {
+  std::vector<int> out = feet_left;
+  out.insert(out.end(), feet_right.begin(), feet_right.end());
+  return out;
+}
+
 std::vector<bool> SkeletonDef::ground_carriers() const {
   const Grouping& g = effort_regions();
+  const std::vector<int> all = feet();
   std::vector<bool> out(g.groups.size(), false);
   for (size_t k = 0; k < g.groups.size(); ++k)
-    for (int j : g.groups[k])
-      for (const std::vector<int>* feet : {&feet_left, &feet_right})
-        out[k] = out[k] || std::find(feet->begin(), feet->end(), j) != feet->end();
+    for (int j : g.groups[k]) out[k] = out[k] || std::find(all.begin(), all.end(), j) != all.end();
   return out;
 }
 

@@ -50,6 +50,8 @@ struct SkeletonDef {
   std::vector<std::string> grouping_names() const;
   /// Reference bone vectors: raw direction times reference length (HumanML3D's tgt_offsets).
   std::vector<Vec3> reference_offsets() const;
+  /// The foot joints: feet_left, then feet_right.
+  std::vector<int> feet() const;
   /// The effort regions that carry the root over the ground [groups]: those holding a foot
   /// joint. The root travels only as far as they step: an edit of the root moves them too.
   std::vector<bool> ground_carriers() const;

@@ -134,7 +134,7 @@ torch::Tensor EffortTerm::refine(const torch::Tensor& x0, const std::vector<cons
 EffortTerm::Linearised EffortTerm::jacobian(const torch::Tensor& z, const std::vector<const Row*>& group,
                                             const std::vector<int64_t>& steered) const {
   const int64_t n = static_cast<int64_t>(group.size()), K = static_cast<int64_t>(steered.size());
-  const int64_t metrics = 2 * static_cast<int64_t>(grouping_.groups.size()) + 1;  // and the skating bound
+  const int64_t columns = 2 * static_cast<int64_t>(grouping_.groups.size()) + 1;  // measure()'s
   std::vector<const Row*> replicated;
   for (const Row* row : group) replicated.insert(replicated.end(), static_cast<size_t>(K), row);
   // The decoder once, linearised; the measurement (cheap) once per steered metric, replica k
@@ -144,22 +144,22 @@ EffortTerm::Linearised EffortTerm::jacobian(const torch::Tensor& z, const std::v
   const int64_t T = lin.output.size(1), F = lin.output.size(2);
   auto fr = (lin.output * std_ + mean_).unsqueeze(1).expand({n, K, T, F}).reshape({n * K, T, F}).requires_grad_(true);
   auto r = measure(fr, replicated);  // [n * K, 2G], 0 where a row does not steer
-  std::vector<float> pick(static_cast<size_t>(K * metrics), 0.0f);
-  for (int64_t k = 0; k < K; ++k) pick[static_cast<size_t>(k * metrics + steered[static_cast<size_t>(k)])] = 1;
+  std::vector<float> pick(static_cast<size_t>(K * columns), 0.0f);
+  for (int64_t k = 0; k < K; ++k) pick[static_cast<size_t>(k * columns + steered[static_cast<size_t>(k)])] = 1;
   Linearised out;
   {
     phases::Scope phase("effort term: the Jacobian's backward");
     torch::Tensor gf;
     {
       phases::Scope measure_phase("effort term: backward through the measurement");
-      auto picked = r.view({n, K, metrics}) * torch::tensor(pick).view({K, metrics});
+      auto picked = r.view({n, K, columns}) * torch::tensor(pick).view({K, columns});
       gf = torch::autograd::grad({picked.sum()}, {fr})[0].view({n, K, T, F}) * std_;
     }
     phases::Scope vjp_phase("effort term: the decoder's VJP");
     out.j = (lin.vjp(gf.transpose(0, 1)) / scale_).transpose(0, 1).reshape({n, K, -1});
   }
   // The residuals at the start, from each row's first replica.
-  out.res = r.detach().view({n, K, metrics}).select(1, 0).index_select(1, torch::tensor(steered, torch::kLong));
+  out.res = r.detach().view({n, K, columns}).select(1, 0).index_select(1, torch::tensor(steered, torch::kLong));
   return out;
 }
 

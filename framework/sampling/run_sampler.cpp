@@ -371,10 +371,8 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
       term_rows[i].latent_frames = tps[i];
       if (edit) term_rows[i].frozen_groups = edit->keep_groups, term_rows[i].skate_ceiling = edit->skate_ceiling;
     }
-    std::vector<int> feet = skeleton_.feet_left;
-    feet.insert(feet.end(), skeleton_.feet_right.begin(), skeleton_.feet_right.end());
     term.emplace(*vae_, mean_, std_, latent_scale_, grouping, rs[0].effort_term,
-                 cfg_.at("sampling.effort_term_peak_softness").as<double>(), feet);
+                 cfg_.at("sampling.effort_term_peak_softness").as<double>(), skeleton_.feet());
     // Each step of the term costs about a denoiser step at the small size (a decode and a VJP
     // through the decoder carrying one cotangent per steered metric), and the early steps' clean
     // latents are the blurriest guesses, which the model redraws anyway:
@@ -540,12 +538,15 @@ SampleResult RunSampler::edit(const SampleRequest& r, const NdArray& features, c
     // with it; under the effort term the skating bound below keeps the planted ones planted.
     const int root =
         static_cast<int>(std::find(skeleton_.parents.begin(), skeleton_.parents.end(), -1) - skeleton_.parents.begin());
-    const std::vector<bool> carriers = skeleton_.ground_carriers();
+    bool root_freed = false;
     for (size_t k = 0; k < groups; ++k) {
       const auto& members = regions().groups[k];
-      if (!start.keep_groups[k] && std::find(members.begin(), members.end(), root) != members.end())
-        for (size_t c = 0; c < groups; ++c) start.keep_groups[c] = start.keep_groups[c] && !carriers[c];
+      root_freed =
+          root_freed || (!start.keep_groups[k] && std::find(members.begin(), members.end(), root) != members.end());
     }
+    const std::vector<bool> carriers = skeleton_.ground_carriers();
+    if (root_freed)
+      for (size_t c = 0; c < groups; ++c) start.keep_groups[c] = start.keep_groups[c] && !carriers[c];
   }
   // Under the effort term the metrics not named are held at the input's own values (the input
   // is this request's reference motion). With their groups kept they stay the input's but for
@@ -565,7 +566,7 @@ SampleResult RunSampler::edit(const SampleRequest& r, const NdArray& features, c
     // above the 1e-6 m/frame the differentiable speed's smoothing adds. A skeleton without feet
     // has nothing to bound.
     const double ratio = cfg_.at("sampling.edit_skate_ceiling").as<double>();
-    if (ratio > 0 && !(skeleton_.feet_left.empty() && skeleton_.feet_right.empty()))
+    if (ratio > 0 && !skeleton_.feet().empty())
       start.skate_ceiling = std::max(1e-5, ratio * foot_skate(reconstruction->joints, skeleton_));
   }
   if (r.effort_term > 0 && named && unnamed && !e.keep_unnamed) {

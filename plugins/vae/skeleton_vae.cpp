@@ -274,8 +274,7 @@ class SkeletonVae : public MotionVae {
       for (int k = 0; k < 6; ++k) set(j, 3 + k, L.rot() + 6 * (j - 1) + k);
       for (int k = 0; k < 3; ++k) set(j, 9 + k, L.vel() + 3 * j + k);
     }
-    std::vector<int> feet = sk.feet_left;
-    feet.insert(feet.end(), sk.feet_right.begin(), sk.feet_right.end());
+    const std::vector<int> feet = sk.feet();
     for (size_t k = 0; k < feet.size() && k < 4; ++k) set(feet[k], 12, L.feet() + static_cast<int>(k));
     gather_ = register_buffer("gather_index", torch::tensor(idx, torch::kLong));
   }
