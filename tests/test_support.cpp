@@ -6,12 +6,17 @@
 
 #include "framework/core/malloc_tuning.h"
 
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <iterator>
 
@@ -95,6 +100,28 @@ std::string log_line(const std::string& log, const std::string& rpc, const std::
     if (line.find("rpc=" + rpc + " ") != std::string::npos && line.find("status=" + status) != std::string::npos)
       return line;
   return "";
+}
+
+std::vector<int> free_ports(int n) {
+  std::vector<int> fds, ports;
+  for (int i = 0; i < n; ++i) {
+    const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t len = sizeof a;
+    if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+        ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
+      ADD_FAILURE() << "cannot find a free port: " << std::strerror(errno);
+      if (fd >= 0) ::close(fd);
+      break;
+    }
+    fds.push_back(fd);
+    ports.push_back(ntohs(a.sin_port));
+  }
+  for (const int fd : fds) ::close(fd);
+  if (static_cast<int>(ports.size()) < n) ports.assign(static_cast<size_t>(n), 0);
+  return ports;
 }
 
 long field(const std::string& line, const std::string& key) {

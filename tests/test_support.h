@@ -3,6 +3,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace effort::test {
 
@@ -62,6 +63,12 @@ void write_text(const std::string& path, const std::string& text);
 std::string log_line(const std::string& log, const std::string& rpc, const std::string& status);
 /// The number after ` key=` in a log line (-1 if absent).
 long field(const std::string& line, const std::string& key);
+
+/// `n` distinct loopback ports that were free a moment ago, all bound at once so that none repeats
+/// (the kernel's choice, so never one another test's server holds); a test failure if none is
+/// left. Only where a port must be named up front (a config file, `--master HOST:PORT`): servers
+/// the test starts itself bind port 0.
+std::vector<int> free_ports(int n);
 
 /// The sample clips prepared by `effort data prepare` once per test binary (a folder that lives
 /// until the binary exits); a test failure if preparing fails.

@@ -13,6 +13,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -33,12 +34,6 @@ namespace {
 
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 
-int free_port() {
-  // Ports in a range no other test of the suite takes, chosen at random per run.
-  static std::mt19937 rng(static_cast<unsigned>(::getpid()));
-  return 31000 + static_cast<int>(rng() % 8000);
-}
-
 /// A two-node Slurm cluster on this machine for the life of the test suite.
 class SlurmCluster {
  public:
@@ -52,7 +47,37 @@ class SlurmCluster {
   }
 
   SlurmCluster() {
-    const std::string d = dir_.path();
+    // A cluster that does not come up within its deadline (a port taken between choosing it and
+    // the daemon binding it, a daemon slow under a loaded machine) is stopped and started afresh
+    // on new ports; sinfo against a controller that is not there takes 9 s, so only a deadline,
+    // never a count of tries, bounds the wait.
+    std::string why;
+    for (int attempt = 1; attempt <= 3; ++attempt) {
+      why = start(attempt);
+      if (why.empty()) return;
+      std::fprintf(stderr, "the test cluster did not come up (try %d): %s\nstarting it again on new ports\n", attempt,
+                   why.c_str());
+      stop();
+    }
+    throw std::runtime_error("the test cluster did not come up in 3 tries; the last: " + why);
+  }
+
+  ~SlurmCluster() {
+    (void)run_for_output({"scancel", "--quiet", "--partition=debug"}, 30);
+    for (int i = 0; i < 100 && !run_for_output({"squeue", "-h"}, 10).out.empty(); ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    stop();
+    ::unsetenv("SLURM_CONF");
+  }
+
+  const std::string& conf() const { return conf_; }
+
+ private:
+  /// Starts munged, slurmctld and two slurmd in a fresh folder; "" once both nodes are idle, else
+  /// why not, with the daemons' logs.
+  std::string start(int attempt) {
+    root_ = dir_.path() + "/try" + std::to_string(attempt);
+    const std::string& d = root_;
     fs::create_directories(d + "/munge");
     fs::permissions(d + "/munge", fs::perms::owner_all);
     std::string key(1024, '\0');
@@ -61,10 +86,15 @@ class SlurmCluster {
     write_file_atomic(d + "/munge/munge.key", key);
     fs::permissions(d + "/munge/munge.key", fs::perms::owner_read | fs::perms::owner_write);
     socket_ = d + "/munge/munge.socket";
-    must({sbin("munged"), "--force", "--socket=" + socket_, "--key-file=" + d + "/munge/munge.key",
-          "--pid-file=" + d + "/munge/munged.pid", "--log-file=" + d + "/munge/munged.log",
-          "--seed-file=" + d + "/munge/munged.seed"});
-    const int ctl = free_port(), n1 = ctl + 1, n2 = ctl + 2;
+    if (const std::string e =
+            launch({sbin("munged"), "--force", "--socket=" + socket_, "--key-file=" + d + "/munge/munge.key",
+                    "--pid-file=" + d + "/munge/munged.pid", "--log-file=" + d + "/munge/munged.log",
+                    "--seed-file=" + d + "/munge/munged.seed"});
+        !e.empty())
+      return e;
+    const std::vector<int> ports = test::free_ports(3);
+    const int ctl = ports[0], n1 = ports[1], n2 = ports[2];
+    if (ctl == 0) return "no free ports";
     conf_ = d + "/slurm.conf";
     for (const char* sub : {"/state", "/spool", "/log"}) fs::create_directories(d + sub);
     test::write_text(
@@ -86,34 +116,47 @@ class SlurmCluster {
                    " CPUs=1 RealMemory=1000 State=UNKNOWN\n"
                    "PartitionName=debug Nodes=node1,node2 Default=YES MaxTime=INFINITE State=UP\n");
     ::setenv("SLURM_CONF", conf_.c_str(), 1);
-    must({sbin("slurmctld"), "-c"});
-    must({sbin("slurmd"), "-N", "node1"});
-    must({sbin("slurmd"), "-N", "node2"});
-    for (int i = 0; i < 300; ++i) {
+    for (const std::vector<std::string>& daemon :
+         {std::vector<std::string>{sbin("slurmctld"), "-c"}, std::vector<std::string>{sbin("slurmd"), "-N", "node1"},
+          std::vector<std::string>{sbin("slurmd"), "-N", "node2"}})
+      if (const std::string e = launch(daemon); !e.empty()) return e;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    std::string last;
+    const auto logs = [&] {
+      return "\nslurmctld.log:\n" + read_or_empty(d + "/log/slurmctld.log") + "\nslurmd.node1.log:\n" +
+             read_or_empty(d + "/log/slurmd.node1.log") + "\nmunged.log:\n" + read_or_empty(d + "/munge/munged.log");
+    };
+    const std::string where = "ports " + std::to_string(ctl) + ", " + std::to_string(n1) + ", " + std::to_string(n2);
+    while (std::chrono::steady_clock::now() < deadline) {
+      // A controller that could not bind its port has exited: no need to wait out the deadline.
+      if (const std::string pid = read_or_empty(d + "/slurmctld.pid");
+          !pid.empty() && ::kill(static_cast<pid_t>(std::stol(pid)), 0) != 0)
+        return where + ": slurmctld exited" + logs();
       const CommandOutput r = run_for_output({"sinfo", "-h", "-N", "-o", "%N %t"}, 10);
-      if (r.ok() && contains(r.out, "node1 idle") && contains(r.out, "node2 idle")) return;
+      last = r.out + r.err;
+      if (r.ok() && contains(r.out, "node1 idle") && contains(r.out, "node2 idle")) return "";
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-    throw std::runtime_error("the test cluster's nodes did not come up: " + read_or_empty(d + "/log/slurmctld.log"));
+    return where + ": the nodes were not idle after 60 s; sinfo: " + last + logs();
   }
 
-  ~SlurmCluster() {
-    (void)run_for_output({"scancel", "--quiet", "--partition=debug"}, 30);
-    for (int i = 0; i < 100 && !run_for_output({"squeue", "-h"}, 10).out.empty(); ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    const std::string d = dir_.path();
+  /// Stops the daemons of the last start, waiting until each has exited (at most 10 s each).
+  void stop() {
+    const std::string& d = root_;
     for (const std::string& pid :
          {d + "/slurmd.node1.pid", d + "/slurmd.node2.pid", d + "/slurmctld.pid", d + "/munge/munged.pid"}) {
       const std::string text = read_or_empty(pid);
-      if (!text.empty()) ::kill(static_cast<pid_t>(std::stol(text)), SIGTERM);
+      if (text.empty()) continue;
+      const auto p = static_cast<pid_t>(std::stol(text));
+      ::kill(p, SIGTERM);
+      for (int i = 0; i < 100 && ::kill(p, 0) == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
-    ::unsetenv("SLURM_CONF");
   }
 
-  const std::string& conf() const { return conf_; }
-
- private:
+  static std::string launch(const std::vector<std::string>& argv) {
+    const CommandOutput r = run_for_output(argv, 60);
+    return r.ok() ? "" : argv[0] + " did not start: " + r.err + r.out;
+  }
   static std::string sbin(const std::string& tool) {
     return find_program(tool).empty() ? "/usr/sbin/" + tool : find_program(tool);
   }
@@ -121,12 +164,8 @@ class SlurmCluster {
     std::ifstream in(path);
     return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   }
-  static void must(const std::vector<std::string>& argv) {
-    const CommandOutput r = run_for_output(argv, 60);
-    if (!r.ok()) throw std::runtime_error(argv[0] + " did not start: " + r.err + r.out);
-  }
   test::TempDir dir_;
-  std::string conf_, socket_;
+  std::string root_, conf_, socket_;
 };
 
 SlurmCluster* cluster = nullptr;

@@ -63,24 +63,10 @@ std::pair<double, double> relative_differences(const std::string& a, const std::
   return {worst, std::sqrt(num / std::max(den, 1e-30))};
 }
 
-// A port that was free a moment ago: only where a user must name the port up front (two machines'
-// `--master HOST:PORT`) or for a master nobody answers at. Ranks started by hand bind port 0
-// (rank_line), as the project's launcher does.
-int free_port() {
-  int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t len = sizeof a;
-  if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
-      ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0) {
-    ADD_FAILURE() << "cannot find a free port: " << std::strerror(errno);
-    if (fd >= 0) ::close(fd);
-    return 0;
-  }
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
+// Only where a user must name the port up front (two machines' `--master HOST:PORT`) or for a
+// master nobody answers at. Ranks started by hand bind port 0 (rank_line), as the project's
+// launcher does.
+int free_port() { return test::free_ports(1)[0]; }
 
 const std::string& data_dir() { return test::prepared_sample_data(); }
 
