@@ -64,7 +64,8 @@ class SlurmCluster {
 
   ~SlurmCluster() {
     (void)run_for_output({"scancel", "--quiet", "--partition=debug"}, 30);
-    for (int i = 0; i < 100 && !run_for_output({"squeue", "-h"}, 10).out.empty(); ++i)
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (std::chrono::steady_clock::now() < deadline && !run_for_output({"squeue", "-h"}, 10).out.empty())
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     stop();
     ::unsetenv("SLURM_CONF");
