@@ -11,9 +11,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -51,15 +53,22 @@ class SlurmCluster {
     // the daemon binding it, a daemon slow under a loaded machine) is stopped and started afresh
     // on new ports; sinfo against a controller that is not there takes 9 s, so only a deadline,
     // never a count of tries, bounds the wait.
+    // One deadline over every try keeps the whole start inside ctest's 600 s.
+    const auto overall = std::chrono::steady_clock::now() + std::chrono::seconds(240);
     std::string why;
-    for (int attempt = 1; attempt <= 3; ++attempt) {
-      why = start(attempt);
+    for (int attempt = 1; attempt <= 3 && std::chrono::steady_clock::now() < overall; ++attempt) {
+      try {
+        why = start(attempt, overall);
+      } catch (...) {
+        stop();
+        throw;
+      }
       if (why.empty()) return;
       std::fprintf(stderr, "the test cluster did not come up (try %d): %s\nstarting it again on new ports\n", attempt,
                    why.c_str());
       stop();
     }
-    throw std::runtime_error("the test cluster did not come up in 3 tries; the last: " + why);
+    throw std::runtime_error("the test cluster did not come up in 240 s; the last try: " + why);
   }
 
   ~SlurmCluster() {
@@ -76,7 +85,7 @@ class SlurmCluster {
  private:
   /// Starts munged, slurmctld and two slurmd in a fresh folder; "" once both nodes are idle, else
   /// why not, with the daemons' logs.
-  std::string start(int attempt) {
+  std::string start(int attempt, std::chrono::steady_clock::time_point overall) {
     root_ = dir_.path() + "/try" + std::to_string(attempt);
     const std::string& d = root_;
     fs::create_directories(d + "/munge");
@@ -121,7 +130,7 @@ class SlurmCluster {
          {std::vector<std::string>{sbin("slurmctld"), "-c"}, std::vector<std::string>{sbin("slurmd"), "-N", "node1"},
           std::vector<std::string>{sbin("slurmd"), "-N", "node2"}})
       if (const std::string e = launch(daemon); !e.empty()) return e;
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    const auto deadline = std::min(overall, std::chrono::steady_clock::now() + std::chrono::seconds(60));
     std::string last;
     const auto logs = [&] {
       return "\nslurmctld.log:\n" + read_or_empty(d + "/log/slurmctld.log") + "\nslurmd.node1.log:\n" +
@@ -129,33 +138,57 @@ class SlurmCluster {
     };
     const std::string where = "ports " + std::to_string(ctl) + ", " + std::to_string(n1) + ", " + std::to_string(n2);
     while (std::chrono::steady_clock::now() < deadline) {
-      // A controller that could not bind its port has exited: no need to wait out the deadline.
-      if (const std::string pid = read_or_empty(d + "/slurmctld.pid");
-          !pid.empty() && ::kill(static_cast<pid_t>(std::stol(pid)), 0) != 0)
-        return where + ": slurmctld exited" + logs();
+      // A daemon that could not bind its port has exited: no need to wait out the deadline.
+      for (const char* daemon : {"slurmctld", "slurmd.node1", "slurmd.node2"})
+        if (const pid_t p = pid_of(d + "/" + daemon + ".pid"); p != 0 && !alive(p))
+          return where + ": " + daemon + " exited" + logs();
       const CommandOutput r = run_for_output({"sinfo", "-h", "-N", "-o", "%N %t"}, 10);
       last = r.out + r.err;
       if (r.ok() && contains(r.out, "node1 idle") && contains(r.out, "node2 idle")) return "";
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
-    return where + ": the nodes were not idle after 60 s; sinfo: " + last + logs();
+    return where + ": the nodes were not idle in time; sinfo: " + last + logs();
   }
 
-  /// Stops the daemons of the last start, waiting until each has exited (at most 10 s each).
-  void stop() {
+  /// Stops the daemons of the last start: SIGTERM, then SIGKILL to one still there after 10 s.
+  void stop() noexcept {
     const std::string& d = root_;
-    for (const std::string& pid :
+    for (const std::string& file :
          {d + "/slurmd.node1.pid", d + "/slurmd.node2.pid", d + "/slurmctld.pid", d + "/munge/munged.pid"}) {
-      const std::string text = read_or_empty(pid);
-      if (text.empty()) continue;
-      const auto p = static_cast<pid_t>(std::stol(text));
+      const pid_t p = pid_of(file);
+      if (p == 0) continue;
       ::kill(p, SIGTERM);
-      for (int i = 0; i < 100 && ::kill(p, 0) == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      for (int i = 0; i < 100 && alive(p); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      if (alive(p)) ::kill(p, SIGKILL);
     }
   }
 
+  /// The pid a daemon wrote, 0 for none or text that is not one (never 1 or a process group).
+  static pid_t pid_of(const std::string& file) noexcept {
+    std::string text;
+    try {
+      text = read_or_empty(file);
+    } catch (...) {
+      return 0;
+    }
+    char* end = nullptr;
+    const long p = std::strtol(text.c_str(), &end, 10);
+    return end == text.c_str() || p <= 1 ? 0 : static_cast<pid_t>(p);
+  }
+
+  /// Whether `p` runs: a daemon re-parented to a PID 1 that does not reap stays a zombie, which
+  /// kill(p, 0) still finds.
+  static bool alive(pid_t p) noexcept {
+    if (::kill(p, 0) != 0) return false;
+    std::ifstream stat("/proc/" + std::to_string(p) + "/stat");
+    std::string line;
+    std::getline(stat, line);
+    const size_t close = line.rfind(')');
+    return close == std::string::npos || close + 2 >= line.size() || line[close + 2] != 'Z';
+  }
+
   static std::string launch(const std::vector<std::string>& argv) {
-    const CommandOutput r = run_for_output(argv, 60);
+    const CommandOutput r = run_for_output(argv, 30);
     return r.ok() ? "" : argv[0] + " did not start: " + r.err + r.out;
   }
   static std::string sbin(const std::string& tool) {
