@@ -20,13 +20,12 @@ double foot_skate(const Joints& j, const SkeletonDef& sk) {
   double floor = std::numeric_limits<double>::infinity();
   for (int t = 0; t < j.frames; ++t)
     for (int f : feet) floor = std::min(floor, j.at(t, f).y);
-  constexpr double kContactHeight = 0.05;
   double sum = 0;
   for (int t = 0; t + 1 < j.frames; ++t)
     for (int f : feet) {
       const Vec3 &a = j.at(t, f), &b = j.at(t + 1, f);
       const double h = 0.5 * (a.y + b.y) - floor;
-      const double w = std::clamp(2 - std::pow(2.0, h / kContactHeight), 0.0, 1.0);
+      const double w = std::clamp(2 - std::pow(2.0, h / kFootContactHeight), 0.0, 1.0);
       sum += w * std::hypot(b.x - a.x, b.z - a.z);
     }
   return sum / (static_cast<double>(j.frames - 1) * feet.size());
@@ -64,13 +63,12 @@ Plausibility measure_plausibility(const Joints& j, const SkeletonDef& sk, double
   Plausibility p;
   p.foot_skate = foot_skate(j, sk);
   const std::vector<int> feet = sk.feet();
-  constexpr double kContactHeight = 0.05;  // as foot_skate's contact weight
   if (j.frames > 0 && !feet.empty()) {
     for (int t = 0; t < j.frames; ++t) {
       double low = std::numeric_limits<double>::infinity();
       for (int f : feet) low = std::min(low, j.at(t, f).y);
       p.penetration += std::max(0.0, -low);
-      p.floating += std::max(0.0, low - kContactHeight);
+      p.floating += std::max(0.0, low - kFootContactHeight);
     }
     p.penetration /= j.frames;
     p.floating /= j.frames;

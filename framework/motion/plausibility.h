@@ -16,6 +16,9 @@ namespace effort {
 /// above the clip's lowest foot joint; the mean over frames and foot joints, in metres per frame.
 /// Positions in metres, Y up.
 double foot_skate(const Joints& j, const SkeletonDef& sk);
+/// How high above the motion's lowest foot a foot still counts as on the ground (m): fully at
+/// this height, not at all at twice it (foot_skate's contact weight); floating is height past it.
+inline constexpr double kFootContactHeight = 0.05;
 
 /// How far any bone (joint to parent) of `copy` gets outside the range of lengths that bone spans
 /// in `original`, at worst, in the positions' units (0 when every bone stays within its range).

@@ -4,6 +4,7 @@
 
 #include "framework/core/error.h"
 #include "framework/motion/humanml3d.h"
+#include "framework/motion/plausibility.h"
 
 namespace effort {
 namespace {
@@ -100,12 +101,11 @@ torch::Tensor foot_skate(const torch::Tensor& joints, const std::vector<int>& fe
   torch::Tensor w;
   {
     torch::NoGradGuard ng;
-    // As plausibility's: a foot within kContactHeight of the motion's lowest foot counts fully,
-    // one twice as high not at all.
-    constexpr double kContactHeight = 0.05;
+    // As plausibility's: a foot within kFootContactHeight of the motion's lowest foot counts
+    // fully, one twice as high not at all.
     auto floor = std::get<0>(p.select(3, 1).flatten(1).min(1)).view({-1, 1, 1});
     auto h = 0.5 * (a.select(3, 1) + b.select(3, 1)) - floor;
-    w = (2 - torch::pow(2.0, h / kContactHeight)).clamp(0, 1);
+    w = (2 - torch::pow(2.0, h / kFootContactHeight)).clamp(0, 1);
   }
   auto d = b - a;
   // The small constant keeps the gradient finite where a foot stands still.

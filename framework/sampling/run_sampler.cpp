@@ -536,13 +536,12 @@ SampleResult RunSampler::edit(const SampleRequest& r, const NdArray& features, c
     // The root travels as far as the legs step: an edit of the root's region (faster, slower or
     // still) frees the regions that carry it over the ground, whose feet would otherwise slide
     // with it; under the effort term the skating bound below keeps the planted ones planted.
-    const int root =
-        static_cast<int>(std::find(skeleton_.parents.begin(), skeleton_.parents.end(), -1) - skeleton_.parents.begin());
+    // The root is joint 0 (a skeleton file with another is refused).
     bool root_freed = false;
     for (size_t k = 0; k < groups; ++k) {
       const auto& members = regions().groups[k];
       root_freed =
-          root_freed || (!start.keep_groups[k] && std::find(members.begin(), members.end(), root) != members.end());
+          root_freed || (!start.keep_groups[k] && std::find(members.begin(), members.end(), 0) != members.end());
     }
     const std::vector<bool> carriers = skeleton_.ground_carriers();
     if (root_freed)
