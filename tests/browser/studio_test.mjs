@@ -81,7 +81,10 @@ try {
   const sliders = await page.locator('[data-testid^=effort-]').count();
   check('one effort slider per region of the model', sliders === 7, `${sliders}`);
 
-  // Pixels of the 3D view: how many differ from the background, and a hash of the whole image.
+  // Pixels of the 3D view: how many are coloured (the bones are coloured by region; the floor's
+  // grid and the background are grey, and how much grid shows moves with the following camera,
+  // so counting all non-background pixels cannot tell a drawn figure from a closer floor), and a
+  // hash of the whole image.
   const pixels = () => page.evaluate(() => {
     const c = document.querySelector('[data-testid=viewport]');
     const off = document.createElement('canvas');
@@ -90,12 +93,12 @@ try {
     const g = off.getContext('2d');
     g.drawImage(c, 0, 0);
     const d = g.getImageData(0, 0, off.width, off.height).data;
-    let lit = 0, hash = 2166136261;
+    let coloured = 0, hash = 2166136261;
     for (let i = 0; i < d.length; i += 4) {
-      if (Math.abs(d[i] - 27) + Math.abs(d[i + 1] - 30) + Math.abs(d[i + 2] - 36) > 40) lit++;
+      if (Math.max(d[i], d[i + 1], d[i + 2]) - Math.min(d[i], d[i + 1], d[i + 2]) > 60) coloured++;
       hash = Math.imul(hash ^ (d[i] | (d[i + 1] << 8) | (d[i + 2] << 16)), 16777619) >>> 0;
     }
-    return { lit, hash, total: d.length / 4 };
+    return { coloured, hash, total: d.length / 4 };
   });
   const empty = await pixels();
   // Range inputs take a value and an input event, as a drag would give them.
@@ -144,7 +147,9 @@ try {
   const a = await pixels();
   await scrubTo(30);
   const b = await pixels();
-  check('the viewport is not blank', a.lit > empty.lit + 200 && a.lit > 0.002 * a.total, `lit ${a.lit} vs ${empty.lit} before`);
+  console.log(`viewport: ${a.coloured} coloured pixels at frame 0, ${empty.coloured} before generating, of ${a.total}`);
+  check('the viewport is not blank', a.coloured > empty.coloured + 200 && a.coloured > 0.002 * a.total,
+        `coloured ${a.coloured} vs ${empty.coloured} before`);
   check('the picture changes between two frames', a.hash !== b.hash, `${a.hash}`);
   await page.screenshot({ path: join(artifacts, 'studio-generated.png') });
 
