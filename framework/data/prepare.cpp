@@ -9,6 +9,7 @@
 #include <fstream>
 #include <mutex>
 #include <random>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -391,6 +392,36 @@ std::string PrepareSummary::to_text() const {
   return os.str();
 }
 
+std::vector<std::string> compositional_pairs(const std::map<std::string, ClipLabels>& clips, double share,
+                                             uint64_t seed) {
+  // Pairs as "dataset/content/style" with their clip counts, and how many pairs each content
+  // and style occurs in.
+  std::map<std::string, int> pairs_of_content, pairs_of_style, clips_of_pair;
+  for (const auto& [clip, l] : clips)
+    if (clips_of_pair[l.dataset + "/" + l.content + "/" + l.style]++ == 0)
+      ++pairs_of_content[l.dataset + "/" + l.content], ++pairs_of_style[l.dataset + "/" + l.style];
+  const int budget = static_cast<int>(share * static_cast<double>(clips.size()));
+  std::vector<std::string> order;
+  for (const auto& kv : clips_of_pair) order.push_back(kv.first);
+  std::mt19937_64 rng(seed * 6364136223846793005ull + 1442695040888963407ull);
+  for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng() % i]);
+  std::map<std::string, int> taken_content, taken_style;
+  std::vector<std::string> out;
+  int taken = 0;
+  for (const auto& p : order) {
+    const auto parts = split(p, '/');
+    const std::string content = parts[0] + "/" + parts[1], style = parts[0] + "/" + parts[2];
+    if (pairs_of_content[content] < 3 || pairs_of_style[style] < 3) continue;
+    if (taken_content[content] >= 2 || taken_style[style] >= 2) continue;
+    if (taken + clips_of_pair[p] > budget) continue;
+    ++taken_content[content], ++taken_style[style];
+    taken += clips_of_pair[p];
+    out.push_back(p);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 PrepareSummary prepare_dataset(const PrepareOptions& opt) {
   auto t0 = std::chrono::steady_clock::now();
   if (opt.out.empty()) throw Error("data prepare: --out is required");
@@ -454,6 +485,14 @@ PrepareSummary prepare_dataset(const PrepareOptions& opt) {
   for (const auto& r : results)
     if (r.skip_reason.empty() && !r.motions.empty()) stratum[r.clip] = r.labels.dataset + "/" + r.labels.content;
   auto split_of = stratified_split(stratum, SplitFractions{}, opt.seed);
+  {
+    std::map<std::string, ClipLabels> labels_of;
+    for (const auto& r : results)
+      if (r.skip_reason.empty() && !r.motions.empty()) labels_of[r.clip] = r.labels;
+    for (const auto& pair : compositional_pairs(labels_of, opt.compositional_share, opt.seed))
+      for (const auto& [clip, l] : labels_of)
+        if (l.dataset + "/" + l.content + "/" + l.style == pair) split_of[clip] = "comp";
+  }
 
   PrepareSummary s;
   s.clips_read = static_cast<int>(results.size());
@@ -551,7 +590,7 @@ PrepareSummary prepare_dataset(const PrepareOptions& opt) {
   write_npy(opt.out + "/Mean.npy", mean);
   write_npy(opt.out + "/Std.npy", stdv);
 
-  for (const char* sp : {"train", "val", "test", "all"}) {
+  for (const char* sp : {"train", "val", "test", "comp", "all"}) {
     std::string text;
     for (const auto& id : lists[sp]) text += id + "\n";
     write_file_atomic(opt.out + "/" + sp + ".txt", text);

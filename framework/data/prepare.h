@@ -32,6 +32,12 @@ struct PrepareOptions {
   int warp_copies = 0;
   std::vector<std::string> warp_regions = {"root",       "left_lower",  "right_lower", "spine",
                                            "left_upper", "right_upper", "head"};
+  // The share of source clips whose (content, style) pair goes whole to the "comp" split
+  // (compositional test): no clip of those pairs is trained on, validated on or in the test
+  // split, while each of their contents and styles still is (in other pairs). Pairs are drawn
+  // with `seed` among those whose content and style both occur in at least 3 pairs, at most 2
+  // per content or style, until the share is reached without passing it. 0: no such split.
+  double compositional_share = 0.05;
   uint64_t seed = 1234;
   int threads = 2;
 };
@@ -54,6 +60,11 @@ struct ClipLabels {
   std::string dataset, content, style, take;
 };
 ClipLabels labels_from_name(const std::string& file_name);
+
+/// The (content, style) pairs held out as the compositional split ("dataset/content/style",
+/// sorted), holding at most `share` of `clips` (see PrepareOptions::compositional_share).
+std::vector<std::string> compositional_pairs(const std::map<std::string, ClipLabels>& clips, double share,
+                                             uint64_t seed);
 
 /// The labels of every motion listed in a prepared folder's index.csv, by motion id; empty when
 /// the folder has no index.csv (the real HumanML3D has none). An Error names a malformed file.

@@ -138,4 +138,28 @@ double frechet_distance(const Gaussian& a, const Gaussian& b) {
   return d - 2 * trace_sqrt_product(a.cov, b.cov);
 }
 
+FeatureScale feature_scale(const std::vector<std::vector<float>>& reference) {
+  const Gaussian g = fit_gaussian(reference);  // checks shapes and finiteness
+  FeatureScale s;
+  s.mean = g.mean;
+  for (int k = 0; k < g.cov.rows; ++k) {
+    const double sd = std::sqrt(std::max(0.0, g.cov.at(k, k)));
+    s.sd.push_back(sd > 1e-8 ? sd : 1.0);
+  }
+  return s;
+}
+
+std::vector<std::vector<float>> standardise(const std::vector<std::vector<float>>& x, const FeatureScale& scale) {
+  std::vector<std::vector<float>> out(x.size());
+  for (size_t i = 0; i < x.size(); ++i) {
+    if (x[i].size() != scale.mean.size())
+      throw Error(ErrorCode::kInvalidArgument, "fid",
+                  "descriptors of dimension " + std::to_string(x[i].size()) + " for a scale of " +
+                      std::to_string(scale.mean.size()));
+    out[i].resize(x[i].size());
+    for (size_t k = 0; k < x[i].size(); ++k) out[i][k] = static_cast<float>((x[i][k] - scale.mean[k]) / scale.sd[k]);
+  }
+  return out;
+}
+
 }  // namespace effort

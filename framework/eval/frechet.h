@@ -38,4 +38,14 @@ double trace_sqrt_product(const Matrix& a, const Matrix& b);
 /// The Frechet distance of two Gaussians of the same dimension.
 double frechet_distance(const Gaussian& a, const Gaussian& b);
 
+/// Per-dimension mean and standard deviation of a reference set of descriptors. Hand-made
+/// descriptors (kinetic energies, shares of frames) have unlike units, so FID_k and FID_g are
+/// taken after standardising both sets by the real set's scale, as Bailando does; a dimension
+/// constant over the reference keeps unit scale.
+struct FeatureScale {
+  std::vector<double> mean, sd;
+};
+FeatureScale feature_scale(const std::vector<std::vector<float>>& reference);
+std::vector<std::vector<float>> standardise(const std::vector<std::vector<float>>& x, const FeatureScale& scale);
+
 }  // namespace effort

@@ -62,6 +62,11 @@ double student_t_two_sided(double t, double dof) {
                  boost::math::students_t_distribution<double, StatisticsPolicy>(dof), std::abs(t)));
 }
 
+double student_t_quantile(double p, double dof) {
+  if (!(dof > 0) || !(p > 0 && p < 1)) return std::numeric_limits<double>::quiet_NaN();
+  return boost::math::quantile(boost::math::students_t_distribution<double, StatisticsPolicy>(dof), p);
+}
+
 Spearman spearman(const std::vector<double>& x, const std::vector<double>& y) {
   if (x.size() != y.size()) throw Error(ErrorCode::kInvalidArgument, "spearman", "x and y differ in length");
   for (size_t i = 0; i < x.size(); ++i)

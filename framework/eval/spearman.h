@@ -34,6 +34,10 @@ double mean_abs_rho_independent(int n);
 /// Two-sided p-value of Student's t with `dof` degrees of freedom (Boost.Math's distribution).
 double student_t_two_sided(double t, double dof);
 
+/// The quantile of Student's t with `dof` degrees of freedom at probability `p` in (0, 1)
+/// (NaN where dof is not positive): t_{0.975, n-1} is the 95 % interval's factor.
+double student_t_quantile(double p, double dof);
+
 /// The regularised incomplete beta function I_x(a, b) (Boost.Math's ibeta), what the t tail is.
 double incomplete_beta(double a, double b, double x);
 

@@ -1,5 +1,6 @@
 #include "framework/eval/standard.h"
 
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <random>
@@ -11,6 +12,7 @@
 #include "framework/core/strings.h"
 #include "framework/data/captions.h"
 #include "framework/eval/protocol_registry.h"
+#include "framework/motion/motion_features.h"
 
 namespace effort {
 
@@ -85,29 +87,119 @@ int r_precision_batch(const std::vector<ScoringClip>& clips, int wanted) {
   return std::max(1, std::min(wanted, static_cast<int>(keys.size())));
 }
 
-QualityRow score_quality(const QualitySet& set, const Gaussian& real, const std::vector<std::string>& keys,
-                         const QualityOptions& o) {
+MotionMeasures measure_motion(const Joints& j, const SkeletonDef& sk) {
+  MotionMeasures m;
+  m.plausibility = measure_plausibility(j, sk);
+  m.kinetic = kinetic_features(j);
+  m.geometric = geometric_features(j, sk);
+  return m;
+}
+
+namespace {
+
+Embeddings kinetic_of(const std::vector<MotionMeasures>& m) {
+  Embeddings out;
+  for (const auto& x : m) out.push_back(x.kinetic);
+  return out;
+}
+
+Embeddings geometric_of(const std::vector<MotionMeasures>& m) {
+  Embeddings out;
+  for (const auto& x : m) out.push_back(x.geometric);
+  return out;
+}
+
+}  // namespace
+
+QualityReference quality_reference(const Embeddings& motions, const std::vector<MotionMeasures>& measures,
+                                   std::vector<std::string> keys) {
+  if (measures.size() != motions.size() || keys.size() != motions.size())
+    throw Error(ErrorCode::kInternal, "standard", "the reference's embeddings, measures and keys do not pair");
+  QualityReference r;
+  r.embeddings = fit_gaussian(motions);
+  const Embeddings k = kinetic_of(measures), g = geometric_of(measures);
+  r.kinetic_scale = feature_scale(k);
+  r.geometric_scale = feature_scale(g);
+  r.kinetic = fit_gaussian(standardise(k, r.kinetic_scale));
+  r.geometric = fit_gaussian(standardise(g, r.geometric_scale));
+  r.keys = std::move(keys);
+  return r;
+}
+
+const std::vector<QualityMetric>& quality_metrics() {
+  static const std::vector<QualityMetric> m = {
+      {"fid", &QualityRow::fid, true},
+      {"fid_k", &QualityRow::fid_k, true},
+      {"fid_g", &QualityRow::fid_g, true},
+      {"top1", &QualityRow::top1, false},
+      {"top3", &QualityRow::top3, false},
+      {"mm_dist", &QualityRow::mm_dist, true},
+      {"foot_skate", &QualityRow::skate, true},
+      {"penetration", &QualityRow::penetration, true},
+      {"floating", &QualityRow::floating, true},
+      {"jerk", &QualityRow::jerk, true},
+      {"bone_deviation", &QualityRow::bone_deviation, true},
+      {"pfc", &QualityRow::pfc, true},
+  };
+  return m;
+}
+
+QualityRow aggregate_rows(const std::string& name, const std::vector<QualityRow>& rows) {
+  if (rows.empty()) throw Error(ErrorCode::kInternal, "standard", name + ": no rows to aggregate");
+  QualityRow out;
+  out.name = name;
+  out.effort_term = rows[0].effort_term;
+  out.motions = rows[0].motions;
+  out.repeats = rows[0].repeats;
+  out.r_precision_batches = rows[0].r_precision_batches;
+  out.training_seeds = static_cast<int>(rows.size());
+  out.has_multimodality = out.has_mae = out.has_fid_resampled = true;
+  for (const auto& r : rows) {
+    out.has_multimodality = out.has_multimodality && r.has_multimodality;
+    out.has_mae = out.has_mae && r.has_mae;
+    out.has_fid_resampled = out.has_fid_resampled && r.has_fid_resampled;
+  }
+  auto over = [&](Interval QualityRow::*f) {
+    std::vector<double> v;
+    for (const auto& r : rows) v.push_back((r.*f).mean);
+    out.*f = interval95(v);
+  };
+  for (Interval QualityRow::*f :
+       {&QualityRow::fid, &QualityRow::fid_k, &QualityRow::fid_g, &QualityRow::top1, &QualityRow::top2,
+        &QualityRow::top3, &QualityRow::mm_dist, &QualityRow::diversity, &QualityRow::multimodality,
+        &QualityRow::fid_resampled, &QualityRow::skate, &QualityRow::penetration, &QualityRow::floating,
+        &QualityRow::jerk, &QualityRow::bone_deviation, &QualityRow::pfc, &QualityRow::mae_peak,
+        &QualityRow::mae_collective})
+    over(f);
+  return out;
+}
+
+QualityRow score_quality(const QualitySet& set, const QualityReference& real, const QualityOptions& o) {
   QualityRow row;
   row.name = set.name;
   row.effort_term = set.effort_term;
   row.repeats = static_cast<int>(set.motions.size());
-  if (set.texts.size() != set.motions.size() || set.plausibility.size() != set.motions.size())
-    throw Error(ErrorCode::kInternal, "standard", set.name + ": repeats of motions, texts and plausibility differ");
-  std::vector<double> fid, resampled, top[3], mm, div, multi, pl[5];
+  const std::vector<std::string>& keys = set.keys.empty() ? real.keys : set.keys;
+  if (set.texts.size() != set.motions.size() || set.measures.size() != set.motions.size())
+    throw Error(ErrorCode::kInternal, "standard", set.name + ": repeats of motions, texts and measures differ");
+  std::vector<double> fid, fid_k, fid_g, resampled, top[3], mm, div, multi, pl[6];
   for (size_t r = 0; r < set.motions.size(); ++r) {
     const Embeddings& m = set.motions[r];
-    if (m.size() != keys.size() || set.texts[r].size() != keys.size())
-      throw Error(
-          ErrorCode::kInternal, "standard",
-          set.name + ": " + std::to_string(m.size()) + " motions for " + std::to_string(keys.size()) + " clips");
+    if (m.size() != keys.size() || set.texts[r].size() != keys.size() || set.measures[r].size() != keys.size())
+      throw Error(ErrorCode::kInternal, "standard",
+                  set.name + ": " + std::to_string(m.size()) + " motions for " + std::to_string(keys.size()) + " keys");
     row.motions = static_cast<int>(m.size());
     const uint64_t seed = o.seed * 7919u + r;
-    fid.push_back(frechet_distance(fit_gaussian(m), real));
+    fid.push_back(frechet_distance(fit_gaussian(m), real.embeddings));
+    fid_k.push_back(
+        frechet_distance(fit_gaussian(standardise(kinetic_of(set.measures[r]), real.kinetic_scale)), real.kinetic));
+    fid_g.push_back(frechet_distance(fit_gaussian(standardise(geometric_of(set.measures[r]), real.geometric_scale)),
+                                     real.geometric));
     if (set.resample_fid) {
       std::mt19937_64 rng(seed);
       Embeddings drawn;
       for (size_t i = 0; i < m.size(); ++i) drawn.push_back(m[rng() % m.size()]);
-      resampled.push_back(frechet_distance(fit_gaussian(drawn), real));
+      resampled.push_back(frechet_distance(fit_gaussian(drawn), real.embeddings));
     }
     const auto batches = distinct_key_batches(keys, o.batch, seed);
     if (r == 0) row.r_precision_batches = static_cast<int>(batches.size());
@@ -118,9 +210,11 @@ QualityRow score_quality(const QualitySet& set, const Gaussian& real, const std:
     mm.push_back(mm_distance(set.texts[r], m, all));
     div.push_back(diversity(m, random_pairs(m.size(), o.diversity_pairs, seed + 1)));
     if (!set.multimodal.empty()) multi.push_back(multimodality(set.multimodal, o.mm_pairs, seed + 2));
-    Plausibility p = mean_plausibility(set.plausibility[r]);
-    const double v[5] = {p.foot_skate, p.penetration, p.floating, p.jerk, p.bone_deviation};
-    for (int k = 0; k < 5; ++k) pl[k].push_back(v[k]);
+    std::vector<Plausibility> each;
+    for (const auto& x : set.measures[r]) each.push_back(x.plausibility);
+    const Plausibility p = mean_plausibility(each);
+    const double v[6] = {p.foot_skate, p.penetration, p.floating, p.jerk, p.bone_deviation, p.pfc};
+    for (int k = 0; k < 6; ++k) pl[k].push_back(v[k]);
   }
   // Over seeds: repeats of one seed are averaged first (they share their motions).
   auto over_seeds = [&](const std::vector<double>& v) {
@@ -135,6 +229,8 @@ QualityRow score_quality(const QualitySet& set, const Gaussian& real, const std:
     return interval95(means);
   };
   row.fid = over_seeds(fid);
+  row.fid_k = over_seeds(fid_k);
+  row.fid_g = over_seeds(fid_g);
   row.has_fid_resampled = !resampled.empty();
   row.fid_resampled = over_seeds(resampled);
   row.top1 = over_seeds(top[0]);
@@ -149,6 +245,7 @@ QualityRow score_quality(const QualitySet& set, const Gaussian& real, const std:
   row.floating = over_seeds(pl[2]);
   row.jerk = over_seeds(pl[3]);
   row.bone_deviation = over_seeds(pl[4]);
+  row.pfc = over_seeds(pl[5]);
   row.has_mae = !set.mae_peak.empty();
   row.mae_peak = over_seeds(set.mae_peak);
   row.mae_collective = over_seeds(set.mae_collective);
@@ -157,18 +254,64 @@ QualityRow score_quality(const QualitySet& set, const Gaussian& real, const std:
 
 namespace {
 
-Json interval_json(const Interval& i) { return {{"mean", json_number(i.mean)}, {"half", json_number(i.half)}}; }
+Json interval_json(const Interval& i) {
+  return {{"mean", json_number(i.mean)}, {"half", json_number(i.half)}, {"sd", json_number(i.sd)}, {"n", i.n}};
+}
 
-std::string pm(const Interval& i, int digits) { return fixed(i.mean, digits) + " +- " + fixed(i.half, digits); }
+std::string pm(const Interval& i, int digits) {
+  return std::isfinite(i.half) ? fixed(i.mean, digits) + " +- " + fixed(i.half, digits) : fixed(i.mean, digits);
+}
 
 }  // namespace
+
+std::string quality_rows_text(const std::vector<QualityRow>& rows, const RealFloor* floor) {
+  std::ostringstream os;
+  std::vector<std::pair<std::string, const QualityRow*>> all;
+  if (floor) all.push_back({"floor: " + floor->source + " (mean +- sd)", &floor->row});
+  for (const auto& r : rows)
+    all.push_back(
+        {r.training_seeds > 0 ? r.name + " (" + std::to_string(r.training_seeds) + " training seeds)" : r.name, &r});
+  // The floor's spread is one draw's (sd); every other row's is its 95 % interval.
+  auto cell = [&](const QualityRow* r, Interval QualityRow::*f, int digits) {
+    const Interval& i = r->*f;
+    if (floor && r == &floor->row) return fixed(i.mean, digits) + " +- " + fixed(i.sd, digits);
+    return pm(i, digits);
+  };
+  char line[640];
+  std::snprintf(line, sizeof line, "%-44s %-16s %-16s %-16s %-16s %-16s %-16s %-16s\n", "motions", "FID", "FID_k",
+                "FID_g", "R-prec. top-1", "top-3", "MM-Dist", "MultiModality");
+  os << line;
+  for (const auto& [name, r] : all) {
+    std::snprintf(line, sizeof line, "%-44s %-16s %-16s %-16s %-16s %-16s %-16s %-16s\n", name.c_str(),
+                  cell(r, &QualityRow::fid, 3).c_str(), cell(r, &QualityRow::fid_k, 2).c_str(),
+                  cell(r, &QualityRow::fid_g, 2).c_str(), cell(r, &QualityRow::top1, 3).c_str(),
+                  cell(r, &QualityRow::top3, 3).c_str(), cell(r, &QualityRow::mm_dist, 3).c_str(),
+                  r->has_multimodality ? cell(r, &QualityRow::multimodality, 3).c_str() : "-");
+    os << line;
+  }
+  std::snprintf(line, sizeof line, "%-44s %-14s %-14s %-14s %-14s %-14s %-10s %-22s\n", "motions", "skate m/frame",
+                "penetr. m", "floating m", "jerk m/s^3", "bone dev. m", "PFC", "effort MAE peak / coll.");
+  os << line;
+  for (const auto& [name, r] : all) {
+    std::string mae = r->has_mae ? fixed(r->mae_peak.mean, 4) + " / " + fixed(r->mae_collective.mean, 3) : "-";
+    std::snprintf(line, sizeof line, "%-44s %-14s %-14s %-14s %-14s %-14s %-10s %-22s\n", name.c_str(),
+                  fixed(r->skate.mean, 4).c_str(), fixed(r->penetration.mean, 4).c_str(),
+                  fixed(r->floating.mean, 4).c_str(), fixed(r->jerk.mean, 1).c_str(),
+                  fixed(r->bone_deviation.mean, 4).c_str(), fixed(r->pfc.mean, 3).c_str(), mae.c_str());
+    os << line;
+  }
+  return os.str();
+}
 
 Json QualityRow::to_json() const {
   return {{"name", name},
           {"effort_term", effort_term},
           {"motions", motions},
           {"repeats", repeats},
+          {"training_seeds", training_seeds},
           {"fid", interval_json(fid)},
+          {"fid_k", interval_json(fid_k)},
+          {"fid_g", interval_json(fid_g)},
           {"fid_resampled", has_fid_resampled ? interval_json(fid_resampled) : Json()},
           {"top1", interval_json(top1)},
           {"top2", interval_json(top2)},
@@ -181,7 +324,8 @@ Json QualityRow::to_json() const {
             {"penetration", interval_json(penetration)},
             {"floating", interval_json(floating)},
             {"jerk", interval_json(jerk)},
-            {"bone_deviation", interval_json(bone_deviation)}}},
+            {"bone_deviation", interval_json(bone_deviation)},
+            {"pfc", interval_json(pfc)}}},
           {"effort_mae",
            has_mae ? Json{{"peak", interval_json(mae_peak)}, {"collective", interval_json(mae_collective)}} : Json()}};
 }
@@ -208,7 +352,12 @@ Json StandardEval::to_json() const {
             {"style_pct", json_number(retrieval.style_pct)},
             {"both_pct", json_number(retrieval.both_pct)},
             {"candidates", retrieval.candidates}}},
+          {"floor", floor ? floor->to_json() : Json()},
           {"rows", out_rows}};
+}
+
+Json RealFloor::to_json() const {
+  return {{"source", source}, {"draws", draws}, {"sample", sample}, {"pool", pool}, {"row", row.to_json()}};
 }
 
 std::string StandardEval::to_text() const {
@@ -224,28 +373,8 @@ std::string StandardEval::to_text() const {
   for (const auto& r : rows)
     if (r.has_fid_resampled)
       os << "FID of a bootstrap resample of the " << r.name << " set against it: " << pm(r.fid_resampled, 3)
-         << " (resampling noise alone at this size; generated sets are not resampled)\n";
-  char line[512];
-  std::snprintf(line, sizeof line, "%-34s %-16s %-16s %-16s %-16s %-16s %-16s\n", "motions", "FID", "R-prec. top-1",
-                "top-3", "MM-Dist", "Diversity", "MultiModality");
-  os << line;
-  for (const auto& r : rows) {
-    std::snprintf(line, sizeof line, "%-34s %-16s %-16s %-16s %-16s %-16s %-16s\n", r.name.c_str(),
-                  pm(r.fid, 3).c_str(), pm(r.top1, 3).c_str(), pm(r.top3, 3).c_str(), pm(r.mm_dist, 3).c_str(),
-                  pm(r.diversity, 3).c_str(), r.has_multimodality ? pm(r.multimodality, 3).c_str() : "-");
-    os << line;
-  }
-  std::snprintf(line, sizeof line, "%-34s %-14s %-14s %-14s %-14s %-14s %-22s\n", "motions", "skate m/frame",
-                "penetr. m", "floating m", "jerk m/s^3", "bone dev. m", "effort MAE peak / coll.");
-  os << line;
-  for (const auto& r : rows) {
-    std::string mae = r.has_mae ? fixed(r.mae_peak.mean, 4) + " / " + fixed(r.mae_collective.mean, 3) : "-";
-    std::snprintf(line, sizeof line, "%-34s %-14s %-14s %-14s %-14s %-14s %-22s\n", r.name.c_str(),
-                  fixed(r.skate.mean, 4).c_str(), fixed(r.penetration.mean, 4).c_str(),
-                  fixed(r.floating.mean, 4).c_str(), fixed(r.jerk.mean, 1).c_str(),
-                  fixed(r.bone_deviation.mean, 4).c_str(), mae.c_str());
-    os << line;
-  }
+         << " (resampling noise alone at this size, about 63 % shared clips: not a floor)\n";
+  os << quality_rows_text(rows, floor ? &*floor : nullptr);
   return os.str();
 }
 

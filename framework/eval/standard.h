@@ -15,7 +15,9 @@
 #include "framework/data/prepare.h"
 #include "framework/eval/frechet.h"
 #include "framework/eval/text_motion_metrics.h"
+#include "framework/motion/joints.h"
 #include "framework/motion/plausibility.h"
+#include "framework/motion/skeleton.h"
 
 namespace effort {
 
@@ -50,13 +52,35 @@ LabelRetrieval label_retrieval(const Embeddings& motions, const std::vector<Scor
 /// One (clip, caption) per distinct caption of the clips, in order of first appearance.
 std::vector<std::pair<size_t, std::string>> distinct_captions(const std::vector<ScoringClip>& clips);
 
+/// What the quality table measures on a motion's joints, beside its evaluator embedding: its
+/// plausibility (PFC included) and the kinetic and geometric descriptors behind FID_k and FID_g.
+struct MotionMeasures {
+  Plausibility plausibility;
+  std::vector<float> kinetic, geometric;
+};
+/// Measures joints recovered from features (metres, Y up, 20 fps).
+MotionMeasures measure_motion(const Joints& j, const SkeletonDef& sk);
+
+/// The real set every row is read against: its embeddings' Gaussian, its descriptors' scale and
+/// Gaussians, and the R-precision key of each of its clips.
+struct QualityReference {
+  Gaussian embeddings;
+  FeatureScale kinetic_scale, geometric_scale;
+  Gaussian kinetic, geometric;  // of the standardised descriptors
+  std::vector<std::string> keys;
+};
+QualityReference quality_reference(const Embeddings& motions, const std::vector<MotionMeasures>& measures,
+                                   std::vector<std::string> keys);
+
 /// One set of motions to score, row i of each repeat standing for clip i.
 struct QualitySet {
   std::string name;
-  std::vector<Embeddings> motions;                      // [repeat][clip]
-  std::vector<Embeddings> texts;                        // [repeat][clip]: the caption each motion was made from
-  std::vector<std::vector<Plausibility>> plausibility;  // [repeat][clip]
-  std::vector<Embeddings> multimodal;                   // [caption][sample]; empty: not measured
+  std::vector<Embeddings> motions;                    // [repeat][clip]
+  std::vector<Embeddings> texts;                      // [repeat][clip]: the caption each motion was made from
+  std::vector<std::vector<MotionMeasures>> measures;  // [repeat][clip]
+  std::vector<Embeddings> multimodal;                 // [caption][sample]; empty: not measured
+  // The R-precision key of each motion (empty: the reference's, motion i standing for its clip i).
+  std::vector<std::string> keys;
   // The sampling seed of each repeat (empty: each repeat is its own). Repeats that share a seed
   // score the same motions with other batches and pairs: they are averaged before the interval,
   // which is then over seeds.
@@ -76,23 +100,53 @@ struct QualityOptions {
   uint64_t seed = 1;
 };
 
-/// One row of the quality table.
+/// One row of the quality table. Intervals are Student-t 95 % over what the row's draws are:
+/// sampling seeds for a generated row, training seeds for an aggregate of runs, independent real
+/// samples for the floor (whose `sd` is then one draw's spread).
 struct QualityRow {
   std::string name, effort_term;
   int motions = 0, repeats = 0, r_precision_batches = 0;  // full R-precision batches per repeat
-  Interval fid, top1, top2, top3, mm_dist, diversity, multimodality, fid_resampled;
+  int training_seeds = 0;                                 // > 0: an aggregate of that many runs
+  Interval fid, fid_k, fid_g, top1, top2, top3, mm_dist, diversity, multimodality, fid_resampled;
   bool has_multimodality = false, has_mae = false, has_fid_resampled = false;
-  Interval skate, penetration, floating, jerk, bone_deviation, mae_peak, mae_collective;
+  Interval skate, penetration, floating, jerk, bone_deviation, pfc, mae_peak, mae_collective;
   Json to_json() const;
 };
+
+/// A metric of a quality row by name, and which way is worse, for generic checks and reports.
+struct QualityMetric {
+  const char* name;
+  Interval QualityRow::*field;
+  bool higher_is_worse;
+};
+/// fid, fid_k, fid_g, top1, top3, mm_dist, foot_skate, penetration, floating, jerk,
+/// bone_deviation, pfc (Diversity and MultiModality have no worse direction).
+const std::vector<QualityMetric>& quality_metrics();
+
+/// The rows as draws of one thing: each metric's interval over the rows' means (e.g. the runs of
+/// several training seeds, or independent real samples).
+QualityRow aggregate_rows(const std::string& name, const std::vector<QualityRow>& rows);
 
 /// T2M's R-precision batch of 32, or as many clips as have distinct captions where that is fewer
 /// (a small test set); chance is then top-k / batch.
 int r_precision_batch(const std::vector<ScoringClip>& clips, int wanted = 32);
 
-/// Scores `set` against the real clips' Gaussian; `keys[i]` is clip i's caption key.
-QualityRow score_quality(const QualitySet& set, const Gaussian& real, const std::vector<std::string>& keys,
-                         const QualityOptions& options);
+/// Scores `set` against the real reference.
+QualityRow score_quality(const QualitySet& set, const QualityReference& real, const QualityOptions& options);
+
+/// The floor of the table: independent real samples (clips of another split, as many as the
+/// reference has) scored against the reference like a generated set, `draws` times.
+struct RealFloor {
+  std::string source;  // where the samples come from, e.g. "val originals"
+  int draws = 0, sample = 0, pool = 0;
+  QualityRow row;  // each interval over the draws; its sd is one draw's spread
+  Json to_json() const;
+};
+
+/// The quality table as text: the floor first (mean +- one draw's sd), then each row (+- its
+/// 95 % interval). Diversity is left out of the text (it is the same for every set of unit-norm
+/// embeddings here) but kept in the JSON.
+std::string quality_rows_text(const std::vector<QualityRow>& rows, const RealFloor* floor);
 
 /// Everything `effort eval standard` reports.
 struct StandardEval {
@@ -100,6 +154,7 @@ struct StandardEval {
   int clips = 0, skipped = 0, repeats = 0, seeds = 0, mm_captions = 0, mm_samples = 0, steps = 0;
   int r_precision_batch = 0, r_precision_batches = 0;  // batch size, and full batches per repeat
   LabelRetrieval retrieval;                            // the evaluator on the real clips
+  std::optional<RealFloor> floor;                      // absent: not measured (no second split)
   std::vector<QualityRow> rows;
   Json to_json() const;
   std::string to_text() const;

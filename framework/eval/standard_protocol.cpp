@@ -1,14 +1,19 @@
 #include "framework/eval/standard_protocol.h"
 
 #include <cmath>
+#include <filesystem>
+#include <map>
 #include <numeric>
 
 #include "framework/core/error.h"
 #include "framework/core/log.h"
 #include "framework/core/registry.h"
 #include "framework/core/strings.h"
+#include "framework/data/captions.h"
 #include "framework/data/dataset.h"
+#include "framework/data/prepare.h"
 #include "framework/eval/evaluator_scoring.h"
+#include "framework/eval/motion_folder.h"
 #include "framework/eval/sampling_protocol.h"
 #include "framework/motion/humanml3d.h"
 #include "framework/motion/skeleton.h"
@@ -143,6 +148,13 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
   out.r_precision_batch = qo.batch;
   out.r_precision_batches = real.row.r_precision_batches;
   out.retrieval = real.retrieval;
+  if (!o.floor_split.empty()) {
+    if (o.floor_split == o.split)
+      throw Error(ErrorCode::kInvalidArgument, "--floor-split",
+                  "the floor is drawn from another split than the one scored (" + o.split + ")");
+    out.floor = floor_from_split(evaluator, cfg, o.floor_split, o.floor_draws, real, qo, multiple, lim.min_frames,
+                                 lim.max_frames);
+  }
   out.rows.push_back(real.row);
   const std::vector<Embeddings> texts(static_cast<size_t>(o.repeats), real.texts);
   {
@@ -150,16 +162,16 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
     recon.name = "VAE reconstruction";
     std::vector<const NdArray*> features;
     std::vector<SampleResult> results;
-    std::vector<Plausibility> plausibility;
+    std::vector<MotionMeasures> measures;
     for (const auto& c : clips) results.push_back(sampler.reconstruct(c.features));
     for (const auto& r : results) {
       features.push_back(&r.features);
-      plausibility.push_back(measure_plausibility(r.joints, sampler.skeleton()));
+      measures.push_back(measure_motion(r.joints, sampler.skeleton()));
     }
     recon.motions.assign(static_cast<size_t>(o.repeats), evaluator.embed_motions(features));
     recon.texts = texts;
-    recon.plausibility.assign(static_cast<size_t>(o.repeats), plausibility);
-    out.rows.push_back(score_quality(recon, real.gaussian, real.keys, qo));
+    recon.measures.assign(static_cast<size_t>(o.repeats), measures);
+    out.rows.push_back(score_quality(recon, real.reference, qo));
   }
   std::vector<int> seed_of_repeat;
   for (int r = 0; r < o.repeats; ++r) seed_of_repeat.push_back(r % seeds);
@@ -178,14 +190,14 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
       }
     const size_t n = clips.size();
     std::vector<std::vector<std::vector<float>>> emb(static_cast<size_t>(std::max(seeds, mm_k)), Embeddings(n));
-    std::vector<std::vector<Plausibility>> pl(static_cast<size_t>(seeds), std::vector<Plausibility>(n));
+    std::vector<std::vector<MotionMeasures>> pl(static_cast<size_t>(seeds), std::vector<MotionMeasures>(n));
     std::vector<NamedError> err(static_cast<size_t>(seeds) * n);
     sample_all(sampler, requests, o.batch, "eval standard (effort term " + fixed(w, 2) + ")",
                [&](size_t k, const SampleResult& r) {
                  const Job& j = jobs[k];
                  emb[static_cast<size_t>(j.seed)][j.clip] = evaluator.embed_motions({&r.features})[0];
                  if (j.seed < seeds) {
-                   pl[static_cast<size_t>(j.seed)][j.clip] = measure_plausibility(r.joints, sampler.skeleton());
+                   pl[static_cast<size_t>(j.seed)][j.clip] = measure_motion(r.joints, sampler.skeleton());
                    err[static_cast<size_t>(j.seed) * n + j.clip] = named_error(requests[k], r);
                  }
                });
@@ -197,7 +209,7 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
     for (int r = 0; r < o.repeats; ++r) {
       const size_t s = static_cast<size_t>(seed_of_repeat[static_cast<size_t>(r)]);
       set.motions.push_back(emb[s]);
-      set.plausibility.push_back(pl[s]);
+      set.measures.push_back(pl[s]);
       double peak = 0, coll = 0;
       int np = 0, nc = 0;
       for (size_t i = 0; i < n; ++i) {
@@ -214,8 +226,105 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
       for (int s = 0; s < mm_k; ++s) g.push_back(emb[static_cast<size_t>(s)][i]);
       set.multimodal.push_back(std::move(g));
     }
-    out.rows.push_back(score_quality(set, real.gaussian, real.keys, qo));
+    out.rows.push_back(score_quality(set, real.reference, qo));
   }
+  return out;
+}
+
+StandardEval run_standard_runs(const std::vector<std::string>& runs, const std::vector<std::string>& overrides,
+                               EvaluatorRun& evaluator, const StandardOptions& o) {
+  if (runs.size() < 2)
+    throw Error(ErrorCode::kInvalidArgument, "--runs", "at least 2 runs (training seeds of one recipe) are needed");
+  StandardEval out;
+  std::map<std::string, std::vector<QualityRow>> generated;
+  std::vector<std::string> order;
+  for (size_t k = 0; k < runs.size(); ++k) {
+    RunSampler sampler(runs[k], overrides);
+    StandardOptions ok = o;
+    if (k > 0) ok.floor_split.clear();  // the same data: one floor
+    StandardEval e = run_standard(sampler, evaluator, ok);
+    if (k == 0) {
+      out = e;
+      out.rows.clear();
+      out.run = join(runs, ",");
+      for (const auto& r : e.rows)
+        if (r.effort_term.empty() && r.name != "VAE reconstruction") out.rows.push_back(r);  // the real rows
+    } else if (e.clips != out.clips) {
+      throw Error(ErrorCode::kInvalidArgument, runs[k],
+                  std::to_string(e.clips) + " clips scored against the first run's " + std::to_string(out.clips) +
+                      ": the runs do not share their data");
+    }
+    for (auto& r : e.rows) {
+      if (r.effort_term.empty() && r.name != "VAE reconstruction") continue;
+      if (!generated.count(r.name)) order.push_back(r.name);
+      generated[r.name].push_back(r);
+      r.name = runs[k] + ": " + r.name;
+      out.rows.push_back(r);
+    }
+  }
+  for (const auto& name : order) out.rows.push_back(aggregate_rows(name, generated[name]));
+  return out;
+}
+
+StandardEval run_standard_motions(EvaluatorRun& evaluator, const std::string& motions_dir, const StandardOptions& o) {
+  Config cfg = evaluator.config();
+  cfg.set("data.augmented", YAML::Node(o.augmented), Source{"eval standard"});
+  cfg.set("data.warped", YAML::Node(false), Source{"eval standard"});
+  if (!o.data_root.empty()) cfg.set("data.root", YAML::Node(o.data_root), Source{"eval standard"});
+  const int multiple = evaluator.frame_multiple();
+  const int min_frames = static_cast<int>(cfg.at("data.min_frames").as<long>());
+  const int max_frames = static_cast<int>(cfg.at("data.max_frames").as<long>());
+  // The folder first: a bad one fails before anything is embedded.
+  const auto folder = read_motion_folder(motions_dir, multiple, max_frames);
+  auto data = open_split(cfg, o.split, "eval standard");
+  std::vector<ScoringClip> clips =
+      scoring_clips(*data, read_index_labels(cfg.at("data.root").as<std::string>()), multiple, min_frames, max_frames);
+  QualityOptions qo;
+  qo.seed = o.seed;
+  qo.batch = r_precision_batch(clips);
+  RealScoring real = score_real_clips(evaluator, std::move(clips), o.repeats, qo);
+  StandardEval out;
+  out.run = motions_dir;
+  out.evaluator = evaluator.dir();
+  out.split = data->describe();
+  out.requests = "the folder's captions";
+  out.clips = static_cast<int>(real.clips.size());
+  out.repeats = o.repeats;
+  out.seeds = 1;
+  out.r_precision_batch = qo.batch;
+  out.r_precision_batches = real.row.r_precision_batches;
+  out.retrieval = real.retrieval;
+  if (!o.floor_split.empty() && o.floor_split != o.split)
+    out.floor =
+        floor_from_split(evaluator, cfg, o.floor_split, o.floor_draws, real, qo, multiple, min_frames, max_frames);
+  out.rows.push_back(real.row);
+
+  std::vector<ScoringClip> motions;
+  std::vector<std::vector<std::string>> captions;
+  for (const auto& m : folder) {
+    ScoringClip c;
+    c.id = m.name;
+    c.features = m.features;
+    c.caption = m.caption;
+    c.captions = {m.caption};
+    captions.push_back(c.captions);
+    motions.push_back(std::move(c));
+  }
+  const EmbeddedClips e = embed_clips(evaluator, motions);
+  QualitySet set;
+  set.name = std::filesystem::path(motions_dir).lexically_normal().filename().string();
+  if (set.name.empty())
+    set.name = std::filesystem::path(motions_dir).lexically_normal().parent_path().filename().string();
+  const auto groups = shared_caption_groups(captions);
+  for (size_t i = 0; i < motions.size(); ++i) set.keys.push_back(motions[groups[i]].id);
+  set.motions.assign(static_cast<size_t>(o.repeats), e.motions);
+  set.texts.assign(static_cast<size_t>(o.repeats), e.texts);
+  set.measures.assign(static_cast<size_t>(o.repeats), e.measures);
+  QualityOptions fo = qo;
+  fo.batch = std::min(qo.batch, r_precision_batch(motions));
+  out.rows.push_back(score_quality(set, real.reference, fo));
+  log::info("eval standard: ", folder.size(), " motion(s) of ", motions_dir, " against ", out.clips,
+            " real clip(s) of ", out.split);
   return out;
 }
 

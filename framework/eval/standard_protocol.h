@@ -27,10 +27,25 @@ struct StandardOptions {
   // nothing else), the run's own value for "caption".
   std::vector<double> effort_terms;
   std::optional<double> effort_guidance;
+  // The floor: `floor_draws` independent samples of the originals of `floor_split` ("" or 0: none).
+  std::string floor_split = "val";
+  int floor_draws = 20;
   int mm_captions = 100, mm_samples = 10;  // MultiModality: motions per caption for that many captions
   uint64_t seed = 1;
 };
 
 StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const StandardOptions& options);
+
+/// Several training seeds of one recipe: each run's rows (named "RUN: row"), then for every
+/// generated row an aggregate over the runs (`training_seeds`, a Student-t 95 % interval over
+/// the runs' means). The real rows and the floor are the first run's (the runs share their data).
+StandardEval run_standard_runs(const std::vector<std::string>& runs, const std::vector<std::string>& overrides,
+                               EvaluatorRun& evaluator, const StandardOptions& options);
+
+/// The same table for a folder of any system's motions (motion_folder.h) instead of a run: the
+/// real clips of the evaluator's data (or options.data_root), the floor, and one row for the
+/// folder (named after it), each motion scored against its own caption.
+StandardEval run_standard_motions(EvaluatorRun& evaluator, const std::string& motions_dir,
+                                  const StandardOptions& options);
 
 }  // namespace effort

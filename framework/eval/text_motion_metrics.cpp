@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <set>
 
 #include "framework/core/error.h"
+#include "framework/eval/spearman.h"
 
 namespace effort {
 
@@ -107,10 +109,14 @@ Interval interval95(const std::vector<double>& values) {
   if (values.empty()) return r;
   for (double v : values) r.mean += v;
   r.mean /= r.n;
+  if (r.n < 2) {
+    r.half = std::numeric_limits<double>::quiet_NaN();
+    return r;
+  }
   double var = 0;
   for (double v : values) var += (v - r.mean) * (v - r.mean);
-  var /= r.n;
-  r.half = 1.96 * std::sqrt(var) / std::sqrt(static_cast<double>(r.n));
+  r.sd = std::sqrt(var / (r.n - 1));
+  r.half = student_t_quantile(0.975, r.n - 1) * r.sd / std::sqrt(static_cast<double>(r.n));
   return r;
 }
 

@@ -42,10 +42,12 @@ double diversity(const Embeddings& motions, const std::vector<std::pair<size_t, 
 /// motions (at least 2 each).
 double multimodality(const std::vector<Embeddings>& groups, int pairs_per_caption, uint64_t seed);
 
-/// A statistic over repeats: the mean and T2M's 95 % half-width, 1.96 sigma / sqrt(n) with the
-/// population sigma.
+/// A statistic over independent draws (sampling seeds, training seeds): the mean and the half-width
+/// of its Student-t 95 % interval, t_{0.975, n-1} s / sqrt(n) with the sample sd s. T2M's
+/// 1.96 sigma / sqrt(n) with the population sigma is about 9x too narrow at n = 2; with one draw
+/// there is no interval (half NaN, null in JSON). `sd` is s (0 for fewer than 2).
 struct Interval {
-  double mean = 0, half = 0;
+  double mean = 0, half = 0, sd = 0;
   int n = 0;
 };
 Interval interval95(const std::vector<double>& values);

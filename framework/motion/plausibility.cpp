@@ -7,6 +7,7 @@
 #include "framework/core/error.h"
 #include "framework/core/json.h"
 #include "framework/core/strings.h"
+#include "framework/motion/motion_features.h"
 
 namespace effort {
 
@@ -98,6 +99,7 @@ Plausibility measure_plausibility(const Joints& j, const SkeletonDef& sk, double
     }
     p.bone_deviation = bones ? s / bones : 0;
   }
+  p.pfc = physical_foot_contact(j, sk, fps);
   return p;
 }
 
@@ -106,7 +108,8 @@ Json Plausibility::to_json() const {
           {"penetration", json_number(penetration)},
           {"floating", json_number(floating)},
           {"jerk", json_number(jerk)},
-          {"bone_deviation", json_number(bone_deviation)}};
+          {"bone_deviation", json_number(bone_deviation)},
+          {"pfc", json_number(pfc)}};
 }
 
 Plausibility mean_plausibility(const std::vector<Plausibility>& all) {
@@ -117,10 +120,11 @@ Plausibility mean_plausibility(const std::vector<Plausibility>& all) {
     m.floating += p.floating;
     m.jerk += p.jerk;
     m.bone_deviation += p.bone_deviation;
+    m.pfc += p.pfc;
   }
   if (!all.empty()) {
     const double n = static_cast<double>(all.size());
-    m.foot_skate /= n, m.penetration /= n, m.floating /= n, m.jerk /= n, m.bone_deviation /= n;
+    m.foot_skate /= n, m.penetration /= n, m.floating /= n, m.jerk /= n, m.bone_deviation /= n, m.pfc /= n;
   }
   return m;
 }

@@ -31,7 +31,8 @@ struct Plausibility {
   double floating = 0;        // mean over frames of how far the lowest foot joint is more than 5 cm above it, m
   double jerk = 0;            // mean over frames and joints of |third difference of position| * fps^3, m/s^3
   double bone_deviation = 0;  // mean over bones of the standard deviation of its length over frames, m
-  /// {"foot_skate":..,"penetration":..,"floating":..,"jerk":..,"bone_deviation":..}
+  double pfc = 0;             // EDGE's physical foot contact score (motion_features.h), x 10^4
+  /// {"foot_skate":..,"penetration":..,"floating":..,"jerk":..,"bone_deviation":..,"pfc":..}
   Json to_json() const;
 };
 

@@ -1,5 +1,6 @@
 #include "framework/sweep/sweep.h"
 
+#include <algorithm>
 #include <set>
 
 #include "framework/core/error.h"
@@ -61,8 +62,9 @@ std::vector<SweepRun> expand_sweep(const Config& base) {
   } else {
     for (auto it = sw.begin(); it != sw.end(); ++it) {
       std::string k = it->first.as<std::string>();
-      if (k != "mode" && k != "params" && k != "runs" && k != "exclude")
-        issue("sweep." + k, "unknown key '" + k + "'" + did_you_mean(k, {"mode", "params", "runs", "exclude"}));
+      if (k != "mode" && k != "params" && k != "runs" && k != "exclude" && k != "seeds")
+        issue("sweep." + k,
+              "unknown key '" + k + "'" + did_you_mean(k, {"mode", "params", "runs", "exclude", "seeds"}));
     }
     std::string mode = sw["mode"] ? sw["mode"].as<std::string>() : "grid";
     if (mode != "grid" && mode != "zip" && mode != "list")
@@ -152,6 +154,34 @@ std::vector<SweepRun> expand_sweep(const Config& base) {
         }
         points = kept;
         if (points.empty() && issues.empty()) issue("sweep.exclude", "every run is excluded");
+      }
+    }
+    // Training seeds as an axis over every point: NAME-seedK with seed=K, so that one sweep
+    // trains the seeds a claim over training seeds needs.
+    if (YAML::Node seeds = sw["seeds"]) {
+      std::vector<long> values;
+      if (!seeds.IsSequence() || seeds.size() == 0) {
+        issue("sweep.seeds", "expected a non-empty list of integer seeds, e.g. [1, 2, 3]");
+      } else {
+        for (size_t i = 0; i < seeds.size(); ++i) {
+          long v = 0;
+          if (!seeds[i].IsScalar() || !YAML::convert<long>::decode(seeds[i], v) || v < 0)
+            issue("sweep.seeds." + std::to_string(i), "expected a non-negative integer seed");
+          else if (std::find(values.begin(), values.end(), v) != values.end())
+            issue("sweep.seeds." + std::to_string(i), "seed " + std::to_string(v) + " is listed twice");
+          else
+            values.push_back(v);
+        }
+      }
+      if (issues.empty()) {
+        std::vector<std::pair<std::string, Overrides>> crossed;
+        for (const auto& p : points)
+          for (long v : values) {
+            Overrides o = p.second;
+            o.push_back({"seed", YAML::Node(v)});
+            crossed.push_back({p.first.empty() ? "" : p.first + "-seed" + std::to_string(v), o});
+          }
+        points = std::move(crossed);
       }
     }
   }

@@ -6,6 +6,7 @@
 //     params: {conditioning.type: [ema, global_embedding], train.lr: [1e-4, 5e-4]}   # grid, zip
 //     runs: [{name: peak_only, set: {conditioning.metrics: [peak]}}, ...]             # list
 //     exclude: [{conditioning.type: global_embedding, train.lr: 1e-4}]
+//     seeds: [1, 2, 3]    # every point once per training seed: NAME-seed1, ... (seed=1, ...)
 #include <yaml-cpp/yaml.h>
 
 #include <string>

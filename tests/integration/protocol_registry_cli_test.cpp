@@ -23,7 +23,7 @@ TEST(ProtocolRegistry, EveryProtocolIsAnEvalCommandAndBack) {
   }
   for (const ProtocolInfo* p : protocols::all()) registered.insert(p->name);
   EXPECT_EQ(commands, registered);
-  EXPECT_EQ(registered.size(), 7u);
+  EXPECT_EQ(registered.size(), 8u);
 }
 
 }  // namespace

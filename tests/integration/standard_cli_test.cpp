@@ -7,6 +7,8 @@
 #include <cmath>
 #include <filesystem>
 
+#include "framework/motion/humanml3d.h"
+#include "framework/motion/joints.h"
 #include "framework/motion/npy.h"
 #include "tests/json_schema.h"
 #include "tests/test_support.h"
@@ -105,6 +107,72 @@ TEST(StandardEvalCli, TrainsAnEvaluatorAndScoresATinyRunWithAndWithoutTheTerm) {
   ASSERT_EQ(c["rows"].size(), 3u);
   EXPECT_TRUE(c["rows"][2]["effort_mae"].IsNull());
 
+  // Every row carries the metrics a learned evaluator cannot be blind to, and the floor is absent
+  // where the scored split (all) leaves no other split to draw it from.
+  EXPECT_TRUE(j["floor"].IsNull());
+  for (const auto& row : j["rows"]) {
+    // A Frechet distance is not negative but for rounding, relative to the traces of 66 and 32
+    // standardised dimensions.
+    EXPECT_GE(row["fid_k"]["mean"].as<double>(), -1e-4);
+    EXPECT_GE(row["fid_g"]["mean"].as<double>(), -1e-4);
+    EXPECT_GE(row["plausibility"]["pfc"]["mean"].as<double>(), 0.0);
+  }
+  EXPECT_NEAR(j["rows"][0]["fid_k"]["mean"].as<double>(), 0.0, 1e-4);  // the real set against itself
+
+  // Another system's motions: a folder of joints and features files with captions.tsv, scored
+  // like a generated row beside the real ones; with a floor from another split.
+  const std::string folder = d / "other-system";
+  std::filesystem::create_directories(folder);
+  std::string tsv;
+  int k = 0;
+  for (const auto& e : std::filesystem::directory_iterator(data + "/new_joint_vecs")) {
+    if (k == 3) break;
+    const NdArray f = read_npy(e.path().string());
+    const std::string name = "m" + std::to_string(k);
+    if (k == 0)
+      write_npy(folder + "/" + name + ".npy", to_array(hml::recover_from_ric(f)));  // joints
+    else
+      write_npy(folder + "/" + name + ".npy", f);  // HumanML3D features
+    tsv += name + "\t" + (k == 1 ? "a person kicks forward" : "a person dashes forward") + "\n";
+    ++k;
+  }
+  test::write_text(folder + "/captions.tsv", tsv);
+  const std::string motions = "eval standard --motions " + folder + " --evaluator " + ev +
+                              " --split train --floor-split all --floor-draws 2 --repeats 2 --threads 1";
+  ASSERT_EQ(run_cli(motions + " --out " + (d / "m"), &out), 0) << out;
+  EXPECT_EQ(test::file_schema_violation(d / "m/standard.json", "standard"), "");
+  YAML::Node m = YAML::LoadFile(d / "m/standard.json");
+  ASSERT_EQ(m["rows"].size(), 2u);
+  EXPECT_EQ(m["rows"][1]["name"].as<std::string>(), "other-system");
+  EXPECT_EQ(m["rows"][1]["motions"].as<int>(), 3);
+  EXPECT_EQ(m["floor"]["draws"].as<int>(), 2);
+  EXPECT_GT(m["floor"]["row"]["fid"]["mean"].as<double>(), 0.0);
+  test::write_text(folder + "/captions.tsv", "m0\ta person kicks forward\nm1\ta person dashes forward\n");
+  EXPECT_EQ(run_cli(motions + " --out " + (d / "bad"), &out), 1);
+  EXPECT_TRUE(contains(out, "m2.npy") && contains(out, "has no caption")) << out;
+
+  // Calibration: the real clips after every rung of the ladder, with the checks per metric.
+  const std::string calibrate = "eval calibrate --evaluator " + ev +
+                                " --split train --limit 6 --floor-split all --floor-draws 2 --repeats 1 --threads 1";
+  ASSERT_EQ(run_cli(calibrate + " --out " + (d / "cal"), &out), 0) << out;
+  EXPECT_EQ(test::file_schema_violation(d / "cal/calibration.json", "calibration"), "");
+  YAML::Node cal = YAML::LoadFile(d / "cal/calibration.json");
+  EXPECT_EQ(cal["clips"].as<int>(), 6);
+  EXPECT_EQ(cal["rows"].size(), 19u + 3);     // the joint ladder, two caption swaps, the lookup generator
+  EXPECT_EQ(cal["sanity"].size(), 2u);        // the real clips, and the same through joints and back
+  EXPECT_EQ(cal["checks"].size(), 12u * 11);  // every metric against every family
+  // 5 cm of joint noise: the joints' kinetic descriptors are far from the real clips'.
+  for (const auto& r : cal["rows"]) {
+    if (r["level"].as<std::string>() == "5.0 cm") {
+      EXPECT_GT(r["row"]["fid_k"]["mean"].as<double>(), cal["sanity"][1]["fid_k"]["mean"].as<double>());
+    }
+  }
+  EXPECT_TRUE(contains(out, "what each metric sees")) << out;
+  EXPECT_EQ(run_cli(calibrate + " --floor-split train --out " + (d / "bad"), &out), 1);
+  EXPECT_TRUE(contains(out, "--floor-split")) << out;
+  EXPECT_EQ(run_cli(calibrate + " model.dim=3 --out " + (d / "bad"), &out), 1);
+  EXPECT_TRUE(contains(out, "unexpected argument")) << out;
+
   // Bad input: each named.
   EXPECT_EQ(run_cli(standard + " --requests twice --out " + (d / "bad"), &out), 1);
   EXPECT_TRUE(contains(out, "--requests") && contains(out, "own-effort")) << out;
@@ -118,9 +186,14 @@ TEST(StandardEvalCli, TrainsAnEvaluatorAndScoresATinyRunWithAndWithoutTheTerm) {
       run_cli("eval standard --run " + (d / "run") + " --evaluator " + (d / "run") + " --out " + (d / "bad"), &out), 1);
   EXPECT_TRUE(contains(out, "evaluator") && contains(out, "missing")) << out;
   EXPECT_EQ(
-      run_cli("eval standard --run " + (d / "run") + " --evaluator " + ev + " --split dev --out " + (d / "bad"), &out),
+      run_cli("eval standard --run " + (d / "run") + " --evaluator " + ev + " --split nowhere --out " + (d / "bad"),
+              &out),
       1);
-  EXPECT_TRUE(contains(out, "--split")) << out;
+  EXPECT_TRUE(contains(out, "--split") && contains(out, "dev (= val), test, comp")) << out;
+  EXPECT_EQ(run_cli(standard + " --floor-split all --out " + (d / "bad"), &out), 1);
+  EXPECT_TRUE(contains(out, "--floor-split")) << out;
+  EXPECT_EQ(run_cli("eval standard --evaluator " + ev + " --out " + (d / "bad"), &out), 1);
+  EXPECT_TRUE(contains(out, "exactly one of --run")) << out;
   // Sampling settings can be overridden for an evaluation, nothing else of the trained run.
   EXPECT_NE(run_cli(standard + " --out " + (d / "bad") + " model.dim=8", &out), 0);
   EXPECT_TRUE(contains(out, "only sampling.* settings can be changed on a trained run")) << out;

@@ -70,6 +70,7 @@ TEST(Consistency, PromptFiles) {
   EXPECT_EQ(test::error_of([&] { load_eval_prompts(d / "empty.yaml"); }), d / "empty.yaml" + ": lists no prompts");
   auto shipped = load_eval_prompts(std::string(EFFORT_SOURCE_DIR) + "/experiments/eval/prompts.yaml");
   EXPECT_EQ(shipped.size(), 12u);
+  EXPECT_EQ(load_eval_prompts(std::string(EFFORT_SOURCE_DIR) + "/experiments/eval/dev_prompts.yaml").size(), 12u);
 }
 
 }  // namespace

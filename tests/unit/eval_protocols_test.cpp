@@ -226,8 +226,8 @@ TEST(SweepReport, TabulatesEveryPointAndNamesBadFiles) {
 TEST(ProtocolRegistry, NamesFlagsAndReportColumns) {
   std::set<std::string> registered;
   for (const ProtocolInfo* p : protocols::all()) registered.insert(p->name);
-  EXPECT_EQ(registered, (std::set<std::string>{"consistency", "edit", "effort-mae", "modulation", "selectivity",
-                                               "selectivity-reference", "standard"}));
+  EXPECT_EQ(registered, (std::set<std::string>{"calibrate", "consistency", "edit", "effort-mae", "modulation",
+                                               "selectivity", "selectivity-reference", "standard"}));
   EXPECT_FALSE(protocols::get("selectivity-reference", "t").per_run);
   EXPECT_TRUE(protocols::get("standard", "t").sweep_flags.count("evaluator"));
   const std::string why = test::error_of([] { protocols::get("selectivty", "--eval"); });

@@ -35,6 +35,37 @@ TEST(Sweep, ZipPairsValuesAndListNamesRuns) {
   EXPECT_EQ(lr[1].config.at("data.limit").as<int>(), 3);
 }
 
+TEST(Sweep, SeedsCrossEveryPoint) {
+  Config l = Config::parse(
+      "data: {type: humanml3d}\nsweep:\n  mode: list\n  runs:\n    - {name: a, set: {data.split: val}}\n    - {name: "
+      "b, set: {data.limit: 3}}\n  seeds: [1, 2, 3]\n");
+  auto runs = expand_sweep(l);
+  ASSERT_EQ(runs.size(), 6u);
+  EXPECT_EQ(runs[0].name, "a-seed1");
+  EXPECT_EQ(runs[5].name, "b-seed3");
+  EXPECT_EQ(runs[4].config.at("seed").as<int>(), 2);
+  EXPECT_EQ(runs[4].config.at("data.limit").as<int>(), 3);
+  EXPECT_EQ(runs[2].overrides_text(), "data.split=val seed=3");
+  // Grid points without names take the seed into their generated names.
+  auto grid = expand_sweep(
+      Config::parse("name: g\ndata: {type: humanml3d}\nsweep: {params: {data.split: [train]}, seeds: [4, 5]}\n"));
+  ASSERT_EQ(grid.size(), 2u);
+  EXPECT_EQ(grid[1].name, "g-1_split=train_seed=5");
+  // Bad seed lists are errors naming the entry.
+  EXPECT_NE(
+      test::error_of([] {
+        expand_sweep(Config::parse("data: {type: humanml3d}\nsweep: {params: {data.split: [train]}, seeds: [1, 1]}"));
+      }).find("sweep.seeds.1"),
+      std::string::npos);
+  EXPECT_NE(
+      test::error_of([] {
+        expand_sweep(Config::parse("data: {type: humanml3d}\nsweep: {params: {data.split: [train]}, seeds: [x]}"));
+      }).find("non-negative integer"),
+      std::string::npos);
+  EXPECT_THROW(expand_sweep(Config::parse("data: {type: humanml3d}\nsweep: {params: {data.split: [train]}, seeds: 3}")),
+               Error);
+}
+
 TEST(Sweep, EveryPointIsValidatedBeforeAnyRun) {
   Config c = Config::parse(
       "data: {type: humanml3d}\nsweep: {mode: grid, params: {data.split: [train, bogus, worse]}}\n", "s.yaml");

@@ -145,11 +145,12 @@ TEST(TextMotionMetrics, BatchesHaveDistinctKeysAndFullSize) {
   EXPECT_TRUE(random_pairs(1, 10, 3).empty());
 }
 
-TEST(TextMotionMetrics, IntervalIsT2msConfidence) {
-  // mean 2, population sigma sqrt(2/3): 1.96 * 0.8165 / sqrt(3).
+TEST(TextMotionMetrics, IntervalIsStudentsT) {
+  // mean 2, sample sd 1: t_{0.975, 2} = 4.302653 times 1 / sqrt(3) (scipy.stats.t.ppf(0.975, 2)).
   Interval i = interval95({1, 2, 3});
   EXPECT_NEAR(i.mean, 2.0, 1e-12);
-  EXPECT_NEAR(i.half, 1.96 * std::sqrt(2.0 / 3) / std::sqrt(3.0), 1e-12);
+  EXPECT_NEAR(i.sd, 1.0, 1e-12);
+  EXPECT_NEAR(i.half, 4.302652729749464 / std::sqrt(3.0), 1e-10);
   EXPECT_EQ(i.n, 3);
   EXPECT_EQ(interval95({}).n, 0);
 }

@@ -17,7 +17,7 @@ namespace {
 int run_prepare(const std::vector<std::string>& argv) {
   Args args(argv,
             {"source", "out", "preset", "seed", "threads", "grouping", "min-frames", "max-frames", "still-copies",
-             "still-regions", "warp-copies", "warp-regions"},
+             "still-regions", "warp-copies", "warp-regions", "compositional-share"},
             {"no-augment"}, "data prepare");
   PrepareOptions o;
   o.source = args.get("source", shared_data_dir() + "/data/bandai-namco");
@@ -35,6 +35,12 @@ int run_prepare(const std::vector<std::string>& argv) {
   if (args.has("still-regions")) o.still_regions = split(args.get("still-regions"), ',');
   o.warp_copies = args.integer("warp-copies", o.warp_copies, 0, 2);
   if (args.has("warp-regions")) o.warp_regions = split(args.get("warp-regions"), ',');
+  if (args.has("compositional-share")) {
+    o.compositional_share = parse_double(args.get("compositional-share"), "--compositional-share");
+    if (!(o.compositional_share >= 0 && o.compositional_share <= 0.5))
+      throw Error(ErrorCode::kInvalidArgument, "--compositional-share",
+                  "must be in [0, 0.5], got " + args.get("compositional-share"));
+  }
   log::info("preparing ", o.source, " -> ", o.out, " (preset ", o.preset, ", ", o.augment ? "with" : "without",
             " speed augmentation and held-still copies",
             o.augment && o.warp_copies ? ", " + std::to_string(o.warp_copies) + " region-warped copies a clip"
@@ -67,8 +73,11 @@ EFFORT_COMMAND("data prepare",
                "mocap (BVH archives or folder) -> HumanML3D layout at 20 fps with captions, splits, stats",
                "effort data prepare --source ../shared/data/bandai-namco --out data/bandai [--preset bandai] "
                "[--no-augment] [--still-copies 2] [--still-regions left_upper,right_upper] [--warp-copies 0..2] "
-               "[--warp-regions root,left_lower,...] [--threads 2] [--seed 1234]",
+               "[--warp-regions root,left_lower,...] [--compositional-share 0.05] [--threads 2] [--seed 1234]\n\n"
+               "  Splits train / val / test (80 / 15 / 5 % of the clips, stratified by content) and comp: whole\n"
+               "  (content, style) pairs, --compositional-share of the clips, that no other split holds, so that\n"
+               "  text faithfulness can be measured on combinations never trained on (0: no comp split).",
                run_prepare);
 EFFORT_COMMAND("data info", "load a dataset through its plugin and summarise it",
-               "effort data info [EXP.yaml] [--root DIR] [--split train|val|test|all]", run_info);
+               "effort data info [EXP.yaml] [--root DIR] [--split train|val|test|comp|all]", run_info);
 }  // namespace effort::cli

@@ -13,10 +13,12 @@
 #include "framework/core/strings.h"
 #include "framework/data/clip_source.h"
 #include "framework/data/prepare.h"
+#include "framework/eval/calibrate_protocol.h"
 #include "framework/eval/consistency_protocol.h"
 #include "framework/eval/edit_protocol.h"
 #include "framework/eval/effort_mae_protocol.h"
 #include "framework/eval/modulation_protocol.h"
+#include "framework/eval/recipe_comparison.h"
 #include "framework/eval/report.h"
 #include "framework/eval/selectivity_protocol.h"
 #include "framework/eval/selectivity_reference.h"
@@ -43,6 +45,18 @@ ProtocolOptions protocol_options(const Args& args, RunSampler& sampler, int defa
   if (args.has("effort-guidance")) o.effort_guidance = parse_double(args.get("effort-guidance"), "--effort-guidance");
   if (args.has("effort-term")) o.effort_term = parse_double(args.get("effort-term"), "--effort-term");
   return o;
+}
+
+/// The split a protocol reads: --split dev (the val split: where settings are chosen), test (where
+/// results are reported), comp (the compositional test: pairs of content and style no other split
+/// holds), train, val or all; `flag` names the option in errors.
+std::string split_flag(const Args& args, const std::string& flag, const std::string& fallback) {
+  std::string s = args.get(flag, fallback);
+  if (s == "dev") s = "val";
+  if (s != "train" && s != "val" && s != "test" && s != "comp" && s != "all")
+    throw Error(ErrorCode::kInvalidArgument, "--" + flag,
+                "'" + args.get(flag, fallback) + "' is not one of: dev (= val), test, comp, train, val, all");
+  return s;
 }
 
 /// Writes OUT/NAME.json (creating OUT) and prints it with --json.
@@ -227,9 +241,7 @@ int run_effort_mae_cmd(const std::vector<std::string>& argv) {
   args.require("out");
   RunSampler sampler(args.require("run"), args.positional());
   EffortMaeOptions o;
-  o.split = args.get("split", "test");
-  if (o.split != "train" && o.split != "val" && o.split != "test" && o.split != "all")
-    throw Error(ErrorCode::kInvalidArgument, "--split", "'" + o.split + "' is not one of: train, val, test, all");
+  o.split = split_flag(args, "split", "test");
   o.augmented = !args.has("no-augmented");
   o.data_root = args.get("data", "");
   o.limit = args.integer("limit", 0, 0, 1000000);
@@ -274,27 +286,35 @@ int run_modulation_cmd(const std::vector<std::string>& argv) {
 }
 
 int run_standard_cmd(const std::vector<std::string>& argv) {
-  Args args(argv,
-            {"run", "evaluator", "out", "split", "data", "limit", "repeats", "seeds", "steps", "batch", "threads",
-             "requests", "effort-term", "effort-guidance", "mm-captions", "mm-samples"},
+  Args args(argv, {"run",         "runs",       "motions",     "evaluator",       "out",         "split",
+                   "data",        "limit",      "repeats",     "seeds",           "steps",       "batch",
+                   "threads",     "requests",   "effort-term", "effort-guidance", "mm-captions", "mm-samples",
+                   "floor-split", "floor-draws"},
             {"json", "augmented"}, "eval standard");
   set_torch_threads(args.integer("threads", 0, 0, 1024));
   args.require("out");
-  RunSampler sampler(args.require("run"), args.positional());
+  const int sources = args.has("run") + args.has("runs") + args.has("motions");
+  if (sources != 1)
+    throw Error(ErrorCode::kInvalidArgument, "eval standard",
+                "name exactly one of --run DIR, --runs DIR,DIR,... (training seeds of one recipe) or --motions DIR");
   EvaluatorRun evaluator(args.require("evaluator"));
   if (!EvaluatorRun::finished(evaluator.dir()))
     log::warn(evaluator.dir(),
               ": the evaluator has not finished training (no evaluator.json); scoring with its newest weights");
   StandardOptions o;
-  o.split = args.get("split", "test");
-  if (o.split != "train" && o.split != "val" && o.split != "test" && o.split != "all")
-    throw Error(ErrorCode::kInvalidArgument, "--split", "'" + o.split + "' is not one of: train, val, test, all");
+  o.split = split_flag(args, "split", "test");
+  // The floor is drawn from another split: val for test (and comp), test for val; none for all.
+  const std::string floor_default = o.split == "val" ? "test" : o.split == "all" ? "none" : "val";
+  if (args.get("floor-split", floor_default) == "none")
+    o.floor_split.clear();
+  else
+    o.floor_split = split_flag(args, "floor-split", floor_default);
+  o.floor_draws = args.integer("floor-draws", 20, 2, 1000);
   o.augmented = args.has("augmented");
   o.data_root = args.get("data", "");
   o.limit = args.integer("limit", 0, 0, 1000000);
   o.repeats = args.integer("repeats", 20, 1, 1000);
   o.seeds = args.integer("seeds", o.repeats, 1, 1000);
-  o.steps = args.integer("steps", 50, 1, sampler.limits().max_steps);
   o.batch = args.integer("batch", 8, 1, 256);
   o.requests = args.get("requests", "own-effort");
   o.mm_captions = args.integer("mm-captions", 100, 0, 100000);
@@ -304,9 +324,44 @@ int run_standard_cmd(const std::vector<std::string>& argv) {
   if (args.has("effort-term"))
     for (const auto& w : split(args.get("effort-term"), ','))
       o.effort_terms.push_back(parse_double(trim(w), "--effort-term"));
-  StandardEval e = run_standard(sampler, evaluator, o);
+  StandardEval e;
+  if (args.has("motions")) {
+    e = run_standard_motions(evaluator, args.get("motions"), o);
+  } else if (args.has("runs")) {
+    std::vector<std::string> runs;
+    for (const auto& r : split(args.get("runs"), ','))
+      if (!trim(r).empty()) runs.push_back(trim(r));
+    o.steps = args.integer("steps", 50, 1, 1000);
+    e = run_standard_runs(runs, args.positional(), evaluator, o);
+  } else {
+    RunSampler sampler(args.require("run"), args.positional());
+    o.steps = args.integer("steps", 50, 1, sampler.limits().max_steps);
+    e = run_standard(sampler, evaluator, o);
+  }
   write_result(args, "standard", e.to_json());
   if (!args.has("json")) std::printf("%s", e.to_text().c_str());
+  return 0;
+}
+
+int run_calibrate_cmd(const std::vector<std::string>& argv) {
+  Args args(argv, {"evaluator", "out", "split", "floor-split", "floor-draws", "data", "limit", "repeats", "threads"},
+            {"json"}, "eval calibrate");
+  set_torch_threads(args.integer("threads", 0, 0, 1024));
+  args.require("out");
+  if (!args.positional().empty())
+    throw Error(ErrorCode::kInvalidArgument, "eval calibrate",
+                "unexpected argument '" + args.positional()[0] + "' (calibration scores real clips: no run settings)");
+  EvaluatorRun evaluator(args.require("evaluator"));
+  CalibrateOptions o;
+  o.split = split_flag(args, "split", "test");
+  o.floor_split = split_flag(args, "floor-split", o.split == "val" ? "test" : "val");
+  o.floor_draws = args.integer("floor-draws", 20, 2, 1000);
+  o.data_root = args.get("data", "");
+  o.limit = args.integer("limit", 0, 0, 1000000);
+  o.repeats = args.integer("repeats", 3, 1, 1000);
+  Calibration c = run_calibration(evaluator, o);
+  write_result(args, "calibration", c.to_json());
+  if (!args.has("json")) std::printf("%s", c.to_text().c_str());
   return 0;
 }
 
@@ -319,7 +374,7 @@ int run_edit_cmd(const std::vector<std::string>& argv) {
   args.require("out");
   RunSampler sampler(args.require("run"), args.positional());
   EditEvalOptions o;
-  o.split = args.get("split", "test");
+  o.split = split_flag(args, "split", "test");
   o.data_root = args.get("data", "");
   o.limit = args.integer("limit", 20, 0, 1000000);
   o.seeds = args.integer("seeds", 1, 1, 1000);
@@ -365,7 +420,36 @@ int run_edit_cmd(const std::vector<std::string>& argv) {
 }
 
 int run_report_cmd(const std::vector<std::string>& argv) {
-  Args args(argv, {"sweep"}, {"json"}, "eval report");
+  Args args(argv, {"sweep", "compare"}, {"json"}, "eval report");
+  if (args.has("compare") == args.has("sweep"))
+    throw Error(ErrorCode::kInvalidArgument, "eval report", "name one of --sweep DIR or --compare A.json,B.json");
+  if (args.has("compare")) {
+    const auto files = split(args.get("compare"), ',');
+    if (files.size() != 2)
+      throw Error(ErrorCode::kInvalidArgument, "--compare",
+                  "expected two standard.json files of `eval standard --runs`, A,B; got '" + args.get("compare") + "'");
+    const auto rows = compare_recipes(read_json_file(files[0]), files[0], read_json_file(files[1]), files[1]);
+    if (!args.has("json")) {
+      std::printf("%s", comparison_markdown(rows, files[0], files[1]).c_str());
+      return 0;
+    }
+    Json out = Json::array();
+    for (const auto& r : rows)
+      out.push_back({{"row", r.row},
+                     {"metric", r.metric},
+                     {"mean_a", json_number(r.test.mean_a)},
+                     {"mean_b", json_number(r.test.mean_b)},
+                     {"n_a", r.test.n_a},
+                     {"n_b", r.test.n_b},
+                     {"t", json_number(r.test.t)},
+                     {"df", json_number(r.test.df)},
+                     {"p", json_number(r.test.p)},
+                     {"floor_sd", json_number(r.floor_sd)},
+                     {"better", r.better},
+                     {"verdict", r.verdict}});
+    std::printf("%s\n", dump_json(out).c_str());
+    return 0;
+  }
   const std::string dir = args.require("sweep");
   std::printf("%s", (args.has("json") ? sweep_report_json(dir) : sweep_report_markdown(dir)).c_str());
   return 0;
@@ -415,29 +499,30 @@ EFFORT_COMMAND(
     "it\n"
     "  follow): the floor for `eval selectivity`. Writes OUT/selectivity-reference.json.",
     run_selectivity_reference_cmd);
-EFFORT_COMMAND("eval effort-mae",
-               "effort metric MAE (paper S2-B1): test clips generated from their own caption, length and effort",
-               std::string("effort eval effort-mae --run DIR --out OUT [--split test] [--limit N] [--no-augmented] "
-                           "[--data DIR] [--seeds 1] [--steps 50]\n"
-                           "       [--batch 8] [--threads N] [--json]\n\n"
-                           "  The split is read from the run's data.root (or --data), augmented as in the paper unless "
-                           "--no-augmented; --limit N takes\n"
-                           "  N clips evenly spaced over it. Writes OUT/effort-mae.json, with the same errors for "
-                           "requests at the typical effort.\n") +
-                   kCommon,
-               run_effort_mae_cmd);
-EFFORT_COMMAND("eval edit",
-               "edit test clips one region at a time and score what was asked against what stayed (issue 25)",
-               std::string("effort eval edit --run DIR --out OUT [--split test] [--data DIR] [--limit 20] [--seeds 1] "
-                           "[sampling.KEY=VALUE ...] "
-                           "[--steps 50]\n"
-                           "       [--regions R,R] [--scale 1.5] [--strength 0.5] [--free-unnamed] [--effort-term W] "
-                           "[--threads N] [--json]\n\n"
-                           "  Each clip (real clips of the split, --limit of them evenly spaced) is edited with each "
-                           "region at --scale times its own\n"
-                           "  effort, the other regions' latent groups kept (unless --free-unnamed; a root edit frees "
-                           "the legs that carry it).\n  Writes OUT/edit.json."),
-               run_edit_cmd);
+EFFORT_COMMAND(
+    "eval effort-mae",
+    "effort metric MAE (paper S2-B1): test clips generated from their own caption, length and effort",
+    std::string("effort eval effort-mae --run DIR --out OUT [--split dev|test|comp] [--limit N] [--no-augmented] "
+                "[--data DIR] [--seeds 1] [--steps 50]\n"
+                "       [--batch 8] [--threads N] [--json]\n\n"
+                "  The split is read from the run's data.root (or --data), augmented as in the paper unless "
+                "--no-augmented; --limit N takes\n"
+                "  N clips evenly spaced over it. Writes OUT/effort-mae.json, with the same errors for "
+                "requests at the typical effort.\n") +
+        kCommon,
+    run_effort_mae_cmd);
+EFFORT_COMMAND(
+    "eval edit", "edit test clips one region at a time and score what was asked against what stayed",
+    std::string("effort eval edit --run DIR --out OUT [--split dev|test|comp] [--data DIR] [--limit 20] [--seeds 1] "
+                "[sampling.KEY=VALUE ...] "
+                "[--steps 50]\n"
+                "       [--regions R,R] [--scale 1.5] [--strength 0.5] [--free-unnamed] [--effort-term W] "
+                "[--threads N] [--json]\n\n"
+                "  Each clip (real clips of the split, --limit of them evenly spaced) is edited with each "
+                "region at --scale times its own\n"
+                "  effort, the other regions' latent groups kept (unless --free-unnamed; a root edit frees "
+                "the legs that carry it).\n  Writes OUT/edit.json."),
+    run_edit_cmd);
 EFFORT_COMMAND("eval modulation",
                "body-part modulation (paper IV-C): scenarios S0, S1, S2, S3A, S3B, S30 with stated pass criteria",
                std::string("effort eval modulation --run DIR --out OUT [--seeds 3] [--steps 50] [--frames 120] "
@@ -447,10 +532,12 @@ EFFORT_COMMAND("eval modulation",
                run_modulation_cmd);
 EFFORT_COMMAND(
     "eval standard",
-    "text-to-motion quality (paper Table S3): FID, R-precision, MM-Dist, Diversity, MultiModality and plausibility "
-    "beside the effort error",
-    "effort eval standard --run DIR --evaluator DIR --out OUT [--repeats 20] [--seeds N] [--split test] [--data DIR] "
-    "[--limit N] [--augmented]\n"
+    "text-to-motion quality (paper Table S3): FID, FID_k, FID_g, R-precision, MM-Dist, MultiModality and "
+    "plausibility beside the effort error and an independent real floor",
+    "effort eval standard (--run DIR | --runs DIR,DIR,... | --motions DIR) --evaluator DIR --out OUT [--repeats 20] "
+    "[--seeds N]\n"
+    "       [--split dev|test|comp] [--floor-split val|test|train|none] [--floor-draws 20] [--data DIR] [--limit N] "
+    "[--augmented]\n"
     "       [--requests own-effort|one-region|caption] [--effort-term W[,W...]] [--effort-guidance W] [--mm-captions "
     "100] [--mm-samples 10]\n"
     "       [--steps 50] [--batch 8] [--threads N] [--json]\n\n"
@@ -459,12 +546,37 @@ EFFORT_COMMAND(
     "--repeats)\n"
     "  and scores them with the evaluator (`effort train-evaluator`) beside the real clips and the run's VAE\n"
     "  reconstructions of them. Repeat r scores seed r mod --seeds with its own R-precision batches (32 clips of\n"
-    "  distinct captions) and Diversity pairs (300); intervals are T2M's 1.96 sigma / sqrt(repeats). One generated "
-    "row\n"
-    "  per --effort-term value (default 0,1 where the requests name regions). Foot skating, floor penetration and\n"
-    "  floating, jerk and bone-length deviation of the joints, and the effort MAE of the named metrics, stand beside\n"
-    "  each row. Writes OUT/standard.json.",
+    "  distinct captions) and Diversity pairs (300); intervals are Student-t 95 % over the sampling seeds.\n"
+    "  One generated row per --effort-term value (default 0,1 where the requests name regions). FID_k and FID_g\n"
+    "  (kinetic and geometric descriptors of the joints), foot skating, PFC, floor penetration and floating, jerk\n"
+    "  and bone-length deviation, and the effort MAE of the named metrics stand beside each row.\n"
+    "  The floor: --floor-draws samples of the --floor-split originals, as many as the scored clips, against them.\n"
+    "  --runs: several training seeds of one recipe, each run's rows and an aggregate row per generated row\n"
+    "  (training_seeds, a Student-t interval over the runs). --motions DIR: any system's motions instead of a run,\n"
+    "  NAME.npy (joints T x 22 x 3, metres, Y up, 20 fps; or T x 263 HumanML3D features) and captions.tsv\n"
+    "  (NAME<TAB>caption per line), the real clips from the evaluator's data (or --data). Writes OUT/standard.json.",
     run_standard_cmd);
-EFFORT_COMMAND("eval report", "a sweep's evaluations side by side (Markdown tables, or --json)",
-               "effort eval report --sweep DIR [--json]", run_report_cmd);
+EFFORT_COMMAND(
+    "eval calibrate",
+    "which metric sees which defect: the real test clips after a ladder of degradations, beside the real floor",
+    "effort eval calibrate --evaluator DIR --out OUT [--split dev|test|comp] [--floor-split val] [--floor-draws 20] "
+    "[--repeats "
+    "3]\n"
+    "       [--limit N] [--data DIR] [--threads N] [--json]\n\n"
+    "  Scores the real clips exactly like a generated row after: joint noise 0.5 / 1 / 2 / 5 cm, dropped and\n"
+    "  duplicated frames 10 / 25 / 50 %, time reversal, frozen parts (left arm, both arms, whole body), slower\n"
+    "  x0.85 / x0.7, faster x1.15 / x1.3, left-right mirroring, captions swapped to another content of the same\n"
+    "  style and to another style of the same content, and a lookup generator (a training clip of the same\n"
+    "  caption). A check per (metric, family): ordered when the metric gets worse at every level and its strongest\n"
+    "  level is past the floor's mean by more than 3 floor sd. Writes OUT/calibration.json.",
+    run_calibrate_cmd);
+EFFORT_COMMAND("eval report",
+               "a sweep's evaluations side by side, or two recipes compared over training seeds (Markdown, or --json)",
+               "effort eval report --sweep DIR [--json]\n"
+               "effort eval report --compare A/standard.json,B/standard.json [--json]\n\n"
+               "  --compare: the generated rows over training seeds of two `eval standard --runs` results, metric\n"
+               "  by metric: Welch's t-test over the seeds, and 'separated' only where p < 0.05 and the gap is\n"
+               "  larger than the spread of independent real samples (A's floor); else 'not separated at this\n"
+               "  sample size', with the seeds per side a test would need.",
+               run_report_cmd);
 }  // namespace effort::cli

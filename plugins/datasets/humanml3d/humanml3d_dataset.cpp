@@ -24,7 +24,10 @@ class HumanML3DDataset : public Dataset {
   static Schema schema() {
     return Schema()
         .string("root", "data/bandai", "dataset folder (HumanML3D layout)")
-        .string("split", "train", "which split file to read", {"train", "val", "test", "all"})
+        .string("split", "train",
+                "which split file to read (comp: the compositional test split, pairs of content and style no other "
+                "split holds)",
+                {"train", "val", "test", "comp", "all"})
         .integer("min_frames", 40, 1, 10000, "skip motions shorter than this (feature frames)")
         .integer("max_frames", 196, 1, 10000, "skip motions longer than this")
         .boolean("augmented", true,

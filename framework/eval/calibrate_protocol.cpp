@@ -1,0 +1,170 @@
+#include "framework/eval/calibrate_protocol.h"
+
+#include <map>
+#include <random>
+
+#include "framework/core/error.h"
+#include "framework/core/log.h"
+#include "framework/core/progress.h"
+#include "framework/data/captions.h"
+#include "framework/data/dataset.h"
+#include "framework/data/prepare.h"
+#include "framework/eval/degradations.h"
+#include "framework/eval/evaluator_scoring.h"
+#include "framework/motion/humanml3d.h"
+
+namespace effort {
+
+namespace {
+
+/// Features (T, 263) cut to a multiple of `multiple` and at most `max_frames` rows.
+NdArray cut_features(NdArray f, int multiple, int max_frames) {
+  const int rows = std::min(static_cast<int>(f.shape[0]), max_frames) / multiple * multiple;
+  f.shape[0] = static_cast<size_t>(std::max(rows, 0));
+  f.data.resize(f.shape[0] * f.shape[1]);
+  return f;
+}
+
+}  // namespace
+
+Calibration run_calibration(EvaluatorRun& evaluator, const CalibrateOptions& o) {
+  if (o.floor_split == o.split)
+    throw Error(ErrorCode::kInvalidArgument, "--floor-split",
+                "the floor is drawn from another split than the one scored (" + o.split + ")");
+  Config cfg = evaluator.config();
+  cfg.set("data.augmented", YAML::Node(false), Source{"eval calibrate"});
+  cfg.set("data.warped", YAML::Node(false), Source{"eval calibrate"});
+  if (!o.data_root.empty()) cfg.set("data.root", YAML::Node(o.data_root), Source{"eval calibrate"});
+  const int multiple = evaluator.frame_multiple();
+  const int min_frames = static_cast<int>(cfg.at("data.min_frames").as<long>());
+  const int max_frames = static_cast<int>(cfg.at("data.max_frames").as<long>());
+  const auto labels = read_index_labels(cfg.at("data.root").as<std::string>());
+  auto test = open_split(cfg, o.split, "eval calibrate");
+  std::vector<ScoringClip> all = scoring_clips(*test, labels, multiple, min_frames, max_frames), clips;
+  if (o.limit > 0 && static_cast<size_t>(o.limit) < all.size()) {
+    for (int k = 0; k < o.limit; ++k)
+      clips.push_back(all[static_cast<size_t>(k) * all.size() / static_cast<size_t>(o.limit)]);
+    // Keys among the clips kept, as scoring_clips gives them for its own.
+    std::vector<std::vector<std::string>> captions;
+    for (const auto& c : clips) captions.push_back(c.captions);
+    const auto groups = shared_caption_groups(captions);
+    for (size_t i = 0; i < clips.size(); ++i) clips[i].key = clips[groups[i]].id;
+  } else {
+    clips = std::move(all);
+  }
+  QualityOptions qo;
+  qo.seed = o.seed;
+  qo.batch = r_precision_batch(clips);
+  RealScoring real = score_real_clips(evaluator, clips, o.repeats, qo);
+  Calibration out;
+  out.evaluator = evaluator.dir();
+  out.split = test->describe();
+  out.clips = static_cast<int>(real.clips.size());
+  out.repeats = o.repeats;
+  auto floor =
+      floor_from_split(evaluator, cfg, o.floor_split, o.floor_draws, real, qo, multiple, min_frames, max_frames);
+  if (!floor)
+    throw Error(ErrorCode::kInvalidArgument, "--floor-split",
+                "no floor could be drawn from " + o.floor_split + ": calibration reads every rung against it");
+  out.floor = *floor;
+  out.sanity.push_back(real.row);
+
+  const SkeletonDef& sk = SkeletonDef::builtin();
+  const size_t n = real.clips.size();
+  // A set of motions standing for the real clips, scored against them with `texts` as captions.
+  auto score = [&](const std::string& name, const std::vector<ScoringClip>& motions, const Embeddings& texts) {
+    const EmbeddedClips e = embed_clips(evaluator, motions);
+    QualitySet set;
+    set.name = name;
+    set.motions.assign(static_cast<size_t>(o.repeats), e.motions);
+    set.texts.assign(static_cast<size_t>(o.repeats), texts);
+    set.measures.assign(static_cast<size_t>(o.repeats), e.measures);
+    return score_quality(set, real.reference, qo);
+  };
+  auto degraded = [&](const std::function<Joints(const Joints&, std::mt19937_64&)>& apply, uint64_t salt) {
+    std::vector<ScoringClip> motions = real.clips;
+    for (size_t i = 0; i < n; ++i) {
+      std::mt19937_64 rng(o.seed * 1000003u + salt * 7919u + i);
+      const Joints j = apply(hml::recover_from_ric(real.clips[i].features), rng);
+      hml::FeatureOptions fo;
+      fo.retarget = false;  // the defect is what is scored: nothing re-fits the bones
+      motions[i].features = cut_features(hml::extract_features(j, sk, fo).features, multiple, max_frames);
+      if (motions[i].frames() < multiple)
+        throw Error(ErrorCode::kInternal, "eval calibrate", real.clips[i].id + " is too short after a degradation");
+    }
+    return motions;
+  };
+  out.sanity.push_back(score("real clips through joints and back",
+                             degraded([](const Joints& j, std::mt19937_64&) { return j; }, 0), real.texts));
+  out.sanity.back().name = "real clips through joints and back";
+
+  const auto ladder = calibration_ladder(sk);
+  Progress progress("eval calibrate", static_cast<long>(ladder.size() + 3), "rungs");
+  uint64_t salt = 1;
+  for (const auto& d : ladder) {
+    out.rows.push_back(
+        {d.family, d.level, d.rank, score(d.family + ": " + d.level, degraded(d.apply, salt++), real.texts)});
+    progress.advance(1);
+  }
+  // Captions swapped: the real motions scored against another clip's caption, of another content
+  // in the same style, or of the same content in another style (any other where none is).
+  auto swapped = [&](bool same_style) {
+    std::vector<std::string> captions;
+    std::mt19937_64 rng(o.seed * 31u + (same_style ? 1 : 2));
+    for (size_t i = 0; i < n; ++i) {
+      const ScoringClip& c = real.clips[i];
+      std::vector<size_t> fit, other;
+      for (size_t k = 0; k < n; ++k) {
+        const ScoringClip& x = real.clips[k];
+        const bool differs = same_style ? x.content != c.content : x.style != c.style;
+        if (!differs) continue;
+        other.push_back(k);
+        if (same_style ? x.style == c.style : x.content == c.content) fit.push_back(k);
+      }
+      const auto& from = fit.empty() ? other : fit;
+      if (from.empty())
+        throw Error(ErrorCode::kInvalidArgument, out.split,
+                    "captions cannot be swapped: the clips have no content and style labels to tell them apart");
+      if (fit.empty()) ++out.skipped;
+      captions.push_back(real.clips[from[rng() % from.size()]].caption);
+    }
+    return evaluator.embed_texts(captions);
+  };
+  out.rows.push_back(
+      {"content swapped", "another content, same style", 1, score("content swapped", real.clips, swapped(true))});
+  progress.advance(1);
+  out.rows.push_back(
+      {"style swapped", "same content, another style", 1, score("style swapped", real.clips, swapped(false))});
+  progress.advance(1);
+  // The lookup generator: for each clip, a training clip with its caption (else its labels).
+  auto train_data = open_split(cfg, "train", "eval calibrate");
+  const auto train = scoring_clips(*train_data, labels, multiple, min_frames, max_frames);
+  std::map<std::string, std::vector<size_t>> by_caption, by_labels;
+  for (size_t k = 0; k < train.size(); ++k) {
+    for (const auto& c : train[k].captions) by_caption[c].push_back(k);
+    by_labels[train[k].content + "/" + train[k].style].push_back(k);
+  }
+  if (train.empty()) throw Error(ErrorCode::kInvalidArgument, train_data->describe(), "no usable training clips");
+  std::vector<ScoringClip> looked_up;
+  std::mt19937_64 rng(o.seed * 977u);
+  int unmatched = 0;
+  for (const auto& c : real.clips) {
+    const std::vector<size_t>* from = nullptr;
+    if (auto it = by_caption.find(c.caption); it != by_caption.end())
+      from = &it->second;
+    else if (auto jt = by_labels.find(c.content + "/" + c.style); jt != by_labels.end())
+      from = &jt->second, ++unmatched;
+    const size_t k = from ? (*from)[rng() % from->size()] : rng() % train.size();
+    if (!from) ++unmatched;
+    looked_up.push_back(train[k]);
+  }
+  if (unmatched) log::info("lookup generator: ", unmatched, " clip(s) with no training clip of their caption");
+  out.skipped += unmatched;
+  out.rows.push_back(
+      {"lookup generator", "a training clip of the same caption", 1, score("lookup generator", looked_up, real.texts)});
+  progress.finish(std::to_string(out.rows.size()) + " rungs");
+  out.checks = calibration_checks(out.rows, out.floor);
+  return out;
+}
+
+}  // namespace effort

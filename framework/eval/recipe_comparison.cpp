@@ -1,0 +1,86 @@
+#include "framework/eval/recipe_comparison.h"
+
+#include <cmath>
+#include <map>
+#include <sstream>
+
+#include "framework/core/error.h"
+#include "framework/core/json.h"
+#include "framework/core/strings.h"
+#include "framework/eval/standard.h"
+
+namespace effort {
+
+namespace {
+
+std::map<std::string, const Json*> aggregate_rows_of(const Json& doc, const std::string& name) {
+  if (!doc.is_object() || !doc.contains("rows") || !doc["rows"].is_array())
+    throw Error(ErrorCode::kInvalidArgument, name, "not a standard.json (no rows)");
+  std::map<std::string, const Json*> out;
+  for (const auto& r : doc["rows"])
+    if (r.is_object() && r.contains("training_seeds") && r["training_seeds"].is_number_integer() &&
+        r["training_seeds"].get<int>() > 1 && r.contains("name") && r["name"].is_string())
+      out[r["name"].get<std::string>()] = &r;
+  return out;
+}
+
+double number_at(const Json& row, const std::string& metric, const char* part) {
+  // The plausibility measures sit under "plausibility" (skating as foot_skate); the rest at the top.
+  const Json* m = nullptr;
+  if (row.contains(metric))
+    m = &row[metric];
+  else if (row.contains("plausibility") && row["plausibility"].contains(metric))
+    m = &row["plausibility"][metric];
+  if (!m || !m->is_object() || !m->contains(part) || !(*m)[part].is_number()) return std::nan("");
+  return (*m)[part].get<double>();
+}
+
+}  // namespace
+
+std::vector<MetricComparison> compare_recipes(const Json& a, const std::string& a_name, const Json& b,
+                                              const std::string& b_name) {
+  const auto ra = aggregate_rows_of(a, a_name), rb = aggregate_rows_of(b, b_name);
+  const Json* floor =
+      a.contains("floor") && a["floor"].is_object() && a["floor"].contains("row") ? &a["floor"]["row"] : nullptr;
+  std::vector<MetricComparison> out;
+  for (const auto& [name, row_a] : ra) {
+    auto it = rb.find(name);
+    if (it == rb.end()) continue;
+    const Json& row_b = *it->second;
+    for (const QualityMetric& m : quality_metrics()) {
+      MetricComparison c;
+      c.row = name;
+      c.metric = m.name;
+      c.test = welch_from_summary(number_at(*row_a, m.name, "mean"), number_at(*row_a, m.name, "sd"),
+                                  static_cast<int>(number_at(*row_a, m.name, "n")), number_at(row_b, m.name, "mean"),
+                                  number_at(row_b, m.name, "sd"), static_cast<int>(number_at(row_b, m.name, "n")));
+      c.floor_sd = floor ? number_at(*floor, m.name, "sd") : 0.0;
+      if (c.test.diff != 0 && std::isfinite(c.test.diff)) c.better = (c.test.diff < 0) == m.higher_is_worse ? "A" : "B";
+      c.verdict = separation_verdict(c.test, c.floor_sd);
+      out.push_back(c);
+    }
+  }
+  if (out.empty())
+    throw Error(ErrorCode::kInvalidArgument, a_name + " and " + b_name,
+                "no generated row over training seeds in common (run `effort eval standard --runs R1,R2,R3` for each)");
+  return out;
+}
+
+std::string comparison_markdown(const std::vector<MetricComparison>& rows, const std::string& a_name,
+                                const std::string& b_name) {
+  std::ostringstream os;
+  os << "A: " << a_name << "\nB: " << b_name << "\n\n";
+  os << "| row | metric | A (mean +- sd) | B (mean +- sd) | training seeds | Welch p | floor sd | better | verdict |\n";
+  os << "| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+  for (const auto& r : rows) {
+    const WelchTest& w = r.test;
+    os << "| " << r.row << " | " << r.metric << " | " << fixed(w.mean_a, 4) << " +- " << fixed(w.sd_a, 4) << " | "
+       << fixed(w.mean_b, 4) << " +- " << fixed(w.sd_b, 4) << " | " << w.n_a << " / " << w.n_b << " | "
+       << (std::isfinite(w.p) ? fixed(w.p, 4) : std::string("-")) << " | "
+       << (std::isfinite(r.floor_sd) ? fixed(r.floor_sd, 4) : std::string("-")) << " | "
+       << (r.better.empty() ? "-" : r.better) << " | " << r.verdict << " |\n";
+  }
+  return os.str();
+}
+
+}  // namespace effort

@@ -1,0 +1,31 @@
+#pragma once
+// `effort eval report --compare A,B`: two recipes' quality tables over training seeds (each the
+// standard.json of `effort eval standard --runs`) compared metric by metric with Welch's t-test,
+// each difference written "separated" or "not separated at this sample size".
+#include <string>
+#include <vector>
+
+#include "framework/core/json_fwd.h"
+#include "framework/eval/two_sample.h"
+
+namespace effort {
+
+/// One metric of one generated row, recipe A against recipe B.
+struct MetricComparison {
+  std::string row, metric;
+  WelchTest test;
+  double floor_sd = 0;  // the metric's spread between independent real samples (A's floor)
+  std::string better;   // "A", "B" or "" (no difference)
+  std::string verdict;  // separation_verdict()
+};
+
+/// The aggregate rows (training_seeds > 1) present in both results, by name, for every metric of
+/// quality_metrics(). An Error names a file that holds no aggregate row in common.
+std::vector<MetricComparison> compare_recipes(const Json& a, const std::string& a_name, const Json& b,
+                                              const std::string& b_name);
+
+/// The comparison as a Markdown table (row, metric, A, B, p, the sample size, the verdict).
+std::string comparison_markdown(const std::vector<MetricComparison>& rows, const std::string& a_name,
+                                const std::string& b_name);
+
+}  // namespace effort
