@@ -80,6 +80,13 @@ Joints change_speed(const Joints& j, double speed) {
   return resample(j, 20.0, 20.0 / speed);
 }
 
+Joints glide(const Joints& j, double metres_per_frame) {
+  Joints out = j;
+  for (int t = 0; t < j.frames; ++t)
+    for (int q = 0; q < j.joints; ++q) out.at(t, q) += Vec3{metres_per_frame * t, 0, 0};
+  return out;
+}
+
 Joints mirror(const Joints& j, const SkeletonDef& sk) {
   if (j.joints != sk.num_joints())
     throw Error("mirror: a " + std::to_string(j.joints) + "-joint motion for a " + std::to_string(sk.num_joints()) +
@@ -136,6 +143,10 @@ std::vector<JointDegradation> calibration_ladder(const SkeletonDef& sk) {
     l.push_back(
         {"faster", "x" + fixed(s, 2), ++rank, [s](const Joints& j, std::mt19937_64&) { return change_speed(j, s); }});
   l.push_back({"mirrored", "left-right", 1, [sk](const Joints& j, std::mt19937_64&) { return mirror(j, sk); }});
+  rank = 0;
+  for (double cm : {0.5, 1.0, 2.0})
+    l.push_back({"sliding feet", fixed(cm, 1) + " cm a frame", ++rank,
+                 [cm](const Joints& j, std::mt19937_64&) { return glide(j, cm / 100); }});
   return l;
 }
 

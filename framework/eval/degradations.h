@@ -25,7 +25,8 @@ struct JointDegradation {
 /// frames 10 / 25 / 50 %; duplicated frames 10 / 25 / 50 % (the length kept); time reversed;
 /// frozen: the left arm, both arms (each held at its first-frame offset from the spine), the
 /// whole body (the first frame held); slower x0.85 / x0.7 and faster x1.15 / x1.3 (resampled);
-/// left-right mirrored. `sk` must name SMPL's joints (smpl22 does).
+/// left-right mirrored; sliding feet 0.5 / 1 / 2 cm a frame (the body glides over the floor
+/// without stepping). `sk` must name SMPL's joints (smpl22 does).
 std::vector<JointDegradation> calibration_ladder(const SkeletonDef& sk);
 
 /// Gaussian noise of standard deviation `sigma` metres on every coordinate.
@@ -40,6 +41,9 @@ Joints reverse_time(const Joints& j);
 Joints freeze_joints(const Joints& j, const std::vector<int>& joints, int anchor);
 /// Played `speed` times as fast (linear resampling; 0.7 is slower).
 Joints change_speed(const Joints& j, double speed);
+/// The whole body carried along x by `metres_per_frame` a frame on top of its own motion: its
+/// feet slide over the floor while they stand on it (foot skating without any step to explain it).
+Joints glide(const Joints& j, double metres_per_frame);
 /// Mirrored through the x = 0 plane, each l_ joint swapped with its r_ twin.
 Joints mirror(const Joints& j, const SkeletonDef& sk);
 

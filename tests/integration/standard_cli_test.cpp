@@ -160,7 +160,7 @@ TEST(StandardEvalCli, TrainsAnEvaluatorAndScoresATinyRunWithAndWithoutTheTerm) {
   EXPECT_EQ(cal["clips"].as<int>(), 6);
   EXPECT_EQ(cal["rows"].size(), 19u + 3);     // the joint ladder, two caption swaps, the lookup generator
   EXPECT_EQ(cal["sanity"].size(), 2u);        // the real clips, and the same through joints and back
-  EXPECT_EQ(cal["checks"].size(), 12u * 11);  // every metric against every family
+  EXPECT_EQ(cal["checks"].size(), 12u * 12);  // every metric against every family
   // 5 cm of joint noise: the joints' kinetic descriptors are far from the real clips'.
   for (const auto& r : cal["rows"]) {
     if (r["level"].as<std::string>() == "5.0 cm") {

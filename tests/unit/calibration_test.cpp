@@ -14,6 +14,7 @@
 #include "framework/eval/motion_folder.h"
 #include "framework/motion/joints.h"
 #include "framework/motion/npy.h"
+#include "framework/motion/plausibility.h"
 #include "tests/test_support.h"
 
 namespace effort {
@@ -119,7 +120,10 @@ TEST(Calibration, DegradationsDoWhatTheySay) {
   EXPECT_DOUBLE_EQ(m.at(5, sk().index("l_wrist")).x, -j.at(5, sk().index("r_wrist")).x);
   EXPECT_DOUBLE_EQ(m.at(5, sk().index("l_wrist")).z, j.at(5, sk().index("r_wrist")).z);
   const auto ladder = calibration_ladder(sk());
-  EXPECT_EQ(ladder.size(), 4u + 3 + 3 + 1 + 3 + 2 + 2 + 1);
+  EXPECT_EQ(ladder.size(), 4u + 3 + 3 + 1 + 3 + 2 + 2 + 1 + 3);
+  const Joints slid = glide(j, 0.02);
+  EXPECT_NEAR(slid.at(10, 7).x - j.at(10, 7).x, 0.2, 1e-12);
+  EXPECT_GT(measure_plausibility(slid, sk()).foot_skate, measure_plausibility(j, sk()).foot_skate);
   for (const auto& d : ladder) EXPECT_GE(d.apply(j, rng).frames, 20) << d.family << " " << d.level;
 }
 

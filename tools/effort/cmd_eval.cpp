@@ -565,7 +565,7 @@ EFFORT_COMMAND(
     "       [--limit N] [--data DIR] [--threads N] [--json]\n\n"
     "  Scores the real clips exactly like a generated row after: joint noise 0.5 / 1 / 2 / 5 cm, dropped and\n"
     "  duplicated frames 10 / 25 / 50 %, time reversal, frozen parts (left arm, both arms, whole body), slower\n"
-    "  x0.85 / x0.7, faster x1.15 / x1.3, left-right mirroring, captions swapped to another content of the same\n"
+    "  x0.85 / x0.7, faster x1.15 / x1.3, left-right mirroring, sliding feet 0.5 / 1 / 2 cm a frame, captions swapped to another content of the same\n"
     "  style and to another style of the same content, and a lookup generator (a training clip of the same\n"
     "  caption). A check per (metric, family): ordered when the metric gets worse at every level and its strongest\n"
     "  level is past the floor's mean by more than 3 floor sd. Writes OUT/calibration.json.",
