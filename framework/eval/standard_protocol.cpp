@@ -45,8 +45,11 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
   if (o.requests != "own-effort" && o.requests != "one-region" && o.requests != "caption")
     throw Error(ErrorCode::kInvalidArgument, "--requests",
                 "'" + o.requests + "' is not one of: own-effort, one-region, caption");
-  const int seeds = o.seeds > 0 ? o.seeds : o.repeats;
-  if (o.repeats < 1 || seeds > o.repeats)
+  const int seeds = o.samples_per_request > 1 ? o.samples_per_request : o.seeds > 0 ? o.seeds : o.repeats;
+  if (o.samples_per_request > 1 && o.seeds > 0 && o.seeds != o.samples_per_request)
+    throw Error(ErrorCode::kInvalidArgument, "--samples-per-request",
+                "pools that many sampling seeds into one set: give it or --seeds, not both");
+  if (o.repeats < 1 || (o.samples_per_request <= 1 && seeds > o.repeats))
     throw Error(ErrorCode::kInvalidArgument, "--seeds",
                 std::to_string(seeds) + " sampling seeds for " + std::to_string(o.repeats) +
                     " repeats: each repeat scores one seed's motions, so at most as many seeds as repeats");
@@ -204,9 +207,34 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
     QualitySet set;
     set.name = "generated, effort term " + fixed(w, 2);
     set.effort_term = fixed(w, 2);
-    set.texts = texts;
-    set.seed_of_repeat = seed_of_repeat;
-    for (int r = 0; r < o.repeats; ++r) {
+    if (o.samples_per_request > 1) {
+      // Every seed's motion of every request in one set (keyed by its clip), scored whole in each
+      // repeat: a larger sample of the model against the same reference.
+      Embeddings m, t;
+      std::vector<MotionMeasures> ms;
+      double peak = 0, coll = 0;
+      int np = 0, nc = 0;
+      for (size_t s = 0; s < static_cast<size_t>(seeds); ++s)
+        for (size_t i = 0; i < n; ++i) {
+          m.push_back(emb[s][i]);
+          t.push_back(texts[0][i]);
+          ms.push_back(pl[s][i]);
+          set.keys.push_back(real.reference.keys[i]);
+          const NamedError& e = err[s * n + i];
+          if (e.peaks) peak += e.peak / e.peaks, ++np;
+          if (e.collectives) coll += e.collective / e.collectives, ++nc;
+        }
+      set.name += ", " + std::to_string(seeds) + " samples per request";
+      set.motions.assign(static_cast<size_t>(o.repeats), m);
+      set.texts.assign(static_cast<size_t>(o.repeats), t);
+      set.measures.assign(static_cast<size_t>(o.repeats), ms);
+      if (np || nc)
+        set.mae_peak.assign(static_cast<size_t>(o.repeats), np ? peak / np : 0.0),
+            set.mae_collective.assign(static_cast<size_t>(o.repeats), nc ? coll / nc : 0.0);
+    }
+    set.texts = o.samples_per_request > 1 ? set.texts : texts;
+    set.seed_of_repeat = o.samples_per_request > 1 ? std::vector<int>{} : seed_of_repeat;
+    for (int r = 0; o.samples_per_request <= 1 && r < o.repeats; ++r) {
       const size_t s = static_cast<size_t>(seed_of_repeat[static_cast<size_t>(r)]);
       set.motions.push_back(emb[s]);
       set.measures.push_back(pl[s]);

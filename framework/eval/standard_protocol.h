@@ -18,6 +18,9 @@ struct StandardOptions {
   int limit = 0;           // clips, evenly spaced over the split; 0: all
   int repeats = 20;        // T2M's replications; repeat r scores the motions of sampling seed r mod seeds
   int seeds = 0;           // motions generated per clip; 0: as many as repeats
+  // > 1: that many motions per request (sampling seeds), pooled into one set scored whole in
+  // every repeat (a larger sample of the model), instead of one seed per repeat.
+  int samples_per_request = 1;
   int steps = 50, batch = 8;
   // What each clip's motion is asked for: "own-effort" (its caption, length and measured effort:
   // effort-mae's requests, every region named), "one-region" (its caption and length, one region

@@ -106,6 +106,13 @@ TEST(StandardEvalCli, TrainsAnEvaluatorAndScoresATinyRunWithAndWithoutTheTerm) {
   YAML::Node c = YAML::LoadFile(d / "cap/standard.json");
   ASSERT_EQ(c["rows"].size(), 3u);
   EXPECT_TRUE(c["rows"][2]["effort_mae"].IsNull());
+  // Two samples of every request pooled into one set of twice the motions.
+  ASSERT_EQ(run_cli(standard + " --requests caption --samples-per-request 2 --out " + (d / "cap2"), &out), 0) << out;
+  YAML::Node c2 = YAML::LoadFile(d / "cap2/standard.json");
+  EXPECT_EQ(c2["rows"][2]["motions"].as<int>(), 2 * clips);
+  EXPECT_TRUE(contains(c2["rows"][2]["name"].as<std::string>(), "2 samples per request"));
+  EXPECT_EQ(run_cli(standard + " --samples-per-request 2 --seeds 1 --out " + (d / "bad"), &out), 1);
+  EXPECT_TRUE(contains(out, "--samples-per-request")) << out;
 
   // Every row carries the metrics a learned evaluator cannot be blind to, and the floor is absent
   // where the scored split (all) leaves no other split to draw it from.
@@ -172,6 +179,42 @@ TEST(StandardEvalCli, TrainsAnEvaluatorAndScoresATinyRunWithAndWithoutTheTerm) {
   EXPECT_TRUE(contains(out, "--floor-split")) << out;
   EXPECT_EQ(run_cli(calibrate + " model.dim=3 --out " + (d / "bad"), &out), 1);
   EXPECT_TRUE(contains(out, "unexpected argument")) << out;
+
+  // Training seeds of one recipe: each run's rows and an aggregate over the runs, then two such
+  // results compared metric by metric.
+  ASSERT_EQ(run_cli("train " + src + "/experiments/quickstart.yaml data.root=" + data +
+                        " seed=2 denoiser.dim=32 text.dim=16 train.vae.steps=4 train.denoiser.steps=4"
+                        " train.vae.batch_size=4 train.denoiser.batch_size=4 train.crop_frames=48 train.threads=1"
+                        " --run-dir " +
+                        (d / "run2"),
+                    &out),
+            0)
+      << out;
+  const std::string runs = "eval standard --runs " + (d / "run") + "," + (d / "run2") + " --evaluator " + ev +
+                           " --split all --repeats 2 --seeds 2 --mm-captions 2 --mm-samples 3 --steps 2 --threads 1"
+                           " --requests caption";
+  ASSERT_EQ(run_cli(runs + " --out " + (d / "seeds"), &out), 0) << out;
+  EXPECT_EQ(test::file_schema_violation(d / "seeds/standard.json", "standard"), "");
+  YAML::Node sd = YAML::LoadFile(d / "seeds/standard.json");
+  // real; each run's reconstruction and generated row; an aggregate of each.
+  ASSERT_EQ(sd["rows"].size(), 1u + 2 * 2 + 2);
+  const YAML::Node agg = sd["rows"][sd["rows"].size() - 1];
+  EXPECT_EQ(agg["training_seeds"].as<int>(), 2);
+  EXPECT_EQ(agg["fid"]["n"].as<int>(), 2);
+  const double f1 = sd["rows"][2]["fid"]["mean"].as<double>(), f2 = sd["rows"][4]["fid"]["mean"].as<double>();
+  EXPECT_NEAR(agg["fid"]["mean"].as<double>(), (f1 + f2) / 2, 1e-9);
+  EXPECT_TRUE(contains(sd["rows"][2]["name"].as<std::string>(), "run: ")) << sd["rows"][2]["name"];
+  ASSERT_EQ(run_cli("eval report --compare " + (d / "seeds/standard.json") + "," + (d / "seeds/standard.json"), &out),
+            0)
+      << out;
+  EXPECT_TRUE(contains(out, "| fid |") && contains(out, "not separated at this sample size")) << out;
+  EXPECT_EQ(run_cli("eval report --compare " + (d / "seeds/standard.json"), &out), 1);
+  EXPECT_TRUE(contains(out, "expected two standard.json files")) << out;
+  EXPECT_EQ(run_cli("eval report --compare " + (d / "out/standard.json") + "," + (d / "seeds/standard.json"), &out),
+            1);
+  EXPECT_TRUE(contains(out, "no generated row over training seeds in common")) << out;
+  EXPECT_EQ(run_cli("eval standard --runs " + (d / "run") + " --evaluator " + ev + " --out " + (d / "bad"), &out), 1);
+  EXPECT_TRUE(contains(out, "at least 2 runs")) << out;
 
   // Bad input: each named.
   EXPECT_EQ(run_cli(standard + " --requests twice --out " + (d / "bad"), &out), 1);

@@ -314,7 +314,8 @@ int run_standard_cmd(const std::vector<std::string>& argv) {
   o.data_root = args.get("data", "");
   o.limit = args.integer("limit", 0, 0, 1000000);
   o.repeats = args.integer("repeats", 20, 1, 1000);
-  o.seeds = args.integer("seeds", o.repeats, 1, 1000);
+  o.samples_per_request = args.integer("samples-per-request", 1, 1, 100);
+  o.seeds = args.has("seeds") || o.samples_per_request == 1 ? args.integer("seeds", o.repeats, 1, 1000) : 0;
   o.batch = args.integer("batch", 8, 1, 256);
   o.requests = args.get("requests", "own-effort");
   o.mm_captions = args.integer("mm-captions", 100, 0, 100000);
@@ -535,7 +536,7 @@ EFFORT_COMMAND(
     "text-to-motion quality (paper Table S3): FID, FID_k, FID_g, R-precision, MM-Dist, MultiModality and "
     "plausibility beside the effort error and an independent real floor",
     "effort eval standard (--run DIR | --runs DIR,DIR,... | --motions DIR) --evaluator DIR --out OUT [--repeats 20] "
-    "[--seeds N]\n"
+    "[--seeds N] [--samples-per-request N]\n"
     "       [--split dev|test|comp] [--floor-split val|test|train|none] [--floor-draws 20] [--data DIR] [--limit N] "
     "[--augmented]\n"
     "       [--requests own-effort|one-region|caption] [--effort-term W[,W...]] [--effort-guidance W] [--mm-captions "
@@ -547,6 +548,7 @@ EFFORT_COMMAND(
     "  and scores them with the evaluator (`effort train-evaluator`) beside the real clips and the run's VAE\n"
     "  reconstructions of them. Repeat r scores seed r mod --seeds with its own R-precision batches (32 clips of\n"
     "  distinct captions) and Diversity pairs (300); intervals are Student-t 95 % over the sampling seeds.\n"
+    "  --samples-per-request N pools N seeds' motions of every request into one set, scored whole each repeat.\n"
     "  One generated row per --effort-term value (default 0,1 where the requests name regions). FID_k and FID_g\n"
     "  (kinetic and geometric descriptors of the joints), foot skating, PFC, floor penetration and floating, jerk\n"
     "  and bone-length deviation, and the effort MAE of the named metrics stand beside each row.\n"
