@@ -44,8 +44,8 @@ TEST(Cli, ConfigErrorsExitTwoAndListEveryProblem) {
   std::string out;
   EXPECT_EQ(run_cli("config " + (d / "bad.yaml"), &out), 2);
   EXPECT_TRUE(contains(out, "3 errors")) << out;
-  EXPECT_TRUE(
-      contains(out, "bad.yaml:4:10: data.split: 'trian' is not one of: train, val, test, all, did you mean 'train'?"))
+  EXPECT_TRUE(contains(
+      out, "bad.yaml:4:10: data.split: 'trian' is not one of: train, val, test, comp, all, did you mean 'train'?"))
       << out;
   EXPECT_TRUE(contains(out, "bad.yaml:6:1: seeed: unknown key 'seeed', did you mean 'seed'?")) << out;
   EXPECT_TRUE(contains(out, "data.min_frames: value -3 out of range")) << out;

@@ -165,7 +165,7 @@ TEST(StandardEvalCli, TrainsAnEvaluatorAndScoresATinyRunWithAndWithoutTheTerm) {
   EXPECT_EQ(test::file_schema_violation(d / "cal/calibration.json", "calibration"), "");
   YAML::Node cal = YAML::LoadFile(d / "cal/calibration.json");
   EXPECT_EQ(cal["clips"].as<int>(), 6);
-  EXPECT_EQ(cal["rows"].size(), 19u + 3);     // the joint ladder, two caption swaps, the lookup generator
+  EXPECT_EQ(cal["rows"].size(), 22u + 3);     // the joint ladder, two caption swaps, the lookup generator
   EXPECT_EQ(cal["sanity"].size(), 2u);        // the real clips, and the same through joints and back
   EXPECT_EQ(cal["checks"].size(), 12u * 12);  // every metric against every family
   // 5 cm of joint noise: the joints' kinetic descriptors are far from the real clips'.
@@ -210,8 +210,7 @@ TEST(StandardEvalCli, TrainsAnEvaluatorAndScoresATinyRunWithAndWithoutTheTerm) {
   EXPECT_TRUE(contains(out, "| fid |") && contains(out, "not separated at this sample size")) << out;
   EXPECT_EQ(run_cli("eval report --compare " + (d / "seeds/standard.json"), &out), 1);
   EXPECT_TRUE(contains(out, "expected two standard.json files")) << out;
-  EXPECT_EQ(run_cli("eval report --compare " + (d / "out/standard.json") + "," + (d / "seeds/standard.json"), &out),
-            1);
+  EXPECT_EQ(run_cli("eval report --compare " + (d / "out/standard.json") + "," + (d / "seeds/standard.json"), &out), 1);
   EXPECT_TRUE(contains(out, "no generated row over training seeds in common")) << out;
   EXPECT_EQ(run_cli("eval standard --runs " + (d / "run") + " --evaluator " + ev + " --out " + (d / "bad"), &out), 1);
   EXPECT_TRUE(contains(out, "at least 2 runs")) << out;

@@ -111,7 +111,7 @@ TEST(SweepCli, RunsSkipsReportsFailuresAndEvaluates) {
 
   // Bad evaluation input is named, not guessed at.
   EXPECT_NE(run_cli("eval effort-mae --run " + (d / "runs/ema") + " --out " + (d / "ev") + " --split tset", &out), 0);
-  EXPECT_TRUE(contains(out, "'tset' is not one of: train, val, test, all")) << out;
+  EXPECT_TRUE(contains(out, "'tset' is not one of: dev (= val), test, comp, train, val, all")) << out;
   EXPECT_NE(run_cli("eval report --sweep " + (d / "nowhere"), &out), 0);
   EXPECT_TRUE(contains(out, "no sweep record here")) << out;
   EXPECT_NE(run_cli("eval consistency --run " + (d / "runs/ema") + " --out " + (d / "ev") + " --prompts " +

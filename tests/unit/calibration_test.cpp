@@ -16,28 +16,25 @@
 #include "framework/motion/npy.h"
 #include "framework/motion/plausibility.h"
 #include "tests/test_support.h"
+#include "tests/unit/rest_pose.h"
 
 namespace effort {
 namespace {
 
 const SkeletonDef& sk() { return SkeletonDef::builtin(); }
 
-/// The rest pose on the floor, its arms and legs swinging at `hz` with amplitude `amp` (metres).
+/// The rest pose on the floor, walking along z, its arms and left leg swinging at `hz` with
+/// amplitude `amp` (metres).
 Joints swinging(int frames, double hz, double amp, double phase) {
-  const auto offsets = sk().reference_offsets();
-  std::vector<Vec3> pose(static_cast<size_t>(sk().num_joints()));
-  for (int q = 1; q < sk().num_joints(); ++q) pose[q] = pose[sk().parents[q]] + offsets[q];
-  double low = 1e9;
-  for (int f : sk().feet()) low = std::min(low, pose[f].y);
-  Joints j(frames, sk().num_joints());
+  Joints j = test::rest_pose(frames);
   for (int t = 0; t < frames; ++t) {
     const double s = amp * std::sin(2 * M_PI * hz * t / 20.0 + phase);
-    for (int q = 0; q < sk().num_joints(); ++q) {
-      Vec3 p = pose[q] + Vec3{0, -low, 0.01 * t};
+    for (int q = 0; q < j.joints; ++q) {
+      Vec3& p = j.at(t, q);
+      p += Vec3{0, 0, 0.01 * t};
       if (q == 18 || q == 20) p += Vec3{0, 0, s};       // left elbow and wrist
       if (q == 19 || q == 21) p += Vec3{0, 0, -s};      // right
       if (q == 7 || q == 10) p += Vec3{0, 0, 0.5 * s};  // left ankle and foot
-      j.at(t, q) = p;
     }
   }
   return j;

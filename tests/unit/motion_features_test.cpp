@@ -7,24 +7,14 @@
 #include "framework/core/error.h"
 #include "framework/motion/motion_features.h"
 #include "framework/motion/plausibility.h"
+#include "tests/unit/rest_pose.h"
 
 namespace effort {
 namespace {
 
 const SkeletonDef& sk() { return SkeletonDef::builtin(); }
 
-/// The reference skeleton at rest, its lowest foot joint on the floor, for `frames` frames.
-Joints rest(int frames) {
-  const auto offsets = sk().reference_offsets();
-  std::vector<Vec3> pose(static_cast<size_t>(sk().num_joints()));
-  for (int q = 1; q < sk().num_joints(); ++q) pose[q] = pose[sk().parents[q]] + offsets[q];
-  double low = 1e9;
-  for (int f : sk().feet()) low = std::min(low, pose[f].y);
-  Joints j(frames, sk().num_joints());
-  for (int t = 0; t < frames; ++t)
-    for (int q = 0; q < sk().num_joints(); ++q) j.at(t, q) = pose[q] + Vec3{0, -low, 0};
-  return j;
-}
+Joints rest(int frames) { return test::rest_pose(frames); }
 
 TEST(KineticFeatures, ConstantVelocityIsItsSquaredSpeed) {
   // Every joint moves 0.03 m per frame along x and 0.04 along z: 1 m/s at 20 fps, no acceleration.

@@ -286,10 +286,28 @@ int run_modulation_cmd(const std::vector<std::string>& argv) {
 }
 
 int run_standard_cmd(const std::vector<std::string>& argv) {
-  Args args(argv, {"run",         "runs",       "motions",     "evaluator",       "out",         "split",
-                   "data",        "limit",      "repeats",     "seeds",           "steps",       "batch",
-                   "threads",     "requests",   "effort-term", "effort-guidance", "mm-captions", "mm-samples",
-                   "floor-split", "floor-draws"},
+  Args args(argv,
+            {"run",
+             "runs",
+             "motions",
+             "evaluator",
+             "out",
+             "split",
+             "data",
+             "limit",
+             "repeats",
+             "seeds",
+             "steps",
+             "batch",
+             "threads",
+             "requests",
+             "effort-term",
+             "effort-guidance",
+             "mm-captions",
+             "mm-samples",
+             "floor-split",
+             "floor-draws",
+             "samples-per-request"},
             {"json", "augmented"}, "eval standard");
   set_torch_threads(args.integer("threads", 0, 0, 1024));
   args.require("out");
@@ -567,7 +585,8 @@ EFFORT_COMMAND(
     "       [--limit N] [--data DIR] [--threads N] [--json]\n\n"
     "  Scores the real clips exactly like a generated row after: joint noise 0.5 / 1 / 2 / 5 cm, dropped and\n"
     "  duplicated frames 10 / 25 / 50 %, time reversal, frozen parts (left arm, both arms, whole body), slower\n"
-    "  x0.85 / x0.7, faster x1.15 / x1.3, left-right mirroring, sliding feet 0.5 / 1 / 2 cm a frame, captions swapped to another content of the same\n"
+    "  x0.85 / x0.7, faster x1.15 / x1.3, left-right mirroring, sliding feet 0.5 / 1 / 2 cm a frame, captions swapped "
+    "to another content of the same\n"
     "  style and to another style of the same content, and a lookup generator (a training clip of the same\n"
     "  caption). A check per (metric, family): ordered when the metric gets worse at every level and its strongest\n"
     "  level is past the floor's mean by more than 3 floor sd. Writes OUT/calibration.json.",
