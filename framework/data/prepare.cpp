@@ -392,14 +392,23 @@ std::string PrepareSummary::to_text() const {
   return os.str();
 }
 
-std::vector<std::string> compositional_pairs(const std::map<std::string, ClipLabels>& clips, double share,
+std::vector<std::string> compositional_pairs(const std::map<std::string, ClipLabels>& clips,
+                                             const std::map<std::string, std::string>& split_of, double share,
                                              uint64_t seed) {
   // Pairs as "dataset/content/style" with their clip counts, and how many pairs each content
   // and style occurs in.
   std::map<std::string, int> pairs_of_content, pairs_of_style, clips_of_pair;
-  for (const auto& [clip, l] : clips)
-    if (clips_of_pair[l.dataset + "/" + l.content + "/" + l.style]++ == 0)
+  // Training clips per pair, content and style: a held-out pair's content and style must keep some.
+  std::map<std::string, int> train_of_pair, train_of_content, train_of_style;
+  for (const auto& [clip, l] : clips) {
+    const std::string pair = l.dataset + "/" + l.content + "/" + l.style;
+    if (clips_of_pair[pair]++ == 0)
       ++pairs_of_content[l.dataset + "/" + l.content], ++pairs_of_style[l.dataset + "/" + l.style];
+    auto sp = split_of.find(clip);
+    if (sp != split_of.end() && sp->second == "train")
+      ++train_of_pair[pair], ++train_of_content[l.dataset + "/" + l.content],
+          ++train_of_style[l.dataset + "/" + l.style];
+  }
   const int budget = static_cast<int>(share * static_cast<double>(clips.size()));
   std::vector<std::string> order;
   for (const auto& kv : clips_of_pair) order.push_back(kv.first);
@@ -414,6 +423,8 @@ std::vector<std::string> compositional_pairs(const std::map<std::string, ClipLab
     if (pairs_of_content[content] < 3 || pairs_of_style[style] < 3) continue;
     if (taken_content[content] >= 2 || taken_style[style] >= 2) continue;
     if (taken + clips_of_pair[p] > budget) continue;
+    if (train_of_content[content] - train_of_pair[p] < 1 || train_of_style[style] - train_of_pair[p] < 1) continue;
+    train_of_content[content] -= train_of_pair[p], train_of_style[style] -= train_of_pair[p];
     ++taken_content[content], ++taken_style[style];
     taken += clips_of_pair[p];
     out.push_back(p);
@@ -489,7 +500,7 @@ PrepareSummary prepare_dataset(const PrepareOptions& opt) {
     std::map<std::string, ClipLabels> labels_of;
     for (const auto& r : results)
       if (r.skip_reason.empty() && !r.motions.empty()) labels_of[r.clip] = r.labels;
-    for (const auto& pair : compositional_pairs(labels_of, opt.compositional_share, opt.seed))
+    for (const auto& pair : compositional_pairs(labels_of, split_of, opt.compositional_share, opt.seed))
       for (const auto& [clip, l] : labels_of)
         if (l.dataset + "/" + l.content + "/" + l.style == pair) split_of[clip] = "comp";
   }

@@ -62,8 +62,11 @@ struct ClipLabels {
 ClipLabels labels_from_name(const std::string& file_name);
 
 /// The (content, style) pairs held out as the compositional split ("dataset/content/style",
-/// sorted), holding at most `share` of `clips` (see PrepareOptions::compositional_share).
-std::vector<std::string> compositional_pairs(const std::map<std::string, ClipLabels>& clips, double share,
+/// sorted), holding at most `share` of `clips` (see PrepareOptions::compositional_share); each
+/// held-out pair's content and style keep training clips in other pairs (`split_of`: clip ->
+/// its split before the pairs are taken out).
+std::vector<std::string> compositional_pairs(const std::map<std::string, ClipLabels>& clips,
+                                             const std::map<std::string, std::string>& split_of, double share,
                                              uint64_t seed);
 
 /// The labels of every motion listed in a prepared folder's index.csv, by motion id; empty when

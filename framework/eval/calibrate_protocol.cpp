@@ -11,26 +11,13 @@
 #include "framework/data/prepare.h"
 #include "framework/eval/degradations.h"
 #include "framework/eval/evaluator_scoring.h"
+#include "framework/eval/standard_protocol.h"
 #include "framework/motion/humanml3d.h"
 
 namespace effort {
 
-namespace {
-
-/// Features (T, 263) cut to a multiple of `multiple` and at most `max_frames` rows.
-NdArray cut_features(NdArray f, int multiple, int max_frames) {
-  const int rows = std::min(static_cast<int>(f.shape[0]), max_frames) / multiple * multiple;
-  f.shape[0] = static_cast<size_t>(std::max(rows, 0));
-  f.data.resize(f.shape[0] * f.shape[1]);
-  return f;
-}
-
-}  // namespace
-
 Calibration run_calibration(EvaluatorRun& evaluator, const CalibrateOptions& o) {
-  if (o.floor_split == o.split)
-    throw Error(ErrorCode::kInvalidArgument, "--floor-split",
-                "the floor is drawn from another split than the one scored (" + o.split + ")");
+  check_floor_split(o.split, o.floor_split);
   Config cfg = evaluator.config();
   cfg.set("data.augmented", YAML::Node(false), Source{"eval calibrate"});
   cfg.set("data.warped", YAML::Node(false), Source{"eval calibrate"});
@@ -41,17 +28,17 @@ Calibration run_calibration(EvaluatorRun& evaluator, const CalibrateOptions& o) 
   const auto labels = read_index_labels(cfg.at("data.root").as<std::string>());
   auto test = open_split(cfg, o.split, "eval calibrate");
   std::vector<ScoringClip> all = scoring_clips(*test, labels, multiple, min_frames, max_frames), clips;
-  if (o.limit > 0 && static_cast<size_t>(o.limit) < all.size()) {
-    for (int k = 0; k < o.limit; ++k)
-      clips.push_back(all[static_cast<size_t>(k) * all.size() / static_cast<size_t>(o.limit)]);
-    // Keys among the clips kept, as scoring_clips gives them for its own.
-    std::vector<std::vector<std::string>> captions;
-    for (const auto& c : clips) captions.push_back(c.captions);
-    const auto groups = shared_caption_groups(captions);
-    for (size_t i = 0; i < clips.size(); ++i) clips[i].key = clips[groups[i]].id;
-  } else {
-    clips = std::move(all);
-  }
+  for (size_t i : evenly_spaced(all.size(), o.limit)) clips.push_back(std::move(all[i]));
+  key_by_shared_captions(clips);  // among the clips kept
+  if (clips.size() >= 2)
+    for (const auto& c : clips)
+      if (c.content.empty() || c.style.empty())
+        throw Error(ErrorCode::kInvalidArgument, test->describe(),
+                    c.id + " has no content and style labels (index.csv): captions cannot be swapped by label");
+  // The lookup generator's pool, read before anything is scored so that a missing split fails at once.
+  auto train_data = open_split(cfg, "train", "eval calibrate");
+  const auto train = scoring_clips(*train_data, labels, multiple, min_frames, max_frames);
+  if (train.empty()) throw Error(ErrorCode::kInvalidArgument, train_data->describe(), "no usable training clips");
   QualityOptions qo;
   qo.seed = o.seed;
   qo.batch = r_precision_batch(clips);
@@ -79,6 +66,7 @@ Calibration run_calibration(EvaluatorRun& evaluator, const CalibrateOptions& o) 
     set.motions.assign(static_cast<size_t>(o.repeats), e.motions);
     set.texts.assign(static_cast<size_t>(o.repeats), texts);
     set.measures.assign(static_cast<size_t>(o.repeats), e.measures);
+    set.seed_of_repeat.assign(static_cast<size_t>(o.repeats), 0);  // one set: repeats only re-batch it
     return score_quality(set, real.reference, qo);
   };
   auto degraded = [&](const std::function<Joints(const Joints&, std::mt19937_64&)>& apply, uint64_t salt) {
@@ -90,7 +78,9 @@ Calibration run_calibration(EvaluatorRun& evaluator, const CalibrateOptions& o) 
       fo.retarget = false;  // the defect is what is scored: nothing re-fits the bones
       motions[i].features = cut_features(hml::extract_features(j, sk, fo).features, multiple, max_frames);
       if (motions[i].frames() < multiple)
-        throw Error(ErrorCode::kInternal, "eval calibrate", real.clips[i].id + " is too short after a degradation");
+        throw Error(ErrorCode::kInvalidArgument, real.clips[i].id,
+                    std::to_string(motions[i].frames()) + " frames after a degradation, fewer than the evaluator's " +
+                        std::to_string(multiple));
     }
     return motions;
   };
@@ -137,14 +127,11 @@ Calibration run_calibration(EvaluatorRun& evaluator, const CalibrateOptions& o) 
       {"style swapped", "same content, another style", 1, score("style swapped", real.clips, swapped(false))});
   progress.advance(1);
   // The lookup generator: for each clip, a training clip with its caption (else its labels).
-  auto train_data = open_split(cfg, "train", "eval calibrate");
-  const auto train = scoring_clips(*train_data, labels, multiple, min_frames, max_frames);
   std::map<std::string, std::vector<size_t>> by_caption, by_labels;
   for (size_t k = 0; k < train.size(); ++k) {
     for (const auto& c : train[k].captions) by_caption[c].push_back(k);
     by_labels[train[k].content + "/" + train[k].style].push_back(k);
   }
-  if (train.empty()) throw Error(ErrorCode::kInvalidArgument, train_data->describe(), "no usable training clips");
   std::vector<ScoringClip> looked_up;
   std::mt19937_64 rng(o.seed * 977u);
   int unmatched = 0;

@@ -139,11 +139,28 @@ double frechet_distance(const Gaussian& a, const Gaussian& b) {
 }
 
 FeatureScale feature_scale(const std::vector<std::vector<float>>& reference) {
-  const Gaussian g = fit_gaussian(reference);  // checks shapes and finiteness
+  if (reference.size() < 2)
+    throw Error(ErrorCode::kInvalidArgument, "fid",
+                "a scale needs at least 2 descriptors, got " + std::to_string(reference.size()));
+  const size_t d = reference[0].size();
   FeatureScale s;
-  s.mean = g.mean;
-  for (int k = 0; k < g.cov.rows; ++k) {
-    const double sd = std::sqrt(std::max(0.0, g.cov.at(k, k)));
+  s.mean.assign(d, 0.0);
+  std::vector<double> sq(d, 0.0);
+  for (const auto& row : reference) {
+    if (row.size() != d)
+      throw Error(ErrorCode::kInvalidArgument, "fid",
+                  "descriptors of dimensions " + std::to_string(d) + " and " + std::to_string(row.size()));
+    for (size_t k = 0; k < d; ++k) {
+      if (!std::isfinite(row[k])) throw Error(ErrorCode::kInvalidArgument, "fid", "a descriptor is not finite");
+      s.mean[k] += row[k];
+    }
+  }
+  const double n = static_cast<double>(reference.size());
+  for (double& m : s.mean) m /= n;
+  for (const auto& row : reference)
+    for (size_t k = 0; k < d; ++k) sq[k] += (row[k] - s.mean[k]) * (row[k] - s.mean[k]);
+  for (size_t k = 0; k < d; ++k) {
+    const double sd = std::sqrt(sq[k] / (n - 1));
     s.sd.push_back(sd > 1e-8 ? sd : 1.0);
   }
   return s;

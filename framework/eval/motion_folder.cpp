@@ -1,5 +1,6 @@
 #include "framework/eval/motion_folder.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <set>
 #include <sstream>
@@ -7,6 +8,7 @@
 #include "framework/core/error.h"
 #include "framework/core/file_io.h"
 #include "framework/core/strings.h"
+#include "framework/eval/standard.h"
 #include "framework/motion/motion_file.h"
 #include "framework/motion/skeleton.h"
 
@@ -14,7 +16,7 @@ namespace effort {
 
 namespace fs = std::filesystem;
 
-std::vector<FolderMotion> read_motion_folder(const std::string& dir, int multiple, int max_frames) {
+std::vector<FolderMotion> read_motion_folder(const std::string& dir, int multiple, int min_frames, int max_frames) {
   if (multiple < 1) throw Error(ErrorCode::kInternal, "motion folder", "frame multiple below 1");
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw Error(ErrorCode::kNotFound, dir, "not a folder (--motions)");
@@ -45,14 +47,14 @@ std::vector<FolderMotion> read_motion_folder(const std::string& dir, int multipl
     const std::string path = dir + "/" + m.name + ".npy";
     if (!fs::is_regular_file(path, ec))
       throw Error(ErrorCode::kNotFound, where, "a caption for " + m.name + ".npy, which is not in the folder");
-    NdArray f = read_motion_file(path, SkeletonDef::builtin()).features;
-    const int rows = std::min(static_cast<int>(f.shape[0]), max_frames) / multiple * multiple;
-    if (rows < multiple)
-      throw Error(
-          ErrorCode::kInvalidArgument, path,
-          std::to_string(f.shape[0]) + " feature frames, fewer than the evaluator's " + std::to_string(multiple));
-    f.shape[0] = static_cast<size_t>(rows);
-    f.data.resize(f.shape[0] * f.shape[1]);
+    NdArray f = cut_features(
+        parse_motion_file(read_file(path), path, "npy", SkeletonDef::builtin(), "bandai", kFolderMotionMaxFrames)
+            .features,
+        multiple, max_frames);
+    if (static_cast<int>(f.shape[0]) < std::max(multiple, min_frames))
+      throw Error(ErrorCode::kInvalidArgument, path,
+                  std::to_string(f.shape[0]) + " feature frames once cut to a multiple of " + std::to_string(multiple) +
+                      ", fewer than the " + std::to_string(std::max(multiple, min_frames)) + " the evaluator scores");
     m.features = std::move(f);
     out.push_back(std::move(m));
   }

@@ -14,11 +14,14 @@ struct FolderMotion {
   NdArray features;  // (T, 263), unnormalised, cut to the evaluator's frame multiple
 };
 
-/// Reads the folder through the one motion-file reader (read_motion_file), each motion cut to a
+/// The longest motion a folder may hold, in frames at 20 fps (checked before features are made).
+inline constexpr int kFolderMotionMaxFrames = 4096;
+
+/// Reads the folder through the one motion-file parser (parse_motion_file), each motion cut to a
 /// multiple of `multiple` and at most `max_frames` feature frames. An Error names the file and
 /// line for a missing or malformed captions.tsv, a name given twice, a caption whose file is
-/// missing, a .npy without a caption, a motion of the wrong shape or with a NaN, one shorter than
-/// `multiple` frames, or fewer than 2 motions.
-std::vector<FolderMotion> read_motion_folder(const std::string& dir, int multiple, int max_frames);
+/// missing, a .npy without a caption, a motion of the wrong shape or with a NaN, one longer than
+/// kFolderMotionMaxFrames or shorter than `min_frames` once cut, or fewer than 2 motions.
+std::vector<FolderMotion> read_motion_folder(const std::string& dir, int multiple, int min_frames, int max_frames);
 
 }  // namespace effort

@@ -24,15 +24,18 @@ std::map<std::string, const Json*> aggregate_rows_of(const Json& doc, const std:
   return out;
 }
 
+/// Part `part` of a metric's interval in a row (the plausibility measures sit under
+/// "plausibility"); NaN where absent.
 double number_at(const Json& row, const std::string& metric, const char* part) {
-  // The plausibility measures sit under "plausibility" (skating as foot_skate); the rest at the top.
-  const Json* m = nullptr;
-  if (row.contains(metric))
-    m = &row[metric];
-  else if (row.contains("plausibility") && row["plausibility"].contains(metric))
-    m = &row["plausibility"][metric];
-  if (!m || !m->is_object() || !m->contains(part) || !(*m)[part].is_number()) return std::nan("");
-  return (*m)[part].get<double>();
+  if (row.contains(metric)) return json_double(row[metric], part);
+  if (row.contains("plausibility") && row["plausibility"].is_object() && row["plausibility"].contains(metric))
+    return json_double(row["plausibility"][metric], part);
+  return std::nan("");
+}
+
+int count_at(const Json& row, const std::string& metric) {
+  const double n = number_at(row, metric, "n");
+  return std::isfinite(n) && n >= 0 && n < 1e9 ? static_cast<int>(n) : 0;
 }
 
 }  // namespace
@@ -52,8 +55,8 @@ std::vector<MetricComparison> compare_recipes(const Json& a, const std::string& 
       c.row = name;
       c.metric = m.name;
       c.test = welch_from_summary(number_at(*row_a, m.name, "mean"), number_at(*row_a, m.name, "sd"),
-                                  static_cast<int>(number_at(*row_a, m.name, "n")), number_at(row_b, m.name, "mean"),
-                                  number_at(row_b, m.name, "sd"), static_cast<int>(number_at(row_b, m.name, "n")));
+                                  count_at(*row_a, m.name), number_at(row_b, m.name, "mean"),
+                                  number_at(row_b, m.name, "sd"), count_at(row_b, m.name));
       c.floor_sd = floor ? number_at(*floor, m.name, "sd") : 0.0;
       if (c.test.diff != 0 && std::isfinite(c.test.diff)) c.better = (c.test.diff < 0) == m.higher_is_worse ? "A" : "B";
       c.verdict = separation_verdict(c.test, c.floor_sd);

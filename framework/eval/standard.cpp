@@ -1,7 +1,9 @@
 #include "framework/eval/standard.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <random>
 #include <set>
@@ -16,6 +18,32 @@
 
 namespace effort {
 
+std::vector<size_t> evenly_spaced(size_t n, int limit) {
+  std::vector<size_t> out;
+  if (limit > 0 && static_cast<size_t>(limit) < n) {
+    for (size_t k = 0; k < static_cast<size_t>(limit); ++k) out.push_back(k * n / static_cast<size_t>(limit));
+  } else {
+    for (size_t k = 0; k < n; ++k) out.push_back(k);
+  }
+  return out;
+}
+
+NdArray cut_features(NdArray f, int multiple, int max_frames) {
+  if (multiple < 1) throw Error(ErrorCode::kInternal, "standard", "frame multiple below 1");
+  if (f.shape.size() != 2) throw Error(ErrorCode::kInternal, "standard", "features of shape " + f.shape_str());
+  const int rows = std::min(static_cast<int>(f.shape[0]), max_frames) / multiple * multiple;
+  f.shape[0] = static_cast<size_t>(std::max(rows, 0));
+  f.data.resize(f.shape[0] * f.shape[1]);
+  return f;
+}
+
+void key_by_shared_captions(std::vector<ScoringClip>& clips) {
+  std::vector<std::vector<std::string>> captions;
+  for (const auto& c : clips) captions.push_back(c.captions);
+  const auto groups = shared_caption_groups(captions);
+  for (size_t i = 0; i < clips.size(); ++i) clips[i].key = clips[groups[i]].id;
+}
+
 std::vector<ScoringClip> scoring_clips(const Dataset& data, const std::map<std::string, ClipLabels>& labels,
                                        int multiple, int min_frames, int max_frames) {
   if (multiple < 1) throw Error(ErrorCode::kInternal, "standard", "frame multiple below 1");
@@ -27,18 +55,13 @@ std::vector<ScoringClip> scoring_clips(const Dataset& data, const std::map<std::
     if (frames < min_frames || frames < multiple) continue;
     ScoringClip c;
     c.id = it.id;
-    c.features = it.features;
-    c.features.shape[0] = static_cast<size_t>(frames);
-    c.features.data.resize(static_cast<size_t>(frames) * c.features.shape[1]);
+    c.features = cut_features(it.features, multiple, max_frames);
     for (const auto& cap : it.captions) c.captions.push_back(cap.text);
     c.caption = c.captions[out.size() % c.captions.size()];
     if (auto l = labels.find(it.id); l != labels.end()) c.content = l->second.content, c.style = l->second.style;
     out.push_back(std::move(c));
   }
-  std::vector<std::vector<std::string>> captions;
-  for (const auto& c : out) captions.push_back(c.captions);
-  const auto groups = shared_caption_groups(captions);
-  for (size_t i = 0; i < out.size(); ++i) out[i].key = out[groups[i]].id;
+  key_by_shared_captions(out);
   return out;
 }
 
@@ -119,9 +142,12 @@ QualityReference quality_reference(const Embeddings& motions, const std::vector<
   r.embeddings = fit_gaussian(motions);
   const Embeddings k = kinetic_of(measures), g = geometric_of(measures);
   r.kinetic_scale = feature_scale(k);
-  r.geometric_scale = feature_scale(g);
   r.kinetic = fit_gaussian(standardise(k, r.kinetic_scale));
-  r.geometric = fit_gaussian(standardise(g, r.geometric_scale));
+  // A skeleton without SMPL's joints has no geometric descriptor: no FID_g then.
+  if (std::all_of(g.begin(), g.end(), [](const std::vector<float>& x) { return !x.empty(); })) {
+    r.geometric_scale = feature_scale(g);
+    r.geometric = fit_gaussian(standardise(g, r.geometric_scale));
+  }
   r.keys = std::move(keys);
   return r;
 }
@@ -193,8 +219,11 @@ QualityRow score_quality(const QualitySet& set, const QualityReference& real, co
     fid.push_back(frechet_distance(fit_gaussian(m), real.embeddings));
     fid_k.push_back(
         frechet_distance(fit_gaussian(standardise(kinetic_of(set.measures[r]), real.kinetic_scale)), real.kinetic));
-    fid_g.push_back(frechet_distance(fit_gaussian(standardise(geometric_of(set.measures[r]), real.geometric_scale)),
-                                     real.geometric));
+    const Embeddings g = geometric_of(set.measures[r]);
+    const bool has_g = !real.geometric_scale.mean.empty() &&
+                       std::all_of(g.begin(), g.end(), [](const std::vector<float>& x) { return !x.empty(); });
+    fid_g.push_back(has_g ? frechet_distance(fit_gaussian(standardise(g, real.geometric_scale)), real.geometric)
+                          : std::numeric_limits<double>::quiet_NaN());
     if (set.resample_fid) {
       std::mt19937_64 rng(seed);
       Embeddings drawn;
@@ -386,21 +415,21 @@ EFFORT_PROTOCOL((ProtocolInfo{
     {"evaluator", "limit"},
     {ReportColumns{"quality",
                    10,
-                   {"motions", "FID", "top-3", "MM-Dist", "Diversity", "MultiModality", "skating", "jerk", "MAE peak",
-                    "MAE coll."},
+                   {"motions", "FID", "FID_k", "top-3", "MM-Dist", "MultiModality", "skating", "PFC", "jerk",
+                    "MAE peak", "MAE coll."},
                    [](const Json& st) {
                      if (!st.is_object() || !st.contains("rows") || !st["rows"].is_array())
-                       return Cells{std::vector<std::string>(10, "-")};
+                       return Cells{std::vector<std::string>(11, "-")};
                      Cells out;
                      for (const auto& row : st["rows"]) {
-                       const std::string fid = report_number(row, {"fid", "mean"}, 3);
-                       out.push_back({json_text(row, "name"),
-                                      fid == "-" ? fid : fid + " +- " + report_number(row, {"fid", "half"}, 3),
-                                      report_number(row, {"top3", "mean"}, 3),
+                       const std::string fid = report_number(row, {"fid", "mean"}, 3),
+                                         half = report_number(row, {"fid", "half"}, 3);
+                       out.push_back({json_text(row, "name"), fid == "-" || half == "-" ? fid : fid + " +- " + half,
+                                      report_number(row, {"fid_k", "mean"}, 2), report_number(row, {"top3", "mean"}, 3),
                                       report_number(row, {"mm_dist", "mean"}, 3),
-                                      report_number(row, {"diversity", "mean"}, 3),
                                       report_number(row, {"multimodality", "mean"}, 3),
                                       report_number(row, {"plausibility", "foot_skate", "mean"}, 4),
+                                      report_number(row, {"plausibility", "pfc", "mean"}, 2),
                                       report_number(row, {"plausibility", "jerk", "mean"}, 1),
                                       report_number(row, {"effort_mae", "peak", "mean"}, 4),
                                       report_number(row, {"effort_mae", "collective", "mean"}, 3)});

@@ -32,6 +32,16 @@ struct ScoringClip {
   int frames() const { return features.shape.empty() ? 0 : static_cast<int>(features.shape[0]); }
 };
 
+/// `limit` indices evenly spaced over 0 .. n-1 (the same ones every time), or all n where `limit`
+/// is 0 or at least n.
+std::vector<size_t> evenly_spaced(size_t n, int limit);
+
+/// Features (T, D) cut to their first rows: at most `max_frames`, a multiple of `multiple`.
+NdArray cut_features(NdArray features, int multiple, int max_frames);
+
+/// Sets each clip's R-precision key: clips sharing a caption (shared_caption_groups) share one.
+void key_by_shared_captions(std::vector<ScoringClip>& clips);
+
 /// The clips of `data` with a caption and at least `min_frames` frames once cut to `max_frames`
 /// and rounded down to a multiple of `multiple`; labels from `labels` (read_index_labels). Clip k
 /// (in order) uses its caption k mod its caption count, so the paraphrases are spread over clips.
@@ -144,8 +154,8 @@ struct RealFloor {
 };
 
 /// The quality table as text: the floor first (mean +- one draw's sd), then each row (+- its
-/// 95 % interval). Diversity is left out of the text (it is the same for every set of unit-norm
-/// embeddings here) but kept in the JSON.
+/// 95 % interval). Diversity is left out of the text (about sqrt(2) for every non-degenerate set
+/// of unit-norm embeddings here) but kept in the JSON.
 std::string quality_rows_text(const std::vector<QualityRow>& rows, const RealFloor* floor);
 
 /// Everything `effort eval standard` reports.

@@ -41,7 +41,19 @@ NamedError named_error(const SampleRequest& q, const SampleResult& r) {
 
 }  // namespace
 
+void check_floor_split(const std::string& split, const std::string& floor_split) {
+  if (floor_split.empty()) return;
+  if (floor_split == split || split == "all")
+    throw Error(ErrorCode::kInvalidArgument, "--floor-split",
+                "the floor must be drawn from a split apart from the scored one (" + split + "), got " + floor_split);
+  if (floor_split == "all")
+    log::warn("the floor split all holds the scored clips: it is not an independent sample (tiny data and tests only)");
+  if (floor_split == "train")
+    log::warn("the floor split train is what the evaluator was trained on: its embeddings of it are not independent");
+}
+
 StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const StandardOptions& o) {
+  check_floor_split(o.split, o.floor_split);
   if (o.requests != "own-effort" && o.requests != "one-region" && o.requests != "caption")
     throw Error(ErrorCode::kInvalidArgument, "--requests",
                 "'" + o.requests + "' is not one of: own-effort, one-region, caption");
@@ -64,12 +76,7 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
   std::vector<ScoringClip> all = scoring_clips(*data, read_index_labels(cfg.at("data.root").as<std::string>()),
                                                multiple, lim.min_frames, lim.max_frames);
   std::vector<ScoringClip> picked;
-  if (o.limit > 0 && static_cast<size_t>(o.limit) < all.size()) {
-    for (int k = 0; k < o.limit; ++k)
-      picked.push_back(all[static_cast<size_t>(k) * all.size() / static_cast<size_t>(o.limit)]);
-  } else {
-    picked = std::move(all);
-  }
+  for (size_t i : evenly_spaced(all.size(), o.limit)) picked.push_back(std::move(all[i]));
   std::vector<double> terms = o.effort_terms;
   if (terms.empty())
     terms = o.requests == "caption" ? std::vector<double>{lim.default_effort_term} : std::vector<double>{0.0, 1.0};
@@ -151,13 +158,9 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
   out.r_precision_batch = qo.batch;
   out.r_precision_batches = real.row.r_precision_batches;
   out.retrieval = real.retrieval;
-  if (!o.floor_split.empty()) {
-    if (o.floor_split == o.split)
-      throw Error(ErrorCode::kInvalidArgument, "--floor-split",
-                  "the floor is drawn from another split than the one scored (" + o.split + ")");
+  if (!o.floor_split.empty())
     out.floor = floor_from_split(evaluator, cfg, o.floor_split, o.floor_draws, real, qo, multiple, lim.min_frames,
                                  lim.max_frames);
-  }
   out.rows.push_back(real.row);
   const std::vector<Embeddings> texts(static_cast<size_t>(o.repeats), real.texts);
   {
@@ -233,7 +236,9 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
             set.mae_collective.assign(static_cast<size_t>(o.repeats), nc ? coll / nc : 0.0);
     }
     set.texts = o.samples_per_request > 1 ? set.texts : texts;
-    set.seed_of_repeat = o.samples_per_request > 1 ? std::vector<int>{} : seed_of_repeat;
+    // A pooled set is one draw of the model: its repeats only re-batch it, so no interval.
+    set.seed_of_repeat =
+        o.samples_per_request > 1 ? std::vector<int>(static_cast<size_t>(o.repeats), 0) : seed_of_repeat;
     for (int r = 0; o.samples_per_request <= 1 && r < o.repeats; ++r) {
       const size_t s = static_cast<size_t>(seed_of_repeat[static_cast<size_t>(r)]);
       set.motions.push_back(emb[s]);
@@ -263,6 +268,10 @@ StandardEval run_standard_runs(const std::vector<std::string>& runs, const std::
                                EvaluatorRun& evaluator, const StandardOptions& o) {
   if (runs.size() < 2)
     throw Error(ErrorCode::kInvalidArgument, "--runs", "at least 2 runs (training seeds of one recipe) are needed");
+  for (size_t k = 0; k < runs.size(); ++k)
+    for (size_t m = 0; m < k; ++m)
+      if (std::filesystem::weakly_canonical(runs[k]) == std::filesystem::weakly_canonical(runs[m]))
+        throw Error(ErrorCode::kInvalidArgument, "--runs", runs[k] + " is named twice: each run is one training seed");
   StandardEval out;
   std::map<std::string, std::vector<QualityRow>> generated;
   std::vector<std::string> order;
@@ -277,10 +286,10 @@ StandardEval run_standard_runs(const std::vector<std::string>& runs, const std::
       out.run = join(runs, ",");
       for (const auto& r : e.rows)
         if (r.effort_term.empty() && r.name != "VAE reconstruction") out.rows.push_back(r);  // the real rows
-    } else if (e.clips != out.clips) {
+    } else if (e.clips != out.clips || e.split != out.split) {
       throw Error(ErrorCode::kInvalidArgument, runs[k],
-                  std::to_string(e.clips) + " clips scored against the first run's " + std::to_string(out.clips) +
-                      ": the runs do not share their data");
+                  std::to_string(e.clips) + " clips of " + e.split + " scored against the first run's " +
+                      std::to_string(out.clips) + " of " + out.split + ": the runs do not share their data");
     }
     for (auto& r : e.rows) {
       if (r.effort_term.empty() && r.name != "VAE reconstruction") continue;
@@ -295,6 +304,7 @@ StandardEval run_standard_runs(const std::vector<std::string>& runs, const std::
 }
 
 StandardEval run_standard_motions(EvaluatorRun& evaluator, const std::string& motions_dir, const StandardOptions& o) {
+  check_floor_split(o.split, o.floor_split);
   Config cfg = evaluator.config();
   cfg.set("data.augmented", YAML::Node(o.augmented), Source{"eval standard"});
   cfg.set("data.warped", YAML::Node(false), Source{"eval standard"});
@@ -303,7 +313,7 @@ StandardEval run_standard_motions(EvaluatorRun& evaluator, const std::string& mo
   const int min_frames = static_cast<int>(cfg.at("data.min_frames").as<long>());
   const int max_frames = static_cast<int>(cfg.at("data.max_frames").as<long>());
   // The folder first: a bad one fails before anything is embedded.
-  const auto folder = read_motion_folder(motions_dir, multiple, max_frames);
+  const auto folder = read_motion_folder(motions_dir, multiple, min_frames, max_frames);
   auto data = open_split(cfg, o.split, "eval standard");
   std::vector<ScoringClip> clips =
       scoring_clips(*data, read_index_labels(cfg.at("data.root").as<std::string>()), multiple, min_frames, max_frames);
@@ -322,34 +332,37 @@ StandardEval run_standard_motions(EvaluatorRun& evaluator, const std::string& mo
   out.r_precision_batch = qo.batch;
   out.r_precision_batches = real.row.r_precision_batches;
   out.retrieval = real.retrieval;
-  if (!o.floor_split.empty() && o.floor_split != o.split)
+  if (!o.floor_split.empty())
     out.floor =
         floor_from_split(evaluator, cfg, o.floor_split, o.floor_draws, real, qo, multiple, min_frames, max_frames);
   out.rows.push_back(real.row);
 
   std::vector<ScoringClip> motions;
-  std::vector<std::vector<std::string>> captions;
   for (const auto& m : folder) {
     ScoringClip c;
     c.id = m.name;
     c.features = m.features;
     c.caption = m.caption;
     c.captions = {m.caption};
-    captions.push_back(c.captions);
     motions.push_back(std::move(c));
   }
+  key_by_shared_captions(motions);
   const EmbeddedClips e = embed_clips(evaluator, motions);
   QualitySet set;
   set.name = std::filesystem::path(motions_dir).lexically_normal().filename().string();
   if (set.name.empty())
     set.name = std::filesystem::path(motions_dir).lexically_normal().parent_path().filename().string();
-  const auto groups = shared_caption_groups(captions);
-  for (size_t i = 0; i < motions.size(); ++i) set.keys.push_back(motions[groups[i]].id);
+  for (const auto& c : motions) set.keys.push_back(c.key);
   set.motions.assign(static_cast<size_t>(o.repeats), e.motions);
   set.texts.assign(static_cast<size_t>(o.repeats), e.texts);
   set.measures.assign(static_cast<size_t>(o.repeats), e.measures);
+  // One set of motions: its repeats only re-batch it, so no interval over them.
+  set.seed_of_repeat.assign(static_cast<size_t>(o.repeats), 0);
   QualityOptions fo = qo;
   fo.batch = std::min(qo.batch, r_precision_batch(motions));
+  if (fo.batch < qo.batch)
+    log::warn("eval standard: R-precision of the folder in batches of ", fo.batch, " (its distinct captions), not ",
+              qo.batch, ": chance top-1 is 1/", fo.batch);
   out.rows.push_back(score_quality(set, real.reference, fo));
   log::info("eval standard: ", folder.size(), " motion(s) of ", motions_dir, " against ", out.clips,
             " real clip(s) of ", out.split);

@@ -39,6 +39,10 @@ struct StandardOptions {
 
 StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const StandardOptions& options);
 
+/// An Error unless `floor_split` ("" for none) lies apart from `split`; a warning for a floor
+/// from all (it holds the scored clips) or from train (the evaluator's own training clips).
+void check_floor_split(const std::string& split, const std::string& floor_split);
+
 /// Several training seeds of one recipe: each run's rows (named "RUN: row"), then for every
 /// generated row an aggregate over the runs (`training_seeds`, a Student-t 95 % interval over
 /// the runs' means). The real rows and the floor are the first run's (the runs share their data).

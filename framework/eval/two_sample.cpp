@@ -6,29 +6,15 @@
 #include <numeric>
 
 #include "framework/eval/spearman.h"
+#include "framework/eval/text_motion_metrics.h"
 
 namespace effort {
 
-namespace {
-
-void mean_sd(const std::vector<double>& v, double& mean, double& sd) {
-  mean = v.empty() ? std::numeric_limits<double>::quiet_NaN() : std::accumulate(v.begin(), v.end(), 0.0) / v.size();
-  if (v.size() < 2) {
-    sd = std::numeric_limits<double>::quiet_NaN();
-    return;
-  }
-  double s = 0;
-  for (double x : v) s += (x - mean) * (x - mean);
-  sd = std::sqrt(s / (v.size() - 1.0));
-}
-
-}  // namespace
-
 WelchTest welch_test(const std::vector<double>& a, const std::vector<double>& b) {
-  double ma, sa, mb, sb;
-  mean_sd(a, ma, sa);
-  mean_sd(b, mb, sb);
-  return welch_from_summary(ma, sa, static_cast<int>(a.size()), mb, sb, static_cast<int>(b.size()));
+  const Interval ia = interval95(a), ib = interval95(b);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  return welch_from_summary(a.empty() ? nan : ia.mean, a.size() < 2 ? nan : ia.sd, ia.n, b.empty() ? nan : ib.mean,
+                            b.size() < 2 ? nan : ib.sd, ib.n);
 }
 
 WelchTest welch_from_summary(double mean_a, double sd_a, int n_a, double mean_b, double sd_b, int n_b) {
@@ -57,10 +43,14 @@ int WelchTest::needed_per_side() const {
   constexpr double kZ = 1.959963984540054 + 0.8416212335729143;
   const double spread = sd_a * sd_a + sd_b * sd_b;
   if (!std::isfinite(spread) || !(std::fabs(diff) > 0)) return 0;
-  return static_cast<int>(std::ceil(kZ * kZ * spread / (diff * diff)));
+  // Clamped in double: a vanishing difference needs more seeds than an int holds.
+  return static_cast<int>(std::min(1e6, std::ceil(kZ * kZ * spread / (diff * diff))));
 }
 
 std::string separation_verdict(const WelchTest& w, double floor_sd) {
+  if (w.n_a < kMinTrainingSeeds || w.n_b < kMinTrainingSeeds)
+    return "not separated at this sample size (" + std::to_string(std::min(w.n_a, w.n_b)) +
+           " training seed(s) on a side, " + std::to_string(kMinTrainingSeeds) + " needed for a claim)";
   const double floor = std::isfinite(floor_sd) ? floor_sd : 0.0;
   if (std::isfinite(w.p) && w.p < 0.05 && std::fabs(w.diff) > floor) return "separated";
   const int n = w.needed_per_side();

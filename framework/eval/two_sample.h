@@ -21,9 +21,12 @@ WelchTest welch_test(const std::vector<double>& a, const std::vector<double>& b)
 /// The same from each side's mean, sample sd and size (what a results file keeps of its runs).
 WelchTest welch_from_summary(double mean_a, double sd_a, int n_a, double mean_b, double sd_b, int n_b);
 
-/// A claim's verdict: "separated" where p < 0.05 and |diff| exceeds `floor_sd` (the spread of the
-/// metric between independent real samples; 0 where there is none), else "not separated at this
-/// sample size (N per side would be needed)".
+/// The fewest training seeds a side may have for a "better than" (the project's rule for claims).
+inline constexpr int kMinTrainingSeeds = 3;
+
+/// A claim's verdict: "not separated" below kMinTrainingSeeds a side; "separated" where p < 0.05 and |diff| exceeds
+/// `floor_sd` (the spread of the metric between independent real samples; 0 where there is none), else "not separated
+/// at this sample size (N per side would be needed)".
 std::string separation_verdict(const WelchTest& w, double floor_sd);
 
 }  // namespace effort

@@ -115,20 +115,24 @@ std::vector<float> geometric_features(const Joints& j, const SkeletonDef& sk, do
   if (j.joints != sk.num_joints())
     throw Error("geometric features: a " + std::to_string(j.joints) + "-joint motion for a " +
                 std::to_string(sk.num_joints()) + "-joint skeleton");
-  auto idx = [&](const char* name) { return sk.index(name); };
+  // The relations are defined on SMPL's joints: a skeleton without them has no descriptor.
+  bool named = true;
+  auto idx = [&](const char* name) {
+    for (int q = 0; q < sk.num_joints(); ++q)
+      if (sk.joints[static_cast<size_t>(q)] == name) return q;
+    named = false;
+    return 0;
+  };
   const int root = idx("pelvis"), lhip = idx("l_hip"), rhip = idx("r_hip"), belly = idx("spine1"),
             lknee = idx("l_knee"), rknee = idx("r_knee"), lankle = idx("l_ankle"), rankle = idx("r_ankle"),
             chest = idx("spine3"), ltoes = idx("l_foot"), neck = idx("neck"), lshoulder = idx("l_shoulder"),
             rshoulder = idx("r_shoulder"), lelbow = idx("l_elbow"), relbow = idx("r_elbow"), lwrist = idx("l_wrist"),
             rwrist = idx("r_wrist"), rtoes = idx("r_foot");
-  // The rest pose's proportions: every threshold is a multiple of one of these lengths.
-  const std::vector<Vec3> offsets = sk.reference_offsets();
-  std::vector<Vec3> rest(offsets.size());
-  for (size_t q = 0; q < offsets.size(); ++q)
-    rest[q] = sk.parents[q] < 0 ? offsets[q] : rest[static_cast<size_t>(sk.parents[q])] + offsets[q];
-  const double hl = norm(rest[static_cast<size_t>(lelbow)] - rest[static_cast<size_t>(lshoulder)]);
-  const double sw = norm(rest[static_cast<size_t>(lshoulder)] - rest[static_cast<size_t>(rshoulder)]);
-  const double hw = norm(rest[static_cast<size_t>(lhip)] - rest[static_cast<size_t>(rhip)]);
+  if (!named) return {};
+  // SMPL's rest-pose humerus length, shoulder width and hip width, as AIST++ takes them (its
+  // joints (0.1991, 0.2368, -0.0181) and (0.4544, 0.2212, -0.0410) for the left shoulder and
+  // elbow, ...): every threshold is a multiple of one of these.
+  constexpr double hl = 0.25685, sw = 0.39085, hw = 0.11925;
 
   std::vector<double> sum(kGeometricRelations, 0.0);
   for (int t = 1; t < j.frames; ++t) {

@@ -23,16 +23,21 @@ inline constexpr int kGeometricRelations = 32;
 /// Geometric descriptor: Mueller et al.'s (2005) boolean relations between body parts (a hand in
 /// front of the body plane, a foot raised, an elbow bent, a hand moving fast, ...), the 32 that
 /// AIST++ evaluates, each averaged over the frames 1 .. T-1: the share of frames where it holds.
-/// Thresholds scale with the skeleton's rest-pose humerus length, shoulder and hip width;
-/// velocities are at `fps`. The skeleton must name SMPL's joints (smpl22 does); an Error
-/// otherwise, or for a motion that does not fit it.
+/// Thresholds scale with SMPL's rest-pose humerus length, shoulder and hip width, as AIST++'s.
+/// Two departures from AIST++'s code: velocities are taken at the motion's `fps` (AIST++ divides
+/// by 1/120 s whatever the frame rate), so its velocity thresholds mean what they say; and the
+/// kinetic descriptor's acceleration is the plain second difference (fairmotion's has an operator
+/// precedence slip). Values are therefore not comparable with published FID_k / FID_g. Empty for
+/// a skeleton that does not name SMPL's joints (smpl22 does); an Error for a motion that does not
+/// fit the skeleton.
 std::vector<float> geometric_features(const Joints& j, const SkeletonDef& sk, double fps = 20);
 
 /// EDGE's physical foot contact score of one motion: the mean over frames of (the slower of the
 /// left foot's joints' horizontal displacement) x (the same of the right foot) x (the root's
 /// acceleration, its upward part clamped at 0, over the clip's largest): high where both feet
-/// slide while the body accelerates with nothing to push on. Times 10,000, as EDGE reports it
-/// (their average over motions); 0 for a clip whose root never accelerates.
+/// slide while the body accelerates with nothing to push on. Times 10,000, as EDGE reports it.
+/// The displacements are per frame at the motion's rate (20 fps here, EDGE's 30): values are not
+/// on EDGE's scale. 0 for a clip whose root never accelerates.
 double physical_foot_contact(const Joints& j, const SkeletonDef& sk, double fps = 20);
 
 }  // namespace effort

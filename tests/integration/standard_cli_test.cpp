@@ -157,6 +157,10 @@ TEST(StandardEvalCli, TrainsAnEvaluatorAndScoresATinyRunWithAndWithoutTheTerm) {
   test::write_text(folder + "/captions.tsv", "m0\ta person kicks forward\nm1\ta person dashes forward\n");
   EXPECT_EQ(run_cli(motions + " --out " + (d / "bad"), &out), 1);
   EXPECT_TRUE(contains(out, "m2.npy") && contains(out, "has no caption")) << out;
+  EXPECT_EQ(run_cli(motions + " --seeds 3 --out " + (d / "bad"), &out), 1);
+  EXPECT_TRUE(contains(out, "--seeds: does not apply to --motions")) << out;
+  EXPECT_EQ(run_cli(motions + " --floor-split train --split train --out " + (d / "bad"), &out), 1);
+  EXPECT_TRUE(contains(out, "--floor-split")) << out;
 
   // Calibration: the real clips after every rung of the ladder, with the checks per metric.
   const std::string calibrate = "eval calibrate --evaluator " + ev +

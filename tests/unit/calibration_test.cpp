@@ -165,7 +165,7 @@ class MotionFolderTest : public ::testing::Test {
     write_file_atomic(dir_ + "/captions.tsv", "m0\ta person waves\nm1\ta person walks\r\n\nm2\ta person waves\n");
   }
   std::string why(int multiple = 4) {
-    return test::error_of([&] { read_motion_folder(dir_, multiple, 196); });
+    return test::error_of([&] { read_motion_folder(dir_, multiple, 8, 196); });
   }
   test::TempDir tmp_;
   std::string dir_;
@@ -173,8 +173,8 @@ class MotionFolderTest : public ::testing::Test {
 
 TEST_F(MotionFolderTest, ReadsJointsAndFeaturesWithTheirCaptions) {
   // Joints of 41 frames give 40 feature frames, cut to a multiple of 8.
-  write_npy(dir_ + "/m1.npy", read_motion_folder(dir_, 4, 196)[0].features);  // a features file reads as well
-  const auto m = read_motion_folder(dir_, 8, 196);
+  write_npy(dir_ + "/m1.npy", read_motion_folder(dir_, 4, 8, 196)[0].features);  // a features file reads as well
+  const auto m = read_motion_folder(dir_, 8, 8, 196);
   ASSERT_EQ(m.size(), 3u);
   EXPECT_EQ(m[0].name, "m0");
   EXPECT_EQ(m[1].caption, "a person walks");
@@ -195,7 +195,7 @@ TEST_F(MotionFolderTest, BadFoldersAreErrorsNamingTheFile) {
   write_file_atomic(dir_ + "/captions.tsv", "m0\t \n");
   EXPECT_NE(why().find("the caption of m0 is empty"), std::string::npos) << why();
   write_file_atomic(dir_ + "/captions.tsv", "m0\ta\nm1\tb\nm2\tc\n");
-  EXPECT_NE(why(64).find("fewer than the evaluator's 64"), std::string::npos) << why(64);
+  EXPECT_NE(why(64).find("fewer than the 64 the evaluator scores"), std::string::npos) << why(64);
   // Wrong shapes and NaN are refused by the one motion-file reader, naming the file.
   NdArray bad;
   bad.shape = {20, 21, 3};
@@ -206,9 +206,11 @@ TEST_F(MotionFolderTest, BadFoldersAreErrorsNamingTheFile) {
   nan.data[100] = std::nan("");
   write_npy(dir_ + "/m2.npy", nan);
   EXPECT_NE(why().find("m2.npy"), std::string::npos) << why();
+  write_npy(dir_ + "/m2.npy", to_array(swinging(kFolderMotionMaxFrames + 2, 1.0, 0.1, 0)));
+  EXPECT_NE(why().find("m2.npy"), std::string::npos) << why();  // too long to make features of
   std::filesystem::remove(dir_ + "/captions.tsv");
   EXPECT_NE(why().find("captions.tsv: missing"), std::string::npos) << why();
-  EXPECT_NE(test::error_of([] { read_motion_folder("/nonexistent-folder", 4, 196); }).find("not a folder"),
+  EXPECT_NE(test::error_of([] { read_motion_folder("/nonexistent-folder", 4, 8, 196); }).find("not a folder"),
             std::string::npos);
 }
 

@@ -66,6 +66,12 @@ TEST(SeedStatistics, VerdictNeedsSignificanceAndAGapAboveTheFloor) {
   const std::string v = separation_verdict(close, 0.0);
   EXPECT_NE(v.find("not separated at this sample size (about "), std::string::npos) << v;
   EXPECT_GT(close.needed_per_side(), 3);
+  // Significant, but 2 training seeds on a side: no claim is made from fewer than 3.
+  const WelchTest two = welch_test({0.10, 0.12}, {0.04, 0.05, 0.06});
+  EXPECT_NE(separation_verdict(two, 0.0).find("2 training seed(s) on a side, 3 needed"), std::string::npos)
+      << separation_verdict(two, 0.0);
+  // A vanishing difference needs a bounded number of seeds, not an overflow.
+  EXPECT_EQ(welch_test({1.0, 1.1, 0.9}, {1.0 + 1e-9, 1.1, 0.9}).needed_per_side(), 1000000);
   // Fewer than 2 seeds on a side: no test at all.
   EXPECT_TRUE(std::isnan(welch_test({0.1}, {0.2, 0.3}).p));
 }

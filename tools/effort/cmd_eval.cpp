@@ -345,6 +345,15 @@ int run_standard_cmd(const std::vector<std::string>& argv) {
       o.effort_terms.push_back(parse_double(trim(w), "--effort-term"));
   StandardEval e;
   if (args.has("motions")) {
+    // A folder's motions are given, not sampled: the sampling options have nothing to act on.
+    for (const char* f : {"limit", "seeds", "samples-per-request", "requests", "effort-term", "effort-guidance",
+                          "steps", "batch", "mm-captions", "mm-samples"})
+      if (args.has(f))
+        throw Error(ErrorCode::kInvalidArgument, std::string("--") + f,
+                    "does not apply to --motions (the folder's motions are scored as they are)");
+    if (!args.positional().empty())
+      throw Error(ErrorCode::kInvalidArgument, "eval standard",
+                  "unexpected argument '" + args.positional()[0] + "' with --motions (no run to override)");
     e = run_standard_motions(evaluator, args.get("motions"), o);
   } else if (args.has("runs")) {
     std::vector<std::string> runs;
