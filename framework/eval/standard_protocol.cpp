@@ -210,47 +210,51 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
     QualitySet set;
     set.name = "generated, effort term " + fixed(w, 2);
     set.effort_term = fixed(w, 2);
-    if (o.samples_per_request > 1) {
-      // Every seed's motion of every request in one set (keyed by its clip), scored whole in each
-      // repeat: a larger sample of the model against the same reference.
-      Embeddings m, t;
-      std::vector<MotionMeasures> ms;
+    // The mean named error over the motions of `used` seeds, `copies` times (nothing where the
+    // requests name no metric).
+    auto add_error = [&](const std::vector<size_t>& used, size_t copies) {
       double peak = 0, coll = 0;
       int np = 0, nc = 0;
-      for (size_t s = 0; s < static_cast<size_t>(seeds); ++s)
+      for (size_t s : used)
+        for (size_t i = 0; i < n; ++i) {
+          const NamedError& e = err[s * n + i];
+          if (e.peaks) peak += e.peak / e.peaks, ++np;
+          if (e.collectives) coll += e.collective / e.collectives, ++nc;
+        }
+      if (!np && !nc) return;
+      for (size_t c = 0; c < copies; ++c)
+        set.mae_peak.push_back(np ? peak / np : 0.0), set.mae_collective.push_back(nc ? coll / nc : 0.0);
+    };
+    if (o.samples_per_request > 1) {
+      // Every seed's motion of every request in one set (keyed by its clip): a larger sample of
+      // the model, one draw of it, so its repeats only re-batch it and there is no interval.
+      Embeddings m, t;
+      std::vector<MotionMeasures> ms;
+      std::vector<size_t> used;
+      for (size_t s = 0; s < static_cast<size_t>(seeds); ++s) {
+        used.push_back(s);
         for (size_t i = 0; i < n; ++i) {
           m.push_back(emb[s][i]);
           t.push_back(texts[0][i]);
           ms.push_back(pl[s][i]);
           set.keys.push_back(real.reference.keys[i]);
-          const NamedError& e = err[s * n + i];
-          if (e.peaks) peak += e.peak / e.peaks, ++np;
-          if (e.collectives) coll += e.collective / e.collectives, ++nc;
         }
+      }
       set.name += ", " + std::to_string(seeds) + " samples per request";
       set.motions.assign(static_cast<size_t>(o.repeats), m);
       set.texts.assign(static_cast<size_t>(o.repeats), t);
       set.measures.assign(static_cast<size_t>(o.repeats), ms);
-      if (np || nc)
-        set.mae_peak.assign(static_cast<size_t>(o.repeats), np ? peak / np : 0.0),
-            set.mae_collective.assign(static_cast<size_t>(o.repeats), nc ? coll / nc : 0.0);
-    }
-    set.texts = o.samples_per_request > 1 ? set.texts : texts;
-    // A pooled set is one draw of the model: its repeats only re-batch it, so no interval.
-    set.seed_of_repeat =
-        o.samples_per_request > 1 ? std::vector<int>(static_cast<size_t>(o.repeats), 0) : seed_of_repeat;
-    for (int r = 0; o.samples_per_request <= 1 && r < o.repeats; ++r) {
-      const size_t s = static_cast<size_t>(seed_of_repeat[static_cast<size_t>(r)]);
-      set.motions.push_back(emb[s]);
-      set.measures.push_back(pl[s]);
-      double peak = 0, coll = 0;
-      int np = 0, nc = 0;
-      for (size_t i = 0; i < n; ++i) {
-        const NamedError& e = err[s * n + i];
-        if (e.peaks) peak += e.peak / e.peaks, ++np;
-        if (e.collectives) coll += e.collective / e.collectives, ++nc;
+      set.seed_of_repeat.assign(static_cast<size_t>(o.repeats), 0);
+      add_error(used, static_cast<size_t>(o.repeats));
+    } else {
+      set.texts = texts;
+      set.seed_of_repeat = seed_of_repeat;
+      for (int r = 0; r < o.repeats; ++r) {
+        const size_t s = static_cast<size_t>(seed_of_repeat[static_cast<size_t>(r)]);
+        set.motions.push_back(emb[s]);
+        set.measures.push_back(pl[s]);
+        add_error({s}, 1);
       }
-      if (np || nc) set.mae_peak.push_back(np ? peak / np : 0.0), set.mae_collective.push_back(nc ? coll / nc : 0.0);
     }
     // Every motion of a group comes from the same caption (the clip's own), with another seed.
     for (size_t i = 0; i < n; ++i) {
