@@ -1,4 +1,4 @@
-# Anatomical control (issue 12): candidates for "one region's effort moves that region, and only
+# Anatomical control: candidates for "one region's effort moves that region, and only
 # that region", each a point of one sweep over small.yaml, judged by `effort eval selectivity`
 # (target rho, leakage, gain) beside consistency, effort-mae and the validation loss.
 #   reference        small.yaml's model (EMA over every region token) with the model's own
@@ -11,9 +11,9 @@
 #   warp             data whose regions vary independently: region-warped copies (W1_/W2_), one
 #                    region replaying its own motion x1.3..x2 faster or slower than the rest, from
 #                    `effort data prepare --out data/bandai-warp --warp-copies 2`
-#   warp_own_region  both, sampled with effort guidance w_e = 3 (the best of issue 12's runs: target
+#   warp_own_region  both, sampled with effort guidance w_e = 3 (the best of the anatomical-control runs: target
 #                    rho 0.85, gain x1.81 of the asked x1.86, the regions not riding on the target
-#                    changing by 6 %; see the README)
+#                    changing by 6 %; see docs/results/2026-12-15-selectivity.md)
 #   warp_own_region_dropout  the same with region-token dropout: each region's metric token is
 #                    replaced by a learned "unspecified" token with chance 0.1 in training
 #   token_dropout    region-token dropout alone, on small.yaml

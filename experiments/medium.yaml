@@ -1,4 +1,4 @@
-# The larger configuration of issue 12: the paper's denoiser width and heads (D = 256, 8 heads) at
+# The larger configuration of the anatomical-control work: the paper's denoiser width and heads (D = 256, 8 heads) at
 # 4 layers, a wider text encoder, on small.yaml's VAE, batch and schedule. Its denoiser stage
 # took 2 h 03 min here at 1 thread beside other jobs (0.4 steps/s); small.yaml's VAE is the same,
 # so a run can reuse one (copy its vae/ folder into the run, then --stage denoiser).

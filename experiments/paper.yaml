@@ -3,7 +3,7 @@
 # steps, guidance 7.5, and the paper's own sampler (no effort term). Training it is days of GPU
 # time; on the prepared Bandai data one epoch is about 10,600 motions / 64 = 166 steps, so 500
 # epochs = 83k steps.
-# CLIP's weights are not shipped: convert OpenAI's ViT-B-32.pt once (README, "The paper's setup")
+# CLIP's weights are not shipped: convert OpenAI's ViT-B-32.pt once (docs/design.md, "The paper's setup")
 # into models/clip_text.pt, or point text.weights at the file:
 #   effort train experiments/paper.yaml text.weights=/path/clip_text.pt --run-dir runs/paper
 # The project's own recipe at this size is experiments/ours_paper_size.yaml.
@@ -11,7 +11,7 @@ base: data.yaml
 name: paper
 seed: 1
 # The paper's augmentation is speed variants alone: the held-still and region-warped copies that
-# `effort data prepare` can add are this project's (README, "Departures from the paper").
+# `effort data prepare` can add are this project's (docs/design.md, "Departures from the paper").
 data: {still: false, warped: false}
 vae: {type: skeleton_vae, channels: 32, latent: 32, kl_weight: 0.02}
 text: {type: clip, weights: models/clip_text.pt}

@@ -6,7 +6,7 @@ name: quickstart
 seed: 1
 # The VAE's convolutions see a motion's edge frames repeated beyond its ends, and an L1 term on
 # the joints' frame-to-frame change: a reconstruction's per-region effort then stays near the
-# input's (README, "The VAE's own effort error").
+# input's (docs/results/2026-12-24-vae-effort-error.md).
 vae: {type: skeleton_vae, channels: 32, latent: 32, temporal_padding: replicate, displacement_weight: 2}
 text: {type: learned, dim: 64, layers: 1, heads: 2}
 conditioning: {type: ema, metrics: [peak, collective]}

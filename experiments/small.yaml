@@ -5,7 +5,7 @@ name: small
 seed: 1
 # The VAE's convolutions see a motion's edge frames repeated beyond its ends, and an L1 term on
 # the joints' frame-to-frame change: a reconstruction's per-region effort then stays near the
-# input's (README, "The VAE's own effort error").
+# input's (docs/results/2026-12-24-vae-effort-error.md).
 vae: {type: skeleton_vae, channels: 32, latent: 32, temporal_padding: replicate, displacement_weight: 2}
 text: {type: learned, dim: 128, layers: 2, heads: 4}
 conditioning: {type: ema, metrics: [peak, collective]}
@@ -14,5 +14,5 @@ train:
   crop_frames: 120
   vae: {steps: 1500, batch_size: 16, lr: 2.0e-3, warmup: 100, decay_at: [1200], checkpoint_every: 500, val_every: 250, log_every: 50}
   denoiser: {steps: 3000, batch_size: 16, lr: 1.0e-3, warmup: 100, decay_at: [2600], checkpoint_every: 250, val_every: 250, log_every: 50}
-# effort_term: the differentiable effort term (issue 12), on for requests that name regions.
+# effort_term: the differentiable effort term (docs/sampling.md), on for requests that name regions.
 sampling: {steps: 50, guidance: 2.5, effort_term: 1}
