@@ -5,6 +5,7 @@
 #include <limits>
 #include <sstream>
 
+#include "framework/core/file_io.h"
 #include "framework/motion/npy.h"
 #include "tests/json_schema.h"
 #include "tests/test_support.h"
@@ -15,6 +16,21 @@ namespace {
 using test::run_cli;
 
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+TEST(Cli, TheConfigurationReferenceIsWhatTheBinaryPrints) {
+  // docs/reference/configuration.md is generated from the schemas: a changed field, default or
+  // range must be regenerated into it, never edited by hand.
+  std::string out;
+  ASSERT_EQ(test::run_command(std::string(EFFORT_BINARY) + " plugins --schema --markdown 2>/dev/null", &out), 0) << out;
+  const std::string checked_in = read_file(std::string(EFFORT_SOURCE_DIR) + "/docs/reference/configuration.md");
+  EXPECT_TRUE(out == checked_in)
+      << "docs/reference/configuration.md differs from the binary's reference; regenerate it with\n"
+         "  build/effort plugins --schema --markdown > docs/reference/configuration.md";
+  EXPECT_TRUE(contains(out, "| `denoiser.dropout` | number | `0.1` | [0, 0.9] |")) << out.substr(0, 2000);
+  EXPECT_TRUE(contains(out, "### `ema`")) << out.substr(0, 2000);
+  EXPECT_EQ(run_cli("plugins --markdown", &out), 1);
+  EXPECT_TRUE(contains(out, "--markdown prints the whole configuration reference")) << out;
+}
 
 TEST(Cli, PluginsListsEveryKindWithDocs) {
   std::string out;

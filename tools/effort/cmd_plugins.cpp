@@ -3,6 +3,7 @@
 
 #include "framework/core/error.h"
 #include "framework/core/registry.h"
+#include "framework/core/schema_reference.h"
 #include "framework/core/strings.h"
 #include "tools/effort/command.h"
 
@@ -10,7 +11,14 @@ namespace effort::cli {
 namespace {
 
 int run_plugins(const std::vector<std::string>& argv) {
-  Args args(argv, {}, {"schema"}, "plugins");
+  Args args(argv, {}, {"schema", "markdown"}, "plugins");
+  if (args.has("markdown")) {
+    if (!args.has("schema") || !args.positional().empty())
+      throw Error(ErrorCode::kInvalidArgument, "plugins",
+                  "--markdown prints the whole configuration reference: give it with --schema and no kind");
+    std::printf("%s", configuration_reference_markdown().c_str());
+    return 0;
+  }
   std::vector<std::string> kinds;
   for (auto* r : registries::all()) kinds.push_back(r->kind());
   std::string only = args.positional().empty() ? "" : args.positional()[0];
@@ -32,6 +40,8 @@ int run_plugins(const std::vector<std::string>& argv) {
 }
 
 }  // namespace
-EFFORT_COMMAND("plugins", "list registered plugins (optionally of one kind)", "effort plugins [KIND] [--schema]",
+EFFORT_COMMAND("plugins", "list registered plugins (optionally of one kind)",
+               "effort plugins [KIND] [--schema]\n"
+               "effort plugins --schema --markdown   the configuration reference (docs/reference/configuration.md)",
                run_plugins);
 }  // namespace effort::cli
