@@ -8,25 +8,37 @@
 
 namespace effort {
 
-Gaussian fit_gaussian(const std::vector<std::vector<float>>& x) {
+namespace {
+
+/// The per-dimension mean of at least 2 finite rows of one dimension; an Error names what is wrong.
+std::vector<double> checked_mean(const std::vector<std::vector<float>>& x, const std::string& what) {
   if (x.size() < 2)
     throw Error(ErrorCode::kInvalidArgument, "fid",
-                "a Gaussian needs at least 2 embeddings, got " + std::to_string(x.size()));
+                "at least 2 " + what + " are needed, got " + std::to_string(x.size()));
   const size_t d = x[0].size();
-  if (d == 0) throw Error(ErrorCode::kInvalidArgument, "fid", "embeddings of dimension 0");
-  Gaussian g;
-  g.mean.assign(d, 0.0);
+  if (d == 0) throw Error(ErrorCode::kInvalidArgument, "fid", what + " of dimension 0");
+  std::vector<double> mean(d, 0.0);
   for (const auto& row : x) {
     if (row.size() != d)
       throw Error(ErrorCode::kInvalidArgument, "fid",
-                  "embeddings of dimensions " + std::to_string(d) + " and " + std::to_string(row.size()));
+                  what + " of dimensions " + std::to_string(d) + " and " + std::to_string(row.size()));
     for (size_t k = 0; k < d; ++k) {
-      if (!std::isfinite(row[k])) throw Error(ErrorCode::kInvalidArgument, "fid", "an embedding is not finite");
-      g.mean[k] += row[k];
+      if (!std::isfinite(row[k]))
+        throw Error(ErrorCode::kInvalidArgument, "fid", "one of the " + what + " is not finite");
+      mean[k] += row[k];
     }
   }
+  for (double& m : mean) m /= static_cast<double>(x.size());
+  return mean;
+}
+
+}  // namespace
+
+Gaussian fit_gaussian(const std::vector<std::vector<float>>& x) {
+  Gaussian g;
+  g.mean = checked_mean(x, "embeddings");
+  const size_t d = g.mean.size();
   const double n = static_cast<double>(x.size());
-  for (double& m : g.mean) m /= n;
   const int di = static_cast<int>(d);
   g.cov = Matrix(di, di);
   std::vector<double> c(d);
@@ -139,24 +151,11 @@ double frechet_distance(const Gaussian& a, const Gaussian& b) {
 }
 
 FeatureScale feature_scale(const std::vector<std::vector<float>>& reference) {
-  if (reference.size() < 2)
-    throw Error(ErrorCode::kInvalidArgument, "fid",
-                "a scale needs at least 2 descriptors, got " + std::to_string(reference.size()));
-  const size_t d = reference[0].size();
   FeatureScale s;
-  s.mean.assign(d, 0.0);
-  std::vector<double> sq(d, 0.0);
-  for (const auto& row : reference) {
-    if (row.size() != d)
-      throw Error(ErrorCode::kInvalidArgument, "fid",
-                  "descriptors of dimensions " + std::to_string(d) + " and " + std::to_string(row.size()));
-    for (size_t k = 0; k < d; ++k) {
-      if (!std::isfinite(row[k])) throw Error(ErrorCode::kInvalidArgument, "fid", "a descriptor is not finite");
-      s.mean[k] += row[k];
-    }
-  }
+  s.mean = checked_mean(reference, "descriptors");
+  const size_t d = s.mean.size();
   const double n = static_cast<double>(reference.size());
-  for (double& m : s.mean) m /= n;
+  std::vector<double> sq(d, 0.0);
   for (const auto& row : reference)
     for (size_t k = 0; k < d; ++k) sq[k] += (row[k] - s.mean[k]) * (row[k] - s.mean[k]);
   for (size_t k = 0; k < d; ++k) {
