@@ -120,15 +120,10 @@ MotionMeasures measure_motion(const Joints& j, const SkeletonDef& sk) {
 
 namespace {
 
-Embeddings kinetic_of(const std::vector<MotionMeasures>& m) {
+/// One descriptor (kinetic or geometric) of every motion.
+Embeddings descriptors_of(const std::vector<MotionMeasures>& m, std::vector<float> MotionMeasures::*which) {
   Embeddings out;
-  for (const auto& x : m) out.push_back(x.kinetic);
-  return out;
-}
-
-Embeddings geometric_of(const std::vector<MotionMeasures>& m) {
-  Embeddings out;
-  for (const auto& x : m) out.push_back(x.geometric);
+  for (const auto& x : m) out.push_back(x.*which);
   return out;
 }
 
@@ -140,7 +135,8 @@ QualityReference quality_reference(const Embeddings& motions, const std::vector<
     throw Error(ErrorCode::kInternal, "standard", "the reference's embeddings, measures and keys do not pair");
   QualityReference r;
   r.embeddings = fit_gaussian(motions);
-  const Embeddings k = kinetic_of(measures), g = geometric_of(measures);
+  const Embeddings k = descriptors_of(measures, &MotionMeasures::kinetic),
+                   g = descriptors_of(measures, &MotionMeasures::geometric);
   r.kinetic_scale = feature_scale(k);
   r.kinetic = fit_gaussian(standardise(k, r.kinetic_scale));
   // A skeleton without SMPL's joints has no geometric descriptor: no FID_g then.
@@ -217,9 +213,10 @@ QualityRow score_quality(const QualitySet& set, const QualityReference& real, co
     row.motions = static_cast<int>(m.size());
     const uint64_t seed = o.seed * 7919u + r;
     fid.push_back(frechet_distance(fit_gaussian(m), real.embeddings));
-    fid_k.push_back(
-        frechet_distance(fit_gaussian(standardise(kinetic_of(set.measures[r]), real.kinetic_scale)), real.kinetic));
-    const Embeddings g = geometric_of(set.measures[r]);
+    fid_k.push_back(frechet_distance(
+        fit_gaussian(standardise(descriptors_of(set.measures[r], &MotionMeasures::kinetic), real.kinetic_scale)),
+        real.kinetic));
+    const Embeddings g = descriptors_of(set.measures[r], &MotionMeasures::geometric);
     const bool has_g = !real.geometric_scale.mean.empty() &&
                        std::all_of(g.begin(), g.end(), [](const std::vector<float>& x) { return !x.empty(); });
     fid_g.push_back(has_g ? frechet_distance(fit_gaussian(standardise(g, real.geometric_scale)), real.geometric)
