@@ -112,6 +112,7 @@ void result_to_proto(const Generated& g, v1::GenerateResponse* resp) {
   effort_to_proto(g.result.measured, resp->mutable_measured());
   resp->set_seconds(g.compute_s);
   resp->set_batch_size(g.batch_size);
+  for (const auto& w : g.result.unknown_words) resp->add_unknown_words(w);
 }
 
 // A client's motion as the features the run's VAE takes: resampled to 20 fps, then the
@@ -266,6 +267,7 @@ v1::ModelInfo MotionApi::model_info(const Call& call) {
     info.set_default_steps(lim.default_steps);
     info.set_default_guidance(static_cast<float>(lim.default_guidance));
     info.set_max_batch(h.options().max_batch);
+    for (const auto& w : h.sampler().vocabulary()) info.add_vocabulary(w);
     const SkeletonDef& sk = h.sampler().skeleton();
     const Grouping& regions = h.sampler().regions();
     auto* skel = info.mutable_skeleton();

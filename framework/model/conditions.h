@@ -59,6 +59,12 @@ class TextEncoder : public torch::nn::Module {
   /// Files it needs beside the weights in a run directory (vocabulary), saved and loaded by name.
   virtual void save_extra(const std::string& dir) const {}
   virtual void load_extra(const std::string& dir) {}
+  /// The words of `caption` it cannot represent (read as an unknown token), each once, in the
+  /// order they appear: a prompt's words the model never learned are named to the user rather
+  /// than silently ignored. Empty for an encoder that reads any text (CLIP's byte-level BPE).
+  virtual std::vector<std::string> unknown_words(const std::string& caption) const { return {}; }
+  /// The words it knows, in token order (special tokens excluded); empty for an open vocabulary.
+  virtual std::vector<std::string> vocabulary() const { return {}; }
 };
 
 /// The whole batch that a shard of rows belongs to. A loss divides by these totals, so that a

@@ -29,6 +29,7 @@ class EffortModelImpl : public torch::nn::Module {
   torch::Tensor forward_encoded(const torch::Tensor& z, const torch::Tensor& t, const TextStates& text,
                                 const torch::Tensor& effort, const torch::Tensor& frame_pad);
   TextEncoder& text() { return *text_; }
+  const TextEncoder& text() const { return *text_; }
   const Conditioning& conditioning() const { return *conditioning_; }
 
  private:

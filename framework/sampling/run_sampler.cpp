@@ -82,6 +82,12 @@ bool RunSampler::same_batch(const SampleRequest& a, const SampleRequest& b) {
          a.effort_term == b.effort_term;
 }
 
+std::vector<std::string> RunSampler::unknown_words(const std::string& prompt) const {
+  return model_->text().unknown_words(prompt);
+}
+
+std::vector<std::string> RunSampler::vocabulary() const { return model_->text().vocabulary(); }
+
 SampleResult RunSampler::generate(const SampleRequest& r, const std::function<bool(int, int)>& on_step) {
   auto out = generate_batch({r}, [&](int step, int steps, const std::vector<size_t>& active) {
     return std::vector<bool>(active.size(), !on_step || on_step(step, steps));
@@ -402,6 +408,7 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
     if (std::find(active.begin(), active.end(), i) == active.end()) continue;  // dropped at the last step
     SampleResult r = decoded(z0.narrow(0, static_cast<int64_t>(j), 1).narrow(1, 0, tps[i]));
     r.requested = norm_.absolute(rs[i].effort, rs[i].frames);
+    r.unknown_words = unknown_words(rs[i].prompt);
     r.asked = rs[i].asked;
     r.asked.resize(static_cast<size_t>(2 * g), Asked::kOverall);
     if (term && i < hold.size() && hold[i]) {
@@ -522,6 +529,7 @@ SampleResult RunSampler::edit(const SampleRequest& r, const NdArray& features, c
     SampleResult out = decoded(latents);
     out.requested = out.measured;
     out.asked.assign(r.effort.size(), Asked::kHeld);
+    out.unknown_words = unknown_words(r.prompt);
     return out;
   }
   EditStart start;

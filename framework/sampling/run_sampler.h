@@ -25,9 +25,12 @@ struct SampleResult {
   // metric's (and a still one's) is the reference motion's, the others' what the request resolved to.
   EffortTable requested, measured;
   std::vector<Asked> asked;
+  // The prompt's words the run's text encoder does not know (TextEncoder::unknown_words): the
+  // model read them as one unknown token, so the motion cannot follow them.
+  std::vector<std::string> unknown_words;
 };
 
-/// How an edit of a given motion is sampled (issue 25).
+/// How an edit of a given motion is sampled.
 struct EditOptions {
   /// How far the motion's latents are noised before DDIM takes them back: 0 returns the VAE's
   /// reconstruction, 1 samples afresh from the seed's noise (the request's motion, as `sample`).
@@ -72,6 +75,10 @@ class RunSampler {
   /// sampling.edit_skate_ceiling times the reconstruction's.
   SampleResult edit(const SampleRequest& r, const NdArray& features, const EditOptions& e,
                     const std::function<bool(int, int)>& on_step = {});
+  /// The words of `prompt` this run's text encoder does not know, each once, in order.
+  std::vector<std::string> unknown_words(const std::string& prompt) const;
+  /// The words it knows (empty for an open vocabulary such as CLIP's).
+  std::vector<std::string> vocabulary() const;
   /// What requests to this run are checked against (the run's sampling defaults included).
   const RequestLimits& limits() const { return limits_; }
   /// Whether two requests can share one batched pass (the same steps and guidance weights).

@@ -1,5 +1,6 @@
 // The default text encoder (kind "text"): a word vocabulary built from the training captions and
 // a small transformer trained together with the denoiser.
+#include <algorithm>
 #include <cctype>
 #include <fstream>
 #include <map>
@@ -115,6 +116,17 @@ class LearnedTextEncoder : public TextEncoder {
 
   int64_t dim() const override { return dim_; }
   bool trainable() const override { return true; }
+
+  std::vector<std::string> unknown_words(const std::string& caption) const override {
+    std::vector<std::string> out;
+    for (const auto& w : words_of(caption))
+      if (!ids_.count(w) && std::find(out.begin(), out.end(), w) == out.end()) out.push_back(w);
+    return out;
+  }
+  std::vector<std::string> vocabulary() const override {
+    // The first three are <pad>, <start>, <unk>: tokens, not words a prompt can use.
+    return {words_.begin() + std::min<size_t>(3, words_.size()), words_.end()};
+  }
 
   void save_extra(const std::string& dir) const override {
     std::string text;

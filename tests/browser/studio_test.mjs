@@ -123,6 +123,27 @@ try {
   let prog = await bar();
   check('the progress bar took one event per DDIM step', prog.value === 4 && prog.max === 4 && prog.steps === '4', JSON.stringify(prog));
 
+  const known = await page.getByTestId('vocabulary').locator('button').allTextContents();
+  check('the known vocabulary is offered', known.includes('person') && !known.includes('<unk>'), known.join(' '));
+  // A word the run never saw is named under the prompt, rather than silently ignored; every word
+  // named is one the offered vocabulary lacks.
+  const shown = async () => page.getByTestId('unknown-words').locator('mark').allTextContents();
+  let unknown = await shown();
+  check('only words outside the vocabulary are named', unknown.every((w) => !known.includes(w)), unknown.join(','));
+  await page.getByTestId('prompt').fill('a person waves both hands xylophonically');
+  await page.getByTestId('generate').click();
+  await page.waitForFunction(() => [...document.querySelectorAll('[data-testid=unknown-words] mark')].some((m) => m.textContent === 'xylophonically'), null, { timeout: 60000 });
+  unknown = await shown();
+  check('the unknown word is named', unknown.includes('xylophonically') && unknown.every((w) => !known.includes(w)), unknown.join(','));
+  // A prompt of known words only: the warning goes.
+  await page.getByTestId('prompt').fill(known.slice(0, 4).join(' '));
+  await page.getByTestId('generate').click();
+  await page.waitForFunction(() => document.querySelector('[data-testid=unknown-words]').hidden, null, { timeout: 60000 });
+  check('the warning goes for a prompt of known words', await page.getByTestId('unknown-words').isHidden());
+  await page.getByTestId('prompt').fill('a person waves both hands');
+  await page.getByTestId('generate').click();
+  await page.waitForFunction(() => /^A: 40 frames/.test(document.querySelector('[data-testid=status]').textContent), null, { timeout: 60000 });
+
   const rows = page.getByTestId('measured').locator('tbody tr');
   check('the measured table has one row per region', (await rows.count()) === 7, `${await rows.count()}`);
   const lu = await page.locator('[data-testid=measured] tbody tr[data-region=left_upper] td').allTextContents();

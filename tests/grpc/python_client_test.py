@@ -75,6 +75,12 @@ try:
     check("the requested left_upper peak is reported", abs(req_lu.peak - 0.05) < 1e-6, str(req_lu))
     check("measured effort for every region", len(resp.measured) == 7 and all(r.collective >= 0 for r in resp.measured))
 
+    vocab = list(info.vocabulary)
+    check("GetModelInfo lists the run's vocabulary", "person" in vocab and "<unk>" not in vocab, str(vocab))
+    check("no unknown words are reported for known ones", [w for w in resp.unknown_words if w in vocab] == [], str(resp.unknown_words))
+    odd = stub.Generate(motion_pb2.GenerateRequest(prompt="a person zorbles quuxly", frames=8, seed=1, steps=2), metadata=auth, timeout=120)
+    check("unknown words are named in the response", list(odd.unknown_words) == ["zorbles", "quuxly"], str(odd.unknown_words))
+
     events = list(stub.GenerateStream(req, metadata=auth, timeout=120))
     steps = [e.step for e in events if e.WhichOneof("event") == "step"]
     check("GenerateStream: steps 1..4 then the motion", steps == [1, 2, 3, 4] and events[-1].WhichOneof("event") == "result")
@@ -146,7 +152,7 @@ try:
     code = server.wait(timeout=90)
     err = server.stderr.read()
     check("SIGTERM stops the server with exit 0", code == 0, err[-2000:])
-    check("one log line per request", err.count("request id=") == 11, err[-2000:])
+    check("one log line per request", err.count("request id=") == 12, err[-2000:])
     check("the token is never logged", "py-token" not in err)
     server = None
 finally:

@@ -7,6 +7,7 @@
 #include "framework/core/schema.h"
 #include "framework/model/conditions.h"
 #include "framework/model/effort_model.h"
+#include "tests/test_support.h"
 
 namespace effort {
 namespace {
@@ -337,6 +338,34 @@ TEST(EffortModel, ConfigErrorsNameTheField) {
   bad.set("denoiser.dim", YAML::Node(30), Source{"test"});
   auto vae = build_vae(bad);
   EXPECT_THROW(EffortModel(bad, *vae), Error);  // 30 is not a multiple of 4 heads
+}
+
+}  // namespace
+}  // namespace effort
+
+namespace effort {
+namespace {
+
+// A prompt's words outside the training captions' vocabulary are named (each once, in order,
+// as the user typed them lower-cased), and the vocabulary survives the run directory.
+TEST(LearnedTextEncoder, NamesTheWordsItDoesNotKnowAndKeepsItsVocabulary) {
+  Config c = small_config();
+  auto text = Registry<TextEncoder>::instance().create(ConfigNode(c, "text"));
+  text->fit({"a person walks", "a person walks happily", "someone kicks"});
+  // Most frequent first, ties by spelling; no special tokens.
+  EXPECT_EQ(text->vocabulary(), (std::vector<std::string>{"a", "person", "walks", "happily", "kicks", "someone"}));
+  EXPECT_EQ(text->unknown_words("A man walks, jogs and JOGS across the room."),
+            (std::vector<std::string>{"man", "jogs", "and", "across", "the", "room"}));
+  EXPECT_TRUE(text->unknown_words("Someone kicks happily").empty());
+  EXPECT_TRUE(text->unknown_words("").empty());
+
+  test::TempDir d;
+  const std::string dir = d.path();
+  text->save_extra(dir);
+  auto loaded = Registry<TextEncoder>::instance().create(ConfigNode(c, "text"));
+  loaded->load_extra(dir);
+  EXPECT_EQ(loaded->vocabulary(), text->vocabulary());
+  EXPECT_EQ(loaded->unknown_words("a man walks"), std::vector<std::string>{"man"});
 }
 
 }  // namespace

@@ -40,6 +40,7 @@ int run_edit(const std::vector<std::string>& argv) {
     q.prompt = *in.caption;
     log::info("prompt from the clip's caption: \"", q.prompt, "\"");
   }
+  warn_unknown_words(sampler.unknown_words(q.prompt), args.has("prompt") ? "--prompt" : "the clip's caption");
   EditOptions e;
   e.strength = parse_double(args.get("strength", "0.5"), "--strength");
   if (!(e.strength >= 0 && e.strength <= 1))

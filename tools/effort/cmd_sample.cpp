@@ -24,6 +24,7 @@ int run_sample(const std::vector<std::string>& argv) {
   RunSampler sampler(args.require("run"), args.positional());
   const EffortRequest q = request_from_args(args);
   SampleRequest r = resolve_request(q, sampler.limits(), sampler.normaliser());
+  warn_unknown_words(sampler.unknown_words(q.prompt), "--prompt");
   SampleResult s = sampler.generate(r);
   std::string out = args.require("out");
   write_motion_outputs(args, s.joints, s.features, sampler.skeleton());

@@ -4,8 +4,10 @@
 #include "framework/core/error.h"
 #include "framework/core/shared_data.h"
 #include "framework/core/strings.h"
+#include "framework/sampling/run_sampler.h"
 #include "plugins/text/clip/clip_tokenizer.h"
 #include "tools/effort/command.h"
+#include "tools/effort/request_flags.h"
 
 namespace effort::cli {
 namespace {
@@ -29,7 +31,33 @@ int run_tokenize(const std::vector<std::string>& argv) {
   return 0;
 }
 
+// The words a run's text encoder knows, one per line; with a prompt, the prompt's words it does
+// not know instead (exit status 1 when there are some, so a script can check its prompts).
+int run_vocab(const std::vector<std::string>& argv) {
+  Args args(argv, {"run"}, {}, "text vocab");
+  RunSampler sampler(args.require("run"));
+  if (!args.positional().empty()) {
+    const std::vector<std::string> unknown = sampler.unknown_words(join(args.positional(), " "));
+    for (const auto& w : unknown) std::printf("%s\n", w.c_str());
+    return unknown.empty() ? 0 : 1;
+  }
+  const std::vector<std::string> words = sampler.vocabulary();
+  if (words.empty()) {
+    std::printf("this run's text encoder (%s) reads any text: it has no unknown words\n",
+                sampler.config().root()["text"]["type"].as<std::string>("learned").c_str());
+    return 0;
+  }
+  for (const auto& w : words) std::printf("%s\n", w.c_str());
+  return 0;
+}
+
 }  // namespace
+EFFORT_COMMAND("text vocab", "the words a trained run's text encoder knows (or a prompt's words it does not)",
+               "effort text vocab --run DIR [\"PROMPT\"]\n\n"
+               "  Without a prompt: every word the run's learned text encoder knows, one per line, most frequent in\n"
+               "  training first. With one: the prompt's words it does not know, one per line, and exit status 1 if\n"
+               "  there are any.",
+               run_vocab);
 EFFORT_COMMAND("text tokenize", "CLIP token ids of a text (start and end tokens included) as JSON",
                "effort text tokenize --encoder clip [--vocab bpe_simple_vocab_16e6.txt.gz] [--pad] \"TEXT\"",
                run_tokenize);

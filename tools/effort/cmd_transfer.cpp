@@ -30,7 +30,12 @@ int run_transfer(const std::vector<std::string>& argv) {
   MotionFile src = read_motion_file(path, sampler.skeleton(), args.get("preset", "bandai"));
   const TransferMode mode = args.has("relative") ? TransferMode::kRelative : TransferMode::kAbsolute;
   std::string source_prompt = args.get("from-prompt", src.caption.value_or(""));
-  Transfer t = plan_transfer(sampler, request_from_args(args), src.features, mode, source_prompt);
+  const EffortRequest q = request_from_args(args);
+  warn_unknown_words(sampler.unknown_words(q.prompt), "--prompt");
+  if (mode == TransferMode::kRelative)
+    warn_unknown_words(sampler.unknown_words(source_prompt),
+                       args.has("from-prompt") ? "--from-prompt" : "the source's caption");
+  Transfer t = plan_transfer(sampler, q, src.features, mode, source_prompt);
   SampleResult s = sampler.generate(t.request);
   write_motion_outputs(args, s.joints, s.features, sampler.skeleton());
   std::printf("effort of %s (%s, %zu frames)%s onto \"%s\" (%d frames):\n", path.c_str(), src.kind.c_str(),

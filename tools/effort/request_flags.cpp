@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "framework/core/error.h"
+#include "framework/core/log.h"
 #include "framework/core/strings.h"
 #include "framework/motion/bvh_export.h"
 #include "framework/motion/gif_render.h"
@@ -97,6 +98,15 @@ void write_motion_outputs(const Args& args, const Joints& joints, const NdArray&
   if (args.has("features")) write_npy(args.get("features"), features);
   if (args.has("bvh")) write_bvh(args.get("bvh"), joints, skeleton);
   if (args.has("gif")) write_gif(args.get("gif"), joints, skeleton);
+}
+
+void warn_unknown_words(const std::vector<std::string>& words, const std::string& what) {
+  if (words.empty()) return;
+  std::string list;
+  for (const auto& w : words) list += (list.empty() ? "\"" : ", \"") + w + "\"";
+  log::warn(what, ": the model's text encoder does not know ", list,
+            " (each is read as one unknown token, so the motion cannot follow it); `effort text vocab --run DIR` "
+            "lists the words it knows");
 }
 
 }  // namespace effort::cli

@@ -43,4 +43,8 @@ void write_motion_outputs(const Args& args, const Joints& joints, const NdArray&
 void print_requested_and_measured(const EffortTable& requested, const EffortTable& measured,
                                   const std::vector<Asked>& asked);
 
+/// Warns, naming each one, about the prompt's words the model's text encoder does not know
+/// (`what` says whose prompt: "--prompt", "--from-prompt"); nothing when there are none.
+void warn_unknown_words(const std::vector<std::string>& words, const std::string& what);
+
 }  // namespace effort::cli

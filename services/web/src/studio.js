@@ -109,6 +109,43 @@ function request() {
   return q;
 }
 
+// The server names the prompt's words the run's text encoder does not know (read as one unknown
+// token each, so the motion cannot follow them); the page says so under the prompt.
+function showUnknownWords(words) {
+  const box = $('unknown-words');
+  box.hidden = !words || words.length === 0;
+  if (box.hidden) return;
+  box.innerHTML = '';
+  box.append('The model does not know ');
+  words.forEach((w, i) => {
+    if (i) box.append(', ');
+    const m = document.createElement('mark');
+    m.textContent = w;
+    box.append(m);
+  });
+  box.append(': it reads each as one unknown token. See the words it knows below.');
+  $('vocabulary-box').open = true;
+}
+
+/// The run's known words (ModelInfo.vocabulary), each a button that adds it to the prompt.
+function showVocabulary(words) {
+  $('vocabulary-box').hidden = !words || words.length === 0;
+  const list = $('vocabulary');
+  list.innerHTML = '';
+  $('vocabulary-count').textContent = words && words.length ? `(${words.length})` : '';
+  for (const w of words || []) {
+    const b = document.createElement('button');
+    b.type = 'button';
+    b.textContent = w;
+    b.addEventListener('click', () => {
+      const p = $('prompt');
+      p.value = p.value.replace(/\s*$/, '') + ' ' + w;
+      p.focus();
+    });
+    list.appendChild(b);
+  }
+}
+
 function describe(q) {
   const parts = Object.entries(q.regions).map(([r, t]) => ('scale' in t ? `${r} x${t.scale}` : `${r} abs`));
   return `"${q.prompt}"${q.frames !== undefined ? `, ${q.frames} frames` : ""}, seed ${q.seed}${q.scale ? `, x${q.scale}` : ''}${parts.length ? ', ' + parts.join(', ') : ''}`;
@@ -184,6 +221,7 @@ async function editA() {
   const r = await api.editStream({ motion: source, request: q, strength, keep_unnamed: keep }, stepStatus('editing A'));
   show('A', { motion: r.input, requested: null, measured: r.input_effort, source,
               label: a.label.endsWith(READ_AS) ? a.label : a.label + READ_AS });
+  showUnknownWords(r.result.unknown_words);
   const what = `edit of A: ${asked}`;
   show('B', { motion: r.result.motion, requested: r.result.requested, measured: r.result.measured, label: what });
   setStatus(`B: ${what}, ${r.result.motion.frames} frames in ${((performance.now() - t0) / 1000).toFixed(1)} s; the regions not named ` +
@@ -205,6 +243,7 @@ async function transferA() {
   setStatus(what + ' ...');
   const t0 = performance.now();
   const r = await api.transfer(body);
+  showUnknownWords(r.result.unknown_words);
   show('B', { motion: r.result.motion, requested: r.result.requested, measured: r.result.measured, label: what });
   setStatus(`B: ${what}, ${r.result.motion.frames} frames in ${((performance.now() - t0) / 1000).toFixed(1)} s`);
 }
@@ -230,6 +269,7 @@ async function generateInto(slot, q) {
   progress(0, 1);
   const t0 = performance.now();
   const r = await api.generateStream(q, stepStatus(`generating ${slot}`));
+  showUnknownWords(r.unknown_words);
   show(slot, { motion: r.motion, requested: r.requested, measured: r.measured, label: describe(q) });
   setStatus(`${slot}: ${r.motion.frames} frames in ${((performance.now() - t0) / 1000).toFixed(1)} s (compute ${Number(r.seconds).toFixed(1)} s, batch ${r.batch_size})`);
 }
@@ -318,6 +358,7 @@ async function start() {
     body.innerHTML = '';
     info.regions.forEach((r, i) => body.appendChild(regionRow(r, i)));
     showRanges();
+    showVocabulary(info.vocabulary);
     viewer.setSkeleton(info.skeleton, info.regions.length);
     fillTable();
     $('token').removeAttribute('aria-invalid');
