@@ -15,6 +15,7 @@
 #include "framework/core/strings.h"
 #include "services/motion_api.h"
 #include "services/proto_convert.h"
+#include "services/request_gate.h"
 #include "services/status_table.h"
 
 namespace effort {
@@ -206,22 +207,28 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
   s.set_payload_max_length(o.max_body_bytes);
   // httplib bounds a body by its Content-Length only: chunked, length-less and compressed
   // bodies (which it would inflate without a bound) are refused before they are read.
-  s.set_pre_routing_handler([&m](const httplib::Request& req, httplib::Response& res) {
+  s.set_pre_routing_handler([&m, gate = o.gate](const httplib::Request& req, httplib::Response& res) {
+    auto refuse = [&](int status, ErrorCode code, const std::string& why) {
+      res.status = status;
+      res.set_content(error_json(code, why), "application/json");
+      m.log_refused(req.path, code);
+      return httplib::Server::HandlerResponse::Handled;
+    };
+    if (auto r = check_origin(gate, req.method, req.get_header_value("Host"), req.get_header_value("Origin")))
+      return refuse(r->status, ErrorCode::kPermissionDenied, r->message);
     if (req.method != "POST" && req.method != "PUT") return httplib::Server::HandlerResponse::Unhandled;
-    std::string why;
-    int status = 0;
     const std::string encoding = req.get_header_value("Content-Encoding");
     if (req.has_header("Transfer-Encoding"))
-      status = 411, why = "chunked bodies are not accepted; send a Content-Length";
-    else if (!req.has_header("Content-Length"))
-      status = 411, why = "a POST needs a Content-Length";
-    else if (!encoding.empty() && encoding != "identity")
-      status = 415, why = "Content-Encoding '" + encoding + "' is not accepted; send the JSON as it is";
-    if (!status) return httplib::Server::HandlerResponse::Unhandled;
-    res.status = status;
-    res.set_content(error_json(ErrorCode::kInvalidArgument, why), "application/json");
-    m.log_refused(req.path, ErrorCode::kInvalidArgument);
-    return httplib::Server::HandlerResponse::Handled;
+      return refuse(411, ErrorCode::kInvalidArgument, "chunked bodies are not accepted; send a Content-Length");
+    if (!req.has_header("Content-Length"))
+      return refuse(411, ErrorCode::kInvalidArgument, "a POST needs a Content-Length");
+    if (!encoding.empty() && encoding != "identity")
+      return refuse(415, ErrorCode::kInvalidArgument,
+                    "Content-Encoding '" + encoding + "' is not accepted; send the JSON as it is");
+    const std::string expected = req.path == "/api/import" ? "application/octet-stream" : "application/json";
+    if (auto r = check_content_type(req.get_header_value("Content-Type"), expected))
+      return refuse(r->status, ErrorCode::kInvalidArgument, r->message);
+    return httplib::Server::HandlerResponse::Unhandled;
   });
   s.Get("/api/info", [&m](const httplib::Request& req, httplib::Response& res) {
     m.route("GetModelInfo", req, res, [&](const Call& c, bool& reached) {

@@ -13,11 +13,15 @@
 //   POST /api/export?format=npy|bvh|gif ComputeEffortRequest (its motion) -> the file
 // Messages are effort.v1's in the proto3 JSON mapping (field names as in the .proto). Errors are
 // {"error": {"code": "INVALID_ARGUMENT", "message": "..."}} with the HTTP status of the code.
-// Bodies need a Content-Length within the limit (no chunked or compressed bodies).
+// Bodies need a Content-Length within the limit (no chunked or compressed bodies) and the
+// Content-Type application/json (the import: application/octet-stream). Every request's Host
+// must name this server (services/request_gate.h: 421 otherwise), and a POST from a browser
+// page must come from the server's own origin (403 otherwise).
 #include <memory>
 #include <string>
 
 #include "framework/core/error.h"
+#include "services/request_gate.h"
 
 namespace effort {
 
@@ -29,6 +33,7 @@ struct HttpOptions {
   size_t max_body_bytes = 16 << 20;
   size_t threads = 72;             // connections served at once (the host's in-flight limit and a few)
   double request_timeout_s = 600;  // a generation still running after this ends with 504
+  RequestGate gate;                // which Host and Origin names are taken besides the defaults
 };
 
 /// HTTP status of an error code: 400, 401, 404, 429, 499 (cancelled), 503, 504 or 500.

@@ -211,6 +211,7 @@ v1::TransferResponse MotionApi::transfer(const v1::TransferRequest& req, const C
 v1::Motion MotionApi::import_motion(const std::string& bytes, const std::string& format, const Call& call) {
   return logged("ImportMotion", call, [&] {
     MotionHost& h = admit(call);
+    const MotionHost::Slot slot = h.hold_slot();
     if (format != "npy" && format != "bvh")
       throw Error(ErrorCode::kInvalidArgument, "format", "'" + format + "' is not one of npy, bvh");
     const RequestLimits& lim = h.sampler().limits();
@@ -232,6 +233,7 @@ v1::Motion MotionApi::import_motion(const std::string& bytes, const std::string&
 v1::ComputeEffortResponse MotionApi::compute_effort(const v1::ComputeEffortRequest& req, const Call& call) {
   return logged("ComputeEffort", call, [&] {
     MotionHost& h = admit(call);
+    const MotionHost::Slot slot = h.hold_slot();
     double fps = kEffortFps;
     Joints j = joints_from_proto(req.motion(), h.sampler().skeleton(), 100000, &fps);
     v1::ComputeEffortResponse resp;
@@ -290,6 +292,7 @@ v1::ModelInfo MotionApi::model_info(const Call& call) {
 std::string MotionApi::export_motion(const v1::Motion& motion, const std::string& format, const Call& call) {
   return logged("ExportMotion", call, [&] {
     MotionHost& h = admit(call);
+    const MotionHost::Slot slot = h.hold_slot();
     if (format != "npy" && format != "bvh" && format != "gif")
       throw Error(ErrorCode::kInvalidArgument, "format", "'" + format + "' is not one of npy, bvh, gif");
     double fps = kEffortFps;

@@ -53,17 +53,39 @@ Generated MotionHost::run_alone(AloneTask task, const RequestCheck& check, const
   return enqueue(job);
 }
 
+void MotionHost::take_slot_locked() {
+  if (draining_) throw Error(ErrorCode::kUnavailable, "serve", "the server is shutting down");
+  if (inflight_ >= opt_.max_inflight)
+    throw Error(ErrorCode::kResourceExhausted, "serve",
+                std::to_string(inflight_) + " requests in flight, the limit is " + std::to_string(opt_.max_inflight) +
+                    "; retry later");
+  ++inflight_;
+}
+
+void MotionHost::release_slot() {
+  {
+    std::lock_guard<std::mutex> l(mu_);
+    --inflight_;
+  }
+  cv_.notify_all();
+}
+
+MotionHost::Slot MotionHost::hold_slot() {
+  std::lock_guard<std::mutex> l(mu_);
+  take_slot_locked();
+  return Slot(*this);
+}
+
+MotionHost::Slot::~Slot() {
+  if (host_) host_->release_slot();
+}
+
 Generated MotionHost::enqueue(const std::shared_ptr<Job>& job) {
   job->queued = Clock::now();
   auto done = job->done.get_future();
   {
     std::lock_guard<std::mutex> l(mu_);
-    if (draining_) throw Error(ErrorCode::kUnavailable, "serve", "the server is shutting down");
-    if (inflight_ >= opt_.max_inflight)
-      throw Error(ErrorCode::kResourceExhausted, "serve",
-                  std::to_string(inflight_) + " requests in flight, the limit is " + std::to_string(opt_.max_inflight) +
-                      "; retry later");
-    ++inflight_;
+    take_slot_locked();
     queue_.push_back(job);
   }
   cv_.notify_all();
@@ -111,11 +133,7 @@ void MotionHost::finish(Job& job, std::exception_ptr error, Generated* result) {
   if (job.finished) return;
   job.finished = true;
   // The slot is free before the caller hears back, so that its next request finds it free.
-  {
-    std::lock_guard<std::mutex> l(mu_);
-    --inflight_;
-  }
-  cv_.notify_all();
+  release_slot();
   if (error)
     job.done.set_exception(error);
   else

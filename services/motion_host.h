@@ -52,6 +52,24 @@ class MotionHost {
   /// limit, drain and `check` as generate(); waits for it. Its outputs beyond the result are the
   /// task's to capture: it has finished (or never started) when this returns.
   Generated run_alone(AloneTask task, const RequestCheck& check = {}, const StepReport& report = {});
+  /// One in-flight slot, held while it lives: work done on the caller's own thread (reading an
+  /// upload, measuring or rendering a motion) counts against max_inflight as a generation does,
+  /// so that many uploads at once are refused (RESOURCE_EXHAUSTED) rather than all parsed.
+  class Slot {
+   public:
+    Slot(Slot&& o) noexcept : host_(o.host_) { o.host_ = nullptr; }
+    Slot(const Slot&) = delete;
+    Slot& operator=(const Slot&) = delete;
+    Slot& operator=(Slot&&) = delete;
+    ~Slot();
+
+   private:
+    friend class MotionHost;
+    explicit Slot(MotionHost& host) : host_(&host) {}
+    MotionHost* host_;
+  };
+  /// Takes a slot, or throws as enqueue does when none is free or the host drains.
+  Slot hold_slot();
   /// Effort per region of a motion at `fps` (resampled to 20 fps first).
   EffortTable effort_of(const Joints& joints, double fps) const;
   const RunSampler& sampler() const { return *sampler_; }
@@ -78,6 +96,9 @@ class MotionHost {
   /// Sets a job's outcome (an error, or the result) once, and frees its in-flight slot.
   void finish(Job& job, std::exception_ptr error, Generated* result);
   void sweep_queue();
+  // Counts one more request in flight (throws when full or draining); the caller holds mu_.
+  void take_slot_locked();
+  void release_slot();
 
   HostOptions opt_;
   std::unique_ptr<RunSampler> sampler_;

@@ -15,6 +15,7 @@
 #include "services/http_front.h"
 #include "services/motion_api.h"
 #include "services/proto_convert.h"
+#include "services/request_gate.h"
 
 namespace effort {
 namespace {
@@ -144,6 +145,17 @@ MotionServer::MotionServer(const std::string& run_dir, const ServeOptions& o) : 
     throw Error(ErrorCode::kInvalidArgument, "serve", "--tls-cert and --tls-key go together");
   if (o.address.empty() && o.http_address.empty())
     throw Error(ErrorCode::kInvalidArgument, "serve", "neither a gRPC nor an HTTP address was given");
+  if (!o.http_address.empty() && !loopback_address(o.http_address) && o.token.empty()) {
+    if (!o.allow_unauthenticated)
+      throw Error(ErrorCode::kInvalidArgument, "--http",
+                  o.http_address +
+                      " can be reached from other machines and no --token-file was given: anyone who reaches it "
+                      "could generate, import and edit. Give --token-file FILE, or --allow-unauthenticated to "
+                      "serve it open anyway");
+    log::warn("--http ", o.http_address,
+              " without a token (--allow-unauthenticated): anyone who can reach this machine on that port can "
+              "generate, import and edit");
+  }
   impl_->api = std::make_unique<MotionApi>(o.token);
   if (!o.address.empty()) {
     impl_->service = std::make_unique<MotionServiceImpl>(*impl_->api);
@@ -178,6 +190,7 @@ MotionServer::MotionServer(const std::string& run_dir, const ServeOptions& o) : 
     h.web_dir = o.web_dir;
     h.request_timeout_s = o.http_request_timeout_s;
     h.max_body_bytes = o.max_message_bytes;
+    h.gate.allowed_hosts = o.allowed_hosts;
     h.threads = static_cast<size_t>(std::min(o.host.max_inflight + 8, 512));
     impl_->http = std::make_unique<HttpFront>(*impl_->api, h);
   }

@@ -7,6 +7,7 @@
 // structured log line per request.
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "services/motion_host.h"
 
@@ -18,7 +19,11 @@ struct ServeOptions {
   std::string web_dir;                      // the built web studio the HTTP front end serves
   double http_request_timeout_s = 600;      // an HTTP generation still running after this gets 504
   std::string token;                        // empty: no authentication
-  std::string tls_cert, tls_key;            // PEM files for gRPC; both or neither
+  // An HTTP address other machines can reach is refused without a token unless this is set
+  // (then a warning says who can reach it).
+  bool allow_unauthenticated = false;
+  std::vector<std::string> allowed_hosts;  // Host/Origin names the HTTP front takes besides IPs and localhost
+  std::string tls_cert, tls_key;           // PEM files for gRPC; both or neither
   size_t max_message_bytes = 16 << 20;
   HostOptions host;
 };

@@ -26,6 +26,7 @@ inline constexpr StatusRow kStatusTable[] = {
     {ErrorCode::kResourceExhausted, "RESOURCE_EXHAUSTED", 8, 429},
     {ErrorCode::kUnauthenticated, "UNAUTHENTICATED", 16, 401},
     {ErrorCode::kUnavailable, "UNAVAILABLE", 14, 503},
+    {ErrorCode::kPermissionDenied, "PERMISSION_DENIED", 7, 403},
 };
 
 inline const StatusRow& status_row(ErrorCode code) {

@@ -66,12 +66,20 @@ if(EFFORT_WITH_GRPC)
   execute_process(COMMAND /usr/bin/python3 -c "import grpc, google.protobuf" RESULT_VARIABLE EFFORT_PY_GRPC_MISSING OUTPUT_QUIET ERROR_QUIET)
   if(NOT TARGET effort_python_stubs OR EFFORT_PY_GRPC_MISSING)
     effort_missing_prerequisite_test(PythonClient.AgainstARealServer "python3-grpcio and python3-protobuf with the generated stubs (tools/setup.sh --test)")
+    effort_missing_prerequisite_test(PythonPackage.InstallsOfflineAndDrivesARealServer "python3-grpcio, python3-protobuf and python3-venv (tools/setup.sh --test)")
   else()
     add_test(NAME PythonClient.AgainstARealServer
              COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/grpc/python_client_test.py
                      --effort $<TARGET_FILE:effort> --stubs ${CMAKE_BINARY_DIR}/python
                      --samples ${EFFORT_SHARED_DIR}/data/bandai-namco/samples --experiment ${CMAKE_SOURCE_DIR}/experiments/quickstart.yaml)
     set_tests_properties(PythonClient.AgainstARealServer PROPERTIES TIMEOUT 600)
+    # The client package as a user installs it: offline, into a venv over Debian's packages, from a
+    # copy of the checkout (its build would otherwise write into the source tree).
+    add_test(NAME PythonPackage.InstallsOfflineAndDrivesARealServer
+             COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/grpc/python_package_test.py
+                     --effort $<TARGET_FILE:effort> --source-dir ${CMAKE_SOURCE_DIR}
+                     --samples ${EFFORT_SHARED_DIR}/data/bandai-namco/samples --experiment ${CMAKE_SOURCE_DIR}/experiments/quickstart.yaml)
+    set_tests_properties(PythonPackage.InstallsOfflineAndDrivesARealServer PROPERTIES TIMEOUT 600)
   endif()
   # The web studio in Debian's headless Chromium, driven by playwright-core (npm, pinned in
   # services/web/package-lock.json) against a real `effort serve --http`; screenshots under

@@ -30,6 +30,7 @@ PACKAGES=(
   libcpp-httplib-dev
   python3-torch python3-numpy python3-pil
   python3-grpcio python3-protobuf openssl
+  python3-venv python3-pip python3-setuptools python3-wheel
 )
 # Slurm's daemons and munge: the test suite starts a two-node cluster on this machine; iproute2:
 # two network namespaces for training across two network stacks.

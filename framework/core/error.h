@@ -18,6 +18,7 @@ enum class ErrorCode {
   kResourceExhausted,  // over a limit of concurrent work: retry later
   kUnauthenticated,    // a missing or wrong credential
   kUnavailable,        // the service is starting or shutting down
+  kPermissionDenied,   // a request from where the server does not take them (a foreign Host or Origin)
 };
 
 /// The project's error: a message, optionally prefixed by a location ("file:line:col" or a path).

@@ -41,6 +41,8 @@ class Tokens {
     if (!std::isfinite(v)) fail(std::string(what) + " is not finite ('" + t + "')");
     return v;
   }
+  /// Bytes not yet read.
+  size_t remaining() const { return s_.size() - pos_; }
   [[noreturn]] void fail(const std::string& msg) const {
     throw Error(ErrorCode::kInvalidArgument, name_ + ":" + std::to_string(line()), "malformed BVH: " + msg);
   }
@@ -169,6 +171,13 @@ Bvh parse_bvh(const std::string& text, const std::string& name) {
   bvh.channels_per_frame = channels;
   long total = static_cast<long>(bvh.frames) * channels;
   if (total > kMaxValues) tk.fail("motion block too large (" + std::to_string(total) + " values)");
+  // The header's count is a claim: a value takes at least a digit and a separator, so the bytes
+  // that follow bound how many there can be, and the buffer is sized by what the file carries.
+  const size_t most = (tk.remaining() + 1) / 2;
+  if (static_cast<size_t>(total) > most)
+    tk.fail("the header says " + std::to_string(bvh.frames) + " frames of " + std::to_string(channels) +
+            " values, but the " + std::to_string(tk.remaining()) + " bytes after it hold at most " +
+            std::to_string(most) + " values (" + std::to_string(channels > 0 ? most / channels : 0) + " frames)");
   bvh.values.resize(static_cast<size_t>(total));
   for (int f = 0; f < bvh.frames; ++f) {
     for (int c = 0; c < channels; ++c) {

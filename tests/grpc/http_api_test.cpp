@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "effort/v1/motion.grpc.pb.h"
+#include "framework/core/file_io.h"
 #include "framework/core/json.h"
 #include "framework/motion/npy.h"
 #include "services/http_front.h"
@@ -213,17 +214,17 @@ TEST(HttpApi, EveryBadInputClassHasItsStatusAndTheServerGoesOn) {
                "over the limit");
   // Bodies that would dodge the limit: chunked, length-less and compressed ones are refused on
   // their headers (sent alone here, so that the answer cannot race an unread body).
-  const std::string chunked =
-      raw_http(t.server->http_port(), "POST /api/generate HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: chunked\r\n\r\n");
+  const std::string chunked = raw_http(
+      t.server->http_port(), "POST /api/generate HTTP/1.1\r\nHost: 127.0.0.1\r\nTransfer-Encoding: chunked\r\n\r\n");
   EXPECT_EQ(chunked.rfind("HTTP/1.1 411", 0), 0u) << chunked;
   EXPECT_TRUE(contains(chunked, "chunked bodies are not accepted")) << chunked;
   const std::string lengthless =
-      raw_http(t.server->http_port(), "POST /api/generate HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+      raw_http(t.server->http_port(), "POST /api/generate HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
   EXPECT_EQ(lengthless.rfind("HTTP/1.1 411", 0), 0u) << lengthless;
   EXPECT_TRUE(contains(lengthless, "a POST needs a Content-Length")) << lengthless;
-  const std::string gzip =
-      raw_http(t.server->http_port(),
-               "POST /api/generate HTTP/1.1\r\nHost: x\r\nContent-Length: 20\r\nContent-Encoding: gzip\r\n\r\n");
+  const std::string gzip = raw_http(
+      t.server->http_port(),
+      "POST /api/generate HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 20\r\nContent-Encoding: gzip\r\n\r\n");
   EXPECT_EQ(gzip.rfind("HTTP/1.1 415", 0), 0u) << gzip;
   EXPECT_TRUE(contains(gzip, "Content-Encoding 'gzip' is not accepted")) << gzip;
 
@@ -271,6 +272,9 @@ TEST(HttpApi, BackPressureIs429AndADrainingServerIs503) {
   v1::GenerateEvent ev;
   ASSERT_TRUE(stream->Read(&ev));
   expect_error(s.post("/api/generate", kWave), 429, "RESOURCE_EXHAUSTED", "requests in flight");
+  // An upload is work in flight too: with the slot taken it is refused before it is read.
+  expect_error(s.http->Post("/api/import?format=bvh", std::string(1000, ' '), "application/octet-stream"), 429,
+               "RESOURCE_EXHAUSTED", "requests in flight");
   // While the server drains, new work is refused with 503 and the request in flight goes on.
   auto stopping = std::async(std::launch::async, [&] { s.server->shutdown(); });
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
@@ -281,6 +285,115 @@ TEST(HttpApi, BackPressureIs429AndADrainingServerIs503) {
   long_ctx.TryCancel();
   while (stream->Read(&ev)) {}
   stopping.get();
+}
+
+// The peak resident memory of this process so far (VmHWM), in bytes.
+long peak_rss_bytes() {
+  std::ifstream in("/proc/self/status");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("VmHWM:", 0) == 0) return std::stol(line.substr(6)) * 1024;
+  return -1;
+}
+
+// A real Bandai hierarchy with two frames of data whose header claims 1.5 million frames: a
+// few kB that a reader trusting the header would answer with about 860 MB.
+std::string header_bomb_bvh() {
+  const std::string real = read_file(test::samples() + "/dataset-2_walk_normal_001.bvh");
+  const size_t motion = real.find("MOTION"), time = real.find("Frame Time:", motion);
+  const size_t first = real.find('\n', time) + 1;
+  const size_t third = real.find('\n', real.find('\n', first) + 1) + 1;
+  return real.substr(0, motion) + "MOTION\nFrames: 1500000\n" + real.substr(time, first - time) +
+         real.substr(first, third - first);
+}
+
+TEST(HttpApi, HeaderBombUploadsAreRefusedAtOnceWithoutTheMemoryTheyClaim) {
+  HttpServed s;
+  const std::string bomb = header_bomb_bvh();
+  ASSERT_LT(bomb.size(), 8000u);
+  const long before = peak_rss_bytes();
+  ASSERT_GT(before, 0);
+  std::vector<std::future<std::pair<int, double>>> calls;
+  for (int i = 0; i < 8; ++i)
+    calls.push_back(std::async(std::launch::async, [&] {
+      httplib::Client c("127.0.0.1", s.server->http_port());
+      c.set_read_timeout(60, 0);
+      c.set_keep_alive(true);
+      // Connected first (the connection is kept): the bound is on the upload's answer alone.
+      EXPECT_TRUE(c.Get("/api/info"));
+      const auto t0 = std::chrono::steady_clock::now();
+      auto r = c.Post("/api/import?format=bvh", bomb, "application/octet-stream");
+      const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      EXPECT_TRUE(r && contains(r->body, "hold at most")) << (r ? r->body : "no answer");
+      return std::make_pair(r ? r->status : 0, took);
+    }));
+  for (auto& c : calls) {
+    const auto [status, took] = c.get();
+    EXPECT_EQ(status, 400);
+    EXPECT_LT(took, 1.0) << "a refused upload took " << took << " s";
+  }
+  EXPECT_LT(peak_rss_bytes() - before, 200L << 20) << "peak RSS grew from " << before << " to " << peak_rss_bytes();
+}
+
+TEST(HttpApi, AForeignHostOriginOrBodyTypeIsRefused) {
+  ServeOptions o;
+  o.allowed_hosts = {"studio.example", ".lab.example"};
+  HttpServed s(o);
+  const std::string port = std::to_string(s.server->http_port());
+  auto get_info = [&](const std::string& host) { return s.http->Get("/api/info", {{"Host", host}}); };
+  // DNS rebinding: a page of attacker.example whose name now points here.
+  expect_error(get_info("attacker.example"), 421, "PERMISSION_DENIED", "Host 'attacker.example'");
+  expect_error(get_info("attacker.example:" + port), 421, "PERMISSION_DENIED", "not a name this server answers to");
+  expect_error(get_info("localhost.attacker.example"), 421, "PERMISSION_DENIED", "");
+  for (const std::string& ok :
+       std::vector<std::string>{"127.0.0.1:" + port, "localhost:" + port, "LOCALHOST", "[::1]:" + port,
+                                "studio.example", "a.lab.example:443", "lab.example", "x.localhost"}) {
+    auto r = get_info(ok);
+    ASSERT_TRUE(r) << ok;
+    EXPECT_EQ(r->status, 200) << ok << ": " << r->body;
+  }
+  // A cross-site POST: a foreign Origin, or a body type a page may send without asking.
+  const std::string self = "http://127.0.0.1:" + port;
+  expect_error(s.post("/api/generate", kWave, {{"Origin", "http://attacker.example"}}), 403, "PERMISSION_DENIED",
+               "Origin 'http://attacker.example' is another site");
+  expect_error(s.post("/api/generate", kWave, {{"Origin", "http://127.0.0.1:1"}}), 403, "PERMISSION_DENIED", "");
+  expect_error(s.post("/api/generate", kWave, {{"Origin", "null"}}), 403, "PERMISSION_DENIED", "");
+  expect_error(s.http->Post("/api/generate", kWave, "text/plain"), 415, "INVALID_ARGUMENT",
+               "Content-Type 'text/plain' is not accepted here: send application/json");
+  expect_error(s.http->Post("/api/generate", kWave, "application/x-www-form-urlencoded"), 415, "INVALID_ARGUMENT", "");
+  expect_error(s.http->Post("/api/import?format=bvh", "x", "text/plain"), 415, "INVALID_ARGUMENT",
+               "send application/octet-stream");
+  // The studio's own page, a listed host's page (a reverse proxy's name) and scripts go on.
+  for (const httplib::Headers& h : {httplib::Headers{{"Origin", self}},
+                                    httplib::Headers{{"Origin", "https://studio.example"}}, httplib::Headers{}}) {
+    auto r = s.http->Post("/api/generate", h, R"({"prompt": "a person walks", "frames": 24, "steps": 2})",
+                          "application/json; charset=utf-8");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 200) << r->body;
+  }
+}
+
+TEST(HttpApi, AnAddressOtherMachinesReachNeedsATokenOrTheExplicitFlag) {
+  ServeOptions o;
+  o.address = "";
+  o.http_address = "0.0.0.0:0";
+  try {
+    MotionServer refused(test::tiny_served_run(), o);
+    FAIL() << "0.0.0.0 without a token was served";
+  } catch (const Error& e) {
+    EXPECT_TRUE(contains(e.what(), "--token-file")) << e.what();
+    EXPECT_TRUE(contains(e.what(), "--allow-unauthenticated")) << e.what();
+  }
+  test::CaptureStderr err;
+  o.allow_unauthenticated = true;
+  MotionServer open(test::tiny_served_run(), o);
+  EXPECT_GT(open.http_port(), 0);
+  EXPECT_TRUE(contains(err.text(), "anyone who can reach this machine")) << err.text();
+  open.shutdown();
+  o.allow_unauthenticated = false;
+  o.token = "t";
+  MotionServer guarded(test::tiny_served_run(), o);
+  EXPECT_GT(guarded.http_port(), 0);
+  guarded.shutdown();
 }
 
 TEST(HttpApi, AGenerationPastItsDeadlineIs504) {
@@ -331,6 +444,7 @@ TEST(HttpApi, StatusCodesOfEveryErrorCode) {
   EXPECT_EQ(http_status_of(ErrorCode::kDeadlineExceeded), 504);
   EXPECT_EQ(http_status_of(ErrorCode::kInternal), 500);
   EXPECT_EQ(http_status_of(ErrorCode::kIo), 500);
+  EXPECT_EQ(http_status_of(ErrorCode::kPermissionDenied), 403);
 }
 
 // gRPC's side of the one status table: every code's status, its name (logs and HTTP bodies), and
@@ -346,7 +460,8 @@ TEST(HttpApi, GrpcStatusesOfEveryErrorCodeAndBack) {
       {ErrorCode::kDeadlineExceeded, grpc::StatusCode::DEADLINE_EXCEEDED},
       {ErrorCode::kResourceExhausted, grpc::StatusCode::RESOURCE_EXHAUSTED},
       {ErrorCode::kUnauthenticated, grpc::StatusCode::UNAUTHENTICATED},
-      {ErrorCode::kUnavailable, grpc::StatusCode::UNAVAILABLE}};
+      {ErrorCode::kUnavailable, grpc::StatusCode::UNAVAILABLE},
+      {ErrorCode::kPermissionDenied, grpc::StatusCode::PERMISSION_DENIED}};
   for (const auto& [code, status] : expect) {
     EXPECT_EQ(status_code_of(code), status) << error_code_name(code);
     const ErrorCode back = error_code_of(status);
@@ -356,7 +471,7 @@ TEST(HttpApi, GrpcStatusesOfEveryErrorCodeAndBack) {
   }
   EXPECT_STREQ(error_code_name(ErrorCode::kResourceExhausted), "RESOURCE_EXHAUSTED");
   EXPECT_STREQ(error_code_name(ErrorCode::kConfig), "INVALID_ARGUMENT");
-  EXPECT_EQ(error_code_of(grpc::StatusCode::PERMISSION_DENIED), ErrorCode::kIo);
+  EXPECT_EQ(error_code_of(grpc::StatusCode::DATA_LOSS), ErrorCode::kIo);
 }
 
 // A port in use is an error naming the address, for gRPC and for HTTP: the libraries' default

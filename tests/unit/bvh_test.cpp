@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "framework/core/error.h"
+#include "framework/core/file_io.h"
 #include "framework/motion/bvh.h"
 #include "tests/test_support.h"
 
@@ -83,7 +84,8 @@ void expect_bvh_error(const std::string& text, const std::string& fragment) {
 TEST(Bvh, MalformedFilesNameTheLineAndProblem) {
   std::string good = kChain;
   expect_bvh_error("", "empty");
-  expect_bvh_error(good.substr(0, good.size() - 20), "truncated motion data: frame 2 of 2");
+  expect_bvh_error(good.substr(0, good.size() - 3), "truncated motion data: frame 2 of 2");
+  expect_bvh_error(good.substr(0, good.size() - 20), "hold at most 10 values");
   expect_bvh_error(good.substr(0, 60), "unexpected end of file");
   std::string bad_channel = good;
   bad_channel.replace(bad_channel.find("Zrotation Xrotation Yrotation\n    End"), 9, "Wrotation");
@@ -100,6 +102,32 @@ TEST(Bvh, MalformedFilesNameTheLineAndProblem) {
   frames.replace(frames.find("Frames: 2"), 9, "Frames: -1");
   expect_bvh_error(frames, "frame count");
   EXPECT_THROW(read_bvh("/nonexistent.bvh"), Error);
+}
+
+// A real hierarchy whose header claims 1.5 million frames but carries two: refused by what the
+// bytes can hold, before a buffer the claim would size (about 860 MB) is made.
+TEST(Bvh, AFrameCountTheBytesCannotHoldIsRefusedBeforeAllocating) {
+  const std::string real = read_file(test::samples() + "/dataset-2_walk_normal_001.bvh");
+  const size_t motion = real.find("MOTION");
+  ASSERT_NE(motion, std::string::npos);
+  const size_t time = real.find("Frame Time:", motion);
+  const size_t first = real.find('\n', time) + 1;
+  const size_t third = real.find('\n', real.find('\n', first) + 1) + 1;
+  const std::string two_frames = real.substr(0, motion) + "MOTION\nFrames: 2\n" + real.substr(time, first - time) +
+                                 real.substr(first, third - first);
+  EXPECT_EQ(parse_bvh(two_frames, "two.bvh").frames, 2);
+  std::string bomb = two_frames;
+  bomb.replace(bomb.find("Frames: 2"), 9, "Frames: 1500000");
+  ASSERT_LT(bomb.size(), 8000u);
+  try {
+    parse_bvh(bomb, "bomb.bvh");
+    FAIL() << "a 1,500,000-frame claim over two frames of data was read";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("bomb.bvh"), std::string::npos) << m;
+    EXPECT_NE(m.find("1500000 frames"), std::string::npos) << m;
+    EXPECT_NE(m.find("hold at most"), std::string::npos) << m;
+  }
 }
 
 TEST(Bvh, ReadsRealBandaiClip) {

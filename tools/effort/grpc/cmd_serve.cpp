@@ -1,6 +1,6 @@
 // effort serve --run DIR [--address 127.0.0.1:50051|none] [--http 127.0.0.1:8080] [--web-dir D] [--http-timeout S]
 //   [--max-batch 8] [--max-queue-delay-ms 5] [--max-inflight 64] [--threads N] [--token-file F]
-//   [--tls-cert F --tls-key F]
+//   [--tls-cert F --tls-key F] [--allowed-host NAME ...] [--allow-unauthenticated]
 #include <signal.h>
 
 #include <cstdio>
@@ -20,8 +20,8 @@ namespace {
 int run_serve(const std::vector<std::string>& argv) {
   Args args(argv,
             {"run", "address", "http", "web-dir", "http-timeout", "max-batch", "max-queue-delay-ms", "max-inflight",
-             "threads", "token-file", "tls-cert", "tls-key"},
-            {}, "serve");
+             "threads", "token-file", "tls-cert", "tls-key", "allowed-host"},
+            {"allow-unauthenticated"}, "serve");
   ServeOptions o;
   o.address = args.get("address", "127.0.0.1:50051");
   if (o.address == "none") o.address.clear();
@@ -46,6 +46,8 @@ int run_serve(const std::vector<std::string>& argv) {
     o.token = trim(read_file(args.get("token-file")));
     if (o.token.empty()) throw Error(ErrorCode::kInvalidArgument, args.get("token-file"), "the token file is empty");
   }
+  o.allow_unauthenticated = args.has("allow-unauthenticated");
+  o.allowed_hosts = args.all("allowed-host");
   o.tls_cert = args.get("tls-cert");
   o.tls_key = args.get("tls-key");
   // SIGTERM and SIGINT are taken by this thread alone: blocked before torch or gRPC start any
@@ -76,6 +78,11 @@ EFFORT_COMMAND("serve",
                "studio and its JSON API)",
                "effort serve --run DIR [--address 127.0.0.1:50051|none] [--http 127.0.0.1:8080] [--web-dir DIR] "
                "[--http-timeout 600] [--max-batch 8] [--max-queue-delay-ms 5] [--max-inflight 64]\n"
-               "       [--threads N] [--token-file F] [--tls-cert F --tls-key F]",
+               "       [--threads N] [--token-file F] [--tls-cert F --tls-key F] [--allowed-host NAME ...] "
+               "[--allow-unauthenticated]\n\n"
+               "  An --http address other machines can reach (0.0.0.0, a LAN address) needs --token-file, or\n"
+               "  --allow-unauthenticated to serve it open. The HTTP front answers a Host that is an IP address,\n"
+               "  localhost or an --allowed-host NAME (.NAME: NAME and every name under it; a reverse proxy's\n"
+               "  public name goes here), and takes a browser's POST only from its own page or an allowed host.",
                run_serve);
 }  // namespace effort::cli
