@@ -21,7 +21,9 @@ function(effort_test_binary name timeout)
   if(T_TORCH)
     effort_use_torch(${name})
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT ${timeout} PROPERTIES TIMEOUT 600)
+  # A GTEST_SKIP exits 0: ctest would count it passed, so it is reported as skipped instead (and
+  # tools/test.sh fails on any skip under CI=true).
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT ${timeout} PROPERTIES TIMEOUT 600 SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 endfunction()
 
 # The sources as clang-format writes them, at most 120 columns (tools/check_format.sh).

@@ -16,6 +16,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "framework/core/error.h"
+#include "framework/core/fault_point.h"
 #include "framework/core/log.h"
 #include "framework/core/progress.h"
 #include "framework/core/strings.h"
@@ -451,6 +452,11 @@ PrepareSummary prepare_dataset(const PrepareOptions& opt) {
     fs::create_directories(opt.out + "/" + d, ec);
     if (ec) throw Error(ErrorCode::kIo, opt.out + "/" + d, "cannot create folder: " + ec.message());
   }
+  // Clips are written first and the splits and statistics last: until the end, the folder says
+  // it is being prepared, so that a prepare stopped midway (over an old folder too) is refused
+  // by training instead of mixing new clips with old statistics.
+  write_file_atomic(opt.out + "/" + kPreparingMarker,
+                    "effort data prepare is writing this folder (or stopped before it finished): re-run it\n");
 
   std::vector<ClipResult> results;
   std::vector<ClipFile> batch;
@@ -478,6 +484,7 @@ PrepareSummary prepare_dataset(const PrepareOptions& opt) {
     if (!err.empty()) throw Error(ErrorCode::kIo, "", "data prepare failed: " + err);
     for (auto& r : out) results.push_back(std::move(r));
     batch.clear();
+    fault_point("prepare.mid_clips");
     progress.set(static_cast<long>(frac * 100), std::to_string(results.size()) + " clips");
   };
   std::vector<std::string> licences = for_each_clip(
@@ -598,6 +605,7 @@ PrepareSummary prepare_dataset(const PrepareOptions& opt) {
     if (m < 1e-8) m = 1.0;
     for (int i = blocks[b]; i < blocks[b + 1]; ++i) stdv.data[i] = m;
   }
+  fault_point("prepare.before_stats");
   write_npy(opt.out + "/Mean.npy", mean);
   write_npy(opt.out + "/Std.npy", stdv);
 
@@ -620,6 +628,9 @@ PrepareSummary prepare_dataset(const PrepareOptions& opt) {
          << "Licence: CC BY-NC 4.0 (see the LICENSE files beside this README): non-commercial use, with\n"
          << "attribution. This folder is derived data: do not commit it or redistribute it commercially.\n";
   write_file_atomic(opt.out + "/README.md", readme.str());
+  std::error_code gone;
+  fs::remove(opt.out + "/" + kPreparingMarker, gone);
+  fsync_directory(opt.out);
 
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return s;

@@ -55,6 +55,10 @@ struct PrepareSummary {
 
 PrepareSummary prepare_dataset(const PrepareOptions& options);
 
+/// The file a prepared folder holds while `data prepare` writes it (removed when it finishes):
+/// a folder with it was not completely prepared, and datasets refuse it.
+inline constexpr const char* kPreparingMarker = "PREPARING";
+
 /// The content/style labels carried by a Bandai-style file name "dataset-2_walk_normal_001.bvh".
 struct ClipLabels {
   std::string dataset, content, style, take;

@@ -7,11 +7,14 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <vector>
 
 #include "framework/core/error.h"
+#include "framework/core/fault_point.h"
 #include "framework/core/file_io.h"
 #include "framework/core/log.h"
 #include "framework/run/checkpoint_files.h"
@@ -72,9 +75,21 @@ void CheckpointStore::save(const CheckpointState& state, bool best, int keep_las
     e << YAML::EndMap << YAML::EndMap;
     write_file_atomic(tmp + "/state.yaml", std::string(e.c_str()) + "\n");
     for (const char* f : kCheckpointFiles) fsync_path(tmp + "/" + f);
-    fs::remove_all(target, ec);
-    fs::rename(tmp, target);
-    fsync_path(dir_);
+    fsync_directory(tmp);
+    fault_point("checkpoint.before_rename");
+    // The new folder takes the old one's place in one step (an exchange where there is an old
+    // one), so that at every moment `target` is a complete checkpoint, old or new: removing the
+    // old one first would leave a window with no best/ at all.
+    if (fs::exists(target, ec)) {
+      if (::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) != 0)
+        throw Error(ErrorCode::kIo, target,
+                    std::string("cannot put the new checkpoint in place: ") + std::strerror(errno));
+    } else {
+      fs::rename(tmp, target);
+    }
+    fsync_directory(dir_);
+    if (target == dir_ + "/best") fault_point("checkpoint.best_swap");
+    fs::remove_all(tmp, ec);  // the old checkpoint, after an exchange
   };
   if (best) write(dir_ + "/best");
   write(dir_ + "/" + ckpt_name(state.step));
@@ -138,8 +153,15 @@ std::string CheckpointStore::newest_complete(const std::string& dir) {
 }
 
 void CheckpointStore::load_weights(const std::string& dir, torch::nn::Module& module) {
-  std::string src = fs::exists(dir + "/best/model.pt") ? dir + "/best" : latest(dir);
-  if (src.empty()) throw Error(ErrorCode::kNotFound, dir, "no checkpoint to load (train this stage first)");
+  // best/ is what a run serves: when it exists it must verify (never another checkpoint in its
+  // place); a stage that never validated has none, and then the latest is used, and said so.
+  std::string src = dir + "/best";
+  std::error_code ec;
+  if (!fs::is_directory(src, ec)) {
+    src = latest(dir);
+    if (src.empty()) throw Error(ErrorCode::kNotFound, dir, "no checkpoint to load (train this stage first)");
+    log::warn(dir, " has no best/ checkpoint (the stage never validated); loading the latest, ", src);
+  }
   std::string why = check(src);
   if (!why.empty()) throw Error(ErrorCode::kInvalidArgument, why, "cannot load weights");
   load_module_checked(module, read_file(src + "/model.pt"), src + "/model.pt");

@@ -159,10 +159,11 @@ SweepSummary run_slurm_sweep(const std::string& sweep_name, const std::vector<Sw
   std::error_code ec;
   fs::create_directories(o.run_dir, ec);
   if (ec) throw Error(ErrorCode::kIo, o.run_dir, "cannot create the sweep folder: " + ec.message());
+  const FileLock lock = lock_sweep_folder(o.run_dir);
   const std::string record = o.run_dir + "/sweep.json";
   SweepPlan plan = plan_sweep(sweep_name, runs, selected, read_record(record), o);
   SweepSummary& summary = plan.summary;
-  auto save = [&] { write_json_file(record, summary.to_json(sweep_name)); };
+  auto save = [&] { write_record(record, summary.to_json(sweep_name)); };
   const std::string slurm_dir = fs::absolute(o.run_dir + "/slurm").string();
   fs::create_directories(slurm_dir, ec);
   if (ec) throw Error(ErrorCode::kIo, slurm_dir, "cannot create the folder of the sweep's scripts: " + ec.message());

@@ -107,6 +107,14 @@ std::vector<bool> select_points(const std::vector<SweepRun>& runs, const std::ve
 }
 
 /// What earlier invocations recorded in DIR/sweep.json: their training time, and the points left out now.
+void write_record(const std::string& record, const Json& doc) {
+  write_file_atomic(record, dump_json(doc) + "\n", "sweep.record_write");
+}
+
+FileLock lock_sweep_folder(const std::string& run_dir) {
+  return FileLock(run_dir + "/sweep.lock", "the sweep folder " + run_dir);
+}
+
 std::map<std::string, PointOutcome> read_record(const std::string& record) {
   std::map<std::string, PointOutcome> earlier;
   std::error_code ec;

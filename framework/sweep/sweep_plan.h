@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "framework/core/file_io.h"
+#include "framework/core/json_fwd.h"
 #include "framework/sweep/sweep_runner.h"
 
 namespace effort {
@@ -27,6 +29,11 @@ std::vector<bool> select_points(const std::vector<SweepRun>& runs, const std::ve
 /// What earlier invocations recorded in DIR/sweep.json (their training time, job ids, and the
 /// points left out now).
 std::map<std::string, PointOutcome> read_record(const std::string& record);
+/// Writes DIR/sweep.json atomically (the old record or the new one, never a torn one).
+void write_record(const std::string& record, const Json& doc);
+/// The lock a sweep holds on its folder (DIR/sweep.lock) while it runs: a second sweep on the
+/// same folder is refused instead of the two overwriting each other's record and points.
+FileLock lock_sweep_folder(const std::string& run_dir);
 
 /// The points' records and the first jobs: each selected point's folder and point.yaml (refused
 /// where the sweep file changed since it was trained), its training or, when it has finished, its

@@ -123,6 +123,7 @@ SweepSummary run_local_sweep(const std::string& sweep_name, const std::vector<Sw
   std::error_code ec;
   fs::create_directories(o.run_dir, ec);
   if (ec) throw Error(ErrorCode::kIo, o.run_dir, "cannot create the sweep folder: " + ec.message());
+  const FileLock lock = lock_sweep_folder(o.run_dir);
   const std::string record = o.run_dir + "/sweep.json";
 
   const std::map<std::string, PointOutcome> earlier = read_record(record);
@@ -138,7 +139,7 @@ SweepSummary run_local_sweep(const std::string& sweep_name, const std::vector<Sw
   for (const auto& t : queue) tasks += t.protocol.empty() ? o.evals.size() : 0;  // evaluations after training
   const int slots = std::max(1, std::min<int>(o.jobs, static_cast<int>(tasks)));
   const int threads = std::max(1, cores / (slots * std::max(1, o.nproc)));
-  auto save = [&] { write_json_file(record, summary.to_json(sweep_name)); };
+  auto save = [&] { write_record(record, summary.to_json(sweep_name)); };
   save();
   long trainings = 0;
   for (const auto& t : queue) trainings += t.protocol.empty();

@@ -203,12 +203,19 @@ class SlurmCluster {
 };
 
 SlurmCluster* cluster = nullptr;
+// Why the suite's cluster did not come up. gtest reports a failure inside SetUpTestSuite as a
+// skip of every test (and ctest counts that as passed), so each test fails on it in SetUp.
+std::string cluster_failure;
 
 class SlurmSweep : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     if (!SlurmCluster::missing().empty()) return;
-    cluster = new SlurmCluster();
+    try {
+      cluster = new SlurmCluster();
+    } catch (const std::exception& e) {
+      cluster_failure = e.what();
+    }
   }
   static void TearDownTestSuite() {
     delete cluster;
@@ -216,7 +223,10 @@ class SlurmSweep : public ::testing::Test {
   }
   void SetUp() override {
     const std::string why = SlurmCluster::missing();
-    if (why.empty()) return;
+    if (why.empty()) {
+      if (!cluster) FAIL() << "the Slurm cluster did not come up: " << cluster_failure;
+      return;
+    }
     if (test::in_ci()) FAIL() << "the Slurm tests need " << why << " and may not skip under CI=true";
     GTEST_SKIP() << "needs " << why;
   }

@@ -87,12 +87,24 @@ class PreparedSamples : public ::testing::Test {
     o.source = test::samples();
     o.out = dir_->path();
     o.warp_copies = 2;
-    summary_ = new PrepareSummary(prepare_dataset(o));
+    // gtest reports a failure here as a skip of every test (ctest would count them passed):
+    // each test fails on it in SetUp instead.
+    try {
+      summary_ = new PrepareSummary(prepare_dataset(o));
+    } catch (const std::exception& e) {
+      failure_ = e.what();
+    }
   }
   static void TearDownTestSuite() {
     delete summary_;
     delete dir_;
+    summary_ = nullptr;
+    dir_ = nullptr;
   }
+  void SetUp() override {
+    if (!summary_) FAIL() << "preparing the sample clips failed: " << failure_;
+  }
+  static inline std::string failure_;
   static double effort_of(const std::string& id, const std::string& column);
   static test::TempDir* dir_;
   static PrepareSummary* summary_;

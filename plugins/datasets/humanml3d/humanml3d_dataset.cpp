@@ -44,6 +44,12 @@ class HumanML3DDataset : public Dataset {
     if (!fs::is_directory(root_, ec))
       throw Error(ErrorCode::kNotFound, where,
                   "dataset folder '" + root_ + "' does not exist (run `effort data prepare`?)");
+    if (fs::exists(root_ + "/" + kPreparingMarker, ec))
+      throw Error(ErrorCode::kInvalidArgument, where,
+                  "dataset folder '" + root_ +
+                      "' was not completely prepared (`effort data prepare` stopped before it finished, or is "
+                      "still running): re-run `effort data prepare --out " +
+                      root_ + "` with the same source");
     split_ = cfg.get_string("split");
     int min_frames = static_cast<int>(cfg.get_int("min_frames")),
         max_frames = static_cast<int>(cfg.get_int("max_frames"));
