@@ -230,93 +230,103 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
       return refuse(r->status, ErrorCode::kInvalidArgument, r->message);
     return httplib::Server::HandlerResponse::Unhandled;
   });
-  s.Get("/api/info", [&m](const httplib::Request& req, httplib::Response& res) {
-    m.route("GetModelInfo", req, res, [&](const Call& c, bool& reached) {
-      reached = true;
-      res.set_content(to_json(m.api->model_info(c)), "application/json");
-    });
+  s.Get("/metrics", [&m](const httplib::Request& req, httplib::Response& res) {
+    try {
+      res.set_content(m.api->metrics_text(m.call_of(req)), "text/plain; version=0.0.4; charset=utf-8");
+    } catch (const Error& e) {
+      send_error(res, e.code(), e.what());
+    }
   });
-  s.Post("/api/generate", [&m](const httplib::Request& req, httplib::Response& res) {
-    m.route("Generate", req, res, [&](const Call& c, bool& reached) {
-      auto q = parse_body<v1::GenerateRequest>(req, "GenerateRequest");
-      reached = true;
-      res.set_content(to_json(m.api->generate("Generate", q, c)), "application/json");
+  // A metrics-only front (`serve --metrics`) has no API and no page.
+  if (!o.metrics_only) {
+    s.Get("/api/info", [&m](const httplib::Request& req, httplib::Response& res) {
+      m.route("GetModelInfo", req, res, [&](const Call& c, bool& reached) {
+        reached = true;
+        res.set_content(to_json(m.api->model_info(c)), "application/json");
+      });
     });
-  });
-  s.Post("/api/generate/stream", [&m](const httplib::Request& req, httplib::Response& res) {
-    m.route("GenerateStream", req, res, [&](const Call& c, bool& reached) {
-      auto q = parse_body<v1::GenerateRequest>(req, "GenerateRequest");
-      reached = true;
-      Impl::stream(c, res, [&m, q](const Call& call) { return m.api->generate("GenerateStream", q, call); });
+    s.Post("/api/generate", [&m](const httplib::Request& req, httplib::Response& res) {
+      m.route("Generate", req, res, [&](const Call& c, bool& reached) {
+        auto q = parse_body<v1::GenerateRequest>(req, "GenerateRequest");
+        reached = true;
+        res.set_content(to_json(m.api->generate("Generate", q, c)), "application/json");
+      });
     });
-  });
-  s.Post("/api/edit", [&m](const httplib::Request& req, httplib::Response& res) {
-    m.route("Edit", req, res, [&](const Call& c, bool& reached) {
-      auto q = parse_body<v1::EditRequest>(req, "EditRequest");
-      reached = true;
-      res.set_content(to_json(m.api->edit("Edit", q, c)), "application/json");
+    s.Post("/api/generate/stream", [&m](const httplib::Request& req, httplib::Response& res) {
+      m.route("GenerateStream", req, res, [&](const Call& c, bool& reached) {
+        auto q = parse_body<v1::GenerateRequest>(req, "GenerateRequest");
+        reached = true;
+        Impl::stream(c, res, [&m, q](const Call& call) { return m.api->generate("GenerateStream", q, call); });
+      });
     });
-  });
-  s.Post("/api/edit/stream", [&m](const httplib::Request& req, httplib::Response& res) {
-    m.route("EditStream", req, res, [&](const Call& c, bool& reached) {
-      auto q = parse_body<v1::EditRequest>(req, "EditRequest");
-      reached = true;
-      Impl::stream(c, res, [&m, q](const Call& call) { return m.api->edit("EditStream", q, call); });
+    s.Post("/api/edit", [&m](const httplib::Request& req, httplib::Response& res) {
+      m.route("Edit", req, res, [&](const Call& c, bool& reached) {
+        auto q = parse_body<v1::EditRequest>(req, "EditRequest");
+        reached = true;
+        res.set_content(to_json(m.api->edit("Edit", q, c)), "application/json");
+      });
     });
-  });
-  s.Post("/api/transfer", [&m](const httplib::Request& req, httplib::Response& res) {
-    m.route("Transfer", req, res, [&](const Call& c, bool& reached) {
-      auto q = parse_body<v1::TransferRequest>(req, "TransferRequest");
-      reached = true;
-      res.set_content(to_json(m.api->transfer(q, c)), "application/json");
+    s.Post("/api/edit/stream", [&m](const httplib::Request& req, httplib::Response& res) {
+      m.route("EditStream", req, res, [&](const Call& c, bool& reached) {
+        auto q = parse_body<v1::EditRequest>(req, "EditRequest");
+        reached = true;
+        Impl::stream(c, res, [&m, q](const Call& call) { return m.api->edit("EditStream", q, call); });
+      });
     });
-  });
-  s.Post("/api/import", [&m](const httplib::Request& req, httplib::Response& res) {
-    m.route("ImportMotion", req, res, [&](const Call& c, bool& reached) {
-      const std::string format = req.has_param("format") ? req.get_param_value("format") : "";
-      if (format.empty()) throw Error(ErrorCode::kInvalidArgument, "format", "give ?format=npy or bvh");
-      reached = true;
-      res.set_content(to_json(m.api->import_motion(req.body, format, c)), "application/json");
+    s.Post("/api/transfer", [&m](const httplib::Request& req, httplib::Response& res) {
+      m.route("Transfer", req, res, [&](const Call& c, bool& reached) {
+        auto q = parse_body<v1::TransferRequest>(req, "TransferRequest");
+        reached = true;
+        res.set_content(to_json(m.api->transfer(q, c)), "application/json");
+      });
     });
-  });
-  s.Post("/api/effort", [&m](const httplib::Request& req, httplib::Response& res) {
-    m.route("ComputeEffort", req, res, [&](const Call& c, bool& reached) {
-      auto q = parse_body<v1::ComputeEffortRequest>(req, "ComputeEffortRequest");
-      reached = true;
-      res.set_content(to_json(m.api->compute_effort(q, c)), "application/json");
+    s.Post("/api/import", [&m](const httplib::Request& req, httplib::Response& res) {
+      m.route("ImportMotion", req, res, [&](const Call& c, bool& reached) {
+        const std::string format = req.has_param("format") ? req.get_param_value("format") : "";
+        if (format.empty()) throw Error(ErrorCode::kInvalidArgument, "format", "give ?format=npy or bvh");
+        reached = true;
+        res.set_content(to_json(m.api->import_motion(req.body, format, c)), "application/json");
+      });
     });
-  });
-  s.Post("/api/export", [&m](const httplib::Request& req, httplib::Response& res) {
-    m.route("ExportMotion", req, res, [&](const Call& c, bool& reached) {
-      const std::string format = req.has_param("format") ? req.get_param_value("format") : "";
-      if (format.empty()) throw Error(ErrorCode::kInvalidArgument, "format", "give ?format=npy, bvh or gif");
-      auto q = parse_body<v1::ComputeEffortRequest>(req, "ComputeEffortRequest");
-      reached = true;
-      std::string file = m.api->export_motion(q.motion(), format, c);
-      const char* type = format == "gif" ? "image/gif" : format == "bvh" ? "text/plain" : "application/octet-stream";
-      res.set_header("Content-Disposition", "attachment; filename=\"motion." + format + "\"");
-      res.set_content(file, type);
+    s.Post("/api/effort", [&m](const httplib::Request& req, httplib::Response& res) {
+      m.route("ComputeEffort", req, res, [&](const Call& c, bool& reached) {
+        auto q = parse_body<v1::ComputeEffortRequest>(req, "ComputeEffortRequest");
+        reached = true;
+        res.set_content(to_json(m.api->compute_effort(q, c)), "application/json");
+      });
     });
-  });
-  m.page = !o.web_dir.empty() && fs::exists(fs::path(o.web_dir) / "index.html");
-  if (m.page) {
-    s.set_mount_point("/", o.web_dir);
-    // The page and the server change together: a browser must not keep an old studio.js that
-    // asks another API (an explicit absolute 0 once meant "unset").
-    s.set_file_request_handler(
-        [](const httplib::Request&, httplib::Response& res) { res.set_header("Cache-Control", "no-cache"); });
-  } else {
-    const std::string why =
-        o.web_dir.empty()
-            ? "no page was found beside the program (BUILD/web or PREFIX/share/effort/web) and no --web-dir was given"
-            : o.web_dir + " has no index.html (effort was built without node and npm, or the page's build failed)";
-    s.Get("/", [why](const httplib::Request&, httplib::Response& res) {
-      res.status = 404;
-      res.set_content("The web studio is not available: " + why +
-                          ".\nThe JSON API is served at /api/info, /api/generate, /api/generate/stream, /api/edit, "
-                          "/api/edit/stream, /api/transfer, /api/import, /api/effort and /api/export.\n",
-                      "text/plain");
+    s.Post("/api/export", [&m](const httplib::Request& req, httplib::Response& res) {
+      m.route("ExportMotion", req, res, [&](const Call& c, bool& reached) {
+        const std::string format = req.has_param("format") ? req.get_param_value("format") : "";
+        if (format.empty()) throw Error(ErrorCode::kInvalidArgument, "format", "give ?format=npy, bvh or gif");
+        auto q = parse_body<v1::ComputeEffortRequest>(req, "ComputeEffortRequest");
+        reached = true;
+        std::string file = m.api->export_motion(q.motion(), format, c);
+        const char* type = format == "gif" ? "image/gif" : format == "bvh" ? "text/plain" : "application/octet-stream";
+        res.set_header("Content-Disposition", "attachment; filename=\"motion." + format + "\"");
+        res.set_content(file, type);
+      });
     });
+    m.page = !o.web_dir.empty() && fs::exists(fs::path(o.web_dir) / "index.html");
+    if (m.page) {
+      s.set_mount_point("/", o.web_dir);
+      // The page and the server change together: a browser must not keep an old studio.js that
+      // asks another API (an explicit absolute 0 once meant "unset").
+      s.set_file_request_handler(
+          [](const httplib::Request&, httplib::Response& res) { res.set_header("Cache-Control", "no-cache"); });
+    } else {
+      const std::string why =
+          o.web_dir.empty()
+              ? "no page was found beside the program (BUILD/web or PREFIX/share/effort/web) and no --web-dir was given"
+              : o.web_dir + " has no index.html (effort was built without node and npm, or the page's build failed)";
+      s.Get("/", [why](const httplib::Request&, httplib::Response& res) {
+        res.status = 404;
+        res.set_content("The web studio is not available: " + why +
+                            ".\nThe JSON API is served at /api/info, /api/generate, /api/generate/stream, /api/edit, "
+                            "/api/edit/stream, /api/transfer, /api/import, /api/effort and /api/export.\n",
+                        "text/plain");
+      });
+    }
   }
   // Errors httplib raises itself (an unknown route, a body over the limit, an unreadable
   // request) get the same JSON body, so every client sees a message.

@@ -11,6 +11,7 @@
 //   POST /api/import?format=npy|bvh     a motion file's bytes -> Motion (as the run reads it)
 //   POST /api/effort                    ComputeEffortRequest -> ComputeEffortResponse
 //   POST /api/export?format=npy|bvh|gif ComputeEffortRequest (its motion) -> the file
+//   GET  /metrics                       the server's metrics, Prometheus text (services/service_metrics.h)
 // Messages are effort.v1's in the proto3 JSON mapping (field names as in the .proto). Errors are
 // {"error": {"code": "INVALID_ARGUMENT", "message": "..."}} with the HTTP status of the code.
 // Bodies need a Content-Length within the limit (no chunked or compressed bodies) and the
@@ -34,6 +35,7 @@ struct HttpOptions {
   size_t threads = 72;             // connections served at once (the host's in-flight limit and a few)
   double request_timeout_s = 600;  // a generation still running after this ends with 504
   RequestGate gate;                // which Host and Origin names are taken besides the defaults
+  bool metrics_only = false;       // serve GET /metrics alone (beside a gRPC-only server)
 };
 
 /// HTTP status of an error code: 400, 401, 404, 429, 499 (cancelled), 503, 504 or 500.

@@ -46,21 +46,34 @@ MotionHost& MotionApi::admit(const Call& call) const {
 template <class F>
 auto MotionApi::logged(const char* rpc, const Call& call, F&& body) -> decltype(body()) {
   const long id = ++ids_;
+  const auto t0 = Clock::now();
+  auto answered = [&](const char* status) {
+    log::info("request id=", id, " transport=", call.transport, " rpc=", rpc, " status=", status);
+    metrics_.request(call.transport, rpc, status, std::chrono::duration<double>(Clock::now() - t0).count());
+  };
   try {
     auto out = body();
-    log::info("request id=", id, " transport=", call.transport, " rpc=", rpc, " status=OK");
+    answered("OK");
     return out;
   } catch (const Error& e) {
-    log::info("request id=", id, " transport=", call.transport, " rpc=", rpc, " status=", error_code_name(e.code()));
+    answered(error_code_name(e.code()));
     throw;
   } catch (const std::exception& e) {
-    log::info("request id=", id, " transport=", call.transport, " rpc=", rpc, " status=INTERNAL");
+    answered("INTERNAL");
     throw Error(ErrorCode::kInternal, rpc, e.what());
   }
 }
 
 void MotionApi::log_refused(const char* rpc, const Call& call, ErrorCode code) {
   log::info("request id=", ++ids_, " transport=", call.transport, " rpc=", rpc, " status=", error_code_name(code));
+  metrics_.request(call.transport, rpc, error_code_name(code), 0);
+}
+
+std::string MotionApi::metrics_text(const Call& call) const {
+  // Guarded like the API (Prometheus sends a bearer token), and answered while the model loads.
+  if (!token_.empty() && !same_secret(call.authorization, "Bearer " + token_))
+    throw Error(ErrorCode::kUnauthenticated, "", "a valid 'authorization: Bearer <token>' is required");
+  return metrics_.text(host_.load());
 }
 
 /// What a sampling call tells its log line: the request as it resolved, and how it was sampled.
@@ -95,6 +108,11 @@ R MotionApi::sampled(const char* rpc, const Call& call, int asked_frames, int as
     failure = std::make_exception_ptr(Error(ErrorCode::kInternal, rpc, e.what()));
   }
   const Generated& g = info.g;
+  const double total_s = std::chrono::duration<double>(Clock::now() - t0).count();
+  metrics_.request(call.transport, rpc, status, total_s);
+  if (!failure) metrics_.sampled(g.queue_s, g.batch_size);
+  if (std::string(status) == "CANCELLED" || std::string(status) == "DEADLINE_EXCEEDED")
+    metrics_.stopped(rpc, status, done.load());
   log::info("request id=", id, " transport=", call.transport, " rpc=", rpc,
             " frames=", info.resolved ? info.resolved->frames : asked_frames,
             " steps=", info.resolved ? info.resolved->steps : asked_steps, " done=", done.load(),

@@ -8,6 +8,7 @@
 
 #include "effort/v1/motion.pb.h"
 #include "services/request_hooks.h"
+#include "services/service_metrics.h"
 
 namespace effort {
 
@@ -39,8 +40,10 @@ class MotionApi {
   v1::ModelInfo model_info(const Call& call);
   /// A motion as a file a person can open: "npy" (T x 22 x 3 float32), "bvh" or "gif".
   std::string export_motion(const v1::Motion& motion, const std::string& format, const Call& call);
-  /// The log line of a request a front end refused before it reached these operations.
+  /// The log line (and the metrics) of a request a front end refused before it reached these operations.
   void log_refused(const char* rpc, const Call& call, ErrorCode code);
+  /// The server's metrics in the Prometheus text format (services/service_metrics.h).
+  std::string metrics_text(const Call& call) const;
 
  private:
   /// The host, or Error kUnauthenticated (bad token) / kUnavailable (still loading).
@@ -55,6 +58,7 @@ class MotionApi {
   std::string token_;
   std::atomic<MotionHost*> host_{nullptr};
   std::atomic<long> ids_{0};
+  ServiceMetrics metrics_;
 };
 
 }  // namespace effort

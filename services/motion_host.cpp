@@ -70,6 +70,16 @@ void MotionHost::release_slot() {
   cv_.notify_all();
 }
 
+int MotionHost::inflight() const {
+  std::lock_guard<std::mutex> l(mu_);
+  return inflight_;
+}
+
+size_t MotionHost::queued() const {
+  std::lock_guard<std::mutex> l(mu_);
+  return queue_.size();
+}
+
 MotionHost::Slot MotionHost::hold_slot() {
   std::lock_guard<std::mutex> l(mu_);
   take_slot_locked();
@@ -169,6 +179,7 @@ void MotionHost::run_alone_job(Job& job) {
     Generated g;
     g.result = job.alone(*sampler_, [&](int step, int steps) {
       at = step;
+      ++steps_computed_;
       if (job.report) job.report(step, steps);
       stopped = job.check ? job.check() : std::nullopt;
       sweep_queue();
@@ -205,6 +216,7 @@ void MotionHost::run_batch(std::vector<std::shared_ptr<Job>>& jobs) {
     const auto t0 = Clock::now();
     auto results = sampler_->generate_batch(requests, [&](int step, int steps, const std::vector<size_t>& active) {
       std::vector<bool> keep;
+      steps_computed_ += static_cast<long>(active.size());
       for (size_t i : active) {
         if (live[i]->report) live[i]->report(step, steps);
         auto stop = live[i]->check ? live[i]->check() : std::nullopt;

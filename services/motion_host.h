@@ -5,6 +5,7 @@
 // in as EffortRequest and are checked by the framework's one validator; results come from the
 // framework's one sampler. Failures are effort::Error with the code a front end maps to its
 // status (invalid argument, resource exhausted, cancelled, deadline exceeded, unavailable).
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -73,6 +74,11 @@ class MotionHost {
   /// Effort per region of a motion at `fps` (resampled to 20 fps first).
   EffortTable effort_of(const Joints& joints, double fps) const;
   const RunSampler& sampler() const { return *sampler_; }
+  /// DDIM steps computed so far, one per request per step (batched or alone).
+  long steps_computed() const { return steps_computed_; }
+  /// Requests holding a slot, and those of them waiting for the sampler.
+  int inflight() const;
+  size_t queued() const;
   const HostOptions& options() const { return opt_; }
   /// Stops taking requests; what is queued or running finishes. Returns false if some was still
   /// running after `limit`.
@@ -102,7 +108,8 @@ class MotionHost {
 
   HostOptions opt_;
   std::unique_ptr<RunSampler> sampler_;
-  std::mutex mu_;
+  mutable std::mutex mu_;
+  std::atomic<long> steps_computed_{0};
   std::condition_variable cv_;
   std::deque<std::shared_ptr<Job>> queue_;
   int inflight_ = 0;

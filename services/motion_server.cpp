@@ -126,6 +126,7 @@ struct MotionServer::Impl {
   std::unique_ptr<MotionHost> host;
   std::unique_ptr<grpc::Server> server;
   std::unique_ptr<HttpFront> http;
+  std::unique_ptr<HttpFront> metrics;  // GET /metrics alone (--metrics)
   int port = 0;
   std::atomic<bool> stopped{false};
   std::promise<void> done;
@@ -145,6 +146,11 @@ MotionServer::MotionServer(const std::string& run_dir, const ServeOptions& o) : 
     throw Error(ErrorCode::kInvalidArgument, "serve", "--tls-cert and --tls-key go together");
   if (o.address.empty() && o.http_address.empty())
     throw Error(ErrorCode::kInvalidArgument, "serve", "neither a gRPC nor an HTTP address was given");
+  if (!o.metrics_address.empty() && !loopback_address(o.metrics_address) && o.token.empty() && !o.allow_unauthenticated)
+    throw Error(ErrorCode::kInvalidArgument, "--metrics",
+                o.metrics_address +
+                    " can be reached from other machines and no --token-file was given; give --token-file FILE "
+                    "(Prometheus sends it as a bearer token), or --allow-unauthenticated");
   if (!o.http_address.empty() && !loopback_address(o.http_address) && o.token.empty()) {
     if (!o.allow_unauthenticated)
       throw Error(ErrorCode::kInvalidArgument, "--http",
@@ -194,6 +200,14 @@ MotionServer::MotionServer(const std::string& run_dir, const ServeOptions& o) : 
     h.threads = static_cast<size_t>(std::min(o.host.max_inflight + 8, 512));
     impl_->http = std::make_unique<HttpFront>(*impl_->api, h);
   }
+  if (!o.metrics_address.empty()) {
+    HttpOptions h;
+    h.address = o.metrics_address;
+    h.metrics_only = true;
+    h.threads = 4;
+    h.gate.allowed_hosts = o.allowed_hosts;
+    impl_->metrics = std::make_unique<HttpFront>(*impl_->api, h);
+  }
   impl_->host = std::make_unique<MotionHost>(run_dir, o.host);
   impl_->api->attach(impl_->host.get());
   impl_->set_health(true);
@@ -205,6 +219,7 @@ MotionServer::~MotionServer() { shutdown(); }
 
 int MotionServer::port() const { return impl_->port; }
 int MotionServer::http_port() const { return impl_->http ? impl_->http->port() : 0; }
+int MotionServer::metrics_port() const { return impl_->metrics ? impl_->metrics->port() : 0; }
 
 void MotionServer::shutdown() {
   if (impl_->stopped.exchange(true)) return;
@@ -223,6 +238,7 @@ void MotionServer::shutdown() {
   if (impl_->host) impl_->host->drain();
   // After the drain: HTTP requests in flight have had their answers (new ones got 503).
   if (impl_->http) impl_->http->stop();
+  if (impl_->metrics) impl_->metrics->stop();  // scraped to the end
   impl_->done.set_value();
 }
 

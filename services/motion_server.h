@@ -16,6 +16,7 @@ namespace effort {
 struct ServeOptions {
   std::string address = "127.0.0.1:50051";  // gRPC; "" for none; port 0 picks a free one (see port())
   std::string http_address;                 // HTTP; "" for none; port 0 picks a free one (see http_port())
+  std::string metrics_address;              // GET /metrics alone over HTTP; "" for none (see metrics_port())
   std::string web_dir;                      // the built web studio the HTTP front end serves
   double http_request_timeout_s = 600;      // an HTTP generation still running after this gets 504
   std::string token;                        // empty: no authentication
@@ -33,8 +34,9 @@ class MotionServer {
  public:
   MotionServer(const std::string& run_dir, const ServeOptions& options);
   ~MotionServer();
-  int port() const;       // gRPC (0 if none)
-  int http_port() const;  // HTTP (0 if none)
+  int port() const;          // gRPC (0 if none)
+  int http_port() const;     // HTTP (0 if none)
+  int metrics_port() const;  // the metrics-only HTTP front (0 if none)
   /// NOT_SERVING, no new requests, in-flight ones finish, then the servers stop.
   void shutdown();
   /// Blocks until shutdown() has finished.

@@ -396,6 +396,124 @@ TEST(HttpApi, AnAddressOtherMachinesReachNeedsATokenOrTheExplicitFlag) {
   guarded.shutdown();
 }
 
+/// The value of the sample `series` (name and labels, as written) in a Prometheus text; -1 if absent.
+double sample_of(const std::string& text, const std::string& series) {
+  const std::string at = "\n" + series + " ";
+  const size_t i = ("\n" + text).find(at);
+  return i == std::string::npos ? -1 : std::stod(text.substr(i + at.size() - 1));
+}
+
+struct Scrape {
+  HttpServed& s;
+  std::string text() {
+    auto r = s.http->Get("/metrics");
+    EXPECT_TRUE(r && r->status == 200) << (r ? r->body : "no answer");
+    EXPECT_TRUE(r && contains(r->get_header_value("Content-Type"), "text/plain; version=0.0.4"));
+    return r ? r->body : "";
+  }
+  double steps() { return sample_of(text(), "effort_sampler_steps_total"); }
+};
+
+TEST(HttpApi, MetricsCountRequestsStepsBatchesAndStops) {
+  HttpServed s;
+  Scrape scrape{s};
+  const double before = scrape.steps();
+  ASSERT_EQ(before, 0);
+  auto ok = s.post("/api/generate", kWave);  // 4 steps
+  ASSERT_TRUE(ok && ok->status == 200);
+  expect_error(s.post("/api/generate", R"({"prompt": "a person walks", "frames": -40})"), 400, "INVALID_ARGUMENT", "");
+  const std::string t = scrape.text();
+  EXPECT_EQ(sample_of(t, "effort_sampler_steps_total"), 4) << t;
+  EXPECT_EQ(sample_of(t, R"(effort_requests_total{transport="http",rpc="Generate",status="OK"})"), 1) << t;
+  EXPECT_EQ(sample_of(t, R"(effort_requests_total{transport="http",rpc="Generate",status="INVALID_ARGUMENT"})"), 1);
+  EXPECT_EQ(sample_of(t, R"(effort_request_seconds_count{rpc="Generate"})"), 2) << t;
+  EXPECT_EQ(sample_of(t, R"(effort_request_seconds_bucket{rpc="Generate",le="+Inf"})"), 2) << t;
+  EXPECT_EQ(sample_of(t, R"(effort_batch_size_bucket{le="1"})"), 1) << t;
+  EXPECT_EQ(sample_of(t, "effort_queue_wait_seconds_count"), 1) << t;
+  EXPECT_EQ(sample_of(t, "effort_inflight_requests"), 0) << t;
+  EXPECT_EQ(sample_of(t, "effort_queued_requests"), 0) << t;
+  EXPECT_EQ(sample_of(t, "effort_model_loaded"), 1) << t;
+  EXPECT_TRUE(contains(t, "# TYPE effort_request_seconds histogram")) << t;
+  // A foreign Host cannot read them either.
+  expect_error(s.http->Get("/metrics", {{"Host", "attacker.example"}}), 421, "PERMISSION_DENIED", "");
+}
+
+// A request given up on stops adding to the steps counter: from the moment its client cancels
+// (or, over HTTP, the server finds the client gone), at most the step under way and one begun
+// before the cancel arrived are computed; once the server has recorded the stop, none: a 2-step
+// request sampled after it adds exactly its 2. For a batched Generate and an Edit over gRPC, and
+// a stream whose HTTP client went away.
+TEST(HttpApi, AStoppedRequestStopsAddingSamplerSteps) {
+  HttpServed s;
+  Scrape scrape{s};
+  const char* const kShort = R"({"prompt": "a person walks", "frames": 24, "steps": 2})";
+  // Waits (on the server's own counters) until `series` reaches `n`: the stop is recorded.
+  auto wait_for = [&](const std::string& series, double n) {
+    for (int i = 0; i < 4000 && sample_of(scrape.text(), series) < n; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    EXPECT_EQ(sample_of(scrape.text(), series), n) << series;
+  };
+  auto check_stopped = [&](double at_cancel, const char* what) {
+    const double at_stop = scrape.steps();
+    EXPECT_LE(at_stop - at_cancel, 2) << what << " went on sampling after its cancel";
+    auto r = s.post("/api/generate", kShort);
+    EXPECT_TRUE(r && r->status == 200);
+    EXPECT_EQ(scrape.steps() - at_stop, 2) << what << " sampled after its stop was recorded";
+  };
+  const std::string gen_stops = R"(effort_stopped_total{rpc="GenerateStream",status="CANCELLED",stage="sampling"})";
+  const v1::GenerateRequest slow =
+      from_json<v1::GenerateRequest>(R"({"prompt": "a person runs", "frames": 200, "steps": 1000})");
+  {
+    grpc::ClientContext ctx;
+    auto stream = s.stub->GenerateStream(&ctx, slow);
+    v1::GenerateEvent ev;
+    ASSERT_TRUE(stream->Read(&ev) && stream->Read(&ev));
+    const double at_cancel = scrape.steps();
+    ctx.TryCancel();
+    while (stream->Read(&ev)) {}
+    wait_for(gen_stops, 1);
+    check_stopped(at_cancel, "the cancelled Generate");
+  }
+  {
+    auto base = s.post("/api/generate", kShort);
+    ASSERT_TRUE(base && base->status == 200);
+    v1::EditRequest edit;
+    *edit.mutable_motion() = from_json<v1::GenerateResponse>(base->body).motion();
+    *edit.mutable_request() = from_json<v1::GenerateRequest>(R"({"prompt": "a person walks", "steps": 1000})");
+    edit.set_strength(1);
+    grpc::ClientContext ctx;
+    auto stream = s.stub->EditStream(&ctx, edit);
+    v1::EditEvent ev;
+    ASSERT_TRUE(stream->Read(&ev) && stream->Read(&ev));
+    const double at_cancel = scrape.steps();
+    ctx.TryCancel();
+    while (stream->Read(&ev)) {}
+    wait_for(R"(effort_stopped_total{rpc="EditStream",status="CANCELLED",stage="sampling"})", 1);
+    check_stopped(at_cancel, "the cancelled Edit");
+  }
+  {
+    // The HTTP client reads its first step event and goes away: the server hears of it when a
+    // step event cannot be written (TCP tells the writer on a write after the peer's reset), so
+    // the bound is counted from then, not from the close.
+    const std::string body = R"({"prompt": "a person runs", "frames": 200, "steps": 1000})";
+    const int fd = test::send_to_loopback(s.server->http_port(),
+                                          "POST /api/generate/stream HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: "
+                                          "application/json\r\nContent-Length: " +
+                                              std::to_string(body.size()) + "\r\n\r\n" + body);
+    ASSERT_GE(fd, 0);
+    std::string got;
+    test::read_until(fd, "event: step", &got);
+    ASSERT_TRUE(contains(got, "event: step")) << got;
+    close(fd);
+    wait_for(gen_stops, 2);
+    const double at_stop = scrape.steps();
+    EXPECT_LT(at_stop, 3 * 1000);
+    auto r = s.post("/api/generate", kShort);
+    EXPECT_TRUE(r && r->status == 200);
+    EXPECT_EQ(scrape.steps() - at_stop, 2) << "the abandoned stream sampled after its stop was recorded";
+  }
+}
+
 TEST(HttpApi, AGenerationPastItsDeadlineIs504) {
   ServeOptions o;
   o.http_request_timeout_s = 0.5;

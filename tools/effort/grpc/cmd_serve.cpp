@@ -20,7 +20,7 @@ namespace {
 int run_serve(const std::vector<std::string>& argv) {
   Args args(argv,
             {"run", "address", "http", "web-dir", "http-timeout", "max-batch", "max-queue-delay-ms", "max-inflight",
-             "threads", "token-file", "tls-cert", "tls-key", "allowed-host"},
+             "threads", "token-file", "tls-cert", "tls-key", "allowed-host", "metrics"},
             {"allow-unauthenticated"}, "serve");
   ServeOptions o;
   o.address = args.get("address", "127.0.0.1:50051");
@@ -47,6 +47,7 @@ int run_serve(const std::vector<std::string>& argv) {
     if (o.token.empty()) throw Error(ErrorCode::kInvalidArgument, args.get("token-file"), "the token file is empty");
   }
   o.allow_unauthenticated = args.has("allow-unauthenticated");
+  o.metrics_address = args.get("metrics");
   o.allowed_hosts = args.all("allowed-host");
   o.tls_cert = args.get("tls-cert");
   o.tls_key = args.get("tls-key");
@@ -63,6 +64,7 @@ int run_serve(const std::vector<std::string>& argv) {
   if (server.http_port())
     std::printf("effort serve: http on port %d (open http://%s:%d/)\n", server.http_port(),
                 o.http_address.substr(0, o.http_address.rfind(':')).c_str(), server.http_port());
+  if (server.metrics_port()) std::printf("effort serve: metrics on port %d (/metrics)\n", server.metrics_port());
   std::fflush(stdout);
   int sig = 0;
   sigwait(&stop, &sig);
@@ -79,10 +81,12 @@ EFFORT_COMMAND("serve",
                "effort serve --run DIR [--address 127.0.0.1:50051|none] [--http 127.0.0.1:8080] [--web-dir DIR] "
                "[--http-timeout 600] [--max-batch 8] [--max-queue-delay-ms 5] [--max-inflight 64]\n"
                "       [--threads N] [--token-file F] [--tls-cert F --tls-key F] [--allowed-host NAME ...] "
-               "[--allow-unauthenticated]\n\n"
+               "[--allow-unauthenticated] [--metrics HOST:PORT]\n\n"
                "  An --http address other machines can reach (0.0.0.0, a LAN address) needs --token-file, or\n"
                "  --allow-unauthenticated to serve it open. The HTTP front answers a Host that is an IP address,\n"
                "  localhost or an --allowed-host NAME (.NAME: NAME and every name under it; a reverse proxy's\n"
-               "  public name goes here), and takes a browser's POST only from its own page or an allowed host.",
+               "  public name goes here), and takes a browser's POST only from its own page or an allowed host.\n"
+               "  GET /metrics on the --http address (or, for a gRPC-only server, on --metrics HOST:PORT) is the\n"
+               "  Prometheus text of requests, latencies, batches, stops, in-flight work and sampler steps.",
                run_serve);
 }  // namespace effort::cli
