@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs every Debian 12 package the project needs, then configures and builds it.
-# Usage: tools/setup.sh [--test] [--no-build]
+# Usage: tools/setup.sh [--test] [--no-build] [--only-effort]
+#   --only-effort builds the `effort` program and the studio it serves, not the tests and benches.
 #   --test also installs what only the test suite uses (Blender, to import the BVH we export;
 #   python3-scipy, the reference statistics; Chromium, for the web studio's browser test; Slurm
 #   and munge, for the sweep's Slurm launcher; iproute2, for network namespaces).
@@ -9,12 +10,13 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-WITH_TESTS=0; BUILD=1
+WITH_TESTS=0; BUILD=1; TARGETS=()
 for a in "$@"; do
   case "$a" in
     --test) WITH_TESTS=1 ;;
     --no-build) BUILD=0 ;;
-    *) echo "tools/setup.sh: unknown option '$a' (allowed: --test, --no-build)" >&2; exit 2 ;;
+    --only-effort) TARGETS=(--target effort) ;;
+    *) echo "tools/setup.sh: unknown option '$a' (allowed: --test, --no-build, --only-effort)" >&2; exit 2 ;;
   esac
 done
 
@@ -70,4 +72,4 @@ fi
 WERROR=OFF
 [ "${CI:-}" = true ] && WERROR=ON
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=ON -DEFFORT_WERROR="$WERROR"
-cmake --build build -j "${EFFORT_JOBS:-2}"
+cmake --build build -j "${EFFORT_JOBS:-2}" "${TARGETS[@]}"
