@@ -10,6 +10,14 @@ add_custom_command(OUTPUT ${EFFORT_PROTO_CPP}
           --grpc_out=${EFFORT_PROTO_OUT} --plugin=protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin> ${EFFORT_PROTO}
   DEPENDS ${EFFORT_PROTO} protobuf::protoc gRPC::grpc_cpp_plugin
   COMMENT "protoc: effort/v1/motion.proto (C++)")
+# The contract with its comments, for the generated service reference (docs/reference/api.md).
+set(EFFORT_PROTO_DESCRIPTOR ${EFFORT_PROTO_OUT}/effort/v1/motion.desc CACHE INTERNAL "The service's descriptor set")
+add_custom_command(OUTPUT ${EFFORT_PROTO_DESCRIPTOR}
+  COMMAND protobuf::protoc --proto_path=${CMAKE_CURRENT_SOURCE_DIR} --include_source_info
+          --descriptor_set_out=${EFFORT_PROTO_DESCRIPTOR} ${EFFORT_PROTO}
+  DEPENDS ${EFFORT_PROTO} protobuf::protoc
+  COMMENT "protoc: effort/v1/motion.proto (descriptor set with comments)")
+add_custom_target(effort_proto_descriptor ALL DEPENDS ${EFFORT_PROTO_DESCRIPTOR})
 add_library(effort_proto STATIC ${EFFORT_PROTO_CPP})
 target_include_directories(effort_proto PUBLIC ${EFFORT_PROTO_OUT})
 target_link_libraries(effort_proto PUBLIC gRPC::grpc++ protobuf::libprotobuf)

@@ -34,6 +34,13 @@ else()
   effort_missing_prerequisite_test(Format.ClangFormat "clang-format (tools/setup.sh installs it)")
 endif()
 
+# The checked-in service reference is what the proto's comments say.
+if(TARGET effort_api_reference)
+  add_test(NAME Docs.TheServiceReferenceIsWhatTheProtoSays
+           COMMAND sh -c "\"$1\" \"$2\" | diff -u \"$3\" -" sh $<TARGET_FILE:effort_api_reference> ${EFFORT_PROTO_DESCRIPTOR}
+                   ${CMAKE_SOURCE_DIR}/docs/reference/api.md)
+endif()
+
 # Tests of the torch-free layers: quick to build, no LibTorch in the process.
 file(GLOB EFFORT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/integration/*.cpp)
 effort_test_binary(effort_tests 60 SOURCES ${EFFORT_TEST_SOURCES} LIBS effort_framework effort_plugins)

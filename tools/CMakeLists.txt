@@ -19,3 +19,10 @@ endif()
 
 set_target_properties(effort PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 effort_use_torch(effort)
+
+# The service reference, docs/reference/api.md, from the proto's comments (a test keeps it current).
+if(EFFORT_WITH_GRPC)
+  add_executable(effort_api_reference ${CMAKE_CURRENT_SOURCE_DIR}/api_reference/api_reference.cpp)
+  target_link_libraries(effort_api_reference PRIVATE protobuf::libprotobuf)
+  add_dependencies(effort_api_reference effort_proto_descriptor)
+endif()
