@@ -11,8 +11,6 @@
 
 namespace effort {
 
-namespace {
-
 std::map<std::string, const Json*> aggregate_rows_of(const Json& doc, const std::string& name) {
   if (!doc.is_object() || !doc.contains("rows") || !doc["rows"].is_array())
     throw Error(ErrorCode::kInvalidArgument, name, "not a standard.json (no rows)");
@@ -24,17 +22,17 @@ std::map<std::string, const Json*> aggregate_rows_of(const Json& doc, const std:
   return out;
 }
 
-/// Part `part` of a metric's interval in a row (the plausibility measures sit under
-/// "plausibility"); NaN where absent.
-double number_at(const Json& row, const std::string& metric, const char* part) {
+double metric_part(const Json& row, const std::string& metric, const char* part) {
   if (row.contains(metric)) return json_double(row[metric], part);
   if (row.contains("plausibility") && row["plausibility"].is_object() && row["plausibility"].contains(metric))
     return json_double(row["plausibility"][metric], part);
   return std::nan("");
 }
 
+namespace {
+
 int count_at(const Json& row, const std::string& metric) {
-  const double n = number_at(row, metric, "n");
+  const double n = metric_part(row, metric, "n");
   return std::isfinite(n) && n >= 0 && n < 1e9 ? static_cast<int>(n) : 0;
 }
 
@@ -54,10 +52,10 @@ std::vector<MetricComparison> compare_recipes(const Json& a, const std::string& 
       MetricComparison c;
       c.row = name;
       c.metric = m.name;
-      c.test = welch_from_summary(number_at(*row_a, m.name, "mean"), number_at(*row_a, m.name, "sd"),
-                                  count_at(*row_a, m.name), number_at(row_b, m.name, "mean"),
-                                  number_at(row_b, m.name, "sd"), count_at(row_b, m.name));
-      c.floor_sd = floor ? number_at(*floor, m.name, "sd") : 0.0;
+      c.test = welch_from_summary(metric_part(*row_a, m.name, "mean"), metric_part(*row_a, m.name, "sd"),
+                                  count_at(*row_a, m.name), metric_part(row_b, m.name, "mean"),
+                                  metric_part(row_b, m.name, "sd"), count_at(row_b, m.name));
+      c.floor_sd = floor ? metric_part(*floor, m.name, "sd") : 0.0;
       if (c.test.diff != 0 && std::isfinite(c.test.diff)) c.better = (c.test.diff < 0) == m.higher_is_worse ? "A" : "B";
       c.verdict = separation_verdict(c.test, c.floor_sd);
       out.push_back(c);

@@ -2,6 +2,7 @@
 // `effort eval report --compare A,B`: two recipes' quality tables over training seeds (each the
 // standard.json of `effort eval standard --runs`) compared metric by metric with Welch's t-test,
 // each difference written "separated" or "not separated at this sample size".
+#include <map>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,13 @@ struct MetricComparison {
   std::string better;   // "A", "B" or "" (no difference)
   std::string verdict;  // separation_verdict()
 };
+
+/// A standard.json's rows aggregated over training seeds (training_seeds > 1), by name; an Error
+/// names a file that is not a standard.json.
+std::map<std::string, const Json*> aggregate_rows_of(const Json& doc, const std::string& name);
+/// Part `part` ("mean", "half", "sd", "n") of a metric's interval in a row (the plausibility
+/// measures sit under "plausibility"); NaN where absent.
+double metric_part(const Json& row, const std::string& metric, const char* part);
 
 /// The aggregate rows (training_seeds > 1) present in both results, by name, for every metric of
 /// quality_metrics(). An Error names a file that holds no aggregate row in common.

@@ -2,6 +2,8 @@
 // tiny generator and a tiny evaluator trained in the test; and each class of bad input refused.
 #include <gtest/gtest.h>
 
+#include "framework/core/file_io.h"
+
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -212,8 +214,18 @@ TEST(StandardEvalCli, TrainsAnEvaluatorAndScoresATinyRunWithAndWithoutTheTerm) {
             0)
       << out;
   EXPECT_TRUE(contains(out, "| fid |") && contains(out, "not separated at this sample size")) << out;
+  // The chart of the aggregate row: a PNG, and one label per file.
+  const std::string both = (d / "seeds/standard.json") + "," + (d / "seeds/standard.json");
+  ASSERT_EQ(run_cli("eval report --compare " + both + " --chart " + (d / "chart.png") + " --labels A,B --row \"" +
+                        agg["name"].as<std::string>() + "\"",
+                    &out),
+            0)
+      << out;
+  EXPECT_EQ(read_file(d / "chart.png").substr(1, 3), "PNG");
+  EXPECT_EQ(run_cli("eval report --compare " + both + " --chart " + (d / "c2.png") + " --labels A", &out), 1);
+  EXPECT_TRUE(contains(out, "one label per --compare file")) << out;
   EXPECT_EQ(run_cli("eval report --compare " + (d / "seeds/standard.json"), &out), 1);
-  EXPECT_TRUE(contains(out, "expected two standard.json files")) << out;
+  EXPECT_TRUE(contains(out, "expected standard.json files")) << out;
   EXPECT_EQ(run_cli("eval report --compare " + (d / "out/standard.json") + "," + (d / "seeds/standard.json"), &out), 1);
   EXPECT_TRUE(contains(out, "no generated row over training seeds in common")) << out;
   EXPECT_EQ(run_cli("eval standard --runs " + (d / "run") + " --evaluator " + ev + " --out " + (d / "bad"), &out), 1);

@@ -18,6 +18,7 @@
 #include "framework/eval/edit_protocol.h"
 #include "framework/eval/effort_mae_protocol.h"
 #include "framework/eval/modulation_protocol.h"
+#include "framework/eval/recipe_chart.h"
 #include "framework/eval/recipe_comparison.h"
 #include "framework/eval/report.h"
 #include "framework/eval/selectivity_protocol.h"
@@ -29,6 +30,7 @@
 #include "tools/effort/torch_threads.h"
 
 namespace effort::cli {
+namespace fs = std::filesystem;
 namespace {
 
 const std::set<std::string> kProtocolFlags = {"run",   "out",     "seeds",  "steps",           "prompts",
@@ -448,19 +450,43 @@ int run_edit_cmd(const std::vector<std::string>& argv) {
 }
 
 int run_report_cmd(const std::vector<std::string>& argv) {
-  Args args(argv, {"sweep", "compare"}, {"json"}, "eval report");
+  Args args(argv, {"sweep", "compare", "chart", "labels", "row"}, {"json"}, "eval report");
   if (args.has("compare") == args.has("sweep"))
     throw Error(ErrorCode::kInvalidArgument, "eval report", "name one of --sweep DIR or --compare A.json,B.json");
   if (args.has("compare")) {
     const auto files = split(args.get("compare"), ',');
-    if (files.size() != 2)
+    if (files.size() < 2 || (files.size() > 2 && args.has("json")))
       throw Error(ErrorCode::kInvalidArgument, "--compare",
-                  "expected two standard.json files of `eval standard --runs`, A,B; got '" + args.get("compare") + "'");
-    const auto rows = compare_recipes(read_json_file(files[0]), files[0], read_json_file(files[1]), files[1]);
+                  "expected standard.json files of `eval standard --runs`, A,B (A,B,C,... for Markdown and "
+                  "--chart); got '" +
+                      args.get("compare") + "'");
+    std::vector<Json> docs;
+    for (const auto& f : files) docs.push_back(read_json_file(f));
+    if (args.has("chart")) {
+      std::vector<std::string> labels =
+          args.has("labels") ? split(args.get("labels"), ',') : std::vector<std::string>{};
+      if (!labels.empty() && labels.size() != files.size())
+        throw Error(ErrorCode::kInvalidArgument, "--labels",
+                    "one label per --compare file: " + std::to_string(files.size()) + " files, " +
+                        std::to_string(labels.size()) + " labels");
+      std::vector<ChartRecipe> recipes;
+      for (size_t i = 0; i < files.size(); ++i)
+        recipes.push_back(
+            {labels.empty() ? fs::path(files[i]).parent_path().filename().string() : labels[i], &docs[i]});
+      write_png(args.get("chart"),
+                recipe_chart(recipes, args.get("row", "generated, effort term 0.00"),
+                             {"fid", "fid_k", "fid_g", "top1", "mm_dist", "foot_skate", "jerk", "pfc"}));
+      log::info("wrote ", args.get("chart"));
+    }
     if (!args.has("json")) {
-      std::printf("%s", comparison_markdown(rows, files[0], files[1]).c_str());
+      // The first recipe against each of the others.
+      for (size_t i = 1; i < files.size(); ++i)
+        std::printf(
+            "%s%s", i > 1 ? "\n" : "",
+            comparison_markdown(compare_recipes(docs[0], files[0], docs[i], files[i]), files[0], files[i]).c_str());
       return 0;
     }
+    const auto rows = compare_recipes(docs[0], files[0], docs[1], files[1]);
     Json out = Json::array();
     for (const auto& r : rows)
       out.push_back({{"row", r.row},
@@ -603,10 +629,13 @@ EFFORT_COMMAND(
 EFFORT_COMMAND("eval report",
                "a sweep's evaluations side by side, or two recipes compared over training seeds (Markdown, or --json)",
                "effort eval report --sweep DIR [--json]\n"
-               "effort eval report --compare A/standard.json,B/standard.json [--json]\n\n"
+               "effort eval report --compare A/standard.json,B/standard.json[,C/standard.json ...] [--json]\n"
+               "       [--chart OUT.png [--labels A,B,...] [--row NAME]]\n\n"
                "  --compare: the generated rows over training seeds of two `eval standard --runs` results, metric\n"
                "  by metric: Welch's t-test over the seeds, and 'separated' only where p < 0.05 and the gap is\n"
                "  larger than the spread of independent real samples (A's floor); else 'not separated at this\n"
-               "  sample size', with the seeds per side a test would need.",
+               "  sample size', with the seeds per side a test would need. With more files, the first is compared\n"
+               "  with each of the others. --chart draws every file's row (--row, the caption-only generated row by\n"
+               "  default) per metric: the mean over training seeds with its 95% t-interval over the floor's band.",
                run_report_cmd);
 }  // namespace effort::cli
