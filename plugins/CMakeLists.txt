@@ -11,5 +11,9 @@ file(GLOB_RECURSE EFFORT_TORCH_PLUGIN_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/conditioning/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/denoiser/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/text/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/vae/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/evaluator/*.cpp)
 add_library(effort_torch_plugins OBJECT ${EFFORT_TORCH_PLUGIN_SOURCES})
-target_link_libraries(effort_torch_plugins PUBLIC effort_torch)
+# Debian's libstemmer (Snowball): the learned text encoder's optional stemming.
+find_path(EFFORT_STEMMER_INCLUDE libstemmer.h REQUIRED)
+find_library(EFFORT_STEMMER_LIBRARY stemmer REQUIRED)
+target_include_directories(effort_torch_plugins PRIVATE ${EFFORT_STEMMER_INCLUDE})
+target_link_libraries(effort_torch_plugins PUBLIC effort_torch ${EFFORT_STEMMER_LIBRARY})
 effort_use_torch(effort_torch_plugins)

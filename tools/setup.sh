@@ -28,6 +28,7 @@ PACKAGES=(
   libyaml-cpp-dev nlohmann-json3-dev libboost-math-dev
   libgif-dev libpng-dev
   libgtest-dev libgmock-dev
+  libstemmer-dev
   libarchive-dev zlib1g-dev
   libcpp-httplib-dev
   python3-torch python3-numpy python3-pil

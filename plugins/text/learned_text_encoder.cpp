@@ -4,6 +4,10 @@
 #include <cctype>
 #include <fstream>
 #include <map>
+#include <memory>
+#include <mutex>
+
+#include <libstemmer.h>
 
 #include "framework/core/error.h"
 #include "framework/core/registry.h"
@@ -45,17 +49,38 @@ class LearnedTextEncoder : public TextEncoder {
         .integer("layers", 2, 1, 24, "transformer layers")
         .integer("heads", 4, 1, 64, "attention heads")
         .integer("vocab_size", 4096, 16, 1000000, "maximum vocabulary (words seen in training captions)")
-        .integer("max_tokens", 32, 2, 512, "captions are cut to this many tokens (start token included)");
+        .integer("max_tokens", 32, 2, 512, "captions are cut to this many tokens (start token included)")
+        .boolean("stem", false,
+                 "reduce each word to its Snowball (English) stem, so that punch, punches and punching share a "
+                 "token; the vocabulary then holds stems");
   }
 
   explicit LearnedTextEncoder(const ConfigNode& n)
       : dim_(n.get_int("dim")), vocab_size_(n.get_int("vocab_size")), max_tokens_(n.get_int("max_tokens")) {
+    if (n.get_bool("stem")) {
+      stemmer_.reset(sb_stemmer_new("english", "UTF_8"));
+      if (!stemmer_) throw Error(ErrorCode::kInternal, n.where("stem"), "libstemmer has no English stemmer");
+    }
     embed_ = register_module("embed", torch::nn::Embedding(vocab_size_, dim_));
     for (int64_t i = 0; i < n.get_int("layers"); ++i)
       layers_.push_back(register_module("layer" + std::to_string(i), EncoderLayer(dim_, n.get_int("heads"))));
     norm_ = register_module("norm", torch::nn::LayerNorm(torch::nn::LayerNormOptions({dim_})));
     words_ = {"<pad>", "<start>", "<unk>"};
     for (size_t i = 0; i < words_.size(); ++i) ids_[words_[i]] = static_cast<int64_t>(i);
+  }
+
+  // The caption's words as tokens: lower-cased, and stemmed where the encoder stems.
+  std::vector<std::string> tokens_of(const std::string& text) const {
+    std::vector<std::string> words = words_of(text);
+    if (stemmer_) {
+      std::lock_guard<std::mutex> l(stem_mu_);  // a Snowball stemmer keeps state between calls
+      for (auto& w : words) {
+        const sb_symbol* st =
+            sb_stemmer_stem(stemmer_.get(), reinterpret_cast<const sb_symbol*>(w.data()), static_cast<int>(w.size()));
+        if (st) w.assign(reinterpret_cast<const char*>(st), static_cast<size_t>(sb_stemmer_length(stemmer_.get())));
+      }
+    }
+    return words;
   }
 
   static std::vector<std::string> words_of(const std::string& text) {
@@ -77,7 +102,7 @@ class LearnedTextEncoder : public TextEncoder {
   void fit(const std::vector<std::string>& captions) override {
     std::map<std::string, long> counts;
     for (const auto& c : captions)
-      for (const auto& w : words_of(c)) counts[w]++;
+      for (const auto& w : tokens_of(c)) counts[w]++;
     std::vector<std::pair<long, std::string>> order;
     for (const auto& kv : counts) order.push_back({-kv.second, kv.first});
     std::sort(order.begin(), order.end());
@@ -95,7 +120,7 @@ class LearnedTextEncoder : public TextEncoder {
     int64_t len = 1;
     for (int64_t i = 0; i < b; ++i) {
       tok[i].push_back(1);
-      for (const auto& w : words_of(captions[i])) {
+      for (const auto& w : tokens_of(captions[i])) {
         if (static_cast<int64_t>(tok[i].size()) >= max_tokens_) break;
         auto it = ids_.find(w);
         tok[i].push_back(it == ids_.end() ? 2 : it->second);
@@ -118,9 +143,11 @@ class LearnedTextEncoder : public TextEncoder {
   bool trainable() const override { return true; }
 
   std::vector<std::string> unknown_words(const std::string& caption) const override {
+    // The words as the user typed them (lower-cased), though the test is on their tokens.
     std::vector<std::string> out;
-    for (const auto& w : words_of(caption))
-      if (!ids_.count(w) && std::find(out.begin(), out.end(), w) == out.end()) out.push_back(w);
+    const std::vector<std::string> words = words_of(caption), tokens = tokens_of(caption);
+    for (size_t i = 0; i < words.size(); ++i)
+      if (!ids_.count(tokens[i]) && std::find(out.begin(), out.end(), words[i]) == out.end()) out.push_back(words[i]);
     return out;
   }
   std::vector<std::string> vocabulary() const override {
@@ -153,6 +180,11 @@ class LearnedTextEncoder : public TextEncoder {
   torch::nn::LayerNorm norm_{nullptr};
   std::vector<std::string> words_;
   std::map<std::string, int64_t> ids_;
+  struct StemmerFree {
+    void operator()(sb_stemmer* s) const { sb_stemmer_delete(s); }
+  };
+  std::unique_ptr<sb_stemmer, StemmerFree> stemmer_;
+  mutable std::mutex stem_mu_;
 };
 
 }  // namespace

@@ -370,3 +370,37 @@ TEST(LearnedTextEncoder, NamesTheWordsItDoesNotKnowAndKeepsItsVocabulary) {
 
 }  // namespace
 }  // namespace effort
+
+namespace effort {
+namespace {
+
+// With stemming, punch / punches / punching are one token, and a prompt's inflections of known
+// words are not unknown; the words named are still the ones the user typed.
+TEST(LearnedTextEncoder, StemmingSharesATokenBetweenInflections) {
+  Config c = Config::parse(
+      "denoiser: {dim: 32, heads: 4, layers: 3, dropout: 0.0}\n"
+      "text: {type: learned, dim: 16, layers: 1, heads: 2, vocab_size: 64, stem: true}\n"
+      "vae: {type: skeleton_vae, channels: 16, latent: 8}\n"
+      "conditioning: {type: ema}\n");
+  validate_experiment(c);
+  auto text = Registry<TextEncoder>::instance().create(ConfigNode(c, "text"));
+  text->fit({"a person punches", "someone punching angrily", "a person punch"});
+  const std::vector<std::string> vocab = text->vocabulary();
+  EXPECT_EQ(std::count(vocab.begin(), vocab.end(), "punch"), 1) << vocab.size();
+  EXPECT_EQ(std::count(vocab.begin(), vocab.end(), "punches"), 0);
+  EXPECT_TRUE(text->unknown_words("A person punched angrily").empty());
+  EXPECT_EQ(text->unknown_words("a man punches wildly"), (std::vector<std::string>{"man", "wildly"}));
+  // The same encoding for inflections: the token ids match, so do the states.
+  torch::manual_seed(0);
+  text->eval();
+  auto a = text->encode({"a person punches"}), b = text->encode({"a person punching"});
+  EXPECT_TRUE(torch::equal(a.states, b.states));
+  // Without stemming they are different words.
+  Config plain = small_config();
+  auto unstemmed = Registry<TextEncoder>::instance().create(ConfigNode(plain, "text"));
+  unstemmed->fit({"a person punches"});
+  EXPECT_EQ(unstemmed->unknown_words("a person punching"), std::vector<std::string>{"punching"});
+}
+
+}  // namespace
+}  // namespace effort
