@@ -68,6 +68,19 @@ std::string sse(const std::string& event, const std::string& data) {
 }
 
 /// "host:port" -> (host, port), port in [0, 65535].
+// The RPC a path names, for the logs and metrics of requests refused before routing: a fixed set,
+// so that no client can grow the metrics' labels with paths of its own.
+const char* rpc_of_path(const std::string& path) {
+  static const std::pair<const char*, const char*> kRoutes[] = {
+      {"/api/info", "GetModelInfo"},   {"/api/generate", "Generate"},      {"/api/generate/stream", "GenerateStream"},
+      {"/api/edit", "Edit"},           {"/api/edit/stream", "EditStream"}, {"/api/transfer", "Transfer"},
+      {"/api/import", "ImportMotion"}, {"/api/effort", "ComputeEffort"},   {"/api/export", "ExportMotion"},
+      {"/metrics", "Metrics"}};
+  for (const auto& [route, rpc] : kRoutes)
+    if (path == route) return rpc;
+  return "other";
+}
+
 std::pair<std::string, int> split_address(const std::string& address) {
   const size_t colon = address.rfind(':');
   if (colon == std::string::npos || colon == 0)
@@ -100,10 +113,10 @@ struct HttpFront::Impl {
   std::atomic<long long> stop_deadline_ns{0};  // steady-clock time after which work in flight ends
 
   /// The log line of a request httplib or the pre-routing check refused (no Call was made).
-  void log_refused(const std::string& what, ErrorCode code) {
+  void log_refused(const std::string& path, ErrorCode code) {
     Call c;
     c.transport = "http";
-    api->log_refused(what.empty() ? "-" : what.c_str(), c, code);
+    api->log_refused(rpc_of_path(path), c, code);
   }
 
   static long long now_ns() {
@@ -203,6 +216,10 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
   const size_t threads = o.threads;
   s.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
   s.set_keep_alive_timeout(2);
+  // One request per connection: a request refused on its headers leaves its body unread, and on
+  // a kept-alive connection those bytes would be parsed as a next request (one that a cross-site
+  // page could smuggle past the Host and Origin checks inside a refused body).
+  s.set_keep_alive_max_count(1);
   s.set_read_timeout(10, 0);
   s.set_payload_max_length(o.max_body_bytes);
   // httplib bounds a body by its Content-Length only: chunked, length-less and compressed

@@ -66,7 +66,7 @@ auto MotionApi::logged(const char* rpc, const Call& call, F&& body) -> decltype(
 
 void MotionApi::log_refused(const char* rpc, const Call& call, ErrorCode code) {
   log::info("request id=", ++ids_, " transport=", call.transport, " rpc=", rpc, " status=", error_code_name(code));
-  metrics_.request(call.transport, rpc, error_code_name(code), 0);
+  metrics_.request(call.transport, rpc, error_code_name(code), -1);
 }
 
 std::string MotionApi::metrics_text(const Call& call) const {

@@ -146,22 +146,27 @@ MotionServer::MotionServer(const std::string& run_dir, const ServeOptions& o) : 
     throw Error(ErrorCode::kInvalidArgument, "serve", "--tls-cert and --tls-key go together");
   if (o.address.empty() && o.http_address.empty())
     throw Error(ErrorCode::kInvalidArgument, "serve", "neither a gRPC nor an HTTP address was given");
-  if (!o.metrics_address.empty() && !loopback_address(o.metrics_address) && o.token.empty() && !o.allow_unauthenticated)
-    throw Error(ErrorCode::kInvalidArgument, "--metrics",
-                o.metrics_address +
-                    " can be reached from other machines and no --token-file was given; give --token-file FILE "
-                    "(Prometheus sends it as a bearer token), or --allow-unauthenticated");
-  if (!o.http_address.empty() && !loopback_address(o.http_address) && o.token.empty()) {
+  // Every address other machines can reach needs the token, or the explicit flag and a warning.
+  for (const auto& [flag, address] : {std::pair<const char*, std::string>{"--address", o.address},
+                                      {"--http", o.http_address},
+                                      {"--metrics", o.metrics_address}}) {
+    if (address.empty() || loopback_address(address) || !o.token.empty()) continue;
     if (!o.allow_unauthenticated)
-      throw Error(ErrorCode::kInvalidArgument, "--http",
-                  o.http_address +
+      throw Error(ErrorCode::kInvalidArgument, flag,
+                  address +
                       " can be reached from other machines and no --token-file was given: anyone who reaches it "
                       "could generate, import and edit. Give --token-file FILE, or --allow-unauthenticated to "
                       "serve it open anyway");
-    log::warn("--http ", o.http_address,
+    log::warn(flag, " ", address,
               " without a token (--allow-unauthenticated): anyone who can reach this machine on that port can "
               "generate, import and edit");
   }
+  for (const auto& h : o.allowed_hosts)
+    if (h.empty() || h == "." || h.find_first_of(":/ ") != std::string::npos)
+      throw Error(ErrorCode::kInvalidArgument, "--allowed-host",
+                  "'" + h +
+                      "' is not a host name (give a name such as studio.example.org or .example.org, with no "
+                      "scheme or port)");
   impl_->api = std::make_unique<MotionApi>(o.token);
   if (!o.address.empty()) {
     impl_->service = std::make_unique<MotionServiceImpl>(*impl_->api);

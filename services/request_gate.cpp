@@ -1,6 +1,7 @@
 #include "services/request_gate.h"
 
 #include <arpa/inet.h>
+#include <netinet/in.h>
 
 #include <algorithm>
 #include <cctype>
@@ -71,9 +72,13 @@ bool host_allowed(const RequestGate& gate, const std::string& name) {
 
 bool loopback_address(const std::string& address) {
   const std::string name = host_name_of(address);
-  if (name == "localhost" || name == "::1") return true;
+  if (name == "localhost") return true;
   unsigned char v4[4];
-  return inet_pton(AF_INET, name.c_str(), v4) == 1 && v4[0] == 127;
+  if (inet_pton(AF_INET, name.c_str(), v4) == 1) return v4[0] == 127;
+  in6_addr v6;
+  if (inet_pton(AF_INET6, name.c_str(), &v6) != 1) return false;
+  // ::1, or an IPv4-mapped 127.x.y.z.
+  return IN6_IS_ADDR_LOOPBACK(&v6) || (IN6_IS_ADDR_V4MAPPED(&v6) && v6.s6_addr[12] == 127);
 }
 
 std::optional<GateRefusal> check_origin(const RequestGate& gate, const std::string& method, const std::string& host,

@@ -61,7 +61,7 @@ void ServiceMetrics::request(const std::string& transport, const std::string& rp
                              double seconds) {
   std::lock_guard<std::mutex> l(mu_);
   ++requests_[{transport, rpc, status}];
-  latency_.try_emplace(rpc, kSeconds).first->second.observe(seconds);
+  if (seconds >= 0) latency_.try_emplace(rpc, kSeconds).first->second.observe(seconds);
 }
 
 void ServiceMetrics::sampled(double queue_s, int batch_size) {
@@ -89,7 +89,8 @@ std::string ServiceMetrics::text(const MotionHost* host) const {
   o << "# HELP effort_queue_wait_seconds Time a sampling request waited before its batch started.\n"
     << "# TYPE effort_queue_wait_seconds histogram\n";
   histogram_lines(o, "effort_queue_wait_seconds", "", queue_wait_);
-  o << "# HELP effort_batch_size Requests sampled together in one pass.\n# TYPE effort_batch_size histogram\n";
+  o << "# HELP effort_batch_size The size of the batch each sampling request was sampled in (observed once per "
+       "request).\n# TYPE effort_batch_size histogram\n";
   histogram_lines(o, "effort_batch_size", "", batch_size_);
   o << "# HELP effort_stopped_total Requests cancelled or past their deadline, by RPC, status and stage (queued "
        "or sampling).\n# TYPE effort_stopped_total counter\n";

@@ -25,7 +25,8 @@ struct Histogram {
 class ServiceMetrics {
  public:
   ServiceMetrics();
-  /// A request answered (or refused) with `status` (a gRPC status name) after `seconds`.
+  /// A request answered (or refused) with `status` (a gRPC status name) after `seconds` (< 0: refused
+  /// before it was timed, counted but kept out of the latency histogram).
   void request(const std::string& transport, const std::string& rpc, const std::string& status, double seconds);
   /// A sampling request's time in the queue and the size of the batch it was sampled in.
   void sampled(double queue_s, int batch_size);

@@ -39,7 +39,8 @@ void fsync_directory(const std::string& dir) {
 void write_file_atomic(const std::string& path, const std::string& bytes, const char* fault) {
   static std::atomic<unsigned long> serial{0};
   const std::string tmp = path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(serial++);
-  int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0644);
+  // No live process shares this pid, so a file of this name is one a killed process left: reused.
+  int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (fd < 0) throw Error(ErrorCode::kIo, path, std::string("cannot create: ") + std::strerror(errno));
   size_t off = 0;
   while (off < bytes.size()) {

@@ -165,8 +165,10 @@ Bvh parse_bvh(const std::string& text, const std::string& name) {
   tk.expect("Frame");
   tk.expect("Time:");
   bvh.frame_time = tk.number("frame time");
-  if (!(bvh.frame_time > 0) || bvh.frame_time > 10)
-    tk.fail("frame time must be in (0, 10] seconds, got " + std::to_string(bvh.frame_time));
+  // 1000 fps is beyond any capture system's rate; a shorter frame time only lets a file claim
+  // millions of frames that last a second.
+  if (!(bvh.frame_time >= 0.001) || bvh.frame_time > 10)
+    tk.fail("frame time must be in [0.001, 10] seconds, got " + std::to_string(bvh.frame_time));
   bvh.frames = static_cast<int>(frames);
   bvh.channels_per_frame = channels;
   long total = static_cast<long>(bvh.frames) * channels;

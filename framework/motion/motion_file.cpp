@@ -28,6 +28,13 @@ MotionFile parse_motion_file(const std::string& bytes, const std::string& name, 
   if (format == "bvh") {
     Bvh bvh = parse_bvh(bytes, name);
     bound((bvh.frames - 1) * bvh.frame_time * kEffortFps + 1);
+    // Forward kinematics makes every joint's position in every frame: bounded where the caller
+    // bounds the motion (an upload), however few values the file's joints carry.
+    const double positions = static_cast<double>(bvh.frames) * static_cast<double>(bvh.joints.size());
+    if (max_frames > 0 && positions > kMaxBvhPositions)
+      throw Error(ErrorCode::kInvalidArgument, name,
+                  std::to_string(bvh.frames) + " frames of " + std::to_string(bvh.joints.size()) +
+                      " joints: more than the " + std::to_string(kMaxBvhPositions) + " joint positions allowed");
     m.features = hml::extract_features(resample(bvh_to_skeleton(bvh, preset, sk), bvh.fps(), kEffortFps), sk).features;
     m.kind = "bvh";
     return m;

@@ -18,6 +18,10 @@ struct MotionFile {
   std::optional<std::string> caption;
 };
 
+/// The most joint positions (frames x joints) a bounded read (`max_frames` > 0) makes from a BVH:
+/// 4 million, 96 MB as doubles (a minute at 120 fps of a 500-joint rig).
+inline constexpr long kMaxBvhPositions = 4000000;
+
 /// Reads `path` (.npy or .bvh; `preset` names the BVH retargeting, as in `data prepare`). Errors
 /// name the file and what was expected.
 /// The same from a file's bytes (`format` "npy" or "bvh"; `name` for messages): what a client

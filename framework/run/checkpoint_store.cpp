@@ -46,7 +46,8 @@ std::vector<std::string> checkpoints_newest_first(const std::string& dir) {
   if (!fs::is_directory(dir, ec)) return all;
   for (const auto& e : fs::directory_iterator(dir, ec)) {
     std::string n = e.path().filename().string();
-    if (n.rfind("ckpt-", 0) == 0 && n.find(".tmp") == std::string::npos) all.push_back(n);
+    if (n.rfind("ckpt-", 0) == 0 && n.find(".tmp") == std::string::npos && n.find(".old") == std::string::npos)
+      all.push_back(n);
   }
   std::sort(all.rbegin(), all.rend());
   for (auto& n : all) n = dir + "/" + n;
@@ -80,16 +81,27 @@ void CheckpointStore::save(const CheckpointState& state, bool best, int keep_las
     // The new folder takes the old one's place in one step (an exchange where there is an old
     // one), so that at every moment `target` is a complete checkpoint, old or new: removing the
     // old one first would leave a window with no best/ at all.
+    const std::string old = target + ".old";
+    fs::remove_all(old, ec);
     if (fs::exists(target, ec)) {
-      if (::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) != 0)
+      if (::renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) == 0) {
+        fs::rename(tmp, old);  // the old checkpoint, exchanged out
+      } else if (errno == EINVAL || errno == ENOSYS || errno == ENOTSUP) {
+        // A filesystem without exchange (NFS, some FUSE): the old one steps aside first, and a
+        // reader that finds no target takes target.old (load_weights), so one is always whole.
+        fs::rename(target, old);
+        fsync_directory(dir_);
+        fs::rename(tmp, target);
+      } else {
         throw Error(ErrorCode::kIo, target,
                     std::string("cannot put the new checkpoint in place: ") + std::strerror(errno));
+      }
     } else {
       fs::rename(tmp, target);
     }
     fsync_directory(dir_);
     if (target == dir_ + "/best") fault_point("checkpoint.best_swap");
-    fs::remove_all(tmp, ec);  // the old checkpoint, after an exchange
+    fs::remove_all(old, ec);
   };
   if (best) write(dir_ + "/best");
   write(dir_ + "/" + ckpt_name(state.step));
@@ -157,6 +169,8 @@ void CheckpointStore::load_weights(const std::string& dir, torch::nn::Module& mo
   // place); a stage that never validated has none, and then the latest is used, and said so.
   std::string src = dir + "/best";
   std::error_code ec;
+  // Stopped between the two renames of a filesystem without exchange: the previous best.
+  if (!fs::is_directory(src, ec) && fs::is_directory(src + ".old", ec)) src += ".old";
   if (!fs::is_directory(src, ec)) {
     src = latest(dir);
     if (src.empty()) throw Error(ErrorCode::kNotFound, dir, "no checkpoint to load (train this stage first)");

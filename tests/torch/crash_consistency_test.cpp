@@ -75,6 +75,7 @@ TEST(CrashConsistency, AKillInsideTheBestSwapLeavesACompleteBest) {
   EXPECT_TRUE(killed_in_child("checkpoint.best_swap", [&] { save_fake(store, 2, true, "two"); }));
   EXPECT_EQ(CheckpointStore::check(d / "best"), "");
   EXPECT_EQ(read_file(d / "best/model.pt"), "model two");
+  EXPECT_EQ(read_file(d / "best.old/model.pt"), "model one");  // exchanged out, not yet removed
   // Killed before the rename: best/ is still the old one, whole.
   EXPECT_TRUE(killed_in_child("checkpoint.before_rename", [&] { save_fake(store, 3, true, "three"); }));
   EXPECT_EQ(CheckpointStore::check(d / "best"), "");
@@ -83,6 +84,7 @@ TEST(CrashConsistency, AKillInsideTheBestSwapLeavesACompleteBest) {
   save_fake(store, 4, true, "four");
   EXPECT_EQ(read_file(d / "best/model.pt"), "model four");
   EXPECT_FALSE(fs::exists(d / "best.tmp"));
+  EXPECT_FALSE(fs::exists(d / "best.old"));
   EXPECT_EQ(CheckpointStore::newest_complete(d.path()), d / "ckpt-00000004");
 }
 

@@ -3,6 +3,8 @@
 #include "framework/core/error.h"
 #include "framework/core/file_io.h"
 #include "framework/motion/bvh.h"
+#include "framework/motion/motion_file.h"
+#include "framework/motion/skeleton.h"
 #include "tests/test_support.h"
 
 namespace effort {
@@ -127,6 +129,34 @@ TEST(Bvh, AFrameCountTheBytesCannotHoldIsRefusedBeforeAllocating) {
     EXPECT_NE(m.find("bomb.bvh"), std::string::npos) << m;
     EXPECT_NE(m.find("1500000 frames"), std::string::npos) << m;
     EXPECT_NE(m.find("hold at most"), std::string::npos) << m;
+  }
+}
+
+// A frame time under a millisecond is refused (no capture runs faster, and it lets a short file
+// claim a second of millions of frames), and a bounded read (an upload) refuses more joint
+// positions than it allows, whatever few values the joints carry.
+TEST(Bvh, FrameTimesAndJointPositionsAreBounded) {
+  std::string fast = kChain;
+  fast.replace(fast.find("Frame Time:"), std::string("Frame Time: 0.033333").size(), "Frame Time: 0.0000001");
+  expect_bvh_error(fast, "frame time must be in [0.001, 10]");
+  // A root with channels and 1,000 zero-channel joints: 2 frames of 6 values hold 2,002 positions.
+  std::string many =
+      "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition "
+      "Zrotation Xrotation Yrotation\n";
+  for (int j = 0; j < 1000; ++j) many += "  JOINT j" + std::to_string(j) + "\n  {\n    OFFSET 0 1 0\n  }\n";
+  many += "}\nMOTION\n";
+  std::string frames;
+  for (int f = 0; f < 4000; ++f) frames += "0 0 0 0 0 0\n";
+  const std::string file = many + "Frames: 4000\nFrame Time: 0.001\n" + frames;
+  ASSERT_LT(file.size(), 100000u);
+  EXPECT_EQ(parse_bvh(file, "many.bvh").joints.size(), 1001u);
+  // 4,000 frames of 1,001 joints: 4,004,000 positions, over the bound of an upload (4 s at 20 fps
+  // would pass the length bound); an unbounded read (the CLI's) takes it.
+  try {
+    parse_motion_file(file, "many.bvh", "bvh", SkeletonDef::builtin(), "bandai", 1000);
+    FAIL() << "an upload of 4 million joint positions was read";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("4000 frames of 1001 joints"), std::string::npos) << e.what();
   }
 }
 
