@@ -47,7 +47,7 @@ RealScoring score_real_clips(EvaluatorRun& evaluator, std::vector<ScoringClip> c
   for (const auto& c : candidates) texts.push_back(c.second);
   s.retrieval = label_retrieval(s.motions, s.clips, candidates, evaluator.embed_texts(texts));
   QualitySet set;
-  set.name = "real clips vs themselves";
+  set.name = kRealRowName;
   set.resample_fid = true;
   set.texts.assign(static_cast<size_t>(repeats), s.texts);
   set.motions.assign(static_cast<size_t>(repeats), s.motions);

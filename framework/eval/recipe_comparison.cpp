@@ -43,6 +43,11 @@ std::vector<MetricComparison> compare_recipes(const Json& a, const std::string& 
   const auto ra = aggregate_rows_of(a, a_name), rb = aggregate_rows_of(b, b_name);
   const Json* floor =
       a.contains("floor") && a["floor"].is_object() && a["floor"].contains("row") ? &a["floor"]["row"] : nullptr;
+  // The real clips scored against themselves: what "closer to real" is measured from.
+  const Json* real = nullptr;
+  if (a.contains("rows") && a["rows"].is_array())
+    for (const auto& r : a["rows"])
+      if (r.is_object() && json_text(r, "name") == kRealRowName) real = &r;
   std::vector<MetricComparison> out;
   for (const auto& [name, row_a] : ra) {
     auto it = rb.find(name);
@@ -56,7 +61,15 @@ std::vector<MetricComparison> compare_recipes(const Json& a, const std::string& 
                                   count_at(*row_a, m.name), metric_part(row_b, m.name, "mean"),
                                   metric_part(row_b, m.name, "sd"), count_at(row_b, m.name));
       c.floor_sd = floor ? metric_part(*floor, m.name, "sd") : 0.0;
-      if (c.test.diff != 0 && std::isfinite(c.test.diff)) c.better = (c.test.diff < 0) == m.higher_is_worse ? "A" : "B";
+      if (c.test.diff != 0 && std::isfinite(c.test.diff)) {
+        if (m.closer_to_real_is_better) {
+          const double target = real ? metric_part(*real, m.name, "mean") : std::nan("");
+          const double da = std::fabs(c.test.mean_a - target), db = std::fabs(c.test.mean_b - target);
+          c.better = !std::isfinite(target) || da == db ? "" : da < db ? "A" : "B";
+        } else {
+          c.better = (c.test.diff < 0) == m.higher_is_worse ? "A" : "B";
+        }
+      }
       c.verdict = separation_verdict(c.test, c.floor_sd);
       out.push_back(c);
     }

@@ -159,7 +159,7 @@ const std::vector<QualityMetric>& quality_metrics() {
       {"foot_skate", &QualityRow::skate, true},
       {"penetration", &QualityRow::penetration, true},
       {"floating", &QualityRow::floating, true},
-      {"jerk", &QualityRow::jerk, true},
+      {"jerk", &QualityRow::jerk, true, true},
       {"bone_deviation", &QualityRow::bone_deviation, true},
       {"pfc", &QualityRow::pfc, true},
   };

@@ -124,10 +124,16 @@ struct QualityRow {
 };
 
 /// A metric of a quality row by name, and which way is worse, for generic checks and reports.
+/// The name of the row that scores the real clips against themselves (the table's reference).
+inline constexpr const char* kRealRowName = "real clips vs themselves";
+
 struct QualityMetric {
   const char* name;
   Interval QualityRow::*field;
   bool higher_is_worse;
+  // Better is closer to the real clips' value, on either side (jerk: generated motion can be
+  // smoother than mocap as well as shakier); higher_is_worse then says which way defects go.
+  bool closer_to_real_is_better = false;
 };
 /// fid, fid_k, fid_g, top1, top3, mm_dist, foot_skate, penetration, floating, jerk,
 /// bone_deviation, pfc (Diversity and MultiModality have no worse direction).
