@@ -104,7 +104,7 @@ int http_status_of(ErrorCode code) { return status_row(code).http; }
 
 struct HttpFront::Impl {
   MotionApi* api = nullptr;
-  httplib::Server server;
+  std::unique_ptr<httplib::Server> server;  // an SSLServer with --tls-cert/--tls-key
   std::thread thread;
   int port = 0;
   bool page = false;
@@ -210,7 +210,20 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
   m.api = &api;
   m.request_timeout_s = o.request_timeout_s;
   auto [host, port] = split_address(o.address);
-  httplib::Server& s = m.server;
+  if (o.tls_cert.empty() != o.tls_key.empty())
+    throw Error(ErrorCode::kInvalidArgument, "--tls-cert", "--tls-cert and --tls-key go together");
+  if (o.tls_cert.empty()) {
+    m.server = std::make_unique<httplib::Server>();
+  } else {
+    for (const auto& f : {o.tls_cert, o.tls_key})
+      if (!fs::is_regular_file(f)) throw Error(ErrorCode::kNotFound, f, "no such certificate or key file");
+    auto tls = std::make_unique<httplib::SSLServer>(o.tls_cert.c_str(), o.tls_key.c_str());
+    if (!tls->is_valid())
+      throw Error(ErrorCode::kInvalidArgument, o.tls_cert + " / " + o.tls_key,
+                  "not a PEM certificate and its private key (OpenSSL refused them)");
+    m.server = std::move(tls);
+  }
+  httplib::Server& s = *m.server;
   // One worker per request the host may hold, and a few for the page and quick routes: a full
   // host then answers 429 instead of queueing connections unseen.
   const size_t threads = o.threads;
@@ -376,12 +389,13 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
     throw Error(ErrorCode::kIo, o.address,
                 "cannot listen there: the port is in use (another server?) or this is not an address of this machine");
   m.thread = std::thread([&m] {
-    if (!m.server.listen_after_bind() && !m.stopping) log::error("http: the server stopped listening on port ", m.port);
+    if (!m.server->listen_after_bind() && !m.stopping)
+      log::error("http: the server stopped listening on port ", m.port);
   });
   // stop() only reaches a server that is running: wait for it, so a quick stop cannot hang.
-  for (int i = 0; i < 5000 && !m.server.is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  if (!m.server.is_running()) {
-    m.server.stop();
+  for (int i = 0; i < 5000 && !m.server->is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  if (!m.server->is_running()) {
+    m.server->stop();
     m.thread.detach();
     throw Error(ErrorCode::kIo, o.address, "the HTTP server did not start");
   }
@@ -401,7 +415,7 @@ void HttpFront::begin_stop(double grace_s) {
 
 void HttpFront::stop() {
   impl_->stopping = true;
-  impl_->server.stop();
+  impl_->server->stop();
   if (impl_->thread.joinable()) impl_->thread.join();
 }
 

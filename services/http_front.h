@@ -36,6 +36,7 @@ struct HttpOptions {
   double request_timeout_s = 600;  // a generation still running after this ends with 504
   RequestGate gate;                // which Host and Origin names are taken besides the defaults
   bool metrics_only = false;       // serve GET /metrics alone (beside a gRPC-only server)
+  std::string tls_cert, tls_key;   // PEM files: HTTPS (both or neither)
 };
 
 /// HTTP status of an error code: 400, 401, 404, 429, 499 (cancelled), 503, 504 or 500.

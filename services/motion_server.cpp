@@ -203,6 +203,8 @@ MotionServer::MotionServer(const std::string& run_dir, const ServeOptions& o) : 
     h.max_body_bytes = o.max_message_bytes;
     h.gate.allowed_hosts = o.allowed_hosts;
     h.threads = static_cast<size_t>(std::min(o.host.max_inflight + 8, 512));
+    h.tls_cert = o.tls_cert;
+    h.tls_key = o.tls_key;
     impl_->http = std::make_unique<HttpFront>(*impl_->api, h);
   }
   if (!o.metrics_address.empty()) {

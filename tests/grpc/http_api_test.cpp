@@ -570,6 +570,47 @@ TEST(HttpApi, AStoppedRequestStopsAddingSamplerSteps) {
   }
 }
 
+// --http with --tls-cert/--tls-key is HTTPS: a client that trusts the certificate gets answers,
+// a plaintext one gets none.
+TEST(HttpApi, HttpsWithTheSameCertificateAsGrpc) {
+  test::TempDir d;
+  std::string out;
+  ASSERT_EQ(test::run_command("openssl req -x509 -newkey rsa:2048 -nodes -keyout " + (d / "key.pem") + " -out " +
+                                  (d / "cert.pem") +
+                                  " -days 1 -subj /CN=localhost -addext subjectAltName=DNS:localhost,IP:127.0.0.1",
+                              &out),
+            0)
+      << out;
+  ServeOptions o;
+  o.address = "";
+  o.http_address = "127.0.0.1:0";
+  o.tls_cert = d / "cert.pem";
+  o.tls_key = d / "key.pem";
+  MotionServer server(test::tiny_served_run(), o);
+  httplib::SSLClient tls("localhost", server.http_port());
+  tls.set_ca_cert_path((d / "cert.pem").c_str());
+  tls.enable_server_certificate_verification(true);
+  auto info = tls.Get("/api/info");
+  ASSERT_TRUE(info) << httplib::to_string(info.error());
+  EXPECT_EQ(info->status, 200) << info->body;
+  auto gen = tls.Post("/api/generate", R"({"prompt": "a person walks", "frames": 24, "steps": 2})", "application/json");
+  ASSERT_TRUE(gen);
+  EXPECT_EQ(gen->status, 200) << gen->body;
+  httplib::Client plain("127.0.0.1", server.http_port());
+  plain.set_read_timeout(5, 0);
+  auto none = plain.Get("/api/info");
+  EXPECT_TRUE(!none || none->status != 200);
+  // A key that is not one is refused at start, naming the files.
+  write_file_atomic(d / "bad.pem", "not a key");
+  o.tls_key = d / "bad.pem";
+  try {
+    MotionServer bad(test::tiny_served_run(), o);
+    ADD_FAILURE() << "a bad key was taken";
+  } catch (const Error& e) {
+    EXPECT_TRUE(contains(e.what(), "bad.pem")) << e.what();
+  }
+}
+
 TEST(HttpApi, AGenerationPastItsDeadlineIs504) {
   ServeOptions o;
   o.http_request_timeout_s = 0.5;

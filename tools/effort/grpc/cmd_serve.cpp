@@ -62,8 +62,9 @@ int run_serve(const std::vector<std::string>& argv) {
   MotionServer server(args.require("run"), o);
   if (server.port()) std::printf("effort serve: listening on port %d\n", server.port());
   if (server.http_port())
-    std::printf("effort serve: http on port %d (open http://%s:%d/)\n", server.http_port(),
-                o.http_address.substr(0, o.http_address.rfind(':')).c_str(), server.http_port());
+    std::printf("effort serve: http on port %d (open %s://%s:%d/)\n", server.http_port(),
+                o.tls_cert.empty() ? "http" : "https", o.http_address.substr(0, o.http_address.rfind(':')).c_str(),
+                server.http_port());
   if (server.metrics_port()) std::printf("effort serve: metrics on port %d (/metrics)\n", server.metrics_port());
   std::fflush(stdout);
   int sig = 0;
@@ -86,6 +87,7 @@ EFFORT_COMMAND("serve",
                "  --allow-unauthenticated to serve it open. The HTTP front answers a Host that is an IP address,\n"
                "  localhost or an --allowed-host NAME (.NAME: NAME and every name under it; a reverse proxy's\n"
                "  public name goes here), and takes a browser's POST only from its own page or an allowed host.\n"
+               "  --tls-cert/--tls-key serve gRPC over TLS and --http as HTTPS.\n"
                "  GET /metrics on the --http address (or, for a gRPC-only server, on --metrics HOST:PORT) is the\n"
                "  Prometheus text of requests, latencies, batches, stops, in-flight work and sampler steps.",
                run_serve);
