@@ -4,7 +4,8 @@
 #   --only-effort builds the `effort` program and the studio it serves, not the tests and benches.
 #   --test also installs what only the test suite uses (Blender, to import the BVH we export;
 #   python3-scipy, the reference statistics; Chromium, for the web studio's browser test; Slurm
-#   and munge, for the sweep's Slurm launcher; iproute2, for network namespaces).
+#   and munge, for the sweep's Slurm launcher; iproute2, for network namespaces; stress-ng, for
+#   tools/stress_tests.sh).
 # The web studio's packages (three.js, esbuild, playwright-core) come from the npm registry at the
 # versions pinned in services/web/package-lock.json; without node and npm the rest still builds.
 set -euo pipefail
@@ -37,7 +38,7 @@ PACKAGES=(
 )
 # Slurm's daemons and munge: the test suite starts a two-node cluster on this machine; iproute2:
 # two network namespaces for training across two network stacks.
-[ "$WITH_TESTS" = 1 ] && PACKAGES+=(blender python3-scipy chromium slurm-wlm munge iproute2)
+[ "$WITH_TESTS" = 1 ] && PACKAGES+=(blender python3-scipy chromium slurm-wlm munge iproute2 stress-ng)
 # A machine's own Node.js (with its npm) is used where it has one; Debian's otherwise.
 command -v node >/dev/null 2>&1 || PACKAGES+=(nodejs)
 command -v npm >/dev/null 2>&1 || PACKAGES+=(npm)
