@@ -390,7 +390,7 @@ int post_and_read_until(int port, const std::string& path, const std::string& bo
                         std::string* got) {
   const int fd = test::send_to_loopback(port,
                                         "POST " + path +
-                                            " HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                                            " HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
                                             "Content-Length: " +
                                             std::to_string(body.size()) + "\r\n\r\n" + body,
                                         60);
