@@ -35,9 +35,13 @@ long ms(double s) { return static_cast<long>(s * 1000); }
 
 MotionApi::MotionApi(std::string token) : token_(std::move(token)) {}
 
-MotionHost& MotionApi::admit(const Call& call) const {
+void MotionApi::check_token(const Call& call) const {
   if (!token_.empty() && !same_secret(call.authorization, "Bearer " + token_))
     throw Error(ErrorCode::kUnauthenticated, "", "a valid 'authorization: Bearer <token>' is required");
+}
+
+MotionHost& MotionApi::admit(const Call& call) const {
+  check_token(call);
   MotionHost* h = host_.load();
   if (!h) throw Error(ErrorCode::kUnavailable, "", "the model is still loading");
   return *h;
@@ -71,8 +75,7 @@ void MotionApi::log_refused(const char* rpc, const Call& call, ErrorCode code) {
 
 std::string MotionApi::metrics_text(const Call& call) const {
   // Guarded like the API (Prometheus sends a bearer token), and answered while the model loads.
-  if (!token_.empty() && !same_secret(call.authorization, "Bearer " + token_))
-    throw Error(ErrorCode::kUnauthenticated, "", "a valid 'authorization: Bearer <token>' is required");
+  check_token(call);
   return metrics_.text(host_.load());
 }
 

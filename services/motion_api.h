@@ -46,6 +46,8 @@ class MotionApi {
   std::string metrics_text(const Call& call) const;
 
  private:
+  /// Error kUnauthenticated unless the call carries the server's token (when it has one).
+  void check_token(const Call& call) const;
   /// The host, or Error kUnauthenticated (bad token) / kUnavailable (still loading).
   MotionHost& admit(const Call& call) const;
   struct Sampled;

@@ -6,16 +6,14 @@
 #include <algorithm>
 #include <cctype>
 
+#include "framework/core/strings.h"
+
 namespace effort {
 namespace {
 
 std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return s;
-}
-
-bool ends_with(const std::string& s, const std::string& tail) {
-  return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
 }
 
 bool ip_literal(const std::string& name) {

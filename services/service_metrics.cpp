@@ -2,6 +2,7 @@
 
 #include <sstream>
 
+#include "framework/core/strings.h"
 #include "services/motion_host.h"
 
 namespace effort {
@@ -10,12 +11,7 @@ namespace {
 const std::vector<double> kSeconds = {0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10, 30, 60, 120, 300, 600};
 const std::vector<double> kBatch = {1, 2, 4, 8, 16, 32, 64, 128, 256};
 
-std::string number(double v) {
-  std::ostringstream o;
-  o.precision(12);
-  o << v;
-  return o.str();
-}
+std::string number(double v) { return significant(v, 12); }
 
 // A label value as the text format writes it: backslash, quote and newline escaped.
 std::string quoted(const std::string& v) {

@@ -28,12 +28,7 @@ std::string cell(std::string s) {
   return out;
 }
 
-std::string number_text(double v) {
-  std::ostringstream os;
-  os.precision(10);
-  os << v;
-  return os.str();
-}
+std::string number_text(double v) { return significant(v, 10); }
 
 /// A scalar as it would be written in YAML, numbers without the binary expansion's tail.
 std::string scalar_text(const YAML::Node& n) {

@@ -20,5 +20,7 @@ double parse_double(const std::string& s, const std::string& what);
 long parse_long(const std::string& s, const std::string& what);
 /// `v` with `digits` decimals ("0.2246").
 std::string fixed(double v, int digits);
+/// `v` with at most `digits` significant digits, as %g writes it ("0.1", "1e-05").
+std::string significant(double v, int digits);
 
 }  // namespace effort

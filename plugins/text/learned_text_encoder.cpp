@@ -70,8 +70,8 @@ class LearnedTextEncoder : public TextEncoder {
   }
 
   // The caption's words as tokens: lower-cased, and stemmed where the encoder stems.
-  std::vector<std::string> tokens_of(const std::string& text) const {
-    std::vector<std::string> words = words_of(text);
+  std::vector<std::string> tokens_of(const std::string& text) const { return tokens_of(words_of(text)); }
+  std::vector<std::string> tokens_of(std::vector<std::string> words) const {
     if (stemmer_) {
       std::lock_guard<std::mutex> l(stem_mu_);  // a Snowball stemmer keeps state between calls
       for (auto& w : words) {
@@ -145,7 +145,7 @@ class LearnedTextEncoder : public TextEncoder {
   std::vector<std::string> unknown_words(const std::string& caption) const override {
     // The words as the user typed them (lower-cased), though the test is on their tokens.
     std::vector<std::string> out;
-    const std::vector<std::string> words = words_of(caption), tokens = tokens_of(caption);
+    const std::vector<std::string> words = words_of(caption), tokens = tokens_of(words);
     for (size_t i = 0; i < words.size(); ++i)
       if (!ids_.count(tokens[i]) && std::find(out.begin(), out.end(), words[i]) == out.end()) out.push_back(words[i]);
     return out;

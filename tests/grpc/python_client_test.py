@@ -16,38 +16,13 @@ sys.path.insert(0, a.stubs)
 import grpc  # noqa: E402
 from effort.v1 import motion_pb2, motion_pb2_grpc  # noqa: E402
 
-passed, failed = 0, 0
+from served_run import Checks, serve, train_tiny_run  # noqa: E402
 
-
-def check(name, cond, detail=""):
-    global passed, failed
-    if cond:
-        passed += 1
-    else:
-        failed += 1
-        print(f"FAILED: {name} {detail}", flush=True)
-
-
-def run(*args):
-    p = subprocess.run([a.effort, *args], capture_output=True, text=True)
-    if p.returncode != 0:
-        print(p.stdout, p.stderr)
-        raise SystemExit(f"effort {' '.join(args)} failed")
-
-
+check = Checks()
 tmp = tempfile.mkdtemp(prefix="effort_pyclient_")
 server = None
 try:
-    run("data", "prepare", "--source", a.samples, "--out", f"{tmp}/data")
-    run("train", a.experiment, f"data.root={tmp}/data", "denoiser.dim=32", "text.dim=16", "train.vae.steps=4",
-        "train.denoiser.steps=4", "train.vae.batch_size=4", "train.denoiser.batch_size=4", "train.crop_frames=48",
-        "train.threads=1", "--run-dir", f"{tmp}/run")
-    with open(f"{tmp}/token", "w") as f:
-        f.write("py-token\n")
-    server = subprocess.Popen([a.effort, "serve", "--run", f"{tmp}/run", "--address", "127.0.0.1:0", "--token-file", f"{tmp}/token"],
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    line = server.stdout.readline()
-    port = int(re.search(r"listening on port (\d+)", line).group(1))
+    server, port = serve(a.effort, train_tiny_run(a.effort, a.samples, a.experiment, tmp), tmp, "py-token")
     channel = grpc.insecure_channel(f"127.0.0.1:{port}")
     grpc.channel_ready_future(channel).result(timeout=30)
     auth = [("authorization", "Bearer py-token")]
@@ -160,5 +135,4 @@ finally:
         server.kill()
     shutil.rmtree(tmp, ignore_errors=True)
 
-print(f"{passed} passed, {failed} failed")
-sys.exit(1 if failed else 0)
+check.finish()

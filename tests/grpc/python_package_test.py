@@ -14,16 +14,9 @@ import tempfile
 import time
 import traceback
 
-passed, failed = 0, 0
+from served_run import Checks, serve, train_tiny_run  # noqa: E402
 
-
-def check(name, cond, detail=""):
-    global passed, failed
-    if cond:
-        passed += 1
-    else:
-        failed += 1
-        print(f"FAILED: {name} {detail}", flush=True)
+check = Checks()
 
 
 def raises(fn, kind):
@@ -181,20 +174,9 @@ def main():
             return
 
         t0 = time.time()
-        for args in (["data", "prepare", "--source", a.samples, "--out", f"{tmp}/data"],
-                     ["train", a.experiment, f"data.root={tmp}/data", "denoiser.dim=32", "text.dim=16", "train.vae.steps=4",
-                      "train.denoiser.steps=4", "train.vae.batch_size=4", "train.denoiser.batch_size=4", "train.crop_frames=48",
-                      "train.threads=1", "--run-dir", f"{tmp}/run"]):
-            p = sh([a.effort, *args])
-            if p.returncode != 0:
-                print(p.stdout, p.stderr)
-                raise SystemExit(f"effort {' '.join(args)} failed")
+        run = train_tiny_run(a.effort, a.samples, a.experiment, tmp)
         print(f"trained in {time.time() - t0:.1f} s", flush=True)
-        with open(f"{tmp}/token", "w") as f:
-            f.write("pkg-token\n")
-        server = subprocess.Popen([a.effort, "serve", "--run", f"{tmp}/run", "--address", "127.0.0.1:0", "--token-file", f"{tmp}/token"],
-                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        port = int(re.search(r"listening on port (\d+)", server.stdout.readline()).group(1))
+        server, port = serve(a.effort, run, tmp, "pkg-token")
 
         t0 = time.time()
         # Outside the source tree, so that only the installed package can be imported.
@@ -207,8 +189,8 @@ def main():
         m = re.search(r"^(\d+) passed, (\d+) failed$", out, re.M)
         check("the checks under the venv ran to the end", m is not None)
         if m:
-            global passed, failed
-            passed, failed = passed + int(m.group(1)), failed + int(m.group(2))
+            check.passed += int(m.group(1))
+            check.failed += int(m.group(2))
         print(f"driven in {time.time() - t0:.1f} s", flush=True)
 
         server.send_signal(signal.SIGTERM)
@@ -229,8 +211,6 @@ if __name__ == "__main__":
         except Exception:
             traceback.print_exc()
             check("the checks ran to the end", False)
-        print(f"{passed} passed, {failed} failed")
-        sys.exit(1 if failed else 0)
+        check.finish()
     main()
-    print(f"{passed} passed, {failed} failed")
-    sys.exit(1 if failed else 0)
+    check.finish()
