@@ -28,33 +28,37 @@ find_package(LibArchive REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
 
-# Every target of the project links effort_build_options (through effort_framework): the include
-# root, warnings and sanitizer flags are its usage requirements, not directory-wide settings, so a
-# target that is not ours (the generated proto code) keeps its own.
-add_library(effort_build_options INTERFACE)
-target_include_directories(effort_build_options INTERFACE ${CMAKE_SOURCE_DIR})
+# Every target of the project links effort_compile_options (the framework's areas directly, the rest
+# through effort_source_root): warnings and sanitizer flags are its usage requirements, not
+# directory-wide settings, so a target that is not ours (the generated proto code) keeps its own.
+# The checkout's root is the include root of everything above the framework only: each framework
+# area sees its own folder and the areas below it (framework/CMakeLists.txt).
+add_library(effort_compile_options INTERFACE)
+add_library(effort_source_root INTERFACE)
+target_include_directories(effort_source_root INTERFACE ${CMAKE_SOURCE_DIR})
+target_link_libraries(effort_source_root INTERFACE effort_compile_options)
 # -Winvalid-pch: a target that cannot use the shared LibTorch precompiled header says so (and fails
 # the CI build) instead of silently compiling the headers again.
 # -pthread everywhere: gRPC's targets add it (it defines _REENTRANT), and the precompiled header
 # must be built the way every target that reuses it compiles.
-target_compile_options(effort_build_options INTERFACE
+target_compile_options(effort_compile_options INTERFACE
   -Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers -Winvalid-pch -pthread)
 # CI builds with warnings as errors (tools/setup.sh sets it under CI=true).
 option(EFFORT_WERROR "Treat compiler warnings as errors" OFF)
 if(EFFORT_WERROR)
-  target_compile_options(effort_build_options INTERFACE -Werror)
+  target_compile_options(effort_compile_options INTERFACE -Werror)
 endif()
 # __FILE__ (the plugin registries' "registered at") names files relative to the checkout: no
 # source path of the machine that built it is baked into the binary.
-target_compile_options(effort_build_options INTERFACE -ffile-prefix-map=${CMAKE_SOURCE_DIR}/=)
+target_compile_options(effort_compile_options INTERFACE -ffile-prefix-map=${CMAKE_SOURCE_DIR}/=)
 
 # AddressSanitizer and UndefinedBehaviorSanitizer, for the torch-free layers (LibTorch is not built
 # with them): configure a build folder of its own and build the target effort_sanitize_tests.
 option(EFFORT_SANITIZE "Build with ASan and UBSan (target effort_sanitize_tests)" OFF)
 if(EFFORT_SANITIZE)
-  target_compile_options(effort_build_options INTERFACE
+  target_compile_options(effort_compile_options INTERFACE
     -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
-  target_link_options(effort_build_options INTERFACE -fsanitize=address,undefined)
+  target_link_options(effort_compile_options INTERFACE -fsanitize=address,undefined)
 endif()
 
 # The location of ../shared that the tests read (the CLI finds it at run time: core/shared_data.h).

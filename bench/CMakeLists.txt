@@ -2,7 +2,7 @@
 # results file (bench_results.h); EFFORT_SOURCE_DIR names the checkout whose commit they record.
 function(effort_bench name)
   add_executable(${name} ${name}.cpp)
-  target_link_libraries(${name} PRIVATE effort_blas_kernel effort_framework effort_torch effort_plugins
+  target_link_libraries(${name} PRIVATE effort_framework effort_torch effort_plugins
                         effort_torch_plugins ${ARGN})
   effort_use_torch(${name})
   target_compile_definitions(${name} PRIVATE EFFORT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -21,7 +21,7 @@
 
 #include "framework/core/json.h"
 #include "framework/core/log.h"
-#include "tools/effort/blas_kernel.h"
+#include "framework/distributed/blas_kernel.h"
 
 namespace effort::bench {
 
@@ -60,7 +60,7 @@ inline Json machine_record() {
                 {"cores", std::max(1u, std::thread::hardware_concurrency())},
                 {"cpu", cpu},
                 {"openblas_coretype", coretype ? coretype : ""},
-                {"blas_kernel", cli::blas_core_name()},
+                {"blas_kernel", blas_core_name()},
                 {"commit", commit}};
   }();
   return m;

@@ -38,8 +38,7 @@ double control_error(const SampleResult& r, const SampleRequest& q, bool named) 
   int n = 0;
   for (size_t g = 0; g < r.measured.regions.size(); ++g)
     for (int m = 0; m < 2; ++m) {
-      const size_t at = 2 * g + static_cast<size_t>(m);
-      if (named ? !q.steered[at] : (at >= r.asked.size() || r.asked[at] != Asked::kHeld)) continue;
+      if (named ? !q.effort.regions[g][m].named() : (g >= r.asked.size() || r.asked[g][m] != Asked::kHeld)) continue;
       const double want = m ? r.requested.regions[g].collective : r.requested.regions[g].peak;
       const double got = m ? r.measured.regions[g].collective : r.measured.regions[g].peak;
       sum += std::abs(std::log((got + 1e-6) / (want + 1e-6)));

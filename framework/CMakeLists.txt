@@ -1,31 +1,98 @@
-# The engine, as one OBJECT library: its self-registering pieces (config sections) must never be
-# dropped by the linker, and it knows no concrete plugin.
-file(GLOB EFFORT_FRAMEWORK_SOURCES CONFIGURE_DEPENDS
-  ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/motion/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/data/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/sweep/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/eval/*.cpp)
-# Evaluation protocols sample through the run's model and the evaluator is a model: they belong
-# with the LibTorch parts.
-list(FILTER EFFORT_FRAMEWORK_SOURCES EXCLUDE REGEX "(_protocol|/evaluator_[a-z_]+)\\.cpp$")
-add_library(effort_framework OBJECT ${EFFORT_FRAMEWORK_SOURCES})
-target_link_libraries(effort_framework PUBLIC effort_build_options yaml-cpp nlohmann_json::nlohmann_json Boost::headers
-  LibArchive::LibArchive ZLIB::ZLIB PNG::PNG GIF::GIF Threads::Threads)
-file(GLOB EFFORT_SKELETONS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/motion/skeletons/*.yaml)
-effort_embed_resources(effort_framework ${EFFORT_SKELETONS})
+# The engine: one library per area, each linking only the areas below it. An area sees no header
+# but its own and those of the areas it links: each one's include root (build/layers/AREA) holds
+# nothing but a link to its own folder, and the checkout's root is not on a framework target's
+# include path, so an upward include fails to build (tests/layering checks that it does).
+#
+#   core < motion < data, sweep < eval_scores            (torch-free)
+#   core < diffusion, model;  core, motion, data < run    (LibTorch, behind one precompiled header)
+#   diffusion, model, run < train < distributed
+#   diffusion, model, run < sampling < eval (with eval_scores)
+#
+# Areas are OBJECT libraries, so that their self-registering pieces (config sections, protocols,
+# commands) are never dropped by the linker. The consumers above the framework (plugins, services,
+# tools, tests, benches) link the two aggregates, effort_framework (torch-free) and effort_torch.
 
-# The LibTorch parts of the engine, behind one precompiled header: diffusion < model < run (the run
-# folder and its checkpoints) < train, distributed, sampling (a run as a generator) < eval.
-file(GLOB EFFORT_TORCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/diffusion/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/model/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/run/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/train/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/distributed/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/sampling/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/eval/*_protocol.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/eval/evaluator_*.cpp)
-add_library(effort_torch OBJECT ${EFFORT_TORCH_SOURCES})
+# effort_area(NAME [TORCH] [FOLDER dir] SOURCES ... [DEPS area ...] [LIBS lib ...])
+function(effort_area name)
+  cmake_parse_arguments(A "TORCH" "FOLDER" "SOURCES;DEPS;LIBS" ${ARGN})
+  if(NOT A_FOLDER)
+    set(A_FOLDER ${name})
+  endif()
+  set(root "${CMAKE_BINARY_DIR}/layers/${name}")
+  file(MAKE_DIRECTORY "${root}/framework")
+  file(CREATE_LINK "${CMAKE_CURRENT_SOURCE_DIR}/${A_FOLDER}" "${root}/framework/${A_FOLDER}" SYMBOLIC)
+  add_library(effort_${name} OBJECT ${A_SOURCES})
+  target_include_directories(effort_${name} PUBLIC "${root}")
+  list(TRANSFORM A_DEPS PREPEND effort_)
+  target_link_libraries(effort_${name} PUBLIC effort_compile_options ${A_DEPS} ${A_LIBS})
+  if(A_TORCH)
+    effort_use_torch(effort_${name})
+  endif()
+  if(A_TORCH)
+    set_property(GLOBAL APPEND PROPERTY EFFORT_TORCH_AREAS effort_${name})
+  else()
+    set_property(GLOBAL APPEND PROPERTY EFFORT_TORCH_FREE_AREAS effort_${name})
+  endif()
+endfunction()
+
+macro(effort_sources var)
+  set(${var})
+  foreach(pattern ${ARGN})
+    file(GLOB found CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${pattern})
+    list(APPEND ${var} ${found})
+  endforeach()
+endmacro()
+
+effort_sources(core_sources core/*.cpp)
+effort_area(core SOURCES ${core_sources}
+  LIBS yaml-cpp nlohmann_json::nlohmann_json Boost::headers LibArchive::LibArchive ZLIB::ZLIB PNG::PNG GIF::GIF
+       Threads::Threads)
+effort_sources(motion_sources motion/*.cpp)
+effort_area(motion SOURCES ${motion_sources} DEPS core)
+file(GLOB EFFORT_SKELETONS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/motion/skeletons/*.yaml)
+effort_embed_resources(effort_motion ${EFFORT_SKELETONS})
+effort_sources(data_sources data/*.cpp)
+effort_area(data SOURCES ${data_sources} DEPS motion)
+effort_sources(sweep_sources sweep/*.cpp)
+effort_area(sweep SOURCES ${sweep_sources} DEPS motion)
+# The Slurm scripts a sweep submits, as templates beside the code that fills them.
+file(GLOB EFFORT_SLURM_TEMPLATES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sweep/slurm/*.sh)
+effort_embed_resources(effort_sweep ${EFFORT_SLURM_TEMPLATES})
+# Evaluation is two libraries in one folder: its scores, statistics, plots and reports need no
+# model (the sanitizer build tests them), its protocols sample through a run.
+effort_sources(eval_sources eval/*.cpp)
+set(eval_protocol_sources ${eval_sources})
+list(FILTER eval_sources EXCLUDE REGEX "(_protocol|/evaluator_[a-z_]+)\\.cpp$")
+list(FILTER eval_protocol_sources INCLUDE REGEX "(_protocol|/evaluator_[a-z_]+)\\.cpp$")
+effort_area(eval_scores FOLDER eval SOURCES ${eval_sources} DEPS data)
+
+# The LibTorch areas. diffusion builds the precompiled header the others reuse (EffortTorch.cmake).
+effort_sources(diffusion_sources diffusion/*.cpp)
+effort_area(diffusion TORCH SOURCES ${diffusion_sources} DEPS core)
+effort_sources(model_sources model/*.cpp)
 # BLAS itself (libblas.so.3, the OpenBLAS LibTorch runs on): batched_matmul calls sgemm directly.
-target_link_libraries(effort_torch PUBLIC effort_framework blas)
-effort_use_torch(effort_torch)
+effort_area(model TORCH SOURCES ${model_sources} DEPS core LIBS blas)
+effort_sources(run_sources run/*.cpp)
+effort_area(run TORCH SOURCES ${run_sources} DEPS data)
+effort_sources(train_sources train/*.cpp)
+effort_area(train TORCH SOURCES ${train_sources} DEPS diffusion model run)
+effort_sources(distributed_sources distributed/*.cpp)
+effort_area(distributed TORCH SOURCES ${distributed_sources} DEPS train)
+effort_sources(sampling_sources sampling/*.cpp)
+effort_area(sampling TORCH SOURCES ${sampling_sources} DEPS diffusion model run)
+effort_area(eval TORCH SOURCES ${eval_protocol_sources} DEPS sampling eval_scores)
+
+# The aggregates: each area's usage requirements and its objects, once, plus the checkout's root
+# for the consumers, whose own headers (plugins/..., services/...) are found from there.
+function(effort_aggregate name areas)
+  add_library(${name} INTERFACE)
+  target_link_libraries(${name} INTERFACE effort_source_root)
+  foreach(area ${areas})
+    target_link_libraries(${name} INTERFACE ${area} $<TARGET_OBJECTS:${area}>)
+  endforeach()
+endfunction()
+get_property(torch_free GLOBAL PROPERTY EFFORT_TORCH_FREE_AREAS)
+get_property(torch_areas GLOBAL PROPERTY EFFORT_TORCH_AREAS)
+effort_aggregate(effort_framework "${torch_free}")
+effort_aggregate(effort_torch "${torch_areas}")
+target_link_libraries(effort_torch INTERFACE effort_framework)

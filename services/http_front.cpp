@@ -6,9 +6,11 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <future>
 #include <optional>
 #include <thread>
+#include <vector>
 
 #include "framework/core/json.h"
 #include "framework/core/log.h"
@@ -67,20 +69,156 @@ std::string sse(const std::string& event, const std::string& data) {
   return "event: " + event + "\ndata: " + data + "\n\n";
 }
 
-/// "host:port" -> (host, port), port in [0, 65535].
+/// Answers with server-sent events: `step` ({"step": k, "steps": n}) after each DDIM step,
+/// then `result` (the response's JSON) or `error` ({"error": ...}, as a failed call's body).
+/// The handler waits for the first step, so a request refused before sampling has its HTTP
+/// status and error body as any route's; a client that goes away cancels the call.
+template <class F>
+void stream(const Call& call, httplib::Response& res, F run) {
+  auto st = std::make_shared<Stream>();
+  Progress& pr = *st->progress;
+  Call c = call;
+  c.check = [base = call.check, p = st->progress]() -> std::optional<ErrorCode> {
+    if (p->gone) return ErrorCode::kCancelled;
+    return base ? base() : std::nullopt;
+  };
+  c.report = [p = st->progress](int step, int steps) { p->steps = steps, p->step = step; };
+  st->result = std::async(std::launch::async, [c, run] { return to_json(run(c)); });
+  while (pr.step == 0 && st->result.wait_for(std::chrono::milliseconds(10)) != std::future_status::ready) {}
+  std::optional<std::string> early;
+  if (pr.step == 0) early = st->result.get();  // an error before the first step is thrown from here
+  res.set_header("Cache-Control", "no-cache");
+  res.set_chunked_content_provider(
+      "text/event-stream",
+      [st, early, sent = 0](size_t, httplib::DataSink& sink) mutable {
+        Progress& p = *st->progress;
+        const bool ready = early || st->result.wait_for(std::chrono::milliseconds(10)) == std::future_status::ready;
+        for (const int now = p.step; sent < now;) {
+          const std::string ev =
+              sse("step", "{\"step\": " + std::to_string(++sent) + ", \"steps\": " + std::to_string(p.steps) + "}");
+          if (!sink.write(ev.data(), ev.size())) return p.gone = true, false;
+        }
+        if (!ready) return true;
+        std::string ev;
+        try {
+          ev = sse("result", early ? *early : st->result.get());
+        } catch (const Error& e) {
+          ev = sse("error", error_json(e.code(), e.what()));
+        } catch (const std::exception& e) {
+          ev = sse("error", error_json(ErrorCode::kInternal, e.what()));
+        }
+        if (!sink.write(ev.data(), ev.size())) return p.gone = true, false;
+        sink.done();
+        return true;
+      },
+      [st](bool success) {
+        if (!success) st->progress->gone = true;
+      });
+}
+
+/// One route of the JSON API: its method and path, the RPC it is logged and counted as, the
+/// Content-Type its body must have, and what it does (`reached` is set once the request is read
+/// and the API called: a refusal before that is logged by the caller).
+struct HttpRoute {
+  const char* method;
+  const char* path;
+  const char* rpc;
+  const char* body_type;
+  std::function<void(MotionApi&, const httplib::Request&, httplib::Response&, const Call&, bool& reached)> run;
+};
+
+/// A POST whose JSON body is `Req` and whose answer is the API call's message as JSON.
+template <class Req, class F>
+HttpRoute json_route(const char* path, const char* rpc, const char* type, F call) {
+  return {
+      "POST", path, rpc, "application/json",
+      [type, call](MotionApi& api, const httplib::Request& req, httplib::Response& res, const Call& c, bool& reached) {
+        const Req q = parse_body<Req>(req, type);
+        reached = true;
+        res.set_content(to_json(call(api, q, c)), "application/json");
+      }};
+}
+
+/// The same call answered as server-sent events (stream()).
+template <class Req, class F>
+HttpRoute stream_route(const char* path, const char* rpc, const char* type, F call) {
+  return {
+      "POST", path, rpc, "application/json",
+      [type, call](MotionApi& api, const httplib::Request& req, httplib::Response& res, const Call& c, bool& reached) {
+        const Req q = parse_body<Req>(req, type);
+        reached = true;
+        stream(c, res, [&api, q, call](const Call& cc) { return call(api, q, cc); });
+      }};
+}
+
+std::string format_of(const httplib::Request& req, const char* formats) {
+  const std::string format = req.has_param("format") ? req.get_param_value("format") : "";
+  if (format.empty()) throw Error(ErrorCode::kInvalidArgument, "format", std::string("give ?format=") + formats);
+  return format;
+}
+
+/// Every route of the JSON API, once: the server registers them, the pre-routing check reads
+/// their body types, the logs their RPC names, and the page's 404 lists their paths.
+const std::vector<HttpRoute>& api_routes() {
+  using v1::ComputeEffortRequest, v1::EditRequest, v1::GenerateRequest, v1::TransferRequest;
+  static const std::vector<HttpRoute> routes = {
+      {"GET", "/api/info", "GetModelInfo", "",
+       [](MotionApi& api, const httplib::Request&, httplib::Response& res, const Call& c, bool& reached) {
+         reached = true;
+         res.set_content(to_json(api.model_info(c)), "application/json");
+       }},
+      json_route<GenerateRequest>(
+          "/api/generate", "Generate", "GenerateRequest",
+          [](MotionApi& a, const GenerateRequest& q, const Call& c) { return a.generate("Generate", q, c); }),
+      stream_route<GenerateRequest>(
+          "/api/generate/stream", "GenerateStream", "GenerateRequest",
+          [](MotionApi& a, const GenerateRequest& q, const Call& c) { return a.generate("GenerateStream", q, c); }),
+      json_route<EditRequest>("/api/edit", "Edit", "EditRequest",
+                              [](MotionApi& a, const EditRequest& q, const Call& c) { return a.edit("Edit", q, c); }),
+      stream_route<EditRequest>(
+          "/api/edit/stream", "EditStream", "EditRequest",
+          [](MotionApi& a, const EditRequest& q, const Call& c) { return a.edit("EditStream", q, c); }),
+      json_route<TransferRequest>(
+          "/api/transfer", "Transfer", "TransferRequest",
+          [](MotionApi& a, const TransferRequest& q, const Call& c) { return a.transfer(q, c); }),
+      {"POST", "/api/import", "ImportMotion", "application/octet-stream",
+       [](MotionApi& api, const httplib::Request& req, httplib::Response& res, const Call& c, bool& reached) {
+         const std::string format = format_of(req, "npy or bvh");
+         reached = true;
+         res.set_content(to_json(api.import_motion(req.body, format, c)), "application/json");
+       }},
+      json_route<ComputeEffortRequest>(
+          "/api/effort", "ComputeEffort", "ComputeEffortRequest",
+          [](MotionApi& a, const ComputeEffortRequest& q, const Call& c) { return a.compute_effort(q, c); }),
+      {"POST", "/api/export", "ExportMotion", "application/json",
+       [](MotionApi& api, const httplib::Request& req, httplib::Response& res, const Call& c, bool& reached) {
+         const std::string format = format_of(req, "npy, bvh or gif");
+         const auto q = parse_body<ComputeEffortRequest>(req, "ComputeEffortRequest");
+         reached = true;
+         std::string file = api.export_motion(q.motion(), format, c);
+         const char* type = format == "gif" ? "image/gif" : format == "bvh" ? "text/plain" : "application/octet-stream";
+         res.set_header("Content-Disposition", "attachment; filename=\"motion." + format + "\"");
+         res.set_content(file, type);
+       }},
+  };
+  return routes;
+}
+
+const HttpRoute* route_of_path(const std::string& path) {
+  for (const HttpRoute& r : api_routes())
+    if (path == r.path) return &r;
+  return nullptr;
+}
+
 // The RPC a path names, for the logs and metrics of requests refused before routing: a fixed set,
 // so that no client can grow the metrics' labels with paths of its own.
 const char* rpc_of_path(const std::string& path) {
-  static const std::pair<const char*, const char*> kRoutes[] = {
-      {"/api/info", "GetModelInfo"},   {"/api/generate", "Generate"},      {"/api/generate/stream", "GenerateStream"},
-      {"/api/edit", "Edit"},           {"/api/edit/stream", "EditStream"}, {"/api/transfer", "Transfer"},
-      {"/api/import", "ImportMotion"}, {"/api/effort", "ComputeEffort"},   {"/api/export", "ExportMotion"},
-      {"/metrics", "Metrics"}};
-  for (const auto& [route, rpc] : kRoutes)
-    if (path == route) return rpc;
-  return "other";
+  if (path == "/metrics") return "Metrics";
+  const HttpRoute* r = route_of_path(path);
+  return r ? r->rpc : "other";
 }
 
+/// "host:port" -> (host, port), port in [0, 65535].
 std::pair<std::string, int> split_address(const std::string& address) {
   const size_t colon = address.rfind(':');
   if (colon == std::string::npos || colon == 0)
@@ -111,6 +249,13 @@ struct HttpFront::Impl {
   double request_timeout_s = 600;
   std::atomic<bool> stopping{false};
   std::atomic<long long> stop_deadline_ns{0};  // steady-clock time after which work in flight ends
+
+  /// The server's limits, checks and error bodies.
+  void configure(const HttpOptions& o);
+  /// /metrics, the API's routes (api_routes) and the page.
+  void add_routes(const HttpOptions& o);
+  /// Binds `address` and starts serving on a thread of its own.
+  void listen(const std::string& address);
 
   /// The log line of a request httplib or the pre-routing check refused (no Call was made).
   void log_refused(const std::string& path, ErrorCode code) {
@@ -156,74 +301,42 @@ struct HttpFront::Impl {
       if (!reached) api->log_refused(rpc, call, ErrorCode::kInternal);
     }
   }
-
-  /// Answers with server-sent events: `step` ({"step": k, "steps": n}) after each DDIM step,
-  /// then `result` (the response's JSON) or `error` ({"error": ...}, as a failed call's body).
-  /// The handler waits for the first step, so a request refused before sampling has its HTTP
-  /// status and error body as any route's; a client that goes away cancels the call.
-  template <class F>
-  static void stream(const Call& call, httplib::Response& res, F run) {
-    auto st = std::make_shared<Stream>();
-    Progress& pr = *st->progress;
-    Call c = call;
-    c.check = [base = call.check, p = st->progress]() -> std::optional<ErrorCode> {
-      if (p->gone) return ErrorCode::kCancelled;
-      return base ? base() : std::nullopt;
-    };
-    c.report = [p = st->progress](int step, int steps) { p->steps = steps, p->step = step; };
-    st->result = std::async(std::launch::async, [c, run] { return to_json(run(c)); });
-    while (pr.step == 0 && st->result.wait_for(std::chrono::milliseconds(10)) != std::future_status::ready) {}
-    std::optional<std::string> early;
-    if (pr.step == 0) early = st->result.get();  // an error before the first step is thrown from here
-    res.set_header("Cache-Control", "no-cache");
-    res.set_chunked_content_provider(
-        "text/event-stream",
-        [st, early, sent = 0](size_t, httplib::DataSink& sink) mutable {
-          Progress& p = *st->progress;
-          const bool ready = early || st->result.wait_for(std::chrono::milliseconds(10)) == std::future_status::ready;
-          for (const int now = p.step; sent < now;) {
-            const std::string ev =
-                sse("step", "{\"step\": " + std::to_string(++sent) + ", \"steps\": " + std::to_string(p.steps) + "}");
-            if (!sink.write(ev.data(), ev.size())) return p.gone = true, false;
-          }
-          if (!ready) return true;
-          std::string ev;
-          try {
-            ev = sse("result", early ? *early : st->result.get());
-          } catch (const Error& e) {
-            ev = sse("error", error_json(e.code(), e.what()));
-          } catch (const std::exception& e) {
-            ev = sse("error", error_json(ErrorCode::kInternal, e.what()));
-          }
-          if (!sink.write(ev.data(), ev.size())) return p.gone = true, false;
-          sink.done();
-          return true;
-        },
-        [st](bool success) {
-          if (!success) st->progress->gone = true;
-        });
-  }
 };
 
-HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_unique<Impl>()) {
-  Impl& m = *impl_;
-  m.api = &api;
-  m.request_timeout_s = o.request_timeout_s;
-  auto [host, port] = split_address(o.address);
+namespace {
+
+// A plain server, or an HTTPS one with --tls-cert/--tls-key.
+std::unique_ptr<httplib::Server> make_server(const HttpOptions& o) {
   if (o.tls_cert.empty() != o.tls_key.empty())
     throw Error(ErrorCode::kInvalidArgument, "--tls-cert", "--tls-cert and --tls-key go together");
-  if (o.tls_cert.empty()) {
-    m.server = std::make_unique<httplib::Server>();
-  } else {
-    for (const auto& f : {o.tls_cert, o.tls_key})
-      if (!fs::is_regular_file(f)) throw Error(ErrorCode::kNotFound, f, "no such certificate or key file");
-    auto tls = std::make_unique<httplib::SSLServer>(o.tls_cert.c_str(), o.tls_key.c_str());
-    if (!tls->is_valid())
-      throw Error(ErrorCode::kInvalidArgument, o.tls_cert + " / " + o.tls_key,
-                  "not a PEM certificate and its private key (OpenSSL refused them)");
-    m.server = std::move(tls);
-  }
-  httplib::Server& s = *m.server;
+  if (o.tls_cert.empty()) return std::make_unique<httplib::Server>();
+  for (const auto& f : {o.tls_cert, o.tls_key})
+    if (!fs::is_regular_file(f)) throw Error(ErrorCode::kNotFound, f, "no such certificate or key file");
+  auto tls = std::make_unique<httplib::SSLServer>(o.tls_cert.c_str(), o.tls_key.c_str());
+  if (!tls->is_valid())
+    throw Error(ErrorCode::kInvalidArgument, o.tls_cert + " / " + o.tls_key,
+                "not a PEM certificate and its private key (OpenSSL refused them)");
+  return tls;
+}
+
+// What the server says at / when it has no page.
+std::string no_page_text(const HttpOptions& o) {
+  const std::string why =
+      o.web_dir.empty()
+          ? "no page was found beside the program (BUILD/web or PREFIX/share/effort/web) and no --web-dir was given"
+          : o.web_dir + " has no index.html (effort was built without node and npm, or the page's build failed)";
+  std::vector<std::string> paths;
+  for (const HttpRoute& r : api_routes()) paths.push_back(r.path);
+  const std::string last = paths.back();
+  paths.pop_back();
+  return "The web studio is not available: " + why + ".\nThe JSON API is served at " + join(paths, ", ") + " and " +
+         last + ".\n";
+}
+
+}  // namespace
+
+void HttpFront::Impl::configure(const HttpOptions& o) {
+  httplib::Server& s = *server;
   // One worker per request the host may hold, and a few for the page and quick routes: a full
   // host then answers 429 instead of queueing connections unseen.
   const size_t threads = o.threads;
@@ -237,11 +350,11 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
   s.set_payload_max_length(o.max_body_bytes);
   // httplib bounds a body by its Content-Length only: chunked, length-less and compressed
   // bodies (which it would inflate without a bound) are refused before they are read.
-  s.set_pre_routing_handler([&m, gate = o.gate](const httplib::Request& req, httplib::Response& res) {
+  s.set_pre_routing_handler([this, gate = o.gate](const httplib::Request& req, httplib::Response& res) {
     auto refuse = [&](int status, ErrorCode code, const std::string& why) {
       res.status = status;
       res.set_content(error_json(code, why), "application/json");
-      m.log_refused(req.path, code);
+      log_refused(req.path, code);
       return httplib::Server::HandlerResponse::Handled;
     };
     if (auto r = check_origin(gate, req.method, req.get_header_value("Host"), req.get_header_value("Origin")))
@@ -255,112 +368,15 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
     if (!encoding.empty() && encoding != "identity")
       return refuse(415, ErrorCode::kInvalidArgument,
                     "Content-Encoding '" + encoding + "' is not accepted; send the JSON as it is");
-    const std::string expected = req.path == "/api/import" ? "application/octet-stream" : "application/json";
+    const HttpRoute* route = route_of_path(req.path);
+    const std::string expected = route && *route->body_type ? route->body_type : "application/json";
     if (auto r = check_content_type(req.get_header_value("Content-Type"), expected))
       return refuse(r->status, ErrorCode::kInvalidArgument, r->message);
     return httplib::Server::HandlerResponse::Unhandled;
   });
-  s.Get("/metrics", [&m](const httplib::Request& req, httplib::Response& res) {
-    try {
-      res.set_content(m.api->metrics_text(m.call_of(req)), "text/plain; version=0.0.4; charset=utf-8");
-    } catch (const Error& e) {
-      send_error(res, e.code(), e.what());
-    }
-  });
-  // A metrics-only front (`serve --metrics`) has no API and no page.
-  if (!o.metrics_only) {
-    s.Get("/api/info", [&m](const httplib::Request& req, httplib::Response& res) {
-      m.route("GetModelInfo", req, res, [&](const Call& c, bool& reached) {
-        reached = true;
-        res.set_content(to_json(m.api->model_info(c)), "application/json");
-      });
-    });
-    s.Post("/api/generate", [&m](const httplib::Request& req, httplib::Response& res) {
-      m.route("Generate", req, res, [&](const Call& c, bool& reached) {
-        auto q = parse_body<v1::GenerateRequest>(req, "GenerateRequest");
-        reached = true;
-        res.set_content(to_json(m.api->generate("Generate", q, c)), "application/json");
-      });
-    });
-    s.Post("/api/generate/stream", [&m](const httplib::Request& req, httplib::Response& res) {
-      m.route("GenerateStream", req, res, [&](const Call& c, bool& reached) {
-        auto q = parse_body<v1::GenerateRequest>(req, "GenerateRequest");
-        reached = true;
-        Impl::stream(c, res, [&m, q](const Call& call) { return m.api->generate("GenerateStream", q, call); });
-      });
-    });
-    s.Post("/api/edit", [&m](const httplib::Request& req, httplib::Response& res) {
-      m.route("Edit", req, res, [&](const Call& c, bool& reached) {
-        auto q = parse_body<v1::EditRequest>(req, "EditRequest");
-        reached = true;
-        res.set_content(to_json(m.api->edit("Edit", q, c)), "application/json");
-      });
-    });
-    s.Post("/api/edit/stream", [&m](const httplib::Request& req, httplib::Response& res) {
-      m.route("EditStream", req, res, [&](const Call& c, bool& reached) {
-        auto q = parse_body<v1::EditRequest>(req, "EditRequest");
-        reached = true;
-        Impl::stream(c, res, [&m, q](const Call& call) { return m.api->edit("EditStream", q, call); });
-      });
-    });
-    s.Post("/api/transfer", [&m](const httplib::Request& req, httplib::Response& res) {
-      m.route("Transfer", req, res, [&](const Call& c, bool& reached) {
-        auto q = parse_body<v1::TransferRequest>(req, "TransferRequest");
-        reached = true;
-        res.set_content(to_json(m.api->transfer(q, c)), "application/json");
-      });
-    });
-    s.Post("/api/import", [&m](const httplib::Request& req, httplib::Response& res) {
-      m.route("ImportMotion", req, res, [&](const Call& c, bool& reached) {
-        const std::string format = req.has_param("format") ? req.get_param_value("format") : "";
-        if (format.empty()) throw Error(ErrorCode::kInvalidArgument, "format", "give ?format=npy or bvh");
-        reached = true;
-        res.set_content(to_json(m.api->import_motion(req.body, format, c)), "application/json");
-      });
-    });
-    s.Post("/api/effort", [&m](const httplib::Request& req, httplib::Response& res) {
-      m.route("ComputeEffort", req, res, [&](const Call& c, bool& reached) {
-        auto q = parse_body<v1::ComputeEffortRequest>(req, "ComputeEffortRequest");
-        reached = true;
-        res.set_content(to_json(m.api->compute_effort(q, c)), "application/json");
-      });
-    });
-    s.Post("/api/export", [&m](const httplib::Request& req, httplib::Response& res) {
-      m.route("ExportMotion", req, res, [&](const Call& c, bool& reached) {
-        const std::string format = req.has_param("format") ? req.get_param_value("format") : "";
-        if (format.empty()) throw Error(ErrorCode::kInvalidArgument, "format", "give ?format=npy, bvh or gif");
-        auto q = parse_body<v1::ComputeEffortRequest>(req, "ComputeEffortRequest");
-        reached = true;
-        std::string file = m.api->export_motion(q.motion(), format, c);
-        const char* type = format == "gif" ? "image/gif" : format == "bvh" ? "text/plain" : "application/octet-stream";
-        res.set_header("Content-Disposition", "attachment; filename=\"motion." + format + "\"");
-        res.set_content(file, type);
-      });
-    });
-    m.page = !o.web_dir.empty() && fs::exists(fs::path(o.web_dir) / "index.html");
-    if (m.page) {
-      s.set_mount_point("/", o.web_dir);
-      // The page and the server change together: a browser must not keep an old studio.js that
-      // asks another API (an explicit absolute 0 once meant "unset").
-      s.set_file_request_handler(
-          [](const httplib::Request&, httplib::Response& res) { res.set_header("Cache-Control", "no-cache"); });
-    } else {
-      const std::string why =
-          o.web_dir.empty()
-              ? "no page was found beside the program (BUILD/web or PREFIX/share/effort/web) and no --web-dir was given"
-              : o.web_dir + " has no index.html (effort was built without node and npm, or the page's build failed)";
-      s.Get("/", [why](const httplib::Request&, httplib::Response& res) {
-        res.status = 404;
-        res.set_content("The web studio is not available: " + why +
-                            ".\nThe JSON API is served at /api/info, /api/generate, /api/generate/stream, /api/edit, "
-                            "/api/edit/stream, /api/transfer, /api/import, /api/effort and /api/export.\n",
-                        "text/plain");
-      });
-    }
-  }
   // Errors httplib raises itself (an unknown route, a body over the limit, an unreadable
   // request) get the same JSON body, so every client sees a message.
-  s.set_error_handler([&m](const httplib::Request& req, httplib::Response& res) {
+  s.set_error_handler([this](const httplib::Request& req, httplib::Response& res) {
     if (!res.body.empty()) return;
     ErrorCode code = ErrorCode::kInvalidArgument;
     std::string message = "the request could not be read (HTTP " + std::to_string(res.status) + ")";
@@ -371,7 +387,7 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
     else if (res.status >= 500)
       code = ErrorCode::kInternal;
     res.set_content(error_json(code, message), "application/json");
-    m.log_refused(req.path, code);
+    log_refused(req.path, code);
   });
   // httplib sets SO_REUSEPORT by default, so a second server on a port in use would start and
   // share it: SO_REUSEADDR alone still allows a restart while old connections linger.
@@ -379,26 +395,75 @@ HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_uni
     int yes = 1;
     ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
   });
-  if (port == 0) {
-    m.port = s.bind_to_any_port(host);
-    if (m.port < 0) m.port = 0;
-  } else if (s.bind_to_port(host, port)) {
-    m.port = port;
+}
+
+void HttpFront::Impl::add_routes(const HttpOptions& o) {
+  httplib::Server& s = *server;
+  s.Get("/metrics", [this](const httplib::Request& req, httplib::Response& res) {
+    try {
+      res.set_content(api->metrics_text(call_of(req)), "text/plain; version=0.0.4; charset=utf-8");
+    } catch (const Error& e) {
+      send_error(res, e.code(), e.what());
+    }
+  });
+  // A metrics-only front (`serve --metrics`) has no API and no page.
+  if (o.metrics_only) return;
+  for (const HttpRoute& r : api_routes()) {
+    auto handler = [this, &r](const httplib::Request& req, httplib::Response& res) {
+      route(r.rpc, req, res, [&](const Call& c, bool& reached) { r.run(*api, req, res, c, reached); });
+    };
+    if (std::string(r.method) == "GET")
+      s.Get(r.path, handler);
+    else
+      s.Post(r.path, handler);
   }
-  if (m.port <= 0)
-    throw Error(ErrorCode::kIo, o.address,
+  page = !o.web_dir.empty() && fs::exists(fs::path(o.web_dir) / "index.html");
+  if (page) {
+    s.set_mount_point("/", o.web_dir);
+    // The page and the server change together: a browser must not keep an old studio.js that
+    // asks another API (an explicit absolute 0 once meant "unset").
+    s.set_file_request_handler(
+        [](const httplib::Request&, httplib::Response& res) { res.set_header("Cache-Control", "no-cache"); });
+  } else {
+    s.Get("/", [text = no_page_text(o)](const httplib::Request&, httplib::Response& res) {
+      res.status = 404;
+      res.set_content(text, "text/plain");
+    });
+  }
+}
+
+void HttpFront::Impl::listen(const std::string& address) {
+  auto [host, wanted] = split_address(address);
+  if (wanted == 0) {
+    port = server->bind_to_any_port(host);
+    if (port < 0) port = 0;
+  } else if (server->bind_to_port(host, wanted)) {
+    port = wanted;
+  }
+  if (port <= 0)
+    throw Error(ErrorCode::kIo, address,
                 "cannot listen there: the port is in use (another server?) or this is not an address of this machine");
-  m.thread = std::thread([&m] {
-    if (!m.server->listen_after_bind() && !m.stopping)
-      log::error("http: the server stopped listening on port ", m.port);
+  thread = std::thread([this] {
+    if (!server->listen_after_bind() && !stopping) log::error("http: the server stopped listening on port ", port);
   });
   // stop() only reaches a server that is running: wait for it, so a quick stop cannot hang.
-  for (int i = 0; i < 5000 && !m.server->is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  if (!m.server->is_running()) {
-    m.server->stop();
-    m.thread.detach();
-    throw Error(ErrorCode::kIo, o.address, "the HTTP server did not start");
+  for (int i = 0; i < 5000 && !server->is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  if (!server->is_running()) {
+    server->stop();
+    thread.detach();
+    throw Error(ErrorCode::kIo, address, "the HTTP server did not start");
   }
+}
+
+HttpFront::HttpFront(MotionApi& api, const HttpOptions& o) : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.api = &api;
+  m.request_timeout_s = o.request_timeout_s;
+  split_address(o.address);  // a bad address is refused before anything starts
+  m.server = make_server(o);
+  m.configure(o);
+  m.add_routes(o);
+  m.listen(o.address);
   log::info("http on port ", m.port, " (", o.address,
             m.page ? ", web studio from " + o.web_dir : ", API only: no web studio page", ")");
 }

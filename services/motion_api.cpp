@@ -150,9 +150,8 @@ NdArray features_of(const MotionHost& h, const v1::Motion& m, const std::string&
 v1::GenerateResponse MotionApi::generate(const char* rpc, const v1::GenerateRequest& req, const Call& call) {
   return sampled<v1::GenerateResponse>(
       rpc, call, req.frames(), req.steps(), [&](MotionHost& h, const StepReport& report, Sampled& info) {
-        const EffortRequest q = request_from_proto(req);
-        info.resolved = resolve_request(q, h.sampler().limits(), h.sampler().normaliser());
-        info.g = h.generate(q, call.check, report);
+        info.resolved = resolve_request(request_from_proto(req), h.sampler().limits(), h.sampler().normaliser());
+        info.g = h.generate(*info.resolved, call.check, report);
         v1::GenerateResponse resp;
         result_to_proto(info.g, &resp);
         return resp;
@@ -170,18 +169,15 @@ v1::EditResponse MotionApi::edit(const char* rpc, const v1::EditRequest& req, co
           throw Error(ErrorCode::kInvalidArgument, "request.prompt", "an edit needs the motion's text (its content)");
         EditOptions e;
         e.strength = req.has_strength() ? req.strength() : 0.5;
-        if (!(e.strength >= 0 && e.strength <= 1))
-          throw Error(ErrorCode::kInvalidArgument, "strength",
-                      std::to_string(e.strength) + " is outside the allowed range [0, 1]");
+        check_edit_options(e);  // before it queues
         e.keep_unnamed = req.keep_unnamed();
         const NdArray features = features_of(h, req.motion(), "motion");
-        const EffortRequest q = request_from_proto(req.request());
-        // Resolved here as well, so that a bad request is refused before it queues.
-        info.resolved = h.sampler().resolve_edit(q, features);
+        // Resolved once, here: a bad request is refused before it queues.
+        info.resolved = h.sampler().resolve_edit(request_from_proto(req.request()), features);
         EditOutcome o;
         info.g = h.run_alone(
             [&](RunSampler& s, const std::function<bool(int, int)>& step) {
-              o = edit_motion(s, q, features, e, step);
+              o = edit_motion(s, *info.resolved, features, e, step);
               return o.edited;
             },
             call.check, report);
@@ -273,7 +269,7 @@ v1::ModelInfo MotionApi::model_info(const Call& call) {
     info.set_name(cfg.at("name").as<std::string>());
     info.set_conditioning(cfg.at("conditioning.type").as<std::string>());
     for (const auto& r : norm.regions) info.add_regions(r);
-    effort_to_proto(norm.absolute(std::vector<float>(2 * norm.regions.size(), 1.f), lim.default_frames),
+    effort_to_proto(norm.absolute(EffortAsk::overall(norm.regions.size(), 1), lim.default_frames),
                     info.mutable_baseline());
     if (lim.max_effort.regions == norm.regions) {
       EffortTable most;

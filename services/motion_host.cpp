@@ -37,9 +37,9 @@ EffortTable MotionHost::effort_of(const Joints& joints, double fps) const {
   return compute_effort(fps == kEffortFps ? joints : resample(joints, fps, kEffortFps), g, kEffortFps);
 }
 
-Generated MotionHost::generate(const EffortRequest& q, const RequestCheck& check, const StepReport& report) {
+Generated MotionHost::generate(const SampleRequest& r, const RequestCheck& check, const StepReport& report) {
   auto job = std::make_shared<Job>();
-  job->request = resolve_request(q, sampler_->limits(), sampler_->normaliser());
+  job->request = r;
   job->check = check;
   job->report = report;
   return enqueue(job);

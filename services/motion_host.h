@@ -1,9 +1,9 @@
 #pragma once
-// The model host behind every service front end (gRPC now, HTTP later): one trained run, a
-// dynamic batcher that samples concurrent requests in one batched pass (bounded by a batch size
-// and a queue delay), a limit on work in flight, and a drain for graceful shutdown. Requests come
-// in as EffortRequest and are checked by the framework's one validator; results come from the
-// framework's one sampler. Failures are effort::Error with the code a front end maps to its
+// The model host behind every service front end (gRPC and HTTP): one trained run, a dynamic
+// batcher that samples concurrent requests in one batched pass (bounded by a batch size and a
+// queue delay), a limit on work in flight, and a drain for graceful shutdown. Requests come in
+// resolved by the framework's one validator (the motion API resolves each once); results come
+// from the framework's one sampler. Failures are effort::Error with the code a front end maps to its
 // status (invalid argument, resource exhausted, cancelled, deadline exceeded, unavailable).
 #include <atomic>
 #include <chrono>
@@ -43,9 +43,9 @@ class MotionHost {
  public:
   MotionHost(const std::string& run_dir, HostOptions options);
   ~MotionHost();
-  /// Validates, queues and waits; throws Error on a bad request, over the in-flight limit,
-  /// while draining, or when `check` stops it.
-  Generated generate(const EffortRequest& request, const RequestCheck& check = {}, const StepReport& report = {});
+  /// Queues `request` (resolved against sampler().limits() by the front end: resolve_request) and
+  /// waits; throws Error over the in-flight limit, while draining, or when `check` stops it.
+  Generated generate(const SampleRequest& request, const RequestCheck& check = {}, const StepReport& report = {});
   /// Work that needs the sampler to itself (an edit, a transfer): `step(done, steps)` must be
   /// called after each DDIM step and its answer obeyed (false: stop, by throwing).
   using AloneTask = std::function<SampleResult(RunSampler& sampler, const std::function<bool(int, int)>& step)>;

@@ -164,28 +164,26 @@ Asked asked_from_proto(v1::Asked a) {
 }  // namespace
 
 void effort_to_proto(const EffortTable& t, google::protobuf::RepeatedPtrField<v1::RegionEffort>* out,
-                     const std::vector<Asked>& asked) {
+                     const AskedTable& asked) {
   for (size_t g = 0; g < t.regions.size(); ++g) {
     const auto& r = t.regions[g];
     auto* e = out->Add();
     e->set_region(r.name);
     e->set_peak(static_cast<float>(r.peak));
     e->set_collective(static_cast<float>(r.collective));
-    if (2 * g + 1 < asked.size()) {
-      e->set_peak_asked(asked_to_proto(asked[2 * g]));
-      e->set_collective_asked(asked_to_proto(asked[2 * g + 1]));
+    if (g < asked.size()) {
+      e->set_peak_asked(asked_to_proto(asked[g].peak));
+      e->set_collective_asked(asked_to_proto(asked[g].collective));
     }
   }
 }
 
-EffortTable effort_from_proto(const google::protobuf::RepeatedPtrField<v1::RegionEffort>& in,
-                              std::vector<Asked>* asked) {
+EffortTable effort_from_proto(const google::protobuf::RepeatedPtrField<v1::RegionEffort>& in, AskedTable* asked) {
   EffortTable t;
   if (asked) asked->clear();
   for (const auto& e : in) {
     t.regions.push_back({e.region(), e.peak(), e.collective()});
-    if (asked)
-      asked->push_back(asked_from_proto(e.peak_asked())), asked->push_back(asked_from_proto(e.collective_asked()));
+    if (asked) asked->push_back({asked_from_proto(e.peak_asked()), asked_from_proto(e.collective_asked())});
   }
   return t;
 }

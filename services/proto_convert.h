@@ -24,12 +24,12 @@ v1::GenerateRequest request_to_proto(const EffortRequest& q);
 Joints joints_from_proto(const v1::Motion& m, const SkeletonDef& skeleton, int max_frames, double* fps,
                          const std::string& field = "motion");
 void joints_to_proto(const Joints& j, double fps, v1::Motion* m);
-/// `asked` ([G * 2], optional) says how each requested metric was asked for.
+/// `asked` (optional) says how each requested metric was asked for.
 void effort_to_proto(const EffortTable& t, google::protobuf::RepeatedPtrField<v1::RegionEffort>* out,
-                     const std::vector<Asked>& asked = {});
+                     const AskedTable& asked = {});
 /// With `asked`, how each metric was asked for (kOverall where the message does not say).
 EffortTable effort_from_proto(const google::protobuf::RepeatedPtrField<v1::RegionEffort>& in,
-                              std::vector<Asked>* asked = nullptr);
+                              AskedTable* asked = nullptr);
 /// An HTTP body as `msg` (proto3 JSON); an empty body, bad JSON or a misspelt field is an Error
 /// naming `what`.
 void message_from_json(const std::string& json, google::protobuf::Message* msg, const std::string& what);

@@ -41,6 +41,39 @@ if(TARGET effort_api_reference)
                    ${CMAKE_SOURCE_DIR}/docs/reference/api.md)
 endif()
 
+# The build refuses an upward include: a framework area's include path (its own folder and the
+# areas it links, transitively) finds a header of an area below it and no header of one above.
+function(effort_layering_test area header verdict)
+  string(REGEX REPLACE "[/.]" "_" id "${header}")
+  set(includes "$<TARGET_PROPERTY:effort_${area},INCLUDE_DIRECTORIES>")
+  add_test(NAME Layering.${area}.${verdict}.${id}
+           COMMAND ${CMAKE_CXX_COMPILER} -std=c++17 -fsyntax-only "-I$<JOIN:${includes},;-I>"
+                   "-DEFFORT_PROBE_HEADER=\"${header}\"" ${CMAKE_CURRENT_SOURCE_DIR}/layering/probe.cpp
+           COMMAND_EXPAND_LISTS)
+  if(verdict STREQUAL "refused")
+    # Failing for the reason claimed, not for any other.
+    set_tests_properties(Layering.${area}.${verdict}.${id} PROPERTIES WILL_FAIL FALSE
+                         PASS_REGULAR_EXPRESSION "${header}: No such file or directory")
+  endif()
+endfunction()
+effort_layering_test(core framework/core/error.h builds)
+effort_layering_test(core framework/motion/joints.h refused)
+effort_layering_test(motion framework/core/error.h builds)
+effort_layering_test(motion framework/data/dataset.h refused)
+effort_layering_test(eval_scores framework/data/dataset.h builds)
+effort_layering_test(eval_scores framework/sampling/run_sampler.h refused)
+effort_layering_test(run framework/model/effort_model.h refused)
+effort_layering_test(sampling framework/run/run_files.h builds)
+effort_layering_test(sampling framework/train/trainer.h refused)
+effort_layering_test(train framework/sampling/run_sampler.h refused)
+effort_layering_test(distributed framework/train/trainer.h builds)
+effort_layering_test(eval framework/distributed/launcher.h refused)
+
+# The layout rules a compiler cannot see (file and function sizes, one steering model): Python,
+# which a test may use.
+add_test(NAME Layout.FileAndFunctionSizesAndOneSteeringModel
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/layout/check_sizes.py ${CMAKE_SOURCE_DIR})
+
 # Tests of the torch-free layers: quick to build, no LibTorch in the process.
 file(GLOB EFFORT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/integration/*.cpp)
 effort_test_binary(effort_tests 60 SOURCES ${EFFORT_TEST_SOURCES} LIBS effort_framework effort_plugins)
@@ -59,7 +92,7 @@ endif()
 # Tests of the LibTorch layers, behind the shared precompiled header.
 file(GLOB EFFORT_TORCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/torch/*.cpp)
 effort_test_binary(effort_torch_tests 120 TORCH SOURCES ${EFFORT_TORCH_TEST_SOURCES}
-                   LIBS effort_blas_kernel effort_framework effort_torch effort_plugins effort_torch_plugins)
+                   LIBS effort_framework effort_torch effort_plugins effort_torch_plugins)
 # The README's performance table is made by bench_table from the results file: tested on one.
 if(EFFORT_BUILD_BENCH)
   target_compile_definitions(effort_torch_tests PRIVATE EFFORT_BENCH_TABLE="$<TARGET_FILE:bench_table>")

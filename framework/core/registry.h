@@ -54,9 +54,8 @@ class Registry : public RegistryBase {
            int line) {
     auto it = entries_.find(name);
     if (it != entries_.end())
-      throw Error(ErrorCode::kInternal, "",
-                  "duplicate " + kind_ + " plugin '" + name + "': registered at " + it->second.info.file + ":" +
-                      std::to_string(it->second.info.line) + " and at " + file + ":" + std::to_string(line));
+      duplicate_registration(kind_ + " plugin", name, registered_at(it->second.info.file, it->second.info.line),
+                             registered_at(file, line));
     entries_[name] = Entry{PluginInfo{kind_, name, doc, file, line, std::move(schema)}, std::move(factory)};
     return true;
   }
@@ -97,7 +96,7 @@ class Registry : public RegistryBase {
 
 /// Registers CLASS under NAME in the registry of BASE; one line next to the class definition.
 #define EFFORT_REGISTER(BASE, NAME, CLASS, DOC)                                                                    \
-  static const bool EFFORT_CONCAT(effort_registered_, __LINE__) = ::effort::Registry<BASE>::instance().add(        \
+  EFFORT_AT_LOAD(::effort::Registry<BASE>::instance().add(                                                         \
       NAME, DOC, CLASS::schema(),                                                                                  \
       [](const ::effort::ConfigNode& n) -> std::unique_ptr<BASE> { return std::make_unique<CLASS>(n); }, __FILE__, \
-      __LINE__)
+      __LINE__))

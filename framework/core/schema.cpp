@@ -1,10 +1,12 @@
 #include "framework/core/schema.h"
 
 #include <cmath>
+#include <map>
 #include <sstream>
 
 #include "framework/core/config.h"
 #include "framework/core/error.h"
+#include "framework/core/registration.h"
 #include "framework/core/registry.h"
 #include "framework/core/strings.h"
 
@@ -343,7 +345,12 @@ Schema& experiment_schema() {
   return s;
 }
 
-bool add_experiment_section(Field field) {
+bool add_experiment_section(Field field, const char* file, int line) {
+  static std::map<std::string, std::string> where;
+  const std::string here = registered_at(file, line);
+  if (auto it = where.find(field.name); it != where.end())
+    duplicate_registration("experiment section", field.name, it->second, here);
+  where[field.name] = here;
   experiment_schema().add(std::move(field));
   return true;
 }

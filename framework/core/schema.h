@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "framework/core/registration.h"
+
 namespace effort {
 
 class Config;
@@ -84,14 +86,13 @@ Field plugin_field(const std::string& name, const std::string& kind, const std::
 
 /// The top-level schema of an experiment file; framework modules add their sections to it.
 Schema& experiment_schema();
-bool add_experiment_section(Field field);
+/// Adds a section (EFFORT_EXPERIMENT_SECTION); a name added twice is duplicate_registration's error.
+bool add_experiment_section(Field field, const char* file = "", int line = 0);
 /// Validates a whole experiment config (all errors at once); throws on any.
 void validate_experiment(Config& config);
 
 }  // namespace effort
 
-#define EFFORT_CONCAT_INNER(a, b) a##b
-#define EFFORT_CONCAT(a, b) EFFORT_CONCAT_INNER(a, b)
 /// Adds a top-level section to the experiment schema, in one line next to the code that reads it.
 #define EFFORT_EXPERIMENT_SECTION(FIELD_EXPR) \
-  static const bool EFFORT_CONCAT(effort_section_, __LINE__) = ::effort::add_experiment_section(FIELD_EXPR)
+  EFFORT_AT_LOAD(::effort::add_experiment_section(FIELD_EXPR, __FILE__, __LINE__))

@@ -41,35 +41,34 @@ torch::Tensor guided_velocity(const VelocityModel& model, const torch::Tensor& z
 }
 
 torch::Tensor ddim_sample(const NoiseSchedule& schedule, const VelocityModel& model, torch::Tensor z,
-                          const DdimOptions& opt) {
+                          const DdimOptions& opt, DdimHooks* hooks) {
   torch::NoGradGuard no_grad;
+  DdimHooks none;
+  DdimHooks& h = hooks ? *hooks : none;
   auto all = ddim_timesteps(schedule.steps(), opt.steps);
   if (opt.skip_steps < 0 || opt.skip_steps >= static_cast<int>(all.size()))
     throw Error(ErrorCode::kInternal, "", "ddim_sample: skip_steps must leave at least one step");
   const std::vector<int> ts(all.begin() + opt.skip_steps, all.end());
   const int run = static_cast<int>(ts.size());
   for (size_t i = 0; i < ts.size(); ++i) {
+    const int step = static_cast<int>(i) + 1;
     auto t = torch::full({z.size(0)}, ts[i], torch::kLong);
     auto v = guided_velocity(model, z, t, opt.guidance, opt.effort_guidance);
     auto x0 = schedule.x0_from_v(z, v, t);
     auto eps = schedule.eps_from_v(z, v, t);
     // The model's noise estimate stays: only the clean part of the next latent is steered.
-    if (opt.refine_x0) x0 = opt.refine_x0(x0, static_cast<int>(i) + 1, run);
+    x0 = h.refine_x0(x0, step, run);
     const int next = i + 1 < ts.size() ? ts[i + 1] : -1;
     z = next >= 0 ? schedule.alpha(next) * x0 + schedule.sigma(next) * eps : x0;
-    if (opt.constrain_z) z = opt.constrain_z(z, next);
-    if (opt.on_step && !opt.on_step(static_cast<int>(i) + 1, run))
-      throw Error("DDIM sampling cancelled after step " + std::to_string(i + 1));
-    if (opt.keep_rows && i + 1 < ts.size()) {
-      std::vector<bool> keep = opt.keep_rows(static_cast<int>(i) + 1, run);
-      if (keep.size() != static_cast<size_t>(z.size(0)))
-        throw Error(ErrorCode::kInternal, "", "ddim_sample: keep_rows returned the wrong size");
-      std::vector<int64_t> rows;
-      for (size_t r = 0; r < keep.size(); ++r)
-        if (keep[r]) rows.push_back(static_cast<int64_t>(r));
-      if (rows.size() != keep.size()) z = z.index_select(0, torch::tensor(rows, torch::kLong));
-      if (rows.empty()) return z;
-    }
+    z = h.constrain(z, next);
+    const std::vector<bool> keep = h.keep(step, run, z.size(0));
+    if (keep.size() != static_cast<size_t>(z.size(0)))
+      throw Error(ErrorCode::kInternal, "", "ddim_sample: keep returned the wrong size");
+    std::vector<int64_t> rows;
+    for (size_t r = 0; r < keep.size(); ++r)
+      if (keep[r]) rows.push_back(static_cast<int64_t>(r));
+    if (rows.size() != keep.size()) z = z.index_select(0, torch::tensor(rows, torch::kLong));
+    if (rows.empty()) return z;
   }
   return z;
 }

@@ -28,21 +28,28 @@ struct DdimOptions {
   int steps = 50;
   double guidance = 7.5;         // w; 1 disables the unconditional branch
   double effort_guidance = 0.0;  // w_e; 0 (the paper) disables the reference-effort branch
-  /// Called after every step with (step index, steps); return false to stop early (cancellation).
-  std::function<bool(int, int)> on_step;
-  /// Called after every step but the last with (step index, steps): the rows to go on with (a
-  /// batch of requests drops the cancelled ones); the model then gets only those rows.
-  std::function<std::vector<bool>(int, int)> keep_rows;
-  /// Called on every step's predicted clean latents (the rows still sampled) with (step index,
-  /// steps): the clean latents DDIM goes on with (the differentiable effort term steers them).
-  std::function<torch::Tensor(const torch::Tensor&, int, int)> refine_x0;
   /// The noisiest steps not run: z_T is then the latent at the timestep after them (an edit
-  /// starts from a given motion noised to that level). Step indices passed to the callbacks
-  /// count the steps run, of `steps - skip_steps`.
+  /// starts from a given motion noised to that level). Step indices passed to the hooks count
+  /// the steps run, of `steps - skip_steps`.
   int skip_steps = 0;
-  /// Called on the latents after every step with the timestep they are at (-1: clean, after the
-  /// last): the latents DDIM goes on with (an edit holds the latent groups it keeps).
-  std::function<torch::Tensor(const torch::Tensor&, int)> constrain_z;
+};
+
+/// What a sampler adds to DDIM's steps: the one seam between the diffusion loop and sampling's
+/// features (the effort term, an edit's held groups, progress and cancellation). Each default
+/// changes nothing.
+class DdimHooks {
+ public:
+  virtual ~DdimHooks() = default;
+  /// The clean latents DDIM goes on with, from the ones predicted at `step` of `steps` (the rows
+  /// still sampled): the differentiable effort term steers them. The noise estimate stays.
+  virtual torch::Tensor refine_x0(const torch::Tensor& x0, int step, int steps) { return x0; }
+  /// The latents DDIM goes on with after a step, at timestep `t` (-1: clean, after the last): an
+  /// edit holds the latent groups it keeps.
+  virtual torch::Tensor constrain(const torch::Tensor& z, int t) { return z; }
+  /// After every step, the last one included: which of the `rows` still sampled go on (a batch
+  /// of requests drops the cancelled ones); the model then gets only those, and the result holds
+  /// only the rows kept after the last step.
+  virtual std::vector<bool> keep(int step, int steps, int64_t rows) { return std::vector<bool>(rows, true); }
 };
 
 /// The timesteps DDIM visits, from noisiest to cleanest ("leading" spacing: 0, k, 2k, ... reversed).
@@ -57,8 +64,8 @@ torch::Tensor guided_velocity(const VelocityModel& model, const torch::Tensor& z
                               double w_e = 0.0);
 
 /// Runs DDIM from the noise `z_T`; returns the clean latents of the rows kept (all of them unless
-/// keep_rows drops some; possibly none). Throws effort::Error if on_step asks to stop.
+/// `hooks` drops some; possibly none).
 torch::Tensor ddim_sample(const NoiseSchedule& schedule, const VelocityModel& model, torch::Tensor z_T,
-                          const DdimOptions& opt);
+                          const DdimOptions& opt, DdimHooks* hooks = nullptr);
 
 }  // namespace effort

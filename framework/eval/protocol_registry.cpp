@@ -21,9 +21,8 @@ namespace protocols {
 bool add(ProtocolInfo info, const char* file, int line) {
   auto& t = table();
   if (auto it = t.find(info.name); it != t.end())
-    throw Error(ErrorCode::kInternal, "",
-                "duplicate evaluation protocol '" + info.name + "': registered at " + it->second.file + ":" +
-                    std::to_string(it->second.line) + " and at " + file + ":" + std::to_string(line));
+    duplicate_registration("evaluation protocol", info.name, registered_at(it->second.file, it->second.line),
+                           registered_at(file, line));
   info.file = file;
   info.line = line;
   const std::string name = info.name;

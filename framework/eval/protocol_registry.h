@@ -11,7 +11,8 @@
 #include <vector>
 
 #include "framework/core/json_fwd.h"
-#include "framework/core/schema.h"  // EFFORT_CONCAT
+#include "framework/core/registration.h"
+#include "framework/core/schema.h"
 
 namespace effort {
 
@@ -55,5 +56,4 @@ std::string report_number(const Json& root, std::initializer_list<const char*> p
 }  // namespace effort
 
 /// Registers a protocol (a ProtocolInfo expression); one statement next to its result's code.
-#define EFFORT_PROTOCOL(INFO) \
-  static const bool EFFORT_CONCAT(effort_protocol_, __LINE__) = ::effort::protocols::add(INFO, __FILE__, __LINE__)
+#define EFFORT_PROTOCOL(INFO) EFFORT_AT_LOAD(::effort::protocols::add(INFO, __FILE__, __LINE__))

@@ -31,9 +31,10 @@ struct NamedError {
 
 NamedError named_error(const SampleRequest& q, const SampleResult& r) {
   NamedError e;
-  for (size_t g = 0; g < r.measured.regions.size() && 2 * g + 1 < q.steered.size(); ++g) {
-    if (q.steered[2 * g]) e.peak += std::fabs(r.measured.regions[g].peak - r.requested.regions[g].peak), ++e.peaks;
-    if (q.steered[2 * g + 1])
+  for (size_t g = 0; g < r.measured.regions.size() && g < q.effort.size(); ++g) {
+    if (q.effort.regions[g].peak.named())
+      e.peak += std::fabs(r.measured.regions[g].peak - r.requested.regions[g].peak), ++e.peaks;
+    if (q.effort.regions[g].collective.named())
       e.collective += std::fabs(r.measured.regions[g].collective - r.requested.regions[g].collective), ++e.collectives;
   }
   return e;

@@ -9,22 +9,22 @@
 
 namespace effort {
 
-std::vector<float> EffortNormaliser::relative(const EffortTable& t) const {
-  std::vector<float> out;
+std::vector<PerMetric<float>> EffortNormaliser::relative(const EffortTable& t) const {
+  std::vector<PerMetric<float>> out;
   const double steps = std::max(1, t.frames - 1);
   for (size_t g = 0; g < regions.size(); ++g) {
-    out.push_back(static_cast<float>(t.regions[g].peak / peak[g]));
-    out.push_back(static_cast<float>(t.regions[g].collective / (collective_per_frame[g] * steps)));
+    out.push_back({static_cast<float>(t.regions[g].peak / peak[g]),
+                   static_cast<float>(t.regions[g].collective / (collective_per_frame[g] * steps))});
   }
   return out;
 }
 
-EffortTable EffortNormaliser::absolute(const std::vector<float>& rel, int frames) const {
+EffortTable EffortNormaliser::absolute(const std::vector<PerMetric<float>>& rel, int frames) const {
   EffortTable t;
   t.frames = frames;
   for (size_t g = 0; g < regions.size(); ++g)
     t.regions.push_back(
-        {regions[g], rel[2 * g] * peak[g], rel[2 * g + 1] * collective_per_frame[g] * std::max(1, frames - 1)});
+        {regions[g], rel[g].peak * peak[g], rel[g].collective * collective_per_frame[g] * std::max(1, frames - 1)});
   return t;
 }
 

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "framework/motion/effort_ask.h"
 #include "framework/motion/effort_metrics.h"
 
 namespace effort {
@@ -15,10 +16,11 @@ namespace effort {
 struct EffortNormaliser {
   std::vector<std::string> regions;
   std::vector<double> peak, collective_per_frame;
-  /// [G, 2] relative metrics of one motion: (peak / typical, collective / (typical per frame * steps)).
-  std::vector<float> relative(const EffortTable& t) const;
+  /// Relative metrics of one motion per region: peak / typical, collective / (typical per frame * steps).
+  std::vector<PerMetric<float>> relative(const EffortTable& t) const;
   /// The absolute table a relative request means for a motion of `frames` frames.
-  EffortTable absolute(const std::vector<float>& rel, int frames) const;
+  EffortTable absolute(const std::vector<PerMetric<float>>& rel, int frames) const;
+  EffortTable absolute(const EffortAsk& e, int frames) const { return absolute(e.relative(), frames); }
   std::string to_yaml(const std::string& comment =
                           "Typical effort of the training motions, used to normalise the model's effort input.") const;
   static EffortNormaliser from_yaml(const std::string& text, const std::string& source);

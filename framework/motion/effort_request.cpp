@@ -57,22 +57,6 @@ bool valid_utf8(const std::string& s) {
   return true;
 }
 
-const char* asked_name(Asked a) {
-  switch (a) {
-    case Asked::kOverall:
-      return "overall";
-    case Asked::kScale:
-      return "scale";
-    case Asked::kAbsolute:
-      return "absolute";
-    case Asked::kStill:
-      return "still";
-    case Asked::kHeld:
-      return "held";
-  }
-  return "overall";
-}
-
 SampleRequest resolve_request(const EffortRequest& q, const RequestLimits& lim, const EffortNormaliser& norm) {
   SampleRequest r;
   if (q.prompt.size() > lim.max_prompt_bytes)
@@ -99,9 +83,7 @@ SampleRequest resolve_request(const EffortRequest& q, const RequestLimits& lim, 
       bounded(q.effort_guidance, lim.default_effort_guidance, 0, lim.max_effort_guidance, "effort_guidance");
   r.effort_term = bounded(q.effort_term, lim.default_effort_term, 0, lim.max_effort_term, "effort_term");
   const double scale = bounded(q.scale, 1, 0, lim.max_scale, "scale");
-  r.effort.assign(2 * norm.regions.size(), static_cast<float>(scale));
-  r.steered.assign(2 * norm.regions.size(), false);
-  r.asked.assign(2 * norm.regions.size(), Asked::kOverall);
+  r.effort = EffortAsk::overall(norm.regions.size(), static_cast<float>(scale));
   for (const auto& [name, target] : q.regions) {
     size_t g = norm.regions.size();
     for (size_t k = 0; k < norm.regions.size(); ++k)
@@ -115,27 +97,24 @@ SampleRequest resolve_request(const EffortRequest& q, const RequestLimits& lim, 
       throw Error(ErrorCode::kInvalidArgument, field, "give a scale or absolute values, not both");
     if (!target.scale && !target.peak && !target.collective)
       throw Error(ErrorCode::kInvalidArgument, field, "no target given (a scale, or peak and/or collective)");
+    PerMetric<MetricAsk>& region = r.effort.regions[g];
     if (target.scale) {
-      const double s = bounded(target.scale, 1, 0, lim.max_scale, field + ".scale");
-      r.effort[2 * g] = r.effort[2 * g + 1] = static_cast<float>(s);
-      r.steered[2 * g] = r.steered[2 * g + 1] = s > 0;
-      r.asked[2 * g] = r.asked[2 * g + 1] = s > 0 ? Asked::kScale : Asked::kStill;
+      const float s = static_cast<float>(bounded(target.scale, 1, 0, lim.max_scale, field + ".scale"));
+      region.peak = region.collective = MetricAsk{s, s > 0 ? Asked::kScale : Asked::kStill};
       continue;
     }
     // Absolute values mean "this much over the motion that is generated": its rounded length.
     const double steps = std::max(1, r.frames - 1);
     if (target.peak) {
       const double hi = lim.max_scale * norm.peak[g];
-      r.effort[2 * g] = static_cast<float>(bounded(target.peak, 0, 0, hi, field + ".peak") / norm.peak[g]);
-      r.steered[2 * g] = r.effort[2 * g] > 0;
-      r.asked[2 * g] = r.steered[2 * g] ? Asked::kAbsolute : Asked::kStill;
+      const float v = static_cast<float>(bounded(target.peak, 0, 0, hi, field + ".peak") / norm.peak[g]);
+      region.peak = MetricAsk{v, v > 0 ? Asked::kAbsolute : Asked::kStill};
     }
     if (target.collective) {
       const double hi = lim.max_scale * norm.collective_per_frame[g] * steps;
-      r.effort[2 * g + 1] = static_cast<float>(bounded(target.collective, 0, 0, hi, field + ".collective") /
-                                               (norm.collective_per_frame[g] * steps));
-      r.steered[2 * g + 1] = r.effort[2 * g + 1] > 0;
-      r.asked[2 * g + 1] = r.steered[2 * g + 1] ? Asked::kAbsolute : Asked::kStill;
+      const float v = static_cast<float>(bounded(target.collective, 0, 0, hi, field + ".collective") /
+                                         (norm.collective_per_frame[g] * steps));
+      region.collective = MetricAsk{v, v > 0 ? Asked::kAbsolute : Asked::kStill};
     }
   }
   if (!q.allow_extrapolation) check_extrapolation(r, lim, norm);
@@ -145,12 +124,13 @@ SampleRequest resolve_request(const EffortRequest& q, const RequestLimits& lim, 
 void check_extrapolation(const SampleRequest& r, const RequestLimits& lim, const EffortNormaliser& norm) {
   if (lim.max_effort.regions != norm.regions) return;  // a run without effort_range.yaml
   const double steps = std::max(1, r.frames - 1), m = lim.extrapolation_margin;
-  for (size_t g = 0; g < norm.regions.size(); ++g)
-    for (int k = 0; k < 2; ++k) {
-      const double asked = r.effort[2 * g + k] * (k == 0 ? norm.peak[g] : norm.collective_per_frame[g] * steps);
+  for (size_t g = 0; g < norm.regions.size() && g < r.effort.size(); ++g)
+    for (int k = 0; k < PerMetric<MetricAsk>::kCount; ++k) {
+      const MetricAsk& a = r.effort.regions[g][k];
+      const double asked = a.value * (k == 0 ? norm.peak[g] : norm.collective_per_frame[g] * steps);
       const double most = k == 0 ? lim.max_effort.peak[g] : lim.max_effort.collective_per_frame[g] * steps;
       if (asked <= m * most) continue;
-      const bool named = r.asked[2 * g + k] != Asked::kOverall;
+      const bool named = a.asked != Asked::kOverall;
       const std::string metric = k == 0 ? "peak" : "collective",
                         unit = k == 0 ? " m/frame" : " m over " + std::to_string(r.frames) + " frames";
       throw Error(

@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "framework/motion/effort_ask.h"
 #include "framework/motion/effort_normaliser.h"
 
 namespace effort {
@@ -49,36 +50,20 @@ struct RequestLimits {
   double extrapolation_margin = 1.5;
 };
 
-/// How one metric of a request was asked for: what its "requested" value means.
-enum class Asked : uint8_t {
-  kOverall,   // not named: the request's overall scale of the typical effort, as the model is conditioned
-  kScale,     // named by the region's scale
-  kAbsolute,  // named by an absolute value
-  kStill,     // named 0: left to the model (not steered)
-  kHeld,      // not named, under the effort term: held at the reference motion's value (the sampler sets it)
-};
-/// "overall", "scale", "absolute", "still", "held".
-const char* asked_name(Asked a);
-
 /// A request resolved into what the sampler takes.
 struct SampleRequest {
   std::string prompt;
   int frames = 120;  // a multiple of the VAE's downsampling
   uint64_t seed = 0;
-  std::vector<float> effort;  // [G * 2] relative to typical (1 = typical), (peak, collective) per region
+  /// Per region and metric, the value relative to typical and how it was asked for: what every
+  /// front end (CLI flags, gRPC, HTTP, the studio's moved sliders) and every protocol states as
+  /// an EffortRequest, resolved once. The effort term steers the named metrics only
+  /// (framework/sampling/steering.h decides the rest).
+  EffortAsk effort;
   int steps = 50;
   double guidance = 7.5;
   double effort_guidance = 0;  // w_e of guided_velocity (framework/diffusion/ddim_sampler.h)
   double effort_term = 0;      // weight of the differentiable effort term (framework/sampling/effort_term.h)
-  /// [G * 2] the metrics the request names (a region's scale sets both, an absolute value its
-  /// own): the effort term steers only these. This is the one steering rule: every front end
-  /// (CLI flags, gRPC, HTTP, the studio's moved sliders) and every protocol states what it asks as
-  /// an EffortRequest and lets resolve_request set this; nothing overwrites it afterwards. The global scale names none,
-  /// because "typical" is the training data's typical, which a caption's own motion need not be (a wave's legs). A
-  /// target of 0 is left to the model too: steering a metric toward 0 only adds jitter (the
-  /// modulation protocol's S1: a stilled arm's peak x3.6 with it).
-  std::vector<bool> steered;
-  std::vector<Asked> asked;  // [G * 2], how each metric was asked for
 };
 
 /// Checks every field (an Error names the field and its allowed range, or the nearest region

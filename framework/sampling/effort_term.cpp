@@ -20,7 +20,7 @@ torch::Tensor row_of(const NdArray& a, const char* what) {
 
 int EffortTerm::Row::steered_count() const {
   int n = 0;
-  for (bool s : steered) n += s ? 1 : 0;
+  for (const PerMetric<bool>& s : steered) n += (s.peak ? 1 : 0) + (s.collective ? 1 : 0);
   return n + (skate_ceiling > 0 ? 1 : 0);
 }
 
@@ -29,7 +29,7 @@ bool EffortTerm::Row::steers_any() const { return steered_count() > 0; }
 void EffortTerm::check_rows(const std::vector<const Row*>& rows) const {
   const size_t groups = grouping_.groups.size();
   for (const Row* r : rows) {
-    if (r->target.regions.size() != groups || r->typical.regions.size() != groups || r->steered.size() != 2 * groups)
+    if (r->target.regions.size() != groups || r->typical.regions.size() != groups || r->steered.size() != groups)
       throw Error(ErrorCode::kInternal, "effort term", "target tables do not match the grouping");
     if (r->skate_ceiling > 0 && feet_.empty())
       throw Error(ErrorCode::kInternal, "effort term", "a skating bound without the skeleton's feet");
@@ -63,8 +63,8 @@ torch::Tensor EffortTerm::measure(const torch::Tensor& features, const std::vect
       target.push_back(static_cast<float>(r->target.regions[g].collective));
       floor.push_back(static_cast<float>(0.05 * r->typical.regions[g].peak));
       floor.push_back(static_cast<float>(0.05 * r->typical.regions[g].collective));
-      mask.push_back(r->steered[2 * g] ? 1.0f : 0.0f);
-      mask.push_back(r->steered[2 * g + 1] ? 1.0f : 0.0f);
+      mask.push_back(r->steered[g].peak ? 1.0f : 0.0f);
+      mask.push_back(r->steered[g].collective ? 1.0f : 0.0f);
     }
   }
   const std::vector<int64_t> shape{static_cast<int64_t>(rows.size()), static_cast<int64_t>(groups), 2};
@@ -182,7 +182,9 @@ torch::Tensor EffortTerm::step_once(const torch::Tensor& x0, const std::vector<c
       bool any = false;
       for (int64_t i : all) {
         const Row& row = *rows[static_cast<size_t>(i)];
-        any = any || (k < metrics ? row.steered[static_cast<size_t>(k)] : row.skate_ceiling > 0);
+        // Column k of the residuals is metric k % 2 of region k / 2 ([n, G, 2] flattened).
+        any = any ||
+              (k < metrics ? row.steered[static_cast<size_t>(k / 2)][static_cast<int>(k % 2)] : row.skate_ceiling > 0);
       }
       if (any) steered.push_back(k);
     }

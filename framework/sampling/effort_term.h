@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "framework/model/conditions.h"
+#include "framework/motion/effort_ask.h"
 #include "framework/motion/effort_metrics.h"
 #include "framework/motion/npy.h"
 #include "framework/motion/skeleton.h"
@@ -22,11 +23,10 @@ class EffortTerm {
  public:
   /// One row's request: its absolute targets, the typical table of its length (errors are
   /// measured with a floor of 5 % of typical, so a region held still has a finite target), the
-  /// metrics it steers ([G * 2], (peak, collective) per region; the others are left to the
-  /// model) and its length in latent frames.
+  /// metrics it steers (the others are left to the model) and its length in latent frames.
   struct Row {
     EffortTable target, typical;
-    std::vector<bool> steered;
+    MetricMask steered;
     int64_t latent_frames = 0;
     /// [G] latent groups the term must not move (an edit keeps them at the input's); empty:
     /// none. Its step is then the least-norm one among the others.

@@ -31,7 +31,7 @@ Transfer plan_transfer(RunSampler& sampler, const EffortRequest& base, const NdA
   q.frames = plain.frames;
   const EffortNormaliser& norm = sampler.normaliser();
   // Per-frame figures, so that a source of another length transfers its intensity, not its total.
-  std::vector<float> rel = norm.relative(t.source);
+  std::vector<PerMetric<float>> rel = norm.relative(t.source);
   if (mode == TransferMode::kRelative) {
     if (source_prompt.empty())
       throw Error(ErrorCode::kInvalidArgument, "--from-prompt",
@@ -41,8 +41,10 @@ Transfer plan_transfer(RunSampler& sampler, const EffortRequest& base, const NdA
     SampleRequest splain = resolve_request(sq, lim, norm);
     t.source_typical = sampler.generate(splain, on_step).measured;
     t.target_typical = sampler.generate(plain, on_step).measured;
-    const std::vector<float> st = norm.relative(*t.source_typical), tt = norm.relative(*t.target_typical);
-    for (size_t m = 0; m < rel.size(); ++m) rel[m] = st[m] > 0 ? rel[m] / st[m] * tt[m] : 0.0f;
+    const auto st = norm.relative(*t.source_typical), tt = norm.relative(*t.target_typical);
+    for (size_t k = 0; k < rel.size(); ++k)
+      for (int m = 0; m < PerMetric<float>::kCount; ++m)
+        rel[k][m] = st[k][m] > 0 ? rel[k][m] / st[k][m] * tt[k][m] : 0.0f;
   }
   const EffortTable target = norm.absolute(rel, plain.frames);
   for (size_t k = 0; k < target.regions.size(); ++k) {

@@ -22,9 +22,9 @@ struct EditOutcome {
   double skate = 0, reconstruction_skate = 0;
 };
 
-/// Resolves `q` against the motion `features` (T, 263 unnormalised) and edits it (RunSampler::
-/// resolve_edit and edit); `on_step` as for RunSampler::generate.
-EditOutcome edit_motion(RunSampler& sampler, const EffortRequest& q, const NdArray& features, const EditOptions& e,
+/// Edits the motion `features` (T, 263 unnormalised) toward `r` (from RunSampler::resolve_edit of
+/// that motion); `on_step` as for RunSampler::generate.
+EditOutcome edit_motion(RunSampler& sampler, const SampleRequest& r, const NdArray& features, const EditOptions& e,
                         const std::function<bool(int, int)>& on_step = {});
 
 }  // namespace effort

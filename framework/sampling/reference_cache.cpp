@@ -4,18 +4,12 @@
 
 namespace effort {
 
-bool ReferenceCache::is_plain(const SampleRequest& r) {
-  for (bool s : r.steered)
-    if (s) return false;
-  return true;
-}
-
 std::string ReferenceCache::key(const SampleRequest& r) {
   // Exact values (hex floats): two requests share a motion only if every input is the same.
   std::ostringstream k;
   k << std::hexfloat << r.prompt.size() << ':' << r.prompt << '|' << r.seed << '|' << r.frames << '|' << r.steps << '|'
     << r.guidance << '|' << r.effort_guidance;
-  for (float e : r.effort) k << '|' << e;
+  for (float e : r.effort.values()) k << '|' << e;
   return k.str();
 }
 

@@ -21,14 +21,11 @@ namespace effort {
 class ReferenceCache {
  public:
   explicit ReferenceCache(size_t capacity = 256) : capacity_(capacity) {}
-  /// `plain` must steer nothing (it is the motion the term would hold toward).
+  /// `plain` must name nothing (steering.h's is_plain: the motion the term would hold toward).
   std::optional<EffortTable> find(const SampleRequest& plain);
   void put(const SampleRequest& plain, const EffortTable& measured);
   void clear();
   size_t size() const;
-  /// Whether a request's motion is decided by the fields the cache keys on alone: it steers
-  /// nothing, so the effort term (whatever its weight) never acts on it.
-  static bool is_plain(const SampleRequest& r);
 
  private:
   static std::string key(const SampleRequest& r);

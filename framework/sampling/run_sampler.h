@@ -9,22 +9,27 @@
 #include <vector>
 
 #include "framework/core/config.h"
+#include "framework/diffusion/ddim_sampler.h"
+#include "framework/diffusion/diffusion_settings.h"
 #include "framework/model/effort_model.h"
 #include "framework/motion/effort_metrics.h"
 #include "framework/motion/effort_request.h"
 #include "framework/motion/joints.h"
 #include "framework/motion/skeleton.h"
 #include "framework/sampling/reference_cache.h"
+#include "framework/sampling/sampling_settings.h"
+#include "framework/sampling/steering.h"
 
 namespace effort {
 
 struct SampleResult {
   NdArray features;  // (T, 263), unnormalised
   Joints joints;     // (T, 22, 3)
-  // What each metric was asked for (`asked`, [G * 2]) and its value: under the effort term a held
-  // metric's (and a still one's) is the reference motion's, the others' what the request resolved to.
+  // What each metric was asked for (`asked`) and its value: under the effort term a held metric's
+  // (and a still one's) is the reference motion's, the others' what the request resolved to
+  // (framework/sampling/steering.h).
   EffortTable requested, measured;
-  std::vector<Asked> asked;
+  AskedTable asked;
   // The prompt's words the run's text encoder does not know (TextEncoder::unknown_words): the
   // model read them as one unknown token, so the motion cannot follow them.
   std::vector<std::string> unknown_words;
@@ -42,6 +47,16 @@ struct EditOptions {
   /// root's region frees the regions holding a foot as well (SkeletonDef::ground_carriers).
   bool keep_unnamed = false;
 };
+
+/// An edit and the VAE's reconstruction of its input (encoded once, decoded once for both).
+struct EditedMotion {
+  SampleResult edited, reconstruction;
+};
+
+/// A trained run as a generator: its model and settings (run_sampler.cpp), the reference pass of
+/// a batch (reference_pass.cpp), one batched DDIM pass (batched_pass.cpp) and editing (run_edit.cpp).
+/// An Error naming `field` unless `e` is in range (strength in [0, 1]): every front end's check.
+void check_edit_options(const EditOptions& e, const std::string& field = "strength");
 
 class RunSampler {
  public:
@@ -75,6 +90,9 @@ class RunSampler {
   /// sampling.edit_skate_ceiling times the reconstruction's.
   SampleResult edit(const SampleRequest& r, const NdArray& features, const EditOptions& e,
                     const std::function<bool(int, int)>& on_step = {});
+  /// The same edit, with the input's reconstruction.
+  EditedMotion edit_with_reconstruction(const SampleRequest& r, const NdArray& features, const EditOptions& e,
+                                        const std::function<bool(int, int)>& on_step = {});
   /// The words of `prompt` this run's text encoder does not know, each once, in order.
   std::vector<std::string> unknown_words(const std::string& prompt) const;
   /// The words it knows (empty for an open vocabulary such as CLIP's).
@@ -88,30 +106,34 @@ class RunSampler {
   const SkeletonDef& skeleton() const { return skeleton_; }
   const Grouping& regions() const { return skeleton_.effort_regions(); }
   const Config& config() const { return cfg_; }
+  /// The run's sampling settings (its `sampling:` section, with the overrides given).
+  const SamplingSettings& settings() const { return settings_; }
   /// The reference motions' effort is remembered (framework/sampling/reference_cache.h); this
   /// forgets it, so the next request samples its reference again.
   void forget_references() { references_.clear(); }
   const std::string& dir() const { return dir_; }
 
  private:
-  // One batched DDIM pass; `hold[i]`, where set, is the effort request i's unnamed metrics are
-  // steered toward (framework/sampling/effort_term.h).
   // Where an edit starts: the input's latents [T', G, C] (scaled, as diffusion sees them), the
-  // steps skipped, and the latent groups held.
+  // steps skipped, and what the edit adds to the request's steering.
   struct EditStart {
     torch::Tensor latents;
     int skip_steps = 0;
-    std::vector<bool> keep_groups;
-    // With kept groups, the metrics (2 per region) held at `hold` besides the named ones; empty:
-    // every metric not named, as for a generated request's reference.
-    std::vector<bool> held_metrics;
-    // The effort term's skating bound (EffortTerm::Row::skate_ceiling); 0: none.
-    double skate_ceiling = 0;
+    EditSteering steering;
   };
+  // One batched DDIM pass; `hold[i]`, where set, is the effort request i's unnamed metrics are
+  // held at (framework/sampling/steering.h).
   std::vector<std::optional<SampleResult>> sample_pass(const std::vector<SampleRequest>& requests,
                                                        const BatchProgress& progress,
                                                        const std::vector<std::optional<EffortTable>>& hold,
                                                        const EditStart* edit = nullptr);
+  // The model as DDIM sees it, conditioned on each request's caption and effort; `active` (the
+  // requests still sampled) is read at each call.
+  VelocityModel conditioned_model(const std::vector<SampleRequest>& requests, const torch::Tensor& pad,
+                                  const std::vector<size_t>& active);
+  // Which latent groups an edit keeps and which metrics it holds (EditSteering's fields but the
+  // skating bound).
+  EditSteering edit_steering(const SampleRequest& r, bool keep_unnamed) const;
   // Unnormalised features (T, 263) as normalised [1, T, 263], T checked against the VAE.
   torch::Tensor normalised(const NdArray& features, const std::string& what) const;
   // Decoded latents [1, T', G, C] (unscaled) as features, joints and measured effort.
@@ -124,6 +146,8 @@ class RunSampler {
   SkeletonDef skeleton_;
   NdArray mean_, std_;
   double latent_scale_ = 1;
+  SamplingSettings settings_;
+  DiffusionSettings diffusion_;
   RequestLimits limits_;
   ReferenceCache references_;
 };

@@ -9,12 +9,14 @@
 #include <iostream>
 #include <map>
 #include <optional>
+#include <regex>
 #include <thread>
 
 #include "framework/core/error.h"
 #include "framework/core/file_io.h"
 #include "framework/core/json.h"
 #include "framework/core/log.h"
+#include "framework/core/resources.h"
 #include "framework/core/strings.h"
 #include "framework/core/subprocess.h"
 #include "framework/sweep/slurm_client.h"
@@ -59,9 +61,20 @@ std::vector<std::string> common_args(const std::string& sweep_name, const SweepO
   return a;
 }
 
-// The last lines of the script: its exit code where the sweep reads it, whatever Slurm keeps.
-std::string exit_record_lines(const std::string& record) {
-  return "code=$?\necho \"$code\" > " + record + "\nexit $code\n";
+// A script template of framework/sweep/slurm/ (embedded in the binary) with its @NAME@ fields
+// filled; a field left unfilled is the program's error, not the user's.
+std::string fill_template(const std::string& name, const std::map<std::string, std::string>& fields) {
+  std::string text = resources::get("framework/sweep/slurm/" + name);
+  for (const auto& [key, value] : fields) {
+    const std::string mark = "@" + key + "@";
+    for (size_t at = text.find(mark); at != std::string::npos; at = text.find(mark, at + value.size()))
+      text.replace(at, mark.size(), value);
+  }
+  static const std::regex unfilled("@[A-Z_]+@");
+  std::smatch m;
+  if (std::regex_search(text, m, unfilled))
+    throw Error(ErrorCode::kInternal, name, "the template field " + m.str() + " is left unfilled");
+  return text;
 }
 
 // Where a job's script writes its exit code, beside what it ran (job ids are reused when a
@@ -79,45 +92,20 @@ void remove_records(const std::string& folder, const std::string& prefix) {
 }
 
 std::string training_script(const SweepOptions& o, const std::string& list) {
-  const std::string threads = std::to_string(o.slurm.cpus);
-  return "#!/bin/bash\n"
-         "# Written by effort sweep: the training of the points listed in " +
-         list +
-         ", one array task per line.\n"
-         "DIR=$(sed -n \"$((SLURM_ARRAY_TASK_ID + 1))p\" " +
-         quoted(list) +
-         ")\n"
-         "[ -n \"$DIR\" ] || { echo \"array task $SLURM_ARRAY_TASK_ID has no point\" >&2; exit 2; }\n"
-         "ID=\"${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID}\"\n"
-         "exec >> \"$DIR/train.log\" 2>&1\n"
-         "echo \"=== slurm job $ID on $(hostname): effort train $DIR/point.yaml ($(date -u '+%Y-%m-%d %H:%M:%S UTC')) "
-         "===\"\n"
-         "export OMP_NUM_THREADS=" +
-         threads +
-         "\n"
-         // Rank 0 runs on the allocation's first node; its address is the one Slurm reaches it by.
-         "first=$(scontrol show hostnames \"$SLURM_JOB_NODELIST\" | head -n 1)\n"
-         "addr=$(scontrol -o show node \"$first\" | sed -n 's/.* NodeAddr=\\([^ ]*\\).*/\\1/p')\n"
-         "export MASTER_ADDR=\"${addr:-$first}\"\n"
-         // srun is given the cores per task itself: since Slurm 22.05 it does not take sbatch's.
-         "srun --kill-on-bad-exit=1 --cpus-per-task=" +
-         threads + " " + quoted(std::vector<std::string>{o.program, "train"}) +
-         " \"$DIR/point.yaml\" --run-dir \"$DIR\" --resume auto --threads " + threads + "\n" +
-         exit_record_lines("\"$DIR/slurm-exit-$ID\"");
+  return fill_template("train.sh", {{"LIST", list},
+                                    {"LIST_QUOTED", quoted(list)},
+                                    {"THREADS", std::to_string(o.slurm.cpus)},
+                                    {"TRAIN", quoted(std::vector<std::string>{o.program, "train"})}});
 }
 
 std::string eval_script(const SweepOptions& o, const std::string& dir, const std::string& protocol,
                         const std::string& log) {
-  const std::string threads = std::to_string(o.slurm.cpus);
-  std::vector<std::string> argv = {o.program, "eval",        protocol,    "--run", dir,
-                                   "--out",   dir + "/eval", "--threads", threads};
-  if (auto it = o.eval_args.find(protocol); it != o.eval_args.end())
-    argv.insert(argv.end(), it->second.begin(), it->second.end());
-  // Every path and argument goes in single-quoted: a folder may hold any character.
-  return "#!/bin/bash\n# Written by effort sweep: one evaluation of a point.\nexec >> " + quoted(log) +
-         " 2>&1\necho \"=== slurm job $SLURM_JOB_ID on $(hostname) ($(date -u '+%Y-%m-%d %H:%M:%S UTC')) ===\"\necho " +
-         quoted(join(argv, " ")) + "\nexport OMP_NUM_THREADS=" + threads + "\n" + quoted(argv) + "\n" +
-         exit_record_lines(quoted(eval_record(dir, protocol, "")) + "\"$SLURM_JOB_ID\"");
+  const std::vector<std::string> argv = eval_command(o, dir, protocol, o.slurm.cpus);
+  return fill_template("eval.sh", {{"LOG_QUOTED", quoted(log)},
+                                   {"COMMAND_LINE_QUOTED", quoted(join(argv, " "))},
+                                   {"THREADS", std::to_string(o.slurm.cpus)},
+                                   {"COMMAND", quoted(argv)},
+                                   {"RECORD_QUOTED", quoted(eval_record(dir, protocol, ""))}});
 }
 
 std::string write_script(const std::string& path, const std::string& text) {

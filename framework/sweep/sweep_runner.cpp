@@ -31,6 +31,15 @@
 namespace fs = std::filesystem;
 
 namespace effort {
+
+std::vector<std::string> eval_command(const SweepOptions& o, const std::string& dir, const std::string& protocol,
+                                      int threads) {
+  std::vector<std::string> argv = {
+      o.program, "eval", protocol, "--run", dir, "--out", dir + "/eval", "--threads", std::to_string(threads)};
+  if (auto it = o.eval_args.find(protocol); it != o.eval_args.end())
+    argv.insert(argv.end(), it->second.begin(), it->second.end());
+  return argv;
+}
 namespace {
 
 struct Running {
@@ -171,10 +180,7 @@ SweepSummary run_local_sweep(const std::string& sweep_name, const std::vector<Sw
                 log_path, ")");
     } else {
       fs::create_directories(dir + "/eval", ec);
-      spec.argv = {
-          o.program, "eval", t.protocol, "--run", dir, "--out", dir + "/eval", "--threads", std::to_string(threads)};
-      if (auto it = o.eval_args.find(t.protocol); it != o.eval_args.end())
-        spec.argv.insert(spec.argv.end(), it->second.begin(), it->second.end());
+      spec.argv = eval_command(o, dir, t.protocol, threads);
       log_path = dir + "/eval/" + t.protocol + ".log";
       log::info("sweep: evaluating ", p.name, " with ", t.protocol, " (log ", log_path, ")");
     }

@@ -37,6 +37,11 @@ struct SweepOptions {
   SlurmOptions slurm;
 };
 
+/// The command line of one point's evaluation by `protocol` with `threads` threads, writing
+/// under DIR/eval: the one both launchers (local and Slurm) run.
+std::vector<std::string> eval_command(const SweepOptions& o, const std::string& dir, const std::string& protocol,
+                                      int threads);
+
 /// What became of one point.
 struct PointOutcome {
   std::string name, overrides;

@@ -1,5 +1,6 @@
 #include "framework/train/experiment_runner.h"
 #include "framework/core/json.h"
+#include "framework/diffusion/diffusion_settings.h"
 #include "framework/run/checkpoint_store.h"
 
 #include <unistd.h>
@@ -233,9 +234,7 @@ std::pair<long, double> train_denoiser(Config& cfg, const std::string& run_dir, 
     write_file_atomic(lp, text);
   }
   if (sync.writer()) sync.barrier();
-  NoiseSchedule sched(static_cast<int>(cfg.at("diffusion.steps").as<long>()),
-                      cfg.at("diffusion.beta_start").as<double>(), cfg.at("diffusion.beta_end").as<double>(),
-                      cfg.at("diffusion.schedule").as<std::string>());
+  const NoiseSchedule sched = DiffusionSettings::read(cfg).noise_schedule();
   const double drop = cfg.at("train.caption_dropout").as<double>();
   const int64_t groups = vae->latent_groups(), channels = vae->latent_channels();
 

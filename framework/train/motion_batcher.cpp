@@ -84,8 +84,8 @@ Batch MotionBatcher::make(const BatchPlan& p, size_t begin, size_t end) const {
     if (grouping_.groups.empty()) continue;  // a batcher without effort (the evaluator's) recovers no joints
     auto rel = norm_.relative(compute_effort(hml::recover_from_ric(w), grouping_));
     for (size_t g = 0; g < grouping_.groups.size(); ++g) {
-      ea[k][static_cast<int64_t>(g)][0] = rel[2 * g];
-      ea[k][static_cast<int64_t>(g)][1] = rel[2 * g + 1];
+      ea[k][static_cast<int64_t>(g)][0] = rel[g].peak;
+      ea[k][static_cast<int64_t>(g)][1] = rel[g].collective;
     }
   }
   return b;

@@ -144,7 +144,8 @@ TEST(EditService, EditOverGrpcIsTheFrameworksEditAndStreamsItsSteps) {
   grpc::Status st = s.stub->Edit(context().get(), req, &got);
   ASSERT_TRUE(st.ok()) << st.error_message();
   EditOptions e{0.5, true};
-  const EditOutcome want = edit_motion(local, request_from_proto(req.request()), features_of(m), e);
+  const EditOutcome want =
+      edit_motion(local, local.resolve_edit(request_from_proto(req.request()), features_of(m)), features_of(m), e);
   EXPECT_EQ(got.result().motion().frames(), 40);
   EXPECT_LT(max_abs_difference(got.result().motion(), want.edited.joints), 1e-5);
   EXPECT_LT(max_abs_difference(got.input(), want.input), 1e-6);

@@ -78,14 +78,15 @@ TEST(Edit, StrengthOneWithoutTheTermIsThePlainSampleOfTheSameRequest) {
 TEST(Edit, ScalesAreOfTheInputsOwnEffort) {
   RunSampler s(test::tiny_served_run());
   const NdArray f = sample_features(24);
-  const std::vector<float> own = s.normaliser().relative(compute_effort(hml::recover_from_ric(f), s.regions()));
+  const auto own = s.normaliser().relative(compute_effort(hml::recover_from_ric(f), s.regions()));
   const SampleRequest r = s.resolve_edit(edit_request("left_upper", 1.5, 1), f);
   const int k = s.regions().index("left_upper");
-  for (size_t m = 0; m < r.effort.size(); ++m) {
-    const bool named = m / 2 == static_cast<size_t>(k);
-    EXPECT_NEAR(r.effort[m], (named ? 1.5 : 1.0) * own[m], 1e-5 * (1 + own[m])) << m;
-    EXPECT_EQ(r.steered[m], named) << m;
-  }
+  for (size_t g = 0; g < r.effort.size(); ++g)
+    for (int m = 0; m < 2; ++m) {
+      const bool named = g == static_cast<size_t>(k);
+      EXPECT_NEAR(r.effort.regions[g][m].value, (named ? 1.5 : 1.0) * own[g][m], 1e-5 * (1 + own[g][m])) << g;
+      EXPECT_EQ(r.effort.regions[g][m].named(), named) << g;
+    }
 }
 
 TEST(Edit, ARegionAskedStillIsLeftToTheModelNotHeldAtTheInput) {
@@ -95,17 +96,17 @@ TEST(Edit, ARegionAskedStillIsLeftToTheModelNotHeldAtTheInput) {
   q.regions.push_back({"right_upper", RegionTarget{0.0, {}, {}}});
   const SampleRequest r = s.resolve_edit(q, f);
   const int still = s.regions().index("right_upper"), named = s.regions().index("left_upper");
-  EXPECT_EQ(r.asked[2 * still], Asked::kStill);
-  EXPECT_FALSE(r.steered[2 * still]);
+  EXPECT_EQ(r.effort.regions[still].peak.asked, Asked::kStill);
+  EXPECT_FALSE(r.effort.regions[still].peak.named());
   const SampleResult e = s.edit(r, f, {0.6, false});
-  EXPECT_EQ(e.asked[2 * still], Asked::kStill);
+  EXPECT_EQ(e.asked[still].peak, Asked::kStill);
   EXPECT_EQ(e.requested.regions[still].peak, 0.0);
-  EXPECT_EQ(e.asked[2 * named], Asked::kScale);
+  EXPECT_EQ(e.asked[named].peak, Asked::kScale);
   // Every other region is held at the input's own effort.
   const EffortTable own = compute_effort(hml::recover_from_ric(f), s.regions());
   for (size_t k = 0; k < own.regions.size(); ++k) {
     if (static_cast<int>(k) == still || static_cast<int>(k) == named) continue;
-    EXPECT_EQ(e.asked[2 * k], Asked::kHeld) << k;
+    EXPECT_EQ(e.asked[k].peak, Asked::kHeld) << k;
     EXPECT_NEAR(e.requested.regions[k].peak, own.regions[k].peak, 1e-6 * (1 + own.regions[k].peak)) << k;
   }
 }
@@ -123,18 +124,18 @@ TEST(Edit, KeptGroupsHoldTheRegionsNotRidingOnTheNamedOneAtTheReconstruction) {
   const EffortTable own = s.normaliser().absolute(r.effort, r.frames);
   for (const char* held : {"root", "left_lower", "right_lower"}) {
     const size_t k = static_cast<size_t>(g.index(held));
-    EXPECT_EQ(e.asked[2 * k], Asked::kHeld) << held;
+    EXPECT_EQ(e.asked[k].peak, Asked::kHeld) << held;
     EXPECT_NEAR(e.requested.regions[k].peak, rec.measured.regions[k].peak, 1e-6) << held;
     EXPECT_NEAR(e.requested.regions[k].collective, rec.measured.regions[k].collective, 1e-5) << held;
   }
   for (const char* rider : {"left_upper", "right_upper", "head"}) {
     const size_t k = static_cast<size_t>(g.index(rider));
-    EXPECT_EQ(e.asked[2 * k], Asked::kHeld) << rider;  // its group is kept
+    EXPECT_EQ(e.asked[k].peak, Asked::kHeld) << rider;  // its group is kept
     EXPECT_NEAR(e.requested.regions[k].peak, own.regions[k].peak, 1e-6) << rider;
     EXPECT_GT(std::abs(e.requested.regions[k].peak - rec.measured.regions[k].peak), 1e-6) << rider;
   }
   const size_t spine = static_cast<size_t>(g.index("spine"));
-  EXPECT_EQ(e.asked[2 * spine], Asked::kScale);
+  EXPECT_EQ(e.asked[spine].peak, Asked::kScale);
 }
 
 TEST(Edit, ARootEditFreesTheLegsThatCarryItAndBoundsItsSkatingByTheReconstructions) {
@@ -148,7 +149,7 @@ TEST(Edit, ARootEditFreesTheLegsThatCarryItAndBoundsItsSkatingByTheReconstructio
   for (size_t k = 0; k < g.groups.size(); ++k) {
     const bool leg = g.group_names[k] == "left_lower" || g.group_names[k] == "right_lower";
     if (g.group_names[k] != "root") {
-      EXPECT_EQ(e.asked[2 * k] == Asked::kHeld, !leg) << g.group_names[k];
+      EXPECT_EQ(e.asked[k].peak == Asked::kHeld, !leg) << g.group_names[k];
     }
   }
   // The bound off, the same edit skates more; on, it skates at most about as the reconstruction.
@@ -177,7 +178,7 @@ TEST(Edit, OnASkeletonWithoutFeetARootEditKeepsTheLegsAndHasNoSkatingBound) {
   const SampleResult e = s.edit(s.resolve_edit(edit_request("root", 1.5, 1), f), f, {0.6, true});
   const Grouping& g = s.regions();
   for (const char* leg : {"left_lower", "right_lower"})
-    EXPECT_EQ(e.asked[2 * static_cast<size_t>(g.index(leg))], Asked::kHeld) << leg;
+    EXPECT_EQ(e.asked[static_cast<size_t>(g.index(leg))].peak, Asked::kHeld) << leg;
 }
 
 TEST(Edit, TheTrainingDataRangeIsCheckedOnTheScaledOwnEffort) {
@@ -186,7 +187,7 @@ TEST(Edit, TheTrainingDataRangeIsCheckedOnTheScaledOwnEffort) {
   const RequestLimits& lim = s.limits();
   const EffortNormaliser& norm = s.normaliser();
   ASSERT_EQ(lim.max_effort.regions, norm.regions) << "the tiny run has no effort_range.yaml";
-  const std::vector<float> own = norm.relative(compute_effort(hml::recover_from_ric(f), s.regions()));
+  const auto own = norm.relative(compute_effort(hml::recover_from_ric(f), s.regions()));
   // A region and a scale where the two checks disagree: `scale` times the typical effort is past
   // the range and `scale` times the input's own is inside it, or the other way round.
   for (size_t g = 0; g < norm.regions.size(); ++g) {
@@ -194,7 +195,7 @@ TEST(Edit, TheTrainingDataRangeIsCheckedOnTheScaledOwnEffort) {
     const double lc = lim.extrapolation_margin * lim.max_effort.collective_per_frame[g] / norm.collective_per_frame[g];
     for (double scale = 1.05; scale < 90; scale *= 1.05) {
       const bool typical_ok = scale <= lp && scale <= lc;
-      const bool own_ok = scale * own[2 * g] <= lp && scale * own[2 * g + 1] <= lc;
+      const bool own_ok = scale * own[g].peak <= lp && scale * own[g].collective <= lc;
       if (typical_ok == own_ok) continue;
       EffortRequest q = edit_request(norm.regions[g], scale, 0);
       if (own_ok) {
@@ -275,7 +276,7 @@ TEST(Transfer, AbsoluteAsksTheSourcesEffortAndRelativeScalesItByThePlainMotions)
   EXPECT_FALSE(a.source_typical);
   const EffortTable asked = s.normaliser().absolute(a.request.effort, a.request.frames);
   for (size_t k = 0; k < source.regions.size(); ++k) {
-    EXPECT_TRUE(a.request.steered[2 * k] && a.request.steered[2 * k + 1]) << k;
+    EXPECT_TRUE(a.request.effort.regions[k].peak.named() && a.request.effort.regions[k].collective.named()) << k;
     EXPECT_NEAR(asked.regions[k].peak, source.regions[k].peak, 1e-5 * (1 + source.regions[k].peak)) << k;
     EXPECT_NEAR(asked.regions[k].collective, source.regions[k].collective * 47.0 / 23.0,
                 1e-4 * (1 + source.regions[k].collective))

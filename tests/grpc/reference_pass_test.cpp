@@ -134,12 +134,13 @@ TEST(ReferencePass, APlainMotionSampledBeforeIsTheReferenceAndIsNotSampledAgain)
   SampleResult after_plain;
   EXPECT_FALSE(has_reference_pass(phases_of([&] { after_plain = s.generate(region); })));
   EXPECT_TRUE(same_joints(after_plain.joints, fresh.joints));
-  for (size_t k = 0; k < after_plain.asked.size(); ++k) {
-    if (after_plain.asked[k] != Asked::kHeld) continue;
-    const RegionEffort& want = after_plain.requested.regions[k / 2];
-    const RegionEffort& plain_effort = p.measured.regions[k / 2];
-    EXPECT_EQ(k % 2 ? want.collective : want.peak, k % 2 ? plain_effort.collective : plain_effort.peak) << k;
-  }
+  for (size_t g = 0; g < after_plain.asked.size(); ++g)
+    for (int m = 0; m < 2; ++m) {
+      if (after_plain.asked[g][m] != Asked::kHeld) continue;
+      const RegionEffort& want = after_plain.requested.regions[g];
+      const RegionEffort& plain_effort = p.measured.regions[g];
+      EXPECT_EQ(m ? want.collective : want.peak, m ? plain_effort.collective : plain_effort.peak) << g << " " << m;
+    }
   // Another seed is another plain motion: sampled again.
   SampleRequest other = region;
   other.seed = 8;
@@ -150,8 +151,7 @@ TEST(ReferenceCache, KeysOnEveryInputOfThePlainMotionAndDropsTheLeastRecentlyUse
   ReferenceCache cache(2);
   SampleRequest a;
   a.prompt = "a person walks";
-  a.effort = {1, 1};
-  a.steered = {false, false};
+  a.effort = EffortAsk::overall(1, 1);
   EffortTable ta, tb, tc;
   ta.regions = {{"root", 0.1, 1.0}};
   tb.regions = {{"root", 0.2, 2.0}};
@@ -164,7 +164,7 @@ TEST(ReferenceCache, KeysOnEveryInputOfThePlainMotionAndDropsTheLeastRecentlyUse
            [](SampleRequest& r) { r.prompt += " "; }, [](SampleRequest& r) { r.seed = 1; },
            [](SampleRequest& r) { r.frames += 4; }, [](SampleRequest& r) { r.steps = 49; },
            [](SampleRequest& r) { r.guidance = 7.5000001; }, [](SampleRequest& r) { r.effort_guidance = 1; },
-           [](SampleRequest& r) { r.effort[1] = std::nextafter(1.0f, 2.0f); }}) {
+           [](SampleRequest& r) { r.effort.regions[0].collective.value = std::nextafter(1.0f, 2.0f); }}) {
     SampleRequest b = a;
     change(b);
     EXPECT_FALSE(cache.find(b));
@@ -173,10 +173,10 @@ TEST(ReferenceCache, KeysOnEveryInputOfThePlainMotionAndDropsTheLeastRecentlyUse
   SampleRequest w = a;
   w.effort_term = 1;
   EXPECT_TRUE(cache.find(w));
-  EXPECT_TRUE(ReferenceCache::is_plain(a));
+  EXPECT_TRUE(is_plain(a));
   SampleRequest steered = a;
-  steered.steered[1] = true;
-  EXPECT_FALSE(ReferenceCache::is_plain(steered));
+  steered.effort.regions[0].collective.asked = Asked::kScale;
+  EXPECT_FALSE(is_plain(steered));
   // Capacity 2: b then c push out the least recently used, which is a only if it was not used since.
   SampleRequest b = a, c = a;
   b.seed = 2, c.seed = 3;

@@ -346,13 +346,16 @@ TEST(Serve, AStoppedRequestLeavesItsBatchAtOnceAndTheOthersAreUnchanged) {
   a.frames = 40;
   a.steps = 40;
   a.seed = 1;
-  EffortRequest b = a;
-  b.prompt = "a person kicks";
-  b.seed = 2;
+  EffortRequest qb = a;
+  qb.prompt = "a person kicks";
+  qb.seed = 2;
+  // The host takes requests the front end has resolved.
+  const SampleRequest ra = resolve_request(a, host.sampler().limits(), host.sampler().normaliser());
+  const SampleRequest b = resolve_request(qb, host.sampler().limits(), host.sampler().normaliser());
   std::atomic<int> a_steps{0}, b_steps{0};
   auto fa = std::async(std::launch::async, [&] {
     return host.generate(
-        a,
+        ra,
         [&]() -> std::optional<ErrorCode> {
           return a_steps >= 3 ? std::optional<ErrorCode>(ErrorCode::kCancelled) : std::nullopt;
         },
@@ -369,7 +372,7 @@ TEST(Serve, AStoppedRequestLeavesItsBatchAtOnceAndTheOthersAreUnchanged) {
   EXPECT_EQ(a_steps.load(), 3) << "the stopped request was sampled on";
   EXPECT_LT(b_steps.load(), 40) << "the stopped request was answered only when its batch ended";
   // Its slot is free while b is still being sampled: a third request is taken, not refused.
-  auto fc = std::async(std::launch::async, [&] { return host.generate(a); });
+  auto fc = std::async(std::launch::async, [&] { return host.generate(ra); });
   Generated gb = fb.get();
   EXPECT_EQ(gb.batch_size, 2);
   EXPECT_NO_THROW(fc.get());

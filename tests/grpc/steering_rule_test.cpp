@@ -66,11 +66,13 @@ AskedByRegion asked_of_response(const v1::GenerateResponse& r) {
 AskedByRegion asked_of_resolved(const SampleRequest& r, const std::vector<std::string>& regions) {
   AskedByRegion a;
   for (size_t g = 0; g < regions.size(); ++g) {
-    a[regions[g]] = {asked_name(r.asked[2 * g]), asked_name(r.asked[2 * g + 1])};
+    const auto& e = r.effort.regions[g];
+    a[regions[g]] = {asked_name(e.peak.asked), asked_name(e.collective.asked)};
     // Steered is exactly "named by a scale or an absolute value above 0".
     for (int k = 0; k < 2; ++k) {
-      const Asked how = r.asked[2 * g + k];
-      EXPECT_EQ(r.steered[2 * g + k], how == Asked::kScale || how == Asked::kAbsolute) << regions[g] << " metric " << k;
+      const Asked how = e[k].asked;
+      EXPECT_EQ(e[k].named(), how == Asked::kScale || how == Asked::kAbsolute) << regions[g] << " metric " << k;
+      EXPECT_EQ(e[k].named(), how != Asked::kOverall && e[k].value > 0) << regions[g] << " metric " << k;
     }
   }
   return a;
@@ -158,8 +160,9 @@ TEST(SteeringRule, TheCliBothClientsHttpAndTheProtocolsNameTheSameMetrics) {
       fo.frames = frames;
       const SampleRequest r = resolve_request(modulation_request(s, fo, 0, norm, lim), lim, norm);
       for (size_t g = 0; g < 7; ++g) {
-        EXPECT_EQ(r.effort[2 * g], static_cast<float>(s.relative[g].first)) << s.name << " " << g << " at " << frames;
-        EXPECT_EQ(r.effort[2 * g + 1], static_cast<float>(s.relative[g].second))
+        EXPECT_EQ(r.effort.regions[g].peak.value, static_cast<float>(s.relative[g].first))
+            << s.name << " " << g << " at " << frames;
+        EXPECT_EQ(r.effort.regions[g].collective.value, static_cast<float>(s.relative[g].second))
             << s.name << " " << g << " at " << frames;
       }
     }

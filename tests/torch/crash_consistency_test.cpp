@@ -98,9 +98,11 @@ TEST(CrashConsistency, TrainingKilledAtACheckpointResumesBitIdentically) {
   for (const std::string fault : {"checkpoint.before_rename@3", "checkpoint.best_swap@2"}) {
     const std::string run = d / ("killed-" + fault.substr(11, fault.find('@') - 11));
     EXPECT_NE(run_cli_with_fault(fault, train_args(run, data), &out), 0) << fault << ": " << out;
-    for (const char* stage : {"vae", "denoiser"})
-      if (fs::exists(run + "/" + stage + "/best"))
+    for (const char* stage : {"vae", "denoiser"}) {
+      if (fs::exists(run + "/" + stage + "/best")) {
         EXPECT_EQ(CheckpointStore::check(run + "/" + stage + "/best"), "") << fault;
+      }
+    }
     ASSERT_EQ(run_cli(train_args(run, data), &out), 0) << fault << ": " << out;
     EXPECT_TRUE(test::identical_weights(d / "straight/denoiser/ckpt-00000010/model.pt",
                                         run + "/denoiser/ckpt-00000010/model.pt"))

@@ -162,21 +162,31 @@ TEST(Ddim, EffortGuidanceAddsAReferenceEffortBranchToTheSamePass) {
   EXPECT_NEAR(v[0][0].item<double>(), 2.1, 1e-12);
 }
 
-TEST(Ddim, StepCallbackCanCancel) {
+TEST(Ddim, TheStepHookDropsRowsAndStopsWhenNoneIsLeft) {
   NoiseSchedule s;
   VelocityModel zero = [](const torch::Tensor& z, const torch::Tensor&, const std::vector<Branch>&) {
     return torch::zeros_like(z);
   };
   DdimOptions o;
   o.steps = 10;
-  int seen = 0;
-  o.on_step = [&](int i, int n) {
-    seen = i;
-    EXPECT_EQ(n, 10);
-    return i < 3;
-  };
-  EXPECT_THROW(ddim_sample(s, zero, torch::randn({1, 4}), o), Error);
-  EXPECT_EQ(seen, 3);
+  // A hook that keeps both rows for two steps, then only the second, then none: the model gets the
+  // rows kept, and DDIM stops when none is left.
+  struct Stop : DdimHooks {
+    int seen = 0;
+    std::vector<int64_t> rows_seen;
+    std::vector<bool> keep(int step, int steps, int64_t rows) override {
+      seen = step;
+      rows_seen.push_back(rows);
+      EXPECT_EQ(steps, 10);
+      if (step < 3) return std::vector<bool>(rows, true);
+      if (step == 3) return {false, true};
+      return std::vector<bool>(rows, false);
+    }
+  } stop;
+  const auto out = ddim_sample(s, zero, torch::randn({2, 4}), o, &stop);
+  EXPECT_EQ(out.size(0), 0);
+  EXPECT_EQ(stop.seen, 4);
+  EXPECT_EQ(stop.rows_seen, (std::vector<int64_t>{2, 2, 2, 1}));
 }
 
 }  // namespace

@@ -186,10 +186,10 @@ TEST(EffortTerm, AStepMovesEachRowTowardItsOwnTargetAndLeavesPaddingAlone) {
   const int left_upper = regions().index("left_upper");
   for (int i = 0; i < 3; ++i) {
     rows[i].latent_frames = i == 1 ? 6 : 8;
-    rows[i].steered.assign(14, false);
-    if (i == 0) rows[i].steered[2 * left_upper] = true;
+    rows[i].steered.assign(7, {false, false});
+    if (i == 0) rows[i].steered[left_upper].peak = true;
     if (i == 1)
-      for (int k = 0; k < 7; ++k) rows[i].steered[2 * k + 1] = true;
+      for (int k = 0; k < 7; ++k) rows[i].steered[k].collective = true;
     torch::NoGradGuard ng;
     auto e = decoded_effort(*vae, x0.narrow(0, i, 1).narrow(1, 0, rows[i].latent_frames), mean, std);
     rows[i].typical = table_of(e.peak, e.collective);
@@ -232,8 +232,8 @@ TEST(EffortTerm, RowsBatchedAndChunkedStepAsEachRowAlone) {
   std::vector<const EffortTerm::Row*> ptrs;
   for (int i = 0; i < n; ++i) {
     rows[i].latent_frames = 8;
-    rows[i].steered.assign(14, false);
-    for (int k = 0; k < 14; ++k) rows[i].steered[k] = i == 0 || (k + i) % 3 == 0;
+    rows[i].steered.assign(7, {false, false});
+    for (int k = 0; k < 14; ++k) rows[i].steered[k / 2][k % 2] = i == 0 || (k + i) % 3 == 0;
     torch::NoGradGuard ng;
     auto e = decoded_effort(*vae, x0.narrow(0, i, 1), mean, std);
     rows[i].typical = table_of(e.peak, e.collective);
@@ -275,8 +275,8 @@ TEST(EffortTerm, ASkatingBoundLowersTheSkatingPastItAndIsNoResidualWithinIt) {
   std::vector<const EffortTerm::Row*> ptrs;
   for (int i = 0; i < 3; ++i) {
     rows[i].latent_frames = 8;
-    rows[i].steered.assign(14, false);
-    rows[i].steered[2 * left_upper] = true;
+    rows[i].steered.assign(7, {false, false});
+    rows[i].steered[left_upper].peak = true;
     torch::NoGradGuard ng;
     auto e = decoded_effort(*vae, one, mean, std);
     rows[i].typical = table_of(e.peak, e.collective);

@@ -15,17 +15,24 @@ EffortNormaliser two_regions() {
       "n.yaml");
 }
 
+// Which metrics a resolved request names, (peak, collective) per region.
+std::vector<bool> named(const SampleRequest& r) {
+  std::vector<bool> out;
+  for (const auto& g : r.effort.regions) out.push_back(g.peak.named()), out.push_back(g.collective.named());
+  return out;
+}
+
 TEST(EffortNormaliser, RelativeAndAbsoluteAreInverse) {
   EffortNormaliser n = two_regions();
   EffortTable t;
   t.frames = 11;  // 10 steps
   t.regions = {{"root", 0.02, 0.4}, {"left_upper", 0.01, 0.1}};
   auto rel = n.relative(t);
-  ASSERT_EQ(rel.size(), 4u);
-  EXPECT_FLOAT_EQ(rel[0], 2.0f);   // 0.02 / 0.01
-  EXPECT_FLOAT_EQ(rel[1], 2.0f);   // 0.4 / (0.02 * 10)
-  EXPECT_FLOAT_EQ(rel[2], 0.25f);  // 0.01 / 0.04
-  EXPECT_FLOAT_EQ(rel[3], 2.0f);   // 0.1 / (0.005 * 10)
+  ASSERT_EQ(rel.size(), 2u);
+  EXPECT_FLOAT_EQ(rel[0].peak, 2.0f);        // 0.02 / 0.01
+  EXPECT_FLOAT_EQ(rel[0].collective, 2.0f);  // 0.4 / (0.02 * 10)
+  EXPECT_FLOAT_EQ(rel[1].peak, 0.25f);       // 0.01 / 0.04
+  EXPECT_FLOAT_EQ(rel[1].collective, 2.0f);  // 0.1 / (0.005 * 10)
   EffortTable back = n.absolute(rel, 11);
   EXPECT_NEAR(back.regions[0].collective, 0.4, 1e-7);
   EXPECT_NEAR(back.regions[1].peak, 0.01, 1e-9);
@@ -56,19 +63,20 @@ TEST(EffortRequest, DefaultsScalesAndAbsoluteTargetsAfterRounding) {
   EXPECT_EQ(r.frames, 120);
   EXPECT_EQ(r.steps, 20);
   EXPECT_DOUBLE_EQ(r.guidance, 2.5);
-  EXPECT_EQ(r.effort, (std::vector<float>{1, 1, 1, 1}));
-  EXPECT_EQ(r.steered, (std::vector<bool>{false, false, false, false}));
+  EXPECT_EQ(r.effort.values(), (std::vector<float>{1, 1, 1, 1}));
+  EXPECT_EQ(named(r), (std::vector<bool>{false, false, false, false}));
   q.scale = 1.3;
   q.frames = 121;  // rounded up to 124: 123 steps of collective
   q.regions = {{"root", RegionTarget{0.0, {}, {}}}, {"left_upper", RegionTarget{{}, 0.03, 2.5}}};
   r = resolve_request(q, lim, n);
   EXPECT_EQ(r.frames, 124);
-  EXPECT_FLOAT_EQ(r.effort[0], 0.0f);
-  EXPECT_FLOAT_EQ(r.effort[1], 0.0f);
-  EXPECT_FLOAT_EQ(r.effort[2], 0.75f);  // 0.03 / 0.04
-  EXPECT_FLOAT_EQ(r.effort[3], static_cast<float>(2.5 / (0.005 * 123)));
+  EXPECT_FLOAT_EQ(r.effort.regions[0].peak.value, 0.0f);
+  EXPECT_FLOAT_EQ(r.effort.regions[0].collective.value, 0.0f);
+  EXPECT_FLOAT_EQ(r.effort.regions[1].peak.value, 0.75f);  // 0.03 / 0.04
+  EXPECT_FLOAT_EQ(r.effort.regions[1].collective.value, static_cast<float>(2.5 / (0.005 * 123)));
   // Held still (0) is left to the model; the absolute targets are steered.
-  EXPECT_EQ(r.steered, (std::vector<bool>{false, false, true, true}));
+  EXPECT_EQ(named(r), (std::vector<bool>{false, false, true, true}));
+  EXPECT_FLOAT_EQ(r.effort.scale, 1.3f);
   // What the request means for the motion generated is what was asked.
   EffortTable asked = n.absolute(r.effort, r.frames);
   EXPECT_NEAR(asked.regions[1].collective, 2.5, 1e-5);
@@ -76,14 +84,37 @@ TEST(EffortRequest, DefaultsScalesAndAbsoluteTargetsAfterRounding) {
   // it was (the overall scale, or an earlier entry's).
   q.regions = {{"left_upper", RegionTarget{{}, 0.06, {}}}};
   r = resolve_request(q, lim, n);
-  EXPECT_FLOAT_EQ(r.effort[2], 1.5f);
-  EXPECT_FLOAT_EQ(r.effort[3], 1.3f);
+  EXPECT_FLOAT_EQ(r.effort.regions[1].peak.value, 1.5f);
+  EXPECT_FLOAT_EQ(r.effort.regions[1].collective.value, 1.3f);
   // The effort term steers what was named: the peak, not the collective the global scale set.
-  EXPECT_EQ(r.steered, (std::vector<bool>{false, false, true, false}));
+  EXPECT_EQ(named(r), (std::vector<bool>{false, false, true, false}));
   q.regions = {{"left_upper", RegionTarget{2.0, {}, {}}}, {"left_upper", RegionTarget{{}, 0.06, {}}}};
   r = resolve_request(q, lim, n);
-  EXPECT_FLOAT_EQ(r.effort[2], 1.5f);
-  EXPECT_FLOAT_EQ(r.effort[3], 2.0f);
+  EXPECT_FLOAT_EQ(r.effort.regions[1].peak.value, 1.5f);
+  EXPECT_FLOAT_EQ(r.effort.regions[1].collective.value, 2.0f);
+}
+
+TEST(EffortAsk, ThePlainRequestKeepsTheStillRegionsAndPutsTheNamedAtTheOverallScale) {
+  EffortNormaliser n = two_regions();
+  EffortRequest q;
+  q.prompt = "a person waves";
+  q.scale = 1.3;
+  // The still region comes first: the plain request's named metrics take the overall scale, not
+  // the still region's 0.
+  q.regions = {{"root", RegionTarget{0.0, {}, {}}}, {"left_upper", RegionTarget{{}, 0.06, {}}}};
+  const SampleRequest r = resolve_request(q, RequestLimits{}, n);
+  EXPECT_TRUE(r.effort.names_any());
+  EXPECT_FALSE(r.effort.names_all());
+  const EffortAsk plain = r.effort.plain();
+  EXPECT_FALSE(plain.names_any());
+  EXPECT_EQ(plain.values(), (std::vector<float>{0, 0, 1.3f, 1.3f}));
+  EXPECT_EQ(plain.regions[0].peak.asked, Asked::kStill);
+  EXPECT_EQ(plain.regions[1].peak.asked, Asked::kOverall);
+  EXPECT_NEAR(r.effort.mean_peak(), (0 + 1.5) / 2, 1e-6);
+  // The absolute table of the request is the normaliser's of its values.
+  const EffortTable t = n.absolute(r.effort, r.frames);
+  EXPECT_NEAR(t.regions[1].peak, 0.06, 1e-7);
+  EXPECT_NEAR(t.regions[1].collective, 1.3 * 0.005 * 119, 1e-6);
 }
 
 TEST(EffortRequest, EveryBadFieldIsNamedWithItsRange) {
@@ -143,7 +174,10 @@ TEST(EffortRequest, TargetsBeyondTheTrainingRangeNeedExtrapolation) {
   q.prompt = "a person kicks";
   q.regions = {{"left_upper", RegionTarget{{}, 0.29, {}}}};  // under 1.5 x 0.2
   SampleRequest r = resolve_request(q, lim, n);
-  EXPECT_EQ(r.asked, (std::vector<Asked>{Asked::kOverall, Asked::kOverall, Asked::kAbsolute, Asked::kOverall}));
+  EXPECT_EQ(r.effort.regions[0].peak.asked, Asked::kOverall);
+  EXPECT_EQ(r.effort.regions[0].collective.asked, Asked::kOverall);
+  EXPECT_EQ(r.effort.regions[1].peak.asked, Asked::kAbsolute);
+  EXPECT_EQ(r.effort.regions[1].collective.asked, Asked::kOverall);
   q.regions = {{"left_upper", RegionTarget{{}, 1.0, {}}}};
   const std::string m = test::error_of([&] { resolve_request(q, lim, n); });
   EXPECT_TRUE(m.rfind("regions[left_upper].peak: 1 m/frame for left_upper's peak is beyond the run's training data (at "
@@ -152,7 +186,7 @@ TEST(EffortRequest, TargetsBeyondTheTrainingRangeNeedExtrapolation) {
       << m;
   EXPECT_NE(m.find("allow_extrapolation"), std::string::npos) << m;
   q.allow_extrapolation = true;
-  EXPECT_NEAR(resolve_request(q, lim, n).effort[2], 1.0 / 0.04, 1e-3);
+  EXPECT_NEAR(resolve_request(q, lim, n).effort.regions[1].peak.value, 1.0 / 0.04, 1e-3);
   // A scale asks scale x typical: x100 of the root's typical 0.01 is past 1.5 x 0.05 too, and
   // the overall scale is checked on every region it sets.
   q.allow_extrapolation = false;
@@ -162,7 +196,7 @@ TEST(EffortRequest, TargetsBeyondTheTrainingRangeNeedExtrapolation) {
   q.scale = 8;  // 8 x 0.01 = 0.08 > 0.075
   EXPECT_TRUE(test::error_of([&] { resolve_request(q, lim, n); }).rfind("scale: 0.08 m/frame for root's peak", 0) == 0);
   q.scale = 0;  // still is never beyond the range
-  EXPECT_EQ(resolve_request(q, lim, n).asked[0], Asked::kOverall);
+  EXPECT_EQ(resolve_request(q, lim, n).effort.regions[0].peak.asked, Asked::kOverall);
   // A run without a recorded range is not checked.
   lim.max_effort = EffortNormaliser();
   q.scale = 50;

@@ -3,6 +3,7 @@
 #include "framework/core/error.h"
 #include "framework/core/registry.h"
 #include "framework/data/dataset.h"
+#include "framework/eval/protocol_registry.h"
 #include "framework/motion/retarget.h"
 #include "tests/test_support.h"
 
@@ -56,6 +57,27 @@ TEST(Registry, ExpectedPluginsArePresent) {
     ASSERT_NE(r, nullptr) << kind;
     for (const auto& n : names) EXPECT_NE(r->find(n), nullptr) << kind << "/" << n;
   }
+}
+
+TEST(Registration, ANameRegisteredTwiceIsOneErrorNamingBothPlaces) {
+  // An experiment section and an evaluation protocol: every kind that registers itself at load
+  // refuses a second registration of a name with the same message, naming both places.
+  const std::string section = test::error_of([] {
+    add_experiment_section(Field{"data", FieldType::kMap, "again"}, "here.cpp", 7);
+  });
+  EXPECT_EQ(section,
+            "duplicate experiment section 'data': registered at framework/data/data_section.cpp:5 and at "
+            "here.cpp:7");
+  ProtocolInfo again;
+  again.name = "consistency";
+  const std::string protocol = test::error_of([&] { protocols::add(again, "there.cpp", 9); });
+  EXPECT_EQ(
+      protocol.rfind("duplicate evaluation protocol 'consistency': registered at framework/eval/consistency.cpp:", 0),
+      0u)
+      << protocol;
+  EXPECT_NE(protocol.find(" and at there.cpp:9"), std::string::npos) << protocol;
+  // Neither was added: the first registrations stand.
+  EXPECT_EQ(experiment_schema().find("data")->doc, "the motion dataset (a `dataset` plugin)");
 }
 
 }  // namespace

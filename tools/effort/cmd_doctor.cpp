@@ -5,7 +5,7 @@
 #include <cstdlib>
 #include <thread>
 
-#include "tools/effort/blas_kernel.h"
+#include "framework/distributed/blas_kernel.h"
 #include "tools/effort/command.h"
 
 namespace effort::cli {

@@ -43,10 +43,9 @@ int run_edit(const std::vector<std::string>& argv) {
   warn_unknown_words(sampler.unknown_words(q.prompt), args.has("prompt") ? "--prompt" : "the clip's caption");
   EditOptions e;
   e.strength = parse_double(args.get("strength", "0.5"), "--strength");
-  if (!(e.strength >= 0 && e.strength <= 1))
-    throw Error(ErrorCode::kInvalidArgument, "--strength", "must be in [0, 1], got " + args.get("strength"));
+  check_edit_options(e, "--strength");
   e.keep_unnamed = args.has("keep-unnamed");
-  const EditOutcome o = edit_motion(sampler, q, in.features, e);
+  const EditOutcome o = edit_motion(sampler, sampler.resolve_edit(q, in.features), in.features, e);
   const SampleRequest& r = o.request;
   const SampleResult& s = o.edited;
   if (static_cast<size_t>(r.frames) < in.features.shape[0])
@@ -62,7 +61,7 @@ int run_edit(const std::vector<std::string>& argv) {
   }
   const EffortTable& own = o.input_effort;
   std::printf("input (%s, %d frames):\n", in.kind.c_str(), r.frames);
-  print_requested_and_measured(own, own, std::vector<Asked>(r.effort.size(), Asked::kAbsolute));
+  print_requested_and_measured(own, own, AskedTable(r.effort.size(), {Asked::kAbsolute, Asked::kAbsolute}));
   std::printf("edited (strength %.2f%s):\n", e.strength, e.keep_unnamed ? ", unnamed regions kept" : "");
   print_requested_and_measured(s.requested, s.measured, s.asked);
   const double moved = o.untouched_m, vae = o.reconstruction_m;

@@ -13,11 +13,11 @@
 #include "framework/core/schema.h"
 #include "framework/core/strings.h"
 #include "framework/core/subprocess.h"
+#include "framework/distributed/blas_kernel.h"
 #include "framework/distributed/dist_settings.h"
 #include "framework/distributed/launcher.h"
 #include "framework/distributed/process_group.h"
 #include "framework/train/experiment_runner.h"
-#include "tools/effort/blas_kernel.h"
 #include "tools/effort/command.h"
 #include "tools/effort/torch_threads.h"
 

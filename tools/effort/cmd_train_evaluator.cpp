@@ -2,9 +2,9 @@
 #include "framework/core/config.h"
 #include "framework/core/error.h"
 #include "framework/core/schema.h"
+#include "framework/distributed/blas_kernel.h"
 #include "framework/eval/evaluator_report.h"
 #include "framework/train/evaluator_training.h"
-#include "tools/effort/blas_kernel.h"
 #include "tools/effort/command.h"
 #include "tools/effort/torch_threads.h"
 

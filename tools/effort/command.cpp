@@ -88,7 +88,11 @@ std::map<std::string, Command>& table() {
 }
 }  // namespace
 
-bool add_command(Command c) {
+bool add_command(Command c, const char* file, int line) {
+  static std::map<std::string, std::string> where;
+  const std::string here = registered_at(file, line);
+  if (auto it = where.find(c.name); it != where.end()) duplicate_registration("command", c.name, it->second, here);
+  where[c.name] = here;
   table()[c.name] = std::move(c);
   return true;
 }

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include "framework/core/registration.h"
+
 namespace effort::cli {
 
 /// Parsed arguments: positionals, `--flag value` / `--flag=value` options and boolean switches.
@@ -37,13 +39,11 @@ struct Command {
   std::function<int(const std::vector<std::string>&)> run;
 };
 
-bool add_command(Command c);
+/// Registers `c` (EFFORT_COMMAND); a name registered twice is duplicate_registration's error.
+bool add_command(Command c, const char* file = "", int line = 0);
 const std::map<std::string, Command>& commands();
 
 }  // namespace effort::cli
 
-#define EFFORT_CLI_CONCAT_INNER(a, b) a##b
-#define EFFORT_CLI_CONCAT(a, b) EFFORT_CLI_CONCAT_INNER(a, b)
-#define EFFORT_COMMAND(...)                                        \
-  static const bool EFFORT_CLI_CONCAT(effort_command_, __LINE__) = \
-      ::effort::cli::add_command(::effort::cli::Command{__VA_ARGS__})
+#define EFFORT_COMMAND(...) \
+  EFFORT_AT_LOAD(::effort::cli::add_command(::effort::cli::Command{__VA_ARGS__}, __FILE__, __LINE__))

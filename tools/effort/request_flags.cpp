@@ -77,14 +77,13 @@ std::pair<std::string, RegionTarget> parse_region(const std::string& spec) {
   return {name, t};
 }
 
-void print_requested_and_measured(const EffortTable& requested, const EffortTable& measured,
-                                  const std::vector<Asked>& asked) {
-  auto how = [&](size_t k) { return k < asked.size() ? asked_name(asked[k]) : "-"; };
+void print_requested_and_measured(const EffortTable& requested, const EffortTable& measured, const AskedTable& asked) {
+  auto how = [&](size_t g, int m) { return g < asked.size() ? asked_name(asked[g][m]) : "-"; };
   std::printf("%-14s %9s %12s %12s %9s %12s %12s\n", "region", "peak as", "peak req", "peak got", "coll as", "coll req",
               "coll got");
   for (size_t g = 0; g < measured.regions.size() && g < requested.regions.size(); ++g)
-    std::printf("%-14s %9s %12.5f %12.5f %9s %12.4f %12.4f\n", measured.regions[g].name.c_str(), how(2 * g),
-                requested.regions[g].peak, measured.regions[g].peak, how(2 * g + 1), requested.regions[g].collective,
+    std::printf("%-14s %9s %12.5f %12.5f %9s %12.4f %12.4f\n", measured.regions[g].name.c_str(), how(g, 0),
+                requested.regions[g].peak, measured.regions[g].peak, how(g, 1), requested.regions[g].collective,
                 measured.regions[g].collective);
   std::printf(
       "(as: scale / absolute = what the request named; still = named 0; held = not named, held at the same request\n"

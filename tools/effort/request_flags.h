@@ -39,9 +39,8 @@ std::pair<std::string, RegionTarget> parse_region(const std::string& spec);
 void write_motion_outputs(const Args& args, const Joints& joints, const NdArray& features, const SkeletonDef& skeleton);
 
 /// The requested-against-measured table both commands print, with how each metric was asked for
-/// (`asked` [G * 2]: scale, absolute, still, held at the reference motion, or the overall scale).
-void print_requested_and_measured(const EffortTable& requested, const EffortTable& measured,
-                                  const std::vector<Asked>& asked);
+/// (scale, absolute, still, held at the reference motion, or the overall scale).
+void print_requested_and_measured(const EffortTable& requested, const EffortTable& measured, const AskedTable& asked);
 
 /// Warns, naming each one, about the prompt's words the model's text encoder does not know
 /// (`what` says whose prompt: "--prompt", "--from-prompt"); nothing when there are none.

@@ -82,7 +82,7 @@ int run_generate(const std::vector<std::string>& argv) {
   if (args.has("bvh")) write_bvh(args.get("bvh"), j, SkeletonDef::builtin());
   if (args.has("gif")) write_gif(args.get("gif"), j, SkeletonDef::builtin());
   warn_unknown_words({result.unknown_words().begin(), result.unknown_words().end()}, "--prompt");
-  std::vector<Asked> asked;
+  AskedTable asked;
   const EffortTable requested = effort_from_proto(result.requested(), &asked);
   print_requested_and_measured(requested, effort_from_proto(result.measured()), asked);
   log::info("wrote ", out, ": ", j.frames, " frames x ", j.joints, " joints at ", fps, " fps (", result.seconds(),

@@ -1,4 +1,4 @@
-#include "tools/effort/blas_kernel.h"
+#include "framework/distributed/blas_kernel.h"
 
 #include <dlfcn.h>
 #include <sys/wait.h>
@@ -25,7 +25,7 @@
 
 namespace fs = std::filesystem;
 
-namespace effort::cli {
+namespace effort {
 namespace {
 
 std::string cpu_field(const std::string& name) {
@@ -241,4 +241,4 @@ std::string apply_fastest_blas(bool for_children) {
   return "";
 }
 
-}  // namespace effort::cli
+}  // namespace effort

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-namespace effort::cli {
+namespace effort {
 
 /// The kernel OpenBLAS runs in this process ("" if it is not OpenBLAS).
 std::string blas_core_name();
@@ -38,4 +38,4 @@ std::string fastest_blas_coretype(std::string& why);
 /// `for_children`, instead returns the variable to give child ranks ("" = none).
 std::string apply_fastest_blas(bool for_children);
 
-}  // namespace effort::cli
+}  // namespace effort
