@@ -413,8 +413,7 @@ int run_edit_cmd(const std::vector<std::string>& argv) {
   if (args.has("regions")) o.regions = split(args.get("regions"), ',');
   o.scale = parse_double(args.get("scale", "1.5"), "--scale");
   o.edit.strength = parse_double(args.get("strength", "0.5"), "--strength");
-  if (!(o.edit.strength >= 0 && o.edit.strength <= 1))
-    throw Error(ErrorCode::kInvalidArgument, "--strength", "must be in [0, 1], got " + args.get("strength"));
+  check_edit_options(o.edit, "--strength");
   o.edit.keep_unnamed = !args.has("free-unnamed");
   EditEval e = run_edit_eval(sampler, o);
   write_result(args, "edit", e.to_json());
