@@ -1,5 +1,9 @@
 #include "framework/eval/calibrate_protocol.h"
 
+#include <cstdio>
+#include "framework/core/json.h"
+#include "framework/eval/protocol_command.h"
+
 #include <map>
 #include <random>
 
@@ -153,5 +157,54 @@ Calibration run_calibration(EvaluatorRun& evaluator, const CalibrateOptions& o) 
   out.checks = calibration_checks(out.rows, out.floor);
   return out;
 }
+
+namespace {
+
+Schema calibrate_flags() {
+  Schema s;
+  required_flag(s, "evaluator", "DIR: the text-motion evaluator (`effort train-evaluator`)");
+  required_flag(s, "out", "OUT: the folder the result is written to");
+  s.string("data", "", "the prepared data folder (default: the run's data.root)");
+  s.integer("floor-draws", 20, 2, 1000, "samples of the floor split, as many as the scored clips each");
+  text_flag(s, "floor-split", "the split the floor is drawn from (none: no floor)");
+  s.integer("limit", 0, 0, 1000000, "clips scored, evenly spaced over the split (0: all)");
+  s.integer("repeats", 3, 1, 1000, "repeats (each scores one sampling seed's motions)");
+  text_flag(s, "split", "the split scored: dev (= val), test, comp, train, val or all");
+  s.integer("threads", 0, 0, 1024, "torch threads (0: all cores)");
+  s.boolean("json", false, "print the result file");
+  return s;
+}
+
+int run_calibrate_command(const Args& args) {
+  args.require("out");
+  if (!args.positional().empty())
+    throw Error(ErrorCode::kInvalidArgument, "eval calibrate",
+                "unexpected argument '" + args.positional()[0] + "' (calibration scores real clips: no run settings)");
+  EvaluatorRun evaluator(args.require("evaluator"));
+  CalibrateOptions o;
+  o.split = split_flag(args, "split", "test");
+  o.floor_split = split_flag(args, "floor-split", o.split == "val" ? "test" : "val");
+  o.floor_draws = args.integer("floor-draws");
+  o.data_root = args.text("data");
+  o.limit = args.integer("limit");
+  o.repeats = args.integer("repeats");
+  Calibration c = run_calibration(evaluator, o);
+  write_protocol_result(args, "calibration", c.to_json());
+  if (!args.has("json")) std::printf("%s", c.to_text().c_str());
+  return 0;
+}
+
+}  // namespace
+
+EFFORT_PROTOCOL_COMMAND(
+    "calibrate",
+    "which metric sees which defect: the real test clips after a ladder of degradations, beside the real floor",
+    "  Scores the real clips exactly like a generated row after: joint noise 0.5 / 1 / 2 / 5 cm, dropped and\n  "
+    "duplicated frames 10 / 25 / 50 %, time reversal, frozen parts (left arm, both arms, whole body), slower\n  x0.85 "
+    "/ x0.7, faster x1.15 / x1.3, left-right mirroring, sliding feet 0.5 / 1 / 2 cm a frame, captions swapped to "
+    "another content of the same\n  style and to another style of the same content, and a lookup generator (a training "
+    "clip of the same\n  caption). A check per (metric, family): ordered when the metric gets worse at every level and "
+    "its strongest\n  level is past the floor's mean by more than 3 floor sd. Writes OUT/calibration.json.",
+    calibrate_flags(), run_calibrate_command);
 
 }  // namespace effort

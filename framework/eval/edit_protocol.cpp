@@ -1,5 +1,10 @@
 #include "framework/eval/edit_protocol.h"
 
+#include <cstdio>
+#include "framework/core/json.h"
+#include "framework/core/strings.h"
+#include "framework/eval/protocol_command.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -117,5 +122,84 @@ EditEval run_edit_eval(RunSampler& sampler, const EditEvalOptions& o) {
   out.all = all.mean("all");
   return out;
 }
+
+namespace {
+
+Schema edit_flags() {
+  Schema s;
+  required_flag(s, "run", "DIR: the trained run");
+  required_flag(s, "out", "OUT: the folder the result is written to");
+  s.string("data", "", "the prepared data folder (default: the run's data.root)");
+  optional_number(s, "effort-term", "the differentiable effort term's weight, 0..1 (default: the run's)");
+  s.integer("limit", 20, 0, 1000000, "clips scored, evenly spaced over the split (0: all)");
+  text_flag(s, "regions", "R,R: the regions edited (default: every region)");
+  number_flag(s, "scale", 1.5, "each edited region at this times its own effort");
+  s.integer("seeds", 1, 1, 1000, "sampling seeds");
+  text_flag(s, "split", "the split scored: dev (= val), test, comp, train, val or all");
+  integer_flag(s, "steps", 1, 1000, "DDIM steps (default: the run's sampling.steps)");
+  number_flag(s, "strength", 0.5, "how far the motion is noised, 0..1");
+  s.integer("threads", 0, 0, 1024, "torch threads (0: all cores)");
+  s.boolean("free-unnamed", false, "leave the other regions' latent groups free");
+  s.boolean("json", false, "print the result file");
+  return s;
+}
+
+int run_edit_command(const Args& args) {
+  args.require("out");
+  RunSampler sampler(args.require("run"), args.positional());
+  EditEvalOptions o;
+  o.split = split_flag(args, "split", "test");
+  o.data_root = args.text("data");
+  o.limit = args.integer("limit");
+  o.seeds = args.integer("seeds");
+  o.steps = args.integer("steps", sampler.limits().default_steps, 1, sampler.limits().max_steps);
+  if (args.has("effort-term")) o.effort_term = parse_double(args.get("effort-term"), "--effort-term");
+  if (args.has("regions")) o.regions = split(args.get("regions"), ',');
+  o.scale = args.number("scale");
+  o.edit.strength = args.number("strength");
+  check_edit_options(o.edit, "--strength");
+  o.edit.keep_unnamed = !args.has("free-unnamed");
+  EditEval e = run_edit_eval(sampler, o);
+  write_protocol_result(args, "edit", e.to_json());
+  if (args.has("json")) return 0;
+  std::printf(
+      "edits of %d clip(s) of %s, one region at a time at x%.2f its own effort, strength %.2f, %s; goals: peak within "
+      "15 %%, collective within 25 %%, untouched joints within 2 cm beyond the VAE's error, skating at most +10 %%\n",
+      e.clips, e.split.c_str(), o.scale, o.edit.strength,
+      o.edit.keep_unnamed ? "the other regions' latent groups kept" : "the other regions free");
+  std::printf("  %-12s %5s %9s %7s %9s %7s %11s %11s %9s %13s %11s %10s %10s\n", "region", "edits", "peak err", "<=15%",
+              "coll err", "<=25%", "untouched m", "VAE alone m", "excess m", "excess local", "skate / VAE", "float +mm",
+              "jerk / VAE");
+  std::vector<EditScores> rows = e.per_region;
+  rows.push_back(e.all);
+  for (const EditScores& r : rows)
+    std::printf("  %-12s %5d %9.3f %6.0f%% %9.3f %6.0f%% %11.4f %11.4f %9.4f %13.4f %11.2f %10.2f %10.2f\n",
+                r.region.c_str(), r.edits, r.peak_error, 100 * r.peak_within, r.collective_error,
+                100 * r.collective_within, r.untouched_m, r.reconstruction_m, r.excess_m, r.excess_local_m,
+                r.skate / std::max(r.reconstruction_skate, 1e-12), 1000 * (r.floating - r.reconstruction_floating),
+                r.jerk / std::max(r.reconstruction_jerk, 1e-12));
+  std::printf("  the VAE's reconstruction of the inputs, the edited regions against the input's own effort:\n");
+  for (const EditScores& r : rows)
+    std::printf("  %-12s %5s %9.3f %6.0f%% %9.3f %6.0f%%\n", r.region.c_str(), "", r.reconstruction_peak_error,
+                100 * r.reconstruction_peak_within, r.reconstruction_collective_error,
+                100 * r.reconstruction_collective_within);
+  if (e.transfer.transfers > 0)
+    std::printf(
+        "transfers of each clip's effort onto the next clip's caption (%d, every region): peak error %.3f (%.0f %% "
+        "within 15 %%), collective error %.3f (%.0f %% within 25 %%)\n",
+        e.transfer.transfers, e.transfer.peak_error, 100 * e.transfer.peak_within, e.transfer.collective_error,
+        100 * e.transfer.collective_within);
+  return 0;
+}
+
+}  // namespace
+
+EFFORT_PROTOCOL_COMMAND("edit", "edit test clips one region at a time and score what was asked against what stayed",
+                        "  Each clip (real clips of the split, --limit of them evenly spaced) is edited with each "
+                        "region at --scale times its\n"
+                        "  own effort, the other regions' latent groups kept (unless --free-unnamed; a root edit frees "
+                        "the legs that carry\n"
+                        "  it). Writes OUT/edit.json.",
+                        edit_flags(), run_edit_command);
 
 }  // namespace effort

@@ -1,5 +1,9 @@
 #include "framework/eval/effort_mae_protocol.h"
 
+#include <cstdio>
+#include "framework/core/json.h"
+#include "framework/eval/protocol_command.h"
+
 #include <algorithm>
 
 #include "framework/core/error.h"
@@ -88,5 +92,71 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
   m.skipped = skipped;
   return m;
 }
+
+namespace {
+
+Schema effort_mae_flags() {
+  Schema s;
+  required_flag(s, "run", "DIR: the trained run");
+  required_flag(s, "out", "OUT: the folder the result is written to");
+  s.integer("batch", 8, 1, 256, "requests sampled together (results do not depend on it)");
+  s.string("data", "", "the prepared data folder (default: the run's data.root)");
+  optional_number(s, "effort-guidance", "w_e of every request (default: the run's)");
+  optional_number(s, "effort-term", "the differentiable effort term's weight, 0..1 (default: the run's)");
+  s.integer("limit", 0, 0, 1000000, "clips scored, evenly spaced over the split (0: all)");
+  s.integer("seeds", 1, 1, 100, "sampling seeds");
+  text_flag(s, "split", "the split scored: dev (= val), test, comp, train, val or all");
+  s.integer("steps", 50, 1, 1000, "DDIM steps (at most the run's diffusion steps)");
+  s.integer("threads", 0, 0, 1024, "torch threads (0: all cores)");
+  s.boolean("json", false, "print the result file");
+  s.boolean("no-augmented", false, "the split without speed augmentation");
+  return s;
+}
+
+int run_effort_mae_command(const Args& args) {
+  args.require("out");
+  RunSampler sampler(args.require("run"), args.positional());
+  EffortMaeOptions o;
+  o.split = split_flag(args, "split", "test");
+  o.augmented = !args.has("no-augmented");
+  o.data_root = args.text("data");
+  o.limit = args.integer("limit");
+  ProtocolOptions shared = protocol_options(args, sampler);
+  o.seeds = shared.seeds;
+  o.steps = shared.steps;
+  o.batch = shared.batch;
+  o.effort_guidance = shared.effort_guidance;
+  o.effort_term = shared.effort_term;
+  EffortMae m = run_effort_mae(sampler, o);
+  write_protocol_result(args, "effort-mae", m.to_json());
+  if (args.has("json")) return 0;
+  std::printf("effort MAE over %d clip(s) of %s (peak m/frame at 20 fps, collective m):\n", m.clips, m.split.c_str());
+  std::printf("  %-22s %10s %10s\n", "", "peak", "collective");
+  std::printf("  %-22s %10.4f %10.3f\n", "its own effort", m.requested.peak_mean, m.requested.collective_mean);
+  std::printf("  %-22s %10.4f %10.3f\n", "typical effort (ref.)", m.typical.peak_mean, m.typical.collective_mean);
+  for (size_t g = 0; g < m.regions.size(); ++g)
+    std::printf("  %-22s %10.4f %10.3f   (typical %.4f %.3f)\n", m.regions[g].c_str(), m.requested.peak[g],
+                m.requested.collective[g], m.typical.peak[g], m.typical.collective[g]);
+  std::printf("  %-22s %12s %12s %12s %12s %12s\n", "plausibility", "skate m/fr.", "penetr. m", "floating m",
+              "jerk m/s^3", "bone dev. m");
+  const std::pair<const char*, const Plausibility*> rows[] = {{"the clips", &m.clips_plausibility},
+                                                              {"its own effort", &m.requested_plausibility},
+                                                              {"typical effort", &m.typical_plausibility}};
+  for (const auto& [name, p] : rows)
+    std::printf("  %-22s %12.4f %12.4f %12.4f %12.1f %12.4f\n", name, p->foot_skate, p->penetration, p->floating,
+                p->jerk, p->bone_deviation);
+  return 0;
+}
+
+}  // namespace
+
+EFFORT_PROTOCOL_COMMAND(
+    "effort-mae", "effort metric MAE (paper S2-B1): test clips generated from their own caption, length and effort",
+    "  The split is read from the run's data.root (or --data), augmented as in the paper unless --no-augmented; "
+    "--limit N\n"
+    "  takes N clips evenly spaced over it. Writes OUT/effort-mae.json, with the same errors for requests at the "
+    "typical\n"
+    "  effort.",
+    effort_mae_flags(), run_effort_mae_command);
 
 }  // namespace effort

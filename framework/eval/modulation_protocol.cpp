@@ -1,5 +1,9 @@
 #include "framework/eval/modulation_protocol.h"
 
+#include <cstdio>
+#include "framework/core/json.h"
+#include "framework/eval/protocol_command.h"
+
 #include <algorithm>
 
 #include "framework/eval/sampling_protocol.h"
@@ -42,5 +46,27 @@ Modulation run_modulation(RunSampler& sampler, const ProtocolOptions& o) {
              [&](size_t i, const SampleResult& r) { samples[owner[i]].push_back(r.measured); });
   return judge_modulation(scenarios, samples, norm.peak);
 }
+
+namespace {
+
+int run_modulation_command(const Args& args) {
+  args.require("out");
+  RunSampler sampler(args.require("run"), args.positional());
+  ProtocolOptions o = protocol_options(args, sampler);
+  Modulation m = run_modulation(sampler, o);
+  write_protocol_result(args, "modulation", m.to_json());
+  if (!args.has("json")) std::printf("%s", m.to_text().c_str());
+  return 0;
+}
+
+}  // namespace
+
+EFFORT_PROTOCOL_COMMAND(
+    "modulation",
+    "body-part modulation (paper IV-C): scenarios S0, S1, S2, S3A, S3B, S30 with stated pass "
+    "criteria",
+    "  Writes OUT/modulation.json.\n"
+    "  --seeds N --steps N --frames N give a reduced version of the same protocol (defaults: the paper's).",
+    sampling_protocol_flags(3), run_modulation_command);
 
 }  // namespace effort

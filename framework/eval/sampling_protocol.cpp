@@ -5,8 +5,22 @@
 #include "framework/core/error.h"
 #include "framework/core/progress.h"
 #include "framework/core/registry.h"
+#include "framework/core/strings.h"
 
 namespace effort {
+
+ProtocolOptions protocol_options(const Args& args, const RunSampler& sampler) {
+  ProtocolOptions o;
+  o.seeds = args.integer("seeds");
+  o.steps = args.integer("steps", 1, sampler.limits().max_steps);
+  if (args.declares("frames"))
+    o.frames = args.integer("frames", sampler.limits().min_frames, sampler.limits().max_frames);
+  if (args.declares("batch")) o.batch = args.integer("batch");
+  // Checked against the run's limit by the request validator, like every other request field.
+  if (args.has("effort-guidance")) o.effort_guidance = parse_double(args.get("effort-guidance"), "--effort-guidance");
+  if (args.has("effort-term")) o.effort_term = parse_double(args.get("effort-term"), "--effort-term");
+  return o;
+}
 
 EffortRequest protocol_request(const std::string& prompt, const ProtocolOptions& o, int seed) {
   EffortRequest q;

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "framework/core/command_args.h"
 #include "framework/data/dataset.h"
 #include "framework/sampling/run_sampler.h"
 
@@ -22,6 +23,10 @@ struct ProtocolOptions {
   std::optional<double> effort_term;      // the effort term's weight; unset: the run's sampling.effort_term
   std::vector<double> scales = {0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3};
 };
+
+/// The flags of sampling_protocol_flags (framework/eval/protocol_command.h) as options, checked
+/// against the run's limits (a flag the protocol does not declare keeps its default).
+ProtocolOptions protocol_options(const Args& args, const RunSampler& sampler);
 
 /// A request of `prompt` at the protocol's length and steps with `seed`; effort left typical.
 EffortRequest protocol_request(const std::string& prompt, const ProtocolOptions& options, int seed);

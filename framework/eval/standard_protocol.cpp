@@ -1,5 +1,10 @@
 #include "framework/eval/standard_protocol.h"
 
+#include <cstdio>
+#include "framework/core/json.h"
+#include "framework/core/strings.h"
+#include "framework/eval/protocol_command.h"
+
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -373,5 +378,119 @@ StandardEval run_standard_motions(EvaluatorRun& evaluator, const std::string& mo
             " real clip(s) of ", out.split);
   return out;
 }
+
+namespace {
+
+Schema standard_flags() {
+  Schema s;
+  text_flag(s, "run", "DIR: the trained run");
+  text_flag(s, "runs", "DIR,DIR,...: several training seeds of one recipe");
+  text_flag(s, "motions", "DIR: any system's motions (NAME.npy and captions.tsv) instead of a run");
+  required_flag(s, "evaluator", "DIR: the text-motion evaluator (`effort train-evaluator`)");
+  required_flag(s, "out", "OUT: the folder the result is written to");
+  s.integer("batch", 8, 1, 256, "requests sampled together (results do not depend on it)");
+  s.string("data", "", "the prepared data folder (default: the run's data.root)");
+  optional_number(s, "effort-guidance", "w_e of every request (default: the run's)");
+  optional_number(s, "effort-term", "the differentiable effort term's weight, 0..1 (default: the run's)");
+  s.integer("floor-draws", 20, 2, 1000, "samples of the floor split, as many as the scored clips each");
+  text_flag(s, "floor-split", "the split the floor is drawn from (none: no floor)");
+  s.integer("limit", 0, 0, 1000000, "clips scored, evenly spaced over the split (0: all)");
+  s.integer("mm-captions", 100, 0, 100000, "MultiModality's captions");
+  s.integer("mm-samples", 10, 0, 1000, "MultiModality's motions per caption (0 or 1: none)");
+  s.integer("repeats", 20, 1, 1000, "repeats (each scores one sampling seed's motions)");
+  s.string("requests", "own-effort", "what each request asks: own-effort, one-region or caption");
+  s.integer("samples-per-request", 1, 1, 100, "sampling seeds pooled into one set per request");
+  integer_flag(s, "seeds", 1, 1000, "sampling seeds (default: --repeats)");
+  text_flag(s, "split", "the split scored: dev (= val), test, comp, train, val or all");
+  s.integer("steps", 50, 1, 1000, "DDIM steps (at most the run's diffusion steps)");
+  s.integer("threads", 0, 0, 1024, "torch threads (0: all cores)");
+  s.boolean("augmented", false, "score the speed-augmented split");
+  s.boolean("json", false, "print the result file");
+  return s;
+}
+
+int run_standard_command(const Args& args) {
+  args.require("out");
+  const int sources = args.has("run") + args.has("runs") + args.has("motions");
+  if (sources != 1)
+    throw Error(ErrorCode::kInvalidArgument, "eval standard",
+                "name exactly one of --run DIR, --runs DIR,DIR,... (training seeds of one recipe) or --motions DIR");
+  EvaluatorRun evaluator(args.require("evaluator"));
+  if (!EvaluatorRun::finished(evaluator.dir()))
+    log::warn(evaluator.dir(),
+              ": the evaluator has not finished training (no evaluator.json); scoring with its newest weights");
+  StandardOptions o;
+  o.split = split_flag(args, "split", "test");
+  // The floor is drawn from another split: val for test (and comp), test for val; none for all.
+  const std::string floor_default = o.split == "val" ? "test" : o.split == "all" ? "none" : "val";
+  if (args.get("floor-split", floor_default) == "none")
+    o.floor_split.clear();
+  else
+    o.floor_split = split_flag(args, "floor-split", floor_default);
+  o.floor_draws = args.integer("floor-draws");
+  o.augmented = args.has("augmented");
+  o.data_root = args.text("data");
+  o.limit = args.integer("limit");
+  o.repeats = args.integer("repeats");
+  o.samples_per_request = args.integer("samples-per-request");
+  o.seeds = args.has("seeds") || o.samples_per_request == 1 ? args.integer("seeds", o.repeats, 1, 1000) : 0;
+  o.batch = args.integer("batch");
+  o.requests = args.text("requests");
+  o.mm_captions = args.integer("mm-captions");
+  o.mm_samples = args.integer("mm-samples");
+  // Checked against the run's limits by the request validator, like every other request field.
+  if (args.has("effort-guidance")) o.effort_guidance = parse_double(args.get("effort-guidance"), "--effort-guidance");
+  if (args.has("effort-term"))
+    for (const auto& w : split(args.get("effort-term"), ','))
+      o.effort_terms.push_back(parse_double(trim(w), "--effort-term"));
+  StandardEval e;
+  if (args.has("motions")) {
+    // A folder's motions are given, not sampled: the sampling options have nothing to act on.
+    for (const char* f : {"limit", "seeds", "samples-per-request", "requests", "effort-term", "effort-guidance",
+                          "steps", "batch", "mm-captions", "mm-samples"})
+      if (args.has(f))
+        throw Error(ErrorCode::kInvalidArgument, std::string("--") + f,
+                    "does not apply to --motions (the folder's motions are scored as they are)");
+    if (!args.positional().empty())
+      throw Error(ErrorCode::kInvalidArgument, "eval standard",
+                  "unexpected argument '" + args.positional()[0] + "' with --motions (no run to override)");
+    e = run_standard_motions(evaluator, args.get("motions"), o);
+  } else if (args.has("runs")) {
+    std::vector<std::string> runs;
+    for (const auto& r : split(args.get("runs"), ','))
+      if (!trim(r).empty()) runs.push_back(trim(r));
+    o.steps = args.integer("steps");
+    e = run_standard_runs(runs, args.positional(), evaluator, o);
+  } else {
+    RunSampler sampler(args.require("run"), args.positional());
+    o.steps = args.integer("steps", 1, sampler.limits().max_steps);
+    e = run_standard(sampler, evaluator, o);
+  }
+  write_protocol_result(args, "standard", e.to_json());
+  if (!args.has("json")) std::printf("%s", e.to_text().c_str());
+  return 0;
+}
+
+}  // namespace
+
+EFFORT_PROTOCOL_COMMAND(
+    "standard",
+    "text-to-motion quality (paper Table S3): FID, FID_k, FID_g, R-precision, MM-Dist, MultiModality and "
+    "plausibility beside the effort error and an independent real floor",
+    "  Generates a motion for every real clip of the split (its caption and length; its own measured effort with\n  "
+    "own-effort, one region at x0.7 or x1.3 with one-region) for each of --seeds sampling seeds (default: --repeats)\n "
+    " and scores them with the evaluator (`effort train-evaluator`) beside the real clips and the run's VAE\n  "
+    "reconstructions of them. Repeat r scores seed r mod --seeds with its own R-precision batches (32 clips of\n  "
+    "distinct captions) and Diversity pairs (300); intervals are Student-t 95 % over the sampling seeds.\n  "
+    "--samples-per-request N pools N seeds' motions of every request into one set, scored whole each repeat.\n  One "
+    "generated row per --effort-term value (default 0,1 where the requests name regions). FID_k and FID_g\n  (kinetic "
+    "and geometric descriptors of the joints), foot skating, PFC, floor penetration and floating, jerk\n  and "
+    "bone-length deviation, and the effort MAE of the named metrics stand beside each row.\n  The floor: --floor-draws "
+    "samples of the --floor-split originals, as many as the scored clips, against them.\n  --runs: several training "
+    "seeds of one recipe, each run's rows and an aggregate row per generated row\n  (training_seeds, a Student-t "
+    "interval over the runs). --motions DIR: any system's motions instead of a run,\n  NAME.npy (joints T x 22 x 3, "
+    "metres, Y up, 20 fps; or T x 263 HumanML3D features) and captions.tsv\n  (NAME<TAB>caption per line), the real "
+    "clips from the evaluator's data (or --data). Writes OUT/standard.json.",
+    standard_flags(), run_standard_command);
 
 }  // namespace effort

@@ -26,5 +26,20 @@ TEST(ProtocolRegistry, EveryProtocolIsAnEvalCommandAndBack) {
   EXPECT_EQ(registered.size(), 8u);
 }
 
+TEST(ProtocolRegistry, EveryCommandsFlagsAreItsDeclaredOptions) {
+  // The generic `eval NAME` reads each flag against the protocol's schema: its usage lists every
+  // declared flag, and a value out of the declared range is refused naming the flag and the range.
+  std::string out;
+  ASSERT_EQ(test::run_cli("help eval selectivity-reference", &out), 0) << out;
+  for (const char* flag :
+       {"--out OUT", "[--per-content 3]", "[--frames 120]", "[--json]", "--per-content: clips per content [1, 1000]"})
+    EXPECT_NE(out.find(flag), std::string::npos) << flag << " in\n" << out;
+  test::TempDir d;
+  EXPECT_NE(test::run_cli("eval selectivity-reference --out " + d.path() + " --per-content 0", &out), 0);
+  EXPECT_NE(out.find("--per-content: 0 is outside the allowed range [1, 1000]"), std::string::npos) << out;
+  EXPECT_NE(test::run_cli("eval modulation --run x --out y --seed 2", &out), 0);
+  EXPECT_NE(out.find("unknown option --seed"), std::string::npos) << out;
+}
+
 }  // namespace
 }  // namespace effort

@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   effort::keep_tensor_memory_in_process();
   effort::install_tensor_block_cache();
   std::vector<std::string> args(argv + 1, argv + argc);
+  effort::cli::add_protocol_commands();
   const auto& cmds = effort::cli::commands();
   if (args.empty() || args[0] == "help" || args[0] == "--help" || args[0] == "-h") {
     if (args.size() >= 2) {
