@@ -89,7 +89,9 @@ std::string protocol_usage(const ProtocolCommand& c) {
     if (!f.choices.empty()) range = " (one of: " + join(f.choices, ", ") + ")";
     flags += "\n  --" + f.name + ": " + f.doc + range;
   }
-  return synopsis + " [KEY=VALUE ...]\n\n" + c.about + "\n" + flags;
+  // A protocol that samples a run takes overrides of the run's sampling settings.
+  if (c.options.find("run")) synopsis += " [sampling.KEY=VALUE ...]";
+  return synopsis + "\n\n" + c.about + "\n" + flags;
 }
 
 void write_protocol_result(const Args& args, const std::string& name, const Json& result) {

@@ -66,7 +66,9 @@ TEST(CommandArgs, BadFlagsAreErrorsNamingTheFlag) {
 TEST(CommandArgs, AProtocolsUsageListsEveryFlagItDeclares) {
   ProtocolCommand c{"x", "one line", "  What it does.", options(), {}, "", 0};
   const std::string u = protocol_usage(c);
-  EXPECT_EQ(u.rfind("effort eval x --run DIR [--seeds 3] [--scale 1.5] [--split test] [--effort-term X] [--json]", 0),
+  EXPECT_EQ(u.rfind("effort eval x --run DIR [--seeds 3] [--scale 1.5] [--split test] [--effort-term X] [--json] "
+                    "[sampling.KEY=VALUE ...]",
+                    0),
             0u)
       << u;
   for (const char* line : {"  --run: DIR: the trained run", "  --seeds: sampling seeds [1, 100]", "  What it does."})
