@@ -279,7 +279,11 @@ TEST(HttpApi, BackPressureIs429AndADrainingServerIs503) {
                "RESOURCE_EXHAUSTED", "requests in flight");
   // While the server drains, new work is refused with 503 and the request in flight goes on.
   auto stopping = std::async(std::launch::async, [&] { s.server->shutdown(); });
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // The drain has begun once the server refuses new work (no fixed wait: polled until it says so).
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  for (auto r = s.http->Get("/api/info"); !(r && r->status == 503) && std::chrono::steady_clock::now() < until;
+       r = s.http->Get("/api/info"))
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   ASSERT_EQ(stopping.wait_for(std::chrono::seconds(0)), std::future_status::timeout)
       << "the drain ended with a request in flight";
   expect_error(s.post("/api/generate", kWave), 503, "UNAVAILABLE", "shutting down");
