@@ -127,28 +127,32 @@ struct HttpRoute {
   std::function<void(MotionApi&, const httplib::Request&, httplib::Response&, const Call&, bool& reached)> run;
 };
 
-/// A POST whose JSON body is `Req` and whose answer is the API call's message as JSON.
+/// A POST whose JSON body is `Req`, answered by `answer(api, request, call, response)`.
+template <class Req, class Answer>
+HttpRoute body_route(const char* path, const char* rpc, const char* type, Answer answer) {
+  return {"POST", path, rpc, "application/json",
+          [type, answer](MotionApi& api, const httplib::Request& req, httplib::Response& res, const Call& c,
+                         bool& reached) {
+            const Req q = parse_body<Req>(req, type);
+            reached = true;
+            answer(api, q, c, res);
+          }};
+}
+
+/// A POST whose answer is the API call's message as JSON.
 template <class Req, class F>
 HttpRoute json_route(const char* path, const char* rpc, const char* type, F call) {
-  return {
-      "POST", path, rpc, "application/json",
-      [type, call](MotionApi& api, const httplib::Request& req, httplib::Response& res, const Call& c, bool& reached) {
-        const Req q = parse_body<Req>(req, type);
-        reached = true;
-        res.set_content(to_json(call(api, q, c)), "application/json");
-      }};
+  return body_route<Req>(path, rpc, type, [call](MotionApi& api, const Req& q, const Call& c, httplib::Response& res) {
+    res.set_content(to_json(call(api, q, c)), "application/json");
+  });
 }
 
 /// The same call answered as server-sent events (stream()).
 template <class Req, class F>
 HttpRoute stream_route(const char* path, const char* rpc, const char* type, F call) {
-  return {
-      "POST", path, rpc, "application/json",
-      [type, call](MotionApi& api, const httplib::Request& req, httplib::Response& res, const Call& c, bool& reached) {
-        const Req q = parse_body<Req>(req, type);
-        reached = true;
-        stream(c, res, [&api, q, call](const Call& cc) { return call(api, q, cc); });
-      }};
+  return body_route<Req>(path, rpc, type, [call](MotionApi& api, const Req& q, const Call& c, httplib::Response& res) {
+    stream(c, res, [&api, q, call](const Call& cc) { return call(api, q, cc); });
+  });
 }
 
 std::string format_of(const httplib::Request& req, const char* formats) {

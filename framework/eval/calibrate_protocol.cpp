@@ -162,16 +162,16 @@ namespace {
 
 Schema calibrate_flags() {
   Schema s;
-  required_flag(s, "evaluator", "DIR: the text-motion evaluator (`effort train-evaluator`)");
-  required_flag(s, "out", "OUT: the folder the result is written to");
-  s.string("data", "", "the prepared data folder (default: the run's data.root)");
+  common_flag(s, "evaluator");
+  common_flag(s, "out");
+  common_flag(s, "data");
   s.integer("floor-draws", 20, 2, 1000, "samples of the floor split, as many as the scored clips each");
   text_flag(s, "floor-split", "the split the floor is drawn from (none: no floor)");
   s.integer("limit", 0, 0, 1000000, "clips scored, evenly spaced over the split (0: all)");
   s.integer("repeats", 3, 1, 1000, "repeats (each scores one sampling seed's motions)");
-  text_flag(s, "split", "the split scored: dev (= val), test, comp, train, val or all");
-  s.integer("threads", 0, 0, 1024, "torch threads (0: all cores)");
-  s.boolean("json", false, "print the result file");
+  common_flag(s, "split");
+  common_flag(s, "threads");
+  common_flag(s, "json");
   return s;
 }
 

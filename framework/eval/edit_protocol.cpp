@@ -127,20 +127,20 @@ namespace {
 
 Schema edit_flags() {
   Schema s;
-  required_flag(s, "run", "DIR: the trained run");
-  required_flag(s, "out", "OUT: the folder the result is written to");
-  s.string("data", "", "the prepared data folder (default: the run's data.root)");
-  optional_number(s, "effort-term", "the differentiable effort term's weight, 0..1 (default: the run's)");
+  common_flag(s, "run");
+  common_flag(s, "out");
+  common_flag(s, "data");
+  common_flag(s, "effort-term");
   s.integer("limit", 20, 0, 1000000, "clips scored, evenly spaced over the split (0: all)");
   text_flag(s, "regions", "R,R: the regions edited (default: every region)");
   number_flag(s, "scale", 1.5, "each edited region at this times its own effort");
   s.integer("seeds", 1, 1, 1000, "sampling seeds");
-  text_flag(s, "split", "the split scored: dev (= val), test, comp, train, val or all");
+  common_flag(s, "split");
   integer_flag(s, "steps", 1, 1000, "DDIM steps (default: the run's sampling.steps)");
   number_flag(s, "strength", 0.5, "how far the motion is noised, 0..1");
-  s.integer("threads", 0, 0, 1024, "torch threads (0: all cores)");
+  common_flag(s, "threads");
   s.boolean("free-unnamed", false, "leave the other regions' latent groups free");
-  s.boolean("json", false, "print the result file");
+  common_flag(s, "json");
   return s;
 }
 

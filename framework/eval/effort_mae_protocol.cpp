@@ -97,18 +97,18 @@ namespace {
 
 Schema effort_mae_flags() {
   Schema s;
-  required_flag(s, "run", "DIR: the trained run");
-  required_flag(s, "out", "OUT: the folder the result is written to");
-  s.integer("batch", 8, 1, 256, "requests sampled together (results do not depend on it)");
-  s.string("data", "", "the prepared data folder (default: the run's data.root)");
-  optional_number(s, "effort-guidance", "w_e of every request (default: the run's)");
-  optional_number(s, "effort-term", "the differentiable effort term's weight, 0..1 (default: the run's)");
+  common_flag(s, "run");
+  common_flag(s, "out");
+  common_flag(s, "batch");
+  common_flag(s, "data");
+  common_flag(s, "effort-guidance");
+  common_flag(s, "effort-term");
   s.integer("limit", 0, 0, 1000000, "clips scored, evenly spaced over the split (0: all)");
   s.integer("seeds", 1, 1, 100, "sampling seeds");
-  text_flag(s, "split", "the split scored: dev (= val), test, comp, train, val or all");
-  s.integer("steps", 50, 1, 1000, "DDIM steps (at most the run's diffusion steps)");
-  s.integer("threads", 0, 0, 1024, "torch threads (0: all cores)");
-  s.boolean("json", false, "print the result file");
+  common_flag(s, "split");
+  common_flag(s, "steps");
+  common_flag(s, "threads");
+  common_flag(s, "json");
   s.boolean("no-augmented", false, "the split without speed augmentation");
   return s;
 }

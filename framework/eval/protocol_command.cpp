@@ -142,18 +142,33 @@ Schema& required_flag(Schema& s, const std::string& name, const std::string& doc
   return s.add(f);
 }
 
+Schema& common_flag(Schema& s, const std::string& name) {
+  if (name == "run") return required_flag(s, "run", "DIR: the trained run");
+  if (name == "out") return required_flag(s, "out", "OUT: the folder the result is written to");
+  if (name == "evaluator")
+    return required_flag(s, "evaluator", "DIR: the text-motion evaluator (`effort train-evaluator`)");
+  if (name == "steps") return s.integer("steps", 50, 1, 1000, "DDIM steps (at most the run's diffusion steps)");
+  if (name == "frames")
+    return s.integer("frames", 120, 8, 1000, "the length of every motion (within the run's limits)");
+  if (name == "batch") return s.integer("batch", 8, 1, 256, "requests sampled together (results do not depend on it)");
+  if (name == "threads") return s.integer("threads", 0, 0, 1024, "torch threads (0: all cores)");
+  if (name == "data") return s.string("data", "", "the prepared data folder (default: the run's data.root)");
+  if (name == "split") return text_flag(s, "split", "the split scored: dev (= val), test, comp, train, val or all");
+  if (name == "effort-guidance")
+    return optional_number(s, "effort-guidance", "w_e of every request (default: the run's)");
+  if (name == "effort-term")
+    return optional_number(s, "effort-term", "the differentiable effort term's weight, 0..1 (default: the run's)");
+  if (name == "json") return s.boolean("json", false, "print the result file");
+  throw Error(ErrorCode::kInternal, name, "not a flag every protocol declares the same way");
+}
+
 Schema sampling_protocol_flags(int seeds) {
   Schema s;
-  required_flag(s, "run", "DIR: the trained run");
-  required_flag(s, "out", "OUT: the folder the result is written to");
-  s.integer("seeds", seeds, 1, 100, "sampling seeds per point")
-      .integer("steps", 50, 1, 1000, "DDIM steps (at most the run's diffusion steps)")
-      .integer("frames", 120, 8, 1000, "the length of every motion (within the run's limits)")
-      .integer("batch", 8, 1, 256, "requests sampled together (results do not depend on it)")
-      .integer("threads", 0, 0, 1024, "torch threads (0: all cores)");
-  optional_number(s, "effort-guidance", "w_e of every request (default: the run's)");
-  optional_number(s, "effort-term", "the differentiable effort term's weight, 0..1 (default: the run's)");
-  s.boolean("json", false, "print the result file");
+  common_flag(s, "run");
+  common_flag(s, "out");
+  s.integer("seeds", seeds, 1, 100, "sampling seeds per point");
+  for (const char* f : {"steps", "frames", "batch", "threads", "effort-guidance", "effort-term", "json"})
+    common_flag(s, f);
   return s;
 }
 

@@ -44,6 +44,9 @@ std::string split_flag(const Args& args, const std::string& flag, const std::str
 /// The flags of every protocol that samples a run: --run, --out, --seeds (default `seeds`),
 /// --steps, --frames, --batch, --threads, --effort-guidance, --effort-term and --json.
 Schema sampling_protocol_flags(int seeds);
+/// Adds the one declaration of a flag several protocols share: run, out, evaluator, steps, frames,
+/// batch, threads, data, split, effort-guidance, effort-term or json.
+Schema& common_flag(Schema& s, const std::string& name);
 /// A number flag with no default (unset: the run's own setting).
 Schema& optional_number(Schema& s, const std::string& name, const std::string& doc);
 /// A number flag with a default and no range.

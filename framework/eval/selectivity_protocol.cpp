@@ -170,14 +170,14 @@ int run_selectivity_command(const Args& args) {
 
 Schema selectivity_reference_flags() {
   Schema s;
-  required_flag(s, "out", "OUT: the folder the result is written to");
+  common_flag(s, "out");
   s.string("contents", "walk,wave-both-hands,punch", "the contents taken, comma-separated");
   s.integer("frames", 120, 1, 10000,
             "the first frames of each clip measured (fewer where it is shorter at the largest scale)");
   s.integer("per-content", 3, 1, 1000, "clips per content");
   text_flag(s, "preset", "the BVH import preset");
   text_flag(s, "source", "the Bandai-Namco folder (default: ../shared/data/bandai-namco)");
-  s.boolean("json", false, "print the result file");
+  common_flag(s, "json");
   return s;
 }
 

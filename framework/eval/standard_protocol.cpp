@@ -386,12 +386,12 @@ Schema standard_flags() {
   text_flag(s, "run", "DIR: the trained run");
   text_flag(s, "runs", "DIR,DIR,...: several training seeds of one recipe");
   text_flag(s, "motions", "DIR: any system's motions (NAME.npy and captions.tsv) instead of a run");
-  required_flag(s, "evaluator", "DIR: the text-motion evaluator (`effort train-evaluator`)");
-  required_flag(s, "out", "OUT: the folder the result is written to");
-  s.integer("batch", 8, 1, 256, "requests sampled together (results do not depend on it)");
-  s.string("data", "", "the prepared data folder (default: the run's data.root)");
-  optional_number(s, "effort-guidance", "w_e of every request (default: the run's)");
-  optional_number(s, "effort-term", "the differentiable effort term's weight, 0..1 (default: the run's)");
+  common_flag(s, "evaluator");
+  common_flag(s, "out");
+  common_flag(s, "batch");
+  common_flag(s, "data");
+  common_flag(s, "effort-guidance");
+  common_flag(s, "effort-term");
   s.integer("floor-draws", 20, 2, 1000, "samples of the floor split, as many as the scored clips each");
   text_flag(s, "floor-split", "the split the floor is drawn from (none: no floor)");
   s.integer("limit", 0, 0, 1000000, "clips scored, evenly spaced over the split (0: all)");
@@ -401,11 +401,11 @@ Schema standard_flags() {
   s.string("requests", "own-effort", "what each request asks: own-effort, one-region or caption");
   s.integer("samples-per-request", 1, 1, 100, "sampling seeds pooled into one set per request");
   integer_flag(s, "seeds", 1, 1000, "sampling seeds (default: --repeats)");
-  text_flag(s, "split", "the split scored: dev (= val), test, comp, train, val or all");
-  s.integer("steps", 50, 1, 1000, "DDIM steps (at most the run's diffusion steps)");
-  s.integer("threads", 0, 0, 1024, "torch threads (0: all cores)");
+  common_flag(s, "split");
+  common_flag(s, "steps");
+  common_flag(s, "threads");
   s.boolean("augmented", false, "score the speed-augmented split");
-  s.boolean("json", false, "print the result file");
+  common_flag(s, "json");
   return s;
 }
 
