@@ -15,6 +15,7 @@
 #include "framework/core/json.h"
 #include "framework/core/log.h"
 #include "framework/core/strings.h"
+#include "services/http_connection.h"
 #include "services/motion_api.h"
 #include "services/proto_convert.h"
 #include "services/request_gate.h"
@@ -276,10 +277,12 @@ struct HttpFront::Impl {
     Call c;
     c.transport = "http";
     c.authorization = req.get_header_value("Authorization");
-    // HTTP/1.1 gives a handler no word of a client that went away: each request has a deadline
-    // instead, and a stopping server ends what is still running at its grace deadline.
+    // A client that went away cancels its call (the connection is asked at each check); each
+    // request also has a deadline, and a stopping server ends what is still running at its grace
+    // deadline.
     const long long deadline = now_ns() + static_cast<long long>(request_timeout_s * 1e9);
-    c.check = [this, deadline]() -> std::optional<ErrorCode> {
+    c.check = [this, deadline, connection = current_http_connection()]() -> std::optional<ErrorCode> {
+      if (connection && connection->client_gone()) return ErrorCode::kCancelled;
       const long long now = now_ns();
       if (stopping && now > stop_deadline_ns) return ErrorCode::kUnavailable;
       if (now > deadline) return ErrorCode::kDeadlineExceeded;
@@ -313,14 +316,13 @@ namespace {
 std::unique_ptr<httplib::Server> make_server(const HttpOptions& o) {
   if (o.tls_cert.empty() != o.tls_key.empty())
     throw Error(ErrorCode::kInvalidArgument, "--tls-cert", "--tls-cert and --tls-key go together");
-  if (o.tls_cert.empty()) return std::make_unique<httplib::Server>();
   for (const auto& f : {o.tls_cert, o.tls_key})
-    if (!fs::is_regular_file(f)) throw Error(ErrorCode::kNotFound, f, "no such certificate or key file");
-  auto tls = std::make_unique<httplib::SSLServer>(o.tls_cert.c_str(), o.tls_key.c_str());
-  if (!tls->is_valid())
+    if (!f.empty() && !fs::is_regular_file(f)) throw Error(ErrorCode::kNotFound, f, "no such certificate or key file");
+  auto server = make_watched_server(o.tls_cert, o.tls_key, o.request_read_s);
+  if (!server->is_valid())
     throw Error(ErrorCode::kInvalidArgument, o.tls_cert + " / " + o.tls_key,
                 "not a PEM certificate and its private key (OpenSSL refused them)");
-  return tls;
+  return server;
 }
 
 // What the server says at / when it has no page.

@@ -34,6 +34,7 @@ struct HttpOptions {
   size_t max_body_bytes = 16 << 20;
   size_t threads = 72;             // connections served at once (the host's in-flight limit and a few)
   double request_timeout_s = 600;  // a generation still running after this ends with 504
+  double request_read_s = 60;      // a client must have sent its whole request (headers and body) by then
   RequestGate gate;                // which Host and Origin names are taken besides the defaults
   bool metrics_only = false;       // serve GET /metrics alone (beside a gRPC-only server)
   std::string tls_cert, tls_key;   // PEM files: HTTPS (both or neither)

@@ -174,6 +174,7 @@ v1::EditResponse MotionApi::edit(const char* rpc, const v1::EditRequest& req, co
         const NdArray features = features_of(h, req.motion(), "motion");
         // Resolved once, here: a bad request is refused before it queues.
         info.resolved = h.sampler().resolve_edit(request_from_proto(req.request()), features);
+        h.check_memory(*info.resolved);
         EditOutcome o;
         info.g = h.run_alone(
             [&](RunSampler& s, const std::function<bool(int, int)>& step) {
@@ -207,6 +208,7 @@ v1::TransferResponse MotionApi::transfer(const v1::TransferRequest& req, const C
         const EffortRequest base = request_from_proto(req.request());
         // Checked here as well, so that a bad request is refused before it queues.
         info.resolved = transfer_base(h.sampler(), base, features);
+        h.check_memory(*info.resolved);
         const TransferMode mode = req.relative() ? TransferMode::kRelative : TransferMode::kAbsolute;
         Transfer t;
         info.g = h.run_alone(

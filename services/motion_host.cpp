@@ -1,5 +1,7 @@
 #include "services/motion_host.h"
 
+#include <unistd.h>
+
 #include "framework/core/log.h"
 #include "framework/motion/skeleton.h"
 #include "framework/motion/speed_augment.h"
@@ -10,9 +12,21 @@ using Clock = std::chrono::steady_clock;
 
 MotionHost::MotionHost(const std::string& run_dir, HostOptions options)
     : opt_(options), sampler_(std::make_unique<RunSampler>(run_dir)) {
-  if (opt_.max_batch < 1 || opt_.max_inflight < 1 || !(opt_.max_queue_delay_ms >= 0))
+  if (opt_.max_batch < 1 || opt_.max_inflight < 1 || !(opt_.max_queue_delay_ms >= 0) || !(opt_.max_memory_mb >= 0))
     throw Error(ErrorCode::kInvalidArgument, "serve",
-                "--max-batch and --max-inflight must be >= 1 and --max-queue-delay-ms >= 0");
+                "--max-batch and --max-inflight must be >= 1, --max-queue-delay-ms and --max-memory >= 0");
+  const auto t0 = Clock::now();
+  memory_ = RequestMemory::measure(*sampler_);
+  memory_limit_ = opt_.max_memory_mb > 0 ? static_cast<int64_t>(opt_.max_memory_mb * 1e6)
+                                         : static_cast<int64_t>(sysconf(_SC_PHYS_PAGES)) * sysconf(_SC_PAGESIZE) / 2;
+  const auto per = [&](const RequestMemory::Line& l) {
+    return megabytes(static_cast<int64_t>(l.fixed)) + " + " + std::to_string(static_cast<int>(l.per_frame / 1e3)) +
+           " kB per frame";
+  };
+  log::info(
+      "request memory (measured in ", std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - t0).count(),
+      " ms): ", per(memory_->plain()), ", under the effort term ", per(memory_->term()), "; a batch takes at most ",
+      megabytes(memory_limit_), opt_.max_memory_mb > 0 ? " (--max-memory)" : " (half this machine's memory)");
   worker_ = std::thread([this] { work(); });
 }
 
@@ -37,7 +51,18 @@ EffortTable MotionHost::effort_of(const Joints& joints, double fps) const {
   return compute_effort(fps == kEffortFps ? joints : resample(joints, fps, kEffortFps), g, kEffortFps);
 }
 
+void MotionHost::check_memory(const SampleRequest& r) const {
+  const int64_t need = memory_->bytes(r);
+  if (need > memory_limit_)
+    throw Error(ErrorCode::kResourceExhausted, "frames",
+                "this request needs about " + megabytes(need) + " (" + std::to_string(r.frames) + " frames" +
+                    (RequestMemory::uses_term(r) ? ", under the effort term" : "") + "), over the server's " +
+                    megabytes(memory_limit_) + " per batch (serve --max-memory); ask for fewer frames" +
+                    (RequestMemory::uses_term(r) ? " or a lower effort_term (0: none)" : ""));
+}
+
 Generated MotionHost::generate(const SampleRequest& r, const RequestCheck& check, const StepReport& report) {
+  check_memory(r);
   auto job = std::make_shared<Job>();
   job->request = r;
   job->check = check;
@@ -116,7 +141,9 @@ void MotionHost::work() {
         run_alone_job(*job);
         continue;
       }
-      // The first request waits at most the queue delay for others to join it.
+      // The first request waits at most the queue delay for others to join it (one left out of
+      // a batch that had no memory for it has waited already).
+      const bool waited = queue_.front()->passed_over;
       const auto until =
           queue_.front()->queued + std::chrono::microseconds(static_cast<long>(opt_.max_queue_delay_ms * 1000));
       const SampleRequest head = queue_.front()->request;
@@ -125,12 +152,19 @@ void MotionHost::work() {
         for (const auto& j : queue_) n += !j->alone && RunSampler::same_batch(j->request, head) ? 1 : 0;
         return n;
       };
-      while (!stop_ && count() < opt_.max_batch && Clock::now() < until) cv_.wait_until(l, until);
+      while (!stop_ && !waited && count() < opt_.max_batch && Clock::now() < until) cv_.wait_until(l, until);
+      // The batch takes requests in their order as long as its memory stays under the limit
+      // (each one alone is, checked when it came): the others wait for the next batch.
+      int64_t memory = 0;
       for (auto it = queue_.begin(); it != queue_.end() && static_cast<int>(batch.size()) < opt_.max_batch;) {
-        if (!(*it)->alone && RunSampler::same_batch((*it)->request, head)) {
+        const bool joins = !(*it)->alone && RunSampler::same_batch((*it)->request, head);
+        const int64_t need = joins ? memory_->bytes((*it)->request) : 0;
+        if (joins && (batch.empty() || memory + need <= memory_limit_)) {
+          memory += need;
           batch.push_back(*it);
           it = queue_.erase(it);
         } else {
+          if (joins) (*it)->passed_over = true;
           ++it;
         }
       }

@@ -22,6 +22,7 @@
 #include "framework/motion/joints.h"
 #include "framework/sampling/run_sampler.h"
 #include "services/request_hooks.h"
+#include "services/request_memory.h"
 
 namespace effort {
 
@@ -29,6 +30,9 @@ struct HostOptions {
   int max_batch = 8;
   double max_queue_delay_ms = 5;
   int max_inflight = 64;  // queued and running requests; one more is refused at once
+  // The most tensor memory one batch may take (services/request_memory.h): a request needing
+  // more alone is refused, a batch is filled only as far as it. 0: half this machine's memory.
+  double max_memory_mb = 0;
 };
 
 /// One generated motion and how it was made.
@@ -71,6 +75,12 @@ class MotionHost {
   };
   /// Takes a slot, or throws as enqueue does when none is free or the host drains.
   Slot hold_slot();
+  /// Refuses (RESOURCE_EXHAUSTED, with both figures) a request whose estimated memory is over
+  /// the limit; generate() checks its own, an edit or a transfer checks its resolved request.
+  void check_memory(const SampleRequest& r) const;
+  /// The measured cost of requests on this run, and the limit a batch's sum is held under.
+  const RequestMemory& memory() const { return *memory_; }
+  int64_t memory_limit_bytes() const { return memory_limit_; }
   /// Effort per region of a motion at `fps` (resampled to 20 fps first).
   EffortTable effort_of(const Joints& joints, double fps) const;
   const RunSampler& sampler() const { return *sampler_; }
@@ -92,7 +102,8 @@ class MotionHost {
     StepReport report;
     std::promise<Generated> done;
     std::chrono::steady_clock::time_point queued;
-    bool finished = false;  // its outcome is set and its slot freed (by the worker thread only)
+    bool finished = false;     // its outcome is set and its slot freed (by the worker thread only)
+    bool passed_over = false;  // left out of a batch that had no memory for it: it waited already
   };
   void work();
   void run_batch(std::vector<std::shared_ptr<Job>>& batch);
@@ -108,6 +119,8 @@ class MotionHost {
 
   HostOptions opt_;
   std::unique_ptr<RunSampler> sampler_;
+  std::optional<RequestMemory> memory_;
+  int64_t memory_limit_ = 0;
   mutable std::mutex mu_;
   std::atomic<long> steps_computed_{0};
   std::condition_variable cv_;

@@ -200,6 +200,7 @@ MotionServer::MotionServer(const std::string& run_dir, const ServeOptions& o) : 
     h.address = o.http_address;
     h.web_dir = o.web_dir;
     h.request_timeout_s = o.http_request_timeout_s;
+    h.request_read_s = o.http_read_timeout_s;
     h.max_body_bytes = o.max_message_bytes;
     h.gate.allowed_hosts = o.allowed_hosts;
     h.threads = static_cast<size_t>(std::min(o.host.max_inflight + 8, 512));

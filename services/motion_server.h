@@ -19,6 +19,7 @@ struct ServeOptions {
   std::string metrics_address;              // GET /metrics alone over HTTP; "" for none (see metrics_port())
   std::string web_dir;                      // the built web studio the HTTP front end serves
   double http_request_timeout_s = 600;      // an HTTP generation still running after this gets 504
+  double http_read_timeout_s = 60;          // an HTTP client must have sent its whole request by then
   std::string token;                        // empty: no authentication
   // An HTTP address other machines can reach is refused without a token unless this is set
   // (then a warning says who can reach it).

@@ -13,12 +13,14 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <future>
 #include <thread>
+#include <vector>
 
 #include "effort/v1/motion.grpc.pb.h"
 #include "framework/core/file_io.h"
@@ -572,6 +574,78 @@ TEST(HttpApi, AStoppedRequestStopsAddingSamplerSteps) {
     EXPECT_TRUE(r && r->status == 200);
     EXPECT_EQ(scrape.steps() - at_stop, 2) << "the abandoned stream sampled after its stop was recorded";
   }
+  // A plain (not streamed) route whose client goes away while it samples: the server asks the
+  // connection at each step, so the call ends as a cancelled one and nothing more of it is
+  // computed. For a batched Generate and an Edit.
+  auto abandon = [&](const std::string& path, const std::string& body, const std::string& rpc, double stops) {
+    const double before = scrape.steps();
+    const int fd = test::send_to_loopback(s.server->http_port(), "POST " + path +
+                                                                     " HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: "
+                                                                     "application/json\r\nContent-Length: " +
+                                                                     std::to_string(body.size()) + "\r\n\r\n" + body);
+    ASSERT_GE(fd, 0);
+    // It is sampling once the server's counter moves.
+    for (int i = 0; i < 4000 && scrape.steps() == before; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    ASSERT_GT(scrape.steps(), before) << path << " never started sampling";
+    const double at_close = scrape.steps();
+    close(fd);
+    wait_for(R"(effort_stopped_total{rpc=")" + rpc + R"(",status="CANCELLED",stage="sampling"})", stops);
+    check_stopped(at_close, path.c_str());
+  };
+  abandon("/api/generate", R"({"prompt": "a person runs", "frames": 200, "steps": 1000})", "Generate", 1);
+  auto base = s.post("/api/generate", kShort);
+  ASSERT_TRUE(base && base->status == 200);
+  v1::EditRequest edit;
+  *edit.mutable_motion() = from_json<v1::GenerateResponse>(base->body).motion();
+  *edit.mutable_request() = from_json<v1::GenerateRequest>(R"({"prompt": "a person walks", "steps": 1000})");
+  edit.set_strength(1);
+  std::string edit_json;
+  ASSERT_TRUE(google::protobuf::util::MessageToJsonString(edit, &edit_json).ok());
+  abandon("/api/edit", edit_json, "Edit", 1);
+}
+
+// A client that trickles its request (slowloris) is cut at the read deadline however often its
+// bytes come, so it holds a worker for that long at most: with more such clients than the
+// server has HTTP workers, each is cut and a whole request is answered afterwards. (The
+// per-read timeout alone never cuts them: each sends a header line every 100 ms.)
+TEST(HttpApi, ASlowClientIsCutAtTheReadDeadlineAndHoldsNoWorker) {
+  ServeOptions o;
+  o.http_read_timeout_s = 1;
+  o.host.max_inflight = 1;  // 9 HTTP workers
+  HttpServed s(o);
+  constexpr int kSlow = 12;
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<int> fds;
+  for (int i = 0; i < kSlow; ++i) {
+    fds.push_back(test::send_to_loopback(s.server->http_port(), "POST /api/generate HTTP/1.1\r\n"));
+    ASSERT_GE(fds.back(), 0);
+  }
+  // Cut: the server closed (a read gives 0) or reset (a send fails) the connection.
+  auto cut = [](int fd) {
+    char c;
+    const ssize_t n = ::recv(fd, &c, 1, MSG_DONTWAIT | MSG_PEEK);
+    return n == 0 || (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK) ||
+           ::send(fd, "X-Slow: 1\r\n", 11, MSG_NOSIGNAL) < 0;
+  };
+  std::vector<bool> gone(kSlow, false);
+  int cuts = 0;
+  double first_cut_s = -1;
+  for (int round = 0; cuts < kSlow && round < 600; ++round) {  // the clients' own pace: 60 s at most
+    for (int i = 0; i < kSlow; ++i)
+      if (!gone[i] && cut(fds[i])) {
+        gone[i] = true, ++cuts;
+        if (first_cut_s < 0)
+          first_cut_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  for (int fd : fds) close(fd);
+  EXPECT_EQ(cuts, kSlow) << "slow clients still connected after 60 s";
+  EXPECT_GE(first_cut_s, 0.9) << "a client was cut before its read deadline";
+  auto r = s.http->Get("/api/info");
+  ASSERT_TRUE(r) << httplib::to_string(r.error());
+  EXPECT_EQ(r->status, 200);
 }
 
 // --http with --tls-cert/--tls-key is HTTPS: a client that trusts the certificate gets answers,

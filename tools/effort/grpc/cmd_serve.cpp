@@ -1,5 +1,6 @@
 // effort serve --run DIR [--address 127.0.0.1:50051|none] [--http 127.0.0.1:8080] [--web-dir D] [--http-timeout S]
-//   [--max-batch 8] [--max-queue-delay-ms 5] [--max-inflight 64] [--threads N] [--token-file F]
+// [--http-read-timeout S]
+//   [--max-batch 8] [--max-queue-delay-ms 5] [--max-inflight 64] [--max-memory MB] [--threads N] [--token-file F]
 //   [--tls-cert F --tls-key F] [--allowed-host NAME ...] [--allow-unauthenticated]
 #include <signal.h>
 
@@ -18,10 +19,11 @@ namespace effort::cli {
 namespace {
 
 int run_serve(const std::vector<std::string>& argv) {
-  Args args(argv,
-            {"run", "address", "http", "web-dir", "http-timeout", "max-batch", "max-queue-delay-ms", "max-inflight",
-             "threads", "token-file", "tls-cert", "tls-key", "allowed-host", "metrics"},
-            {"allow-unauthenticated"}, "serve");
+  Args args(
+      argv,
+      {"run", "address", "http", "web-dir", "http-timeout", "http-read-timeout", "max-batch", "max-queue-delay-ms",
+       "max-inflight", "max-memory", "threads", "token-file", "tls-cert", "tls-key", "allowed-host", "metrics"},
+      {"allow-unauthenticated"}, "serve");
   ServeOptions o;
   o.address = args.get("address", "127.0.0.1:50051");
   if (o.address == "none") o.address.clear();
@@ -34,10 +36,20 @@ int run_serve(const std::vector<std::string>& argv) {
     if (!(o.http_request_timeout_s > 0 && o.http_request_timeout_s <= 86400))
       throw Error(ErrorCode::kInvalidArgument, "--http-timeout", "must be in (0, 86400] seconds");
   }
+  if (args.has("http-read-timeout")) {
+    o.http_read_timeout_s = parse_double(args.get("http-read-timeout"), "--http-read-timeout");
+    if (!(o.http_read_timeout_s >= 0.1 && o.http_read_timeout_s <= 3600))
+      throw Error(ErrorCode::kInvalidArgument, "--http-read-timeout", "must be in [0.1, 3600] seconds");
+  }
   if (o.address.empty() && o.http_address.empty())
     throw Error(ErrorCode::kInvalidArgument, "serve", "--address none needs --http HOST:PORT");
   o.host.max_batch = args.integer("max-batch", 8, 1, 256);
   o.host.max_inflight = args.integer("max-inflight", 64, 1, 100000);
+  if (args.has("max-memory")) {
+    o.host.max_memory_mb = parse_double(args.get("max-memory"), "--max-memory");
+    if (!(o.host.max_memory_mb >= 1 && o.host.max_memory_mb <= 1e9))
+      throw Error(ErrorCode::kInvalidArgument, "--max-memory", "must be in [1, 1e9] MB");
+  }
   o.host.max_queue_delay_ms =
       args.has("max-queue-delay-ms") ? parse_double(args.get("max-queue-delay-ms"), "--max-queue-delay-ms") : 5;
   if (!(o.host.max_queue_delay_ms >= 0 && o.host.max_queue_delay_ms <= 10000))
@@ -80,8 +92,9 @@ EFFORT_COMMAND("serve",
                "serve a trained run over gRPC (effort.v1.MotionService, health, reflection) and/or HTTP (the web "
                "studio and its JSON API)",
                "effort serve --run DIR [--address 127.0.0.1:50051|none] [--http 127.0.0.1:8080] [--web-dir DIR] "
-               "[--http-timeout 600] [--max-batch 8] [--max-queue-delay-ms 5] [--max-inflight 64]\n"
-               "       [--threads N] [--token-file F] [--tls-cert F --tls-key F] [--allowed-host NAME ...] "
+               "[--http-timeout 600] [--http-read-timeout 60] [--max-batch 8] [--max-queue-delay-ms 5]\n"
+               "       [--max-inflight 64] [--max-memory MB]"
+               " [--threads N] [--token-file F] [--tls-cert F --tls-key F] [--allowed-host NAME ...] "
                "[--allow-unauthenticated] [--metrics HOST:PORT]\n\n"
                "  An --http address other machines can reach (0.0.0.0, a LAN address) needs --token-file, or\n"
                "  --allow-unauthenticated to serve it open. The HTTP front answers a Host that is an IP address,\n"
@@ -89,6 +102,9 @@ EFFORT_COMMAND("serve",
                "  public name goes here), and takes a browser's POST only from its own page or an allowed host.\n"
                "  --tls-cert/--tls-key serve gRPC over TLS and --http as HTTPS.\n"
                "  GET /metrics on the --http address (or, for a gRPC-only server, on --metrics HOST:PORT) is the\n"
-               "  Prometheus text of requests, latencies, batches, stops, in-flight work and sampler steps.",
+               "  Prometheus text of requests, latencies, batches, stops, in-flight work and sampler steps.\n"
+               "  A client must send its whole request within --http-read-timeout seconds. Each request's tensor\n"
+               "  memory is estimated from probes sampled at load: one over --max-memory MB (default: half this\n"
+               "  machine's memory) is refused with RESOURCE_EXHAUSTED, and a batch is filled only up to it.",
                run_serve);
 }  // namespace effort::cli
