@@ -68,11 +68,17 @@ class MotionServiceImpl final : public v1::MotionService::Service {
     c.transport = "grpc";
     auto it = ctx->client_metadata().find("authorization");
     if (it != ctx->client_metadata().end()) c.authorization.assign(it->second.data(), it->second.size());
-    c.check = [ctx]() -> std::optional<ErrorCode> {
-      // The deadline first: gRPC also marks a call whose deadline passed as cancelled.
-      if (std::chrono::system_clock::now() > ctx->deadline()) return ErrorCode::kDeadlineExceeded;
-      if (ctx->IsCancelled()) return ErrorCode::kCancelled;
-      return std::nullopt;
+    // The deadline first: gRPC also marks a call whose deadline passed as cancelled. And the
+    // client's own timer usually fires first: its cancel arrives a transit time before this
+    // server's copy of the deadline (taken on receipt), so a cancel that close to the deadline
+    // is the deadline (within a quarter of the call's time, at most 1 s).
+    const auto created = std::chrono::system_clock::now();
+    c.check = [ctx, created]() -> std::optional<ErrorCode> {
+      const auto now = std::chrono::system_clock::now(), deadline = ctx->deadline();
+      if (now > deadline) return ErrorCode::kDeadlineExceeded;
+      if (!ctx->IsCancelled()) return std::nullopt;
+      const auto margin = std::min<std::chrono::system_clock::duration>(std::chrono::seconds(1), (deadline - created) / 4);
+      return now > deadline - margin ? ErrorCode::kDeadlineExceeded : ErrorCode::kCancelled;
     };
     return c;
   }

@@ -15,7 +15,7 @@ double probe(RunSampler& sampler, int frames, bool term) {
   const RequestLimits& lim = sampler.limits();
   EffortRequest q;
   q.frames = frames;
-  q.steps = 2;
+  q.steps = 1;  // the term acts at the last step whatever their number
   q.seed = 1;
   if (term) {
     q.effort_term = lim.max_effort_term;

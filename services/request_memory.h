@@ -21,7 +21,7 @@ class RequestMemory {
   struct Line {
     double fixed = 0, per_frame = 0;  // bytes
   };
-  /// Samples four 2-step probe requests (two lengths, with and without the term; the term's
+  /// Samples four 1-step probe requests (two lengths, with and without the term; the term's
   /// steering every metric, its most expensive case).
   static RequestMemory measure(RunSampler& sampler);
   RequestMemory(Line plain, Line term) : plain_(plain), term_(term) {}

@@ -132,8 +132,8 @@ if(EFFORT_WITH_GRPC)
     execute_process(COMMAND ${EFFORT_NODE} --version OUTPUT_VARIABLE EFFORT_NODE_VERSION OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
     string(REGEX REPLACE "^v" "" EFFORT_NODE_VERSION "${EFFORT_NODE_VERSION}")
   endif()
-  # playwright-core 1.64 needs Node.js 20 or later (Debian 12's own nodejs is 18).
-  if(EFFORT_WEB_BUILT AND EFFORT_CHROMIUM AND EFFORT_NODE_VERSION VERSION_GREATER_EQUAL 20
+  # The pinned playwright-core (1.61) runs on Node.js 18, Debian 12's own, and later.
+  if(EFFORT_WEB_BUILT AND EFFORT_CHROMIUM AND EFFORT_NODE_VERSION VERSION_GREATER_EQUAL 18
      AND EXISTS ${CMAKE_SOURCE_DIR}/services/web/node_modules/playwright-core/package.json)
     add_test(NAME Studio.BrowserTest
              COMMAND ${EFFORT_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/studio_test.mjs
@@ -144,6 +144,6 @@ if(EFFORT_WITH_GRPC)
     set_tests_properties(Studio.BrowserTest PROPERTIES TIMEOUT 600)
   else()
     effort_missing_prerequisite_test(Studio.BrowserTest
-      "the built studio, chromium, Node.js >= 20 (found '${EFFORT_NODE_VERSION}') and playwright-core (tools/setup.sh --test installs them)")
+      "the built studio, chromium, Node.js >= 18 (found '${EFFORT_NODE_VERSION}') and playwright-core (tools/setup.sh --test installs them)")
   endif()
 endif()

@@ -11,6 +11,8 @@ TESTS=(
   HttpApi.HeaderBombUploadsAreRefusedAtOnceWithoutTheMemoryTheyClaim
   HttpApi.AStoppedRequestStopsAddingSamplerSteps
   HttpApi.AGenerationPastItsDeadlineIs504
+  HttpApi.ASlowClientIsCutAtTheReadDeadlineAndHoldsNoWorker
+  RequestMemory.ARequestOverTheLimitIsRefusedAndABatchStopsAtIt
   Serve.CancellationDeadlinesAndBackPressure
   Serve.AStoppedRequestLeavesItsBatchAtOnceAndTheOthersAreUnchanged
   Serve.HealthIsNotServingWhileDraining

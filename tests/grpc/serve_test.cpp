@@ -292,11 +292,13 @@ TEST(Serve, CancellationDeadlinesAndBackPressure) {
   ASSERT_TRUE(stream->Read(&ev));  // it is being sampled
   EXPECT_EQ(ev.step(), 1);
   v1::GenerateResponse g;
-  auto t0 = std::chrono::steady_clock::now();
   grpc::Status st = generate(*s.stub, request("a person walks", 24, 2), &g);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED) << st.error_message();
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
-  // Cancelling the stream stops its work between DDIM steps and frees the slot.
+  // At once: the long request is still sampling after the refusal.
+  ASSERT_TRUE(stream->Read(&ev));
+  EXPECT_LT(ev.step(), 1000);
+  // Cancelling the stream stops its work between DDIM steps and frees the slot (the log line
+  // below says where it stopped).
   long_ctx.TryCancel();
   while (stream->Read(&ev)) {}
   EXPECT_EQ(stream->Finish().error_code(), grpc::StatusCode::CANCELLED);
@@ -307,11 +309,15 @@ TEST(Serve, CancellationDeadlinesAndBackPressure) {
     if (!freed) std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   EXPECT_TRUE(freed) << st.error_message();
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 30.0)
-      << "the cancelled request went on with its 1000 steps";
-  // A deadline that passes mid-sampling.
-  st = generate(*s.stub, request("a person runs", 120, 1, 1000), &g, "", 0.5);
-  EXPECT_EQ(st.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  // A deadline that passes mid-sampling: the stream has reported a step before it passes.
+  {
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(3));
+    auto late_stream = s.stub->GenerateStream(&ctx, request("a person runs", 400, 1, 1000));
+    ASSERT_TRUE(late_stream->Read(&ev)) << "no step within the 3 s deadline";
+    while (late_stream->Read(&ev)) {}
+    EXPECT_EQ(late_stream->Finish().error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
+  }
   bool ok_after = false;
   for (int i = 0; i < 100 && !ok_after; ++i) {
     ok_after = generate(*s.stub, request("a person walks", 24, 2), &g).ok();
@@ -322,7 +328,7 @@ TEST(Serve, CancellationDeadlinesAndBackPressure) {
   // before its 1000, and the requests after it were served (its slot was freed).
   const std::string text = log.text();
   const std::string cancelled = log_line(text, "GenerateStream", "CANCELLED"),
-                    late = log_line(text, "Generate", "DEADLINE_EXCEEDED");
+                    late = log_line(text, "GenerateStream", "DEADLINE_EXCEEDED");
   ASSERT_FALSE(cancelled.empty()) << text;
   ASSERT_FALSE(late.empty()) << text;
   for (const auto& line : {cancelled, late}) {
