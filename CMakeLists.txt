@@ -41,8 +41,11 @@ target_link_libraries(effort_source_root INTERFACE effort_compile_options)
 # the CI build) instead of silently compiling the headers again.
 # -pthread everywhere: gRPC's targets add it (it defines _REENTRANT), and the precompiled header
 # must be built the way every target that reuses it compiles.
+# -fPIC everywhere: the framework's objects make the SDK's shared library too, and the one
+# precompiled header must be built as every target that reuses it compiles (CMake's own
+# position-independent setting would give executables -fPIE instead).
 target_compile_options(effort_compile_options INTERFACE
-  -Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers -Winvalid-pch -pthread)
+  -Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers -Winvalid-pch -pthread -fPIC)
 # CI builds with warnings as errors (tools/setup.sh sets it under CI=true).
 option(EFFORT_WERROR "Treat compiler warnings as errors" OFF)
 if(EFFORT_WERROR)
@@ -79,6 +82,7 @@ endif()
 
 add_subdirectory(framework)
 add_subdirectory(plugins)
+include(EffortSdk)
 if(EFFORT_WITH_GRPC)
   add_subdirectory(proto)
   add_subdirectory(services)
@@ -97,8 +101,9 @@ endif()
 # `cmake --install build --prefix P`: P/bin/effort, the studio page in P/share/effort/web (where
 # `effort serve --http` looks beside its program) and the experiment files in P/share/effort/experiments.
 include(GNUInstallDirs)
-# An installed binary keeps the library paths it was linked with (LibTorch outside /usr/lib too).
-set_target_properties(effort PROPERTIES INSTALL_RPATH_USE_LINK_PATH ON)
+# An installed binary keeps the library paths it was linked with (LibTorch outside /usr/lib too),
+# and finds the SDK's libeffort.so beside it in ../lib.
+set_target_properties(effort PROPERTIES INSTALL_RPATH_USE_LINK_PATH ON INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 install(TARGETS effort RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 if(EFFORT_WEB_BUILT)
   install(DIRECTORY ${EFFORT_WEB_DIR}/ DESTINATION ${CMAKE_INSTALL_DATADIR}/effort/web)

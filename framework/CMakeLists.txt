@@ -7,6 +7,7 @@
 #   core < diffusion, model;  core, motion, data < run    (LibTorch, behind one precompiled header)
 #   diffusion, model, run < train < distributed
 #   diffusion, model, run < sampling < eval (with eval_scores)
+#   model < plugin_testing (the conformance kit)
 #
 # Areas are OBJECT libraries, so that their self-registering pieces (config sections, protocols,
 # commands) are never dropped by the linker. The consumers above the framework (plugins, services,
@@ -44,9 +45,13 @@ macro(effort_sources var)
 endmacro()
 
 effort_sources(core_sources core/*.cpp)
+# OpenSSL's libcrypto: the SHA-256 a run records of each plugin library; libdl: loading them.
+find_package(OpenSSL REQUIRED)
 effort_area(core SOURCES ${core_sources}
   LIBS yaml-cpp nlohmann_json::nlohmann_json Boost::headers LibArchive::LibArchive ZLIB::ZLIB PNG::PNG GIF::GIF
-       Threads::Threads)
+       Threads::Threads OpenSSL::Crypto ${CMAKE_DL_LIBS})
+# A plugin library states the LibTorch it was built with; the framework compares it with its own.
+target_compile_definitions(effort_core PRIVATE EFFORT_TORCH_VERSION="${EFFORT_TORCH_VERSION}")
 effort_sources(motion_sources motion/*.cpp)
 effort_area(motion SOURCES ${motion_sources} DEPS core)
 file(GLOB EFFORT_SKELETONS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/motion/skeletons/*.yaml)
@@ -81,14 +86,23 @@ effort_area(distributed TORCH SOURCES ${distributed_sources} DEPS train)
 effort_sources(sampling_sources sampling/*.cpp)
 effort_area(sampling TORCH SOURCES ${sampling_sources} DEPS diffusion model run)
 effort_area(eval TORCH SOURCES ${eval_protocol_sources} DEPS sampling eval_scores)
+# The conformance kit: each plugin kind's contract, checked on any registered plugin.
+effort_sources(plugin_testing_sources plugin_testing/*.cpp)
+effort_area(plugin_testing TORCH SOURCES ${plugin_testing_sources} DEPS model)
 
 # The aggregates: each area's usage requirements and its objects, once, plus the checkout's root
-# for the consumers, whose own headers (plugins/..., services/...) are found from there.
+# for the consumers, whose own headers (plugins/..., services/...) are found from there. The
+# *_api ones carry the usage requirements alone: a library (the plugins, the services) compiles
+# against them, and the program that links it takes the objects once, from the aggregates or
+# from the SDK's shared library (tools/CMakeLists.txt).
 function(effort_aggregate name areas)
   add_library(${name} INTERFACE)
+  add_library(${name}_api INTERFACE)
   target_link_libraries(${name} INTERFACE effort_source_root)
+  target_link_libraries(${name}_api INTERFACE effort_source_root)
   foreach(area ${areas})
     target_link_libraries(${name} INTERFACE ${area} $<TARGET_OBJECTS:${area}>)
+    target_link_libraries(${name}_api INTERFACE ${area})
   endforeach()
 endfunction()
 get_property(torch_free GLOBAL PROPERTY EFFORT_TORCH_FREE_AREAS)
@@ -96,3 +110,5 @@ get_property(torch_areas GLOBAL PROPERTY EFFORT_TORCH_AREAS)
 effort_aggregate(effort_framework "${torch_free}")
 effort_aggregate(effort_torch "${torch_areas}")
 target_link_libraries(effort_torch INTERFACE effort_framework)
+target_link_libraries(effort_torch_api INTERFACE effort_framework_api)
+set_property(GLOBAL PROPERTY EFFORT_AREAS ${torch_free} ${torch_areas})

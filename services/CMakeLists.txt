@@ -3,7 +3,7 @@
 file(GLOB EFFORT_SERVICE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 find_package(OpenSSL REQUIRED)  # the HTTP front serves its TLS connections itself (http_connection.cpp)
 add_library(effort_services STATIC ${EFFORT_SERVICE_SOURCES})
-target_link_libraries(effort_services PUBLIC effort_framework effort_torch effort_proto gRPC::grpc++ gRPC::grpc++_reflection PkgConfig::HTTPLIB OpenSSL::SSL)
+target_link_libraries(effort_services PUBLIC effort_torch_api effort_proto gRPC::grpc++ gRPC::grpc++_reflection PkgConfig::HTTPLIB OpenSSL::SSL)
 effort_use_torch(effort_services)
 if(EFFORT_WITH_WEB)
   add_subdirectory(web)

@@ -77,7 +77,8 @@ class MotionServiceImpl final : public v1::MotionService::Service {
       const auto now = std::chrono::system_clock::now(), deadline = ctx->deadline();
       if (now > deadline) return ErrorCode::kDeadlineExceeded;
       if (!ctx->IsCancelled()) return std::nullopt;
-      const auto margin = std::min<std::chrono::system_clock::duration>(std::chrono::seconds(1), (deadline - created) / 4);
+      const auto margin =
+          std::min<std::chrono::system_clock::duration>(std::chrono::seconds(1), (deadline - created) / 4);
       return now > deadline - margin ? ErrorCode::kDeadlineExceeded : ErrorCode::kCancelled;
     };
     return c;

@@ -69,6 +69,15 @@ effort_layering_test(train framework/sampling/run_sampler.h refused)
 effort_layering_test(distributed framework/train/trainer.h builds)
 effort_layering_test(eval framework/distributed/launcher.h refused)
 
+# The SDK as a plugin author meets it: installed into a fresh prefix, the plugin template built
+# outside the checkout against it, its run trained, sampled and served; the loader's refusals.
+if(EFFORT_WITH_GRPC)
+  add_test(NAME Sdk.ThePluginTemplateBuiltOutOfTreeTrainsSamplesAndServes
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sdk/plugin_template_test.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR}
+                   ${EFFORT_SHARED_DIR}/data/bandai-namco/samples)
+  set_tests_properties(Sdk.ThePluginTemplateBuiltOutOfTreeTrainsSamplesAndServes PROPERTIES TIMEOUT 900)
+endif()
+
 # The layout rules a compiler cannot see (file and function sizes, one steering model): Python,
 # which a test may use.
 add_test(NAME Layout.FileAndFunctionSizesAndOneSteeringModel

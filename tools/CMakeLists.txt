@@ -4,7 +4,9 @@ if(EFFORT_WITH_GRPC)
   list(APPEND EFFORT_CLI_SOURCES ${EFFORT_CLI_GRPC_SOURCES})
 endif()
 add_executable(effort ${EFFORT_CLI_SOURCES})
-target_link_libraries(effort PRIVATE effort_framework effort_torch effort_plugins effort_torch_plugins)
+# The framework and the in-tree plugins from the SDK's shared library, which plugin libraries
+# loaded at run time share (cmake/EffortSdk.cmake).
+target_link_libraries(effort PRIVATE effort_sdk effort_torch_api)
 if(EFFORT_WITH_GRPC)
   target_link_libraries(effort PRIVATE effort_services)
   if(TARGET effort_web)

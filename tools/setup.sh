@@ -30,15 +30,15 @@ PACKAGES=(
   libgif-dev libpng-dev
   libgtest-dev libgmock-dev
   libstemmer-dev
-  libarchive-dev zlib1g-dev
+  libarchive-dev zlib1g-dev libssl-dev
   libcpp-httplib-dev
   python3-torch python3-numpy python3-pil
   python3-grpcio python3-protobuf openssl
   python3-venv python3-pip python3-setuptools python3-wheel
 )
 # Slurm's daemons and munge: the test suite starts a two-node cluster on this machine; iproute2:
-# two network namespaces for training across two network stacks.
-[ "$WITH_TESTS" = 1 ] && PACKAGES+=(blender python3-scipy chromium slurm-wlm munge iproute2 stress-ng)
+# two network namespaces for training across two network stacks; curl: the SDK test asks its server.
+[ "$WITH_TESTS" = 1 ] && PACKAGES+=(blender python3-scipy chromium slurm-wlm munge iproute2 stress-ng curl)
 # A machine's own Node.js (with its npm) is used where it has one; Debian's otherwise.
 command -v node >/dev/null 2>&1 || PACKAGES+=(nodejs)
 command -v npm >/dev/null 2>&1 || PACKAGES+=(npm)

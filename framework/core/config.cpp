@@ -1,10 +1,12 @@
 #include "framework/core/config.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "framework/core/error.h"
+#include "framework/core/plugin_library.h"
 #include "framework/core/strings.h"
 
 namespace fs = std::filesystem;
@@ -122,6 +124,27 @@ Config load_recursive(const std::string& path, std::vector<std::string>& stack) 
       merged.merge(load_recursive(p.string(), stack));
     }
     tree.remove("base");
+  }
+  // Plugin libraries load before anything of the file is resolved (their plugins may be named
+  // in it); the merged tree keeps their absolute paths, so a run's config.yaml names them.
+  if (YAML::Node libs = tree["plugins"]) {
+    const std::string where = mark_str(path, libs.Mark());
+    if (!(libs.IsSequence() || libs.IsScalar()))
+      throw Error(ErrorCode::kConfig, where, "plugins: must be a list of plugin library paths");
+    std::vector<std::string> absolute;
+    if (const YAML::Node old = merged.at("plugins"); old.IsSequence())
+      for (const auto& o : old) absolute.push_back(o.as<std::string>());
+    std::vector<YAML::Node> entries;
+    if (libs.IsScalar()) entries.push_back(libs);
+    for (const auto& l : libs) entries.push_back(l);
+    for (const YAML::Node& l : entries) {
+      if (!l.IsScalar()) throw Error(ErrorCode::kConfig, where, "plugins: entries must be file paths");
+      fs::path p = fs::path(l.as<std::string>());
+      if (p.is_relative()) p = fs::path(path).parent_path() / p;
+      const std::string loaded = load_plugin_library(p.string(), mark_str(path, l.Mark())).path;
+      if (std::find(absolute.begin(), absolute.end(), loaded) == absolute.end()) absolute.push_back(loaded);
+    }
+    tree["plugins"] = absolute;
   }
   merged.merge(tree, path);
   stack.pop_back();

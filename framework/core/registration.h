@@ -3,9 +3,17 @@
 // (EFFORT_PROTOCOL), experiment sections (EFFORT_EXPERIMENT_SECTION) and CLI commands
 // (EFFORT_COMMAND) each register with one line next to their definition, through EFFORT_AT_LOAD,
 // and a name registered twice is one error that names both places.
+#include <functional>
 #include <string>
 
 namespace effort {
+
+/// Runs `registration` now, or, while a plugin library is being opened (plugin_library.h),
+/// keeps it until the library's versions have been checked; returns true.
+bool at_load(const std::function<void()>& registration);
+
+/// The plugin library whose registrations are running ("" for the program's own).
+const std::string& registering_library();
 
 /// "file:line" of a registration.
 std::string registered_at(const std::string& file, int line);
@@ -20,4 +28,5 @@ std::string registered_at(const std::string& file, int line);
 #define EFFORT_CONCAT_INNER(a, b) a##b
 #define EFFORT_CONCAT(a, b) EFFORT_CONCAT_INNER(a, b)
 /// Evaluates the registration EXPR once, when the program (or the library holding it) loads.
-#define EFFORT_AT_LOAD(EXPR) static const bool EFFORT_CONCAT(effort_registered_, __LINE__) = (EXPR)
+#define EFFORT_AT_LOAD(EXPR) \
+  static const bool EFFORT_CONCAT(effort_registered_, __LINE__) = ::effort::at_load([] { (void)(EXPR); })

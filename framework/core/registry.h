@@ -10,6 +10,7 @@
 
 #include "framework/core/config_node.h"
 #include "framework/core/error.h"
+#include "framework/core/registration.h"
 #include "framework/core/schema.h"
 
 namespace effort {
@@ -19,6 +20,7 @@ struct PluginInfo {
   std::string kind, name, doc, file;
   int line = 0;
   Schema schema;
+  std::string library;  // the plugin library it came from; "" for the program's own
 };
 
 /// The kind-independent face of a registry, for listing and for config validation.
@@ -56,7 +58,8 @@ class Registry : public RegistryBase {
     if (it != entries_.end())
       duplicate_registration(kind_ + " plugin", name, registered_at(it->second.info.file, it->second.info.line),
                              registered_at(file, line));
-    entries_[name] = Entry{PluginInfo{kind_, name, doc, file, line, std::move(schema)}, std::move(factory)};
+    entries_[name] =
+        Entry{PluginInfo{kind_, name, doc, file, line, std::move(schema), registering_library()}, std::move(factory)};
     return true;
   }
 

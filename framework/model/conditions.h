@@ -26,6 +26,9 @@ class SubLayer : public torch::nn::Module {
   virtual torch::Tensor forward(const torch::Tensor& x, const Conditions& c) = 0;
   /// False when the layer has nothing to add (a metric layer under text-only conditioning).
   virtual bool active() const { return true; }
+  /// Parameters the layer knows get no gradient (names, or prefixes ending in '*'), which the
+  /// conformance kit then does not count against it; each needs a reason in the plugin.
+  virtual std::vector<std::string> inert_parameters() const { return {}; }
 };
 
 /// How effort reaches the model (kind "conditioning"): a metric sub-layer, or nothing.

@@ -23,6 +23,7 @@ RunSampler::RunSampler(const std::string& dir, const std::vector<std::string>& o
   for (const char* f : {"config.yaml", "Mean.npy", "Std.npy", "effort_normalisation.yaml", "latent.yaml"})
     if (!fs::exists(dir + "/" + f))
       throw Error(ErrorCode::kNotFound, dir + "/" + f, "not a trained run folder (missing file)");
+  check_run_plugins(dir);
   cfg_ = Config::load(dir + "/config.yaml");
   for (const std::string& o : overrides) {
     if (o.rfind("sampling.", 0) != 0)

@@ -109,6 +109,9 @@ class GlobalEffortEmbedding : public Conditioning {
     return attn_(x.reshape({b, t * g, d}), kv).view({b, t, g, d});
   }
   std::vector<int64_t> metric_columns() const override { return cols_; }
+  // Attention over its one token: the softmax is 1 whatever the query and key, so their
+  // projections learn nothing. They stay, so that the runs trained with them keep loading.
+  std::vector<std::string> inert_parameters() const override { return {"attn.wq.*", "attn.wk.*"}; }
 
  private:
   std::vector<int64_t> cols_;

@@ -87,6 +87,11 @@ class MetricAttention : public SubLayer {
   }
   torch::Tensor forward(const torch::Tensor& x, const Conditions& c) override { return cond_->forward(x, c); }
   bool active() const override { return cond_->uses_effort(); }
+  std::vector<std::string> inert_parameters() const override {
+    std::vector<std::string> names;
+    for (const std::string& n : cond_->inert_parameters()) names.push_back("cond." + n);
+    return names;
+  }
 
  private:
   std::shared_ptr<Conditioning> cond_;

@@ -303,6 +303,9 @@ long peak_rss_bytes() {
   return -1;
 }
 
+/// The value of one series in a Prometheus text (-1 when it is not there).
+double sample_of(const std::string& text, const std::string& series);
+
 // A real Bandai hierarchy with two frames of data whose header claims 1.5 million frames: a
 // few kB that a reader trusting the header would answer with about 860 MB.
 std::string header_bomb_bvh() {
@@ -337,8 +340,13 @@ TEST(HttpApi, HeaderBombUploadsAreRefusedAtOnceWithoutTheMemoryTheyClaim) {
   for (auto& c : calls) {
     const auto [status, took] = c.get();
     EXPECT_EQ(status, 400);
-    EXPECT_LT(took, 1.0) << "a refused upload took " << took << " s";
+    // The whole exchange, the client's connection and scheduling included: loosely bounded.
+    EXPECT_LT(took, 5.0) << "a refused upload took " << took << " s";
   }
+  // The server's own clock, from each upload's arrival to its answer: every one under 1 s.
+  auto m = s.http->Get("/metrics");
+  ASSERT_TRUE(m && m->status == 200);
+  EXPECT_EQ(sample_of(m->body, R"(effort_request_seconds_bucket{rpc="ImportMotion",le="1"})"), 8) << m->body;
   EXPECT_LT(peak_rss_bytes() - before, 200L << 20) << "peak RSS grew from " << before << " to " << peak_rss_bytes();
 }
 
@@ -501,8 +509,9 @@ TEST(HttpApi, MetricsCountRequestsStepsBatchesAndStops) {
 
 // A request given up on stops adding to the steps counter: it ends long before its 1,000 steps,
 // and once the server has recorded the stop nothing more of it is computed: a 2-step request
-// sampled after it adds exactly its 2. For a batched Generate and an Edit over gRPC, and
-// a stream whose HTTP client went away.
+// sampled after it adds exactly its 2. For a batched Generate and an Edit over gRPC, and over
+// HTTP every sampling route whose client went away (Generate and Edit, plain and streamed, and
+// Transfer).
 TEST(HttpApi, AStoppedRequestStopsAddingSamplerSteps) {
   HttpServed s;
   Scrape scrape{s};
@@ -574,9 +583,9 @@ TEST(HttpApi, AStoppedRequestStopsAddingSamplerSteps) {
     EXPECT_TRUE(r && r->status == 200);
     EXPECT_EQ(scrape.steps() - at_stop, 2) << "the abandoned stream sampled after its stop was recorded";
   }
-  // A plain (not streamed) route whose client goes away while it samples: the server asks the
-  // connection at each step, so the call ends as a cancelled one and nothing more of it is
-  // computed. For a batched Generate and an Edit.
+  // A client that goes away while its call samples, on every other sampling route (plain ones
+  // and the edit's stream): the server asks the connection at each step, so the call ends as a
+  // cancelled one and nothing more of it is computed.
   auto abandon = [&](const std::string& path, const std::string& body, const std::string& rpc, double stops) {
     const double before = scrape.steps();
     const int fd = test::send_to_loopback(s.server->http_port(), "POST " + path +
@@ -603,6 +612,14 @@ TEST(HttpApi, AStoppedRequestStopsAddingSamplerSteps) {
   std::string edit_json;
   ASSERT_TRUE(google::protobuf::util::MessageToJsonString(edit, &edit_json).ok());
   abandon("/api/edit", edit_json, "Edit", 1);
+  abandon("/api/edit/stream", edit_json, "EditStream", 1);
+  v1::TransferRequest transfer;
+  *transfer.mutable_source() = edit.motion();
+  *transfer.mutable_request() =
+      from_json<v1::GenerateRequest>(R"({"prompt": "a person runs", "frames": 200, "steps": 1000})");
+  std::string transfer_json;
+  ASSERT_TRUE(google::protobuf::util::MessageToJsonString(transfer, &transfer_json).ok());
+  abandon("/api/transfer", transfer_json, "Transfer", 1);
 }
 
 // A client that trickles its request (slowloris) is cut at the read deadline however often its

@@ -1,12 +1,14 @@
 // effort: effort-guided human motion diffusion. One binary, one verb per task.
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
 #include "framework/core/error.h"
 #include "framework/core/log.h"
 #include "framework/core/malloc_tuning.h"
+#include "framework/core/plugin_library.h"
 #include "framework/core/strings.h"
 #include "framework/model/tensor_block_cache.h"
 #include "tools/effort/command.h"
@@ -28,6 +30,30 @@ int main(int argc, char** argv) {
   effort::keep_tensor_memory_in_process();
   effort::install_tensor_block_cache();
   std::vector<std::string> args(argv + 1, argv + argc);
+  // Plugin libraries first (EFFORT_PLUGIN_PATH, then each `--plugin LIB`, a flag of every
+  // command): their plugins, sections and commands are there before anything is parsed.
+  try {
+    effort::load_plugin_path_from_environment();
+    for (size_t i = 0; i < args.size();) {
+      if (args[i] == "--plugin" || args[i].rfind("--plugin=", 0) == 0) {
+        const bool joined = args[i] != "--plugin";
+        if (!joined && i + 1 >= args.size())
+          throw effort::Error(effort::ErrorCode::kInvalidArgument, "--plugin", "needs a library path");
+        const std::string loaded =
+            effort::load_plugin_library(joined ? args[i].substr(9) : args[i + 1], "--plugin").path;
+        // The processes this one starts (training ranks, sweep points, evaluations) load it too.
+        const char* path = std::getenv("EFFORT_PLUGIN_PATH");
+        setenv("EFFORT_PLUGIN_PATH", (path && *path ? std::string(path) + ":" : std::string()).append(loaded).c_str(),
+               1);
+        args.erase(args.begin() + static_cast<long>(i), args.begin() + static_cast<long>(i + (joined ? 1 : 2)));
+      } else {
+        ++i;
+      }
+    }
+  } catch (const effort::Error& e) {
+    effort::log::error(e.what());
+    return e.exit_code();
+  }
   effort::cli::add_protocol_commands();
   const auto& cmds = effort::cli::commands();
   if (args.empty() || args[0] == "help" || args[0] == "--help" || args[0] == "-h") {
