@@ -13,11 +13,16 @@
 #include "framework/core/schema.h"
 #include "framework/core/strings.h"
 #include "framework/model/conditions.h"
+#include "framework/plugin_testing/kit_checks.h"
 
 namespace effort {
 namespace {
 
-constexpr int64_t kDim = 16, kGroups = 7, kText = 16, kTokens = 5;
+using kit::Failures;
+using kit::max_difference;
+using kit::number_text;
+
+constexpr int64_t kDim = 16, kGroups = 7, kText = 16, kTokens = 5;  // kit_config's sizes
 
 /// The model's layers under the kit: built from one small config, with `name` in its place.
 struct LayerKit {
@@ -67,43 +72,6 @@ torch::Tensor eval_forward(SubLayer& m, const Inputs& in) {
   return m.forward(in.x, in.c);
 }
 
-double max_difference(const torch::Tensor& a, const torch::Tensor& b) { return (a - b).abs().max().item<double>(); }
-
-std::string number_text(double v) {
-  std::ostringstream o;
-  o << v;
-  return o.str();
-}
-
-using Failures = std::vector<ContractFailure>;
-
-void check_schema(const LayerKit& k, Failures& out) {
-  for (const Field& f : k.schema.fields()) {
-    if (trim(f.doc).empty()) out.push_back({"schema", "field '" + f.name + "' has no doc"});
-    std::string bad;
-    if ((f.type == FieldType::kInt || f.type == FieldType::kFloat) && f.max)
-      bad = number_text(*f.max + 1);
-    else if ((f.type == FieldType::kInt || f.type == FieldType::kFloat) && f.min)
-      bad = number_text(*f.min - 1);
-    else if (f.type == FieldType::kString && !f.choices.empty())
-      bad = "not-one-of-the-choices";
-    else if (f.type == FieldType::kBool)
-      bad = "[not, a, boolean]";
-    if (bad.empty()) continue;
-    Config c = k.config;
-    const std::string path = k.section + "." + f.name;
-    c.apply_override(path + "=" + bad);
-    std::vector<ConfigIssue> issues;
-    Schema s = k.schema;
-    s.open(k.kind != "conditioning");  // a sub-layer's fields sit among the denoiser's own
-    validate(c, k.section, s, issues);
-    bool named = false;
-    for (const ConfigIssue& i : issues) named = named || i.path == path || i.str().find(f.name) != std::string::npos;
-    if (!named)
-      out.push_back({"schema", path + "=" + bad + " is out of its range but validates without an error naming it"});
-  }
-}
-
 void check_shapes(const LayerKit& k, SubLayer& m, Failures& out) {
   for (int64_t b : {1, 3})
     for (int64_t t : {3, 6}) {
@@ -147,12 +115,11 @@ void check_rows(SubLayer& m, Failures& out) {
 
 void check_seed(const LayerKit& k, Failures& out) {
   auto a = k.build(7), b = k.build(7);
-  const auto pa = a->named_parameters(), pb = b->named_parameters();
-  for (const auto& p : pa)
-    if (!pb.contains(p.key()) || !torch::equal(p.value(), pb[p.key()])) {
-      out.push_back({"seed", "parameter '" + p.key() + "' differs between two constructions under one torch seed"});
-      return;
-    }
+  std::string which;
+  if (!kit::same_parameters(*a, *b, &which)) {
+    out.push_back({"seed", "parameter '" + which + "' differs between two constructions under one torch seed"});
+    return;
+  }
   const Inputs in = inputs(2, 5, 14);
   if (!torch::equal(eval_forward(*a, in), eval_forward(*b, in)))
     out.push_back({"seed", "two constructions under one torch seed give different outputs"});
@@ -189,20 +156,8 @@ void check_gradients(SubLayer& m, Failures& out) {
 }
 
 void check_save_load(const LayerKit& k, SubLayer& m, Failures& out) {
-  torch::serialize::OutputArchive saved;
-  m.save(saved);
-  std::ostringstream bytes;
-  saved.save_to(bytes);
   auto fresh = k.build(99);
-  try {
-    torch::serialize::InputArchive in;
-    std::istringstream read(bytes.str());
-    in.load_from(read);
-    fresh->load(in);
-  } catch (const std::exception& e) {
-    out.push_back({"save_load", std::string("loading what it saved failed: ") + e.what()});
-    return;
-  }
+  if (!kit::save_into(m, *fresh, out)) return;
   const Inputs in = inputs(2, 5, 16);
   const torch::Tensor a = eval_forward(m, in), b = eval_forward(*fresh, in);
   if (!torch::equal(a, b))
@@ -231,22 +186,16 @@ LayerKit layer_kit(const std::string& kind, const std::string& name) {
   if (!info) throw Error(ErrorCode::kNotFound, kind + "/" + name, "no such plugin is registered");
   k.schema = info->schema;
   k.section = kind == "conditioning" ? "conditioning" : "denoiser";
-  const std::string conditioning = kind == "conditioning" ? name : "ema";
-  k.config = Config::parse("denoiser: {dim: " + std::to_string(kDim) +
-                               ", heads: 2, layers: 1, dropout: 0.0, ff_mult: 2, "
-                               "text_dim: " +
-                               std::to_string(kText) + ", latent_groups: " + std::to_string(kGroups) +
-                               ", latent_channels: 8}\nconditioning: {type: " + conditioning + "}\n",
-                           "the conformance kit's config");
-  validate_experiment(k.config);
+  k.config = kit::kit_config("conditioning", kind == "conditioning" ? name : "ema");
   return k;
 }
 
 }  // namespace
 
-std::vector<std::string> kit_kinds() { return {"conditioning", "denoiser"}; }
+std::vector<std::string> kit_kinds() { return {"conditioning", "denoiser", "vae"}; }
 
 std::vector<ContractFailure> check_plugin_contract(const std::string& kind, const std::string& name) {
+  if (kind == "vae") return kit::check_vae(name);
   if (kind != "conditioning" && kind != "denoiser")
     throw Error(ErrorCode::kInvalidArgument, kind,
                 "the conformance kit checks the kinds " + join(kit_kinds(), ", ") + " (not yet " + kind + ")");
@@ -258,7 +207,7 @@ std::vector<ContractFailure> check_plugin_contract(const std::string& kind, cons
     if (e.code() == ErrorCode::kNotFound) throw;
     return {{"schema", std::string("its defaults do not validate: ") + e.what()}};
   }
-  check_schema(k, out);
+  kit::check_schema(k.config, k.section, k.schema, k.kind != "conditioning", out);
   std::shared_ptr<SubLayer> m;
   try {
     m = k.build(1);

@@ -1,7 +1,10 @@
 #pragma once
 // The conformance kit: the contract every plugin of a kind must keep, checked on any registered
 // plugin, in-tree or from a plugin library. For the model's layers (kinds "conditioning" and
-// "denoiser") each check builds the plugin on a small config and asks one question:
+// "denoiser") each check builds the plugin on a small config and asks one question (the
+// autoencoders, kind "vae", have the same checks but padding, on features -> latents -> features,
+// and one more, `linearisation`: linearise_decoder's output is decode's and its vector-Jacobian
+// product is autograd's, vae_kit.cpp):
 //   schema       every field documented, the defaults validate, a bad value is an error naming it
 //   shapes       the output has the input's shape over batch sizes and lengths
 //   padding      padded frames and padded text tokens do not change the valid outputs

@@ -1,10 +1,11 @@
 // The conformance kit: every in-tree conditioning module and denoiser sub-layer keeps its
 // contract, and a plugin broken in one way each (leaking padding, mixing rows, ignoring the seed,
-// not saving its state, an undocumented field, a parameter no gradient reaches) fails exactly the
-// check for it, with a message saying what was broken.
+// not saving its state, an undocumented field, a parameter no gradient reaches, an autoencoder
+// whose decoder VJP is wrong) fails exactly the check for it, with a message saying what was broken.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <map>
 #include <random>
 
 #include "framework/core/registry.h"
@@ -92,8 +93,45 @@ class DeadParameter : public BrokenBase {
   torch::Tensor unused_;
 };
 
+/// An autoencoder of one linear map each way over blocks of 4 frames, whose hand-written
+/// decoder VJP is twice the true one.
+class WrongJacobianVae : public MotionVae {
+ public:
+  static Schema schema() { return Schema(); }
+  explicit WrongJacobianVae(const ConfigNode&) {
+    enc_ = register_module("enc", torch::nn::Linear(4 * 263, 7 * 8));
+    dec_ = register_module("dec", torch::nn::Linear(7 * 8, 4 * 263));
+  }
+  Encoded encode(const torch::Tensor& f) override {
+    auto m = enc_(f.reshape({f.size(0), f.size(1) / 4, 4 * 263})).view({f.size(0), f.size(1) / 4, 7, 8});
+    return {m, torch::zeros_like(m)};
+  }
+  torch::Tensor decode(const torch::Tensor& z) override {
+    return dec_(z.reshape({z.size(0), z.size(1), 56})).view({z.size(0), z.size(1) * 4, 263});
+  }
+  DecoderLinearisation linearise_decoder(const torch::Tensor& z) override {
+    torch::NoGradGuard no_grad;
+    const torch::Tensor w = dec_->weight.detach();
+    return {decode(z), [w, z](const torch::Tensor& cot) {
+              const int64_t r = cot.size(0), b = z.size(0), t = z.size(1);
+              return 2 * torch::matmul(cot.reshape({r, b, t, 4 * 263}), w).view({r, b, t, 7, 8});
+            }};
+  }
+  int64_t latent_channels() const override { return 8; }
+  int64_t latent_groups() const override { return 7; }
+  int64_t downsample() const override { return 4; }
+  torch::Tensor loss(const torch::Tensor& f, const torch::Tensor& mask, std::map<std::string, double>*,
+                     BatchTotals) override {
+    return ((decode(encode(f).mean) - f).square().mean(-1) * mask).sum() / mask.sum();
+  }
+
+ private:
+  torch::nn::Linear enc_{nullptr}, dec_{nullptr};
+};
+
 }  // namespace
 
+EFFORT_REGISTER(MotionVae, "kit_broken_vae_jacobian", WrongJacobianVae, "test: a decoder VJP twice the true one");
 EFFORT_REGISTER(SubLayer, "kit_broken_leaks_padding", LeaksPadding, "test: mixes padded frames into valid ones");
 EFFORT_REGISTER(SubLayer, "kit_broken_mixes_rows", MixesRows, "test: mixes the rows of a batch");
 EFFORT_REGISTER(SubLayer, "kit_broken_ignores_seed", IgnoresSeed, "test: initialises from its own generator");
@@ -103,7 +141,7 @@ EFFORT_REGISTER(SubLayer, "kit_broken_dead_parameter", DeadParameter, "test: a p
 
 namespace {
 
-TEST(PluginKit, EveryInTreeConditioningAndSubLayerKeepsItsContract) {
+TEST(PluginKit, EveryInTreeConditioningSubLayerAndVaeKeepsItsContract) {
   int checked = 0;
   for (const std::string& kind : kit_kinds())
     for (const PluginInfo* p : registries::find(kind)->list()) {
@@ -111,7 +149,7 @@ TEST(PluginKit, EveryInTreeConditioningAndSubLayerKeepsItsContract) {
       EFFORT_EXPECT_CONTRACT(kind, p->name);
       ++checked;
     }
-  EXPECT_GE(checked, 9);  // ema, global_embedding, none, adverb_text and the five sub-layers
+  EXPECT_GE(checked, 10);  // ema, global_embedding, none, adverb_text, the five sub-layers, skeleton_vae
 }
 
 // Each broken plugin fails the one check for what is wrong with it, and no other.
@@ -123,16 +161,18 @@ TEST(PluginKit, EachSeededDefectFailsItsCheckWithAMessage) {
       {"unsaved_state", "save_load", "saved and loaded into a fresh instance, its output differs"},
       {"undocumented", "schema", "field 'strength' has no doc"},
       {"dead_parameter", "gradients", "parameter 'unused' gets no gradient"},
+      {"vae_jacobian", "linearisation", "its vector-Jacobian product is off autograd's"},
   };
   for (const auto& [what, check, message] : defects) {
     const std::string name = kBroken + what;
-    const std::vector<ContractFailure> failures = check_plugin_contract("denoiser", name);
+    const std::string kind = what == "vae_jacobian" ? "vae" : "denoiser";
+    const std::vector<ContractFailure> failures = check_plugin_contract(kind, name);
     ASSERT_FALSE(failures.empty()) << name << " passed the kit";
     for (const ContractFailure& f : failures) {
       EXPECT_EQ(f.check, check) << name << ": " << f.message;
       EXPECT_NE(f.message.find(message), std::string::npos) << name << ": " << f.message;
     }
-    EXPECT_NE(describe("denoiser", name, failures).find("denoiser/" + name + ": " + check + ": "), std::string::npos);
+    EXPECT_NE(describe(kind, name, failures).find(kind + "/" + name + ": " + check + ": "), std::string::npos);
   }
 }
 

@@ -92,11 +92,11 @@ int run_plugins_check(const std::vector<std::string>& argv) {
 }
 
 }  // namespace
-EFFORT_COMMAND(
-    "plugins check",
-    "run the conformance kit on plugins: schema, shapes, padding, rows, seed, gradients, save/load, inference",
-    "effort plugins check [KIND/NAME ...] [--plugin LIB ...]\n\n"
-    "  Without names: the plugins of the libraries loaded (--plugin, EFFORT_PLUGIN_PATH), or every\n"
-    "  plugin of the kinds the kit checks when none is loaded. Exit 1 if any breaks its contract.",
-    run_plugins_check);
+EFFORT_COMMAND("plugins check",
+               "run the conformance kit on plugins (conditioning, denoiser, vae): schema, shapes, padding, rows, seed, "
+               "gradients, save/load, inference",
+               "effort plugins check [KIND/NAME ...] [--plugin LIB ...]\n\n"
+               "  Without names: the plugins of the libraries loaded (--plugin, EFFORT_PLUGIN_PATH), or every\n"
+               "  plugin of the kinds the kit checks when none is loaded. Exit 1 if any breaks its contract.",
+               run_plugins_check);
 }  // namespace effort::cli

@@ -1,0 +1,82 @@
+#include "framework/plugin_testing/kit_checks.h"
+
+#include <sstream>
+
+#include "framework/core/strings.h"
+
+namespace effort::kit {
+
+std::string number_text(double v) {
+  std::ostringstream o;
+  o << v;
+  return o.str();
+}
+
+double max_difference(const torch::Tensor& a, const torch::Tensor& b) { return (a - b).abs().max().item<double>(); }
+
+void check_schema(const Config& config, const std::string& section, const Schema& schema, bool open, Failures& out) {
+  for (const Field& f : schema.fields()) {
+    if (trim(f.doc).empty()) out.push_back({"schema", "field '" + f.name + "' has no doc"});
+    std::string bad;
+    const bool number = f.type == FieldType::kInt || f.type == FieldType::kFloat;
+    if (number && f.max)
+      bad = number_text(*f.max + 1);
+    else if (number && f.min)
+      bad = number_text(*f.min - 1);
+    else if (f.type == FieldType::kString && !f.choices.empty())
+      bad = "not-one-of-the-choices";
+    else if (f.type == FieldType::kBool)
+      bad = "[not, a, boolean]";
+    if (bad.empty()) continue;
+    Config c = config;
+    const std::string path = section + "." + f.name;
+    c.apply_override(path + "=" + bad);
+    std::vector<ConfigIssue> issues;
+    Schema s = schema;
+    s.open(open);
+    validate(c, section, s, issues);
+    bool named = false;
+    for (const ConfigIssue& i : issues) named = named || i.path == path || i.str().find(f.name) != std::string::npos;
+    if (!named)
+      out.push_back({"schema", path + "=" + bad + " is out of its range but validates without an error naming it"});
+  }
+}
+
+bool same_parameters(torch::nn::Module& a, torch::nn::Module& b, std::string* which) {
+  const auto pa = a.named_parameters(), pb = b.named_parameters();
+  for (const auto& p : pa)
+    if (!pb.contains(p.key()) || !torch::equal(p.value(), pb[p.key()])) {
+      *which = p.key();
+      return false;
+    }
+  return true;
+}
+
+bool save_into(torch::nn::Module& m, torch::nn::Module& fresh, Failures& out) {
+  torch::serialize::OutputArchive saved;
+  m.save(saved);
+  std::ostringstream bytes;
+  saved.save_to(bytes);
+  try {
+    torch::serialize::InputArchive in;
+    std::istringstream read(bytes.str());
+    in.load_from(read);
+    fresh.load(in);
+  } catch (const std::exception& e) {
+    out.push_back({"save_load", std::string("loading what it saved failed: ") + e.what()});
+    return false;
+  }
+  return true;
+}
+
+Config kit_config(const std::string& section, const std::string& name) {
+  Config c = Config::parse(
+      "denoiser: {dim: 16, heads: 2, layers: 1, dropout: 0.0, ff_mult: 2, text_dim: 16, latent_groups: 7, "
+      "latent_channels: 8}\n" +
+          section + ": {type: " + name + "}\n",
+      "the conformance kit's config");
+  validate_experiment(c);
+  return c;
+}
+
+}  // namespace effort::kit

@@ -1,0 +1,37 @@
+#pragma once
+// What the conformance kit's kinds share (plugin_kit.cpp holds the layers' checks, vae_kit.cpp
+// the autoencoders').
+#include <torch/torch.h>
+
+#include <string>
+#include <vector>
+
+#include "framework/core/config.h"
+#include "framework/core/schema.h"
+#include "framework/plugin_testing/plugin_kit.h"
+
+namespace effort::kit {
+
+using Failures = std::vector<ContractFailure>;
+
+std::string number_text(double v);
+double max_difference(const torch::Tensor& a, const torch::Tensor& b);
+
+/// Every field of `schema` documented, and a value out of each field's range or choices an error
+/// naming it when `config`'s `section` is validated (`open`: the section has other keys too).
+void check_schema(const Config& config, const std::string& section, const Schema& schema, bool open, Failures& out);
+
+/// Whether two modules have the same parameters, by name and value; the first that differs in `which`.
+bool same_parameters(torch::nn::Module& a, torch::nn::Module& b, std::string* which);
+
+/// The module's state saved and loaded into `fresh`; false (and a failure) if loading failed.
+bool save_into(torch::nn::Module& m, torch::nn::Module& fresh, Failures& out);
+
+/// The config the kit builds plugins from: a small denoiser, `section: {type: name}` for the kind
+/// checked (other plugin sections at their defaults), validated.
+Config kit_config(const std::string& section, const std::string& name);
+
+/// The VAE checks (vae_kit.cpp).
+Failures check_vae(const std::string& name);
+
+}  // namespace effort::kit
