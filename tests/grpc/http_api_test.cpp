@@ -586,6 +586,7 @@ TEST(HttpApi, AStoppedRequestStopsAddingSamplerSteps) {
   // A client that goes away while its call samples, on every other sampling route (plain ones
   // and the edit's stream): the server asks the connection at each step, so the call ends as a
   // cancelled one and nothing more of it is computed.
+  // `stops`: the count of the rpc's cancellations once this one is recorded.
   auto abandon = [&](const std::string& path, const std::string& body, const std::string& rpc, double stops) {
     const double before = scrape.steps();
     const int fd = test::send_to_loopback(s.server->http_port(), "POST " + path +
@@ -612,7 +613,7 @@ TEST(HttpApi, AStoppedRequestStopsAddingSamplerSteps) {
   std::string edit_json;
   ASSERT_TRUE(google::protobuf::util::MessageToJsonString(edit, &edit_json).ok());
   abandon("/api/edit", edit_json, "Edit", 1);
-  abandon("/api/edit/stream", edit_json, "EditStream", 1);
+  abandon("/api/edit/stream", edit_json, "EditStream", 2);  // the second: the gRPC one came first
   v1::TransferRequest transfer;
   *transfer.mutable_source() = edit.motion();
   *transfer.mutable_request() =
