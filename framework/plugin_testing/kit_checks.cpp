@@ -2,6 +2,7 @@
 
 #include <sstream>
 
+#include "framework/core/error.h"
 #include "framework/core/strings.h"
 
 namespace effort::kit {
@@ -67,6 +68,23 @@ bool save_into(torch::nn::Module& m, torch::nn::Module& fresh, Failures& out) {
     return false;
   }
   return true;
+}
+
+const PluginInfo& registered(const std::string& kind, const std::string& name) {
+  RegistryBase* r = registries::find(kind);
+  const PluginInfo* info = r ? r->find(name) : nullptr;
+  if (!info) throw Error(ErrorCode::kNotFound, kind + "/" + name, "no such plugin is registered");
+  return *info;
+}
+
+void run_checks(const std::vector<Check>& checks, Failures& out) {
+  for (const auto& [check, run] : checks) {
+    try {
+      run();
+    } catch (const std::exception& e) {
+      out.push_back({check, std::string("threw: ") + e.what()});
+    }
+  }
 }
 
 Config kit_config(const std::string& section, const std::string& name) {

@@ -3,10 +3,13 @@
 // the autoencoders').
 #include <torch/torch.h>
 
+#include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "framework/core/config.h"
+#include "framework/core/registry.h"
 #include "framework/core/schema.h"
 #include "framework/plugin_testing/plugin_kit.h"
 
@@ -30,6 +33,13 @@ bool save_into(torch::nn::Module& m, torch::nn::Module& fresh, Failures& out);
 /// The config the kit builds plugins from: a small denoiser, `section: {type: name}` for the kind
 /// checked (other plugin sections at their defaults), validated.
 Config kit_config(const std::string& section, const std::string& name);
+
+/// The registered plugin `name` of `kind` (kNotFound otherwise).
+const PluginInfo& registered(const std::string& kind, const std::string& name);
+
+/// A named check; run_checks runs each, a check that throws failing with what it threw.
+using Check = std::pair<const char*, std::function<void()>>;
+void run_checks(const std::vector<Check>& checks, Failures& out);
 
 /// The VAE checks (vae_kit.cpp).
 Failures check_vae(const std::string& name);

@@ -181,10 +181,7 @@ LayerKit layer_kit(const std::string& kind, const std::string& name) {
   LayerKit k;
   k.kind = kind;
   k.name = name;
-  RegistryBase* r = registries::find(kind);
-  const PluginInfo* info = r ? r->find(name) : nullptr;
-  if (!info) throw Error(ErrorCode::kNotFound, kind + "/" + name, "no such plugin is registered");
-  k.schema = info->schema;
+  k.schema = kit::registered(kind, name).schema;
   k.section = kind == "conditioning" ? "conditioning" : "denoiser";
   k.config = kit::kit_config("conditioning", kind == "conditioning" ? name : "ema");
   return k;
@@ -216,19 +213,13 @@ std::vector<ContractFailure> check_plugin_contract(const std::string& kind, cons
     return out;
   }
   if (!m->active()) return out;  // a layer with nothing to add (a metric layer under text-only conditioning)
-  const std::vector<std::pair<const char*, std::function<void()>>> checks = {
+  const std::vector<kit::Check> checks = {
       {"shapes", [&] { check_shapes(k, *m, out); }},    {"padding", [&] { check_padding(*m, out); }},
       {"rows", [&] { check_rows(*m, out); }},           {"seed", [&] { check_seed(k, out); }},
       {"gradients", [&] { check_gradients(*m, out); }}, {"save_load", [&] { check_save_load(k, *m, out); }},
       {"inference", [&] { check_inference(*m, out); }},
   };
-  for (const auto& [check, run] : checks) {
-    try {
-      run();
-    } catch (const std::exception& e) {
-      out.push_back({check, std::string("threw: ") + e.what()});
-    }
-  }
+  kit::run_checks(checks, out);
   return out;
 }
 

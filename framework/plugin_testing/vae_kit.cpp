@@ -109,9 +109,7 @@ void check_linearisation(MotionVae& m, Failures& out) {
 }  // namespace
 
 Failures check_vae(const std::string& name) {
-  RegistryBase* r = registries::find("vae");
-  const PluginInfo* info = r ? r->find(name) : nullptr;
-  if (!info) throw Error(ErrorCode::kNotFound, "vae/" + name, "no such plugin is registered");
+  const PluginInfo& info = registered("vae", name);
   Config config;
   try {
     config = kit_config("vae", name);
@@ -119,7 +117,7 @@ Failures check_vae(const std::string& name) {
     return {{"schema", std::string("its defaults do not validate: ") + e.what()}};
   }
   Failures out;
-  check_schema(config, "vae", info->schema, false, out);
+  check_schema(config, "vae", info.schema, false, out);
   auto build = [&](uint64_t seed) {
     torch::manual_seed(seed);
     return build_vae(config);
@@ -132,7 +130,7 @@ Failures check_vae(const std::string& name) {
     return out;
   }
   const torch::Tensor probe = features(2, 8 * m->downsample(), 25);
-  const std::vector<std::pair<const char*, std::function<void()>>> checks = {
+  const std::vector<Check> checks = {
       {"shapes", [&] { check_shapes(*m, out); }},
       {"rows", [&] { check_rows(*m, out); }},
       {"seed",
@@ -160,13 +158,7 @@ Failures check_vae(const std::string& name) {
        }},
       {"linearisation", [&] { check_linearisation(*m, out); }},
   };
-  for (const auto& [check, run] : checks) {
-    try {
-      run();
-    } catch (const std::exception& e) {
-      out.push_back({check, std::string("threw: ") + e.what()});
-    }
-  }
+  run_checks(checks, out);
   return out;
 }
 
