@@ -7,7 +7,7 @@
 #   core < diffusion, model;  core, motion, data < run    (LibTorch, behind one precompiled header)
 #   diffusion, model, run < train < distributed
 #   diffusion, model, run < sampling < eval (with eval_scores)
-#   model < plugin_testing (the conformance kit)
+#   model, distributed < plugin_testing (the conformance kit)
 #
 # Areas are OBJECT libraries, so that their self-registering pieces (config sections, protocols,
 # commands) are never dropped by the linker. The consumers above the framework (plugins, services,
@@ -88,7 +88,7 @@ effort_area(sampling TORCH SOURCES ${sampling_sources} DEPS diffusion model run)
 effort_area(eval TORCH SOURCES ${eval_protocol_sources} DEPS sampling eval_scores)
 # The conformance kit: each plugin kind's contract, checked on any registered plugin.
 effort_sources(plugin_testing_sources plugin_testing/*.cpp)
-effort_area(plugin_testing TORCH SOURCES ${plugin_testing_sources} DEPS model)
+effort_area(plugin_testing TORCH SOURCES ${plugin_testing_sources} DEPS model distributed)
 
 # The aggregates: each area's usage requirements and its objects, once, plus the checkout's root
 # for the consumers, whose own headers (plugins/..., services/...) are found from there. The

@@ -22,6 +22,7 @@ struct DistSettings {
   double bucket_mb = 25;        // gradient all-reduce bucket size
   int nproc = 1, nnodes = 1, node_rank = 0;  // what a launcher starts
   bool rank_process = false;                 // RANK is set: this process is a rank, never a launcher
+  bool announce = true;                      // log the rendezvous (the conformance kit's ranks do not)
 
   bool distributed() const { return world_size > 1; }
   bool launcher() const { return !rank_process && (nproc > 1 || nnodes > 1); }

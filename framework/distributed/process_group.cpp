@@ -145,7 +145,7 @@ struct DistGroup::Impl {
       stop_heartbeat();
       throw;
     }
-    if (s.rank == 0)
+    if (s.rank == 0 && s.announce)
       log::info("distributed: ", s.world_size, " ranks over Gloo, rendezvous ",
                 s.store == "tcp" ? "TCPStore " + s.master() : "FileStore " + s.store_file);
   }

@@ -1,5 +1,9 @@
 #include "framework/plugin_testing/kit_checks.h"
 
+#include <unistd.h>
+
+#include <atomic>
+#include <filesystem>
 #include <sstream>
 
 #include "framework/core/error.h"
@@ -70,6 +74,19 @@ bool save_into(torch::nn::Module& m, torch::nn::Module& fresh, Failures& out) {
   return true;
 }
 
+ScratchDir::ScratchDir(const std::string& what) {
+  static std::atomic<int> n{0};
+  path = (std::filesystem::temp_directory_path() /
+          ("effort-kit-" + what + "-" + std::to_string(::getpid()) + "-" + std::to_string(n.fetch_add(1))))
+             .string();
+  std::filesystem::create_directories(path);
+}
+
+ScratchDir::~ScratchDir() {
+  std::error_code ec;
+  std::filesystem::remove_all(path, ec);
+}
+
 const PluginInfo& registered(const std::string& kind, const std::string& name) {
   RegistryBase* r = registries::find(kind);
   const PluginInfo* info = r ? r->find(name) : nullptr;
@@ -87,12 +104,13 @@ void run_checks(const std::vector<Check>& checks, Failures& out) {
   }
 }
 
-Config kit_config(const std::string& section, const std::string& name) {
+Config kit_config(const std::string& section, const std::string& name, const std::vector<std::string>& overrides) {
   Config c = Config::parse(
       "denoiser: {dim: 16, heads: 2, layers: 1, dropout: 0.0, ff_mult: 2, text_dim: 16, latent_groups: 7, "
       "latent_channels: 8}\n" +
           section + ": {type: " + name + "}\n",
       "the conformance kit's config");
+  for (const std::string& o : overrides) c.apply_override(o);
   validate_experiment(c);
   return c;
 }

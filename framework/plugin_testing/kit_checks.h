@@ -4,6 +4,7 @@
 #include <torch/torch.h>
 
 #include <functional>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -31,8 +32,15 @@ bool same_parameters(torch::nn::Module& a, torch::nn::Module& b, std::string* wh
 bool save_into(torch::nn::Module& m, torch::nn::Module& fresh, Failures& out);
 
 /// The config the kit builds plugins from: a small denoiser, `section: {type: name}` for the kind
-/// checked (other plugin sections at their defaults), validated.
-Config kit_config(const std::string& section, const std::string& name);
+/// checked (other plugin sections at their defaults), then `overrides`, validated.
+Config kit_config(const std::string& section, const std::string& name, const std::vector<std::string>& overrides = {});
+
+/// A fresh folder under the system's temporary one, removed with this object.
+struct ScratchDir {
+  explicit ScratchDir(const std::string& what);
+  ~ScratchDir();
+  std::string path;
+};
 
 /// The registered plugin `name` of `kind` (kNotFound otherwise).
 const PluginInfo& registered(const std::string& kind, const std::string& name);
@@ -41,7 +49,22 @@ const PluginInfo& registered(const std::string& kind, const std::string& name);
 using Check = std::pair<const char*, std::function<void()>>;
 void run_checks(const std::vector<Check>& checks, Failures& out);
 
-/// The VAE checks (vae_kit.cpp).
-Failures check_vae(const std::string& name);
+/// What the data-parallel check trains: a module built under a torch seed, and its loss on rows
+/// [from, from + n) of one fixed batch of `rows`, as its share of the whole batch's loss (the
+/// shares of the ranks sum to the whole batch's).
+struct ParallelCase {
+  std::function<std::shared_ptr<torch::nn::Module>(uint64_t seed)> build;
+  std::function<torch::Tensor(torch::nn::Module&, int64_t from, int64_t n)> loss;
+  int64_t rows = 4;
+};
+
+/// One step on 2 Gloo ranks (the rows split between them) gives one process's gradients on
+/// every rank, in eval mode (kit_data_parallel.cpp).
+void check_data_parallel(const ParallelCase& c, Failures& out);
+
+/// The VAE checks (vae_kit.cpp) and the text encoders' (text_kit.cpp); `overrides` (KEY=VALUE)
+/// change the config the plugin is built from.
+Failures check_vae(const std::string& name, const std::vector<std::string>& overrides);
+Failures check_text(const std::string& name, const std::vector<std::string>& overrides);
 
 }  // namespace effort::kit

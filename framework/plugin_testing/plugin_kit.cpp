@@ -177,29 +177,43 @@ void check_inference(SubLayer& m, Failures& out) {
     out.push_back({"inference", "under inference mode the output differs by " + number_text(max_difference(a, b))});
 }
 
-LayerKit layer_kit(const std::string& kind, const std::string& name) {
+void check_data_parallel(const LayerKit& k, Failures& out) {
+  const Inputs in = inputs(4, 5, 18);
+  kit::ParallelCase c;
+  c.build = [&](uint64_t seed) -> std::shared_ptr<torch::nn::Module> { return k.build(seed); };
+  const double whole = static_cast<double>(in.x.numel());
+  c.loss = [&](torch::nn::Module& m, int64_t from, int64_t n) {
+    const Inputs part = in.rows(from, n);
+    return dynamic_cast<SubLayer&>(m).forward(part.x, part.c).square().sum() / whole;
+  };
+  kit::check_data_parallel(c, out);
+}
+
+LayerKit layer_kit(const std::string& kind, const std::string& name, const std::vector<std::string>& overrides) {
   LayerKit k;
   k.kind = kind;
   k.name = name;
   k.schema = kit::registered(kind, name).schema;
   k.section = kind == "conditioning" ? "conditioning" : "denoiser";
-  k.config = kit::kit_config("conditioning", kind == "conditioning" ? name : "ema");
+  k.config = kit::kit_config("conditioning", kind == "conditioning" ? name : "ema", overrides);
   return k;
 }
 
 }  // namespace
 
-std::vector<std::string> kit_kinds() { return {"conditioning", "denoiser", "vae"}; }
+std::vector<std::string> kit_kinds() { return {"conditioning", "denoiser", "vae", "text"}; }
 
-std::vector<ContractFailure> check_plugin_contract(const std::string& kind, const std::string& name) {
-  if (kind == "vae") return kit::check_vae(name);
+std::vector<ContractFailure> check_plugin_contract(const std::string& kind, const std::string& name,
+                                                   const std::vector<std::string>& overrides) {
+  if (kind == "vae") return kit::check_vae(name, overrides);
+  if (kind == "text") return kit::check_text(name, overrides);
   if (kind != "conditioning" && kind != "denoiser")
     throw Error(ErrorCode::kInvalidArgument, kind,
                 "the conformance kit checks the kinds " + join(kit_kinds(), ", ") + " (not yet " + kind + ")");
   Failures out;
   LayerKit k;
   try {
-    k = layer_kit(kind, name);
+    k = layer_kit(kind, name, overrides);
   } catch (const Error& e) {
     if (e.code() == ErrorCode::kNotFound) throw;
     return {{"schema", std::string("its defaults do not validate: ") + e.what()}};
@@ -217,7 +231,7 @@ std::vector<ContractFailure> check_plugin_contract(const std::string& kind, cons
       {"shapes", [&] { check_shapes(k, *m, out); }},    {"padding", [&] { check_padding(*m, out); }},
       {"rows", [&] { check_rows(*m, out); }},           {"seed", [&] { check_seed(k, out); }},
       {"gradients", [&] { check_gradients(*m, out); }}, {"save_load", [&] { check_save_load(k, *m, out); }},
-      {"inference", [&] { check_inference(*m, out); }},
+      {"inference", [&] { check_inference(*m, out); }}, {"data_parallel", [&] { check_data_parallel(k, out); }},
   };
   kit::run_checks(checks, out);
   return out;

@@ -1,5 +1,6 @@
 // The conformance kit's checks of a motion autoencoder (kind "vae"): shapes, rows, seed,
-// gradients, save/load, inference, and its decoder's linearisation against autograd (the
+// gradients, save/load, inference, data-parallel (its loss over a batch split between ranks,
+// by BatchTotals), and its decoder's linearisation against autograd (the
 // effort term steers through it).
 #include <algorithm>
 #include <functional>
@@ -108,11 +109,11 @@ void check_linearisation(MotionVae& m, Failures& out) {
 
 }  // namespace
 
-Failures check_vae(const std::string& name) {
+Failures check_vae(const std::string& name, const std::vector<std::string>& overrides) {
   const PluginInfo& info = registered("vae", name);
   Config config;
   try {
-    config = kit_config("vae", name);
+    config = kit_config("vae", name, overrides);
   } catch (const Error& e) {
     return {{"schema", std::string("its defaults do not validate: ") + e.what()}};
   }
@@ -157,6 +158,18 @@ Failures check_vae(const std::string& name) {
            out.push_back({"inference", "under inference mode its decoding differs"});
        }},
       {"linearisation", [&] { check_linearisation(*m, out); }},
+      {"data_parallel",
+       [&] {
+         const torch::Tensor f = features(4, 8 * m->downsample(), 26);
+         ParallelCase c;
+         c.build = [&](uint64_t seed) -> std::shared_ptr<torch::nn::Module> { return build(seed); };
+         c.loss = [&](torch::nn::Module& v, int64_t from, int64_t n) {
+           const torch::Tensor rows = f.narrow(0, from, n);
+           return dynamic_cast<MotionVae&>(v).loss(rows, torch::ones({n, f.size(1)}, torch::kBool), nullptr,
+                                                   {f.size(0), f.size(0) * f.size(1)});
+         };
+         check_data_parallel(c, out);
+       }},
   };
   run_checks(checks, out);
   return out;

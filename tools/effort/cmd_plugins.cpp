@@ -69,7 +69,12 @@ std::vector<std::pair<std::string, std::string>> default_checks() {
 int run_plugins_check(const std::vector<std::string>& argv) {
   Args args(argv, {}, {}, "plugins check");
   std::vector<std::pair<std::string, std::string>> targets;
+  std::vector<std::string> overrides;
   for (const std::string& p : args.positional()) {
+    if (p.find('=') != std::string::npos) {
+      overrides.push_back(p);
+      continue;
+    }
     const size_t slash = p.find('/');
     if (slash == std::string::npos)
       throw Error(ErrorCode::kInvalidArgument, p,
@@ -77,26 +82,34 @@ int run_plugins_check(const std::vector<std::string>& argv) {
     targets.push_back({p.substr(0, slash), p.substr(slash + 1)});
   }
   if (targets.empty()) targets = default_checks();
-  int broken = 0;
+  int broken = 0, unchecked = 0;
   for (const auto& [kind, name] : targets) {
-    const auto failures = check_plugin_contract(kind, name);
+    const auto failures = check_plugin_contract(kind, name, overrides);
     if (failures.empty()) {
       std::printf("ok      %s/%s\n", kind.c_str(), name.c_str());
+    } else if (failures.size() == 1 && failures[0].check == "needs") {
+      ++unchecked;
+      std::printf("NEEDS   %s/%s: %s\n        (give the setting as KEY=VALUE after the name)\n", kind.c_str(),
+                  name.c_str(), failures[0].message.c_str());
     } else {
       ++broken;
       std::printf("BROKEN  %s/%s\n%s", kind.c_str(), name.c_str(), describe(kind, name, failures).c_str());
     }
   }
-  std::printf("%zu plugin(s) checked, %d broken\n", targets.size(), broken);
+  std::printf("%zu plugin(s) checked, %d broken", targets.size() - unchecked, broken);
+  if (unchecked) std::printf(", %d not checked for want of a setting", unchecked);
+  std::printf("\n");
   return broken ? 1 : 0;
 }
 
 }  // namespace
 EFFORT_COMMAND("plugins check",
-               "run the conformance kit on plugins (conditioning, denoiser, vae): schema, shapes, padding, rows, seed, "
-               "gradients, save/load, inference",
-               "effort plugins check [KIND/NAME ...] [--plugin LIB ...]\n\n"
+               "run the conformance kit on plugins (conditioning, denoiser, vae, text): schema, shapes, padding, rows, "
+               "seed, gradients, save/load, inference, data-parallel on 2 ranks",
+               "effort plugins check [KIND/NAME ...] [KEY=VALUE ...] [--plugin LIB ...]\n\n"
                "  Without names: the plugins of the libraries loaded (--plugin, EFFORT_PLUGIN_PATH), or every\n"
-               "  plugin of the kinds the kit checks when none is loaded. Exit 1 if any breaks its contract.",
+               "  plugin of the kinds the kit checks when none is loaded. KEY=VALUE changes the small config\n"
+               "  the kit builds them from (text.weights=clip_text.pt: what no default can give). Exit 1 if\n"
+               "  any breaks its contract.",
                run_plugins_check);
 }  // namespace effort::cli
