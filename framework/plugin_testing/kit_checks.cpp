@@ -74,6 +74,25 @@ bool save_into(torch::nn::Module& m, torch::nn::Module& fresh, Failures& out) {
   return true;
 }
 
+const std::vector<std::string>& kit_captions() {
+  static const std::vector<std::string> captions = {"a person waves both hands", "someone walks forward slowly",
+                                                    "a man kicks with the left leg", "a person jumps and waves"};
+  return captions;
+}
+
+bool build_or_report(const std::function<void()>& build, Failures& out) {
+  try {
+    build();
+    return true;
+  } catch (const Error& e) {
+    out.push_back({e.code() == ErrorCode::kConfig ? "needs" : "build",
+                   std::string("cannot be built from its defaults: ") + e.what()});
+  } catch (const std::exception& e) {
+    out.push_back({"build", std::string("cannot be built from its defaults: ") + e.what()});
+  }
+  return false;
+}
+
 ScratchDir::ScratchDir(const std::string& what) {
   static std::atomic<int> n{0};
   path = (std::filesystem::temp_directory_path() /

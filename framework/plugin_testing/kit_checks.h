@@ -35,6 +35,13 @@ bool save_into(torch::nn::Module& m, torch::nn::Module& fresh, Failures& out);
 /// checked (other plugin sections at their defaults), then `overrides`, validated.
 Config kit_config(const std::string& section, const std::string& name, const std::vector<std::string>& overrides = {});
 
+/// The captions the kit fits text encoders and evaluators on.
+const std::vector<std::string>& kit_captions();
+
+/// Runs `build`; false, with a failure, when it throws: `needs` for a config error (a setting no
+/// default can give, such as a weights file: reported as such, not as broken), `build` otherwise.
+bool build_or_report(const std::function<void()>& build, Failures& out);
+
 /// A fresh folder under the system's temporary one, removed with this object.
 struct ScratchDir {
   explicit ScratchDir(const std::string& what);
@@ -62,9 +69,11 @@ struct ParallelCase {
 /// every rank, in eval mode (kit_data_parallel.cpp).
 void check_data_parallel(const ParallelCase& c, Failures& out);
 
-/// The VAE checks (vae_kit.cpp) and the text encoders' (text_kit.cpp); `overrides` (KEY=VALUE)
+/// The VAE checks (vae_kit.cpp), the text encoders' (text_kit.cpp) and the evaluators'; `overrides` (KEY=VALUE)
 /// change the config the plugin is built from.
 Failures check_vae(const std::string& name, const std::vector<std::string>& overrides);
 Failures check_text(const std::string& name, const std::vector<std::string>& overrides);
+Failures check_evaluator(const std::string& name, const std::vector<std::string>& overrides);  // evaluator_kit.cpp
+Failures check_dataset(const std::string& name, const std::vector<std::string>& overrides);    // dataset_kit.cpp
 
 }  // namespace effort::kit

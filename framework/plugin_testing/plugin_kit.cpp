@@ -201,12 +201,14 @@ LayerKit layer_kit(const std::string& kind, const std::string& name, const std::
 
 }  // namespace
 
-std::vector<std::string> kit_kinds() { return {"conditioning", "denoiser", "vae", "text"}; }
+std::vector<std::string> kit_kinds() { return {"conditioning", "denoiser", "vae", "text", "evaluator", "dataset"}; }
 
 std::vector<ContractFailure> check_plugin_contract(const std::string& kind, const std::string& name,
                                                    const std::vector<std::string>& overrides) {
   if (kind == "vae") return kit::check_vae(name, overrides);
   if (kind == "text") return kit::check_text(name, overrides);
+  if (kind == "evaluator") return kit::check_evaluator(name, overrides);
+  if (kind == "dataset") return kit::check_dataset(name, overrides);
   if (kind != "conditioning" && kind != "denoiser")
     throw Error(ErrorCode::kInvalidArgument, kind,
                 "the conformance kit checks the kinds " + join(kit_kinds(), ", ") + " (not yet " + kind + ")");
@@ -220,12 +222,7 @@ std::vector<ContractFailure> check_plugin_contract(const std::string& kind, cons
   }
   kit::check_schema(k.config, k.section, k.schema, k.kind != "conditioning", out);
   std::shared_ptr<SubLayer> m;
-  try {
-    m = k.build(1);
-  } catch (const std::exception& e) {
-    out.push_back({"build", std::string("cannot be built from its defaults: ") + e.what()});
-    return out;
-  }
+  if (!kit::build_or_report([&] { m = k.build(1); }, out)) return out;
   if (!m->active()) return out;  // a layer with nothing to add (a metric layer under text-only conditioning)
   const std::vector<kit::Check> checks = {
       {"shapes", [&] { check_shapes(k, *m, out); }},    {"padding", [&] { check_padding(*m, out); }},

@@ -5,7 +5,9 @@
 // autoencoders, kind "vae", have the same checks but padding, on features -> latents -> features,
 // and one more, `linearisation`: linearise_decoder's output is decode's and its vector-Jacobian
 // product is autograd's, vae_kit.cpp; the text encoders, kind "text", theirs on captions, with
-// `unknown_words`: a word never fitted is named, text_kit.cpp):
+// `unknown_words`: a word never fitted is named, text_kit.cpp; the evaluators, kind "evaluator",
+// on motions and captions, evaluator_kit.cpp; the dataset readers, kind "dataset", on a folder
+// named by an override: items, statistics, joints, repeatable, missing_root, dataset_kit.cpp):
 //   schema       every field documented, the defaults validate, a bad value is an error naming it
 //   shapes       the output has the input's shape over batch sizes and lengths
 //   padding      padded frames and padded text tokens do not change the valid outputs

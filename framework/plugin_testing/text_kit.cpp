@@ -12,10 +12,8 @@
 namespace effort::kit {
 namespace {
 
-// What the encoder is fitted on, and what it is asked to encode (the last word of the probes is
-// never in the fitted captions).
-const std::vector<std::string> kFitted = {"a person waves both hands", "someone walks forward slowly",
-                                          "a man kicks with the left leg", "a person jumps and waves"};
+// What the encoder is asked to encode besides the captions it is fitted on (kit_captions); the last
+// word of the probes is never in those.
 const std::vector<std::string> kProbes = {"a person waves", "someone walks forward and kicks with the left leg",
                                           "a person jumps zyzzyva"};
 
@@ -24,7 +22,7 @@ struct TextKit {
   std::shared_ptr<TextEncoder> build(uint64_t seed) const {
     torch::manual_seed(seed);
     std::shared_ptr<TextEncoder> t(Registry<TextEncoder>::instance().create(ConfigNode(config, "text")));
-    t->fit(kFitted);
+    t->fit(kit_captions());
     return t;
   }
 };
@@ -87,7 +85,7 @@ void check_gradients(TextEncoder& t, Failures& out) {
   t.train();
   t.zero_grad();
   torch::manual_seed(31);
-  const TextStates s = t.encode(kFitted);
+  const TextStates s = t.encode(kit_captions());
   if (!s.states.requires_grad()) {
     out.push_back({"gradients", "trainable() is true but the states depend on none of its parameters"});
     t.eval();
@@ -142,7 +140,7 @@ void check_unknown_words(TextEncoder& t, Failures& out) {
   const std::vector<std::string> unknown = t.unknown_words(kProbes[2]);
   if (std::find(unknown.begin(), unknown.end(), "zyzzyva") == unknown.end())
     out.push_back({"unknown_words", "a word it was never fitted on ('zyzzyva') is not named by unknown_words()"});
-  if (!t.unknown_words(kFitted[0]).empty())
+  if (!t.unknown_words(kit_captions()[0]).empty())
     out.push_back({"unknown_words", "unknown_words() names words of the captions it was fitted on"});
 }
 
@@ -150,11 +148,11 @@ void check_data_parallel(const TextKit& k, Failures& out) {
   ParallelCase c;
   c.build = [&](uint64_t seed) -> std::shared_ptr<torch::nn::Module> { return k.build(seed); };
   c.loss = [&](torch::nn::Module& m, int64_t from, int64_t n) {
-    const std::vector<std::string> rows(kFitted.begin() + from, kFitted.begin() + from + n);
+    const std::vector<std::string> rows(kit_captions().begin() + from, kit_captions().begin() + from + n);
     const TextStates s = dynamic_cast<TextEncoder&>(m).encode(rows);
-    return (s.states * s.pad.logical_not().unsqueeze(-1)).square().sum() / static_cast<double>(kFitted.size());
+    return (s.states * s.pad.logical_not().unsqueeze(-1)).square().sum() / static_cast<double>(kit_captions().size());
   };
-  c.rows = static_cast<int64_t>(kFitted.size());
+  c.rows = static_cast<int64_t>(kit_captions().size());
   kit::check_data_parallel(c, out);
 }
 
@@ -171,17 +169,7 @@ Failures check_text(const std::string& name, const std::vector<std::string>& ove
   Failures out;
   check_schema(k.config, "text", info.schema, false, out);
   std::shared_ptr<TextEncoder> t;
-  try {
-    t = k.build(1);
-  } catch (const Error& e) {
-    // A setting no default can give (a weights file): reported as such, not as broken.
-    out.push_back({e.code() == ErrorCode::kConfig ? "needs" : "build",
-                   std::string("cannot be built from its defaults: ") + e.what()});
-    return out;
-  } catch (const std::exception& e) {
-    out.push_back({"build", std::string("cannot be built from its defaults: ") + e.what()});
-    return out;
-  }
+  if (!build_or_report([&] { t = k.build(1); }, out)) return out;
   const std::vector<Check> checks = {
       {"shapes", [&] { check_shapes(*t, out); }},
       {"padding", [&] { check_padding(*t, out); }},

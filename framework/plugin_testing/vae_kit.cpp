@@ -124,12 +124,7 @@ Failures check_vae(const std::string& name, const std::vector<std::string>& over
     return build_vae(config);
   };
   std::shared_ptr<MotionVae> m;
-  try {
-    m = build(1);
-  } catch (const std::exception& e) {
-    out.push_back({"build", std::string("cannot be built from its defaults: ") + e.what()});
-    return out;
-  }
+  if (!build_or_report([&] { m = build(1); }, out)) return out;
   const torch::Tensor probe = features(2, 8 * m->downsample(), 25);
   const std::vector<Check> checks = {
       {"shapes", [&] { check_shapes(*m, out); }},

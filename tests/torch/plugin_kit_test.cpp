@@ -1,8 +1,8 @@
-// The conformance kit: every in-tree conditioning module and denoiser sub-layer keeps its
-// contract, and a plugin broken in one way each (leaking padding, mixing rows, ignoring the seed,
-// not saving its state, an undocumented field, a parameter no gradient reaches, an autoencoder
-// whose decoder VJP is wrong, one whose loss ignores the batch it is a share of, a text encoder
-// that does not save its vocabulary) fails exactly the checks for it, with a message saying what was broken.
+// The conformance kit: every in-tree plugin of the kinds it checks keeps its contract, and a plugin broken in one way
+// each (leaking padding, mixing rows, ignoring the seed, not saving its state, an undocumented field, a parameter no
+// gradient reaches, an autoencoder whose decoder VJP is wrong, one whose loss ignores the batch it is a share of, a
+// text encoder that does not save its vocabulary, an evaluator that reads past a motion's length, a dataset with a Std
+// of zeros) fails exactly the checks for it, with a message saying what was broken.
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
@@ -16,9 +16,12 @@
 
 #include "framework/core/registry.h"
 #include "framework/core/schema.h"
+#include "framework/data/dataset.h"
 #include "framework/model/conditions.h"
+#include "framework/model/text_motion_evaluator.h"
 #include "framework/plugin_testing/gtest_kit.h"
 #include "framework/plugin_testing/plugin_kit.h"
+#include "tests/test_support.h"
 
 namespace effort {
 namespace {
@@ -201,6 +204,66 @@ class ForgetsVocabulary : public TextEncoder {
   std::map<std::string, int64_t> ids_;
 };
 
+/// An evaluator whose motion embedding averages every frame of the batch's length, past the
+/// motion's own included.
+class ReadsPaddingEvaluator : public TextMotionEvaluator {
+ public:
+  static Schema schema() { return Schema(); }
+  explicit ReadsPaddingEvaluator(const ConfigNode&) {
+    motion_ = register_module("motion", torch::nn::Linear(263, 8));
+    text_ = register_module("text", torch::nn::Embedding(32, 8));
+  }
+  torch::Tensor embed_motion(const torch::Tensor& f, const std::vector<int>&) override { return motion_(f.mean(1)); }
+  torch::Tensor embed_text(const std::vector<std::string>& captions) override {
+    std::vector<int64_t> ids;
+    for (const std::string& c : captions) ids.push_back(static_cast<int64_t>(c.size() % 32));
+    return text_(torch::tensor(ids, torch::kLong));
+  }
+  torch::Tensor loss(const torch::Tensor& m, const torch::Tensor& t, const torch::Tensor&) override {
+    return torch::nn::functional::cross_entropy(torch::matmul(t, m.t()), torch::arange(m.size(0)));
+  }
+  int frame_multiple() const override { return 4; }
+
+ private:
+  torch::nn::Linear motion_{nullptr};
+  torch::nn::Embedding text_{nullptr};
+};
+
+/// One motion with a Std of zeros.
+class ZeroStdDataset : public Dataset {
+ public:
+  static Schema schema() { return Schema(); }
+  explicit ZeroStdDataset(const ConfigNode&) {
+    item_.id = "still";
+    item_.features = {{4, 263}, std::vector<double>(4 * 263, 0.0)};
+    item_.captions = {Caption{"a person stands still", {}, 0, 0}};
+    mean_ = {{263}, std::vector<double>(263, 0.0)};
+    std_ = mean_;
+  }
+  size_t size() const override { return 1; }
+  const MotionItem& item(size_t) const override { return item_; }
+  const NdArray& mean() const override { return mean_; }
+  const NdArray& std() const override { return std_; }
+  NdArray joints(size_t) const override { return {{4, 22, 3}, std::vector<double>(4 * 22 * 3, 0.0)}; }
+  std::string describe() const override { return "one still motion"; }
+
+ private:
+  MotionItem item_;
+  NdArray mean_, std_;
+};
+
+/// The one real HumanML3D clip of the shared data as a dataset folder with a training split.
+std::string hml_sample_folder(const std::string& dir) {
+  namespace fs = std::filesystem;
+  for (const char* sub : {"new_joint_vecs", "new_joints", "texts"}) fs::create_directories(dir + "/" + sub);
+  for (const char* f : {"new_joint_vecs/012314.npy", "new_joints/012314.npy", "Mean.npy", "Std.npy"})
+    fs::copy_file(test::hml_sample() + "/" + f, dir + "/" + f);
+  test::write_text(dir + "/texts/012314.txt",
+                   "a man walks in a circle.#a/DET man/NOUN walk/VERB in/ADP a/DET circle/NOUN#0.0#0.0\n");
+  test::write_text(dir + "/train.txt", "012314\n");
+  return dir;
+}
+
 /// A CLIP text tower of width 16 and one layer, random, as the clip encoder reads it.
 std::string tiny_clip_weights(const std::string& path) {
   constexpr int64_t w = 16;
@@ -228,6 +291,9 @@ std::string tiny_clip_weights(const std::string& path) {
 
 }  // namespace
 
+EFFORT_REGISTER(Dataset, "kit_broken_dataset_zero_std", ZeroStdDataset, "test: a Std of zeros");
+EFFORT_REGISTER(TextMotionEvaluator, "kit_broken_evaluator_reads_padding", ReadsPaddingEvaluator,
+                "test: a motion embedding over the padding too");
 EFFORT_REGISTER(TextEncoder, "kit_broken_text_forgets_vocabulary", ForgetsVocabulary,
                 "test: a vocabulary it does not save");
 EFFORT_REGISTER(MotionVae, "kit_broken_vae_jacobian", WrongJacobianVae, "test: a decoder VJP twice the true one");
@@ -241,14 +307,22 @@ EFFORT_REGISTER(SubLayer, "kit_broken_dead_parameter", DeadParameter, "test: a p
 
 namespace {
 
-TEST(PluginKit, EveryInTreeConditioningSubLayerVaeAndTextEncoderKeepsItsContract) {
+TEST(PluginKit, EveryInTreePluginOfTheKitsKindsKeepsItsContract) {
   const std::string weights =
       tiny_clip_weights((std::filesystem::temp_directory_path() / ("kit-clip-" + std::to_string(::getpid()))).string());
+  test::TempDir data;
+  const std::string sample = hml_sample_folder(data.path());
   int checked = 0;
   for (const std::string& kind : kit_kinds())
     for (const PluginInfo* p : registries::find(kind)->list()) {
       if (p->name.rfind(kBroken, 0) == 0) continue;
-      if (kind == "text" && p->name == "clip") {
+      if (kind == "dataset") {
+        // A reader needs data: without a folder named it says so.
+        const auto needs = check_plugin_contract(kind, p->name, {"data.root=" + data.path() + "/nothing-here"});
+        ASSERT_EQ(needs.size(), 1u);
+        EXPECT_EQ(needs[0].check, "build");
+        EFFORT_EXPECT_CONTRACT(kind, p->name, "data.root=" + sample);
+      } else if (kind == "text" && p->name == "clip") {
         // Its weights are the user's: without them it says what it needs.
         const auto needs = check_plugin_contract(kind, p->name);
         ASSERT_EQ(needs.size(), 1u);
@@ -262,8 +336,9 @@ TEST(PluginKit, EveryInTreeConditioningSubLayerVaeAndTextEncoderKeepsItsContract
       ++checked;
     }
   std::filesystem::remove(weights);
-  // ema, global_embedding, none, adverb_text, the five sub-layers, skeleton_vae, learned, clip
-  EXPECT_GE(checked, 12);
+  // ema, global_embedding, none, adverb_text, the five sub-layers, skeleton_vae, learned, clip,
+  // contrastive_gru, humanml3d
+  EXPECT_GE(checked, 14);
 }
 
 // Each broken plugin fails the checks for what is wrong with it, each with its message, and no
@@ -282,11 +357,15 @@ TEST(PluginKit, EachSeededDefectFailsItsCheckWithAMessage) {
       {"vae_jacobian", {{"linearisation", "its vector-Jacobian product is off autograd's"}}},
       {"vae_own_batch", {{"data_parallel", kDataParallel}}},
       {"text_forgets_vocabulary", {{"save_load", "its states differ (a vocabulary or other state it does not save?)"}}},
+      {"evaluator_reads_padding", {{"rows", "a motion's embedding changes by"}}},
+      {"dataset_zero_std", {{"statistics", "Std has an entry that is not positive"}}},
   };
   for (const auto& [what, expected] : defects) {
     const std::string name = kBroken + what;
-    const std::string kind = what.rfind("vae_", 0) == 0 ? "vae" : what.rfind("text_", 0) == 0 ? "text" : "denoiser";
-    const std::vector<ContractFailure> failures = check_plugin_contract(kind, name);
+    const std::string kind = what.substr(0, what.find('_'));
+    const std::string registry =
+        kind == "vae" || kind == "text" || kind == "evaluator" || kind == "dataset" ? kind : "denoiser";
+    const std::vector<ContractFailure> failures = check_plugin_contract(registry, name);
     std::map<std::string, int> seen;
     for (const ContractFailure& f : failures) {
       ++seen[f.check];
@@ -296,14 +375,15 @@ TEST(PluginKit, EachSeededDefectFailsItsCheckWithAMessage) {
     }
     for (const auto& [check, message] : expected) {
       EXPECT_EQ(seen[check], 1) << name << " did not fail " << check << " once";
-      EXPECT_NE(describe(kind, name, failures).find(kind + "/" + name + ": " + check + ": "), std::string::npos);
+      EXPECT_NE(describe(registry, name, failures).find(registry + "/" + name + ": " + check + ": "),
+                std::string::npos);
     }
   }
 }
 
 TEST(PluginKit, AnUnknownPluginOrKindIsAnError) {
   EXPECT_THROW(check_plugin_contract("denoiser", "no_such_layer"), Error);
-  EXPECT_THROW(check_plugin_contract("dataset", "humanml3d"), Error);
+  EXPECT_THROW(check_plugin_contract("bvh_preset", "bandai"), Error);
   EXPECT_THROW(check_plugin_contract("text", "no_such_encoder"), Error);
 }
 

@@ -104,12 +104,12 @@ int run_plugins_check(const std::vector<std::string>& argv) {
 
 }  // namespace
 EFFORT_COMMAND("plugins check",
-               "run the conformance kit on plugins (conditioning, denoiser, vae, text): schema, shapes, padding, rows, "
-               "seed, gradients, save/load, inference, data-parallel on 2 ranks",
+               "run the conformance kit on plugins (conditioning, denoiser, vae, text, evaluator, dataset): schema, "
+               "shapes, padding, rows, seed, gradients, save/load, inference, data-parallel on 2 ranks",
                "effort plugins check [KIND/NAME ...] [KEY=VALUE ...] [--plugin LIB ...]\n\n"
                "  Without names: the plugins of the libraries loaded (--plugin, EFFORT_PLUGIN_PATH), or every\n"
                "  plugin of the kinds the kit checks when none is loaded. KEY=VALUE changes the small config\n"
-               "  the kit builds them from (text.weights=clip_text.pt: what no default can give). Exit 1 if\n"
-               "  any breaks its contract.",
+               "  the kit builds them from (text.weights=clip_text.pt, data.root=FOLDER: what no default can\n"
+               "  give). Exit 1 if any breaks its contract.",
                run_plugins_check);
 }  // namespace effort::cli
