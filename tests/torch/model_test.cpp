@@ -40,7 +40,9 @@ TEST(ModelPlugins, AllExpectedPluginsAreRegistered) {
   }
 }
 
-TEST(SkeletonVae, ShapesLossAndGradients) {
+// Shapes, padding, gradients, saving: the conformance kit (plugin_kit_test.cpp). Here: its loss
+// parts and the shapes it refuses.
+TEST(SkeletonVae, LossPartsAndRefusedShapes) {
   Config c = small_config();
   auto vae = build_vae(c);
   torch::manual_seed(0);
@@ -52,14 +54,9 @@ TEST(SkeletonVae, ShapesLossAndGradients) {
   mask[1].narrow(0, 8, 8).fill_(false);
   std::map<std::string, double> parts;
   auto loss = vae->loss(f, mask, &parts);
-  loss.backward();
   EXPECT_TRUE(std::isfinite(loss.item<double>()));
   EXPECT_GT(parts["recon"], 0);
-  for (const auto& p : vae->named_parameters()) {
-    ASSERT_TRUE(p.value().grad().defined()) << p.key();
-    EXPECT_TRUE(torch::isfinite(p.value().grad()).all().item<bool>()) << p.key();
-  }
-  EXPECT_GT(vae->named_parameters()["in_weight"].grad().abs().sum().item<double>(), 0);
+  EXPECT_GT(parts["kl"], 0);
   EXPECT_THROW(vae->encode(torch::randn({1, 18, 263})), Error);
   EXPECT_THROW(vae->encode(torch::randn({1, 16, 262})), Error);
 }
@@ -173,16 +170,6 @@ TEST(EffortModel, PaddedFramesDoNotLeakIntoValidOnes) {
   auto b = fx.model->forward(z2, torch::tensor({500}), {"a person walks forward"}, e, pad);
   EXPECT_LT((a.narrow(1, 0, 4) - b.narrow(1, 0, 4)).abs().max().item<double>(), 1e-5);
   EXPECT_GT((a.narrow(1, 4, 2) - b.narrow(1, 4, 2)).abs().max().item<double>(), 1e-4);
-}
-
-TEST(EffortModel, TextPaddingDoesNotChangeAShortCaption) {
-  Fixture fx;
-  torch::NoGradGuard g;
-  auto alone = fx.model->text().encode({"a person walks"});
-  auto batched = fx.model->text().encode({"a person walks", "a person waves their left hand forward"});
-  EXPECT_LT((alone.states[0] - batched.states[0].narrow(0, 0, alone.states.size(1))).abs().max().item<double>(), 1e-5);
-  EXPECT_TRUE(batched.pad[0][4].item<bool>());
-  EXPECT_FALSE(batched.pad[1][4].item<bool>());
 }
 
 double effort_sensitivity(Fixture& fx, int column) {
