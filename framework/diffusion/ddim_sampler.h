@@ -3,6 +3,8 @@
 // guidance where the unconditional branch drops the text but keeps the effort metrics (paper
 // Eq. 12). Optional effort guidance (ours, off by default) adds a third branch with the
 // reference (typical) effort. All branches go through the model in one batched forward pass.
+// The same loop samples a distilled consistency model (framework/diffusion/consistency.h): one
+// pass per step, the guidance weight an input of the model, each clean estimate noised afresh.
 #include <torch/torch.h>
 
 #include <functional>
@@ -32,6 +34,11 @@ struct DdimOptions {
   /// starts from a given motion noised to that level). Step indices passed to the hooks count
   /// the steps run, of `steps - skip_steps`.
   int skip_steps = 0;
+  /// A consistency model's multistep sampling at `steps` points of the grid of every
+  /// `consistency_skip`-th timestep: the model's clean estimate at each step, noised to the next
+  /// step's level with DdimHooks::fresh_noise; guidance is then the model's business.
+  bool consistency = false;
+  int consistency_skip = 20;
 };
 
 /// What a sampler adds to DDIM's steps: the one seam between the diffusion loop and sampling's
@@ -50,10 +57,15 @@ class DdimHooks {
   /// of requests drops the cancelled ones); the model then gets only those, and the result holds
   /// only the rows kept after the last step.
   virtual std::vector<bool> keep(int step, int steps, int64_t rows) { return std::vector<bool>(rows, true); }
+  /// The fresh noise a consistency sampler adds to the clean estimate after `step` (of the rows
+  /// still sampled, `like`'s shape): a sampler seeds each request's own.
+  virtual torch::Tensor fresh_noise(int step, const torch::Tensor& like) { return torch::randn_like(like); }
 };
 
 /// The timesteps DDIM visits, from noisiest to cleanest ("leading" spacing: 0, k, 2k, ... reversed).
 std::vector<int> ddim_timesteps(int train_steps, int sample_steps);
+/// The timesteps `opt` visits: DDIM's, or a consistency model's (consistency_timesteps).
+std::vector<int> sampler_timesteps(int train_steps, const DdimOptions& opt);
 
 /// v_u + w (v_c - v_u) + w_e (v_c - v_r) from one forward pass over [z; z; z], the rows of
 /// each branch together (conditional, no text, reference effort), a branch left out when its
@@ -62,6 +74,10 @@ std::vector<int> ddim_timesteps(int train_steps, int sample_steps);
 /// is zero when the request is typical, and it sharpens stilling (`--region X=0`) and scaling.
 torch::Tensor guided_velocity(const VelocityModel& model, const torch::Tensor& z, const torch::Tensor& t, double w,
                               double w_e = 0.0);
+/// v_u + w_i (v_c - v_u) with each row's own weight (`w` [B]): a distillation teacher's, asked
+/// for the weights its student is trained on.
+torch::Tensor guided_velocity(const VelocityModel& model, const torch::Tensor& z, const torch::Tensor& t,
+                              const torch::Tensor& w);
 
 /// Runs DDIM from the noise `z_T`; returns the clean latents of the rows kept (all of them unless
 /// `hooks` drops some; possibly none).

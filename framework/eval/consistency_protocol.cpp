@@ -52,7 +52,7 @@ int run_consistency_command(const Args& args) {
   RunSampler sampler(args.require("run"), args.positional());
   ProtocolOptions o = protocol_options(args, sampler);
   log::info("consistency: ", prompts.size(), " prompts x ", o.scales.size(), " scales x ", o.seeds, " seeds, ",
-            o.frames, " frames, DDIM ", o.steps, ", guidance ", sampler.limits().default_guidance);
+            o.frames, " frames, ", sampler_text(sampler, o.steps), ", guidance ", sampler.limits().default_guidance);
   Consistency c = run_consistency(sampler, prompts, o);
   write_protocol_result(args, "consistency", c.to_json());
   if (!args.has("no-plots")) {

@@ -23,7 +23,8 @@ EffortMae run_effort_mae(RunSampler& sampler, const EffortMaeOptions& o) {
   const std::vector<size_t>& picked = clips.picked;
   const RequestLimits& lim = sampler.limits();
   const Grouping& grouping = sampler.regions();
-  log::info("effort-mae: ", picked.size(), " clip(s) of ", data->describe(), ", ", o.seeds, " seed(s), DDIM ", o.steps);
+  log::info("effort-mae: ", picked.size(), " clip(s) of ", data->describe(), ", ", o.seeds, " seed(s), ",
+            sampler_text(sampler, o.steps));
   {
     // The shared options are checked once here: below, a request that fails is one clip's effort
     // beyond the limits, and a bad option would otherwise leave out every clip.

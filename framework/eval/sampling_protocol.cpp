@@ -9,10 +9,20 @@
 
 namespace effort {
 
+int protocol_steps(const Args& args, const RunSampler& sampler) {
+  const int most = sampler.limits().max_steps;
+  return args.has("steps") ? static_cast<int>(args.integer("steps", 1, most))
+                           : std::min(static_cast<int>(args.integer("steps")), most);
+}
+
+std::string sampler_text(const RunSampler& sampler, int steps) {
+  return (sampler.distillation().student() ? "consistency " : "DDIM ") + std::to_string(steps);
+}
+
 ProtocolOptions protocol_options(const Args& args, const RunSampler& sampler) {
   ProtocolOptions o;
   o.seeds = args.integer("seeds");
-  o.steps = args.integer("steps", 1, sampler.limits().max_steps);
+  o.steps = protocol_steps(args, sampler);
   if (args.declares("frames"))
     o.frames = args.integer("frames", sampler.limits().min_frames, sampler.limits().max_frames);
   if (args.declares("batch")) o.batch = args.integer("batch");

@@ -28,6 +28,14 @@ struct ProtocolOptions {
 /// against the run's limits (a flag the protocol does not declare keeps its default).
 ProtocolOptions protocol_options(const Args& args, const RunSampler& sampler);
 
+/// The steps a protocol samples `sampler`'s run at: --steps where given (within the run's
+/// range), else the flag's default (the paper's 50) or the most the run takes where fewer (a
+/// distilled student's few).
+int protocol_steps(const Args& args, const RunSampler& sampler);
+
+/// "DDIM 50", or "consistency 4" for a distilled student: what a protocol's log line says it samples with.
+std::string sampler_text(const RunSampler& sampler, int steps);
+
 /// A request of `prompt` at the protocol's length and steps with `seed`; effort left typical.
 EffortRequest protocol_request(const std::string& prompt, const ProtocolOptions& options, int seed);
 

@@ -134,7 +134,7 @@ int run_selectivity_command(const Args& args) {
   RunSampler sampler(args.require("run"), args.positional());
   ProtocolOptions o = protocol_options(args, sampler);
   log::info("selectivity: ", prompts.size(), " prompts x ", sampler.normaliser().regions.size(), " target regions x ",
-            o.scales.size(), " scales x ", o.seeds, " seeds, ", o.frames, " frames, DDIM ", o.steps,
+            o.scales.size(), " scales x ", o.seeds, " seeds, ", o.frames, " frames, ", sampler_text(sampler, o.steps),
             o.effort_guidance ? ", effort guidance " + fixed(*o.effort_guidance, 2) : "");
   // Real mocap under purely local control (`eval selectivity-reference`), read whole before
   // sampling so that a bad file fails at once.

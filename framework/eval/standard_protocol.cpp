@@ -144,8 +144,8 @@ StandardEval run_standard(RunSampler& sampler, EvaluatorRun& evaluator, const St
   std::vector<int> mm_slot(clips.size(), -1);
   for (int c = 0; c < mm_n; ++c) mm_slot[static_cast<size_t>(c) * clips.size() / static_cast<size_t>(mm_n)] = c;
   log::info("eval standard: ", clips.size(), " clip(s) of ", data->describe(), ", ", o.repeats, " repeat(s), ", seeds,
-            " seed(s), requests ", o.requests, ", DDIM ", o.steps, "; MultiModality ", mm_k, " motions x ", mm_n,
-            " captions");
+            " seed(s), requests ", o.requests, ", ", sampler_text(sampler, o.steps), "; MultiModality ", mm_k,
+            " motions x ", mm_n, " captions");
 
   QualityOptions qo;
   qo.seed = o.seed;
@@ -288,6 +288,7 @@ StandardEval run_standard_runs(const std::vector<std::string>& runs, const std::
   for (size_t k = 0; k < runs.size(); ++k) {
     RunSampler sampler(runs[k], overrides);
     StandardOptions ok = o;
+    if (!o.steps_given) ok.steps = std::min(o.steps, sampler.limits().max_steps);
     if (k > 0) ok.floor_split.clear();  // the same data: one floor
     StandardEval e = run_standard(sampler, evaluator, ok);
     if (k == 0) {
@@ -460,10 +461,11 @@ int run_standard_command(const Args& args) {
     for (const auto& r : split(args.get("runs"), ','))
       if (!trim(r).empty()) runs.push_back(trim(r));
     o.steps = args.integer("steps");
+    o.steps_given = args.has("steps");
     e = run_standard_runs(runs, args.positional(), evaluator, o);
   } else {
     RunSampler sampler(args.require("run"), args.positional());
-    o.steps = args.integer("steps", 1, sampler.limits().max_steps);
+    o.steps = protocol_steps(args, sampler);
     e = run_standard(sampler, evaluator, o);
   }
   write_protocol_result(args, "standard", e.to_json());

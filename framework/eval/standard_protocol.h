@@ -22,6 +22,9 @@ struct StandardOptions {
   // every repeat (a larger sample of the model), instead of one seed per repeat.
   int samples_per_request = 1;
   int steps = 50, batch = 8;
+  // false: `steps` is the protocol's default, taken down to a run's most where it takes fewer (a
+  // distilled student's few); true: asked for, and a run that cannot take it is an error.
+  bool steps_given = true;
   // What each clip's motion is asked for: "own-effort" (its caption, length and measured effort:
   // effort-mae's requests, every region named), "one-region" (its caption and length, one region
   // at x0.7 or x1.3 in turn: selectivity's requests) or "caption" (caption and length only).

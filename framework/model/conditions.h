@@ -16,7 +16,9 @@ struct Conditions {
   torch::Tensor text_pad;   // [B, L] bool, true = padding
   torch::Tensor effort;     // [B, G, Np] metrics relative to the baseline table (1 = typical)
   torch::Tensor frame_pad;  // [B, T'] bool, true = beyond the motion's length
-  torch::Tensor time;       // [B, D] timestep embedding
+  torch::Tensor time;       // [B, D] timestep embedding (with the guidance weight's, for a student)
+  torch::Tensor guidance;   // [B] the classifier-free guidance weight a distilled student is asked
+                            // for (undefined for a model that takes none)
 };
 
 /// A denoiser sub-layer (kind "denoiser"): maps LN(x) [B, T', G, D] to an update of the same shape.

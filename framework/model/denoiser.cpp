@@ -16,7 +16,10 @@ Schema denoiser_schema() {
       .integer("ff_mult", 4, 1, 16, "feed-forward hidden width = ff_mult * D")
       .integer("text_dim", 0, 0, 100000, "set from the text encoder; leave 0")
       .integer("latent_channels", 32, 1, 1024, "set from the VAE; leave as is")
-      .integer("latent_groups", 7, 1, 64, "set from the VAE; leave as is");
+      .integer("latent_groups", 7, 1, 64, "set from the VAE; leave as is")
+      .boolean("guidance_input", false,
+               "take the classifier-free guidance weight as an input, embedded beside the timestep (a few-step "
+               "student distilled by `effort distill`, which sets it)");
   Field block{"block", FieldType::kList, "sub-layers of every block, in order (denoiser plugins)"};
   block.element = FieldType::kString;
   block.default_value = YAML::Node(std::vector<std::string>{
@@ -95,6 +98,10 @@ torch::Tensor DenoiserBlockImpl::forward(torch::Tensor x, const Conditions& c, c
   return x;
 }
 
+namespace {
+constexpr double kGuidanceScale = 100;
+}  // namespace
+
 DenoiserImpl::DenoiserImpl(const Config& config) {
   ConfigNode n(config, "denoiser");
   dim_ = n.get_int("dim");
@@ -106,6 +113,15 @@ DenoiserImpl::DenoiserImpl(const Config& config) {
                                                        torch::nn::Linear(dim_, dim_)));
   time_mlp_ = register_module(
       "time", torch::nn::Sequential(torch::nn::Linear(dim_, dim_), torch::nn::SiLU(), torch::nn::Linear(dim_, dim_)));
+  if (n.get_bool("guidance_input")) {
+    guidance_mlp_ = register_module("guidance", torch::nn::Sequential(torch::nn::Linear(dim_, dim_), torch::nn::SiLU(),
+                                                                      torch::nn::Linear(dim_, dim_)));
+    // A student starts as its teacher: the weight's embedding adds nothing until it learns to.
+    torch::NoGradGuard g;
+    auto last = guidance_mlp_->ptr<torch::nn::LinearImpl>(2);
+    last->weight.zero_();
+    last->bias.zero_();
+  }
   group_embedding_ = register_parameter("group_embedding", torch::randn({groups_, dim_}) * 0.02);
   for (int64_t i = 0; i < layers / 2; ++i)
     in_blocks_.push_back(register_module("in" + std::to_string(i), DenoiserBlock(config, dim_, dropout, false)));
@@ -123,6 +139,13 @@ torch::Tensor DenoiserImpl::forward(const torch::Tensor& z, const torch::Tensor&
                 "]");
   const int64_t tp = z.size(1);
   c.time = time_mlp_->forward(sinusoidal_embedding(t, dim_));
+  if (guidance_mlp_) {
+    if (!c.guidance.defined() || c.guidance.dim() != 1 || c.guidance.size(0) != z.size(0))
+      throw Error(ErrorCode::kInternal, "denoiser",
+                  "a model with denoiser.guidance_input needs the guidance weight of each row");
+    // Weights of a few units apart on the scale the timestep embedding resolves (steps of 1).
+    c.time = c.time + guidance_mlp_->forward(sinusoidal_embedding(c.guidance * kGuidanceScale, dim_));
+  }
   auto pos = sinusoidal_embedding(torch::arange(tp), dim_).view({1, tp, 1, dim_});
   auto x = in_->forward(z) + pos + group_embedding_.view({1, 1, groups_, dim_});
   std::vector<torch::Tensor> skips;

@@ -48,13 +48,14 @@ TORCH_MODULE(DenoiserBlock);
 class DenoiserImpl : public torch::nn::Module {
  public:
   explicit DenoiserImpl(const Config& config);
-  /// `c.time` is filled here from `t`.
+  /// `c.time` is filled here from `t` (and `c.guidance` where the denoiser takes the weight).
   torch::Tensor forward(const torch::Tensor& z, const torch::Tensor& t, Conditions c);
   int64_t dim() const { return dim_; }
 
  private:
   int64_t dim_, channels_, groups_;
   torch::nn::Sequential in_{nullptr}, time_mlp_{nullptr}, out_{nullptr};
+  torch::nn::Sequential guidance_mlp_{nullptr};  // denoiser.guidance_input: a distilled student's
   torch::nn::LayerNorm out_norm_{nullptr};
   torch::Tensor group_embedding_;
   std::vector<DenoiserBlock> in_blocks_, out_blocks_;

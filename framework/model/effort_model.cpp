@@ -21,15 +21,17 @@ EffortModelImpl::EffortModelImpl(Config& config, const MotionVae& vae) {
 
 torch::Tensor EffortModelImpl::forward(const torch::Tensor& z, const torch::Tensor& t,
                                        const std::vector<std::string>& captions, const torch::Tensor& effort,
-                                       const torch::Tensor& frame_pad) {
+                                       const torch::Tensor& frame_pad, const torch::Tensor& guidance) {
   TextStates s = text_->encode(captions);
   if (!text_->trainable()) s.states = s.states.detach();
-  return forward_encoded(z, t, s, effort, frame_pad);
+  return forward_encoded(z, t, s, effort, frame_pad, guidance);
 }
 
 torch::Tensor EffortModelImpl::forward_encoded(const torch::Tensor& z, const torch::Tensor& t, const TextStates& s,
-                                               const torch::Tensor& effort, const torch::Tensor& frame_pad) {
+                                               const torch::Tensor& effort, const torch::Tensor& frame_pad,
+                                               const torch::Tensor& guidance) {
   Conditions c;
+  c.guidance = guidance;
   c.text = s.states;
   c.text_pad = s.pad;
   c.effort = effort;

@@ -22,12 +22,15 @@ class EffortModelImpl : public torch::nn::Module {
   /// Writes the derived sizes (denoiser.text_dim, latent_channels, latent_groups) into `config`.
   EffortModelImpl(Config& config, const MotionVae& vae);
   /// v prediction for latents z [B, T', G, C] at timesteps t [B]; effort [B, G, 2] relative to the
-  /// baseline; frame_pad [B, T'] (true = padding); captions already dropped where wanted.
+  /// baseline; frame_pad [B, T'] (true = padding); captions already dropped where wanted;
+  /// `guidance` [B] the guidance weight of each row, for a distilled student only.
   torch::Tensor forward(const torch::Tensor& z, const torch::Tensor& t, const std::vector<std::string>& captions,
-                        const torch::Tensor& effort, const torch::Tensor& frame_pad);
+                        const torch::Tensor& effort, const torch::Tensor& frame_pad,
+                        const torch::Tensor& guidance = {});
   /// The same with the captions already encoded (a sampler encodes them once for all its steps).
   torch::Tensor forward_encoded(const torch::Tensor& z, const torch::Tensor& t, const TextStates& text,
-                                const torch::Tensor& effort, const torch::Tensor& frame_pad);
+                                const torch::Tensor& effort, const torch::Tensor& frame_pad,
+                                const torch::Tensor& guidance = {});
   TextEncoder& text() { return *text_; }
   const TextEncoder& text() const { return *text_; }
   const Conditioning& conditioning() const { return *conditioning_; }

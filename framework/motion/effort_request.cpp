@@ -78,7 +78,7 @@ SampleRequest resolve_request(const EffortRequest& q, const RequestLimits& lim, 
     throw Error(ErrorCode::kInvalidArgument, "steps",
                 std::to_string(r.steps) + " is outside the allowed range [1, " + std::to_string(lim.max_steps) +
                     "] (0 = " + std::to_string(lim.default_steps) + ")");
-  r.guidance = bounded(q.guidance, lim.default_guidance, 0, lim.max_guidance, "guidance");
+  r.guidance = bounded(q.guidance, lim.default_guidance, lim.min_guidance, lim.max_guidance, "guidance");
   r.effort_guidance =
       bounded(q.effort_guidance, lim.default_effort_guidance, 0, lim.max_effort_guidance, "effort_guidance");
   r.effort_term = bounded(q.effort_term, lim.default_effort_term, 0, lim.max_effort_term, "effort_term");

@@ -38,7 +38,7 @@ struct EffortRequest {
 struct RequestLimits {
   int min_frames = 8, max_frames = 1000, frame_multiple = 4, default_frames = 120;
   int max_steps = 1000, default_steps = 50;
-  double max_guidance = 100, default_guidance = 7.5;
+  double min_guidance = 0, max_guidance = 100, default_guidance = 7.5;
   double max_effort_guidance = 20, default_effort_guidance = 0;
   double max_effort_term = 1, default_effort_term = 0;
   double max_scale = 100;

@@ -8,6 +8,7 @@
 
 #include "framework/core/error.h"
 #include "framework/core/phase_timer.h"
+#include "framework/core/seeding.h"
 #include "framework/sampling/effort_term.h"
 #include "framework/sampling/run_sampler.h"
 
@@ -56,6 +57,23 @@ class PassHooks : public DdimHooks {
     return term_->refine(x, rows, step == steps ? EffortTerm::kFinalIterations : 1);
   }
 
+  // A consistency sampler's fresh noise after each step: each request's own, from its seed and the
+  // step, at its own length (zeros past it), so that batching does not change it.
+  void seed_noise(std::vector<uint64_t> seeds, std::vector<int64_t> lengths) {
+    seeds_ = std::move(seeds), lengths_ = std::move(lengths);
+  }
+  torch::Tensor fresh_noise(int step, const torch::Tensor& like) override {
+    auto out = torch::zeros_like(like);
+    for (size_t j = 0; j < active_.size(); ++j) {
+      const size_t i = active_[j];
+      auto gen = at::detail::createCPUGenerator(mix_seed(seeds_[i], static_cast<uint64_t>(step)));
+      const int64_t t = lengths_[i];
+      out[static_cast<int64_t>(j)].narrow(0, 0, t).copy_(
+          torch::randn({1, t, like.size(2), like.size(3)}, gen, torch::kFloat32)[0]);
+    }
+    return out;
+  }
+
   std::vector<bool> keep(int step, int steps, int64_t rows) override {
     if (rows != static_cast<int64_t>(active_.size()))
       throw Error(ErrorCode::kInternal, "sample", "DDIM's rows are not the requests still sampled");
@@ -78,6 +96,8 @@ class PassHooks : public DdimHooks {
   const EffortTerm* term_ = nullptr;
   std::vector<const EffortTerm::Row*> rows_;
   double term_from_ = 0;
+  std::vector<uint64_t> seeds_;
+  std::vector<int64_t> lengths_;
 };
 
 }  // namespace
@@ -103,7 +123,10 @@ VelocityModel RunSampler::conditioned_model(const std::vector<SampleRequest>& rs
   };
   auto built = std::make_shared<std::map<std::pair<std::vector<Branch>, std::vector<size_t>>, Rows>>();
   const torch::Tensor reference = torch::ones({1, g, 2});
-  return [this, built, efforts, captions, reference_captions, reference, pad, &active](
+  // A distilled student takes the guidance weight as an input (one per batch: same_batch).
+  const double guidance = rs[0].guidance;
+  const bool student = distill_.student();
+  return [this, built, efforts, captions, reference_captions, reference, pad, &active, guidance, student](
              const torch::Tensor& zz, const torch::Tensor& t, const std::vector<Branch>& rows) {
     auto key = std::make_pair(rows, active);
     auto it = built->find(key);
@@ -125,7 +148,8 @@ VelocityModel RunSampler::conditioned_model(const std::vector<SampleRequest>& rs
                .first;
     }
     phases::Scope phase("denoiser forward (all guidance branches)");
-    return model_->forward_encoded(zz, t, it->second.text, it->second.effort, it->second.pad);
+    return model_->forward_encoded(zz, t, it->second.text, it->second.effort, it->second.pad,
+                                   student ? torch::full({zz.size(0)}, guidance) : torch::Tensor());
   };
 }
 
@@ -164,7 +188,14 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
   opt.steps = rs[0].steps;
   opt.guidance = rs[0].guidance;
   opt.effort_guidance = rs[0].effort_guidance;
+  opt.consistency = distill_.student();
+  opt.consistency_skip = distill_.skip;
   PassHooks hooks(active, progress);
+  if (opt.consistency) {
+    std::vector<uint64_t> seeds;
+    for (const SampleRequest& r : rs) seeds.push_back(r.seed);
+    hooks.seed_noise(seeds, tps);
+  }
   if (edit) {
     if (n != 1 || edit->latents.size(0) != tmax)
       throw Error(ErrorCode::kInternal, "edit", "an edit is one request at the input's length");
@@ -172,7 +203,7 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
     // the seed's noise alone, as a plain sample starts.
     const torch::Tensor noise = z.clone();
     opt.skip_steps = edit->skip_steps;
-    const int t0 = ddim_timesteps(sched.steps(), opt.steps)[static_cast<size_t>(edit->skip_steps)];
+    const int t0 = sampler_timesteps(sched.steps(), opt)[static_cast<size_t>(edit->skip_steps)];
     if (edit->skip_steps > 0) z = sched.alpha(t0) * edit->latents.unsqueeze(0) + sched.sigma(t0) * noise;
     hooks.hold_groups(sched, edit->latents, noise, edit->steering.keep_groups);
     // The start too: with nothing skipped it is the seed's noise, whose kept groups are the

@@ -53,7 +53,18 @@ RunSampler::RunSampler(const std::string& dir, const std::vector<std::string>& o
   limits_.frame_multiple = static_cast<int>(vae_->downsample());
   settings_ = SamplingSettings::read(cfg_);
   diffusion_ = DiffusionSettings::read(cfg_);
+  distill_ = DistillSettings::read(cfg_);
   limits_.max_steps = std::min(limits_.max_steps, diffusion_.steps);
+  if (distill_.student()) {
+    if (!cfg_.at("denoiser.guidance_input").as<bool>())
+      throw Error(ErrorCode::kInvalidArgument, dir + "/config.yaml",
+                  "distill.teacher names a teacher but denoiser.guidance_input is false: not a distilled student");
+    // A student samples at the few steps it learned, with the guidance weights it learned.
+    limits_.max_steps = std::min(limits_.max_steps, distill_.max_steps);
+    limits_.min_guidance = distill_.guidance_min;
+    limits_.max_guidance = distill_.guidance_max;
+    limits_.max_effort_guidance = 0;
+  }
   limits_.default_steps = std::min(limits_.max_steps, settings_.steps);
   limits_.default_guidance = settings_.guidance;
   limits_.default_effort_guidance = settings_.effort_guidance;

@@ -11,6 +11,7 @@
 #include "framework/core/config.h"
 #include "framework/diffusion/ddim_sampler.h"
 #include "framework/diffusion/diffusion_settings.h"
+#include "framework/diffusion/distill_settings.h"
 #include "framework/model/effort_model.h"
 #include "framework/motion/effort_metrics.h"
 #include "framework/motion/effort_request.h"
@@ -108,6 +109,9 @@ class RunSampler {
   const Config& config() const { return cfg_; }
   /// The run's sampling settings (its `sampling:` section, with the overrides given).
   const SamplingSettings& settings() const { return settings_; }
+  /// How the run was distilled; student() for a few-step consistency student, which samples at
+  /// 1 to max_steps steps with the guidance weight as the model's input.
+  const DistillSettings& distillation() const { return distill_; }
   /// The reference motions' effort is remembered (framework/sampling/reference_cache.h); this
   /// forgets it, so the next request samples its reference again.
   void forget_references() { references_.clear(); }
@@ -148,6 +152,7 @@ class RunSampler {
   double latent_scale_ = 1;
   SamplingSettings settings_;
   DiffusionSettings diffusion_;
+  DistillSettings distill_;
   RequestLimits limits_;
   ReferenceCache references_;
 };

@@ -38,4 +38,17 @@ inline bool identical_weights(const std::string& a, const std::string& b) {
   return true;
 }
 
+/// Both files hold the same tensors, each within `tolerance` of the other's largest value (two
+/// ranks sum gradients in another order than one process).
+inline bool close_weights(const std::string& a, const std::string& b, double tolerance) {
+  auto wa = saved_weights(a), wb = saved_weights(b);
+  if (wa.size() != wb.size() || wa.empty()) return false;
+  for (auto& [k, t] : wa) {
+    if (!wb.count(k) || t.sizes() != wb[k].sizes()) return false;
+    if (t.numel() && (t - wb[k]).abs().max().item<double>() > tolerance * (1 + t.abs().max().item<double>()))
+      return false;
+  }
+  return true;
+}
+
 }  // namespace effort::test

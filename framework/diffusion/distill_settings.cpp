@@ -1,0 +1,48 @@
+#include "framework/diffusion/distill_settings.h"
+
+#include "framework/core/config.h"
+#include "framework/core/error.h"
+#include "framework/core/schema.h"
+
+namespace effort {
+namespace {
+
+Field distill_section() {
+  const DistillSettings d;
+  Schema s;
+  s.string("teacher", d.teacher, "the teacher's run folder (set by `effort distill`; empty: not a distilled run)")
+      .integer("skip", d.skip, 1, 1000,
+               "the skipping-step solver's interval k: the student learns the teacher's ODE "
+               "over every k-th timestep (MotionLCM's 20 of 1000)")
+      .number("ema", d.ema, 0, 1, "the target network's EMA rate (LCM's 0.95)")
+      .number("guidance_min", d.guidance_min, 1, 100, "the smallest guidance weight the student learns")
+      .number("guidance_max", d.guidance_max, 1, 100, "the largest guidance weight the student learns")
+      .integer("max_steps", d.max_steps, 1, 16, "the student samples at 1 to this many steps")
+      .string("loss", d.loss, "the consistency loss", {"l2", "huber"})
+      .number("huber_c", d.huber_c, 1e-8, 10, "pseudo-Huber's c: sqrt(d^2 + c^2) - c");
+  Field f{"distill", FieldType::kMap, "few-step consistency distillation (`effort distill`)"};
+  f.sub = std::make_shared<Schema>(s);
+  return f;
+}
+
+}  // namespace
+EFFORT_EXPERIMENT_SECTION(distill_section());
+
+DistillSettings DistillSettings::read(const Config& c) {
+  DistillSettings d;
+  d.teacher = c.at("distill.teacher").as<std::string>();
+  d.skip = static_cast<int>(c.at("distill.skip").as<long>());
+  d.ema = c.at("distill.ema").as<double>();
+  d.guidance_min = c.at("distill.guidance_min").as<double>();
+  d.guidance_max = c.at("distill.guidance_max").as<double>();
+  d.max_steps = static_cast<int>(c.at("distill.max_steps").as<long>());
+  d.loss = c.at("distill.loss").as<std::string>();
+  d.huber_c = c.at("distill.huber_c").as<double>();
+  if (d.guidance_min > d.guidance_max)
+    throw Error(
+        ErrorCode::kConfig, "distill.guidance_min",
+        std::to_string(d.guidance_min) + " is above distill.guidance_max (" + std::to_string(d.guidance_max) + ")");
+  return d;
+}
+
+}  // namespace effort

@@ -1,0 +1,284 @@
+#include "framework/train/distillation.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <filesystem>
+#include <tuple>
+
+#include "framework/core/error.h"
+#include "framework/core/file_io.h"
+#include "framework/core/json.h"
+#include "framework/core/log.h"
+#include "framework/core/plugin_library.h"
+#include "framework/core/seeding.h"
+#include "framework/diffusion/consistency.h"
+#include "framework/diffusion/consistency_loss.h"
+#include "framework/diffusion/ddim_sampler.h"
+#include "framework/diffusion/diffusion_settings.h"
+#include "framework/diffusion/distill_settings.h"
+#include "framework/model/effort_model.h"
+#include "framework/motion/skeleton.h"
+#include "framework/run/checkpoint_store.h"
+#include "framework/train/stage_data.h"
+#include "framework/train/trainer.h"
+
+namespace fs = std::filesystem;
+
+namespace effort {
+namespace {
+
+/// What the trainer optimises: the student, and its EMA target beside it, which is saved and
+/// restored with every checkpoint and broadcast with the student but never given a gradient.
+class DistillPairImpl : public torch::nn::Module {
+ public:
+  DistillPairImpl(Config& config, const MotionVae& vae) {
+    student = register_module("student", EffortModel(config, vae));
+    target = register_module("target", EffortModel(config, vae));
+  }
+  EffortModel student{nullptr}, target{nullptr};
+};
+TORCH_MODULE(DistillPair);
+
+/// Every parameter and buffer of `from` into `to`'s of the same name and shape (the student has
+/// the guidance weight's embedding besides).
+void copy_state(torch::nn::Module& from, torch::nn::Module& to, const std::string& what) {
+  torch::NoGradGuard no_grad;
+  auto params = to.named_parameters(), buffers = to.named_buffers();
+  auto copy = [&](const std::string& name, const torch::Tensor& value, bool buffer) {
+    torch::Tensor* dst = buffer ? buffers.find(name) : params.find(name);
+    if (!dst || dst->sizes() != value.sizes())
+      throw Error(ErrorCode::kInvalidArgument, what,
+                  "the student has no " + std::string(buffer ? "buffer" : "parameter") + " '" + name +
+                      "' of the teacher's shape (a run distilled with other model sizes?)");
+    dst->copy_(value);
+  };
+  for (const auto& p : from.named_parameters()) copy(p.key(), p.value(), false);
+  for (const auto& b : from.named_buffers()) copy(b.key(), b.value(), true);
+}
+
+/// target <- rate * target + (1 - rate) * online, parameters and buffers alike.
+void ema_update(torch::nn::Module& target, torch::nn::Module& online, double rate) {
+  torch::NoGradGuard no_grad;
+  auto on = online.named_parameters();
+  for (auto& p : target.named_parameters()) p.value().mul_(rate).add_(on[p.key()], 1 - rate);
+  auto onb = online.named_buffers();
+  for (auto& b : target.named_buffers())
+    if (b.value().is_floating_point()) b.value().mul_(rate).add_(onb[b.key()], 1 - rate);
+}
+
+/// The run files a student shares with its teacher; the VAE folder is copied whole.
+void copy_teacher_files(const std::string& teacher, const std::string& run_dir) {
+  for (const char* f : {"Mean.npy", "Std.npy", "skeleton.yaml", "baseline_effort.yaml", "effort_normalisation.yaml",
+                        "effort_range.yaml", "content_speed.yaml", "latent.yaml", "plugins.yaml"}) {
+    const std::string from = teacher + "/" + f;
+    if (fs::exists(from)) fs::copy_file(from, run_dir + "/" + f, fs::copy_options::overwrite_existing);
+  }
+  std::error_code ec;
+  if (!fs::exists(run_dir + "/vae/best", ec)) {
+    fs::remove_all(run_dir + "/vae", ec);
+    fs::copy(teacher + "/vae", run_dir + "/vae", fs::copy_options::recursive, ec);
+    if (ec) throw Error(ErrorCode::kIo, teacher + "/vae", "cannot copy the teacher's VAE: " + ec.message());
+  }
+}
+
+/// Which weights the teacher's denoiser has (its best checkpoint, else the latest), by digest.
+void record_teacher(const std::string& teacher, const std::string& run_dir) {
+  std::string ckpt = teacher + "/denoiser/best";
+  if (!fs::exists(ckpt + "/model.pt")) ckpt = CheckpointStore::latest(teacher + "/denoiser");
+  YAML::Emitter e;
+  e << YAML::BeginMap << YAML::Key << "teacher" << YAML::Value << teacher << YAML::Key << "denoiser" << YAML::Value
+    << ckpt << YAML::Key << "sha256" << YAML::Value << file_sha256(ckpt + "/model.pt") << YAML::EndMap;
+  write_file_atomic(
+      run_dir + "/teacher.yaml",
+      "# The run this one was distilled from, and the weights of its denoiser then.\n" + std::string(e.c_str()) + "\n");
+}
+
+}  // namespace
+
+Config student_config(const std::string& teacher_dir, const std::vector<std::string>& overrides) {
+  for (const char* f : {"config.yaml", "latent.yaml", "denoiser", "vae"})
+    if (!fs::exists(teacher_dir + "/" + f))
+      throw Error(ErrorCode::kNotFound, teacher_dir + "/" + f,
+                  "not a trained run folder (missing); distil a run that `effort train` finished");
+  Config c = Config::load(teacher_dir + "/config.yaml");
+  validate_experiment(c);
+  if (DistillSettings::read(c).student())
+    throw Error(
+        ErrorCode::kInvalidArgument, teacher_dir,
+        "is itself a distilled student (of " + DistillSettings::read(c).teacher + "): distil from a trained run");
+  // The student is the teacher's model: only how it is distilled, sampled and run may change.
+  for (const std::string& o : overrides) {
+    const std::string key = o.substr(0, o.find('='));
+    bool allowed = false;
+    for (const char* prefix : {"distill.", "train.distill.", "train.threads", "sampling.", "seed", "distributed."})
+      allowed = allowed || key.rfind(prefix, 0) == 0;
+    if (!allowed || key == "distill.teacher")
+      throw Error(ErrorCode::kInvalidArgument, o,
+                  "a distillation may set distill.*, train.distill.*, sampling.*, seed, train.threads and "
+                  "distributed.* (the student keeps its teacher's model)");
+    c.apply_override(o);
+  }
+  c.set("distill.teacher", YAML::Node(fs::absolute(teacher_dir).lexically_normal().string()),
+        Source{"effort distill --run"});
+  c.set("denoiser.guidance_input", YAML::Node(true), Source{"effort distill"});
+  validate_experiment(c);
+  const DistillSettings d = DistillSettings::read(c);
+  if (c.at("sampling.steps").as<long>() > d.max_steps)
+    c.set("sampling.steps", YAML::Node(d.max_steps), Source{"distill.max_steps"});
+  const double w = c.at("sampling.guidance").as<double>();
+  if (w < d.guidance_min || w > d.guidance_max)
+    c.set("sampling.guidance", YAML::Node(std::min(std::max(w, d.guidance_min), d.guidance_max)),
+          Source{"distill.guidance_min/max"});
+  validate_experiment(c);
+  return c;
+}
+
+void distill_run(Config cfg, const std::string& run_dir, bool resume, TrainSync& sync) {
+  const DistillSettings ds = DistillSettings::read(cfg);
+  if (!ds.student()) throw Error(ErrorCode::kInternal, "distill", "the config names no teacher (student_config)");
+  const std::string teacher_dir = ds.teacher;
+  std::error_code ec;
+  if (sync.writer()) fs::create_directories(run_dir, ec);
+  if (ec) throw Error(ErrorCode::kIo, run_dir, "cannot create run folder: " + ec.message());
+  {
+    Config same = cfg;
+    same.erase("distributed");
+    same.erase("train.threads");
+    sync.check_same("the resolved distillation config", same.dump(false) + "\nresume: " + (resume ? "auto" : "no"));
+  }
+  check_shared_run_folder(run_dir, sync);
+  if (sync.writer()) {
+    copy_teacher_files(teacher_dir, run_dir);
+    record_teacher(teacher_dir, run_dir);
+    write_file_atomic(run_dir + "/config.yaml", cfg.dump(true));
+  }
+  sync.barrier();
+  const uint64_t seed = static_cast<uint64_t>(cfg.at("seed").as<long>());
+  torch::manual_seed(seed);
+  RunData d = load_data(cfg, run_dir, sync);
+  sync.check_same("the training data (ids and lengths)", dataset_fingerprint(*d.train) + dataset_fingerprint(*d.val));
+
+  auto vae = build_vae(cfg);
+  CheckpointStore::load_weights(run_dir + "/vae", *vae);
+  vae->eval();
+  for (auto& p : vae->parameters()) p.set_requires_grad(false);
+  Config teacher_cfg = Config::load(teacher_dir + "/config.yaml");
+  validate_experiment(teacher_cfg);
+  EffortModel teacher(teacher_cfg, *vae);
+  teacher->text().load_extra(teacher_dir);
+  CheckpointStore::load_weights(teacher_dir + "/denoiser", *teacher);
+  teacher->eval();
+  for (auto& p : teacher->parameters()) p.set_requires_grad(false);
+  DistillPair pair(cfg, *vae);
+  for (EffortModel* m : {&pair->student, &pair->target}) {
+    (*m)->text().load_extra(teacher_dir);
+    copy_state(*teacher, **m, teacher_dir + "/denoiser");
+  }
+  copy_state(*pair->student, *pair->target, "the target network");
+  // The text encoder stays the teacher's: the three networks read one set of token states.
+  for (auto& p : pair->student->text().parameters()) p.set_requires_grad(false);
+  for (auto& p : pair->target->parameters()) p.set_requires_grad(false);
+  if (sync.writer()) pair->student->text().save_extra(run_dir);
+
+  const Grouping& g = SkeletonDef::builtin().effort_regions();
+  const int ds_frames = static_cast<int>(vae->downsample());
+  MotionBatcher batcher(*d.train, g, d.norm, ds_frames, max_frames(cfg), seed + 31);
+  MotionBatcher val_batcher(*d.val, g, d.norm, ds_frames, max_frames(cfg), seed + 32);
+  TrainSettings s = TrainSettings::from(ConfigNode(cfg, "train.distill"));
+  s.seed = seed + 31;
+  check_batch(s, sync, "train.distill");
+  Shard val =
+      shard_of(val_batcher, val_batcher.fixed_plan(std::min<int>(64, static_cast<int>(d.val->size())), seed), sync);
+  const double scale = YAML::Load(read_file(run_dir + "/latent.yaml"))["scale"].as<double>();
+  const NoiseSchedule sched = DiffusionSettings::read(cfg).noise_schedule();
+  const std::vector<int> grid = consistency_grid(sched.steps(), ds.skip);
+  const int64_t groups = vae->latent_groups(), channels = vae->latent_channels();
+
+  // Grid points, noise and guidance weights are drawn for the whole batch, then sliced to the rows.
+  auto draws = [&](const Shard& sh, at::Generator gen) {
+    const int64_t n = static_cast<int64_t>(sh.plan.size()), b0 = static_cast<int64_t>(sh.begin),
+                  b1 = static_cast<int64_t>(sh.end);
+    auto index = torch::randint(0, static_cast<int64_t>(grid.size()), {n}, gen, torch::kLong);
+    auto t = torch::tensor(grid, torch::kLong).index_select(0, index).slice(0, b0, b1);
+    auto eps = torch::randn({n, sh.plan.longest / ds_frames, groups, channels}, gen, torch::kFloat32).slice(0, b0, b1);
+    auto w = (ds.guidance_min + (ds.guidance_max - ds.guidance_min) * torch::rand({n}, gen)).slice(0, b0, b1);
+    return std::make_tuple(t, eps, w);
+  };
+
+  // This rank's share of the consistency loss over the whole batch.
+  auto loss_of = [&](const Batch& b, const torch::Tensor& t, const torch::Tensor& eps, const torch::Tensor& w) {
+    pair->target->eval();  // the trainer sets the pair training; the target is a fixed function
+    const int64_t n = static_cast<int64_t>(b.captions.size());
+    ConsistencyBatch cb;
+    cb.mask = b.mask.index({torch::indexing::Slice(), torch::indexing::Slice(0, torch::indexing::None, ds_frames)});
+    const torch::Tensor pad = cb.mask.logical_not();
+    TextStates all, text;
+    {
+      torch::NoGradGuard no_grad;
+      cb.z0 = vae->encode(b.features).mean * scale;
+      std::vector<std::string> caps;
+      auto speed = b.effort.select(2, 0).mean(1);
+      auto sp = speed.accessor<float, 1>();
+      for (int64_t i = 0; i < n; ++i)
+        caps.push_back(teacher->conditioning().caption(b.captions[static_cast<size_t>(i)],
+                                                       d.speed.speed(b.ids[static_cast<size_t>(i)], sp[i])));
+      // The captions and the unconditional branch's empty ones encoded together: one padded length.
+      caps.insert(caps.end(), static_cast<size_t>(n), std::string());
+      all = teacher->text().encode(caps);
+      text = {all.states.narrow(0, 0, n), all.pad.narrow(0, 0, n)};
+    }
+    cb.eps = eps, cb.t = t, cb.w = w;
+    cb.normaliser =
+        std::max(1.0, static_cast<double>(b.total_frames / ds_frames) * static_cast<double>(groups * channels));
+    const torch::Tensor effort2 = torch::cat({b.effort, b.effort}), pad2 = torch::cat({pad, pad});
+    ConsistencyNetworks nets;
+    nets.teacher = [&](const torch::Tensor& zz, const torch::Tensor& tt, const std::vector<Branch>& rows) {
+      if (static_cast<int64_t>(rows.size()) != 2 * n || rows.front() != Branch::kConditional ||
+          rows.back() != Branch::kNoText)
+        throw Error(ErrorCode::kInternal, "distill", "the teacher is asked for its two guidance branches");
+      return teacher->forward_encoded(zz, tt, all, effort2, pad2);
+    };
+    nets.target = [&](const torch::Tensor& z, const torch::Tensor& tt) {
+      return pair->target->forward_encoded(z, tt, text, b.effort, pad, w);
+    };
+    nets.student = [&](const torch::Tensor& z, const torch::Tensor& tt) {
+      return pair->student->forward_encoded(z, tt, text, b.effort, pad, w);
+    };
+    return consistency_loss(sched, ds, nets, cb);
+  };
+
+  torch::Tensor val_t, val_eps, val_w;
+  std::tie(val_t, val_eps, val_w) = draws(val, at::detail::createCPUGenerator(seed + 33));
+  Trainer trainer(run_dir + "/distill", "distill", s, *pair, sync);
+  trainer.run(
+      [&](long step, std::map<std::string, double>&) {
+        // The target follows the student as the last optimiser step left it (so a resumed run,
+        // whose checkpoint holds both as of that step, goes on exactly as one that never stopped).
+        if (step > 0) ema_update(*pair->target, *pair->student, ds.ema);
+        Shard sh = shard_of(batcher, batcher.plan(s.batch_size, step), sync);
+        auto [t, eps, w] = draws(sh, at::detail::createCPUGenerator(mix_seed(seed + 33, static_cast<uint64_t>(step))));
+        return loss_of(sh.batch, t, eps, w);
+      },
+      [&] { return val.end == val.begin ? 0.0 : loss_of(val.batch, val_t, val_eps, val_w).item<double>(); }, resume);
+
+  if (sync.writer()) {
+    // The student's weights where every command reads a run's denoiser; no optimiser state goes
+    // with them (RUN/distill holds it), so its archive is empty.
+    CheckpointStore(run_dir + "/denoiser")
+        .save({trainer.step(), trainer.best_val(), trainer.best_val(), "distilled"}, true, 1,
+              [&](const std::string& folder) {
+                torch::serialize::OutputArchive m;
+                pair->student->save(m);
+                m.save_to(folder + "/model.pt");
+                torch::serialize::OutputArchive none;
+                none.save_to(folder + "/optimizer.pt");
+              });
+    write_file_atomic(run_dir + "/config.yaml", cfg.dump(true));
+    write_json_file(
+        run_dir + "/finished.json",
+        {{"distill_steps", trainer.step()}, {"best_val", json_number(trainer.best_val())}, {"teacher", teacher_dir}});
+    log::info("student written to ", run_dir, " (distilled from ", teacher_dir, ")");
+  }
+}
+
+}  // namespace effort
