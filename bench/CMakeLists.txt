@@ -14,6 +14,7 @@ effort_bench(effort_term_bench)
 if(EFFORT_WITH_GRPC)
   effort_bench(serve_bench effort_services)
   effort_bench(serve_soak effort_services)
+  effort_bench(distill_bench effort_services)
 endif()
 # The README's performance table from the results file (no LibTorch).
 add_executable(bench_table bench_table.cpp)

@@ -287,6 +287,9 @@ v1::ModelInfo MotionApi::model_info(const Call& call) {
     info.set_max_steps(lim.max_steps);
     info.set_default_steps(lim.default_steps);
     info.set_default_guidance(static_cast<float>(lim.default_guidance));
+    info.set_sampler(h.sampler().distillation().student() ? "consistency" : "ddim");
+    info.set_min_guidance(static_cast<float>(lim.min_guidance));
+    info.set_max_guidance(static_cast<float>(lim.max_guidance));
     info.set_max_batch(h.options().max_batch);
     for (const auto& w : h.sampler().vocabulary()) info.add_vocabulary(w);
     const SkeletonDef& sk = h.sampler().skeleton();

@@ -48,7 +48,9 @@ try {
       'train.vae.batch_size=4', 'train.denoiser.batch_size=4', 'train.crop_frames=48', 'train.threads=1', '--run-dir', `${tmp}/run`);
   // `effort serve --http` on a port of its own choosing, read back from its output.
   const serve = async (...extra) => {
-    const child = spawn(effort, ['serve', '--run', `${tmp}/run`, '--address', 'none', '--http', '127.0.0.1:0', '--web-dir', arg('web'), ...extra],
+    const student = extra[0] === 'student';
+    if (student) extra = extra.slice(1);
+    const child = spawn(effort, ['serve', '--run', student ? `${tmp}/student` : `${tmp}/run`, '--address', 'none', '--http', '127.0.0.1:0', '--web-dir', arg('web'), ...extra],
                         { stdio: ['ignore', 'pipe', 'inherit'] });
     const port = await new Promise((resolve, reject) => {
       let out = '';
@@ -80,6 +82,7 @@ try {
   await page.waitForFunction(() => document.querySelector('[data-testid=status]').textContent === 'ready', null, { timeout: 30000 });
   const sliders = await page.locator('[data-testid^=effort-]').count();
   check('one effort slider per region of the model', sliders === 7, `${sliders}`);
+  check('a DDIM run offers no live mode and no refine', await page.getByTestId('live-box').isHidden() && await page.getByTestId('refine').isHidden());
 
   // Pixels of the 3D view: how many are coloured (the bones are coloured by region; the floor's
   // grid and the background are grey, and how much grid shows moves with the following camera,
@@ -267,6 +270,41 @@ try {
   await page.waitForFunction(() => document.querySelector('[data-testid=status]').classList.contains('error'), null, { timeout: 30000 });
   check('a relative transfer without A\'s text shows the server\'s message', /INVALID_ARGUMENT.*source_prompt/.test(await status.textContent()), await status.textContent());
   check('no script errors on the page', errors.length === 0, errors.join('; '));
+
+  // A few-step student: the page regenerates as a slider is dragged, and refines at its most steps.
+  server.kill('SIGTERM');
+  run('distill', '--run', `${tmp}/run`, '--run-dir', `${tmp}/student`, 'train.distill.steps=4', 'train.distill.batch_size=4',
+      'train.threads=1');
+  ({ child: server, port } = await serve('student'));
+  const live = await browser.newPage({ viewport: { width: 1400, height: 900 } });
+  live.on('pageerror', (e) => errors.push(e.message));
+  await live.goto(`http://127.0.0.1:${port}/`);
+  await live.waitForFunction(() => document.querySelector('[data-testid=status]').textContent === 'ready', null, { timeout: 30000 });
+  check('a student says what it is', /a few-step student: 4 of at most 4 steps/.test(await live.locator('#model').textContent()), await live.locator('#model').textContent());
+  check('and offers live mode and refine', await live.getByTestId('live-box').isVisible() && await live.getByTestId('refine').isVisible());
+  await live.getByTestId('prompt').fill('a person waves both hands');
+  await live.getByTestId('frames').fill('48');
+  // A drag: ten moves of one slider in quick succession.
+  await live.getByTestId('effort-left_upper').evaluate(async (el) => {
+    for (let i = 1; i <= 10; i++) {
+      el.value = String(1 + 0.05 * i);
+      el.dispatchEvent(new Event('input', { bubbles: true }));
+      await new Promise((r) => setTimeout(r, 5));
+    }
+  });
+  await live.waitForFunction(() => /\(live, 4 steps\)/.test(document.querySelector('[data-testid=status]').textContent), null, { timeout: 30000 });
+  const answers = Number(await live.getByTestId('status').getAttribute('data-live'));
+  check('a drag regenerates, debounced: fewer answers than moves', answers >= 1 && answers < 10, `${answers}`);
+  const liveRow = await live.locator('[data-testid=measured] tbody tr[data-region=left_upper] td').allTextContents();
+  check('the measured table follows the live answer', liveRow.length === 9 && liveRow.slice(1, 5).every((t) => Number.isFinite(Number(t))), liveRow.join('|'));
+  const liveRequest = await live.evaluate(() => document.querySelector('[data-testid=status]').textContent);
+  check('the live answer is the dragged request', /A \(live, 4 steps\): 48 frames/.test(liveRequest), liveRequest);
+  await live.getByTestId('refine').click();
+  await live.waitForFunction(() => /^A: 48 frames/.test(document.querySelector('[data-testid=status]').textContent), null, { timeout: 30000 });
+  check('refine samples at the most steps, step by step', (await live.getByTestId('progress').getAttribute('data-steps')) === '4',
+        await live.getByTestId('progress').getAttribute('data-steps'));
+  await live.screenshot({ path: join(artifacts, 'studio-live.png') });
+  check('no script errors on the student page', errors.length === 0, errors.join('; '));
 
   // A server that requires a bearer token: the page asks for it and says why it was refused.
   server.kill('SIGTERM');

@@ -75,7 +75,8 @@ class Client:
             extrapolation_margin=m.extrapolation_margin, min_frames=m.min_frames,
             max_frames=m.max_frames, frame_multiple=m.frame_multiple, max_steps=m.max_steps,
             default_steps=m.default_steps, default_guidance=m.default_guidance,
-            max_batch=m.max_batch, vocabulary=list(m.vocabulary),
+            max_batch=m.max_batch, vocabulary=list(m.vocabulary), sampler=m.sampler or "ddim",
+            min_guidance=m.min_guidance, max_guidance=m.max_guidance,
             skeleton=Skeleton(list(m.skeleton.joints), list(m.skeleton.parents),
                               list(m.skeleton.joint_regions)))
 

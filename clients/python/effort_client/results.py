@@ -80,6 +80,9 @@ class ModelInfo:
     max_batch: int
     skeleton: Skeleton
     vocabulary: List[str]      # empty for an encoder that reads any text (CLIP's)
+    sampler: str = "ddim"      # "consistency": a distilled few-step student (steps 1..max_steps)
+    min_guidance: float = 0.0
+    max_guidance: float = 100.0
 
 
 @dataclass(frozen=True, eq=False)  # arrays have no single truth value

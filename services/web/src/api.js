@@ -33,6 +33,7 @@ async function check(res) {
 }
 
 export async function info() { return (await call('/api/info')).json(); }
+export async function generate(request) { return (await call('/api/generate', request)).json(); }
 export async function effort(motion) { return (await call('/api/effort', { motion })).json(); }
 export async function exportFile(motion, format) { return (await call('/api/export?format=' + format, { motion })).blob(); }
 export async function transfer(request) { return (await call('/api/transfer', request)).json(); }

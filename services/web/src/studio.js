@@ -54,9 +54,10 @@ function regionRow(name, index) {
     $('value-' + name).textContent = Number(slider.value).toFixed(2);
     slider.dataset.named = '1';
     $('value-' + name).title = 'named: this region is asked for this scale';
+    liveRegenerate();
   });
   const still = tr.querySelector('input[type=checkbox]');
-  still.addEventListener('change', () => { slider.disabled = still.checked; });
+  still.addEventListener('change', () => { slider.disabled = still.checked; liveRegenerate(); });
   return tr;
 }
 
@@ -274,8 +275,45 @@ async function generateInto(slot, q) {
   setStatus(`${slot}: ${r.motion.frames} frames in ${((performance.now() - t0) / 1000).toFixed(1)} s (compute ${Number(r.seconds).toFixed(1)} s, batch ${r.batch_size})`);
 }
 
+// A few-step student (ModelInfo.sampler "consistency") answers while the user drags: each move of
+// a control regenerates the shown slot with the same seed at the fewest steps that keep its
+// quality (debounced; while one is under way only the latest move waits for it). Refine samples
+// the same request at the run's most steps.
+const live = { timer: null, running: false, waiting: false, ms: 60 };
+
+function isStudent() { return state.info && state.info.sampler === 'consistency'; }
+function liveSteps() { return Math.min(state.info.max_steps, Number(state.info.default_steps) || 1); }
+
+function liveRegenerate() {
+  if (!isStudent() || !$('live').checked) return;
+  clearTimeout(live.timer);
+  live.timer = setTimeout(runLive, live.ms);
+}
+
+async function runLive() {
+  if (live.running) { live.waiting = true; return; }
+  live.running = true;
+  const slot = $('slot').value;
+  try {
+    const q = request();
+    q.steps = liveSteps();
+    const t0 = performance.now();
+    const r = await api.generate(q);
+    showUnknownWords(r.unknown_words);
+    show(slot, { motion: r.motion, requested: r.requested, measured: r.measured, label: describe(q) });
+    const ms = performance.now() - t0;
+    $('status').dataset.live = String(Number($('status').dataset.live || 0) + 1);
+    setStatus(`${slot} (live, ${q.steps} steps): ${r.motion.frames} frames in ${ms.toFixed(0)} ms`);
+  } catch (e) {
+    if (!needsToken(e)) setStatus(e.message, true);
+  } finally {
+    live.running = false;
+    if (live.waiting) { live.waiting = false; runLive(); }
+  }
+}
+
 async function guarded(button, body) {
-  const buttons = [$('generate'), $('compare'), $('edit'), $('transfer')];
+  const buttons = [$('generate'), $('compare'), $('refine'), $('edit'), $('transfer')];
   buttons.forEach((b) => (b.disabled = true));
   try {
     await body();
@@ -327,7 +365,13 @@ function wire() {
       setAllScales(1.3);
       await generateInto('B', request());
     }));
-  $('reset').addEventListener('click', () => setAllScales(1));
+  $('reset').addEventListener('click', () => { setAllScales(1); liveRegenerate(); });
+  $('refine').addEventListener('click', () =>
+    guarded($('refine'), async () => {
+      const q = request();
+      q.steps = state.info.max_steps;
+      await generateInto($('slot').value, q);
+    }));
   $('slot').addEventListener('change', updateDownloads);
   for (const f of ['npy', 'bvh', 'gif']) $('download-' + f).addEventListener('click', () => download(f));
   $('edit').addEventListener('click', () => guarded($('edit'), editA));
@@ -353,7 +397,10 @@ async function start() {
   try {
     const info = await api.info();
     state.info = info;
-    $('model').textContent = `${info.name} (${info.conditioning}), frames ${info.min_frames}..${info.max_frames} in steps of ${info.frame_multiple}, DDIM ${info.default_steps} steps`;
+    const sampler = info.sampler === 'consistency' ? `a few-step student: ${info.default_steps} of at most ${info.max_steps} steps`
+                                                   : `DDIM ${info.default_steps} steps`;
+    $('model').textContent = `${info.name} (${info.conditioning}), frames ${info.min_frames}..${info.max_frames} in steps of ${info.frame_multiple}, ${sampler}`;
+    $('live-box').hidden = $('refine').hidden = info.sampler !== 'consistency';
     const body = $('regions').querySelector('tbody');
     body.innerHTML = '';
     info.regions.forEach((r, i) => body.appendChild(regionRow(r, i)));
