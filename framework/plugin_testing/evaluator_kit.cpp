@@ -144,12 +144,7 @@ Failures check_evaluator(const std::string& name, const std::vector<std::string>
       {"shapes", [&] { check_shapes(*e, out); }},
       {"rows", [&] { check_rows(*e, out); }},
       {"seed",
-       [&] {
-         auto a = k.build(7), b = k.build(7);
-         std::string which;
-         if (!same_parameters(*a, *b, &which))
-           out.push_back({"seed", "parameter '" + which + "' differs between two constructions under one torch seed"});
-       }},
+       [&] { check_seed([&](uint64_t seed) -> std::shared_ptr<torch::nn::Module> { return k.build(seed); }, out); }},
       {"gradients", [&] { check_gradients(*e, out); }},
       {"save_load", [&] { check_save_load(k, *e, out); }},
       {"inference", [&] { check_inference(*e, out); }},

@@ -57,6 +57,13 @@ bool same_parameters(torch::nn::Module& a, torch::nn::Module& b, std::string* wh
   return true;
 }
 
+void check_seed(const std::function<std::shared_ptr<torch::nn::Module>(uint64_t seed)>& build, Failures& out) {
+  auto a = build(7), b = build(7);
+  std::string which;
+  if (!same_parameters(*a, *b, &which))
+    out.push_back({"seed", "parameter '" + which + "' differs between two constructions under one torch seed"});
+}
+
 bool save_into(torch::nn::Module& m, torch::nn::Module& fresh, Failures& out) {
   torch::serialize::OutputArchive saved;
   m.save(saved);

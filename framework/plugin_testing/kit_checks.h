@@ -28,6 +28,9 @@ void check_schema(const Config& config, const std::string& section, const Schema
 /// Whether two modules have the same parameters, by name and value; the first that differs in `which`.
 bool same_parameters(torch::nn::Module& a, torch::nn::Module& b, std::string* which);
 
+/// Two constructions by `build` under one torch seed have the same parameters (the `seed` check).
+void check_seed(const std::function<std::shared_ptr<torch::nn::Module>(uint64_t seed)>& build, Failures& out);
+
 /// The module's state saved and loaded into `fresh`; false (and a failure) if loading failed.
 bool save_into(torch::nn::Module& m, torch::nn::Module& fresh, Failures& out);
 

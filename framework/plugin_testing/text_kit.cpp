@@ -174,12 +174,7 @@ Failures check_text(const std::string& name, const std::vector<std::string>& ove
       {"shapes", [&] { check_shapes(*t, out); }},
       {"padding", [&] { check_padding(*t, out); }},
       {"seed",
-       [&] {
-         auto a = k.build(7), b = k.build(7);
-         std::string which;
-         if (!same_parameters(*a, *b, &which))
-           out.push_back({"seed", "parameter '" + which + "' differs between two constructions under one torch seed"});
-       }},
+       [&] { check_seed([&](uint64_t seed) -> std::shared_ptr<torch::nn::Module> { return k.build(seed); }, out); }},
       {"gradients", [&] { check_gradients(*t, out); }},
       {"save_load", [&] { check_save_load(k, *t, out); }},
       {"inference", [&] { check_inference(*t, out); }},

@@ -130,12 +130,7 @@ Failures check_vae(const std::string& name, const std::vector<std::string>& over
       {"shapes", [&] { check_shapes(*m, out); }},
       {"rows", [&] { check_rows(*m, out); }},
       {"seed",
-       [&] {
-         auto a = build(7), b = build(7);
-         std::string which;
-         if (!same_parameters(*a, *b, &which))
-           out.push_back({"seed", "parameter '" + which + "' differs between two constructions under one torch seed"});
-       }},
+       [&] { check_seed([&](uint64_t seed) -> std::shared_ptr<torch::nn::Module> { return build(seed); }, out); }},
       {"gradients", [&] { check_gradients(*m, out); }},
       {"save_load",
        [&] {

@@ -180,15 +180,11 @@ void distill_run(Config cfg, const std::string& run_dir, bool resume, TrainSync&
   for (auto& p : pair->target->parameters()) p.set_requires_grad(false);
   if (sync.writer()) pair->student->text().save_extra(run_dir);
 
-  const Grouping& g = SkeletonDef::builtin().effort_regions();
   const int ds_frames = static_cast<int>(vae->downsample());
-  MotionBatcher batcher(*d.train, g, d.norm, ds_frames, max_frames(cfg), seed + 31);
-  MotionBatcher val_batcher(*d.val, g, d.norm, ds_frames, max_frames(cfg), seed + 32);
-  TrainSettings s = TrainSettings::from(ConfigNode(cfg, "train.distill"));
-  s.seed = seed + 31;
-  check_batch(s, sync, "train.distill");
-  Shard val =
-      shard_of(val_batcher, val_batcher.fixed_plan(std::min<int>(64, static_cast<int>(d.val->size())), seed), sync);
+  StageBatches stage(cfg, d, ds_frames, "distill", seed + 31, seed, sync);
+  const MotionBatcher& batcher = stage.train;
+  const TrainSettings& s = stage.settings;
+  const Shard& val = stage.val_shard;
   const double scale = YAML::Load(read_file(run_dir + "/latent.yaml"))["scale"].as<double>();
   const NoiseSchedule sched = DiffusionSettings::read(cfg).noise_schedule();
   const std::vector<int> grid = consistency_grid(sched.steps(), ds.skip);

@@ -43,15 +43,11 @@ namespace {
 
 void train_vae(Config& cfg, const std::string& run_dir, RunData& d, bool resume, TrainSync& sync) {
   auto vae = build_vae(cfg);
-  const Grouping& g = SkeletonDef::builtin().effort_regions();
   uint64_t seed = static_cast<uint64_t>(cfg.at("seed").as<long>());
-  MotionBatcher batcher(*d.train, g, d.norm, static_cast<int>(vae->downsample()), max_frames(cfg), seed);
-  MotionBatcher val_batcher(*d.val, g, d.norm, static_cast<int>(vae->downsample()), max_frames(cfg), seed + 1);
-  TrainSettings s = TrainSettings::from(ConfigNode(cfg, "train.vae"));
-  s.seed = seed;
-  check_batch(s, sync, "train.vae");
-  Shard val =
-      shard_of(val_batcher, val_batcher.fixed_plan(std::min<int>(64, static_cast<int>(d.val->size())), seed), sync);
+  StageBatches stage(cfg, d, static_cast<int>(vae->downsample()), "vae", seed, seed, sync);
+  const MotionBatcher& batcher = stage.train;
+  const TrainSettings& s = stage.settings;
+  const Shard& val = stage.val_shard;
   Trainer trainer(run_dir + "/vae", "vae", s, *vae, sync);
   trainer.run(
       [&](long step, std::map<std::string, double>& parts) {
@@ -89,13 +85,10 @@ std::pair<long, double> train_denoiser(Config& cfg, const std::string& run_dir, 
   const Grouping& g = SkeletonDef::builtin().effort_regions();
   uint64_t seed = static_cast<uint64_t>(cfg.at("seed").as<long>());
   const int ds = static_cast<int>(vae->downsample());
-  MotionBatcher batcher(*d.train, g, d.norm, ds, max_frames(cfg), seed + 7);
-  MotionBatcher val_batcher(*d.val, g, d.norm, ds, max_frames(cfg), seed + 8);
-  TrainSettings s = TrainSettings::from(ConfigNode(cfg, "train.denoiser"));
-  s.seed = seed + 7;
-  check_batch(s, sync, "train.denoiser");
-  Shard val =
-      shard_of(val_batcher, val_batcher.fixed_plan(std::min<int>(64, static_cast<int>(d.val->size())), seed), sync);
+  StageBatches stage(cfg, d, ds, "denoiser", seed + 7, seed, sync);
+  const MotionBatcher& batcher = stage.train;
+  const TrainSettings& s = stage.settings;
+  const Shard& val = stage.val_shard;
 
   // Latents are scaled to unit variance, measured once on training batches.
   double scale = 0;

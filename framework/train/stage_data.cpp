@@ -126,6 +126,16 @@ int max_frames(const Config& cfg) {
   return static_cast<int>(std::min(cfg.at("data.max_frames").as<long>(), cfg.at("train.crop_frames").as<long>()));
 }
 
+StageBatches::StageBatches(const Config& cfg, const RunData& d, int downsample, const std::string& section,
+                           uint64_t seed, uint64_t plan_seed, const TrainSync& sync)
+    : train(*d.train, SkeletonDef::builtin().effort_regions(), d.norm, downsample, max_frames(cfg), seed),
+      val(*d.val, SkeletonDef::builtin().effort_regions(), d.norm, downsample, max_frames(cfg), seed + 1),
+      settings(TrainSettings::from(ConfigNode(cfg, "train." + section))) {
+  settings.seed = seed;
+  check_batch(settings, sync, "train." + section);
+  val_shard = shard_of(val, val.fixed_plan(std::min<int>(64, static_cast<int>(d.val->size())), plan_seed), sync);
+}
+
 std::string dataset_fingerprint(const Dataset& data) {
   std::string f;
   for (size_t i = 0; i < data.size(); ++i) f += data.item(i).id + ":" + std::to_string(data.item(i).frames()) + "\n";

@@ -45,6 +45,17 @@ void check_batch(const TrainSettings& s, const TrainSync& sync, const std::strin
 /// The longest training window: data.max_frames, cut to train.crop_frames.
 int max_frames(const Config& cfg);
 
+/// A stage's batchers over the training and validation data (seeded `seed` and `seed + 1`), its
+/// trainer settings (train.SECTION, seeded `seed`, the batch checked against the ranks) and its
+/// fixed validation shard (up to 64 motions, planned with `plan_seed`).
+struct StageBatches {
+  StageBatches(const Config& cfg, const RunData& d, int downsample, const std::string& section, uint64_t seed,
+               uint64_t plan_seed, const TrainSync& sync);
+  MotionBatcher train, val;
+  TrainSettings settings;
+  Shard val_shard;
+};
+
 /// Every motion's id and length, in order: equal on two ranks only if they read the same data.
 std::string dataset_fingerprint(const Dataset& data);
 /// Rank 0 prepares the run folder and the others read it, so they must see the same folder.
