@@ -84,10 +84,20 @@ void copy_teacher_files(const std::string& teacher, const std::string& run_dir) 
 /// Which weights the teacher's denoiser has (its best checkpoint, else the latest), by digest.
 void record_teacher(const std::string& teacher, const std::string& run_dir) {
   std::string ckpt = teacher + "/denoiser/best";
+  if (!fs::exists(ckpt + "/model.pt") && fs::exists(ckpt + ".old/model.pt")) ckpt += ".old";
   if (!fs::exists(ckpt + "/model.pt")) ckpt = CheckpointStore::latest(teacher + "/denoiser");
+  const std::string digest = file_sha256(ckpt + "/model.pt"), recorded = run_dir + "/teacher.yaml";
+  // A resumed distillation goes on from the weights it started from, or not at all.
+  if (fs::exists(recorded)) {
+    const std::string before = YAML::Load(read_file(recorded))["sha256"].as<std::string>("");
+    if (before != digest)
+      throw Error(ErrorCode::kInvalidArgument, recorded,
+                  "the teacher's denoiser has changed since this distillation started (sha256 " + before.substr(0, 12) +
+                      " then, " + digest.substr(0, 12) + " now): distil into a new folder");
+  }
   YAML::Emitter e;
   e << YAML::BeginMap << YAML::Key << "teacher" << YAML::Value << teacher << YAML::Key << "denoiser" << YAML::Value
-    << ckpt << YAML::Key << "sha256" << YAML::Value << file_sha256(ckpt + "/model.pt") << YAML::EndMap;
+    << ckpt << YAML::Key << "sha256" << YAML::Value << digest << YAML::EndMap;
   write_file_atomic(
       run_dir + "/teacher.yaml",
       "# The run this one was distilled from, and the weights of its denoiser then.\n" + std::string(e.c_str()) + "\n");
@@ -123,6 +133,14 @@ Config student_config(const std::string& teacher_dir, const std::vector<std::str
   c.set("denoiser.guidance_input", YAML::Node(true), Source{"effort distill"});
   validate_experiment(c);
   const DistillSettings d = DistillSettings::read(c);
+  const int grid =
+      static_cast<int>(consistency_grid(static_cast<int>(c.at("diffusion.steps").as<long>()), d.skip).size());
+  if (d.max_steps > grid)
+    throw Error(ErrorCode::kConfig, "distill.max_steps",
+                std::to_string(d.max_steps) + " is more than the " + std::to_string(grid) +
+                    " points of the grid of every distill.skip-th timestep");
+  // A student takes no effort guidance: its default is none.
+  c.set("sampling.effort_guidance", YAML::Node(0.0), Source{"effort distill"});
   if (c.at("sampling.steps").as<long>() > d.max_steps)
     c.set("sampling.steps", YAML::Node(d.max_steps), Source{"distill.max_steps"});
   const double w = c.at("sampling.guidance").as<double>();
@@ -138,6 +156,8 @@ void distill_run(Config cfg, const std::string& run_dir, bool resume, TrainSync&
   if (!ds.student()) throw Error(ErrorCode::kInternal, "distill", "the config names no teacher (student_config)");
   const std::string teacher_dir = ds.teacher;
   std::error_code ec;
+  if (fs::weakly_canonical(run_dir, ec) == fs::weakly_canonical(teacher_dir, ec))
+    throw Error(ErrorCode::kInvalidArgument, run_dir, "is the teacher's own folder: distil into another one");
   if (sync.writer()) fs::create_directories(run_dir, ec);
   if (ec) throw Error(ErrorCode::kIo, run_dir, "cannot create run folder: " + ec.message());
   {

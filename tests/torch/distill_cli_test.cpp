@@ -83,6 +83,13 @@ TEST(Distill, AnInterruptedDistillationResumesBitIdentically) {
   ASSERT_EQ(run_cli(distill_args(d / "resumed", 3), &out), 0) << out;
   ASSERT_EQ(run_cli(distill_args(d / "resumed", 6), &out), 0) << out;
   EXPECT_TRUE(contains(out, "distill: resumed from")) << out;
+  // A teacher whose weights changed since is refused rather than resumed from.
+  const std::string recorded = read_file(d / "resumed/teacher.yaml");
+  const size_t at = recorded.find("sha256: ") + 8;
+  const char other = recorded[at] == 'f' ? 'e' : 'f';
+  test::write_text(d / "resumed/teacher.yaml", recorded.substr(0, at) + other + recorded.substr(at + 1));
+  EXPECT_EQ(run_cli(distill_args(d / "resumed", 7), &out), 1);
+  EXPECT_TRUE(contains(out, "the teacher's denoiser has changed since this distillation started")) << out;
   // The student and its EMA target alike, and the weights the run samples with.
   EXPECT_TRUE(test::identical_weights(d / "straight/distill/ckpt-00000006/model.pt",
                                       d / "resumed/distill/ckpt-00000006/model.pt"));
@@ -140,8 +147,17 @@ TEST(Distill, BadInputsAreClearErrors) {
   EXPECT_EQ(run_cli(distill_args(d / "s", 2, " distill.skip=0"), &out), 2);
   EXPECT_TRUE(contains(out, "distill.skip")) << out;
   EXPECT_EQ(run_cli(distill_args(d / "s", 2, " distill.loss=l3"), &out), 2);
-  // A student is not distilled again.
-  ASSERT_EQ(run_cli(distill_args(d / "student", 2), &out), 0) << out;
+  EXPECT_EQ(run_cli(distill_args(d / "s", 2, " distill.skip=100 distill.max_steps=16"), &out), 2);
+  EXPECT_TRUE(contains(out, "distill.max_steps: 16 is more than the 10 points")) << out;
+  EXPECT_EQ(run_cli("distill --run " + teacher() + " --run-dir " + teacher() + " train.distill.steps=1", &out), 1);
+  EXPECT_TRUE(contains(out, "is the teacher's own folder")) << out;
+  // A student is not distilled again; its default requests take no effort guidance.
+  ASSERT_EQ(run_cli(distill_args(d / "student", 2, " sampling.effort_guidance=1"), &out), 0) << out;
+  EXPECT_EQ(run_cli("sample --run " + (d / "student") + " --prompt 'a person walks' --frames 24 --threads 1 --out " +
+                        (d / "m.npy"),
+                    &out),
+            0)
+      << out;
   EXPECT_EQ(run_cli("distill --run " + (d / "student") + " --run-dir " + (d / "s2"), &out), 1);
   EXPECT_TRUE(contains(out, "is itself a distilled student")) << out;
 }
