@@ -1,6 +1,6 @@
 // `effort distill` end to end at the tiny size: a student that samples at 1, 2 and 4 steps and
-// refuses other step counts and guidance weights, that resumes bit-identically, that edits and
-// is scored like any run, and the inputs a distillation refuses.
+// refuses other step counts and guidance weights, that resumes bit-identically, that edits,
+// transfers and is scored like any run, and the inputs a distillation refuses.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -105,7 +105,7 @@ TEST(Distill, OnTwoRanksTheStudentIsTheOneProcessStudent) {
   EXPECT_TRUE(test::close_weights(d / "one/denoiser/best/model.pt", d / "two/denoiser/best/model.pt", 1e-4));
 }
 
-TEST(Distill, AStudentEditsAndIsScoredLikeAnyRun) {
+TEST(Distill, AStudentEditsTransfersAndIsScoredLikeAnyRun) {
   test::TempDir d;
   std::string out;
   const std::string student = d / "student";
@@ -124,6 +124,12 @@ TEST(Distill, AStudentEditsAndIsScoredLikeAnyRun) {
             0)
       << out;
   EXPECT_TRUE(fs::exists(d / "e.npy"));
+  ASSERT_EQ(run_cli("transfer --run " + student + " --from " + (d / "f.npy") +
+                        " --prompt 'a person kicks' --steps 2 --threads 1 --out " + (d / "t.npy"),
+                    &out),
+            0)
+      << out;
+  EXPECT_TRUE(fs::exists(d / "t.npy"));
   // A protocol's default of 50 steps is taken down to the student's 4.
   ASSERT_EQ(
       run_cli("eval consistency --run " + student + " --seeds 1 --frames 48 --threads 1 --no-plots --out " +
