@@ -82,7 +82,7 @@ torch::Tensor ddim_sample(const NoiseSchedule& schedule, const VelocityModel& mo
     const int next = i + 1 < ts.size() ? ts[i + 1] : -1;
     torch::Tensor x0, eps;
     if (opt.consistency) {
-      x0 = consistency_output(schedule, z, model(z, t, std::vector<Branch>(z.size(0), Branch::kConditional)), t);
+      x0 = consistency_output(schedule, z, branch_velocities(model, z, t, {Branch::kConditional})[0], t);
       if (next >= 0) eps = h.fresh_noise(step, z);
     } else {
       auto v = guided_velocity(model, z, t, opt.guidance, opt.effort_guidance);

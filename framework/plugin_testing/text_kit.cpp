@@ -36,12 +36,6 @@ TextStates eval_encode(TextEncoder& t, const std::vector<std::string>& captions)
 /// The valid token states of row `row`, [valid, D].
 torch::Tensor valid_states(const TextStates& s, int64_t row) { return s.states[row].index({s.pad[row].logical_not()}); }
 
-bool trainable_parameters(torch::nn::Module& m) {
-  for (const auto& p : m.parameters())
-    if (p.requires_grad()) return true;
-  return false;
-}
-
 void check_shapes(TextEncoder& t, Failures& out) {
   const TextStates s = eval_encode(t, kProbes);
   const int64_t b = static_cast<int64_t>(kProbes.size());
@@ -179,10 +173,7 @@ Failures check_text(const std::string& name, const std::vector<std::string>& ove
       {"save_load", [&] { check_save_load(k, *t, out); }},
       {"inference", [&] { check_inference(*t, out); }},
       {"unknown_words", [&] { check_unknown_words(*t, out); }},
-      {"data_parallel",
-       [&] {
-         if (trainable_parameters(*t)) check_data_parallel(k, out);
-       }},
+      {"data_parallel", [&] { check_data_parallel(k, out); }},  // a frozen encoder has nothing to check
   };
   run_checks(checks, out);
   return out;

@@ -282,7 +282,7 @@ async function generateInto(slot, q) {
 const live = { timer: null, running: false, waiting: false, ms: 60 };
 
 function isStudent() { return state.info && state.info.sampler === 'consistency'; }
-function liveSteps() { return Math.min(state.info.max_steps, Number(state.info.default_steps) || 1); }
+function liveSteps() { return state.info.default_steps; }
 
 function liveRegenerate() {
   if (!isStudent() || !$('live').checked) return;
