@@ -5,8 +5,8 @@
 #
 #   core < motion < data, sweep < eval_scores            (torch-free)
 #   core < diffusion, model;  core, motion, data < run    (LibTorch, behind one precompiled header)
-#   diffusion, model, run < train < distributed
 #   diffusion, model, run < sampling < eval (with eval_scores)
+#   sampling < train < distributed (a distillation's teacher steps as the sampler does)
 #   model, distributed < plugin_testing (the conformance kit)
 #
 # Areas are OBJECT libraries, so that their self-registering pieces (config sections, protocols,
@@ -79,12 +79,12 @@ effort_sources(model_sources model/*.cpp)
 effort_area(model TORCH SOURCES ${model_sources} DEPS core LIBS blas)
 effort_sources(run_sources run/*.cpp)
 effort_area(run TORCH SOURCES ${run_sources} DEPS data)
-effort_sources(train_sources train/*.cpp)
-effort_area(train TORCH SOURCES ${train_sources} DEPS diffusion model run)
-effort_sources(distributed_sources distributed/*.cpp)
-effort_area(distributed TORCH SOURCES ${distributed_sources} DEPS train)
 effort_sources(sampling_sources sampling/*.cpp)
 effort_area(sampling TORCH SOURCES ${sampling_sources} DEPS diffusion model run)
+effort_sources(train_sources train/*.cpp)
+effort_area(train TORCH SOURCES ${train_sources} DEPS sampling)
+effort_sources(distributed_sources distributed/*.cpp)
+effort_area(distributed TORCH SOURCES ${distributed_sources} DEPS train)
 effort_area(eval TORCH SOURCES ${eval_protocol_sources} DEPS sampling eval_scores)
 # The conformance kit: each plugin kind's contract, checked on any registered plugin.
 effort_sources(plugin_testing_sources plugin_testing/*.cpp)

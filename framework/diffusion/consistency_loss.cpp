@@ -12,8 +12,9 @@ torch::Tensor consistency_loss(const NoiseSchedule& schedule, const DistillSetti
     torch::NoGradGuard no_grad;
     const torch::Tensor v = guided_velocity(nets.teacher, z_t, b.t, b.w);
     const torch::Tensor t_lo = (b.t - s.skip).clamp_min(0);
-    const torch::Tensor z_lo =
-        schedule.add_noise(schedule.x0_from_v(z_t, v, b.t), schedule.eps_from_v(z_t, v, b.t), t_lo);
+    torch::Tensor x0 = schedule.x0_from_v(z_t, v, b.t);
+    if (nets.refine_x0) x0 = nets.refine_x0(x0, b.t);
+    const torch::Tensor z_lo = schedule.add_noise(x0, schedule.eps_from_v(z_t, v, b.t), t_lo);
     target = consistency_output(schedule, z_lo, nets.target(z_lo, t_lo), t_lo);
   }
   const torch::Tensor online = consistency_output(schedule, z_t, nets.student(z_t, b.t), b.t);

@@ -18,6 +18,9 @@ namespace effort {
 struct ConsistencyNetworks {
   VelocityModel teacher;
   std::function<torch::Tensor(const torch::Tensor&z, const torch::Tensor&t)> target, student;
+  /// The clean latents the teacher's step goes on with, from those it predicts at t (as
+  /// DdimHooks::refine_x0: the effort term steers them; the noise estimate stays). Unset: as predicted.
+  std::function<torch::Tensor(const torch::Tensor& x0, const torch::Tensor& t)> refine_x0;
 };
 
 /// One batch: clean latents z0 [B, T', G, C] and their noise, each row's grid point t [B] and
@@ -28,10 +31,10 @@ struct ConsistencyBatch {
   double normaliser = 1;
 };
 
-/// z_t = add_noise(z0, eps, t); the teacher's DDIM step with v = v_u + w (v_c - v_u) to
-/// t' = max(t - skip, 0); the distance (settings.loss) between the student's consistency output at
-/// (z_t, t) and the target's at (z_t', t') (no gradient through the target or the teacher),
-/// summed over valid latents and divided by the normaliser.
+/// z_t = add_noise(z0, eps, t); the teacher's DDIM step with v = v_u + w (v_c - v_u) (its clean
+/// estimate through nets.refine_x0 where set) to t' = max(t - skip, 0); the distance (settings.loss) between the
+/// student's consistency output at (z_t, t) and the target's at (z_t', t') (no gradient through the target or the
+/// teacher), summed over valid latents and divided by the normaliser.
 torch::Tensor consistency_loss(const NoiseSchedule& schedule, const DistillSettings& settings,
                                const ConsistencyNetworks& nets, const ConsistencyBatch& batch);
 

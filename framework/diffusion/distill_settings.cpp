@@ -19,7 +19,21 @@ Field distill_section() {
       .number("guidance_max", d.guidance_max, 1, 100, "the largest guidance weight the student learns")
       .integer("max_steps", d.max_steps, 1, 16, "the student samples at 1 to this many steps")
       .string("loss", d.loss, "the consistency loss", {"l2", "huber"})
-      .number("huber_c", d.huber_c, 1e-8, 10, "pseudo-Huber's c: sqrt(d^2 + c^2) - c");
+      .number("huber_c", d.huber_c, 1e-8, 10, "pseudo-Huber's c: sqrt(d^2 + c^2) - c")
+      .number("teacher_effort_term", d.teacher_effort_term, 0, 1,
+              "the effort term's weight on the teacher's steps (sampling.effort_term's): every metric of each "
+              "training motion steered toward its own effort, so the student learns the control the term gives "
+              "and needs no term at sampling time; 0: the teacher's plain guided sampler")
+      .number("scaled_region_rows", d.scaled_region_rows, 0, 1,
+              "the share of each batch whose effort condition has one region (drawn uniformly) scaled by a factor "
+              "log-uniform in [1/region_scale_max, region_scale_max]: requests of local control, which no "
+              "training motion makes (with teacher_effort_term, the term steers that region to the factor and "
+              "the others to the motion's own effort)")
+      .number("region_scale_max", d.region_scale_max, 1, 10,
+              "the largest factor (and the inverse of the smallest) of scaled_region_rows")
+      .boolean("after_training", d.after_training,
+               "`effort train` distils the run into RUN/student with these settings and train.distill once its "
+               "denoiser has trained (a sweep point's distill stage; `--stage distill` runs it alone)");
   Field f{"distill", FieldType::kMap, "few-step consistency distillation (`effort distill`)"};
   f.sub = std::make_shared<Schema>(s);
   return f;
@@ -38,6 +52,10 @@ DistillSettings DistillSettings::read(const Config& c) {
   d.max_steps = static_cast<int>(c.at("distill.max_steps").as<long>());
   d.loss = c.at("distill.loss").as<std::string>();
   d.huber_c = c.at("distill.huber_c").as<double>();
+  d.teacher_effort_term = c.at("distill.teacher_effort_term").as<double>();
+  d.scaled_region_rows = c.at("distill.scaled_region_rows").as<double>();
+  d.region_scale_max = c.at("distill.region_scale_max").as<double>();
+  d.after_training = c.at("distill.after_training").as<bool>();
   if (d.guidance_min > d.guidance_max)
     throw Error(
         ErrorCode::kConfig, "distill.guidance_min",

@@ -55,8 +55,14 @@ double finished_best_val(const std::string& dir, double fallback) {
 }  // namespace
 
 void read_progress(const std::string& dir, PointOutcome& p) {
-  StageLog vae = read_stage_log(dir + "/vae/metrics.jsonl"), den = read_stage_log(dir + "/denoiser/metrics.jsonl");
-  if (den.step >= 0) {
+  StageLog vae = read_stage_log(dir + "/vae/metrics.jsonl"), den = read_stage_log(dir + "/denoiser/metrics.jsonl"),
+           student = read_stage_log(dir + "/student/distill/metrics.jsonl");
+  if (student.step >= 0) {
+    // The distill stage (distill.after_training); the point's validation loss stays the denoiser's.
+    p.stage = "distill";
+    p.steps = student.step;
+    p.best_val = den.best_val;
+  } else if (den.step >= 0) {
     p.stage = "denoiser";
     p.steps = den.step;
     p.best_val = den.best_val;

@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <filesystem>
+#include <optional>
 #include <tuple>
 
 #include "framework/core/error.h"
@@ -17,8 +18,12 @@
 #include "framework/diffusion/diffusion_settings.h"
 #include "framework/diffusion/distill_settings.h"
 #include "framework/model/effort_model.h"
+#include "framework/motion/npy.h"
 #include "framework/motion/skeleton.h"
 #include "framework/run/checkpoint_store.h"
+#include "framework/run/run_files.h"
+#include "framework/sampling/effort_term.h"
+#include "framework/sampling/sampling_settings.h"
 #include "framework/train/stage_data.h"
 #include "framework/train/trainer.h"
 
@@ -131,6 +136,7 @@ Config student_config(const std::string& teacher_dir, const std::vector<std::str
   c.set("distill.teacher", YAML::Node(fs::absolute(teacher_dir).lexically_normal().string()),
         Source{"effort distill --run"});
   c.set("denoiser.guidance_input", YAML::Node(true), Source{"effort distill"});
+  c.set("distill.after_training", YAML::Node(false), Source{"effort distill"});  // a student has no student
   validate_experiment(c);
   const DistillSettings d = DistillSettings::read(c);
   const int grid =
@@ -210,6 +216,38 @@ void distill_run(Config cfg, const std::string& run_dir, bool resume, TrainSync&
   const std::vector<int> grid = consistency_grid(sched.steps(), ds.skip);
   const int64_t groups = vae->latent_groups(), channels = vae->latent_channels();
 
+  // The teacher's steps as its sampler takes them with the effort term: every metric of each row
+  // steered toward the row's effort condition (the request a training motion answers names it
+  // all; a scaled region's is the motion's own times the factor).
+  const SkeletonDef skeleton = run_skeleton(run_dir);
+  const SamplingSettings sampling = SamplingSettings::read(cfg);
+  std::optional<EffortTerm> term;
+  if (ds.teacher_effort_term > 0) {
+    if (d.norm.regions != skeleton.effort_regions().group_names || groups == 0)
+      throw Error(ErrorCode::kConfig, "distill.teacher_effort_term",
+                  "needs a model conditioned on effort per region of the skeleton's grouping (" + run_dir +
+                      "/effort_normalisation.yaml names other regions, or none)");
+    term.emplace(*vae, read_npy(run_dir + "/Mean.npy"), read_npy(run_dir + "/Std.npy"), scale,
+                 skeleton.effort_regions(), ds.teacher_effort_term, sampling.effort_term_peak_softness);
+  }
+  // The sampler starts the term after sampling.effort_term_from of its steps: the grid points
+  // below (1 - from) of the schedule.
+  const double term_below = (1 - sampling.effort_term_from) * sched.steps();
+  auto steered_rows = [&](const Batch& b, const torch::Tensor& effort) {
+    std::vector<EffortTerm::Row> rows(b.lengths.size());
+    auto e = effort.accessor<float, 3>();
+    for (size_t i = 0; i < rows.size(); ++i) {
+      std::vector<PerMetric<float>> rel(static_cast<size_t>(groups));
+      for (int64_t g = 0; g < groups; ++g)
+        rel[static_cast<size_t>(g)] = {e[static_cast<int64_t>(i)][g][0], e[static_cast<int64_t>(i)][g][1]};
+      rows[i].target = d.norm.absolute(rel, b.lengths[i]);
+      rows[i].typical = d.norm.absolute(EffortAsk::overall(static_cast<size_t>(groups), 1), b.lengths[i]);
+      rows[i].steered.assign(static_cast<size_t>(groups), {true, true});
+      rows[i].latent_frames = b.lengths[i] / ds_frames;
+    }
+    return rows;
+  };
+
   // Grid points, noise and guidance weights are drawn for the whole batch, then sliced to the rows.
   auto draws = [&](const Shard& sh, at::Generator gen) {
     const int64_t n = static_cast<int64_t>(sh.plan.size()), b0 = static_cast<int64_t>(sh.begin),
@@ -218,22 +256,33 @@ void distill_run(Config cfg, const std::string& run_dir, bool resume, TrainSync&
     auto t = torch::tensor(grid, torch::kLong).index_select(0, index).slice(0, b0, b1);
     auto eps = torch::randn({n, sh.plan.longest / ds_frames, groups, channels}, gen, torch::kFloat32).slice(0, b0, b1);
     auto w = (ds.guidance_min + (ds.guidance_max - ds.guidance_min) * torch::rand({n}, gen)).slice(0, b0, b1);
-    return std::make_tuple(t, eps, w);
+    // Each row's effort condition times a factor per region: 1, or for scaled_region_rows of
+    // them one region's log-uniform factor.
+    auto factor = torch::ones({n, std::max<int64_t>(groups, 1)});
+    if (ds.scaled_region_rows > 0 && groups > 0) {
+      const auto scaled = torch::rand({n}, gen) < ds.scaled_region_rows;
+      const auto region = torch::randint(0, groups, {n}, gen, torch::kLong);
+      const auto f = torch::exp((2 * torch::rand({n}, gen) - 1) * std::log(ds.region_scale_max));
+      factor.scatter_(1, region.unsqueeze(1), torch::where(scaled, f, torch::ones_like(f)).unsqueeze(1));
+    }
+    return std::make_tuple(t, eps, w, factor.narrow(1, 0, groups).slice(0, b0, b1));
   };
 
   // This rank's share of the consistency loss over the whole batch.
-  auto loss_of = [&](const Batch& b, const torch::Tensor& t, const torch::Tensor& eps, const torch::Tensor& w) {
+  auto loss_of = [&](const Batch& b, const torch::Tensor& t, const torch::Tensor& eps, const torch::Tensor& w,
+                     const torch::Tensor& factor) {
     pair->target->eval();  // the trainer sets the pair training; the target is a fixed function
     const int64_t n = static_cast<int64_t>(b.captions.size());
     ConsistencyBatch cb;
     cb.mask = b.mask.index({torch::indexing::Slice(), torch::indexing::Slice(0, torch::indexing::None, ds_frames)});
     const torch::Tensor pad = cb.mask.logical_not();
+    const torch::Tensor effort = b.effort * factor.unsqueeze(2);
     TextStates all, text;
     {
       torch::NoGradGuard no_grad;
       cb.z0 = vae->encode(b.features).mean * scale;
       std::vector<std::string> caps;
-      auto speed = b.effort.select(2, 0).mean(1);
+      auto speed = effort.select(2, 0).mean(1);
       auto sp = speed.accessor<float, 1>();
       for (int64_t i = 0; i < n; ++i)
         caps.push_back(teacher->conditioning().caption(b.captions[static_cast<size_t>(i)],
@@ -246,7 +295,7 @@ void distill_run(Config cfg, const std::string& run_dir, bool resume, TrainSync&
     cb.eps = eps, cb.t = t, cb.w = w;
     cb.normaliser =
         std::max(1.0, static_cast<double>(b.total_frames / ds_frames) * static_cast<double>(groups * channels));
-    const torch::Tensor effort2 = torch::cat({b.effort, b.effort}), pad2 = torch::cat({pad, pad});
+    const torch::Tensor effort2 = torch::cat({effort, effort}), pad2 = torch::cat({pad, pad});
     ConsistencyNetworks nets;
     nets.teacher = [&](const torch::Tensor& zz, const torch::Tensor& tt, const std::vector<Branch>& rows) {
       if (static_cast<int64_t>(rows.size()) != 2 * n || rows.front() != Branch::kConditional ||
@@ -255,16 +304,30 @@ void distill_run(Config cfg, const std::string& run_dir, bool resume, TrainSync&
       return teacher->forward_encoded(zz, tt, all, effort2, pad2);
     };
     nets.target = [&](const torch::Tensor& z, const torch::Tensor& tt) {
-      return pair->target->forward_encoded(z, tt, text, b.effort, pad, w);
+      return pair->target->forward_encoded(z, tt, text, effort, pad, w);
     };
     nets.student = [&](const torch::Tensor& z, const torch::Tensor& tt) {
-      return pair->student->forward_encoded(z, tt, text, b.effort, pad, w);
+      return pair->student->forward_encoded(z, tt, text, effort, pad, w);
     };
+    std::vector<EffortTerm::Row> rows;
+    if (term) {
+      rows = steered_rows(b, effort);
+      nets.refine_x0 = [&](const torch::Tensor& x0, const torch::Tensor& tt) {
+        std::vector<const EffortTerm::Row*> steer;
+        auto ta = tt.accessor<int64_t, 1>();
+        for (size_t i = 0; i < rows.size(); ++i) {
+          if (static_cast<double>(ta[static_cast<int64_t>(i)]) >= term_below)
+            rows[i].steered.assign(static_cast<size_t>(groups), {false, false});
+          steer.push_back(&rows[i]);
+        }
+        return term->refine(x0, steer);
+      };
+    }
     return consistency_loss(sched, ds, nets, cb);
   };
 
-  torch::Tensor val_t, val_eps, val_w;
-  std::tie(val_t, val_eps, val_w) = draws(val, at::detail::createCPUGenerator(seed + 33));
+  torch::Tensor val_t, val_eps, val_w, val_factor;
+  std::tie(val_t, val_eps, val_w, val_factor) = draws(val, at::detail::createCPUGenerator(seed + 33));
   Trainer trainer(run_dir + "/distill", "distill", s, *pair, sync);
   trainer.run(
       [&](long step, std::map<std::string, double>&) {
@@ -272,10 +335,12 @@ void distill_run(Config cfg, const std::string& run_dir, bool resume, TrainSync&
         // whose checkpoint holds both as of that step, goes on exactly as one that never stopped).
         if (step > 0) ema_update(*pair->target, *pair->student, ds.ema);
         Shard sh = shard_of(batcher, batcher.plan(s.batch_size, step), sync);
-        auto [t, eps, w] = draws(sh, at::detail::createCPUGenerator(mix_seed(seed + 33, static_cast<uint64_t>(step))));
-        return loss_of(sh.batch, t, eps, w);
+        auto [t, eps, w, factor] =
+            draws(sh, at::detail::createCPUGenerator(mix_seed(seed + 33, static_cast<uint64_t>(step))));
+        return loss_of(sh.batch, t, eps, w, factor);
       },
-      [&] { return val.end == val.begin ? 0.0 : loss_of(val.batch, val_t, val_eps, val_w).item<double>(); }, resume);
+      [&] { return val.end == val.begin ? 0.0 : loss_of(val.batch, val_t, val_eps, val_w, val_factor).item<double>(); },
+      resume);
 
   if (sync.writer()) {
     // The student's weights where every command reads a run's denoiser; no optimiser state goes

@@ -24,6 +24,7 @@
 #include "framework/data/content_speed.h"
 #include "framework/data/dataset.h"
 #include "framework/data/prepare.h"
+#include "framework/diffusion/distill_settings.h"
 #include "framework/diffusion/noise_schedule.h"
 #include "framework/model/effort_model.h"
 #include "framework/motion/effort_metrics.h"
@@ -31,6 +32,7 @@
 #include "framework/motion/skeleton.h"
 #include "framework/run/run_files.h"
 #include "framework/train/caption_dropout.h"
+#include "framework/train/distillation.h"
 #include "framework/train/motion_batcher.h"
 #include "framework/train/stage_data.h"
 #include "framework/train/trainer.h"
@@ -168,11 +170,33 @@ std::pair<long, double> train_denoiser(Config& cfg, const std::string& run_dir, 
   return {trainer.step(), trainer.best_val()};
 }
 
+/// The distill stage: the trained run's student, distilled into RUN/student with the experiment's
+/// distill.* and train.distill.* settings (those of `cfg`, which `--stage distill` may have changed
+/// since the run trained).
+void train_student(const Config& cfg, const std::string& run_dir, bool resume, TrainSync& sync) {
+  std::vector<std::string> settings;
+  for (const char* section : {"distill", "train.distill"})
+    for (const auto& kv : cfg.at(section)) {
+      const std::string key = kv.first.as<std::string>();
+      if (kv.second.IsScalar() && key != "teacher" && key != "after_training")
+        settings.push_back(std::string(section) + "." + key + "=" + kv.second.as<std::string>());
+    }
+  const std::string student = run_dir + "/student";
+  log::info("distill stage: the student of ", run_dir, " into ", student);
+  distill_run(student_config(run_dir, settings), student, resume, sync);
+}
+
 }  // namespace
 
 void train_experiment(Config cfg, const std::string& run_dir, const std::string& stage, bool resume, TrainSync& sync) {
-  if (stage != "all" && stage != "vae" && stage != "denoiser")
-    throw Error(ErrorCode::kInvalidArgument, "train", "--stage must be all, vae or denoiser, got '" + stage + "'");
+  if (stage != "all" && stage != "vae" && stage != "denoiser" && stage != "distill")
+    throw Error(ErrorCode::kInvalidArgument, "train",
+                "--stage must be all, vae, denoiser or distill, got '" + stage + "'");
+  const bool distills = DistillSettings::read(cfg).after_training;
+  if (stage == "distill" && !distills)
+    throw Error(ErrorCode::kConfig, "distill.after_training",
+                "--stage distill needs distill.after_training: true (or distil any run with `effort distill`)");
+  if (stage == "distill") return train_student(cfg, run_dir, resume, sync);
   std::error_code ec;
   if (sync.writer()) fs::create_directories(run_dir, ec);
   if (ec) throw Error(ErrorCode::kIo, run_dir, "cannot create run folder: " + ec.message());
@@ -198,9 +222,14 @@ void train_experiment(Config cfg, const std::string& run_dir, const std::string&
   std::pair<long, double> denoiser{-1, 0};
   if (stage == "all" || stage == "denoiser") denoiser = train_denoiser(cfg, run_dir, d, resume, sync);
   // The resolved config, now with the sizes derived from the VAE and text encoder.
+  if (sync.writer()) write_file_atomic(run_dir + "/config.yaml", cfg.dump(true));
+  if (stage == "all" && distills) {
+    sync.barrier();  // every rank reads the run rank 0 has just written
+    train_student(cfg, run_dir, resume, sync);
+  }
   if (sync.writer()) {
-    write_file_atomic(run_dir + "/config.yaml", cfg.dump(true));
-    // Written last: a sweep takes a run with this file as finished and does not train it again.
+    // Written last (after the distill stage too): a sweep takes a run with this file as finished
+    // and does not train it again.
     if (denoiser.first >= 0)
       write_json_file(run_dir + "/finished.json",
                       {{"denoiser_steps", denoiser.first}, {"best_val", json_number(denoiser.second)}});

@@ -8,7 +8,9 @@
 
 namespace effort {
 
-/// Trains `stage` ("all", "vae" or "denoiser") of a validated experiment into `run_dir`. With
+/// Trains `stage` ("all", "vae", "denoiser" or "distill") of a validated experiment into `run_dir`;
+/// with distill.after_training, "all" ends with the distill stage, the run's consistency student
+/// in RUN/student (framework/train/distillation.h), which "distill" runs alone. With
 /// several ranks each builds its shard of every global batch; rank 0 alone prepares and writes
 /// the run folder (which every rank must see at the same path) while the others wait.
 void train_experiment(Config config, const std::string& run_dir, const std::string& stage, bool resume,

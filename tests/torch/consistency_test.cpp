@@ -114,6 +114,42 @@ TEST(Consistency, TheLossOfOneStepIsTheHandComputedOne) {
   EXPECT_NEAR(consistency_loss(sched, l2, nets, b).item<double>(), d * d / 4, 1e-6 * d * d + 1e-9);
 }
 
+TEST(Consistency, TheTeachersRefinedCleanEstimateIsWhereItsStepGoes) {
+  // A teacher whose sampler steers its clean estimate (the effort term): the step goes on with
+  // the steered estimate and the noise estimate as predicted (DDIM's refine_x0).
+  const NoiseSchedule sched;
+  ConsistencyNetworks nets;
+  nets.teacher = [](const torch::Tensor& z, const torch::Tensor&, const std::vector<Branch>&) {
+    return torch::cat({0.2 * z.narrow(0, 0, 1), -0.1 * z.narrow(0, 1, 1)});
+  };
+  nets.target = [](const torch::Tensor& z, const torch::Tensor&) { return 0.4 * z; };
+  nets.student = [](const torch::Tensor& z, const torch::Tensor&) { return 0.5 * z; };
+  int64_t refined_at = -1;
+  nets.refine_x0 = [&](const torch::Tensor& x0, const torch::Tensor& t) {
+    refined_at = t[0].item<int64_t>();
+    return 0.9 * x0 + 0.05;
+  };
+  ConsistencyBatch b;
+  b.z0 = torch::ones({1, 1, 1, 1});
+  b.eps = torch::full({1, 1, 1, 1}, 0.5);
+  b.t = torch::tensor({39}, torch::kLong);
+  b.w = torch::tensor({3.0f});
+  b.mask = torch::ones({1, 1}, torch::kBool);
+  const double a = sched.alpha(39), s = sched.sigma(39), a2 = sched.alpha(19), s2 = sched.sigma(19);
+  const double zt = a * 1.0 + s * 0.5, v = 0.8 * zt;
+  const double x0 = 0.9 * (a * zt - s * v) + 0.05, eps = s * zt + a * v;
+  const double zlo = a2 * x0 + s2 * eps;
+  auto f = [](int t, double z, double vz, double alpha, double sigma) {
+    const double k = 10.0 * t, skip = 0.25 / (k * k + 0.25), out = k / std::sqrt(k * k + 0.25);
+    return skip * z + out * (alpha * z - sigma * vz);
+  };
+  const double d = f(39, zt, 0.5 * zt, a, s) - f(19, zlo, 0.4 * zlo, a2, s2);
+  DistillSettings l2;
+  l2.loss = "l2";
+  EXPECT_NEAR(consistency_loss(sched, l2, nets, b).item<double>(), d * d, 2e-5 * d * d);  // float32
+  EXPECT_EQ(refined_at, 39);
+}
+
 TEST(Consistency, OnlyTheStudentGetsAGradient) {
   const NoiseSchedule sched;
   torch::Tensor ws = torch::full({1}, 0.5, torch::requires_grad()), wt = torch::full({1}, 0.4, torch::requires_grad());

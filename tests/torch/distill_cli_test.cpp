@@ -105,6 +105,40 @@ TEST(Distill, OnTwoRanksTheStudentIsTheOneProcessStudent) {
   EXPECT_TRUE(test::close_weights(d / "one/denoiser/best/model.pt", d / "two/denoiser/best/model.pt", 1e-4));
 }
 
+TEST(Distill, ATeacherSteppingWithTheEffortTermTeachesAnotherStudent) {
+  test::TempDir d;
+  std::string out;
+  ASSERT_EQ(run_cli(distill_args(d / "plain", 3), &out), 0) << out;
+  ASSERT_EQ(run_cli(distill_args(d / "steered", 3) + " --teacher-effort-term 1", &out), 0) << out;
+  EXPECT_TRUE(contains(read_file(d / "steered/config.yaml"), "teacher_effort_term: 1"))
+      << read_file(d / "steered/config.yaml");
+  EXPECT_FALSE(test::close_weights(d / "plain/denoiser/best/model.pt", d / "steered/denoiser/best/model.pt", 1e-7));
+  // The term changes nothing but the teacher's steps: where it never runs (from the end of the
+  // schedule on), the student is the plain one.
+  ASSERT_EQ(run_cli(distill_args(d / "never", 3) + " --teacher-effort-term 1 sampling.effort_term_from=1", &out), 0)
+      << out;
+  EXPECT_TRUE(test::identical_weights(d / "plain/denoiser/best/model.pt", d / "never/denoiser/best/model.pt"));
+  // Conditions of local control: a region's factor of 1 changes nothing; a range of them, the student.
+  ASSERT_EQ(run_cli(distill_args(d / "unit", 3) + " distill.scaled_region_rows=1 distill.region_scale_max=1", &out), 0)
+      << out;
+  EXPECT_TRUE(test::identical_weights(d / "plain/denoiser/best/model.pt", d / "unit/denoiser/best/model.pt"));
+  ASSERT_EQ(run_cli(distill_args(d / "scaled", 3) + " distill.scaled_region_rows=1", &out), 0) << out;
+  EXPECT_FALSE(test::close_weights(d / "plain/denoiser/best/model.pt", d / "scaled/denoiser/best/model.pt", 1e-7));
+  EXPECT_EQ(run_cli(distill_args(d / "s", 1) + " distill.region_scale_max=0.5", &out), 2);
+  EXPECT_TRUE(contains(out, "distill.region_scale_max")) << out;
+  // Its student samples with no term at sampling time.
+  ASSERT_EQ(
+      run_cli("sample --run " + (d / "steered") +
+                  " --prompt 'a person walks' --region left_upper=1.3 --frames 24 --threads 1 --out " + (d / "m.npy"),
+              &out),
+      0)
+      << out;
+  EXPECT_EQ(run_cli(distill_args(d / "s", 1) + " --teacher-effort-term 2", &out), 2);
+  EXPECT_TRUE(contains(out, "distill.teacher_effort_term")) << out;
+  EXPECT_EQ(run_cli(distill_args(d / "s", 1) + " --teacher-effort-term nan", &out), 2);
+  EXPECT_TRUE(contains(out, "distill.teacher_effort_term")) << out;
+}
+
 TEST(Distill, AStudentEditsTransfersAndIsScoredLikeAnyRun) {
   test::TempDir d;
   std::string out;
@@ -138,6 +172,49 @@ TEST(Distill, AStudentEditsTransfersAndIsScoredLikeAnyRun) {
       0)
       << out;
   EXPECT_TRUE(contains(out, "frames, consistency 4, guidance")) << out;
+}
+
+TEST(Distill, ASweepPointAddsTheDistillStage) {
+  // A point with distill.after_training trains its teacher, then its student in POINT/student;
+  // it is finished only once both are, and the sweep reports the stage.
+  test::TempDir d;
+  test::write_text(
+      d / "sweep.yaml",
+      "base: " + std::string(EFFORT_SOURCE_DIR) +
+          "/experiments/quickstart.yaml\nname: tiny\ndata: {root: " + test::prepared_sample_data() +
+          "}\ndenoiser: {dim: 32}\ntext: {dim: 16}\n"
+          "train:\n  crop_frames: 48\n  vae: {steps: 4, batch_size: 4}\n  denoiser: {steps: 4, batch_size: "
+          "4}\n  distill: {steps: 3, batch_size: 4}\n"
+          "sweep:\n  mode: list\n  runs:\n    - {name: teacher, set: {seed: 1}}\n"
+          "    - {name: with_student, set: {distill.after_training: true, distill.skip: 50}}\n");
+  std::string out;
+  ASSERT_EQ(run_cli("sweep " + (d / "sweep.yaml") + " --run-dir " + (d / "runs"), &out), 0) << out;
+  EXPECT_FALSE(fs::exists(d / "runs/teacher/student"));
+  const std::string student = d / "runs/with_student/student";
+  EXPECT_TRUE(fs::exists(student + "/finished.json")) << out;
+  EXPECT_TRUE(fs::exists(d / "runs/with_student/finished.json")) << out;
+  EXPECT_TRUE(contains(read_file(student + "/config.yaml"), "skip: 50")) << read_file(student + "/config.yaml");
+  EXPECT_TRUE(contains(read_file(student + "/teacher.yaml"), "runs/with_student"))
+      << read_file(student + "/teacher.yaml");
+  const std::string record = read_file(d / "runs/sweep.json");
+  EXPECT_TRUE(contains(record, "\"stage\":\"distill\"")) << record;
+  ASSERT_EQ(run_cli("sample --run " + student + " --prompt 'a person walks' --steps 2 --frames 24 --threads 1 --out " +
+                        (d / "m.npy"),
+                    &out),
+            0)
+      << out;
+  // The stage alone, resumed on the finished student, and refused where the run has none.
+  EXPECT_EQ(run_cli("train " + (d / "runs/with_student/point.yaml") + " --run-dir " + (d / "runs/with_student") +
+                        " --stage distill --threads 1",
+                    &out),
+            0)
+      << out;
+  EXPECT_EQ(run_cli("train " + (d / "runs/teacher/point.yaml") + " --run-dir " + (d / "runs/teacher") +
+                        " --stage distill --threads 1",
+                    &out),
+            2)
+      << out;
+  EXPECT_TRUE(contains(out, "distill.after_training")) << out;
 }
 
 TEST(Distill, BadInputsAreClearErrors) {

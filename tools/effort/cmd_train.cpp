@@ -1,6 +1,6 @@
-// effort train EXP.yaml [k=v ...] --run-dir DIR [--stage all|vae|denoiser] [--resume auto|no]
+// effort train EXP.yaml [k=v ...] --run-dir DIR [--stage all|vae|denoiser|distill] [--resume auto|no]
 //   [--nproc N] [--nnodes M --node-rank K --master HOST:PORT] [--store tcp|file] [--store-file F]
-//   [--dist-timeout S] [--threads N]
+//   [--dist-timeout S] [--threads N]   (--stage distill: the run's consistency student)
 #include "framework/core/config.h"
 #include "framework/core/error.h"
 #include "framework/train/experiment_runner.h"
@@ -19,8 +19,6 @@ int run_train(const std::vector<std::string>& argv) {
   if (resume != "auto" && resume != "no")
     throw Error(ErrorCode::kInvalidArgument, "train", "--resume must be auto or no");
   std::string stage = args.get("stage", "all");
-  if (stage != "all" && stage != "vae" && stage != "denoiser")
-    throw Error(ErrorCode::kInvalidArgument, "train", "--stage must be all, vae or denoiser, got '" + stage + "'");
   std::string run_dir = args.require("run-dir");
   return run_ranked("train", argv, args, c,
                     [&](TrainSync& sync) { train_experiment(c, run_dir, stage, resume == "auto", sync); });
@@ -30,10 +28,13 @@ int run_train(const std::vector<std::string>& argv) {
 EFFORT_COMMAND(
     "train", "train an experiment's VAE (stage 1) and denoiser (stage 2) into a run folder, on one process or many",
     std::string(
-        "effort train EXP.yaml [key=value ...] --run-dir DIR [--stage all|vae|denoiser] [--resume auto|no] "
+        "effort train EXP.yaml [key=value ...] --run-dir DIR [--stage all|vae|denoiser|distill] [--resume auto|no] "
         "[--threads N]\n"
         "       [--nproc N] [--nnodes M --node-rank K --master HOST:PORT] [--store tcp|file] [--store-file PATH] "
-        "[--dist-timeout S]\n\n") +
+        "[--dist-timeout S]\n\n"
+        "  With distill.after_training: true, `all` ends with the distill stage: the trained run's few-step\n"
+        "  consistency student in DIR/student (as `effort distill` makes it, with the run's distill.* and\n"
+        "  train.distill.*); `--stage distill` runs that stage alone.\n\n") +
         kRankedUsage,
     run_train);
 }  // namespace effort::cli
