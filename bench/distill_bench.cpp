@@ -6,7 +6,8 @@
 //      naming a region;
 //   3. 16 clients at once through each warm server: requests per second.
 // Prints medians and ratios and the BLAS kernel; records every figure (bench/bench_results.h).
-// Usage: distill_bench STUDENT_DIR [--teacher-steps 50] [--frames 120] [--rounds 5]
+// Usage: distill_bench STUDENT_DIR [--teacher-steps 50] [--frames 120] [--rounds 5] [--student-term 1]
+// (--student-term 0: the student's region requests without the term, for one distilled with it)
 #include <httplib.h>
 #include <torch/torch.h>
 
@@ -46,6 +47,11 @@ double median(std::vector<double> v) {
   return v.empty() ? 0 : v[v.size() / 2];
 }
 
+/// The effort term's weight on a request naming a region: 1 (small.yaml's), or --student-term on
+/// the student (0 for one distilled with the term, whose own steps give the control).
+int g_student_term = 1;
+int term_of(bool student) { return student ? g_student_term : 1; }
+
 std::vector<SampleRequest> requests(const RunSampler& s, int n, int steps, int frames, bool region) {
   std::vector<SampleRequest> out;
   for (int i = 0; i < n; ++i) {
@@ -58,26 +64,26 @@ std::vector<SampleRequest> requests(const RunSampler& s, int n, int steps, int f
       RegionTarget left;
       left.scale = 1.3;
       e.regions.push_back({"left_upper", left});
-      e.effort_term = 1;
+      e.effort_term = term_of(s.distillation().student());
     }
     out.push_back(resolve_request(e, s.limits(), s.normaliser()));
   }
   return out;
 }
 
-std::string body(int i, int steps, int frames, bool region) {
+std::string body(int i, int steps, int frames, bool region, int term) {
   std::string b = "{\"prompt\": \"" + std::string(kPrompts[i % 4]) + "\", \"frames\": " + std::to_string(frames) +
                   ", \"seed\": " + std::to_string(i) + ", \"steps\": " + std::to_string(steps);
-  if (region) b += ", \"effort_term\": 1, \"regions\": {\"left_upper\": {\"scale\": 1.3}}";
+  if (region) b += ", \"effort_term\": " + std::to_string(term) + ", \"regions\": {\"left_upper\": {\"scale\": 1.3}}";
   return b + "}";
 }
 
 /// One request's round trip; negative when it failed.
-double round_trip(int port, int i, int steps, int frames, bool region) {
+double round_trip(int port, int i, int steps, int frames, bool region, int term = 1) {
   httplib::Client cli("127.0.0.1", port);
   cli.set_read_timeout(600, 0);
   const auto t0 = Clock::now();
-  auto r = cli.Post("/api/generate", body(i, steps, frames, region), "application/json");
+  auto r = cli.Post("/api/generate", body(i, steps, frames, region, term), "application/json");
   const double s = std::chrono::duration<double>(Clock::now() - t0).count();
   return r && r->status == 200 ? s : -1;
 }
@@ -99,9 +105,12 @@ double throughput(int port, int clients, int total, int steps, int frames) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::map<std::string, int> flags{{"teacher-steps", 50}, {"frames", 120}, {"rounds", 5}};
-  if (!bench::start(argc, argv, "distill_bench STUDENT_DIR [--teacher-steps 50] [--frames 120] [--rounds 5]", flags))
+  std::map<std::string, int> flags{{"teacher-steps", 50}, {"frames", 120}, {"rounds", 5}, {"student-term", 1}};
+  if (!bench::start(argc, argv,
+                    "distill_bench STUDENT_DIR [--teacher-steps 50] [--frames 120] [--rounds 5] [--student-term 1]",
+                    flags))
     return 2;
+  g_student_term = flags["student-term"];
   const int teacher_steps = flags["teacher-steps"], frames = flags["frames"], rounds = flags["rounds"];
   torch::set_num_threads(static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
   log::set_level(log::Level::kWarn);
@@ -113,8 +122,10 @@ int main(int argc, char** argv) {
   const std::string teacher_dir = student.distillation().teacher;
   RunSampler teacher(teacher_dir);
   const char* core = std::getenv("OPENBLAS_CORETYPE");
-  std::printf("student %s, teacher %s: %d frames, %d torch threads, OPENBLAS_CORETYPE=%s, %d rounds (medians)\n",
-              argv[1], teacher_dir.c_str(), frames, torch::get_num_threads(), core ? core : "(unset)", rounds);
+  std::printf(
+      "student %s, teacher %s: %d frames, %d torch threads, OPENBLAS_CORETYPE=%s, %d rounds (medians); a region "
+      "named with the effort term at %d on the student, 1 on the teacher\n",
+      argv[1], teacher_dir.c_str(), frames, torch::get_num_threads(), core ? core : "(unset)", rounds, g_student_term);
 
   // 1. The sampler alone.
   struct Arm {
@@ -170,13 +181,13 @@ int main(int argc, char** argv) {
   o.host.max_queue_delay_ms = 5;
   o.host.max_inflight = 256;
   MotionServer student_server(argv[1], o), teacher_server(teacher_dir, o);
-  round_trip(student_server.http_port(), 0, 4, frames, true);
+  round_trip(student_server.http_port(), 0, 4, frames, true, g_student_term);
   round_trip(teacher_server.http_port(), 0, teacher_steps, frames, true);
   std::vector<double> sp, sr, tp, tr;
   for (int r = 0; r < rounds; ++r) {
     sp.push_back(round_trip(student_server.http_port(), r, 4, frames, false));
     tp.push_back(round_trip(teacher_server.http_port(), r, teacher_steps, frames, false));
-    sr.push_back(round_trip(student_server.http_port(), r, 4, frames, true));
+    sr.push_back(round_trip(student_server.http_port(), r, 4, frames, true, g_student_term));
     tr.push_back(round_trip(teacher_server.http_port(), r, teacher_steps, frames, true));
   }
   std::printf(

@@ -23,7 +23,8 @@ torch::Tensor consistency_loss(const NoiseSchedule& schedule, const DistillSetti
   std::vector<int64_t> shape(static_cast<size_t>(d.dim()), 1);
   shape[0] = b.mask.size(0);
   shape[1] = b.mask.size(1);
-  return (dist * b.mask.to(dist.dtype()).view(shape)).sum() / b.normaliser;
+  const torch::Tensor loss = (dist * b.mask.to(dist.dtype()).view(shape)).sum() / b.normaliser;
+  return nets.penalty ? loss + nets.penalty(online) : loss;
 }
 
 }  // namespace effort

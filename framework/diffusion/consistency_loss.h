@@ -21,6 +21,9 @@ struct ConsistencyNetworks {
   /// The clean latents the teacher's step goes on with, from those it predicts at t (as
   /// DdimHooks::refine_x0: the effort term steers them; the noise estimate stays). Unset: as predicted.
   std::function<torch::Tensor(const torch::Tensor& x0, const torch::Tensor& t)> refine_x0;
+  /// A loss on the student's consistency output at (z_t, t), added to the distance as it is (this
+  /// rank's share of the batch's); unset: none.
+  std::function<torch::Tensor(const torch::Tensor& online)> penalty;
 };
 
 /// One batch: clean latents z0 [B, T', G, C] and their noise, each row's grid point t [B] and
@@ -34,7 +37,7 @@ struct ConsistencyBatch {
 /// z_t = add_noise(z0, eps, t); the teacher's DDIM step with v = v_u + w (v_c - v_u) (its clean
 /// estimate through nets.refine_x0 where set) to t' = max(t - skip, 0); the distance (settings.loss) between the
 /// student's consistency output at (z_t, t) and the target's at (z_t', t') (no gradient through the target or the
-/// teacher), summed over valid latents and divided by the normaliser.
+/// teacher), summed over valid latents and divided by the normaliser; plus nets.penalty of the student's output.
 torch::Tensor consistency_loss(const NoiseSchedule& schedule, const DistillSettings& settings,
                                const ConsistencyNetworks& nets, const ConsistencyBatch& batch);
 

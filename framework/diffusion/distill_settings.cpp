@@ -29,6 +29,10 @@ Field distill_section() {
               "log-uniform in [1/region_scale_max, region_scale_max]: requests of local control, which no "
               "training motion makes (with teacher_effort_term, the term steers that region to the factor and "
               "the others to the motion's own effort)")
+      .number("effort_loss", d.effort_loss, 0, 100,
+              "the weight of a loss on the student's own clean estimate at each training point: the mean over "
+              "the batch's rows of its effort's squared log error against the row's condition (the effort term's "
+              "error, every metric of every region), added to the consistency loss; 0: none")
       .number("region_scale_max", d.region_scale_max, 1, 10,
               "the largest factor (and the inverse of the smallest) of scaled_region_rows")
       .boolean("after_training", d.after_training,
@@ -54,6 +58,7 @@ DistillSettings DistillSettings::read(const Config& c) {
   d.huber_c = c.at("distill.huber_c").as<double>();
   d.teacher_effort_term = c.at("distill.teacher_effort_term").as<double>();
   d.scaled_region_rows = c.at("distill.scaled_region_rows").as<double>();
+  d.effort_loss = c.at("distill.effort_loss").as<double>();
   d.region_scale_max = c.at("distill.region_scale_max").as<double>();
   d.after_training = c.at("distill.after_training").as<bool>();
   if (d.guidance_min > d.guidance_max)

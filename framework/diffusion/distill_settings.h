@@ -24,6 +24,9 @@ struct DistillSettings {
   /// its own, log-uniform in [1 / region_scale_max, region_scale_max]: the requests of local
   /// control, which no training motion makes, so that the student learns the teacher's answer to them.
   double scaled_region_rows = 0;
+  /// The weight of a loss on the student's own clean estimate: its effort's squared log error
+  /// against its condition (the effort term's error), mean over the batch's rows.
+  double effort_loss = 0;
   double region_scale_max = 2;
   /// `effort train` distils the run it trained into RUN/student once the denoiser is done (a
   /// sweep point's distill stage).

@@ -92,19 +92,29 @@ torch::Tensor EffortTerm::measure(const torch::Tensor& features, const std::vect
 
 std::vector<double> EffortTerm::errors(const torch::Tensor& x0, const std::vector<const Row*>& rows) const {
   phases::Scope phase("effort term: check of a final iteration");
-  check_rows(rows);
   torch::NoGradGuard ng;
-  std::vector<double> out;
-  for (size_t i = 0; i < rows.size(); ++i) {
-    const int named = rows[i]->steered_count();
-    if (named == 0) {
-      out.push_back(0);
-      continue;
-    }
-    auto r = residuals(x0.narrow(0, static_cast<int64_t>(i), 1).narrow(1, 0, rows[i]->latent_frames), {rows[i]});
-    out.push_back(r.pow(2).sum().item<double>() / named);
+  const torch::Tensor e = row_errors(x0, rows).to(torch::kDouble).contiguous();
+  return std::vector<double>(e.data_ptr<double>(), e.data_ptr<double>() + e.numel());
+}
+
+torch::Tensor EffortTerm::row_errors(const torch::Tensor& x0, const std::vector<const Row*>& rows) const {
+  if (static_cast<size_t>(x0.size(0)) != rows.size())
+    throw Error(ErrorCode::kInternal, "effort term", "one target per row");
+  check_rows(rows);
+  std::vector<torch::Tensor> out(rows.size(), torch::zeros({}, x0.options()));
+  // Rows of one length are decoded together, never with another row's padding.
+  std::map<int64_t, std::vector<int64_t>> by_length;
+  for (size_t i = 0; i < rows.size(); ++i)
+    if (rows[i]->steers_any()) by_length[rows[i]->latent_frames].push_back(static_cast<int64_t>(i));
+  for (const auto& [frames, idx] : by_length) {
+    std::vector<const Row*> group;
+    for (int64_t i : idx) group.push_back(rows[static_cast<size_t>(i)]);
+    const torch::Tensor e =
+        residuals(x0.index_select(0, torch::tensor(idx, torch::kLong)).narrow(1, 0, frames), group).pow(2).sum(1);
+    for (size_t k = 0; k < idx.size(); ++k)
+      out[static_cast<size_t>(idx[k])] = e[static_cast<int64_t>(k)] / group[k]->steered_count();
   }
-  return out;
+  return torch::stack(out);
 }
 
 torch::Tensor EffortTerm::refine(const torch::Tensor& x0, const std::vector<const Row*>& rows, int iterations) const {

@@ -57,6 +57,9 @@ class EffortTerm {
   /// log((m + f) / (m* + f)), and the skating bound's, 0 within it) of their squares (0 when it
   /// steers none).
   std::vector<double> errors(const torch::Tensor& x0, const std::vector<const Row*>& rows) const;
+  /// The same errors [N] in autograd: a training loss on a model's clean estimates (a student's
+  /// effort against its condition).
+  torch::Tensor row_errors(const torch::Tensor& x0, const std::vector<const Row*>& rows) const;
 
  private:
   /// The largest step, as the rms of its change to a row's (unit-variance) latents.

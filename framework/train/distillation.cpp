@@ -222,9 +222,9 @@ void distill_run(Config cfg, const std::string& run_dir, bool resume, TrainSync&
   const SkeletonDef skeleton = run_skeleton(run_dir);
   const SamplingSettings sampling = SamplingSettings::read(cfg);
   std::optional<EffortTerm> term;
-  if (ds.teacher_effort_term > 0) {
+  if (ds.teacher_effort_term > 0 || ds.effort_loss > 0) {
     if (d.norm.regions != skeleton.effort_regions().group_names || groups == 0)
-      throw Error(ErrorCode::kConfig, "distill.teacher_effort_term",
+      throw Error(ErrorCode::kConfig, ds.effort_loss > 0 ? "distill.effort_loss" : "distill.teacher_effort_term",
                   "needs a model conditioned on effort per region of the skeleton's grouping (" + run_dir +
                       "/effort_normalisation.yaml names other regions, or none)");
     term.emplace(*vae, read_npy(run_dir + "/Mean.npy"), read_npy(run_dir + "/Std.npy"), scale,
@@ -310,8 +310,16 @@ void distill_run(Config cfg, const std::string& run_dir, bool resume, TrainSync&
       return pair->student->forward_encoded(z, tt, text, effort, pad, w);
     };
     std::vector<EffortTerm::Row> rows;
-    if (term) {
-      rows = steered_rows(b, effort);
+    if (term) rows = steered_rows(b, effort);
+    // The student's own estimate against its condition: every metric of every row.
+    std::vector<EffortTerm::Row> all_metrics = rows;
+    std::vector<const EffortTerm::Row*> measured;
+    for (const EffortTerm::Row& r : all_metrics) measured.push_back(&r);
+    if (ds.effort_loss > 0)
+      nets.penalty = [&](const torch::Tensor& online) {
+        return ds.effort_loss * term->row_errors(online, measured).sum() / std::max<int64_t>(1, b.total_rows);
+      };
+    if (ds.teacher_effort_term > 0) {
       nets.refine_x0 = [&](const torch::Tensor& x0, const torch::Tensor& tt) {
         std::vector<const EffortTerm::Row*> steer;
         auto ta = tt.accessor<int64_t, 1>();

@@ -71,11 +71,8 @@ TEST(Consistency, PerRowGuidanceIsTheScalarGuidanceRowByRow) {
   }
 }
 
-// One latent, linear networks: the teacher's branches v_c = 0.2 z, v_u = -0.1 z at w = 3 (so the
-// guided v = 0.8 z), the target's v = 0.4 z, the student's v = 0.5 z; z0 = 1, eps = 0.5, t = 39,
-// skip 20 (t' = 19).
-TEST(Consistency, TheLossOfOneStepIsTheHandComputedOne) {
-  const NoiseSchedule sched;
+/// The hand computations' linear networks (see below) and their one latent.
+ConsistencyNetworks linear_toys() {
   ConsistencyNetworks nets;
   nets.teacher = [](const torch::Tensor& z, const torch::Tensor&, const std::vector<Branch>& rows) {
     EXPECT_EQ(rows, (std::vector<Branch>{Branch::kConditional, Branch::kNoText}));
@@ -83,22 +80,36 @@ TEST(Consistency, TheLossOfOneStepIsTheHandComputedOne) {
   };
   nets.target = [](const torch::Tensor& z, const torch::Tensor&) { return 0.4 * z; };
   nets.student = [](const torch::Tensor& z, const torch::Tensor&) { return 0.5 * z; };
+  return nets;
+}
+ConsistencyBatch one_latent() {
   ConsistencyBatch b;
   b.z0 = torch::ones({1, 1, 1, 1});
   b.eps = torch::full({1, 1, 1, 1}, 0.5);
   b.t = torch::tensor({39}, torch::kLong);
   b.w = torch::tensor({3.0f});
   b.mask = torch::ones({1, 1}, torch::kBool);
+  return b;
+}
+/// LCM's f at timestep t of a latent z whose v prediction is vz.
+double lcm_f(int t, double z, double vz, double alpha, double sigma) {
+  const double k = 10.0 * t, skip = 0.25 / (k * k + 0.25), out = k / std::sqrt(k * k + 0.25);
+  return skip * z + out * (alpha * z - sigma * vz);
+}
+
+// One latent, linear networks: the teacher's branches v_c = 0.2 z, v_u = -0.1 z at w = 3 (so the
+// guided v = 0.8 z), the target's v = 0.4 z, the student's v = 0.5 z; z0 = 1, eps = 0.5, t = 39,
+// skip 20 (t' = 19).
+TEST(Consistency, TheLossOfOneStepIsTheHandComputedOne) {
+  const NoiseSchedule sched;
+  ConsistencyNetworks nets = linear_toys();
+  ConsistencyBatch b = one_latent();
 
   const double a = sched.alpha(39), s = sched.sigma(39), a2 = sched.alpha(19), s2 = sched.sigma(19);
   const double zt = a * 1.0 + s * 0.5, v = 0.8 * zt;
   const double x0 = a * zt - s * v, eps = s * zt + a * v;
   const double zlo = a2 * x0 + s2 * eps;
-  auto f = [](int t, double z, double vz, double alpha, double sigma) {
-    const double k = 10.0 * t, skip = 0.25 / (k * k + 0.25), out = k / std::sqrt(k * k + 0.25);
-    return skip * z + out * (alpha * z - sigma * vz);
-  };
-  const double target = f(19, zlo, 0.4 * zlo, a2, s2), online = f(39, zt, 0.5 * zt, a, s);
+  const double target = lcm_f(19, zlo, 0.4 * zlo, a2, s2), online = lcm_f(39, zt, 0.5 * zt, a, s);
   const double d = online - target;
 
   DistillSettings l2;
@@ -118,36 +129,34 @@ TEST(Consistency, TheTeachersRefinedCleanEstimateIsWhereItsStepGoes) {
   // A teacher whose sampler steers its clean estimate (the effort term): the step goes on with
   // the steered estimate and the noise estimate as predicted (DDIM's refine_x0).
   const NoiseSchedule sched;
-  ConsistencyNetworks nets;
-  nets.teacher = [](const torch::Tensor& z, const torch::Tensor&, const std::vector<Branch>&) {
-    return torch::cat({0.2 * z.narrow(0, 0, 1), -0.1 * z.narrow(0, 1, 1)});
-  };
-  nets.target = [](const torch::Tensor& z, const torch::Tensor&) { return 0.4 * z; };
-  nets.student = [](const torch::Tensor& z, const torch::Tensor&) { return 0.5 * z; };
+  ConsistencyNetworks nets = linear_toys();
   int64_t refined_at = -1;
   nets.refine_x0 = [&](const torch::Tensor& x0, const torch::Tensor& t) {
     refined_at = t[0].item<int64_t>();
     return 0.9 * x0 + 0.05;
   };
-  ConsistencyBatch b;
-  b.z0 = torch::ones({1, 1, 1, 1});
-  b.eps = torch::full({1, 1, 1, 1}, 0.5);
-  b.t = torch::tensor({39}, torch::kLong);
-  b.w = torch::tensor({3.0f});
-  b.mask = torch::ones({1, 1}, torch::kBool);
+  ConsistencyBatch b = one_latent();
   const double a = sched.alpha(39), s = sched.sigma(39), a2 = sched.alpha(19), s2 = sched.sigma(19);
   const double zt = a * 1.0 + s * 0.5, v = 0.8 * zt;
   const double x0 = 0.9 * (a * zt - s * v) + 0.05, eps = s * zt + a * v;
   const double zlo = a2 * x0 + s2 * eps;
-  auto f = [](int t, double z, double vz, double alpha, double sigma) {
-    const double k = 10.0 * t, skip = 0.25 / (k * k + 0.25), out = k / std::sqrt(k * k + 0.25);
-    return skip * z + out * (alpha * z - sigma * vz);
-  };
-  const double d = f(39, zt, 0.5 * zt, a, s) - f(19, zlo, 0.4 * zlo, a2, s2);
+  const double d = lcm_f(39, zt, 0.5 * zt, a, s) - lcm_f(19, zlo, 0.4 * zlo, a2, s2);
   DistillSettings l2;
   l2.loss = "l2";
   EXPECT_NEAR(consistency_loss(sched, l2, nets, b).item<double>(), d * d, 2e-5 * d * d);  // float32
   EXPECT_EQ(refined_at, 39);
+}
+
+TEST(Consistency, APenaltyOnTheStudentsOutputIsAddedAsItIs) {
+  const NoiseSchedule sched;
+  ConsistencyNetworks nets = linear_toys();
+  ConsistencyBatch b = one_latent();
+  DistillSettings l2;
+  l2.loss = "l2";
+  const double without = consistency_loss(sched, l2, nets, b).item<double>();
+  nets.penalty = [](const torch::Tensor& online) { return 3.0 * online.sum(); };
+  const double a = sched.alpha(39), s = sched.sigma(39), zt = a * 1.0 + s * 0.5;
+  EXPECT_NEAR(consistency_loss(sched, l2, nets, b).item<double>(), without + 3.0 * lcm_f(39, zt, 0.5 * zt, a, s), 1e-5);
 }
 
 TEST(Consistency, OnlyTheStudentGetsAGradient) {

@@ -124,6 +124,11 @@ TEST(Distill, ATeacherSteppingWithTheEffortTermTeachesAnotherStudent) {
   EXPECT_TRUE(test::identical_weights(d / "plain/denoiser/best/model.pt", d / "unit/denoiser/best/model.pt"));
   ASSERT_EQ(run_cli(distill_args(d / "scaled", 3) + " distill.scaled_region_rows=1", &out), 0) << out;
   EXPECT_FALSE(test::close_weights(d / "plain/denoiser/best/model.pt", d / "scaled/denoiser/best/model.pt", 1e-7));
+  // A loss on the student's own effort against its condition.
+  ASSERT_EQ(run_cli(distill_args(d / "effort_loss", 3) + " distill.effort_loss=1", &out), 0) << out;
+  EXPECT_FALSE(test::close_weights(d / "plain/denoiser/best/model.pt", d / "effort_loss/denoiser/best/model.pt", 1e-7));
+  EXPECT_EQ(run_cli(distill_args(d / "s", 1) + " distill.effort_loss=-1", &out), 2);
+  EXPECT_TRUE(contains(out, "distill.effort_loss")) << out;
   EXPECT_EQ(run_cli(distill_args(d / "s", 1) + " distill.region_scale_max=0.5", &out), 2);
   EXPECT_TRUE(contains(out, "distill.region_scale_max")) << out;
   // Its student samples with no term at sampling time.

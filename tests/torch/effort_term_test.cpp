@@ -221,6 +221,47 @@ TEST(EffortTerm, AStepMovesEachRowTowardItsOwnTargetAndLeavesPaddingAlone) {
   EXPECT_TRUE(torch::equal(x3[2], x0[2]));
 }
 
+TEST(EffortTerm, RowErrorsAreTheHandComputedLogErrorsWithAGradient) {
+  auto vae = small_vae(2);
+  const NdArray mean = read_npy(test::hml_sample() + "/Mean.npy"), std = read_npy(test::hml_sample() + "/Std.npy");
+  auto x0 = torch::randn({3, 8, 7, 8});
+  // Typical = each row's own effort, so the floor is 5 % of it: row 0 asks for its left arm's
+  // peak doubled, log(1.05 / 2.05)^2; row 1 (6 frames) every collective halved, log(1.05 / 0.55)^2
+  // each; row 2 names nothing.
+  std::vector<EffortTerm::Row> rows(3);
+  std::vector<const EffortTerm::Row*> ptrs;
+  const int left_upper = regions().index("left_upper");
+  for (int i = 0; i < 3; ++i) {
+    rows[i].latent_frames = i == 1 ? 6 : 8;
+    rows[i].steered.assign(7, {false, false});
+    if (i == 0) rows[i].steered[left_upper].peak = true;
+    if (i == 1)
+      for (int k = 0; k < 7; ++k) rows[i].steered[k].collective = true;
+    torch::NoGradGuard ng;
+    auto e = decoded_effort(*vae, x0.narrow(0, i, 1).narrow(1, 0, rows[i].latent_frames), mean, std);
+    rows[i].typical = table_of(e.peak, e.collective);
+    auto peak = e.peak.clone(), collective = e.collective.clone();
+    if (i == 0) peak[left_upper] *= 2;
+    if (i == 1) collective *= 0.5;
+    rows[i].target = table_of(peak, collective);
+    ptrs.push_back(&rows[i]);
+  }
+  EffortTerm term(*vae, mean, std, 1.0, regions(), 0.3);
+  auto z = x0.clone().requires_grad_(true);
+  auto e = term.row_errors(z, ptrs);
+  ASSERT_EQ(e.size(0), 3);
+  EXPECT_NEAR(e[0].item<double>(), std::pow(std::log(1.05 / 2.05), 2), 1e-4);
+  EXPECT_NEAR(e[1].item<double>(), std::pow(std::log(1.05 / 0.55), 2), 1e-4);
+  EXPECT_EQ(e[2].item<double>(), 0.0);
+  const auto plain = term.errors(x0, ptrs);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(plain[static_cast<size_t>(i)], e[i].item<double>(), 1e-6) << i;
+  e.sum().backward();
+  EXPECT_GT(z.grad()[0].abs().sum().item<double>(), 0.0);
+  EXPECT_GT(z.grad()[1].narrow(0, 0, 6).abs().sum().item<double>(), 0.0);
+  EXPECT_EQ(z.grad()[1].narrow(0, 6, 2).abs().sum().item<double>(), 0.0);  // past row 1's length
+  EXPECT_EQ(z.grad()[2].abs().sum().item<double>(), 0.0);
+}
+
 TEST(EffortTerm, RowsBatchedAndChunkedStepAsEachRowAlone) {
   auto vae = small_vae(6);
   const NdArray mean = read_npy(test::hml_sample() + "/Mean.npy"), std = read_npy(test::hml_sample() + "/Std.npy");
