@@ -158,19 +158,23 @@ int main(int argc, char** argv) {
     for (int batch : {1, 16})
       for (bool region : {false, true})
         bench::record("distill_bench", "sampler alone, seconds per motion", per(a.name, batch, region), "s",
-                      {{"arm", a.name}, {"batch", batch}, {"region", region}, {"frames", frames}});
+                      {{"arm", a.name},
+                       {"batch", batch},
+                       {"region", region},
+                       {"frames", frames},
+                       {"student_term", a.sampler == &student ? g_student_term : 1}});
   }
   const std::string& base = arms[0].name;
   for (int batch : {1, 16}) {
     const double speedup = per(base, batch, false) / per("student 4 steps", batch, false);
     const double term = per("student 4 steps", batch, true) / per("student 4 steps", batch, false);
     std::printf(
-        "batch %2d: the teacher / the student at 4 steps x%.1f; the effort term on the student x%.2f of its "
-        "plain request\n",
-        batch, speedup, term);
+        "batch %2d: the teacher / the student at 4 steps x%.1f; a region named (effort term %d) on the student "
+        "x%.2f of its plain request\n",
+        batch, speedup, g_student_term, term);
     bench::record("distill_bench", "teacher / student at 4 steps, per motion", speedup, "ratio", {{"batch", batch}});
     bench::record("distill_bench", "student at 4 steps, with a region named / plain", term, "ratio",
-                  {{"batch", batch}});
+                  {{"batch", batch}, {"student_term", g_student_term}});
   }
 
   // 2. and 3. Through warm servers.
@@ -196,7 +200,7 @@ int main(int argc, char** argv) {
       frames, 1000 * median(sp), 1000 * median(sr), teacher_steps, 1000 * median(tp), 1000 * median(tr));
   bench::record("distill_bench", "HTTP round trip, student 4 steps", 1000 * median(sp), "ms", {{"frames", frames}});
   bench::record("distill_bench", "HTTP round trip, student 4 steps, a region named", 1000 * median(sr), "ms",
-                {{"frames", frames}});
+                {{"frames", frames}, {"student_term", g_student_term}});
   bench::record("distill_bench", "HTTP round trip, teacher", 1000 * median(tp), "ms",
                 {{"frames", frames}, {"steps", teacher_steps}});
   bench::record("distill_bench", "HTTP round trip, teacher, a region named", 1000 * median(tr), "ms",

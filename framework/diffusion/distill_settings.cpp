@@ -22,8 +22,8 @@ Field distill_section() {
       .number("huber_c", d.huber_c, 1e-8, 10, "pseudo-Huber's c: sqrt(d^2 + c^2) - c")
       .number("teacher_effort_term", d.teacher_effort_term, 0, 1,
               "the effort term's weight on the teacher's steps (sampling.effort_term's): every metric of each "
-              "training motion steered toward its own effort, so the student learns the control the term gives "
-              "and needs no term at sampling time; 0: the teacher's plain guided sampler")
+              "training motion steered toward its condition, so that the student may learn the control the term "
+              "gives; 0: the teacher's plain guided sampler")
       .number("scaled_region_rows", d.scaled_region_rows, 0, 1,
               "the share of each batch whose effort condition has one region (drawn uniformly) scaled by a factor "
               "log-uniform in [1/region_scale_max, region_scale_max]: requests of local control, which no "

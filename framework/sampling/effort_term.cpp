@@ -101,6 +101,7 @@ torch::Tensor EffortTerm::row_errors(const torch::Tensor& x0, const std::vector<
   if (static_cast<size_t>(x0.size(0)) != rows.size())
     throw Error(ErrorCode::kInternal, "effort term", "one target per row");
   check_rows(rows);
+  if (rows.empty()) return torch::zeros({0}, x0.options());
   std::vector<torch::Tensor> out(rows.size(), torch::zeros({}, x0.options()));
   // Rows of one length are decoded together, never with another row's padding.
   std::map<int64_t, std::vector<int64_t>> by_length;

@@ -87,18 +87,19 @@ void copy_teacher_files(const std::string& teacher, const std::string& run_dir) 
 }
 
 /// Which weights the teacher's denoiser has (its best checkpoint, else the latest), by digest.
-void record_teacher(const std::string& teacher, const std::string& run_dir) {
+void record_teacher(const std::string& teacher, const std::string& run_dir, bool resume) {
   std::string ckpt = teacher + "/denoiser/best";
   if (!fs::exists(ckpt + "/model.pt") && fs::exists(ckpt + ".old/model.pt")) ckpt += ".old";
   if (!fs::exists(ckpt + "/model.pt")) ckpt = CheckpointStore::latest(teacher + "/denoiser");
   const std::string digest = file_sha256(ckpt + "/model.pt"), recorded = run_dir + "/teacher.yaml";
   // A resumed distillation goes on from the weights it started from, or not at all.
-  if (fs::exists(recorded)) {
+  if (resume && fs::exists(recorded)) {
     const std::string before = YAML::Load(read_file(recorded))["sha256"].as<std::string>("");
     if (before != digest)
       throw Error(ErrorCode::kInvalidArgument, recorded,
                   "the teacher's denoiser has changed since this distillation started (sha256 " + before.substr(0, 12) +
-                      " then, " + digest.substr(0, 12) + " now): distil into a new folder");
+                      " then, " + digest.substr(0, 12) +
+                      " now): distil into a new folder, or start again with --resume no");
   }
   YAML::Emitter e;
   e << YAML::BeginMap << YAML::Key << "teacher" << YAML::Value << teacher << YAML::Key << "denoiser" << YAML::Value
@@ -175,7 +176,7 @@ void distill_run(Config cfg, const std::string& run_dir, bool resume, TrainSync&
   check_shared_run_folder(run_dir, sync);
   if (sync.writer()) {
     copy_teacher_files(teacher_dir, run_dir);
-    record_teacher(teacher_dir, run_dir);
+    record_teacher(teacher_dir, run_dir, resume);
     write_file_atomic(run_dir + "/config.yaml", cfg.dump(true));
   }
   sync.barrier();
@@ -231,7 +232,8 @@ void distill_run(Config cfg, const std::string& run_dir, bool resume, TrainSync&
                  skeleton.effort_regions(), ds.teacher_effort_term, sampling.effort_term_peak_softness);
   }
   // The sampler starts the term after sampling.effort_term_from of its steps: the grid points
-  // below (1 - from) of the schedule.
+  // below (1 - from) of the schedule, and the last step. One Gauss-Newton step at each (the
+  // sampler's last step takes EffortTerm::kFinalIterations).
   const double term_below = (1 - sampling.effort_term_from) * sched.steps();
   auto steered_rows = [&](const Batch& b, const torch::Tensor& effort) {
     std::vector<EffortTerm::Row> rows(b.lengths.size());
@@ -324,7 +326,9 @@ void distill_run(Config cfg, const std::string& run_dir, bool resume, TrainSync&
         std::vector<const EffortTerm::Row*> steer;
         auto ta = tt.accessor<int64_t, 1>();
         for (size_t i = 0; i < rows.size(); ++i) {
-          if (static_cast<double>(ta[static_cast<int64_t>(i)]) >= term_below)
+          // As the sampler, which always steers its last step (here: down to t = 0).
+          const int64_t ti = ta[static_cast<int64_t>(i)];
+          if (static_cast<double>(ti) >= term_below && ti - ds.skip > 0)
             rows[i].steered.assign(static_cast<size_t>(groups), {false, false});
           steer.push_back(&rows[i]);
         }

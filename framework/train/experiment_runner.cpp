@@ -171,15 +171,17 @@ std::pair<long, double> train_denoiser(Config& cfg, const std::string& run_dir, 
 }
 
 /// The distill stage: the trained run's student, distilled into RUN/student with the experiment's
-/// distill.* and train.distill.* settings (those of `cfg`, which `--stage distill` may have changed
-/// since the run trained).
+/// distill.*, train.distill.* and sampling.* settings (those of `cfg`, which may differ from the
+/// run's own config.yaml under `--stage distill`).
 void train_student(const Config& cfg, const std::string& run_dir, bool resume, TrainSync& sync) {
   std::vector<std::string> settings;
-  for (const char* section : {"distill", "train.distill"})
+  for (const char* section : {"distill", "train.distill", "sampling"})
     for (const auto& kv : cfg.at(section)) {
       const std::string key = kv.first.as<std::string>();
-      if (kv.second.IsScalar() && key != "teacher" && key != "after_training")
-        settings.push_back(std::string(section) + "." + key + "=" + kv.second.as<std::string>());
+      if (std::string(section) == "distill" && (key == "teacher" || key == "after_training")) continue;
+      YAML::Emitter value;
+      value << YAML::Flow << kv.second;
+      settings.push_back(std::string(section) + "." + key + "=" + value.c_str());
     }
   const std::string student = run_dir + "/student";
   log::info("distill stage: the student of ", run_dir, " into ", student);
@@ -230,7 +232,8 @@ void train_experiment(Config cfg, const std::string& run_dir, const std::string&
   if (sync.writer()) {
     // Written last (after the distill stage too): a sweep takes a run with this file as finished
     // and does not train it again.
-    if (denoiser.first >= 0)
+    // A run with a distill stage is finished once its student is (`--stage all` makes both).
+    if (denoiser.first >= 0 && (!distills || stage == "all"))
       write_json_file(run_dir + "/finished.json",
                       {{"denoiser_steps", denoiser.first}, {"best_val", json_number(denoiser.second)}});
     log::info("run written to ", run_dir);

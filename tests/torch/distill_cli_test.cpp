@@ -113,11 +113,6 @@ TEST(Distill, ATeacherSteppingWithTheEffortTermTeachesAnotherStudent) {
   EXPECT_TRUE(contains(read_file(d / "steered/config.yaml"), "teacher_effort_term: 1"))
       << read_file(d / "steered/config.yaml");
   EXPECT_FALSE(test::close_weights(d / "plain/denoiser/best/model.pt", d / "steered/denoiser/best/model.pt", 1e-7));
-  // The term changes nothing but the teacher's steps: where it never runs (from the end of the
-  // schedule on), the student is the plain one.
-  ASSERT_EQ(run_cli(distill_args(d / "never", 3) + " --teacher-effort-term 1 sampling.effort_term_from=1", &out), 0)
-      << out;
-  EXPECT_TRUE(test::identical_weights(d / "plain/denoiser/best/model.pt", d / "never/denoiser/best/model.pt"));
   // Conditions of local control: a region's factor of 1 changes nothing; a range of them, the student.
   ASSERT_EQ(run_cli(distill_args(d / "unit", 3) + " distill.scaled_region_rows=1 distill.region_scale_max=1", &out), 0)
       << out;

@@ -19,6 +19,9 @@ int run_train(const std::vector<std::string>& argv) {
   if (resume != "auto" && resume != "no")
     throw Error(ErrorCode::kInvalidArgument, "train", "--resume must be auto or no");
   std::string stage = args.get("stage", "all");
+  if (stage != "all" && stage != "vae" && stage != "denoiser" && stage != "distill")
+    throw Error(ErrorCode::kInvalidArgument, "train",
+                "--stage must be all, vae, denoiser or distill, got '" + stage + "'");
   std::string run_dir = args.require("run-dir");
   return run_ranked("train", argv, args, c,
                     [&](TrainSync& sync) { train_experiment(c, run_dir, stage, resume == "auto", sync); });
