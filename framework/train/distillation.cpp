@@ -313,9 +313,11 @@ void distill_run(Config cfg, const std::string& run_dir, bool resume, TrainSync&
     };
     std::vector<EffortTerm::Row> rows;
     if (term) rows = steered_rows(b, effort);
-    // The student's own estimate against its condition: every metric of every row.
-    std::vector<EffortTerm::Row> all_metrics = rows;
+    // The student's own estimate against its condition: every metric of every row (a copy, as
+    // the teacher's refinement unsteers rows above the term's start).
+    std::vector<EffortTerm::Row> all_metrics;
     std::vector<const EffortTerm::Row*> measured;
+    if (ds.effort_loss > 0) all_metrics = rows;
     for (const EffortTerm::Row& r : all_metrics) measured.push_back(&r);
     if (ds.effort_loss > 0)
       nets.penalty = [&](const torch::Tensor& online) {

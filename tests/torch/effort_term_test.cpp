@@ -175,23 +175,20 @@ RegionEffortTensors decoded_effort(MotionVae& vae, const torch::Tensor& z, const
   return region_effort(joints_from_features(vae.decode(z)[0] * tensor_of(std) + tensor_of(mean)), regions());
 }
 
-TEST(EffortTerm, AStepMovesEachRowTowardItsOwnTargetAndLeavesPaddingAlone) {
-  auto vae = small_vae(2);
-  const NdArray mean = read_npy(test::hml_sample() + "/Mean.npy"), std = read_npy(test::hml_sample() + "/Std.npy");
-  auto x0 = torch::randn({3, 8, 7, 8});
-  // Row 0 (8 latent frames) asks for its left arm's peak twice as high; row 1 (6 frames) for
-  // every region's collective halved; row 2 names no metric, so it is not steered.
+/// Three rows of x0 [3, 8, G, C] with their own effort as typical: row 0 (8 latent frames) steers
+/// its left arm's peak, doubled; row 1 (6 frames) every region's collective, halved; row 2 nothing.
+std::vector<EffortTerm::Row> three_rows(MotionVae& vae, const torch::Tensor& x0, const NdArray& mean,
+                                        const NdArray& std) {
   std::vector<EffortTerm::Row> rows(3);
-  std::vector<const EffortTerm::Row*> ptrs;
   const int left_upper = regions().index("left_upper");
+  torch::NoGradGuard ng;
   for (int i = 0; i < 3; ++i) {
     rows[i].latent_frames = i == 1 ? 6 : 8;
     rows[i].steered.assign(7, {false, false});
     if (i == 0) rows[i].steered[left_upper].peak = true;
     if (i == 1)
       for (int k = 0; k < 7; ++k) rows[i].steered[k].collective = true;
-    torch::NoGradGuard ng;
-    auto e = decoded_effort(*vae, x0.narrow(0, i, 1).narrow(1, 0, rows[i].latent_frames), mean, std);
+    auto e = decoded_effort(vae, x0.narrow(0, i, 1).narrow(1, 0, rows[i].latent_frames), mean, std);
     rows[i].typical = table_of(e.peak, e.collective);
     auto peak = e.peak.clone(), collective = e.collective.clone();
     if (i == 0)
@@ -199,8 +196,19 @@ TEST(EffortTerm, AStepMovesEachRowTowardItsOwnTargetAndLeavesPaddingAlone) {
     else
       collective *= 0.5;
     rows[i].target = table_of(peak, collective);
-    ptrs.push_back(&rows[i]);
   }
+  return rows;
+}
+
+TEST(EffortTerm, AStepMovesEachRowTowardItsOwnTargetAndLeavesPaddingAlone) {
+  auto vae = small_vae(2);
+  const NdArray mean = read_npy(test::hml_sample() + "/Mean.npy"), std = read_npy(test::hml_sample() + "/Std.npy");
+  auto x0 = torch::randn({3, 8, 7, 8});
+  // Row 0 (8 latent frames) asks for its left arm's peak twice as high; row 1 (6 frames) for
+  // every region's collective halved; row 2 names no metric, so it is not steered.
+  const std::vector<EffortTerm::Row> rows = three_rows(*vae, x0, mean, std);
+  std::vector<const EffortTerm::Row*> ptrs;
+  for (const auto& r : rows) ptrs.push_back(&r);
   EffortTerm term(*vae, mean, std, 1.0, regions(), 0.3);
   auto before = term.errors(x0, ptrs);
   auto x1 = term.refine(x0, ptrs);
@@ -225,27 +233,12 @@ TEST(EffortTerm, RowErrorsAreTheHandComputedLogErrorsWithAGradient) {
   auto vae = small_vae(2);
   const NdArray mean = read_npy(test::hml_sample() + "/Mean.npy"), std = read_npy(test::hml_sample() + "/Std.npy");
   auto x0 = torch::randn({3, 8, 7, 8});
-  // Typical = each row's own effort, so the floor is 5 % of it: row 0 asks for its left arm's
-  // peak doubled, log(1.05 / 2.05)^2; row 1 (6 frames) every collective halved, log(1.05 / 0.55)^2
-  // each; row 2 names nothing.
-  std::vector<EffortTerm::Row> rows(3);
+  // three_rows: typical = each row's own effort, so the floor is 5 % of it: row 0 asks for its
+  // left arm's peak doubled, log(1.05 / 2.05)^2; row 1 (6 frames) every collective halved,
+  // log(1.05 / 0.55)^2 each; row 2 names nothing.
+  const std::vector<EffortTerm::Row> rows = three_rows(*vae, x0, mean, std);
   std::vector<const EffortTerm::Row*> ptrs;
-  const int left_upper = regions().index("left_upper");
-  for (int i = 0; i < 3; ++i) {
-    rows[i].latent_frames = i == 1 ? 6 : 8;
-    rows[i].steered.assign(7, {false, false});
-    if (i == 0) rows[i].steered[left_upper].peak = true;
-    if (i == 1)
-      for (int k = 0; k < 7; ++k) rows[i].steered[k].collective = true;
-    torch::NoGradGuard ng;
-    auto e = decoded_effort(*vae, x0.narrow(0, i, 1).narrow(1, 0, rows[i].latent_frames), mean, std);
-    rows[i].typical = table_of(e.peak, e.collective);
-    auto peak = e.peak.clone(), collective = e.collective.clone();
-    if (i == 0) peak[left_upper] *= 2;
-    if (i == 1) collective *= 0.5;
-    rows[i].target = table_of(peak, collective);
-    ptrs.push_back(&rows[i]);
-  }
+  for (const auto& r : rows) ptrs.push_back(&r);
   EffortTerm term(*vae, mean, std, 1.0, regions(), 0.3);
   auto z = x0.clone().requires_grad_(true);
   auto e = term.row_errors(z, ptrs);
