@@ -1,6 +1,7 @@
 #include "framework/eval/recipe_comparison.h"
 
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <sstream>
 
@@ -26,6 +27,10 @@ double metric_part(const Json& row, const std::string& metric, const char* part)
   if (row.contains(metric)) return json_double(row[metric], part);
   if (row.contains("plausibility") && row["plausibility"].is_object() && row["plausibility"].contains(metric))
     return json_double(row["plausibility"][metric], part);
+  static const std::string kMae = "effort_mae_";
+  if (metric.rfind(kMae, 0) == 0 && row.contains("effort_mae") && row["effort_mae"].is_object() &&
+      row["effort_mae"].contains(metric.substr(kMae.size())))
+    return json_double(row["effort_mae"][metric.substr(kMae.size())], part);
   return std::nan("");
 }
 
@@ -36,10 +41,31 @@ int count_at(const Json& row, const std::string& metric) {
   return std::isfinite(n) && n >= 0 && n < 1e9 ? static_cast<int>(n) : 0;
 }
 
+// The effort error stands beside the quality metrics wherever both rows measured it.
+const std::vector<QualityMetric>& control_metrics() {
+  static const std::vector<QualityMetric> m = {{"effort_mae_peak", nullptr, true},
+                                               {"effort_mae_collective", nullptr, true}};
+  return m;
+}
+
+// The aggregate row generated at effort term `term` (a generated row's effort_term is the weight
+// with two decimals; real and reconstructed rows have none).
+const Json* row_at_term(const std::map<std::string, const Json*>& rows, double term, const std::string& file) {
+  for (const auto& [name, row] : rows) {
+    const std::string t = json_text(*row, "effort_term");
+    char* end = nullptr;
+    const double v = t.empty() ? std::nan("") : std::strtod(t.c_str(), &end);
+    if (std::isfinite(v) && end && *end == '\0' && std::fabs(v - term) < 0.005) return row;
+  }
+  throw Error(ErrorCode::kInvalidArgument, file,
+              "no generated row over training seeds at effort term " + fixed(term, 2) +
+                  " (run `effort eval standard --runs R1,R2,R3 --effort-term ...` with it)");
+}
+
 }  // namespace
 
 std::vector<MetricComparison> compare_recipes(const Json& a, const std::string& a_name, const Json& b,
-                                              const std::string& b_name) {
+                                              const std::string& b_name, const RowSelection& select) {
   const auto ra = aggregate_rows_of(a, a_name), rb = aggregate_rows_of(b, b_name);
   const Json* floor =
       a.contains("floor") && a["floor"].is_object() && a["floor"].contains("row") ? &a["floor"]["row"] : nullptr;
@@ -48,12 +74,24 @@ std::vector<MetricComparison> compare_recipes(const Json& a, const std::string& 
   if (a.contains("rows") && a["rows"].is_array())
     for (const auto& r : a["rows"])
       if (r.is_object() && json_text(r, "name") == kRealRowName) real = &r;
+  std::vector<std::pair<const Json*, const Json*>> pairs;
+  if (select.by_term) {
+    pairs.push_back({row_at_term(ra, select.a_term, a_name), row_at_term(rb, select.b_term, b_name)});
+  } else {
+    for (const auto& [name, row_a] : ra)
+      if (auto it = rb.find(name); it != rb.end()) pairs.push_back({row_a, it->second});
+  }
   std::vector<MetricComparison> out;
-  for (const auto& [name, row_a] : ra) {
-    auto it = rb.find(name);
-    if (it == rb.end()) continue;
-    const Json& row_b = *it->second;
-    for (const QualityMetric& m : quality_metrics()) {
+  for (const auto& [row_a, row_b_ptr] : pairs) {
+    const Json& row_b = *row_b_ptr;
+    const std::string name = json_text(*row_a, "name") == json_text(row_b, "name")
+                                 ? json_text(*row_a, "name")
+                                 : json_text(*row_a, "name") + " / " + json_text(row_b, "name");
+    std::vector<QualityMetric> metrics = quality_metrics();
+    for (const QualityMetric& m : control_metrics())
+      if (std::isfinite(metric_part(*row_a, m.name, "mean")) && std::isfinite(metric_part(row_b, m.name, "mean")))
+        metrics.push_back(m);
+    for (const QualityMetric& m : metrics) {
       MetricComparison c;
       c.row = name;
       c.metric = m.name;

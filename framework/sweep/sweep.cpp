@@ -70,7 +70,10 @@ std::vector<SweepRun> expand_sweep(const Config& base) {
     if (mode != "grid" && mode != "zip" && mode != "list")
       issue("sweep.mode",
             "'" + mode + "' is not one of: grid, zip, list" + did_you_mean(mode, {"grid", "zip", "list"}));
-    if (mode == "grid" || mode == "zip") {
+    if (!sw["mode"] && !sw["params"] && !sw["runs"] && sw["seeds"]) {
+      // Training seeds alone: the experiment itself, once per seed.
+      points.push_back({exp_name, {}});
+    } else if (mode == "grid" || mode == "zip") {
       YAML::Node params = sw["params"];
       if (!params || !params.IsMap() || params.size() == 0) {
         issue("sweep.params", "mode " + mode + " needs params: {dotted.key: [values, ...]}");

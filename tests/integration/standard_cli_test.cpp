@@ -226,6 +226,15 @@ TEST(StandardEvalCli, TrainsAnEvaluatorAndScoresATinyRunWithAndWithoutTheTerm) {
   EXPECT_TRUE(contains(out, "one label per --compare file")) << out;
   EXPECT_EQ(run_cli("eval report --compare " + (d / "seeds/standard.json"), &out), 1);
   EXPECT_TRUE(contains(out, "expected standard.json files")) << out;
+  // Rows of one result by effort term: these caption-only requests have a row at term 0 only.
+  ASSERT_EQ(run_cli("eval report --compare " + (d / "seeds/standard.json") + " --terms 0,0 --json", &out), 0) << out;
+  EXPECT_TRUE(contains(out, "\"fid\"") && !contains(out, "effort_mae")) << out;
+  EXPECT_EQ(run_cli("eval report --compare " + (d / "seeds/standard.json") + " --terms 0,1", &out), 1);
+  EXPECT_TRUE(contains(out, "at effort term 1.00")) << out;
+  EXPECT_EQ(run_cli("eval report --compare " + (d / "seeds/standard.json") + " --terms 0", &out), 1);
+  EXPECT_TRUE(contains(out, "--terms") && contains(out, "A_TERM,B_TERM")) << out;
+  EXPECT_EQ(run_cli("eval report --compare " + (d / "seeds/standard.json") + " --terms 0,x", &out), 1);
+  EXPECT_TRUE(contains(out, "--terms")) << out;
   EXPECT_EQ(run_cli("eval report --compare " + (d / "out/standard.json") + "," + (d / "seeds/standard.json"), &out), 1);
   EXPECT_TRUE(contains(out, "no generated row over training seeds in common")) << out;
   EXPECT_EQ(run_cli("eval standard --runs " + (d / "run") + " --evaluator " + ev + " --out " + (d / "bad"), &out), 1);

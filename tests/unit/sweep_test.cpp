@@ -51,6 +51,17 @@ TEST(Sweep, SeedsCrossEveryPoint) {
       Config::parse("name: g\ndata: {type: humanml3d}\nsweep: {params: {data.split: [train]}, seeds: [4, 5]}\n"));
   ASSERT_EQ(grid.size(), 2u);
   EXPECT_EQ(grid[1].name, "g-1_split=train_seed=5");
+  // Seeds alone train the experiment itself once per seed, named after it.
+  auto alone = expand_sweep(Config::parse("name: stemmed\ndata: {type: humanml3d}\nsweep: {seeds: [1, 2]}\n"));
+  ASSERT_EQ(alone.size(), 2u);
+  EXPECT_EQ(alone[0].name, "stemmed-seed1");
+  EXPECT_EQ(alone[1].overrides_text(), "seed=2");
+  EXPECT_EQ(alone[1].config.at("seed").as<int>(), 2);
+  // A grid that names no params is still an error, seeds or not.
+  EXPECT_NE(test::error_of([] {
+              expand_sweep(Config::parse("data: {type: humanml3d}\nsweep: {mode: grid, seeds: [1]}"));
+            }).find("sweep.params"),
+            std::string::npos);
   // Bad seed lists are errors naming the entry.
   EXPECT_NE(
       test::error_of([] {

@@ -36,15 +36,31 @@ namespace fs = std::filesystem;
 namespace {
 
 int run_report_cmd(const std::vector<std::string>& argv) {
-  Args args(argv, {"sweep", "compare", "chart", "labels", "row"}, {"json"}, "eval report");
+  Args args(argv, {"sweep", "compare", "chart", "labels", "row", "terms"}, {"json"}, "eval report");
   if (args.has("compare") == args.has("sweep"))
     throw Error(ErrorCode::kInvalidArgument, "eval report", "name one of --sweep DIR or --compare A.json,B.json");
   if (args.has("compare")) {
-    const auto files = split(args.get("compare"), ',');
+    auto files = split(args.get("compare"), ',');
+    RowSelection select;
+    if (args.has("terms")) {
+      // The term's cost: the row at one effort term against the row at another, of the same requests.
+      const auto terms = split(args.get("terms"), ',');
+      if (terms.size() != 2)
+        throw Error(ErrorCode::kInvalidArgument, "--terms",
+                    "expected A_TERM,B_TERM (e.g. 0,1); got '" + args.get("terms") + "'");
+      select.by_term = true;
+      select.a_term = parse_double(terms[0], "--terms");
+      select.b_term = parse_double(terms[1], "--terms");
+      if (files.size() == 1) files.push_back(files[0]);
+      if (files.size() != 2 || args.has("chart"))
+        throw Error(ErrorCode::kInvalidArgument, "--terms",
+                    "compares two rows of one result (--compare A.json) or of two (--compare A.json,B.json), "
+                    "without --chart");
+    }
     if (files.size() < 2 || (files.size() > 2 && args.has("json")))
       throw Error(ErrorCode::kInvalidArgument, "--compare",
                   "expected standard.json files of `eval standard --runs`, A,B (A,B,C,... for Markdown and "
-                  "--chart); got '" +
+                  "--chart; A alone with --terms); got '" +
                       args.get("compare") + "'");
     std::vector<Json> docs;
     for (const auto& f : files) docs.push_back(read_json_file(f));
@@ -69,10 +85,11 @@ int run_report_cmd(const std::vector<std::string>& argv) {
       for (size_t i = 1; i < files.size(); ++i)
         std::printf(
             "%s%s", i > 1 ? "\n" : "",
-            comparison_markdown(compare_recipes(docs[0], files[0], docs[i], files[i]), files[0], files[i]).c_str());
+            comparison_markdown(compare_recipes(docs[0], files[0], docs[i], files[i], select), files[0], files[i])
+                .c_str());
       return 0;
     }
-    const auto rows = compare_recipes(docs[0], files[0], docs[1], files[1]);
+    const auto rows = compare_recipes(docs[0], files[0], docs[1], files[1], select);
     Json out = Json::array();
     for (const auto& r : rows)
       out.push_back({{"row", r.row},
@@ -116,12 +133,15 @@ EFFORT_COMMAND("eval report",
                "a sweep's evaluations side by side, or two recipes compared over training seeds (Markdown, or --json)",
                "effort eval report --sweep DIR [--json]\n"
                "effort eval report --compare A/standard.json,B/standard.json[,C/standard.json ...] [--json]\n"
-               "       [--chart OUT.png [--labels A,B,...] [--row NAME]]\n\n"
+               "       [--chart OUT.png [--labels A,B,...] [--row NAME]] [--terms A_TERM,B_TERM]\n\n"
                "  --compare: the generated rows over training seeds of two `eval standard --runs` results, metric\n"
                "  by metric: Welch's t-test over the seeds, and 'separated' only where p < 0.05 and the gap is\n"
                "  larger than the spread of independent real samples (A's floor); else 'not separated at this\n"
                "  sample size', with the seeds per side a test would need. With more files, the first is compared\n"
                "  with each of the others. --chart draws every file's row (--row, the caption-only generated row by\n"
-               "  default) per metric: the mean over training seeds with its 95% t-interval over the floor's band.",
+               "  default) per metric: the mean over training seeds with its 95% t-interval over the floor's band.\n"
+               "  --terms A_TERM,B_TERM: A's row generated at effort term A_TERM against B's at B_TERM (--compare A\n"
+               "  alone: both rows of one result, the term's cost on the same requests). Rows of own-effort requests\n"
+               "  add their effort error (effort_mae_peak, effort_mae_collective) beside the quality metrics.",
                run_report_cmd);
 }  // namespace effort::cli
