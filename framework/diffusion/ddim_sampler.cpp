@@ -1,5 +1,7 @@
 #include "framework/diffusion/ddim_sampler.h"
 
+#include <cmath>
+
 #include "framework/core/error.h"
 #include "framework/diffusion/consistency.h"
 
@@ -83,7 +85,14 @@ torch::Tensor ddim_sample(const NoiseSchedule& schedule, const VelocityModel& mo
     torch::Tensor x0, eps;
     if (opt.consistency) {
       x0 = consistency_output(schedule, z, branch_velocities(model, z, t, {Branch::kConditional})[0], t);
-      if (next >= 0) eps = h.fresh_noise(step, z);
+      if (next >= 0) {
+        eps = h.fresh_noise(step, z);
+        const double gamma = opt.consistency_noise;
+        if (gamma < 1) {
+          const torch::Tensor own = (z - schedule.alpha(ts[i]) * x0) / schedule.sigma(ts[i]);
+          eps = gamma * eps + std::sqrt(1 - gamma * gamma) * own;
+        }
+      }
     } else {
       auto v = guided_velocity(model, z, t, opt.guidance, opt.effort_guidance);
       x0 = schedule.x0_from_v(z, v, t);

@@ -39,6 +39,11 @@ struct DdimOptions {
   /// step's level with DdimHooks::fresh_noise; guidance is then the model's business.
   bool consistency = false;
   int consistency_skip = 20;
+  /// The share gamma of fresh noise in a consistency step's noise: gamma * fresh + sqrt(1 -
+  /// gamma^2) * the noise the step's own clean estimate implies. 1: LCM's multistep sampling;
+  /// 0: deterministic, each step on the DDIM path through the student's clean estimate (fresh
+  /// noise at every step adds motion detail the estimate did not have).
+  double consistency_noise = 1.0;
 };
 
 /// What a sampler adds to DDIM's steps: the one seam between the diffusion loop and sampling's

@@ -190,6 +190,7 @@ std::vector<std::optional<SampleResult>> RunSampler::sample_pass(const std::vect
   opt.effort_guidance = rs[0].effort_guidance;
   opt.consistency = distill_.student();
   opt.consistency_skip = distill_.skip;
+  opt.consistency_noise = settings_.consistency_noise;
   PassHooks hooks(active, progress);
   if (opt.consistency) {
     std::vector<uint64_t> seeds;

@@ -31,6 +31,9 @@ const NumberSetting kNumbers[] = {
     {"edit_skate_ceiling", &SamplingSettings::edit_skate_ceiling, 0, 100,
      "under the effort term, an edit's foot skating is pulled under this multiple of its input's VAE reconstruction's "
      "(0: no bound; edits only, generation has no reference to bound it by)"},
+    {"consistency_noise", &SamplingSettings::consistency_noise, 0, 1,
+     "a few-step student's share of fresh noise between its steps (1: LCM's multistep sampling; 0: none, each step "
+     "renoised with the noise its own clean estimate implies); students only"},
 };
 constexpr const char* kStepsKey = "steps";
 

@@ -17,6 +17,7 @@ struct SamplingSettings {
   double effort_term_from = 0;
   double effort_term_peak_softness = 0.05;
   double edit_skate_ceiling = 1;
+  double consistency_noise = 1;
   /// The section of a validated experiment.
   static SamplingSettings read(const Config& config);
 };

@@ -71,6 +71,46 @@ TEST(Consistency, PerRowGuidanceIsTheScalarGuidanceRowByRow) {
   }
 }
 
+// Fresh noise that is the same constant at every step, to follow a step by hand.
+class ConstantNoise : public DdimHooks {
+ public:
+  explicit ConstantNoise(double value) : value_(value) {}
+  torch::Tensor fresh_noise(int, const torch::Tensor& like) override { return torch::full_like(like, value_); }
+
+ private:
+  double value_;
+};
+
+TEST(Consistency, TheShareOfFreshNoiseMixesItWithTheNoiseTheStepsEstimateImplies) {
+  const NoiseSchedule sched;
+  // v = 0 everywhere: the clean estimate at t is c_skip z + c_out alpha_t z.
+  const VelocityModel zero = [](const torch::Tensor& z, const torch::Tensor&, const std::vector<Branch>&) {
+    return torch::zeros_like(z);
+  };
+  auto by_hand = [&](double gamma, double fresh) {
+    const double z = 1.0;
+    const ConsistencyScalings a = consistency_scalings(999), b = consistency_scalings(499);
+    const double x0 = a.skip * z + a.out * sched.alpha(999) * z;
+    const double own = (z - sched.alpha(999) * x0) / sched.sigma(999);
+    const double z1 = sched.alpha(499) * x0 + sched.sigma(499) * (gamma * fresh + std::sqrt(1 - gamma * gamma) * own);
+    return b.skip * z1 + b.out * sched.alpha(499) * z1;
+  };
+  DdimOptions opt;
+  opt.steps = 2;
+  opt.consistency = true;
+  for (double gamma : {1.0, 0.6, 0.0}) {
+    opt.consistency_noise = gamma;
+    ConstantNoise half(0.5);
+    const double got = ddim_sample(sched, zero, torch::ones({1, 1, 1, 1}), opt, &half).item<double>();
+    EXPECT_NEAR(got, by_hand(gamma, 0.5), 1e-6) << gamma;
+  }
+  // None of it: the fresh noise does not matter.
+  opt.consistency_noise = 0;
+  ConstantNoise other(-2.0), half(0.5);
+  EXPECT_NEAR(ddim_sample(sched, zero, torch::ones({1, 1, 1, 1}), opt, &other).item<double>(),
+              ddim_sample(sched, zero, torch::ones({1, 1, 1, 1}), opt, &half).item<double>(), 1e-6);
+}
+
 /// The hand computations' linear networks (see below) and their one latent.
 ConsistencyNetworks linear_toys() {
   ConsistencyNetworks nets;

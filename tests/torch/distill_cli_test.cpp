@@ -67,6 +67,15 @@ TEST(Distill, ATinyStudentSamplesAtOneTwoAndFourStepsAndRefusesOthers) {
   // The run's default is its largest step count; a seed gives one motion.
   ASSERT_EQ(run_cli(sample + " --out " + (d / "default.npy"), &out), 0) << out;
   EXPECT_EQ(read_file(d / "default.npy"), motions[2]);
+  // The fresh noise between steps: all of it by default, none at 0 (one step has no between).
+  ASSERT_EQ(run_cli(sample + " --steps 4 sampling.consistency_noise=1 --out " + (d / "g1.npy"), &out), 0) << out;
+  EXPECT_EQ(read_file(d / "g1.npy"), motions[2]);
+  ASSERT_EQ(run_cli(sample + " --steps 4 sampling.consistency_noise=0 --out " + (d / "g0.npy"), &out), 0) << out;
+  EXPECT_NE(read_file(d / "g0.npy"), motions[2]);
+  ASSERT_EQ(run_cli(sample + " --steps 1 sampling.consistency_noise=0 --out " + (d / "g0-1.npy"), &out), 0) << out;
+  EXPECT_EQ(read_file(d / "g0-1.npy"), motions[0]);
+  EXPECT_NE(run_cli(sample + " sampling.consistency_noise=1.5 --out " + (d / "x.npy"), &out), 0);
+  EXPECT_TRUE(contains(out, "consistency_noise")) << out;
 
   EXPECT_NE(run_cli(sample + " --steps 5 --out " + (d / "x.npy"), &out), 0);
   EXPECT_TRUE(contains(out, "steps: 5 is outside the allowed range [1, 4]")) << out;
