@@ -101,8 +101,15 @@ class LearnedTextEncoder : public TextEncoder {
 
   void fit(const std::vector<std::string>& captions) override {
     std::map<std::string, long> counts;
-    for (const auto& c : captions)
-      for (const auto& w : tokens_of(c)) counts[w]++;
+    // Each stem's inflections as the captions spell them: a user is shown words, not stems.
+    std::map<std::string, std::map<std::string, long>> spellings;
+    for (const auto& c : captions) {
+      const std::vector<std::string> words = words_of(c), tokens = tokens_of(words);
+      for (size_t i = 0; i < tokens.size(); ++i) {
+        counts[tokens[i]]++;
+        spellings[tokens[i]][words[i]]++;
+      }
+    }
     std::vector<std::pair<long, std::string>> order;
     for (const auto& kv : counts) order.push_back({-kv.second, kv.first});
     std::sort(order.begin(), order.end());
@@ -111,6 +118,12 @@ class LearnedTextEncoder : public TextEncoder {
       if (ids_.count(w)) continue;
       ids_[w] = static_cast<int64_t>(words_.size());
       words_.push_back(w);
+      // The most frequent spelling (the first in order on a tie).
+      std::string shown = w;
+      long best = 0;
+      for (const auto& [spelling, n] : spellings[w])
+        if (n > best) best = n, shown = spelling;
+      if (shown != w) shown_[w] = shown;
     }
   }
 
@@ -151,13 +164,23 @@ class LearnedTextEncoder : public TextEncoder {
     return out;
   }
   std::vector<std::string> vocabulary() const override {
-    // The first three are <pad>, <start>, <unk>: tokens, not words a prompt can use.
-    return {words_.begin() + std::min<size_t>(3, words_.size()), words_.end()};
+    // The first three are <pad>, <start>, <unk>: tokens, not words a prompt can use. A stem is
+    // shown as the captions' most frequent word for it (walk -> walks), which reads back to it.
+    std::vector<std::string> out;
+    for (size_t i = std::min<size_t>(3, words_.size()); i < words_.size(); ++i) {
+      auto it = shown_.find(words_[i]);
+      out.push_back(it == shown_.end() ? words_[i] : it->second);
+    }
+    return out;
   }
 
+  // One token a line; a stem is followed by a tab and the word shown for it.
   void save_extra(const std::string& dir) const override {
     std::string text;
-    for (const auto& w : words_) text += w + "\n";
+    for (const auto& w : words_) {
+      auto it = shown_.find(w);
+      text += it == shown_.end() ? w + "\n" : w + "\t" + it->second + "\n";
+    }
     write_file_atomic(dir + "/vocab.txt", text);
   }
   void load_extra(const std::string& dir) override {
@@ -165,7 +188,11 @@ class LearnedTextEncoder : public TextEncoder {
     if (!in) throw Error(ErrorCode::kNotFound, dir + "/vocab.txt", "the learned text encoder's vocabulary is missing");
     words_.clear();
     ids_.clear();
-    for (std::string w; std::getline(in, w);) {
+    shown_.clear();
+    for (std::string line; std::getline(in, line);) {
+      const size_t tab = line.find('\t');
+      const std::string w = line.substr(0, tab);
+      if (tab != std::string::npos) shown_[w] = line.substr(tab + 1);
       ids_[w] = static_cast<int64_t>(words_.size());
       words_.push_back(w);
     }
@@ -180,6 +207,7 @@ class LearnedTextEncoder : public TextEncoder {
   torch::nn::LayerNorm norm_{nullptr};
   std::vector<std::string> words_;
   std::map<std::string, int64_t> ids_;
+  std::map<std::string, std::string> shown_;  // a stem's word, where the two differ
   struct StemmerFree {
     void operator()(sb_stemmer* s) const { sb_stemmer_delete(s); }
   };

@@ -3,6 +3,7 @@
 
 #include "framework/core/config.h"
 #include "framework/core/error.h"
+#include "framework/core/file_io.h"
 #include "framework/core/registry.h"
 #include "framework/core/schema.h"
 #include "framework/model/conditions.h"
@@ -371,10 +372,22 @@ TEST(LearnedTextEncoder, StemmingSharesATokenBetweenInflections) {
       "conditioning: {type: ema}\n");
   validate_experiment(c);
   auto text = Registry<TextEncoder>::instance().create(ConfigNode(c, "text"));
-  text->fit({"a person punches", "someone punching angrily", "a person punch"});
+  text->fit({"a person punches", "someone punching angrily", "a person punches", "a person punch"});
+  // One token for the three, shown as the captions' most frequent spelling of it.
   const std::vector<std::string> vocab = text->vocabulary();
-  EXPECT_EQ(std::count(vocab.begin(), vocab.end(), "punch"), 1) << vocab.size();
-  EXPECT_EQ(std::count(vocab.begin(), vocab.end(), "punches"), 0);
+  EXPECT_EQ(std::count(vocab.begin(), vocab.end(), "punches"), 1) << vocab.size();
+  EXPECT_EQ(std::count(vocab.begin(), vocab.end(), "punch") + std::count(vocab.begin(), vocab.end(), "punching"), 0);
+  EXPECT_EQ(std::count(vocab.begin(), vocab.end(), "angrily"), 1);  // "angrili" is the token
+  EXPECT_TRUE(text->unknown_words("a person punches").empty());
+  // Saved and loaded: the same tokens and the same words shown.
+  test::TempDir d;
+  text->save_extra(d.path());
+  const std::string saved = read_file(d / "vocab.txt");
+  EXPECT_NE(saved.find("punch\tpunches\n"), std::string::npos) << saved;
+  auto loaded = Registry<TextEncoder>::instance().create(ConfigNode(c, "text"));
+  loaded->load_extra(d.path());
+  EXPECT_EQ(loaded->vocabulary(), vocab);
+  EXPECT_TRUE(loaded->unknown_words("A person punched angrily").empty());
   EXPECT_TRUE(text->unknown_words("A person punched angrily").empty());
   EXPECT_EQ(text->unknown_words("a man punches wildly"), (std::vector<std::string>{"man", "wildly"}));
   // The same encoding for inflections: the token ids match, so do the states.
