@@ -5,6 +5,9 @@ name: ablations
 # The paper's sampler for its ablations: the differentiable effort term (small.yaml's default)
 # would steer every conditioning module toward the requested effort alike.
 sampling: {effort_term: 0}
+# The quality table's recipes were trained and measured with unstemmed words (stemmed_text.yaml
+# is small.yaml's recipe, stemmed, over the same seeds).
+text: {stem: false}
 sweep:
   mode: list
   runs:

@@ -7,7 +7,8 @@ seed: 1
 # the joints' frame-to-frame change: a reconstruction's per-region effort then stays near the
 # input's (docs/results/2026-12-24-vae-effort-error.md).
 vae: {type: skeleton_vae, channels: 32, latent: 32, temporal_padding: replicate, displacement_weight: 2}
-text: {type: learned, dim: 128, layers: 2, heads: 4}
+# Stemmed words: punch, punches and punching are one token (docs/sampling.md).
+text: {type: learned, dim: 128, layers: 2, heads: 4, stem: true}
 conditioning: {type: ema, metrics: [peak, collective]}
 denoiser: {dim: 128, heads: 4, layers: 3, dropout: 0.1}
 train:
