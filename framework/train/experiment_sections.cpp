@@ -11,7 +11,8 @@ Field train_section() {
   s.map("vae", train_stage_schema(2000, 1e-3), "stage 1: the VAE");
   s.map("denoiser", train_stage_schema(4000, 5e-4), "stage 2: the text encoder and denoiser");
   s.map("evaluator", train_stage_schema(3000, 1e-3), "the text-motion evaluator (`effort train-evaluator`)");
-  s.map("distill", train_stage_schema(1000, 2e-4),
+  // 250 steps: longer distillations drift from the teacher (jerkier, a larger effort error).
+  s.map("distill", train_stage_schema(250, 2e-4),
         "a few-step student distilled from a trained run (`effort distill`)");
   s.number("caption_dropout", 0.1, 0, 1, "fraction of captions dropped to \"\" (classifier-free guidance)");
   s.integer("threads", 0, 0, 256, "intra-op threads (0 = all cores)");
