@@ -1,7 +1,6 @@
 #include "framework/eval/recipe_comparison.h"
 
 #include <cmath>
-#include <cstdlib>
 #include <map>
 #include <sstream>
 
@@ -48,15 +47,13 @@ const std::vector<QualityMetric>& control_metrics() {
   return m;
 }
 
-// The aggregate row generated at effort term `term` (a generated row's effort_term is the weight
-// with two decimals; real and reconstructed rows have none).
+// The aggregate row generated at effort term `term`, by the text the row was written with (the
+// weight with two decimals; real and reconstructed rows have none).
 const Json* row_at_term(const std::map<std::string, const Json*>& rows, double term, const std::string& file) {
-  for (const auto& [name, row] : rows) {
-    const std::string t = json_text(*row, "effort_term");
-    char* end = nullptr;
-    const double v = t.empty() ? std::nan("") : std::strtod(t.c_str(), &end);
-    if (std::isfinite(v) && end && *end == '\0' && std::fabs(v - term) < 0.005) return row;
-  }
+  std::string want = fixed(term, 2);
+  if (want == "-0.00") want = "0.00";
+  for (const auto& [name, row] : rows)
+    if (json_text(*row, "effort_term") == want) return row;
   throw Error(ErrorCode::kInvalidArgument, file,
               "no generated row over training seeds at effort term " + fixed(term, 2) +
                   " (run `effort eval standard --runs R1,R2,R3 --effort-term ...` with it)");

@@ -175,6 +175,17 @@ void distill_run(Config cfg, const std::string& run_dir, bool resume, TrainSync&
   }
   check_shared_run_folder(run_dir, sync);
   if (sync.writer()) {
+    // A run resumed with another length (the default fell from 1000 to 250 steps) ends at the
+    // new one: say so rather than stop early in silence.
+    if (resume && fs::exists(run_dir + "/config.yaml")) {
+      const Config before = Config::load(run_dir + "/config.yaml");
+      if (before.has("train.distill.steps") &&
+          before.at("train.distill.steps").as<long>() != cfg.at("train.distill.steps").as<long>())
+        log::warn("distill: ", run_dir,
+                  " was started for train.distill.steps=", before.at("train.distill.steps").as<long>(),
+                  "; it now ends at ", cfg.at("train.distill.steps").as<long>(),
+                  " (set train.distill.steps to go on as before)");
+    }
     copy_teacher_files(teacher_dir, run_dir);
     record_teacher(teacher_dir, run_dir, resume);
     write_file_atomic(run_dir + "/config.yaml", cfg.dump(true));

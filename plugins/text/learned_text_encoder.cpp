@@ -192,7 +192,12 @@ class LearnedTextEncoder : public TextEncoder {
     for (std::string line; std::getline(in, line);) {
       const size_t tab = line.find('\t');
       const std::string w = line.substr(0, tab);
-      if (tab != std::string::npos) shown_[w] = line.substr(tab + 1);
+      if (tab != std::string::npos) {
+        // Shown only where it reads back to its token; else the token itself is shown.
+        const std::string shown = line.substr(tab + 1);
+        const std::vector<std::string> back = tokens_of(shown);
+        if (back.size() == 1 && back[0] == w) shown_[w] = shown;
+      }
       ids_[w] = static_cast<int64_t>(words_.size());
       words_.push_back(w);
     }

@@ -226,9 +226,18 @@ TEST(StandardEvalCli, TrainsAnEvaluatorAndScoresATinyRunWithAndWithoutTheTerm) {
   EXPECT_TRUE(contains(out, "one label per --compare file")) << out;
   EXPECT_EQ(run_cli("eval report --compare " + (d / "seeds/standard.json"), &out), 1);
   EXPECT_TRUE(contains(out, "expected standard.json files")) << out;
-  // Rows of one result by effort term: these caption-only requests have a row at term 0 only.
-  ASSERT_EQ(run_cli("eval report --compare " + (d / "seeds/standard.json") + " --terms 0,0 --json", &out), 0) << out;
-  EXPECT_TRUE(contains(out, "\"fid\"") && !contains(out, "effort_mae")) << out;
+  // Rows by effort term: these caption-only requests have a generated row at term 0 only (A's
+  // against B's; one result at one term twice would be a row against itself).
+  ASSERT_EQ(run_cli("eval report --compare " + both + " --terms 0,0 --json", &out), 0) << out;
+  EXPECT_TRUE(contains(out, "\"fid\"") && !contains(out, "effort_mae") &&
+              contains(out, "generated, effort term 0.00") && !contains(out, "VAE reconstruction"))
+      << out;
+  EXPECT_EQ(run_cli("eval report --compare " + (d / "seeds/standard.json") + " --terms 0,0", &out), 1);
+  EXPECT_TRUE(contains(out, "a row with itself")) << out;
+  EXPECT_EQ(run_cli("eval report --compare " + both + " --terms 0,0 --chart " + (d / "c3.png"), &out), 1);
+  EXPECT_TRUE(contains(out, "without --chart")) << out;
+  EXPECT_EQ(run_cli("eval report --sweep " + (d / "seeds") + " --terms 0,1", &out), 1);
+  EXPECT_TRUE(contains(out, "goes with --compare")) << out;
   EXPECT_EQ(run_cli("eval report --compare " + (d / "seeds/standard.json") + " --terms 0,1", &out), 1);
   EXPECT_TRUE(contains(out, "at effort term 1.00")) << out;
   EXPECT_EQ(run_cli("eval report --compare " + (d / "seeds/standard.json") + " --terms 0", &out), 1);

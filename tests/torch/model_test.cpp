@@ -388,7 +388,11 @@ TEST(LearnedTextEncoder, StemmingSharesATokenBetweenInflections) {
   loaded->load_extra(d.path());
   EXPECT_EQ(loaded->vocabulary(), vocab);
   EXPECT_TRUE(loaded->unknown_words("A person punched angrily").empty());
-  EXPECT_TRUE(text->unknown_words("A person punched angrily").empty());
+  for (const auto& w : vocab) EXPECT_TRUE(loaded->unknown_words(w).empty()) << w;
+  // A damaged line shows its token: an empty word, or one that does not read back to it.
+  test::write_text(d / "vocab.txt", "<pad>\n<start>\n<unk>\npunch\t\nperson\tkicks\n");
+  loaded->load_extra(d.path());
+  EXPECT_EQ(loaded->vocabulary(), (std::vector<std::string>{"punch", "person"}));
   EXPECT_EQ(text->unknown_words("a man punches wildly"), (std::vector<std::string>{"man", "wildly"}));
   // The same encoding for inflections: the token ids match, so do the states.
   torch::manual_seed(0);

@@ -299,8 +299,7 @@ TEST(TrainSampleCli, AdverbBaselineKnowsItsAdverbsAndWritesItsYardstick) {
   ASSERT_EQ(run_cli("train " + exp + tiny + " --run-dir " + (d / "run"), &out), 0) << out;
   // The sampler phrases 0.7 .. 1.3 as adverbs; the vocabulary must hold them although the
   // captions fitted at speed 1.0 carry none.
-  std::string vocab = read_file(d / "run/vocab.txt");
-  for (const char* w : {"\nextremely\n", "\nslowly\n", "\nfast\n", "\nvery\n"}) EXPECT_TRUE(contains(vocab, w)) << w;
+  ASSERT_EQ(run_cli("text vocab --run " + (d / "run") + " 'extremely slowly, very fast'", &out), 0) << out;
   // The yardstick is written beside the weights (the sample clips' training split has no content
   // with 3 clips, so only the overall median; tests/unit/data_test.cpp covers the per-content ones).
   EXPECT_TRUE(contains(read_file(d / "run/content_speed.yaml"), "overall: "))

@@ -51,7 +51,13 @@ Json result_with_terms() {
                 {"effort_mae", {{"peak", interval(mae_peak, 0.001, 3)}, {"collective", interval(1.0, 0.1, 3)}}}};
   };
   Json real = {{"name", kRealRowName}, {"training_seeds", 0}, {"plausibility", {{"jerk", interval(81.7, 0, 2)}}}};
-  return {{"rows", Json::array({real, gen(0, 0.10, 0.030), gen(1, 0.20, 0.010)})}};
+  // The reconstructions' aggregate has no effort term: never a row "at term 0".
+  Json recon = {{"name", "VAE reconstruction"},
+                {"training_seeds", 3},
+                {"effort_term", ""},
+                {"fid", interval(0.01, 0.001, 3)},
+                {"plausibility", {{"jerk", interval(95.0, 1.0, 3)}}}};
+  return {{"rows", Json::array({real, recon, gen(0, 0.10, 0.030), gen(1, 0.20, 0.010)})}};
 }
 
 TEST(RecipeComparison, TheTermsCostComparesTwoRowsOfOneResultWithTheirEffortError) {
@@ -66,8 +72,12 @@ TEST(RecipeComparison, TheTermsCostComparesTwoRowsOfOneResultWithTheirEffortErro
   EXPECT_EQ(find(rows, "effort_mae_peak").better, "B");  // and buys control
   EXPECT_DOUBLE_EQ(find(rows, "effort_mae_peak").test.mean_b, 0.010);
   EXPECT_EQ(find(rows, "effort_mae_collective").better, "");  // equal: neither
-  // Without a selection the rows are paired by name: none of these match across terms but themselves.
-  for (const auto& r : compare_recipes(doc, "R", doc, "R")) EXPECT_NE(r.row.find("effort term"), std::string::npos);
+  for (const auto& r : rows) EXPECT_EQ(r.row, "generated, effort term 0.00 / generated, effort term 1.00");
+  // The other way round: A's row at term 1 against B's at term 0.
+  select.a_term = 1, select.b_term = 0;
+  EXPECT_DOUBLE_EQ(find(compare_recipes(doc, "R", doc, "R", select), "fid").test.mean_a, 0.20);
+  // Without a selection the rows are paired by name, each with itself.
+  for (const auto& r : compare_recipes(doc, "R", doc, "R")) EXPECT_EQ(r.row.find(" / "), std::string::npos) << r.row;
   // A term no row was generated at is an error naming the file.
   select.b_term = 0.5;
   try {

@@ -39,6 +39,9 @@ int run_report_cmd(const std::vector<std::string>& argv) {
   Args args(argv, {"sweep", "compare", "chart", "labels", "row", "terms"}, {"json"}, "eval report");
   if (args.has("compare") == args.has("sweep"))
     throw Error(ErrorCode::kInvalidArgument, "eval report", "name one of --sweep DIR or --compare A.json,B.json");
+  for (const char* flag : {"terms", "chart", "labels", "row"})
+    if (args.has("sweep") && args.has(flag))
+      throw Error(ErrorCode::kInvalidArgument, std::string("--") + flag, "goes with --compare, not --sweep");
   if (args.has("compare")) {
     auto files = split(args.get("compare"), ',');
     RowSelection select;
@@ -51,7 +54,12 @@ int run_report_cmd(const std::vector<std::string>& argv) {
       select.by_term = true;
       select.a_term = parse_double(terms[0], "--terms");
       select.b_term = parse_double(terms[1], "--terms");
-      if (files.size() == 1) files.push_back(files[0]);
+      if (files.size() == 1) {
+        if (select.a_term == select.b_term)
+          throw Error(ErrorCode::kInvalidArgument, "--terms",
+                      "one result at the same term twice compares a row with itself: name two terms");
+        files.push_back(files[0]);
+      }
       if (files.size() != 2 || args.has("chart"))
         throw Error(ErrorCode::kInvalidArgument, "--terms",
                     "compares two rows of one result (--compare A.json) or of two (--compare A.json,B.json), "
