@@ -8,7 +8,7 @@ seed: 1
 # the joints' frame-to-frame change: a reconstruction's per-region effort then stays near the
 # input's (docs/results/2026-12-24-vae-effort-error.md).
 vae: {type: skeleton_vae, channels: 32, latent: 32, temporal_padding: replicate, displacement_weight: 2}
-text: {type: learned, dim: 64, layers: 1, heads: 2, stem: true}
+text: {type: learned, dim: 64, layers: 1, heads: 2}
 conditioning: {type: ema, metrics: [peak, collective]}
 denoiser: {dim: 64, heads: 4, layers: 3, dropout: 0.1}
 train:
