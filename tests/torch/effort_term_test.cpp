@@ -200,16 +200,27 @@ std::vector<EffortTerm::Row> three_rows(MotionVae& vae, const torch::Tensor& x0,
   return rows;
 }
 
+// The two tests' case: a small VAE, random latents and three_rows' rows, with the term over them.
+struct ThreeRowCase {
+  std::shared_ptr<MotionVae> vae = small_vae(2);
+  NdArray mean = read_npy(test::hml_sample() + "/Mean.npy"), std = read_npy(test::hml_sample() + "/Std.npy");
+  torch::Tensor x0 = torch::randn({3, 8, 7, 8});
+  std::vector<EffortTerm::Row> rows = three_rows(*vae, x0, mean, std);
+  std::vector<const EffortTerm::Row*> ptrs = pointers(rows);
+  EffortTerm term{*vae, mean, std, 1.0, regions(), 0.3};
+
+  static std::vector<const EffortTerm::Row*> pointers(const std::vector<EffortTerm::Row>& rows) {
+    std::vector<const EffortTerm::Row*> out;
+    for (const auto& r : rows) out.push_back(&r);
+    return out;
+  }
+};
+
 TEST(EffortTerm, AStepMovesEachRowTowardItsOwnTargetAndLeavesPaddingAlone) {
-  auto vae = small_vae(2);
-  const NdArray mean = read_npy(test::hml_sample() + "/Mean.npy"), std = read_npy(test::hml_sample() + "/Std.npy");
-  auto x0 = torch::randn({3, 8, 7, 8});
   // Row 0 (8 latent frames) asks for its left arm's peak twice as high; row 1 (6 frames) for
   // every region's collective halved; row 2 names no metric, so it is not steered.
-  const std::vector<EffortTerm::Row> rows = three_rows(*vae, x0, mean, std);
-  std::vector<const EffortTerm::Row*> ptrs;
-  for (const auto& r : rows) ptrs.push_back(&r);
-  EffortTerm term(*vae, mean, std, 1.0, regions(), 0.3);
+  ThreeRowCase c;
+  auto& [vae, mean, std, x0, rows, ptrs, term] = c;
   auto before = term.errors(x0, ptrs);
   auto x1 = term.refine(x0, ptrs);
   auto after = term.errors(x1, ptrs);
@@ -230,16 +241,11 @@ TEST(EffortTerm, AStepMovesEachRowTowardItsOwnTargetAndLeavesPaddingAlone) {
 }
 
 TEST(EffortTerm, RowErrorsAreTheHandComputedLogErrorsWithAGradient) {
-  auto vae = small_vae(2);
-  const NdArray mean = read_npy(test::hml_sample() + "/Mean.npy"), std = read_npy(test::hml_sample() + "/Std.npy");
-  auto x0 = torch::randn({3, 8, 7, 8});
   // three_rows: typical = each row's own effort, so the floor is 5 % of it: row 0 asks for its
   // left arm's peak doubled, log(1.05 / 2.05)^2; row 1 (6 frames) every collective halved,
   // log(1.05 / 0.55)^2 each; row 2 names nothing.
-  const std::vector<EffortTerm::Row> rows = three_rows(*vae, x0, mean, std);
-  std::vector<const EffortTerm::Row*> ptrs;
-  for (const auto& r : rows) ptrs.push_back(&r);
-  EffortTerm term(*vae, mean, std, 1.0, regions(), 0.3);
+  ThreeRowCase c;
+  auto& [vae, mean, std, x0, rows, ptrs, term] = c;
   auto z = x0.clone().requires_grad_(true);
   auto e = term.row_errors(z, ptrs);
   ASSERT_EQ(e.size(0), 3);
